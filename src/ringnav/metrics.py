@@ -1,0 +1,119 @@
+"""Scalar metrics of a run, as written to ``metrics.json``.
+
+Every function takes a single-run :class:`~ringnav.sim.Trajectory` and the ring
+(centre and radius) it should reach.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from ringnav.references.base import FloatArray
+from ringnav.sim.trajectory import Trajectory
+
+#: Fraction of rho within which the robot counts as on the ring.
+RING_TOLERANCE = 0.01
+#: Window over which the transient integrals of the paper's Fig. 8 are taken, s.
+TRANSIENT_WINDOW = 5.0
+
+
+def radius_error(traj: Trajectory, cx: float, cy: float, rho: float) -> FloatArray:
+    """``| distance of the robot from the centre - rho |`` at every sample, m."""
+    return np.asarray(np.abs(np.hypot(traj.x - cx, traj.y - cy) - rho))
+
+
+def time_to_ring(t: FloatArray, err: FloatArray, tol: float) -> float:
+    """First time after which ``err`` stays below ``tol``; NaN if it never settles."""
+    outside = np.flatnonzero(~(err < tol))
+    if outside.size == 0:
+        return float(t[0])
+    last = outside[-1]
+    return float(t[last + 1]) if last + 1 < t.size else math.nan
+
+
+def circulation(traj: Trajectory, cx: float, cy: float) -> str:
+    """``cw`` or ``ccw`` from the robot's swept polar angle over the last tenth of the run."""
+    n = traj.t.size
+    tail = slice(n - max(2, n // 10), n)
+    phi = np.unwrap(np.arctan2(traj.y[tail] - cy, traj.x[tail] - cx))
+    swept = float(phi[-1] - phi[0])
+    if not math.isfinite(swept) or swept == 0.0:
+        return "none"
+    return "ccw" if swept > 0 else "cw"
+
+
+def _integral(t: FloatArray, f: FloatArray, t_end: float) -> float:
+    # Rectangle rule matching the zero-order hold of the sampled signals.
+    mask = t < t_end
+    dt = float(t[1] - t[0]) if t.size > 1 else 0.0
+    return float(np.sum(f[mask]) * dt)
+
+
+def compute_metrics(traj: Trajectory, *, cx: float, cy: float, rho: float) -> dict[str, Any]:
+    """Every metric of ``metrics.json`` for one run.
+
+    Keys: ``peak_abs_v``, ``peak_abs_omega``, ``peak_abs_e1``, ``peak_abs_e2``,
+    ``peak_abs_e3``, ``peak_pos_error`` (max of |e1|+|e2|), ``iae_pos_5s`` and
+    ``iae_e3_5s`` (integrals over the first 5 s), ``final_abs_e1/e2/e3``,
+    ``final_radius_error``, ``time_to_ring`` (radius error below 1% of rho for
+    good), ``circulation``, ``status``.
+    """
+    t = traj.t
+    e1, e2, e3 = np.abs(traj.e1), np.abs(traj.e2), np.abs(traj.e3)
+    pos = e1 + e2
+    rerr = radius_error(traj, cx, cy, rho)
+    out: dict[str, Any] = {
+        "peak_abs_v": float(np.nanmax(np.abs(traj.v))),
+        "peak_abs_omega": float(np.nanmax(np.abs(traj.omega))),
+        "peak_abs_e1": float(np.nanmax(e1)),
+        "peak_abs_e2": float(np.nanmax(e2)),
+        "peak_abs_e3": float(np.nanmax(e3)),
+        "peak_pos_error": float(np.nanmax(pos)),
+        "iae_pos_5s": _integral(t, pos, TRANSIENT_WINDOW),
+        "iae_e3_5s": _integral(t, e3, TRANSIENT_WINDOW),
+        "final_abs_e1": float(e1[-1]),
+        "final_abs_e2": float(e2[-1]),
+        "final_abs_e3": float(e3[-1]),
+        "final_radius_error": float(rerr[-1]),
+        "time_to_ring": time_to_ring(t, rerr, RING_TOLERANCE * rho),
+        "circulation": circulation(traj, cx, cy),
+        "status": str(traj.status),
+    }
+    return out
+
+
+def jsonable(metrics: dict[str, Any]) -> dict[str, Any]:
+    """Replace non-finite floats by None so the JSON is standard."""
+    return {
+        k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in metrics.items()
+    }
+
+
+def reference_metrics(traj: Trajectory, *, cx: float, cy: float, rho: float) -> dict[str, Any]:
+    """Metrics of a reference-only run (Fig. 1): how the oscillator reaches its cycle.
+
+    Keys: ``peak_v_r``, ``peak_abs_omega_r``, ``final_radius_error``,
+    ``time_to_ring`` (of the reference), ``circulation``, ``period`` (time of the
+    last full revolution, s) and ``status``.
+    """
+    t = traj.t
+    r = np.hypot(traj.x_r - cx, traj.y_r - cy)
+    rerr = np.abs(r - rho)
+    phi = np.unwrap(np.arctan2(traj.y_r - cy, traj.x_r - cx))
+    turns = (phi - phi[-1]) / (2 * np.pi)
+    back = np.flatnonzero(np.abs(turns) >= 1.0)
+    period = float(t[-1] - t[back[-1]]) if back.size else math.nan
+    n = t.size
+    swept = phi[-1] - phi[n - max(2, n // 10)]
+    return {
+        "peak_v_r": float(np.max(traj.v_r)),
+        "peak_abs_omega_r": float(np.max(np.abs(traj.omega_r))),
+        "final_radius_error": float(rerr[-1]),
+        "time_to_ring": time_to_ring(t, rerr, RING_TOLERANCE * rho),
+        "circulation": "ccw" if swept > 0 else "cw",
+        "period": period,
+        "status": str(traj.status),
+    }

@@ -1,0 +1,161 @@
+"""Matched disturbances d = (d1, d2) of (1)-(3), bounded as in Assumption 1.
+
+Each disturbance is a frozen dataclass and a pure function of time:
+``d(t)`` returns an array of shape ``t.shape + (2,)``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+
+from ringnav.errors import ConfigError, require_finite, require_nonnegative, require_positive
+from ringnav.references.base import FloatArray
+
+
+class Disturbance(Protocol):
+    """A matched disturbance: a function of time with a known bound."""
+
+    def __call__(self, t: float | FloatArray) -> FloatArray:
+        """``(d1, d2)`` at ``t``, shape ``np.shape(t) + (2,)``."""
+        ...
+
+    def channel_bounds(self) -> tuple[float, float]:
+        """Upper bounds of ``|d1|`` and ``|d2|`` (used for the residual set of (34))."""
+        ...
+
+
+@dataclass(frozen=True, slots=True)
+class NoDisturbance:
+    """``d = 0``: the nominal case of Fig. 2."""
+
+    def __call__(self, t: float | FloatArray) -> FloatArray:
+        """Zeros."""
+        return np.zeros((*np.shape(t), 2))
+
+    def channel_bounds(self) -> tuple[float, float]:
+        """Both zero."""
+        return (0.0, 0.0)
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Sinusoidal:
+    """``d_i(t) = amplitude_i * sin(frequency_i * t + phase_i)`` for i = 1, 2.
+
+    Fig. 3 of the paper is ``d1 = 0.25 sin(0.5 t)``, ``d2 = 0.15 cos(0.7 t)``:
+    amplitudes (0.25, 0.15), frequencies (0.5, 0.7) rad/s, phases (0, pi/2).
+
+    Parameters
+    ----------
+    amplitude : (float, float)
+        m/s for d1, rad/s for d2 (>= 0).
+    frequency : (float, float)
+        rad/s (>= 0).
+    phase : (float, float)
+        rad.
+    """
+
+    amplitude: tuple[float, float]
+    frequency: tuple[float, float]
+    phase: tuple[float, float] = (0.0, 0.0)
+
+    def __post_init__(self) -> None:
+        for i in range(2):
+            require_nonnegative(f"disturbance.d{i + 1}_amplitude", self.amplitude[i])
+            require_nonnegative(f"disturbance.d{i + 1}_frequency", self.frequency[i])
+            require_finite(f"disturbance.d{i + 1}_phase", self.phase[i])
+
+    def __call__(self, t: float | FloatArray) -> FloatArray:
+        """Both channels at ``t``."""
+        tt = np.asarray(t, dtype=np.float64)[..., None]
+        a = np.asarray(self.amplitude)
+        w = np.asarray(self.frequency)
+        p = np.asarray(self.phase)
+        return np.asarray(a * np.sin(w * tt + p))
+
+    def channel_bounds(self) -> tuple[float, float]:
+        """The amplitudes."""
+        return (float(self.amplitude[0]), float(self.amplitude[1]))
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class PiecewiseConstantRandom:
+    """Bounded random steps: each ``hold`` seconds, each channel draws uniformly in ``[-b, b]``.
+
+    The draws come from ``numpy.random.default_rng(seed)``, so a seed replays the
+    same signal exactly. Values are tabulated up to ``horizon`` seconds; past it
+    the last value is held.
+
+    Parameters
+    ----------
+    bound : (float, float)
+        Per-channel bound, m/s and rad/s (>= 0).
+    hold : float
+        Step duration, s (> 0).
+    seed : int
+        Seed of the generator (>= 0).
+    horizon : float
+        Length of the table, s (> 0); the scenario sets it to ``sim.t_final``.
+    """
+
+    bound: tuple[float, float]
+    hold: float
+    seed: int
+    horizon: float
+    _table: FloatArray = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        for i in range(2):
+            require_nonnegative(f"disturbance.d{i + 1}_amplitude", self.bound[i])
+        require_positive("disturbance.hold", self.hold)
+        require_positive("sim.t_final", self.horizon)
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+            raise ConfigError("disturbance.seed", f"must be an integer >= 0, got {self.seed!r}")
+        n = int(np.ceil(self.horizon / self.hold)) + 1
+        rng = np.random.default_rng(self.seed)
+        table = rng.uniform(-1.0, 1.0, size=(n, 2)) * np.asarray(self.bound)
+        object.__setattr__(self, "_table", table)
+
+    def __call__(self, t: float | FloatArray) -> FloatArray:
+        """The held value of the interval containing ``t``."""
+        k = np.floor(np.asarray(t, dtype=np.float64) / self.hold).astype(np.int64)
+        k = np.clip(k, 0, self._table.shape[0] - 1)
+        return np.asarray(self._table[k])
+
+    def channel_bounds(self) -> tuple[float, float]:
+        """The per-channel bounds."""
+        return (float(self.bound[0]), float(self.bound[1]))
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class FunctionDisturbance:
+    """A user function ``f(t) -> (d1, d2)`` with its declared bounds.
+
+    ``f`` must accept a float and return two numbers; it is evaluated at every
+    integrator stage, so it should be cheap and deterministic.
+    """
+
+    function: Callable[[float], tuple[float, float]]
+    bound: tuple[float, float]
+
+    def __post_init__(self) -> None:
+        if not callable(self.function):
+            raise ConfigError("disturbance.function", "must be callable as f(t) -> (d1, d2)")
+        for i in range(2):
+            require_nonnegative(f"disturbance.d{i + 1}_amplitude", self.bound[i])
+
+    def __call__(self, t: float | FloatArray) -> FloatArray:
+        """Evaluate ``f`` at each time."""
+        tt = np.asarray(t, dtype=np.float64)
+        flat = [np.asarray(self.function(float(ti)), dtype=np.float64) for ti in tt.ravel()]
+        out = np.stack(flat) if flat else np.zeros((0, 2))
+        if out.shape[-1] != 2:
+            raise ConfigError("disturbance.function", "must return two values (d1, d2)")
+        return out.reshape((*tt.shape, 2))
+
+    def channel_bounds(self) -> tuple[float, float]:
+        """The declared bounds."""
+        return (float(self.bound[0]), float(self.bound[1]))

@@ -1,0 +1,7 @@
+"""Reference generators: the modified Van der Pol oscillator and the circle baseline."""
+
+from ringnav.references.base import DIRECTIONS, Direction, Reference, ReferenceSignals
+from ringnav.references.circle import Circle
+from ringnav.references.vdp import VanDerPol
+
+__all__ = ["DIRECTIONS", "Circle", "Direction", "Reference", "ReferenceSignals", "VanDerPol"]

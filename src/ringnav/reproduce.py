@@ -1,0 +1,168 @@
+"""``ringnav reproduce``: run every paper scenario and write a side-by-side report."""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+from ringnav.errata import errata_checks
+from ringnav.references.vdp import VanDerPol
+from ringnav.runner import RunResult, run, write_outputs
+from ringnav.scenarios.build import build_reference
+from ringnav.scenarios.loader import bundled_names, load_scenario
+from ringnav.studies.circle_phase import PhaseScan, scan_circle_phase
+
+Log = Callable[[str], None]
+
+#: Metrics shown for every closed-loop scenario in the report.
+REPORT_METRICS = (
+    "peak_abs_v",
+    "peak_abs_omega",
+    "peak_abs_e1",
+    "peak_abs_e2",
+    "peak_abs_e3",
+    "peak_pos_error",
+    "iae_pos_5s",
+    "final_radius_error",
+    "time_to_ring",
+    "circulation",
+)
+
+
+def paper_scenarios() -> list[str]:
+    """Bundled scenarios that reproduce a figure of the paper (``scenario.figure`` set)."""
+    names = []
+    for name in bundled_names():
+        if load_scenario(name).get("scenario.figure"):
+            names.append(name)
+    return names
+
+
+def _fmt(v: Any) -> str:
+    if v is None:
+        return "-"
+    if isinstance(v, float):
+        if not math.isfinite(v):
+            return "n/a"
+        return f"{v:.4g}"
+    return str(v)
+
+
+def reproduce(out: Path, *, log: Log = print) -> dict[str, RunResult]:
+    """Run the paper scenarios into ``out/<name>/`` and write ``out/report.md``."""
+    out.mkdir(parents=True, exist_ok=True)
+    results: dict[str, RunResult] = {}
+    names = paper_scenarios()
+    for i, name in enumerate(names, 1):
+        t0 = time.perf_counter()
+        sc = load_scenario(name)
+        result = run(sc)
+        write_outputs(result, out / name)
+        results[name] = result
+        log(f"[{i}/{len(names)}] {name}: {result.trajectory.status} in {time.perf_counter() - t0:.1f} s")
+
+    scan = None
+    if "fig4" in results:
+        t0 = time.perf_counter()
+        scan = scan_circle_phase(load_scenario("fig4"))
+        _write_scan(scan, out / "fig4-scan")
+        log(f"[scan] fig4 circle phase scan in {time.perf_counter() - t0:.1f} s")
+    if {"fig2", "fig4", "fig4-fair"} <= results.keys():
+        from ringnav.viz.compare import save_comparison
+
+        save_comparison(
+            [results["fig2"], results["fig4"], results["fig4-fair"]],
+            ["VdP (fig2)", "circle, paper (fig4)", "circle, fair (fig4-fair)"],
+            out / "comparison.png",
+        )
+    report = render_report(results, scan)
+    (out / "report.md").write_text(report)
+    summary = {n: r.metrics for n, r in results.items()}
+    (out / "summary.json").write_text(json.dumps(summary, indent=2, default=str) + "\n")
+    log(f"report: {out / 'report.md'}")
+    return results
+
+
+def _write_scan(scan: PhaseScan, out: Path) -> None:
+    out.mkdir(parents=True, exist_ok=True)
+    with (out / "phase_scan.csv").open("w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["phase", "direction", "peak_abs_v", "peak_abs_omega"])
+        for d in ("cw", "ccw"):
+            for p, v, om in zip(scan.phase, scan.peak_abs_v[d], scan.peak_abs_omega[d], strict=True):
+                w.writerow([f"{p:.17g}", d, f"{v:.17g}", f"{om:.17g}"])
+    from ringnav.viz.compare import save_phase_scan
+
+    save_phase_scan(scan, out / "phase_scan.png")
+
+
+def render_report(results: dict[str, RunResult], scan: PhaseScan | None) -> str:
+    """The markdown report: paper numbers beside ours, per scenario, and the errata checks."""
+    lines = [
+        "# ringnav reproduction report",
+        "",
+        "Produced by `ringnav reproduce`. Every number below was measured by this run;",
+        "'paper' columns quote the paper where it states a number.",
+        "",
+    ]
+    for name, res in results.items():
+        sc = res.scenario
+        lines += [f"## {sc.get('scenario.figure') or name} -- `{name}`", ""]
+        if sc.get("scenario.description"):
+            lines += [sc["scenario.description"], ""]
+        lines += [f"Command: `ringnav run {name} --out DIR`", ""]
+        paper = sc.paper
+        keys = list(res.metrics) if sc["scenario.kind"] == "portrait" else list(REPORT_METRICS)
+        lines += ["| metric | paper | ours |", "|---|---|---|"]
+        for k in keys:
+            if k == "status":
+                continue
+            lines.append(f"| {k} | {_fmt(paper.get(k))} | {_fmt(res.metrics.get(k))} |")
+        if sc.get("scenario.paper_source"):
+            lines += ["", f"Paper source: {sc['scenario.paper_source']}."]
+        lines.append("")
+    if scan is not None:
+        lines += _scan_section(scan)
+    ref_sc = results.get("fig2") or results.get("fig1")
+    if ref_sc is not None:
+        ref = build_reference(ref_sc.scenario)
+        if isinstance(ref, VanDerPol):
+            lines += _errata_section(ref, ref_sc)
+    return "\n".join(lines) + "\n"
+
+
+def _scan_section(scan: PhaseScan) -> list[str]:
+    lines = ["## Circle baseline: start phase and direction (NOTES item 7)", ""]
+    lines += ["| direction | min peak omega | max peak omega | at nearest phase |", "|---|---|---|---|"]
+    import numpy as np
+
+    i_near = int(np.argmin(np.abs(np.angle(np.exp(1j * (scan.phase - scan.nearest_phase))))))
+    for d in ("cw", "ccw"):
+        w = scan.peak_abs_omega[d]
+        lines.append(f"| {d} | {w.min():.3g} | {w.max():.3g} | {w[i_near]:.3g} |")
+    lines += ["", "Figure: `fig4-scan/phase_scan.png`; data: `fig4-scan/phase_scan.csv`.", ""]
+    return lines
+
+
+def _errata_section(ref: VanDerPol, res: RunResult) -> list[str]:
+    sc = res.scenario
+    chk = errata_checks(ref, sc["reference.x0"], sc["reference.y0"])
+    return [
+        "## Errata checks (NOTES.md)",
+        "",
+        "| item | claim | measured |",
+        "|---|---|---|",
+        f"| 2 | theta_r(0) from the tangent, not pi/4 = {chk['theta_r0_paper']:.4f} | "
+        f"{chk['theta_r0_tangent']:.4f} rad |",
+        f"| 3 | (14)-(15) circulate clockwise: polar rate on the cycle is -mu | "
+        f"{chk['polar_rate_on_cycle']:.4g} rad/s |",
+        f"| 4 | the paper's reversal -f makes the cycle repelling: escape to 1000 m | "
+        f"after {_fmt(chk['reversed_escape_time'])} s |",
+        f"| 6 | reference speed off the cycle, at (0, 3 rho) | {chk['speed_at_3rho']:.4g} m/s |",
+        "",
+    ]

@@ -1,0 +1,25 @@
+"""Scenarios as data: bundled TOML files, the schema, and builders of library objects."""
+
+from ringnav.scenarios.build import (
+    build_controller,
+    build_disturbance,
+    build_loop,
+    build_reference,
+    build_sim,
+)
+from ringnav.scenarios.loader import Scenario, bundled_names, load_scenario, parse_assignment
+from ringnav.scenarios.schema import SCHEMA, Key
+
+__all__ = [
+    "SCHEMA",
+    "Key",
+    "Scenario",
+    "build_controller",
+    "build_disturbance",
+    "build_loop",
+    "build_reference",
+    "build_sim",
+    "bundled_names",
+    "load_scenario",
+    "parse_assignment",
+]

@@ -1,0 +1,113 @@
+"""Turn a validated :class:`Scenario` into the library objects that simulate it."""
+
+from __future__ import annotations
+
+import importlib
+
+import numpy as np
+
+from ringnav.controllers.law import SlidingModeController
+from ringnav.controllers.sliding_mode import SlidingModeGains
+from ringnav.errors import ConfigError
+from ringnav.plants.disturbances import (
+    Disturbance,
+    FunctionDisturbance,
+    NoDisturbance,
+    PiecewiseConstantRandom,
+    Sinusoidal,
+)
+from ringnav.references.base import FloatArray, Reference
+from ringnav.references.circle import Circle
+from ringnav.references.vdp import VanDerPol
+from ringnav.scenarios.loader import Scenario
+from ringnav.sim.loop import ClosedLoop, SimConfig
+
+
+def build_reference(sc: Scenario) -> Reference:
+    """The reference generator of ``[reference]``."""
+    common = {
+        "rho": sc["reference.rho"],
+        "cx": sc["reference.cx"],
+        "cy": sc["reference.cy"],
+        "direction": sc["reference.direction"],
+    }
+    if sc["reference.kind"] == "vdp":
+        return VanDerPol(mu=sc["reference.mu"], eps=sc["reference.eps"], **common)
+    return Circle(rate=sc["reference.mu"], **common)
+
+
+def reference_start(sc: Scenario, ref: Reference, robot_xy: tuple[float, float]) -> FloatArray:
+    """Initial reference state: VdP from (x0, y0); circle from its phase or the nearest point."""
+    if isinstance(ref, VanDerPol):
+        return ref.initial_state(sc["reference.x0"], sc["reference.y0"])
+    assert isinstance(ref, Circle)
+    phase = sc["reference.phase"]
+    if phase == "nearest":
+        phase = ref.nearest_phase(*robot_xy)
+    return ref.initial_state(float(phase))
+
+
+def build_disturbance(sc: Scenario) -> Disturbance:
+    """The disturbance of ``[disturbance]``."""
+    kind = sc["disturbance.kind"]
+    amp = (sc["disturbance.d1_amplitude"], sc["disturbance.d2_amplitude"])
+    if kind == "none":
+        return NoDisturbance()
+    if kind == "sinusoid":
+        return Sinusoidal(
+            amplitude=amp,
+            frequency=(sc["disturbance.d1_frequency"], sc["disturbance.d2_frequency"]),
+            phase=(sc["disturbance.d1_phase"], sc["disturbance.d2_phase"]),
+        )
+    if kind == "random":
+        return PiecewiseConstantRandom(
+            bound=amp,
+            hold=sc["disturbance.hold"],
+            seed=sc["disturbance.seed"],
+            horizon=sc["sim.t_final"],
+        )
+    return FunctionDisturbance(function=_import(sc["disturbance.function"]), bound=amp)
+
+
+def _import(spec: str) -> object:
+    module, sep, attr = spec.partition(":")
+    if not sep or not module or not attr:
+        raise ConfigError("disturbance.function", f"must be 'module:attr', got {spec!r}")
+    try:
+        obj: object = importlib.import_module(module)
+        for part in attr.split("."):
+            obj = getattr(obj, part)
+    except (ImportError, AttributeError) as exc:
+        raise ConfigError("disturbance.function", f"cannot import {spec!r}: {exc}") from None
+    return obj
+
+
+def build_controller(sc: Scenario) -> SlidingModeController:
+    """The law (26)-(27) of ``[controller]``."""
+    gains = SlidingModeGains(
+        k1=sc["controller.k1"], k2=sc["controller.k2"], k3=sc["controller.k3"], ks=sc["controller.ks"]
+    )
+    return SlidingModeController(gains=gains, sign=sc["controller.sign"], phi=sc["controller.phi"])
+
+
+def build_sim(sc: Scenario) -> SimConfig:
+    """The simulation settings of ``[sim]``."""
+    return SimConfig(
+        t_final=sc["sim.t_final"],
+        dt=sc["sim.dt"],
+        max_step=sc["sim.max_step"],
+        method=sc["sim.method"],
+    )
+
+
+def build_loop(sc: Scenario) -> ClosedLoop:
+    """The closed loop of a ``closed-loop`` scenario."""
+    q0 = np.array([sc["robot.x0"], sc["robot.y0"], sc["robot.theta0"]], dtype=np.float64)
+    ref = build_reference(sc)
+    return ClosedLoop(
+        reference=ref,
+        controller=build_controller(sc),
+        q0=q0,
+        s0=reference_start(sc, ref, (float(q0[0]), float(q0[1]))),
+        disturbance=build_disturbance(sc),
+    )

@@ -1,0 +1,144 @@
+"""Load scenario files (bundled or the user's), apply ``--set`` overrides, validate."""
+
+from __future__ import annotations
+
+import tomllib
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+from ringnav.errors import ConfigError
+from ringnav.scenarios.schema import REQUIRED, SCHEMA, flatten, key_for
+
+_DATA = "ringnav.scenarios.data"
+
+
+@dataclass(frozen=True, slots=True)
+class Scenario:
+    """A validated scenario: every schema key resolved to a value (or left unset).
+
+    ``values`` maps ``section.key`` to its parsed value; required keys that the
+    file does not give are absent and reported by whatever needs them.
+    """
+
+    name: str
+    values: Mapping[str, Any] = field(default_factory=dict)
+    source: str = ""
+
+    def __getitem__(self, field_name: str) -> Any:
+        if field_name not in self.values:
+            key_for(field_name)
+            raise ConfigError(field_name, "is required but not set (in the file or with --set)")
+        return self.values[field_name]
+
+    def get(self, field_name: str, default: Any = None) -> Any:
+        """The value of ``section.key``, or ``default`` when unset."""
+        return self.values.get(field_name, default)
+
+    @property
+    def paper(self) -> dict[str, float]:
+        """The paper's reported numbers quoted in the ``[paper]`` section."""
+        return {
+            k.split(".", 1)[1]: v
+            for k, v in self.values.items()
+            if k.startswith("paper.") and v is not None
+        }
+
+    def with_overrides(self, overrides: Mapping[str, Any]) -> Scenario:
+        """A copy with some ``section.key`` values replaced (and validated)."""
+        raw = {**self.values, **overrides}
+        return Scenario(name=self.name, values=_resolve(raw), source=self.source)
+
+
+def bundled_names() -> list[str]:
+    """Names of the bundled scenarios, sorted."""
+    files = resources.files(_DATA).iterdir()
+    return sorted(p.name[:-5] for p in files if p.name.endswith(".toml"))
+
+
+def _read(name_or_path: str, seen: tuple[str, ...] = ()) -> tuple[dict[str, Any], str, str]:
+    """Raw flat values of a scenario, following ``scenario.base``; (values, name, source)."""
+    path = Path(name_or_path)
+    if name_or_path in bundled_names():
+        text = resources.files(_DATA).joinpath(f"{name_or_path}.toml").read_text("utf-8")
+        name, source = name_or_path, f"bundled:{name_or_path}"
+    elif path.suffix == ".toml" or path.exists():
+        if not path.is_file():
+            raise ConfigError(
+                "scenario",
+                f"no such file {name_or_path!r}; bundled scenarios are {', '.join(bundled_names())}",
+            )
+        text = path.read_text("utf-8")
+        name, source = path.stem, str(path)
+    else:
+        raise ConfigError(
+            "scenario",
+            f"unknown scenario {name_or_path!r}; bundled scenarios are "
+            f"{', '.join(bundled_names())} (or give a path to a .toml file)",
+        )
+    try:
+        doc = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError("scenario", f"{source} is not valid TOML: {exc}") from None
+    flat = flatten(doc)
+    base = flat.get("scenario.base", "")
+    if base:
+        if base in seen:
+            raise ConfigError("scenario.base", f"circular base chain through {base!r}")
+        parent, _, _ = _read(str(base), (*seen, name_or_path))
+        # What describes the parent (its name, figure, the paper's numbers for it)
+        # is not inherited; only the model and simulation values are.
+        parent = {
+            k: v
+            for k, v in parent.items()
+            if not k.startswith("paper.") and not (k.startswith("scenario.") and k != "scenario.kind")
+        }
+        flat = {**parent, **flat}
+    flat.setdefault("scenario.name", name)
+    return flat, name, source
+
+
+def _resolve(raw: Mapping[str, Any]) -> dict[str, Any]:
+    values: dict[str, Any] = {}
+    for section, keys in SCHEMA.items():
+        for name, key in keys.items():
+            fname = f"{section}.{name}"
+            if fname in raw:
+                values[fname] = key.parse(fname, raw[fname])
+            elif key.default is not REQUIRED:
+                values[fname] = key.default
+    for fname in raw:
+        key_for(fname)
+    return values
+
+
+def parse_assignment(text: str) -> tuple[str, Any]:
+    """Parse one ``--set KEY=VALUE``; VALUE is a TOML literal or a bare string."""
+    field_name, sep, raw = text.partition("=")
+    field_name = field_name.strip()
+    if not sep or not field_name:
+        raise ConfigError("--set", f"expected KEY=VALUE, got {text!r}")
+    key_for(field_name)
+    raw = raw.strip()
+    try:
+        value = tomllib.loads(f"v = {raw}")["v"]
+    except tomllib.TOMLDecodeError:
+        value = raw
+    return field_name, value
+
+
+def load_scenario(name_or_path: str, assignments: Iterable[str] = ()) -> Scenario:
+    """Load a bundled scenario by name (or a TOML file by path) and apply ``--set`` strings.
+
+    Raises
+    ------
+    ConfigError
+        For a missing scenario, an unknown key, or a value of the wrong type.
+    """
+    raw, name, source = _read(name_or_path)
+    for text in assignments:
+        k, v = parse_assignment(text)
+        raw[k] = v
+    return Scenario(name=str(raw.get("scenario.name") or name), values=_resolve(raw), source=source)

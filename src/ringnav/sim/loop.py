@@ -1,0 +1,109 @@
+"""Definition of a closed loop (what is simulated) and of a simulation (how)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+
+from ringnav.controllers.law import SlidingModeController
+from ringnav.errors import ConfigError, require_choice, require_finite, require_positive
+from ringnav.plants.disturbances import Disturbance, NoDisturbance
+from ringnav.references.base import FloatArray, Reference
+
+Method = Literal["sampled"]
+METHODS: tuple[Method, ...] = ("sampled",)
+
+
+@dataclass(frozen=True, kw_only=True)
+class ClosedLoop:
+    """Robot (1)-(3), reference generator and controller, with initial states.
+
+    Parameters
+    ----------
+    reference : Reference
+        A :class:`~ringnav.references.VanDerPol` or :class:`~ringnav.references.Circle`.
+    controller : SlidingModeController
+        The law (26)-(27) and its sign mode.
+    q0 : array (3,)
+        Robot start pose ``(x, y, theta)``, m, m, rad.
+    s0 : array
+        Reference start state (``reference.state_dim`` values).
+    disturbance : Disturbance
+        Matched disturbance ``(d1, d2)(t)``.
+    """
+
+    reference: Reference
+    controller: SlidingModeController
+    q0: FloatArray
+    s0: FloatArray
+    disturbance: Disturbance = field(default_factory=NoDisturbance)
+
+    def __post_init__(self) -> None:
+        q0 = np.asarray(self.q0, dtype=np.float64)
+        s0 = np.asarray(self.s0, dtype=np.float64)
+        if q0.shape[-1:] != (3,):
+            raise ConfigError("robot", f"start pose must have 3 values, got shape {q0.shape}")
+        for name, value in zip(("robot.x0", "robot.y0", "robot.theta0"), q0.reshape(-1, 3).T, strict=True):
+            if not np.all(np.isfinite(value)):
+                raise ConfigError(name, f"must be finite, got {value}")
+        if s0.shape[-1:] != (self.reference.state_dim,):
+            raise ConfigError("reference", f"start state must have {self.reference.state_dim} values")
+        object.__setattr__(self, "q0", q0)
+        object.__setattr__(self, "s0", s0)
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class SimConfig:
+    """How to simulate a closed loop.
+
+    Parameters
+    ----------
+    t_final : float
+        Duration, s (> 0).
+    dt : float
+        Control period, s (> 0): the controller samples and holds its inputs
+        (zero-order hold) every ``dt``. ``t_final`` must be a whole number of
+        periods. Default 1 ms.
+    max_step : float
+        Largest Runge-Kutta step between samples, s (> 0); each period is split
+        into ``ceil(dt / max_step)`` equal RK4 steps. Default 1 ms.
+    method : {"sampled"}
+        Simulation engine.
+    divergence_radius : float
+        A run whose robot or reference leaves this distance from the origin, m,
+        or produces a non-finite value is stopped and marked ``diverged``.
+    """
+
+    t_final: float
+    dt: float = 1e-3
+    max_step: float = 1e-3
+    method: Method = "sampled"
+    divergence_radius: float = 1e6
+
+    def __post_init__(self) -> None:
+        require_positive("sim.t_final", self.t_final)
+        require_positive("sim.dt", self.dt)
+        require_positive("sim.max_step", self.max_step)
+        require_positive("sim.divergence_radius", self.divergence_radius)
+        require_choice("sim.method", self.method, METHODS)
+        require_finite("sim.t_final", self.t_final)
+        if self.dt > self.t_final:
+            raise ConfigError("sim.dt", f"must be <= sim.t_final = {self.t_final}, got {self.dt}")
+        n = self.t_final / self.dt
+        if abs(n - round(n)) > 1e-6 * max(1.0, n):
+            raise ConfigError(
+                "sim.t_final",
+                f"must be a whole number of control periods sim.dt = {self.dt}, got {self.t_final}",
+            )
+
+    @property
+    def n_steps(self) -> int:
+        """Number of control periods."""
+        return round(self.t_final / self.dt)
+
+    @property
+    def substeps(self) -> int:
+        """RK4 steps per control period."""
+        return max(1, int(np.ceil(self.dt / self.max_step - 1e-9)))

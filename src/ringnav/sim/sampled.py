@@ -1,0 +1,158 @@
+"""Sampled-data closed-loop simulation: controller at period dt with a zero-order hold.
+
+At each sample ``t_k = k dt`` the controller reads the robot pose and the
+reference, computes (22) and (26)-(27), and holds ``(v, omega)`` until
+``t_{k+1}`` (the timing of Drake's ``ZeroOrderHold`` and of a fixed-step
+Simulink model). Between samples the robot (1)-(3) and the reference generator
+are integrated together with classical RK4 steps of at most ``max_step``, the
+disturbance being evaluated at every stage.
+
+Angles never accumulate: the robot heading and the circle's phase are wrapped
+after every period and made continuous for output by counting whole turns, so
+hours-long runs keep full precision. Times are ``k * dt`` from the integer
+sample index, never a running sum.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from typing import Any
+
+import numpy as np
+
+from ringnav.angles import nearest_turn, wrap
+from ringnav.controllers.errors import E1, E2, E3, body_frame_errors
+from ringnav.controllers.sliding_mode import lyapunov
+from ringnav.plants.unicycle import THETA, X, Y, unicycle_rhs
+from ringnav.references.base import FloatArray
+from ringnav.sim.loop import ClosedLoop, SimConfig
+from ringnav.sim.rk4 import rk4_step
+from ringnav.sim.trajectory import SIGNALS, STATUS_DIVERGED, STATUS_OK, Trajectory
+
+Progress = Callable[[int, int], None]
+
+
+def simulate(
+    loop: ClosedLoop,
+    config: SimConfig,
+    *,
+    params: Mapping[str, Any] | None = None,
+    progress: Progress | None = None,
+) -> Trajectory:
+    """Run the sampled-data closed loop.
+
+    ``loop.q0`` and ``loop.s0`` may carry leading batch axes; every member is
+    simulated with the same reference, controller and disturbance (the batch
+    engine of :mod:`ringnav.batch` varies those too).
+
+    Parameters
+    ----------
+    loop : ClosedLoop
+        What to simulate.
+    config : SimConfig
+        Duration, control period and integrator step.
+    params : mapping, optional
+        Flattened scenario stored in the result for replay.
+    progress : callable, optional
+        Called as ``progress(done, total)`` about a hundred times along the run.
+
+    Returns
+    -------
+    Trajectory
+    """
+    ref, ctrl, dist = loop.reference, loop.controller, loop.disturbance
+    n, dt = config.n_steps, config.dt
+    h = dt / config.substeps
+    q = loop.q0.copy()
+    s = ref.normalize(loop.s0.copy())
+    batch = q.shape[:-1]
+    nq = q.shape[-1]
+    out = {name: np.full((*batch, n + 1), np.nan) for name in SIGNALS}
+    out["t"] = np.arange(n + 1) * dt
+    theta_prev = q[..., THETA].copy()
+    theta_r_prev: FloatArray | None = None
+    alive = np.ones(batch, dtype=bool)
+    diverged_at = np.full(batch, np.nan)
+    report_every = max(1, n // 100)
+
+    for k in range(n + 1):
+        t = k * dt
+        sig = ref.signals(t, s)
+        e = body_frame_errors(q, sig.x_r, sig.y_r, sig.theta_r)
+        u = ctrl(e, sig, dt)
+        d = dist(t)
+        theta_c = nearest_turn(q[..., THETA], theta_prev)
+        theta_r_c = sig.theta_r if theta_r_prev is None else nearest_turn(sig.theta_r, theta_r_prev)
+        theta_prev, theta_r_prev = theta_c, theta_r_c
+        rec = out
+        rec["x"][..., k] = q[..., X]
+        rec["y"][..., k] = q[..., Y]
+        rec["theta"][..., k] = theta_c
+        rec["x_r"][..., k] = sig.x_r
+        rec["y_r"][..., k] = sig.y_r
+        rec["theta_r"][..., k] = theta_r_c
+        rec["v_r"][..., k] = sig.v_r
+        rec["omega_r"][..., k] = sig.omega_r
+        rec["e1"][..., k] = e[..., E1]
+        rec["e2"][..., k] = e[..., E2]
+        rec["e3"][..., k] = e[..., E3]
+        rec["v"][..., k] = u[..., 0]
+        rec["omega"][..., k] = u[..., 1]
+        rec["d1"][..., k] = d[..., 0]
+        rec["d2"][..., k] = d[..., 1]
+        rec["V"][..., k] = lyapunov(e, ctrl.gains)
+
+        bad = alive & ~_healthy(q, sig.x_r, sig.y_r, u, config.divergence_radius)
+        if np.any(bad):
+            diverged_at[bad] = t
+            alive &= ~bad
+            q = np.where(alive[..., None], q, np.nan)
+            for name in SIGNALS[1:]:
+                rec[name][..., k][bad] = np.nan
+            if not np.any(alive):
+                break
+        if k == n:
+            break
+
+        def rhs(tau: float, z: FloatArray, u: FloatArray = u) -> FloatArray:
+            return np.concatenate(
+                (unicycle_rhs(z[..., :nq], u, dist(tau)), ref.rhs(tau, z[..., nq:])), axis=-1
+            )
+
+        z = np.concatenate((q, s), axis=-1)
+        for j in range(config.substeps):
+            z = rk4_step(rhs, t + j * h, z, h)
+        q = z[..., :nq].copy()
+        q[..., THETA] = wrap(q[..., THETA])
+        s = ref.normalize(z[..., nq:])
+        if progress is not None and (k % report_every == 0):
+            progress(k, n)
+
+    if progress is not None:
+        progress(n, n)
+    status = np.where(np.isnan(diverged_at), STATUS_OK, STATUS_DIVERGED)
+    if status.ndim == 0:
+        status = str(status)
+    message = _status_message(diverged_at, config.divergence_radius)
+    return Trajectory(signals=out, status=status, message=message, params=dict(params or {}))
+
+
+def _healthy(
+    q: FloatArray, x_r: FloatArray, y_r: FloatArray, u: FloatArray, radius: float
+) -> np.ndarray:
+    finite = np.all(np.isfinite(q), axis=-1) & np.all(np.isfinite(u), axis=-1)
+    finite &= np.isfinite(x_r) & np.isfinite(y_r)
+    with np.errstate(invalid="ignore"):
+        inside = (np.hypot(q[..., X], q[..., Y]) < radius) & (np.hypot(x_r, y_r) < radius)
+    return np.asarray(finite & inside)
+
+
+def _status_message(diverged_at: FloatArray, radius: float) -> str:
+    if np.all(np.isnan(diverged_at)):
+        return "completed"
+    first = float(np.nanmin(diverged_at))
+    count = int(np.sum(~np.isnan(diverged_at)))
+    return (
+        f"{count} run(s) diverged (non-finite state or beyond {radius:g} m); "
+        f"first at t = {first:g} s"
+    )

@@ -1,0 +1,1 @@
+"""Plots of trajectories (matplotlib, imported only here)."""

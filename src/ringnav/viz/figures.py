@@ -1,0 +1,169 @@
+"""Figures in the paper's layout, from a :class:`~ringnav.runner.RunResult`."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
+
+if TYPE_CHECKING:  # pragma: no cover
+    from ringnav.runner import RunResult
+    from ringnav.sim.trajectory import Trajectory
+
+Ring = tuple[float, float, float]
+
+
+def draw_ring(ax: Axes, ring: Ring, **kw: object) -> None:
+    """The target circle, dashed."""
+    cx, cy, rho = ring
+    a = np.linspace(0, 2 * np.pi, 361)
+    style: dict[str, object] = {"color": "tab:blue", "ls": "--", "lw": 1.2, "label": "ring"}
+    style.update(kw)
+    ax.plot(cx + rho * np.cos(a), cy + rho * np.sin(a), **style)  # type: ignore[arg-type]
+
+
+def panel_trajectory(ax: Axes, traj: Trajectory, ring: Ring) -> None:
+    """(a) The plane: robot, reference and ring."""
+    draw_ring(ax, ring)
+    ax.plot(traj.x_r, traj.y_r, color="tab:red", lw=1.0, label="reference")
+    ax.plot(traj.x, traj.y, color="k", lw=1.4, label="robot")
+    ax.plot(traj.x[0], traj.y[0], "ko", ms=4)
+    ax.plot(traj.x_r[0], traj.y_r[0], "o", color="tab:red", ms=4)
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_title("(a) trajectory")
+
+
+def panel_errors(ax: Axes, traj: Trajectory, ring: Ring) -> None:
+    """(b) The body-frame errors (22)."""
+    del ring
+    for name, label in (("e1", "$e_1$ [m]"), ("e2", "$e_2$ [m]"), ("e3", "$e_3$ [rad]")):
+        ax.plot(traj.t, traj.signals[name], lw=1.0, label=label)
+    ax.set_xlabel("t [s]")
+    ax.set_title("(b) tracking errors")
+
+
+def panel_inputs(ax: Axes, traj: Trajectory, ring: Ring) -> None:
+    """(c) The inputs v and omega."""
+    del ring
+    ax.plot(traj.t, traj.v, lw=1.0, label="v [m/s]")
+    ax.plot(traj.t, traj.omega, lw=1.0, label=r"$\omega$ [rad/s]")
+    ax.set_xlabel("t [s]")
+    ax.set_title("(c) control inputs")
+
+
+def panel_orientation(ax: Axes, traj: Trajectory, ring: Ring) -> None:
+    """(d) Robot and reference headings (continuous)."""
+    del ring
+    ax.plot(traj.t, traj.theta, lw=1.2, label=r"$\theta$")
+    ax.plot(traj.t, traj.theta_r, lw=1.0, ls="--", label=r"$\theta_r$")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("[rad]")
+    ax.set_title("(d) orientation")
+
+
+def panel_angular_velocity(ax: Axes, traj: Trajectory, ring: Ring) -> None:
+    """(e) Robot and reference turn rates."""
+    del ring
+    ax.plot(traj.t, traj.omega, lw=1.2, label=r"$\omega$")
+    ax.plot(traj.t, traj.omega_r, lw=1.0, ls="--", label=r"$\omega_r$")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("[rad/s]")
+    ax.set_title("(e) angular velocities")
+
+
+def panel_lyapunov(ax: Axes, traj: Trajectory, ring: Ring) -> None:
+    """(f) The Lyapunov function (31) along the run (log scale)."""
+    del ring
+    ax.semilogy(traj.t, np.maximum(traj.V, 1e-16), lw=1.2, color="tab:purple")
+    ax.set_xlabel("t [s]")
+    ax.set_title("(f) Lyapunov function V (31)")
+
+
+PANELS: dict[str, Callable[[Axes, Trajectory, Ring], None]] = {
+    "trajectory": panel_trajectory,
+    "errors": panel_errors,
+    "inputs": panel_inputs,
+    "orientation": panel_orientation,
+    "angular_velocity": panel_angular_velocity,
+    "lyapunov": panel_lyapunov,
+}
+
+
+def _finish(ax: Axes) -> None:
+    ax.grid(True, alpha=0.3)
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=8, loc="best")
+
+
+def run_figure(traj: Trajectory, ring: Ring, title: str = "") -> Figure:
+    """All panels of a closed-loop run on one figure, in the paper's order."""
+    fig, axes = plt.subplots(2, 3, figsize=(15, 8.5), layout="constrained")
+    for ax, draw in zip(axes.ravel(), PANELS.values(), strict=True):
+        draw(ax, traj, ring)
+        _finish(ax)
+    if title:
+        fig.suptitle(title)
+    return fig
+
+
+def portrait_figure(result: RunResult) -> Figure:
+    """Fig. 1: the oscillator's vector field, its cycle and the trajectory."""
+    from ringnav.scenarios.build import build_reference
+
+    traj = result.trajectory
+    cx, cy, rho = result.ring
+    ref = build_reference(result.scenario)
+    span = 1.8 * max(rho, float(np.max(np.hypot(traj.x_r - cx, traj.y_r - cy))))
+    g = np.linspace(-span, span, 25)
+    gx, gy = np.meshgrid(cx + g, cy + g)
+    f = ref.rhs(0.0, np.stack((gx, gy), axis=-1))
+    norm = np.hypot(f[..., 0], f[..., 1])
+    norm[norm == 0] = 1.0
+    fig, ax = plt.subplots(figsize=(6.5, 6.5), layout="constrained")
+    ax.quiver(gx, gy, f[..., 0] / norm, f[..., 1] / norm, color="0.55", width=0.002, scale=40)
+    draw_ring(ax, result.ring, label=f"limit cycle r = {rho:g}")
+    ax.plot(traj.x_r, traj.y_r, color="tab:red", lw=1.6, label="VdP trajectory")
+    ax.plot(traj.x_r[0], traj.y_r[0], "o", color="tab:red")
+    ax.set_aspect("equal")
+    ax.set_xlim(cx - span, cx + span)
+    ax.set_ylim(cy - span, cy + span)
+    ax.set_xlabel("$x_r$ [m]")
+    ax.set_ylabel("$y_r$ [m]")
+    ax.set_title("Phase portrait of the modified Van der Pol oscillator (14)-(15)")
+    _finish(ax)
+    return fig
+
+
+def save_run_figures(result: RunResult, out: Path) -> list[Path]:
+    """Write the run's PNGs into ``out``: the composite and one file per panel."""
+    paths: list[Path] = []
+    label = result.scenario.get("scenario.figure") or result.scenario.name
+    if result.scenario["scenario.kind"] == "portrait":
+        fig = portrait_figure(result)
+        paths.append(out / "portrait.png")
+        fig.savefig(paths[-1], dpi=120)
+        plt.close(fig)
+        return paths
+    traj = result.trajectory
+    fig = run_figure(traj, result.ring, title=f"{label}: {result.scenario.name}")
+    paths.append(out / "figure.png")
+    fig.savefig(paths[-1], dpi=110)
+    plt.close(fig)
+    for name, draw in PANELS.items():
+        fig, ax = plt.subplots(figsize=(6, 4.5), layout="constrained")
+        draw(ax, traj, result.ring)
+        _finish(ax)
+        paths.append(out / f"{name}.png")
+        fig.savefig(paths[-1], dpi=110)
+        plt.close(fig)
+    return paths
