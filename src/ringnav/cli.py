@@ -58,7 +58,13 @@ def cmd_run(args: argparse.Namespace) -> int:
     write_outputs(result, out, figures=not args.no_figures)
     if not args.quiet:
         m = jsonable(result.metrics)
-        keys = ("peak_abs_v", "peak_abs_omega", "peak_pos_error", "time_to_ring", "final_radius_error")
+        keys = (
+            "peak_abs_v",
+            "peak_abs_omega",
+            "peak_pos_error",
+            "time_to_ring",
+            "final_radius_error",
+        )
         shown = ", ".join(f"{k}={m[k]:.4g}" for k in keys if isinstance(m.get(k), float))
         print(f"{sc.name}: {result.trajectory.status} in {time.perf_counter() - t0:.1f} s; {shown}")
         print(f"wrote {out}/")
@@ -105,7 +111,9 @@ def build_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     r = sub.add_parser("run", help="simulate one scenario and write its outputs")
-    r.add_argument("scenario", help="bundled scenario name (see `ringnav scenarios`) or a .toml path")
+    r.add_argument(
+        "scenario", help="bundled scenario name (see `ringnav scenarios`) or a .toml path"
+    )
     r.add_argument(
         "--set",
         action="append",
@@ -117,7 +125,9 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--quiet", action="store_true", help="print nothing on success")
     r.set_defaults(handler=cmd_run)
 
-    rp = sub.add_parser("reproduce", help="reproduce the paper's figures into a folder with a report")
+    rp = sub.add_parser(
+        "reproduce", help="reproduce the paper's figures into a folder with a report"
+    )
     rp.add_argument("--out", required=True, help="output folder")
     rp.add_argument("--quiet", action="store_true", help="print nothing on success")
     rp.set_defaults(handler=cmd_reproduce)

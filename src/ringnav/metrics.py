@@ -88,7 +88,8 @@ def compute_metrics(traj: Trajectory, *, cx: float, cy: float, rho: float) -> di
 def jsonable(metrics: dict[str, Any]) -> dict[str, Any]:
     """Replace non-finite floats by None so the JSON is standard."""
     return {
-        k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in metrics.items()
+        k: (None if isinstance(v, float) and not math.isfinite(v) else v)
+        for k, v in metrics.items()
     }
 
 

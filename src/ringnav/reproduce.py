@@ -64,7 +64,8 @@ def reproduce(out: Path, *, log: Log = print) -> dict[str, RunResult]:
         result = run(sc)
         write_outputs(result, out / name)
         results[name] = result
-        log(f"[{i}/{len(names)}] {name}: {result.trajectory.status} in {time.perf_counter() - t0:.1f} s")
+        took = time.perf_counter() - t0
+        log(f"[{i}/{len(names)}] {name}: {result.trajectory.status} in {took:.1f} s")
 
     scan = None
     if "fig4" in results:
@@ -94,7 +95,9 @@ def _write_scan(scan: PhaseScan, out: Path) -> None:
         w = csv.writer(fh)
         w.writerow(["phase", "direction", "peak_abs_v", "peak_abs_omega"])
         for d in ("cw", "ccw"):
-            for p, v, om in zip(scan.phase, scan.peak_abs_v[d], scan.peak_abs_omega[d], strict=True):
+            for p, v, om in zip(
+                scan.phase, scan.peak_abs_v[d], scan.peak_abs_omega[d], strict=True
+            ):
                 w.writerow([f"{p:.17g}", d, f"{v:.17g}", f"{om:.17g}"])
     from ringnav.viz.compare import save_phase_scan
 
@@ -138,7 +141,10 @@ def render_report(results: dict[str, RunResult], scan: PhaseScan | None) -> str:
 
 def _scan_section(scan: PhaseScan) -> list[str]:
     lines = ["## Circle baseline: start phase and direction (NOTES item 7)", ""]
-    lines += ["| direction | min peak omega | max peak omega | at nearest phase |", "|---|---|---|---|"]
+    lines += [
+        "| direction | min peak omega | max peak omega | at nearest phase |",
+        "|---|---|---|---|",
+    ]
     import numpy as np
 
     i_near = int(np.argmin(np.abs(np.angle(np.exp(1j * (scan.phase - scan.nearest_phase))))))

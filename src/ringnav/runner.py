@@ -65,7 +65,7 @@ def read_timeseries(path: Path) -> dict[str, np.ndarray]:
 
 
 def write_outputs(result: RunResult, out: Path, *, figures: bool = True) -> list[Path]:
-    """Write ``timeseries.csv``, ``metrics.json``, ``scenario.json`` and the figures into ``out``."""
+    """Write ``timeseries.csv``, ``metrics.json``, ``scenario.json`` and figures into ``out``."""
     out.mkdir(parents=True, exist_ok=True)
     write_timeseries(result.trajectory, out / "timeseries.csv")
     (out / "metrics.json").write_text(json.dumps(jsonable(result.metrics), indent=2) + "\n")

@@ -1,5 +1,6 @@
 """Controllers: body-frame errors (22), the robust law (26)-(27), Lyapunov function (31)."""
 
+from ringnav.controllers.base import Controller, InputLimits
 from ringnav.controllers.errors import E1, E2, E3, body_frame_errors
 from ringnav.controllers.law import SIGN_MODES, SignMode, SlidingModeController
 from ringnav.controllers.sliding_mode import (
@@ -17,6 +18,8 @@ __all__ = [
     "E2",
     "E3",
     "SIGN_MODES",
+    "Controller",
+    "InputLimits",
     "SignMode",
     "SlidingModeController",
     "SlidingModeGains",

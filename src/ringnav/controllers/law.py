@@ -27,7 +27,7 @@ from typing import Literal
 import numpy as np
 
 from ringnav.controllers.errors import E1, E2
-from ringnav.controllers.sliding_mode import SlidingModeGains, speed_law, turn_rate_law
+from ringnav.controllers.sliding_mode import SlidingModeGains, lyapunov, speed_law, turn_rate_law
 from ringnav.errors import ConfigError, require_choice, require_positive
 from ringnav.references.base import FloatArray, ReferenceSignals
 
@@ -62,7 +62,9 @@ class SlidingModeController:
                 )
             require_positive("controller.phi", self.phi)
 
-    def sign_value(self, e: FloatArray, omega: FloatArray, h: float) -> tuple[FloatArray, FloatArray]:
+    def sign_value(
+        self, e: FloatArray, omega: FloatArray, h: float
+    ) -> tuple[FloatArray, FloatArray]:
         """Return ``(s, e1_used)``: the value used for sign(e1) and the e1 in the k1 term."""
         e1 = e[..., E1]
         if self.sign == "explicit":
@@ -75,10 +77,15 @@ class SlidingModeController:
         s = np.clip(pred / (h * ks), -1.0, 1.0)
         return s, (pred - h * ks * s) / (1.0 + h * k1)
 
-    def __call__(self, e: FloatArray, ref: ReferenceSignals, h: float) -> FloatArray:
+    def __call__(self, q: FloatArray, e: FloatArray, ref: ReferenceSignals, h: float) -> FloatArray:
         """Inputs ``(..., 2)`` = (v, omega) for errors ``e`` at a sample of period ``h``."""
+        del q
         omega = turn_rate_law(e, ref.v_r, ref.omega_r, self.gains)
         s, e1_used = self.sign_value(e, omega, h)
         e_used = np.concatenate((e1_used[..., None], e[..., 1:]), axis=-1)
         v = speed_law(e_used, ref.v_r, s, self.gains)
         return np.stack((v, omega), axis=-1)
+
+    def lyapunov(self, e: FloatArray) -> FloatArray:
+        """The Lyapunov function (31) with this controller's k2."""
+        return lyapunov(e, self.gains)

@@ -91,9 +91,7 @@ def lyapunov_rate(
     )
 
 
-def residual_set_excess(
-    e: FloatArray, gains: SlidingModeGains, bound: float
-) -> FloatArray:
+def residual_set_excess(e: FloatArray, gains: SlidingModeGains, bound: float) -> FloatArray:
     """How far ``(e1, sin e3)`` lies outside the residual set of (34) for bound ``D``.
 
     The set is ``(ks - D)|e1| + k1 e1^2 + k3/(2 k2) sin^2 e3 <= D^2 / (2 k2 k3)``,

@@ -66,7 +66,10 @@ def build_disturbance(sc: Scenario) -> Disturbance:
             seed=sc["disturbance.seed"],
             horizon=sc["sim.t_final"],
         )
-    return FunctionDisturbance(function=_import(sc["disturbance.function"]), bound=amp)
+    fn = _import(sc["disturbance.function"])
+    if not callable(fn):
+        raise ConfigError("disturbance.function", f"{sc['disturbance.function']!r} is not callable")
+    return FunctionDisturbance(function=fn, bound=amp)
 
 
 def _import(spec: str) -> object:
@@ -85,7 +88,10 @@ def _import(spec: str) -> object:
 def build_controller(sc: Scenario) -> SlidingModeController:
     """The law (26)-(27) of ``[controller]``."""
     gains = SlidingModeGains(
-        k1=sc["controller.k1"], k2=sc["controller.k2"], k3=sc["controller.k3"], ks=sc["controller.ks"]
+        k1=sc["controller.k1"],
+        k2=sc["controller.k2"],
+        k3=sc["controller.k3"],
+        ks=sc["controller.ks"],
     )
     return SlidingModeController(gains=gains, sign=sc["controller.sign"], phi=sc["controller.phi"])
 

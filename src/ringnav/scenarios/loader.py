@@ -68,7 +68,8 @@ def _read(name_or_path: str, seen: tuple[str, ...] = ()) -> tuple[dict[str, Any]
         if not path.is_file():
             raise ConfigError(
                 "scenario",
-                f"no such file {name_or_path!r}; bundled scenarios are {', '.join(bundled_names())}",
+                f"no such file {name_or_path!r}; bundled scenarios are "
+                f"{', '.join(bundled_names())}",
             )
         text = path.read_text("utf-8")
         name, source = path.stem, str(path)
@@ -93,7 +94,8 @@ def _read(name_or_path: str, seen: tuple[str, ...] = ()) -> tuple[dict[str, Any]
         parent = {
             k: v
             for k, v in parent.items()
-            if not k.startswith("paper.") and not (k.startswith("scenario.") and k != "scenario.kind")
+            if not k.startswith("paper.")
+            and not (k.startswith("scenario.") and k != "scenario.kind")
         }
         flat = {**parent, **flat}
     flat.setdefault("scenario.name", name)

@@ -121,7 +121,10 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "name": Key("str", "", "short name"),
         "description": Key("str", "", "one line shown by `ringnav scenarios`"),
         "kind": Key(
-            "choice", "closed-loop", "closed-loop run, or the oscillator alone", ("closed-loop", "portrait")
+            "choice",
+            "closed-loop",
+            "closed-loop run, or the oscillator alone",
+            ("closed-loop", "portrait"),
         ),
         "figure": Key("str", "", "the paper figure this reproduces, e.g. 'Fig. 2'"),
         "paper_source": Key("str", "", "where the [paper] numbers are stated"),

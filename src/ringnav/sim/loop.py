@@ -7,7 +7,7 @@ from typing import Literal
 
 import numpy as np
 
-from ringnav.controllers.law import SlidingModeController
+from ringnav.controllers.base import Controller, InputLimits
 from ringnav.errors import ConfigError, require_choice, require_finite, require_positive
 from ringnav.plants.disturbances import Disturbance, NoDisturbance
 from ringnav.references.base import FloatArray, Reference
@@ -24,32 +24,39 @@ class ClosedLoop:
     ----------
     reference : Reference
         A :class:`~ringnav.references.VanDerPol` or :class:`~ringnav.references.Circle`.
-    controller : SlidingModeController
-        The law (26)-(27) and its sign mode.
+    controller : Controller
+        The feedback law, e.g. :class:`~ringnav.controllers.SlidingModeController`.
     q0 : array (3,)
         Robot start pose ``(x, y, theta)``, m, m, rad.
     s0 : array
         Reference start state (``reference.state_dim`` values).
     disturbance : Disturbance
         Matched disturbance ``(d1, d2)(t)``.
+    limits : InputLimits or None
+        Robot input limits applied to every command (None: unlimited).
     """
 
     reference: Reference
-    controller: SlidingModeController
+    controller: Controller
     q0: FloatArray
     s0: FloatArray
     disturbance: Disturbance = field(default_factory=NoDisturbance)
+    limits: InputLimits | None = None
 
     def __post_init__(self) -> None:
         q0 = np.asarray(self.q0, dtype=np.float64)
         s0 = np.asarray(self.s0, dtype=np.float64)
         if q0.shape[-1:] != (3,):
             raise ConfigError("robot", f"start pose must have 3 values, got shape {q0.shape}")
-        for name, value in zip(("robot.x0", "robot.y0", "robot.theta0"), q0.reshape(-1, 3).T, strict=True):
+        for name, value in zip(
+            ("robot.x0", "robot.y0", "robot.theta0"), q0.reshape(-1, 3).T, strict=True
+        ):
             if not np.all(np.isfinite(value)):
                 raise ConfigError(name, f"must be finite, got {value}")
         if s0.shape[-1:] != (self.reference.state_dim,):
-            raise ConfigError("reference", f"start state must have {self.reference.state_dim} values")
+            raise ConfigError(
+                "reference", f"start state must have {self.reference.state_dim} values"
+            )
         object.__setattr__(self, "q0", q0)
         object.__setattr__(self, "s0", s0)
 

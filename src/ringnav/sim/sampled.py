@@ -22,7 +22,6 @@ import numpy as np
 
 from ringnav.angles import nearest_turn, wrap
 from ringnav.controllers.errors import E1, E2, E3, body_frame_errors
-from ringnav.controllers.sliding_mode import lyapunov
 from ringnav.plants.unicycle import THETA, X, Y, unicycle_rhs
 from ringnav.references.base import FloatArray
 from ringnav.sim.loop import ClosedLoop, SimConfig
@@ -79,7 +78,9 @@ def simulate(
         t = k * dt
         sig = ref.signals(t, s)
         e = body_frame_errors(q, sig.x_r, sig.y_r, sig.theta_r)
-        u = ctrl(e, sig, dt)
+        u = ctrl(q, e, sig, dt)
+        if loop.limits is not None:
+            u = loop.limits.apply(u)
         d = dist(t)
         theta_c = nearest_turn(q[..., THETA], theta_prev)
         theta_r_c = sig.theta_r if theta_r_prev is None else nearest_turn(sig.theta_r, theta_r_prev)
@@ -100,7 +101,7 @@ def simulate(
         rec["omega"][..., k] = u[..., 1]
         rec["d1"][..., k] = d[..., 0]
         rec["d2"][..., k] = d[..., 1]
-        rec["V"][..., k] = lyapunov(e, ctrl.gains)
+        rec["V"][..., k] = ctrl.lyapunov(e)
 
         bad = alive & ~_healthy(q, sig.x_r, sig.y_r, u, config.divergence_radius)
         if np.any(bad):
@@ -130,9 +131,8 @@ def simulate(
 
     if progress is not None:
         progress(n, n)
-    status = np.where(np.isnan(diverged_at), STATUS_OK, STATUS_DIVERGED)
-    if status.ndim == 0:
-        status = str(status)
+    status_arr = np.where(np.isnan(diverged_at), STATUS_OK, STATUS_DIVERGED)
+    status: object = str(status_arr) if status_arr.ndim == 0 else status_arr
     message = _status_message(diverged_at, config.divergence_radius)
     return Trajectory(signals=out, status=status, message=message, params=dict(params or {}))
 

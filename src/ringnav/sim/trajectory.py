@@ -79,7 +79,7 @@ class Trajectory:
         # Signals read as attributes: ``traj.e1``, ``traj.omega``.
         signals = object.__getattribute__(self, "signals")
         if name in signals:
-            return signals[name]  # type: ignore[no-any-return]
+            return signals[name]
         raise AttributeError(name)
 
     @property

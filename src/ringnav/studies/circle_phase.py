@@ -28,7 +28,9 @@ class PhaseScan:
     nearest_phase: float
 
 
-def scan_circle_phase(scenario: Scenario, *, n_phases: int = 72, t_final: float = 10.0) -> PhaseScan:
+def scan_circle_phase(
+    scenario: Scenario, *, n_phases: int = 72, t_final: float = 10.0
+) -> PhaseScan:
     """Run ``scenario`` (a circle scenario) for ``n_phases`` start phases per direction.
 
     The peaks of the paper's baseline occur in the first seconds, so the runs are

@@ -1,0 +1,73 @@
+"""What the closed-loop engines ask of a controller, and the robot's input limits."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+
+from ringnav.errors import require_positive
+from ringnav.references.base import FloatArray, ReferenceSignals
+
+
+class Controller(Protocol):
+    """A sampled feedback law: pure, evaluated once per control period.
+
+    ``q`` is the robot pose ``(..., 3)`` as the controller sees it, ``e`` the
+    body-frame errors (22) against ``ref``, ``h`` the control period. Returns the
+    inputs ``(..., 2)`` = (v, omega) to hold until the next sample.
+    """
+
+    def __call__(self, q: FloatArray, e: FloatArray, ref: ReferenceSignals, h: float) -> FloatArray:
+        """Inputs (v, omega)."""
+        ...
+
+    def lyapunov(self, e: FloatArray) -> FloatArray:
+        """A Lyapunov function of the errors for the record (NaN if the law has none)."""
+        ...
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class InputLimits:
+    """Limits of a differential-drive robot applied to the commanded (v, omega).
+
+    The command is first clipped to ``|v| <= max_v`` and ``|omega| <= max_omega``,
+    then, if a wheel would exceed ``max_wheel_speed``, both are scaled down by the
+    same factor (the curvature ``omega / v`` is kept, as ros2_control's
+    diff_drive_controller does when it limits wheel speeds).
+
+    Parameters
+    ----------
+    max_v : float
+        m/s (> 0).
+    max_omega : float
+        rad/s (> 0).
+    max_wheel_speed : float or None
+        rad/s (> 0), with ``wheel_separation`` and ``wheel_radius`` in m.
+    """
+
+    max_v: float
+    max_omega: float
+    max_wheel_speed: float | None = None
+    wheel_separation: float = 0.20
+    wheel_radius: float = 0.066
+
+    def __post_init__(self) -> None:
+        require_positive("limits.max_v", self.max_v)
+        require_positive("limits.max_omega", self.max_omega)
+        if self.max_wheel_speed is not None:
+            require_positive("limits.max_wheel_speed", self.max_wheel_speed)
+        require_positive("limits.wheel_separation", self.wheel_separation)
+        require_positive("limits.wheel_radius", self.wheel_radius)
+
+    def apply(self, u: FloatArray) -> FloatArray:
+        """The limited inputs ``(..., 2)``."""
+        v = np.clip(u[..., 0], -self.max_v, self.max_v)
+        w = np.clip(u[..., 1], -self.max_omega, self.max_omega)
+        if self.max_wheel_speed is not None:
+            half = 0.5 * self.wheel_separation
+            peak = (np.abs(v) + np.abs(w) * half) / self.wheel_radius
+            scale = np.minimum(1.0, self.max_wheel_speed / np.maximum(peak, 1e-300))
+            v, w = v * scale, w * scale
+        return np.stack((v, w), axis=-1)
