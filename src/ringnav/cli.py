@@ -76,7 +76,8 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     from ringnav.reproduce import reproduce
 
     t0 = time.perf_counter()
-    results = reproduce(Path(args.out), log=(lambda s: None) if args.quiet else print)
+    log = (lambda s: None) if args.quiet else print
+    results = reproduce(Path(args.out), overrides=args.set or [], log=log)
     if not args.quiet:
         print(f"reproduced {len(results)} scenarios in {time.perf_counter() - t0:.1f} s")
     return 0 if all(r.trajectory.ok for r in results.values()) else 1
@@ -129,6 +130,12 @@ def build_parser() -> argparse.ArgumentParser:
         "reproduce", help="reproduce the paper's figures into a folder with a report"
     )
     rp.add_argument("--out", required=True, help="output folder")
+    rp.add_argument(
+        "--set",
+        action="append",
+        metavar="KEY=VALUE",
+        help="override a key in every scenario, e.g. --set sim.t_final=2 for a smoke run",
+    )
     rp.add_argument("--quiet", action="store_true", help="print nothing on success")
     rp.set_defaults(handler=cmd_reproduce)
 

@@ -6,7 +6,7 @@ import csv
 import json
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -53,14 +53,20 @@ def _fmt(v: Any) -> str:
     return str(v)
 
 
-def reproduce(out: Path, *, log: Log = print) -> dict[str, RunResult]:
-    """Run the paper scenarios into ``out/<name>/`` and write ``out/report.md``."""
+def reproduce(
+    out: Path, *, overrides: Sequence[str] = (), log: Log = print
+) -> dict[str, RunResult]:
+    """Run the paper scenarios into ``out/<name>/`` and write ``out/report.md``.
+
+    ``overrides`` are ``--set KEY=VALUE`` strings applied to every scenario (a
+    quick smoke run: ``sim.t_final=2``); the report then says so.
+    """
     out.mkdir(parents=True, exist_ok=True)
     results: dict[str, RunResult] = {}
     names = paper_scenarios()
     for i, name in enumerate(names, 1):
         t0 = time.perf_counter()
-        sc = load_scenario(name)
+        sc = load_scenario(name, overrides)
         result = run(sc)
         write_outputs(result, out / name)
         results[name] = result
@@ -70,7 +76,8 @@ def reproduce(out: Path, *, log: Log = print) -> dict[str, RunResult]:
     scan = None
     if "fig4" in results:
         t0 = time.perf_counter()
-        scan = scan_circle_phase(load_scenario("fig4"))
+        fig4 = load_scenario("fig4", overrides)
+        scan = scan_circle_phase(fig4, t_final=min(10.0, fig4["sim.t_final"]))
         _write_scan(scan, out / "fig4-scan")
         log(f"[scan] fig4 circle phase scan in {time.perf_counter() - t0:.1f} s")
     if {"fig2", "fig4", "fig4-fair"} <= results.keys():
@@ -81,7 +88,7 @@ def reproduce(out: Path, *, log: Log = print) -> dict[str, RunResult]:
             ["VdP (fig2)", "circle, paper (fig4)", "circle, fair (fig4-fair)"],
             out / "comparison.png",
         )
-    report = render_report(results, scan)
+    report = render_report(results, scan, overrides)
     (out / "report.md").write_text(report)
     summary = {n: r.metrics for n, r in results.items()}
     (out / "summary.json").write_text(json.dumps(summary, indent=2, default=str) + "\n")
@@ -104,7 +111,9 @@ def _write_scan(scan: PhaseScan, out: Path) -> None:
     save_phase_scan(scan, out / "phase_scan.png")
 
 
-def render_report(results: dict[str, RunResult], scan: PhaseScan | None) -> str:
+def render_report(
+    results: dict[str, RunResult], scan: PhaseScan | None, overrides: Sequence[str] = ()
+) -> str:
     """The markdown report: paper numbers beside ours, per scenario, and the errata checks."""
     lines = [
         "# ringnav reproduction report",
@@ -113,12 +122,16 @@ def render_report(results: dict[str, RunResult], scan: PhaseScan | None) -> str:
         "'paper' columns quote the paper where it states a number.",
         "",
     ]
+    if overrides:
+        shown = " ".join(f"--set {o}" for o in overrides)
+        lines += [f"**Modified run**: every scenario was run with `{shown}`.", ""]
     for name, res in results.items():
         sc = res.scenario
         lines += [f"## {sc.get('scenario.figure') or name} -- `{name}`", ""]
         if sc.get("scenario.description"):
             lines += [sc["scenario.description"], ""]
-        lines += [f"Command: `ringnav run {name} --out DIR`", ""]
+        sets = "".join(f" --set {o}" for o in overrides)
+        lines += [f"Command: `ringnav run {name}{sets} --out DIR`", ""]
         paper = sc.paper
         keys = list(res.metrics) if sc["scenario.kind"] == "portrait" else list(REPORT_METRICS)
         lines += ["| metric | paper | ours |", "|---|---|---|"]
