@@ -20,6 +20,37 @@ if TYPE_CHECKING:  # pragma: no cover
 
 Ring = tuple[float, float, float]
 
+#: Plotted points per curve; longer signals are reduced to their min/max envelope.
+MAX_POINTS = 3000
+
+
+def envelope(
+    t: np.ndarray, y: np.ndarray, max_points: int = MAX_POINTS
+) -> tuple[np.ndarray, np.ndarray]:
+    """Reduce ``(t, y)`` to at most ``max_points`` keeping each bucket's min and max.
+
+    A chattering input then still shows its full band, and figures of hour-long
+    runs render in a fraction of a second.
+    """
+    n = y.size
+    if n <= max_points:
+        return t, y
+    size = int(np.ceil(2 * n / max_points))
+    m = n // size
+    yb = y[: m * size].reshape(m, size)
+    tb = t[: m * size].reshape(m, size)
+    lo, hi = np.nanargmin(yb, axis=1), np.nanargmax(yb, axis=1)
+    first = np.minimum(lo, hi)
+    second = np.maximum(lo, hi)
+    rows = np.arange(m)
+    tt = np.column_stack((tb[rows, first], tb[rows, second])).ravel()
+    yy = np.column_stack((yb[rows, first], yb[rows, second])).ravel()
+    return np.append(tt, t[m * size :]), np.append(yy, y[m * size :])
+
+
+def _plot(ax: Axes, t: np.ndarray, y: np.ndarray, **kw: object) -> None:
+    ax.plot(*envelope(t, y), **kw)  # type: ignore[arg-type]
+
 
 def draw_ring(ax: Axes, ring: Ring, **kw: object) -> None:
     """The target circle, dashed."""
@@ -47,7 +78,7 @@ def panel_errors(ax: Axes, traj: Trajectory, ring: Ring) -> None:
     """(b) The body-frame errors (22)."""
     del ring
     for name, label in (("e1", "$e_1$ [m]"), ("e2", "$e_2$ [m]"), ("e3", "$e_3$ [rad]")):
-        ax.plot(traj.t, traj.signals[name], lw=1.0, label=label)
+        _plot(ax, traj.t, traj.signals[name], lw=1.0, label=label)
     ax.set_xlabel("t [s]")
     ax.set_title("(b) tracking errors")
 
@@ -55,8 +86,8 @@ def panel_errors(ax: Axes, traj: Trajectory, ring: Ring) -> None:
 def panel_inputs(ax: Axes, traj: Trajectory, ring: Ring) -> None:
     """(c) The inputs v and omega."""
     del ring
-    ax.plot(traj.t, traj.v, lw=1.0, label="v [m/s]")
-    ax.plot(traj.t, traj.omega, lw=1.0, label=r"$\omega$ [rad/s]")
+    _plot(ax, traj.t, traj.v, lw=1.0, label="v [m/s]")
+    _plot(ax, traj.t, traj.omega, lw=1.0, label=r"$\omega$ [rad/s]")
     ax.set_xlabel("t [s]")
     ax.set_title("(c) control inputs")
 
@@ -64,8 +95,8 @@ def panel_inputs(ax: Axes, traj: Trajectory, ring: Ring) -> None:
 def panel_orientation(ax: Axes, traj: Trajectory, ring: Ring) -> None:
     """(d) Robot and reference headings (continuous)."""
     del ring
-    ax.plot(traj.t, traj.theta, lw=1.2, label=r"$\theta$")
-    ax.plot(traj.t, traj.theta_r, lw=1.0, ls="--", label=r"$\theta_r$")
+    _plot(ax, traj.t, traj.theta, lw=1.2, label=r"$\theta$")
+    _plot(ax, traj.t, traj.theta_r, lw=1.0, ls="--", label=r"$\theta_r$")
     ax.set_xlabel("t [s]")
     ax.set_ylabel("[rad]")
     ax.set_title("(d) orientation")
@@ -74,8 +105,8 @@ def panel_orientation(ax: Axes, traj: Trajectory, ring: Ring) -> None:
 def panel_angular_velocity(ax: Axes, traj: Trajectory, ring: Ring) -> None:
     """(e) Robot and reference turn rates."""
     del ring
-    ax.plot(traj.t, traj.omega, lw=1.2, label=r"$\omega$")
-    ax.plot(traj.t, traj.omega_r, lw=1.0, ls="--", label=r"$\omega_r$")
+    _plot(ax, traj.t, traj.omega, lw=1.2, label=r"$\omega$")
+    _plot(ax, traj.t, traj.omega_r, lw=1.0, ls="--", label=r"$\omega_r$")
     ax.set_xlabel("t [s]")
     ax.set_ylabel("[rad/s]")
     ax.set_title("(e) angular velocities")
@@ -84,7 +115,8 @@ def panel_angular_velocity(ax: Axes, traj: Trajectory, ring: Ring) -> None:
 def panel_lyapunov(ax: Axes, traj: Trajectory, ring: Ring) -> None:
     """(f) The Lyapunov function (31) along the run (log scale)."""
     del ring
-    ax.semilogy(traj.t, np.maximum(traj.V, 1e-16), lw=1.2, color="tab:purple")
+    _plot(ax, traj.t, np.maximum(traj.V, 1e-16), lw=1.2, color="tab:purple")
+    ax.set_yscale("log")
     ax.set_xlabel("t [s]")
     ax.set_title("(f) Lyapunov function V (31)")
 
@@ -160,7 +192,9 @@ def save_run_figures(result: RunResult, out: Path) -> list[Path]:
     fig.savefig(paths[-1], dpi=110)
     plt.close(fig)
     for name, draw in PANELS.items():
-        fig, ax = plt.subplots(figsize=(6, 4.5), layout="constrained")
+        # fixed margins: a layout engine would cost more than the drawing
+        fig, ax = plt.subplots(figsize=(6, 4.5))
+        fig.subplots_adjust(left=0.14, right=0.97, bottom=0.12, top=0.92)
         draw(ax, traj, result.ring)
         _finish(ax)
         paths.append(out / f"{name}.png")
