@@ -34,6 +34,25 @@ from ringnav.references.base import direction_sign as _sign
 X_R, Y_R = 0, 1
 
 
+def vdp_field(
+    x: FloatArray, y: FloatArray, mu: float, eps: float, rho: float | FloatArray, s: float
+) -> tuple[FloatArray, FloatArray]:
+    """Vector field (14)-(15) at ``(x, y)`` relative to the centre; ``s`` is +1 (cw) or -1 (ccw)."""
+    delta = x * x + y * y - rho**2
+    return s * mu * y, -s * mu * x - eps * delta * y
+
+
+def vdp_turn_rate(
+    x: FloatArray, y: FloatArray, mu: float, eps: float, rho: float | FloatArray, s: float
+) -> FloatArray:
+    """Closed-form turn rate (21) at ``(x, y)`` relative to the centre (mirrored for ``s = -1``)."""
+    r2 = x * x + y * y
+    delta = r2 - rho**2
+    num = mu * (2.0 * eps**2 * delta * y**4 - s * mu * eps * x * y * delta - mu**2 * r2)
+    den = mu**2 * r2 + 2.0 * s * mu * eps * x * y * delta + eps**2 * delta**2 * y**2
+    return np.asarray(s * num / den)
+
+
 @dataclass(frozen=True, slots=True, kw_only=True)
 class VanDerPol:
     """Modified Van der Pol reference generator (14)-(16), (19), (21).
@@ -91,11 +110,9 @@ class VanDerPol:
         return np.stack(self._field(state), axis=-1)
 
     def _field(self, state: FloatArray) -> tuple[FloatArray, FloatArray]:
-        s = _sign(self.direction)
         x = state[..., X_R] - self.cx
         y = state[..., Y_R] - self.cy
-        delta = x * x + y * y - self.rho**2
-        return s * self.mu * y, -s * self.mu * x - self.eps * delta * y
+        return vdp_field(x, y, self.mu, self.eps, self.rho, _sign(self.direction))
 
     def speed(self, state: FloatArray) -> FloatArray:
         """Reference speed v_r = |f|, eq. (19), m/s."""
@@ -109,15 +126,9 @@ class VanDerPol:
         do the ``x_r * y_r`` terms. Its denominator equals ``v_r**2`` and vanishes
         only at the centre.
         """
-        s = _sign(self.direction)
-        mu, eps = self.mu, self.eps
         x = state[..., X_R] - self.cx
         y = state[..., Y_R] - self.cy
-        r2 = x * x + y * y
-        delta = r2 - self.rho**2
-        num = mu * (2.0 * eps**2 * delta * y**4 - s * mu * eps * x * y * delta - mu**2 * r2)
-        den = mu**2 * r2 + 2.0 * s * mu * eps * x * y * delta + eps**2 * delta**2 * y**2
-        return np.asarray(s * num / den)
+        return vdp_turn_rate(x, y, self.mu, self.eps, self.rho, _sign(self.direction))
 
     def heading(self, state: FloatArray) -> FloatArray:
         """Tangent heading atan2(dy_r/dt, dx_r/dt), eq. (16) read as in NOTES item 1."""
