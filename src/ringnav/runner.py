@@ -30,14 +30,20 @@ class RunResult:
 
     @property
     def ring(self) -> tuple[float, float, float]:
-        """``(cx, cy, rho)`` of the ring."""
-        sc = self.scenario
-        return (sc["reference.cx"], sc["reference.cy"], sc["reference.rho"])
+        """``(cx, cy, rho)`` of the ring (the last lane after lane changes)."""
+        return final_ring(self.scenario)
+
+
+def final_ring(sc: Scenario) -> tuple[float, float, float]:
+    """Centre and radius of the ring the run should end on."""
+    lanes = sc.get("maneuver.lanes") or ()
+    rho = lanes[-1][1] if lanes else sc["reference.rho"]
+    return (sc["reference.cx"], sc["reference.cy"], rho)
 
 
 def run(scenario: Scenario, *, progress: Progress | None = None) -> RunResult:
     """Simulate a scenario (closed loop, or the oscillator alone for ``portrait``)."""
-    cx, cy, rho = scenario["reference.cx"], scenario["reference.cy"], scenario["reference.rho"]
+    cx, cy, rho = final_ring(scenario)
     params = dict(scenario.values)
     config = build_sim(scenario)
     if scenario["scenario.kind"] == "portrait":

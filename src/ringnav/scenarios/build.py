@@ -18,6 +18,8 @@ from ringnav.plants.disturbances import (
 )
 from ringnav.references.base import FloatArray, Reference
 from ringnav.references.circle import Circle
+from ringnav.references.exit import RingExit
+from ringnav.references.lanes import LaneChangingVanDerPol
 from ringnav.references.vdp import VanDerPol
 from ringnav.scenarios.loader import Scenario
 from ringnav.sim.loop import ClosedLoop, SimConfig
@@ -31,13 +33,35 @@ def build_reference(sc: Scenario) -> Reference:
         "cy": sc["reference.cy"],
         "direction": sc["reference.direction"],
     }
-    if sc["reference.kind"] == "vdp":
-        return VanDerPol(mu=sc["reference.mu"], eps=sc["reference.eps"], **common)
-    return Circle(rate=sc["reference.mu"], **common)
+    if sc["reference.kind"] == "circle":
+        if sc["maneuver.lanes"] or sc["maneuver.exit_angle"] is not None:
+            raise ConfigError(
+                "maneuver", "lane changes and exits need reference.kind = 'vdp', not 'circle'"
+            )
+        return Circle(rate=sc["reference.mu"], **common)
+    vdp = VanDerPol(mu=sc["reference.mu"], eps=sc["reference.eps"], **common)
+    ring: VanDerPol | LaneChangingVanDerPol = vdp
+    if sc["maneuver.lanes"]:
+        ring = LaneChangingVanDerPol(
+            base=vdp, schedule=sc["maneuver.lanes"], duration=sc["maneuver.lane_change_time"]
+        )
+    if sc["maneuver.exit_angle"] is None:
+        return ring
+    return RingExit(
+        ring=ring,
+        angle=sc["maneuver.exit_angle"],
+        after=sc["maneuver.exit_after"],
+        ramp=sc["maneuver.exit_ramp"],
+    )
 
 
 def reference_start(sc: Scenario, ref: Reference, robot_xy: tuple[float, float]) -> FloatArray:
     """Initial reference state: VdP from (x0, y0); circle from its phase or the nearest point."""
+    if isinstance(ref, RingExit):
+        ring = ref.ring.base if isinstance(ref.ring, LaneChangingVanDerPol) else ref.ring
+        return ref.initial_state(ring.initial_state(sc["reference.x0"], sc["reference.y0"]))
+    if isinstance(ref, LaneChangingVanDerPol):
+        return ref.base.initial_state(sc["reference.x0"], sc["reference.y0"])
     if isinstance(ref, VanDerPol):
         return ref.initial_state(sc["reference.x0"], sc["reference.y0"])
     assert isinstance(ref, Circle)

@@ -47,7 +47,7 @@ class Key:
                 allowed = ", ".join(repr(c) for c in self.choices)
                 raise ConfigError(field, f"must be one of {allowed}, got {value!r}")
             return value
-        if self.kind == "phase":
+        if self.kind == "phase":  # a number or "nearest"
             if value == "nearest":
                 return value
             try:
@@ -56,9 +56,25 @@ class Key:
                 raise ConfigError(
                     field, f"must be a number (rad) or 'nearest', got {value!r}"
                 ) from None
+        if self.kind == "optional":
+            return None if value in (None, "none") else to_number(field, value)
+        if self.kind == "schedule":
+            return to_schedule(field, value)
         if not isinstance(value, str):
             raise ConfigError(field, f"must be a string, got {value!r}")
         return value
+
+
+def to_schedule(field: str, value: Any) -> tuple[tuple[float, float], ...]:
+    """A list of ``[time, value]`` pairs, e.g. ``[[10, 2.5], [30, 2.0]]``."""
+    if not isinstance(value, list | tuple):
+        raise ConfigError(field, f"must be a list of [time, value] pairs, got {value!r}")
+    pairs = []
+    for item in value:
+        if not isinstance(item, list | tuple) or len(item) != 2:
+            raise ConfigError(field, f"must be a list of [time, value] pairs, got {value!r}")
+        pairs.append((to_number(field, item[0]), to_number(field, item[1])))
+    return tuple(pairs)
 
 
 _BINOPS: dict[type, Callable[[float, float], float]] = {
@@ -176,6 +192,13 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "dt": Key("number", 1e-3, "control period, s (> 0)"),
         "max_step": Key("number", 1e-3, "largest RK4 step between samples, s (> 0)"),
         "method": Key("choice", "sampled", "simulation engine", ("sampled",)),
+    },
+    "maneuver": {
+        "lanes": Key("schedule", (), "lane changes: [[t_start, rho_new], ...] (VdP only)"),
+        "lane_change_time": Key("number", 4.0, "duration of each lane change, s (> 0)"),
+        "exit_angle": Key("optional", None, "leave the ring at this polar angle, rad (none: stay)"),
+        "exit_after": Key("number", 0.0, "earliest exit time, s (>= 0)"),
+        "exit_ramp": Key("number", 1.0, "clothoid length from ring curvature to straight, m"),
     },
     "paper": {name: Key("number", REQUIRED, f"paper's reported {name}") for name in PAPER_KEYS},
 }
