@@ -13,11 +13,13 @@ import sys
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import Any
 
 from ringnav import __version__
 from ringnav.errors import ConfigError
 
 EXIT_USAGE = 2
+_ROS = "pip install 'ringnav[ros]'"
 
 #: Subcommands contributed by other modules: name -> (configure parser, handler).
 Command = tuple[Callable[[argparse.ArgumentParser], None], Callable[[argparse.Namespace], int]]
@@ -51,6 +53,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     from ringnav.scenarios.loader import load_scenario
 
     sc = load_scenario(args.scenario, args.set or [])
+    bag_options = _bag_options(args)  # checks the extra and the flags before simulating
     t0 = time.perf_counter()
     progress = None if args.quiet else _progress_printer(sc.name)
     result = run(sc, progress=progress)
@@ -68,7 +71,54 @@ def cmd_run(args: argparse.Namespace) -> int:
         shown = ", ".join(f"{k}={m[k]:.4g}" for k in keys if isinstance(m.get(k), float))
         print(f"{sc.name}: {result.trajectory.status} in {time.perf_counter() - t0:.1f} s; {shown}")
         print(f"wrote {out}/")
+    for line in _export(args, result, out, bag_options):
+        if not args.quiet:
+            print(line)
     return 0 if result.trajectory.ok else 1
+
+
+def _bag_options(args: argparse.Namespace) -> Any:
+    """The ``--bag`` options, or None; raises the one-line missing-extra error early."""
+    if not args.bag:
+        return None
+    from ringnav.io.bag import BagOptions, require_rosbags
+
+    require_rosbags()
+    return BagOptions(rate=None if args.bag_rate == 0 else args.bag_rate)
+
+
+def _export(args: argparse.Namespace, result: Any, out: Path, bag_options: Any) -> list[str]:
+    """Write the ``--bag`` and ``--animate`` outputs of ``ringnav run``; one line each."""
+    lines = []
+    if bag_options is not None:
+        from ringnav.io.bag import write_run_bag
+
+        t0 = time.perf_counter()
+        bag = write_run_bag(result, Path(args.bag), bag_options)
+        lines.append(
+            f"wrote bag {bag.path}/ ({bag.messages} messages, {bag.rate:g} Hz, "
+            f"{time.perf_counter() - t0:.1f} s)"
+        )
+    if args.animate:
+        from ringnav.viz.animate import animate_run
+
+        t0 = time.perf_counter()
+        gif = animate_run(result, out / "animation.gif")
+        lines.append(f"wrote {gif.path} ({gif.frames} frames, {time.perf_counter() - t0:.1f} s)")
+    return lines
+
+
+def cmd_animate(args: argparse.Namespace) -> int:
+    """``ringnav animate``."""
+    from ringnav.viz.animate import AnimationOptions, animate_run_dir
+
+    options = AnimationOptions(
+        fps=args.fps, max_frames=args.max_frames, duration=args.duration, trail=args.trail
+    )
+    gif = animate_run_dir(Path(args.run_dir), Path(args.out) if args.out else None, options)
+    if not args.quiet:
+        print(f"wrote {gif.path} ({gif.frames} frames at {gif.fps:g} fps)")
+    return 0
 
 
 def cmd_reproduce(args: argparse.Namespace) -> int:
@@ -124,7 +174,28 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--out", required=True, help="output folder")
     r.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     r.add_argument("--quiet", action="store_true", help="print nothing on success")
+    r.add_argument(
+        "--bag", metavar="DIR", help=f"also write a ROS 2 bag (MCAP) into DIR (needs {_ROS})"
+    )
+    r.add_argument(
+        "--bag-rate",
+        type=float,
+        default=100.0,
+        metavar="HZ",
+        help="publish rate of the bag, Hz (default 100; 0 = every control sample)",
+    )
+    r.add_argument("--animate", action="store_true", help="also write OUT/animation.gif")
     r.set_defaults(handler=cmd_run)
+
+    an = sub.add_parser("animate", help="write a GIF of a run folder written by `ringnav run`")
+    an.add_argument("run_dir", help="folder with timeseries.csv (and scenario.json)")
+    an.add_argument("--out", help="GIF path (default RUN_DIR/animation.gif)")
+    an.add_argument("--fps", type=float, default=20.0, help="frames per second (default 20)")
+    an.add_argument("--max-frames", type=int, default=200, help="frame cap (default 200)")
+    an.add_argument("--duration", type=float, help="GIF length, s (default: real time, capped)")
+    an.add_argument("--trail", type=float, help="seconds of trail drawn (default: all)")
+    an.add_argument("--quiet", action="store_true", help="print nothing on success")
+    an.set_defaults(handler=cmd_animate)
 
     rp = sub.add_parser(
         "reproduce", help="reproduce the paper's figures into a folder with a report"

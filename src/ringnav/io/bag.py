@@ -1,0 +1,328 @@
+"""Write a run as a ROS 2 bag in MCAP storage, so it opens in Foxglove, PlotJuggler or ``ros2 bag``.
+
+Needs the optional extra ``ringnav[ros]`` (the pure-Python ``rosbags`` package),
+imported only when a bag is written. Frames follow REP-103 (x forward, y left,
+z up; SI units) and REP-105: poses are in ``odom`` (the plane of the run, which
+for a simulated robot coincides with the world), the robot body is
+``base_link``. The reference point has its own child frame, ``reference``.
+
+Topics (each only when the run has the signals it needs, see
+``docs/LOGS-AND-ANIMATION.md``):
+
+================== ============================ =====================================
+topic              type                         source
+================== ============================ =====================================
+/odom              nav_msgs/msg/Odometry        estimate ``x_est, y_est, theta_est``;
+                                                ground truth when the run has none
+/ground_truth/odom nav_msgs/msg/Odometry        ``x, y, theta``
+/reference/odom    nav_msgs/msg/Odometry        ``x_r, y_r, theta_r, v_r, omega_r``
+/cmd_vel           geometry_msgs/msg/Twist      ``v, omega`` (held until next sample)
+/imu               sensor_msgs/msg/Imu          ``gyro_z, accel_x, accel_y``; ground
+                                                truth rates when absent
+/joint_states      sensor_msgs/msg/JointState   ``wheel_left, wheel_right``
+/tracking_error    geometry_msgs/msg/Vector3... ``e1, e2, e3`` of (22)
+/tf                tf2_msgs/msg/TFMessage       odom -> base_link from /odom
+/ring              nav_msgs/msg/Path            the ring, once, transient-local
+================== ============================ =====================================
+
+Time: message ``t`` of the run is stamped ``start_ns + round(t * 1e9)``. The
+default start, :data:`DEFAULT_START_NS` (2023-11-14T22:13:20Z), is fixed so that
+one run always gives the same stamps, and is not zero because ROS tools read a
+zero stamp as "latest" (tf2). Header stamps equal the bag's receive times.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+from collections.abc import Iterator, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, Final
+
+import numpy as np
+
+from ringnav.errors import ConfigError, require_positive
+from ringnav.io.kinematics import body_twist, specific_force
+from ringnav.references.base import FloatArray
+
+if TYPE_CHECKING:  # pragma: no cover
+    from ringnav.runner import RunResult
+
+#: How to install what :func:`write_bag` needs.
+INSTALL_HINT = "pip install 'ringnav[ros]'"
+#: Bag time of run time 0, ns since the Unix epoch (1.7e9 s: 2023-11-14T22:13:20Z).
+DEFAULT_START_NS = 1_700_000_000 * 10**9
+#: rosbag2 metadata version written (9: the newest the ``rosbags`` writer knows).
+BAG_VERSION: Final = 9
+
+Ring = tuple[float, float, float]
+ESTIMATE = ("x_est", "y_est", "theta_est")
+GROUND_TRUTH = ("x", "y", "theta")
+REFERENCE = ("x_r", "y_r", "theta_r", "v_r", "omega_r")
+
+
+class MissingExtraError(ConfigError):
+    """An optional extra that a requested feature needs is not installed."""
+
+
+def require_rosbags() -> None:
+    """Raise :class:`MissingExtraError` (one line, names the extra) unless ``rosbags`` imports."""
+    try:
+        import rosbags.rosbag2
+        import rosbags.typesys  # noqa: F401
+    except ImportError:
+        raise MissingExtraError(
+            "--bag", f"writing a ROS 2 bag needs the optional extra: {INSTALL_HINT}"
+        ) from None
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class BagOptions:
+    """How a run is written as a bag.
+
+    Attributes
+    ----------
+    rate : float or None
+        Publish rate, Hz: every ``round(1 / (rate * dt))``-th control sample is
+        published (at least every sample). ``None`` publishes every sample. The
+        default 100 Hz keeps a 1 kHz run's bag ten times smaller; Odometry twists
+        and IMU rates are still computed from every sample.
+    start_ns : int
+        Bag time of run time 0, ns since the Unix epoch (>= 1).
+    odom_frame, base_frame, reference_frame : str
+        Frame ids (REP-105 ``odom`` and ``base_link``; the reference point's frame).
+    ring_points : int
+        Poses in the ``/ring`` path (>= 3).
+    compress : bool
+        zstd-compress the MCAP chunks (rosbag2's "storage" compression mode, read
+        natively by Foxglove, PlotJuggler and ``ros2 bag``); about 6x smaller.
+    """
+
+    rate: float | None = 100.0
+    start_ns: int = DEFAULT_START_NS
+    odom_frame: str = "odom"
+    base_frame: str = "base_link"
+    reference_frame: str = "reference"
+    ring_points: int = 360
+    compress: bool = True
+
+    def __post_init__(self) -> None:
+        if self.rate is not None:
+            require_positive("rate", self.rate)
+        if isinstance(self.start_ns, bool) or not isinstance(self.start_ns, int):
+            raise ConfigError("start_ns", f"must be an integer of ns, got {self.start_ns!r}")
+        if self.start_ns < 1:
+            raise ConfigError("start_ns", f"must be >= 1 ns, got {self.start_ns}")
+        if not isinstance(self.ring_points, int) or self.ring_points < 3:
+            raise ConfigError("ring_points", f"must be an integer >= 3, got {self.ring_points!r}")
+        for name in ("odom_frame", "base_frame", "reference_frame"):
+            value = getattr(self, name)
+            if not isinstance(value, str) or not value:
+                raise ConfigError(name, f"must be a non-empty frame id, got {value!r}")
+
+
+@dataclass(frozen=True, kw_only=True)
+class BagSummary:
+    """What :func:`write_bag` wrote: the bag folder, messages per topic, the cadence."""
+
+    path: Path
+    counts: dict[str, int]
+    stride: int
+    rate: float
+    start_ns: int
+    sources: dict[str, str] = field(default_factory=dict)
+
+    @property
+    def messages(self) -> int:
+        """Total number of messages."""
+        return sum(self.counts.values())
+
+
+def publish_stride(t: FloatArray, rate: float | None) -> int:
+    """Samples between two published messages for a run sampled at ``t``."""
+    if rate is None or t.size < 2:
+        return 1
+    dt = float(t[1] - t[0])
+    return max(1, round(1.0 / (rate * dt)))
+
+
+def stamps_ns(t: FloatArray, start_ns: int) -> np.ndarray:
+    """Bag time of each run time ``t`` (s), int64 ns."""
+    return start_ns + np.rint(np.asarray(t, dtype=np.float64) * 1e9).astype(np.int64)
+
+
+def _has(signals: Mapping[str, Any], names: tuple[str, ...]) -> bool:
+    return all(n in signals for n in names)
+
+
+def _prepare_output(path: Path) -> None:
+    """Make room for the bag: replace an empty folder or an earlier bag, refuse anything else."""
+    if not path.exists():
+        return
+    entries = list(path.iterdir()) if path.is_dir() else None
+    if entries is not None and all(
+        e.is_file() and (e.name == "metadata.yaml" or e.suffix == ".mcap") for e in entries
+    ):
+        shutil.rmtree(path)
+        return
+    raise ConfigError(
+        "--bag", f"{path} exists and is not a bag folder; remove it or choose another path"
+    )
+
+
+def _columns(signals: Mapping[str, Any], idx: np.ndarray) -> dict[str, list[float]]:
+    cols = {}
+    for name, values in signals.items():
+        a = np.asarray(values)
+        if a.ndim != 1:
+            raise ConfigError("bag", f"needs a single run; signal {name!r} has shape {a.shape}")
+        cols[name] = a[idx].astype(np.float64).tolist()
+    return cols
+
+
+def derived_signals(
+    signals: Mapping[str, Any], stride: int
+) -> tuple[dict[str, FloatArray], dict[str, str]]:
+    """The full-rate rates the bag publishes: twists, IMU, and where each came from."""
+    t = np.asarray(signals["t"], dtype=np.float64)
+    out: dict[str, FloatArray] = {}
+    sources: dict[str, str] = {}
+    if _has(signals, GROUND_TRUTH) and t.size >= 2:
+        vx, vy, wz = body_twist(t, *(np.asarray(signals[n]) for n in GROUND_TRUTH))
+        out |= {"gt_vx": vx, "gt_vy": vy, "gt_wz": wz}
+        est = ESTIMATE if _has(signals, ESTIMATE) else GROUND_TRUTH
+        sources["/odom"] = "estimate" if est is ESTIMATE else "ground truth"
+        out["est_x"], out["est_y"], out["est_theta"] = (np.asarray(signals[n]) for n in est)
+        out["est_vx"], out["est_vy"], out["est_wz"] = body_twist(
+            t, out["est_x"], out["est_y"], out["est_theta"]
+        )
+        out["imu_wz"] = np.asarray(signals.get("gyro_z", wz))
+        sources["/imu.angular_velocity"] = "gyro_z" if "gyro_z" in signals else "ground truth"
+        ax, ay, az = specific_force(t, vx, vy, wz, stride=stride)
+        if _has(signals, ("accel_x", "accel_y")):
+            ax, ay = np.asarray(signals["accel_x"]), np.asarray(signals["accel_y"])
+            sources["/imu.linear_acceleration"] = "accel_x, accel_y"
+        else:
+            sources["/imu.linear_acceleration"] = "ground truth"
+        out |= {"imu_ax": ax, "imu_ay": ay, "imu_az": az}
+    return out, sources
+
+
+def write_run_bag(result: RunResult, path: Path, options: BagOptions | None = None) -> BagSummary:
+    """:func:`write_bag` for a :class:`~ringnav.runner.RunResult` (ring and direction from it)."""
+    sc = result.scenario
+    return write_bag(
+        result.trajectory.signals,
+        path,
+        ring=result.ring,
+        clockwise=sc.get("reference.direction", "cw") == "cw",
+        params=dict(sc.values),
+        options=options,
+    )
+
+
+def write_bag(
+    signals: Mapping[str, Any],
+    path: Path,
+    *,
+    ring: Ring | None = None,
+    clockwise: bool = True,
+    params: Mapping[str, Any] | None = None,
+    options: BagOptions | None = None,
+) -> BagSummary:
+    """Write a single run's signals (a ``Trajectory.signals`` or CSV columns) as a bag.
+
+    Parameters
+    ----------
+    signals : mapping of name to 1-D array
+        At least ``t``; topics whose signals are absent are not written.
+    path : Path
+        The bag folder to create (``metadata.yaml`` + one ``.mcap`` file). An empty
+        folder or an earlier bag there is replaced; any other content is refused.
+    ring : (cx, cy, rho), optional
+        The ring published on ``/ring``.
+    clockwise : bool
+        Direction of circulation of the ring path's poses.
+    params : mapping, optional
+        The scenario, stored as JSON in the bag's metadata ``custom_data``.
+    options : BagOptions, optional
+
+    Returns
+    -------
+    BagSummary
+    """
+    require_rosbags()
+    from rosbags.rosbag2 import CompressionFormat, CompressionMode, StoragePlugin, Writer
+
+    from ringnav.io.messages import Messages
+
+    opts = options or BagOptions()
+    if "t" not in signals:
+        raise ConfigError("bag", "the run has no time signal 't'")
+    t = np.asarray(signals["t"], dtype=np.float64)
+    stride = publish_stride(t, opts.rate)
+    idx = np.arange(0, t.size, stride)
+    derived, sources = derived_signals(signals, stride)
+    cols = _columns({**signals, **derived}, idx)
+    stamps = stamps_ns(t[idx], opts.start_ns).tolist()
+    msgs = Messages(opts)
+
+    path = Path(path)
+    _prepare_output(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    counts: dict[str, int] = {}
+    writer = Writer(path, version=BAG_VERSION, storage_plugin=StoragePlugin.MCAP)
+    if opts.compress:
+        writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
+    with writer:
+        writer.set_custom_data("ringnav.start_ns", str(opts.start_ns))
+        writer.set_custom_data("ringnav.sources", json.dumps(sources))
+        if params:
+            writer.set_custom_data("ringnav.params", json.dumps(dict(params), default=str))
+        conns = {}
+        for topic, msgtype, latched in msgs.topics(cols, ring is not None):
+            qos = [msgs.latched_qos()] if latched else []
+            conns[topic] = writer.add_connection(
+                topic, msgtype, typestore=msgs.store, offered_qos_profiles=qos
+            )
+            counts[topic] = 0
+
+        def emit(topic: str, stamp: int, message: object) -> None:
+            writer.write(conns[topic], stamp, msgs.serialize(message))
+            counts[topic] += 1
+
+        if ring is not None:
+            emit("/ring", stamps[0], msgs.ring_path(ring, clockwise, stamps[0]))
+        for k, stamp in enumerate(stamps):
+            for topic, message in _sample_messages(msgs, cols, k, stamp, conns):
+                emit(topic, stamp, message)
+    rate = 1.0 / (stride * (float(t[1] - t[0]))) if t.size > 1 else 0.0
+    return BagSummary(
+        path=path, counts=counts, stride=stride, rate=rate, start_ns=opts.start_ns, sources=sources
+    )
+
+
+def _sample_messages(
+    msgs: Any, cols: Mapping[str, list[float]], k: int, stamp: int, topics: Mapping[str, Any]
+) -> Iterator[tuple[str, object]]:
+    """The messages of published sample ``k``, in a fixed topic order."""
+    c = {name: values[k] for name, values in cols.items()}
+    if "/odom" in topics:
+        est = (c["est_x"], c["est_y"], c["est_theta"], c["est_vx"], c["est_vy"], c["est_wz"])
+        yield "/odom", msgs.odometry(stamp, msgs.opts.base_frame, *est)
+        yield "/tf", msgs.transform(stamp, *est[:3])
+    if "/ground_truth/odom" in topics:
+        gt = (c["x"], c["y"], c["theta"], c["gt_vx"], c["gt_vy"], c["gt_wz"])
+        yield "/ground_truth/odom", msgs.odometry(stamp, msgs.opts.base_frame, *gt)
+    if "/reference/odom" in topics:
+        ref = (c["x_r"], c["y_r"], c["theta_r"], c["v_r"], 0.0, c["omega_r"])
+        yield "/reference/odom", msgs.odometry(stamp, msgs.opts.reference_frame, *ref)
+    if "/cmd_vel" in topics:
+        yield "/cmd_vel", msgs.twist(c["v"], c["omega"])
+    if "/imu" in topics:
+        yield "/imu", msgs.imu(stamp, c["imu_wz"], c["imu_ax"], c["imu_ay"], c["imu_az"])
+    if "/joint_states" in topics:
+        yield "/joint_states", msgs.joint_state(stamp, c["wheel_left"], c["wheel_right"])
+    if "/tracking_error" in topics:
+        yield "/tracking_error", msgs.vector3(stamp, c["e1"], c["e2"], c["e3"])
