@@ -55,11 +55,21 @@ def test_missing_extra_is_one_line(
     assert not out.exists()  # refused before simulating
 
 
-def test_bad_bag_rate_is_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+def test_bad_bag_flags_are_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     pytest.importorskip("rosbags")
-    args = ["run", "fig2", "--out", str(tmp_path), *SHORT, "--bag", str(tmp_path / "b")]
+    out = tmp_path / "run"
+    args = ["run", "fig2", "--out", str(out), *SHORT, "--bag", str(tmp_path / "b")]
     assert main([*args, "--bag-rate", "-3"]) == 2
     assert "rate" in capsys.readouterr().err
+    (tmp_path / "mine").mkdir()
+    (tmp_path / "mine" / "notes.txt").write_text("keep")
+    args = ["run", "fig2", "--out", str(out), *SHORT, "--bag", str(tmp_path / "mine")]
+    assert main(args) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1
+    assert "not a bag folder" in err[0]
+    assert not out.exists()  # refused before simulating
+    assert (tmp_path / "mine" / "notes.txt").read_text() == "keep"
 
 
 def test_animate_command(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

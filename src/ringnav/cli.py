@@ -81,9 +81,10 @@ def _bag_options(args: argparse.Namespace) -> Any:
     """The ``--bag`` options, or None; raises the one-line missing-extra error early."""
     if not args.bag:
         return None
-    from ringnav.io.bag import BagOptions, require_rosbags
+    from ringnav.io.bag import BagOptions, check_bag_path, require_rosbags
 
     require_rosbags()
+    check_bag_path(Path(args.bag))
     return BagOptions(rate=None if args.bag_rate == 0 else args.bag_rate)
 
 

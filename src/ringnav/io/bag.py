@@ -9,21 +9,21 @@ for a simulated robot coincides with the world), the robot body is
 Topics (each only when the run has the signals it needs, see
 ``docs/LOGS-AND-ANIMATION.md``):
 
-================== ============================ =====================================
-topic              type                         source
-================== ============================ =====================================
-/odom              nav_msgs/msg/Odometry        estimate ``x_est, y_est, theta_est``;
-                                                ground truth when the run has none
-/ground_truth/odom nav_msgs/msg/Odometry        ``x, y, theta``
-/reference/odom    nav_msgs/msg/Odometry        ``x_r, y_r, theta_r, v_r, omega_r``
-/cmd_vel           geometry_msgs/msg/Twist      ``v, omega`` (held until next sample)
-/imu               sensor_msgs/msg/Imu          ``gyro_z, accel_x, accel_y``; ground
-                                                truth rates when absent
-/joint_states      sensor_msgs/msg/JointState   ``wheel_left, wheel_right``
-/tracking_error    geometry_msgs/msg/Vector3... ``e1, e2, e3`` of (22)
-/tf                tf2_msgs/msg/TFMessage       odom -> base_link from /odom
-/ring              nav_msgs/msg/Path            the ring, once, transient-local
-================== ============================ =====================================
+================== ================================ ======================================
+topic              type                             source
+================== ================================ ======================================
+/odom              nav_msgs/msg/Odometry            estimate ``x_est, y_est, theta_est``;
+                                                    ground truth when the run has none
+/ground_truth/odom nav_msgs/msg/Odometry            ``x, y, theta``
+/reference/odom    nav_msgs/msg/Odometry            ``x_r, y_r, theta_r, v_r, omega_r``
+/cmd_vel           geometry_msgs/msg/Twist          ``v, omega`` (held to the next sample)
+/imu               sensor_msgs/msg/Imu              ``gyro_z, accel_x, accel_y``; ground
+                                                    truth rates when absent
+/joint_states      sensor_msgs/msg/JointState       ``wheel_left, wheel_right``
+/tracking_error    geometry_msgs/msg/Vector3Stamped ``e1, e2, e3`` of (22)
+/tf                tf2_msgs/msg/TFMessage           odom -> base_link from /odom
+/ring              nav_msgs/msg/Path                the ring, once, transient-local
+================== ================================ ======================================
 
 Time: message ``t`` of the run is stamped ``start_ns + round(t * 1e9)``. The
 default start, :data:`DEFAULT_START_NS` (2023-11-14T22:13:20Z), is fixed so that
@@ -73,7 +73,7 @@ def require_rosbags() -> None:
         import rosbags.typesys  # noqa: F401
     except ImportError:
         raise MissingExtraError(
-            "--bag", f"writing a ROS 2 bag needs the optional extra: {INSTALL_HINT}"
+            "bag", f"writing a ROS 2 bag needs the optional extra: {INSTALL_HINT}"
         ) from None
 
 
@@ -156,19 +156,31 @@ def _has(signals: Mapping[str, Any], names: tuple[str, ...]) -> bool:
     return all(n in signals for n in names)
 
 
+def _is_replaceable(path: Path) -> bool:
+    """True for a missing path, an empty folder, or a folder holding only a bag."""
+    if not path.exists():
+        return True
+    if not path.is_dir():
+        return False
+    return all(
+        e.is_file() and (e.name == "metadata.yaml" or e.suffix == ".mcap") for e in path.iterdir()
+    )
+
+
+def check_bag_path(path: Path) -> None:
+    """Raise :class:`ConfigError` unless a bag may be written (or rewritten) at ``path``."""
+    if not _is_replaceable(Path(path)):
+        raise ConfigError(
+            "bag", f"{path} exists and is not a bag folder; remove it or choose another path"
+        )
+
+
 def _prepare_output(path: Path) -> None:
     """Make room for the bag: replace an empty folder or an earlier bag, refuse anything else."""
-    if not path.exists():
-        return
-    entries = list(path.iterdir()) if path.is_dir() else None
-    if entries is not None and all(
-        e.is_file() and (e.name == "metadata.yaml" or e.suffix == ".mcap") for e in entries
-    ):
+    check_bag_path(path)
+    if path.exists():
         shutil.rmtree(path)
-        return
-    raise ConfigError(
-        "--bag", f"{path} exists and is not a bag folder; remove it or choose another path"
-    )
+    path.parent.mkdir(parents=True, exist_ok=True)
 
 
 def _columns(signals: Mapping[str, Any], idx: np.ndarray) -> dict[str, list[float]]:
@@ -270,7 +282,6 @@ def write_bag(
 
     path = Path(path)
     _prepare_output(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
     counts: dict[str, int] = {}
     writer = Writer(path, version=BAG_VERSION, storage_plugin=StoragePlugin.MCAP)
     if opts.compress:
