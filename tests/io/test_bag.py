@@ -302,3 +302,15 @@ def test_missing_extra_names_it(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setitem(sys.modules, "rosbags", None)
     with pytest.raises(MissingExtraError, match=r"pip install 'ringnav\[ros\]'"):
         require_rosbags()
+
+
+def test_same_run_same_bytes_and_unknown_signals_ignored(
+    disturbed: RunResult, tmp_path: Path
+) -> None:
+    sig = dict(disturbed.trajectory.signals)
+    write_bag(sig, tmp_path / "a" / "run", options=BagOptions(rate=50.0))
+    other = {**sig, "motor_currents": np.zeros((sig["t"].size, 2))}  # not a bag signal
+    write_bag(other, tmp_path / "b" / "run", options=BagOptions(rate=50.0))
+    for name in ("run.mcap", "metadata.yaml"):
+        a, b = (tmp_path / d / "run" / name for d in "ab")
+        assert a.read_bytes() == b.read_bytes(), name

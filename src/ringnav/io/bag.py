@@ -47,6 +47,7 @@ from ringnav.io.kinematics import body_twist, specific_force
 from ringnav.references.base import FloatArray
 
 if TYPE_CHECKING:  # pragma: no cover
+    from ringnav.io.messages import Messages
     from ringnav.runner import RunResult
 
 #: How to install what :func:`write_bag` needs.
@@ -60,6 +61,14 @@ Ring = tuple[float, float, float]
 ESTIMATE = ("x_est", "y_est", "theta_est")
 GROUND_TRUTH = ("x", "y", "theta")
 REFERENCE = ("x_r", "y_r", "theta_r", "v_r", "omega_r")
+#: Every signal the bag reads when the run has it (others are ignored).
+USED = (
+    *GROUND_TRUTH,
+    *ESTIMATE,
+    *REFERENCE,
+    *("v", "omega", "e1", "e2", "e3"),
+    *("gyro_z", "accel_x", "accel_y", "wheel_left", "wheel_right"),
+)
 
 
 class MissingExtraError(ConfigError):
@@ -183,14 +192,23 @@ def _prepare_output(path: Path) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
 
 
-def _columns(signals: Mapping[str, Any], idx: np.ndarray) -> dict[str, list[float]]:
-    cols = {}
-    for name, values in signals.items():
-        a = np.asarray(values)
-        if a.ndim != 1:
-            raise ConfigError("bag", f"needs a single run; signal {name!r} has shape {a.shape}")
-        cols[name] = a[idx].astype(np.float64).tolist()
-    return cols
+def single_run(signals: Mapping[str, Any]) -> dict[str, FloatArray]:
+    """The signals the bag reads, as float arrays, checked to be one run of ``t``'s length."""
+    if "t" not in signals:
+        raise ConfigError("bag", "the run has no time signal 't'")
+    t = np.asarray(signals["t"], dtype=np.float64)
+    if t.ndim != 1:
+        raise ConfigError("bag", f"needs a single run; t has shape {t.shape}")
+    out = {"t": t}
+    for name in USED:
+        if name in signals:
+            a = np.asarray(signals[name], dtype=np.float64)
+            if a.shape != t.shape:
+                raise ConfigError(
+                    "bag", f"needs a single run; signal {name!r} has shape {a.shape}, t {t.shape}"
+                )
+            out[name] = a
+    return out
 
 
 def derived_signals(
@@ -270,13 +288,12 @@ def write_bag(
     from ringnav.io.messages import Messages
 
     opts = options or BagOptions()
-    if "t" not in signals:
-        raise ConfigError("bag", "the run has no time signal 't'")
-    t = np.asarray(signals["t"], dtype=np.float64)
+    sig = single_run(signals)
+    t = sig["t"]
     stride = publish_stride(t, opts.rate)
     idx = np.arange(0, t.size, stride)
-    derived, sources = derived_signals(signals, stride)
-    cols = _columns({**signals, **derived}, idx)
+    derived, sources = derived_signals(sig, stride)
+    cols = {name: values[idx].tolist() for name, values in {**sig, **derived}.items()}
     stamps = stamps_ns(t[idx], opts.start_ns).tolist()
     msgs = Messages(opts)
 
@@ -315,7 +332,7 @@ def write_bag(
 
 
 def _sample_messages(
-    msgs: Any, cols: Mapping[str, list[float]], k: int, stamp: int, topics: Mapping[str, Any]
+    msgs: Messages, cols: Mapping[str, list[float]], k: int, stamp: int, topics: Mapping[str, Any]
 ) -> Iterator[tuple[str, object]]:
     """The messages of published sample ``k``, in a fixed topic order."""
     c = {name: values[k] for name, values in cols.items()}
