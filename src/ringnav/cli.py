@@ -116,7 +116,8 @@ def cmd_animate(args: argparse.Namespace) -> int:
     options = AnimationOptions(
         fps=args.fps, max_frames=args.max_frames, duration=args.duration, trail=args.trail
     )
-    gif = animate_run_dir(Path(args.run_dir), Path(args.out) if args.out else None, options)
+    out = Path(args.out) if args.out else None
+    gif = animate_run_dir(Path(args.run_dir), out, options, renderer=args.renderer)
     if not args.quiet:
         print(f"wrote {gif.path} ({gif.frames} frames at {gif.fps:g} fps)")
     return 0
@@ -190,11 +191,17 @@ def build_parser() -> argparse.ArgumentParser:
 
     an = sub.add_parser("animate", help="write a GIF of a run folder written by `ringnav run`")
     an.add_argument("run_dir", help="folder with timeseries.csv (and scenario.json)")
-    an.add_argument("--out", help="GIF path (default RUN_DIR/animation.gif)")
+    an.add_argument("--out", help="GIF path (default RUN_DIR/animation.gif, -mujoco.gif)")
     an.add_argument("--fps", type=float, default=20.0, help="frames per second (default 20)")
     an.add_argument("--max-frames", type=int, default=200, help="frame cap (default 200)")
     an.add_argument("--duration", type=float, help="GIF length, s (default: real time, capped)")
     an.add_argument("--trail", type=float, help="seconds of trail drawn (default: all)")
+    an.add_argument(
+        "--renderer",
+        choices=("matplotlib", "mujoco"),
+        default="matplotlib",
+        help="matplotlib (default) or MuJoCo's renderer (needs ringnav[physics] and headless GL)",
+    )
     an.add_argument("--quiet", action="store_true", help="print nothing on success")
     an.set_defaults(handler=cmd_animate)
 

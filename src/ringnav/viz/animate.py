@@ -25,7 +25,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Polygon
 from PIL import Image
 
-from ringnav.errors import ConfigError, require_positive
+from ringnav.errors import ConfigError, require_choice, require_positive
 from ringnav.references.base import FloatArray
 from ringnav.viz.figures import draw_ring
 
@@ -126,7 +126,10 @@ def placed(outline: FloatArray, x: float, y: float, theta: float) -> FloatArray:
     return outline @ np.array([[c, s], [-s, c]]) + np.array([x, y])
 
 
-def _limits(signals: Mapping[str, FloatArray], ring: Ring | None) -> tuple[float, ...]:
+def view_limits(
+    signals: Mapping[str, FloatArray], ring: Ring | None
+) -> tuple[float, float, float, float]:
+    """Square ``(x0, x1, y0, y1)`` around the robot, the reference and the ring, 12 % margin."""
     xs = [np.asarray(signals[n]) for n in ("x", "x_r", "x_est") if n in signals]
     ys = [np.asarray(signals[n]) for n in ("y", "y_r", "y_est") if n in signals]
     if ring is not None:
@@ -142,6 +145,30 @@ def _limits(signals: Mapping[str, FloatArray], ring: Ring | None) -> tuple[float
     mx, my = 0.5 * (x0 + x1), 0.5 * (y0 + y1)
     half = 0.5 * span * 1.12
     return mx - half, mx + half, my - half, my + half
+
+
+def body_scale(span: float, options: AnimationOptions) -> float:
+    """Factor (>= 1) by which the body is drawn larger so it spans ``min_body_fraction``."""
+    return max(1.0, options.min_body_fraction * span / options.body_length)
+
+
+def to_palette(rgb: np.ndarray, colors: int = 64) -> Image.Image:
+    """An RGB frame as a palette image for the GIF (no dithering: flat colours stay flat)."""
+    return Image.fromarray(np.ascontiguousarray(rgb)).quantize(
+        colors=colors, dither=Image.Dither.NONE
+    )
+
+
+def save_gif(images: list[Image.Image], path: Path, fps: float) -> None:
+    """Write frames as a looping GIF at ``fps`` (GIF timing has 10 ms steps)."""
+    images[0].save(
+        path,
+        save_all=True,
+        append_images=images[1:],
+        duration=round(1000.0 / fps),
+        loop=0,
+        disposal=1,
+    )
 
 
 def animate(
@@ -165,9 +192,9 @@ def animate(
     t = sig["t"]
     frames = frame_indices(t, opts)
     fine = np.unique(np.rint(np.linspace(0, t.size - 1, min(t.size, TRAIL_POINTS))).astype(int))
-    lo_x, hi_x, lo_y, hi_y = _limits(sig, ring)
+    lo_x, hi_x, lo_y, hi_y = view_limits(sig, ring)
     span = hi_x - lo_x
-    scale = max(1.0, opts.min_body_fraction * span / opts.body_length)
+    scale = body_scale(span, opts)
     outline = body_outline(opts.body_length * scale, opts.body_width * scale)
     has_robot = all(n in sig for n in ("x", "y", "theta"))
     has_ref = all(n in sig for n in ("x_r", "y_r"))
@@ -226,10 +253,7 @@ def animate(
         images = _render(fig, ax, list(moving.values()), update, frames)
     finally:
         plt.close(fig)
-    duration_ms = round(1000.0 / opts.fps)
-    images[0].save(
-        path, save_all=True, append_images=images[1:], duration=duration_ms, loop=0, disposal=1
-    )
+    save_gif(images, path, opts.fps)
     return AnimationSummary(path=path, frames=len(images), fps=opts.fps, body_scale=scale)
 
 
@@ -258,7 +282,7 @@ def _render(
         for artist in moving:
             ax.draw_artist(artist)
         rgba = np.asarray(canvas.buffer_rgba())
-        images.append(Image.fromarray(rgba[..., :3]).quantize(colors=64, dither=Image.Dither.NONE))
+        images.append(to_palette(rgba[..., :3]))
     return images
 
 
@@ -275,13 +299,23 @@ def animate_run(
     )
 
 
+#: Renderers of :func:`animate_run_dir` and the GIF each writes by default.
+RENDERERS = {"matplotlib": "animation.gif", "mujoco": "animation-mujoco.gif"}
+
+
 def animate_run_dir(
-    run_dir: Path, path: Path | None = None, options: AnimationOptions | None = None
+    run_dir: Path,
+    path: Path | None = None,
+    options: AnimationOptions | None = None,
+    *,
+    renderer: str = "matplotlib",
 ) -> AnimationSummary:
     """Animate a folder written by ``ringnav run`` (its ``timeseries.csv`` and ``scenario.json``).
 
-    Writes ``run_dir/animation.gif`` unless ``path`` is given.
+    Writes ``run_dir/animation.gif`` (``animation-mujoco.gif`` with
+    ``renderer="mujoco"``, see :mod:`ringnav.viz.mujoco_replay`) unless ``path`` is given.
     """
+    require_choice("renderer", renderer, tuple(RENDERERS))
     from ringnav.runner import read_timeseries
 
     run_dir = Path(run_dir)
@@ -298,5 +332,8 @@ def animate_run_dir(
         if all(f"reference.{k}" in values for k in ("cx", "cy", "rho")):
             ring = (values["reference.cx"], values["reference.cy"], values["reference.rho"])
         title = str(values.get("scenario.name", title))
-    target = run_dir / "animation.gif" if path is None else Path(path)
-    return animate(read_timeseries(csv), target, ring=ring, title=title, options=options)
+    target = run_dir / RENDERERS[renderer] if path is None else Path(path)
+    draw = animate
+    if renderer == "mujoco":
+        from ringnav.viz.mujoco_replay import animate_mujoco as draw
+    return draw(read_timeseries(csv), target, ring=ring, title=title, options=options)
