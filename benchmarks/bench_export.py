@@ -1,26 +1,52 @@
-"""Time and size of the exports of a 20 s Fig. 2 run (1 kHz): ROS 2 bag and GIF.
+"""Time and size of the exports of a 20 s Fig. 2 run (1 kHz): ROS 2 bag and GIFs.
 
 Run: ``.venv/bin/python benchmarks/bench_export.py [--out benchmarks/RESULTS-export.md]``
-(needs the ``ros`` extra). Each case is timed ``--repeat`` times; the best is reported.
+(needs the ``ros`` extra; the MuJoCo GIF row needs ``physics`` and headless GL).
+Each case is timed ``--repeat`` times; the best is reported.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import platform
 import tempfile
 import time
-from importlib.metadata import version
+from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
 from ringnav.io.bag import BagOptions, write_run_bag
-from ringnav.runner import run
+from ringnav.runner import RunResult, run
 from ringnav.scenarios.loader import load_scenario
 from ringnav.viz.animate import AnimationOptions, animate_run
 
 
 def folder_size(path: Path) -> int:
     return sum(p.stat().st_size for p in path.rglob("*") if p.is_file())
+
+
+def _version(name: str) -> str:
+    try:
+        return version(name)
+    except PackageNotFoundError:
+        return "not installed"
+
+
+def mujoco_row(result: RunResult, tmp: Path, repeat: int) -> tuple[str, int, float, int]:
+    """The MuJoCo replay GIF's row, or a row saying why it could not be made."""
+    from ringnav.viz.mujoco_replay import RendererUnavailable, animate_mujoco
+
+    best = float("inf")
+    try:
+        for r in range(repeat):
+            gif = tmp / f"mujoco{r}.gif"
+            t0 = time.perf_counter()
+            anim = animate_mujoco(result.trajectory.signals, gif, ring=result.ring, title="fig2")
+            best = min(best, time.perf_counter() - t0)
+    except RendererUnavailable as exc:
+        return (f"GIF (MuJoCo): not made: {exc}", 0, float("nan"), 0)
+    label = f"GIF (MuJoCo, MUJOCO_GL={os.environ.get('MUJOCO_GL')}), {anim.frames} frames"
+    return (label, anim.frames, best, gif.stat().st_size)
 
 
 def cpu_model() -> str:
@@ -60,9 +86,9 @@ def main() -> None:
             t0 = time.perf_counter()
             anim = animate_run(result, gif, AnimationOptions())
             best = min(best, time.perf_counter() - t0)
-        rows.append(
-            (f"GIF, {anim.frames} frames, 320x320 px", anim.frames, best, gif.stat().st_size)
-        )
+        label = f"GIF (matplotlib), {anim.frames} frames, 320x320 px"
+        rows.append((label, anim.frames, best, gif.stat().st_size))
+        rows.append(mujoco_row(result, Path(tmp), args.repeat))
 
     lines = [
         "# Export benchmark: 20 s Fig. 2 run at 1 kHz (20 001 samples)",
@@ -73,10 +99,10 @@ def main() -> None:
         "| --- | ---: | ---: | ---: |",
         *(f"| {lab} | {n} | {t:.2f} | {size / 1000:.0f} |" for lab, n, t, size in rows),
         "",
-        f"Machine: {cpu_model()}, nproc {len(__import__('os').sched_getaffinity(0))}; "
+        f"Machine: {cpu_model()}, nproc {len(os.sched_getaffinity(0))}; "
         f"Python {platform.python_version()}; numpy {version('numpy')}, "
         f"matplotlib {version('matplotlib')}, pillow {version('pillow')}, "
-        f"rosbags {version('rosbags')}.",
+        f"rosbags {version('rosbags')}, mujoco {_version('mujoco')}.",
         "",
     ]
     text = "\n".join(lines)
