@@ -254,10 +254,15 @@ def test_rewrites_a_bag_but_refuses_other_folders(disturbed: RunResult, tmp_path
     assert (tmp_path / "notes" / "keep.txt").read_text() == "mine"
 
 
-def test_batch_is_refused(tmp_path: Path) -> None:
+def test_batch_and_empty_runs_are_refused(tmp_path: Path) -> None:
     t = np.arange(5) * 0.1
     with pytest.raises(ConfigError, match="single run"):
         write_bag({"t": t, "v": np.zeros((2, 5)), "omega": np.zeros((2, 5))}, tmp_path / "b")
+    with pytest.raises(ConfigError, match="single run"):
+        write_bag({"t": np.zeros(0)}, tmp_path / "b", ring=(0.0, 0.0, 1.0))
+    with pytest.raises(ConfigError, match="no time signal"):
+        write_bag({"x": np.zeros(3)}, tmp_path / "b")
+    assert not (tmp_path / "b").exists()
 
 
 def test_uncompressed_bag_reads_the_same(disturbed: RunResult, tmp_path: Path) -> None:

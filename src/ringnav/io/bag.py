@@ -102,10 +102,11 @@ class BagOptions:
     odom_frame, base_frame, reference_frame : str
         Frame ids (REP-105 ``odom`` and ``base_link``; the reference point's frame).
     ring_points : int
-        Poses in the ``/ring`` path (>= 3).
+        Segments of the closed ``/ring`` path (>= 3): ``ring_points + 1`` poses, the
+        last repeating the first.
     compress : bool
         zstd-compress the MCAP chunks (rosbag2's "storage" compression mode, read
-        natively by Foxglove, PlotJuggler and ``ros2 bag``); about 6x smaller.
+        natively by Foxglove, PlotJuggler and ``ros2 bag``); about 10x smaller here.
     """
 
     rate: float | None = 100.0
@@ -197,8 +198,8 @@ def single_run(signals: Mapping[str, Any]) -> dict[str, FloatArray]:
     if "t" not in signals:
         raise ConfigError("bag", "the run has no time signal 't'")
     t = np.asarray(signals["t"], dtype=np.float64)
-    if t.ndim != 1:
-        raise ConfigError("bag", f"needs a single run; t has shape {t.shape}")
+    if t.ndim != 1 or t.size == 0:
+        raise ConfigError("bag", f"needs a single run with samples; t has shape {t.shape}")
     out = {"t": t}
     for name in USED:
         if name in signals:
