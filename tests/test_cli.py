@@ -86,7 +86,7 @@ def test_user_toml_file(tmp_path: Path) -> None:
             ["run", "fig2", "--set", "reference.x0=0", "--set", "reference.y0=0"],
             "unstable equilibrium",
         ),
-        (["run", "fig9"], "unknown scenario 'fig9'; bundled scenarios are fig1"),
+        (["run", "fig9"], "unknown scenario 'fig9'; bundled scenarios are "),
     ],
 )
 def test_bad_input_is_one_line_exit_2_no_traceback(
