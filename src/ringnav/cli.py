@@ -82,6 +82,26 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     return 0 if all(r.trajectory.ok for r in results.values()) else 1
 
 
+def cmd_benchmark(args: argparse.Namespace) -> int:
+    """``ringnav benchmark``: :func:`ringnav.benchmark.benchmark`."""
+    from ringnav.benchmark import METHODS, BenchmarkConfig, benchmark, method_named
+
+    methods = (
+        [method_named(n.strip()) for n in args.methods.split(",")] if args.methods else METHODS
+    )
+    t0 = time.perf_counter()
+    log = (lambda s: None) if args.quiet else print
+    benchmark(
+        Path(args.out),
+        config=BenchmarkConfig(plant=args.plant),
+        methods=methods,
+        figures=not args.no_figures,
+        log=log,
+    )
+    log(f"benchmark done in {time.perf_counter() - t0:.1f} s; wrote {args.out}/summary.md")
+    return 0
+
+
 def cmd_scenarios(args: argparse.Namespace) -> int:
     """``ringnav scenarios``."""
     from ringnav.scenarios.loader import bundled_names, load_scenario
@@ -131,6 +151,19 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--out", required=True, help="output folder")
     rp.add_argument("--quiet", action="store_true", help="print nothing on success")
     rp.set_defaults(handler=cmd_reproduce)
+
+    b = sub.add_parser("benchmark", help="compare ring-entry methods under the same robot limits")
+    b.add_argument("--out", required=True, help="output folder")
+    b.add_argument(
+        "--plant",
+        choices=("kinematic", "mujoco"),
+        default="kinematic",
+        help="robot model (default: kinematic unicycle)",
+    )
+    b.add_argument("--methods", help="comma-separated subset of the methods (default: all)")
+    b.add_argument("--no-figures", action="store_true", help="skip the PNG plots")
+    b.add_argument("--quiet", action="store_true", help="print nothing on success")
+    b.set_defaults(handler=cmd_benchmark)
 
     s = sub.add_parser("scenarios", help="list the bundled scenarios")
     s.add_argument("--keys", action="store_true", help="list every scenario key instead")

@@ -1,0 +1,132 @@
+"""Run the entry benchmark: every method from every start, under the same limits."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+
+from ringnav.benchmark.methods import METHODS, BenchmarkSetup, Method
+from ringnav.benchmark.metrics import run_metrics
+from ringnav.benchmark.starts import StartSet
+from ringnav.errors import ConfigError, require_choice, require_positive
+from ringnav.references.base import FloatArray
+from ringnav.sim.loop import ClosedLoop, SimConfig
+from ringnav.sim.sampled import simulate
+from ringnav.sim.trajectory import Trajectory
+
+Plant = Literal["kinematic", "mujoco"]
+PLANTS: tuple[Plant, ...] = ("kinematic", "mujoco")
+Log = Callable[[str], None]
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class BenchmarkConfig:
+    """How the benchmark is run.
+
+    Parameters
+    ----------
+    t_final : float
+        Duration of every run, s (> 0). 40 s covers the slowest entry (the
+        governed VdP reference from 4 rho needs about 20 s to reach its cycle).
+    dt : float
+        Control period and RK4 step, s (> 0). 2 ms.
+    plant : {"kinematic", "mujoco"}
+        Robot model: the unicycle (1)-(3), or the MuJoCo robot.
+    keep_every : int
+        Keep every ``keep_every``-th sample of the paths for the plots (>= 1).
+    """
+
+    t_final: float = 40.0
+    dt: float = 2e-3
+    plant: Plant = "kinematic"
+    keep_every: int = 10
+
+    def __post_init__(self) -> None:
+        require_positive("benchmark.t_final", self.t_final)
+        require_positive("benchmark.dt", self.dt)
+        require_choice("benchmark.plant", self.plant, PLANTS)
+        if self.keep_every < 1:
+            raise ConfigError("benchmark.keep_every", f"must be >= 1, got {self.keep_every}")
+
+    @property
+    def sim(self) -> SimConfig:
+        """The engine settings: one RK4 step per control period."""
+        return SimConfig(t_final=self.t_final, dt=self.dt, max_step=self.dt)
+
+
+@dataclass(frozen=True, kw_only=True)
+class MethodResult:
+    """One method over every start."""
+
+    method: Method
+    metrics: dict[str, np.ndarray]
+    t: FloatArray  # decimated sample times (n_kept,)
+    x: FloatArray  # (N, n_kept)
+    y: FloatArray
+    omega: FloatArray
+    seconds: float  # wall-clock time of the simulation
+
+
+@dataclass(frozen=True, kw_only=True)
+class BenchmarkResult:
+    """Every method's results, with what made them."""
+
+    setup: BenchmarkSetup
+    starts: StartSet
+    config: BenchmarkConfig
+    results: dict[str, MethodResult] = field(default_factory=dict)
+
+    @property
+    def start_rows(self) -> list[dict[str, float | str | int]]:
+        """The start table."""
+        return self.starts.table()
+
+
+def simulate_plant(plant: Plant, loop: ClosedLoop, config: SimConfig) -> Trajectory:
+    """Simulate ``loop`` on the chosen robot model."""
+    if plant == "kinematic":
+        return simulate(loop, config)
+    raise ConfigError(
+        "--plant",
+        "the MuJoCo plant is not available yet in this installation; use --plant kinematic",
+    )
+
+
+def run_benchmark(
+    *,
+    setup: BenchmarkSetup,
+    starts: StartSet,
+    config: BenchmarkConfig,
+    methods: Sequence[Method] = METHODS,
+    log: Log | None = None,
+) -> BenchmarkResult:
+    """Run ``methods`` from every start of ``starts``: one batched simulation per method."""
+    if starts.rho != setup.rho or (starts.cx, starts.cy) != (0.0, 0.0):
+        raise ConfigError(
+            "benchmark.starts", "the starts must surround the set-up's ring (same rho, centre 0)"
+        )
+    q0 = starts.poses()
+    out: dict[str, MethodResult] = {}
+    k = config.keep_every
+    for method in methods:
+        t0 = time.perf_counter()
+        traj = simulate_plant(config.plant, method.build(setup, q0), config.sim)
+        seconds = time.perf_counter() - t0
+        metrics = run_metrics(traj, cx=0.0, cy=0.0, rho=setup.rho, limits=setup.limits)
+        out[method.name] = MethodResult(
+            method=method,
+            metrics=metrics,
+            t=np.asarray(traj.t[::k]),
+            x=np.asarray(traj.x[..., ::k]),
+            y=np.asarray(traj.y[..., ::k]),
+            omega=np.asarray(traj.omega[..., ::k]),
+            seconds=seconds,
+        )
+        if log is not None:
+            ok = int(np.sum(metrics["success"]))
+            log(f"{method.name}: {ok}/{q0.shape[0]} reached the ring ({seconds:.1f} s)")
+    return BenchmarkResult(setup=setup, starts=starts, config=config, results=out)

@@ -1,0 +1,44 @@
+"""``ringnav benchmark``: run the entry benchmark and write its tables and plots."""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Sequence
+from dataclasses import asdict
+from pathlib import Path
+
+from ringnav.benchmark.methods import METHODS, BenchmarkSetup, Method
+from ringnav.benchmark.report import write_tables
+from ringnav.benchmark.run import BenchmarkConfig, BenchmarkResult, Log, run_benchmark
+from ringnav.benchmark.starts import StartSet
+
+
+def benchmark(
+    out: Path,
+    *,
+    setup: BenchmarkSetup | None = None,
+    starts: StartSet | None = None,
+    config: BenchmarkConfig | None = None,
+    methods: Sequence[Method] = METHODS,
+    figures: bool = True,
+    log: Log | None = None,
+) -> BenchmarkResult:
+    """Run the benchmark and write ``runs.csv``, ``summary.csv``, ``summary.md``,
+    ``setup.json`` and ``plots/start*.png`` into ``out``."""
+    setup = setup or BenchmarkSetup()
+    starts = starts or StartSet(rho=setup.rho)
+    config = config or BenchmarkConfig()
+    result = run_benchmark(setup=setup, starts=starts, config=config, methods=methods, log=log)
+    write_tables(result, out)
+    meta = {
+        "setup": asdict(setup),
+        "starts": asdict(starts),
+        "config": asdict(config),
+        "methods": {m.name: m.label for m in methods},
+    }
+    (out / "setup.json").write_text(json.dumps(meta, indent=2, default=str) + "\n")
+    if figures:
+        from ringnav.viz.benchmark import save_overlays
+
+        save_overlays(result, out / "plots")
+    return result

@@ -1,0 +1,83 @@
+"""Overlaid trajectories of every benchmark method for a few starts."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+
+from ringnav.viz.figures import draw_ring
+
+if TYPE_CHECKING:  # pragma: no cover
+    from ringnav.benchmark.run import BenchmarkResult
+
+
+def plot_starts(result: BenchmarkResult, polar_deg: float = 135.0) -> list[int]:
+    """Indices of the starts to plot: at the polar angle nearest ``polar_deg``, one per
+    distance with the first heading, plus the farthest with the last heading."""
+    rows = result.start_rows
+    polars = np.array([float(r["polar_deg"]) for r in rows])
+    gap = np.abs((polars - polar_deg + 180.0) % 360.0 - 180.0)
+    best = polars[int(np.argmin(gap))]
+    chosen: list[int] = []
+    headings = result.starts.headings
+    for d in result.starts.distances:
+        for h in (
+            dict.fromkeys((headings[0], headings[-1]))
+            if d == max(result.starts.distances)
+            else (headings[0],)
+        ):
+            for r in rows:
+                if r["polar_deg"] == best and r["distance"] == d and r["heading"] == h:
+                    chosen.append(int(r["start"]))
+    return chosen
+
+
+def save_overlays(result: BenchmarkResult, out: Path) -> list[Path]:
+    """One PNG per chosen start: the plane, and the distance from the ring over time."""
+    out.mkdir(parents=True, exist_ok=True)
+    rho = result.setup.rho
+    rows = result.start_rows
+    paths = []
+    for i in plot_starts(result):
+        row = rows[i]
+        fig, axes = plt.subplots(1, 2, figsize=(13, 5.2), layout="constrained")
+        draw_ring(axes[0], (0.0, 0.0, rho), color="0.3")
+        for name, res in result.results.items():
+            x, y = res.x[i], res.y[i]
+            (line,) = axes[0].plot(x, y, lw=1.2, label=name)
+            dist = np.abs(np.hypot(x, y) - rho)
+            axes[1].semilogy(res.t, np.maximum(dist, 1e-5), lw=1.2, color=line.get_color())
+        axes[0].plot(row["x0"], row["y0"], "ko", ms=5)
+        axes[0].arrow(
+            float(row["x0"]),
+            float(row["y0"]),
+            0.6 * np.cos(float(row["theta0"])),
+            0.6 * np.sin(float(row["theta0"])),
+            width=0.04,
+            color="k",
+        )
+        axes[0].set_aspect("equal", adjustable="datalim")
+        axes[0].set_xlabel("x [m]")
+        axes[0].set_ylabel("y [m]")
+        axes[0].legend(fontsize=8, loc="best")
+        axes[0].grid(True, alpha=0.3)
+        axes[1].axhline(0.01 * rho, color="k", ls=":", lw=1, label="1 % of rho")
+        axes[1].set_xlabel("t [s]")
+        axes[1].set_ylabel("distance from the ring [m]")
+        axes[1].grid(True, alpha=0.3)
+        axes[1].legend(fontsize=8)
+        fig.suptitle(
+            f"start {i}: {row['distance']:g} rho at {row['polar_deg']:g} deg, heading "
+            f"{row['heading']}"
+        )
+        path = out / f"start{i:02d}.png"
+        fig.savefig(path, dpi=100)
+        plt.close(fig)
+        paths.append(path)
+    return paths
