@@ -104,7 +104,14 @@ def write_csv(path: Path, rows: Sequence[dict[str, Any]]) -> None:
         w = csv.DictWriter(fh, fieldnames=list(rows[0]))
         w.writeheader()
         for row in rows:
-            w.writerow({k: _fmt(v) if isinstance(v, float) else v for k, v in row.items()})
+            w.writerow({k: _csv(v) for k, v in row.items()})
+
+
+def _csv(v: Any) -> Any:
+    # Six significant digits; NaN as an empty cell (read back as missing).
+    if isinstance(v, float | np.floating) and not isinstance(v, bool):
+        return f"{float(v):.6g}" if math.isfinite(float(v)) else ""
+    return v
 
 
 def run_rows(result: BenchmarkResult) -> list[dict[str, Any]]:

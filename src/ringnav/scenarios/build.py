@@ -18,6 +18,7 @@ from ringnav.plants.disturbances import (
 )
 from ringnav.references.base import FloatArray, Reference
 from ringnav.references.circle import Circle
+from ringnav.references.governor import GovernedVanDerPol
 from ringnav.references.vdp import VanDerPol
 from ringnav.scenarios.loader import Scenario
 from ringnav.sim.loop import ClosedLoop, SimConfig
@@ -31,14 +32,25 @@ def build_reference(sc: Scenario) -> Reference:
         "cy": sc["reference.cy"],
         "direction": sc["reference.direction"],
     }
+    v_max, omega_max = sc["reference.v_max"], sc["reference.omega_max"]
+    for name, value in (("reference.v_max", v_max), ("reference.omega_max", omega_max)):
+        if value < 0:
+            raise ConfigError(name, f"must be >= 0 (0 turns the governor off), got {value!r}")
     if sc["reference.kind"] == "vdp":
-        return VanDerPol(mu=sc["reference.mu"], eps=sc["reference.eps"], **common)
+        vdp = VanDerPol(mu=sc["reference.mu"], eps=sc["reference.eps"], **common)
+        if v_max == 0 and omega_max == 0:
+            return vdp
+        return GovernedVanDerPol(oscillator=vdp, v_max=v_max or None, omega_max=omega_max or None)
+    if v_max or omega_max:
+        raise ConfigError(
+            "reference.v_max", "the speed governor applies to kind = 'vdp' only; set it to 0"
+        )
     return Circle(rate=sc["reference.mu"], **common)
 
 
 def reference_start(sc: Scenario, ref: Reference, robot_xy: tuple[float, float]) -> FloatArray:
     """Initial reference state: VdP from (x0, y0); circle from its phase or the nearest point."""
-    if isinstance(ref, VanDerPol):
+    if isinstance(ref, VanDerPol | GovernedVanDerPol):
         return ref.initial_state(sc["reference.x0"], sc["reference.y0"])
     assert isinstance(ref, Circle)
     phase = sc["reference.phase"]

@@ -141,6 +141,8 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "cx": Key("number", 0.0, "ring centre x, m"),
         "cy": Key("number", 0.0, "ring centre y, m"),
         "phase": Key("phase", "nearest", "circle start phase, rad, or 'nearest' to the robot"),
+        "v_max": Key("number", 0.0, "VdP speed governor: bound on v_r, m/s (0 = off)"),
+        "omega_max": Key("number", 0.0, "VdP speed governor: bound on |omega_r|, rad/s (0 = off)"),
     },
     "robot": {
         "x0": Key("number", REQUIRED, "start x, m"),

@@ -1,0 +1,136 @@
+"""The entry benchmark end to end on a tiny subset, its metrics and its CLI."""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from ringnav.benchmark import (
+    METHODS,
+    BenchmarkConfig,
+    BenchmarkSetup,
+    StartSet,
+    benchmark,
+    method_named,
+    run_benchmark,
+)
+from ringnav.benchmark.metrics import run_metrics, saturated
+from ringnav.cli import main
+from ringnav.controllers.base import InputLimits
+from ringnav.errors import ConfigError
+from ringnav.sim.trajectory import SIGNALS, Trajectory
+
+
+def test_start_set_is_directions_by_distances_by_headings() -> None:
+    s = StartSet(rho=2.0)
+    q0 = s.poses()
+    assert q0.shape == (72, 3)
+    r = np.hypot(q0[:, 0], q0[:, 1])
+    assert sorted(set(np.round(r / 2.0, 9))) == [1.2, 2.0, 4.0]
+    rows = s.table()
+    toward = next(row for row in rows if row["heading"] == "toward")
+    # Toward the centre: the heading points at the origin.
+    heading = np.array([np.cos(toward["theta0"]), np.sin(toward["theta0"])])
+    pos = np.array([toward["x0"], toward["y0"]])
+    assert heading @ (-pos) == pytest.approx(np.linalg.norm(pos))
+    with pytest.raises(ConfigError, match="distances"):
+        StartSet(rho=2.0, distances=(0.5,))
+    with pytest.raises(ConfigError, match="headings"):
+        StartSet(rho=2.0, headings=("sideways",))
+
+
+def test_every_method_reaches_the_ring_from_2_rho() -> None:
+    starts = StartSet(rho=2.0, n_directions=2, distances=(2.0,), headings=("toward",), offset=0.4)
+    res = run_benchmark(
+        setup=BenchmarkSetup(),
+        starts=starts,
+        config=BenchmarkConfig(t_final=24.0, dt=4e-3),
+    )
+    assert set(res.results) == {m.name for m in METHODS}
+    for name, r in res.results.items():
+        assert np.all(r.metrics["success"]), name
+        assert np.all(np.isfinite(r.metrics["time_to_ring"])), name
+        want = "ccw" if name == "smc-circle-paper" else "cw"
+        assert np.all(r.metrics["circulation"] == want), name
+        # Identical limits for all: nobody exceeds them.
+        assert np.all(r.metrics["peak_abs_v"] <= 3.0 + 1e-12), name
+        assert np.all(r.metrics["peak_abs_omega"] <= 6.0 + 1e-12), name
+
+
+def test_benchmark_writes_tables_and_plots(tmp_path: Path) -> None:
+    starts = StartSet(rho=2.0, n_directions=1, distances=(1.2, 4.0), headings=("toward", "away"))
+    methods = [method_named("gvf"), method_named("smc-vdp-gov")]
+    res = benchmark(
+        tmp_path,
+        starts=starts,
+        config=BenchmarkConfig(t_final=4.0, dt=4e-3),
+        methods=methods,
+    )
+    assert set(res.results) == {"gvf", "smc-vdp-gov"}
+    with (tmp_path / "runs.csv").open() as fh:
+        runs = list(csv.DictReader(fh))
+    assert len(runs) == 2 * 4
+    assert {"method", "heading", "distance", "success", "saturated_s", "tv_omega"} <= set(runs[0])
+    with (tmp_path / "summary.csv").open() as fh:
+        summary = list(csv.DictReader(fh))
+    assert [r["distance"] for r in summary] == ["all", "all", "1.2", "1.2", "4", "4"]
+    md = (tmp_path / "summary.md").read_text()
+    assert "| gvf |" in md
+    assert "## Starts at 4 rho" in md
+    assert (tmp_path / "setup.json").is_file()
+    pngs = sorted((tmp_path / "plots").glob("start*.png"))
+    assert len(pngs) == 3  # one per distance, plus the farthest facing away
+    assert all(p.stat().st_size > 1000 for p in pngs)
+
+
+def _traj(x: np.ndarray, y: np.ndarray, v: np.ndarray, w: np.ndarray, dt: float) -> Trajectory:
+    n = x.shape[-1]
+    sig = {k: np.zeros_like(x) for k in SIGNALS}
+    sig.update({"t": np.arange(n) * dt, "x": x, "y": y, "v": v, "omega": w})
+    return Trajectory(signals=sig, status=np.array(["ok"] * x.shape[0]))
+
+
+def test_metrics_on_a_hand_made_run() -> None:
+    # Radially in from 3 m to the ring (rho = 2), overshoot to 1.9 m, back to 2 m.
+    r = np.concatenate([np.linspace(3.0, 2.0, 11), [1.9, 1.95, 2.0, 2.0, 2.0]])[None, :]
+    x, y = r, np.zeros_like(r)
+    v = np.full_like(r, 1.0)
+    v[0, 3] = 3.0  # on the limit for one sample
+    w = np.zeros_like(r)
+    w[0, 5] = -2.0
+    lim = InputLimits(max_v=3.0, max_omega=6.0)
+    m = run_metrics(_traj(x, y, v, w, 0.5), cx=0.0, cy=0.0, rho=2.0, limits=lim)
+    assert m["success"][0]
+    assert m["peak_dist_after_reach"][0] == pytest.approx(0.1)
+    assert m["time_to_ring"][0] == pytest.approx(13 * 0.5)
+    assert m["peak_abs_v"][0] == 3.0
+    assert m["tv_v"][0] == pytest.approx(4.0)
+    assert m["tv_omega"][0] == pytest.approx(4.0)
+    assert m["effort_omega2"][0] == pytest.approx(4.0 * 0.5)
+    assert m["saturated_s"][0] == pytest.approx(0.5)
+
+
+def test_saturation_detects_the_wheel_limit() -> None:
+    lim = InputLimits(max_v=3.0, max_omega=6.0, max_wheel_speed=20.0)
+    v = np.array([1.0, 20.0 * 0.066 - 0.1 * 2.0])
+    w = np.array([0.0, 2.0])
+    np.testing.assert_array_equal(saturated(v, w, lim), [False, True])
+
+
+def test_cli_refuses_the_missing_mujoco_plant(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    code = main(["benchmark", "--out", str(tmp_path / "b"), "--plant", "mujoco"])
+    assert code == 2
+    err = capsys.readouterr().err
+    assert "not available yet" in err
+    assert err.count("\n") == 1
+    assert not (tmp_path / "b").exists()
+
+
+def test_cli_refuses_an_unknown_method(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["benchmark", "--out", str(tmp_path), "--methods", "magic"]) == 2
+    assert "unknown method 'magic'" in capsys.readouterr().err
