@@ -2,7 +2,10 @@
 
 from ringnav.controllers.base import Controller, InputLimits
 from ringnav.controllers.errors import E1, E2, E3, body_frame_errors
+from ringnav.controllers.gvf import GuidingVectorFieldController
+from ringnav.controllers.kanayama import KanayamaController
 from ringnav.controllers.law import SIGN_MODES, SignMode, SlidingModeController
+from ringnav.controllers.pure_pursuit import PurePursuitController
 from ringnav.controllers.sliding_mode import (
     SlidingModeGains,
     lyapunov,
@@ -19,7 +22,10 @@ __all__ = [
     "E3",
     "SIGN_MODES",
     "Controller",
+    "GuidingVectorFieldController",
     "InputLimits",
+    "KanayamaController",
+    "PurePursuitController",
     "SignMode",
     "SlidingModeController",
     "SlidingModeGains",

@@ -2,6 +2,15 @@
 
 from ringnav.references.base import DIRECTIONS, Direction, Reference, ReferenceSignals
 from ringnav.references.circle import Circle
+from ringnav.references.governor import GovernedVanDerPol
 from ringnav.references.vdp import VanDerPol
 
-__all__ = ["DIRECTIONS", "Circle", "Direction", "Reference", "ReferenceSignals", "VanDerPol"]
+__all__ = [
+    "DIRECTIONS",
+    "Circle",
+    "Direction",
+    "GovernedVanDerPol",
+    "Reference",
+    "ReferenceSignals",
+    "VanDerPol",
+]

@@ -24,17 +24,16 @@ def plot_starts(result: BenchmarkResult, polar_deg: float = 135.0) -> list[int]:
     polars = np.array([float(r["polar_deg"]) for r in rows])
     gap = np.abs((polars - polar_deg + 180.0) % 360.0 - 180.0)
     best = polars[int(np.argmin(gap))]
-    chosen: list[int] = []
     headings = result.starts.headings
-    for d in result.starts.distances:
-        for h in (
-            dict.fromkeys((headings[0], headings[-1]))
-            if d == max(result.starts.distances)
-            else (headings[0],)
-        ):
-            for r in rows:
-                if r["polar_deg"] == best and r["distance"] == d and r["heading"] == h:
-                    chosen.append(int(r["start"]))
+    farthest = max(result.starts.distances)
+    wanted = [(d, headings[0]) for d in result.starts.distances]
+    if headings[-1] != headings[0]:
+        wanted.append((farthest, headings[-1]))
+    chosen: list[int] = []
+    for d, h in wanted:
+        for r in rows:
+            if r["polar_deg"] == best and r["distance"] == d and r["heading"] == h:
+                chosen.append(int(r["start"]))
     return chosen
 
 
