@@ -93,7 +93,7 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
     log = (lambda s: None) if args.quiet else print
     benchmark(
         Path(args.out),
-        config=BenchmarkConfig(plant=args.plant),
+        config=BenchmarkConfig(plant=args.plant, disturbance=args.disturbance),
         methods=methods,
         figures=not args.no_figures,
         log=log,
@@ -159,6 +159,12 @@ def build_parser() -> argparse.ArgumentParser:
         choices=("kinematic", "mujoco"),
         default="kinematic",
         help="robot model (default: kinematic unicycle)",
+    )
+    b.add_argument(
+        "--disturbance",
+        choices=("none", "fig3"),
+        default="none",
+        help="matched disturbance for every run: none, or the paper's Fig. 3 sinusoids",
     )
     b.add_argument("--methods", help="comma-separated subset of the methods (default: all)")
     b.add_argument("--no-figures", action="store_true", help="skip the PNG plots")

@@ -111,6 +111,8 @@ def test_metrics_on_a_hand_made_run() -> None:
     assert m["tv_omega"][0] == pytest.approx(4.0)
     assert m["effort_omega2"][0] == pytest.approx(4.0 * 0.5)
     assert m["saturated_s"][0] == pytest.approx(0.5)
+    # Last quarter: the final 4 samples, all on the ring.
+    assert m["residual_last_quarter"][0] == pytest.approx(0.0, abs=1e-9)
 
 
 def test_saturation_detects_the_wheel_limit() -> None:
@@ -134,3 +136,18 @@ def test_cli_refuses_the_missing_mujoco_plant(
 def test_cli_refuses_an_unknown_method(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["benchmark", "--out", str(tmp_path), "--methods", "magic"]) == 2
     assert "unknown method 'magic'" in capsys.readouterr().err
+
+
+def test_disturbance_option_reaches_every_run() -> None:
+    starts = StartSet(rho=2.0, n_directions=1, distances=(1.2,), headings=("along",))
+    kw = {"setup": BenchmarkSetup(), "starts": starts, "methods": [method_named("gvf")]}
+    nominal = run_benchmark(config=BenchmarkConfig(t_final=8.0, dt=4e-3), **kw)
+    disturbed = run_benchmark(
+        config=BenchmarkConfig(t_final=8.0, dt=4e-3, disturbance="fig3"), **kw
+    )
+    assert nominal.results["gvf"].metrics["residual_last_quarter"][0] < 1e-4
+    assert disturbed.results["gvf"].metrics["residual_last_quarter"][0] > 5e-3
+    with pytest.raises(ConfigError, match="disturbance"):
+        BenchmarkConfig(disturbance="wind")  # type: ignore[arg-type]
+    with pytest.raises(ConfigError, match="plant"):
+        BenchmarkConfig(plant="gazebo")  # type: ignore[arg-type]

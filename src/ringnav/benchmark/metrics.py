@@ -26,6 +26,7 @@ RUN_METRICS: tuple[str, ...] = (
     "tv_omega",
     "saturated_s",
     "final_radius_error",
+    "residual_last_quarter",
     "circulation",
 )
 
@@ -67,7 +68,9 @@ def run_metrics(
     inputs are held). ``tv_*``: total variation ``sum |u_{k+1} - u_k|``.
     ``saturated_s``: seconds during which the held command sits on a limit.
     ``success``: distance from the ring below the tolerance at the end, and the
-    run did not diverge. ``circulation``: swept direction over the last tenth.
+    run did not diverge. ``residual_last_quarter``: largest distance from the ring
+    over the last quarter of the run (the band a persistent disturbance leaves).
+    ``circulation``: swept direction over the last tenth.
     """
     t = traj.t
     dt = traj.dt
@@ -99,5 +102,6 @@ def run_metrics(
         "tv_omega": np.nansum(np.abs(np.diff(w, axis=-1)), axis=-1),
         "saturated_s": np.sum(saturated(v[..., :-1], w[..., :-1], limits), axis=-1) * dt,
         "final_radius_error": dist[..., -1],
+        "residual_last_quarter": np.nanmax(dist[..., n - max(1, n // 4) :], axis=-1),
         "circulation": np.asarray(circ),
     }

@@ -20,6 +20,8 @@ SUMMARY: tuple[tuple[str, str, str, str], ...] = (
     ("time_to_ring_max", "time_to_ring", "max", "success"),
     ("peak_dist_after_reach_median", "peak_dist_after_reach", "median", "reached"),
     ("peak_dist_after_reach_max", "peak_dist_after_reach", "max", "reached"),
+    ("residual_median", "residual_last_quarter", "median", "all"),
+    ("residual_max", "residual_last_quarter", "max", "all"),
     ("peak_abs_v_max", "peak_abs_v", "max", "all"),
     ("peak_abs_omega_median", "peak_abs_omega", "median", "all"),
     ("peak_abs_omega_max", "peak_abs_omega", "max", "all"),
@@ -39,6 +41,8 @@ HEADERS = {
     "time_to_ring_max": "t_ring max [s]",
     "peak_dist_after_reach_median": "overshoot med [m]",
     "peak_dist_after_reach_max": "overshoot max [m]",
+    "residual_median": "residual med [m]",
+    "residual_max": "residual max [m]",
     "peak_abs_v_max": "max abs v [m/s]",
     "peak_abs_omega_median": "peak abs w med [rad/s]",
     "peak_abs_omega_max": "peak abs w max [rad/s]",
@@ -147,6 +151,7 @@ DISTANCE_COLUMNS = (
     "success",
     "time_to_ring_median",
     "peak_dist_after_reach_max",
+    "residual_max",
     "peak_abs_omega_max",
     "effort_omega2_median",
     "tv_omega_median",
@@ -166,7 +171,7 @@ def write_tables(result: BenchmarkResult, out: Path) -> list[Path]:
     lines = [
         "# Entry benchmark",
         "",
-        f"Plant: {cfg.plant}. {len(result.start_rows)} starts "
+        f"Plant: {cfg.plant}. Disturbance: {cfg.disturbance}. {len(result.start_rows)} starts "
         f"({result.starts.n_directions} directions x distances "
         f"{', '.join(f'{d:g}' for d in distances)} rho x headings "
         f"{', '.join(result.starts.headings)}), rho = {s.rho:g} m, traffic direction "
@@ -177,7 +182,8 @@ def write_tables(result: BenchmarkResult, out: Path) -> list[Path]:
         "",
         "Success: within 1 % of rho at the end. Time to ring and overshoot "
         "(largest distance from the ring after first reaching it) over the runs "
-        "that reach it; 'wrong dir' counts successful runs circulating against traffic.",
+        "that reach it; residual: largest distance from the ring over the last quarter "
+        "of the run; 'wrong dir' counts successful runs circulating against traffic.",
         "",
         "## All starts",
         "",

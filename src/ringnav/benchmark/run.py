@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Literal
 
 import numpy as np
@@ -13,6 +13,7 @@ from ringnav.benchmark.methods import METHODS, BenchmarkSetup, Method
 from ringnav.benchmark.metrics import run_metrics
 from ringnav.benchmark.starts import StartSet
 from ringnav.errors import ConfigError, require_choice, require_positive
+from ringnav.plants.disturbances import Disturbance, NoDisturbance, Sinusoidal
 from ringnav.references.base import FloatArray
 from ringnav.sim.loop import ClosedLoop, SimConfig
 from ringnav.sim.sampled import simulate
@@ -20,6 +21,8 @@ from ringnav.sim.trajectory import Trajectory
 
 Plant = Literal["kinematic", "mujoco"]
 PLANTS: tuple[Plant, ...] = ("kinematic", "mujoco")
+DisturbanceName = Literal["none", "fig3"]
+DISTURBANCES: tuple[DisturbanceName, ...] = ("none", "fig3")
 Log = Callable[[str], None]
 
 
@@ -36,6 +39,9 @@ class BenchmarkConfig:
         Control period and RK4 step, s (> 0). 2 ms.
     plant : {"kinematic", "mujoco"}
         Robot model: the unicycle (1)-(3), or the MuJoCo robot.
+    disturbance : {"none", "fig3"}
+        Matched disturbance applied to every run: none, or the paper's Fig. 3
+        ``d1 = 0.25 sin(0.5 t)`` m/s, ``d2 = 0.15 cos(0.7 t)`` rad/s.
     keep_every : int
         Keep every ``keep_every``-th sample of the paths for the plots (>= 1).
     """
@@ -43,12 +49,14 @@ class BenchmarkConfig:
     t_final: float = 40.0
     dt: float = 2e-3
     plant: Plant = "kinematic"
+    disturbance: DisturbanceName = "none"
     keep_every: int = 10
 
     def __post_init__(self) -> None:
         require_positive("benchmark.t_final", self.t_final)
         require_positive("benchmark.dt", self.dt)
         require_choice("benchmark.plant", self.plant, PLANTS)
+        require_choice("benchmark.disturbance", self.disturbance, DISTURBANCES)
         if self.keep_every < 1:
             raise ConfigError("benchmark.keep_every", f"must be >= 1, got {self.keep_every}")
 
@@ -56,6 +64,12 @@ class BenchmarkConfig:
     def sim(self) -> SimConfig:
         """The engine settings: one RK4 step per control period."""
         return SimConfig(t_final=self.t_final, dt=self.dt, max_step=self.dt)
+
+    def disturbance_model(self) -> Disturbance:
+        """The disturbance every run gets."""
+        if self.disturbance == "fig3":
+            return Sinusoidal(amplitude=(0.25, 0.15), frequency=(0.5, 0.7), phase=(0.0, np.pi / 2))
+        return NoDisturbance()
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -114,7 +128,8 @@ def run_benchmark(
     k = config.keep_every
     for method in methods:
         t0 = time.perf_counter()
-        traj = simulate_plant(config.plant, method.build(setup, q0), config.sim)
+        loop = replace(method.build(setup, q0), disturbance=config.disturbance_model())
+        traj = simulate_plant(config.plant, loop, config.sim)
         seconds = time.perf_counter() - t0
         metrics = run_metrics(traj, cx=0.0, cy=0.0, rho=setup.rho, limits=setup.limits)
         out[method.name] = MethodResult(
