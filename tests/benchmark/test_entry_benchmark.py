@@ -111,8 +111,8 @@ def test_metrics_on_a_hand_made_run() -> None:
     assert m["tv_omega"][0] == pytest.approx(4.0)
     assert m["effort_omega2"][0] == pytest.approx(4.0 * 0.5)
     assert m["saturated_s"][0] == pytest.approx(0.5)
-    # Last quarter: the final 4 samples, all on the ring.
-    assert m["residual_last_quarter"][0] == pytest.approx(0.0, abs=1e-9)
+    # Last quarter: the final 4 samples, 1.95 m to 2 m from the centre.
+    assert m["residual_last_quarter"][0] == pytest.approx(0.05)
 
 
 def test_saturation_detects_the_wheel_limit() -> None:
