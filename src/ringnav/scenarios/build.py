@@ -19,6 +19,7 @@ from ringnav.plants.disturbances import (
 from ringnav.references.base import FloatArray, Reference
 from ringnav.references.circle import Circle
 from ringnav.references.exit import RingExit
+from ringnav.references.governor import GovernedVanDerPol
 from ringnav.references.lanes import LaneChangingVanDerPol
 from ringnav.references.vdp import VanDerPol
 from ringnav.scenarios.loader import Scenario
@@ -33,13 +34,29 @@ def build_reference(sc: Scenario) -> Reference:
         "cy": sc["reference.cy"],
         "direction": sc["reference.direction"],
     }
+    v_max, omega_max = sc["reference.v_max"], sc["reference.omega_max"]
+    for name, value in (("reference.v_max", v_max), ("reference.omega_max", omega_max)):
+        if value < 0:
+            raise ConfigError(name, f"must be >= 0 (0 turns the governor off), got {value!r}")
+    governed = bool(v_max or omega_max)
+    maneuver = bool(sc["maneuver.lanes"]) or sc["maneuver.exit_angle"] is not None
     if sc["reference.kind"] == "circle":
-        if sc["maneuver.lanes"] or sc["maneuver.exit_angle"] is not None:
+        if governed:
+            raise ConfigError(
+                "reference.v_max", "the speed governor applies to kind = 'vdp' only; set it to 0"
+            )
+        if maneuver:
             raise ConfigError(
                 "maneuver", "lane changes and exits need reference.kind = 'vdp', not 'circle'"
             )
         return Circle(rate=sc["reference.mu"], **common)
     vdp = VanDerPol(mu=sc["reference.mu"], eps=sc["reference.eps"], **common)
+    if governed:
+        if maneuver:
+            raise ConfigError(
+                "maneuver", "lane changes and exits are not available with the speed governor yet"
+            )
+        return GovernedVanDerPol(oscillator=vdp, v_max=v_max or None, omega_max=omega_max or None)
     ring: VanDerPol | LaneChangingVanDerPol = vdp
     if sc["maneuver.lanes"]:
         ring = LaneChangingVanDerPol(
@@ -62,7 +79,7 @@ def reference_start(sc: Scenario, ref: Reference, robot_xy: tuple[float, float])
         return ref.initial_state(ring.initial_state(sc["reference.x0"], sc["reference.y0"]))
     if isinstance(ref, LaneChangingVanDerPol):
         return ref.base.initial_state(sc["reference.x0"], sc["reference.y0"])
-    if isinstance(ref, VanDerPol):
+    if isinstance(ref, VanDerPol | GovernedVanDerPol):
         return ref.initial_state(sc["reference.x0"], sc["reference.y0"])
     assert isinstance(ref, Circle)
     phase = sc["reference.phase"]
