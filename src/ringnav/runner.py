@@ -45,6 +45,13 @@ def run(scenario: Scenario, *, progress: Progress | None = None) -> RunResult:
         s0 = reference_start(scenario, ref, (0.0, 0.0))
         traj = simulate_reference(ref, s0, config, params=params)
         return RunResult(scenario, traj, reference_metrics(traj, cx=cx, cy=cy, rho=rho))
+    if scenario["plant.kind"] != "ideal":
+        from ringnav.estimation.metrics import runtime_metrics
+        from ringnav.scenarios.build_robot import run_robot
+
+        traj = run_robot(scenario, params=params, progress=progress)
+        metrics = compute_metrics(traj, cx=cx, cy=cy, rho=rho) | runtime_metrics(traj)
+        return RunResult(scenario, traj, metrics)
     loop = build_loop(scenario)
     traj = simulate(loop, config, params=params, progress=progress)
     return RunResult(scenario, traj, compute_metrics(traj, cx=cx, cy=cy, rho=rho))
@@ -52,7 +59,9 @@ def run(scenario: Scenario, *, progress: Progress | None = None) -> RunResult:
 
 def write_timeseries(traj: Trajectory, path: Path) -> None:
     """CSV with a header row and one row per sample; floats round-trip exactly (%.17g)."""
+    # SIGNALS first, in their order; extra signals (e.g. the runtime's estimate) after.
     names = [n for n in SIGNALS if n in traj.signals]
+    names += [n for n in traj.signals if n not in SIGNALS]
     data = np.column_stack([np.asarray(traj.signals[n], dtype=np.float64) for n in names])
     np.savetxt(path, data, delimiter=",", header=",".join(names), comments="", fmt="%.17g")
 

@@ -1,7 +1,9 @@
 """The scenario schema: every key a scenario file or ``--set`` may use.
 
 A scenario is a TOML file with sections ``[scenario]``, ``[reference]``,
-``[robot]``, ``[controller]``, ``[disturbance]``, ``[sim]`` and ``[paper]``.
+``[robot]``, ``[controller]``, ``[disturbance]``, ``[sim]`` and ``[paper]``,
+and for the robot replica ``[plant]``, ``[sensors]``, ``[estimator]``,
+``[runtime]`` and ``[faults]``.
 This module lists every allowed key with its type, default and meaning; any
 other key is an error. Numbers may be written as TOML numbers or as simple
 expressions in ``pi`` (``"pi/4"``, ``"-3*pi/2"``).
@@ -114,6 +116,8 @@ PAPER_KEYS = (
     "peak_pos_error",
     "final_radius_error",
     "time_to_ring",
+    "peak_pos_error_5s",
+    "peak_abs_e3_5s",
 )
 
 SCHEMA: dict[str, dict[str, Key]] = {
@@ -178,6 +182,67 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "method": Key("choice", "sampled", "simulation engine", ("sampled",)),
     },
     "paper": {name: Key("number", REQUIRED, f"paper's reported {name}") for name in PAPER_KEYS},
+    # The robot replica of Section 6 (see docs/ROBOT-INTERFACE.md): a plant other
+    # than "ideal" runs the runtime loop (sensors -> estimator -> law -> wheels).
+    "plant": {
+        "kind": Key(
+            "choice",
+            "ideal",
+            "ideal: exact state feedback on (1)-(3); kinematic: unicycle through wheels, "
+            "sensors and estimator; mujoco: physics replica (extra ringnav[physics])",
+            ("ideal", "kinematic", "mujoco"),
+        ),
+        "timestep": Key("number", 1e-3, "physics step, s (1e-4 .. 5e-3)"),
+        "wheel_separation": Key("number", 0.20, "wheelbase (track width), m (> 0)"),
+        "wheel_radius": Key("number", 0.066, "wheel radius, m (> 0)"),
+        "chassis_mass": Key("number", 1.4, "chassis mass, kg (> 0)"),
+        "wheel_mass": Key("number", 0.06, "mass of each wheel, kg (> 0)"),
+        "max_wheel_speed": Key("number", 15.0, "motor speed limit, rad/s (> 0)"),
+        "max_wheel_torque": Key("number", 0.6, "motor torque limit, N m (> 0)"),
+        "servo_gain": Key("number", 0.3, "wheel speed servo gain, N m s/rad (> 0)"),
+        "friction": Key("number", 0.9, "wheel/floor sliding friction (> 0)"),
+    },
+    "sensors": {
+        "seed": Key("int", 0, "seed of the sensor noise, bias and dropouts (>= 0)"),
+        "encoder_cpr": Key("int", 1320, "encoder counts per wheel revolution (> 0)"),
+        "encoder_rate": Key("number", 100.0, "encoder sample rate, Hz (> 0)"),
+        "gyro_rate": Key("number", 200.0, "gyro sample rate, Hz (> 0)"),
+        "gyro_noise_density": Key(
+            "number", 0.005 * math.pi / 180, "gyro noise density, rad/s/sqrt(Hz) (>= 0)"
+        ),
+        "gyro_bias_sigma": Key("number", math.pi / 180, "per-run gyro bias std, rad/s (>= 0)"),
+        "accel": Key("bool", False, "also sample the accelerometer (recorded, not used)"),
+    },
+    "estimator": {
+        "calibration_time": Key("number", 1.0, "gyro bias calibration at rest, s (>= 0)"),
+    },
+    "runtime": {
+        "linear_x_max_velocity": Key("number", 1.0, "diff_drive linear.x.max_velocity, m/s"),
+        "linear_x_max_acceleration": Key(
+            "number", 2.0, "diff_drive linear.x.max_acceleration, m/s^2"
+        ),
+        "angular_z_max_velocity": Key("number", 4.0, "diff_drive angular.z.max_velocity, rad/s"),
+        "angular_z_max_acceleration": Key(
+            "number", 8.0, "diff_drive angular.z.max_acceleration, rad/s^2"
+        ),
+        "cmd_vel_timeout": Key("number", 0.5, "watchdog: largest estimate age, s (> 0)"),
+        "reference_step": Key("number", 0.02, "largest RK4 step of the reference, s (> 0)"),
+    },
+    "faults": {
+        "encoder_dropout": Key("number", 0.0, "probability an encoder sample is lost [0, 1)"),
+        "gyro_dropout": Key("number", 0.0, "probability a gyro sample is lost [0, 1)"),
+        "latency": Key("number", 0.0, "measurement delivery delay, s (>= 0)"),
+        "gyro_bias_drift": Key("number", 0.0, "gyro bias drift after calibration, rad/s^2"),
+        "dead_zone": Key("number", 0.0, "motor dead zone on wheel setpoints, rad/s (>= 0)"),
+        "slip_friction": Key("number", 1.0, "friction factor in the slip window (> 0)"),
+        "slip_start": Key("number", 0.0, "slip window start, s"),
+        "slip_duration": Key("number", 0.0, "slip window length, s (0: none)"),
+        "stall_wheel": Key("choice", "none", "wheel held at zero", ("none", "left", "right")),
+        "stall_start": Key("number", 0.0, "stall window start, s"),
+        "stall_duration": Key("number", 0.0, "stall window length, s (0: none)"),
+        "blackout_start": Key("number", 0.0, "all-sensor blackout start, s"),
+        "blackout_duration": Key("number", 0.0, "all-sensor blackout length, s (0: none)"),
+    },
 }
 
 

@@ -1,0 +1,52 @@
+"""Metrics of a runtime run: the estimator against ground truth, the robot's own view
+of its errors, the first-seconds peaks the paper's Section 6 quotes, the watchdog."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from ringnav.metrics import TRANSIENT_WINDOW
+from ringnav.sim.trajectory import Trajectory
+
+
+def _peak(x: np.ndarray) -> float:
+    return float(np.nanmax(np.abs(x))) if x.size and np.any(np.isfinite(x)) else math.nan
+
+
+def runtime_metrics(traj: Trajectory) -> dict[str, Any]:
+    """Extra keys for ``metrics.json`` of a runtime run.
+
+    ``peak_pos_error_5s`` and ``peak_abs_e3_5s`` are the peaks of |e1|+|e2| and
+    |e3| over the first 5 s (true errors), ``*_hat`` the same quantities as the
+    robot's estimate saw them (what an experiment reports); ``est_pos_error_*``
+    and ``est_theta_error_*`` the estimator's error against ground truth;
+    ``watchdog_stops`` the number of stops and ``watchdog_time`` the seconds
+    spent stopped.
+    """
+    t = traj.t
+    sig = traj.signals
+    first = t < TRANSIENT_WINDOW
+    pos = np.abs(sig["e1"]) + np.abs(sig["e2"])
+    pos_hat = np.abs(sig["e1_hat"]) + np.abs(sig["e2_hat"])
+    ep = np.asarray(sig["est_pos_error"])
+    et = np.asarray(sig["est_theta_error"])
+    stops = sum(1 for e in traj.events if e.kind == "watchdog_stop")
+    return {
+        "peak_pos_error_5s": _peak(pos[first]),
+        "peak_abs_e3_5s": _peak(np.asarray(sig["e3"])[first]),
+        "peak_abs_e1_hat": _peak(np.asarray(sig["e1_hat"])),
+        "peak_abs_e2_hat": _peak(np.asarray(sig["e2_hat"])),
+        "peak_abs_e3_hat": _peak(np.asarray(sig["e3_hat"])),
+        "peak_pos_error_5s_hat": _peak(pos_hat[first]),
+        "est_pos_error_max": _peak(ep),
+        "est_pos_error_rms": float(np.sqrt(np.nanmean(ep**2))) if ep.size else math.nan,
+        "est_pos_error_final": float(ep[-1]),
+        "est_theta_error_max": _peak(et),
+        "est_theta_error_final": float(et[-1]),
+        "watchdog_stops": stops,
+        "watchdog_time": float(np.nansum(sig["watchdog"]) * traj.dt),
+        "gyro_bias_estimate": float(traj.params.get("runtime.gyro_bias_estimate", math.nan)),
+    }

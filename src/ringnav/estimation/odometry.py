@@ -1,0 +1,136 @@
+"""Wheel odometry fused with the gyro's yaw rate: the pose estimate the runtime feeds back.
+
+How the two are fused (the usual encoder + MPU-6050 scheme of small robots):
+
+* **Heading from the gyro.** Each gyro sample ``g_k`` at ``t_k`` advances the
+  heading by the trapezoid ``0.5 (g_k + g_{k-1} - 2 b) (t_k - t_{k-1})``, where
+  ``b`` is the bias measured at rest before the run.
+* **Distance from the encoders.** Each encoder sample gives the wheel arcs
+  ``dL = r dnL 2 pi / cpr``, ``dR = r dnR 2 pi / cpr`` since the previous one;
+  the robot advances ``ds = (dL + dR) / 2`` along the mean of the headings at
+  the previous and the current encoder sample.
+* **Fallback.** If no gyro sample arrived since the previous encoder sample
+  (gyro dropout), the heading advances by the encoders' ``(dR - dL) / b_w``
+  instead, so the estimate degrades to pure wheel odometry; the gyro's
+  integration restarts at its next sample, so no interval is counted twice.
+
+The estimate's freshness is the time of the last encoder sample used: the
+runtime's watchdog compares it with ``cmd_vel_timeout``.
+
+The state travels: every function returns a new :class:`OdometryEstimate`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from ringnav.plants.robot import DriveGeometry, EncoderSample, ImuSample, SensorBatch
+from ringnav.sensors.encoders import EncoderParams
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class OdometryParams:
+    """What the estimator knows about the robot: nominal geometry, encoder resolution,
+    and the gyro bias measured at rest (rad/s)."""
+
+    geometry: DriveGeometry
+    encoders: EncoderParams
+    gyro_bias: float = 0.0
+
+
+@dataclass(frozen=True, slots=True)
+class OdometryEstimate:
+    """Pose estimate ``(x, y, theta)`` (m, m, rad; theta continuous) and bookkeeping.
+
+    ``t_pose`` is the time of the last encoder sample used (the estimate's age is
+    measured from it); ``theta_enc`` the heading at that sample; ``gyro_seen`` whether
+    a gyro sample arrived since.
+    """
+
+    x: float
+    y: float
+    theta: float
+    t_pose: float
+    counts_left: int
+    counts_right: int
+    theta_enc: float
+    t_gyro: float = math.nan
+    last_gyro: float = math.nan
+    gyro_seen: bool = False
+
+
+def init_estimate(
+    x: float, y: float, theta: float, t: float, counts_left: int, counts_right: int
+) -> OdometryEstimate:
+    """The estimate at the start pose (known, as in the paper's experiment)."""
+    return OdometryEstimate(
+        x=x,
+        y=y,
+        theta=theta,
+        t_pose=t,
+        counts_left=counts_left,
+        counts_right=counts_right,
+        theta_enc=theta,
+    )
+
+
+def update_gyro(est: OdometryEstimate, s: ImuSample, p: OdometryParams) -> OdometryEstimate:
+    """Integrate one gyro sample into the heading (trapezoid rule)."""
+    rate = s.gyro_z - p.gyro_bias
+    theta = est.theta
+    if not math.isnan(est.t_gyro):
+        theta += 0.5 * (rate + est.last_gyro) * (s.t - est.t_gyro)
+    return OdometryEstimate(
+        est.x,
+        est.y,
+        theta,
+        est.t_pose,
+        est.counts_left,
+        est.counts_right,
+        est.theta_enc,
+        s.t,
+        rate,
+        True,
+    )
+
+
+def update_encoders(est: OdometryEstimate, s: EncoderSample, p: OdometryParams) -> OdometryEstimate:
+    """Advance the position by one encoder sample (heading from the gyro, or the
+    encoders' own yaw when the gyro has been silent)."""
+    k = p.geometry.wheel_radius * p.encoders.radians_per_count
+    dl = k * (s.left - est.counts_left)
+    dr = k * (s.right - est.counts_right)
+    ds = 0.5 * (dl + dr)
+    fallback = not est.gyro_seen
+    theta = est.theta + (dr - dl) / p.geometry.wheel_separation if fallback else est.theta
+    mid = 0.5 * (est.theta_enc + theta)
+    return OdometryEstimate(
+        est.x + ds * math.cos(mid),
+        est.y + ds * math.sin(mid),
+        theta,
+        s.t,
+        s.left,
+        s.right,
+        theta,
+        # After a gyro gap the encoders covered it: restart the gyro's integration.
+        math.nan if fallback else est.t_gyro,
+        est.last_gyro,
+        False,
+    )
+
+
+def apply_batch(est: OdometryEstimate, batch: SensorBatch, p: OdometryParams) -> OdometryEstimate:
+    """Apply every sample of a batch in time order (gyro first at equal times)."""
+    events: list[tuple[float, int, EncoderSample | ImuSample]] = [
+        (s.t, 0, s) for s in batch.imu
+    ] + [(s.t, 1, s) for s in batch.encoders]
+    events.sort(key=lambda e: (e[0], e[1]))
+    for _, kind, s in events:
+        if kind == 0:
+            assert isinstance(s, ImuSample)
+            est = update_gyro(est, s, p)
+        else:
+            assert isinstance(s, EncoderSample)
+            est = update_encoders(est, s, p)
+    return est

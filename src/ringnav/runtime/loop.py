@@ -1,0 +1,277 @@
+"""The runtime: one fixed-rate control loop, the code that would run on the Jetson.
+
+Every control period ``dt`` the loop
+
+1. waits for the period's start (:meth:`Robot.wait_until`),
+2. reads the sensor samples that arrived and folds them into the odometry
+   estimate (:mod:`ringnav.estimation.odometry`),
+3. evaluates the reference generator and the law (26)-(27) (any
+   :class:`~ringnav.controllers.base.Controller`, with its sign mode) on the
+   *estimated* pose,
+4. limits ``(v, omega)`` as diff_drive_controller does
+   (:mod:`ringnav.runtime.limits`), converts them to wheel speeds
+   ``(v -+ omega b/2)/r`` and sends them,
+5. advances the reference state by one period (RK4).
+
+Watchdog: when the estimate is older than ``cmd_vel_timeout`` (no encoder
+sample for that long), the loop commands zero (through the acceleration
+limits, so the robot brakes as hard as allowed), logs a warning on the
+``ringnav.runtime`` logger and records a ``watchdog_stop`` event; a
+``watchdog_resume`` event follows when fresh data return.
+
+When the robot is simulated (it has ``truth()``), the record carries the true
+pose as ``x, y, theta`` and the true errors ``e1, e2, e3``; the estimate and the
+errors the controller saw are the extra signals ``x_hat ... e3_hat``.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ringnav.angles import nearest_turn, wrap
+from ringnav.controllers.base import Controller
+from ringnav.controllers.errors import body_frame_errors
+from ringnav.errors import ConfigError, require_positive
+from ringnav.estimation.odometry import OdometryParams, apply_batch, init_estimate
+from ringnav.plants.physical import Truth
+from ringnav.plants.robot import Robot, SensorBatch
+from ringnav.references.base import FloatArray, Reference
+from ringnav.runtime.limits import DiffDriveLimits, wheel_speeds
+from ringnav.sensors.encoders import EncoderParams
+from ringnav.sim.rk4 import rk4_step
+from ringnav.sim.trajectory import SIGNALS, STATUS_DIVERGED, STATUS_OK, Event, Trajectory
+
+LOG = logging.getLogger("ringnav.runtime")
+
+#: Signals a runtime run records beyond :data:`~ringnav.sim.trajectory.SIGNALS`.
+RUNTIME_SIGNALS: tuple[str, ...] = (
+    "x_hat",
+    "y_hat",
+    "theta_hat",
+    "e1_hat",
+    "e2_hat",
+    "e3_hat",
+    "est_pos_error",
+    "est_theta_error",
+    "wheel_cmd_left",
+    "wheel_cmd_right",
+    "wheel_speed_left",
+    "wheel_speed_right",
+    "v_true",
+    "omega_true",
+    "estimate_age",
+    "watchdog",
+)
+
+Progress = Callable[[int, int], None]
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class RuntimeConfig:
+    """Settings of the control loop.
+
+    Parameters
+    ----------
+    t_final : float
+        Run length after calibration, s (> 0).
+    dt : float
+        Control period, s (> 0); ``t_final`` is a whole number of periods.
+    limits : DiffDriveLimits
+        ``linear.x`` / ``angular.z`` velocity and acceleration limits.
+    cmd_vel_timeout : float
+        Largest estimate age before the watchdog commands zero, s (> 0).
+        diff_drive_controller's default is 0.5 s.
+    calibration_time : float
+        Seconds at rest before the run to measure the gyro bias (>= 0).
+    reference_step : float
+        Largest RK4 step of the reference generator, s (> 0).
+    """
+
+    t_final: float
+    dt: float
+    limits: DiffDriveLimits = field(default_factory=DiffDriveLimits)
+    cmd_vel_timeout: float = 0.5
+    calibration_time: float = 1.0
+    reference_step: float = 0.02
+
+    def __post_init__(self) -> None:
+        require_positive("sim.t_final", self.t_final)
+        require_positive("sim.dt", self.dt)
+        require_positive("runtime.cmd_vel_timeout", self.cmd_vel_timeout)
+        require_positive("runtime.reference_step", self.reference_step)
+        if not self.calibration_time >= 0:
+            raise ConfigError(
+                "estimator.calibration_time", f"must be >= 0, got {self.calibration_time!r}"
+            )
+        n = self.t_final / self.dt
+        if abs(n - round(n)) > 1e-6 * max(1.0, n) or round(n) < 1:
+            raise ConfigError(
+                "sim.t_final",
+                f"must be a whole number (>= 1) of control periods sim.dt = {self.dt}, "
+                f"got {self.t_final}",
+            )
+
+    @property
+    def n_steps(self) -> int:
+        """Number of control periods."""
+        return round(self.t_final / self.dt)
+
+
+def calibrate_gyro(robot: Robot, duration: float) -> tuple[float, SensorBatch]:
+    """Hold still for ``duration`` s and return the mean gyro reading (the bias) and
+    everything read. With no gyro sample the bias is 0 (and a warning is logged)."""
+    robot.send(0.0, 0.0)
+    robot.wait_until(robot.now() + duration)
+    batch = robot.read()
+    if not batch.imu:
+        if duration > 0:
+            LOG.warning("gyro calibration: no gyro sample in %.3g s; bias taken as 0", duration)
+        return 0.0, batch
+    return float(np.mean([s.gyro_z for s in batch.imu])), batch
+
+
+def run_runtime(
+    robot: Robot,
+    reference: Reference,
+    s0: FloatArray,
+    controller: Controller,
+    pose0: tuple[float, float, float],
+    encoders: EncoderParams,
+    config: RuntimeConfig,
+    *,
+    params: Mapping[str, Any] | None = None,
+    progress: Progress | None = None,
+) -> Trajectory:
+    """Calibrate, then run the fixed-rate loop for ``config.t_final`` seconds.
+
+    Parameters
+    ----------
+    robot : Robot
+        Simulated or real; ground truth is recorded when it has ``truth()``.
+    reference, s0 : the reference generator and its start state.
+    controller : Controller
+        E.g. :class:`~ringnav.controllers.law.SlidingModeController`.
+    pose0 : (x, y, theta)
+        The known start pose that initializes the estimate.
+    encoders : EncoderParams
+        Encoder resolution the estimator converts counts with.
+    config : RuntimeConfig
+
+    Returns
+    -------
+    Trajectory
+        One sample per control period; see the module docstring for the signals.
+    """
+    bias, cal = calibrate_gyro(robot, config.calibration_time)
+    if cal.encoders:
+        c0 = (cal.encoders[-1].left, cal.encoders[-1].right)
+    else:
+        c0 = (0, 0)
+        LOG.warning("no encoder sample before the run; counts assumed to start at 0")
+    est_p = OdometryParams(geometry=robot.geometry, encoders=encoders, gyro_bias=bias)
+    t0 = robot.now()
+    est = init_estimate(*pose0, t0, *c0)
+    truth_of: Callable[[], Truth] | None = getattr(robot, "truth", None)
+
+    n, dt = config.n_steps, config.dt
+    sub = max(1, math.ceil(dt / config.reference_step - 1e-9))
+    h_ref = dt / sub
+    names = SIGNALS + RUNTIME_SIGNALS
+    rec = {k: np.full(n + 1, np.nan) for k in names}
+    rec["t"] = np.arange(n + 1) * dt
+    s = reference.normalize(np.asarray(s0, dtype=np.float64).copy())
+    prev_u = (0.0, 0.0)
+    theta_r_prev: float | None = None
+    stale_since: float | None = None
+    events: list[Event] = []
+    status, message = STATUS_OK, "completed"
+    report_every = max(1, n // 100)
+
+    for k in range(n + 1):
+        t = k * dt
+        robot.wait_until(t0 + t)
+        est = apply_batch(est, robot.read(), est_p)
+        sig = reference.signals(t, s)
+        theta_r = float(sig.theta_r)
+        theta_r = theta_r if theta_r_prev is None else float(nearest_turn(theta_r, theta_r_prev))
+        theta_r_prev = theta_r
+        q_hat = np.array([est.x, est.y, est.theta])
+        e_hat = body_frame_errors(q_hat, sig.x_r, sig.y_r, sig.theta_r)
+        age = robot.now() - est.t_pose
+        if age > config.cmd_vel_timeout:
+            target = (0.0, 0.0)
+            if stale_since is None:
+                stale_since = t
+                events.append(Event(t=t, kind="watchdog_stop"))
+                LOG.warning(
+                    "t=%.3f s: estimate is %.3f s old (> cmd_vel_timeout %.3g s): commanding zero",
+                    t,
+                    age,
+                    config.cmd_vel_timeout,
+                )
+        else:
+            if stale_since is not None:
+                events.append(Event(t=t, kind="watchdog_resume"))
+                LOG.warning("t=%.3f s: fresh estimate again; control resumes", t)
+                stale_since = None
+            u = controller(q_hat, e_hat, sig, dt)
+            target = (float(u[0]), float(u[1]))
+        v, w = config.limits.limit(target[0], target[1], prev_u, dt)
+        wl, wr = wheel_speeds(v, w, robot.geometry)
+        robot.send(wl, wr)
+
+        rec["x_r"][k], rec["y_r"][k] = float(sig.x_r), float(sig.y_r)
+        rec["theta_r"][k], rec["v_r"][k], rec["omega_r"][k] = theta_r, sig.v_r, sig.omega_r
+        rec["v"][k], rec["omega"][k] = v, w
+        rec["x_hat"][k], rec["y_hat"][k], rec["theta_hat"][k] = est.x, est.y, est.theta
+        rec["e1_hat"][k], rec["e2_hat"][k], rec["e3_hat"][k] = e_hat
+        rec["wheel_cmd_left"][k], rec["wheel_cmd_right"][k] = wl, wr
+        rec["estimate_age"][k] = age
+        rec["watchdog"][k] = 1.0 if stale_since is not None else 0.0
+        if truth_of is not None:
+            tr = truth_of()
+            q = np.array([tr.x, tr.y, tr.theta])
+            e = body_frame_errors(q, sig.x_r, sig.y_r, sig.theta_r)
+            rec["x"][k], rec["y"][k], rec["theta"][k] = tr.x, tr.y, tr.theta
+            rec["e1"][k], rec["e2"][k], rec["e3"][k] = e
+            rec["V"][k] = float(controller.lyapunov(e))
+            rec["v_true"][k], rec["omega_true"][k] = tr.v, tr.omega
+            # What the unicycle (1)-(3) would call a matched disturbance: the true
+            # velocity minus the command held over the previous period.
+            rec["d1"][k], rec["d2"][k] = tr.v - prev_u[0], tr.omega - prev_u[1]
+            rec["wheel_speed_left"][k], rec["wheel_speed_right"][k] = (
+                tr.wheel_speed_left,
+                tr.wheel_speed_right,
+            )
+            rec["est_pos_error"][k] = math.hypot(est.x - tr.x, est.y - tr.y)
+            rec["est_theta_error"][k] = float(wrap(est.theta - tr.theta))
+            if not (math.isfinite(tr.x) and math.isfinite(tr.y) and math.hypot(tr.x, tr.y) < 1e6):
+                status, message = STATUS_DIVERGED, f"robot state non-finite at t = {t:g} s"
+                break
+        prev_u = (v, w)
+        if k == n:
+            break
+        for j in range(sub):
+            s = rk4_step(reference.rhs, t + j * h_ref, s, h_ref)
+        s = reference.normalize(s)
+        if progress is not None and k % report_every == 0:
+            progress(k, n)
+    if progress is not None:
+        progress(n, n)
+    if truth_of is None:
+        # No ground truth (hardware): the estimate is the best record of the pose.
+        for a, b in (("x", "x_hat"), ("y", "y_hat"), ("theta", "theta_hat")):
+            rec[a] = rec[b].copy()
+        for a in ("e1", "e2", "e3"):
+            rec[a] = rec[f"{a}_hat"].copy()
+    meta = dict(params or {})
+    meta["runtime.gyro_bias_estimate"] = bias
+    return Trajectory(
+        signals=rec, status=status, message=message, params=meta, events=tuple(events)
+    )
