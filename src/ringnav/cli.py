@@ -82,6 +82,21 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     return 0 if all(r.trajectory.ok for r in results.values()) else 1
 
 
+def cmd_study(args: argparse.Namespace) -> int:
+    """``ringnav study faults``."""
+    from ringnav.scenarios.loader import load_scenario
+    from ringnav.studies.faults import run_fault_study, write_fault_study
+
+    base = load_scenario(args.base)
+    if base["plant.kind"] == "ideal":
+        raise ConfigError("--base", f"{args.base!r} has plant.kind = 'ideal'; faults need a robot")
+    log = (lambda s: None) if args.quiet else print
+    rows = run_fault_study(base, t_final=args.t_final, log=log)
+    paths = write_fault_study(rows, Path(args.out))
+    log(f"wrote {', '.join(str(p) for p in paths)}")
+    return 0
+
+
 def cmd_scenarios(args: argparse.Namespace) -> int:
     """``ringnav scenarios``."""
     from ringnav.scenarios.loader import bundled_names, load_scenario
@@ -135,6 +150,14 @@ def build_parser() -> argparse.ArgumentParser:
     s = sub.add_parser("scenarios", help="list the bundled scenarios")
     s.add_argument("--keys", action="store_true", help="list every scenario key instead")
     s.set_defaults(handler=cmd_scenarios)
+
+    st = sub.add_parser("study", help="run a study (faults: the robot replica under faults)")
+    st.add_argument("name", choices=["faults"], help="which study")
+    st.add_argument("--out", required=True, help="output folder")
+    st.add_argument("--base", default="exp6", help="robot-replica scenario (default exp6)")
+    st.add_argument("--t-final", type=float, default=20.0, help="seconds per run (default 20)")
+    st.add_argument("--quiet", action="store_true", help="print nothing on success")
+    st.set_defaults(handler=cmd_study)
 
     for name, (help_text, (configure, handler)) in EXTRA_COMMANDS.items():
         sp = sub.add_parser(name, help=help_text)

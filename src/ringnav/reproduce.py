@@ -81,6 +81,9 @@ def reproduce(out: Path, *, log: Log = print) -> dict[str, RunResult]:
             ["VdP (fig2)", "circle, paper (fig4)", "circle, fair (fig4-fair)"],
             out / "comparison.png",
         )
+    from ringnav.section6 import save_fig8
+
+    save_fig8(results, out)
     report = render_report(results, scan)
     (out / "report.md").write_text(report)
     summary = {n: r.metrics for n, r in results.items()}
@@ -121,6 +124,11 @@ def render_report(results: dict[str, RunResult], scan: PhaseScan | None) -> str:
         lines += [f"Command: `ringnav run {name} --out DIR`", ""]
         paper = sc.paper
         keys = list(res.metrics) if sc["scenario.kind"] == "portrait" else list(REPORT_METRICS)
+        if sc.get("plant.kind", "ideal") != "ideal":
+            from ringnav.section6 import RUNTIME_REPORT_METRICS
+
+            keys += [k for k in RUNTIME_REPORT_METRICS if k not in keys]
+        keys += [k for k in paper if k not in keys]
         lines += ["| metric | paper | ours |", "|---|---|---|"]
         for k in keys:
             if k == "status":
@@ -131,6 +139,9 @@ def render_report(results: dict[str, RunResult], scan: PhaseScan | None) -> str:
         lines.append("")
     if scan is not None:
         lines += _scan_section(scan)
+    from ringnav.section6 import item8_section
+
+    lines += item8_section(results)
     ref_sc = results.get("fig2") or results.get("fig1")
     if ref_sc is not None:
         ref = build_reference(ref_sc.scenario)

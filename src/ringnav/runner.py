@@ -84,4 +84,8 @@ def write_outputs(result: RunResult, out: Path, *, figures: bool = True) -> list
         from ringnav.viz.figures import save_run_figures
 
         written += save_run_figures(result, out)
+        if "est_pos_error" in result.trajectory.signals:
+            from ringnav.viz.estimation import save_estimation_figure
+
+            written.append(save_estimation_figure(result, out / "estimation.png"))
     return written

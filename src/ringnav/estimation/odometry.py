@@ -10,9 +10,11 @@ How the two are fused (the usual encoder + MPU-6050 scheme of small robots):
   the robot advances ``ds = (dL + dR) / 2`` along the mean of the headings at
   the previous and the current encoder sample.
 * **Fallback.** If no gyro sample arrived since the previous encoder sample
-  (gyro dropout), the heading advances by the encoders' ``(dR - dL) / b_w``
-  instead, so the estimate degrades to pure wheel odometry; the gyro's
-  integration restarts at its next sample, so no interval is counted twice.
+  (gyro dropout), the heading advances at the encoders' yaw rate
+  ``(dR - dL) / (b_w dt)`` from the last gyro sample to this encoder sample
+  instead, so the estimate degrades to pure wheel odometry; the gyro's next
+  trapezoid then starts at that encoder sample (from the encoders' mean yaw
+  rate), so no interval is counted twice or lost.
 
 The estimate's freshness is the time of the last encoder sample used: the
 runtime's watchdog compares it with ``cmd_vel_timeout``.
@@ -102,8 +104,17 @@ def update_encoders(est: OdometryEstimate, s: EncoderSample, p: OdometryParams) 
     dl = k * (s.left - est.counts_left)
     dr = k * (s.right - est.counts_right)
     ds = 0.5 * (dl + dr)
-    fallback = not est.gyro_seen
-    theta = est.theta + (dr - dl) / p.geometry.wheel_separation if fallback else est.theta
+    theta = est.theta
+    t_gyro, last_gyro = est.t_gyro, est.last_gyro
+    if not est.gyro_seen:
+        # Gyro gap: the heading was integrated up to the last gyro sample (or the
+        # last encoder sample); the encoders' mean yaw rate over this interval
+        # covers the rest, and the gyro's next trapezoid starts here from it.
+        span = s.t - est.t_pose
+        rate = (dr - dl) / p.geometry.wheel_separation / span if span > 0 else 0.0
+        since = est.t_pose if math.isnan(est.t_gyro) else min(est.t_gyro, est.t_pose)
+        theta = est.theta + rate * (s.t - since)
+        t_gyro, last_gyro = s.t, rate
     mid = 0.5 * (est.theta_enc + theta)
     return OdometryEstimate(
         est.x + ds * math.cos(mid),
@@ -113,9 +124,8 @@ def update_encoders(est: OdometryEstimate, s: EncoderSample, p: OdometryParams) 
         s.left,
         s.right,
         theta,
-        # After a gyro gap the encoders covered it: restart the gyro's integration.
-        math.nan if fallback else est.t_gyro,
-        est.last_gyro,
+        t_gyro,
+        last_gyro,
         False,
     )
 

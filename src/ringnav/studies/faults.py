@@ -1,0 +1,223 @@
+"""How the replica copes with the faults a real robot has (``ringnav study faults``).
+
+Runs a robot-replica scenario (``exp6`` by default) once without faults and
+then under each fault of :class:`~ringnav.faults.Faults` at a few severities,
+and reports whether and how well the robot still reaches and holds the ring,
+how far the estimator drifts from ground truth, and whether the runtime's
+watchdog stopped the robot when the estimate went stale.
+
+"Holds the ring" means the true distance from the ring stays within
+``HOLD_TOLERANCE * rho`` over the last ``HOLD_WINDOW`` seconds.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ringnav.metrics import radius_error
+from ringnav.runner import RunResult, run
+from ringnav.scenarios.loader import Scenario
+
+HOLD_TOLERANCE = 0.05
+HOLD_WINDOW = 5.0
+#: Faults happen at this time (s) when they are windows.
+FAULT_TIME = 6.0
+
+
+@dataclass(frozen=True, slots=True)
+class FaultCase:
+    """One fault at one severity: a label, the severity shown on plots and the keys set."""
+
+    fault: str
+    severity: float
+    unit: str
+    overrides: dict[str, Any]
+
+
+def default_cases() -> list[FaultCase]:
+    """The faults of the study, three severities each."""
+    cases = [FaultCase("none", 0.0, "", {})]
+
+    def add(fault: str, unit: str, values: Sequence[float], make: Callable[[float], dict]) -> None:
+        cases.extend(FaultCase(fault, v, unit, make(v)) for v in values)
+
+    add("encoder_dropout", "fraction", (0.1, 0.3, 0.6), lambda v: {"faults.encoder_dropout": v})
+    add("gyro_dropout", "fraction", (0.1, 0.5, 0.9), lambda v: {"faults.gyro_dropout": v})
+    add("latency", "s", (0.02, 0.05, 0.1), lambda v: {"faults.latency": v})
+    add("gyro_bias_drift", "rad/s^2", (0.001, 0.003, 0.01), lambda v: {"faults.gyro_bias_drift": v})
+    add("dead_zone", "rad/s", (0.5, 1.5, 3.0), lambda v: {"faults.dead_zone": v})
+    add(
+        "slip",
+        "friction factor",
+        (0.3, 0.1, 0.03),
+        lambda v: {
+            "faults.slip_friction": v,
+            "faults.slip_start": FAULT_TIME,
+            "faults.slip_duration": 3.0,
+        },
+    )
+    add(
+        "stall_left",
+        "s",
+        (0.2, 0.5, 1.0),
+        lambda v: {
+            "faults.stall_wheel": "left",
+            "faults.stall_start": FAULT_TIME,
+            "faults.stall_duration": v,
+        },
+    )
+    add(
+        "blackout",
+        "s",
+        (0.3, 1.0, 2.0),
+        lambda v: {"faults.blackout_start": FAULT_TIME, "faults.blackout_duration": v},
+    )
+    return cases
+
+
+@dataclass(frozen=True)
+class FaultRow:
+    """The outcome of one case."""
+
+    case: FaultCase
+    result: RunResult
+    hold_error: float  # max true radius error over the last HOLD_WINDOW s, m
+    holds_ring: bool
+    time_to_ring: float
+    est_pos_error_max: float
+    watchdog_stops: int
+    watchdog_time: float
+    first_stop: float  # time of the first watchdog stop, s (NaN if none)
+    stopped_within: float  # s from the first stop until true speed < 0.01 m/s (NaN if none)
+
+
+def evaluate(case: FaultCase, result: RunResult) -> FaultRow:
+    """Reduce one run to the study's numbers."""
+    tr = result.trajectory
+    cx, cy, rho = result.ring
+    rerr = radius_error(tr, cx, cy, rho)
+    tail = tr.t >= tr.t[-1] - HOLD_WINDOW
+    hold = float(np.nanmax(rerr[tail]))
+    m = result.metrics
+    stops = [e.t for e in tr.events if e.kind == "watchdog_stop"]
+    first = stops[0] if stops else math.nan
+    within = math.nan
+    if stops:
+        after = (tr.t >= first) & (np.abs(tr.signals["v_true"]) < 0.01)
+        idx = np.flatnonzero(after)
+        within = float(tr.t[idx[0]] - first) if idx.size else math.inf
+    ttr = m.get("time_to_ring")
+    return FaultRow(
+        case=case,
+        result=result,
+        hold_error=hold,
+        holds_ring=bool(hold < HOLD_TOLERANCE * rho) and tr.ok,
+        time_to_ring=float(ttr) if isinstance(ttr, float) else math.nan,
+        est_pos_error_max=float(m["est_pos_error_max"]),
+        watchdog_stops=int(m["watchdog_stops"]),
+        watchdog_time=float(m["watchdog_time"]),
+        first_stop=first,
+        stopped_within=within,
+    )
+
+
+def run_fault_study(
+    base: Scenario,
+    *,
+    cases: Sequence[FaultCase] | None = None,
+    t_final: float = 20.0,
+    log: Callable[[str], None] = print,
+) -> list[FaultRow]:
+    """Run ``base`` under every case (shortened to ``t_final`` s)."""
+    rows = []
+    cases = default_cases() if cases is None else list(cases)
+    for i, case in enumerate(cases, 1):
+        sc = base.with_overrides({"sim.t_final": t_final, **case.overrides})
+        row = evaluate(case, run(sc))
+        rows.append(row)
+        log(
+            f"[{i}/{len(cases)}] {case.fault} {case.severity:g}: hold error "
+            f"{100 * row.hold_error:.2f} cm, watchdog stops {row.watchdog_stops}"
+        )
+    return rows
+
+
+def write_fault_study(rows: Sequence[FaultRow], out: Path) -> list[Path]:
+    """``faults.csv``, ``faults.md``, ``faults.png`` and ``watchdog.png`` in ``out``."""
+    out.mkdir(parents=True, exist_ok=True)
+    fields = (
+        "fault",
+        "severity",
+        "unit",
+        "holds_ring",
+        "hold_error",
+        "time_to_ring",
+        "est_pos_error_max",
+        "watchdog_stops",
+        "watchdog_time",
+        "first_stop",
+        "stopped_within",
+    )
+    with (out / "faults.csv").open("w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(fields)
+        for r in rows:
+            w.writerow(
+                [r.case.fault, f"{r.case.severity:.17g}", r.case.unit, r.holds_ring]
+                + [
+                    f"{getattr(r, k):.17g}" if isinstance(getattr(r, k), float) else getattr(r, k)
+                    for k in fields[4:]
+                ]
+            )
+    (out / "faults.md").write_text(render_fault_table(rows))
+    from ringnav.viz.faults import save_fault_figure, save_watchdog_figure
+
+    paths = [out / "faults.csv", out / "faults.md", save_fault_figure(rows, out / "faults.png")]
+    blackout = [r for r in rows if r.watchdog_stops > 0]
+    if blackout:
+        paths.append(save_watchdog_figure(blackout[-1], out / "watchdog.png"))
+    return paths
+
+
+def _f(v: float, scale: float = 1.0, digits: int = 3) -> str:
+    return "n/a" if not math.isfinite(v) else f"{v * scale:.{digits}g}"
+
+
+def _stopped(r: FaultRow) -> str:
+    if r.watchdog_stops == 0:
+        return "-"
+    if math.isinf(r.stopped_within):
+        return "not before data resumed"
+    return _f(r.stopped_within, 1, 2)
+
+
+def render_fault_table(rows: Sequence[FaultRow]) -> str:
+    """The study's markdown table."""
+    base = rows[0].result.scenario
+    lines = [
+        "# Fault study",
+        "",
+        f"Base scenario `{base.name}`, {rows[0].result.trajectory.t[-1]:g} s per run; window "
+        f"faults start at t = {FAULT_TIME:g} s. 'Holds ring': true radius error below "
+        f"{HOLD_TOLERANCE:.0%} of rho over the last {HOLD_WINDOW:g} s.",
+        "",
+        "| fault | severity | holds ring | max radius error, last 5 s [cm] | time to ring [s] "
+        "| max estimator error [cm] | watchdog stops | stopped for [s] | speed < 1 cm/s after [s] |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        sev = f"{r.case.severity:g} {r.case.unit}".strip() if r.case.fault != "none" else "-"
+        lines.append(
+            f"| {r.case.fault} | {sev} | {'yes' if r.holds_ring else 'no'} | "
+            f"{_f(r.hold_error, 100)} | {_f(r.time_to_ring)} | {_f(r.est_pos_error_max, 100)} | "
+            f"{r.watchdog_stops} | {_f(r.watchdog_time, 1, 2)} | {_stopped(r)} |"
+        )
+    lines.append("")
+    return "\n".join(lines) + "\n"

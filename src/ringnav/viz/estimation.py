@@ -1,0 +1,65 @@
+"""The estimator against ground truth, for a runtime run (``estimation.png``)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+
+from ringnav.viz.figures import draw_ring
+
+if TYPE_CHECKING:  # pragma: no cover
+    from ringnav.runner import RunResult
+
+
+def save_estimation_figure(result: RunResult, path: Path) -> Path:
+    """Three panels: true and estimated paths, position error, heading error.
+
+    Shaded spans mark where the runtime's watchdog held the robot stopped.
+    """
+    tr = result.trajectory
+    sig = tr.signals
+    t = tr.t
+    fig, axes = plt.subplots(1, 3, figsize=(16, 4.6), layout="constrained")
+    draw_ring(axes[0], result.ring)
+    axes[0].plot(tr.x, tr.y, color="k", lw=1.3, label="ground truth")
+    axes[0].plot(sig["x_hat"], sig["y_hat"], color="tab:orange", lw=1.0, ls="--", label="estimate")
+    axes[0].set_aspect("equal", adjustable="datalim")
+    axes[0].set_xlabel("x [m]")
+    axes[0].set_ylabel("y [m]")
+    axes[0].set_title("(a) path: truth and odometry + gyro estimate")
+    axes[1].plot(t, 100.0 * np.asarray(sig["est_pos_error"]), color="tab:red", lw=1.1)
+    axes[1].set_xlabel("t [s]")
+    axes[1].set_ylabel("[cm]")
+    axes[1].set_title("(b) position error |p_hat - p|")
+    axes[2].plot(t, np.degrees(sig["est_theta_error"]), color="tab:purple", lw=1.1)
+    axes[2].set_xlabel("t [s]")
+    axes[2].set_ylabel("[deg]")
+    axes[2].set_title(r"(c) heading error $\hat\theta - \theta$")
+    stopped = np.asarray(sig["watchdog"]) > 0.5
+    if np.any(stopped):
+        for ax in axes[1:]:
+            ax.fill_between(
+                t,
+                0,
+                1,
+                where=stopped,
+                transform=ax.get_xaxis_transform(),
+                color="0.8",
+                alpha=0.6,
+                label="watchdog stop",
+            )
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize=8)
+    name = result.scenario.name
+    fig.suptitle(f"{name}: state estimator against ground truth")
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
