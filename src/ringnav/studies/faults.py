@@ -209,7 +209,8 @@ def render_fault_table(rows: Sequence[FaultRow]) -> str:
         f"{HOLD_TOLERANCE:.0%} of rho over the last {HOLD_WINDOW:g} s.",
         "",
         "| fault | severity | holds ring | max radius error, last 5 s [cm] | time to ring [s] "
-        "| max estimator error [cm] | watchdog stops | stopped for [s] | speed < 1 cm/s after [s] |",
+        "| max estimator error [cm] | watchdog stops | stopped for [s] "
+        "| speed < 1 cm/s after [s] |",
         "|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:

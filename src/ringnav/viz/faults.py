@@ -30,7 +30,7 @@ def save_fault_figure(rows: Sequence[FaultRow], path: Path) -> Path:
     if base is not None:
         axes[0].axhline(base.hold_error * 100, color="k", ls=":", label="no fault")
         axes[1].axhline(base.est_pos_error_max * 100, color="k", ls=":", label="no fault")
-        cx, cy, rho = base.result.ring
+        rho = base.result.ring[2]
         from ringnav.studies.faults import HOLD_TOLERANCE
 
         axes[0].axhline(HOLD_TOLERANCE * rho * 100, color="tab:red", ls="--", label="hold limit")
