@@ -80,9 +80,11 @@ def init_estimate(
 def update_gyro(est: OdometryEstimate, s: ImuSample, p: OdometryParams) -> OdometryEstimate:
     """Integrate one gyro sample into the heading (trapezoid rule)."""
     rate = s.gyro_z - p.gyro_bias
-    theta = est.theta
-    if not math.isnan(est.t_gyro):
-        theta += 0.5 * (rate + est.last_gyro) * (s.t - est.t_gyro)
+    if math.isnan(est.t_gyro):
+        # First gyro sample: cover the time since the start with its rate.
+        theta = est.theta + rate * (s.t - est.t_pose)
+    else:
+        theta = est.theta + 0.5 * (rate + est.last_gyro) * (s.t - est.t_gyro)
     return OdometryEstimate(
         est.x,
         est.y,

@@ -62,7 +62,7 @@ class DiffDriveParams:
     chassis_mass: float = 1.4
     wheel_mass: float = 0.06
     caster_mass: float = 0.02
-    wheel_width: float = 0.025
+    wheel_width: float = 0.01
     caster_radius: float = 0.02
     max_wheel_speed: float = 15.0
     max_wheel_torque: float = 0.6
@@ -128,7 +128,7 @@ def mjcf(p: DiffDriveParams) -> str:
     caster_z = p.caster_radius - r
     return f"""<mujoco model="qrobot">
   <compiler angle="radian" autolimits="true"/>
-  <option timestep="{p.timestep!r}" integrator="implicitfast"/>
+  <option timestep="{p.timestep!r}" integrator="implicitfast" cone="elliptic"/>
   <default>
     <geom condim="3" friction="{p.friction!r} 0.005 0.0001"/>
   </default>

@@ -84,8 +84,20 @@ class MujocoPlant:
         self.model.geom_friction[self._tyres, 0] = self._friction0 * scale
 
     def step(self, n: int) -> None:
-        """Advance ``n`` physics steps."""
-        self._mj.mj_step(self.model, self.data, nstep=n)
+        """Advance ``n`` physics steps (tracking the continuous heading every 50 steps)."""
+        while n > 0:
+            k = min(n, 50)
+            self._mj.mj_step(self.model, self.data, nstep=k)
+            n -= k
+            self._track_yaw()
+
+    def _track_yaw(self) -> float:
+        w, qx, qy, qz = self.data.qpos[3:7].tolist()
+        yaw = math.atan2(2.0 * (w * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
+        # Continuous heading: the turn count nearest the previous value.
+        yaw += TWO_PI * round((self._theta - yaw) / TWO_PI)
+        self._theta = yaw
+        return yaw
 
     def truth(self) -> Truth:
         """The true state from MuJoCo's ``qpos``, ``qvel`` and sensors."""
@@ -93,11 +105,7 @@ class MujocoPlant:
         qpos = d.qpos.tolist()
         qvel = d.qvel.tolist()
         sd = d.sensordata.tolist()
-        w, qx, qy, qz = qpos[3:7]
-        yaw = math.atan2(2.0 * (w * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
-        # Continuous heading: the turn count nearest the previous value.
-        yaw += TWO_PI * round((self._theta - yaw) / TWO_PI)
-        self._theta = yaw
+        yaw = self._theta
         c, s = math.cos(yaw), math.sin(yaw)
         return Truth(
             t=float(d.time),
