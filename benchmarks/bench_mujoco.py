@@ -106,7 +106,8 @@ def main() -> None:
         sim, cpu, wall = _best(fn, args.repeat)
         rows.append((name, sim, cpu, wall))
         print(
-            f"{name}: {sim:.0f} s simulated in {cpu:.3f} s CPU ({wall:.3f} s wall): {sim / cpu:.0f}x real time"
+            f"{name}: {sim:.0f} s simulated in {cpu:.3f} s CPU ({wall:.3f} s wall): "
+            f"{sim / cpu:.0f}x real time"
         )
 
     lines = [
