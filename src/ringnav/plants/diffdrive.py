@@ -9,7 +9,10 @@ an ESP32, two geared DC motors and a battery, and are documented in
 * chassis 1.4 kg (box, uniform), wheels 0.06 kg each, ball caster 0.02 kg;
 * wheel speed limit 15 rad/s (143 rpm, 0.99 m/s at the rim), torque limit
   0.6 N m per wheel, velocity-servo gain 0.3 N m/(rad/s);
-* rubber-on-floor sliding friction 0.9; the caster is frictionless.
+* rubber-on-floor sliding friction 0.9 with MuJoCo's elliptic friction cone
+  (the default pyramidal cone is anisotropic: a robot driving straight drifted
+  in heading depending on its direction), 1 cm wide tyres (wider cylinders
+  scrub when turning); the caster is frictionless.
 
 :func:`mjcf` turns the parameters into a MuJoCo model string. The wheels are
 hinge joints driven by MuJoCo ``velocity`` actuators (a proportional speed
