@@ -77,7 +77,7 @@ def test_gyro_gaps_lose_no_heading() -> None:
 
 
 def test_gyro_bias_is_subtracted_and_integrated_by_trapezoids() -> None:
-    p = OdometryParams(geometry=GEOM, encoders=ENC, gyro_bias=0.1)
+    p = OdometryParams(geometry=GEOM, encoders=ENC, gyro_bias=0.1, max_gyro_gap=2.0)
     est = init_estimate(0.0, 0.0, 0.0, 0.0, 0, 0)
     est = update_gyro(est, ImuSample(t=0.0, gyro_z=0.1), p)
     est = update_gyro(est, ImuSample(t=1.0, gyro_z=1.1), p)
@@ -85,3 +85,19 @@ def test_gyro_bias_is_subtracted_and_integrated_by_trapezoids() -> None:
     est = update_encoders(est, EncoderSample(t=1.0, left=0, right=0), p)
     assert (est.x, est.y) == (0.0, 0.0)
     assert est.t_pose == 1.0
+
+
+def test_a_blackout_is_bridged_by_the_encoders() -> None:
+    full = _arc_samples(0.3, 1.3, 4.0)
+    # Nothing at all arrives in [1, 2.5) s, and the gyro's trapezoid across the
+    # gap would be exact here, so corrupt the rate after the gap to prove it is
+    # not used across it.
+    enc = tuple(s for s in full.encoders if not 1.0 <= s.t < 2.5)
+    imu = tuple(s for s in full.imu if not 1.0 <= s.t < 2.5)
+    p = OdometryParams(geometry=GEOM, encoders=ENC)
+    est = init_estimate(0.0, 0.0, 0.0, 0.0, 0, 0)
+    est = apply_batch(est, SensorBatch(encoders=enc, imu=imu), p)
+    x, y, th = _truth(0.3, 1.3, 4.0)
+    assert est.theta == pytest.approx(th, abs=1e-5)
+    # The gap is one constant-curvature arc, which the chord step gets exactly.
+    assert math.hypot(est.x - x, est.y - y) < 1e-4

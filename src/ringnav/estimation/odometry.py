@@ -7,14 +7,17 @@ How the two are fused (the usual encoder + MPU-6050 scheme of small robots):
   ``b`` is the bias measured at rest before the run.
 * **Distance from the encoders.** Each encoder sample gives the wheel arcs
   ``dL = r dnL 2 pi / cpr``, ``dR = r dnR 2 pi / cpr`` since the previous one;
-  the robot advances ``ds = (dL + dR) / 2`` along the mean of the headings at
-  the previous and the current encoder sample.
+  the robot advances along the arc of length ``ds = (dL + dR) / 2`` whose
+  heading turns from the previous to the current encoder sample's heading: a
+  chord ``ds sin(h)/h`` (``2 h`` the turn) along their mean.
 * **Fallback.** If no gyro sample arrived since the previous encoder sample
   (gyro dropout), the heading advances at the encoders' yaw rate
   ``(dR - dL) / (b_w dt)`` from the last gyro sample to this encoder sample
   instead, so the estimate degrades to pure wheel odometry; the gyro's next
   trapezoid then starts at that encoder sample (from the encoders' mean yaw
-  rate), so no interval is counted twice or lost.
+  rate), so no interval is counted twice or lost. A gyro that comes back after
+  a gap longer than ``max_gyro_gap`` (a sensor blackout) is treated the same
+  way: the encoders bridge the gap, the gyro takes over after it.
 
 The estimate's freshness is the time of the last encoder sample used: the
 runtime's watchdog compares it with ``cmd_vel_timeout``.
@@ -34,11 +37,14 @@ from ringnav.sensors.encoders import EncoderParams
 @dataclass(frozen=True, slots=True, kw_only=True)
 class OdometryParams:
     """What the estimator knows about the robot: nominal geometry, encoder resolution,
-    and the gyro bias measured at rest (rad/s)."""
+    the gyro bias measured at rest (rad/s), and the longest gap between gyro
+    samples (s) it bridges with a trapezoid; longer gaps are bridged by the
+    encoders' yaw instead."""
 
     geometry: DriveGeometry
     encoders: EncoderParams
     gyro_bias: float = 0.0
+    max_gyro_gap: float = 0.05
 
 
 @dataclass(frozen=True, slots=True)
@@ -47,7 +53,9 @@ class OdometryEstimate:
 
     ``t_pose`` is the time of the last encoder sample used (the estimate's age is
     measured from it); ``theta_enc`` the heading at that sample; ``gyro_seen`` whether
-    a gyro sample arrived since.
+    a gyro sample arrived since; ``t_gyro`` the time up to which the heading is
+    integrated; ``gyro_gap`` that the gyro came back after a gap longer than
+    ``max_gyro_gap``, which the next encoder sample bridges.
     """
 
     x: float
@@ -60,6 +68,7 @@ class OdometryEstimate:
     t_gyro: float = math.nan
     last_gyro: float = math.nan
     gyro_seen: bool = False
+    gyro_gap: bool = False
 
 
 def init_estimate(
@@ -80,6 +89,22 @@ def init_estimate(
 def update_gyro(est: OdometryEstimate, s: ImuSample, p: OdometryParams) -> OdometryEstimate:
     """Integrate one gyro sample into the heading (trapezoid rule)."""
     rate = s.gyro_z - p.gyro_bias
+    if est.gyro_gap or (not math.isnan(est.t_gyro) and s.t - est.t_gyro > p.max_gyro_gap):
+        # Back after a long gap: a trapezoid across it would guess; leave the gap
+        # (and this sample) to the encoders' yaw at the next encoder sample.
+        return OdometryEstimate(
+            est.x,
+            est.y,
+            est.theta,
+            est.t_pose,
+            est.counts_left,
+            est.counts_right,
+            est.theta_enc,
+            est.t_gyro,
+            rate,
+            False,
+            True,
+        )
     if math.isnan(est.t_gyro):
         # First gyro sample: cover the time since the start with its rate.
         theta = est.theta + rate * (s.t - est.t_pose)
@@ -96,6 +121,7 @@ def update_gyro(est: OdometryEstimate, s: ImuSample, p: OdometryParams) -> Odome
         s.t,
         rate,
         True,
+        False,
     )
 
 
@@ -114,13 +140,16 @@ def update_encoders(est: OdometryEstimate, s: EncoderSample, p: OdometryParams) 
         # covers the rest, and the gyro's next trapezoid starts here from it.
         span = s.t - est.t_pose
         rate = (dr - dl) / p.geometry.wheel_separation / span if span > 0 else 0.0
-        since = est.t_pose if math.isnan(est.t_gyro) else min(est.t_gyro, est.t_pose)
+        since = est.t_pose if math.isnan(est.t_gyro) else est.t_gyro
         theta = est.theta + rate * (s.t - since)
         t_gyro, last_gyro = s.t, rate
     mid = 0.5 * (est.theta_enc + theta)
+    # Chord of a constant-curvature arc of length ds turning by half_turn * 2.
+    half_turn = 0.5 * (theta - est.theta_enc)
+    chord = ds * (math.sin(half_turn) / half_turn if abs(half_turn) > 1e-9 else 1.0)
     return OdometryEstimate(
-        est.x + ds * math.cos(mid),
-        est.y + ds * math.sin(mid),
+        est.x + chord * math.cos(mid),
+        est.y + chord * math.sin(mid),
         theta,
         s.t,
         s.left,
@@ -128,6 +157,7 @@ def update_encoders(est: OdometryEstimate, s: EncoderSample, p: OdometryParams) 
         theta,
         t_gyro,
         last_gyro,
+        False,
         False,
     )
 

@@ -17,7 +17,8 @@ Watchdog: when the estimate is older than ``cmd_vel_timeout`` (no encoder
 sample for that long), the loop commands zero (through the acceleration
 limits, so the robot brakes as hard as allowed), logs a warning on the
 ``ringnav.runtime`` logger and records a ``watchdog_stop`` event; a
-``watchdog_resume`` event follows when fresh data return.
+``watchdog_resume`` event follows when fresh data return. With
+``hold_reference`` the reference stands still while the robot is held.
 
 When the robot is simulated (it has ``truth()``), the record carries the true
 pose as ``x, y, theta`` and the true errors ``e1, e2, e3``; the estimate and the
@@ -91,6 +92,12 @@ class RuntimeConfig:
         Seconds at rest before the run to measure the gyro bias (>= 0).
     reference_step : float
         Largest RK4 step of the reference generator, s (> 0).
+    max_gyro_gap : float
+        Longest gyro gap the estimator bridges with the gyro, s (> 0); see
+        :mod:`ringnav.estimation.odometry`.
+    hold_reference : bool
+        Freeze the reference while the watchdog holds the robot, so that the
+        robot resumes where it stopped instead of chasing a reference that ran on.
     """
 
     t_final: float
@@ -99,12 +106,15 @@ class RuntimeConfig:
     cmd_vel_timeout: float = 0.5
     calibration_time: float = 1.0
     reference_step: float = 0.02
+    hold_reference: bool = False
+    max_gyro_gap: float = 0.05
 
     def __post_init__(self) -> None:
         require_positive("sim.t_final", self.t_final)
         require_positive("sim.dt", self.dt)
         require_positive("runtime.cmd_vel_timeout", self.cmd_vel_timeout)
         require_positive("runtime.reference_step", self.reference_step)
+        require_positive("estimator.max_gyro_gap", self.max_gyro_gap)
         if not self.calibration_time >= 0:
             raise ConfigError(
                 "estimator.calibration_time", f"must be >= 0, got {self.calibration_time!r}"
@@ -174,7 +184,12 @@ def run_runtime(
     else:
         c0 = (0, 0)
         LOG.warning("no encoder sample before the run; counts assumed to start at 0")
-    est_p = OdometryParams(geometry=robot.geometry, encoders=encoders, gyro_bias=bias)
+    est_p = OdometryParams(
+        geometry=robot.geometry,
+        encoders=encoders,
+        gyro_bias=bias,
+        max_gyro_gap=config.max_gyro_gap,
+    )
     t0 = robot.now()
     est = init_estimate(*pose0, t0, *c0)
     truth_of: Callable[[], Truth] | None = getattr(robot, "truth", None)
@@ -257,9 +272,10 @@ def run_runtime(
         prev_u = (v, w)
         if k == n:
             break
-        for j in range(sub):
-            s = rk4_step(reference.rhs, t + j * h_ref, s, h_ref)
-        s = reference.normalize(s)
+        if stale_since is None or not config.hold_reference:
+            for j in range(sub):
+                s = rk4_step(reference.rhs, t + j * h_ref, s, h_ref)
+            s = reference.normalize(s)
         if progress is not None and k % report_every == 0:
             progress(k, n)
     if progress is not None:

@@ -87,6 +87,8 @@ def build_runtime_config(sc: Scenario) -> RuntimeConfig:
         cmd_vel_timeout=sc["runtime.cmd_vel_timeout"],
         calibration_time=sc["estimator.calibration_time"],
         reference_step=sc["runtime.reference_step"],
+        hold_reference=sc["runtime.hold_reference"],
+        max_gyro_gap=sc["estimator.max_gyro_gap"],
     )
 
 

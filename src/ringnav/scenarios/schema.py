@@ -215,6 +215,7 @@ SCHEMA: dict[str, dict[str, Key]] = {
     },
     "estimator": {
         "calibration_time": Key("number", 1.0, "gyro bias calibration at rest, s (>= 0)"),
+        "max_gyro_gap": Key("number", 0.05, "longer gyro gaps are bridged by the encoders, s"),
     },
     "runtime": {
         "linear_x_max_velocity": Key("number", 1.0, "diff_drive linear.x.max_velocity, m/s"),
@@ -227,6 +228,7 @@ SCHEMA: dict[str, dict[str, Key]] = {
         ),
         "cmd_vel_timeout": Key("number", 0.5, "watchdog: largest estimate age, s (> 0)"),
         "reference_step": Key("number", 0.02, "largest RK4 step of the reference, s (> 0)"),
+        "hold_reference": Key("bool", False, "freeze the reference while the watchdog stops"),
     },
     "faults": {
         "encoder_dropout": Key("number", 0.0, "probability an encoder sample is lost [0, 1)"),
