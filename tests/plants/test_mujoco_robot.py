@@ -87,3 +87,30 @@ def test_turning_in_place_turns_at_the_wheel_rate() -> None:
     assert tr.omega == pytest.approx(0.066 * 6.0 / 0.2, rel=0.1)
     assert math.hypot(tr.x, tr.y) < 0.01
     assert tr.theta > 2.0  # continuous, not wrapped
+
+
+def test_imu_channels_at_rest_and_accelerating() -> None:
+    plant = MujocoPlant(DiffDriveParams())
+    plant.reset(0.0, 0.0, 1.0)
+    plant.step(200)
+    rest = plant.truth()
+    assert abs(rest.accel_x) < 0.05
+    assert abs(rest.accel_y) < 0.05
+    assert abs(rest.omega) < 1e-3
+    plant.set_wheel_speeds(10.0, 10.0)
+    plant.step(20)
+    assert plant.truth().accel_x > 0.5  # forward specific force while speeding up
+
+
+def test_hard_reversal_does_not_tip_the_robot_over() -> None:
+    plant = MujocoPlant(DiffDriveParams())
+    plant.reset(0.0, 0.0, 0.0)
+    _drive(plant, 15.0, 15.0, 1.0)
+    worst = 0.0
+    plant.set_wheel_speeds(-15.0, -15.0)
+    for _ in range(200):
+        plant.step(5)
+        w, x, y, _z = plant.data.qpos[3:7]
+        worst = max(worst, math.degrees(math.acos(min(1.0, 1.0 - 2.0 * (x * x + y * y)))))
+    assert worst < 20.0  # the front skid catches the pitch
+    assert plant.truth().v < -0.5  # and it drives backwards afterwards

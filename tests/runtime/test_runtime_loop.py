@@ -125,3 +125,15 @@ def test_runtime_config_is_validated() -> None:
         RuntimeConfig(t_final=1.01, dt=0.02)
     with pytest.raises(ConfigError, match=r"runtime\.cmd_vel_timeout"):
         RuntimeConfig(t_final=1.0, dt=0.02, cmd_vel_timeout=0.0)
+
+
+def test_hold_reference_freezes_the_reference_while_stopped() -> None:
+    sets = ("sim.t_final=5", "faults.blackout_start=1.0", "faults.blackout_duration=2.0")
+    held = run(_kinematic(*sets, "runtime.hold_reference=true")).trajectory
+    free = run(_kinematic(*sets)).trajectory
+    stop = next(e.t for e in held.events if e.kind == "watchdog_stop")
+    resume = next(e.t for e in held.events if e.kind == "watchdog_resume")
+    during = (held.t > stop + 0.05) & (held.t < resume - 0.05)
+    assert np.ptp(held.x_r[during]) == 0.0
+    assert np.ptp(held.y_r[during]) == 0.0
+    assert np.ptp(free.x_r[during]) > 0.1

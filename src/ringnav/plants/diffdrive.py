@@ -30,6 +30,10 @@ from ringnav.errors import ConfigError, require_nonnegative, require_positive
 from ringnav.plants.robot import DriveGeometry
 
 
+#: Mass of the front anti-tip skid, kg.
+SKID_MASS = 0.001
+
+
 @dataclass(frozen=True, slots=True, kw_only=True)
 class DiffDriveParams:
     """The simulated robot's physical parameters (SI units).
@@ -104,8 +108,8 @@ class DiffDriveParams:
 
     @property
     def mass(self) -> float:
-        """Total mass, kg."""
-        return self.chassis_mass + 2 * self.wheel_mass + self.caster_mass
+        """Total mass, kg (the front skid adds 1 g)."""
+        return self.chassis_mass + 2 * self.wheel_mass + self.caster_mass + SKID_MASS
 
 
 def mjcf(p: DiffDriveParams) -> str:
@@ -114,7 +118,9 @@ def mjcf(p: DiffDriveParams) -> str:
     The robot's frame ``base_link`` sits on the floor under the wheel axle
     midpoint, x forward, z up (REP-103). The chassis centre is 3 cm behind the
     axle and the ball caster under its rear end, so about three quarters of the
-    weight rests on the driven wheels. (With the axle near the front and most of
+    weight rests on the driven wheels; a frictionless skid 5 mm above the floor
+    under the front catches the robot when hard braking pitches it forward
+    (without it, an abrupt reversal from 0.66 m/s tipped the replica over). (With the axle near the front and most of
     the weight on the frictionless caster, the replica spun out in the exp7
     transient: the wheels had too little grip.) Sensors: wheel joint positions and
     velocities, a gyro and an accelerometer at the axle midpoint; the runtime's
@@ -129,6 +135,11 @@ def mjcf(p: DiffDriveParams) -> str:
     cx = -0.03  # chassis centre 3 cm behind the axle
     caster_x = cx - 0.5 * length + p.caster_radius + 0.01
     caster_z = p.caster_radius - r
+    # Anti-tip skid under the front: 5 mm above the floor, touches only when the
+    # robot pitches forward (hard braking would otherwise tip it over the axle).
+    skid_r = 0.01
+    skid_x = cx + 0.5 * length - skid_r - 0.005
+    skid_z = skid_r + 0.005 - r
     return f"""<mujoco model="qrobot">
   <compiler angle="radian" autolimits="true"/>
   <option timestep="{p.timestep!r}" integrator="implicitfast" cone="elliptic"/>
@@ -144,6 +155,8 @@ def mjcf(p: DiffDriveParams) -> str:
             pos="{cx!r} 0 {cz!r}" mass="{p.chassis_mass!r}" contype="0" conaffinity="0"/>
       <geom name="caster" type="sphere" size="{p.caster_radius!r}" pos="{caster_x!r} 0 {caster_z!r}"
             mass="{p.caster_mass!r}" condim="1" priority="1" friction="0 0 0"/>
+      <geom name="skid" type="sphere" size="{skid_r!r}" pos="{skid_x!r} 0 {skid_z!r}"
+            mass="{SKID_MASS!r}" condim="1" priority="1" friction="0 0 0"/>
       <body name="left_wheel" pos="0 {half_track!r} 0">
         <joint name="left" type="hinge" axis="0 1 0" damping="{p.wheel_damping!r}"/>
         <geom name="left_tyre" type="cylinder" size="{r!r} {0.5 * p.wheel_width!r}"
