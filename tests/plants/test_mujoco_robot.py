@@ -97,9 +97,16 @@ def test_imu_channels_at_rest_and_accelerating() -> None:
     assert abs(rest.accel_x) < 0.05
     assert abs(rest.accel_y) < 0.05
     assert abs(rest.omega) < 1e-3
-    plant.set_wheel_speeds(10.0, 10.0)
-    plant.step(20)
-    assert plant.truth().accel_x > 0.5  # forward specific force while speeding up
+    plant.set_wheel_speeds(4.0, 4.0)
+    v0 = plant.truth().v
+    samples = []
+    for _ in range(200):
+        plant.step(1)
+        samples.append(plant.truth().accel_x)
+    # The accelerometer's mean forward specific force is the mean acceleration.
+    mean_accel = (plant.truth().v - v0) / 0.2
+    assert mean_accel > 0.5
+    assert float(np.mean(samples)) == pytest.approx(mean_accel, rel=0.2, abs=0.1)
 
 
 def test_hard_reversal_does_not_tip_the_robot_over() -> None:
@@ -110,7 +117,7 @@ def test_hard_reversal_does_not_tip_the_robot_over() -> None:
     plant.set_wheel_speeds(-15.0, -15.0)
     for _ in range(200):
         plant.step(5)
-        w, x, y, _z = plant.data.qpos[3:7]
+        _w, x, y, _z = plant.data.qpos[3:7]
         worst = max(worst, math.degrees(math.acos(min(1.0, 1.0 - 2.0 * (x * x + y * y)))))
     assert worst < 20.0  # the front skid catches the pitch
     assert plant.truth().v < -0.5  # and it drives backwards afterwards

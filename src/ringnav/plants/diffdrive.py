@@ -29,7 +29,6 @@ from dataclasses import dataclass, field
 from ringnav.errors import ConfigError, require_nonnegative, require_positive
 from ringnav.plants.robot import DriveGeometry
 
-
 #: Mass of the front anti-tip skid, kg.
 SKID_MASS = 0.001
 
@@ -120,10 +119,10 @@ def mjcf(p: DiffDriveParams) -> str:
     axle and the ball caster under its rear end, so about three quarters of the
     weight rests on the driven wheels; a frictionless skid 5 mm above the floor
     under the front catches the robot when hard braking pitches it forward
-    (without it, an abrupt reversal from 0.66 m/s tipped the replica over). (With the axle near the front and most of
-    the weight on the frictionless caster, the replica spun out in the exp7
-    transient: the wheels had too little grip.) Sensors: wheel joint positions and
-    velocities, a gyro and an accelerometer at the axle midpoint; the runtime's
+    (without it, an abrupt reversal from 0.66 m/s tipped the replica over).
+    With the axle near the front and most of the weight on the frictionless
+    caster, the replica spun out in the exp7 transient: the wheels had too
+    little grip. Sensors: wheel joint positions and velocities, a gyro and an accelerometer at the axle midpoint; the runtime's
     sensor models add quantization, noise and bias to these.
     """
     r = p.geometry.wheel_radius
