@@ -122,7 +122,8 @@ def mjcf(p: DiffDriveParams) -> str:
     (without it, an abrupt reversal from 0.66 m/s tipped the replica over).
     With the axle near the front and most of the weight on the frictionless
     caster, the replica spun out in the exp7 transient: the wheels had too
-    little grip. Sensors: wheel joint positions and velocities, a gyro and an accelerometer at the axle midpoint; the runtime's
+    little grip. Sensors: wheel joint positions and velocities, a gyro and an
+    accelerometer at the axle midpoint; the runtime's
     sensor models add quantization, noise and bias to these.
     """
     r = p.geometry.wheel_radius
