@@ -202,14 +202,14 @@ def test_optional_signals_are_published(disturbed: RunResult, tmp_path: Path) ->
     sig = dict(disturbed.trajectory.signals)
     n = sig["t"].size
     extra = {
-        "x_est": sig["x"] + 0.01,
-        "y_est": sig["y"] - 0.02,
-        "theta_est": sig["theta"] + 0.03,
+        "x_hat": sig["x"] + 0.01,
+        "y_hat": sig["y"] - 0.02,
+        "theta_hat": sig["theta"] + 0.03,
         "gyro_z": np.linspace(-1.0, 1.0, n),
         "accel_x": np.full(n, 0.5),
         "accel_y": np.full(n, -0.25),
-        "wheel_left": np.full(n, 3.0),
-        "wheel_right": np.full(n, 4.0),
+        "wheel_speed_left": np.full(n, 3.0),
+        "wheel_speed_right": np.full(n, 4.0),
     }
     summary = write_bag({**sig, **extra}, tmp_path / "bag", options=BagOptions(rate=None))
     assert summary.stride == 1
@@ -219,10 +219,10 @@ def test_optional_signals_are_published(disturbed: RunResult, tmp_path: Path) ->
     assert "/ring" not in msgs  # no ring given
     assert len(msgs["/odom"]) == n
     odom = [m for _, m in msgs["/odom"]]
-    np.testing.assert_array_equal([m.pose.pose.position.x for m in odom], extra["x_est"])
-    np.testing.assert_array_equal([m.pose.pose.position.y for m in odom], extra["y_est"])
+    np.testing.assert_array_equal([m.pose.pose.position.x for m in odom], extra["x_hat"])
+    np.testing.assert_array_equal([m.pose.pose.position.y for m in odom], extra["y_hat"])
     th = np.array([yaw(m.pose.pose.orientation) for m in odom])
-    np.testing.assert_allclose(wrap(th - extra["theta_est"]), 0.0, atol=1e-12)
+    np.testing.assert_allclose(wrap(th - extra["theta_hat"]), 0.0, atol=1e-12)
     gt = [m for _, m in msgs["/ground_truth/odom"]]
     np.testing.assert_array_equal([m.pose.pose.position.x for m in gt], sig["x"])
     imu = [m for _, m in msgs["/imu"]]

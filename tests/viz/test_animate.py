@@ -71,7 +71,7 @@ def test_reference_only_and_estimate(short_run: RunResult, tmp_path: Path) -> No
     portrait = run(load_scenario("fig1", ["sim.t_final=1.0"]))
     assert animate_run(portrait, tmp_path / "p.gif").frames == 20
     sig: dict[str, Any] = dict(short_run.trajectory.signals)
-    sig |= {"x_est": sig["x"] + 0.05, "y_est": sig["y"], "theta_est": sig["theta"]}
+    sig |= {"x_hat": sig["x"] + 0.05, "y_hat": sig["y"], "theta_hat": sig["theta"]}
     summary = animate(sig, tmp_path / "e.gif", ring=short_run.ring, options=AnimationOptions())
     assert gif_facts(summary.path)[0] == summary.frames == 40
 

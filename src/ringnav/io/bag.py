@@ -12,14 +12,14 @@ Topics (each only when the run has the signals it needs, see
 ================== ================================ ======================================
 topic              type                             source
 ================== ================================ ======================================
-/odom              nav_msgs/msg/Odometry            estimate ``x_est, y_est, theta_est``;
+/odom              nav_msgs/msg/Odometry            estimate ``x_hat, y_hat, theta_hat``;
                                                     ground truth when the run has none
 /ground_truth/odom nav_msgs/msg/Odometry            ``x, y, theta``
 /reference/odom    nav_msgs/msg/Odometry            ``x_r, y_r, theta_r, v_r, omega_r``
 /cmd_vel           geometry_msgs/msg/Twist          ``v, omega`` (held to the next sample)
 /imu               sensor_msgs/msg/Imu              ``gyro_z, accel_x, accel_y``; ground
                                                     truth rates when absent
-/joint_states      sensor_msgs/msg/JointState       ``wheel_left, wheel_right``
+/joint_states      sensor_msgs/msg/JointState       ``wheel_speed_left, wheel_speed_right``
 /tracking_error    geometry_msgs/msg/Vector3Stamped ``e1, e2, e3`` of (22)
 /tf                tf2_msgs/msg/TFMessage           odom -> base_link from /odom
 /ring              nav_msgs/msg/Path                the ring, once, transient-local
@@ -58,7 +58,7 @@ DEFAULT_START_NS = 1_700_000_000 * 10**9
 BAG_VERSION: Final = 9
 
 Ring = tuple[float, float, float]
-ESTIMATE = ("x_est", "y_est", "theta_est")
+ESTIMATE = ("x_hat", "y_hat", "theta_hat")
 GROUND_TRUTH = ("x", "y", "theta")
 REFERENCE = ("x_r", "y_r", "theta_r", "v_r", "omega_r")
 #: Every signal the bag reads when the run has it (others are ignored).
@@ -67,7 +67,7 @@ USED = (
     *ESTIMATE,
     *REFERENCE,
     *("v", "omega", "e1", "e2", "e3"),
-    *("gyro_z", "accel_x", "accel_y", "wheel_left", "wheel_right"),
+    *("gyro_z", "accel_x", "accel_y", "wheel_speed_left", "wheel_speed_right"),
 )
 
 
@@ -352,6 +352,9 @@ def _sample_messages(
     if "/imu" in topics:
         yield "/imu", msgs.imu(stamp, c["imu_wz"], c["imu_ax"], c["imu_ay"], c["imu_az"])
     if "/joint_states" in topics:
-        yield "/joint_states", msgs.joint_state(stamp, c["wheel_left"], c["wheel_right"])
+        yield (
+            "/joint_states",
+            msgs.joint_state(stamp, c["wheel_speed_left"], c["wheel_speed_right"]),
+        )
     if "/tracking_error" in topics:
         yield "/tracking_error", msgs.vector3(stamp, c["e1"], c["e2"], c["e3"])

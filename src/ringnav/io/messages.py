@@ -42,7 +42,11 @@ TOPICS: dict[str, tuple[str, tuple[str, ...], bool]] = {
     ),
     "/cmd_vel": ("geometry_msgs/msg/Twist", ("v", "omega"), False),
     "/imu": ("sensor_msgs/msg/Imu", ("imu_wz",), False),
-    "/joint_states": ("sensor_msgs/msg/JointState", ("wheel_left", "wheel_right"), False),
+    "/joint_states": (
+        "sensor_msgs/msg/JointState",
+        ("wheel_speed_left", "wheel_speed_right"),
+        False,
+    ),
     "/tracking_error": ("geometry_msgs/msg/Vector3Stamped", ("e1", "e2", "e3"), False),
 }
 

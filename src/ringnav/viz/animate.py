@@ -130,8 +130,8 @@ def view_limits(
     signals: Mapping[str, FloatArray], ring: Ring | None
 ) -> tuple[float, float, float, float]:
     """Square ``(x0, x1, y0, y1)`` around the robot, the reference and the ring, 12 % margin."""
-    xs = [np.asarray(signals[n]) for n in ("x", "x_r", "x_est") if n in signals]
-    ys = [np.asarray(signals[n]) for n in ("y", "y_r", "y_est") if n in signals]
+    xs = [np.asarray(signals[n]) for n in ("x", "x_r", "x_hat") if n in signals]
+    ys = [np.asarray(signals[n]) for n in ("y", "y_r", "y_hat") if n in signals]
     if ring is not None:
         cx, cy, rho = ring
         xs.append(np.array([cx - rho, cx + rho]))
@@ -183,7 +183,7 @@ def animate(
 
     Draws the ring (dashed), the reference point and its trail (red), the robot as an
     oriented body and its trail (black), the estimate's trail when the run has
-    ``x_est, y_est`` (grey, dotted), and the time.
+    ``x_hat, y_hat`` (grey, dotted), and the time.
     """
     opts = options or AnimationOptions()
     sig = {k: np.asarray(v, dtype=np.float64) for k, v in signals.items()}
@@ -198,7 +198,7 @@ def animate(
     outline = body_outline(opts.body_length * scale, opts.body_width * scale)
     has_robot = all(n in sig for n in ("x", "y", "theta"))
     has_ref = all(n in sig for n in ("x_r", "y_r"))
-    has_est = all(n in sig for n in ("x_est", "y_est"))
+    has_est = all(n in sig for n in ("x_hat", "y_hat"))
 
     fig, ax = plt.subplots(figsize=(opts.size, opts.size), dpi=opts.dpi, layout="constrained")
     ax.set_xlim(lo_x, hi_x)
@@ -241,7 +241,7 @@ def animate(
             moving["ref"].set_data(sig["x_r"][p], sig["y_r"][p])
             moving["ref_dot"].set_data([sig["x_r"][k]], [sig["y_r"][k]])
         if has_est:
-            moving["est"].set_data(sig["x_est"][p], sig["y_est"][p])
+            moving["est"].set_data(sig["x_hat"][p], sig["y_hat"][p])
         if has_robot:
             moving["robot"].set_data(sig["x"][p], sig["y"][p])
             moving["body"].set_xy(placed(outline, sig["x"][k], sig["y"][k], sig["theta"][k]))
