@@ -46,7 +46,12 @@ def run(scenario: Scenario, *, progress: Progress | None = None) -> RunResult:
         traj = simulate_reference(ref, s0, config, params=params)
         return RunResult(scenario, traj, reference_metrics(traj, cx=cx, cy=cy, rho=rho))
     loop = build_loop(scenario)
-    traj = simulate(loop, config, params=params, progress=progress)
+    if config.method == "filippov":
+        from ringnav.sim.filippov import simulate_filippov
+
+        traj = simulate_filippov(loop, config, params=params, progress=progress)
+    else:
+        traj = simulate(loop, config, params=params, progress=progress)
     return RunResult(scenario, traj, compute_metrics(traj, cx=cx, cy=cy, rho=rho))
 
 
@@ -64,13 +69,25 @@ def read_timeseries(path: Path) -> dict[str, np.ndarray]:
     return {n: data[:, i] for i, n in enumerate(names)}
 
 
+def write_events(traj: Trajectory, path: Path) -> None:
+    """CSV ``t,kind`` of a run's discrete events (e.g. the Filippov engine's surface events)."""
+    lines = ["t,kind", *(f"{ev.t:.17g},{ev.kind}" for ev in traj.events)]
+    path.write_text("\n".join(lines) + "\n", "utf-8")
+
+
 def write_outputs(result: RunResult, out: Path, *, figures: bool = True) -> list[Path]:
-    """Write ``timeseries.csv``, ``metrics.json``, ``scenario.json`` and figures into ``out``."""
+    """Write ``timeseries.csv``, ``metrics.json``, ``scenario.json`` and figures into ``out``.
+
+    A run with events (``sim.method = "filippov"``) also gets ``events.csv``.
+    """
     out.mkdir(parents=True, exist_ok=True)
     write_timeseries(result.trajectory, out / "timeseries.csv")
     (out / "metrics.json").write_text(json.dumps(jsonable(result.metrics), indent=2) + "\n")
     (out / "scenario.json").write_text(json.dumps(result.scenario.values, indent=2) + "\n")
     written = [out / "timeseries.csv", out / "metrics.json", out / "scenario.json"]
+    if result.trajectory.events:
+        write_events(result.trajectory, out / "events.csv")
+        written.append(out / "events.csv")
     if figures:
         from ringnav.viz.figures import save_run_figures
 

@@ -103,6 +103,8 @@ def build_sim(sc: Scenario) -> SimConfig:
         dt=sc["sim.dt"],
         max_step=sc["sim.max_step"],
         method=sc["sim.method"],
+        rtol=sc["sim.rtol"],
+        atol=sc["sim.atol"],
     )
 
 

@@ -175,7 +175,14 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "t_final": Key("number", REQUIRED, "duration, s (> 0)"),
         "dt": Key("number", 1e-3, "control period, s (> 0)"),
         "max_step": Key("number", 1e-3, "largest RK4 step between samples, s (> 0)"),
-        "method": Key("choice", "sampled", "simulation engine", ("sampled",)),
+        "method": Key(
+            "choice",
+            "sampled",
+            "simulation engine: sampled-data, or event-driven Filippov",
+            ("sampled", "filippov"),
+        ),
+        "rtol": Key("number", 1e-9, "filippov: relative tolerance of the adaptive solver (> 0)"),
+        "atol": Key("number", 1e-12, "filippov: absolute tolerance of the adaptive solver (> 0)"),
     },
     "paper": {name: Key("number", REQUIRED, f"paper's reported {name}") for name in PAPER_KEYS},
 }

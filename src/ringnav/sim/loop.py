@@ -12,8 +12,8 @@ from ringnav.errors import ConfigError, require_choice, require_finite, require_
 from ringnav.plants.disturbances import Disturbance, NoDisturbance
 from ringnav.references.base import FloatArray, Reference
 
-Method = Literal["sampled"]
-METHODS: tuple[Method, ...] = ("sampled",)
+Method = Literal["sampled", "filippov"]
+METHODS: tuple[Method, ...] = ("sampled", "filippov")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -76,8 +76,13 @@ class SimConfig:
     max_step : float
         Largest Runge-Kutta step between samples, s (> 0); each period is split
         into ``ceil(dt / max_step)`` equal RK4 steps. Default 1 ms.
-    method : {"sampled"}
-        Simulation engine.
+    method : {"sampled", "filippov"}
+        Simulation engine: the sampled-data loop of :func:`ringnav.sim.simulate`,
+        or the event-driven continuous-time Filippov solution of
+        :func:`ringnav.sim.filippov.simulate_filippov` (outputs still every ``dt``).
+    rtol, atol : float or None
+        Relative and absolute tolerances of the adaptive solver of ``filippov``
+        (> 0). Required for ``filippov`` (no silent default); unused by ``sampled``.
     divergence_radius : float
         A run whose robot or reference leaves this distance from the origin, m,
         or produces a non-finite value is stopped and marked ``diverged``.
@@ -88,6 +93,8 @@ class SimConfig:
     max_step: float = 1e-3
     method: Method = "sampled"
     divergence_radius: float = 1e6
+    rtol: float | None = None
+    atol: float | None = None
 
     def __post_init__(self) -> None:
         require_positive("sim.t_final", self.t_final)
@@ -95,6 +102,12 @@ class SimConfig:
         require_positive("sim.max_step", self.max_step)
         require_positive("sim.divergence_radius", self.divergence_radius)
         require_choice("sim.method", self.method, METHODS)
+        for name in ("rtol", "atol"):
+            value = getattr(self, name)
+            if value is not None:
+                require_positive(f"sim.{name}", value)
+            elif self.method == "filippov":
+                raise ConfigError(f"sim.{name}", "must be set (> 0) when sim.method = 'filippov'")
         require_finite("sim.t_final", self.t_final)
         if self.dt > self.t_final:
             raise ConfigError("sim.dt", f"must be <= sim.t_final = {self.t_final}, got {self.dt}")
