@@ -74,8 +74,11 @@ class SlidingModeController:
             return np.clip(e1 / self.phi, -1.0, 1.0), e1
         ks, k1 = self.gains.ks, self.gains.k1
         pred = e1 + h * e[..., E2] * omega
-        s = np.clip(pred / (h * ks), -1.0, 1.0)
-        return s, (pred - h * ks * s) / (1.0 + h * k1)
+        band = h * ks
+        s = np.clip(pred / band, -1.0, 1.0)
+        # Inside the band e1+ is exactly 0 (not pred - band * (pred / band), which rounds).
+        inside = np.abs(pred) <= band
+        return s, np.where(inside, 0.0, (pred - band * s) / (1.0 + h * k1))
 
     def __call__(self, q: FloatArray, e: FloatArray, ref: ReferenceSignals, h: float) -> FloatArray:
         """Inputs ``(..., 2)`` = (v, omega) for errors ``e`` at a sample of period ``h``."""
