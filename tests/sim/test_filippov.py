@@ -17,6 +17,8 @@ from ringnav.sim.trajectory import Trajectory
 
 #: fig3 with ks below max |d1|: the solution leaves and re-enters the surface.
 WEAK = ["controller.ks=0.1"]
+#: fig3 from a far start with a small ks: a crossing, then sliding, leaving, sliding.
+CROSSING = ["controller.ks=0.5", "robot.y0=-1", "robot.theta0=pi", "sim.t_final=3.5"]
 
 
 def filippov(name: str, *overrides: str) -> Trajectory:
@@ -40,7 +42,12 @@ def final_state(traj: Trajectory) -> np.ndarray:
 
 @pytest.mark.parametrize(
     ("name", "overrides"),
-    [("fig2", ["sim.t_final=4"]), ("fig3", ["sim.t_final=4"]), ("fig3", [*WEAK, "sim.t_final=8"])],
+    [
+        ("fig2", ["sim.t_final=4"]),
+        ("fig3", ["sim.t_final=4"]),
+        ("fig3", [*WEAK, "sim.t_final=8"]),
+        ("fig3", CROSSING),
+    ],
 )
 def test_e1_is_held_at_zero_while_sliding(name: str, overrides: list[str]) -> None:
     traj = filippov(name, *overrides)
@@ -80,18 +87,35 @@ def test_equivalent_control_recorded_while_sliding() -> None:
 STEPS = (4e-3, 2e-3, 1e-3)
 
 
-def test_sliding_intervals_agree_with_the_implicit_sampled_mode_as_dt_shrinks() -> None:
+def test_crossing_then_sliding() -> None:
+    traj = filippov("fig3", *CROSSING)
+    kinds = [ev.kind for ev in traj.events]
+    assert kinds == ["cross", "enter_sliding", "leave_sliding", "enter_sliding"]
+    t_cross = traj.events[0].t
+    before, after = traj.e1[traj.t < t_cross][-1], traj.e1[traj.t > t_cross][0]
+    assert before * after < 0
+
+
+def sampled_intervals(t: np.ndarray, s: np.ndarray) -> list[tuple[float, float]]:
+    """Maximal runs of samples where the implicit law is inside its band (|s| < 1)."""
+    idx = np.flatnonzero(np.abs(s) < 1)
+    breaks = np.flatnonzero(np.diff(idx) > 1)
+    starts, ends = np.r_[idx[0], idx[breaks + 1]], np.r_[idx[breaks], idx[-1]]
+    return [(float(t[a]), float(t[b])) for a, b in zip(starts, ends, strict=True)]
+
+
+@pytest.mark.parametrize("overrides", [[*WEAK, "sim.t_final=1.5"], CROSSING])
+def test_sliding_intervals_agree_with_the_implicit_sampled_mode_as_dt_shrinks(
+    overrides: list[str],
+) -> None:
     """The sampled implicit law slides (|s| < 1) on intervals that converge to Filippov's."""
-    ref = filippov("fig3", *WEAK, "sim.t_final=1.5", "sim.dt=0.0005")
-    (t_in, t_out), *_ = sliding_intervals(ref)
+    ref = np.array(sliding_intervals(filippov("fig3", *overrides, "sim.dt=0.0005")))
     errors = []
     for h in STEPS:
-        traj, s = sampled(
-            "fig3", *WEAK, "sim.t_final=1.5", f"sim.dt={h}", "controller.sign=implicit"
-        )
-        idx = np.flatnonzero(np.abs(s) < 1)
-        assert np.all(np.diff(idx) == 1), "one sliding interval"
-        errors.append(max(abs(traj.t[idx[0]] - t_in), abs(traj.t[idx[-1]] - t_out)))
+        traj, s = sampled("fig3", *overrides, f"sim.dt={h}", "controller.sign=implicit")
+        got = np.array(sampled_intervals(traj.t, s))
+        assert got.shape == ref.shape
+        errors.append(float(np.max(np.abs(got - ref))))
     assert errors[0] > errors[1] > errors[2]
     assert errors[-1] < 5 * STEPS[-1]
 
