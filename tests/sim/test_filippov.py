@@ -47,6 +47,7 @@ def final_state(traj: Trajectory) -> np.ndarray:
         ("fig3", ["sim.t_final=4"]),
         ("fig3", [*WEAK, "sim.t_final=8"]),
         ("fig3", CROSSING),
+        ("fig4", ["sim.t_final=3"]),
     ],
 )
 def test_e1_is_held_at_zero_while_sliding(name: str, overrides: list[str]) -> None:
@@ -178,6 +179,23 @@ def test_filippov_refuses_what_it_does_not_model() -> None:
     batch = dataclasses.replace(loop, q0=np.stack([loop.q0, loop.q0]), s0=np.stack([loop.s0] * 2))
     with pytest.raises(ConfigError, match="no batch"):
         simulate_filippov(batch, config)
+
+
+def test_progress_and_divergence() -> None:
+    calls: list[tuple[int, int]] = []
+    sc = load_scenario("fig2", ["sim.method=filippov", "sim.t_final=0.5"])
+    traj = simulate_filippov(
+        build_loop(sc), build_sim(sc), progress=lambda d, n: calls.append((d, n))
+    )
+    assert calls[-1] == (500, 500)
+    assert [d for d, _ in calls] == sorted(d for d, _ in calls)
+    # The robot starts 3.11 m from the centre: beyond a 3 m divergence radius.
+    config = dataclasses.replace(build_sim(sc), divergence_radius=3.0)
+    stopped = simulate_filippov(build_loop(sc), config)
+    assert not stopped.ok
+    assert "diverged" in stopped.message
+    assert np.all(np.isnan(stopped.x))
+    assert traj.ok
 
 
 def test_same_signals_as_the_sampled_engine() -> None:

@@ -151,13 +151,21 @@ def simulate_filippov(
     y = surface.chart(t, z) if mode == "sliding" else z
     segments: list[_Segment] = []
     events: list[Event] = [Event(t=0.0, kind="enter_sliding")] if mode == "sliding" else []
+    n = config.n_steps
+
+    def tick(t_now: float) -> None:
+        if progress is not None:
+            progress(min(int(t_now / config.dt), n), n)
+
     message = "completed"
     status = STATUS_OK
+    if not _healthy(z, config.divergence_radius):
+        t_end = t  # nothing to integrate: report the start as the divergence point
+        status = STATUS_DIVERGED
+        message = f"diverged (non-finite state or beyond {config.divergence_radius:g} m) at t = 0 s"
     while t < t_end:
         fun, witness = _mode_system(loop, surface, mode)
-        seg, y_end, hit, bad = _integrate(
-            fun, witness, t, y, t_end, config, mode, config.divergence_radius, surface
-        )
+        seg, y_end, hit, bad = _integrate(fun, witness, t, y, t_end, config, mode, surface, tick)
         segments.append(seg)
         t = seg.t1
         if bad:
@@ -188,8 +196,6 @@ def simulate_filippov(
                     events.append(Event(t=t, kind="cross"))
                 y = y_end
             mode = new
-        if progress is not None:
-            progress(min(int(t / config.dt), config.n_steps), config.n_steps)
     if progress is not None:
         progress(config.n_steps, config.n_steps)
     signals = _sample(loop, ctrl, surface, segments, config)
@@ -253,8 +259,8 @@ def _integrate(
     t_end: float,
     config: SimConfig,
     mode: Mode,
-    radius: float,
     surface: SlidingSurface,
+    tick: Callable[[float], None],
 ) -> tuple[_Segment, FloatArray, bool, bool]:
     """Integrate one mode until its witness fires, ``t_end``, or divergence."""
     assert config.rtol is not None
@@ -280,7 +286,9 @@ def _integrate(
             break
         pieces.append((ta, tb, dense))
         t1, y1, w_old = tb, y_new, w_new
-        if not _healthy(surface.lift(tb, y_new) if mode == "sliding" else y_new, radius):
+        tick(tb)
+        z_new = surface.lift(tb, y_new) if mode == "sliding" else y_new
+        if not _healthy(z_new, config.divergence_radius):
             bad = True
             break
     return _Segment(mode=mode, t0=t0, t1=t1, sol=_join(pieces, y0)), np.asarray(y1), hit, bad
