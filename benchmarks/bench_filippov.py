@@ -188,6 +188,8 @@ def chattering(t_final: float, steps: list[float], window: float) -> tuple[list[
             ks = load_scenario(name)["controller.ks"]
             traj, _ = run_sampled(name, t_final, h, "saturation", f"controller.phi={h * ks}")
             rows.append(chattering_row(name, "saturation (phi = h ks)", h, traj, window))
+            traj, _ = run_sampled(name, t_final, h, "implicit", "controller.observer_gain=1")
+            rows.append(chattering_row(name, "implicit + drift observer", h, traj, window))
         sc = load_scenario(
             name,
             [f"sim.t_final={t_final}", "sim.method=filippov", "sim.dt=0.001"],

@@ -7,6 +7,7 @@ import importlib
 import numpy as np
 
 from ringnav.controllers.law import SlidingModeController
+from ringnav.controllers.observer import ImplicitWithObserver
 from ringnav.controllers.sliding_mode import SlidingModeGains
 from ringnav.errors import ConfigError
 from ringnav.plants.disturbances import (
@@ -85,14 +86,22 @@ def _import(spec: str) -> object:
     return obj
 
 
-def build_controller(sc: Scenario) -> SlidingModeController:
-    """The law (26)-(27) of ``[controller]``."""
+def build_controller(sc: Scenario) -> SlidingModeController | ImplicitWithObserver:
+    """The law (26)-(27) of ``[controller]`` (implicit with a drift observer if asked)."""
     gains = SlidingModeGains(
         k1=sc["controller.k1"],
         k2=sc["controller.k2"],
         k3=sc["controller.k3"],
         ks=sc["controller.ks"],
     )
+    if sc["controller.observer_gain"] != 0.0:
+        if sc["controller.sign"] != "implicit":
+            raise ConfigError(
+                "controller.observer_gain",
+                "the drift observer needs controller.sign = 'implicit' "
+                f"(got {sc['controller.sign']!r}); set it to 0 to turn it off",
+            )
+        return ImplicitWithObserver(gains=gains, observer_gain=sc["controller.observer_gain"])
     return SlidingModeController(gains=gains, sign=sc["controller.sign"], phi=sc["controller.phi"])
 
 

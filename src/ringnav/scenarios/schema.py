@@ -156,6 +156,9 @@ SCHEMA: dict[str, dict[str, Key]] = {
             "choice", "explicit", "discrete sign(e1)", ("explicit", "implicit", "saturation")
         ),
         "phi": Key("number", 0.01, "boundary-layer width for sign = 'saturation', m (> 0)"),
+        "observer_gain": Key(
+            "number", 0.0, "implicit sign: drift observer gain in (0, 2), 1 dead-beat; 0 off"
+        ),
     },
     "disturbance": {
         "kind": Key(

@@ -81,7 +81,11 @@ def continuous_rhs(loop: ClosedLoop, sign: Callable[[FloatArray], FloatArray]) -
 def _law(loop: ClosedLoop) -> SlidingModeController:
     ctrl = loop.controller
     if not isinstance(ctrl, SlidingModeController):
-        raise ConfigError("sim.method", "'filippov' simulates the sliding-mode law (26)-(27) only")
+        raise ConfigError(
+            "sim.method",
+            "'filippov' simulates the continuous law (26)-(27) of a SlidingModeController; "
+            "a sampled-data law (e.g. with controller.observer_gain) needs 'sampled'",
+        )
     if ctrl.sign == "saturation":
         raise ConfigError(
             "controller.sign",

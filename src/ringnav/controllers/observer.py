@@ -1,0 +1,125 @@
+"""The implicit sliding-mode law with a one-step estimate of the unknown e1 drift.
+
+The implicit sign (``SlidingModeController(sign="implicit")``) predicts the
+next ``e1`` from the known part of its dynamics, ``e2 omega``, and lands the
+prediction on zero. What it cannot know over a period -- the disturbance part
+``e2 d2 - d1`` of (S1) in ``docs/SLIDING-MODE.md`` and the motion of ``e2``,
+``e3``, ``v_r`` within the period -- is left as a steady ``|e1|`` of order
+``h max|d1|``.
+
+This controller measures that unknown drift from its own prediction error and
+feeds it into the next prediction. With ``delta`` the unknown part of de1/dt,
+
+    r_k      = e1_k - e1+_{k-1}                  (what the last prediction missed)
+    delta_k  = delta_{k-1} + lam * r_k / h        (observer, gain 0 < lam < 2)
+    p_k      = e1_k + h (e2 omega + delta_k)
+    s_k      = sat(p_k / (h ks)),   e1+_k = (p_k - h ks s_k) / (1 + h k1)
+    v_k      = k1 e1+_k + ks s_k + v_r cos(e3)
+
+For ``lam = 1`` the estimate is dead-beat (``delta_k`` is the last period's mean
+drift), so for a smooth disturbance the residual ``e1`` is the change of the
+drift over one period: ``O(h^2)`` instead of ``O(h)``. The compensation goes
+through ``s`` and so stays within the switching authority ``ks``. The
+prediction assumes the commanded ``v`` is applied: with input limits that bind,
+the limit is learnt as drift.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+
+from ringnav.controllers.errors import E1, E2
+from ringnav.controllers.sliding_mode import SlidingModeGains, lyapunov, speed_law, turn_rate_law
+from ringnav.errors import ConfigError, require_positive
+from ringnav.references.base import FloatArray, ReferenceSignals
+
+
+@runtime_checkable
+class StatefulController(Protocol):
+    """A sampled law with memory: ``init(batch_shape) -> state``, ``step(...) -> (u, state)``."""
+
+    def init(self, batch_shape: tuple[int, ...]) -> object:
+        """The state before the first sample."""
+        ...
+
+    def step(
+        self, q: FloatArray, e: FloatArray, ref: ReferenceSignals, h: float, state: object
+    ) -> tuple[FloatArray, object]:
+        """Inputs ``(..., 2)`` for this sample and the state for the next."""
+        ...
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class DriftEstimate:
+    """State of :class:`ImplicitWithObserver` (batch-shaped arrays).
+
+    Attributes
+    ----------
+    drift : array
+        Estimated unknown part of de1/dt, m/s.
+    predicted_e1 : array
+        The ``e1`` this sample was predicted to have, m (NaN before the first one).
+    """
+
+    drift: FloatArray
+    predicted_e1: FloatArray
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class ImplicitWithObserver:
+    """Implicit sliding-mode law (26)-(27) with a drift observer (module docstring).
+
+    Parameters
+    ----------
+    gains : SlidingModeGains
+        k1, k2, k3, ks.
+    observer_gain : float
+        ``lam`` in (0, 2): 1 is dead-beat; smaller values filter measurement
+        noise in ``e1`` (the estimate divides it by ``h``).
+    """
+
+    gains: SlidingModeGains
+    observer_gain: float
+
+    def __post_init__(self) -> None:
+        require_positive("controller.observer_gain", self.observer_gain)
+        if not self.observer_gain < 2.0:
+            raise ConfigError(
+                "controller.observer_gain",
+                f"must be in (0, 2) for a stable observer, got {self.observer_gain!r}",
+            )
+
+    def init(self, batch_shape: tuple[int, ...]) -> DriftEstimate:
+        """No drift estimated yet, no prediction to compare with."""
+        return DriftEstimate(drift=np.zeros(batch_shape), predicted_e1=np.full(batch_shape, np.nan))
+
+    def step(
+        self, q: FloatArray, e: FloatArray, ref: ReferenceSignals, h: float, state: object
+    ) -> tuple[FloatArray, DriftEstimate]:
+        """Inputs ``(..., 2)`` and the updated estimate."""
+        del q
+        assert isinstance(state, DriftEstimate)
+        g = self.gains
+        e1 = e[..., E1]
+        miss = e1 - state.predicted_e1
+        drift = np.where(np.isnan(miss), state.drift, state.drift + self.observer_gain * miss / h)
+        omega = turn_rate_law(e, ref.v_r, ref.omega_r, g)
+        pred = e1 + h * (e[..., E2] * omega + drift)
+        band = h * g.ks
+        s = np.clip(pred / band, -1.0, 1.0)
+        e1_next = np.where(np.abs(pred) <= band, 0.0, (pred - band * s) / (1.0 + h * g.k1))
+        e_used = np.concatenate((e1_next[..., None], e[..., 1:]), axis=-1)
+        v = speed_law(e_used, ref.v_r, s, g)
+        u = np.stack((v, omega), axis=-1)
+        return u, DriftEstimate(drift=np.asarray(drift), predicted_e1=np.asarray(e1_next))
+
+    def __call__(self, q: FloatArray, e: FloatArray, ref: ReferenceSignals, h: float) -> FloatArray:
+        """Memoryless use: the plain implicit law (no estimate)."""
+        return self.step(q, e, ref, h, self.init(np.shape(e)[:-1]))[0]
+
+    def lyapunov(self, e: FloatArray) -> FloatArray:
+        """The Lyapunov function (31)."""
+        return lyapunov(e, self.gains)
