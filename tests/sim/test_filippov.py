@@ -60,7 +60,12 @@ def test_e1_is_held_at_zero_while_sliding(name: str, overrides: list[str]) -> No
         assert inside.any()
         assert np.max(np.abs(traj.e1[inside])) <= 1e-9
     outside = ~np.any([(traj.t > a) & (traj.t <= b) for a, b in intervals], axis=0)
-    assert np.all(np.abs(traj.e1[outside][1:]) > 0)
+    # Off the surface the recorded v used sign(e1) = +-1 on the side e1 is on.
+    sc = load_scenario(name, overrides)
+    k1, ks = sc["controller.k1"], sc["controller.ks"]
+    sigma = (traj.v - k1 * traj.e1 - traj.v_r * np.cos(traj.e3)) / ks
+    np.testing.assert_allclose(sigma[outside], np.sign(traj.e1[outside]), atol=1e-9)
+    assert np.all(traj.e1[outside] != 0)
 
 
 def test_events_are_ordered_and_typed() -> None:
