@@ -62,7 +62,8 @@ def simulate(
     """
     ref, ctrl, dist = loop.reference, loop.controller, loop.disturbance
     # A law with memory (e.g. ImplicitWithObserver) threads its state sample to sample.
-    cstate = ctrl.init(loop.q0.shape[:-1]) if isinstance(ctrl, StatefulController) else None
+    memory = ctrl if isinstance(ctrl, StatefulController) else None
+    cstate = memory.init(loop.q0.shape[:-1]) if memory is not None else None
     n, dt = config.n_steps, config.dt
     h = dt / config.substeps
     q = loop.q0.copy()
@@ -81,8 +82,8 @@ def simulate(
         t = k * dt
         sig = ref.signals(t, s)
         e = body_frame_errors(q, sig.x_r, sig.y_r, sig.theta_r)
-        if isinstance(ctrl, StatefulController):
-            u, cstate = ctrl.step(q, e, sig, dt, cstate)
+        if memory is not None:
+            u, cstate = memory.step(q, e, sig, dt, cstate)
         else:
             u = ctrl(q, e, sig, dt)
         if loop.limits is not None:
