@@ -178,6 +178,9 @@ SCHEMA: dict[str, dict[str, Key]] = {
             "choice", "explicit", "discrete sign(e1)", ("explicit", "implicit", "saturation")
         ),
         "phi": Key("number", 0.01, "boundary-layer width for sign = 'saturation', m (> 0)"),
+        "observer_gain": Key(
+            "number", 0.0, "implicit sign: drift observer gain in (0, 2), 1 dead-beat; 0 off"
+        ),
     },
     "disturbance": {
         "kind": Key(
@@ -197,7 +200,14 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "t_final": Key("number", REQUIRED, "duration, s (> 0)"),
         "dt": Key("number", 1e-3, "control period, s (> 0)"),
         "max_step": Key("number", 1e-3, "largest RK4 step between samples, s (> 0)"),
-        "method": Key("choice", "sampled", "simulation engine", ("sampled",)),
+        "method": Key(
+            "choice",
+            "sampled",
+            "simulation engine: sampled-data, or event-driven Filippov",
+            ("sampled", "filippov"),
+        ),
+        "rtol": Key("number", 1e-9, "filippov: relative tolerance of the adaptive solver (> 0)"),
+        "atol": Key("number", 1e-12, "filippov: absolute tolerance of the adaptive solver (> 0)"),
     },
     "maneuver": {
         "lanes": Key("schedule", (), "lane changes: [[t_start, rho_new], ...] (VdP only)"),
