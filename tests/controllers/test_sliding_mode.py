@@ -31,8 +31,9 @@ def test_errors_are_the_rotated_difference(x, y, th, xr, yr, thr) -> None:
 
 @settings(max_examples=200)
 @given(finite, finite, st.floats(-3.1, 3.1), st.floats(0.0, 5.0), finite, finite, finite, finite)
-def test_lyapunov_rate_is_32_along_23_to_25(e1, e2, e3, v_r, omega_r, d1, d2, wild) -> None:
-    # dV/dt = grad V . (23)-(25) with the law (26)-(27) must equal (32), whatever omega_r.
+def test_lyapunov_rate_is_32_along_the_plant(e1, e2, e3, v_r, omega_r, d1, d2, wild) -> None:
+    # dV/dt = grad V . de/dt with the law (26)-(27) must equal (32) (with d -> -d: the
+    # error dynamics of the plant (1)-(3), see the erratum in lyapunov_rate), whatever omega_r.
     e = np.array([e1, e2, e3])
     ref = ReferenceSignals(
         x_r=np.array(0.0),
@@ -43,9 +44,9 @@ def test_lyapunov_rate_is_32_along_23_to_25(e1, e2, e3, v_r, omega_r, d1, d2, wi
     )
     ctrl = SlidingModeController(gains=GAINS)
     v, w = ctrl(np.zeros(3), e, ref, 1e-3)
-    de1 = e2 * w + v_r * np.cos(e3) - v + d1
-    de2 = -e1 * w + v_r * np.sin(e3)
-    de3 = omega_r - w + d2
+    de1 = e2 * (w + d2) + v_r * np.cos(e3) - v - d1
+    de2 = -e1 * (w + d2) + v_r * np.sin(e3)
+    de3 = omega_r - w - d2
     dV = e1 * de1 + e2 * de2 + np.sin(e3) * de3 / GAINS.k2
     expected = float(lyapunov_rate(e, np.array([d1, d2]), GAINS))
     assert float(dV) == pytest.approx(expected, rel=1e-9, abs=1e-9)
@@ -85,3 +86,33 @@ def test_input_limits_keep_curvature_when_wheels_saturate() -> None:
     assert u[0, 1] / u[0, 0] == pytest.approx(4.0 / 0.9)
     assert (abs(u[0, 0]) + abs(u[0, 1]) * 0.1) / 0.066 == pytest.approx(10.0)
     assert u[1, 0] == pytest.approx(10.0 * 0.066)
+
+
+def test_error_dynamics_of_the_plant_against_a_numerical_derivative() -> None:
+    # Differentiate (22) along (1)-(3) numerically: the disturbance signs of the erratum.
+    from ringnav.plants import unicycle_rhs
+
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        q = rng.normal(size=3)
+        qr = rng.normal(size=3)
+        u = rng.normal(size=2)
+        d = rng.normal(size=2)
+        v_r, omega_r = 1.3, -0.7
+        dqr = np.array([v_r * np.cos(qr[2]), v_r * np.sin(qr[2]), omega_r])
+        dq = unicycle_rhs(q, u, d)
+        h = 1e-7
+
+        def err(s: float, q=q, dq=dq, qr=qr, dqr=dqr) -> np.ndarray:
+            qq, rr = q + s * dq, qr + s * dqr
+            return body_frame_errors(qq, np.array(rr[0]), np.array(rr[1]), np.array(rr[2]))
+
+        num = (err(h) - err(-h)) / (2 * h)
+        e1, e2, e3 = err(0.0)
+        w = u[1] + d[1]
+        expected = [
+            e2 * w + v_r * np.cos(e3) - u[0] - d[0],
+            -e1 * w + v_r * np.sin(e3),
+            omega_r - u[1] - d[1],
+        ]
+        np.testing.assert_allclose(num, expected, atol=1e-6)

@@ -74,10 +74,18 @@ def lyapunov(e: FloatArray, gains: SlidingModeGains) -> FloatArray:
 def lyapunov_rate(
     e: FloatArray, d: FloatArray, gains: SlidingModeGains, sign_e1: FloatArray | None = None
 ) -> FloatArray:
-    """dV/dt along the continuous closed loop (28)-(30), eq. (32).
+    """dV/dt along the closed loop of the plant (1)-(3) under (26)-(27): (32) with d -> -d.
 
-    ``-ks |e1| - k1 e1^2 - (k3/k2) sin^2 e3 + e1 d1 + sin(e3) d2 / k2``; with
+    ``-ks |e1| - k1 e1^2 - (k3/k2) sin^2 e3 - e1 d1 - sin(e3) d2 / k2``; with
     ``sign_e1`` given, ``ks * e1 * sign_e1`` replaces ``ks |e1|``.
+
+    Erratum. Differentiating (22) along (1)-(3) gives
+    ``de1/dt = (omega + d2) e2 + v_r cos e3 - v - d1``,
+    ``de2/dt = -(omega + d2) e1 + v_r sin e3`` and
+    ``de3/dt = omega_r - omega - d2``: the disturbances enter (23) and (25) with the
+    opposite sign to the paper's, and d2 also enters (23)-(24), where its two terms
+    cancel in dV/dt. (32) therefore holds with ``d -> -d``; the bounds (33)-(34),
+    which use only ``|d1|, |d2| <= D``, are unchanged.
     """
     e1, e3 = e[..., E1], e[..., E3]
     sw = np.abs(e1) if sign_e1 is None else e1 * sign_e1
@@ -86,8 +94,8 @@ def lyapunov_rate(
         -gains.ks * sw
         - gains.k1 * e1**2
         - (gains.k3 / gains.k2) * s3**2
-        + e1 * d[..., 0]
-        + s3 * d[..., 1] / gains.k2
+        - e1 * d[..., 0]
+        - s3 * d[..., 1] / gains.k2
     )
 
 
