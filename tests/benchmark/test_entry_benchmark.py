@@ -122,15 +122,24 @@ def test_saturation_detects_the_wheel_limit() -> None:
     np.testing.assert_array_equal(saturated(v, w, lim), [False, True])
 
 
-def test_cli_refuses_the_missing_mujoco_plant(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str]
-) -> None:
-    code = main(["benchmark", "--out", str(tmp_path / "b"), "--plant", "mujoco"])
-    assert code == 2
-    err = capsys.readouterr().err
-    assert "not available yet" in err
-    assert err.count("\n") == 1
-    assert not (tmp_path / "b").exists()
+def test_mujoco_plant_runs_the_methods_on_the_replica() -> None:
+    pytest.importorskip("mujoco")
+    from ringnav.benchmark import method_named, replica_setup
+
+    setup = replica_setup()
+    starts = StartSet(rho=setup.rho, n_directions=1, distances=(2.0,), headings=("along",))
+    res = run_benchmark(
+        setup=setup,
+        starts=starts,
+        config=BenchmarkConfig(t_final=15.0, dt=2e-3, plant="mujoco"),
+        methods=[method_named("smc-vdp-gov"), method_named("gvf")],
+    )
+    for name, r in res.results.items():
+        assert np.all(np.isfinite(r.x)), name
+        # the replica, sensors and estimator in the loop still bring it onto the ring
+        final_radius = np.hypot(r.x[:, -1], r.y[:, -1])
+        assert np.all(np.abs(final_radius - setup.rho) < 0.05), name
+        assert np.all(r.metrics["peak_abs_v"] <= 1.0 + 1e-9), name
 
 
 def test_cli_refuses_an_unknown_method(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

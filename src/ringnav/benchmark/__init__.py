@@ -5,7 +5,13 @@
 the tables and plots (the library call behind ``ringnav benchmark``).
 """
 
-from ringnav.benchmark.methods import METHODS, BenchmarkSetup, Method, method_named
+from ringnav.benchmark.methods import (
+    METHODS,
+    BenchmarkSetup,
+    Method,
+    method_named,
+    replica_setup,
+)
 from ringnav.benchmark.run import PLANTS, BenchmarkConfig, BenchmarkResult, run_benchmark
 from ringnav.benchmark.starts import HEADINGS, StartSet
 from ringnav.benchmark.write import benchmark
@@ -21,5 +27,6 @@ __all__ = [
     "StartSet",
     "benchmark",
     "method_named",
+    "replica_setup",
     "run_benchmark",
 ]

@@ -99,6 +99,32 @@ class BenchmarkSetup:
         return SlidingModeController(gains=self.smc, sign=sign or self.smc_sign, phi=None)
 
 
+def replica_setup() -> BenchmarkSetup:
+    """The benchmark at the scale of the paper's robot (Section 6), for ``--plant mujoco``.
+
+    The Section 5 set-up (a 2 m ring at 2 m/s, 6 rad/s allowed) is beyond what the
+    small replica can do without its tyres skidding, so on the replica the ring,
+    oscillator and SMC gains are those of Section 6 (``rho = 0.69``, ``eps = 2``,
+    ``k1 = 2.5, k2 = 35, k3 = 2.5, ks = 0.015``) with the matched ``mu = 0.45``
+    (NOTES item 8), the limits those of the runtime (1 m/s, 4 rad/s, the 15 rad/s
+    motors), and the baselines scaled to the same cruise speed ``mu rho``.
+    """
+    mu, rho = 0.45, 0.69
+    return BenchmarkSetup(
+        rho=rho,
+        mu=mu,
+        eps=2.0,
+        limits=InputLimits(max_v=1.0, max_omega=4.0, max_wheel_speed=15.0),
+        smc=SlidingModeGains(k1=2.5, k2=35.0, k3=2.5, ks=0.015),
+        kanayama=KanayamaController(kx=2.5, ky=35.0, ktheta=2.5 / (mu * rho)),
+        governor_v_max=0.8,
+        governor_omega_max=2.0,
+        path_speed=mu * rho,
+        pp_lookahead=0.35,
+        pp_rotate_speed=1.0,
+    )
+
+
 @dataclass(frozen=True, slots=True)
 class Method:
     """A named way of entering the ring."""

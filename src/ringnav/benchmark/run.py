@@ -104,10 +104,15 @@ def simulate_plant(plant: Plant, loop: ClosedLoop, config: SimConfig) -> Traject
     """Simulate ``loop`` on the chosen robot model."""
     if plant == "kinematic":
         return simulate(loop, config)
-    raise ConfigError(
-        "--plant",
-        "the MuJoCo plant is not available yet in this installation; use --plant kinematic",
-    )
+    try:
+        import mujoco  # noqa: F401
+    except ImportError:
+        raise ConfigError(
+            "--plant", "mujoco needs the physics extra: pip install 'ringnav[physics]'"
+        ) from None
+    from ringnav.benchmark.replica import simulate_on_replica
+
+    return simulate_on_replica(loop, config, plant="mujoco")
 
 
 def run_benchmark(

@@ -7,7 +7,7 @@ from collections.abc import Sequence
 from dataclasses import asdict
 from pathlib import Path
 
-from ringnav.benchmark.methods import METHODS, BenchmarkSetup, Method
+from ringnav.benchmark.methods import METHODS, BenchmarkSetup, Method, replica_setup
 from ringnav.benchmark.report import write_tables
 from ringnav.benchmark.run import BenchmarkConfig, BenchmarkResult, Log, run_benchmark
 from ringnav.benchmark.starts import StartSet
@@ -25,9 +25,9 @@ def benchmark(
 ) -> BenchmarkResult:
     """Run the benchmark and write ``runs.csv``, ``summary.csv``, ``summary.md``,
     ``setup.json`` and ``plots/start*.png`` into ``out``."""
-    setup = setup or BenchmarkSetup()
-    starts = starts or StartSet(rho=setup.rho)
     config = config or BenchmarkConfig()
+    setup = setup or (replica_setup() if config.plant == "mujoco" else BenchmarkSetup())
+    starts = starts or StartSet(rho=setup.rho)
     result = run_benchmark(setup=setup, starts=starts, config=config, methods=methods, log=log)
     write_tables(result, out)
     meta = {
