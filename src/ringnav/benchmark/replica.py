@@ -17,8 +17,8 @@ from collections.abc import Callable
 import numpy as np
 
 from ringnav.errors import ConfigError
-from ringnav.runtime.loop import RuntimeConfig, run_runtime
 from ringnav.runtime.limits import AxisLimits, DiffDriveLimits
+from ringnav.runtime.loop import RuntimeConfig, run_runtime
 from ringnav.scenarios.build_robot import build_robot, build_sensors
 from ringnav.scenarios.loader import load_scenario
 from ringnav.sim.loop import ClosedLoop, SimConfig
