@@ -92,23 +92,27 @@ def panel_inputs(ax: Axes, traj: Trajectory, ring: Ring) -> None:
     ax.set_title("(c) control inputs")
 
 
+def _robot_vs_reference(
+    ax: Axes, traj: Trajectory, names: tuple[str, str], labels: tuple[str, str], unit: str
+) -> None:
+    _plot(ax, traj.t, traj.signals[names[0]], lw=1.2, label=labels[0])
+    _plot(ax, traj.t, traj.signals[names[1]], lw=1.0, ls="--", label=labels[1])
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel(unit)
+
+
 def panel_orientation(ax: Axes, traj: Trajectory, ring: Ring) -> None:
     """(d) Robot and reference headings (continuous)."""
     del ring
-    _plot(ax, traj.t, traj.theta, lw=1.2, label=r"$\theta$")
-    _plot(ax, traj.t, traj.theta_r, lw=1.0, ls="--", label=r"$\theta_r$")
-    ax.set_xlabel("t [s]")
-    ax.set_ylabel("[rad]")
+    _robot_vs_reference(ax, traj, ("theta", "theta_r"), (r"$\theta$", r"$\theta_r$"), "[rad]")
     ax.set_title("(d) orientation")
 
 
 def panel_angular_velocity(ax: Axes, traj: Trajectory, ring: Ring) -> None:
     """(e) Robot and reference turn rates."""
     del ring
-    _plot(ax, traj.t, traj.omega, lw=1.2, label=r"$\omega$")
-    _plot(ax, traj.t, traj.omega_r, lw=1.0, ls="--", label=r"$\omega_r$")
-    ax.set_xlabel("t [s]")
-    ax.set_ylabel("[rad/s]")
+    labels = (r"$\omega$", r"$\omega_r$")
+    _robot_vs_reference(ax, traj, ("omega", "omega_r"), labels, "[rad/s]")
     ax.set_title("(e) angular velocities")
 
 
