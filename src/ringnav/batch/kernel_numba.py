@@ -1,0 +1,46 @@
+"""The compiled batch kernel: :mod:`ringnav.batch.scalar` compiled by numba.
+
+Imported only when the compiled path is asked for (``pip install ringnav[fast]``).
+Members run in parallel (``prange``), each with its whole time loop inside, its
+state in registers and its metrics streamed; ``fastmath`` stays off so the
+numbers are those of the numpy kernel and of the single-run engine.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numba
+
+from ringnav.batch import scalar
+
+_MAX_THREADS: int = int(getattr(numba.config, "NUMBA_NUM_THREADS"))  # noqa: B009
+
+_member = numba.njit(cache=True, error_model="numpy", nogil=True)(scalar.run_member)
+
+
+@numba.njit(parallel=True, cache=True, error_model="numpy", nogil=True)
+def _members(P, Q0, S0, table, tstart, tlen, valid, n, dt, sub, radius, M, F):  # type: ignore[no-untyped-def]
+    for i in numba.prange(P.shape[0]):
+        if valid[i]:
+            _member(P[i], Q0[i], S0[i], table, tstart[i], tlen[i], n, dt, sub, radius, M[i], F[i])
+
+
+def run_compiled(*args: Any) -> None:
+    """Call the parallel kernel with the arguments of :func:`ringnav.batch.scalar.run_members`."""
+    _members(*args)
+
+
+def set_threads(n: int | None) -> int:
+    """Use ``n`` threads (None: all cores); return the number in use."""
+    if n is not None:
+        numba.set_num_threads(max(1, min(int(n), _MAX_THREADS)))
+    return int(numba.get_num_threads())
+
+
+def available_threads() -> int:
+    """Most threads numba may use."""
+    return int(_MAX_THREADS)
+
+
+__all__ = ["available_threads", "run_compiled", "set_threads"]

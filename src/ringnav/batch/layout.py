@@ -1,0 +1,69 @@
+"""The packed layout of a batch: one row of numbers per member.
+
+Both kernels (numpy and numba) read a member's parameters from a row of a
+float matrix ``P`` of shape ``(N, N_PARAMS)``; the column of each parameter is
+a named index below. Choices are stored as small integer codes.
+"""
+
+from __future__ import annotations
+
+# Reference generator.
+REF_KIND, MU, EPS, RHO, CX, CY, DSIGN = 0, 1, 2, 3, 4, 5, 6
+# Controller (26)-(27) and its sign mode.
+K1, K2, K3, KS, SIGN_MODE, PHI = 7, 8, 9, 10, 11, 12
+# Disturbance: kind, (amplitude, frequency, phase) per channel, random hold.
+DIST_KIND, A1, A2, W1, W2, P1, P2, HOLD = 13, 14, 15, 16, 17, 18, 19, 20
+N_PARAMS = 21
+
+REF_VDP, REF_CIRCLE = 0, 1
+REF_CODES = {"vdp": REF_VDP, "circle": REF_CIRCLE}
+
+SIGN_EXPLICIT, SIGN_IMPLICIT, SIGN_SATURATION = 0, 1, 2
+SIGN_CODES = {"explicit": SIGN_EXPLICIT, "implicit": SIGN_IMPLICIT, "saturation": SIGN_SATURATION}
+
+DIST_NONE, DIST_SINUSOID, DIST_RANDOM = 0, 1, 2
+DIST_CODES = {"none": DIST_NONE, "sinusoid": DIST_SINUSOID, "random": DIST_RANDOM}
+
+#: Metrics the kernels stream, in the column order of their output matrix ``M``.
+#: The names and meanings are those of :func:`ringnav.metrics.compute_metrics`;
+#: ``circulation`` is coded -1 (cw), +1 (ccw), 0 (none) and ``diverged_at`` is
+#: the sample time at which a run was stopped (NaN when it completed).
+METRICS: tuple[str, ...] = (
+    "peak_abs_v",
+    "peak_abs_omega",
+    "peak_abs_e1",
+    "peak_abs_e2",
+    "peak_abs_e3",
+    "peak_pos_error",
+    "iae_pos_5s",
+    "iae_e3_5s",
+    "final_abs_e1",
+    "final_abs_e2",
+    "final_abs_e3",
+    "final_radius_error",
+    "time_to_ring",
+    "circulation",
+    "diverged_at",
+)
+(
+    M_PEAK_V,
+    M_PEAK_OMEGA,
+    M_PEAK_E1,
+    M_PEAK_E2,
+    M_PEAK_E3,
+    M_PEAK_POS,
+    M_IAE_POS,
+    M_IAE_E3,
+    M_FINAL_E1,
+    M_FINAL_E2,
+    M_FINAL_E3,
+    M_FINAL_RERR,
+    M_TIME_TO_RING,
+    M_CIRCULATION,
+    M_DIVERGED_AT,
+) = range(len(METRICS))
+N_METRICS = len(METRICS)
+
+#: Final state columns: robot (x, y, theta wrapped) and reference state (2 values;
+#: the circle uses the first, its phase).
+N_FINAL = 5

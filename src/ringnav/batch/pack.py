@@ -1,0 +1,319 @@
+"""Pack a batch of scenarios into the arrays the kernels read.
+
+A batch is a base :class:`~ringnav.scenarios.Scenario` plus columns: for each
+varied ``section.key`` an array with one value per member. Every member is
+checked as the single-run builders check it; a member that would raise
+:class:`~ringnav.errors.ConfigError` there (a VdP reference started at the ring
+centre, a non-positive gain, ...) is marked invalid with that message instead
+of stopping the batch.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ringnav.angles import wrap
+from ringnav.batch import layout as L
+from ringnav.errors import ConfigError
+from ringnav.plants.disturbances import PiecewiseConstantRandom
+from ringnav.references.base import FloatArray
+from ringnav.scenarios.loader import Scenario
+from ringnav.scenarios.schema import key_for
+from ringnav.sim.loop import SimConfig
+
+#: Keys a batch may vary per member (``sim.*`` is shared by the whole batch).
+MEMBER_KEYS: tuple[str, ...] = (
+    "reference.kind",
+    "reference.mu",
+    "reference.eps",
+    "reference.rho",
+    "reference.direction",
+    "reference.x0",
+    "reference.y0",
+    "reference.cx",
+    "reference.cy",
+    "reference.phase",
+    "robot.x0",
+    "robot.y0",
+    "robot.theta0",
+    "controller.k1",
+    "controller.k2",
+    "controller.k3",
+    "controller.ks",
+    "controller.sign",
+    "controller.phi",
+    "disturbance.kind",
+    "disturbance.d1_amplitude",
+    "disturbance.d1_frequency",
+    "disturbance.d1_phase",
+    "disturbance.d2_amplitude",
+    "disturbance.d2_frequency",
+    "disturbance.d2_phase",
+    "disturbance.hold",
+    "disturbance.seed",
+)
+_CHOICES = {
+    "reference.kind": L.REF_CODES,
+    "controller.sign": L.SIGN_CODES,
+    "disturbance.kind": L.DIST_CODES,
+    "reference.direction": {"cw": 1, "ccw": -1},
+}
+
+
+@dataclass(frozen=True, kw_only=True)
+class BatchInputs:
+    """Everything the kernels need, one row per member.
+
+    Attributes
+    ----------
+    params : array (N, N_PARAMS)
+        Packed parameters (:mod:`ringnav.batch.layout`).
+    q0 : array (N, 3)
+        Robot start poses.
+    s0 : array (N, 2)
+        Reference start states (circle: phase, 0).
+    table : array (M, 2)
+        Random-disturbance tables of all members, concatenated (row 0 is zero).
+    table_start, table_len : int arrays (N,)
+        Each member's slice of ``table``.
+    valid : bool array (N,)
+        False for members whose parameters are refused; they are not simulated.
+    errors : tuple of str
+        ``""`` for valid members, else the one-line reason.
+    config : SimConfig
+        Duration, control period and integrator step shared by the batch.
+    """
+
+    params: FloatArray
+    q0: FloatArray
+    s0: FloatArray
+    table: FloatArray
+    table_start: NDArray[np.int64]
+    table_len: NDArray[np.int64]
+    valid: NDArray[np.bool_]
+    errors: tuple[str, ...]
+    config: SimConfig
+
+    @property
+    def size(self) -> int:
+        """Number of members."""
+        return int(self.params.shape[0])
+
+
+def _column(base: Scenario, columns: Mapping[str, Any], name: str, n: int) -> NDArray[Any]:
+    if name not in columns:
+        value = base.get(name)
+        if name in _CHOICES or name == "reference.phase":
+            return np.full(n, value, dtype=object)
+        return np.full(n, np.nan if value is None else value, dtype=np.float64)
+    raw = np.asarray(columns[name])
+    if raw.shape != (n,):
+        raise ConfigError(name, f"needs one value per member ({n}), got shape {raw.shape}")
+    key = key_for(name)
+    if name in _CHOICES or name == "reference.phase":
+        return np.array([key.parse(name, v) for v in raw.tolist()], dtype=object)
+    if raw.dtype.kind in "fiu":
+        out = raw.astype(np.float64)
+        bad = ~np.isfinite(out)
+        if np.any(bad):
+            raise ConfigError(name, f"must be finite, got {out[bad][0]!r}")
+        return out
+    parsed = [np.nan if v is None else key.parse(name, v) for v in raw.tolist()]
+    return np.array(parsed, dtype=np.float64)
+
+
+def pack(
+    base: Scenario, columns: Mapping[str, ArrayLike] | None = None, n: int | None = None
+) -> BatchInputs:
+    """The batch ``base`` with ``columns[key][i]`` replacing ``key`` for member ``i``.
+
+    Parameters
+    ----------
+    base : Scenario
+        A ``closed-loop`` scenario giving every value not varied.
+    columns : mapping of ``section.key`` to array (N,), optional
+        Per-member values (keys of :data:`MEMBER_KEYS`).
+    n : int, optional
+        Number of members (needed only when ``columns`` is empty).
+
+    Raises
+    ------
+    ConfigError
+        For a key that cannot vary per member, a user-function disturbance (the
+        batch engine evaluates only the built-in kinds), or a malformed column.
+    """
+    cols = dict(columns or {})
+    if base["scenario.kind"] != "closed-loop":
+        raise ConfigError("scenario.kind", "the batch engine runs 'closed-loop' scenarios only")
+    for name in cols:
+        key_for(name)
+        if name not in MEMBER_KEYS:
+            raise ConfigError(
+                name, f"cannot vary per member; the batch may vary {', '.join(MEMBER_KEYS)}"
+            )
+    if n is None:
+        n = len(np.asarray(next(iter(cols.values())))) if cols else 1
+    c = {name: _column(base, cols, name, n) for name in MEMBER_KEYS}
+    if np.any(c["disturbance.kind"] == "function"):
+        raise ConfigError(
+            "disturbance.kind",
+            "'function' (a user Python function) is not supported by the batch engine; "
+            "use 'none', 'sinusoid' or 'random', or run it with `ringnav run`",
+        )
+    config = SimConfig(
+        t_final=base["sim.t_final"], dt=base["sim.dt"], max_step=base["sim.max_step"]
+    )
+    errors = _validate(c, n)
+    params = np.zeros((n, L.N_PARAMS))
+    for name, col in (
+        ("reference.kind", L.REF_KIND),
+        ("controller.sign", L.SIGN_MODE),
+        ("disturbance.kind", L.DIST_KIND),
+        ("reference.direction", L.DSIGN),
+    ):
+        codes = _CHOICES[name]
+        params[:, col] = [codes[v] for v in c[name].tolist()]
+    for name, col in (
+        ("reference.mu", L.MU),
+        ("reference.eps", L.EPS),
+        ("reference.rho", L.RHO),
+        ("reference.cx", L.CX),
+        ("reference.cy", L.CY),
+        ("controller.k1", L.K1),
+        ("controller.k2", L.K2),
+        ("controller.k3", L.K3),
+        ("controller.ks", L.KS),
+        ("controller.phi", L.PHI),
+        ("disturbance.d1_amplitude", L.A1),
+        ("disturbance.d2_amplitude", L.A2),
+        ("disturbance.d1_frequency", L.W1),
+        ("disturbance.d2_frequency", L.W2),
+        ("disturbance.d1_phase", L.P1),
+        ("disturbance.d2_phase", L.P2),
+        ("disturbance.hold", L.HOLD),
+    ):
+        params[:, col] = c[name]
+    q0 = np.stack((c["robot.x0"], c["robot.y0"], c["robot.theta0"]), axis=-1)
+    s0 = _reference_start(c, params, q0)
+    table, start, length = _tables(c, params, config.t_final, errors)
+    valid = np.array([not e for e in errors], dtype=bool)
+    # Refused members get harmless numbers; they are never simulated.
+    params[~valid] = 0.0
+    q0[~valid] = 0.0
+    s0[~valid] = 0.0
+    return BatchInputs(
+        params=params,
+        q0=q0,
+        s0=s0,
+        table=table,
+        table_start=start,
+        table_len=length,
+        valid=valid,
+        errors=tuple(errors),
+        config=config,
+    )
+
+
+def pack_scenarios(scenarios: Sequence[Scenario]) -> BatchInputs:
+    """A batch of whole scenarios that share their ``sim`` section."""
+    if not scenarios:
+        raise ConfigError("batch", "needs at least one scenario")
+    base = scenarios[0]
+    for sc in scenarios[1:]:
+        for k in ("sim.t_final", "sim.dt", "sim.max_step"):
+            if sc[k] != base[k]:
+                raise ConfigError(k, "must be the same for every member of a batch")
+    cols = {k: [sc.get(k) for sc in scenarios] for k in MEMBER_KEYS}
+    return pack(base, {k: np.array(v, dtype=object) for k, v in cols.items()}, len(scenarios))
+
+
+def _validate(c: Mapping[str, NDArray[Any]], n: int) -> list[str]:
+    errors = [""] * n
+    vdp = c["reference.kind"] == "vdp"
+    sat = c["controller.sign"] == "saturation"
+    kind = c["disturbance.kind"]
+    checks: list[tuple[str, NDArray[np.bool_], str]] = [
+        ("reference.rho", np.ones(n, bool), "> 0"),
+        ("reference.mu", np.ones(n, bool), "> 0"),
+        ("reference.eps", vdp, "> 0"),
+        ("controller.k1", np.ones(n, bool), "> 0"),
+        ("controller.k2", np.ones(n, bool), "> 0"),
+        ("controller.k3", np.ones(n, bool), "> 0"),
+        ("controller.ks", np.ones(n, bool), "> 0"),
+        ("controller.phi", sat, "> 0"),
+        ("disturbance.hold", kind == "random", "> 0"),
+    ]
+    for ch in ("d1", "d2"):
+        active = kind != "none"
+        checks.append((f"disturbance.{ch}_amplitude", active, ">= 0"))
+        checks.append((f"disturbance.{ch}_frequency", kind == "sinusoid", ">= 0"))
+    for name, where, rule in checks:
+        v = c[name]
+        with np.errstate(invalid="ignore"):
+            ok = (v > 0) if rule == "> 0" else (v >= 0)
+        for i in np.flatnonzero(where & ~ok):
+            errors[i] = errors[i] or f"{name}: must be {rule}, got {v[i]!r}"
+    for name in ("reference.x0", "reference.y0"):
+        missing = vdp & np.isnan(c[name])
+        for i in np.flatnonzero(missing):
+            errors[i] = errors[i] or f"{name}: is required but not set"
+    with np.errstate(invalid="ignore"):
+        at_centre = (
+            np.hypot(c["reference.x0"] - c["reference.cx"], c["reference.y0"] - c["reference.cy"])
+            <= 1e-9 * c["reference.rho"]
+        )
+    for i in np.flatnonzero(vdp & at_centre):
+        errors[i] = errors[i] or (
+            "reference.x0: the reference starts at the ring centre, the oscillator's "
+            "unstable equilibrium, and would never move"
+        )
+    seeds = c["disturbance.seed"]
+    for i in np.flatnonzero((kind == "random") & ~((seeds >= 0) & (seeds == np.floor(seeds)))):
+        errors[i] = errors[i] or f"disturbance.seed: must be an integer >= 0, got {seeds[i]!r}"
+    return errors
+
+
+def _reference_start(
+    c: Mapping[str, NDArray[Any]], params: FloatArray, q0: FloatArray
+) -> FloatArray:
+    n = q0.shape[0]
+    s0 = np.zeros((n, 2))
+    vdp = params[:, L.REF_KIND] == L.REF_VDP
+    s0[vdp, 0] = c["reference.x0"][vdp]
+    s0[vdp, 1] = c["reference.y0"][vdp]
+    for i in np.flatnonzero(~vdp):
+        phase = c["reference.phase"][i]
+        if phase == "nearest":
+            # Circle.nearest_phase, member by member.
+            dx, dy = q0[i, 0] - params[i, L.CX], q0[i, 1] - params[i, L.CY]
+            phase = 0.0 if np.hypot(dx, dy) == 0.0 else float(np.arctan2(dy, dx))
+        s0[i, 0] = float(wrap(float(phase)))
+    return s0
+
+
+def _tables(
+    c: Mapping[str, NDArray[Any]], params: FloatArray, horizon: float, errors: list[str]
+) -> tuple[FloatArray, NDArray[np.int64], NDArray[np.int64]]:
+    n = params.shape[0]
+    start = np.zeros(n, dtype=np.int64)
+    length = np.ones(n, dtype=np.int64)
+    parts = [np.zeros((1, 2))]
+    offset = 1
+    rand = (params[:, L.DIST_KIND] == L.DIST_RANDOM) & np.array([not e for e in errors])
+    for i in np.flatnonzero(rand):
+        d = PiecewiseConstantRandom(
+            bound=(float(params[i, L.A1]), float(params[i, L.A2])),
+            hold=float(params[i, L.HOLD]),
+            seed=int(c["disturbance.seed"][i]),
+            horizon=horizon,
+        )
+        tab = np.asarray(d._table)
+        parts.append(tab)
+        start[i], length[i] = offset, tab.shape[0]
+        offset += tab.shape[0]
+    return np.concatenate(parts), start, length

@@ -1,0 +1,362 @@
+"""One batch member, scalar code: the source of the compiled kernel.
+
+:func:`run_member` is plain Python on floats (``math`` only), written so that
+numba can compile it unchanged (:mod:`ringnav.batch.kernel_numba`). Run by the
+interpreter it is the "plain Python loop" of the benchmark. Its operations, in
+their order, are those of the single-run engine :func:`ringnav.sim.simulate`:
+the reference (14)-(16), (19), (21) or the circle, the errors (22), the law
+(26)-(27) with the sampled sign, a zero-order hold, and RK4 steps of the
+unicycle (1)-(3) with the reference between samples. The metrics of
+:func:`ringnav.metrics.compute_metrics` are accumulated sample by sample
+instead of storing the time series.
+"""
+
+from __future__ import annotations
+
+import math
+
+from ringnav.batch.layout import (
+    A1,
+    A2,
+    CX,
+    CY,
+    DIST_KIND,
+    DIST_RANDOM,
+    DIST_SINUSOID,
+    DSIGN,
+    EPS,
+    HOLD,
+    K1,
+    K2,
+    K3,
+    KS,
+    M_CIRCULATION,
+    M_DIVERGED_AT,
+    M_FINAL_E1,
+    M_FINAL_E2,
+    M_FINAL_E3,
+    M_FINAL_RERR,
+    M_IAE_E3,
+    M_IAE_POS,
+    M_PEAK_E1,
+    M_PEAK_E2,
+    M_PEAK_E3,
+    M_PEAK_OMEGA,
+    M_PEAK_POS,
+    M_PEAK_V,
+    M_TIME_TO_RING,
+    MU,
+    P1,
+    P2,
+    PHI,
+    REF_KIND,
+    REF_VDP,
+    RHO,
+    SIGN_EXPLICIT,
+    SIGN_MODE,
+    SIGN_SATURATION,
+    W1,
+    W2,
+)
+from ringnav.metrics import RING_TOLERANCE, TRANSIENT_WINDOW
+
+PI = math.pi
+TWO_PI = 2.0 * math.pi
+NAN = math.nan
+
+
+def run_member(p, q0, s0, table, tstart, tlen, n, dt, sub, radius, m_out, f_out):  # type: ignore[no-untyped-def]
+    """Simulate one member and write its metrics row ``m_out`` and final state ``f_out``.
+
+    Parameters
+    ----------
+    p : array (N_PARAMS,)
+        The member's packed parameters (:mod:`ringnav.batch.layout`).
+    q0 : array (3,)
+        Robot start pose.
+    s0 : array (2,)
+        Reference start state (the circle uses the first value, its phase).
+    table : array (M, 2)
+        All members' random-disturbance tables, concatenated.
+    tstart, tlen : int
+        Where this member's table starts in ``table`` and its length.
+    n, dt, sub, radius
+        Control periods, period (s), RK4 steps per period, divergence radius (m).
+    """
+    vdp = p[REF_KIND] == REF_VDP
+    mu = p[MU]
+    eps = p[EPS]
+    rho = p[RHO]
+    cx = p[CX]
+    cy = p[CY]
+    sgn = p[DSIGN]  # +1 cw, -1 ccw
+    k1 = p[K1]
+    k2 = p[K2]
+    k3 = p[K3]
+    ks = p[KS]
+    mode = p[SIGN_MODE]
+    phi = p[PHI]
+    dkind = p[DIST_KIND]
+    a1 = p[A1]
+    a2 = p[A2]
+    w1 = p[W1]
+    w2 = p[W2]
+    p1 = p[P1]
+    p2 = p[P2]
+    hold = p[HOLD]
+
+    rho2 = rho**2
+    smu = sgn * mu
+    nsmu = -sgn * mu
+    eps2 = eps**2
+    mu2 = mu**2
+    csgn = -sgn  # circle: +1 for ccw
+    c_off = csgn * PI / 2.0
+    c_vr = rho * mu * 1.0
+    c_wr = csgn * mu * 1.0
+    c_rate = -sgn * mu
+    h = dt / sub
+    half_h = 0.5 * h
+    sixth_h = h / 6.0
+    tol = RING_TOLERANCE * rho
+
+    x = q0[0]
+    y = q0[1]
+    th = q0[2]
+    sa = s0[0]
+    sb = s0[1]
+
+    pk_v = -math.inf
+    pk_w = -math.inf
+    pk_e1 = -math.inf
+    pk_e2 = -math.inf
+    pk_e3 = -math.inf
+    pk_pos = -math.inf
+    iae_pos = 0.0
+    c_pos = 0.0
+    iae_e3 = 0.0
+    c_e3 = 0.0
+    last_out = -1
+    n_samples = n + 1
+    tail = n_samples - max(2, n_samples // 10)
+    ang_first = 0.0
+    ang_prev = 0.0
+    corr = 0.0
+    died_at = NAN
+    fe1 = NAN
+    fe2 = NAN
+    fe3 = NAN
+    frerr = NAN
+
+    for k in range(n + 1):
+        t = k * dt
+        # Reference signals at the sample.
+        if vdp:
+            xr = sa
+            yr = sb
+            rx = sa - cx
+            ry = sb - cy
+            r2 = rx * rx + ry * ry
+            delta = r2 - rho2
+            fx = smu * ry
+            fy = nsmu * rx - eps * delta * ry
+            thr = math.atan2(fy, fx)
+            vr = math.hypot(fx, fy)
+            num = mu * (2.0 * eps2 * delta * ry**4 - sgn * mu * eps * rx * ry * delta - mu2 * r2)
+            den = mu2 * r2 + 2.0 * sgn * mu * eps * rx * ry * delta + eps2 * delta**2 * ry**2
+            wr = sgn * num / den
+        else:
+            xr = cx + rho * math.cos(sa)
+            yr = cy + rho * math.sin(sa)
+            thr = PI - ((PI - (sa + c_off)) % TWO_PI)
+            vr = c_vr
+            wr = c_wr
+        # Body-frame errors (22).
+        ddx = xr - x
+        ddy = yr - y
+        c = math.cos(th)
+        s = math.sin(th)
+        e1 = c * ddx + s * ddy
+        e2 = -s * ddx + c * ddy
+        e3 = PI - ((PI - (thr - th)) % TWO_PI)
+        # The law (26)-(27) with the sampled sign(e1).
+        om = wr + k2 * vr * e2 + k3 * math.sin(e3)
+        e1u = e1
+        if mode == SIGN_EXPLICIT:
+            sg = 1.0 if e1 > 0.0 else (-1.0 if e1 < 0.0 else 0.0)
+        elif mode == SIGN_SATURATION:
+            sg = min(max(e1 / phi, -1.0), 1.0)
+        else:
+            # The implicit law uses the control period dt (not the RK4 step).
+            pred = e1 + dt * e2 * om
+            sg = min(max(pred / (dt * ks), -1.0), 1.0)
+            e1u = (pred - dt * ks * sg) / (1.0 + dt * k1)
+        v = k1 * e1u + ks * sg + vr * math.cos(e3)
+        # Health: finite and inside the divergence radius.
+        ok = (
+            math.isfinite(x)
+            and math.isfinite(y)
+            and math.isfinite(th)
+            and math.isfinite(v)
+            and math.isfinite(om)
+            and math.isfinite(xr)
+            and math.isfinite(yr)
+        )
+        if ok:
+            ok = math.hypot(x, y) < radius and math.hypot(xr, yr) < radius
+        if not ok:
+            died_at = t
+            last_out = n
+            break
+        # Streamed metrics of this sample.
+        ae1 = abs(e1)
+        ae2 = abs(e2)
+        ae3 = abs(e3)
+        pos = ae1 + ae2
+        pk_v = max(pk_v, abs(v))
+        pk_w = max(pk_w, abs(om))
+        pk_e1 = max(pk_e1, ae1)
+        pk_e2 = max(pk_e2, ae2)
+        pk_e3 = max(pk_e3, ae3)
+        pk_pos = max(pk_pos, pos)
+        if t < TRANSIENT_WINDOW:
+            # Neumaier-compensated sums (as exact as numpy's pairwise sum).
+            tmp = iae_pos + pos
+            if abs(iae_pos) >= pos:
+                c_pos += (iae_pos - tmp) + pos
+            else:
+                c_pos += (pos - tmp) + iae_pos
+            iae_pos = tmp
+            tmp = iae_e3 + ae3
+            if abs(iae_e3) >= ae3:
+                c_e3 += (iae_e3 - tmp) + ae3
+            else:
+                c_e3 += (ae3 - tmp) + iae_e3
+            iae_e3 = tmp
+        rerr = abs(math.hypot(x - cx, y - cy) - rho)
+        if not rerr < tol:
+            last_out = k
+        if k >= tail:
+            ang = math.atan2(y - cy, x - cx)
+            if k == tail:
+                ang_first = ang
+            else:
+                dd = ang - ang_prev
+                ddmod = ((dd + PI) % TWO_PI) - PI
+                if ddmod == -PI and dd > 0.0:
+                    ddmod = PI
+                if abs(dd) >= PI:
+                    corr += ddmod - dd
+            ang_prev = ang
+        if k == n:
+            fe1 = ae1
+            fe2 = ae2
+            fe3 = ae3
+            frerr = rerr
+            break
+        # Zero-order hold of (v, om); RK4 of robot and reference between samples.
+        for j in range(sub):
+            tau = t + j * h
+            zt = th
+            za = sa
+            zb = sb
+            ax = 0.0
+            ay = 0.0
+            at = 0.0
+            aa = 0.0
+            ab = 0.0
+            for stage in range(4):
+                if stage == 0:
+                    ts = tau
+                elif stage == 3:
+                    ts = tau + h
+                else:
+                    ts = tau + 0.5 * h
+                if dkind == DIST_SINUSOID:
+                    d1 = a1 * math.sin(w1 * ts + p1)
+                    d2 = a2 * math.sin(w2 * ts + p2)
+                elif dkind == DIST_RANDOM:
+                    idx = min(max(math.floor(ts / hold), 0), tlen - 1) + tstart
+                    d1 = table[idx, 0]
+                    d2 = table[idx, 1]
+                else:
+                    d1 = 0.0
+                    d2 = 0.0
+                speed = v + d1
+                kx = speed * math.cos(zt)
+                ky = speed * math.sin(zt)
+                kt = om + d2
+                if vdp:
+                    rx = za - cx
+                    ry = zb - cy
+                    delta = rx * rx + ry * ry - rho2
+                    ka = smu * ry
+                    kb = nsmu * rx - eps * delta * ry
+                else:
+                    ka = c_rate
+                    kb = 0.0
+                if stage == 0:
+                    ax, ay, at, aa, ab = kx, ky, kt, ka, kb
+                    bx, by, bt, ba, bb = kx, ky, kt, ka, kb
+                elif stage == 1:
+                    bx, by, bt, ba, bb = kx, ky, kt, ka, kb
+                elif stage == 2:
+                    bx, by, bt, ba, bb = bx + kx, by + ky, bt + kt, ba + ka, bb + kb
+                if stage == 0 or stage == 1:
+                    zt = th + half_h * kt
+                    za = sa + half_h * ka
+                    zb = sb + half_h * kb
+                elif stage == 2:
+                    zt = th + h * kt
+                    za = sa + h * ka
+                    zb = sb + h * kb
+                else:
+                    x = x + sixth_h * (ax + 2.0 * bx + kx)
+                    y = y + sixth_h * (ay + 2.0 * by + ky)
+                    th = th + sixth_h * (at + 2.0 * bt + kt)
+                    sa = sa + sixth_h * (aa + 2.0 * ba + ka)
+                    sb = sb + sixth_h * (ab + 2.0 * bb + kb)
+        th = PI - ((PI - th) % TWO_PI)
+        if not vdp:
+            sa = PI - ((PI - sa) % TWO_PI)
+
+    m_out[M_PEAK_V] = pk_v if pk_v > -math.inf else NAN
+    m_out[M_PEAK_OMEGA] = pk_w if pk_w > -math.inf else NAN
+    m_out[M_PEAK_E1] = pk_e1 if pk_e1 > -math.inf else NAN
+    m_out[M_PEAK_E2] = pk_e2 if pk_e2 > -math.inf else NAN
+    m_out[M_PEAK_E3] = pk_e3 if pk_e3 > -math.inf else NAN
+    m_out[M_PEAK_POS] = pk_pos if pk_pos > -math.inf else NAN
+    early_death = died_at < TRANSIENT_WINDOW
+    m_out[M_IAE_POS] = NAN if early_death else (iae_pos + c_pos) * dt
+    m_out[M_IAE_E3] = NAN if early_death else (iae_e3 + c_e3) * dt
+    m_out[M_FINAL_E1] = fe1
+    m_out[M_FINAL_E2] = fe2
+    m_out[M_FINAL_E3] = fe3
+    m_out[M_FINAL_RERR] = frerr
+    if last_out < 0:
+        m_out[M_TIME_TO_RING] = 0.0
+    elif last_out + 1 <= n:
+        m_out[M_TIME_TO_RING] = (last_out + 1) * dt
+    else:
+        m_out[M_TIME_TO_RING] = NAN
+    circ = 0.0
+    if math.isnan(died_at):
+        swept = (ang_prev + corr) - ang_first
+        if math.isfinite(swept) and swept != 0.0:
+            circ = 1.0 if swept > 0.0 else -1.0
+    m_out[M_CIRCULATION] = circ
+    m_out[M_DIVERGED_AT] = died_at
+    f_out[0] = x
+    f_out[1] = y
+    f_out[2] = th
+    f_out[3] = sa
+    f_out[4] = sb if vdp else 0.0
+
+
+def run_members(P, Q0, S0, table, tstart, tlen, valid, n, dt, sub, radius, M, F):  # type: ignore[no-untyped-def]
+    """Every valid member in turn (the interpreted loop; numba compiles a parallel one)."""
+    for i in range(P.shape[0]):
+        if valid[i]:
+            run_member(
+                P[i], Q0[i], S0[i], table, tstart[i], tlen[i], n, dt, sub, radius, M[i], F[i]
+            )

@@ -1,0 +1,202 @@
+"""The batch engine equals the single-run engine member by member."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from ringnav.batch import (
+    METRICS,
+    STATUS_DIVERGED,
+    STATUS_INVALID,
+    STATUS_OK,
+    has_numba,
+    pack,
+    pack_scenarios,
+    simulate_batch,
+)
+from ringnav.errors import ConfigError
+from ringnav.runner import RunResult, run
+from ringnav.scenarios import load_scenario
+
+BACKENDS = [
+    "numpy",
+    "python",
+    pytest.param("numba", marks=pytest.mark.skipif(not has_numba(), reason="numba not installed")),
+]
+
+T6 = "sim.t_final=6"  # past the 5 s window of the iae metrics
+MEMBERS = [
+    ("fig2", [T6]),
+    ("fig3", [T6, "controller.sign=implicit"]),
+    ("fig3", [T6, "controller.sign=saturation", "controller.phi=0.05"]),
+    ("fig2", [T6, "reference.kind=circle", "reference.direction=ccw"]),
+    ("fig2", [T6, "reference.kind=circle", "reference.phase=1.0", "controller.k2=3"]),
+    (
+        "fig2",
+        [
+            T6,
+            "disturbance.kind=random",
+            "disturbance.d1_amplitude=0.3",
+            "disturbance.d2_amplitude=0.2",
+            "disturbance.hold=0.37",
+            "disturbance.seed=5",
+            "controller.sign=implicit",
+        ],
+    ),
+    # A stiff oscillator far from its ring: RK4 blows up, the run is marked diverged.
+    ("fig2", [T6, "reference.eps=100", "reference.x0=30", "reference.y0=1"]),
+    ("fig2", [T6, "robot.x0=-1", "robot.y0=2.5", "robot.theta0=2", "reference.direction=ccw"]),
+]
+
+
+@pytest.fixture(scope="module")
+def single_runs() -> list[RunResult]:
+    out = []
+    for name, sets in MEMBERS:
+        with np.errstate(all="ignore"):
+            out.append(run(load_scenario(name, sets)))
+    return out
+
+
+@pytest.fixture(scope="module")
+def singles(single_runs: list[RunResult]) -> list[dict[str, object]]:
+    return [r.metrics for r in single_runs]
+
+
+@pytest.fixture(scope="module")
+def batch_inputs():  # type: ignore[no-untyped-def]
+    return pack_scenarios([load_scenario(name, sets) for name, sets in MEMBERS])
+
+
+def _close(a: object, b: object) -> bool:
+    if isinstance(a, str) or isinstance(b, str):
+        return a == b
+    fa, fb = float(a), float(b)  # type: ignore[arg-type]
+    if math.isnan(fa) or math.isnan(fb):
+        return math.isnan(fa) and math.isnan(fb)
+    return abs(fa - fb) <= 1e-12
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_batch_equals_single_run(backend, singles, batch_inputs) -> None:  # type: ignore[no-untyped-def]
+    result = simulate_batch(batch_inputs, backend=backend)
+    assert result.backend == backend
+    for i, single in enumerate(singles):
+        got = result.member_metrics(i)
+        for key, want in single.items():
+            assert _close(got[key], want), (i, key, got[key], want)
+    assert list(result.status).count(STATUS_DIVERGED) == 1
+    assert result.status[6] == STATUS_DIVERGED
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_final_state_equals_single_run(backend, single_runs, batch_inputs) -> None:  # type: ignore[no-untyped-def]
+    result = simulate_batch(batch_inputs, backend=backend)
+    for i in (0, 1, 2, 3, 5, 7):
+        traj = single_runs[i].trajectory
+        assert abs(traj.x[-1] - result.final[i, 0]) <= 1e-12
+        assert abs(traj.y[-1] - result.final[i, 1]) <= 1e-12
+        assert abs(math.remainder(traj.theta[-1] - result.final[i, 2], 2 * math.pi)) <= 1e-12
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_divergence_does_not_spoil_others(backend, batch_inputs) -> None:  # type: ignore[no-untyped-def]
+    short = [load_scenario(name, [*sets, "sim.t_final=1"]) for name, sets in MEMBERS]
+    together = simulate_batch(pack_scenarios(short), backend=backend)
+    keep = [0, 1, 7]
+    alone = simulate_batch(pack_scenarios([short[i] for i in keep]), backend=backend)
+    assert together.status[6] == STATUS_DIVERGED
+    np.testing.assert_array_equal(together.metrics[keep], alone.metrics)
+    assert set(alone.status) == {STATUS_OK}
+
+
+def test_invalid_member_is_marked_not_raised() -> None:
+    base = load_scenario("fig2", ["sim.t_final=0.5"])
+    xs = np.array([1.0, 0.0, -2.0])
+    res = simulate_batch(
+        pack(base, {"robot.x0": xs, "reference.x0": xs, "reference.y0": np.zeros(3)}),
+        backend="numpy",
+    )
+    assert list(res.status) == [STATUS_OK, STATUS_INVALID, STATUS_OK]
+    assert "ring centre" in res.errors[1]
+    assert np.all(np.isnan(res.metrics[1]))
+    assert np.all(np.isfinite(res.column("peak_abs_v")[[0, 2]]))
+
+
+def test_user_function_disturbance_is_refused() -> None:
+    base = load_scenario("fig2", ["disturbance.kind=function", "disturbance.function=math:sin"])
+    with pytest.raises(ConfigError, match="not supported by the batch engine"):
+        pack(base)
+
+
+@pytest.mark.parametrize(
+    ("field", "value", "match"),
+    [
+        ("sim.dt", [1e-3, 2e-3], "cannot vary per member"),
+        ("robot.x0", [1.0, 2.0, 3.0], "one value per member"),
+        ("robot.x0", [1.0, float("nan")], "finite"),
+        ("nope.x", [1.0, 2.0], "unknown section"),
+    ],
+)
+def test_bad_columns(field: str, value: list[float], match: str) -> None:
+    base = load_scenario("fig2")
+    cols = {field: np.array(value)}
+    if field == "robot.x0" and len(value) == 3:
+        cols["robot.y0"] = np.zeros(2)
+    with pytest.raises(ConfigError, match=match):
+        pack(base, cols)
+
+
+def test_bad_gain_marks_member_invalid() -> None:
+    base = load_scenario("fig2", ["sim.t_final=0.2"])
+    res = simulate_batch(pack(base, {"controller.ks": np.array([1.0, -1.0])}), backend="numpy")
+    assert list(res.status) == [STATUS_OK, STATUS_INVALID]
+    assert res.errors[1].startswith("controller.ks: must be > 0")
+
+
+def test_unknown_backend() -> None:
+    with pytest.raises(ConfigError, match="backend"):
+        simulate_batch(pack(load_scenario("fig2")), backend="gpu")  # type: ignore[arg-type]
+
+
+def test_metric_names_match_metrics_json() -> None:
+    single = run(load_scenario("fig2", ["sim.t_final=0.1"])).metrics
+    names = set(METRICS) - {"diverged_at"}
+    assert names | {"status"} == set(single)
+
+
+@pytest.mark.skipif(not has_numba(), reason="numba not installed")
+@settings(max_examples=15, deadline=None)
+@given(
+    x0=st.floats(-3, 3),
+    y0=st.floats(-3, 3),
+    th=st.floats(-math.pi, math.pi),
+    sign=st.sampled_from(["explicit", "implicit", "saturation"]),
+    kind=st.sampled_from(["vdp", "circle"]),
+    dist=st.sampled_from(["none", "sinusoid", "random"]),
+)
+def test_compiled_equals_numpy(
+    x0: float, y0: float, th: float, sign: str, kind: str, dist: str
+) -> None:
+    base = load_scenario("fig3", ["sim.t_final=0.3", "disturbance.d1_amplitude=0.2"])
+    cols = {
+        "robot.x0": np.array([x0, -x0]),
+        "robot.y0": np.array([y0, 0.5]),
+        "robot.theta0": np.array([th, 0.0]),
+        "reference.x0": np.array([x0 + 0.1, -x0 + 0.1]),
+        "reference.y0": np.array([y0, 0.5]),
+        "controller.sign": np.array([sign, sign]),
+        "reference.kind": np.array([kind, kind]),
+        "disturbance.kind": np.array([dist, dist]),
+    }
+    inputs = pack(base, cols)
+    a = simulate_batch(inputs, backend="numba")
+    b = simulate_batch(inputs, backend="numpy")
+    np.testing.assert_allclose(a.metrics, b.metrics, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(a.final, b.final, rtol=0, atol=1e-12)
+    assert list(a.status) == list(b.status)
