@@ -143,6 +143,10 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--keys", action="store_true", help="list every scenario key instead")
     s.set_defaults(handler=cmd_scenarios)
 
+    from ringnav.sweep.commands import add_commands as add_sweep_commands
+
+    add_sweep_commands(sub)
+
     for name, (help_text, (configure, handler)) in EXTRA_COMMANDS.items():
         sp = sub.add_parser(name, help=help_text)
         configure(sp)

@@ -127,9 +127,7 @@ def simulate_batch(
                 )
             from ringnav.batch import kernel_numba
 
-            if threads is not None:
-                kernel_numba.set_threads(threads)
-            kernel_numba.run_compiled(*args)
+            kernel_numba.run_compiled(*args, threads=threads)
         else:
             from ringnav.batch.scalar import run_members
 

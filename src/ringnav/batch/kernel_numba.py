@@ -26,8 +26,25 @@ def _members(P, Q0, S0, table, tstart, tlen, valid, n, dt, sub, radius, M, F):  
             _member(P[i], Q0[i], S0[i], table, tstart[i], tlen[i], n, dt, sub, radius, M[i], F[i])
 
 
-def run_compiled(*args: Any) -> None:
-    """Call the parallel kernel with the arguments of :func:`ringnav.batch.scalar.run_members`."""
+@numba.njit(cache=True, error_model="numpy", nogil=True)
+def _members_serial(P, Q0, S0, table, tstart, tlen, valid, n, dt, sub, radius, M, F):  # type: ignore[no-untyped-def]
+    for i in range(P.shape[0]):
+        if valid[i]:
+            _member(P[i], Q0[i], S0[i], table, tstart[i], tlen[i], n, dt, sub, radius, M[i], F[i])
+
+
+def run_compiled(*args: Any, threads: int | None = None) -> None:
+    """Run the kernel with the arguments of :func:`ringnav.batch.scalar.run_members`.
+
+    ``threads=1`` runs the serial kernel on the calling thread (no thread pool:
+    safe inside Dask workers and other threaded hosts); otherwise the parallel
+    kernel uses ``threads`` (default: all) cores.
+    """
+    if threads == 1:
+        _members_serial(*args)
+        return
+    if threads is not None:
+        set_threads(threads)
     _members(*args)
 
 

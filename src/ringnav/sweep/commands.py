@@ -1,0 +1,106 @@
+"""The ``ringnav sweep`` and ``ringnav study`` subcommands (hooked into :mod:`ringnav.cli`)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from ringnav.errors import ConfigError
+
+STUDIES = ("entry-map", "disturbance-bound", "gains")
+
+
+def configure_sweep(p: argparse.ArgumentParser) -> None:
+    """Arguments of ``ringnav sweep``."""
+    p.add_argument("spec", help="sweep spec (.toml): base scenario, [grid] and/or [random] fields")
+    p.add_argument("--out", required=True, help="output folder (a rerun resumes it)")
+    p.add_argument(
+        "--workers",
+        type=int,
+        default=1,
+        help="1: in-process (default); N > 1: a Dask LocalCluster of N worker processes",
+    )
+    p.add_argument("--scheduler", metavar="ADDRESS", help="run on an existing Dask scheduler")
+    p.add_argument(
+        "--backend", default="auto", choices=("auto", "numba", "numpy"), help="batch kernel"
+    )
+    p.add_argument(
+        "--replay",
+        type=int,
+        metavar="ROW",
+        help="print the `ringnav run` command of a run and exit",
+    )
+    p.add_argument("--quiet", action="store_true", help="no progress bar or summary")
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    """``ringnav sweep``."""
+    from ringnav.sweep.execute import run_sweep
+    from ringnav.sweep.spec import load_spec, replay_command
+
+    spec = load_spec(args.spec)
+    out = Path(args.out)
+    if args.replay is not None:
+        if not 0 <= args.replay < spec.size:
+            raise ConfigError(
+                "--replay", f"must be a run index in 0..{spec.size - 1}, got {args.replay}"
+            )
+        cols, seeds = spec.rows(args.replay, args.replay + 1)
+        row = {k: v[0] for k, v in cols.items()}
+        print(replay_command(spec, row, int(seeds[0]), out=str(out / f"run-{args.replay}")))
+        return 0
+    log = (lambda s: None) if args.quiet else (lambda s: print(s, file=sys.stderr))
+    path = run_sweep(
+        spec,
+        out,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        backend=args.backend,
+        progress=None if args.quiet else sys.stderr,
+        log=log,
+    )
+    if not args.quiet:
+        import pyarrow.parquet as pq
+
+        status = pq.read_table(path, columns=["status"]).column("status").to_pylist()
+        counts = {s: status.count(s) for s in sorted(set(status))}
+        shown = ", ".join(f"{v} {k}" for k, v in counts.items())
+        print(
+            f"{spec.size} runs ({shown}); wrote {path}"
+            + (" and results.nc" if spec.pure_grid else "")
+        )
+    return 0
+
+
+def configure_study(p: argparse.ArgumentParser) -> None:
+    """Arguments of ``ringnav study``."""
+    p.add_argument("name", choices=STUDIES, help="which study")
+    p.add_argument("--out", required=True, help="output folder")
+    p.add_argument("--quick", action="store_true", help="a coarse, short version (smoke test)")
+    p.add_argument(
+        "--backend", default="auto", choices=("auto", "numba", "numpy"), help="batch kernel"
+    )
+    p.add_argument("--quiet", action="store_true", help="print nothing on success")
+
+
+def cmd_study(args: argparse.Namespace) -> int:
+    """``ringnav study``."""
+    import importlib
+
+    module = importlib.import_module(f"ringnav.studies.{args.name.replace('-', '_')}")
+    log = (lambda s: None) if args.quiet else print
+    written = module.run_study(Path(args.out), quick=args.quick, backend=args.backend, log=log)
+    if not args.quiet:
+        print(f"wrote {len(written)} files into {args.out}/")
+    return 0
+
+
+def add_commands(sub: argparse._SubParsersAction) -> None:
+    """Add ``sweep`` and ``study`` to the ``ringnav`` parser."""
+    s = sub.add_parser("sweep", help="run a parameter sweep (grid / random) into a Parquet table")
+    configure_sweep(s)
+    s.set_defaults(handler=cmd_sweep)
+    t = sub.add_parser("study", help="run a bundled study (entry-map, disturbance-bound, gains)")
+    configure_study(t)
+    t.set_defaults(handler=cmd_study)

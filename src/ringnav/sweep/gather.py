@@ -1,0 +1,66 @@
+"""Gather finished chunks into one Parquet table (and a netCDF grid for pure grids)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ringnav.batch.layout import METRICS
+from ringnav.sweep.spec import SweepSpec
+
+
+def gather(spec: SweepSpec, out: Path) -> Path:
+    """Write ``results.parquet`` from the chunks in order (streamed); return its path."""
+    import pyarrow.parquet as pq
+
+    from ringnav.sweep.execute import chunk_path
+
+    target = out / "results.parquet"
+    tmp = target.with_suffix(".tmp")
+    writer = None
+    try:
+        for c in range(spec.n_chunks):
+            table = pq.read_table(chunk_path(out, c))
+            if writer is None:
+                writer = pq.ParquetWriter(tmp, table.schema)
+            writer.write_table(table)
+    finally:
+        if writer is not None:
+            writer.close()
+    tmp.replace(target)
+    if spec.pure_grid:
+        write_grid(spec, target, out / "results.nc")
+    return target
+
+
+def grid_dataset(spec: SweepSpec, table: Any) -> Any:
+    """The results of a pure grid as an ``xarray.Dataset`` with one dimension per field."""
+    import xarray as xr
+
+    dims = [a.name for a in spec.grid]
+    shape = spec.shape
+    coords = {a.name: np.asarray(a.values) for a in spec.grid}
+    data: dict[str, Any] = {}
+    for name in (*[m for m in METRICS if m != "circulation"], "circulation", "status", "seed"):
+        col = table[name].to_numpy()
+        data[name] = (dims, np.asarray(col).reshape(shape))
+    ds = xr.Dataset(data, coords=coords)
+    ds.attrs["base"] = spec.base
+    ds.attrs["overrides"] = " ".join(spec.overrides)
+    ds.attrs["seed"] = spec.seed
+    return ds
+
+
+def write_grid(spec: SweepSpec, parquet: Path, path: Path) -> None:
+    """Write the netCDF grid (h5netcdf engine)."""
+    import pyarrow.parquet as pq
+
+    table = pq.read_table(parquet)
+    ds = grid_dataset(spec, table)
+    for name in ("circulation", "status"):
+        ds[name] = ds[name].astype(str)
+    tmp = path.with_suffix(".tmp")
+    ds.to_netcdf(tmp, engine="h5netcdf")
+    tmp.replace(path)

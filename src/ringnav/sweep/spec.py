@@ -1,0 +1,382 @@
+"""Sweep specifications: a base scenario, the fields to vary, and a root seed.
+
+A spec is a TOML file::
+
+    [sweep]
+    base = "fig2"                  # bundled scenario or path to a .toml
+    set = ["sim.t_final=20"]       # overrides of the base (optional)
+    seed = 2024                    # root seed (default 0)
+    chunk_size = 500               # runs per chunk (default 1000)
+
+    [sweep.link]                   # copy a varied field into another (optional)
+    "reference.x0" = "robot.x0"
+
+    [grid]                         # full factorial; the first field varies slowest
+    "robot.x0" = {start = -3, stop = 3, num = 41}
+    "controller.sign" = {values = ["explicit", "implicit"]}
+
+    [random]                       # n draws per grid point (optional)
+    n = 100
+    "robot.theta0" = {dist = "uniform", low = -3.14159, high = 3.14159}
+
+Random distributions: ``uniform`` (low, high), ``normal`` (mean, std),
+``loguniform`` (low, high > 0) and ``choice`` (values).
+
+Seeds. Run ``i`` owns ``SeedSequence(seed, spawn_key=(i,))`` (the ``i``-th
+child of ``SeedSequence(seed).spawn``): its first 32-bit word is the run's
+``seed`` column and its ``disturbance.seed``; its own child ``(i, 0)`` draws the
+run's random fields. A row therefore depends only on the root seed and its
+index, never on chunking or on the machine, and replays with
+``ringnav run BASE --set KEY=VALUE ...`` from the values in its row.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import tomllib
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ringnav.batch.pack import MEMBER_KEYS
+from ringnav.errors import ConfigError
+from ringnav.scenarios.loader import Scenario, load_scenario
+from ringnav.scenarios.schema import key_for
+
+DISTRIBUTIONS = ("uniform", "normal", "loguniform", "choice")
+_LEAF_KEYS = {"start", "stop", "num", "values", "dist"}
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class GridAxis:
+    """One grid field and its values."""
+
+    name: str
+    values: tuple[Any, ...]
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class RandomField:
+    """One randomly drawn field."""
+
+    name: str
+    dist: str
+    args: tuple[Any, ...]
+
+    def draw(self, rng: np.random.Generator) -> Any:
+        """One value."""
+        if self.dist == "uniform":
+            return float(rng.uniform(*self.args))
+        if self.dist == "normal":
+            return float(rng.normal(*self.args))
+        if self.dist == "loguniform":
+            lo, hi = self.args
+            return float(math.exp(rng.uniform(math.log(lo), math.log(hi))))
+        values = self.args
+        return values[int(rng.integers(len(values)))]
+
+
+@dataclass(frozen=True, kw_only=True)
+class SweepSpec:
+    """A parsed, validated sweep.
+
+    Attributes
+    ----------
+    base : str
+        Base scenario (bundled name or path).
+    overrides : tuple of str
+        ``KEY=VALUE`` applied to the base.
+    seed : int
+        Root seed.
+    chunk_size : int
+        Runs per chunk.
+    grid : tuple of GridAxis
+    random : tuple of RandomField
+    n_random : int
+        Draws per grid point (1 without a ``[random]`` table).
+    links : mapping of target field to source field
+    """
+
+    base: str
+    overrides: tuple[str, ...] = ()
+    seed: int = 0
+    chunk_size: int = 1000
+    grid: tuple[GridAxis, ...] = ()
+    random: tuple[RandomField, ...] = ()
+    n_random: int = 1
+    links: Mapping[str, str] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+            raise ConfigError("sweep.seed", f"must be an integer >= 0, got {self.seed!r}")
+        if not isinstance(self.chunk_size, int) or self.chunk_size < 1:
+            raise ConfigError(
+                "sweep.chunk_size", f"must be an integer >= 1, got {self.chunk_size!r}"
+            )
+        if not isinstance(self.n_random, int) or self.n_random < 1:
+            raise ConfigError("random.n", f"must be an integer >= 1, got {self.n_random!r}")
+        names = [a.name for a in self.grid] + [r.name for r in self.random]
+        if len(set(names)) != len(names):
+            raise ConfigError("grid", "a field is varied twice (in [grid] and [random])")
+        if not names and self.n_random == 1:
+            raise ConfigError("grid", "the spec varies nothing; add a [grid] or [random] table")
+        for name in [*names, *self.links]:
+            key_for(name)
+            if name not in MEMBER_KEYS:
+                raise ConfigError(
+                    name, f"cannot be swept; the sweepable keys are {', '.join(MEMBER_KEYS)}"
+                )
+        for target, source in self.links.items():
+            if source not in names:
+                raise ConfigError(f"sweep.link.{target}", f"source {source!r} is not varied")
+            if target in names:
+                raise ConfigError(f"sweep.link.{target}", "is varied itself")
+
+    @property
+    def shape(self) -> tuple[int, ...]:
+        """Grid shape (without the random draws)."""
+        return tuple(len(a.values) for a in self.grid)
+
+    @property
+    def size(self) -> int:
+        """Total number of runs."""
+        return int(np.prod(self.shape, dtype=np.int64)) * self.n_random
+
+    @property
+    def n_chunks(self) -> int:
+        """Number of chunks."""
+        return -(-self.size // self.chunk_size)
+
+    @property
+    def pure_grid(self) -> bool:
+        """True without random fields (the results then also form an xarray grid)."""
+        return not self.random and self.n_random == 1
+
+    @property
+    def varied(self) -> tuple[str, ...]:
+        """Every varied field, grid first, then random, then linked copies."""
+        return (
+            *(a.name for a in self.grid),
+            *(r.name for r in self.random),
+            *self.links,
+        )
+
+    def scenario(self) -> Scenario:
+        """The base scenario with the overrides applied."""
+        return load_scenario(self.base, self.overrides)
+
+    def fingerprint(self) -> str:
+        """A hash of everything that determines the results."""
+        return hashlib.sha256(json.dumps(self.to_json(), sort_keys=True).encode()).hexdigest()[:16]
+
+    def to_json(self) -> dict[str, Any]:
+        """A JSON-able description (stored next to the results)."""
+        return {
+            "base": self.base,
+            "overrides": list(self.overrides),
+            "seed": self.seed,
+            "chunk_size": self.chunk_size,
+            "grid": {a.name: list(a.values) for a in self.grid},
+            "random": {r.name: [r.dist, *r.args] for r in self.random},
+            "n_random": self.n_random,
+            "links": dict(self.links),
+        }
+
+    def run_seed(self, i: int) -> int:
+        """The seed of run ``i`` (its ``disturbance.seed``)."""
+        return int(np.random.SeedSequence(self.seed, spawn_key=(i,)).generate_state(1)[0])
+
+    def rows(self, start: int, stop: int) -> tuple[dict[str, NDArray[Any]], NDArray[np.int64]]:
+        """Varied values and seeds of runs ``start`` to ``stop - 1``."""
+        idx = np.arange(start, stop, dtype=np.int64)
+        cols: dict[str, NDArray[Any]] = {}
+        if self.grid:
+            coords = np.unravel_index(idx // self.n_random, self.shape)
+            for axis, c in zip(self.grid, coords, strict=True):
+                cols[axis.name] = np.asarray(axis.values, dtype=object)[c]
+        seeds = np.array([self.run_seed(int(i)) for i in idx], dtype=np.int64)
+        if self.random:
+            draws: list[list[Any]] = [[] for _ in self.random]
+            for i in idx:
+                rng = np.random.default_rng(
+                    np.random.SeedSequence(self.seed, spawn_key=(int(i), 0))
+                )
+                for j, r in enumerate(self.random):
+                    draws[j].append(r.draw(rng))
+            for r, vals in zip(self.random, draws, strict=True):
+                cols[r.name] = np.asarray(vals, dtype=object)
+        for target, source in self.links.items():
+            cols[target] = cols[source]
+        return {k: _tidy(v) for k, v in cols.items()}, seeds
+
+
+def _tidy(col: NDArray[Any]) -> NDArray[Any]:
+    """Numeric object columns become float64; others stay as they are."""
+    if all(isinstance(v, int | float) and not isinstance(v, bool) for v in col.tolist()):
+        return col.astype(np.float64)
+    return col.astype(str)
+
+
+def _leaves(table: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for k, v in table.items():
+        name = f"{prefix}{k}"
+        if isinstance(v, Mapping) and not (_LEAF_KEYS & set(v)):
+            out.update(_leaves(v, f"{name}."))
+        else:
+            out[name] = v
+    return out
+
+
+def _grid_axis(name: str, v: Any) -> GridAxis:
+    where = f"grid.{name}"
+    if not isinstance(v, Mapping):
+        raise ConfigError(where, "must be {start, stop, num} or {values = [...]}")
+    if "values" in v:
+        values = v["values"]
+        if not isinstance(values, list) or not values:
+            raise ConfigError(where, "values must be a non-empty list")
+        key = key_for(name)
+        return GridAxis(name=name, values=tuple(key.parse(name, x) for x in values))
+    missing = {"start", "stop", "num"} - set(v)
+    if missing:
+        raise ConfigError(
+            where, f"needs start, stop and num (missing {', '.join(sorted(missing))})"
+        )
+    num = v["num"]
+    if isinstance(num, bool) or not isinstance(num, int) or num < 1:
+        raise ConfigError(f"{where}.num", f"must be an integer >= 1, got {num!r}")
+    start = key_for(name).parse(f"{where}.start", v["start"])
+    stop = key_for(name).parse(f"{where}.stop", v["stop"])
+    if not isinstance(start, float) or not isinstance(stop, float):
+        raise ConfigError(where, "start and stop must be numbers")
+    return GridAxis(name=name, values=tuple(float(x) for x in np.linspace(start, stop, num)))
+
+
+def _random_field(name: str, v: Any) -> RandomField:
+    where = f"random.{name}"
+    if not isinstance(v, Mapping) or "dist" not in v:
+        raise ConfigError(
+            where, f"must be {{dist = ..., ...}} with dist in {', '.join(DISTRIBUTIONS)}"
+        )
+    dist = v["dist"]
+    need = {
+        "uniform": ("low", "high"),
+        "normal": ("mean", "std"),
+        "loguniform": ("low", "high"),
+        "choice": ("values",),
+    }
+    if dist not in need:
+        raise ConfigError(
+            f"{where}.dist", f"must be one of {', '.join(DISTRIBUTIONS)}, got {dist!r}"
+        )
+    missing = [k for k in need[dist] if k not in v]
+    if missing:
+        raise ConfigError(where, f"dist = {dist!r} needs {', '.join(need[dist])}")
+    if dist == "choice":
+        values = v["values"]
+        if not isinstance(values, list) or not values:
+            raise ConfigError(f"{where}.values", "must be a non-empty list")
+        return RandomField(
+            name=name, dist=dist, args=tuple(key_for(name).parse(name, x) for x in values)
+        )
+    a, b = (float(key_for(name).parse(f"{where}.{k}", v[k])) for k in need[dist])
+    if dist in ("uniform", "loguniform") and not a < b:
+        raise ConfigError(where, f"needs low < high, got {a} and {b}")
+    if dist == "loguniform" and a <= 0:
+        raise ConfigError(f"{where}.low", f"must be > 0 for loguniform, got {a}")
+    if dist == "normal" and b < 0:
+        raise ConfigError(f"{where}.std", f"must be >= 0, got {b}")
+    return RandomField(name=name, dist=dist, args=(a, b))
+
+
+def parse_spec(doc: Mapping[str, Any], *, source: str = "spec") -> SweepSpec:
+    """A :class:`SweepSpec` from a parsed TOML document."""
+    unknown = set(doc) - {"sweep", "grid", "random"}
+    if unknown:
+        raise ConfigError(
+            source, f"unknown table(s) {', '.join(sorted(unknown))}; allowed: sweep, grid, random"
+        )
+    sw = dict(doc.get("sweep", {}))
+    if "base" not in sw:
+        raise ConfigError("sweep.base", "is required (a bundled scenario name or a .toml path)")
+    allowed = {"base", "set", "seed", "chunk_size", "link"}
+    extra = set(sw) - allowed
+    if extra:
+        raise ConfigError(
+            f"sweep.{sorted(extra)[0]}", f"unknown key; [sweep] allows {', '.join(sorted(allowed))}"
+        )
+    overrides = sw.get("set", [])
+    if not isinstance(overrides, list) or not all(isinstance(s, str) for s in overrides):
+        raise ConfigError("sweep.set", "must be a list of 'KEY=VALUE' strings")
+    links = _leaves(sw.get("link", {}))
+    for t, s in links.items():
+        if not isinstance(s, str):
+            raise ConfigError(f"sweep.link.{t}", f"must name a varied field, got {s!r}")
+    grid = tuple(_grid_axis(k, v) for k, v in _leaves(doc.get("grid", {})).items())
+    rand_doc = dict(doc.get("random", {}))
+    n_random = rand_doc.pop("n", 1 if not rand_doc else None)
+    if n_random is None:
+        raise ConfigError("random.n", "is required with random fields (draws per grid point)")
+    rand = tuple(_random_field(k, v) for k, v in _leaves(rand_doc).items())
+    spec = SweepSpec(
+        base=str(sw["base"]),
+        overrides=tuple(overrides),
+        seed=sw.get("seed", 0),
+        chunk_size=sw.get("chunk_size", 1000),
+        grid=grid,
+        random=rand,
+        n_random=n_random,
+        links=links,
+    )
+    spec.scenario()  # validate the base and its overrides now
+    return spec
+
+
+def load_spec(path: str | Path) -> SweepSpec:
+    """Read and validate a sweep spec file."""
+    p = Path(path)
+    if not p.is_file():
+        raise ConfigError("spec", f"no such file {str(path)!r}")
+    try:
+        doc = tomllib.loads(p.read_text("utf-8"))
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError("spec", f"{path} is not valid TOML: {exc}") from None
+    base_dir = p.parent
+    sw = doc.get("sweep", {})
+    base = sw.get("base") if isinstance(sw, Mapping) else None
+    if isinstance(base, str) and base.endswith(".toml") and not Path(base).is_absolute():
+        sw["base"] = str(base_dir / base)
+    return parse_spec(doc, source=str(path))
+
+
+def replay_command(spec: SweepSpec, row: Mapping[str, Any], seed: int, out: str = "replay") -> str:
+    """The ``ringnav run`` command that replays one row."""
+    parts = ["ringnav", "run", spec.base]
+    sets = [*spec.overrides]
+    for name in spec.varied:
+        sets.append(f"{name}={_literal(row[name])}")
+    if "disturbance.seed" not in spec.varied:
+        sets.append(f"disturbance.seed={seed}")
+    parts += [f"--set {s}" for s in sets]
+    parts += ["--out", out]
+    return " ".join(parts)
+
+
+def _literal(v: Any) -> str:
+    if isinstance(v, float | np.floating):
+        return repr(float(v))
+    if isinstance(v, int | np.integer):
+        return str(int(v))
+    return str(v)
+
+
+def as_overrides(names: Sequence[str], values: Sequence[Any]) -> list[str]:
+    """``KEY=VALUE`` strings for ``load_scenario``."""
+    return [f"{n}={_literal(v)}" for n, v in zip(names, values, strict=True)]
