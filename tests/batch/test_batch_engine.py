@@ -83,13 +83,21 @@ def _close(a: object, b: object) -> bool:
 
 
 @pytest.mark.parametrize("backend", BACKENDS)
-def test_batch_equals_single_run(backend, singles, batch_inputs) -> None:  # type: ignore[no-untyped-def]
+def test_batch_equals_single_run(backend, singles, single_runs, batch_inputs) -> None:  # type: ignore[no-untyped-def]
     result = simulate_batch(batch_inputs, backend=backend)
     assert result.backend == backend
     for i, single in enumerate(singles):
         got = result.member_metrics(i)
         for key, want in single.items():
             assert _close(got[key], want), (i, key, got[key], want)
+    for i, r in enumerate(single_runs):
+        tr = r.trajectory
+        half = (tr.t.size - 1) // 2
+        if tr.ok:
+            want = np.max(np.abs(tr.e1[half:]))
+            assert abs(result.column("ultimate_abs_e1")[i] - want) <= 1e-12
+            want = np.max(np.abs(np.sin(tr.e3[half:])))
+            assert abs(result.column("ultimate_abs_sin_e3")[i] - want) <= 1e-12
     assert list(result.status).count(STATUS_DIVERGED) == 1
     assert result.status[6] == STATUS_DIVERGED
 
@@ -166,8 +174,8 @@ def test_unknown_backend() -> None:
 
 def test_metric_names_match_metrics_json() -> None:
     single = run(load_scenario("fig2", ["sim.t_final=0.1"])).metrics
-    names = set(METRICS) - {"diverged_at"}
-    assert names | {"status"} == set(single)
+    extra = {"diverged_at", "ultimate_abs_e1", "ultimate_abs_sin_e3"}
+    assert (set(METRICS) - extra) | {"status"} == set(single)
 
 
 @pytest.mark.skipif(not has_numba(), reason="numba not installed")

@@ -129,10 +129,10 @@ def simulate_batch(
 
             kernel_numba.run_compiled(*args, threads=threads)
         else:
-            from ringnav.batch.scalar import run_members
+            from ringnav.batch.scalar import run_members_python
 
             with np.errstate(all="ignore"):
-                run_members(*args)
+                run_members_python(*args)
     status = np.where(
         ~inputs.valid,
         STATUS_INVALID,

@@ -16,21 +16,11 @@ from ringnav.batch import scalar
 
 _MAX_THREADS: int = int(getattr(numba.config, "NUMBA_NUM_THREADS"))  # noqa: B009
 
-_member = numba.njit(cache=True, error_model="numpy", nogil=True)(scalar.run_member)
-
-
-@numba.njit(parallel=True, cache=True, error_model="numpy", nogil=True)
-def _members(P, Q0, S0, table, tstart, tlen, valid, n, dt, sub, radius, M, F):  # type: ignore[no-untyped-def]
-    for i in numba.prange(P.shape[0]):
-        if valid[i]:
-            _member(P[i], Q0[i], S0[i], table, tstart[i], tlen[i], n, dt, sub, radius, M[i], F[i])
-
-
-@numba.njit(cache=True, error_model="numpy", nogil=True)
-def _members_serial(P, Q0, S0, table, tstart, tlen, valid, n, dt, sub, radius, M, F):  # type: ignore[no-untyped-def]
-    for i in range(P.shape[0]):
-        if valid[i]:
-            _member(P[i], Q0[i], S0[i], table, tstart[i], tlen[i], n, dt, sub, radius, M[i], F[i])
+_OPTS = {"cache": True, "error_model": "numpy", "nogil": True}
+scalar.member = numba.njit(**_OPTS)(scalar.run_member)
+scalar.prange = numba.prange
+_members = numba.njit(parallel=True, **_OPTS)(scalar.run_members_parallel)
+_members_serial = numba.njit(**_OPTS)(scalar.run_members)
 
 
 def run_compiled(*args: Any, threads: int | None = None) -> None:

@@ -82,7 +82,8 @@ def _run(inputs: BatchInputs, radius: float) -> tuple[FloatArray, FloatArray]:
     sa, sb = inputs.s0[:, 0].copy(), inputs.s0[:, 1].copy()
     alive = inputs.valid.copy()
     ninf = np.full(N, -np.inf)
-    pk = {m: ninf.copy() for m in ("v", "w", "e1", "e2", "e3", "pos")}
+    pk = {m: ninf.copy() for m in ("v", "w", "e1", "e2", "e3", "pos", "ult_e1", "ult_s3")}
+    half = n // 2
     iae_pos, c_pos, iae_e3, c_e3 = (np.zeros(N) for _ in range(4))
     last_out = np.full(N, -1, dtype=np.int64)
     n_samples = n + 1
@@ -125,7 +126,8 @@ def _run(inputs: BatchInputs, radius: float) -> tuple[FloatArray, FloatArray]:
         e1 = c * ddx + s * ddy
         e2 = -s * ddx + c * ddy
         e3 = _wrap(thr - th)
-        om = wr + k2 * vr * e2 + k3 * np.sin(e3)
+        s3 = np.sin(e3)
+        om = wr + k2 * vr * e2 + k3 * s3
         pred = e1 + dt * e2 * om
         sg_imp = np.clip(pred / (dt * ks), -1.0, 1.0)
         sg = np.where(
@@ -157,6 +159,9 @@ def _run(inputs: BatchInputs, radius: float) -> tuple[FloatArray, FloatArray]:
             ("pos", pos),
         ):
             pk[name] = np.where(alive, np.maximum(pk[name], val), pk[name])
+        if k >= half:
+            for name, val in (("ult_e1", ae1), ("ult_s3", np.abs(s3))):
+                pk[name] = np.where(alive, np.maximum(pk[name], val), pk[name])
         if t < TRANSIENT_WINDOW:
             iae_pos, c_pos = _neumaier(iae_pos, c_pos, pos, alive)
             iae_e3, c_e3 = _neumaier(iae_e3, c_e3, ae3, alive)
@@ -219,6 +224,9 @@ def _run(inputs: BatchInputs, radius: float) -> tuple[FloatArray, FloatArray]:
         ("pos", L.M_PEAK_POS),
     ):
         M[:, col] = np.where(pk[name] > -np.inf, pk[name], np.nan)
+    dead = ~np.isnan(died_at)
+    for name, col in (("ult_e1", L.M_ULT_E1), ("ult_s3", L.M_ULT_S3)):
+        M[:, col] = np.where(dead | (pk[name] == -np.inf), np.nan, pk[name])
     early = died_at < TRANSIENT_WINDOW
     M[:, L.M_IAE_POS] = np.where(early, np.nan, (iae_pos + c_pos) * dt)
     M[:, L.M_IAE_E3] = np.where(early, np.nan, (iae_e3 + c_e3) * dt)

@@ -28,6 +28,9 @@ DIST_CODES = {"none": DIST_NONE, "sinusoid": DIST_SINUSOID, "random": DIST_RANDO
 #: The names and meanings are those of :func:`ringnav.metrics.compute_metrics`;
 #: ``circulation`` is coded -1 (cw), +1 (ccw), 0 (none) and ``diverged_at`` is
 #: the sample time at which a run was stopped (NaN when it completed).
+#: ``ultimate_abs_e1`` and ``ultimate_abs_sin_e3`` are the largest ``|e1|`` and
+#: ``|sin e3|`` over the second half of the run (samples ``k >= n // 2``): the
+#: measured ultimate bound to compare with the residual set of (34).
 METRICS: tuple[str, ...] = (
     "peak_abs_v",
     "peak_abs_omega",
@@ -44,6 +47,8 @@ METRICS: tuple[str, ...] = (
     "time_to_ring",
     "circulation",
     "diverged_at",
+    "ultimate_abs_e1",
+    "ultimate_abs_sin_e3",
 )
 (
     M_PEAK_V,
@@ -61,6 +66,8 @@ METRICS: tuple[str, ...] = (
     M_TIME_TO_RING,
     M_CIRCULATION,
     M_DIVERGED_AT,
+    M_ULT_E1,
+    M_ULT_S3,
 ) = range(len(METRICS))
 N_METRICS = len(METRICS)
 

@@ -45,6 +45,8 @@ from ringnav.batch.layout import (
     M_PEAK_POS,
     M_PEAK_V,
     M_TIME_TO_RING,
+    M_ULT_E1,
+    M_ULT_S3,
     MU,
     P1,
     P2,
@@ -132,6 +134,9 @@ def run_member(p, q0, s0, table, tstart, tlen, n, dt, sub, radius, m_out, f_out)
     pk_e2 = -math.inf
     pk_e3 = -math.inf
     pk_pos = -math.inf
+    ult_e1 = -math.inf
+    ult_s3 = -math.inf
+    half = n // 2
     iae_pos = 0.0
     c_pos = 0.0
     iae_e3 = 0.0
@@ -180,7 +185,8 @@ def run_member(p, q0, s0, table, tstart, tlen, n, dt, sub, radius, m_out, f_out)
         e2 = -s * ddx + c * ddy
         e3 = PI - ((PI - (thr - th)) % TWO_PI)
         # The law (26)-(27) with the sampled sign(e1).
-        om = wr + k2 * vr * e2 + k3 * math.sin(e3)
+        s3 = math.sin(e3)
+        om = wr + k2 * vr * e2 + k3 * s3
         e1u = e1
         if mode == SIGN_EXPLICIT:
             sg = 1.0 if e1 > 0.0 else (-1.0 if e1 < 0.0 else 0.0)
@@ -219,6 +225,9 @@ def run_member(p, q0, s0, table, tstart, tlen, n, dt, sub, radius, m_out, f_out)
         pk_e2 = max(pk_e2, ae2)
         pk_e3 = max(pk_e3, ae3)
         pk_pos = max(pk_pos, pos)
+        if k >= half:
+            ult_e1 = max(ult_e1, ae1)
+            ult_s3 = max(ult_s3, abs(s3))
         if t < TRANSIENT_WINDOW:
             # Neumaier-compensated sums (as exact as numpy's pairwise sum).
             tmp = iae_pos + pos
@@ -326,6 +335,9 @@ def run_member(p, q0, s0, table, tstart, tlen, n, dt, sub, radius, m_out, f_out)
     m_out[M_PEAK_E2] = pk_e2 if pk_e2 > -math.inf else NAN
     m_out[M_PEAK_E3] = pk_e3 if pk_e3 > -math.inf else NAN
     m_out[M_PEAK_POS] = pk_pos if pk_pos > -math.inf else NAN
+    dead = not math.isnan(died_at)
+    m_out[M_ULT_E1] = NAN if dead or ult_e1 == -math.inf else ult_e1
+    m_out[M_ULT_S3] = NAN if dead or ult_s3 == -math.inf else ult_s3
     early_death = died_at < TRANSIENT_WINDOW
     m_out[M_IAE_POS] = NAN if early_death else (iae_pos + c_pos) * dt
     m_out[M_IAE_E3] = NAN if early_death else (iae_e3 + c_e3) * dt
@@ -353,8 +365,30 @@ def run_member(p, q0, s0, table, tstart, tlen, n, dt, sub, radius, m_out, f_out)
     f_out[4] = sb if vdp else 0.0
 
 
+#: What :func:`run_members_parallel` iterates with and calls per member. Plain
+#: ``range`` and :func:`run_member` here; :mod:`ringnav.batch.kernel_numba` binds
+#: them to ``numba.prange`` and the compiled member before compiling the loops,
+#: so that the compiled loops live (and are cached) with the code they inline.
+prange = range
+member = run_member
+
+
 def run_members(P, Q0, S0, table, tstart, tlen, valid, n, dt, sub, radius, M, F):  # type: ignore[no-untyped-def]
-    """Every valid member in turn (the interpreted loop; numba compiles a parallel one)."""
+    """Every valid member in turn."""
+    for i in range(P.shape[0]):
+        if valid[i]:
+            member(P[i], Q0[i], S0[i], table, tstart[i], tlen[i], n, dt, sub, radius, M[i], F[i])
+
+
+def run_members_parallel(P, Q0, S0, table, tstart, tlen, valid, n, dt, sub, radius, M, F):  # type: ignore[no-untyped-def]
+    """Every valid member, in parallel once compiled."""
+    for i in prange(P.shape[0]):
+        if valid[i]:
+            member(P[i], Q0[i], S0[i], table, tstart[i], tlen[i], n, dt, sub, radius, M[i], F[i])
+
+
+def run_members_python(P, Q0, S0, table, tstart, tlen, valid, n, dt, sub, radius, M, F):  # type: ignore[no-untyped-def]
+    """Every valid member through the interpreter (the benchmark's plain Python loop)."""
     for i in range(P.shape[0]):
         if valid[i]:
             run_member(
