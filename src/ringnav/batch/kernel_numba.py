@@ -16,11 +16,14 @@ from ringnav.batch import scalar
 
 _MAX_THREADS: int = int(getattr(numba.config, "NUMBA_NUM_THREADS"))  # noqa: B009
 
-_OPTS = {"cache": True, "error_model": "numpy", "nogil": True}
-scalar.member = numba.njit(**_OPTS)(scalar.run_member)
+scalar.member = numba.njit(cache=True, error_model="numpy", nogil=True)(scalar.run_member)
 scalar.prange = numba.prange
-_members = numba.njit(parallel=True, **_OPTS)(scalar.run_members_parallel)
-_members_serial = numba.njit(**_OPTS)(scalar.run_members)
+_members: Any = numba.njit(cache=True, error_model="numpy", nogil=True, parallel=True)(
+    scalar.run_members_parallel
+)
+_members_serial: Any = numba.njit(cache=True, error_model="numpy", nogil=True)(
+    scalar.run_members
+)
 
 
 def run_compiled(*args: Any, threads: int | None = None) -> None:
