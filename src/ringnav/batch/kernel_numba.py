@@ -21,9 +21,7 @@ scalar.prange = numba.prange
 _members: Any = numba.njit(cache=True, error_model="numpy", nogil=True, parallel=True)(
     scalar.run_members_parallel
 )
-_members_serial: Any = numba.njit(cache=True, error_model="numpy", nogil=True)(
-    scalar.run_members
-)
+_members_serial: Any = numba.njit(cache=True, error_model="numpy", nogil=True)(scalar.run_members)
 
 
 def run_compiled(*args: Any, threads: int | None = None) -> None:

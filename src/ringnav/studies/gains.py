@@ -1,0 +1,75 @@
+"""Gain sensitivity: the metrics when one gain of (26)-(27) is scaled, the others fixed.
+
+Each of k1, k2, k3 and ks is multiplied by factors from 1/4 to 4 (log-spaced)
+around the paper's values, on the Fig. 3 closed loop (VdP reference, sinusoidal
+disturbance) over 20 s. One run per (gain, factor).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ringnav.batch import pack, simulate_batch
+from ringnav.batch.engine import Backend
+from ringnav.scenarios.loader import load_scenario
+from ringnav.studies.tables import write_csv
+
+GAINS = ("k1", "k2", "k3", "ks")
+METRIC_NAMES = (
+    "peak_abs_v",
+    "peak_abs_omega",
+    "final_radius_error",
+    "time_to_ring",
+    "iae_pos_5s",
+    "ultimate_abs_e1",
+)
+
+
+def gain_sensitivity(
+    *, base: str = "fig3", n: int = 17, t_final: float = 20.0, backend: Backend = "auto"
+) -> dict[str, Any]:
+    """Run the scan; return ``metrics[gain][name]`` arrays over ``factor``."""
+    sc = load_scenario(base, [f"sim.t_final={t_final}"])
+    factor = np.geomspace(0.25, 4.0, n)
+    paper = {g: sc[f"controller.{g}"] for g in GAINS}
+    cols: dict[str, list[np.ndarray]] = {f"controller.{g}": [] for g in GAINS}
+    for g in GAINS:
+        for h in GAINS:
+            cols[f"controller.{h}"].append(paper[h] * factor if h == g else np.full(n, paper[h]))
+    columns = {k: np.concatenate(v) for k, v in cols.items()}
+    res = simulate_batch(pack(sc, columns), backend=backend)
+    metrics = {
+        g: {name: res.column(name)[i * n : (i + 1) * n] for name in METRIC_NAMES}
+        for i, g in enumerate(GAINS)
+    }
+    table = {
+        "gain": np.repeat(GAINS, n),
+        "factor": np.tile(factor, len(GAINS)),
+        **columns,
+        **res.table(),
+    }
+    return {
+        "factor": factor,
+        "paper": paper,
+        "metrics": metrics,
+        "metric_names": METRIC_NAMES,
+        "table": table,
+        "base": base,
+    }
+
+
+def run_study(
+    out: Path, *, quick: bool = False, backend: Backend = "auto", log: Callable[[str], None] = print
+) -> list[Path]:
+    """``ringnav study gains``: data (CSV) and figure (PNG) into ``out``."""
+    from ringnav.viz.batch_figures import gains_figure
+
+    out.mkdir(parents=True, exist_ok=True)
+    n, t_final = (5, 6.0) if quick else (17, 20.0)
+    log(f"gains: 4 gains x {n} factors in [1/4, 4], t_final = {t_final} s")
+    data = gain_sensitivity(n=n, t_final=t_final, backend=backend)
+    return [write_csv(out / "gains.csv", data["table"]), gains_figure(data, out)]
