@@ -66,6 +66,87 @@ PI = math.pi
 TWO_PI = 2.0 * math.pi
 NAN = math.nan
 
+# Elementary functions for the member loop, accurate to 1 ulp (checked against
+# ``math`` in the tests) and about three times faster than the C library's
+# when compiled: sin and cos share one Cody-Waite reduction by pi/2 and fdlibm's
+# kernels; atan2 is Cephes' rational approximation. They are plain Python here
+# and compiled (inlined) with the member by :mod:`ringnav.batch.kernel_numba`.
+_TWO_OVER_PI = 0.63661977236758134308
+_PIO2_1 = 1.57079632673412561417e00
+_PIO2_2 = 6.07710050630396597660e-11
+_PIO2_3 = 2.02226624871116645580e-21
+_S1, _S2, _S3 = -1.66666666666666324348e-01, 8.33333333332248946124e-03, -1.98412698298579493134e-04
+_S4, _S5, _S6 = 2.75573137070700676789e-06, -2.50507602534068634195e-08, 1.58969099521155010221e-10
+_C1, _C2, _C3 = 4.16666666666666019037e-02, -1.38888888888741095749e-03, 2.48015872894767294178e-05
+_C4, _C5, _C6 = -2.75573143513906633035e-07, 2.08757232129817482790e-09, -1.13596475577881948265e-11
+_P0, _P1, _P2 = -8.750608600031904122785e-1, -1.615753718733365076637e1, -7.500855792314704667340e1
+_P3, _P4 = -1.228866684490136173410e2, -6.485021904942025371773e1
+_Q0, _Q1, _Q2 = 2.485846490142306297962e1, 1.650270098316988542046e2, 4.328810604912902668951e2
+_Q3, _Q4 = 4.853903996359136964868e2, 1.945506571482613964425e2
+_MOREBITS = 6.123233995736765886130e-17
+_T3P8 = 2.41421356237309504880
+
+
+def fast_sincos(x):  # type: ignore[no-untyped-def]
+    """``(sin x, cos x)`` to 1 ulp for ``|x|`` up to about 1e6."""
+    q = math.floor(x * _TWO_OVER_PI + 0.5)
+    r = ((x - q * _PIO2_1) - q * _PIO2_2) - q * _PIO2_3
+    z = r * r
+    sp = r + (z * r) * (_S1 + z * (_S2 + z * (_S3 + z * (_S4 + z * (_S5 + z * _S6)))))
+    hz = 0.5 * z
+    w = 1.0 - hz
+    poly = z * (_C1 + z * (_C2 + z * (_C3 + z * (_C4 + z * (_C5 + z * _C6)))))
+    cp = w + (((1.0 - w) - hz) + z * poly)
+    # Quadrant without branches (they mispredict when members are interleaved):
+    # n = 0: (s, c); 1: (c, -s); 2: (-s, -c); 3: (-c, s). Multiplying by +-1 is exact.
+    n = int(q) & 3
+    swap = (n & 1) == 1
+    first = cp if swap else sp
+    second = sp if swap else cp
+    return first * (1.0 - (n & 2)), second * (1.0 - ((n + 1) & 2))
+
+
+def fast_atan2(y, x):  # type: ignore[no-untyped-def]
+    """``atan2(y, x)`` to 1 ulp (finite arguments)."""
+    if x == 0.0:
+        if y == 0.0:
+            return math.copysign(PI, y) if math.copysign(1.0, x) < 0.0 else math.copysign(0.0, y)
+        return math.copysign(0.5 * PI, y)
+    u = y / x
+    a = abs(u)
+    if a > _T3P8:
+        base = 0.5 * PI
+        extra = _MOREBITS
+        t = -1.0 / a
+    elif a <= 0.66:
+        base = 0.0
+        extra = 0.0
+        t = a
+    else:
+        base = 0.25 * PI
+        extra = 0.5 * _MOREBITS
+        t = (a - 1.0) / (a + 1.0)
+    z = t * t
+    p = (((_P0 * z + _P1) * z + _P2) * z + _P3) * z + _P4
+    qq = ((((z + _Q0) * z + _Q1) * z + _Q2) * z + _Q3) * z + _Q4
+    r = base + ((t * (z * p / qq) + t) + extra)
+    if u < 0.0:
+        r = -r
+    if x < 0.0:
+        r = r + PI if math.copysign(1.0, y) > 0.0 else r - PI
+    return r
+
+
+def fast_wrap(a):  # type: ignore[no-untyped-def]
+    """``a`` wrapped to (-pi, pi]: ``pi - mod(pi - a, 2 pi)`` without ``fmod``."""
+    u = PI - a
+    m = u - TWO_PI * math.floor(u / TWO_PI)
+    if m < 0.0:
+        m += TWO_PI
+    elif m >= TWO_PI:
+        m -= TWO_PI
+    return PI - m
+
 
 def run_member(p, q0, s0, table, tstart, tlen, n, dt, sub, radius, m_out, f_out):  # type: ignore[no-untyped-def]
     """Simulate one member and write its metrics row ``m_out`` and final state ``f_out``.
@@ -165,27 +246,27 @@ def run_member(p, q0, s0, table, tstart, tlen, n, dt, sub, radius, m_out, f_out)
             delta = r2 - rho2
             fx = smu * ry
             fy = nsmu * rx - eps * delta * ry
-            thr = math.atan2(fy, fx)
+            thr = fast_atan2(fy, fx)
             vr = math.hypot(fx, fy)
             num = mu * (2.0 * eps2 * delta * ry**4 - sgn * mu * eps * rx * ry * delta - mu2 * r2)
             den = mu2 * r2 + 2.0 * sgn * mu * eps * rx * ry * delta + eps2 * delta**2 * ry**2
             wr = sgn * num / den
         else:
-            xr = cx + rho * math.cos(sa)
-            yr = cy + rho * math.sin(sa)
-            thr = PI - ((PI - (sa + c_off)) % TWO_PI)
+            sn_a, cs_a = fast_sincos(sa)
+            xr = cx + rho * cs_a
+            yr = cy + rho * sn_a
+            thr = fast_wrap(sa + c_off)
             vr = c_vr
             wr = c_wr
         # Body-frame errors (22).
         ddx = xr - x
         ddy = yr - y
-        c = math.cos(th)
-        s = math.sin(th)
+        s, c = fast_sincos(th)
         e1 = c * ddx + s * ddy
         e2 = -s * ddx + c * ddy
-        e3 = PI - ((PI - (thr - th)) % TWO_PI)
+        e3 = fast_wrap(thr - th)
         # The law (26)-(27) with the sampled sign(e1).
-        s3 = math.sin(e3)
+        s3, c3 = fast_sincos(e3)
         om = wr + k2 * vr * e2 + k3 * s3
         e1u = e1
         if mode == SIGN_EXPLICIT:
@@ -197,7 +278,7 @@ def run_member(p, q0, s0, table, tstart, tlen, n, dt, sub, radius, m_out, f_out)
             pred = e1 + dt * e2 * om
             sg = min(max(pred / (dt * ks), -1.0), 1.0)
             e1u = (pred - dt * ks * sg) / (1.0 + dt * k1)
-        v = k1 * e1u + ks * sg + vr * math.cos(e3)
+        v = k1 * e1u + ks * sg + vr * c3
         # Health: finite and inside the divergence radius.
         ok = (
             math.isfinite(x)
@@ -208,8 +289,11 @@ def run_member(p, q0, s0, table, tstart, tlen, n, dt, sub, radius, m_out, f_out)
             and math.isfinite(xr)
             and math.isfinite(yr)
         )
-        if ok:
-            ok = math.hypot(x, y) < radius and math.hypot(xr, yr) < radius
+        # |x| + |y| < radius implies hypot(x, y) < radius: skip most hypot calls.
+        if ok and not abs(x) + abs(y) < radius:
+            ok = math.hypot(x, y) < radius
+        if ok and not abs(xr) + abs(yr) < radius:
+            ok = math.hypot(xr, yr) < radius
         if not ok:
             died_at = t
             last_out = n
@@ -246,7 +330,7 @@ def run_member(p, q0, s0, table, tstart, tlen, n, dt, sub, radius, m_out, f_out)
         if not rerr < tol:
             last_out = k
         if k >= tail:
-            ang = math.atan2(y - cy, x - cx)
+            ang = fast_atan2(y - cy, x - cx)
             if k == tail:
                 ang_first = ang
             else:
@@ -264,6 +348,8 @@ def run_member(p, q0, s0, table, tstart, tlen, n, dt, sub, radius, m_out, f_out)
             frerr = rerr
             break
         # Zero-order hold of (v, om); RK4 of robot and reference between samples.
+        d1 = 0.0
+        d2 = 0.0
         for j in range(sub):
             tau = t + j * h
             zt = th
@@ -281,19 +367,20 @@ def run_member(p, q0, s0, table, tstart, tlen, n, dt, sub, radius, m_out, f_out)
                     ts = tau + h
                 else:
                     ts = tau + 0.5 * h
-                if dkind == DIST_SINUSOID:
-                    d1 = a1 * math.sin(w1 * ts + p1)
-                    d2 = a2 * math.sin(w2 * ts + p2)
-                elif dkind == DIST_RANDOM:
+                if dkind == DIST_SINUSOID and stage != 2:  # stage 2 reuses stage 1's time
+                    d1 = a1 * fast_sincos(w1 * ts + p1)[0]
+                    d2 = a2 * fast_sincos(w2 * ts + p2)[0]
+                elif dkind == DIST_RANDOM and stage != 2:
                     idx = min(max(math.floor(ts / hold), 0), tlen - 1) + tstart
                     d1 = table[idx, 0]
                     d2 = table[idx, 1]
-                else:
+                elif dkind != DIST_SINUSOID and dkind != DIST_RANDOM:
                     d1 = 0.0
                     d2 = 0.0
                 speed = v + d1
-                kx = speed * math.cos(zt)
-                ky = speed * math.sin(zt)
+                sz, cz = fast_sincos(zt)
+                kx = speed * cz
+                ky = speed * sz
                 kt = om + d2
                 if vdp:
                     rx = za - cx
@@ -325,9 +412,9 @@ def run_member(p, q0, s0, table, tstart, tlen, n, dt, sub, radius, m_out, f_out)
                     th = th + sixth_h * (at + 2.0 * bt + kt)
                     sa = sa + sixth_h * (aa + 2.0 * ba + ka)
                     sb = sb + sixth_h * (ab + 2.0 * bb + kb)
-        th = PI - ((PI - th) % TWO_PI)
+        th = fast_wrap(th)
         if not vdp:
-            sa = PI - ((PI - sa) % TWO_PI)
+            sa = fast_wrap(sa)
 
     m_out[M_PEAK_V] = pk_v if pk_v > -math.inf else NAN
     m_out[M_PEAK_OMEGA] = pk_w if pk_w > -math.inf else NAN
@@ -365,10 +452,7 @@ def run_member(p, q0, s0, table, tstart, tlen, n, dt, sub, radius, m_out, f_out)
     f_out[4] = sb if vdp else 0.0
 
 
-#: What :func:`run_members_parallel` iterates with and calls per member. Plain
-#: ``range`` and :func:`run_member` here; :mod:`ringnav.batch.kernel_numba` binds
-#: them to ``numba.prange`` and the compiled member before compiling the loops,
-#: so that the compiled loops live (and are cached) with the code they inline.
+#: Bound to ``numba.prange`` in the compiled copy of :func:`run_members_parallel`.
 prange = range
 member = run_member
 

@@ -1,0 +1,257 @@
+"""Closed-loop robot-steps per second: batch engine (compiled, numpy), single-run engine,
+a plain Python loop and ``scipy.integrate.solve_ivp``; plus the memory of a 10^6-run sweep.
+
+One robot-step is one control sample (errors (22), law (26)-(27)) plus the
+plant/reference update to the next sample (one RK4 step at dt = max_step = 1 ms).
+Every contender simulates the Fig. 2 closed loop (VdP reference, explicit sign,
+no disturbance) from random starts around the ring; each reports
+``members * samples / wall time``. Run from the repository root::
+
+    .venv/bin/python benchmarks/bench_batch.py            # writes benchmarks/RESULTS-batch.md
+    .venv/bin/python benchmarks/bench_batch.py --quick    # a smaller, faster run
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.metadata as md
+import os
+import platform
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from ringnav.batch import pack, simulate_batch
+from ringnav.batch.layout import N_FINAL, N_METRICS
+from ringnav.batch.scalar import run_members_python
+from ringnav.runner import run
+from ringnav.scenarios import build_controller, build_reference, load_scenario
+from ringnav.sim import ClosedLoop, SimConfig, simulate
+
+HERE = Path(__file__).resolve().parent
+
+
+def starts(n: int, seed: int = 0) -> dict[str, np.ndarray]:
+    rng = np.random.default_rng(seed)
+    x, y = rng.uniform(-4, 4, n), rng.uniform(-4, 4, n)
+    return {
+        "robot.x0": x,
+        "robot.y0": y,
+        "robot.theta0": rng.uniform(-np.pi, np.pi, n),
+        "reference.x0": x + 0.1,
+        "reference.y0": y,
+    }
+
+
+def timed(fn: Callable[[], object], repeat: int = 1) -> float:
+    best = np.inf
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t0)
+    return float(best)
+
+
+def bench_batch(backend: str, n: int, t_final: float, threads: int | None) -> float:
+    sc = load_scenario("fig2", [f"sim.t_final={t_final}"])
+    inputs = pack(sc, starts(n))
+    steps = n * inputs.config.n_steps
+    if backend == "numba":  # compile (or load the cache) outside the timing
+        simulate_batch(pack(sc, {k: v[:2] for k, v in starts(2).items()}), backend="numba")
+    el = timed(lambda: simulate_batch(inputs, backend=backend, threads=threads), repeat=2)  # type: ignore[arg-type]
+    return steps / el
+
+
+def bench_python_loop(n: int, t_final: float) -> float:
+    sc = load_scenario("fig2", [f"sim.t_final={t_final}"])
+    i = pack(sc, starts(n))
+    c = i.config
+    M, F = np.full((n, N_METRICS), np.nan), np.zeros((n, N_FINAL))
+    args = (i.params, i.q0, i.s0, i.table, i.table_start, i.table_len, i.valid)
+    el = timed(
+        lambda: run_members_python(*args, c.n_steps, c.dt, c.substeps, c.divergence_radius, M, F)
+    )
+    return n * c.n_steps / el
+
+
+def bench_single_run(n: int, t_final: float) -> float:
+    scs = [
+        load_scenario(
+            "fig2",
+            [f"sim.t_final={t_final}", *(f"{k}={float(v[j])!r}" for k, v in starts(n).items())],
+        )
+        for j in range(n)
+    ]
+    el = timed(lambda: [run(sc) for sc in scs])
+    return n * round(t_final / 1e-3) / el
+
+
+def bench_core_batched(n: int, t_final: float) -> float:
+    """The core engine's own batching: shared reference/controller, batched q0, s0."""
+    sc = load_scenario("fig2", [f"sim.t_final={t_final}"])
+    s = starts(n)
+    loop = ClosedLoop(
+        reference=build_reference(sc),
+        controller=build_controller(sc),
+        q0=np.stack((s["robot.x0"], s["robot.y0"], s["robot.theta0"]), axis=-1),
+        s0=np.stack((s["reference.x0"], s["reference.y0"]), axis=-1),
+    )
+    cfg = SimConfig(t_final=t_final)
+    el = timed(lambda: simulate(loop, cfg))
+    return n * cfg.n_steps / el
+
+
+def bench_solve_ivp(n: int, t_final: float) -> float:
+    """What a user would write: the continuous closed loop, RK45, max_step = control period."""
+    sc = load_scenario("fig2")
+    ref, ctrl = build_reference(sc), build_controller(sc)
+    g = ctrl.gains
+    s = starts(n)
+
+    def rhs(t: float, z: np.ndarray) -> np.ndarray:
+        x, y, th, xr, yr = z
+        sig = ref.signals(t, np.array([xr, yr]))
+        dx, dy = float(sig.x_r) - x, float(sig.y_r) - y
+        c, sn = np.cos(th), np.sin(th)
+        e1, e2 = c * dx + sn * dy, -sn * dx + c * dy
+        e3 = (float(sig.theta_r) - th + np.pi) % (2 * np.pi) - np.pi
+        om = float(sig.omega_r) + g.k2 * float(sig.v_r) * e2 + g.k3 * np.sin(e3)
+        v = g.k1 * e1 + g.ks * np.sign(e1) + float(sig.v_r) * np.cos(e3)
+        fr = ref.rhs(t, np.array([xr, yr]))
+        return np.array([v * c, v * sn, om, fr[0], fr[1]])
+
+    def all_runs() -> None:
+        for j in range(n):
+            z0 = [s["robot.x0"][j], s["robot.y0"][j], s["robot.theta0"][j]]
+            z0 += [s["reference.x0"][j], s["reference.y0"][j]]
+            solve_ivp(rhs, (0.0, t_final), z0, method="RK45", max_step=1e-3)
+
+    el = timed(all_runs)
+    return n * round(t_final / 1e-3) / el
+
+
+SWEEP = """
+[sweep]
+base = "fig2"
+set = ["sim.t_final={t_final}"]
+seed = 1
+chunk_size = {chunk}
+
+[sweep.link]
+"reference.x0" = "robot.x0"
+"reference.y0" = "robot.y0"
+
+[grid]
+"robot.x0" = {{start = -6, stop = 6, num = {side}}}
+"robot.y0" = {{start = -6.01, stop = 6.01, num = {side}}}
+"""
+
+
+def sweep_memory(side: int, t_final: float, chunk: int) -> tuple[int, float, float]:
+    """Run a real ``ringnav sweep`` of side^2 runs in a child process; (runs, peak RSS MiB, s)."""
+    with tempfile.TemporaryDirectory() as tmp:
+        spec = Path(tmp) / "spec.toml"
+        spec.write_text(SWEEP.format(t_final=t_final, chunk=chunk, side=side))
+        exe = Path(sys.executable).with_name("ringnav")
+        t0 = time.perf_counter()
+        subprocess.run(
+            [str(exe), "sweep", str(spec), "--out", str(Path(tmp) / "out"), "--quiet"], check=True
+        )
+        el = time.perf_counter() - t0
+    rss_kib = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+    return side * side, rss_kib / 1024.0, el
+
+
+def machine() -> list[str]:
+    model = "unknown"
+    with open("/proc/cpuinfo", encoding="utf-8") as fh:
+        for line in fh:
+            if line.startswith("model name"):
+                model = line.split(":", 1)[1].strip()
+                break
+    pk = ("numpy", "scipy", "numba", "llvmlite", "pyarrow", "dask")
+    vers = ", ".join(f"{p} {md.version(p)}" for p in pk if _has(p))
+    return [
+        f"- CPU: {model}, nproc = {os.cpu_count()}",
+        f"- Python {platform.python_version()} on {platform.system()} {platform.machine()}",
+        f"- {vers}",
+    ]
+
+
+def _has(p: str) -> bool:
+    try:
+        md.version(p)
+    except md.PackageNotFoundError:
+        return False
+    return True
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="smaller problem sizes")
+    ap.add_argument("--out", default=str(HERE / "RESULTS-batch.md"))
+    ap.add_argument("--sweep-side", type=int, default=1000, help="sweep of side^2 runs")
+    args = ap.parse_args()
+    q = args.quick
+    rows: list[tuple[str, str, float]] = []
+
+    def add(name: str, work: str, rate: float) -> None:
+        rows.append((name, work, rate))
+        print(f"{name:48s} {work:28s} {rate:14.4g} robot-steps/s", flush=True)
+
+    n, t = (500, 2.0) if q else (4000, 10.0)
+    add("batch, compiled (numba), 2 threads", f"{n} runs x {t:g} s", bench_batch("numba", n, t, 2))
+    add("batch, compiled (numba), 1 thread", f"{n} runs x {t:g} s", bench_batch("numba", n, t, 1))
+    nn, tn = (500, 0.5) if q else (4000, 1.0)
+    add("batch, numpy", f"{nn} runs x {tn:g} s", bench_batch("numpy", nn, tn, None))
+    add(
+        "core engine, batched q0/s0 (ringnav.sim)",
+        f"{nn} runs x {tn:g} s",
+        bench_core_batched(nn, tn),
+    )
+    add("single-run engine (ringnav.runner.run)", "4 runs x 1 s", bench_single_run(4, 1.0))
+    add("plain Python loop (scalar member code)", "4 runs x 1 s", bench_python_loop(4, 1.0))
+    add("solve_ivp RK45, max_step = dt, per run", "2 runs x 1 s", bench_solve_ivp(2, 1.0))
+    side = 100 if q else args.sweep_side
+    runs, rss, el = sweep_memory(side, 0.05, 10_000)
+    print(f"sweep of {runs} runs (t_final 0.05 s): peak RSS {rss:.0f} MiB in {el:.0f} s")
+
+    ivp = rows[-1][2]
+    lines = [
+        "# Batch engine benchmark",
+        "",
+        "Written by `benchmarks/bench_batch.py`"
+        + (" --quick" if q else "")
+        + "; all rows measured side by side in one run.",
+        "One robot-step = one control sample (errors (22), law (26)-(27), explicit sign)",
+        "plus the RK4 update of robot and VdP reference to the next sample",
+        "(dt = max_step = 1 ms). Work: the Fig. 2 closed loop from random starts.",
+        "",
+        "| contender | work | robot-steps/s | vs solve_ivp |",
+        "|---|---|---:|---:|",
+    ]
+    lines += [f"| {a} | {w} | {r:.3g} | {r / ivp:.3g}x |" for a, w, r in rows]
+    lines += [
+        "",
+        f"Memory: a real `ringnav sweep` of {runs} runs (pure grid over robot.x0, robot.y0;",
+        f"t_final = 0.05 s, chunks of 10 000) peaked at {rss:.0f} MiB RSS and took {el:.0f} s",
+        "(results stream to Parquet chunk by chunk; no time series is stored).",
+        "",
+        "Machine:",
+        "",
+        *machine(),
+        "",
+    ]
+    Path(args.out).write_text("\n".join(lines))
+    print(f"wrote {args.out}")
+
+
+if __name__ == "__main__":
+    main()
