@@ -50,12 +50,24 @@ def starts(n: int, seed: int = 0) -> dict[str, np.ndarray]:
     }
 
 
+#: Wall and CPU seconds (all threads of this process) of the best repetition of the last
+#: ``timed`` call.
+LAST_CPU = [0.0]
+LAST_WALL = [1.0]
+
+
 def timed(fn: Callable[[], object], repeat: int = 1) -> float:
+    """Best wall time of ``repeat`` calls; its CPU time goes to ``LAST_CPU``."""
     best = np.inf
     for _ in range(repeat):
+        c0 = time.process_time()
         t0 = time.perf_counter()
         fn()
-        best = min(best, time.perf_counter() - t0)
+        el = time.perf_counter() - t0
+        if el < best:
+            best = el
+            LAST_CPU[0] = time.process_time() - c0
+            LAST_WALL[0] = el
     return float(best)
 
 
@@ -67,6 +79,24 @@ def bench_batch(backend: str, n: int, t_final: float, threads: int | None) -> fl
         simulate_batch(pack(sc, {k: v[:2] for k, v in starts(2).items()}), backend="numba")
     el = timed(lambda: simulate_batch(inputs, backend=backend, threads=threads), repeat=2)  # type: ignore[arg-type]
     return steps / el
+
+
+def bench_member_kernel(n: int, t_final: float, threads: int) -> float:
+    """The straightforward compiled loop: each member's own time loop (kernel='member')."""
+    from ringnav.batch import kernel_numba
+
+    sc = load_scenario("fig2", [f"sim.t_final={t_final}"])
+    i = pack(sc, starts(n))
+    c = i.config
+    M, F = np.full((n, N_METRICS), np.nan), np.zeros((n, N_FINAL))
+    args = (i.params, i.q0, i.s0, i.table, i.table_start, i.table_len, i.valid)
+    rest = (c.n_steps, c.dt, c.substeps, c.divergence_radius, M, F)
+    kernel_numba.run_compiled(*args, *rest, threads=threads, kernel="member")
+    el = timed(
+        lambda: kernel_numba.run_compiled(*args, *rest, threads=threads, kernel="member"),
+        repeat=2,
+    )
+    return n * c.n_steps / el
 
 
 def bench_python_loop(n: int, t_final: float) -> float:
@@ -200,15 +230,28 @@ def main() -> None:
     ap.add_argument("--sweep-side", type=int, default=1000, help="sweep of side^2 runs")
     args = ap.parse_args()
     q = args.quick
-    rows: list[tuple[str, str, float]] = []
+    load0 = os.getloadavg()
+    rows: list[tuple[str, str, float, float]] = []
 
     def add(name: str, work: str, rate: float) -> None:
-        rows.append((name, work, rate))
-        print(f"{name:48s} {work:28s} {rate:14.4g} robot-steps/s", flush=True)
+        # Per CPU-second rate: the same work divided by the CPU time it used.
+        cpu_rate = rate * LAST_WALL[0] / max(LAST_CPU[0], 1e-12)
+        rows.append((name, work, rate, cpu_rate))
+        print(f"{name:52s} {work:20s} {rate:11.4g} /s wall {cpu_rate:11.4g} /CPU-s", flush=True)
 
     n, t = (500, 2.0) if q else (4000, 10.0)
     add("batch, compiled (numba), 2 threads", f"{n} runs x {t:g} s", bench_batch("numba", n, t, 2))
     add("batch, compiled (numba), 1 thread", f"{n} runs x {t:g} s", bench_batch("numba", n, t, 1))
+    add(
+        "compiled member loop (kernel='member'), 2 threads",
+        f"{n} runs x {t:g} s",
+        bench_member_kernel(n, t, 2),
+    )
+    add(
+        "compiled member loop (kernel='member'), 1 thread",
+        f"{n} runs x {t:g} s",
+        bench_member_kernel(n, t, 1),
+    )
     nn, tn = (500, 0.5) if q else (4000, 1.0)
     add("batch, numpy", f"{nn} runs x {tn:g} s", bench_batch("numpy", nn, tn, None))
     add(
@@ -223,6 +266,7 @@ def main() -> None:
     runs, rss, el = sweep_memory(side, 0.05, 10_000)
     print(f"sweep of {runs} runs (t_final 0.05 s): peak RSS {rss:.0f} MiB in {el:.0f} s")
 
+    load1 = os.getloadavg()
     ivp = rows[-1][2]
     lines = [
         "# Batch engine benchmark",
@@ -234,10 +278,14 @@ def main() -> None:
         "plus the RK4 update of robot and VdP reference to the next sample",
         "(dt = max_step = 1 ms). Work: the Fig. 2 closed loop from random starts.",
         "",
-        "| contender | work | robot-steps/s | vs solve_ivp |",
-        "|---|---|---:|---:|",
+        "`robot-steps/s` is wall-clock; `per CPU-second` divides the same work by the",
+        "CPU time the process used (all its threads): on an idle machine a kernel that",
+        "scales perfectly on 2 cores reaches 2x its per-CPU-second rate.",
+        "",
+        "| contender | work | robot-steps/s | per CPU-second | vs solve_ivp |",
+        "|---|---|---:|---:|---:|",
     ]
-    lines += [f"| {a} | {w} | {r:.3g} | {r / ivp:.3g}x |" for a, w, r in rows]
+    lines += [f"| {a} | {w} | {r:.3g} | {c:.3g} | {r / ivp:.3g}x |" for a, w, r, c in rows]
     lines += [
         "",
         f"Memory: a real `ringnav sweep` of {runs} runs (pure grid over robot.x0, robot.y0;",
@@ -247,6 +295,8 @@ def main() -> None:
         "Machine:",
         "",
         *machine(),
+        f"- load average (1 min) before / after: {load0[0]:.2f} / {load1[0]:.2f}"
+        " (the machine is shared; wall-clock rates drop when other jobs run)",
         "",
     ]
     Path(args.out).write_text("\n".join(lines))

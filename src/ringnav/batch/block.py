@@ -450,5 +450,15 @@ def run_blocks(P, Q0, S0, table, tstart, tlen, blocks, counts, n, dt, sub, radiu
         block(P, Q0, S0, table, blocks[b], counts[b], tstart, tlen, n, dt, sub, radius, M, F)
 
 
+def run_blocks_serial(P, Q0, S0, table, tstart, tlen, blocks, counts, n, dt, sub, radius, M, F):  # type: ignore[no-untyped-def]
+    """Every block on the calling thread.
+
+    A separate function from :func:`run_blocks` because numba's disk cache keys
+    entries by function and signature, not by the ``parallel`` flag.
+    """
+    for b in range(blocks.shape[0]):
+        block(P, Q0, S0, table, blocks[b], counts[b], tstart, tlen, n, dt, sub, radius, M, F)
+
+
 prange = range
 block = run_block

@@ -79,7 +79,7 @@ _block = numba.njit(**_JIT)(_compiled_copy(block.run_block, **_helpers))  # type
 _blocks: Any = numba.njit(parallel=True, **_JIT)(  # type: ignore[call-overload]
     _compiled_copy(block.run_blocks, block=_block, prange=numba.prange)
 )
-_blocks_serial: Any = numba.njit(**_JIT)(_compiled_copy(block.run_blocks, block=_block))  # type: ignore[call-overload]
+_blocks_serial: Any = numba.njit(**_JIT)(_compiled_copy(block.run_blocks_serial, block=_block))  # type: ignore[call-overload]
 
 
 def run_compiled(*args: Any, threads: int | None = None, kernel: str = "block") -> None:

@@ -61,11 +61,12 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         log=log,
     )
     if not args.quiet:
+        import pyarrow.compute as pc
         import pyarrow.parquet as pq
 
-        status = pq.read_table(path, columns=["status"]).column("status").to_pylist()
-        counts = {s: status.count(s) for s in sorted(set(status))}
-        shown = ", ".join(f"{v} {k}" for k, v in counts.items())
+        status = pq.read_table(path, columns=["status"]).column("status")
+        counts = sorted((d["values"], d["counts"]) for d in pc.value_counts(status).to_pylist())
+        shown = ", ".join(f"{v} {k}" for k, v in counts)
         print(
             f"{spec.size} runs ({shown}); wrote {path}"
             + (" and results.nc" if spec.pure_grid else "")
