@@ -184,11 +184,31 @@ chunk_size = {chunk}
 """
 
 
-def sweep_memory(side: int, t_final: float, chunk: int) -> tuple[int, float, float]:
-    """Run a real ``ringnav sweep`` of side^2 runs in a child process; (runs, peak RSS MiB, s)."""
+SWEEP_RANDOM = """
+[sweep]
+base = "fig2"
+set = ["sim.t_final={t_final}"]
+seed = 1
+chunk_size = {chunk}
+
+[sweep.link]
+"reference.x0" = "robot.x0"
+
+[random]
+n = {n}
+"robot.x0" = {{dist = "uniform", low = -6, high = 6}}
+"""
+
+
+def sweep_memory(text: str) -> tuple[float, float]:
+    """Run a real ``ringnav sweep`` in a child process; (peak RSS MiB, seconds).
+
+    ``ru_maxrss`` of RUSAGE_CHILDREN is the largest child so far: call the
+    smaller sweep first.
+    """
     with tempfile.TemporaryDirectory() as tmp:
         spec = Path(tmp) / "spec.toml"
-        spec.write_text(SWEEP.format(t_final=t_final, chunk=chunk, side=side))
+        spec.write_text(text)
         exe = Path(sys.executable).with_name("ringnav")
         t0 = time.perf_counter()
         subprocess.run(
@@ -196,7 +216,7 @@ def sweep_memory(side: int, t_final: float, chunk: int) -> tuple[int, float, flo
         )
         el = time.perf_counter() - t0
     rss_kib = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
-    return side * side, rss_kib / 1024.0, el
+    return rss_kib / 1024.0, el
 
 
 def machine() -> list[str]:
@@ -263,8 +283,12 @@ def main() -> None:
     add("plain Python loop (scalar member code)", "4 runs x 1 s", bench_python_loop(4, 1.0))
     add("solve_ivp RK45, max_step = dt, per run", "2 runs x 1 s", bench_solve_ivp(2, 1.0))
     side = 100 if q else args.sweep_side
-    runs, rss, el = sweep_memory(side, 0.05, 10_000)
-    print(f"sweep of {runs} runs (t_final 0.05 s): peak RSS {rss:.0f} MiB in {el:.0f} s")
+    runs = side * side
+    # The random sweep first: ru_maxrss of children is a running maximum.
+    rss_r, el_r = sweep_memory(SWEEP_RANDOM.format(t_final=0.05, chunk=10_000, n=runs))
+    print(f"random sweep of {runs} runs (t_final 0.05 s): peak RSS {rss_r:.0f} MiB in {el_r:.0f} s")
+    rss, el = sweep_memory(SWEEP.format(t_final=0.05, chunk=10_000, side=side))
+    print(f"grid sweep of {runs} runs (t_final 0.05 s): peak RSS {rss:.0f} MiB in {el:.0f} s")
 
     load1 = os.getloadavg()
     ivp = rows[-1][2]
@@ -288,9 +312,14 @@ def main() -> None:
     lines += [f"| {a} | {w} | {r:.3g} | {c:.3g} | {r / ivp:.3g}x |" for a, w, r, c in rows]
     lines += [
         "",
-        f"Memory: a real `ringnav sweep` of {runs} runs (pure grid over robot.x0, robot.y0;",
-        f"t_final = 0.05 s, chunks of 10 000) peaked at {rss:.0f} MiB RSS and took {el:.0f} s",
-        "(results stream to Parquet chunk by chunk; no time series is stored).",
+        f"Memory of real `ringnav sweep` runs of {runs} runs each (t_final = 0.05 s,",
+        "chunks of 10 000; results stream to Parquet chunk by chunk, no time series",
+        "is stored):",
+        "",
+        f"- random draws of robot.x0 (Parquet only): peak RSS {rss_r:.0f} MiB, {el_r:.0f} s;",
+        f"- pure grid over robot.x0 x robot.y0 (Parquet + netCDF): peak RSS {rss:.0f} MiB,",
+        f"  {el:.0f} s. The netCDF step holds the whole grid of metrics in memory",
+        "  (xarray), so its peak grows with the grid; the Parquet path does not.",
         "",
         "Machine:",
         "",

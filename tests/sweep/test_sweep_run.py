@@ -195,3 +195,13 @@ def test_cli_bad_spec_is_one_line_exit_2(
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1
     assert err[0].startswith("ringnav: error: grid.robot.x0")
+
+
+def test_local_cluster_of_processes_equals_in_process(tmp_path: Path) -> None:
+    pytest.importorskip("distributed")
+    spec = load_spec(_spec(tmp_path, GRID))
+    local = _table(run_sweep(spec, tmp_path / "local", progress=None, log=lambda s: None))
+    procs = _table(
+        run_sweep(spec, tmp_path / "procs", workers=2, progress=None, log=lambda s: None)
+    )
+    assert _same(local, procs)

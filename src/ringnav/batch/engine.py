@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import importlib.util
-from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any, Literal
 
@@ -139,8 +138,3 @@ def simulate_batch(
         np.where(np.isnan(M[:, L.M_DIVERGED_AT]), STATUS_OK, STATUS_DIVERGED),
     )
     return BatchResult(metrics=M, final=F, status=status, errors=inputs.errors, backend=backend)
-
-
-def metrics_mapping(result: BatchResult) -> Mapping[str, NDArray[Any]]:
-    """Alias of :meth:`BatchResult.table` for callers that want a mapping."""
-    return result.table()
