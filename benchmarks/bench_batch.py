@@ -17,7 +17,6 @@ import argparse
 import importlib.metadata as md
 import os
 import platform
-import resource
 import subprocess
 import sys
 import tempfile
@@ -200,23 +199,31 @@ n = {n}
 """
 
 
-def sweep_memory(text: str) -> tuple[float, float]:
-    """Run a real ``ringnav sweep`` in a child process; (peak RSS MiB, seconds).
+# The child reports its own peak RSS (VmHWM of its address space, which starts
+# fresh at exec; getrusage's ru_maxrss would include the parent's RSS at fork).
+_CHILD = (
+    "import sys\n"
+    "from ringnav.cli import main\n"
+    "code = main(sys.argv[1:])\n"
+    "hwm = [l for l in open('/proc/self/status') if l.startswith('VmHWM')][0]\n"
+    "print(hwm.split()[1])\n"
+    "sys.exit(code)\n"
+)
 
-    ``ru_maxrss`` of RUSAGE_CHILDREN is the largest child so far: call the
-    smaller sweep first.
-    """
+
+def sweep_memory(text: str) -> tuple[float, float]:
+    """Run a real ``ringnav sweep`` in a fresh child process; (its peak RSS in MiB, seconds)."""
     with tempfile.TemporaryDirectory() as tmp:
         spec = Path(tmp) / "spec.toml"
         spec.write_text(text)
-        exe = Path(sys.executable).with_name("ringnav")
         t0 = time.perf_counter()
-        subprocess.run(
-            [str(exe), "sweep", str(spec), "--out", str(Path(tmp) / "out"), "--quiet"], check=True
-        )
+        done = subprocess.run(
+            [sys.executable, "-c", _CHILD, "sweep", str(spec), "--out", str(Path(tmp) / "o"),
+             "--quiet"],
+            check=True, capture_output=True, text=True,
+        )  # fmt: skip
         el = time.perf_counter() - t0
-    rss_kib = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
-    return rss_kib / 1024.0, el
+    return int(done.stdout.split()[-1]) / 1024.0, el
 
 
 def machine() -> list[str]:
@@ -284,7 +291,6 @@ def main() -> None:
     add("solve_ivp RK45, max_step = dt, per run", "2 runs x 1 s", bench_solve_ivp(2, 1.0))
     side = 100 if q else args.sweep_side
     runs = side * side
-    # The random sweep first: ru_maxrss of children is a running maximum.
     rss_r, el_r = sweep_memory(SWEEP_RANDOM.format(t_final=0.05, chunk=10_000, n=runs))
     print(f"random sweep of {runs} runs (t_final 0.05 s): peak RSS {rss_r:.0f} MiB in {el_r:.0f} s")
     rss, el = sweep_memory(SWEEP.format(t_final=0.05, chunk=10_000, side=side))
