@@ -205,3 +205,9 @@ def test_local_cluster_of_processes_equals_in_process(tmp_path: Path) -> None:
         run_sweep(spec, tmp_path / "procs", workers=2, progress=None, log=lambda s: None)
     )
     assert _same(local, procs)
+
+
+def test_example_spec_in_docs_is_valid() -> None:
+    spec = load_spec(Path(__file__).parents[2] / "docs" / "examples" / "sweep-starts.toml")
+    assert spec.size == 21 * 21 * 2
+    assert spec.pure_grid
