@@ -37,6 +37,33 @@ def _compiled_copy(fn: Any, **globals_: Any) -> Any:
     return copy
 
 
+def _guard_kernel_cache() -> None:
+    """Drop numba's cache of the kernels when any code they inline changed.
+
+    numba checks only the timestamp of the file that defines a function, but the
+    kernels inline code and constants from :mod:`ringnav.batch.scalar`,
+    :mod:`ringnav.batch.layout` and :mod:`ringnav.batch.block`; a stamp of
+    their contents decides instead.
+    """
+    here = Path(block.__file__).parent
+    digest = hashlib.sha256()
+    for name in ("scalar.py", "layout.py", "block.py"):
+        digest.update((here / name).read_bytes())
+    cache = here / "__pycache__"
+    stamp = cache / "ringnav-kernels.stamp"
+    try:
+        if stamp.exists() and stamp.read_text() == digest.hexdigest():
+            return
+        for pattern in ("block.*.nb[ic]", "scalar.*.nb[ic]"):
+            for f in cache.glob(pattern):
+                f.unlink()
+        cache.mkdir(exist_ok=True)
+        stamp.write_text(digest.hexdigest())
+    except OSError:  # read-only install: numba then does not cache either
+        return
+
+
+_guard_kernel_cache()
 _helpers = {
     name: numba.njit(inline="always", **_JIT)(getattr(scalar, name))  # type: ignore[call-overload]
     for name in ("fast_sincos", "fast_atan2", "fast_wrap")
@@ -50,31 +77,6 @@ _members_serial: Any = numba.njit(**_JIT)(  # type: ignore[call-overload]
 )
 
 
-def _guard_block_cache() -> None:
-    """Drop numba's cache of :mod:`ringnav.batch.block` when the code it inlines changed.
-
-    numba checks only the timestamp of the file that defines a function, but the
-    block kernel inlines helpers from :mod:`ringnav.batch.scalar` and
-    :mod:`ringnav.batch.layout`; a stamp of their contents decides instead.
-    """
-    here = Path(block.__file__).parent
-    digest = hashlib.sha256()
-    for name in ("scalar.py", "layout.py", "block.py"):
-        digest.update((here / name).read_bytes())
-    cache = here / "__pycache__"
-    stamp = cache / "block.kernel-stamp"
-    try:
-        if stamp.exists() and stamp.read_text() == digest.hexdigest():
-            return
-        for f in cache.glob("block.*.nb[ic]"):
-            f.unlink()
-        cache.mkdir(exist_ok=True)
-        stamp.write_text(digest.hexdigest())
-    except OSError:  # read-only install: numba then does not cache either
-        return
-
-
-_guard_block_cache()
 _block = numba.njit(**_JIT)(_compiled_copy(block.run_block, **_helpers))  # type: ignore[call-overload]
 _blocks: Any = numba.njit(parallel=True, **_JIT)(  # type: ignore[call-overload]
     _compiled_copy(block.run_blocks, block=_block, prange=numba.prange)
