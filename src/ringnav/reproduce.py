@@ -5,6 +5,7 @@ from __future__ import annotations
 import csv
 import json
 import math
+import re
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -35,12 +36,15 @@ REPORT_METRICS = (
 
 
 def paper_scenarios() -> list[str]:
-    """Bundled scenarios that reproduce a figure of the paper (``scenario.figure`` set)."""
-    names = []
+    """Bundled scenarios that reproduce a figure of the paper (``scenario.figure`` set),
+    in the paper's order (by figure number, then name)."""
+    keyed = []
     for name in bundled_names():
-        if load_scenario(name).get("scenario.figure"):
-            names.append(name)
-    return names
+        figure = load_scenario(name).get("scenario.figure")
+        if figure:
+            number = re.search(r"\d+", figure)
+            keyed.append((int(number.group()) if number else 999, name))
+    return [name for _, name in sorted(keyed)]
 
 
 def _fmt(v: Any) -> str:
