@@ -175,7 +175,7 @@ def write_tables(result: BenchmarkResult, out: Path) -> list[Path]:
         f"({result.starts.n_directions} directions x distances "
         f"{', '.join(f'{d:g}' for d in distances)} rho x headings "
         f"{', '.join(result.starts.headings)}), rho = {s.rho:g} m, traffic direction "
-        f"{s.direction}. Every run lasts {cfg.t_final:g} s with a {cfg.dt * 1e3:g} ms control "
+        f"{s.direction}. Every run lasts {cfg.t_final:g} s with a {cfg.sim.dt * 1e3:g} ms control "
         f"period. Limits for every method: |v| <= {lim.max_v:g} m/s, |omega| <= "
         f"{lim.max_omega:g} rad/s, wheel speed <= {lim.max_wheel_speed} rad/s "
         f"(separation {lim.wheel_separation:g} m, radius {lim.wheel_radius:g} m).",

@@ -35,8 +35,11 @@ class BenchmarkConfig:
     t_final : float
         Duration of every run, s (> 0). 40 s covers the slowest entry (the
         governed VdP reference from 4 rho needs about 20 s to reach its cycle).
-    dt : float
-        Control period and RK4 step, s (> 0). 2 ms.
+    dt : float or None
+        Control period and RK4 step, s (> 0). None (the default): 2 ms on the
+        kinematic plant, 20 ms (the replica runtime's 50 Hz, Section 6) on the
+        MuJoCo robot, whose encoders sample at 100 Hz: a faster loop only turns
+        their quantization steps into input chatter.
     plant : {"kinematic", "mujoco"}
         Robot model: the unicycle (1)-(3), or the MuJoCo robot.
     disturbance : {"none", "fig3"}
@@ -47,14 +50,16 @@ class BenchmarkConfig:
     """
 
     t_final: float = 40.0
-    dt: float = 2e-3
+    dt: float | None = None
     plant: Plant = "kinematic"
     disturbance: DisturbanceName = "none"
     keep_every: int = 10
 
     def __post_init__(self) -> None:
         require_positive("benchmark.t_final", self.t_final)
-        require_positive("benchmark.dt", self.dt)
+        dt = self.dt if self.dt is not None else (2e-2 if self.plant == "mujoco" else 2e-3)
+        object.__setattr__(self, "dt", dt)
+        require_positive("benchmark.dt", dt)
         require_choice("benchmark.plant", self.plant, PLANTS)
         require_choice("benchmark.disturbance", self.disturbance, DISTURBANCES)
         if self.keep_every < 1:
@@ -63,6 +68,7 @@ class BenchmarkConfig:
     @property
     def sim(self) -> SimConfig:
         """The engine settings: one RK4 step per control period."""
+        assert self.dt is not None
         return SimConfig(t_final=self.t_final, dt=self.dt, max_step=self.dt)
 
     def disturbance_model(self) -> Disturbance:
