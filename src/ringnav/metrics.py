@@ -14,6 +14,25 @@ import numpy as np
 from ringnav.references.base import FloatArray
 from ringnav.sim.trajectory import Trajectory
 
+#: The keys of :func:`compute_metrics`, in the order of ``metrics.json``.
+METRIC_KEYS: tuple[str, ...] = (
+    "peak_abs_v",
+    "peak_abs_omega",
+    "peak_abs_e1",
+    "peak_abs_e2",
+    "peak_abs_e3",
+    "peak_pos_error",
+    "iae_pos_5s",
+    "iae_e3_5s",
+    "final_abs_e1",
+    "final_abs_e2",
+    "final_abs_e3",
+    "final_radius_error",
+    "time_to_ring",
+    "circulation",
+    "status",
+)
+
 #: Fraction of rho within which the robot counts as on the ring.
 RING_TOLERANCE = 0.01
 #: Window over which the transient integrals of the paper's Fig. 8 are taken, s.
@@ -82,6 +101,7 @@ def compute_metrics(traj: Trajectory, *, cx: float, cy: float, rho: float) -> di
         "circulation": circulation(traj, cx, cy),
         "status": str(traj.status),
     }
+    assert tuple(out) == METRIC_KEYS
     return out
 
 

@@ -7,6 +7,8 @@ a named index below. Choices are stored as small integer codes.
 
 from __future__ import annotations
 
+from ringnav.metrics import METRIC_KEYS
+
 # Reference generator.
 REF_KIND, MU, EPS, RHO, CX, CY, DSIGN = 0, 1, 2, 3, 4, 5, 6
 # Controller (26)-(27) and its sign mode.
@@ -32,20 +34,7 @@ DIST_CODES = {"none": DIST_NONE, "sinusoid": DIST_SINUSOID, "random": DIST_RANDO
 #: ``|sin e3|`` over the second half of the run (samples ``k >= n // 2``): the
 #: measured ultimate bound to compare with the residual set of (34).
 METRICS: tuple[str, ...] = (
-    "peak_abs_v",
-    "peak_abs_omega",
-    "peak_abs_e1",
-    "peak_abs_e2",
-    "peak_abs_e3",
-    "peak_pos_error",
-    "iae_pos_5s",
-    "iae_e3_5s",
-    "final_abs_e1",
-    "final_abs_e2",
-    "final_abs_e3",
-    "final_radius_error",
-    "time_to_ring",
-    "circulation",
+    *(k for k in METRIC_KEYS if k != "status"),
     "diverged_at",
     "ultimate_abs_e1",
     "ultimate_abs_sin_e3",
