@@ -100,7 +100,9 @@ def cmd_faults(args: argparse.Namespace) -> int:
     if base["plant.kind"] == "ideal":
         raise ConfigError("--base", f"{args.base!r} has plant.kind = 'ideal'; faults need a robot")
     log = (lambda s: None) if args.quiet else print
-    rows = run_fault_study(base, t_final=args.t_final, log=log)
+    # --quick: a smoke version with 8 s runs (faults start at t = 6 s)
+    t_final = min(args.t_final, 8.0) if args.quick else args.t_final
+    rows = run_fault_study(base, t_final=t_final, log=log)
     paths = write_fault_study(rows, Path(args.out))
     log(f"wrote {', '.join(str(p) for p in paths)}")
     return 0
