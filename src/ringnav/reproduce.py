@@ -4,12 +4,10 @@ from __future__ import annotations
 
 import csv
 import json
-import math
 import re
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any
 
 from ringnav.errata import errata_checks
 from ringnav.references.vdp import VanDerPol
@@ -17,6 +15,7 @@ from ringnav.runner import RunResult, run, write_outputs
 from ringnav.scenarios.build import build_reference
 from ringnav.scenarios.loader import bundled_names, load_scenario
 from ringnav.studies.circle_phase import PhaseScan, scan_circle_phase
+from ringnav.tables import cell
 
 Log = Callable[[str], None]
 
@@ -45,16 +44,6 @@ def paper_scenarios() -> list[str]:
             number = re.search(r"\d+", figure)
             keyed.append((int(number.group()) if number else 999, name))
     return [name for _, name in sorted(keyed)]
-
-
-def _fmt(v: Any) -> str:
-    if v is None:
-        return "-"
-    if isinstance(v, float):
-        if not math.isfinite(v):
-            return "n/a"
-        return f"{v:.4g}"
-    return str(v)
 
 
 def reproduce(
@@ -150,7 +139,7 @@ def render_report(
         for k in keys:
             if k == "status":
                 continue
-            lines.append(f"| {k} | {_fmt(paper.get(k))} | {_fmt(res.metrics.get(k))} |")
+            lines.append(f"| {k} | {cell(paper.get(k))} | {cell(res.metrics.get(k))} |")
         if sc.get("scenario.paper_source"):
             lines += ["", f"Paper source: {sc['scenario.paper_source']}."]
         lines.append("")
@@ -196,7 +185,7 @@ def _errata_section(ref: VanDerPol, res: RunResult) -> list[str]:
         f"| 3 | (14)-(15) circulate clockwise: polar rate on the cycle is -mu | "
         f"{chk['polar_rate_on_cycle']:.4g} rad/s |",
         f"| 4 | the paper's reversal -f makes the cycle repelling: escape to 1000 m | "
-        f"after {_fmt(chk['reversed_escape_time'])} s |",
+        f"after {cell(chk['reversed_escape_time'])} s |",
         f"| 6 | reference speed off the cycle, at (0, 3 rho) | {chk['speed_at_3rho']:.4g} m/s |",
         "",
     ]

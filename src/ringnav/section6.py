@@ -8,10 +8,11 @@ run; it writes the Fig. 8 style comparison of the VdP (``exp6``) and circle
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
+
+from ringnav.tables import cell
 
 if TYPE_CHECKING:  # pragma: no cover
     from ringnav.runner import RunResult
@@ -45,14 +46,6 @@ RUNTIME_REPORT_METRICS = (
     "est_theta_error_max",
     "watchdog_stops",
 )
-
-
-def _fmt(v: Any) -> str:
-    if v is None:
-        return "-"
-    if isinstance(v, float):
-        return f"{v:.3g}" if math.isfinite(v) else "n/a"
-    return str(v)
 
 
 def save_fig8(results: Mapping[str, RunResult], out: Path) -> list[Path]:
@@ -101,8 +94,8 @@ def item8_section(results: Mapping[str, RunResult]) -> list[str]:
     for k in ITEM8_METRICS:
         row = f"| {k} |"
         for p, names in groups:
-            row += f" {_fmt(results[p].scenario.paper.get(k))} |"
-            row += "".join(f" {_fmt(results[n].metrics.get(k))} |" for n in names)
+            row += f" {cell(results[p].scenario.paper.get(k), 3)} |"
+            row += "".join(f" {cell(results[n].metrics.get(k), 3)} |" for n in names)
         lines.append(row)
     lines += [
         "",

@@ -12,6 +12,7 @@ import numpy as np
 
 from ringnav.benchmark.metrics import RUN_METRICS
 from ringnav.benchmark.run import BenchmarkResult
+from ringnav.tables import cell
 
 #: Summary columns: (column name, metric, statistic, runs used).
 SUMMARY: tuple[tuple[str, str, str, str], ...] = (
@@ -92,16 +93,6 @@ def summarize(result: BenchmarkResult, distance: float | None = None) -> list[di
     return table
 
 
-def _fmt(v: Any) -> str:
-    if isinstance(v, bool | np.bool_):
-        return "1" if v else "0"
-    if isinstance(v, float | np.floating):
-        if not math.isfinite(float(v)):
-            return "n/a"
-        return f"{float(v):.4g}"
-    return str(v)
-
-
 def write_csv(path: Path, rows: Sequence[dict[str, Any]]) -> None:
     """A CSV with the keys of the first row as header."""
     with path.open("w", newline="") as fh:
@@ -141,7 +132,7 @@ def markdown_table(rows: Sequence[dict[str, Any]], columns: Sequence[str]) -> st
     head = "| method | " + " | ".join(HEADERS.get(c, c) for c in columns) + " |"
     sep = "|---|" + "---:|" * len(columns)
     body = [
-        "| " + r["method"] + " | " + " | ".join(_fmt(r[c]) for c in columns) + " |" for r in rows
+        "| " + r["method"] + " | " + " | ".join(cell(r[c]) for c in columns) + " |" for r in rows
     ]
     return "\n".join([head, sep, *body])
 
