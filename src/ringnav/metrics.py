@@ -55,9 +55,14 @@ def time_to_ring(t: FloatArray, err: FloatArray, tol: float) -> float:
 
 def circulation(traj: Trajectory, cx: float, cy: float) -> str:
     """``cw`` or ``ccw`` from the robot's swept polar angle over the last tenth of the run."""
-    n = traj.t.size
+    return swept_direction(traj.x, traj.y, cx, cy)
+
+
+def swept_direction(x: FloatArray, y: FloatArray, cx: float, cy: float) -> str:
+    """``cw``, ``ccw`` (or ``none``) from the polar angle swept over the last tenth of a path."""
+    n = x.size
     tail = slice(n - max(2, n // 10), n)
-    phi = np.unwrap(np.arctan2(traj.y[tail] - cy, traj.x[tail] - cx))
+    phi = np.unwrap(np.arctan2(y[tail] - cy, x[tail] - cx))
     swept = float(phi[-1] - phi[0])
     if not math.isfinite(swept) or swept == 0.0:
         return "none"
@@ -127,14 +132,12 @@ def reference_metrics(traj: Trajectory, *, cx: float, cy: float, rho: float) -> 
     turns = (phi - phi[-1]) / (2 * np.pi)
     back = np.flatnonzero(np.abs(turns) >= 1.0)
     period = float(t[-1] - t[back[-1]]) if back.size else math.nan
-    n = t.size
-    swept = phi[-1] - phi[n - max(2, n // 10)]
     return {
         "peak_v_r": float(np.max(traj.v_r)),
         "peak_abs_omega_r": float(np.max(np.abs(traj.omega_r))),
         "final_radius_error": float(rerr[-1]),
         "time_to_ring": time_to_ring(t, rerr, RING_TOLERANCE * rho),
-        "circulation": "ccw" if swept > 0 else "cw",
+        "circulation": swept_direction(traj.x_r, traj.y_r, cx, cy),
         "period": period,
         "status": str(traj.status),
     }
