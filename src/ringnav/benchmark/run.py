@@ -110,13 +110,10 @@ def simulate_plant(plant: Plant, loop: ClosedLoop, config: SimConfig) -> Traject
     """Simulate ``loop`` on the chosen robot model."""
     if plant == "kinematic":
         return simulate(loop, config)
-    try:
-        import mujoco  # noqa: F401
-    except ImportError:
-        raise ConfigError(
-            "--plant", "mujoco needs the physics extra: pip install 'ringnav[physics]'"
-        ) from None
     from ringnav.benchmark.replica import simulate_on_replica
+    from ringnav.plants.mujoco_robot import import_mujoco
+
+    import_mujoco("--plant")
 
     return simulate_on_replica(loop, config, plant="mujoco")
 

@@ -15,13 +15,13 @@ from ringnav.plants.diffdrive import DiffDriveParams, mjcf
 from ringnav.plants.physical import Truth
 
 
-def import_mujoco() -> Any:
-    """The ``mujoco`` module, or a :class:`ConfigError` saying how to install it."""
+def import_mujoco(field: str = "plant.kind") -> Any:
+    """The ``mujoco`` module, or a :class:`ConfigError` on ``field`` saying how to install it."""
     try:
         import mujoco
     except ImportError:  # pragma: no cover - exercised only without the extra
         raise ConfigError(
-            "plant.kind",
+            field,
             "'mujoco' needs the physics extra: pip install 'ringnav[physics]'",
         ) from None
     return mujoco
