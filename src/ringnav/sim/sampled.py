@@ -92,23 +92,22 @@ def simulate(
         theta_c = nearest_turn(q[..., THETA], theta_prev)
         theta_r_c = sig.theta_r if theta_r_prev is None else nearest_turn(sig.theta_r, theta_r_prev)
         theta_prev, theta_r_prev = theta_c, theta_r_c
-        rec = out
-        rec["x"][..., k] = q[..., X]
-        rec["y"][..., k] = q[..., Y]
-        rec["theta"][..., k] = theta_c
-        rec["x_r"][..., k] = sig.x_r
-        rec["y_r"][..., k] = sig.y_r
-        rec["theta_r"][..., k] = theta_r_c
-        rec["v_r"][..., k] = sig.v_r
-        rec["omega_r"][..., k] = sig.omega_r
-        rec["e1"][..., k] = e[..., E1]
-        rec["e2"][..., k] = e[..., E2]
-        rec["e3"][..., k] = e[..., E3]
-        rec["v"][..., k] = u[..., 0]
-        rec["omega"][..., k] = u[..., 1]
-        rec["d1"][..., k] = d[..., 0]
-        rec["d2"][..., k] = d[..., 1]
-        rec["V"][..., k] = ctrl.lyapunov(e)
+        out["x"][..., k] = q[..., X]
+        out["y"][..., k] = q[..., Y]
+        out["theta"][..., k] = theta_c
+        out["x_r"][..., k] = sig.x_r
+        out["y_r"][..., k] = sig.y_r
+        out["theta_r"][..., k] = theta_r_c
+        out["v_r"][..., k] = sig.v_r
+        out["omega_r"][..., k] = sig.omega_r
+        out["e1"][..., k] = e[..., E1]
+        out["e2"][..., k] = e[..., E2]
+        out["e3"][..., k] = e[..., E3]
+        out["v"][..., k] = u[..., 0]
+        out["omega"][..., k] = u[..., 1]
+        out["d1"][..., k] = d[..., 0]
+        out["d2"][..., k] = d[..., 1]
+        out["V"][..., k] = ctrl.lyapunov(e)
 
         bad = alive & ~_healthy(q, sig.x_r, sig.y_r, u, config.divergence_radius)
         if np.any(bad):
@@ -116,7 +115,7 @@ def simulate(
             alive &= ~bad
             q = np.where(alive[..., None], q, np.nan)
             for name in SIGNALS[1:]:
-                rec[name][..., k][bad] = np.nan
+                out[name][..., k][bad] = np.nan
             if not np.any(alive):
                 break
         if k == n:
