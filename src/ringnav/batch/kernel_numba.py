@@ -15,40 +15,59 @@ from typing import Any
 
 import numba
 
+from ringnav import elementary, fastmath
 from ringnav.batch import block, scalar
+from ringnav.elementary import SCALAR
 
 _MAX_THREADS: int = int(getattr(numba.config, "NUMBA_NUM_THREADS"))  # noqa: B009
 
 _JIT = {"cache": True, "error_model": "numpy", "nogil": True}
 
 
-def _compiled_copy(fn: Any, **globals_: Any) -> Any:
-    """``fn`` with some globals replaced (by compiled helpers), for numba to compile.
-
-    The copy keeps ``fn``'s code object, so numba caches it next to
-    :mod:`ringnav.batch.scalar` and recompiles when that file changes; the
-    interpreted functions of that module are left untouched.
-    """
-    g = dict(fn.__globals__)
-    g.update(globals_)
-    copy = types.FunctionType(fn.__code__, g, fn.__name__, fn.__defaults__, fn.__closure__)
-    copy.__qualname__ = fn.__qualname__
-    copy.__module__ = fn.__module__
-    return copy
+def _inline(fn: Any) -> Any:
+    return numba.njit(inline="always", **_JIT)(fn)  # type: ignore[call-overload]
 
 
-def _guard_kernel_cache() -> None:
+def _scalar_env() -> dict[Any, Any]:
+    """:data:`ringnav.elementary.SCALAR`, each Python function compiled for inlining."""
+    env: dict[Any, Any] = {}
+    for default, scalar_fn in SCALAR.items():
+        if isinstance(scalar_fn, types.FunctionType):
+            env[default] = _inline(elementary.rebind(scalar_fn, {}, jit=_inline))
+        else:  # a builtin numba compiles itself (max, math.hypot, math.isfinite, ...)
+            env[default] = scalar_fn
+    return env
+
+
+#: The member kernel's binding: the scalar functions of ``SCALAR``.
+_MEMBER_ENV = _scalar_env()
+#: The block kernel's: the same, with the comparisons and square roots that vectorize.
+_BLOCK_ENV = {
+    **_MEMBER_ENV,
+    elementary.hypot: _inline(fastmath.sqrt_hypot),
+    elementary.isfinite: _inline(fastmath.finite),
+}
+#: Every source file the compiled kernels inline (filled while they are built).
+_SOURCES: set[str] = set()
+
+
+def _compile(fn: Any, env: dict[Any, Any], **names: Any) -> Any:
+    """``fn`` rebound to ``env`` (with the model functions it calls), for numba."""
+    return elementary.rebind(fn, env, jit=_inline, names=names, files=_SOURCES)
+
+
+def _guard_kernel_cache(files: set[str]) -> None:
     """Drop numba's cache of the kernels when any code they inline changed.
 
     numba checks only the timestamp of the file that defines a function, but the
-    kernels inline code and constants from :mod:`ringnav.batch.scalar`,
-    :mod:`ringnav.batch.layout` and :mod:`ringnav.batch.block`; a stamp of
-    their contents decides instead.
+    kernels inline code and constants from the model modules (references,
+    controllers, plants, sim.rk4, metrics_stream, elementary, fastmath) and from
+    :mod:`ringnav.batch.layout`; a stamp of the contents of every such file decides instead.
     """
     here = Path(block.__file__).parent
     digest = hashlib.sha256()
-    for name in ("scalar.py", "layout.py", "block.py"):
-        digest.update((here / name).read_bytes())
+    for name in sorted(files | {str(here / "layout.py")}):
+        digest.update(Path(name).read_bytes())
     cache = here / "__pycache__"
     stamp = cache / "ringnav-kernels.stamp"
     try:
@@ -63,25 +82,23 @@ def _guard_kernel_cache() -> None:
         return
 
 
-_guard_kernel_cache()
-_helpers = {
-    name: numba.njit(inline="always", **_JIT)(getattr(scalar, name))  # type: ignore[call-overload]
-    for name in ("fast_sincos", "fast_atan2", "fast_wrap")
-}
-_member = numba.njit(**_JIT)(_compiled_copy(scalar.run_member, **_helpers))  # type: ignore[call-overload]
+_member = numba.njit(**_JIT)(_compile(scalar.run_member, _MEMBER_ENV))  # type: ignore[call-overload]
 _members: Any = numba.njit(parallel=True, **_JIT)(  # type: ignore[call-overload]
-    _compiled_copy(scalar.run_members_parallel, member=_member, prange=numba.prange)
+    _compile(scalar.run_members_parallel, _MEMBER_ENV, member=_member, prange=numba.prange)
 )
 _members_serial: Any = numba.njit(**_JIT)(  # type: ignore[call-overload]
-    _compiled_copy(scalar.run_members, member=_member)
+    _compile(scalar.run_members, _MEMBER_ENV, member=_member)
 )
 
 
-_block = numba.njit(**_JIT)(_compiled_copy(block.run_block, **_helpers))  # type: ignore[call-overload]
+_block = numba.njit(**_JIT)(_compile(block.run_block, _BLOCK_ENV))  # type: ignore[call-overload]
 _blocks: Any = numba.njit(parallel=True, **_JIT)(  # type: ignore[call-overload]
-    _compiled_copy(block.run_blocks, block=_block, prange=numba.prange)
+    _compile(block.run_blocks, _BLOCK_ENV, block=_block, prange=numba.prange)
 )
-_blocks_serial: Any = numba.njit(**_JIT)(_compiled_copy(block.run_blocks_serial, block=_block))  # type: ignore[call-overload]
+_blocks_serial: Any = numba.njit(**_JIT)(  # type: ignore[call-overload]
+    _compile(block.run_blocks_serial, _BLOCK_ENV, block=_block)
+)
+_guard_kernel_cache(_SOURCES)
 
 
 def run_compiled(*args: Any, threads: int | None = None, kernel: str = "block") -> None:

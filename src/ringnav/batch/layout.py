@@ -7,7 +7,11 @@ a named index below. Choices are stored as small integer codes.
 
 from __future__ import annotations
 
-from ringnav.metrics import METRIC_KEYS
+from ringnav.controllers.law import SIGN_CODES as SIGN_CODES
+from ringnav.controllers.law import SIGN_EXPLICIT as SIGN_EXPLICIT
+from ringnav.controllers.law import SIGN_IMPLICIT as SIGN_IMPLICIT
+from ringnav.controllers.law import SIGN_SATURATION as SIGN_SATURATION
+from ringnav.metrics_stream import STREAMED_METRICS
 
 # Reference generator.
 REF_KIND, MU, EPS, RHO, CX, CY, DSIGN = 0, 1, 2, 3, 4, 5, 6
@@ -20,8 +24,6 @@ N_PARAMS = 21
 REF_VDP, REF_CIRCLE = 0, 1
 REF_CODES = {"vdp": REF_VDP, "circle": REF_CIRCLE}
 
-SIGN_EXPLICIT, SIGN_IMPLICIT, SIGN_SATURATION = 0, 1, 2
-SIGN_CODES = {"explicit": SIGN_EXPLICIT, "implicit": SIGN_IMPLICIT, "saturation": SIGN_SATURATION}
 
 DIST_NONE, DIST_SINUSOID, DIST_RANDOM = 0, 1, 2
 DIST_CODES = {"none": DIST_NONE, "sinusoid": DIST_SINUSOID, "random": DIST_RANDOM}
@@ -33,12 +35,7 @@ DIST_CODES = {"none": DIST_NONE, "sinusoid": DIST_SINUSOID, "random": DIST_RANDO
 #: ``ultimate_abs_e1`` and ``ultimate_abs_sin_e3`` are the largest ``|e1|`` and
 #: ``|sin e3|`` over the second half of the run (samples ``k >= n // 2``): the
 #: measured ultimate bound to compare with the residual set of (34).
-METRICS: tuple[str, ...] = (
-    *(k for k in METRIC_KEYS if k != "status"),
-    "diverged_at",
-    "ultimate_abs_e1",
-    "ultimate_abs_sin_e3",
-)
+METRICS: tuple[str, ...] = STREAMED_METRICS
 (
     M_PEAK_V,
     M_PEAK_OMEGA,

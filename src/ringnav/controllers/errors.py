@@ -2,13 +2,25 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
-from ringnav.angles import wrap
+from ringnav.elementary import sincos, wrap
 from ringnav.plants.unicycle import THETA, X, Y
 from ringnav.references.base import FloatArray
 
 E1, E2, E3 = 0, 1, 2
+
+
+def tracking_errors(
+    x: Any, y: Any, theta: Any, x_r: Any, y_r: Any, theta_r: Any
+) -> tuple[Any, Any, Any]:
+    """``(e1, e2, e3)`` of (22) for floats or arrays (element-wise); THE formula of (22)."""
+    dx = x_r - x
+    dy = y_r - y
+    s, c = sincos(theta)
+    return c * dx + s * dy, -s * dx + c * dy, wrap(theta_r - theta)
 
 
 def body_frame_errors(
@@ -32,8 +44,6 @@ def body_frame_errors(
     array (..., 3)
         ``(e1, e2, e3)`` in m, m, rad.
     """
-    dx = x_r - q[..., X]
-    dy = y_r - q[..., Y]
-    c = np.cos(q[..., THETA])
-    s = np.sin(q[..., THETA])
-    return np.stack((c * dx + s * dy, -s * dx + c * dy, wrap(theta_r - q[..., THETA])), axis=-1)
+    return np.stack(
+        tracking_errors(q[..., X], q[..., Y], q[..., THETA], x_r, y_r, theta_r), axis=-1
+    )

@@ -22,17 +22,79 @@ value for it at each sample; three choices are offered:
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 
 from ringnav.controllers.errors import E1, E2
-from ringnav.controllers.sliding_mode import SlidingModeGains, lyapunov, speed_law, turn_rate_law
+from ringnav.controllers.sliding_mode import (
+    SlidingModeGains,
+    lyapunov,
+    omega_input,
+    speed_law,
+    turn_rate_law,
+    v_input,
+)
+from ringnav.elementary import clip, select, sign
 from ringnav.errors import ConfigError, require_choice, require_positive
 from ringnav.references.base import FloatArray, ReferenceSignals
 
 SignMode = Literal["explicit", "implicit", "saturation"]
 SIGN_MODES: tuple[SignMode, ...] = ("explicit", "implicit", "saturation")
+#: Integer codes of the sign modes, for code that selects the mode by number (the kernels).
+SIGN_EXPLICIT, SIGN_IMPLICIT, SIGN_SATURATION = 0, 1, 2
+SIGN_CODES: dict[str, int] = {
+    "explicit": SIGN_EXPLICIT,
+    "implicit": SIGN_IMPLICIT,
+    "saturation": SIGN_SATURATION,
+}
+
+
+def sign_explicit(e1: Any) -> Any:
+    """``sign(e1)`` at the sample (floats or arrays)."""
+    return sign(e1)
+
+
+def sign_saturation(e1: Any, phi: Any) -> Any:
+    """The boundary layer ``sat(e1 / phi)`` (floats or arrays)."""
+    return clip(e1 / phi, -1.0, 1.0)
+
+
+def implicit_projection(pred: Any, k1: Any, ks: Any, h: Any) -> tuple[Any, Any]:
+    """``(s, e1+)`` of the implicit sign for the predicted ``pred = e1 + h (de1/dt without v)``.
+
+    ``s = sat(pred / (h ks))``; ``e1+ = (pred - h ks s) / (1 + h k1)``, exactly 0
+    inside the band (not ``pred - band * (pred / band)``, which rounds).
+    """
+    band = h * ks
+    s = clip(pred / band, -1.0, 1.0)
+    return s, select(abs(pred) <= band, 0.0, (pred - band * s) / (1.0 + h * k1))
+
+
+def sign_implicit(e1: Any, e2: Any, omega: Any, k1: Any, ks: Any, h: Any) -> tuple[Any, Any]:
+    """``(s, e1_used)`` of the backward-Euler sign over a period ``h`` (floats or arrays)."""
+    return implicit_projection(e1 + h * e2 * omega, k1, ks, h)
+
+
+def sliding_mode_inputs(
+    e1: Any, e2: Any, e3: Any, v_r: Any, omega_r: Any, k1: Any, k2: Any, k3: Any, ks: Any,
+    mode: Any, phi: Any, h: Any,
+) -> tuple[Any, Any]:  # fmt: skip
+    """``(v, omega)`` of (26)-(27) with the sign mode coded ``mode`` (:data:`SIGN_CODES`).
+
+    Branch-free (every mode is evaluated and one is selected), so it serves a
+    float, an array of members of mixed modes, and a SIMD lane alike. ``phi`` is
+    used by ``saturation`` only, ``h`` (the control period) by ``implicit`` only.
+    """
+    omega = omega_input(e2, e3, v_r, omega_r, k2, k3)
+    s_imp, e1_imp = sign_implicit(e1, e2, omega, k1, ks, h)
+    implicit = mode == SIGN_IMPLICIT
+    s = select(
+        implicit,
+        s_imp,
+        select(mode == SIGN_SATURATION, sign_saturation(e1, phi), sign_explicit(e1)),
+    )
+    return v_input(select(implicit, e1_imp, e1), e3, v_r, s, k1, ks), omega
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -68,17 +130,12 @@ class SlidingModeController:
         """Return ``(s, e1_used)``: the value used for sign(e1) and the e1 in the k1 term."""
         e1 = e[..., E1]
         if self.sign == "explicit":
-            return np.sign(e1), e1
+            return np.asarray(sign_explicit(e1)), e1
         if self.sign == "saturation":
             assert self.phi is not None
-            return np.clip(e1 / self.phi, -1.0, 1.0), e1
-        ks, k1 = self.gains.ks, self.gains.k1
-        pred = e1 + h * e[..., E2] * omega
-        band = h * ks
-        s = np.clip(pred / band, -1.0, 1.0)
-        # Inside the band e1+ is exactly 0 (not pred - band * (pred / band), which rounds).
-        inside = np.abs(pred) <= band
-        return s, np.where(inside, 0.0, (pred - band * s) / (1.0 + h * k1))
+            return np.asarray(sign_saturation(e1, self.phi)), e1
+        s, e1_used = sign_implicit(e1, e[..., E2], omega, self.gains.k1, self.gains.ks, h)
+        return np.asarray(s), np.asarray(e1_used)
 
     def __call__(self, q: FloatArray, e: FloatArray, ref: ReferenceSignals, h: float) -> FloatArray:
         """Inputs ``(..., 2)`` = (v, omega) for errors ``e`` at a sample of period ``h``."""

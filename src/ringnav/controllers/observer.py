@@ -32,6 +32,7 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 
 from ringnav.controllers.errors import E1, E2
+from ringnav.controllers.law import implicit_projection
 from ringnav.controllers.sliding_mode import SlidingModeGains, lyapunov, speed_law, turn_rate_law
 from ringnav.errors import ConfigError, require_positive
 from ringnav.references.base import FloatArray, ReferenceSignals
@@ -108,9 +109,7 @@ class ImplicitWithObserver:
         drift = np.where(np.isnan(miss), state.drift, state.drift + self.observer_gain * miss / h)
         omega = turn_rate_law(e, ref.v_r, ref.omega_r, g)
         pred = e1 + h * (e[..., E2] * omega + drift)
-        band = h * g.ks
-        s = np.clip(pred / band, -1.0, 1.0)
-        e1_next = np.where(np.abs(pred) <= band, 0.0, (pred - band * s) / (1.0 + h * g.k1))
+        s, e1_next = implicit_projection(pred, g.k1, g.ks, h)
         e_used = np.concatenate((e1_next[..., None], e[..., 1:]), axis=-1)
         v = speed_law(e_used, ref.v_r, s, g)
         u = np.stack((v, omega), axis=-1)

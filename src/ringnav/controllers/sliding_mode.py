@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
 from ringnav.controllers.errors import E1, E2, E3
+from ringnav.elementary import cos, sin
 from ringnav.errors import require_positive
 from ringnav.references.base import FloatArray
 
@@ -37,11 +39,26 @@ class SlidingModeGains:
             require_positive(f"controller.{name}", getattr(self, name))
 
 
+def omega_input(e2: Any, e3: Any, v_r: Any, omega_r: Any, k2: Any, k3: Any) -> Any:
+    """(27) on floats or arrays: ``omega_r + k2 v_r e2 + k3 sin(e3)``. THE formula of (27)."""
+    return omega_r + k2 * v_r * e2 + k3 * sin(e3)
+
+
+def v_input(e1: Any, e3: Any, v_r: Any, sign_e1: Any, k1: Any, ks: Any) -> Any:
+    """(26) on floats or arrays: ``k1 e1 + ks sign_e1 + v_r cos(e3)``. THE formula of (26)."""
+    return k1 * e1 + ks * sign_e1 + v_r * cos(e3)
+
+
+def lyapunov_value(e1: Any, e2: Any, e3: Any, k2: Any) -> Any:
+    """(31) on floats or arrays: ``e1^2/2 + e2^2/2 + (1 - cos e3)/k2``. THE formula of (31)."""
+    return 0.5 * e1**2 + 0.5 * e2**2 + (1.0 - cos(e3)) / k2
+
+
 def turn_rate_law(
     e: FloatArray, v_r: FloatArray, omega_r: FloatArray, gains: SlidingModeGains
 ) -> FloatArray:
     """Angular velocity input (27): ``omega = omega_r + k2 v_r e2 + k3 sin(e3)``."""
-    return np.asarray(omega_r + gains.k2 * v_r * e[..., E2] + gains.k3 * np.sin(e[..., E3]))
+    return np.asarray(omega_input(e[..., E2], e[..., E3], v_r, omega_r, gains.k2, gains.k3))
 
 
 def speed_law(
@@ -53,7 +70,7 @@ def speed_law(
     explicit law, or an element of [-1, 1] from a discretization of the set-valued
     sign (Filippov's equivalent control, an implicit scheme, a boundary layer).
     """
-    return np.asarray(gains.k1 * e[..., E1] + gains.ks * sign_e1 + v_r * np.cos(e[..., E3]))
+    return np.asarray(v_input(e[..., E1], e[..., E3], v_r, sign_e1, gains.k1, gains.ks))
 
 
 def sliding_mode_law(
@@ -66,9 +83,7 @@ def sliding_mode_law(
 
 def lyapunov(e: FloatArray, gains: SlidingModeGains) -> FloatArray:
     """Lyapunov function (31): ``V = e1^2/2 + e2^2/2 + (1 - cos e3)/k2``."""
-    return np.asarray(
-        0.5 * e[..., E1] ** 2 + 0.5 * e[..., E2] ** 2 + (1.0 - np.cos(e[..., E3])) / gains.k2
-    )
+    return np.asarray(lyapunov_value(e[..., E1], e[..., E2], e[..., E3], gains.k2))
 
 
 def lyapunov_rate(

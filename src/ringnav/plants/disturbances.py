@@ -8,12 +8,23 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Protocol
+from typing import Any, Protocol
 
 import numpy as np
 
+from ringnav.elementary import clip, floor, sin
 from ringnav.errors import ConfigError, require_finite, require_nonnegative, require_positive
 from ringnav.references.base import FloatArray
+
+
+def sinusoid(amplitude: Any, frequency: Any, phase: Any, t: Any) -> Any:
+    """``amplitude * sin(frequency * t + phase)`` (floats or arrays), as :class:`Sinusoidal`."""
+    return amplitude * sin(frequency * t + phase)
+
+
+def hold_index(t: Any, hold: Any, last: Any) -> Any:
+    """Row of a piecewise-constant table held ``hold`` s per row at time ``t``, in ``[0, last]``."""
+    return clip(floor(t / hold), 0, last)
 
 
 class Disturbance(Protocol):
@@ -74,7 +85,7 @@ class Sinusoidal:
         a = np.asarray(self.amplitude)
         w = np.asarray(self.frequency)
         p = np.asarray(self.phase)
-        return np.asarray(a * np.sin(w * tt + p))
+        return np.asarray(sinusoid(a, w, p, tt))
 
     def channel_bounds(self) -> tuple[float, float]:
         """The amplitudes."""
@@ -121,8 +132,8 @@ class PiecewiseConstantRandom:
 
     def __call__(self, t: float | FloatArray) -> FloatArray:
         """The held value of the interval containing ``t``."""
-        k = np.floor(np.asarray(t, dtype=np.float64) / self.hold).astype(np.int64)
-        k = np.clip(k, 0, self._table.shape[0] - 1)
+        k = hold_index(np.asarray(t, dtype=np.float64), self.hold, self._table.shape[0] - 1)
+        k = np.asarray(k).astype(np.int64)
         return np.asarray(self._table[k])
 
     def channel_bounds(self) -> tuple[float, float]:

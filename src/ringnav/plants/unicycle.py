@@ -2,13 +2,23 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
+from ringnav.elementary import sincos
 from ringnav.references.base import FloatArray
 
 X, Y, THETA = 0, 1, 2
 V, OMEGA = 0, 1
 D1, D2 = 0, 1
+
+
+def unicycle_field(theta: Any, v: Any, omega: Any, d1: Any, d2: Any) -> tuple[Any, Any, Any]:
+    """``(dx/dt, dy/dt, dtheta/dt)`` of (1)-(3) for floats or arrays; THE formula of (1)-(3)."""
+    speed = v + d1
+    s, c = sincos(theta)
+    return speed * c, speed * s, omega + d2
 
 
 def unicycle_rhs(q: FloatArray, u: FloatArray, d: FloatArray) -> FloatArray:
@@ -31,8 +41,6 @@ def unicycle_rhs(q: FloatArray, u: FloatArray, d: FloatArray) -> FloatArray:
     array (..., 3)
         ``dq/dt``.
     """
-    speed = u[..., V] + d[..., D1]
-    theta = q[..., THETA]
     return np.stack(
-        (speed * np.cos(theta), speed * np.sin(theta), u[..., OMEGA] + d[..., D2]), axis=-1
+        unicycle_field(q[..., THETA], u[..., V], u[..., OMEGA], d[..., D1], d[..., D2]), axis=-1
     )

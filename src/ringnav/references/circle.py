@@ -3,15 +3,35 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
-from ringnav.angles import wrap
+from ringnav.elementary import sincos, wrap
 from ringnav.errors import require_choice, require_finite, require_positive
 from ringnav.references.base import DIRECTIONS, Direction, FloatArray, ReferenceSignals
 from ringnav.references.base import direction_sign as _sign
 
 PHASE = 0
+
+
+def circle_rate(rate: Any, s: Any) -> Any:
+    """Phase rate of the circle: ``-rate`` clockwise (``s = +1``), ``+rate`` counter-clockwise."""
+    return -s * rate
+
+
+def circle_signals(
+    phi: Any, cx: Any, cy: Any, rho: Any, rate: Any, s: Any
+) -> tuple[Any, Any, Any, Any, Any]:
+    """``(x_r, y_r, theta_r, v_r, omega_r)`` at phase ``phi``; ``s`` is +1 (cw) or -1 (ccw).
+
+    The point ``(cx + rho cos phi, cy + rho sin phi)``, its tangent heading,
+    speed ``rho * rate`` and turn rate ``-s * rate``. Plain arithmetic (floats or
+    arrays); THE formula of the circular baseline for every engine.
+    """
+    c = -s  # +1 for ccw
+    sn, cs = sincos(phi)
+    return cx + rho * cs, cy + rho * sn, wrap(phi + c * np.pi / 2.0), rho * rate, c * rate
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -66,20 +86,22 @@ class Circle:
     def rhs(self, t: float | FloatArray, state: FloatArray) -> FloatArray:
         """Constant phase rate."""
         del t
-        return np.full_like(state, -_sign(self.direction) * self.rate)
+        return np.full_like(state, circle_rate(self.rate, _sign(self.direction)))
 
     def signals(self, t: float | FloatArray, state: FloatArray) -> ReferenceSignals:
         """Position, tangent heading, speed rho*rate and turn rate -/+rate."""
         del t
-        s = -_sign(self.direction)  # +1 for ccw
         phi = state[..., PHASE]
+        x_r, y_r, theta_r, v_r, omega_r = circle_signals(
+            phi, self.cx, self.cy, self.rho, self.rate, _sign(self.direction)
+        )
         ones = np.ones_like(phi)
         return ReferenceSignals(
-            x_r=self.cx + self.rho * np.cos(phi),
-            y_r=self.cy + self.rho * np.sin(phi),
-            theta_r=wrap(phi + s * np.pi / 2.0),
-            v_r=self.rho * self.rate * ones,
-            omega_r=s * self.rate * ones,
+            x_r=np.asarray(x_r),
+            y_r=np.asarray(y_r),
+            theta_r=np.asarray(theta_r),
+            v_r=v_r * ones,
+            omega_r=omega_r * ones,
         )
 
     def normalize(self, state: FloatArray) -> FloatArray:

@@ -24,9 +24,11 @@ which keeps the cycle attracting. With ``s = +1`` (cw) or ``-1`` (ccw) both are
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
+from ringnav.elementary import atan2, hypot
 from ringnav.errors import ConfigError, require_choice, require_finite, require_positive
 from ringnav.references.base import DIRECTIONS, Direction, FloatArray, ReferenceSignals
 from ringnav.references.base import direction_sign as _sign
@@ -34,23 +36,45 @@ from ringnav.references.base import direction_sign as _sign
 X_R, Y_R = 0, 1
 
 
-def vdp_field(
-    x: FloatArray, y: FloatArray, mu: float, eps: float, rho: float | FloatArray, s: float
-) -> tuple[FloatArray, FloatArray]:
-    """Vector field (14)-(15) at ``(x, y)`` relative to the centre; ``s`` is +1 (cw) or -1 (ccw)."""
+def vdp_field(x: Any, y: Any, mu: Any, eps: Any, rho: Any, s: Any) -> tuple[Any, Any]:
+    """Vector field (14)-(15) at ``(x, y)`` relative to the centre; ``s`` is +1 (cw) or -1 (ccw).
+
+    Plain arithmetic: floats, or arrays element-wise. THE formula of (14)-(15):
+    the single-run engine and every batch kernel call it.
+    """
     delta = x * x + y * y - rho**2
     return s * mu * y, -s * mu * x - eps * delta * y
 
 
-def vdp_turn_rate(
-    x: FloatArray, y: FloatArray, mu: float, eps: float, rho: float | FloatArray, s: float
-) -> FloatArray:
-    """Closed-form turn rate (21) at ``(x, y)`` relative to the centre (mirrored for ``s = -1``)."""
+def vdp_turn_rate(x: Any, y: Any, mu: Any, eps: Any, rho: Any, s: Any) -> Any:
+    """Closed-form turn rate (21) at ``(x, y)`` relative to the centre (mirrored for ``s = -1``).
+
+    Its denominator equals ``v_r**2`` and vanishes only at the centre.
+    """
     r2 = x * x + y * y
     delta = r2 - rho**2
     num = mu * (2.0 * eps**2 * delta * y**4 - s * mu * eps * x * y * delta - mu**2 * r2)
     den = mu**2 * r2 + 2.0 * s * mu * eps * x * y * delta + eps**2 * delta**2 * y**2
-    return np.asarray(s * num / den)
+    return s * num / den
+
+
+def vdp_heading_speed(x: Any, y: Any, mu: Any, eps: Any, rho: Any, s: Any) -> tuple[Any, Any]:
+    """Tangent heading (16) ``atan2(dy_r/dt, dx_r/dt)`` (NOTES item 1) and speed (19) ``|f|``."""
+    fx, fy = vdp_field(x, y, mu, eps, rho, s)
+    return atan2(fy, fx), hypot(fx, fy)
+
+
+def vdp_signals(
+    x: Any, y: Any, cx: Any, cy: Any, mu: Any, eps: Any, rho: Any, s: Any
+) -> tuple[Any, Any, Any, Any, Any]:
+    """``(x_r, y_r, theta_r, v_r, omega_r)`` at the oscillator state ``(x, y)``.
+
+    Heading (16), speed (19) and turn rate (21), for a ring centred at ``(cx, cy)``.
+    """
+    rx = x - cx
+    ry = y - cy
+    theta_r, v_r = vdp_heading_speed(rx, ry, mu, eps, rho, s)
+    return x, y, theta_r, v_r, vdp_turn_rate(rx, ry, mu, eps, rho, s)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -114,10 +138,14 @@ class VanDerPol:
         y = state[..., Y_R] - self.cy
         return vdp_field(x, y, self.mu, self.eps, self.rho, _sign(self.direction))
 
+    def _heading_speed(self, state: FloatArray) -> tuple[FloatArray, FloatArray]:
+        x = state[..., X_R] - self.cx
+        y = state[..., Y_R] - self.cy
+        return vdp_heading_speed(x, y, self.mu, self.eps, self.rho, _sign(self.direction))
+
     def speed(self, state: FloatArray) -> FloatArray:
         """Reference speed v_r = |f|, eq. (19), m/s."""
-        fx, fy = self._field(state)
-        return np.asarray(np.hypot(fx, fy))
+        return np.asarray(self._heading_speed(state)[1])
 
     def turn_rate(self, state: FloatArray) -> FloatArray:
         """Closed-form reference turn rate omega_r, eq. (21), rad/s.
@@ -128,23 +156,25 @@ class VanDerPol:
         """
         x = state[..., X_R] - self.cx
         y = state[..., Y_R] - self.cy
-        return vdp_turn_rate(x, y, self.mu, self.eps, self.rho, _sign(self.direction))
+        return np.asarray(vdp_turn_rate(x, y, self.mu, self.eps, self.rho, _sign(self.direction)))
 
     def heading(self, state: FloatArray) -> FloatArray:
         """Tangent heading atan2(dy_r/dt, dx_r/dt), eq. (16) read as in NOTES item 1."""
-        fx, fy = self._field(state)
-        return np.asarray(np.arctan2(fy, fx))
+        return np.asarray(self._heading_speed(state)[0])
 
     def signals(self, t: float | FloatArray, state: FloatArray) -> ReferenceSignals:
         """Reference configuration and velocities at ``state``."""
         del t
-        fx, fy = self._field(state)
+        x_r, y_r, theta_r, v_r, omega_r = vdp_signals(
+            state[..., X_R], state[..., Y_R], self.cx, self.cy, self.mu, self.eps, self.rho,
+            _sign(self.direction),
+        )  # fmt: skip
         return ReferenceSignals(
-            x_r=np.asarray(state[..., X_R], dtype=np.float64),
-            y_r=np.asarray(state[..., Y_R], dtype=np.float64),
-            theta_r=np.asarray(np.arctan2(fy, fx)),
-            v_r=np.asarray(np.hypot(fx, fy)),
-            omega_r=self.turn_rate(state),
+            x_r=np.asarray(x_r, dtype=np.float64),
+            y_r=np.asarray(y_r, dtype=np.float64),
+            theta_r=np.asarray(theta_r),
+            v_r=np.asarray(v_r),
+            omega_r=np.asarray(omega_r),
         )
 
     def normalize(self, state: FloatArray) -> FloatArray:

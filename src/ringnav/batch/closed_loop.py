@@ -1,0 +1,109 @@
+"""One batch member's closed loop, composed once from the model formulas.
+
+The member kernel (:mod:`ringnav.batch.scalar`) and the SIMD block kernel
+(:mod:`ringnav.batch.block`) call these on floats; the numpy kernel
+(:mod:`ringnav.batch.kernel_numpy`) calls the model formulas directly on
+arrays. Nothing here restates a formula: the reference is
+:func:`~ringnav.references.vdp.vdp_signals` or
+:func:`~ringnav.references.circle.circle_signals`, the errors
+:func:`~ringnav.controllers.errors.tracking_errors` (22), the law
+:func:`~ringnav.controllers.law.sliding_mode_inputs` (26)-(27), the plant
+:func:`~ringnav.plants.unicycle.unicycle_field` (1)-(3) and the step the RK4
+tableau of :mod:`ringnav.sim.rk4`. ``vdp`` selects the reference kind (the
+circle's state is its phase ``sa``; ``mu`` is its rate).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from ringnav.batch.layout import DIST_RANDOM, DIST_SINUSOID
+from ringnav.controllers.errors import tracking_errors
+from ringnav.controllers.law import sliding_mode_inputs
+from ringnav.elementary import hypot, isfinite
+from ringnav.plants.disturbances import hold_index, sinusoid
+from ringnav.plants.unicycle import unicycle_field
+from ringnav.references.circle import circle_rate, circle_signals
+from ringnav.references.vdp import vdp_field, vdp_signals
+from ringnav.sim.rk4 import rk4_combine, rk4_full, rk4_half
+
+F = Any
+
+
+def reference_signals(
+    vdp: bool, sa: F, sb: F, cx: F, cy: F, mu: F, eps: F, rho: F, sgn: F
+) -> tuple[F, F, F, F, F]:
+    """``(x_r, y_r, theta_r, v_r, omega_r)`` of the member's reference."""
+    if vdp:
+        return vdp_signals(sa, sb, cx, cy, mu, eps, rho, sgn)
+    return circle_signals(sa, cx, cy, rho, mu, sgn)
+
+
+def control(
+    vdp: bool, x: F, y: F, th: F, sa: F, sb: F, cx: F, cy: F, mu: F, eps: F, rho: F, sgn: F,
+    k1: F, k2: F, k3: F, ks: F, mode: F, phi: F, dt: F,
+) -> tuple[F, F, F, F, F, F, F]:  # fmt: skip
+    """One control sample: ``(x_r, y_r, e1, e2, e3, v, omega)``."""
+    xr, yr, thr, vr, wr = reference_signals(vdp, sa, sb, cx, cy, mu, eps, rho, sgn)
+    e1, e2, e3 = tracking_errors(x, y, th, xr, yr, thr)
+    v, om = sliding_mode_inputs(e1, e2, e3, vr, wr, k1, k2, k3, ks, mode, phi, dt)
+    return xr, yr, e1, e2, e3, v, om
+
+
+def healthy(x: F, y: F, th: F, v: F, om: F, xr: F, yr: F, radius: F) -> Any:
+    """Every value finite and robot and reference inside ``radius`` of the origin."""
+    ok = isfinite(x) & isfinite(y) & isfinite(th) & isfinite(v) & isfinite(om)
+    ok = ok & isfinite(xr) & isfinite(yr)
+    return ok & (hypot(x, y) < radius) & (hypot(xr, yr) < radius)
+
+
+def disturbance(
+    ts: F, dkind: F, a1: F, a2: F, w1: F, w2: F, p1: F, p2: F, hold: F, table: Any,
+    tstart: F, tlen: F,
+) -> tuple[F, F]:  # fmt: skip
+    """``(d1, d2)`` at time ``ts`` of the member's disturbance (none, sinusoid or table)."""
+    if dkind == DIST_SINUSOID:
+        return sinusoid(a1, w1, p1, ts), sinusoid(a2, w2, p2, ts)
+    if dkind == DIST_RANDOM:
+        row = int(hold_index(ts, hold, tlen - 1) + tstart)
+        return table[row, 0], table[row, 1]
+    return 0.0, 0.0
+
+
+def stage(
+    th: F, sa: F, sb: F, v: F, om: F, d1: F, d2: F, vdp: bool, cx: F, cy: F, mu: F, eps: F,
+    rho: F, sgn: F,
+) -> tuple[F, F, F, F, F]:  # fmt: skip
+    """Derivatives of ``(x, y, theta, sa, sb)``: unicycle (1)-(3) and the reference flow."""
+    kx, ky, kt = unicycle_field(th, v, om, d1, d2)
+    if vdp:
+        ka, kb = vdp_field(sa - cx, sb - cy, mu, eps, rho, sgn)
+    else:
+        ka = circle_rate(mu, sgn)
+        kb = 0.0
+    return kx, ky, kt, ka, kb
+
+
+def rk4_substep(
+    x: F, y: F, th: F, sa: F, sb: F, v: F, om: F, d1a: F, d2a: F, d1b: F, d2b: F, d1c: F,
+    d2c: F, h: F, vdp: bool, cx: F, cy: F, mu: F, eps: F, rho: F, sgn: F,
+) -> tuple[F, F, F, F, F]:  # fmt: skip
+    """One RK4 step of robot and reference with ``(v, omega)`` held.
+
+    ``(d1a, d2a)``, ``(d1b, d2b)``, ``(d1c, d2c)``: the disturbance at the
+    step's start, midpoint (stages 2 and 3) and end.
+    """
+    k1x, k1y, k1t, k1a, k1b = stage(th, sa, sb, v, om, d1a, d2a, vdp, cx, cy, mu, eps, rho, sgn)
+    zt, za, zb = rk4_half(th, k1t, h), rk4_half(sa, k1a, h), rk4_half(sb, k1b, h)
+    k2x, k2y, k2t, k2a, k2b = stage(zt, za, zb, v, om, d1b, d2b, vdp, cx, cy, mu, eps, rho, sgn)
+    zt, za, zb = rk4_half(th, k2t, h), rk4_half(sa, k2a, h), rk4_half(sb, k2b, h)
+    k3x, k3y, k3t, k3a, k3b = stage(zt, za, zb, v, om, d1b, d2b, vdp, cx, cy, mu, eps, rho, sgn)
+    zt, za, zb = rk4_full(th, k3t, h), rk4_full(sa, k3a, h), rk4_full(sb, k3b, h)
+    k4x, k4y, k4t, k4a, k4b = stage(zt, za, zb, v, om, d1c, d2c, vdp, cx, cy, mu, eps, rho, sgn)
+    return (
+        rk4_combine(x, k1x, k2x, k3x, k4x, h),
+        rk4_combine(y, k1y, k2y, k3y, k4y, h),
+        rk4_combine(th, k1t, k2t, k3t, k4t, h),
+        rk4_combine(sa, k1a, k2a, k3a, k4a, h),
+        rk4_combine(sb, k1b, k2b, k3b, k4b, h),
+    )
