@@ -21,7 +21,7 @@ import math
 import numpy as np
 
 from ringnav.batch import layout as L
-from ringnav.batch.closed_loop import control, disturbance, healthy, rk4_substep
+from ringnav.batch.closed_loop import control, healthy, rk4_disturbances, rk4_substep
 from ringnav.elementary import atan2, sin, wrap
 from ringnav.metrics import RING_TOLERANCE, TRANSIENT_WINDOW
 from ringnav.metrics_stream import (
@@ -32,7 +32,6 @@ from ringnav.metrics_stream import (
     ring_error,
     unwrap_correction,
 )
-from ringnav.sim.rk4 import rk4_stage_times
 
 #: Members per block (vector lanes; 8 doubles fill an AVX-512 register).
 LANES = 8
@@ -168,27 +167,18 @@ def run_block(P, Q0, S0, table, idx, nb, tstart, tlen, n, dt, sub, radius, M, F)
             break
         for j in range(sub):
             tau = t + j * h
-            t_mid, t_end = rk4_stage_times(tau, h)
             # Disturbance at the three distinct stage times (stages 2 and 3 share one).
             for i in range(LANES):
-                a1 = Z[A1, i]
-                a2 = Z[A2, i]
-                w1 = Z[W1, i]
-                w2 = Z[W2, i]
-                p1 = Z[P1, i]
-                p2 = Z[P2, i]
-                hold = Z[HOLD, i]
-                ts = Z[TS, i]
-                tl = Z[TL, i]
-                d1, d2 = disturbance(tau, dkind, a1, a2, w1, w2, p1, p2, hold, table, ts, tl)
-                Z[D1A, i] = d1
-                Z[D2A, i] = d2
-                d1, d2 = disturbance(t_mid, dkind, a1, a2, w1, w2, p1, p2, hold, table, ts, tl)
-                Z[D1B, i] = d1
-                Z[D2B, i] = d2
-                d1, d2 = disturbance(t_end, dkind, a1, a2, w1, w2, p1, p2, hold, table, ts, tl)
-                Z[D1C, i] = d1
-                Z[D2C, i] = d2
+                d1a, d2a, d1b, d2b, d1c, d2c = rk4_disturbances(
+                    tau, h, dkind, Z[A1, i], Z[A2, i], Z[W1, i], Z[W2, i], Z[P1, i], Z[P2, i],
+                    Z[HOLD, i], table, Z[TS, i], Z[TL, i],
+                )  # fmt: skip
+                Z[D1A, i] = d1a
+                Z[D2A, i] = d2a
+                Z[D1B, i] = d1b
+                Z[D2B, i] = d2b
+                Z[D1C, i] = d1c
+                Z[D2C, i] = d2c
             # The four RK4 stages of robot and reference, lane by lane, in registers.
             for i in range(LANES):
                 x = Z[X, i]

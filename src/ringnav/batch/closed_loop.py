@@ -25,7 +25,7 @@ from ringnav.plants.disturbances import hold_index, sinusoid
 from ringnav.plants.unicycle import unicycle_field
 from ringnav.references.circle import circle_rate, circle_signals
 from ringnav.references.vdp import vdp_field, vdp_signals
-from ringnav.sim.rk4 import rk4_combine, rk4_full, rk4_half
+from ringnav.sim.rk4 import rk4_combine, rk4_full, rk4_half, rk4_stage_times
 
 F = Any
 
@@ -68,6 +68,21 @@ def disturbance(
         row = int(hold_index(ts, hold, tlen - 1) + tstart)
         return table[row, 0], table[row, 1]
     return 0.0, 0.0
+
+
+def rk4_disturbances(
+    tau: F, h: F, dkind: F, a1: F, a2: F, w1: F, w2: F, p1: F, p2: F, hold: F, table: Any,
+    tstart: F, tlen: F,
+) -> tuple[F, F, F, F, F, F]:  # fmt: skip
+    """The disturbance at the three distinct stage times of an RK4 step from ``tau``.
+
+    ``(d1, d2)`` at the start, the midpoint (stages 2 and 3) and the end.
+    """
+    t_mid, t_end = rk4_stage_times(tau, h)
+    d1a, d2a = disturbance(tau, dkind, a1, a2, w1, w2, p1, p2, hold, table, tstart, tlen)
+    d1b, d2b = disturbance(t_mid, dkind, a1, a2, w1, w2, p1, p2, hold, table, tstart, tlen)
+    d1c, d2c = disturbance(t_end, dkind, a1, a2, w1, w2, p1, p2, hold, table, tstart, tlen)
+    return d1a, d2a, d1b, d2b, d1c, d2c
 
 
 def stage(

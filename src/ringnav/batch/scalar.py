@@ -20,7 +20,7 @@ import math
 
 import numpy as np
 
-from ringnav.batch.closed_loop import control, disturbance, healthy, rk4_substep
+from ringnav.batch.closed_loop import control, healthy, rk4_disturbances, rk4_substep
 from ringnav.batch.layout import (
     A1,
     A2,
@@ -52,7 +52,6 @@ from ringnav.fastmath import fast_sincos as fast_sincos
 from ringnav.fastmath import fast_wrap as fast_wrap
 from ringnav.metrics import RING_TOLERANCE, TRANSIENT_WINDOW
 from ringnav.metrics_stream import finish_metrics, neumaier, peaks, ring_error, unwrap_correction
-from ringnav.sim.rk4 import rk4_stage_times
 
 PI = math.pi
 TWO_PI = 2.0 * math.pi
@@ -160,10 +159,9 @@ def run_member(p, q0, s0, table, tstart, tlen, n, dt, sub, radius, m_out, f_out)
         # Zero-order hold of (v, om); RK4 of robot and reference between samples.
         for j in range(sub):
             tau = t + j * h
-            t_mid, t_end = rk4_stage_times(tau, h)
-            d1a, d2a = disturbance(tau, dkind, a1, a2, w1, w2, p1, p2, hold, table, tstart, tlen)
-            d1b, d2b = disturbance(t_mid, dkind, a1, a2, w1, w2, p1, p2, hold, table, tstart, tlen)
-            d1c, d2c = disturbance(t_end, dkind, a1, a2, w1, w2, p1, p2, hold, table, tstart, tlen)
+            d1a, d2a, d1b, d2b, d1c, d2c = rk4_disturbances(
+                tau, h, dkind, a1, a2, w1, w2, p1, p2, hold, table, tstart, tlen
+            )
             x, y, th, sa, sb = rk4_substep(
                 x, y, th, sa, sb, v, om, d1a, d2a, d1b, d2b, d1c, d2c, h, vdp, cx, cy, mu, eps,
                 rho, sgn,
@@ -172,17 +170,9 @@ def run_member(p, q0, s0, table, tstart, tlen, n, dt, sub, radius, m_out, f_out)
         if not vdp:
             sa = wrap(sa)
 
-    row = finish_metrics(
-        pk,
-        (ult_e1, ult_s3),
-        (iae_pos, c_pos, iae_e3, c_e3),
-        final,
-        last_out,
-        (ang_prev + corr) - ang_first,
-        died_at,
-        n,
-        dt,
-    )
+    swept = (ang_prev + corr) - ang_first
+    iae = (iae_pos, c_pos, iae_e3, c_e3)
+    row = finish_metrics(pk, (ult_e1, ult_s3), iae, final, last_out, swept, died_at, n, dt)
     for i in range(N_METRICS):
         m_out[i] = row[i]
     f_out[0] = x
