@@ -17,7 +17,9 @@ import numba
 
 from ringnav import elementary, fastmath
 from ringnav.batch import block, scalar
+from ringnav.controllers import law
 from ringnav.elementary import SCALAR
+from ringnav.references import registry
 
 _MAX_THREADS: int = int(getattr(numba.config, "NUMBA_NUM_THREADS"))  # noqa: B009
 
@@ -61,12 +63,14 @@ def _guard_kernel_cache(files: set[str]) -> None:
 
     numba checks only the timestamp of the file that defines a function, but the
     kernels inline code and constants from the model modules (references,
-    controllers, plants, sim.rk4, metrics_stream, elementary, fastmath) and from
-    :mod:`ringnav.batch.layout`; a stamp of the contents of every such file decides instead.
+    controllers, plants, sim.rk4, metrics_stream, elementary, fastmath) and the
+    codes of :mod:`ringnav.batch.layout` (some from the reference registry and
+    the sign modes of the law); a stamp of the contents of every such file decides.
     """
     here = Path(block.__file__).parent
     digest = hashlib.sha256()
-    for name in sorted(files | {str(here / "layout.py")}):
+    constants = {str(here / "layout.py"), registry.__file__, law.__file__}
+    for name in sorted(files | constants):
         digest.update(Path(name).read_bytes())
     cache = here / "__pycache__"
     stamp = cache / "ringnav-kernels.stamp"

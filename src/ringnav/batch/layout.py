@@ -12,6 +12,7 @@ from ringnav.controllers.law import SIGN_EXPLICIT as SIGN_EXPLICIT
 from ringnav.controllers.law import SIGN_IMPLICIT as SIGN_IMPLICIT
 from ringnav.controllers.law import SIGN_SATURATION as SIGN_SATURATION
 from ringnav.metrics_stream import STREAMED_METRICS
+from ringnav.references.registry import BATCH_CIRCLE, BATCH_VDP
 
 # Reference generator.
 REF_KIND, MU, EPS, RHO, CX, CY, DSIGN = 0, 1, 2, 3, 4, 5, 6
@@ -21,7 +22,8 @@ K1, K2, K3, KS, SIGN_MODE, PHI = 7, 8, 9, 10, 11, 12
 DIST_KIND, A1, A2, W1, W2, P1, P2, HOLD = 13, 14, 15, 16, 17, 18, 19, 20
 N_PARAMS = 21
 
-REF_VDP, REF_CIRCLE = 0, 1
+#: Reference kinds the kernels simulate (codes from :mod:`ringnav.references.registry`).
+REF_VDP, REF_CIRCLE = BATCH_VDP, BATCH_CIRCLE
 REF_CODES = {"vdp": REF_VDP, "circle": REF_CIRCLE}
 
 

@@ -22,6 +22,7 @@ from ringnav.batch import layout as L
 from ringnav.errors import ConfigError
 from ringnav.plants.disturbances import PiecewiseConstantRandom
 from ringnav.references.base import FloatArray
+from ringnav.references.registry import batch_codes, reference_kind
 from ringnav.scenarios.loader import Scenario
 from ringnav.scenarios.schema import key_for
 from ringnav.sim.loop import SimConfig
@@ -58,11 +59,28 @@ MEMBER_KEYS: tuple[str, ...] = (
     "disturbance.seed",
 )
 _CHOICES = {
-    "reference.kind": L.REF_CODES,
+    "reference.kind": L.REF_CODES,  # the codes come from the registry (see _code)
     "controller.sign": L.SIGN_CODES,
     "disturbance.kind": L.DIST_CODES,
     "reference.direction": {"cw": 1, "ccw": -1},
 }
+
+
+def _code(name: str, value: Any) -> int:
+    """The kernels' code of a choice; a clear error for one they do not simulate."""
+    if name == "reference.kind":
+        reference_kind(value)  # unknown kinds: the registry's error
+        codes = batch_codes()
+    else:
+        codes = _CHOICES[name]
+    if value not in codes:
+        known = ", ".join(repr(k) for k in codes)
+        raise ConfigError(
+            name,
+            f"{value!r} is not simulated by the batch engine (it runs {known}); "
+            "run such scenarios with `ringnav run`",
+        )
+    return int(codes[value])
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -176,8 +194,7 @@ def pack(
         ("disturbance.kind", L.DIST_KIND),
         ("reference.direction", L.DSIGN),
     ):
-        codes = _CHOICES[name]
-        params[:, col] = [codes[v] for v in c[name].tolist()]
+        params[:, col] = [_code(name, v) for v in c[name].tolist()]
     for name, col in (
         ("reference.mu", L.MU),
         ("reference.eps", L.EPS),

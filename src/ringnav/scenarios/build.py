@@ -22,36 +22,34 @@ from ringnav.references.circle import Circle
 from ringnav.references.exit import RingExit
 from ringnav.references.governor import GovernedVanDerPol
 from ringnav.references.lanes import LaneChangingVanDerPol
+from ringnav.references.registry import reference_kind
 from ringnav.references.vdp import VanDerPol
 from ringnav.scenarios.loader import Scenario
 from ringnav.sim.loop import ClosedLoop, SimConfig
 
 
 def build_reference(sc: Scenario) -> Reference:
-    """The reference generator of ``[reference]``."""
-    common = {
-        "rho": sc["reference.rho"],
-        "cx": sc["reference.cx"],
-        "cy": sc["reference.cy"],
-        "direction": sc["reference.direction"],
-    }
+    """The reference generator of ``[reference]`` (kinds: :mod:`ringnav.references.registry`)."""
     v_max, omega_max = sc["reference.v_max"], sc["reference.omega_max"]
     for name, value in (("reference.v_max", v_max), ("reference.omega_max", omega_max)):
         if value < 0:
             raise ConfigError(name, f"must be >= 0 (0 turns the governor off), got {value!r}")
     governed = bool(v_max or omega_max)
     maneuver = bool(sc["maneuver.lanes"]) or sc["maneuver.exit_angle"] is not None
-    if sc["reference.kind"] == "circle":
+    kind = sc["reference.kind"]
+    built = reference_kind(kind).build(sc)
+    if not isinstance(built, VanDerPol):
         if governed:
             raise ConfigError(
-                "reference.v_max", "the speed governor applies to kind = 'vdp' only; set it to 0"
-            )
+                "reference.v_max", f"the speed governor applies to kind = 'vdp' only, not "
+                f"{kind!r}; set it to 0",
+            )  # fmt: skip
         if maneuver:
             raise ConfigError(
-                "maneuver", "lane changes and exits need reference.kind = 'vdp', not 'circle'"
+                "maneuver", f"lane changes and exits need reference.kind = 'vdp', not {kind!r}"
             )
-        return Circle(rate=sc["reference.mu"], **common)
-    vdp = VanDerPol(mu=sc["reference.mu"], eps=sc["reference.eps"], **common)
+        return built
+    vdp = built
     if governed:
         if maneuver:
             raise ConfigError(

@@ -1,0 +1,81 @@
+"""The worked example of docs/EXTENDING.md runs: a new reference kind, registered and simulated."""
+
+from __future__ import annotations
+
+import importlib
+import re
+import sys
+import types
+from collections.abc import Iterator
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from ringnav.batch import pack
+from ringnav.errors import ConfigError
+from ringnav.references import Circle
+from ringnav.references.registry import REFERENCE_KINDS, reference_kind
+from ringnav.scenarios import load_scenario
+
+DOC = Path(__file__).resolve().parents[2] / "docs" / "EXTENDING.md"
+
+
+@pytest.fixture
+def example() -> Iterator[dict[str, object]]:
+    blocks = re.findall(r"```python\n(.*?)```", DOC.read_text(), flags=re.S)
+    assert len(blocks) == 3
+    module = types.ModuleType("extending_example")  # dataclasses look their module up
+    sys.modules[module.__name__] = module
+    try:
+        for block in blocks:
+            exec(compile(block, str(DOC), "exec"), module.__dict__)
+        yield module.__dict__
+    finally:
+        REFERENCE_KINDS.pop("ellipse", None)
+        del sys.modules[module.__name__]
+
+
+def test_the_new_kind_is_tracked(example: dict[str, object]) -> None:
+    traj = example["traj"]
+    assert traj.status == "ok"  # type: ignore[attr-defined]
+    assert abs(traj.e1[-1]) < 1e-3  # type: ignore[attr-defined]
+    assert abs(traj.e2[-1]) < 1e-2  # type: ignore[attr-defined]
+
+
+def test_ellipse_of_aspect_one_is_the_circle(example: dict[str, object]) -> None:
+    phi = np.linspace(-3, 3, 13)
+    for direction in ("cw", "ccw"):
+        ellipse = example["Ellipse"](rho=2.0, rate=1.5, aspect=1.0, direction=direction)  # type: ignore[operator]
+        a = ellipse.signals(0.0, phi[:, None])
+        b = Circle(rho=2.0, rate=1.5, direction=direction).signals(0.0, phi[:, None])
+        for name in ("x_r", "y_r", "v_r", "omega_r"):
+            np.testing.assert_allclose(getattr(a, name), getattr(b, name), atol=1e-12)
+        dth = np.angle(np.exp(1j * (a.theta_r - b.theta_r)))
+        np.testing.assert_allclose(dth, 0.0, atol=1e-12)
+
+
+def test_ellipse_turn_rate_is_the_derivative_of_its_heading(example: dict[str, object]) -> None:
+    ellipse = example["Ellipse"](rho=2.0, rate=0.7, aspect=0.4, direction="ccw")  # type: ignore[operator]
+    phi = np.linspace(-3, 3, 25)[:, None]
+    dt = 1e-6
+    rate = ellipse.rhs(0.0, phi)
+    ahead = ellipse.signals(0.0, phi + dt * rate).theta_r
+    behind = ellipse.signals(0.0, phi - dt * rate).theta_r
+    numeric = np.angle(np.exp(1j * (ahead - behind))) / (2 * dt)
+    np.testing.assert_allclose(ellipse.signals(0.0, phi).omega_r, numeric, rtol=1e-6)
+
+
+def test_unknown_kind_is_a_config_error() -> None:
+    with pytest.raises(ConfigError, match=r"reference\.kind: unknown kind 'spiral'.*'vdp'"):
+        reference_kind("spiral")
+
+
+def test_batch_refuses_a_kind_without_kernel(example: dict[str, object]) -> None:
+    pack_module = importlib.import_module("ringnav.batch.pack")
+    with pytest.raises(ConfigError, match="not simulated by the batch engine"):
+        pack_module._code("reference.kind", "ellipse")
+    with pytest.raises(ConfigError, match=r"reference\.kind"):
+        pack_module._code("reference.kind", "spiral")
+    with pytest.raises(ConfigError, match=r"reference\.kind"):
+        pack(load_scenario("fig2"), {"reference.kind": ["ellipse"]})
