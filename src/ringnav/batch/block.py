@@ -92,7 +92,7 @@ def run_block(P, Q0, S0, table, idx, nb, tstart, tlen, n, dt, sub, radius, M, F)
     for k in range(n + 1):
         t = k * dt
         for i in range(LANES):
-            xr, yr, e1, e2, e3, v, om = control(
+            xr, yr, _, _, _, e1, e2, e3, v, om = control(
                 vdp, Z[X, i], Z[Y, i], Z[TH, i], Z[SA, i], Z[SB, i], Z[CX, i], Z[CY, i],
                 Z[MU, i], Z[EPS, i], Z[RHO, i], Z[SGN, i], Z[K1, i], Z[K2, i], Z[K3, i],
                 Z[KS, i], mode, Z[PHI, i], dt,

@@ -20,7 +20,7 @@ from typing import Any
 from ringnav.batch.layout import DIST_RANDOM, DIST_SINUSOID
 from ringnav.controllers.errors import tracking_errors
 from ringnav.controllers.law import sliding_mode_inputs
-from ringnav.elementary import hypot, isfinite
+from ringnav.elementary import hypot, isfinite, wrap
 from ringnav.plants.disturbances import hold_index, sinusoid
 from ringnav.plants.unicycle import unicycle_field
 from ringnav.references.circle import circle_rate, circle_signals
@@ -42,12 +42,12 @@ def reference_signals(
 def control(
     vdp: bool, x: F, y: F, th: F, sa: F, sb: F, cx: F, cy: F, mu: F, eps: F, rho: F, sgn: F,
     k1: F, k2: F, k3: F, ks: F, mode: F, phi: F, dt: F,
-) -> tuple[F, F, F, F, F, F, F]:  # fmt: skip
-    """One control sample: ``(x_r, y_r, e1, e2, e3, v, omega)``."""
+) -> tuple[F, F, F, F, F, F, F, F, F, F]:  # fmt: skip
+    """One control sample: ``(x_r, y_r, theta_r, v_r, omega_r, e1, e2, e3, v, omega)``."""
     xr, yr, thr, vr, wr = reference_signals(vdp, sa, sb, cx, cy, mu, eps, rho, sgn)
     e1, e2, e3 = tracking_errors(x, y, th, xr, yr, thr)
     v, om = sliding_mode_inputs(e1, e2, e3, vr, wr, k1, k2, k3, ks, mode, phi, dt)
-    return xr, yr, e1, e2, e3, v, om
+    return xr, yr, thr, vr, wr, e1, e2, e3, v, om
 
 
 def healthy(x: F, y: F, th: F, v: F, om: F, xr: F, yr: F, radius: F) -> Any:
@@ -122,3 +122,25 @@ def rk4_substep(
         rk4_combine(sa, k1a, k2a, k3a, k4a, h),
         rk4_combine(sb, k1b, k2b, k3b, k4b, h),
     )
+
+
+def advance(
+    x: F, y: F, th: F, sa: F, sb: F, v: F, om: F, t: F, h: F, sub: int, vdp: bool, cx: F,
+    cy: F, mu: F, eps: F, rho: F, sgn: F, dkind: F, a1: F, a2: F, w1: F, w2: F, p1: F, p2: F,
+    hold: F, table: Any, tstart: F, tlen: F,
+) -> tuple[F, F, F, F, F]:  # fmt: skip
+    """One control period from ``t``: ``sub`` RK4 steps with ``(v, omega)`` held
+    (zero-order hold), then the heading (and a circle's phase) wrapped."""
+    for j in range(sub):
+        tau = t + j * h
+        d1a, d2a, d1b, d2b, d1c, d2c = rk4_disturbances(
+            tau, h, dkind, a1, a2, w1, w2, p1, p2, hold, table, tstart, tlen
+        )
+        x, y, th, sa, sb = rk4_substep(
+            x, y, th, sa, sb, v, om, d1a, d2a, d1b, d2b, d1c, d2c, h, vdp, cx, cy, mu, eps, rho,
+            sgn,
+        )  # fmt: skip
+    th = wrap(th)
+    if not vdp:
+        sa = wrap(sa)
+    return x, y, th, sa, sb

@@ -102,6 +102,8 @@ _blocks: Any = numba.njit(parallel=True, **_JIT)(  # type: ignore[call-overload]
 _blocks_serial: Any = numba.njit(**_JIT)(  # type: ignore[call-overload]
     _compile(block.run_blocks_serial, _BLOCK_ENV, block=_block)
 )
+#: The single run with its time series (:func:`ringnav.batch.scalar.run_record`).
+record: Any = numba.njit(**_JIT)(_compile(scalar.run_record, _MEMBER_ENV))  # type: ignore[call-overload]
 _guard_kernel_cache(_SOURCES)
 
 

@@ -20,7 +20,7 @@ import math
 
 import numpy as np
 
-from ringnav.batch.closed_loop import control, healthy, rk4_disturbances, rk4_substep
+from ringnav.batch.closed_loop import advance, control, disturbance, healthy
 from ringnav.batch.layout import (
     A1,
     A2,
@@ -46,7 +46,7 @@ from ringnav.batch.layout import (
     W1,
     W2,
 )  # fmt: skip
-from ringnav.elementary import SCALAR, atan2, rebind, sin, wrap
+from ringnav.elementary import SCALAR, atan2, rebind, sin
 from ringnav.fastmath import fast_atan2 as fast_atan2
 from ringnav.fastmath import fast_sincos as fast_sincos
 from ringnav.fastmath import fast_wrap as fast_wrap
@@ -125,7 +125,7 @@ def run_member(p, q0, s0, table, tstart, tlen, n, dt, sub, radius, m_out, f_out)
 
     for k in range(n + 1):
         t = k * dt
-        xr, yr, e1, e2, e3, v, om = control(
+        xr, yr, _, _, _, e1, e2, e3, v, om = control(
             vdp, x, y, th, sa, sb, cx, cy, mu, eps, rho, sgn, k1, k2, k3, ks, mode, phi, dt
         )
         if not healthy(x, y, th, v, om, xr, yr, radius):
@@ -157,18 +157,10 @@ def run_member(p, q0, s0, table, tstart, tlen, n, dt, sub, radius, m_out, f_out)
             final = (ae1, ae2, ae3, rerr)
             break
         # Zero-order hold of (v, om); RK4 of robot and reference between samples.
-        for j in range(sub):
-            tau = t + j * h
-            d1a, d2a, d1b, d2b, d1c, d2c = rk4_disturbances(
-                tau, h, dkind, a1, a2, w1, w2, p1, p2, hold, table, tstart, tlen
-            )
-            x, y, th, sa, sb = rk4_substep(
-                x, y, th, sa, sb, v, om, d1a, d2a, d1b, d2b, d1c, d2c, h, vdp, cx, cy, mu, eps,
-                rho, sgn,
-            )  # fmt: skip
-        th = wrap(th)
-        if not vdp:
-            sa = wrap(sa)
+        x, y, th, sa, sb = advance(
+            x, y, th, sa, sb, v, om, t, h, sub, vdp, cx, cy, mu, eps, rho, sgn, dkind, a1, a2,
+            w1, w2, p1, p2, hold, table, tstart, tlen,
+        )  # fmt: skip
 
     swept = (ang_prev + corr) - ang_first
     iae = (iae_pos, c_pos, iae_e3, c_e3)
@@ -180,6 +172,90 @@ def run_member(p, q0, s0, table, tstart, tlen, n, dt, sub, radius, m_out, f_out)
     f_out[2] = th
     f_out[3] = sa
     f_out[4] = sb if vdp else 0.0
+
+
+#: Columns of the record written by :func:`run_record`: the signals of
+#: :data:`ringnav.sim.trajectory.SIGNALS` but ``t`` and ``V`` (both derived afterwards).
+RECORD = ("x", "y", "theta", "x_r", "y_r", "theta_r", "v_r", "omega_r")
+RECORD += ("e1", "e2", "e3", "v", "omega", "d1", "d2")
+
+
+def continued(w, previous):  # type: ignore[no-untyped-def]
+    """``w + 2 pi k`` with the integer ``k`` that lands nearest ``previous``
+    (:func:`ringnav.angles.nearest_turn` for one float)."""
+    return w + TWO_PI * float(round((previous - w) / TWO_PI))
+
+
+def run_record(p, q0, s0, table, tstart, tlen, n, dt, sub, radius, rec):  # type: ignore[no-untyped-def]
+    """One run with its time series: row ``k`` of ``rec`` (shape ``(n + 1, len(RECORD))``,
+    NaN-filled by the caller) gets the signals of :data:`RECORD` at ``t = k dt``.
+
+    The operations of :func:`run_member`, in its order, with the headings made
+    continuous as :func:`ringnav.sim.simulate` records them. Returns the time of
+    divergence (NaN when the run completed); the rows from that sample on stay NaN.
+    """
+    vdp = p[REF_KIND] == REF_VDP
+    mu = p[MU]
+    eps = p[EPS]
+    rho = p[RHO]
+    cx = p[CX]
+    cy = p[CY]
+    sgn = p[DSIGN]
+    k1 = p[K1]
+    k2 = p[K2]
+    k3 = p[K3]
+    ks = p[KS]
+    mode = p[SIGN_MODE]
+    phi = p[PHI]
+    dkind = p[DIST_KIND]
+    a1 = p[A1]
+    a2 = p[A2]
+    w1 = p[W1]
+    w2 = p[W2]
+    p1 = p[P1]
+    p2 = p[P2]
+    hold = p[HOLD]
+    h = dt / sub
+    x = q0[0]
+    y = q0[1]
+    th = q0[2]
+    sa = s0[0]
+    sb = s0[1]
+    th_c = th
+    thr_c = NAN
+    for k in range(n + 1):
+        t = k * dt
+        xr, yr, thr, vr, wr, e1, e2, e3, v, om = control(
+            vdp, x, y, th, sa, sb, cx, cy, mu, eps, rho, sgn, k1, k2, k3, ks, mode, phi, dt
+        )
+        if not healthy(x, y, th, v, om, xr, yr, radius):
+            return t
+        d1, d2 = disturbance(t, dkind, a1, a2, w1, w2, p1, p2, hold, table, tstart, tlen)
+        th_c = continued(th, th_c)
+        thr_c = thr if k == 0 else continued(thr, thr_c)
+        row = rec[k]
+        row[0] = x
+        row[1] = y
+        row[2] = th_c
+        row[3] = xr
+        row[4] = yr
+        row[5] = thr_c
+        row[6] = vr
+        row[7] = wr
+        row[8] = e1
+        row[9] = e2
+        row[10] = e3
+        row[11] = v
+        row[12] = om
+        row[13] = d1
+        row[14] = d2
+        if k == n:
+            break
+        x, y, th, sa, sb = advance(
+            x, y, th, sa, sb, v, om, t, h, sub, vdp, cx, cy, mu, eps, rho, sgn, dkind, a1, a2,
+            w1, w2, p1, p2, hold, table, tstart, tlen,
+        )  # fmt: skip
+    return NAN
 
 
 #: Bound to ``numba.prange`` in the compiled copy of :func:`run_members_parallel`.
@@ -203,6 +279,8 @@ def run_members_parallel(P, Q0, S0, table, tstart, tlen, valid, n, dt, sub, radi
 
 #: :func:`run_member` with the scalar elementary functions, for the interpreter.
 interpreted_member = rebind(run_member, SCALAR)
+#: :func:`run_record` likewise: the single run without numba.
+interpreted_record = rebind(run_record, SCALAR)
 
 
 def run_members_python(P, Q0, S0, table, tstart, tlen, valid, n, dt, sub, radius, M, F):  # type: ignore[no-untyped-def]

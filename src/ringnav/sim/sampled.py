@@ -23,6 +23,7 @@ import numpy as np
 from ringnav.angles import nearest_turn, wrap
 from ringnav.controllers.errors import E1, E2, E3, body_frame_errors
 from ringnav.controllers.observer import StatefulController
+from ringnav.errors import ConfigError
 from ringnav.plants.unicycle import THETA, X, Y, unicycle_rhs
 from ringnav.references.base import FloatArray
 from ringnav.sim.loop import ClosedLoop, SimConfig
@@ -30,6 +31,8 @@ from ringnav.sim.rk4 import rk4_step
 from ringnav.sim.trajectory import SIGNALS, STATUS_DIVERGED, STATUS_OK, Trajectory
 
 Progress = Callable[[int, int], None]
+#: Engines :func:`simulate` may use for a loop.
+ENGINES = ("auto", "kernel", "numpy")
 
 
 def simulate(
@@ -38,6 +41,7 @@ def simulate(
     *,
     params: Mapping[str, Any] | None = None,
     progress: Progress | None = None,
+    engine: str = "auto",
 ) -> Trajectory:
     """Run the sampled-data closed loop.
 
@@ -56,10 +60,32 @@ def simulate(
     progress : callable, optional
         Called as ``progress(done, total)`` about a hundred times along the run.
 
+    engine : {"auto", "kernel", "numpy"}
+        ``auto`` (default): the batch kernel for one run
+        (:func:`ringnav.batch.single.simulate_single`, compiled with the ``fast``
+        extra) when it models the loop, else the numpy engine below; ``kernel``
+        refuses what the kernel does not model; ``numpy``: always the numpy engine.
+
     Returns
     -------
     Trajectory
     """
+    if engine not in ENGINES:
+        raise ConfigError(
+            "engine", f"must be one of {', '.join(map(repr, ENGINES))}, got {engine!r}"
+        )
+    if engine != "numpy":
+        from ringnav.batch.single import simulate_single
+
+        fast = simulate_single(loop, config, params=params)
+        if fast is not None:
+            if progress is not None:
+                progress(config.n_steps, config.n_steps)
+            return fast
+        if engine == "kernel":
+            raise ConfigError(
+                "engine", "the kernel does not model this loop; use engine='numpy' or 'auto'"
+            )
     ref, ctrl, dist = loop.reference, loop.controller, loop.disturbance
     # A law with memory (e.g. ImplicitWithObserver) threads its state sample to sample.
     memory = ctrl if isinstance(ctrl, StatefulController) else None

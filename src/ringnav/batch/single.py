@@ -1,0 +1,116 @@
+"""One run on the compiled path: the closed loop of :func:`ringnav.sim.simulate` as one
+member of the batch kernel, with its time series recorded.
+
+:func:`ringnav.sim.simulate` calls :func:`simulate_single` first; it returns ``None``
+for anything the kernel does not model (another reference, law or disturbance,
+input limits, a batch of starts), and the numpy engine runs it instead. With the
+``fast`` extra the kernel is compiled by numba (:mod:`ringnav.batch.kernel_numba`);
+without it, the same code runs in the interpreter, still several times faster
+than the numpy engine on one run (``benchmarks/RESULTS-batch.md``).
+"""
+
+from __future__ import annotations
+
+import importlib.util
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from ringnav.batch import layout as L
+from ringnav.batch.scalar import RECORD, interpreted_record
+from ringnav.controllers.law import SIGN_CODES, SlidingModeController
+from ringnav.controllers.sliding_mode import lyapunov_value
+from ringnav.plants.disturbances import NoDisturbance, PiecewiseConstantRandom, Sinusoidal
+from ringnav.references.base import FloatArray, direction_sign
+from ringnav.references.circle import Circle
+from ringnav.references.vdp import VanDerPol
+from ringnav.sim.loop import ClosedLoop, SimConfig
+from ringnav.sim.trajectory import SIGNALS, STATUS_DIVERGED, STATUS_OK, Trajectory
+
+
+def packed(loop: ClosedLoop) -> tuple[FloatArray, FloatArray] | None:
+    """The kernel's parameter row and disturbance table of ``loop``, or None if it has
+    anything the kernel does not model."""
+    ref, ctrl, dist = loop.reference, loop.controller, loop.disturbance
+    if loop.limits is not None or loop.q0.ndim != 1 or type(ctrl) is not SlidingModeController:
+        return None
+    p = np.zeros(L.N_PARAMS)
+    if type(ref) is VanDerPol:
+        p[L.REF_KIND], p[L.MU], p[L.EPS] = L.REF_VDP, ref.mu, ref.eps
+    elif type(ref) is Circle:
+        p[L.REF_KIND], p[L.MU] = L.REF_CIRCLE, ref.rate
+    else:
+        return None
+    p[L.RHO], p[L.CX], p[L.CY] = ref.rho, ref.cx, ref.cy
+    p[L.DSIGN] = direction_sign(ref.direction)
+    g = ctrl.gains
+    p[L.K1], p[L.K2], p[L.K3], p[L.KS] = g.k1, g.k2, g.k3, g.ks
+    p[L.SIGN_MODE] = SIGN_CODES[ctrl.sign]
+    p[L.PHI] = ctrl.phi if ctrl.phi is not None else 0.0
+    table = np.zeros((1, 2))
+    if type(dist) is Sinusoidal:
+        p[L.DIST_KIND] = L.DIST_SINUSOID
+        p[L.A1], p[L.A2] = dist.amplitude
+        p[L.W1], p[L.W2] = dist.frequency
+        p[L.P1], p[L.P2] = dist.phase
+    elif type(dist) is PiecewiseConstantRandom:
+        p[L.DIST_KIND], p[L.HOLD] = L.DIST_RANDOM, dist.hold
+        table = np.asarray(dist._table, dtype=np.float64)
+    elif type(dist) is not NoDisturbance:
+        return None
+    return p, table
+
+
+def has_numba() -> bool:
+    """True when the compiled kernel is available (``ringnav[fast]``)."""
+    return importlib.util.find_spec("numba") is not None
+
+
+def simulate_single(
+    loop: ClosedLoop,
+    config: SimConfig,
+    *,
+    params: Mapping[str, Any] | None = None,
+    compiled: bool | None = None,
+) -> Trajectory | None:
+    """The sampled-data run of ``loop`` on the kernel, or None if the kernel cannot run it.
+
+    ``compiled``: True for numba (an error without it), False for the interpreted
+    kernel, None (default) for numba when installed.
+    """
+    if config.method != "sampled":
+        return None
+    pack = packed(loop)
+    if pack is None:
+        return None
+    p, table = pack
+    n, dt, sub = config.n_steps, config.dt, config.substeps
+    s0 = np.zeros(2)
+    s0[: loop.s0.shape[-1]] = loop.reference.normalize(loop.s0.copy())
+    rec = np.full((n + 1, len(RECORD)), np.nan)
+    args = (p, loop.q0, s0, table, 0, table.shape[0], n, dt, sub, config.divergence_radius, rec)
+    if compiled is None:
+        compiled = has_numba()
+    if compiled:
+        from ringnav.batch import kernel_numba
+
+        died_at = float(kernel_numba.record(*args))
+    else:
+        with np.errstate(all="ignore"):
+            died_at = float(interpreted_record(*args))
+    signals = {name: rec[:, j] for j, name in enumerate(RECORD)}
+    signals["t"] = np.arange(n + 1) * dt
+    signals["V"] = np.asarray(lyapunov_value(signals["e1"], signals["e2"], signals["e3"], p[L.K2]))
+    ordered = {name: signals[name] for name in SIGNALS}
+    if np.isnan(died_at):
+        return Trajectory(
+            signals=ordered, status=STATUS_OK, message="completed", params=dict(params or {})
+        )
+    message = (
+        f"1 run(s) diverged (non-finite state or beyond {config.divergence_radius:g} m); "
+        f"first at t = {died_at:g} s"
+    )
+    return Trajectory(
+        signals=ordered, status=STATUS_DIVERGED, message=message, params=dict(params or {})
+    )
