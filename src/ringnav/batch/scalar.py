@@ -176,7 +176,7 @@ def run_member(p, q0, s0, table, tstart, tlen, n, dt, sub, radius, m_out, f_out)
 
 #: Columns of the record written by :func:`run_record`: the signals of
 #: :data:`ringnav.sim.trajectory.SIGNALS` but ``t`` and ``V`` (both derived afterwards).
-RECORD = ("x", "y", "theta", "x_r", "y_r", "theta_r", "v_r", "omega_r")
+RECORD: tuple[str, ...] = ("x", "y", "theta", "x_r", "y_r", "theta_r", "v_r", "omega_r")
 RECORD += ("e1", "e2", "e3", "v", "omega", "d1", "d2")
 
 
