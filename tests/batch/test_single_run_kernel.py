@@ -1,0 +1,101 @@
+"""One run on the batch kernel (`simulate`'s default path) against the numpy engine.
+
+The two share the model formulas but not the loop: the kernel's member loop
+(compiled or interpreted) and the numpy engine's vectorized loop must record the
+same time series, divergence and status, and `simulate` must fall back to the
+numpy engine for anything the kernel does not model.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import importlib.util
+
+import numpy as np
+import pytest
+
+from ringnav.batch.single import simulate_single
+from ringnav.controllers.base import InputLimits
+from ringnav.errors import ConfigError
+from ringnav.scenarios.build import build_loop, build_sim
+from ringnav.scenarios.loader import load_scenario
+from ringnav.sim.sampled import simulate
+from ringnav.sim.trajectory import SIGNALS
+
+CASES = [
+    ("fig2", []),
+    ("fig3", ["controller.sign=implicit"]),
+    ("fig3", ["controller.sign=saturation", "controller.phi=0.05", "reference.direction=ccw"]),
+    ("fig4", []),
+    ("fig4-fair", ["sim.dt=0.002", "sim.max_step=0.0005"]),
+    (
+        "fig2",
+        [
+            "disturbance.kind=random",
+            "disturbance.d1_amplitude=0.3",
+            "disturbance.d2_amplitude=0.2",
+            "disturbance.hold=0.37",
+            "disturbance.seed=4",
+        ],
+    ),
+]
+HAS_NUMBA = importlib.util.find_spec("numba") is not None
+
+
+def _loop(name: str, sets: list[str], t_final: float = 3.0):  # type: ignore[no-untyped-def]
+    sc = load_scenario(name, [*sets, f"sim.t_final={t_final}"])
+    return build_loop(sc), build_sim(sc)
+
+
+@pytest.mark.parametrize(("name", "sets"), CASES)
+def test_kernel_records_what_the_numpy_engine_records(name: str, sets: list[str]) -> None:
+    loop, config = _loop(name, sets)
+    ref = simulate(loop, config, engine="numpy")
+    for compiled in (False, *((True,) if HAS_NUMBA else ())):
+        got = simulate_single(loop, config, compiled=compiled)
+        assert got is not None
+        assert got.status == ref.status == "ok"
+        assert list(got.signals) == list(SIGNALS)
+        for key in SIGNALS:
+            np.testing.assert_allclose(
+                got.signals[key], ref.signals[key], rtol=1e-9, atol=1e-9, err_msg=key
+            )
+
+
+@pytest.mark.skipif(not HAS_NUMBA, reason="needs the fast extra")
+def test_compiled_equals_interpreted() -> None:
+    loop, config = _loop("fig3", ["controller.sign=implicit"], t_final=2.0)
+    a = simulate_single(loop, config, compiled=True)
+    b = simulate_single(loop, config, compiled=False)
+    assert a is not None and b is not None  # noqa: PT018
+    for key in SIGNALS:
+        np.testing.assert_allclose(a.signals[key], b.signals[key], rtol=1e-13, atol=1e-13)
+
+
+def test_simulate_uses_the_kernel_and_falls_back_to_numpy() -> None:
+    loop, config = _loop("fig2", [], t_final=0.5)
+    auto = simulate(loop, config)
+    kernel = simulate(loop, config, engine="kernel")
+    np.testing.assert_array_equal(auto.signals["e1"], kernel.signals["e1"])
+    limited = dataclasses.replace(loop, limits=InputLimits(max_v=1.0, max_omega=2.0))
+    assert simulate_single(limited, config) is None
+    np.testing.assert_array_equal(
+        simulate(limited, config).signals["v"], simulate(limited, config, engine="numpy").v
+    )
+    assert np.max(np.abs(simulate(limited, config).v)) <= 1.0
+    with pytest.raises(ConfigError, match="engine"):
+        simulate(limited, config, engine="kernel")
+    gov = build_loop(load_scenario("fig2", ["reference.v_max=1", "sim.t_final=0.5"]))
+    assert simulate_single(gov, config) is None
+    with pytest.raises(ConfigError, match="engine"):
+        simulate(loop, config, engine="gpu")
+
+
+def test_divergence_is_recorded_as_by_the_numpy_engine() -> None:
+    loop, config = _loop("fig2", ["reference.eps=100", "reference.x0=30", "reference.y0=1"], 1.0)
+    ref = simulate(loop, config, engine="numpy")
+    got = simulate(loop, config)
+    assert ref.status == got.status == "diverged"
+    assert got.message == ref.message
+    for key in SIGNALS:
+        np.testing.assert_array_equal(np.isnan(got.signals[key]), np.isnan(ref.signals[key]))
