@@ -31,7 +31,7 @@ from ringnav.batch import pack, simulate_batch
 from ringnav.batch.layout import N_FINAL, N_METRICS
 from ringnav.batch.scalar import run_members_python
 from ringnav.runner import run
-from ringnav.scenarios import build_controller, build_reference, load_scenario
+from ringnav.scenarios import build_controller, build_loop, build_reference, load_scenario
 from ringnav.sim import ClosedLoop, SimConfig, simulate
 
 HERE = Path(__file__).resolve().parent
@@ -118,8 +118,34 @@ def bench_single_run(n: int, t_final: float) -> float:
         )
         for j in range(n)
     ]
+    run(scs[0])  # compile (or load the kernel cache) outside the timing
     el = timed(lambda: [run(sc) for sc in scs])
     return n * round(t_final / 1e-3) / el
+
+
+def bench_single(how: str, n: int, t_final: float) -> float:
+    """One run at a time through ``simulate``: on the kernel (compiled or interpreted)
+    or on the numpy engine (what runs the loops the kernel does not model)."""
+    from ringnav.batch.single import simulate_single
+
+    s = starts(n)
+    loops = [
+        build_loop(
+            load_scenario(
+                "fig2", [f"sim.t_final={t_final}", *(f"{k}={float(v[j])!r}" for k, v in s.items())]
+            )
+        )
+        for j in range(n)
+    ]
+    cfg = SimConfig(t_final=t_final)
+    if how == "compiled":
+        simulate_single(loops[0], SimConfig(t_final=0.01), compiled=True)  # compile/load first
+        el = timed(lambda: [simulate_single(lp, cfg, compiled=True) for lp in loops], repeat=3)
+    elif how == "interpreted":
+        el = timed(lambda: [simulate_single(lp, cfg, compiled=False) for lp in loops])
+    else:
+        el = timed(lambda: [simulate(lp, cfg, engine="numpy") for lp in loops])
+    return n * cfg.n_steps / el
 
 
 def bench_core_batched(n: int, t_final: float) -> float:
@@ -286,8 +312,28 @@ def main() -> None:
         f"{nn} runs x {tn:g} s",
         bench_core_batched(nn, tn),
     )
-    add("single-run engine (ringnav.runner.run)", "4 runs x 1 s", bench_single_run(4, 1.0))
+    ns, ts = (5, 5.0) if q else (20, 20.0)
+    add(
+        "single run, compiled kernel (simulate; default with numba)",
+        f"{ns} runs x {ts:g} s",
+        bench_single("compiled", ns, ts),
+    )
+    add(
+        "single-run command path (ringnav.runner.run, with metrics)",
+        f"{ns} runs x {ts:g} s",
+        bench_single_run(ns, ts),
+    )
+    add(
+        "single run, interpreted kernel (simulate; default without numba)",
+        "4 runs x 1 s",
+        bench_single("interpreted", 4, 1.0),
+    )
     add("plain Python loop (scalar member code)", "4 runs x 1 s", bench_python_loop(4, 1.0))
+    add(
+        "single run, numpy engine (simulate engine='numpy')",
+        "4 runs x 1 s",
+        bench_single("numpy", 4, 1.0),
+    )
     add("solve_ivp RK45, max_step = dt, per run", "2 runs x 1 s", bench_solve_ivp(2, 1.0))
     side = 100 if q else args.sweep_side
     runs = side * side
