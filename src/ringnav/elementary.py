@@ -36,6 +36,7 @@ __all__ = [
     "hypot",
     "isfinite",
     "maximum",
+    "minimum",
     "rebind",
     "select",
     "sign",
@@ -52,6 +53,7 @@ sign = np.sign
 clip = np.clip
 select = np.where
 maximum = np.maximum
+minimum = np.minimum
 isfinite = np.isfinite
 floor = np.floor
 
@@ -73,6 +75,7 @@ SCALAR: Mapping[Any, Any] = {
     clip: fastmath.scalar_clip,
     select: fastmath.scalar_select,
     maximum: max,
+    minimum: min,
     isfinite: math.isfinite,
     floor: math.floor,
 }

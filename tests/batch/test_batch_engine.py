@@ -51,6 +51,11 @@ MEMBERS = [
     # A stiff oscillator far from its ring: RK4 blows up, the run is marked diverged.
     ("fig2", [T6, "reference.eps=100", "reference.x0=30", "reference.y0=1"]),
     ("fig2", [T6, "robot.x0=-1", "robot.y0=2.5", "robot.theta0=2", "reference.direction=ccw"]),
+    # The speed governor: both bounds, one bound, from far away, counter-clockwise.
+    ("fig2", [T6, "reference.v_max=1.5", "reference.omega_max=2.0"]),
+    ("fig3", [T6, "reference.omega_max=1.2", "controller.sign=implicit"]),
+    ("fig2", [T6, "reference.v_max=0.8", "reference.x0=6", "robot.x0=6.1", "robot.y0=0"]),
+    ("fig2", [T6, "reference.v_max=1.1", "reference.direction=ccw", "controller.sign=saturation"]),
 ]
 
 

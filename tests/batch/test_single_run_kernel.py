@@ -38,6 +38,9 @@ CASES = [
             "disturbance.seed=4",
         ],
     ),
+    ("fig2", ["reference.v_max=1.5", "reference.omega_max=2.0"]),
+    ("fig3", ["reference.omega_max=1.2", "controller.sign=implicit", "robot.x0=-6"]),
+    ("fig2", ["reference.v_max=0.8", "reference.direction=ccw", "reference.x0=5"]),
 ]
 HAS_NUMBA = importlib.util.find_spec("numba") is not None
 
@@ -85,8 +88,8 @@ def test_simulate_uses_the_kernel_and_falls_back_to_numpy() -> None:
     assert np.max(np.abs(simulate(limited, config).v)) <= 1.0
     with pytest.raises(ConfigError, match="engine"):
         simulate(limited, config, engine="kernel")
-    gov = build_loop(load_scenario("fig2", ["reference.v_max=1", "sim.t_final=0.5"]))
-    assert simulate_single(gov, config) is None
+    lanes = build_loop(load_scenario("lane-change", ["sim.t_final=0.5"]))
+    assert simulate_single(lanes, config) is None
     with pytest.raises(ConfigError, match="engine"):
         simulate(loop, config, engine="gpu")
 

@@ -38,7 +38,8 @@ LANES = 8
 
 # Rows of the work array. Parameters first, then state, then metrics.
 (
-    MU, EPS, RHO, CX, CY, SGN, K1, K2, K3, KS, PHI, A1, A2, W1, W2, P1, P2, HOLD, TS, TL, TOL,
+    MU, EPS, RHO, CX, CY, SGN, K1, K2, K3, KS, PHI, A1, A2, W1, W2, P1, P2, HOLD, VMAX, WMAX,
+    TS, TL, TOL,
     X, Y, TH, SA, SB, V, OM, XR, YR, ALIVE,
     D1A, D2A, D1B, D2B, D1C, D2C,
     PK_V, PK_W, PK_E1, PK_E2, PK_E3, PK_POS, ULT_E1, ULT_S3,
@@ -46,17 +47,19 @@ LANES = 8
     LAST_OUT, ANG_FIRST, ANG_PREV, CORR, DIED,
     FE1, FE2, FE3, FRERR,
     ROWS,
-) = range(64)  # fmt: skip
+) = range(66)  # fmt: skip
 
 
 def run_block(P, Q0, S0, table, idx, nb, tstart, tlen, n, dt, sub, radius, M, F):  # type: ignore[no-untyped-def]
     """Simulate members ``idx[:nb]`` (``idx`` has ``LANES`` entries; extra lanes repeat one).
 
-    All members of a block share ``REF_KIND``, ``SIGN_MODE`` and ``DIST_KIND``.
+    All members of a block share ``REF_KIND`` (VdP, governed VdP or circle),
+    ``SIGN_MODE`` and ``DIST_KIND``.
     """
     Z = np.empty((ROWS, LANES))
     first = idx[0]
-    vdp = P[first, L.REF_KIND] == L.REF_VDP
+    vdp = P[first, L.REF_KIND] != L.REF_CIRCLE
+    gov = P[first, L.REF_KIND] == L.REF_GOVERNED
     mode = P[first, L.SIGN_MODE]
     dkind = P[first, L.DIST_KIND]
     h = dt / sub
@@ -69,6 +72,7 @@ def run_block(P, Q0, S0, table, idx, nb, tstart, tlen, n, dt, sub, radius, M, F)
             (MU, L.MU), (EPS, L.EPS), (RHO, L.RHO), (CX, L.CX), (CY, L.CY), (SGN, L.DSIGN),
             (K1, L.K1), (K2, L.K2), (K3, L.K3), (KS, L.KS), (PHI, L.PHI), (A1, L.A1),
             (A2, L.A2), (W1, L.W1), (W2, L.W2), (P1, L.P1), (P2, L.P2), (HOLD, L.HOLD),
+            (VMAX, L.VMAX), (WMAX, L.WMAX),
         ):  # fmt: skip
             Z[r, i] = P[m, c]
         Z[TS, i] = tstart[m]
@@ -93,9 +97,9 @@ def run_block(P, Q0, S0, table, idx, nb, tstart, tlen, n, dt, sub, radius, M, F)
         t = k * dt
         for i in range(LANES):
             xr, yr, _, _, _, e1, e2, e3, v, om = control(
-                vdp, Z[X, i], Z[Y, i], Z[TH, i], Z[SA, i], Z[SB, i], Z[CX, i], Z[CY, i],
-                Z[MU, i], Z[EPS, i], Z[RHO, i], Z[SGN, i], Z[K1, i], Z[K2, i], Z[K3, i],
-                Z[KS, i], mode, Z[PHI, i], dt,
+                vdp, gov, Z[X, i], Z[Y, i], Z[TH, i], Z[SA, i], Z[SB, i], Z[CX, i], Z[CY, i],
+                Z[MU, i], Z[EPS, i], Z[RHO, i], Z[SGN, i], Z[VMAX, i], Z[WMAX, i], Z[K1, i],
+                Z[K2, i], Z[K3, i], Z[KS, i], mode, Z[PHI, i], dt,
             )  # fmt: skip
             Z[V, i] = v
             Z[OM, i] = om
@@ -188,8 +192,8 @@ def run_block(P, Q0, S0, table, idx, nb, tstart, tlen, n, dt, sub, radius, M, F)
                 sb = Z[SB, i]
                 nx, ny, nt, na, nb_ = rk4_substep(
                     x, y, th, sa, sb, Z[V, i], Z[OM, i], Z[D1A, i], Z[D2A, i], Z[D1B, i],
-                    Z[D2B, i], Z[D1C, i], Z[D2C, i], h, vdp, Z[CX, i], Z[CY, i], Z[MU, i],
-                    Z[EPS, i], Z[RHO, i], Z[SGN, i],
+                    Z[D2B, i], Z[D1C, i], Z[D2C, i], h, vdp, gov, Z[CX, i], Z[CY, i], Z[MU, i],
+                    Z[EPS, i], Z[RHO, i], Z[SGN, i], Z[VMAX, i], Z[WMAX, i],
                 )  # fmt: skip
                 al = Z[ALIVE, i] > 0.5
                 Z[X, i] = nx if al else x

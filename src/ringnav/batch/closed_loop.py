@@ -24,27 +24,52 @@ from ringnav.elementary import hypot, isfinite, wrap
 from ringnav.plants.disturbances import hold_index, sinusoid
 from ringnav.plants.unicycle import unicycle_field
 from ringnav.references.circle import circle_rate, circle_signals
-from ringnav.references.vdp import vdp_field, vdp_signals
+from ringnav.references.governor import governor_scale
+from ringnav.references.vdp import vdp_field, vdp_signals, vdp_turn_rate
 from ringnav.sim.rk4 import rk4_combine, rk4_full, rk4_half, rk4_stage_times
 
 F = Any
 
 
 def reference_signals(
-    vdp: bool, sa: F, sb: F, cx: F, cy: F, mu: F, eps: F, rho: F, sgn: F
-) -> tuple[F, F, F, F, F]:
-    """``(x_r, y_r, theta_r, v_r, omega_r)`` of the member's reference."""
-    if vdp:
-        return vdp_signals(sa, sb, cx, cy, mu, eps, rho, sgn)
-    return circle_signals(sa, cx, cy, rho, mu, sgn)
+    vdp: bool, gov: bool, sa: F, sb: F, cx: F, cy: F, mu: F, eps: F, rho: F, sgn: F,
+    vmax: F, wmax: F,
+) -> tuple[F, F, F, F, F]:  # fmt: skip
+    """``(x_r, y_r, theta_r, v_r, omega_r)`` of the member's reference (``gov``: the VdP
+    reference re-timed by the speed governor, bounds ``vmax``, ``wmax``)."""
+    if not vdp:
+        return circle_signals(sa, cx, cy, rho, mu, sgn)
+    xr, yr, thr, vr, wr = vdp_signals(sa, sb, cx, cy, mu, eps, rho, sgn)
+    if gov:
+        lam = governor_scale(vr, wr, vmax, wmax)
+        return xr, yr, thr, lam * vr, lam * wr
+    return xr, yr, thr, vr, wr
+
+
+def reference_rate(
+    vdp: bool, gov: bool, sa: F, sb: F, cx: F, cy: F, mu: F, eps: F, rho: F, sgn: F,
+    vmax: F, wmax: F,
+) -> tuple[F, F]:  # fmt: skip
+    """Time derivative of the reference state ``(sa, sb)``: the VdP flow (re-timed when
+    governed) or the circle's phase rate."""
+    if not vdp:
+        return circle_rate(mu, sgn), 0.0
+    rx = sa - cx
+    ry = sb - cy
+    ka, kb = vdp_field(rx, ry, mu, eps, rho, sgn)
+    if gov:
+        wr = vdp_turn_rate(rx, ry, mu, eps, rho, sgn) if wmax > 0.0 else 1.0
+        lam = governor_scale(hypot(ka, kb), wr, vmax, wmax)
+        return lam * ka, lam * kb
+    return ka, kb
 
 
 def control(
-    vdp: bool, x: F, y: F, th: F, sa: F, sb: F, cx: F, cy: F, mu: F, eps: F, rho: F, sgn: F,
-    k1: F, k2: F, k3: F, ks: F, mode: F, phi: F, dt: F,
+    vdp: bool, gov: bool, x: F, y: F, th: F, sa: F, sb: F, cx: F, cy: F, mu: F, eps: F,
+    rho: F, sgn: F, vmax: F, wmax: F, k1: F, k2: F, k3: F, ks: F, mode: F, phi: F, dt: F,
 ) -> tuple[F, F, F, F, F, F, F, F, F, F]:  # fmt: skip
     """One control sample: ``(x_r, y_r, theta_r, v_r, omega_r, e1, e2, e3, v, omega)``."""
-    xr, yr, thr, vr, wr = reference_signals(vdp, sa, sb, cx, cy, mu, eps, rho, sgn)
+    xr, yr, thr, vr, wr = reference_signals(vdp, gov, sa, sb, cx, cy, mu, eps, rho, sgn, vmax, wmax)
     e1, e2, e3 = tracking_errors(x, y, th, xr, yr, thr)
     v, om = sliding_mode_inputs(e1, e2, e3, vr, wr, k1, k2, k3, ks, mode, phi, dt)
     return xr, yr, thr, vr, wr, e1, e2, e3, v, om
@@ -86,35 +111,40 @@ def rk4_disturbances(
 
 
 def stage(
-    th: F, sa: F, sb: F, v: F, om: F, d1: F, d2: F, vdp: bool, cx: F, cy: F, mu: F, eps: F,
-    rho: F, sgn: F,
+    th: F, sa: F, sb: F, v: F, om: F, d1: F, d2: F, vdp: bool, gov: bool, cx: F, cy: F, mu: F,
+    eps: F, rho: F, sgn: F, vmax: F, wmax: F,
 ) -> tuple[F, F, F, F, F]:  # fmt: skip
     """Derivatives of ``(x, y, theta, sa, sb)``: unicycle (1)-(3) and the reference flow."""
     kx, ky, kt = unicycle_field(th, v, om, d1, d2)
-    if vdp:
-        ka, kb = vdp_field(sa - cx, sb - cy, mu, eps, rho, sgn)
-    else:
-        ka = circle_rate(mu, sgn)
-        kb = 0.0
+    ka, kb = reference_rate(vdp, gov, sa, sb, cx, cy, mu, eps, rho, sgn, vmax, wmax)
     return kx, ky, kt, ka, kb
 
 
 def rk4_substep(
     x: F, y: F, th: F, sa: F, sb: F, v: F, om: F, d1a: F, d2a: F, d1b: F, d2b: F, d1c: F,
-    d2c: F, h: F, vdp: bool, cx: F, cy: F, mu: F, eps: F, rho: F, sgn: F,
+    d2c: F, h: F, vdp: bool, gov: bool, cx: F, cy: F, mu: F, eps: F, rho: F, sgn: F, vmax: F,
+    wmax: F,
 ) -> tuple[F, F, F, F, F]:  # fmt: skip
     """One RK4 step of robot and reference with ``(v, omega)`` held.
 
     ``(d1a, d2a)``, ``(d1b, d2b)``, ``(d1c, d2c)``: the disturbance at the
     step's start, midpoint (stages 2 and 3) and end.
     """
-    k1x, k1y, k1t, k1a, k1b = stage(th, sa, sb, v, om, d1a, d2a, vdp, cx, cy, mu, eps, rho, sgn)
+    k1x, k1y, k1t, k1a, k1b = stage(
+        th, sa, sb, v, om, d1a, d2a, vdp, gov, cx, cy, mu, eps, rho, sgn, vmax, wmax
+    )
     zt, za, zb = rk4_half(th, k1t, h), rk4_half(sa, k1a, h), rk4_half(sb, k1b, h)
-    k2x, k2y, k2t, k2a, k2b = stage(zt, za, zb, v, om, d1b, d2b, vdp, cx, cy, mu, eps, rho, sgn)
+    k2x, k2y, k2t, k2a, k2b = stage(
+        zt, za, zb, v, om, d1b, d2b, vdp, gov, cx, cy, mu, eps, rho, sgn, vmax, wmax
+    )
     zt, za, zb = rk4_half(th, k2t, h), rk4_half(sa, k2a, h), rk4_half(sb, k2b, h)
-    k3x, k3y, k3t, k3a, k3b = stage(zt, za, zb, v, om, d1b, d2b, vdp, cx, cy, mu, eps, rho, sgn)
+    k3x, k3y, k3t, k3a, k3b = stage(
+        zt, za, zb, v, om, d1b, d2b, vdp, gov, cx, cy, mu, eps, rho, sgn, vmax, wmax
+    )
     zt, za, zb = rk4_full(th, k3t, h), rk4_full(sa, k3a, h), rk4_full(sb, k3b, h)
-    k4x, k4y, k4t, k4a, k4b = stage(zt, za, zb, v, om, d1c, d2c, vdp, cx, cy, mu, eps, rho, sgn)
+    k4x, k4y, k4t, k4a, k4b = stage(
+        zt, za, zb, v, om, d1c, d2c, vdp, gov, cx, cy, mu, eps, rho, sgn, vmax, wmax
+    )
     return (
         rk4_combine(x, k1x, k2x, k3x, k4x, h),
         rk4_combine(y, k1y, k2y, k3y, k4y, h),
@@ -125,20 +155,25 @@ def rk4_substep(
 
 
 def advance(
-    x: F, y: F, th: F, sa: F, sb: F, v: F, om: F, t: F, h: F, sub: int, vdp: bool, cx: F,
-    cy: F, mu: F, eps: F, rho: F, sgn: F, dkind: F, a1: F, a2: F, w1: F, w2: F, p1: F, p2: F,
+    x: F, y: F, th: F, sa: F, sb: F, v: F, om: F, t: F, h: F, sub: int, vdp: bool, gov: bool,
+    ref: tuple[F, F, F, F, F, F, F, F], dkind: F, a1: F, a2: F, w1: F, w2: F, p1: F, p2: F,
     hold: F, table: Any, tstart: F, tlen: F,
 ) -> tuple[F, F, F, F, F]:  # fmt: skip
     """One control period from ``t``: ``sub`` RK4 steps with ``(v, omega)`` held
-    (zero-order hold), then the heading (and a circle's phase) wrapped."""
+    (zero-order hold), then the heading (and a circle's phase) wrapped.
+
+    ``ref`` is ``(cx, cy, mu, eps, rho, sgn, vmax, wmax)`` (numba inlines calls of
+    at most 30 arguments).
+    """
+    cx, cy, mu, eps, rho, sgn, vmax, wmax = ref
     for j in range(sub):
         tau = t + j * h
         d1a, d2a, d1b, d2b, d1c, d2c = rk4_disturbances(
             tau, h, dkind, a1, a2, w1, w2, p1, p2, hold, table, tstart, tlen
         )
         x, y, th, sa, sb = rk4_substep(
-            x, y, th, sa, sb, v, om, d1a, d2a, d1b, d2b, d1c, d2c, h, vdp, cx, cy, mu, eps, rho,
-            sgn,
+            x, y, th, sa, sb, v, om, d1a, d2a, d1b, d2b, d1c, d2c, h, vdp, gov, cx, cy, mu, eps,
+            rho, sgn, vmax, wmax,
         )  # fmt: skip
     th = wrap(th)
     if not vdp:

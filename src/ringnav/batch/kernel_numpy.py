@@ -19,14 +19,15 @@ from ringnav.batch.closed_loop import healthy
 from ringnav.batch.pack import BatchInputs
 from ringnav.controllers.errors import tracking_errors
 from ringnav.controllers.law import sliding_mode_inputs
-from ringnav.elementary import atan2, sin, wrap
+from ringnav.elementary import atan2, hypot, sin, wrap
 from ringnav.metrics import RING_TOLERANCE, TRANSIENT_WINDOW
 from ringnav.metrics_stream import finish_metrics, neumaier, peaks, ring_error, unwrap_correction
 from ringnav.plants.disturbances import hold_index, sinusoid
 from ringnav.plants.unicycle import unicycle_field
 from ringnav.references.base import FloatArray
 from ringnav.references.circle import circle_rate, circle_signals
-from ringnav.references.vdp import vdp_field, vdp_signals
+from ringnav.references.governor import governor_scale
+from ringnav.references.vdp import vdp_field, vdp_signals, vdp_turn_rate
 from ringnav.sim.rk4 import rk4_combine, rk4_full, rk4_half, rk4_stage_times
 
 
@@ -49,7 +50,10 @@ def _run(inputs: BatchInputs, radius: float) -> tuple[FloatArray, FloatArray]:
     n, dt, sub = cfg.n_steps, cfg.dt, cfg.substeps
     P = inputs.params
     N = P.shape[0]
-    vdp = P[:, L.REF_KIND] == L.REF_VDP
+    vdp = P[:, L.REF_KIND] != L.REF_CIRCLE
+    gov = P[:, L.REF_KIND] == L.REF_GOVERNED
+    any_gov = bool(np.any(gov))
+    vmax, wmax = P[:, L.VMAX], P[:, L.WMAX]
     mu, eps, rho = P[:, L.MU], P[:, L.EPS], P[:, L.RHO]
     cx, cy, sgn = P[:, L.CX], P[:, L.CY], P[:, L.DSIGN]
     k1, k2, k3, ks, phi = P[:, L.K1], P[:, L.K2], P[:, L.K3], P[:, L.KS], P[:, L.PHI]
@@ -85,6 +89,10 @@ def _run(inputs: BatchInputs, radius: float) -> tuple[FloatArray, FloatArray]:
         d1, d2 = disturbance(ts)
         kx, ky, kt = unicycle_field(zt, v, om, d1, d2)
         ka, kb = vdp_field(za - cx, zb - cy, mu, eps, rho, sgn)
+        if any_gov:
+            wr = np.where(wmax > 0.0, vdp_turn_rate(za - cx, zb - cy, mu, eps, rho, sgn), 1.0)
+            lam = np.where(gov, governor_scale(hypot(ka, kb), wr, vmax, wmax), 1.0)
+            ka, kb = np.where(gov, lam * ka, ka), np.where(gov, lam * kb, kb)
         return kx, ky, kt, np.where(vdp, ka, circle_rate(mu, sgn)), np.where(vdp, kb, 0.0)
 
     def disturbance(ts: float) -> tuple[FloatArray, FloatArray]:
@@ -101,6 +109,9 @@ def _run(inputs: BatchInputs, radius: float) -> tuple[FloatArray, FloatArray]:
             strict=True,
         )
         xr, yr, thr, vr, wr = (np.where(vdp, a, b) for a, b in ref)
+        if any_gov:
+            lam = governor_scale(vr, wr, vmax, wmax)
+            vr, wr = np.where(gov, lam * vr, vr), np.where(gov, lam * wr, wr)
         e1, e2, e3 = tracking_errors(x, y, th, xr, yr, thr)
         v, om = sliding_mode_inputs(e1, e2, e3, vr, wr, k1, k2, k3, ks, mode, phi, dt)
 

@@ -20,11 +20,16 @@ REF_KIND, MU, EPS, RHO, CX, CY, DSIGN = 0, 1, 2, 3, 4, 5, 6
 K1, K2, K3, KS, SIGN_MODE, PHI = 7, 8, 9, 10, 11, 12
 # Disturbance: kind, (amplitude, frequency, phase) per channel, random hold.
 DIST_KIND, A1, A2, W1, W2, P1, P2, HOLD = 13, 14, 15, 16, 17, 18, 19, 20
-N_PARAMS = 21
+# Speed governor of the VdP reference: bounds on v_r and |omega_r| (0: off).
+VMAX, WMAX = 21, 22
+N_PARAMS = 23
 
 #: Reference kinds the kernels simulate (codes from :mod:`ringnav.references.registry`).
 REF_VDP, REF_CIRCLE = BATCH_VDP, BATCH_CIRCLE
 REF_CODES = {"vdp": REF_VDP, "circle": REF_CIRCLE}
+#: The VdP reference with the speed governor on (``VMAX`` or ``WMAX`` > 0): its own
+#: code, so that the kernels group governed members and test it once per block.
+REF_GOVERNED = 2
 
 
 DIST_NONE, DIST_SINUSOID, DIST_RANDOM = 0, 1, 2

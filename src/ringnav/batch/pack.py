@@ -39,6 +39,8 @@ MEMBER_KEYS: tuple[str, ...] = (
     "reference.cx",
     "reference.cy",
     "reference.phase",
+    "reference.v_max",
+    "reference.omega_max",
     "robot.x0",
     "robot.y0",
     "robot.theta0",
@@ -213,8 +215,15 @@ def pack(
         ("disturbance.d1_phase", L.P1),
         ("disturbance.d2_phase", L.P2),
         ("disturbance.hold", L.HOLD),
+        ("reference.v_max", L.VMAX),
+        ("reference.omega_max", L.WMAX),
     ):
         params[:, col] = c[name]
+    # A VdP reference with a bound set runs governed (its own kernel code).
+    governed = (params[:, L.REF_KIND] == L.REF_VDP) & (
+        (c["reference.v_max"] > 0) | (c["reference.omega_max"] > 0)
+    )
+    params[governed, L.REF_KIND] = L.REF_GOVERNED
     q0 = np.stack((c["robot.x0"], c["robot.y0"], c["robot.theta0"]), axis=-1)
     s0 = _reference_start(c, params, q0)
     table, start, length = _tables(c, params, config.t_final, errors)
@@ -264,6 +273,8 @@ def _validate(c: Mapping[str, NDArray[Any]], n: int) -> list[str]:
         ("controller.ks", np.ones(n, bool), "> 0"),
         ("controller.phi", sat, "> 0"),
         ("disturbance.hold", kind == "random", "> 0"),
+        ("reference.v_max", np.ones(n, bool), ">= 0"),
+        ("reference.omega_max", np.ones(n, bool), ">= 0"),
     ]
     for ch in ("d1", "d2"):
         active = kind != "none"
@@ -289,6 +300,11 @@ def _validate(c: Mapping[str, NDArray[Any]], n: int) -> list[str]:
             "reference.x0: the reference starts at the ring centre, the oscillator's "
             "unstable equilibrium, and would never move"
         )
+    bounded = (c["reference.v_max"] > 0) | (c["reference.omega_max"] > 0)
+    for i in np.flatnonzero(~vdp & bounded):
+        errors[i] = errors[i] or (
+            "reference.v_max: the speed governor applies to kind = 'vdp' only; set it to 0"
+        )
     seeds = c["disturbance.seed"]
     for i in np.flatnonzero((kind == "random") & ~((seeds >= 0) & (seeds == np.floor(seeds)))):
         errors[i] = errors[i] or f"disturbance.seed: must be an integer >= 0, got {seeds[i]!r}"
@@ -300,7 +316,7 @@ def _reference_start(
 ) -> FloatArray:
     n = q0.shape[0]
     s0 = np.zeros((n, 2))
-    vdp = params[:, L.REF_KIND] == L.REF_VDP
+    vdp = params[:, L.REF_KIND] != L.REF_CIRCLE
     s0[vdp, 0] = c["reference.x0"][vdp]
     s0[vdp, 1] = c["reference.y0"][vdp]
     for i in np.flatnonzero(~vdp):

@@ -39,12 +39,15 @@ from ringnav.batch.layout import (
     P1,
     P2,
     PHI,
+    REF_CIRCLE,
+    REF_GOVERNED,
     REF_KIND,
-    REF_VDP,
     RHO,
     SIGN_MODE,
+    VMAX,
     W1,
     W2,
+    WMAX,
 )  # fmt: skip
 from ringnav.elementary import SCALAR, atan2, rebind, sin
 from ringnav.fastmath import fast_atan2 as fast_atan2
@@ -76,7 +79,10 @@ def run_member(p, q0, s0, table, tstart, tlen, n, dt, sub, radius, m_out, f_out)
     n, dt, sub, radius
         Control periods, period (s), RK4 steps per period, divergence radius (m).
     """
-    vdp = p[REF_KIND] == REF_VDP
+    vdp = p[REF_KIND] != REF_CIRCLE
+    gov = p[REF_KIND] == REF_GOVERNED
+    vmax = p[VMAX]
+    wmax = p[WMAX]
     mu = p[MU]
     eps = p[EPS]
     rho = p[RHO]
@@ -126,8 +132,9 @@ def run_member(p, q0, s0, table, tstart, tlen, n, dt, sub, radius, m_out, f_out)
     for k in range(n + 1):
         t = k * dt
         xr, yr, _, _, _, e1, e2, e3, v, om = control(
-            vdp, x, y, th, sa, sb, cx, cy, mu, eps, rho, sgn, k1, k2, k3, ks, mode, phi, dt
-        )
+            vdp, gov, x, y, th, sa, sb, cx, cy, mu, eps, rho, sgn, vmax, wmax, k1, k2, k3, ks,
+            mode, phi, dt,
+        )  # fmt: skip
         if not healthy(x, y, th, v, om, xr, yr, radius):
             died_at = t
             last_out = n
@@ -158,8 +165,8 @@ def run_member(p, q0, s0, table, tstart, tlen, n, dt, sub, radius, m_out, f_out)
             break
         # Zero-order hold of (v, om); RK4 of robot and reference between samples.
         x, y, th, sa, sb = advance(
-            x, y, th, sa, sb, v, om, t, h, sub, vdp, cx, cy, mu, eps, rho, sgn, dkind, a1, a2,
-            w1, w2, p1, p2, hold, table, tstart, tlen,
+            x, y, th, sa, sb, v, om, t, h, sub, vdp, gov, (cx, cy, mu, eps, rho, sgn, vmax, wmax),
+            dkind, a1, a2, w1, w2, p1, p2, hold, table, tstart, tlen,
         )  # fmt: skip
 
     swept = (ang_prev + corr) - ang_first
@@ -194,7 +201,10 @@ def run_record(p, q0, s0, table, tstart, tlen, n, dt, sub, radius, rec):  # type
     continuous as :func:`ringnav.sim.simulate` records them. Returns the time of
     divergence (NaN when the run completed); the rows from that sample on stay NaN.
     """
-    vdp = p[REF_KIND] == REF_VDP
+    vdp = p[REF_KIND] != REF_CIRCLE
+    gov = p[REF_KIND] == REF_GOVERNED
+    vmax = p[VMAX]
+    wmax = p[WMAX]
     mu = p[MU]
     eps = p[EPS]
     rho = p[RHO]
@@ -226,8 +236,9 @@ def run_record(p, q0, s0, table, tstart, tlen, n, dt, sub, radius, rec):  # type
     for k in range(n + 1):
         t = k * dt
         xr, yr, thr, vr, wr, e1, e2, e3, v, om = control(
-            vdp, x, y, th, sa, sb, cx, cy, mu, eps, rho, sgn, k1, k2, k3, ks, mode, phi, dt
-        )
+            vdp, gov, x, y, th, sa, sb, cx, cy, mu, eps, rho, sgn, vmax, wmax, k1, k2, k3, ks,
+            mode, phi, dt,
+        )  # fmt: skip
         if not healthy(x, y, th, v, om, xr, yr, radius):
             return t
         d1, d2 = disturbance(t, dkind, a1, a2, w1, w2, p1, p2, hold, table, tstart, tlen)
@@ -252,8 +263,8 @@ def run_record(p, q0, s0, table, tstart, tlen, n, dt, sub, radius, rec):  # type
         if k == n:
             break
         x, y, th, sa, sb = advance(
-            x, y, th, sa, sb, v, om, t, h, sub, vdp, cx, cy, mu, eps, rho, sgn, dkind, a1, a2,
-            w1, w2, p1, p2, hold, table, tstart, tlen,
+            x, y, th, sa, sb, v, om, t, h, sub, vdp, gov, (cx, cy, mu, eps, rho, sgn, vmax, wmax),
+            dkind, a1, a2, w1, w2, p1, p2, hold, table, tstart, tlen,
         )  # fmt: skip
     return NAN
 

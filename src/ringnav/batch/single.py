@@ -24,6 +24,7 @@ from ringnav.controllers.sliding_mode import lyapunov_value
 from ringnav.plants.disturbances import NoDisturbance, PiecewiseConstantRandom, Sinusoidal
 from ringnav.references.base import FloatArray, direction_sign
 from ringnav.references.circle import Circle
+from ringnav.references.governor import GovernedVanDerPol
 from ringnav.references.vdp import VanDerPol
 from ringnav.sim.loop import ClosedLoop, SimConfig
 from ringnav.sim.trajectory import SIGNALS, STATUS_DIVERGED, STATUS_OK, Trajectory
@@ -36,7 +37,12 @@ def packed(loop: ClosedLoop) -> tuple[FloatArray, FloatArray] | None:
     if loop.limits is not None or loop.q0.ndim != 1 or type(ctrl) is not SlidingModeController:
         return None
     p = np.zeros(L.N_PARAMS)
-    if type(ref) is VanDerPol:
+    if type(ref) is GovernedVanDerPol and type(ref.oscillator) is VanDerPol:
+        p[L.VMAX], p[L.WMAX] = ref.v_max or 0.0, ref.omega_max or 0.0
+        ref = ref.oscillator
+        p[L.REF_KIND] = L.REF_GOVERNED if p[L.VMAX] > 0 or p[L.WMAX] > 0 else L.REF_VDP
+        p[L.MU], p[L.EPS] = ref.mu, ref.eps
+    elif type(ref) is VanDerPol:
         p[L.REF_KIND], p[L.MU], p[L.EPS] = L.REF_VDP, ref.mu, ref.eps
     elif type(ref) is Circle:
         p[L.REF_KIND], p[L.MU] = L.REF_CIRCLE, ref.rate

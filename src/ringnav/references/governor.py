@@ -35,14 +35,26 @@ Lower bounds are allowed: the cycle is then traversed at the bounded speed.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
+from ringnav.elementary import maximum, minimum, select
 from ringnav.errors import require_positive
 from ringnav.references.base import FloatArray, ReferenceSignals
 from ringnav.references.vdp import VanDerPol
 
 _TINY = 1e-300
+
+
+def governor_scale(v_r: Any, omega_r: Any, v_max: Any, omega_max: Any) -> Any:
+    """``lambda = min(1, v_max / v_r, omega_max / |omega_r|)``; a bound ``<= 0`` is off.
+
+    Floats or arrays (element-wise); THE formula of the governor. ``v_r`` and
+    ``omega_r`` are the ungoverned speed (19) and turn rate (21) at the state.
+    """
+    lam = minimum(1.0, select(v_max > 0.0, v_max / maximum(v_r, _TINY), 1.0))
+    return minimum(lam, select(omega_max > 0.0, omega_max / maximum(abs(omega_r), _TINY), 1.0))
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -104,12 +116,13 @@ class GovernedVanDerPol:
     def _scale(
         self, shape: tuple[int, ...], v_r: FloatArray | None, w_r: FloatArray | None
     ) -> FloatArray:
-        lam = np.ones(shape)
-        if self.v_max is not None and v_r is not None:
-            lam = np.minimum(lam, self.v_max / np.maximum(v_r, _TINY))
-        if self.omega_max is not None and w_r is not None:
-            lam = np.minimum(lam, self.omega_max / np.maximum(np.abs(w_r), _TINY))
-        return np.asarray(lam)
+        lam = governor_scale(
+            1.0 if v_r is None else v_r,
+            1.0 if w_r is None else w_r,
+            self.v_max or 0.0,
+            self.omega_max or 0.0,
+        )
+        return np.asarray(np.broadcast_to(lam, shape), dtype=np.float64)
 
     def rhs(self, t: float | FloatArray, state: FloatArray) -> FloatArray:
         """``lambda * f``: the field (14)-(15) re-timed."""
