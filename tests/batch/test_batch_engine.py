@@ -56,6 +56,9 @@ MEMBERS = [
     ("fig3", [T6, "reference.omega_max=1.2", "controller.sign=implicit"]),
     ("fig2", [T6, "reference.v_max=0.8", "reference.x0=6", "robot.x0=6.1", "robot.y0=0"]),
     ("fig2", [T6, "reference.v_max=1.1", "reference.direction=ccw", "controller.sign=saturation"]),
+    # The drift observer of the implicit law, alone and with the governor.
+    ("fig3", [T6, "controller.sign=implicit", "controller.observer_gain=1"]),
+    ("fig3", [T6, "controller.sign=implicit", "controller.observer_gain=0.5", "reference.v_max=1"]),
 ]
 
 

@@ -41,6 +41,8 @@ CASES = [
     ("fig2", ["reference.v_max=1.5", "reference.omega_max=2.0"]),
     ("fig3", ["reference.omega_max=1.2", "controller.sign=implicit", "robot.x0=-6"]),
     ("fig2", ["reference.v_max=0.8", "reference.direction=ccw", "reference.x0=5"]),
+    ("fig3", ["controller.sign=implicit", "controller.observer_gain=1", "sim.dt=0.01"]),
+    ("fig3", ["controller.sign=implicit", "controller.observer_gain=0.5", "reference.v_max=1"]),
 ]
 HAS_NUMBA = importlib.util.find_spec("numba") is not None
 

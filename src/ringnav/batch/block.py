@@ -39,7 +39,7 @@ LANES = 8
 # Rows of the work array. Parameters first, then state, then metrics.
 (
     MU, EPS, RHO, CX, CY, SGN, K1, K2, K3, KS, PHI, A1, A2, W1, W2, P1, P2, HOLD, VMAX, WMAX,
-    TS, TL, TOL,
+    OBS, DRIFT, PRED, TS, TL, TOL,
     X, Y, TH, SA, SB, V, OM, XR, YR, ALIVE,
     D1A, D2A, D1B, D2B, D1C, D2C,
     PK_V, PK_W, PK_E1, PK_E2, PK_E3, PK_POS, ULT_E1, ULT_S3,
@@ -47,7 +47,7 @@ LANES = 8
     LAST_OUT, ANG_FIRST, ANG_PREV, CORR, DIED,
     FE1, FE2, FE3, FRERR,
     ROWS,
-) = range(66)  # fmt: skip
+) = range(69)  # fmt: skip
 
 
 def run_block(P, Q0, S0, table, idx, nb, tstart, tlen, n, dt, sub, radius, M, F):  # type: ignore[no-untyped-def]
@@ -72,7 +72,7 @@ def run_block(P, Q0, S0, table, idx, nb, tstart, tlen, n, dt, sub, radius, M, F)
             (MU, L.MU), (EPS, L.EPS), (RHO, L.RHO), (CX, L.CX), (CY, L.CY), (SGN, L.DSIGN),
             (K1, L.K1), (K2, L.K2), (K3, L.K3), (KS, L.KS), (PHI, L.PHI), (A1, L.A1),
             (A2, L.A2), (W1, L.W1), (W2, L.W2), (P1, L.P1), (P2, L.P2), (HOLD, L.HOLD),
-            (VMAX, L.VMAX), (WMAX, L.WMAX),
+            (VMAX, L.VMAX), (WMAX, L.WMAX), (OBS, L.OBS),
         ):  # fmt: skip
             Z[r, i] = P[m, c]
         Z[TS, i] = tstart[m]
@@ -84,6 +84,8 @@ def run_block(P, Q0, S0, table, idx, nb, tstart, tlen, n, dt, sub, radius, M, F)
         Z[SB, i] = S0[m, 1]
     for i in range(LANES):
         Z[TOL, i] = RING_TOLERANCE * Z[RHO, i]
+        Z[DRIFT, i] = 0.0
+        Z[PRED, i] = NAN
         Z[ALIVE, i] = 1.0
         for r in (PK_V, PK_W, PK_E1, PK_E2, PK_E3, PK_POS, ULT_E1, ULT_S3):
             Z[r, i] = -math.inf
@@ -96,11 +98,14 @@ def run_block(P, Q0, S0, table, idx, nb, tstart, tlen, n, dt, sub, radius, M, F)
     for k in range(n + 1):
         t = k * dt
         for i in range(LANES):
-            xr, yr, _, _, _, e1, e2, e3, v, om = control(
+            xr, yr, _, _, _, e1, e2, e3, v, om, drift, pred = control(
                 vdp, gov, Z[X, i], Z[Y, i], Z[TH, i], Z[SA, i], Z[SB, i], Z[CX, i], Z[CY, i],
                 Z[MU, i], Z[EPS, i], Z[RHO, i], Z[SGN, i], Z[VMAX, i], Z[WMAX, i], Z[K1, i],
-                Z[K2, i], Z[K3, i], Z[KS, i], mode, Z[PHI, i], dt,
+                Z[K2, i], Z[K3, i], Z[KS, i], mode, Z[PHI, i], dt, Z[OBS, i], Z[DRIFT, i],
+                Z[PRED, i],
             )  # fmt: skip
+            Z[DRIFT, i] = drift
+            Z[PRED, i] = pred
             Z[V, i] = v
             Z[OM, i] = om
             Z[XR, i] = xr

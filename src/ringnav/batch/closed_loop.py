@@ -17,9 +17,10 @@ from __future__ import annotations
 
 from typing import Any
 
-from ringnav.batch.layout import DIST_RANDOM, DIST_SINUSOID
+from ringnav.batch.layout import DIST_RANDOM, DIST_SINUSOID, SIGN_OBSERVER
 from ringnav.controllers.errors import tracking_errors
 from ringnav.controllers.law import sliding_mode_inputs
+from ringnav.controllers.observer import observer_inputs
 from ringnav.elementary import hypot, isfinite, wrap
 from ringnav.plants.disturbances import hold_index, sinusoid
 from ringnav.plants.unicycle import unicycle_field
@@ -67,12 +68,20 @@ def reference_rate(
 def control(
     vdp: bool, gov: bool, x: F, y: F, th: F, sa: F, sb: F, cx: F, cy: F, mu: F, eps: F,
     rho: F, sgn: F, vmax: F, wmax: F, k1: F, k2: F, k3: F, ks: F, mode: F, phi: F, dt: F,
-) -> tuple[F, F, F, F, F, F, F, F, F, F]:  # fmt: skip
-    """One control sample: ``(x_r, y_r, theta_r, v_r, omega_r, e1, e2, e3, v, omega)``."""
+    gain: F, drift: F, pred: F,
+) -> tuple[F, F, F, F, F, F, F, F, F, F, F, F]:  # fmt: skip
+    """One control sample: ``(x_r, y_r, theta_r, v_r, omega_r, e1, e2, e3, v, omega,
+    drift, pred)``; the last two are the drift observer's state (``mode`` =
+    ``SIGN_OBSERVER``, gain ``gain``), passed through unchanged by the other laws."""
     xr, yr, thr, vr, wr = reference_signals(vdp, gov, sa, sb, cx, cy, mu, eps, rho, sgn, vmax, wmax)
     e1, e2, e3 = tracking_errors(x, y, th, xr, yr, thr)
-    v, om = sliding_mode_inputs(e1, e2, e3, vr, wr, k1, k2, k3, ks, mode, phi, dt)
-    return xr, yr, thr, vr, wr, e1, e2, e3, v, om
+    if mode == SIGN_OBSERVER:
+        v, om, drift, pred = observer_inputs(
+            e1, e2, e3, vr, wr, k1, k2, k3, ks, gain, dt, drift, pred
+        )
+    else:
+        v, om = sliding_mode_inputs(e1, e2, e3, vr, wr, k1, k2, k3, ks, mode, phi, dt)
+    return xr, yr, thr, vr, wr, e1, e2, e3, v, om, drift, pred
 
 
 def healthy(x: F, y: F, th: F, v: F, om: F, xr: F, yr: F, radius: F) -> Any:

@@ -19,6 +19,7 @@ from ringnav.batch.closed_loop import healthy
 from ringnav.batch.pack import BatchInputs
 from ringnav.controllers.errors import tracking_errors
 from ringnav.controllers.law import sliding_mode_inputs
+from ringnav.controllers.observer import observer_inputs
 from ringnav.elementary import atan2, hypot, sin, wrap
 from ringnav.metrics import RING_TOLERANCE, TRANSIENT_WINDOW
 from ringnav.metrics_stream import finish_metrics, neumaier, peaks, ring_error, unwrap_correction
@@ -58,6 +59,10 @@ def _run(inputs: BatchInputs, radius: float) -> tuple[FloatArray, FloatArray]:
     cx, cy, sgn = P[:, L.CX], P[:, L.CY], P[:, L.DSIGN]
     k1, k2, k3, ks, phi = P[:, L.K1], P[:, L.K2], P[:, L.K3], P[:, L.KS], P[:, L.PHI]
     mode = P[:, L.SIGN_MODE]
+    obs = mode == L.SIGN_OBSERVER
+    any_obs = bool(np.any(obs))
+    gain = P[:, L.OBS]
+    drift, pred = np.zeros(N), np.full(N, np.nan)
     dkind = P[:, L.DIST_KIND]
     a1, a2, w1, w2 = P[:, L.A1], P[:, L.A2], P[:, L.W1], P[:, L.W2]
     p1, p2 = P[:, L.P1], P[:, L.P2]
@@ -114,6 +119,12 @@ def _run(inputs: BatchInputs, radius: float) -> tuple[FloatArray, FloatArray]:
             vr, wr = np.where(gov, lam * vr, vr), np.where(gov, lam * wr, wr)
         e1, e2, e3 = tracking_errors(x, y, th, xr, yr, thr)
         v, om = sliding_mode_inputs(e1, e2, e3, vr, wr, k1, k2, k3, ks, mode, phi, dt)
+        if any_obs:
+            vo, _, d_new, p_new = observer_inputs(
+                e1, e2, e3, vr, wr, k1, k2, k3, ks, gain, dt, drift, pred
+            )
+            v = np.where(obs, vo, v)
+            drift, pred = np.where(obs, d_new, drift), np.where(obs, p_new, pred)
 
         bad = alive & ~healthy(x, y, th, v, om, xr, yr, radius)
         if np.any(bad):

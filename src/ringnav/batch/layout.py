@@ -14,6 +14,10 @@ from ringnav.controllers.law import SIGN_SATURATION as SIGN_SATURATION
 from ringnav.metrics_stream import STREAMED_METRICS
 from ringnav.references.registry import BATCH_CIRCLE, BATCH_VDP
 
+#: The implicit law with the drift observer (``OBS`` > 0): a code of the kernels only,
+#: so that members with an observer share blocks and carry its state.
+SIGN_OBSERVER = 3
+
 # Reference generator.
 REF_KIND, MU, EPS, RHO, CX, CY, DSIGN = 0, 1, 2, 3, 4, 5, 6
 # Controller (26)-(27) and its sign mode.
@@ -22,7 +26,9 @@ K1, K2, K3, KS, SIGN_MODE, PHI = 7, 8, 9, 10, 11, 12
 DIST_KIND, A1, A2, W1, W2, P1, P2, HOLD = 13, 14, 15, 16, 17, 18, 19, 20
 # Speed governor of the VdP reference: bounds on v_r and |omega_r| (0: off).
 VMAX, WMAX = 21, 22
-N_PARAMS = 23
+# Gain of the drift observer of the implicit law (controller.observer_gain).
+OBS = 23
+N_PARAMS = 24
 
 #: Reference kinds the kernels simulate (codes from :mod:`ringnav.references.registry`).
 REF_VDP, REF_CIRCLE = BATCH_VDP, BATCH_CIRCLE

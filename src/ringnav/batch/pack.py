@@ -50,6 +50,7 @@ MEMBER_KEYS: tuple[str, ...] = (
     "controller.ks",
     "controller.sign",
     "controller.phi",
+    "controller.observer_gain",
     "disturbance.kind",
     "disturbance.d1_amplitude",
     "disturbance.d1_frequency",
@@ -217,8 +218,12 @@ def pack(
         ("disturbance.hold", L.HOLD),
         ("reference.v_max", L.VMAX),
         ("reference.omega_max", L.WMAX),
+        ("controller.observer_gain", L.OBS),
     ):
         params[:, col] = c[name]
+    # The implicit law with a drift observer runs as its own kernel law.
+    observed = (params[:, L.SIGN_MODE] == L.SIGN_IMPLICIT) & (c["controller.observer_gain"] > 0)
+    params[observed, L.SIGN_MODE] = L.SIGN_OBSERVER
     # A VdP reference with a bound set runs governed (its own kernel code).
     governed = (params[:, L.REF_KIND] == L.REF_VDP) & (
         (c["reference.v_max"] > 0) | (c["reference.omega_max"] > 0)
@@ -275,6 +280,7 @@ def _validate(c: Mapping[str, NDArray[Any]], n: int) -> list[str]:
         ("disturbance.hold", kind == "random", "> 0"),
         ("reference.v_max", np.ones(n, bool), ">= 0"),
         ("reference.omega_max", np.ones(n, bool), ">= 0"),
+        ("controller.observer_gain", np.ones(n, bool), ">= 0"),
     ]
     for ch in ("d1", "d2"):
         active = kind != "none"
@@ -299,6 +305,16 @@ def _validate(c: Mapping[str, NDArray[Any]], n: int) -> list[str]:
         errors[i] = errors[i] or (
             "reference.x0: the reference starts at the ring centre, the oscillator's "
             "unstable equilibrium, and would never move"
+        )
+    gain = c["controller.observer_gain"]
+    for i in np.flatnonzero((gain > 0) & (c["controller.sign"] != "implicit")):
+        errors[i] = errors[i] or (
+            "controller.observer_gain: the drift observer needs controller.sign = 'implicit' "
+            f"(got {c['controller.sign'][i]!r}); set it to 0 to turn it off"
+        )
+    for i in np.flatnonzero(~(gain < 2.0)):
+        errors[i] = errors[i] or (
+            f"controller.observer_gain: must be in (0, 2) for a stable observer, got {gain[i]!r}"
         )
     bounded = (c["reference.v_max"] > 0) | (c["reference.omega_max"] > 0)
     for i in np.flatnonzero(~vdp & bounded):

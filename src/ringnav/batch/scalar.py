@@ -36,6 +36,7 @@ from ringnav.batch.layout import (
     KS,
     MU,
     N_METRICS,
+    OBS,
     P1,
     P2,
     PHI,
@@ -83,6 +84,9 @@ def run_member(p, q0, s0, table, tstart, tlen, n, dt, sub, radius, m_out, f_out)
     gov = p[REF_KIND] == REF_GOVERNED
     vmax = p[VMAX]
     wmax = p[WMAX]
+    gain = p[OBS]
+    drift = 0.0
+    pred = NAN
     mu = p[MU]
     eps = p[EPS]
     rho = p[RHO]
@@ -131,9 +135,9 @@ def run_member(p, q0, s0, table, tstart, tlen, n, dt, sub, radius, m_out, f_out)
 
     for k in range(n + 1):
         t = k * dt
-        xr, yr, _, _, _, e1, e2, e3, v, om = control(
+        xr, yr, _, _, _, e1, e2, e3, v, om, drift, pred = control(
             vdp, gov, x, y, th, sa, sb, cx, cy, mu, eps, rho, sgn, vmax, wmax, k1, k2, k3, ks,
-            mode, phi, dt,
+            mode, phi, dt, gain, drift, pred,
         )  # fmt: skip
         if not healthy(x, y, th, v, om, xr, yr, radius):
             died_at = t
@@ -205,6 +209,9 @@ def run_record(p, q0, s0, table, tstart, tlen, n, dt, sub, radius, rec):  # type
     gov = p[REF_KIND] == REF_GOVERNED
     vmax = p[VMAX]
     wmax = p[WMAX]
+    gain = p[OBS]
+    drift = 0.0
+    pred = NAN
     mu = p[MU]
     eps = p[EPS]
     rho = p[RHO]
@@ -235,9 +242,9 @@ def run_record(p, q0, s0, table, tstart, tlen, n, dt, sub, radius, rec):  # type
     thr_c = NAN
     for k in range(n + 1):
         t = k * dt
-        xr, yr, thr, vr, wr, e1, e2, e3, v, om = control(
+        xr, yr, thr, vr, wr, e1, e2, e3, v, om, drift, pred = control(
             vdp, gov, x, y, th, sa, sb, cx, cy, mu, eps, rho, sgn, vmax, wmax, k1, k2, k3, ks,
-            mode, phi, dt,
+            mode, phi, dt, gain, drift, pred,
         )  # fmt: skip
         if not healthy(x, y, th, v, om, xr, yr, radius):
             return t

@@ -20,6 +20,7 @@ import numpy as np
 from ringnav.batch import layout as L
 from ringnav.batch.scalar import RECORD, interpreted_record
 from ringnav.controllers.law import SIGN_CODES, SlidingModeController
+from ringnav.controllers.observer import ImplicitWithObserver
 from ringnav.controllers.sliding_mode import lyapunov_value
 from ringnav.plants.disturbances import NoDisturbance, PiecewiseConstantRandom, Sinusoidal
 from ringnav.references.base import FloatArray, direction_sign
@@ -34,7 +35,9 @@ def packed(loop: ClosedLoop) -> tuple[FloatArray, FloatArray] | None:
     """The kernel's parameter row and disturbance table of ``loop``, or None if it has
     anything the kernel does not model."""
     ref, ctrl, dist = loop.reference, loop.controller, loop.disturbance
-    if loop.limits is not None or loop.q0.ndim != 1 or type(ctrl) is not SlidingModeController:
+    if loop.limits is not None or loop.q0.ndim != 1:
+        return None
+    if type(ctrl) not in (SlidingModeController, ImplicitWithObserver):
         return None
     p = np.zeros(L.N_PARAMS)
     if type(ref) is GovernedVanDerPol and type(ref.oscillator) is VanDerPol:
@@ -52,8 +55,11 @@ def packed(loop: ClosedLoop) -> tuple[FloatArray, FloatArray] | None:
     p[L.DSIGN] = direction_sign(ref.direction)
     g = ctrl.gains
     p[L.K1], p[L.K2], p[L.K3], p[L.KS] = g.k1, g.k2, g.k3, g.ks
-    p[L.SIGN_MODE] = SIGN_CODES[ctrl.sign]
-    p[L.PHI] = ctrl.phi if ctrl.phi is not None else 0.0
+    if isinstance(ctrl, ImplicitWithObserver):
+        p[L.SIGN_MODE], p[L.OBS] = L.SIGN_OBSERVER, ctrl.observer_gain
+    else:
+        p[L.SIGN_MODE] = SIGN_CODES[ctrl.sign]
+        p[L.PHI] = ctrl.phi if ctrl.phi is not None else 0.0
     table = np.zeros((1, 2))
     if type(dist) is Sinusoidal:
         p[L.DIST_KIND] = L.DIST_SINUSOID

@@ -27,13 +27,14 @@ the limit is learnt as drift.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Protocol, runtime_checkable
+from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
-from ringnav.controllers.errors import E1, E2
+from ringnav.controllers.errors import E1, E2, E3
 from ringnav.controllers.law import implicit_projection
-from ringnav.controllers.sliding_mode import SlidingModeGains, lyapunov, speed_law, turn_rate_law
+from ringnav.controllers.sliding_mode import SlidingModeGains, lyapunov, omega_input, v_input
+from ringnav.elementary import select
 from ringnav.errors import ConfigError, require_positive
 from ringnav.references.base import FloatArray, ReferenceSignals
 
@@ -51,6 +52,23 @@ class StatefulController(Protocol):
     ) -> tuple[FloatArray, object]:
         """Inputs ``(..., 2)`` for this sample and the state for the next."""
         ...
+
+
+def observer_inputs(
+    e1: Any, e2: Any, e3: Any, v_r: Any, omega_r: Any, k1: Any, k2: Any, k3: Any, ks: Any,
+    gain: Any, h: Any, drift: Any, predicted: Any,
+) -> tuple[Any, Any, Any, Any]:  # fmt: skip
+    """``(v, omega, drift, e1+)`` of one sample of the observer law (module docstring).
+
+    Floats or arrays (element-wise); THE formula of the observer. ``drift`` and
+    ``predicted`` (the last sample's ``e1+``, NaN before the first) are the state
+    in, the returned ``drift`` and ``e1+`` the state out.
+    """
+    miss = e1 - predicted
+    drift = select(miss != miss, drift, drift + gain * miss / h)  # no prediction yet: keep
+    omega = omega_input(e2, e3, v_r, omega_r, k2, k3)
+    s, e1_next = implicit_projection(e1 + h * (e2 * omega + drift), k1, ks, h)
+    return v_input(e1_next, e3, v_r, s, k1, ks), omega, drift, e1_next
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -104,14 +122,10 @@ class ImplicitWithObserver:
         del q
         assert isinstance(state, DriftEstimate)
         g = self.gains
-        e1 = e[..., E1]
-        miss = e1 - state.predicted_e1
-        drift = np.where(np.isnan(miss), state.drift, state.drift + self.observer_gain * miss / h)
-        omega = turn_rate_law(e, ref.v_r, ref.omega_r, g)
-        pred = e1 + h * (e[..., E2] * omega + drift)
-        s, e1_next = implicit_projection(pred, g.k1, g.ks, h)
-        e_used = np.concatenate((e1_next[..., None], e[..., 1:]), axis=-1)
-        v = speed_law(e_used, ref.v_r, s, g)
+        v, omega, drift, e1_next = observer_inputs(
+            e[..., E1], e[..., E2], e[..., E3], ref.v_r, ref.omega_r, g.k1, g.k2, g.k3, g.ks,
+            self.observer_gain, h, state.drift, state.predicted_e1,
+        )  # fmt: skip
         u = np.stack((v, omega), axis=-1)
         return u, DriftEstimate(drift=np.asarray(drift), predicted_e1=np.asarray(e1_next))
 
