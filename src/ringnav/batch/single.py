@@ -37,7 +37,10 @@ def packed(loop: ClosedLoop) -> tuple[FloatArray, FloatArray] | None:
     ref, ctrl, dist = loop.reference, loop.controller, loop.disturbance
     if loop.limits is not None or loop.q0.ndim != 1:
         return None
-    if type(ctrl) not in (SlidingModeController, ImplicitWithObserver):
+    if not isinstance(ctrl, SlidingModeController | ImplicitWithObserver) or type(ctrl) not in (
+        SlidingModeController,
+        ImplicitWithObserver,
+    ):
         return None
     p = np.zeros(L.N_PARAMS)
     if type(ref) is GovernedVanDerPol and type(ref.oscillator) is VanDerPol:
