@@ -62,7 +62,7 @@ def test_zero_gain_is_the_plain_implicit_law() -> None:
     np.testing.assert_array_equal(plain.v, simulate(build_loop(sc), build_sim(sc)).v)
 
 
-def test_memoryless_call_is_the_implicit_law() -> None:
+def test_first_step_is_the_implicit_law() -> None:
     e = np.array([0.01, -0.02, 0.1])
     ref = ReferenceSignals(
         x_r=np.array(0.0),
@@ -73,7 +73,13 @@ def test_memoryless_call_is_the_implicit_law() -> None:
     )
     obs = ImplicitWithObserver(gains=GAINS, observer_gain=1.0)
     imp = SlidingModeController(gains=GAINS, sign="implicit")
-    np.testing.assert_allclose(obs(np.zeros(3), e, ref, 0.01), imp(np.zeros(3), e, ref, 0.01))
+    u_obs, state = obs.step(np.zeros(3), e, ref, 0.01, obs.init(()))
+    u_imp, none = imp.step(np.zeros(3), e, ref, 0.01, imp.init(()))
+    np.testing.assert_allclose(u_obs, u_imp)
+    assert none is None
+    # The state carries the prediction into the next sample: the second step differs.
+    u2, _ = obs.step(np.zeros(3), e, ref, 0.01, state)
+    assert not np.allclose(u2, u_imp)
 
 
 def test_batch_equals_loop() -> None:

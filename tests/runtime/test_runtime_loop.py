@@ -137,3 +137,25 @@ def test_hold_reference_freezes_the_reference_while_stopped() -> None:
     assert np.ptp(held.x_r[during]) == 0.0
     assert np.ptp(held.y_r[during]) == 0.0
     assert np.ptp(free.x_r[during]) > 0.1
+
+
+def test_the_drift_observer_acts_on_the_replica_as_on_the_ideal_plant() -> None:
+    """The runtime threads the law's state: the observer changes the run on both plants."""
+
+    def e1_hat(kind: str, gain: float) -> np.ndarray:
+        sc = load_scenario(
+            "exp6-matched",
+            [
+                f"plant.kind='{kind}'",
+                "sim.t_final=4",
+                "controller.sign=implicit",
+                f"controller.observer_gain={gain}",
+            ],
+        )
+        signals = run(sc).trajectory.signals
+        return np.asarray(signals["e1_hat" if kind != "ideal" else "e1"])
+
+    for kind in ("ideal", "kinematic"):
+        off, on = e1_hat(kind, 0.0), e1_hat(kind, 1.0)
+        assert np.array_equal(off[:2], on[:2]), kind  # no estimate before the second sample
+        assert np.max(np.abs(off - on)) > 1e-5, kind

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Protocol
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -12,20 +12,54 @@ from ringnav.references.base import FloatArray, ReferenceSignals
 
 
 class Controller(Protocol):
-    """A sampled feedback law: pure, evaluated once per control period.
+    """A sampled feedback law, evaluated once per control period, that carries its state.
 
+    ``init(batch_shape)`` gives the state before the first sample (``None`` for a
+    memoryless law); ``step(q, e, ref, h, state)`` returns the inputs ``(..., 2)``
+    = (v, omega) to hold until the next sample and the state for the next one.
     ``q`` is the robot pose ``(..., 3)`` as the controller sees it, ``e`` the
-    body-frame errors (22) against ``ref``, ``h`` the control period. Returns the
-    inputs ``(..., 2)`` = (v, omega) to hold until the next sample.
+    body-frame errors (22) against ``ref``, ``h`` the control period. Every
+    engine (sampled, runtime, benchmark) threads the state the same way, so a
+    law with memory behaves alike on the ideal plant and on the robot.
     """
 
-    def __call__(self, q: FloatArray, e: FloatArray, ref: ReferenceSignals, h: float) -> FloatArray:
-        """Inputs (v, omega)."""
+    def init(self, batch_shape: tuple[int, ...]) -> Any:
+        """The state before the first sample (``None`` when the law has no memory)."""
+        ...
+
+    def step(
+        self, q: FloatArray, e: FloatArray, ref: ReferenceSignals, h: float, state: Any
+    ) -> tuple[FloatArray, Any]:
+        """Inputs (v, omega) for this sample and the state for the next."""
         ...
 
     def lyapunov(self, e: FloatArray) -> FloatArray:
         """A Lyapunov function of the errors for the record (NaN if the law has none)."""
         ...
+
+
+class Memoryless:
+    """Base of a law without memory: its state is ``None`` and :meth:`step` calls the law.
+
+    Subclasses define ``__call__(q, e, ref, h) -> u``, the pure law.
+    """
+
+    __slots__ = ()
+
+    def __call__(self, q: FloatArray, e: FloatArray, ref: ReferenceSignals, h: float) -> FloatArray:
+        """Inputs ``(..., 2)`` = (v, omega)."""
+        raise NotImplementedError
+
+    def init(self, batch_shape: tuple[int, ...]) -> None:
+        """No state."""
+        del batch_shape
+
+    def step(
+        self, q: FloatArray, e: FloatArray, ref: ReferenceSignals, h: float, state: None
+    ) -> tuple[FloatArray, None]:
+        """The law's inputs; the state stays ``None``."""
+        del state
+        return self(q, e, ref, h), None
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

@@ -40,6 +40,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ringnav.controllers.base import Memoryless
 from ringnav.errors import require_choice, require_finite, require_positive
 from ringnav.plants.unicycle import THETA, X, Y
 from ringnav.references.base import (
@@ -56,7 +57,7 @@ def _cross(ax: FloatArray, ay: FloatArray, bx: FloatArray, by: FloatArray) -> Fl
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
-class GuidingVectorFieldController:
+class GuidingVectorFieldController(Memoryless):
     """GVF path following of the circle (Kapitanyuk et al. 2018).
 
     Parameters

@@ -18,13 +18,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ringnav.controllers.base import Memoryless
 from ringnav.controllers.errors import E1, E2, E3
 from ringnav.errors import require_positive
 from ringnav.references.base import FloatArray, ReferenceSignals
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
-class KanayamaController:
+class KanayamaController(Memoryless):
     """Kanayama et al. (1990) tracking law; all gains must be positive.
 
     Parameters

@@ -26,6 +26,7 @@ from typing import Literal
 
 import numpy as np
 
+from ringnav.controllers.base import Memoryless
 from ringnav.controllers.errors import E1, E2
 from ringnav.controllers.sliding_mode import SlidingModeGains, lyapunov, speed_law, turn_rate_law
 from ringnav.errors import ConfigError, require_choice, require_positive
@@ -36,7 +37,7 @@ SIGN_MODES: tuple[SignMode, ...] = ("explicit", "implicit", "saturation")
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
-class SlidingModeController:
+class SlidingModeController(Memoryless):
     """Sampled-data implementation of (26)-(27).
 
     Parameters

@@ -27,7 +27,6 @@ the limit is learnt as drift.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Protocol, runtime_checkable
 
 import numpy as np
 
@@ -35,21 +34,6 @@ from ringnav.controllers.errors import E1, E2
 from ringnav.controllers.sliding_mode import SlidingModeGains, lyapunov, speed_law, turn_rate_law
 from ringnav.errors import ConfigError, require_positive
 from ringnav.references.base import FloatArray, ReferenceSignals
-
-
-@runtime_checkable
-class StatefulController(Protocol):
-    """A sampled law with memory: ``init(batch_shape) -> state``, ``step(...) -> (u, state)``."""
-
-    def init(self, batch_shape: tuple[int, ...]) -> object:
-        """The state before the first sample."""
-        ...
-
-    def step(
-        self, q: FloatArray, e: FloatArray, ref: ReferenceSignals, h: float, state: object
-    ) -> tuple[FloatArray, object]:
-        """Inputs ``(..., 2)`` for this sample and the state for the next."""
-        ...
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -115,10 +99,6 @@ class ImplicitWithObserver:
         v = speed_law(e_used, ref.v_r, s, g)
         u = np.stack((v, omega), axis=-1)
         return u, DriftEstimate(drift=np.asarray(drift), predicted_e1=np.asarray(e1_next))
-
-    def __call__(self, q: FloatArray, e: FloatArray, ref: ReferenceSignals, h: float) -> FloatArray:
-        """Memoryless use: the plain implicit law (no estimate)."""
-        return self.step(q, e, ref, h, self.init(np.shape(e)[:-1]))[0]
 
     def lyapunov(self, e: FloatArray) -> FloatArray:
         """The Lyapunov function (31)."""

@@ -35,6 +35,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ringnav.controllers.base import Memoryless
 from ringnav.errors import ConfigError, require_choice, require_finite, require_positive
 from ringnav.plants.unicycle import THETA, X, Y
 from ringnav.references.base import (
@@ -47,7 +48,7 @@ from ringnav.references.base import (
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
-class PurePursuitController:
+class PurePursuitController(Memoryless):
     """Pure pursuit of the ring with a fixed lookahead distance.
 
     Parameters

@@ -6,8 +6,8 @@ Every control period ``dt`` the loop
 2. reads the sensor samples that arrived and folds them into the odometry
    estimate (:mod:`ringnav.estimation.odometry`),
 3. evaluates the reference generator and the law (26)-(27) (any
-   :class:`~ringnav.controllers.base.Controller`, with its sign mode) on the
-   *estimated* pose,
+   :class:`~ringnav.controllers.base.Controller`, with its sign mode and its
+   state, e.g. the drift observer's estimate) on the *estimated* pose,
 4. limits ``(v, omega)`` as diff_drive_controller does
    (:mod:`ringnav.runtime.limits`), converts them to wheel speeds
    ``(v -+ omega b/2)/r`` and sends them,
@@ -201,6 +201,7 @@ def run_runtime(
     rec = {k: np.full(n + 1, np.nan) for k in names}
     rec["t"] = np.arange(n + 1) * dt
     s = reference.normalize(np.asarray(s0, dtype=np.float64).copy())
+    cstate = controller.init(())
     prev_u = (0.0, 0.0)
     theta_r_prev: float | None = None
     stale_since: float | None = None
@@ -235,7 +236,9 @@ def run_runtime(
                 events.append(Event(t=t, kind="watchdog_resume"))
                 LOG.warning("t=%.3f s: fresh estimate again; control resumes", t)
                 stale_since = None
-            u = controller(q_hat, e_hat, sig, dt)
+                # The law's memory (e.g. a drift estimate) predates the stop: start afresh.
+                cstate = controller.init(())
+            u, cstate = controller.step(q_hat, e_hat, sig, dt, cstate)
             target = (float(u[0]), float(u[1]))
         v, w = config.limits.limit(target[0], target[1], prev_u, dt)
         wl, wr = wheel_speeds(v, w, robot.geometry)

@@ -22,7 +22,6 @@ import numpy as np
 
 from ringnav.angles import nearest_turn, wrap
 from ringnav.controllers.errors import E1, E2, E3, body_frame_errors
-from ringnav.controllers.observer import StatefulController
 from ringnav.plants.unicycle import THETA, X, Y, unicycle_rhs
 from ringnav.references.base import FloatArray
 from ringnav.sim.loop import ClosedLoop, SimConfig
@@ -61,9 +60,8 @@ def simulate(
     Trajectory
     """
     ref, ctrl, dist = loop.reference, loop.controller, loop.disturbance
-    # A law with memory (e.g. ImplicitWithObserver) threads its state sample to sample.
-    memory = ctrl if isinstance(ctrl, StatefulController) else None
-    cstate = memory.init(loop.q0.shape[:-1]) if memory is not None else None
+    # The law's state (None for a memoryless law) travels from sample to sample.
+    cstate = ctrl.init(loop.q0.shape[:-1])
     n, dt = config.n_steps, config.dt
     h = dt / config.substeps
     q = loop.q0.copy()
@@ -82,10 +80,7 @@ def simulate(
         t = k * dt
         sig = ref.signals(t, s)
         e = body_frame_errors(q, sig.x_r, sig.y_r, sig.theta_r)
-        if memory is not None:
-            u, cstate = memory.step(q, e, sig, dt, cstate)
-        else:
-            u = ctrl(q, e, sig, dt)
+        u, cstate = ctrl.step(q, e, sig, dt, cstate)
         if loop.limits is not None:
             u = loop.limits.apply(u)
         d = dist(t)
