@@ -12,6 +12,7 @@ import numpy as np
 
 from ringnav.metrics import compute_metrics, jsonable, reference_metrics
 from ringnav.scenarios.build import build_loop, build_reference, build_sim, reference_start
+from ringnav.scenarios.engines import check_engine
 from ringnav.scenarios.loader import Scenario
 from ringnav.sim.reference_only import simulate_reference
 from ringnav.sim.sampled import simulate
@@ -42,7 +43,12 @@ def final_ring(sc: Scenario) -> tuple[float, float, float]:
 
 
 def run(scenario: Scenario, *, progress: Progress | None = None) -> RunResult:
-    """Simulate a scenario (closed loop, or the oscillator alone for ``portrait``)."""
+    """Simulate a scenario (closed loop, or the oscillator alone for ``portrait``).
+
+    Raises :class:`~ringnav.errors.ConfigError` before running when the scenario
+    sets a key its engine does not model (:mod:`ringnav.scenarios.engines`).
+    """
+    check_engine(scenario)
     cx, cy, rho = final_ring(scenario)
     params = dict(scenario.values)
     config = build_sim(scenario)

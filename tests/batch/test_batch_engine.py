@@ -138,7 +138,7 @@ def test_invalid_member_is_marked_not_raised() -> None:
 
 def test_user_function_disturbance_is_refused() -> None:
     base = load_scenario("fig2", ["disturbance.kind=function", "disturbance.function=math:sin"])
-    with pytest.raises(ConfigError, match="not supported by the batch engine"):
+    with pytest.raises(ConfigError, match="is not modelled by the batch engine"):
         pack(base)
 
 

@@ -22,6 +22,7 @@ from ringnav.batch import layout as L
 from ringnav.errors import ConfigError
 from ringnav.plants.disturbances import PiecewiseConstantRandom
 from ringnav.references.base import FloatArray
+from ringnav.scenarios.engines import BATCH, check_batch, check_engine
 from ringnav.scenarios.loader import Scenario
 from ringnav.scenarios.schema import key_for
 from ringnav.sim.loop import SimConfig
@@ -148,10 +149,15 @@ def pack(
         batch engine evaluates only the built-in kinds), or a malformed column.
     """
     cols = dict(columns or {})
-    if base["scenario.kind"] != "closed-loop":
-        raise ConfigError("scenario.kind", "the batch engine runs 'closed-loop' scenarios only")
     for name in cols:
         key_for(name)
+    # Whether the values matter for some member is checked once for a whole sweep
+    # (SweepSpec.check), not chunk by chunk.
+    choices = {
+        k: set(np.asarray(v).tolist()) if k in BATCH.values else None for k, v in cols.items()
+    }
+    check_batch(base, choices, relevance=False)
+    for name in cols:
         if name not in MEMBER_KEYS:
             raise ConfigError(
                 name, f"cannot vary per member; the batch may vary {', '.join(MEMBER_KEYS)}"
@@ -159,12 +165,6 @@ def pack(
     if n is None:
         n = len(np.asarray(next(iter(cols.values())))) if cols else 1
     c = {name: _column(base, cols, name, n) for name in MEMBER_KEYS}
-    if np.any(c["disturbance.kind"] == "function"):
-        raise ConfigError(
-            "disturbance.kind",
-            "'function' (a user Python function) is not supported by the batch engine; "
-            "use 'none', 'sinusoid' or 'random', or run it with `ringnav run`",
-        )
     config = SimConfig(
         t_final=base["sim.t_final"], dt=base["sim.dt"], max_step=base["sim.max_step"]
     )
@@ -223,6 +223,8 @@ def pack_scenarios(scenarios: Sequence[Scenario]) -> BatchInputs:
     """A batch of whole scenarios that share their ``sim`` section."""
     if not scenarios:
         raise ConfigError("batch", "needs at least one scenario")
+    for sc in scenarios:
+        check_engine(sc, BATCH)
     base = scenarios[0]
     for sc in scenarios[1:]:
         for k in ("sim.t_final", "sim.dt", "sim.max_step"):

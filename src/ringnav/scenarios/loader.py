@@ -21,11 +21,18 @@ class Scenario:
 
     ``values`` maps ``section.key`` to its parsed value; required keys that the
     file does not give are absent and reported by whatever needs them.
+    ``explicit`` holds the keys set by the scenario's own file, ``--set`` or
+    :meth:`with_overrides` (not inherited through ``scenario.base``), and
+    ``overridden`` those set by ``--set`` or :meth:`with_overrides`: a key set
+    there that does nothing in the scenario is refused
+    (:mod:`ringnav.scenarios.engines`).
     """
 
     name: str
     values: Mapping[str, Any] = field(default_factory=dict)
     source: str = ""
+    explicit: frozenset[str] = frozenset()
+    overridden: frozenset[str] = frozenset()
 
     def __getitem__(self, field_name: str) -> Any:
         if field_name not in self.values:
@@ -49,7 +56,13 @@ class Scenario:
     def with_overrides(self, overrides: Mapping[str, Any]) -> Scenario:
         """A copy with some ``section.key`` values replaced (and validated)."""
         raw = {**self.values, **overrides}
-        return Scenario(name=self.name, values=_resolve(raw), source=self.source)
+        return Scenario(
+            name=self.name,
+            values=_resolve(raw),
+            source=self.source,
+            explicit=self.explicit | frozenset(overrides),
+            overridden=self.overridden | frozenset(overrides),
+        )
 
 
 def bundled_names() -> list[str]:
@@ -58,9 +71,17 @@ def bundled_names() -> list[str]:
     return sorted(p.name[:-5] for p in files if p.name.endswith(".toml"))
 
 
-def _read(name_or_path: str, seen: tuple[str, ...] = ()) -> tuple[dict[str, Any], str, str]:
-    """Raw flat values of a scenario, following ``scenario.base``; (values, name, source)."""
+def _read(
+    name_or_path: str, seen: tuple[str, ...] = (), relative_to: Path | None = None
+) -> tuple[dict[str, Any], str, str, frozenset[str]]:
+    """Raw flat values of a scenario, following ``scenario.base``.
+
+    Returns (values, name, source, keys the file itself sets). A relative
+    ``scenario.base`` path is taken relative to the file that names it.
+    """
     path = Path(name_or_path)
+    if relative_to is not None and not path.is_absolute():
+        path = relative_to / path
     if name_or_path in bundled_names():
         text = resources.files(_DATA).joinpath(f"{name_or_path}.toml").read_text("utf-8")
         name, source = name_or_path, f"bundled:{name_or_path}"
@@ -72,7 +93,7 @@ def _read(name_or_path: str, seen: tuple[str, ...] = ()) -> tuple[dict[str, Any]
                 f"{', '.join(bundled_names())}",
             )
         text = path.read_text("utf-8")
-        name, source = path.stem, str(path)
+        name, source = path.stem, name_or_path if relative_to is None else str(path)
     else:
         raise ConfigError(
             "scenario",
@@ -84,11 +105,13 @@ def _read(name_or_path: str, seen: tuple[str, ...] = ()) -> tuple[dict[str, Any]
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError("scenario", f"{source} is not valid TOML: {exc}") from None
     flat = flatten(doc)
+    own = frozenset(flat)
     base = flat.get("scenario.base", "")
     if base:
         if base in seen:
             raise ConfigError("scenario.base", f"circular base chain through {base!r}")
-        parent, _, _ = _read(str(base), (*seen, name_or_path))
+        here = None if source.startswith("bundled:") else path.parent
+        parent, _, _, _ = _read(str(base), (*seen, name_or_path), here)
         # What describes the parent (its name, figure, the paper's numbers for it)
         # is not inherited; only the model and simulation values are.
         parent = {
@@ -99,7 +122,7 @@ def _read(name_or_path: str, seen: tuple[str, ...] = ()) -> tuple[dict[str, Any]
         }
         flat = {**parent, **flat}
     flat.setdefault("scenario.name", name)
-    return flat, name, source
+    return flat, name, source, own
 
 
 def _resolve(raw: Mapping[str, Any]) -> dict[str, Any]:
@@ -139,8 +162,16 @@ def load_scenario(name_or_path: str, assignments: Iterable[str] = ()) -> Scenari
     ConfigError
         For a missing scenario, an unknown key, or a value of the wrong type.
     """
-    raw, name, source = _read(name_or_path)
+    raw, name, source, own = _read(name_or_path)
+    overridden = set()
     for text in assignments:
         k, v = parse_assignment(text)
         raw[k] = v
-    return Scenario(name=str(raw.get("scenario.name") or name), values=_resolve(raw), source=source)
+        overridden.add(k)
+    return Scenario(
+        name=str(raw.get("scenario.name") or name),
+        values=_resolve(raw),
+        source=source,
+        explicit=own | overridden,
+        overridden=frozenset(overridden),
+    )

@@ -36,9 +36,10 @@ def run_chunk(
     start, stop = chunk_bounds(spec, c)
     cols, seeds = spec.rows(start, stop)
     member = dict(cols)
-    if "disturbance.seed" not in member:
+    base = base if base is not None else spec.scenario()
+    if "disturbance.seed" not in member and spec.seeds_matter(base):
         member["disturbance.seed"] = seeds
-    inputs = pack(base if base is not None else spec.scenario(), member, stop - start)
+    inputs = pack(base, member, stop - start)
     result = simulate_batch(inputs, backend=backend, threads=threads)
     out: dict[str, Any] = {"run": np.arange(start, stop, dtype=np.int64)}
     out.update(cols)

@@ -130,6 +130,8 @@ def run_sweep(
     _need("pyarrow")
     if workers < 1:
         raise ConfigError("--workers", f"must be >= 1, got {workers}")
+    base = spec.scenario()
+    spec.check(base)
     out.mkdir(parents=True, exist_ok=True)
     (out / "chunks").mkdir(exist_ok=True)
     _check_spec(spec, out)
@@ -141,7 +143,6 @@ def run_sweep(
             f"running the other {len(todo)}"
         )
     bar = Progress(spec.n_chunks, skipped, spec.chunk_size, progress)
-    base = spec.scenario()
     if todo and client is None and scheduler is None and workers == 1:
         for c in todo:
             write_chunk(run_chunk(spec, c, backend, base=base), chunk_path(out, c))

@@ -46,6 +46,7 @@ from numpy.typing import NDArray
 
 from ringnav.batch.pack import MEMBER_KEYS
 from ringnav.errors import ConfigError
+from ringnav.scenarios.engines import check_batch
 from ringnav.scenarios.loader import Scenario, load_scenario
 from ringnav.scenarios.schema import key_for
 
@@ -170,6 +171,27 @@ class SweepSpec:
     def scenario(self) -> Scenario:
         """The base scenario with the overrides applied."""
         return load_scenario(self.base, self.overrides)
+
+    def values(self) -> dict[str, tuple[Any, ...] | None]:
+        """The values each varied field takes (None: numbers drawn from a distribution)."""
+        out: dict[str, tuple[Any, ...] | None] = {a.name: a.values for a in self.grid}
+        for r in self.random:
+            out[r.name] = r.args if r.dist == "choice" else None
+        for target, source in self.links.items():
+            out[target] = out[source]
+        return out
+
+    def seeds_matter(self, base: Scenario) -> bool:
+        """True when some run draws a random disturbance (its ``disturbance.seed`` is used)."""
+        kinds = self.values().get("disturbance.kind", (base.get("disturbance.kind"),))
+        return kinds is None or "random" in kinds
+
+    def check(self, base: Scenario) -> None:
+        """Refuse, before anything runs, a sweep the batch engine cannot run as asked."""
+        columns = self.values()
+        if self.seeds_matter(base):
+            columns.setdefault("disturbance.seed", None)
+        check_batch(base, columns)
 
     def fingerprint(self) -> str:
         """A hash of everything that determines the results."""
@@ -362,7 +384,8 @@ def replay_command(spec: SweepSpec, row: Mapping[str, Any], seed: int, out: str 
     sets = [*spec.overrides]
     for name in spec.varied:
         sets.append(f"{name}={_literal(row[name])}")
-    if "disturbance.seed" not in spec.varied:
+    kind = row.get("disturbance.kind", spec.scenario().get("disturbance.kind"))
+    if "disturbance.seed" not in spec.varied and kind == "random":
         sets.append(f"disturbance.seed={seed}")
     parts += [f"--set {s}" for s in sets]
     parts += ["--out", out]

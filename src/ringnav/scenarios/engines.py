@@ -1,0 +1,385 @@
+"""What each engine models, and the check that refuses a scenario it cannot run.
+
+Every scenario key is honoured by an engine or refused by it, before anything
+runs: no engine silently ignores a key. Two rules apply, in this order.
+
+1. **The engine models the key.** Each :class:`Engine` lists the keys it
+   honours (and, for the keys that select an engine, the values it accepts). A
+   key it does not honour must keep its default; a key without a default
+   (``robot.x0``, the gains, ...) must not be set by the scenario's own file or
+   ``--set``. So a sweep on base ``exp6`` (``plant.kind = 'mujoco'``) or with
+   ``reference.v_max`` set is refused by the batch engine, with what to run
+   instead.
+2. **The key does something in this scenario.** A key that the scenario's own
+   file or ``--set`` gives (not one inherited through ``scenario.base``) must
+   matter given the other values: ``reference.phase`` only for a circle,
+   ``controller.phi`` only with ``controller.sign = 'saturation'``, a fault's
+   start only with a non-zero duration, and so on (:data:`RELEVANCE`). A value
+   from the file that an override makes moot is accepted:
+   ``ringnav run fig2 --set reference.kind=circle`` keeps fig2's VdP start unused.
+
+``scenario.*`` and ``paper.*`` describe a run and never change it; every engine
+accepts them. :func:`engine_for` names the engine that ``ringnav run`` uses
+for a scenario; the batch engine (``ringnav sweep``, the studies) checks its
+base scenario and its varied columns with :func:`check_batch`.
+``tests/scenarios/test_engine_coverage.py`` changes every key on every engine
+and asserts that the result changes or this check refuses the key.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Collection, Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+from ringnav.errors import ConfigError
+from ringnav.scenarios.loader import Scenario
+from ringnav.scenarios.schema import REQUIRED, SCHEMA
+
+#: Sections that describe a run and never change it.
+DESCRIPTIVE = ("scenario", "paper")
+
+
+def _keys(*patterns: str) -> frozenset[str]:
+    """Schema keys matching ``section.*`` or ``section.key`` patterns."""
+    out: set[str] = set()
+    for pattern in patterns:
+        section, _, name = pattern.partition(".")
+        names = SCHEMA[section] if name == "*" else (name,)
+        for n in names:
+            if n not in SCHEMA[section]:
+                raise KeyError(f"{section}.{n} is not a schema key")
+            out.add(f"{section}.{n}")
+    return frozenset(out)
+
+
+REFERENCE = _keys(
+    "reference.kind",
+    "reference.mu",
+    "reference.eps",
+    "reference.rho",
+    "reference.direction",
+    "reference.x0",
+    "reference.y0",
+    "reference.cx",
+    "reference.cy",
+    "reference.phase",
+)
+GOVERNOR = _keys("reference.v_max", "reference.omega_max")
+LAW = _keys("controller.k1", "controller.k2", "controller.k3", "controller.ks", "controller.sign")
+ROBOT_REPLICA = _keys("plant.*", "sensors.*", "estimator.*", "runtime.*", "faults.*")
+#: What the kinematic plant has no model of: mass, motors' torque, servo, friction, slip.
+MUJOCO_ONLY = _keys(
+    "plant.chassis_mass",
+    "plant.wheel_mass",
+    "plant.max_wheel_torque",
+    "plant.servo_gain",
+    "plant.friction",
+    "faults.slip_friction",
+    "faults.slip_start",
+    "faults.slip_duration",
+)
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class Engine:
+    """An engine and the scenario keys it models.
+
+    Parameters
+    ----------
+    name : str
+        As error messages name it, e.g. ``"batch"``.
+    honours : frozenset of str
+        ``section.key`` names the engine reads and models.
+    values : mapping
+        For keys whose value selects an engine (``sim.method``, ``plant.kind``,
+        ...), the values this engine accepts.
+    instead : str
+        What to do for a key this engine does not model.
+    """
+
+    name: str
+    honours: frozenset[str]
+    values: Mapping[str, tuple[Any, ...]] = field(default_factory=dict)
+    instead: str = ""
+
+    def models(self, key: str) -> bool:
+        """True when the engine reads and models ``key``."""
+        return key.partition(".")[0] in DESCRIPTIVE or key in self.honours
+
+
+_SELECT = {"scenario.kind": ("closed-loop",), "plant.kind": ("ideal",)}
+_RUN = "run it with `ringnav run` (one run at a time)"
+
+SAMPLED = Engine(
+    name="sampled",
+    honours=REFERENCE
+    | GOVERNOR
+    | _keys("robot.*", "controller.*", "disturbance.*", "maneuver.*")
+    | _keys("sim.t_final", "sim.dt", "sim.max_step", "sim.method", "plant.kind"),
+    values={**_SELECT, "sim.method": ("sampled",)},
+    instead="the ideal plant (plant.kind = 'ideal') has no wheels, sensors or runtime; "
+    "set plant.kind = 'kinematic' or 'mujoco' for the robot replica, or remove it",
+)
+FILIPPOV = Engine(
+    name="filippov",
+    honours=REFERENCE
+    | GOVERNOR
+    | LAW
+    | _keys("robot.*", "disturbance.*", "maneuver.*")
+    | _keys("sim.t_final", "sim.dt", "sim.method", "sim.rtol", "sim.atol", "plant.kind"),
+    values={
+        **_SELECT,
+        "sim.method": ("filippov",),
+        "controller.sign": ("explicit", "implicit"),
+    },
+    instead="the Filippov engine solves the continuous law (26)-(27) with an adaptive "
+    "solver (sim.rtol, sim.atol); use sim.method = 'sampled' for sampled-data features",
+)
+_REPLICA_COMMON = (
+    REFERENCE
+    | GOVERNOR
+    | _keys("robot.*", "controller.*", "maneuver.*")
+    | _keys("sim.t_final", "sim.dt", "sim.method", "disturbance.kind")
+)
+KINEMATIC = Engine(
+    name="runtime (plant.kind = 'kinematic')",
+    honours=_REPLICA_COMMON | (ROBOT_REPLICA - MUJOCO_ONLY),
+    values={
+        "scenario.kind": ("closed-loop",),
+        "plant.kind": ("kinematic",),
+        "sim.method": ("sampled",),
+        "disturbance.kind": ("none",),
+    },
+    instead="the kinematic replica has ideal wheels without mass, friction or slip, no "
+    "injected disturbance (use [faults]) and integrates the reference with "
+    "runtime.reference_step; set plant.kind = 'mujoco' for the physics, or remove it",
+)
+MUJOCO = Engine(
+    name="runtime (plant.kind = 'mujoco')",
+    honours=_REPLICA_COMMON | ROBOT_REPLICA,
+    values={**KINEMATIC.values, "plant.kind": ("mujoco",)},
+    instead="the replica is disturbed by its physics and [faults], not by [disturbance], "
+    "and integrates the reference with runtime.reference_step; remove it",
+)
+PORTRAIT = Engine(
+    name="portrait",
+    honours=REFERENCE | GOVERNOR | _keys("maneuver.*", "sim.t_final", "sim.dt", "sim.max_step"),
+    values={"scenario.kind": ("portrait",)},
+    instead="scenario.kind = 'portrait' integrates the oscillator alone; "
+    "set scenario.kind = 'closed-loop' to run the robot",
+)
+#: The batch engine (``ringnav sweep``, the studies), every backend.
+BATCH = Engine(
+    name="batch",
+    honours=REFERENCE
+    | _keys("robot.*", "controller.k1", "controller.k2", "controller.k3", "controller.ks")
+    | _keys("controller.sign", "controller.phi", "disturbance.*")
+    | _keys("sim.t_final", "sim.dt", "sim.max_step", "sim.method", "plant.kind"),
+    values={
+        **_SELECT,
+        "sim.method": ("sampled",),
+        "disturbance.kind": ("none", "sinusoid", "random"),
+    },
+    instead=_RUN,
+)
+
+ENGINES: tuple[Engine, ...] = (SAMPLED, FILIPPOV, KINEMATIC, MUJOCO, PORTRAIT, BATCH)
+
+
+def engine_for(sc: Scenario) -> Engine:
+    """The engine ``ringnav run`` uses for ``sc``."""
+    if sc.get("scenario.kind") == "portrait":
+        return PORTRAIT
+    plant = sc.get("plant.kind")
+    if plant == "kinematic":
+        return KINEMATIC
+    if plant == "mujoco":
+        return MUJOCO
+    return FILIPPOV if sc.get("sim.method") == "filippov" else SAMPLED
+
+
+@dataclass(frozen=True, slots=True)
+class Relevance:
+    """A key does something only when ``when(value of depends_on)`` holds."""
+
+    depends_on: str
+    when: Callable[[Any], bool]
+    why: str
+
+    def holds(self, sc: Scenario) -> bool:
+        """True when the key matters given the other values of ``sc``."""
+        return bool(self.when(sc.get(self.depends_on)))
+
+
+def _is(key: str, *values: Any) -> Relevance:
+    names = " or ".join(repr(v) for v in values)
+    return Relevance(key, lambda v: v in values, f"applies to {key} = {names} only")
+
+
+def _nonzero(key: str, zero: Any = 0.0) -> Relevance:
+    return Relevance(
+        key, lambda v: v is not None and v != zero, f"has no effect while {key} = {zero!r}"
+    )
+
+
+_VDP = _is("reference.kind", "vdp")
+_SINUSOID = _is("disturbance.kind", "sinusoid")
+_RANDOM = _is("disturbance.kind", "random")
+_DISTURBED = Relevance(
+    "disturbance.kind", lambda v: v != "none", "has no effect with disturbance.kind = 'none'"
+)
+_LANES = Relevance("maneuver.lanes", bool, "has no effect without maneuver.lanes")
+_EXIT = Relevance(
+    "maneuver.exit_angle", lambda v: v is not None, "has no effect without maneuver.exit_angle"
+)
+
+#: When a key set in a scenario does something.
+RELEVANCE: dict[str, Relevance] = {
+    "reference.eps": _VDP,
+    "reference.x0": _VDP,
+    "reference.y0": _VDP,
+    "reference.v_max": _VDP,
+    "reference.omega_max": _VDP,
+    "reference.phase": _is("reference.kind", "circle"),
+    "controller.phi": _is("controller.sign", "saturation"),
+    "controller.observer_gain": _is("controller.sign", "implicit"),
+    "disturbance.d1_amplitude": _DISTURBED,
+    "disturbance.d2_amplitude": _DISTURBED,
+    "disturbance.d1_frequency": _SINUSOID,
+    "disturbance.d2_frequency": _SINUSOID,
+    "disturbance.d1_phase": _SINUSOID,
+    "disturbance.d2_phase": _SINUSOID,
+    "disturbance.hold": _RANDOM,
+    "disturbance.seed": _RANDOM,
+    "disturbance.function": _is("disturbance.kind", "function"),
+    "maneuver.lane_change_time": _LANES,
+    "maneuver.exit_after": _EXIT,
+    "maneuver.exit_ramp": _EXIT,
+    "faults.slip_friction": _nonzero("faults.slip_duration"),
+    "faults.slip_start": _nonzero("faults.slip_duration"),
+    "faults.slip_duration": _nonzero("faults.slip_friction", 1.0),
+    "faults.stall_wheel": _nonzero("faults.stall_duration"),
+    "faults.stall_start": _nonzero("faults.stall_duration"),
+    "faults.stall_duration": _nonzero("faults.stall_wheel", "none"),
+    "faults.blackout_start": _nonzero("faults.blackout_duration"),
+}
+
+
+def _default(key: str) -> Any:
+    section, _, name = key.partition(".")
+    return SCHEMA[section][name].default
+
+
+def _differs(key: str, value: Any) -> bool:
+    default = _default(key)
+    if default is REQUIRED:
+        return True
+    if isinstance(default, tuple):
+        return tuple(value or ()) != default
+    return bool(value != default)
+
+
+#: Keys that select an engine, and the keys an override of them makes moot:
+#: ``ringnav run exp6 --set plant.kind=ideal`` runs the ideal plant and leaves
+#: exp6's sensors and runtime settings unused, as asked.
+MOOT_BY: dict[str, frozenset[str]] = {
+    "plant.kind": ROBOT_REPLICA,
+    "scenario.kind": _keys("robot.*", "controller.*", "disturbance.*"),
+    "sim.method": _keys("sim.max_step", "sim.rtol", "sim.atol"),
+}
+
+
+def _moot(sc: Scenario, key: str) -> bool:
+    """True when an override of an engine selector makes the file's ``key`` moot."""
+    return key not in sc.overridden and any(
+        sel in sc.overridden and key in keys for sel, keys in MOOT_BY.items()
+    )
+
+
+def refusal(sc: Scenario, engine: Engine, key: str) -> str | None:
+    """Why ``engine`` refuses ``key`` of ``sc`` (one line naming the key), or None."""
+    value = sc.get(key)
+    if key not in sc.values:
+        return None
+    if not engine.models(key):
+        set_here = key in sc.explicit
+        if (_default(key) is REQUIRED and not set_here) or _moot(sc, key):
+            return None  # a required value inherited through scenario.base, or moot
+        if _differs(key, value):
+            return (
+                f"{key}: = {value!r} is not modelled by the {engine.name} engine; {engine.instead}"
+            )
+        return None
+    allowed = engine.values.get(key)
+    if allowed is not None and value not in allowed:
+        names = ", ".join(repr(v) for v in allowed)
+        return (
+            f"{key}: = {value!r} is not modelled by the {engine.name} engine "
+            f"(it takes {names}); {engine.instead}"
+        )
+    rule = RELEVANCE.get(key)
+    if rule is not None and key in sc.explicit and _differs(key, value) and not rule.holds(sc):
+        if key not in sc.overridden and rule.depends_on in sc.overridden:
+            return None  # the file's value, made moot by an override (a VdP start for a circle)
+        return f"{key}: = {value!r} {rule.why}; remove it or set {rule.depends_on}"
+    return None
+
+
+def check_engine(sc: Scenario, engine: Engine | None = None) -> Engine:
+    """Refuse ``sc`` unless ``engine`` (default: :func:`engine_for`) models every key it sets.
+
+    Returns the engine. Raises :class:`~ringnav.errors.ConfigError` naming the first
+    offending key, the engine and what to do instead.
+    """
+    engine = engine or engine_for(sc)
+    for section, keys in SCHEMA.items():
+        for name in keys:
+            why = refusal(sc, engine, f"{section}.{name}")
+            if why is not None:
+                key, _, detail = why.partition(": ")
+                raise ConfigError(key, detail)
+    return engine
+
+
+def check_batch(
+    base: Scenario,
+    columns: Mapping[str, Collection[Any] | None],
+    *,
+    relevance: bool = True,
+) -> None:
+    """Refuse a batch the batch engine cannot run as asked, before it runs.
+
+    ``base`` is checked as a scenario. ``columns`` maps each varied key to the
+    values it takes (None: numbers drawn at random). Each must be a key the engine
+    models, with values it accepts, and (with ``relevance``) matter for at least
+    one member: ``reference.phase`` varied over VdP members only is refused,
+    varied over a mix of circles and VdP references it is not.
+    """
+    check_engine(base, BATCH)
+    for key, col in columns.items():
+        if not BATCH.models(key):
+            raise ConfigError(
+                key, f"is not modelled by the {BATCH.name} engine and cannot vary; {_RUN}"
+            )
+        allowed = BATCH.values.get(key)
+        if allowed is not None and col is not None:
+            bad = [v for v in col if v not in allowed]
+            if bad:
+                names = ", ".join(repr(v) for v in allowed)
+                raise ConfigError(
+                    key,
+                    f"= {bad[0]!r} is not modelled by the {BATCH.name} engine "
+                    f"(it takes {names}); {_RUN}",
+                )
+        rule = RELEVANCE.get(key)
+        if not relevance or rule is None:
+            continue
+        if col is not None and not any(_differs(key, v) for v in col):
+            continue
+        deps = columns.get(rule.depends_on)
+        dep_values = deps if deps is not None else (base.get(rule.depends_on),)
+        if not any(rule.when(v) for v in dep_values):
+            raise ConfigError(
+                key, f"is varied but {rule.why}; vary {rule.depends_on} too, or drop it"
+            )
