@@ -177,9 +177,12 @@ def test_filippov_refuses_what_it_does_not_model() -> None:
     with pytest.raises(ConfigError, match=r"sim\.rtol"):
         SimConfig(t_final=1.0, method="filippov")
     config = SimConfig(t_final=1.0, method="filippov", rtol=1e-8, atol=1e-10)
-    sat = build_loop(load_scenario("fig2", ["controller.sign=saturation"]))
-    with pytest.raises(ConfigError, match=r"controller\.sign"):
-        simulate_filippov(sat, config)
+    for sign in ("saturation", "implicit"):
+        sampled_law = build_loop(load_scenario("fig2", [f"controller.sign={sign}"]))
+        with pytest.raises(ConfigError, match=r"controller\.sign"):
+            simulate_filippov(sampled_law, config)
+    with pytest.raises(ConfigError, match=r"maneuver\.exit_angle"):
+        simulate_filippov(build_loop(load_scenario("exit", ["controller.sign=explicit"])), config)
     loop = build_loop(load_scenario("fig2"))
     batch = dataclasses.replace(loop, q0=np.stack([loop.q0, loop.q0]), s0=np.stack([loop.s0] * 2))
     with pytest.raises(ConfigError, match="no batch"):

@@ -126,15 +126,14 @@ FILIPPOV = Engine(
     honours=REFERENCE
     | GOVERNOR
     | LAW
-    | _keys("robot.*", "disturbance.*", "maneuver.*")
+    | _keys("robot.*", "disturbance.*", "maneuver.lanes", "maneuver.lane_change_time")
     | _keys("sim.t_final", "sim.dt", "sim.method", "sim.rtol", "sim.atol", "plant.kind"),
-    values={
-        **_SELECT,
-        "sim.method": ("filippov",),
-        "controller.sign": ("explicit", "implicit"),
-    },
-    instead="the Filippov engine solves the continuous law (26)-(27) with an adaptive "
-    "solver (sim.rtol, sim.atol); use sim.method = 'sampled' for sampled-data features",
+    # controller.sign chooses how a sampled law evaluates sign(e1); the continuous
+    # law has the set-valued sign only. The ring exit switches at control samples.
+    values={**_SELECT, "sim.method": ("filippov",), "controller.sign": ("explicit",)},
+    instead="the Filippov engine solves the continuous law (26)-(27) with the set-valued "
+    "sign(e1) and an adaptive solver (sim.rtol, sim.atol); sampled-data discretizations "
+    "of the sign and the ring exit (a switch at control samples) need sim.method = 'sampled'",
 )
 _REPLICA_COMMON = (
     REFERENCE

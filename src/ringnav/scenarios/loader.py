@@ -13,6 +13,10 @@ from ringnav.errors import ConfigError
 from ringnav.scenarios.schema import REQUIRED, SCHEMA, flatten, key_for
 
 _DATA = "ringnav.scenarios.data"
+_BASE_IN_FILE = (
+    "is read when the file is loaded and cannot be overridden; "
+    "write a scenario file with `base = ...` instead"
+)
 
 
 @dataclass(frozen=True, slots=True)
@@ -55,6 +59,8 @@ class Scenario:
 
     def with_overrides(self, overrides: Mapping[str, Any]) -> Scenario:
         """A copy with some ``section.key`` values replaced (and validated)."""
+        if "scenario.base" in overrides:
+            raise ConfigError("scenario.base", _BASE_IN_FILE)
         raw = {**self.values, **overrides}
         return Scenario(
             name=self.name,
@@ -146,6 +152,8 @@ def parse_assignment(text: str) -> tuple[str, Any]:
     if not sep or not field_name:
         raise ConfigError("--set", f"expected KEY=VALUE, got {text!r}")
     key_for(field_name)
+    if field_name == "scenario.base":
+        raise ConfigError(field_name, _BASE_IN_FILE)
     raw = raw.strip()
     try:
         value = tomllib.loads(f"v = {raw}")["v"]

@@ -45,6 +45,7 @@ from ringnav.controllers.errors import E1, E3, body_frame_errors
 from ringnav.controllers.law import SlidingModeController
 from ringnav.controllers.sliding_mode import speed_law, turn_rate_law
 from ringnav.errors import ConfigError
+from ringnav.references.exit import RingExit
 from ringnav.plants.unicycle import THETA, X, Y, unicycle_rhs
 from ringnav.references.base import FloatArray, ReferenceSignals
 from ringnav.sim.loop import ClosedLoop, SimConfig
@@ -86,11 +87,18 @@ def _law(loop: ClosedLoop) -> SlidingModeController:
             "'filippov' simulates the continuous law (26)-(27) of a SlidingModeController; "
             "a sampled-data law (e.g. with controller.observer_gain) needs 'sampled'",
         )
-    if ctrl.sign == "saturation":
+    if ctrl.sign != "explicit":
         raise ConfigError(
             "controller.sign",
-            "'saturation' is a smooth law, not a set-valued sign; use sim.method = 'sampled'"
-            " (filippov accepts 'explicit' or 'implicit', which share the continuous law)",
+            f"{ctrl.sign!r} is a sampled-data discretization of sign(e1); 'filippov' solves "
+            "the continuous law with the set-valued sign: use controller.sign = 'explicit' "
+            "(the paper's sign(e1)), or sim.method = 'sampled'",
+        )
+    if isinstance(loop.reference, RingExit):
+        raise ConfigError(
+            "maneuver.exit_angle",
+            "the ring exit switches at control samples, which 'filippov' does not have; "
+            "use sim.method = 'sampled'",
         )
     return ctrl
 
@@ -119,8 +127,8 @@ def simulate_filippov(
     ----------
     loop : ClosedLoop
         A single run (no batch axes) with a :class:`SlidingModeController`
-        and no input limits; ``controller.sign`` must be ``explicit`` or
-        ``implicit`` (both mean the set-valued sign here).
+        and no input limits; ``controller.sign`` must be ``explicit`` (here the
+        set-valued sign), and the reference no :class:`RingExit`.
     config : SimConfig
         ``t_final``, the output grid ``dt``, and the solver tolerances ``rtol``,
         ``atol`` (required).

@@ -1,0 +1,290 @@
+"""Every scenario key on every engine: changing it changes the result, or the engine refuses it.
+
+For each engine (sampled, Filippov, batch numpy, batch numba, the kinematic and
+MuJoCo replicas, the oscillator portrait) and each key of the schema, the key is
+changed from its value in the engine's base scenario (:data:`CHANGES`, with the
+companion keys that make it matter on both sides of the comparison). Either the
+run refuses it with a ConfigError that names the key, or the result differs.
+"Silently ignored" fails the test, and a new schema key without an entry in
+:data:`CHANGES` fails it too.
+"""
+
+from __future__ import annotations
+
+import functools
+import importlib.util
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+import pytest
+
+from ringnav.batch import pack_scenarios, simulate_batch
+from ringnav.errors import ConfigError
+from ringnav.runner import run
+from ringnav.scenarios.engines import DESCRIPTIVE, check_engine, engine_for
+from ringnav.scenarios.loader import Scenario, load_scenario
+from ringnav.scenarios.schema import SCHEMA
+
+
+def gust(t: float) -> tuple[float, float]:
+    """A user disturbance function (``disturbance.function``)."""
+    return (0.2 * np.sin(3.0 * t), 0.1)
+
+
+def calm(t: float) -> tuple[float, float]:
+    """Another one."""
+    return (0.05, -0.02)
+
+
+LANE = [[0.05, 2.4]]
+BLACKOUT = {"faults.blackout_start": 0.1, "faults.blackout_duration": 1.0}
+
+#: key -> (new value, companion keys set on both sides of the comparison). A list of
+#: values for a choice: the first that differs from the engine's base is taken.
+CHANGES: dict[str, tuple[Any, dict[str, Any]]] = {
+    "scenario.kind": (["portrait", "closed-loop"], {}),
+    "reference.kind": ("circle", {}),
+    "reference.mu": (1.3, {}),
+    "reference.eps": (1.7, {}),
+    "reference.rho": (2.3, {}),
+    "reference.direction": ("ccw", {}),
+    "reference.x0": (-2.9, {}),
+    "reference.y0": (0.4, {}),
+    "reference.cx": (0.1, {}),
+    "reference.cy": (-0.1, {}),
+    "reference.phase": (1.0, {"reference.kind": "circle"}),
+    "reference.v_max": (0.2, {}),
+    "reference.omega_max": (0.3, {}),
+    "robot.x0": (-0.8, {}),
+    "robot.y0": (0.1, {}),
+    "robot.theta0": (1.0, {}),
+    "controller.k1": (1.7, {}),
+    "controller.k2": (2.9, {}),
+    "controller.k3": (4.1, {}),
+    "controller.ks": (0.7, {}),
+    "controller.sign": (["implicit", "explicit"], {}),
+    "controller.phi": (0.05, {"controller.sign": "saturation"}),
+    "controller.observer_gain": (1.0, {"controller.sign": "implicit"}),
+    "disturbance.kind": ("random", {}),
+    "disturbance.d1_amplitude": (0.4, {}),
+    "disturbance.d1_frequency": (2.0, {}),
+    "disturbance.d1_phase": (1.0, {}),
+    "disturbance.d2_amplitude": (0.3, {}),
+    "disturbance.d2_frequency": (2.0, {}),
+    "disturbance.d2_phase": (0.5, {}),
+    "disturbance.hold": (0.07, {"disturbance.kind": "random"}),
+    "disturbance.seed": (3, {"disturbance.kind": "random"}),
+    "disturbance.function": (
+        "test_engine_coverage:gust",
+        {"disturbance.kind": "function", "disturbance.function": "test_engine_coverage:calm"},
+    ),
+    "sim.t_final": (0.4, {}),
+    "sim.dt": (0.002, {}),
+    "sim.max_step": (0.0004, {}),
+    "sim.method": (["filippov", "sampled"], {}),
+    "sim.rtol": (1e-5, {}),
+    "sim.atol": (1e-6, {}),
+    "maneuver.lanes": (LANE, {}),
+    "maneuver.lane_change_time": (0.2, {"maneuver.lanes": LANE}),
+    "maneuver.exit_angle": (2.9, {"sim.t_final": 1.0}),
+    "maneuver.exit_after": (0.8, {"maneuver.exit_angle": 2.9, "sim.t_final": 1.0}),
+    "maneuver.exit_ramp": (0.3, {"maneuver.exit_angle": 2.9, "sim.t_final": 1.0}),
+    "plant.kind": (["kinematic", "ideal"], {}),
+    "plant.timestep": (0.002, {}),
+    "plant.wheel_separation": (0.25, {}),
+    "plant.wheel_radius": (0.05, {}),
+    "plant.chassis_mass": (3.0, {}),
+    "plant.wheel_mass": (0.3, {}),
+    "plant.max_wheel_speed": (2.0, {}),
+    "plant.max_wheel_torque": (0.05, {}),
+    "plant.servo_gain": (0.05, {}),
+    "plant.friction": (0.2, {}),
+    "sensors.seed": (9, {}),
+    "sensors.encoder_cpr": (200, {}),
+    "sensors.encoder_rate": (40.0, {}),
+    "sensors.gyro_rate": (80.0, {}),
+    "sensors.gyro_noise_density": (0.01, {}),
+    "sensors.gyro_bias_sigma": (0.05, {}),
+    "sensors.accel": (True, {}),
+    "estimator.calibration_time": (0.3, {}),
+    "estimator.max_gyro_gap": (2.0, BLACKOUT),
+    "runtime.linear_x_max_velocity": (0.1, {}),
+    "runtime.linear_x_max_acceleration": (0.3, {}),
+    "runtime.angular_z_max_velocity": (0.3, {}),
+    "runtime.angular_z_max_acceleration": (0.5, {}),
+    "runtime.cmd_vel_timeout": (0.05, BLACKOUT),
+    "runtime.reference_step": (0.005, {}),
+    "runtime.hold_reference": (True, BLACKOUT),
+    "faults.encoder_dropout": (0.5, {}),
+    "faults.gyro_dropout": (0.5, {}),
+    "faults.latency": (0.05, {}),
+    "faults.gyro_bias_drift": (0.05, {}),
+    "faults.dead_zone": (2.0, {}),
+    "faults.slip_friction": (0.1, {"faults.slip_duration": 0.4}),
+    "faults.slip_start": (0.1, {"faults.slip_friction": 0.1, "faults.slip_duration": 0.4}),
+    "faults.slip_duration": (0.4, {"faults.slip_friction": 0.1}),
+    "faults.stall_wheel": ("left", {"faults.stall_duration": 0.4}),
+    "faults.stall_start": (0.1, {"faults.stall_wheel": "left", "faults.stall_duration": 0.4}),
+    "faults.stall_duration": (0.4, {"faults.stall_wheel": "left"}),
+    "faults.blackout_start": (0.2, {"faults.blackout_duration": 0.3}),
+    "faults.blackout_duration": (0.3, {}),
+}
+
+SHORT = {"sim.t_final": 0.3}
+REPLICA = {"sim.t_final": 2.0, "estimator.calibration_time": 0.1}
+#: engine -> (base scenario, its overrides, how to run it).
+BASES: dict[str, tuple[str, dict[str, Any], str]] = {
+    "sampled": ("fig3", SHORT, "run"),
+    "filippov": ("fig3", {**SHORT, "sim.method": "filippov"}, "run"),
+    "batch-numpy": ("fig3", SHORT, "numpy"),
+    "batch-numba": ("fig3", SHORT, "numba"),
+    "kinematic": ("exp6", {**REPLICA, "plant.kind": "kinematic"}, "run"),
+    "mujoco": ("exp6", REPLICA, "run"),
+    "portrait": ("fig1", SHORT, "run"),
+}
+KEYS = [f"{s}.{k}" for s, keys in SCHEMA.items() if s not in DESCRIPTIVE for k in keys]
+
+
+def _available(engine: str) -> bool:
+    need = {"batch-numba": "numba", "mujoco": "mujoco"}.get(engine)
+    return need is None or importlib.util.find_spec(need) is not None
+
+
+def _load(engine: str, overrides: dict[str, Any]) -> Scenario:
+    name, base, _ = BASES[engine]
+    return load_scenario(name).with_overrides({**base, **overrides})
+
+
+def _outcome(engine: str, overrides: tuple[tuple[str, Any], ...]) -> dict[str, np.ndarray]:
+    """What a run produces: every signal and metric (batch: metrics and final state)."""
+    sc = _load(engine, {k: _unfreeze(v) for k, v in overrides})
+    how = BASES[engine][2]
+    if how == "run":
+        res = run(sc)
+        out = {f"signal:{k}": np.asarray(v) for k, v in res.trajectory.signals.items()}
+        for k, v in res.metrics.items():
+            out[f"metric:{k}"] = np.asarray(v, dtype=object if isinstance(v, str) else None)
+        return out
+    result = simulate_batch(pack_scenarios([sc]), backend=how)  # type: ignore[arg-type]
+    return {"metrics": result.metrics, "final": result.final, "status": result.status}
+
+
+def _freeze(v: Any) -> Any:
+    return tuple(_freeze(x) for x in v) if isinstance(v, list) else v
+
+
+def _unfreeze(v: Any) -> Any:
+    return [_unfreeze(x) for x in v] if isinstance(v, tuple) else v
+
+
+@functools.cache
+def _cached(engine: str, overrides: tuple[tuple[str, Any], ...]) -> Any:
+    try:
+        return _outcome(engine, overrides)
+    except ConfigError as exc:
+        return exc
+
+
+def _same(a: dict[str, np.ndarray], b: dict[str, np.ndarray]) -> bool:
+    if a.keys() != b.keys():
+        return False
+    for k in a:
+        x, y = a[k], b[k]
+        if x.shape != y.shape:
+            return False
+        if x.dtype.kind in "fc" and y.dtype.kind in "fc":
+            if not np.array_equal(x, y, equal_nan=True):
+                return False
+        elif not np.array_equal(x, y):
+            return False
+    return True
+
+
+def test_every_key_has_a_change() -> None:
+    missing = sorted(set(KEYS) - set(CHANGES))
+    assert not missing, f"add a change for {missing} to CHANGES (and model or refuse the key)"
+
+
+@pytest.mark.parametrize("engine", list(BASES))
+def test_every_key_is_honoured_or_refused(engine: str) -> None:
+    if not _available(engine):
+        pytest.skip(f"{engine} needs its optional extra")
+    freeze: Callable[[dict[str, Any]], tuple[tuple[str, Any], ...]] = lambda d: tuple(  # noqa: E731
+        sorted((k, _freeze(v)) for k, v in d.items())
+    )
+    base = _cached(engine, ())
+    assert not isinstance(base, ConfigError), f"the {engine} base scenario is refused: {base}"
+    silent = []
+    for key in KEYS:
+        value, companions = CHANGES[key]
+        if isinstance(value, list) and isinstance(value[0], str):  # choices
+            current = _load(engine, {}).get(key)
+            value = next(v for v in value if v != current)
+        before = _cached(engine, freeze(companions))
+        after = _cached(engine, freeze({**companions, key: value}))
+        if isinstance(before, ConfigError):
+            # The companions need the key (a fault's wheel and its duration), or the
+            # engine refuses what the key needs: compare with the base instead.
+            before = base
+        if isinstance(after, ConfigError):
+            # Refused, with the one-line message that names a key (this one, or one
+            # the change makes unsupported, e.g. a disturbance on the replica).
+            assert after.field, after
+            assert str(after).startswith(f"{after.field}: "), after
+            continue
+        if _same(before, after):
+            silent.append(key)
+    assert not silent, f"the {engine} engine silently ignores {silent}"
+
+
+@pytest.mark.parametrize(
+    ("name", "sets", "field", "words"),
+    [
+        # The issue's examples: each used to run and report "ok".
+        ("fig2", {"reference.v_max": 1.0, "reference.omega_max": 1.0}, "reference.v_max", "batch"),
+        ("lane-change", {}, "maneuver.lanes", "batch"),
+        ("exp6", {}, "plant.kind", "batch"),
+        ("fig2", {"sim.method": "filippov"}, "sim.method", "batch"),
+        (
+            "fig3",
+            {"controller.sign": "implicit", "controller.observer_gain": 1.0},
+            "controller.observer_gain",
+            "batch",
+        ),
+    ],
+)
+def test_the_batch_engine_refuses_what_it_does_not_model(
+    name: str, sets: dict[str, Any], field: str, words: str
+) -> None:
+    sc = load_scenario(name).with_overrides({"sim.t_final": 0.2, **sets})
+    with pytest.raises(ConfigError, match=words) as info:
+        pack_scenarios([sc])
+    assert info.value.field == field
+    assert "ringnav run" in str(info.value)
+
+
+def test_run_refuses_keys_its_engine_does_not_model() -> None:
+    sc = load_scenario("fig2", ["runtime.cmd_vel_timeout=0.1", "sim.t_final=0.1"])
+    assert engine_for(sc).name == "sampled"
+    with pytest.raises(ConfigError, match=r"runtime\.cmd_vel_timeout: .*sampled engine"):
+        run(sc)
+    # ... and keys that do nothing in the scenario.
+    with pytest.raises(ConfigError, match=r"reference\.phase: .*'circle' only"):
+        check_engine(load_scenario("fig2", ["reference.phase=1.0"]))
+    with pytest.raises(ConfigError, match=r"faults\.stall_start: .*stall_duration"):
+        check_engine(load_scenario("exp6", ["faults.stall_start=1.0"]))
+
+
+def test_an_override_may_make_the_files_values_moot() -> None:
+    # fig2's VdP start is unused by a circle; exp6's sensors by the ideal plant.
+    check_engine(load_scenario("fig2", ["reference.kind=circle"]))
+    check_engine(load_scenario("exp6", ["plant.kind=ideal"]))
+    # but a key set on the command line must matter.
+    with pytest.raises(ConfigError, match=r"sensors\.seed"):
+        check_engine(load_scenario("fig2", ["sensors.seed=3"]))
+
+
+def test_scenario_base_cannot_be_overridden() -> None:
+    with pytest.raises(ConfigError, match=r"scenario\.base"):
+        load_scenario("fig2", ["scenario.base=fig3"])
