@@ -45,9 +45,9 @@ from ringnav.controllers.errors import E1, E3, body_frame_errors
 from ringnav.controllers.law import SlidingModeController
 from ringnav.controllers.sliding_mode import speed_law, turn_rate_law
 from ringnav.errors import ConfigError
-from ringnav.references.exit import RingExit
 from ringnav.plants.unicycle import THETA, X, Y, unicycle_rhs
 from ringnav.references.base import FloatArray, ReferenceSignals
+from ringnav.references.exit import RingExit
 from ringnav.sim.loop import ClosedLoop, SimConfig
 from ringnav.sim.surface import Mode, SlidingSurface, WitnessFunction, sign_of_mode
 from ringnav.sim.trajectory import SIGNALS, STATUS_DIVERGED, STATUS_OK, Event, Trajectory
