@@ -34,6 +34,7 @@ def _version(name: str) -> str:
 
 def mujoco_row(result: RunResult, tmp: Path, repeat: int) -> tuple[str, int, float, int]:
     """The MuJoCo replay GIF's row, or a row saying why it could not be made."""
+    from ringnav.errors import MissingExtraError
     from ringnav.viz.mujoco_replay import RendererUnavailable, animate_mujoco
 
     best = float("inf")
@@ -43,7 +44,7 @@ def mujoco_row(result: RunResult, tmp: Path, repeat: int) -> tuple[str, int, flo
             t0 = time.perf_counter()
             anim = animate_mujoco(result.trajectory.signals, gif, ring=result.ring, title="fig2")
             best = min(best, time.perf_counter() - t0)
-    except RendererUnavailable as exc:
+    except (MissingExtraError, RendererUnavailable) as exc:
         return (f"GIF (MuJoCo): not made: {exc}", 0, float("nan"), 0)
     label = f"GIF (MuJoCo, MUJOCO_GL={os.environ.get('MUJOCO_GL')}), {anim.frames} frames"
     return (label, anim.frames, best, gif.stat().st_size)

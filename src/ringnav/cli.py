@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from ringnav import __version__
-from ringnav.errors import ConfigError
+from ringnav.errors import ConfigError, require_extra
 
 EXIT_USAGE = 2
 _ROS = "pip install 'ringnav[ros]'"
@@ -81,9 +81,9 @@ def _bag_options(args: argparse.Namespace) -> Any:
     """The ``--bag`` options, or None; raises the one-line missing-extra error early."""
     if not args.bag:
         return None
-    from ringnav.io.bag import BagOptions, check_bag_path, require_rosbags
+    from ringnav.io.bag import BagOptions, check_bag_path
 
-    require_rosbags()
+    require_extra("rosbags.rosbag2", "ros", field="bag", feature="writing a ROS 2 bag")
     check_bag_path(Path(args.bag))
     return BagOptions(rate=None if args.bag_rate == 0 else args.bag_rate)
 

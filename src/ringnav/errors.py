@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import importlib
+from types import ModuleType
+
 
 class ConfigError(ValueError):
     """A parameter or scenario value is outside what the model allows.
@@ -43,3 +46,42 @@ def require_choice(field: str, value: object, choices: tuple[str, ...]) -> None:
     if value not in choices:
         allowed = ", ".join(repr(c) for c in choices)
         raise ConfigError(field, f"must be one of {allowed}, got {value!r}")
+
+
+class MissingExtraError(ConfigError):
+    """An optional dependency that a requested feature needs is not installed."""
+
+
+def require_extra(
+    module: str, extra: str, *, field: str = "extra", feature: str | None = None
+) -> ModuleType:
+    """Import the optional dependency ``module``, or say which extra installs it.
+
+    Parameters
+    ----------
+    module : str
+        Dotted name of the module to import, e.g. ``"mujoco"`` or ``"rosbags.rosbag2"``.
+    extra : str
+        The ringnav extra that provides it (``physics``, ``ros``, ``fast``, ``sweep``).
+    field : str
+        What the error is about: the scenario key or option that asked for it.
+    feature : str, optional
+        What needs it, for the message (default: the module's name, quoted).
+
+    Returns
+    -------
+    module
+        The imported module.
+
+    Raises
+    ------
+    MissingExtraError
+        One line: ``"{field}: {feature} needs the optional extra: pip install 'ringnav[{extra}]'"``.
+    """
+    try:
+        return importlib.import_module(module)
+    except ImportError:
+        what = feature if feature is not None else repr(module.partition(".")[0])
+        raise MissingExtraError(
+            field, f"{what} needs the optional extra: pip install 'ringnav[{extra}]'"
+        ) from None

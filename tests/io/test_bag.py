@@ -11,17 +11,15 @@ import numpy as np
 import pytest
 
 from ringnav.angles import wrap
-from ringnav.errors import ConfigError
+from ringnav.errors import ConfigError, MissingExtraError
 from ringnav.io.bag import (
-    DEFAULT_START_NS,
     BagOptions,
-    MissingExtraError,
     publish_stride,
-    require_rosbags,
     stamps_ns,
     write_bag,
     write_run_bag,
 )
+from ringnav.io.options import DEFAULT_START_NS
 from ringnav.runner import RunResult, run
 from ringnav.scenarios.loader import load_scenario
 
@@ -301,12 +299,13 @@ def test_stride_and_stamps() -> None:
     assert stamps_ns(np.array([0.0, 0.001, 20.0]), 7).tolist() == [7, 1_000_007, 20_000_000_007]
 
 
-def test_missing_extra_names_it(monkeypatch: pytest.MonkeyPatch) -> None:
+def test_missing_extra_names_it(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
     for name in [m for m in sys.modules if m == "rosbags" or m.startswith("rosbags.")]:
         monkeypatch.delitem(sys.modules, name)
     monkeypatch.setitem(sys.modules, "rosbags", None)
     with pytest.raises(MissingExtraError, match=r"pip install 'ringnav\[ros\]'"):
-        require_rosbags()
+        write_bag({"t": np.arange(3.0)}, tmp_path / "bag")
+    assert not (tmp_path / "bag").exists()
 
 
 def test_same_run_same_bytes_and_unknown_signals_ignored(

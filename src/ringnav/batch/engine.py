@@ -11,7 +11,7 @@ from numpy.typing import NDArray
 
 from ringnav.batch import layout as L
 from ringnav.batch.pack import BatchInputs
-from ringnav.errors import ConfigError
+from ringnav.errors import ConfigError, require_extra
 from ringnav.references.base import FloatArray
 
 Backend = Literal["auto", "numba", "numpy", "python"]
@@ -120,10 +120,7 @@ def simulate_batch(
             F,
         )
         if backend == "numba":
-            if not has_numba():
-                raise ConfigError(
-                    "backend", "'numba' needs the optional extra: pip install 'ringnav[fast]'"
-                )
+            require_extra("numba", "fast", field="backend")
             from ringnav.batch import kernel_numba
 
             kernel_numba.run_compiled(*args, threads=threads)

@@ -111,9 +111,9 @@ def simulate_plant(plant: Plant, loop: ClosedLoop, config: SimConfig) -> Traject
     if plant == "kinematic":
         return simulate(loop, config)
     from ringnav.benchmark.replica import simulate_on_replica
-    from ringnav.plants.mujoco_robot import import_mujoco
+    from ringnav.errors import require_extra
 
-    import_mujoco("--plant")
+    require_extra("mujoco", "physics", field="--plant")
 
     return simulate_on_replica(loop, config, plant="mujoco")
 

@@ -26,7 +26,7 @@ topic              type                             source
 ================== ================================ ======================================
 
 Time: message ``t`` of the run is stamped ``start_ns + round(t * 1e9)``. The
-default start, :data:`DEFAULT_START_NS` (2023-11-14T22:13:20Z), is fixed so that
+default start, :data:`~ringnav.io.options.DEFAULT_START_NS` (2023-11-14T22:13:20Z), is fixed so that
 one run always gives the same stamps, and is not zero because ROS tools read a
 zero stamp as "latest" (tf2). Header stamps equal the bag's receive times.
 """
@@ -42,22 +42,18 @@ from typing import TYPE_CHECKING, Any, Final
 
 import numpy as np
 
-from ringnav.errors import ConfigError, require_positive
+from ringnav.errors import ConfigError, require_extra
 from ringnav.io.kinematics import body_twist, specific_force
+from ringnav.io.options import BagOptions, Ring
 from ringnav.references.base import FloatArray
 
 if TYPE_CHECKING:  # pragma: no cover
     from ringnav.io.messages import Messages
-    from ringnav.runner import RunResult
+    from ringnav.results import RunResult
 
-#: How to install what :func:`write_bag` needs.
-INSTALL_HINT = "pip install 'ringnav[ros]'"
-#: Bag time of run time 0, ns since the Unix epoch (1.7e9 s: 2023-11-14T22:13:20Z).
-DEFAULT_START_NS = 1_700_000_000 * 10**9
 #: rosbag2 metadata version written (9: the newest the ``rosbags`` writer knows).
 BAG_VERSION: Final = 9
 
-Ring = tuple[float, float, float]
 ESTIMATE = ("x_hat", "y_hat", "theta_hat")
 GROUND_TRUTH = ("x", "y", "theta")
 REFERENCE = ("x_r", "y_r", "theta_r", "v_r", "omega_r")
@@ -69,67 +65,6 @@ USED = (
     *("v", "omega", "e1", "e2", "e3"),
     *("gyro_z", "accel_x", "accel_y", "wheel_speed_left", "wheel_speed_right"),
 )
-
-
-class MissingExtraError(ConfigError):
-    """An optional extra that a requested feature needs is not installed."""
-
-
-def require_rosbags() -> None:
-    """Raise :class:`MissingExtraError` (one line, names the extra) unless ``rosbags`` imports."""
-    try:
-        import rosbags.rosbag2
-        import rosbags.typesys  # noqa: F401
-    except ImportError:
-        raise MissingExtraError(
-            "bag", f"writing a ROS 2 bag needs the optional extra: {INSTALL_HINT}"
-        ) from None
-
-
-@dataclass(frozen=True, slots=True, kw_only=True)
-class BagOptions:
-    """How a run is written as a bag.
-
-    Attributes
-    ----------
-    rate : float or None
-        Publish rate, Hz: every ``round(1 / (rate * dt))``-th control sample is
-        published (at least every sample). ``None`` publishes every sample. The
-        default 100 Hz keeps a 1 kHz run's bag ten times smaller; Odometry twists
-        and IMU rates are still computed from every sample.
-    start_ns : int
-        Bag time of run time 0, ns since the Unix epoch (>= 1).
-    odom_frame, base_frame, reference_frame : str
-        Frame ids (REP-105 ``odom`` and ``base_link``; the reference point's frame).
-    ring_points : int
-        Segments of the closed ``/ring`` path (>= 3): ``ring_points + 1`` poses, the
-        last repeating the first.
-    compress : bool
-        zstd-compress the MCAP chunks (rosbag2's "storage" compression mode, read
-        natively by Foxglove, PlotJuggler and ``ros2 bag``); about 10x smaller here.
-    """
-
-    rate: float | None = 100.0
-    start_ns: int = DEFAULT_START_NS
-    odom_frame: str = "odom"
-    base_frame: str = "base_link"
-    reference_frame: str = "reference"
-    ring_points: int = 360
-    compress: bool = True
-
-    def __post_init__(self) -> None:
-        if self.rate is not None:
-            require_positive("rate", self.rate)
-        if isinstance(self.start_ns, bool) or not isinstance(self.start_ns, int):
-            raise ConfigError("start_ns", f"must be an integer of ns, got {self.start_ns!r}")
-        if self.start_ns < 1:
-            raise ConfigError("start_ns", f"must be >= 1 ns, got {self.start_ns}")
-        if not isinstance(self.ring_points, int) or self.ring_points < 3:
-            raise ConfigError("ring_points", f"must be an integer >= 3, got {self.ring_points!r}")
-        for name in ("odom_frame", "base_frame", "reference_frame"):
-            value = getattr(self, name)
-            if not isinstance(value, str) or not value:
-                raise ConfigError(name, f"must be a non-empty frame id, got {value!r}")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -241,7 +176,7 @@ def derived_signals(
 
 
 def write_run_bag(result: RunResult, path: Path, options: BagOptions | None = None) -> BagSummary:
-    """:func:`write_bag` for a :class:`~ringnav.runner.RunResult` (ring and direction from it)."""
+    """:func:`write_bag` for a :class:`~ringnav.results.RunResult` (ring and direction from it)."""
     sc = result.scenario
     return write_bag(
         result.trajectory.signals,
@@ -283,7 +218,7 @@ def write_bag(
     -------
     BagSummary
     """
-    require_rosbags()
+    require_extra("rosbags.rosbag2", "ros", field="bag", feature="writing a ROS 2 bag")
     from rosbags.rosbag2 import CompressionFormat, CompressionMode, StoragePlugin, Writer
 
     from ringnav.io.messages import Messages

@@ -24,7 +24,7 @@ from rosbags.interfaces import (
 from rosbags.typesys import Stores, get_typestore
 
 if TYPE_CHECKING:  # pragma: no cover
-    from ringnav.io.bag import BagOptions, Ring
+    from ringnav.io.options import BagOptions, Ring
 
 #: Joint names of the two driven wheels on ``/joint_states``.
 WHEEL_JOINTS = ("left_wheel_joint", "right_wheel_joint")

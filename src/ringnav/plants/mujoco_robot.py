@@ -7,24 +7,11 @@ import. The model comes from :func:`ringnav.plants.diffdrive.mjcf`.
 from __future__ import annotations
 
 import math
-from typing import Any
 
 from ringnav.angles import TWO_PI
-from ringnav.errors import ConfigError
+from ringnav.errors import ConfigError, require_extra
 from ringnav.plants.diffdrive import DiffDriveParams, mjcf
 from ringnav.plants.physical import Truth
-
-
-def import_mujoco(field: str = "plant.kind") -> Any:
-    """The ``mujoco`` module, or a :class:`ConfigError` on ``field`` saying how to install it."""
-    try:
-        import mujoco
-    except ImportError:  # pragma: no cover - exercised only without the extra
-        raise ConfigError(
-            field,
-            "'mujoco' needs the physics extra: pip install 'ringnav[physics]'",
-        ) from None
-    return mujoco
 
 
 class MujocoPlant:
@@ -37,7 +24,7 @@ class MujocoPlant:
     """
 
     def __init__(self, params: DiffDriveParams) -> None:
-        mj = import_mujoco()
+        mj = require_extra("mujoco", "physics", field="plant.kind")
         self._mj = mj
         self._p = params
         self.model = mj.MjModel.from_xml_string(mjcf(params))

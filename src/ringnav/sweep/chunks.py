@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -10,6 +11,11 @@ from ringnav.batch import pack, simulate_batch
 from ringnav.batch.engine import Backend
 from ringnav.scenarios.loader import Scenario
 from ringnav.sweep.spec import SweepSpec
+
+
+def chunk_path(out: Path, c: int) -> Path:
+    """Where chunk ``c`` is stored."""
+    return out / "chunks" / f"chunk-{c:05d}.parquet"
 
 
 def chunk_bounds(spec: SweepSpec, c: int) -> tuple[int, int]:

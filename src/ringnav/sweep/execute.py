@@ -19,26 +19,13 @@ from pathlib import Path
 from typing import Any, TextIO
 
 from ringnav.batch.engine import Backend
-from ringnav.errors import ConfigError
+from ringnav.errors import ConfigError, require_extra
 from ringnav.scenarios.loader import Scenario
-from ringnav.sweep.chunks import run_chunk
+from ringnav.sweep.chunks import chunk_path, run_chunk
+from ringnav.sweep.gather import gather
 from ringnav.sweep.spec import SweepSpec
 
 Log = Callable[[str], None]
-
-
-def _need(module: str) -> None:
-    import importlib.util
-
-    if importlib.util.find_spec(module) is None:
-        raise ConfigError(
-            "sweep", f"needs the optional extra ({module} is missing): pip install 'ringnav[sweep]'"
-        )
-
-
-def chunk_path(out: Path, c: int) -> Path:
-    """Where chunk ``c`` is stored."""
-    return out / "chunks" / f"chunk-{c:05d}.parquet"
 
 
 def write_chunk(columns: dict[str, Any], path: Path) -> None:
@@ -127,7 +114,7 @@ def run_sweep(
     client : distributed.Client, optional
         An existing client (overrides ``workers`` and ``scheduler``).
     """
-    _need("pyarrow")
+    require_extra("pyarrow", "sweep", field="sweep")
     if workers < 1:
         raise ConfigError("--workers", f"must be >= 1, got {workers}")
     out.mkdir(parents=True, exist_ok=True)
@@ -147,14 +134,12 @@ def run_sweep(
             write_chunk(run_chunk(spec, c, backend, base=base), chunk_path(out, c))
             bar.step()
     elif todo:
-        _need("distributed")
+        require_extra("distributed", "sweep", field="sweep")
         if client is not None:
             _distributed(client, spec, base, todo, out, backend, bar)
         else:
             with _client(scheduler, workers) as cl:
                 _distributed(cl, spec, base, todo, out, backend, bar)
-    from ringnav.sweep.gather import gather
-
     return gather(spec, out)
 
 

@@ -8,14 +8,13 @@ from typing import Any
 import numpy as np
 
 from ringnav.batch.layout import METRICS
+from ringnav.sweep.chunks import chunk_path
 from ringnav.sweep.spec import SweepSpec
 
 
 def gather(spec: SweepSpec, out: Path) -> Path:
     """Write ``results.parquet`` from the chunks in order (streamed); return its path."""
     import pyarrow.parquet as pq
-
-    from ringnav.sweep.execute import chunk_path
 
     target = out / "results.parquet"
     tmp = target.with_suffix(".tmp")
