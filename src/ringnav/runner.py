@@ -4,41 +4,34 @@ from __future__ import annotations
 
 import json
 from collections.abc import Callable
-from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
-import numpy as np
-
+from ringnav.io.timeseries import read_timeseries, write_events, write_timeseries
 from ringnav.metrics import compute_metrics, jsonable, reference_metrics
-from ringnav.scenarios.build import build_loop, build_reference, build_sim, reference_start
+from ringnav.results import RunResult
+from ringnav.scenarios.build import (
+    build_loop,
+    build_reference,
+    build_sim,
+    final_ring,
+    reference_start,
+)
 from ringnav.scenarios.loader import Scenario
 from ringnav.sim.reference_only import simulate_reference
 from ringnav.sim.sampled import simulate
-from ringnav.sim.trajectory import SIGNALS, Trajectory
 
 Progress = Callable[[int, int], None]
 
 
-@dataclass(frozen=True)
-class RunResult:
-    """A scenario's trajectory and metrics."""
-
-    scenario: Scenario
-    trajectory: Trajectory
-    metrics: dict[str, Any]
-
-    @property
-    def ring(self) -> tuple[float, float, float]:
-        """``(cx, cy, rho)`` of the ring (the last lane after lane changes)."""
-        return final_ring(self.scenario)
-
-
-def final_ring(sc: Scenario) -> tuple[float, float, float]:
-    """Centre and radius of the ring the run should end on."""
-    lanes = sc.get("maneuver.lanes") or ()
-    rho = lanes[-1][1] if lanes else sc["reference.rho"]
-    return (sc["reference.cx"], sc["reference.cy"], rho)
+__all__ = [
+    "RunResult",
+    "final_ring",
+    "read_timeseries",
+    "run",
+    "write_events",
+    "write_outputs",
+    "write_timeseries",
+]
 
 
 def run(scenario: Scenario, *, progress: Progress | None = None) -> RunResult:
@@ -66,28 +59,6 @@ def run(scenario: Scenario, *, progress: Progress | None = None) -> RunResult:
     else:
         traj = simulate(loop, config, params=params, progress=progress)
     return RunResult(scenario, traj, compute_metrics(traj, cx=cx, cy=cy, rho=rho))
-
-
-def write_timeseries(traj: Trajectory, path: Path) -> None:
-    """CSV with a header row and one row per sample; floats round-trip exactly (%.17g)."""
-    # SIGNALS first, in their order; extra signals (e.g. the runtime's estimate) after.
-    names = [n for n in SIGNALS if n in traj.signals]
-    names += [n for n in traj.signals if n not in SIGNALS]
-    data = np.column_stack([np.asarray(traj.signals[n], dtype=np.float64) for n in names])
-    np.savetxt(path, data, delimiter=",", header=",".join(names), comments="", fmt="%.17g")
-
-
-def read_timeseries(path: Path) -> dict[str, np.ndarray]:
-    """Read a ``timeseries.csv`` back into columns."""
-    data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
-    names = Path(path).read_text("utf-8").splitlines()[0].split(",")
-    return {n: data[:, i] for i, n in enumerate(names)}
-
-
-def write_events(traj: Trajectory, path: Path) -> None:
-    """CSV ``t,kind`` of a run's discrete events (e.g. the Filippov engine's surface events)."""
-    lines = ["t,kind", *(f"{ev.t:.17g},{ev.kind}" for ev in traj.events)]
-    path.write_text("\n".join(lines) + "\n", "utf-8")
 
 
 def write_outputs(result: RunResult, out: Path, *, figures: bool = True) -> list[Path]:

@@ -12,6 +12,7 @@ import pytest
 from PIL import Image
 
 from ringnav.cli import main
+from ringnav.errors import MissingExtraError
 from ringnav.runner import RunResult, run, write_outputs
 from ringnav.scenarios.loader import load_scenario
 from ringnav.viz.animate import AnimationOptions, AnimationSummary, animate_run_dir
@@ -86,7 +87,7 @@ def test_missing_mujoco_is_one_line(
         monkeypatch.delitem(sys.modules, name)
     monkeypatch.setitem(sys.modules, "mujoco", None)
     sig = {"t": np.arange(3.0), "x": np.zeros(3), "y": np.zeros(3), "theta": np.zeros(3)}
-    with pytest.raises(RendererUnavailable, match=r"pip install 'ringnav\[physics\]'"):
+    with pytest.raises(MissingExtraError, match=r"pip install 'ringnav\[physics\]'"):
         animate_mujoco(sig, tmp_path / "x.gif")
     assert not (tmp_path / "x.gif").exists()
     (tmp_path / "run").mkdir()

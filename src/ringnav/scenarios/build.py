@@ -73,6 +73,13 @@ def build_reference(sc: Scenario) -> Reference:
     )
 
 
+def final_ring(sc: Scenario) -> tuple[float, float, float]:
+    """Centre and radius ``(cx, cy, rho)`` of the ring the run should end on (the last lane)."""
+    lanes = sc.get("maneuver.lanes") or ()
+    rho = lanes[-1][1] if lanes else sc["reference.rho"]
+    return (sc["reference.cx"], sc["reference.cy"], rho)
+
+
 def reference_start(sc: Scenario, ref: Reference, robot_xy: tuple[float, float]) -> FloatArray:
     """Initial reference state: VdP from (x0, y0); circle from its phase or the nearest point."""
     if isinstance(ref, RingExit):

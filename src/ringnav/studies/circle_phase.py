@@ -7,25 +7,14 @@ records the peak |v| and |omega| of each.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
 from ringnav.references.base import FloatArray
+from ringnav.results import PhaseScan
 from ringnav.scenarios.build import build_loop
 from ringnav.scenarios.loader import Scenario
 from ringnav.sim.loop import ClosedLoop, SimConfig
 from ringnav.sim.sampled import simulate
-
-
-@dataclass(frozen=True)
-class PhaseScan:
-    """Peak inputs against the circle's start phase, for each direction."""
-
-    phase: FloatArray  # (n,)
-    peak_abs_v: dict[str, FloatArray]
-    peak_abs_omega: dict[str, FloatArray]
-    nearest_phase: float
 
 
 def scan_circle_phase(

@@ -15,30 +15,19 @@ from __future__ import annotations
 import csv
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
 from ringnav.metrics import radius_error
-from ringnav.runner import RunResult, run
+from ringnav.results import FaultCase, FaultRow, RunResult
+from ringnav.runner import run
 from ringnav.scenarios.loader import Scenario
 
 HOLD_TOLERANCE = 0.05
 HOLD_WINDOW = 5.0
 #: Faults happen at this time (s) when they are windows.
 FAULT_TIME = 6.0
-
-
-@dataclass(frozen=True, slots=True)
-class FaultCase:
-    """One fault at one severity: a label, the severity shown on plots and the keys set."""
-
-    fault: str
-    severity: float
-    unit: str
-    overrides: dict[str, Any]
 
 
 def default_cases() -> list[FaultCase]:
@@ -80,22 +69,6 @@ def default_cases() -> list[FaultCase]:
         lambda v: {"faults.blackout_start": FAULT_TIME, "faults.blackout_duration": v},
     )
     return cases
-
-
-@dataclass(frozen=True)
-class FaultRow:
-    """The outcome of one case."""
-
-    case: FaultCase
-    result: RunResult
-    hold_error: float  # max true radius error over the last HOLD_WINDOW s, m
-    holds_ring: bool
-    time_to_ring: float
-    est_pos_error_max: float
-    watchdog_stops: int
-    watchdog_time: float
-    first_stop: float  # time of the first watchdog stop, s (NaN if none)
-    stopped_within: float  # s from the first stop until true speed < 0.01 m/s (NaN if none)
 
 
 def evaluate(case: FaultCase, result: RunResult) -> FaultRow:
@@ -179,7 +152,8 @@ def write_fault_study(rows: Sequence[FaultRow], out: Path) -> list[Path]:
     (out / "faults.md").write_text(render_fault_table(rows))
     from ringnav.viz.faults import save_fault_figure, save_watchdog_figure
 
-    paths = [out / "faults.csv", out / "faults.md", save_fault_figure(rows, out / "faults.png")]
+    fig = save_fault_figure(rows, out / "faults.png", hold_tolerance=HOLD_TOLERANCE)
+    paths = [out / "faults.csv", out / "faults.md", fig]
     blackout = [r for r in rows if r.watchdog_stops > 0]
     if blackout:
         paths.append(save_watchdog_figure(blackout[-1], out / "watchdog.png"))

@@ -6,13 +6,10 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.colors import ListedColormap, LogNorm, Normalize
+from matplotlib.figure import Figure
 from matplotlib.ticker import NullFormatter
 
 LABELS = {
@@ -55,7 +52,8 @@ def entry_map_figures(data: Mapping[str, Any], out: Path) -> list[Path]:
     titles = {"vdp": "VdP reference (starts at the robot)", "circle": "circle (nearest, same dir.)"}
     written: list[Path] = []
     for heading in ("toward-centre", "along-ring"):
-        fig, axes = plt.subplots(4, 2, figsize=(9, 16), constrained_layout=True)
+        fig = Figure(figsize=(9, 16), layout="constrained")
+        axes = fig.subplots(4, 2)
         for row, name in enumerate(
             ("peak_pos_error", "peak_abs_omega", "peak_abs_v", "time_to_ring")
         ):
@@ -83,9 +81,9 @@ def entry_map_figures(data: Mapping[str, Any], out: Path) -> list[Path]:
         )
         path = out / f"entry_map_{heading}.png"
         fig.savefig(path, dpi=110)
-        plt.close(fig)
         written.append(path)
-    fig, axes = plt.subplots(2, 2, figsize=(9, 9), constrained_layout=True)
+    fig = Figure(figsize=(9, 9), layout="constrained")
+    axes = fig.subplots(2, 2)
     cmap = ListedColormap(["#e8f4e8", "#d62728", "#333333"])
     for i, ref in enumerate(refs):
         for j, heading in enumerate(("toward-centre", "along-ring")):
@@ -98,7 +96,6 @@ def entry_map_figures(data: Mapping[str, Any], out: Path) -> list[Path]:
     fig.suptitle("Where each reference fails to reach the ring (red; black: masked centre)")
     path = out / "entry_map_failures.png"
     fig.savefig(path, dpi=110)
-    plt.close(fig)
     written.append(path)
     return written
 
@@ -106,7 +103,8 @@ def entry_map_figures(data: Mapping[str, Any], out: Path) -> list[Path]:
 def disturbance_bound_figure(data: Mapping[str, Any], out: Path) -> Path:
     """Measured ultimate |e1| and |sin e3| against D with the bound of (34)."""
     D, ks = data["D"], data["ks"]
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), constrained_layout=True)
+    fig = Figure(figsize=(11, 4.2), layout="constrained")
+    axes = fig.subplots(1, 2)
     for ax, name, bound in (
         (axes[0], "ultimate_abs_e1", data["bound_e1"]),
         (axes[1], "ultimate_abs_sin_e3", data["bound_sin_e3"]),
@@ -145,14 +143,14 @@ def disturbance_bound_figure(data: Mapping[str, Any], out: Path) -> Path:
     fig.suptitle("Ultimate bound against the residual set (34); second half of each run")
     path = out / "disturbance_bound.png"
     fig.savefig(path, dpi=110)
-    plt.close(fig)
     return path
 
 
 def gains_figure(data: Mapping[str, Any], out: Path) -> Path:
     """Each metric against a scale factor on each gain (the others at the paper's values)."""
     names = data["metric_names"]
-    fig, axes = plt.subplots(2, (len(names) + 1) // 2, figsize=(13, 7), constrained_layout=True)
+    fig = Figure(figsize=(13, 7), layout="constrained")
+    axes = fig.subplots(2, (len(names) + 1) // 2)
     for ax, name in zip(np.ravel(axes), names, strict=False):
         for gain in ("k1", "k2", "k3", "ks"):
             ax.plot(data["factor"], data["metrics"][gain][name], "o-", ms=3, label=gain)
@@ -166,5 +164,4 @@ def gains_figure(data: Mapping[str, Any], out: Path) -> Path:
     fig.suptitle(f"Sensitivity to the gains around the paper's values ({data['base']})")
     path = out / "gains.png"
     fig.savefig(path, dpi=110)
-    plt.close(fig)
     return path

@@ -5,11 +5,8 @@ from __future__ import annotations
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.figure import Figure
 
 from ringnav.viz.figures import draw_ring
 
@@ -45,7 +42,8 @@ def save_overlays(result: BenchmarkResult, out: Path) -> list[Path]:
     paths = []
     for i in plot_starts(result):
         row = rows[i]
-        fig, axes = plt.subplots(1, 2, figsize=(13, 5.2), layout="constrained")
+        fig = Figure(figsize=(13, 5.2), layout="constrained")
+        axes = fig.subplots(1, 2)
         draw_ring(axes[0], (0.0, 0.0, rho), color="0.3")
         for name, res in result.results.items():
             x, y = res.x[i], res.y[i]
@@ -77,6 +75,5 @@ def save_overlays(result: BenchmarkResult, out: Path) -> list[Path]:
         )
         path = out / f"start{i:02d}.png"
         fig.savefig(path, dpi=100)
-        plt.close(fig)
         paths.append(path)
     return paths

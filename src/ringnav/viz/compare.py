@@ -6,24 +6,21 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.figure import Figure
 
 from ringnav.viz.figures import draw_ring
 
 if TYPE_CHECKING:  # pragma: no cover
-    from ringnav.runner import RunResult
-    from ringnav.studies.circle_phase import PhaseScan
+    from ringnav.results import PhaseScan, RunResult
 
 
 def save_comparison(
     results: Sequence[RunResult], labels: Sequence[str], path: Path, window: float = 5.0
 ) -> None:
     """Trajectories, |e1|+|e2| and |e3| over the first ``window`` seconds, inputs (Fig. 8 style)."""
-    fig, axes = plt.subplots(1, 4, figsize=(19, 4.6), layout="constrained")
+    fig = Figure(figsize=(19, 4.6), layout="constrained")
+    axes = fig.subplots(1, 4)
     draw_ring(axes[0], results[0].ring)
     for res, label in zip(results, labels, strict=True):
         tr = res.trajectory
@@ -41,12 +38,12 @@ def save_comparison(
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=8)
     fig.savefig(path, dpi=110)
-    plt.close(fig)
 
 
 def save_phase_scan(scan: PhaseScan, path: Path, paper_omega: float = 12.0) -> None:
     """Peak |omega| and |v| of the circle baseline against its start phase."""
-    fig, axes = plt.subplots(1, 2, figsize=(12, 4.4), layout="constrained")
+    fig = Figure(figsize=(12, 4.4), layout="constrained")
+    axes = fig.subplots(1, 2)
     for d in ("cw", "ccw"):
         axes[0].plot(scan.phase, scan.peak_abs_omega[d], lw=1.3, label=d)
         axes[1].plot(scan.phase, scan.peak_abs_v[d], lw=1.3, label=d)
@@ -60,4 +57,3 @@ def save_phase_scan(scan: PhaseScan, path: Path, paper_omega: float = 12.0) -> N
     axes[1].set_ylabel("peak |v| [m/s]")
     fig.suptitle("Fig. 4 baseline: peaks against the circle's unstated start phase and direction")
     fig.savefig(path, dpi=110)
-    plt.close(fig)

@@ -5,16 +5,13 @@ from __future__ import annotations
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.figure import Figure
 
 from ringnav.viz.figures import draw_ring
 
 if TYPE_CHECKING:  # pragma: no cover
-    from ringnav.runner import RunResult
+    from ringnav.results import RunResult
 
 
 def save_estimation_figure(result: RunResult, path: Path) -> Path:
@@ -25,7 +22,8 @@ def save_estimation_figure(result: RunResult, path: Path) -> Path:
     tr = result.trajectory
     sig = tr.signals
     t = tr.t
-    fig, axes = plt.subplots(1, 3, figsize=(16, 4.6), layout="constrained")
+    fig = Figure(figsize=(16, 4.6), layout="constrained")
+    axes = fig.subplots(1, 3)
     draw_ring(axes[0], result.ring)
     axes[0].plot(tr.x, tr.y, color="k", lw=1.3, label="ground truth")
     axes[0].plot(sig["x_hat"], sig["y_hat"], color="tab:orange", lw=1.0, ls="--", label="estimate")
@@ -61,5 +59,4 @@ def save_estimation_figure(result: RunResult, path: Path) -> Path:
     name = result.scenario.name
     fig.suptitle(f"{name}: state estimator against ground truth")
     fig.savefig(path, dpi=110)
-    plt.close(fig)
     return path

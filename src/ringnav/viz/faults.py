@@ -6,21 +6,22 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.figure import Figure
 
 if TYPE_CHECKING:  # pragma: no cover
-    from ringnav.studies.faults import FaultRow
+    from ringnav.results import FaultRow
 
 
-def save_fault_figure(rows: Sequence[FaultRow], path: Path) -> Path:
-    """Per fault: hold error and estimator error against severity rank (1..3)."""
+def save_fault_figure(rows: Sequence[FaultRow], path: Path, *, hold_tolerance: float) -> Path:
+    """Per fault: hold error and estimator error against severity rank (1..3).
+
+    ``hold_tolerance`` is the study's limit on the radius error, as a fraction of rho.
+    """
     faults = [f for f in dict.fromkeys(r.case.fault for r in rows) if f != "none"]
     base = next((r for r in rows if r.case.fault == "none"), None)
-    fig, axes = plt.subplots(1, 2, figsize=(14, 4.8), layout="constrained")
+    fig = Figure(figsize=(14, 4.8), layout="constrained")
+    axes = fig.subplots(1, 2)
     for f in faults:
         sel = [r for r in rows if r.case.fault == f]
         rank = np.arange(1, len(sel) + 1)
@@ -31,9 +32,7 @@ def save_fault_figure(rows: Sequence[FaultRow], path: Path) -> Path:
         axes[0].axhline(base.hold_error * 100, color="k", ls=":", label="no fault")
         axes[1].axhline(base.est_pos_error_max * 100, color="k", ls=":", label="no fault")
         rho = base.result.ring[2]
-        from ringnav.studies.faults import HOLD_TOLERANCE
-
-        axes[0].axhline(HOLD_TOLERANCE * rho * 100, color="tab:red", ls="--", label="hold limit")
+        axes[0].axhline(hold_tolerance * rho * 100, color="tab:red", ls="--", label="hold limit")
     axes[0].set_title("max true radius error over the last 5 s [cm]")
     axes[1].set_title("max estimator position error [cm]")
     for ax in axes:
@@ -44,7 +43,6 @@ def save_fault_figure(rows: Sequence[FaultRow], path: Path) -> Path:
     axes[1].legend(fontsize=7)
     fig.suptitle("Fault study: does the replica still reach and hold the ring?")
     fig.savefig(path, dpi=110)
-    plt.close(fig)
     return path
 
 
@@ -52,7 +50,8 @@ def save_watchdog_figure(row: FaultRow, path: Path) -> Path:
     """Commanded and true speed around a sensor blackout, with the watchdog's stop shaded."""
     tr = row.result.trajectory
     sig = tr.signals
-    fig, axes = plt.subplots(1, 2, figsize=(13, 4.4), layout="constrained")
+    fig = Figure(figsize=(13, 4.4), layout="constrained")
+    axes = fig.subplots(1, 2)
     axes[0].plot(tr.t, tr.v, lw=1.1, label="commanded v [m/s]")
     axes[0].plot(tr.t, sig["v_true"], lw=1.1, label="true v [m/s]")
     axes[1].plot(tr.t, sig["estimate_age"], lw=1.1, color="tab:purple", label="estimate age [s]")
@@ -76,5 +75,4 @@ def save_watchdog_figure(row: FaultRow, path: Path) -> Path:
     sev = row.case.severity
     fig.suptitle(f"Sensor blackout of {sev:g} s: the runtime's watchdog stops the robot")
     fig.savefig(path, dpi=110)
-    plt.close(fig)
     return path

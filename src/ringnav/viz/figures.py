@@ -1,4 +1,4 @@
-"""Figures in the paper's layout, from a :class:`~ringnav.runner.RunResult`."""
+"""Figures in the paper's layout, from a :class:`~ringnav.results.RunResult`."""
 
 from __future__ import annotations
 
@@ -6,16 +6,12 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
 if TYPE_CHECKING:  # pragma: no cover
-    from ringnav.runner import RunResult
+    from ringnav.results import RunResult
     from ringnav.sim.trajectory import Trajectory
 
 Ring = tuple[float, float, float]
@@ -143,7 +139,8 @@ def _finish(ax: Axes) -> None:
 
 def run_figure(traj: Trajectory, ring: Ring, title: str = "") -> Figure:
     """All panels of a closed-loop run on one figure, in the paper's order."""
-    fig, axes = plt.subplots(2, 3, figsize=(15, 8.5), layout="constrained")
+    fig = Figure(figsize=(15, 8.5), layout="constrained")
+    axes = fig.subplots(2, 3)
     for ax, draw in zip(axes.ravel(), PANELS.values(), strict=True):
         draw(ax, traj, ring)
         _finish(ax)
@@ -165,7 +162,8 @@ def portrait_figure(result: RunResult) -> Figure:
     f = ref.rhs(0.0, np.stack((gx, gy), axis=-1))
     norm = np.hypot(f[..., 0], f[..., 1])
     norm[norm == 0] = 1.0
-    fig, ax = plt.subplots(figsize=(6.5, 6.5), layout="constrained")
+    fig = Figure(figsize=(6.5, 6.5), layout="constrained")
+    ax = fig.subplots()
     ax.quiver(gx, gy, f[..., 0] / norm, f[..., 1] / norm, color="0.55", width=0.002, scale=40)
     draw_ring(ax, result.ring, label=f"limit cycle r = {rho:g}")
     ax.plot(traj.x_r, traj.y_r, color="tab:red", lw=1.6, label="VdP trajectory")
@@ -188,20 +186,18 @@ def save_run_figures(result: RunResult, out: Path) -> list[Path]:
         fig = portrait_figure(result)
         paths.append(out / "portrait.png")
         fig.savefig(paths[-1], dpi=120)
-        plt.close(fig)
         return paths
     traj = result.trajectory
     fig = run_figure(traj, result.ring, title=f"{label}: {result.scenario.name}")
     paths.append(out / "figure.png")
     fig.savefig(paths[-1], dpi=110)
-    plt.close(fig)
     for name, draw in PANELS.items():
         # fixed margins: a layout engine would cost more than the drawing
-        fig, ax = plt.subplots(figsize=(6, 4.5))
+        fig = Figure(figsize=(6, 4.5))
+        ax = fig.subplots()
         fig.subplots_adjust(left=0.14, right=0.97, bottom=0.12, top=0.92)
         draw(ax, traj, result.ring)
         _finish(ax)
         paths.append(out / f"{name}.png")
         fig.savefig(paths[-1], dpi=110)
-        plt.close(fig)
     return paths

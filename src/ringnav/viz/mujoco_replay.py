@@ -2,8 +2,9 @@
 
 Needs the optional extra ``ringnav[physics]`` (the ``mujoco`` package) and a
 headless OpenGL context: ``MUJOCO_GL=egl`` (set here on Linux when the variable
-is unset and mujoco is not yet imported) or ``osmesa``. Where neither works,
-:class:`RendererUnavailable` says so in one line and nothing is written.
+is unset and mujoco is not yet imported) or ``osmesa``. Without the package,
+:class:`~ringnav.errors.MissingExtraError` says so in one line; where no context
+can be made, :class:`RendererUnavailable` does. Nothing is written in either case.
 
 This is a *replay*: the scene is generated from the run's ring and the paper
 robot's dimensions (chassis 0.23 x 0.12 x 0.15 m, wheels of radius 0.066 m on a
@@ -24,8 +25,8 @@ from typing import Any
 
 import numpy as np
 
-from ringnav.errors import ConfigError
-from ringnav.viz.animate import (
+from ringnav.errors import ConfigError, require_extra
+from ringnav.viz.frames import (
     TRAIL_POINTS,
     AnimationOptions,
     AnimationSummary,
@@ -37,7 +38,6 @@ from ringnav.viz.animate import (
     view_limits,
 )
 
-INSTALL_HINT = "pip install 'ringnav[physics]'"
 #: The paper robot (NOTES.md): chassis height, wheel radius and track, m.
 CHASSIS_HEIGHT = 0.15
 WHEEL_RADIUS = 0.066
@@ -48,19 +48,13 @@ FOVY_DEG = 30.0
 
 
 class RendererUnavailable(ConfigError):
-    """MuJoCo or a headless OpenGL context for its renderer is not available."""
+    """No headless OpenGL context for MuJoCo's renderer can be created."""
 
 
 def _mujoco() -> Any:
     if sys.platform.startswith("linux"):  # read by mujoco when first imported
         os.environ.setdefault("MUJOCO_GL", "egl")
-    try:
-        import mujoco
-    except ImportError:
-        raise RendererUnavailable(
-            "renderer", f"MuJoCo's renderer needs the optional extra: {INSTALL_HINT}"
-        ) from None
-    return mujoco
+    return require_extra("mujoco", "physics", field="renderer", feature="MuJoCo's renderer")
 
 
 def replay_xml(
@@ -156,8 +150,10 @@ def animate_mujoco(
 
     Raises
     ------
+    MissingExtraError
+        ``mujoco`` is not installed.
     RendererUnavailable
-        ``mujoco`` is not installed or no headless OpenGL context can be created.
+        No headless OpenGL context can be created.
     """
     from PIL import Image, ImageDraw
 
