@@ -2,6 +2,7 @@ import numpy as np
 import pytest
 
 from ringnav.metrics import circulation, compute_metrics, time_to_ring
+from ringnav.references.ring import Ring
 from ringnav.sim import SIGNALS, Trajectory
 
 
@@ -25,8 +26,8 @@ def test_time_to_ring_is_last_exit_from_tolerance() -> None:
 @pytest.mark.parametrize(("sign", "name"), [(1.0, "ccw"), (-1.0, "cw")])
 def test_metrics_on_a_synthetic_spiral(sign: float, name: str) -> None:
     tr = _circle_traj(sign)
-    assert circulation(tr, 0.0, 0.0) == name
-    m = compute_metrics(tr, cx=0.0, cy=0.0, rho=2.0)
+    assert circulation(tr, Ring(rho=2.0)) == name
+    m = compute_metrics(tr, ring=Ring(rho=2.0))
     # radius error exp(-t) < 0.02 from t = ln(50) = 3.91 s on
     assert m["time_to_ring"] == pytest.approx(np.log(50), abs=0.011)
     assert m["peak_abs_e1"] == pytest.approx(1.0)

@@ -21,9 +21,9 @@ def tangent_heading_at(ref: VanDerPol, x0: float, y0: float) -> float:
 
 def polar_rate_on_cycle(ref: VanDerPol) -> float:
     """d(polar angle)/dt on the cycle, rad/s: -mu for (14)-(15) (NOTES item 3)."""
-    p = np.array([ref.cx + ref.rho, ref.cy])
+    p = np.array([ref.ring.cx + ref.ring.rho, ref.ring.cy])
     f = ref.rhs(0.0, p)
-    return float(f[1] / ref.rho)
+    return float(f[1] / ref.ring.rho)
 
 
 def reversed_field_escape_time(
@@ -38,7 +38,7 @@ def reversed_field_escape_time(
         return np.asarray(-ref.rhs(t, z))
 
     def escaped(t: float, z: np.ndarray) -> float:
-        return float(np.hypot(z[0] - ref.cx, z[1] - ref.cy) - limit)
+        return float(np.hypot(z[0] - ref.ring.cx, z[1] - ref.ring.cy) - limit)
 
     escaped.terminal = True  # type: ignore[attr-defined]
     sol = solve_ivp(rhs, (0.0, t_max), [x0, y0], events=escaped, rtol=1e-9, atol=1e-9)
@@ -57,6 +57,6 @@ def errata_checks(ref: VanDerPol, x0: float, y0: float) -> dict[str, Any]:
         "theta_r0_paper": math.pi / 4,
         "polar_rate_on_cycle": polar_rate_on_cycle(ref),
         "reversed_escape_time": reversed_field_escape_time(ref, x0, y0),
-        "speed_at_3rho": speed_at(ref, ref.cx, ref.cy + 3 * ref.rho),
-        "speed_on_cycle": ref.mu * ref.rho,
+        "speed_at_3rho": speed_at(ref, ref.ring.cx, ref.ring.cy + 3 * ref.ring.rho),
+        "speed_on_cycle": ref.mu * ref.ring.rho,
     }

@@ -1,7 +1,8 @@
 """Scalar metrics of a run, as written to ``metrics.json``.
 
-Every function takes a single-run :class:`~ringnav.sim.Trajectory` and the ring
-(centre and radius) it should reach.
+Every function takes a single-run :class:`~ringnav.sim.Trajectory` and the
+:class:`~ringnav.references.Ring` it should reach (its centre and radius; the
+direction is measured, not assumed).
 """
 
 from __future__ import annotations
@@ -12,6 +13,7 @@ from typing import Any
 import numpy as np
 
 from ringnav.references.base import FloatArray
+from ringnav.references.ring import Ring
 from ringnav.sim.trajectory import Trajectory
 
 #: The keys of :func:`compute_metrics`, in the order of ``metrics.json``.
@@ -39,9 +41,9 @@ RING_TOLERANCE = 0.01
 TRANSIENT_WINDOW = 5.0
 
 
-def radius_error(traj: Trajectory, cx: float, cy: float, rho: float) -> FloatArray:
+def radius_error(traj: Trajectory, ring: Ring) -> FloatArray:
     """``| distance of the robot from the centre - rho |`` at every sample, m."""
-    return np.asarray(np.abs(np.hypot(traj.x - cx, traj.y - cy) - rho))
+    return np.asarray(np.abs(ring.radius_error(traj.x, traj.y)))
 
 
 def time_to_ring(t: FloatArray, err: FloatArray, tol: float) -> float:
@@ -53,16 +55,16 @@ def time_to_ring(t: FloatArray, err: FloatArray, tol: float) -> float:
     return float(t[last + 1]) if last + 1 < t.size else math.nan
 
 
-def circulation(traj: Trajectory, cx: float, cy: float) -> str:
+def circulation(traj: Trajectory, ring: Ring) -> str:
     """``cw`` or ``ccw`` from the robot's swept polar angle over the last tenth of the run."""
-    return swept_direction(traj.x, traj.y, cx, cy)
+    return swept_direction(traj.x, traj.y, ring)
 
 
-def swept_direction(x: FloatArray, y: FloatArray, cx: float, cy: float) -> str:
+def swept_direction(x: FloatArray, y: FloatArray, ring: Ring) -> str:
     """``cw``, ``ccw`` (or ``none``) from the polar angle swept over the last tenth of a path."""
     n = x.size
     tail = slice(n - max(2, n // 10), n)
-    phi = np.unwrap(np.arctan2(y[tail] - cy, x[tail] - cx))
+    phi = np.unwrap(ring.polar_angle(x[tail], y[tail]))
     swept = float(phi[-1] - phi[0])
     if not math.isfinite(swept) or swept == 0.0:
         return "none"
@@ -76,7 +78,7 @@ def _integral(t: FloatArray, f: FloatArray, t_end: float) -> float:
     return float(np.sum(f[mask]) * dt)
 
 
-def compute_metrics(traj: Trajectory, *, cx: float, cy: float, rho: float) -> dict[str, Any]:
+def compute_metrics(traj: Trajectory, *, ring: Ring) -> dict[str, Any]:
     """Every metric of ``metrics.json`` for one run.
 
     Keys: ``peak_abs_v``, ``peak_abs_omega``, ``peak_abs_e1``, ``peak_abs_e2``,
@@ -88,7 +90,7 @@ def compute_metrics(traj: Trajectory, *, cx: float, cy: float, rho: float) -> di
     t = traj.t
     e1, e2, e3 = np.abs(traj.e1), np.abs(traj.e2), np.abs(traj.e3)
     pos = e1 + e2
-    rerr = radius_error(traj, cx, cy, rho)
+    rerr = radius_error(traj, ring)
     out: dict[str, Any] = {
         "peak_abs_v": float(np.nanmax(np.abs(traj.v))),
         "peak_abs_omega": float(np.nanmax(np.abs(traj.omega))),
@@ -102,8 +104,8 @@ def compute_metrics(traj: Trajectory, *, cx: float, cy: float, rho: float) -> di
         "final_abs_e2": float(e2[-1]),
         "final_abs_e3": float(e3[-1]),
         "final_radius_error": float(rerr[-1]),
-        "time_to_ring": time_to_ring(t, rerr, RING_TOLERANCE * rho),
-        "circulation": circulation(traj, cx, cy),
+        "time_to_ring": time_to_ring(t, rerr, RING_TOLERANCE * ring.rho),
+        "circulation": circulation(traj, ring),
         "status": str(traj.status),
     }
     assert tuple(out) == METRIC_KEYS
@@ -118,7 +120,7 @@ def jsonable(metrics: dict[str, Any]) -> dict[str, Any]:
     }
 
 
-def reference_metrics(traj: Trajectory, *, cx: float, cy: float, rho: float) -> dict[str, Any]:
+def reference_metrics(traj: Trajectory, *, ring: Ring) -> dict[str, Any]:
     """Metrics of a reference-only run (Fig. 1): how the oscillator reaches its cycle.
 
     Keys: ``peak_v_r``, ``peak_abs_omega_r``, ``final_radius_error``,
@@ -126,9 +128,8 @@ def reference_metrics(traj: Trajectory, *, cx: float, cy: float, rho: float) -> 
     last full revolution, s) and ``status``.
     """
     t = traj.t
-    r = np.hypot(traj.x_r - cx, traj.y_r - cy)
-    rerr = np.abs(r - rho)
-    phi = np.unwrap(np.arctan2(traj.y_r - cy, traj.x_r - cx))
+    rerr = np.abs(ring.radius_error(traj.x_r, traj.y_r))
+    phi = np.unwrap(ring.polar_angle(traj.x_r, traj.y_r))
     turns = (phi - phi[-1]) / (2 * np.pi)
     back = np.flatnonzero(np.abs(turns) >= 1.0)
     period = float(t[-1] - t[back[-1]]) if back.size else math.nan
@@ -136,8 +137,8 @@ def reference_metrics(traj: Trajectory, *, cx: float, cy: float, rho: float) -> 
         "peak_v_r": float(np.max(traj.v_r)),
         "peak_abs_omega_r": float(np.max(np.abs(traj.omega_r))),
         "final_radius_error": float(rerr[-1]),
-        "time_to_ring": time_to_ring(t, rerr, RING_TOLERANCE * rho),
-        "circulation": swept_direction(traj.x_r, traj.y_r, cx, cy),
+        "time_to_ring": time_to_ring(t, rerr, RING_TOLERANCE * ring.rho),
+        "circulation": swept_direction(traj.x_r, traj.y_r, ring),
         "period": period,
         "status": str(traj.status),
     }

@@ -11,6 +11,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 from ringnav.references.base import FloatArray
+from ringnav.references.ring import Ring
 from ringnav.scenarios.build import final_ring
 from ringnav.sim.trajectory import Trajectory
 
@@ -27,8 +28,8 @@ class RunResult:
     metrics: dict[str, Any]
 
     @property
-    def ring(self) -> tuple[float, float, float]:
-        """``(cx, cy, rho)`` of the ring (the last lane after lane changes)."""
+    def ring(self) -> Ring:
+        """The ring the run should end on (the last lane after lane changes)."""
         return final_ring(self.scenario)
 
 

@@ -36,20 +36,20 @@ __all__ = [
 
 def run(scenario: Scenario, *, progress: Progress | None = None) -> RunResult:
     """Simulate a scenario (closed loop, or the oscillator alone for ``portrait``)."""
-    cx, cy, rho = final_ring(scenario)
+    ring = final_ring(scenario)
     params = dict(scenario.values)
     config = build_sim(scenario)
     if scenario["scenario.kind"] == "portrait":
         ref = build_reference(scenario)
         s0 = reference_start(scenario, ref, (0.0, 0.0))
         traj = simulate_reference(ref, s0, config, params=params)
-        return RunResult(scenario, traj, reference_metrics(traj, cx=cx, cy=cy, rho=rho))
+        return RunResult(scenario, traj, reference_metrics(traj, ring=ring))
     if scenario["plant.kind"] != "ideal":
         from ringnav.estimation.metrics import runtime_metrics
         from ringnav.scenarios.build_robot import run_robot
 
         traj = run_robot(scenario, params=params, progress=progress)
-        metrics = compute_metrics(traj, cx=cx, cy=cy, rho=rho) | runtime_metrics(traj)
+        metrics = compute_metrics(traj, ring=ring) | runtime_metrics(traj)
         return RunResult(scenario, traj, metrics)
     loop = build_loop(scenario)
     if config.method == "filippov":
@@ -58,7 +58,7 @@ def run(scenario: Scenario, *, progress: Progress | None = None) -> RunResult:
         traj = simulate_filippov(loop, config, params=params, progress=progress)
     else:
         traj = simulate(loop, config, params=params, progress=progress)
-    return RunResult(scenario, traj, compute_metrics(traj, cx=cx, cy=cy, rho=rho))
+    return RunResult(scenario, traj, compute_metrics(traj, ring=ring))
 
 
 def write_outputs(result: RunResult, out: Path, *, figures: bool = True) -> list[Path]:

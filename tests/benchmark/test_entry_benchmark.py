@@ -21,11 +21,12 @@ from ringnav.benchmark.metrics import run_metrics, saturated
 from ringnav.cli import main
 from ringnav.controllers.base import InputLimits
 from ringnav.errors import ConfigError
+from ringnav.references.ring import Ring
 from ringnav.sim.trajectory import SIGNALS, Trajectory
 
 
 def test_start_set_is_directions_by_distances_by_headings() -> None:
-    s = StartSet(rho=2.0)
+    s = StartSet(ring=Ring(rho=2.0))
     q0 = s.poses()
     assert q0.shape == (72, 3)
     r = np.hypot(q0[:, 0], q0[:, 1])
@@ -37,13 +38,15 @@ def test_start_set_is_directions_by_distances_by_headings() -> None:
     pos = np.array([toward["x0"], toward["y0"]])
     assert heading @ (-pos) == pytest.approx(np.linalg.norm(pos))
     with pytest.raises(ConfigError, match="distances"):
-        StartSet(rho=2.0, distances=(0.5,))
+        StartSet(ring=Ring(rho=2.0), distances=(0.5,))
     with pytest.raises(ConfigError, match="headings"):
-        StartSet(rho=2.0, headings=("sideways",))
+        StartSet(ring=Ring(rho=2.0), headings=("sideways",))
 
 
 def test_every_method_reaches_the_ring_from_2_rho() -> None:
-    starts = StartSet(rho=2.0, n_directions=2, distances=(2.0,), headings=("toward",), offset=0.4)
+    starts = StartSet(
+        ring=Ring(rho=2.0), n_directions=2, distances=(2.0,), headings=("toward",), offset=0.4
+    )
     res = run_benchmark(
         setup=BenchmarkSetup(),
         starts=starts,
@@ -61,7 +64,9 @@ def test_every_method_reaches_the_ring_from_2_rho() -> None:
 
 
 def test_benchmark_writes_tables_and_plots(tmp_path: Path) -> None:
-    starts = StartSet(rho=2.0, n_directions=1, distances=(1.2, 4.0), headings=("toward", "away"))
+    starts = StartSet(
+        ring=Ring(rho=2.0), n_directions=1, distances=(1.2, 4.0), headings=("toward", "away")
+    )
     methods = [method_named("gvf"), method_named("smc-vdp-gov")]
     res = benchmark(
         tmp_path,
@@ -102,7 +107,7 @@ def test_metrics_on_a_hand_made_run() -> None:
     w = np.zeros_like(r)
     w[0, 5] = -2.0
     lim = InputLimits(max_v=3.0, max_omega=6.0)
-    m = run_metrics(_traj(x, y, v, w, 0.5), cx=0.0, cy=0.0, rho=2.0, limits=lim)
+    m = run_metrics(_traj(x, y, v, w, 0.5), ring=Ring(rho=2.0), limits=lim)
     assert m["success"][0]
     assert m["peak_dist_after_reach"][0] == pytest.approx(0.1)
     assert m["time_to_ring"][0] == pytest.approx(13 * 0.5)
@@ -127,7 +132,7 @@ def test_mujoco_plant_runs_the_methods_on_the_replica() -> None:
     from ringnav.benchmark import method_named, replica_setup
 
     setup = replica_setup()
-    starts = StartSet(rho=setup.rho, n_directions=1, distances=(2.0,), headings=("along",))
+    starts = StartSet(ring=setup.ring, n_directions=1, distances=(2.0,), headings=("along",))
     res = run_benchmark(
         setup=setup,
         starts=starts,
@@ -138,7 +143,7 @@ def test_mujoco_plant_runs_the_methods_on_the_replica() -> None:
         assert np.all(np.isfinite(r.x)), name
         # the replica, sensors and estimator in the loop still bring it onto the ring
         final_radius = np.hypot(r.x[:, -1], r.y[:, -1])
-        assert np.all(np.abs(final_radius - setup.rho) < 0.05), name
+        assert np.all(np.abs(final_radius - setup.ring.rho) < 0.05), name
         assert np.all(r.metrics["peak_abs_v"] <= 1.0 + 1e-9), name
 
 
@@ -148,7 +153,7 @@ def test_cli_refuses_an_unknown_method(tmp_path: Path, capsys: pytest.CaptureFix
 
 
 def test_disturbance_option_reaches_every_run() -> None:
-    starts = StartSet(rho=2.0, n_directions=1, distances=(1.2,), headings=("along",))
+    starts = StartSet(ring=Ring(rho=2.0), n_directions=1, distances=(1.2,), headings=("along",))
     kw = {"setup": BenchmarkSetup(), "starts": starts, "methods": [method_named("gvf")]}
     nominal = run_benchmark(config=BenchmarkConfig(t_final=8.0, dt=4e-3), **kw)
     disturbed = run_benchmark(

@@ -16,21 +16,23 @@ from ringnav.errors import ConfigError
 from ringnav.references.base import ReferenceSignals
 from ringnav.references.circle import Circle
 from ringnav.references.governor import GovernedVanDerPol
+from ringnav.references.ring import Ring
 from ringnav.references.vdp import VanDerPol
 from ringnav.sim import ClosedLoop, SimConfig, simulate
 
 RHO = 2.0
+RING = Ring(rho=RHO)
 LIMITS = InputLimits(max_v=3.0, max_omega=6.0, max_wheel_speed=50.0)
 CFG = SimConfig(t_final=15.0, dt=4e-3, max_step=4e-3)
-GVF = GuidingVectorFieldController(rho=RHO, speed=2.0, k_e=1.0, k_n=4.0)
+GVF = GuidingVectorFieldController(ring=RING, speed=2.0, k_e=1.0, k_n=4.0)
 PP = PurePursuitController(
-    rho=RHO, speed=2.0, lookahead=1.0, rotate_min_angle=np.pi / 4, rotate_speed=1.8
+    ring=RING, speed=2.0, lookahead=1.0, rotate_min_angle=np.pi / 4, rotate_speed=1.8
 )
 DUMMY_REF = ReferenceSignals(*(np.zeros(()) for _ in range(5)))
 
 
 def _path_run(ctrl: GuidingVectorFieldController | PurePursuitController, q0: np.ndarray):  # type: ignore[no-untyped-def]
-    circle = Circle(rho=RHO, rate=1.0)
+    circle = Circle(rate=1.0, ring=RING)
     s0 = np.arctan2(q0[..., 1], q0[..., 0])[..., None]
     return simulate(ClosedLoop(reference=circle, controller=ctrl, q0=q0, s0=s0, limits=LIMITS), CFG)
 
@@ -124,16 +126,16 @@ def test_path_followers_have_no_lyapunov_function() -> None:
 @pytest.mark.parametrize(
     ("cls", "kwargs", "field"),
     [
-        (GuidingVectorFieldController, {"rho": 2.0, "speed": 2.0, "k_e": 0.0, "k_n": 1.0}, "k_e"),
+        (GuidingVectorFieldController, {"ring": RING, "speed": 2.0, "k_e": 0.0, "k_n": 1.0}, "k_e"),
         (
             GuidingVectorFieldController,
-            {"rho": 2.0, "speed": -1.0, "k_e": 1.0, "k_n": 1.0},
+            {"ring": RING, "speed": -1.0, "k_e": 1.0, "k_n": 1.0},
             "speed",
         ),
         (
             PurePursuitController,
             {
-                "rho": 2.0,
+                "ring": RING,
                 "speed": 2.0,
                 "lookahead": 1.0,
                 "rotate_min_angle": 4.0,
@@ -142,16 +144,17 @@ def test_path_followers_have_no_lyapunov_function() -> None:
             "rotate_min_angle",
         ),
         (KanayamaController, {"kx": 1.0, "ky": 0.0, "ktheta": 1.0}, "ky"),
+        (GuidingVectorFieldController, {"ring": 2.0, "speed": 2.0, "k_e": 1.0, "k_n": 1.0}, "ring"),
     ],
 )
-def test_validation_names_the_field(cls: type, kwargs: dict[str, float], field: str) -> None:
+def test_validation_names_the_field(cls: type, kwargs: dict[str, object], field: str) -> None:
     with pytest.raises(ConfigError, match=field):
         cls(**kwargs)
 
 
 @pytest.mark.parametrize("governed", [False, True])
 def test_kanayama_on_vdp_reaches_the_ring(governed: bool) -> None:
-    vdp = VanDerPol(mu=1.0, eps=0.8, rho=RHO)
+    vdp = VanDerPol(mu=1.0, eps=0.8, ring=RING)
     ref = GovernedVanDerPol(oscillator=vdp, v_max=2.4, omega_max=3.0) if governed else vdp
     ctrl = KanayamaController(kx=0.8, ky=2.0, ktheta=6.25)
     q0 = np.array([[-3.1, 0.27, np.pi / 4], [3.0, -3.0, 0.0], [0.5, 2.6, -2.0]])
@@ -166,7 +169,7 @@ def test_kanayama_on_vdp_reaches_the_ring(governed: bool) -> None:
 def test_kanayama_lyapunov_decreases_without_limits() -> None:
     # Along the continuous loop dV/dt = -Kx e1^2 - v_r Ktheta/Ky sin^2 e3 <= 0;
     # sampled at 1 ms, V is nonincreasing up to the sampling error.
-    vdp = VanDerPol(mu=1.0, eps=0.8, rho=RHO)
+    vdp = VanDerPol(mu=1.0, eps=0.8, ring=RING)
     ctrl = KanayamaController(kx=0.8, ky=2.0, ktheta=6.25)
     q0 = np.array([-3.1, 0.27, np.pi / 4])
     s0 = np.array([-3.0, 0.25])

@@ -20,6 +20,7 @@ from ringnav.io.bag import (
     write_run_bag,
 )
 from ringnav.io.options import DEFAULT_START_NS
+from ringnav.references.ring import Ring
 from ringnav.runner import RunResult, run
 from ringnav.scenarios.loader import load_scenario
 
@@ -182,7 +183,9 @@ def test_imu_from_ground_truth(disturbed: RunResult, bag: dict[str, list]) -> No
 
 
 def test_ring_path(disturbed: RunResult, bag: dict[str, list]) -> None:
-    cx, cy, rho = disturbed.ring
+    ring = disturbed.ring
+    cx, cy, rho = ring.cx, ring.cy, ring.rho
+    assert ring.direction == "cw"
     path = bag["/ring"][0][1]
     assert len(path.poses) == BagOptions().ring_points + 1
     p = np.array([(q.pose.position.x, q.pose.position.y) for q in path.poses])
@@ -257,7 +260,7 @@ def test_batch_and_empty_runs_are_refused(tmp_path: Path) -> None:
     with pytest.raises(ConfigError, match="single run"):
         write_bag({"t": t, "v": np.zeros((2, 5)), "omega": np.zeros((2, 5))}, tmp_path / "b")
     with pytest.raises(ConfigError, match="single run"):
-        write_bag({"t": np.zeros(0)}, tmp_path / "b", ring=(0.0, 0.0, 1.0))
+        write_bag({"t": np.zeros(0)}, tmp_path / "b", ring=Ring(rho=1.0))
     with pytest.raises(ConfigError, match="no time signal"):
         write_bag({"x": np.zeros(3)}, tmp_path / "b")
     assert not (tmp_path / "b").exists()

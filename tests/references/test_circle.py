@@ -2,12 +2,12 @@ import numpy as np
 import pytest
 
 from ringnav.errors import ConfigError
-from ringnav.references import Circle
+from ringnav.references import Circle, Ring
 
 
 @pytest.mark.parametrize(("direction", "sign"), [("cw", -1.0), ("ccw", 1.0)])
 def test_circle_signals_are_consistent(direction: str, sign: float) -> None:
-    c = Circle(rho=2.0, rate=0.5, cx=1.0, cy=-1.0, direction=direction)
+    c = Circle(rate=0.5, ring=Ring(cx=1.0, cy=-1.0, rho=2.0, direction=direction))
     s = c.initial_state(0.3)
     sig = c.signals(0.0, s)
     assert float(np.hypot(sig.x_r - 1.0, sig.y_r + 1.0)) == pytest.approx(2.0)
@@ -21,16 +21,16 @@ def test_circle_signals_are_consistent(direction: str, sign: float) -> None:
 
 
 def test_nearest_phase_points_at_robot() -> None:
-    c = Circle(rho=2.0, rate=1.0)
+    c = Circle(rate=1.0, ring=Ring(rho=2.0))
     phi = c.nearest_phase(-3.1, 0.27)
     assert phi == pytest.approx(np.arctan2(0.27, -3.1))
 
 
 def test_phase_is_wrapped() -> None:
-    c = Circle(rho=1.0, rate=1.0)
+    c = Circle(rate=1.0, ring=Ring(rho=1.0))
     assert float(c.normalize(np.array([7.0]))[0]) == pytest.approx(7.0 - 2 * np.pi)
 
 
 def test_rate_validated_under_the_scenario_name() -> None:
     with pytest.raises(ConfigError, match=r"reference\.mu"):
-        Circle(rho=1.0, rate=0.0)
+        Circle(rate=0.0, ring=Ring(rho=1.0))

@@ -13,10 +13,11 @@ from ringnav.controllers.law import SlidingModeController
 from ringnav.controllers.sliding_mode import SlidingModeGains
 from ringnav.errors import ConfigError
 from ringnav.references.governor import GovernedVanDerPol
+from ringnav.references.ring import Ring
 from ringnav.references.vdp import VanDerPol
 from ringnav.sim import ClosedLoop, SimConfig, simulate, simulate_reference
 
-VDP = VanDerPol(mu=1.0, eps=0.8, rho=2.0)
+VDP = VanDerPol(mu=1.0, eps=0.8, ring=Ring(rho=2.0))
 GOV = GovernedVanDerPol(oscillator=VDP, v_max=2.4, omega_max=3.0)
 GAINS = SlidingModeGains(k1=0.8, k2=2.0, k3=12.5, ks=2.5)
 
@@ -24,7 +25,7 @@ GAINS = SlidingModeGains(k1=0.8, k2=2.0, k3=12.5, ks=2.5)
 @pytest.mark.parametrize("direction", ["cw", "ccw"])
 def test_same_path_as_the_oscillator(direction: str) -> None:
     # The governed state at t equals the ungoverned one at tau(t) = int_0^t lambda.
-    vdp = VanDerPol(mu=1.0, eps=0.8, rho=2.0, direction=direction)  # type: ignore[arg-type]
+    vdp = VanDerPol(mu=1.0, eps=0.8, ring=Ring(rho=2.0, direction=direction))  # type: ignore[arg-type]
     gov = GovernedVanDerPol(oscillator=vdp, v_max=2.4, omega_max=3.0)
     s0 = np.array([-5.0, 6.0])
 
@@ -112,7 +113,8 @@ def test_with_no_bound_it_is_the_oscillator() -> None:
     s = np.array([[5.0, 3.0], [0.5, -0.2]])
     np.testing.assert_array_equal(gov.rhs(0.0, s), VDP.rhs(0.0, s))
     assert gov.state_dim == 2
-    assert (gov.rho, gov.cx, gov.cy) == (2.0, 0.0, 0.0)
+    assert (gov.ring.rho, gov.ring.cx, gov.ring.cy) == (2.0, 0.0, 0.0)
+    assert gov.ring is VDP.ring
 
 
 @given(st.floats(min_value=-1e3, max_value=0.0))

@@ -4,20 +4,22 @@ import numpy as np
 import pytest
 
 from ringnav.errors import ConfigError
-from ringnav.references import VanDerPol
+from ringnav.references import Ring, VanDerPol
 from ringnav.references.exit import MODE, RingExit
 from ringnav.references.lanes import LaneChangingVanDerPol
 from ringnav.runner import run
 from ringnav.scenarios import load_scenario
 from ringnav.sim import SimConfig, simulate_reference
 
-BASE = VanDerPol(mu=1.0, eps=0.8, rho=2.0)
+BASE = VanDerPol(mu=1.0, eps=0.8, ring=Ring(rho=2.0))
 
 
 @pytest.mark.parametrize("direction", ["cw", "ccw"])
 def test_lane_change_turn_rate_is_the_heading_derivative(direction: str) -> None:
-    base = VanDerPol(mu=1.0, eps=0.8, rho=2.0, direction=direction)
-    ref = LaneChangingVanDerPol(base=base, schedule=((3.0, 2.6), (10.0, 1.7)), duration=3.0)
+    base = VanDerPol(mu=1.0, eps=0.8, ring=Ring(rho=2.0, direction=direction))
+    lanes = ((3.0, base.ring.with_radius(2.6)), (10.0, base.ring.with_radius(1.7)))
+    ref = LaneChangingVanDerPol(base=base, schedule=lanes, duration=3.0)
+    assert ref.ring == Ring(rho=1.7, direction=direction)
     tr = simulate_reference(ref, np.array([2.0, 0.0]), SimConfig(t_final=20.0, dt=1e-3))
     h = tr.dt
     dtheta = np.gradient(tr.theta_r, h)
@@ -30,9 +32,16 @@ def test_lane_change_turn_rate_is_the_heading_derivative(direction: str) -> None
 
 def test_lane_schedule_validation() -> None:
     with pytest.raises(ConfigError, match=r"maneuver\.lanes"):
-        LaneChangingVanDerPol(base=BASE, schedule=((3.0, 2.6), (4.0, 1.7)), duration=3.0)
+        LaneChangingVanDerPol.from_radii(base=BASE, schedule=((3.0, 2.6), (4.0, 1.7)), duration=3.0)
     with pytest.raises(ConfigError, match=r"maneuver\.lanes"):
-        LaneChangingVanDerPol(base=BASE, schedule=((3.0, -1.0),), duration=3.0)
+        LaneChangingVanDerPol.from_radii(base=BASE, schedule=((3.0, -1.0),), duration=3.0)
+    # Lanes are rings around the same centre, in the same direction.
+    moved = Ring(cx=1.0, rho=2.6)
+    with pytest.raises(ConfigError, match=r"maneuver\.lanes"):
+        LaneChangingVanDerPol(base=BASE, schedule=((3.0, moved),), duration=3.0)
+    reverse = Ring(rho=2.6, direction="ccw")
+    with pytest.raises(ConfigError, match=r"maneuver\.lanes"):
+        LaneChangingVanDerPol(base=BASE, schedule=((3.0, reverse),), duration=3.0)
 
 
 def test_exit_is_continuous_then_straight() -> None:

@@ -5,7 +5,7 @@ from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
 from ringnav.errors import ConfigError
-from ringnav.references import VanDerPol
+from ringnav.references import Ring, VanDerPol
 
 
 def _flow(ref: VanDerPol, start: tuple[float, float], t_end: float) -> np.ndarray:
@@ -16,15 +16,15 @@ def _flow(ref: VanDerPol, start: tuple[float, float], t_end: float) -> np.ndarra
 @pytest.mark.parametrize("direction", ["cw", "ccw"])
 @pytest.mark.parametrize("start", [(0.3, 0.1), (-3.0, 0.25), (1.0, -5.0), (-0.01, 0.0)])
 def test_theorem1_converges_to_radius_rho(direction: str, start: tuple[float, float]) -> None:
-    ref = VanDerPol(mu=1.0, eps=0.8, rho=2.0, cx=0.5, cy=-0.25, direction=direction)
-    z0 = (start[0] + ref.cx, start[1] + ref.cy)
+    ref = VanDerPol(mu=1.0, eps=0.8, ring=Ring(cx=0.5, cy=-0.25, rho=2.0, direction=direction))
+    z0 = (start[0] + ref.ring.cx, start[1] + ref.ring.cy)
     end = _flow(ref, z0, 60.0)
-    assert np.hypot(end[0] - ref.cx, end[1] - ref.cy) == pytest.approx(2.0, abs=1e-6)
+    assert np.hypot(end[0] - ref.ring.cx, end[1] - ref.ring.cy) == pytest.approx(2.0, abs=1e-6)
 
 
 @pytest.mark.parametrize("direction", ["cw", "ccw"])
 def test_centre_is_an_equilibrium_and_refused_as_start(direction: str) -> None:
-    ref = VanDerPol(mu=1.0, eps=0.8, rho=2.0, cx=1.0, cy=2.0, direction=direction)
+    ref = VanDerPol(mu=1.0, eps=0.8, ring=Ring(cx=1.0, cy=2.0, rho=2.0, direction=direction))
     assert np.all(ref.rhs(0.0, np.array([1.0, 2.0])) == 0.0)
     with pytest.raises(ConfigError, match=r"reference\.x0.*unstable equilibrium"):
         ref.initial_state(1.0, 2.0)
@@ -33,7 +33,7 @@ def test_centre_is_an_equilibrium_and_refused_as_start(direction: str) -> None:
 @pytest.mark.parametrize(("direction", "sign"), [("cw", -1.0), ("ccw", 1.0)])
 def test_direction_of_circulation(direction: str, sign: float) -> None:
     # NOTES item 3: (14)-(15) turn clockwise, the polar angle changes at -mu.
-    ref = VanDerPol(mu=1.7, eps=0.8, rho=2.0, direction=direction)
+    ref = VanDerPol(mu=1.7, eps=0.8, ring=Ring(rho=2.0, direction=direction))
     for angle in np.linspace(0, 2 * np.pi, 7):
         p = 2.0 * np.array([np.cos(angle), np.sin(angle)])
         f = ref.rhs(0.0, p)
@@ -43,10 +43,10 @@ def test_direction_of_circulation(direction: str, sign: float) -> None:
 
 def test_paper_reversal_is_repelling_and_mirror_is_attracting() -> None:
     # NOTES item 4: -f from (-3, 0.25) escapes; the mirrored ccw oscillator converges.
-    ref = VanDerPol(mu=1.0, eps=0.8, rho=2.0)
+    ref = VanDerPol(mu=1.0, eps=0.8, ring=Ring(rho=2.0))
     sol = solve_ivp(lambda t, z: -ref.rhs(t, z), (0, 0.6), [-3.0, 0.25], rtol=1e-9)
     assert np.hypot(*sol.y[:, -1]) > 50.0
-    ccw = VanDerPol(mu=1.0, eps=0.8, rho=2.0, direction="ccw")
+    ccw = VanDerPol(mu=1.0, eps=0.8, ring=Ring(rho=2.0, direction="ccw"))
     assert np.hypot(*_flow(ccw, (-3.0, 0.25), 40.0)) == pytest.approx(2.0, abs=1e-6)
 
 
@@ -64,7 +64,7 @@ params = st.tuples(
 @given(params)
 def test_closed_form_turn_rate_matches_derivative_of_heading(p: tuple) -> None:
     mu, eps, rho, direction, a, b = p
-    ref = VanDerPol(mu=mu, eps=eps, rho=rho, direction=direction)
+    ref = VanDerPol(mu=mu, eps=eps, ring=Ring(rho=rho, direction=direction))
     z = np.array([a * rho, b * rho])
     v_r = float(ref.speed(z))
     if v_r < 1e-3:
@@ -80,29 +80,51 @@ def test_closed_form_turn_rate_matches_derivative_of_heading(p: tuple) -> None:
 
 def test_signals_heading_is_tangent_from_atan2() -> None:
     # NOTES items 1-2: theta_r(0) at (-3, 0.25) is about 1.446 rad, not pi/4.
-    ref = VanDerPol(mu=1.0, eps=0.8, rho=2.0)
+    ref = VanDerPol(mu=1.0, eps=0.8, ring=Ring(rho=2.0))
     sig = ref.signals(0.0, np.array([-3.0, 0.25]))
     assert float(sig.theta_r) == pytest.approx(1.4457, abs=1e-3)
 
 
 @pytest.mark.parametrize(
-    ("field", "kwargs"),
+    ("field", "kwargs", "ring_kwargs"),
     [
-        ("reference.mu", {"mu": 0.0}),
-        ("reference.eps", {"eps": -1.0}),
-        ("reference.rho", {"rho": float("nan")}),
-        ("reference.direction", {"direction": "up"}),
+        ("reference.mu", {"mu": 0.0}, {}),
+        ("reference.eps", {"eps": -1.0}, {}),
+        ("reference.rho", {}, {"rho": float("nan")}),
+        ("reference.cx", {}, {"cx": float("inf")}),
+        ("reference.cy", {}, {"cy": "0"}),
+        ("reference.direction", {}, {"direction": "up"}),
     ],
 )
-def test_validation_names_the_field(field: str, kwargs: dict) -> None:
-    base = {"mu": 1.0, "eps": 0.8, "rho": 2.0}
+def test_validation_names_the_field(field: str, kwargs: dict, ring_kwargs: dict) -> None:
+    base = {"mu": 1.0, "eps": 0.8}
     with pytest.raises(ConfigError) as info:
-        VanDerPol(**{**base, **kwargs})
+        VanDerPol(**{**base, **kwargs}, ring=Ring(**{"rho": 2.0, **ring_kwargs}))
     assert info.value.field == field
 
 
+def test_ring_is_required_and_typed() -> None:
+    with pytest.raises(ConfigError) as info:
+        VanDerPol(mu=1.0, eps=0.8, ring=2.0)  # type: ignore[arg-type]
+    assert info.value.field == "reference.ring"
+
+
+def test_ring_helpers() -> None:
+    ring = Ring(cx=1.0, cy=-2.0, rho=2.0, direction="ccw")
+    assert ring.sign == -1.0
+    assert not ring.clockwise
+    assert Ring(rho=1.0).sign == 1.0
+    assert float(ring.radius_error(4.0, 2.0)) == pytest.approx(3.0)
+    assert float(ring.polar_angle(1.0, 0.0)) == pytest.approx(np.pi / 2)
+    assert ring.nearest_phase(1.0, -2.0) == 0.0
+    assert ring.with_radius(3.0) == Ring(cx=1.0, cy=-2.0, rho=3.0, direction="ccw")
+    np.testing.assert_array_equal(
+        ring.radius_error(np.array([1.0, 3.0]), np.array([0.0, -2.0])), [0.0, 0.0]
+    )
+
+
 def test_batch_equals_loop() -> None:
-    ref = VanDerPol(mu=1.0, eps=0.8, rho=2.0, direction="ccw")
+    ref = VanDerPol(mu=1.0, eps=0.8, ring=Ring(rho=2.0, direction="ccw"))
     z = np.random.default_rng(1).normal(size=(4, 3, 2))
     batched = ref.turn_rate(z)
     for idx in np.ndindex(4, 3):

@@ -42,9 +42,10 @@ def test_section6_scenarios_are_paper_scenarios() -> None:
 def test_mujoco_robot_reaches_the_ring_with_the_estimator_in_the_loop() -> None:
     res = run(load_scenario("exp6-matched", ["sim.t_final=15"]))
     tr = res.trajectory
-    cx, cy, rho = res.ring
+    ring = res.ring
+    cx, cy = ring.cx, ring.cy
     assert tr.ok
-    true_err = radius_error(tr, cx, cy, rho)
+    true_err = radius_error(tr, ring)
     r_hat = np.hypot(tr.signals["x_hat"] - cx, tr.signals["y_hat"] - cy)
     r_true = np.hypot(tr.x - cx, tr.y - cy)
     # Ground truth: on the ring to within 2 cm over the last 3 s ...

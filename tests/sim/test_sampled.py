@@ -3,6 +3,7 @@ import pytest
 
 from ringnav.controllers import lyapunov_rate
 from ringnav.metrics import compute_metrics
+from ringnav.references.ring import Ring
 from ringnav.runner import run
 from ringnav.scenarios import build_loop, load_scenario
 from ringnav.sim import SimConfig, simulate
@@ -132,5 +133,5 @@ def test_long_run_angles_stay_bounded_and_on_the_ring() -> None:
     assert tr.theta[-1] == pytest.approx(tr.theta[0] - 3600.0, rel=2e-3)
     after_transient = tr.t[1:] > 10.0
     assert np.all(np.abs(np.diff(tr.theta))[after_transient] < 0.11)
-    m = compute_metrics(tr, cx=0.0, cy=0.0, rho=2.0)
+    m = compute_metrics(tr, ring=Ring(rho=2.0))
     assert m["circulation"] == "cw"

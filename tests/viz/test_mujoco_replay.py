@@ -13,6 +13,7 @@ from PIL import Image
 
 from ringnav.cli import main
 from ringnav.errors import MissingExtraError
+from ringnav.references.ring import Ring
 from ringnav.runner import RunResult, run, write_outputs
 from ringnav.scenarios.loader import load_scenario
 from ringnav.viz.animate import AnimationOptions, AnimationSummary, animate_run_dir
@@ -52,7 +53,7 @@ def test_robot_is_drawn_where_it_is(x: float, y: float, tmp_path: Path) -> None:
     t = np.linspace(0.0, 1.0, 11)
     sig = {"t": t, "x": np.full(11, x), "y": np.full(11, y), "theta": np.zeros(11)}
     opts = AnimationOptions(max_frames=2, size=2.0, dpi=100, min_body_fraction=0.1)
-    summary = render_or_skip(sig, tmp_path / "p.gif", ring=(0.0, 0.0, 2.0), options=opts)
+    summary = render_or_skip(sig, tmp_path / "p.gif", ring=Ring(rho=2.0), options=opts)
     with Image.open(summary.path) as im:
         rgb = np.asarray(im.convert("RGB"), dtype=int)
     r, g, b = rgb[..., 0], rgb[..., 1], rgb[..., 2]

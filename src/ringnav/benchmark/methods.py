@@ -9,7 +9,7 @@ circle as a reference only so that the record has one.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -23,6 +23,7 @@ from ringnav.errors import ConfigError, require_positive
 from ringnav.references.base import Direction, FloatArray, Reference
 from ringnav.references.circle import Circle
 from ringnav.references.governor import GovernedVanDerPol
+from ringnav.references.ring import Ring, require_ring
 from ringnav.references.vdp import VanDerPol
 from ringnav.sim.loop import ClosedLoop
 
@@ -37,10 +38,9 @@ class BenchmarkSetup:
     Units: m, s, rad.
     """
 
-    rho: float = 2.0
+    ring: Ring = field(default_factory=lambda: Ring(rho=2.0))
     mu: float = 1.0
     eps: float = 0.8
-    direction: Direction = "cw"
     limits: InputLimits = field(
         default_factory=lambda: InputLimits(max_v=3.0, max_omega=6.0, max_wheel_speed=50.0)
     )
@@ -61,8 +61,8 @@ class BenchmarkSetup:
     pp_rotate_speed: float = 1.8
 
     def __post_init__(self) -> None:
+        require_ring("benchmark.ring", self.ring)
         for name in (
-            "rho",
             "mu",
             "eps",
             "governor_v_max",
@@ -79,7 +79,7 @@ class BenchmarkSetup:
     @property
     def oscillator(self) -> VanDerPol:
         """The ungoverned modified Van der Pol reference."""
-        return VanDerPol(mu=self.mu, eps=self.eps, rho=self.rho, direction=self.direction)
+        return VanDerPol(mu=self.mu, eps=self.eps, ring=self.ring)
 
     @property
     def governed(self) -> GovernedVanDerPol:
@@ -92,7 +92,7 @@ class BenchmarkSetup:
 
     def circle(self, direction: Direction) -> Circle:
         """The time-parameterized circle at the cycle's rate ``mu``."""
-        return Circle(rho=self.rho, rate=self.mu, direction=direction)
+        return Circle(rate=self.mu, ring=replace(self.ring, direction=direction))
 
     def sliding_mode(self, sign: SignMode | None = None) -> SlidingModeController:
         """The law (26)-(27) with the set-up's gains and sign discretization."""
@@ -111,7 +111,7 @@ def replica_setup() -> BenchmarkSetup:
     """
     mu, rho = 0.45, 0.69
     return BenchmarkSetup(
-        rho=rho,
+        ring=Ring(rho=rho),
         mu=mu,
         eps=2.0,
         limits=InputLimits(max_v=1.0, max_omega=4.0, max_wheel_speed=15.0),
@@ -140,8 +140,8 @@ def _loop(
     return ClosedLoop(reference=ref, controller=ctrl, q0=q0, s0=s0, limits=setup.limits)
 
 
-def _polar(q0: FloatArray) -> FloatArray:
-    return np.asarray(np.arctan2(q0[:, 1], q0[:, 0]))[:, None]
+def _polar(setup: BenchmarkSetup, q0: FloatArray) -> FloatArray:
+    return setup.ring.polar_angle(q0[:, 0], q0[:, 1])[:, None]
 
 
 def _circle(
@@ -149,7 +149,7 @@ def _circle(
 ) -> Callable[[BenchmarkSetup, FloatArray], ClosedLoop]:
     def build(setup: BenchmarkSetup, q0: FloatArray) -> ClosedLoop:
         ref = setup.circle(direction_of(setup))
-        return _loop(setup, ref, setup.sliding_mode(), q0, _polar(q0))
+        return _loop(setup, ref, setup.sliding_mode(), q0, _polar(setup, q0))
 
     return build
 
@@ -174,25 +174,25 @@ def _path(
     ctrl_of: Callable[[BenchmarkSetup], Controller],
 ) -> Callable[[BenchmarkSetup, FloatArray], ClosedLoop]:
     def build(setup: BenchmarkSetup, q0: FloatArray) -> ClosedLoop:
-        return _loop(setup, setup.circle(setup.direction), ctrl_of(setup), q0, _polar(q0))
+        circle = setup.circle(setup.ring.direction)
+        return _loop(setup, circle, ctrl_of(setup), q0, _polar(setup, q0))
 
     return build
 
 
 def _gvf(s: BenchmarkSetup) -> Controller:
     return GuidingVectorFieldController(
-        rho=s.rho, speed=s.path_speed, k_e=s.gvf_k_e, k_n=s.gvf_k_n, direction=s.direction
+        ring=s.ring, speed=s.path_speed, k_e=s.gvf_k_e, k_n=s.gvf_k_n
     )
 
 
 def _pp(s: BenchmarkSetup) -> Controller:
     return PurePursuitController(
-        rho=s.rho,
+        ring=s.ring,
         speed=s.path_speed,
         lookahead=s.pp_lookahead,
         rotate_min_angle=s.pp_rotate_min_angle,
         rotate_speed=s.pp_rotate_speed,
-        direction=s.direction,
     )
 
 
@@ -213,12 +213,12 @@ METHODS: tuple[Method, ...] = (
     Method(
         "smc-circle-paper",
         "SMC on the paper's circle (Fig. 4: opposite direction, robot's polar angle)",
-        _circle(lambda s: _opposite(s.direction)),
+        _circle(lambda s: _opposite(s.ring.direction)),
     ),
     Method(
         "smc-circle-fair",
         "SMC on the fair circle (nearest point, traffic direction)",
-        _circle(lambda s: s.direction),
+        _circle(lambda s: s.ring.direction),
     ),
     Method("smc-vdp", "SMC on the VdP reference, no governor (the paper)", _vdp(_smc, False)),
     Method("smc-vdp-gov", "SMC on the governed VdP reference", _vdp(_smc, True)),

@@ -11,6 +11,7 @@ import numpy as np
 from ringnav.controllers.base import InputLimits
 from ringnav.metrics import RING_TOLERANCE
 from ringnav.references.base import FloatArray
+from ringnav.references.ring import Ring
 from ringnav.sim.trajectory import Trajectory
 
 #: Column order of the per-run table (after the start description).
@@ -34,9 +35,9 @@ RUN_METRICS: tuple[str, ...] = (
 _ON_BOUND = 1e-9
 
 
-def ring_distance(traj: Trajectory, cx: float, cy: float, rho: float) -> FloatArray:
+def ring_distance(traj: Trajectory, ring: Ring) -> FloatArray:
     """``| |p - c| - rho |`` at every sample, m, shape ``(N, n)``."""
-    return np.asarray(np.abs(np.hypot(traj.x - cx, traj.y - cy) - rho))
+    return np.asarray(np.abs(ring.radius_error(traj.x, traj.y)))
 
 
 def _first_index(mask: np.ndarray) -> np.ndarray:
@@ -55,9 +56,7 @@ def saturated(u_v: FloatArray, u_w: FloatArray, limits: InputLimits) -> np.ndarr
     return np.asarray(on)
 
 
-def run_metrics(
-    traj: Trajectory, *, cx: float, cy: float, rho: float, limits: InputLimits
-) -> dict[str, np.ndarray]:
+def run_metrics(traj: Trajectory, *, ring: Ring, limits: InputLimits) -> dict[str, np.ndarray]:
     """Every metric of :data:`RUN_METRICS`, one value per run.
 
     ``time_to_ring``: first time after which the distance from the ring stays
@@ -75,8 +74,8 @@ def run_metrics(
     t = traj.t
     dt = traj.dt
     n = t.size
-    dist = ring_distance(traj, cx, cy, rho)
-    tol = RING_TOLERANCE * rho
+    dist = ring_distance(traj, ring)
+    tol = RING_TOLERANCE * ring.rho
     inside = dist < tol
     first = _first_index(inside)
     after = np.arange(n) >= first[..., None]
@@ -87,7 +86,7 @@ def run_metrics(
     v, w = traj.v, traj.omega
     status_ok = np.asarray(traj.status) == "ok"
     tail = slice(n - max(2, n // 10), n)
-    phi = np.unwrap(np.arctan2(traj.y[..., tail] - cy, traj.x[..., tail] - cx), axis=-1)
+    phi = np.unwrap(ring.polar_angle(traj.x[..., tail], traj.y[..., tail]), axis=-1)
     swept = phi[..., -1] - phi[..., 0]
     circ = np.where(swept > 0, "ccw", np.where(swept < 0, "cw", "none"))
     return {

@@ -70,7 +70,7 @@ def summarize(result: BenchmarkResult, distance: float | None = None) -> list[di
     rows = result.start_rows
     dist = np.array([r["distance"] for r in rows], dtype=np.float64)
     sel = np.ones(dist.size, bool) if distance is None else np.isclose(dist, distance)
-    want = result.setup.direction
+    want = result.setup.ring.direction
     table = []
     for name, res in result.results.items():
         m = {k: np.asarray(v)[sel] for k, v in res.metrics.items()}
@@ -165,9 +165,10 @@ def write_tables(result: BenchmarkResult, out: Path) -> list[Path]:
         f"Plant: {cfg.plant}. Disturbance: {cfg.disturbance}. {len(result.start_rows)} starts "
         f"({result.starts.n_directions} directions x distances "
         f"{', '.join(f'{d:g}' for d in distances)} rho x headings "
-        f"{', '.join(result.starts.headings)}), rho = {s.rho:g} m, traffic direction "
-        f"{s.direction}. Every run lasts {cfg.t_final:g} s with a {cfg.sim.dt * 1e3:g} ms control "
-        f"period. Limits for every method: |v| <= {lim.max_v:g} m/s, |omega| <= "
+        f"{', '.join(result.starts.headings)}), rho = {s.ring.rho:g} m, traffic direction "
+        f"{s.ring.direction}. Every run lasts {cfg.t_final:g} s with a "
+        f"{cfg.sim.dt * 1e3:g} ms control period. Limits for every method: "
+        f"|v| <= {lim.max_v:g} m/s, |omega| <= "
         f"{lim.max_omega:g} rad/s, wheel speed <= {lim.max_wheel_speed} rad/s "
         f"(separation {lim.wheel_separation:g} m, radius {lim.wheel_radius:g} m).",
         "",

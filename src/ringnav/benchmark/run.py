@@ -127,9 +127,13 @@ def run_benchmark(
     log: Log | None = None,
 ) -> BenchmarkResult:
     """Run ``methods`` from every start of ``starts``: one batched simulation per method."""
-    if starts.rho != setup.rho or (starts.cx, starts.cy) != (0.0, 0.0):
+    if (starts.ring.cx, starts.ring.cy, starts.ring.rho) != (
+        setup.ring.cx,
+        setup.ring.cy,
+        setup.ring.rho,
+    ):
         raise ConfigError(
-            "benchmark.starts", "the starts must surround the set-up's ring (same rho, centre 0)"
+            "benchmark.starts", "the starts must surround the set-up's ring (same centre and rho)"
         )
     q0 = starts.poses()
     out: dict[str, MethodResult] = {}
@@ -139,7 +143,7 @@ def run_benchmark(
         loop = replace(method.build(setup, q0), disturbance=config.disturbance_model())
         traj = simulate_plant(config.plant, loop, config.sim)
         seconds = time.perf_counter() - t0
-        metrics = run_metrics(traj, cx=0.0, cy=0.0, rho=setup.rho, limits=setup.limits)
+        metrics = run_metrics(traj, ring=setup.ring, limits=setup.limits)
         out[method.name] = MethodResult(
             method=method,
             metrics=metrics,

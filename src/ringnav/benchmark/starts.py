@@ -7,8 +7,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from ringnav.angles import wrap
-from ringnav.errors import ConfigError, require_positive
+from ringnav.errors import ConfigError
 from ringnav.references.base import FloatArray
+from ringnav.references.ring import Ring, require_ring
 
 #: Headings of a start, relative to the ring: toward the centre, along the ring
 #: (the traffic direction, clockwise), and away from the centre.
@@ -21,30 +22,27 @@ class StartSet:
 
     Parameters
     ----------
-    rho : float
-        Ring radius, m (> 0).
+    ring : Ring
+        The ring the starts surround (its centre and radius; "along" is the
+        clockwise tangent whatever its direction).
     n_directions : int
         Polar angles ``2 pi k / n`` (k = 0..n-1) of the starts around the centre.
     distances : tuple of float
         Distances from the centre in units of ``rho`` (each > 1: outside the ring).
     headings : tuple of str
         Subset of :data:`HEADINGS`.
-    cx, cy : float
-        Ring centre, m.
     offset : float
         Added to every polar angle, rad.
     """
 
-    rho: float
+    ring: Ring
     n_directions: int = 8
     distances: tuple[float, ...] = (1.2, 2.0, 4.0)
     headings: tuple[str, ...] = HEADINGS
-    cx: float = 0.0
-    cy: float = 0.0
     offset: float = 0.0
 
     def __post_init__(self) -> None:
-        require_positive("benchmark.rho", self.rho)
+        require_ring("benchmark.ring", self.ring)
         if self.n_directions < 1:
             raise ConfigError("benchmark.n_directions", f"must be >= 1, got {self.n_directions}")
         if not self.distances or any(not d > 1.0 for d in self.distances):
@@ -62,9 +60,9 @@ class StartSet:
             polar = self.offset + 2.0 * np.pi * k / self.n_directions
             for dist in self.distances:
                 for heading in self.headings:
-                    r = dist * self.rho
-                    x0 = self.cx + r * np.cos(polar)
-                    y0 = self.cy + r * np.sin(polar)
+                    r = dist * self.ring.rho
+                    x0 = self.ring.cx + r * np.cos(polar)
+                    y0 = self.ring.cy + r * np.sin(polar)
                     theta0 = {
                         "toward": polar + np.pi,
                         "along": polar - np.pi / 2,  # clockwise tangent

@@ -27,7 +27,7 @@ def benchmark(
     ``setup.json`` and ``plots/start*.png`` into ``out``."""
     config = config or BenchmarkConfig()
     setup = setup or (replica_setup() if config.plant == "mujoco" else BenchmarkSetup())
-    starts = starts or StartSet(rho=setup.rho)
+    starts = starts or StartSet(ring=setup.ring)
     result = run_benchmark(setup=setup, starts=starts, config=config, methods=methods, log=log)
     write_tables(result, out)
     meta = {

@@ -40,15 +40,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ringnav.errors import require_choice, require_finite, require_positive
+from ringnav.errors import require_positive
 from ringnav.plants.unicycle import THETA, X, Y
-from ringnav.references.base import (
-    DIRECTIONS,
-    Direction,
-    FloatArray,
-    ReferenceSignals,
-    direction_sign,
-)
+from ringnav.references.base import FloatArray, ReferenceSignals
+from ringnav.references.ring import Ring, require_ring
 
 
 def _cross(ax: FloatArray, ay: FloatArray, bx: FloatArray, by: FloatArray) -> FloatArray:
@@ -61,52 +56,42 @@ class GuidingVectorFieldController:
 
     Parameters
     ----------
-    rho : float
-        Ring radius, m (> 0).
+    ring : Ring
+        The path: centre, radius ``rho`` and direction of circulation.
     speed : float
         Constant forward speed ``s``, m/s (> 0).
     k_e : float
         Field gain on the level-set error, 1/m (> 0).
     k_n : float
         Heading gain, rad/s (> 0).
-    cx, cy : float
-        Ring centre, m.
-    direction : {"cw", "ccw"}
-        Direction of circulation.
     """
 
-    rho: float
+    ring: Ring
     speed: float
     k_e: float
     k_n: float
-    cx: float = 0.0
-    cy: float = 0.0
-    direction: Direction = "cw"
 
     def __post_init__(self) -> None:
-        require_positive("gvf.rho", self.rho)
+        require_ring("gvf.ring", self.ring)
         require_positive("gvf.speed", self.speed)
         require_positive("gvf.k_e", self.k_e)
         require_positive("gvf.k_n", self.k_n)
-        require_finite("gvf.cx", self.cx)
-        require_finite("gvf.cy", self.cy)
-        require_choice("gvf.direction", self.direction, DIRECTIONS)
 
     def field(self, p: FloatArray) -> FloatArray:
         """The guiding field ``chi`` at positions ``p`` (..., 2)."""
         nx, ny, phi = self._level(p[..., 0], p[..., 1])
-        sd = direction_sign(self.direction)
+        sd = self.ring.sign
         return np.stack((sd * ny - self.k_e * phi * nx, -sd * nx - self.k_e * phi * ny), axis=-1)
 
     def _level(self, x: FloatArray, y: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
-        dx, dy = x - self.cx, y - self.cy
-        phi = (dx * dx + dy * dy - self.rho**2) / (2.0 * self.rho)
-        return dx / self.rho, dy / self.rho, np.asarray(phi)
+        dx, dy = x - self.ring.cx, y - self.ring.cy
+        phi = (dx * dx + dy * dy - self.ring.rho**2) / (2.0 * self.ring.rho)
+        return dx / self.ring.rho, dy / self.ring.rho, np.asarray(phi)
 
     def __call__(self, q: FloatArray, e: FloatArray, ref: ReferenceSignals, h: float) -> FloatArray:
         """Inputs ``(..., 2)`` = (s, omega) at poses ``q``."""
         del e, ref, h
-        sd = direction_sign(self.direction)
+        sd = self.ring.sign
         nx, ny, phi = self._level(q[..., X], q[..., Y])
         chi_x = sd * ny - self.k_e * phi * nx
         chi_y = -sd * nx - self.k_e * phi * ny
@@ -114,8 +99,8 @@ class GuidingVectorFieldController:
         px, py = self.speed * mx, self.speed * my  # nominal dp/dt
         # J dp/dt with J = (sd E - k_e phi I) / rho - k_e n n^T.
         n_dot_p = nx * px + ny * py
-        jx = (sd * py - self.k_e * phi * px) / self.rho - self.k_e * nx * n_dot_p
-        jy = (-sd * px - self.k_e * phi * py) / self.rho - self.k_e * ny * n_dot_p
+        jx = (sd * py - self.k_e * phi * px) / self.ring.rho - self.k_e * nx * n_dot_p
+        jy = (-sd * px - self.k_e * phi * py) / self.ring.rho - self.k_e * ny * n_dot_p
         norm2 = chi_x * chi_x + chi_y * chi_y
         omega_d = _cross(chi_x, chi_y, jx, jy) / norm2
         norm = np.sqrt(norm2)

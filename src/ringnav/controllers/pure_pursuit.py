@@ -35,15 +35,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ringnav.errors import ConfigError, require_choice, require_finite, require_positive
+from ringnav.errors import ConfigError, require_positive
 from ringnav.plants.unicycle import THETA, X, Y
-from ringnav.references.base import (
-    DIRECTIONS,
-    Direction,
-    FloatArray,
-    ReferenceSignals,
-    direction_sign,
-)
+from ringnav.references.base import FloatArray, ReferenceSignals
+from ringnav.references.ring import Ring, require_ring
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -52,8 +47,8 @@ class PurePursuitController:
 
     Parameters
     ----------
-    rho : float
-        Ring radius, m (> 0).
+    ring : Ring
+        The path: centre, radius ``rho`` and direction of circulation.
     speed : float
         Forward speed, m/s (> 0).
     lookahead : float
@@ -62,23 +57,16 @@ class PurePursuitController:
         Bearing of the carrot above which the robot rotates in place, rad, in (0, pi].
     rotate_speed : float
         Turn rate when rotating in place, rad/s (> 0).
-    cx, cy : float
-        Ring centre, m.
-    direction : {"cw", "ccw"}
-        Direction of circulation.
     """
 
-    rho: float
+    ring: Ring
     speed: float
     lookahead: float
     rotate_min_angle: float
     rotate_speed: float
-    cx: float = 0.0
-    cy: float = 0.0
-    direction: Direction = "cw"
 
     def __post_init__(self) -> None:
-        require_positive("pure_pursuit.rho", self.rho)
+        require_ring("pure_pursuit.ring", self.ring)
         require_positive("pure_pursuit.speed", self.speed)
         require_positive("pure_pursuit.lookahead", self.lookahead)
         require_positive("pure_pursuit.rotate_min_angle", self.rotate_min_angle)
@@ -87,24 +75,20 @@ class PurePursuitController:
                 "pure_pursuit.rotate_min_angle", f"must be in (0, pi], got {self.rotate_min_angle}"
             )
         require_positive("pure_pursuit.rotate_speed", self.rotate_speed)
-        require_finite("pure_pursuit.cx", self.cx)
-        require_finite("pure_pursuit.cy", self.cy)
-        require_choice("pure_pursuit.direction", self.direction, DIRECTIONS)
 
     def carrot(self, p: FloatArray) -> FloatArray:
         """The lookahead point (..., 2) for robot positions ``p`` (..., 2)."""
-        dx, dy = p[..., 0] - self.cx, p[..., 1] - self.cy
+        dx, dy = p[..., 0] - self.ring.cx, p[..., 1] - self.ring.cy
         r = np.hypot(dx, dy)
         polar = np.arctan2(dy, dx)
         with np.errstate(divide="ignore", invalid="ignore"):
-            cos_a = (r * r + self.rho**2 - self.lookahead**2) / (2.0 * r * self.rho)
+            cos_a = (r * r + self.ring.rho**2 - self.lookahead**2) / (2.0 * r * self.ring.rho)
         cos_a = np.where(r > 0, cos_a, 1.0)
         alpha = np.arccos(np.clip(cos_a, -1.0, 1.0))  # 0 when the ring is beyond L
         # Clockwise motion decreases the polar angle.
-        ang = polar - direction_sign(self.direction) * alpha
-        return np.stack(
-            (self.cx + self.rho * np.cos(ang), self.cy + self.rho * np.sin(ang)), axis=-1
-        )
+        ang = polar - self.ring.sign * alpha
+        c = self.ring
+        return np.stack((c.cx + c.rho * np.cos(ang), c.cy + c.rho * np.sin(ang)), axis=-1)
 
     def __call__(self, q: FloatArray, e: FloatArray, ref: ReferenceSignals, h: float) -> FloatArray:
         """Inputs ``(..., 2)`` = (v, omega) at poses ``q``."""

@@ -44,8 +44,9 @@ import numpy as np
 
 from ringnav.errors import ConfigError, require_extra
 from ringnav.io.kinematics import body_twist, specific_force
-from ringnav.io.options import BagOptions, Ring
+from ringnav.io.options import BagOptions
 from ringnav.references.base import FloatArray
+from ringnav.references.ring import Ring
 
 if TYPE_CHECKING:  # pragma: no cover
     from ringnav.io.messages import Messages
@@ -176,14 +177,12 @@ def derived_signals(
 
 
 def write_run_bag(result: RunResult, path: Path, options: BagOptions | None = None) -> BagSummary:
-    """:func:`write_bag` for a :class:`~ringnav.results.RunResult` (ring and direction from it)."""
-    sc = result.scenario
+    """:func:`write_bag` for a :class:`~ringnav.results.RunResult` (its ring and scenario)."""
     return write_bag(
         result.trajectory.signals,
         path,
         ring=result.ring,
-        clockwise=sc.get("reference.direction", "cw") == "cw",
-        params=dict(sc.values),
+        params=dict(result.scenario.values),
         options=options,
     )
 
@@ -193,7 +192,6 @@ def write_bag(
     path: Path,
     *,
     ring: Ring | None = None,
-    clockwise: bool = True,
     params: Mapping[str, Any] | None = None,
     options: BagOptions | None = None,
 ) -> BagSummary:
@@ -206,10 +204,8 @@ def write_bag(
     path : Path
         The bag folder to create (``metadata.yaml`` + one ``.mcap`` file). An empty
         folder or an earlier bag there is replaced; any other content is refused.
-    ring : (cx, cy, rho), optional
-        The ring published on ``/ring``.
-    clockwise : bool
-        Direction of circulation of the ring path's poses.
+    ring : Ring, optional
+        The ring published on ``/ring`` (its poses follow ``ring.direction``).
     params : mapping, optional
         The scenario, stored as JSON in the bag's metadata ``custom_data``.
     options : BagOptions, optional
@@ -257,7 +253,7 @@ def write_bag(
             counts[topic] += 1
 
         if ring is not None:
-            emit("/ring", stamps[0], msgs.ring_path(ring, clockwise, stamps[0]))
+            emit("/ring", stamps[0], msgs.ring_path(ring, stamps[0]))
         for k, stamp in enumerate(stamps):
             for topic, message in _sample_messages(msgs, cols, k, stamp, conns):
                 emit(topic, stamp, message)

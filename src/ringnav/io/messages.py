@@ -24,7 +24,8 @@ from rosbags.interfaces import (
 from rosbags.typesys import Stores, get_typestore
 
 if TYPE_CHECKING:  # pragma: no cover
-    from ringnav.io.options import BagOptions, Ring
+    from ringnav.io.options import BagOptions
+    from ringnav.references.ring import Ring
 
 #: Joint names of the two driven wheels on ``/joint_states``.
 WHEEL_JOINTS = ("left_wheel_joint", "right_wheel_joint")
@@ -180,12 +181,12 @@ class Messages:
             header=self.header(stamp, self.opts.base_frame), vector=self.vec(x, y, z)
         )
 
-    def ring_path(self, ring: Ring, clockwise: bool, stamp: int) -> Any:
+    def ring_path(self, ring: Ring, stamp: int) -> Any:
         """The ring as a closed path of poses tangent to it, in the direction of circulation."""
         T = self.T
-        cx, cy, rho = ring
+        cx, cy, rho = ring.cx, ring.cy, ring.rho
         n = self.opts.ring_points
-        sign = -1.0 if clockwise else 1.0
+        sign = -ring.sign  # the polar angle decreases clockwise
         poses = []
         for k in range(n + 1):
             a = sign * 2.0 * math.pi * k / n

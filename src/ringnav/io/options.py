@@ -13,9 +13,6 @@ from ringnav.errors import ConfigError, require_positive
 #: Bag time of run time 0, ns since the Unix epoch (1.7e9 s: 2023-11-14T22:13:20Z).
 DEFAULT_START_NS = 1_700_000_000 * 10**9
 
-#: ``(cx, cy, rho)`` of the ring published on ``/ring``.
-Ring = tuple[float, float, float]
-
 
 @dataclass(frozen=True, slots=True, kw_only=True)
 class BagOptions:

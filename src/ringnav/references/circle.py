@@ -7,9 +7,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from ringnav.angles import wrap
-from ringnav.errors import require_choice, require_finite, require_positive
-from ringnav.references.base import DIRECTIONS, Direction, FloatArray, ReferenceSignals
-from ringnav.references.base import direction_sign as _sign
+from ringnav.errors import require_finite, require_positive
+from ringnav.references.base import FloatArray, ReferenceSignals
+from ringnav.references.ring import Ring, require_ring
 
 PHASE = 0
 
@@ -23,29 +23,19 @@ class Circle:
 
     Parameters
     ----------
-    rho : float
-        Radius, m (> 0).
     rate : float
         Angular rate, rad/s (> 0). The VdP oscillator circulates at ``mu`` on its
         cycle, so ``rate = mu`` is the like-for-like baseline.
-    cx, cy : float
-        Centre, m.
-    direction : {"cw", "ccw"}
-        Direction of circulation.
+    ring : Ring
+        The circle: centre, radius and direction of circulation.
     """
 
-    rho: float
     rate: float
-    cx: float = 0.0
-    cy: float = 0.0
-    direction: Direction = "cw"
+    ring: Ring
 
     def __post_init__(self) -> None:
-        require_positive("reference.rho", self.rho)
         require_positive("reference.mu", self.rate)
-        require_finite("reference.cx", self.cx)
-        require_finite("reference.cy", self.cy)
-        require_choice("reference.direction", self.direction, DIRECTIONS)
+        require_ring("reference.ring", self.ring)
 
     @property
     def state_dim(self) -> int:
@@ -54,9 +44,7 @@ class Circle:
 
     def nearest_phase(self, x: float, y: float) -> float:
         """Phase of the ring point nearest ``(x, y)`` (the fair baseline's start)."""
-        if np.hypot(x - self.cx, y - self.cy) == 0.0:
-            return 0.0
-        return float(np.arctan2(y - self.cy, x - self.cx))
+        return self.ring.nearest_phase(x, y)
 
     def initial_state(self, phase: float) -> FloatArray:
         """The state at a given start phase, rad."""
@@ -66,19 +54,19 @@ class Circle:
     def rhs(self, t: float | FloatArray, state: FloatArray) -> FloatArray:
         """Constant phase rate."""
         del t
-        return np.full_like(state, -_sign(self.direction) * self.rate)
+        return np.full_like(state, -self.ring.sign * self.rate)
 
     def signals(self, t: float | FloatArray, state: FloatArray) -> ReferenceSignals:
         """Position, tangent heading, speed rho*rate and turn rate -/+rate."""
         del t
-        s = -_sign(self.direction)  # +1 for ccw
+        s = -self.ring.sign  # +1 for ccw
         phi = state[..., PHASE]
         ones = np.ones_like(phi)
         return ReferenceSignals(
-            x_r=self.cx + self.rho * np.cos(phi),
-            y_r=self.cy + self.rho * np.sin(phi),
+            x_r=self.ring.cx + self.ring.rho * np.cos(phi),
+            y_r=self.ring.cy + self.ring.rho * np.sin(phi),
             theta_r=wrap(phi + s * np.pi / 2.0),
-            v_r=self.rho * self.rate * ones,
+            v_r=self.ring.rho * self.rate * ones,
             omega_r=s * self.rate * ones,
         )
 

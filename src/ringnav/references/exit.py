@@ -33,11 +33,6 @@ X, Y, THETA, ARC, MODE, V_EXIT, KAPPA0, CLOCK, PHI_PREV = range(9)
 RingReference = VanDerPol | LaneChangingVanDerPol
 
 
-def _centre(ring: RingReference) -> tuple[float, float]:
-    base = ring.base if isinstance(ring, LaneChangingVanDerPol) else ring
-    return base.cx, base.cy
-
-
 @dataclass(frozen=True, slots=True, kw_only=True)
 class RingExit:
     """A ring reference that exits tangentially at a polar angle.
@@ -72,11 +67,11 @@ class RingExit:
     def initial_state(self, ring_state: FloatArray) -> FloatArray:
         """The hybrid state on the ring at ``ring_state = (x_r, y_r)``."""
         rs = np.asarray(ring_state, dtype=np.float64)
-        cx, cy = _centre(self.ring)
         out = np.zeros((*rs.shape[:-1], 9))
         out[..., X] = rs[..., 0]
         out[..., Y] = rs[..., 1]
-        out[..., PHI_PREV] = np.arctan2(rs[..., 1] - cy, rs[..., 0] - cx)
+        circle = self.ring.ring  # the Ring (centre) of the ring reference
+        out[..., PHI_PREV] = circle.polar_angle(rs[..., 0], rs[..., 1])
         return out
 
     def _kappa(self, state: FloatArray) -> FloatArray:
@@ -112,8 +107,8 @@ class RingExit:
     def normalize(self, state: FloatArray) -> FloatArray:
         """Once per sample: detect the exit crossing and switch; wrap the heading."""
         out = np.array(state, dtype=np.float64, copy=True)
-        cx, cy = _centre(self.ring)
-        phi = np.arctan2(out[..., Y] - cy, out[..., X] - cx)
+        circle = self.ring.ring  # the Ring (centre) of the ring reference
+        phi = circle.polar_angle(out[..., X], out[..., Y])
         before = wrap(out[..., PHI_PREV] - self.angle)
         now = wrap(phi - self.angle)
         crossed = (np.sign(before) != np.sign(now)) & (np.abs(before - now) < np.pi)

@@ -40,6 +40,7 @@ import numpy as np
 
 from ringnav.errors import require_positive
 from ringnav.references.base import FloatArray, ReferenceSignals
+from ringnav.references.ring import Ring
 from ringnav.references.vdp import VanDerPol
 
 _TINY = 1e-300
@@ -70,21 +71,10 @@ class GovernedVanDerPol:
         if self.omega_max is not None:
             require_positive("reference.omega_max", self.omega_max)
 
-    # The ring, as read by code that needs it (metrics, plots, baselines).
     @property
-    def rho(self) -> float:
-        """Ring radius, m."""
-        return self.oscillator.rho
-
-    @property
-    def cx(self) -> float:
-        """Ring centre x, m."""
-        return self.oscillator.cx
-
-    @property
-    def cy(self) -> float:
-        """Ring centre y, m."""
-        return self.oscillator.cy
+    def ring(self) -> Ring:
+        """The oscillator's ring (the governor keeps its path)."""
+        return self.oscillator.ring
 
     @property
     def state_dim(self) -> int:

@@ -16,13 +16,14 @@ depend on ``rho``),
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
 from ringnav.errors import ConfigError, require_finite, require_positive
 from ringnav.references.base import FloatArray, ReferenceSignals
-from ringnav.references.base import direction_sign as _sign
+from ringnav.references.ring import Ring
 from ringnav.references.vdp import X_R, Y_R, VanDerPol, vdp_field, vdp_turn_rate
 
 
@@ -39,25 +40,48 @@ class LaneChangingVanDerPol:
     Parameters
     ----------
     base : VanDerPol
-        The oscillator (mu, eps, centre, direction) and the initial lane ``base.rho``.
-    schedule : tuple of (float, float)
-        ``(t_start, rho_new)`` pairs, s and m, with increasing start times at
-        least ``duration`` apart: at ``t_start`` the radius starts moving to
-        ``rho_new``.
+        The oscillator (mu, eps) and the initial lane ``base.ring``.
+    schedule : tuple of (float, Ring)
+        ``(t_start, ring)`` pairs, s and rings of the same centre and direction
+        as ``base.ring``, with increasing start times at least ``duration``
+        apart: at ``t_start`` the radius starts moving to ``ring.rho``.
+        :meth:`from_radii` builds it from ``(t_start, rho)`` pairs, as the
+        scenario key ``maneuver.lanes`` gives them.
     duration : float
         Duration of each lane change, s (> 0).
     """
 
     base: VanDerPol
-    schedule: tuple[tuple[float, float], ...]
+    schedule: tuple[tuple[float, Ring], ...]
     duration: float
+
+    @classmethod
+    def from_radii(
+        cls, *, base: VanDerPol, schedule: Sequence[tuple[float, float]], duration: float
+    ) -> LaneChangingVanDerPol:
+        """Lanes given as ``(t_start, rho_new)`` pairs (``maneuver.lanes``) around ``base.ring``."""
+        lanes = []
+        for t_start, rho in schedule:
+            require_positive("maneuver.lanes", rho)
+            lanes.append((t_start, base.ring.with_radius(rho)))
+        return cls(base=base, schedule=tuple(lanes), duration=duration)
 
     def __post_init__(self) -> None:
         require_positive("maneuver.lane_change_time", self.duration)
         last = -np.inf
-        for t_start, rho in self.schedule:
+        for t_start, ring in self.schedule:
             require_finite("maneuver.lanes", t_start)
-            require_positive("maneuver.lanes", rho)
+            if not isinstance(ring, Ring):
+                raise ConfigError("maneuver.lanes", f"each lane must be a Ring, got {ring!r}")
+            if (ring.cx, ring.cy, ring.direction) != (
+                self.base.ring.cx,
+                self.base.ring.cy,
+                self.base.ring.direction,
+            ):
+                raise ConfigError(
+                    "maneuver.lanes",
+                    f"lanes share the centre and direction of {self.base.ring}, got {ring}",
+                )
             if t_start < last + self.duration:
                 raise ConfigError(
                     "maneuver.lanes",
@@ -71,13 +95,19 @@ class LaneChangingVanDerPol:
         """The state is the planar position, as for :class:`VanDerPol`."""
         return 2
 
+    @property
+    def ring(self) -> Ring:
+        """The ring the reference ends on: the last lane."""
+        return self.schedule[-1][1] if self.schedule else self.base.ring
+
     def radius(self, t: float | FloatArray) -> tuple[FloatArray, FloatArray]:
         """``(rho(t), d rho / dt)``."""
         tt = np.asarray(t, dtype=np.float64)
-        rho = np.full_like(tt, self.base.rho)
+        rho = np.full_like(tt, self.base.ring.rho)
         rate = np.zeros_like(tt)
-        prev = self.base.rho
-        for t_start, new in self.schedule:
+        prev = self.base.ring.rho
+        for t_start, lane in self.schedule:
+            new = lane.rho
             b, db = _blend((tt - t_start) / self.duration)
             rho = rho + (new - prev) * b
             rate = rate + (new - prev) * db / self.duration
@@ -87,18 +117,18 @@ class LaneChangingVanDerPol:
     def rhs(self, t: float | FloatArray, state: FloatArray) -> FloatArray:
         """(14)-(15) with ``rho = rho(t)``."""
         rho, _ = self.radius(t)
-        x = state[..., X_R] - self.base.cx
-        y = state[..., Y_R] - self.base.cy
+        x = state[..., X_R] - self.base.ring.cx
+        y = state[..., Y_R] - self.base.ring.cy
         b = self.base
-        return np.stack(vdp_field(x, y, b.mu, b.eps, rho, _sign(b.direction)), axis=-1)
+        return np.stack(vdp_field(x, y, b.mu, b.eps, rho, b.ring.sign), axis=-1)
 
     def signals(self, t: float | FloatArray, state: FloatArray) -> ReferenceSignals:
         """Heading, speed and turn rate with the lane-change term."""
         b = self.base
-        s = _sign(b.direction)
+        s = b.ring.sign
         rho, rate = self.radius(t)
-        x = state[..., X_R] - b.cx
-        y = state[..., Y_R] - b.cy
+        x = state[..., X_R] - b.ring.cx
+        y = state[..., Y_R] - b.ring.cy
         fx, fy = vdp_field(x, y, b.mu, b.eps, rho, s)
         v2 = fx * fx + fy * fy
         omega = vdp_turn_rate(x, y, b.mu, b.eps, rho, s) + rate * 2.0 * b.eps * rho * y * fx / v2

@@ -27,9 +27,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ringnav.errors import ConfigError, require_choice, require_finite, require_positive
-from ringnav.references.base import DIRECTIONS, Direction, FloatArray, ReferenceSignals
-from ringnav.references.base import direction_sign as _sign
+from ringnav.errors import ConfigError, require_finite, require_positive
+from ringnav.references.base import FloatArray, ReferenceSignals
+from ringnav.references.ring import Ring, require_ring
 
 X_R, Y_R = 0, 1
 
@@ -63,28 +63,19 @@ class VanDerPol:
         Angular rate on the cycle, rad/s (> 0). The period on the cycle is 2*pi/mu.
     eps : float
         Strength of the radial attraction, 1/(m^2 s) (> 0).
-    rho : float
-        Ring radius, m (> 0).
-    cx, cy : float
-        Ring centre, m.
-    direction : {"cw", "ccw"}
-        Direction of circulation; both keep the cycle attracting.
+    ring : Ring
+        The limit cycle: centre, radius ``rho`` and direction of circulation
+        (both directions keep the cycle attracting).
     """
 
     mu: float
     eps: float
-    rho: float
-    cx: float = 0.0
-    cy: float = 0.0
-    direction: Direction = "cw"
+    ring: Ring
 
     def __post_init__(self) -> None:
         require_positive("reference.mu", self.mu)
         require_positive("reference.eps", self.eps)
-        require_positive("reference.rho", self.rho)
-        require_finite("reference.cx", self.cx)
-        require_finite("reference.cy", self.cy)
-        require_choice("reference.direction", self.direction, DIRECTIONS)
+        require_ring("reference.ring", self.ring)
 
     @property
     def state_dim(self) -> int:
@@ -95,10 +86,10 @@ class VanDerPol:
         """The state at ``(x0, y0)``; the centre (the unstable equilibrium) is refused."""
         require_finite("reference.x0", x0)
         require_finite("reference.y0", y0)
-        if np.hypot(x0 - self.cx, y0 - self.cy) <= 1e-9 * self.rho:
+        if np.hypot(x0 - self.ring.cx, y0 - self.ring.cy) <= 1e-9 * self.ring.rho:
             raise ConfigError(
                 "reference.x0",
-                f"the reference starts at the ring centre ({self.cx}, {self.cy}), the "
+                f"the reference starts at the ring centre ({self.ring.cx}, {self.ring.cy}), the "
                 "oscillator's unstable equilibrium, and would never move; start it "
                 "anywhere else",
             )
@@ -110,9 +101,9 @@ class VanDerPol:
         return np.stack(self._field(state), axis=-1)
 
     def _field(self, state: FloatArray) -> tuple[FloatArray, FloatArray]:
-        x = state[..., X_R] - self.cx
-        y = state[..., Y_R] - self.cy
-        return vdp_field(x, y, self.mu, self.eps, self.rho, _sign(self.direction))
+        x = state[..., X_R] - self.ring.cx
+        y = state[..., Y_R] - self.ring.cy
+        return vdp_field(x, y, self.mu, self.eps, self.ring.rho, self.ring.sign)
 
     def speed(self, state: FloatArray) -> FloatArray:
         """Reference speed v_r = |f|, eq. (19), m/s."""
@@ -126,9 +117,9 @@ class VanDerPol:
         do the ``x_r * y_r`` terms. Its denominator equals ``v_r**2`` and vanishes
         only at the centre.
         """
-        x = state[..., X_R] - self.cx
-        y = state[..., Y_R] - self.cy
-        return vdp_turn_rate(x, y, self.mu, self.eps, self.rho, _sign(self.direction))
+        x = state[..., X_R] - self.ring.cx
+        y = state[..., Y_R] - self.ring.cy
+        return vdp_turn_rate(x, y, self.mu, self.eps, self.ring.rho, self.ring.sign)
 
     def heading(self, state: FloatArray) -> FloatArray:
         """Tangent heading atan2(dy_r/dt, dx_r/dt), eq. (16) read as in NOTES item 1."""

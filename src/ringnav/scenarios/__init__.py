@@ -5,7 +5,9 @@ from ringnav.scenarios.build import (
     build_disturbance,
     build_loop,
     build_reference,
+    build_ring,
     build_sim,
+    final_ring,
 )
 from ringnav.scenarios.loader import Scenario, bundled_names, load_scenario, parse_assignment
 from ringnav.scenarios.schema import SCHEMA, Key
@@ -18,8 +20,10 @@ __all__ = [
     "build_disturbance",
     "build_loop",
     "build_reference",
+    "build_ring",
     "build_sim",
     "bundled_names",
+    "final_ring",
     "load_scenario",
     "parse_assignment",
 ]

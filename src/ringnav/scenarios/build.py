@@ -22,19 +22,32 @@ from ringnav.references.circle import Circle
 from ringnav.references.exit import RingExit
 from ringnav.references.governor import GovernedVanDerPol
 from ringnav.references.lanes import LaneChangingVanDerPol
+from ringnav.references.ring import Ring
 from ringnav.references.vdp import VanDerPol
 from ringnav.scenarios.loader import Scenario
 from ringnav.sim.loop import ClosedLoop, SimConfig
 
 
+def build_ring(sc: Scenario) -> Ring:
+    """The ring of ``[reference]`` (the first lane when there are lane changes)."""
+    return Ring(
+        cx=sc["reference.cx"],
+        cy=sc["reference.cy"],
+        rho=sc["reference.rho"],
+        direction=sc["reference.direction"],
+    )
+
+
+def final_ring(sc: Scenario) -> Ring:
+    """The ring the run should end on: the last lane of ``maneuver.lanes``, else ``[reference]``."""
+    ring = build_ring(sc)
+    lanes = sc.get("maneuver.lanes") or ()
+    return ring.with_radius(lanes[-1][1]) if lanes else ring
+
+
 def build_reference(sc: Scenario) -> Reference:
     """The reference generator of ``[reference]``."""
-    common = {
-        "rho": sc["reference.rho"],
-        "cx": sc["reference.cx"],
-        "cy": sc["reference.cy"],
-        "direction": sc["reference.direction"],
-    }
+    ring = build_ring(sc)
     v_max, omega_max = sc["reference.v_max"], sc["reference.omega_max"]
     for name, value in (("reference.v_max", v_max), ("reference.omega_max", omega_max)):
         if value < 0:
@@ -50,34 +63,27 @@ def build_reference(sc: Scenario) -> Reference:
             raise ConfigError(
                 "maneuver", "lane changes and exits need reference.kind = 'vdp', not 'circle'"
             )
-        return Circle(rate=sc["reference.mu"], **common)
-    vdp = VanDerPol(mu=sc["reference.mu"], eps=sc["reference.eps"], **common)
+        return Circle(rate=sc["reference.mu"], ring=ring)
+    vdp = VanDerPol(mu=sc["reference.mu"], eps=sc["reference.eps"], ring=ring)
     if governed:
         if maneuver:
             raise ConfigError(
                 "maneuver", "lane changes and exits are not available with the speed governor yet"
             )
         return GovernedVanDerPol(oscillator=vdp, v_max=v_max or None, omega_max=omega_max or None)
-    ring: VanDerPol | LaneChangingVanDerPol = vdp
+    circulate: VanDerPol | LaneChangingVanDerPol = vdp
     if sc["maneuver.lanes"]:
-        ring = LaneChangingVanDerPol(
+        circulate = LaneChangingVanDerPol.from_radii(
             base=vdp, schedule=sc["maneuver.lanes"], duration=sc["maneuver.lane_change_time"]
         )
     if sc["maneuver.exit_angle"] is None:
-        return ring
+        return circulate
     return RingExit(
-        ring=ring,
+        ring=circulate,
         angle=sc["maneuver.exit_angle"],
         after=sc["maneuver.exit_after"],
         ramp=sc["maneuver.exit_ramp"],
     )
-
-
-def final_ring(sc: Scenario) -> tuple[float, float, float]:
-    """Centre and radius ``(cx, cy, rho)`` of the ring the run should end on (the last lane)."""
-    lanes = sc.get("maneuver.lanes") or ()
-    rho = lanes[-1][1] if lanes else sc["reference.rho"]
-    return (sc["reference.cx"], sc["reference.cy"], rho)
 
 
 def reference_start(sc: Scenario, ref: Reference, robot_xy: tuple[float, float]) -> FloatArray:

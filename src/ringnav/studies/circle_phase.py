@@ -11,7 +11,7 @@ import numpy as np
 
 from ringnav.references.base import FloatArray
 from ringnav.results import PhaseScan
-from ringnav.scenarios.build import build_loop
+from ringnav.scenarios.build import build_loop, build_ring
 from ringnav.scenarios.loader import Scenario
 from ringnav.sim.loop import ClosedLoop, SimConfig
 from ringnav.sim.sampled import simulate
@@ -33,9 +33,7 @@ def scan_circle_phase(
     for direction in ("cw", "ccw"):
         sc = scenario.with_overrides({"reference.direction": direction, "reference.kind": "circle"})
         base = build_loop(sc)
-        nearest = float(
-            np.arctan2(base.q0[1] - sc["reference.cy"], base.q0[0] - sc["reference.cx"])
-        )
+        nearest = float(build_ring(sc).polar_angle(base.q0[0], base.q0[1]))
         loop = ClosedLoop(
             reference=base.reference,
             controller=base.controller,

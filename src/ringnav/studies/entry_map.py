@@ -24,6 +24,7 @@ import numpy as np
 
 from ringnav.batch import pack, simulate_batch
 from ringnav.batch.engine import Backend
+from ringnav.scenarios.build import build_ring
 from ringnav.scenarios.loader import load_scenario
 from ringnav.studies.tables import write_csv
 
@@ -45,13 +46,13 @@ def entry_map(
     starts are False there and True in ``masked``).
     """
     sc = load_scenario(base, [f"sim.t_final={t_final}"])
-    cx, cy, rho = sc["reference.cx"], sc["reference.cy"], sc["reference.rho"]
-    direction = sc["reference.direction"]
+    ring = build_ring(sc)
+    cx, cy, rho = ring.cx, ring.cy, ring.rho
     axis = np.linspace(-3.0 * rho, 3.0 * rho, n)
     gx, gy = np.meshgrid(cx + axis, cy + axis)  # rows: y, columns: x
     x0, y0 = gx.ravel(), gy.ravel()
-    polar = np.arctan2(y0 - cy, x0 - cx)
-    tangent = polar - np.pi / 2 if direction == "cw" else polar + np.pi / 2
+    polar = ring.polar_angle(x0, y0)
+    tangent = polar - ring.sign * (np.pi / 2)
     headings = {"toward-centre": polar + np.pi, "along-ring": tangent}
     cols: dict[str, list[Any]] = {k: [] for k in ("robot.x0", "robot.y0", "robot.theta0")}
     cols.update({"reference.kind": [], "reference.x0": [], "reference.y0": []})
@@ -87,8 +88,8 @@ def entry_map(
     return {
         "x": cx + axis,
         "y": cy + axis,
-        "ring": (cx, cy, rho),
-        "direction": direction,
+        "ring": ring,
+        "direction": ring.direction,
         "t_final": t_final,
         "metrics": metrics,
         "status": status,

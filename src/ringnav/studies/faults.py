@@ -74,8 +74,8 @@ def default_cases() -> list[FaultCase]:
 def evaluate(case: FaultCase, result: RunResult) -> FaultRow:
     """Reduce one run to the study's numbers."""
     tr = result.trajectory
-    cx, cy, rho = result.ring
-    rerr = radius_error(tr, cx, cy, rho)
+    ring = result.ring
+    rerr = radius_error(tr, ring)
     tail = tr.t >= tr.t[-1] - HOLD_WINDOW
     hold = float(np.nanmax(rerr[tail]))
     m = result.metrics
@@ -91,7 +91,7 @@ def evaluate(case: FaultCase, result: RunResult) -> FaultRow:
         case=case,
         result=result,
         hold_error=hold,
-        holds_ring=bool(hold < HOLD_TOLERANCE * rho) and tr.ok,
+        holds_ring=bool(hold < HOLD_TOLERANCE * ring.rho) and tr.ok,
         time_to_ring=float(ttr) if isinstance(ttr, float) else math.nan,
         est_pos_error_max=float(m["est_pos_error_max"]),
         watchdog_stops=int(m["watchdog_stops"]),

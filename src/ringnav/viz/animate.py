@@ -22,12 +22,12 @@ from PIL import Image
 
 from ringnav.errors import ConfigError, require_choice
 from ringnav.io.timeseries import read_timeseries
+from ringnav.references.ring import Ring
 from ringnav.viz.figures import draw_ring
 from ringnav.viz.frames import (
     TRAIL_POINTS,
     AnimationOptions,
     AnimationSummary,
-    Ring,
     body_outline,
     body_scale,
     frame_indices,
@@ -196,7 +196,12 @@ def animate_run_dir(
     if meta.is_file():
         values = json.loads(meta.read_text("utf-8"))
         if all(f"reference.{k}" in values for k in ("cx", "cy", "rho")):
-            ring = (values["reference.cx"], values["reference.cy"], values["reference.rho"])
+            ring = Ring(
+                cx=values["reference.cx"],
+                cy=values["reference.cy"],
+                rho=values["reference.rho"],
+                direction=values.get("reference.direction", "cw"),
+            )
         title = str(values.get("scenario.name", title))
     target = run_dir / RENDERERS[renderer] if path is None else Path(path)
     draw = animate

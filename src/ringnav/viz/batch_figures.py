@@ -12,6 +12,8 @@ from matplotlib.colors import ListedColormap, LogNorm, Normalize
 from matplotlib.figure import Figure
 from matplotlib.ticker import NullFormatter
 
+from ringnav.references.ring import Ring
+
 LABELS = {
     "peak_pos_error": "peak |e1| + |e2|, m",
     "peak_abs_omega": "peak |omega|, rad/s",
@@ -24,8 +26,8 @@ LABELS = {
 }
 
 
-def _ring(ax: Axes, ring: tuple[float, float, float]) -> None:
-    cx, cy, rho = ring
+def _ring(ax: Axes, ring: Ring) -> None:
+    cx, cy, rho = ring.cx, ring.cy, ring.rho
     a = np.linspace(0, 2 * np.pi, 256)
     ax.plot(cx + rho * np.cos(a), cy + rho * np.sin(a), color="white", lw=1.0)
     ax.plot(cx + rho * np.cos(a), cy + rho * np.sin(a), color="black", lw=0.5, ls="--")

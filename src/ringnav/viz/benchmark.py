@@ -37,18 +37,19 @@ def plot_starts(result: BenchmarkResult, polar_deg: float = 135.0) -> list[int]:
 def save_overlays(result: BenchmarkResult, out: Path) -> list[Path]:
     """One PNG per chosen start: the plane, and the distance from the ring over time."""
     out.mkdir(parents=True, exist_ok=True)
-    rho = result.setup.rho
+    ring = result.setup.ring
+    rho = ring.rho
     rows = result.start_rows
     paths = []
     for i in plot_starts(result):
         row = rows[i]
         fig = Figure(figsize=(13, 5.2), layout="constrained")
         axes = fig.subplots(1, 2)
-        draw_ring(axes[0], (0.0, 0.0, rho), color="0.3")
+        draw_ring(axes[0], ring, color="0.3")
         for name, res in result.results.items():
             x, y = res.x[i], res.y[i]
             (line,) = axes[0].plot(x, y, lw=1.2, label=name)
-            dist = np.abs(np.hypot(x, y) - rho)
+            dist = np.abs(ring.radius_error(x, y))
             axes[1].semilogy(res.t, np.maximum(dist, 1e-5), lw=1.2, color=line.get_color())
         axes[0].plot(row["x0"], row["y0"], "ko", ms=5)
         axes[0].arrow(

@@ -31,7 +31,7 @@ def save_fault_figure(rows: Sequence[FaultRow], path: Path, *, hold_tolerance: f
     if base is not None:
         axes[0].axhline(base.hold_error * 100, color="k", ls=":", label="no fault")
         axes[1].axhline(base.est_pos_error_max * 100, color="k", ls=":", label="no fault")
-        rho = base.result.ring[2]
+        rho = base.result.ring.rho
         axes[0].axhline(hold_tolerance * rho * 100, color="tab:red", ls="--", label="hold limit")
     axes[0].set_title("max true radius error over the last 5 s [cm]")
     axes[1].set_title("max estimator position error [cm]")

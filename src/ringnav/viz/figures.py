@@ -10,11 +10,11 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
+from ringnav.references.ring import Ring
+
 if TYPE_CHECKING:  # pragma: no cover
     from ringnav.results import RunResult
     from ringnav.sim.trajectory import Trajectory
-
-Ring = tuple[float, float, float]
 
 #: Plotted points per curve; longer signals are reduced to their min/max envelope.
 MAX_POINTS = 3000
@@ -50,7 +50,7 @@ def _plot(ax: Axes, t: np.ndarray, y: np.ndarray, **kw: object) -> None:
 
 def draw_ring(ax: Axes, ring: Ring, **kw: object) -> None:
     """The target circle, dashed."""
-    cx, cy, rho = ring
+    cx, cy, rho = ring.cx, ring.cy, ring.rho
     a = np.linspace(0, 2 * np.pi, 361)
     style: dict[str, object] = {"color": "tab:blue", "ls": "--", "lw": 1.2, "label": "ring"}
     style.update(kw)
@@ -154,7 +154,8 @@ def portrait_figure(result: RunResult) -> Figure:
     from ringnav.scenarios.build import build_reference
 
     traj = result.trajectory
-    cx, cy, rho = result.ring
+    ring = result.ring
+    cx, cy, rho = ring.cx, ring.cy, ring.rho
     ref = build_reference(result.scenario)
     span = 1.8 * max(rho, float(np.max(np.hypot(traj.x_r - cx, traj.y_r - cy))))
     g = np.linspace(-span, span, 25)
@@ -165,7 +166,7 @@ def portrait_figure(result: RunResult) -> Figure:
     fig = Figure(figsize=(6.5, 6.5), layout="constrained")
     ax = fig.subplots()
     ax.quiver(gx, gy, f[..., 0] / norm, f[..., 1] / norm, color="0.55", width=0.002, scale=40)
-    draw_ring(ax, result.ring, label=f"limit cycle r = {rho:g}")
+    draw_ring(ax, ring, label=f"limit cycle r = {rho:g}")
     ax.plot(traj.x_r, traj.y_r, color="tab:red", lw=1.6, label="VdP trajectory")
     ax.plot(traj.x_r[0], traj.y_r[0], "o", color="tab:red")
     ax.set_aspect("equal")

@@ -15,8 +15,8 @@ from PIL import Image
 
 from ringnav.errors import ConfigError, require_positive
 from ringnav.references.base import FloatArray
+from ringnav.references.ring import Ring
 
-Ring = tuple[float, float, float]
 #: Most trail points drawn per line (the trails are decimated to this).
 TRAIL_POINTS = 2000
 
@@ -117,7 +117,7 @@ def view_limits(
     xs = [np.asarray(signals[n]) for n in ("x", "x_r", "x_hat") if n in signals]
     ys = [np.asarray(signals[n]) for n in ("y", "y_r", "y_hat") if n in signals]
     if ring is not None:
-        cx, cy, rho = ring
+        cx, cy, rho = ring.cx, ring.cy, ring.rho
         xs.append(np.array([cx - rho, cx + rho]))
         ys.append(np.array([cy - rho, cy + rho]))
     if not xs:

@@ -26,11 +26,11 @@ from typing import Any
 import numpy as np
 
 from ringnav.errors import ConfigError, require_extra
+from ringnav.references.ring import Ring
 from ringnav.viz.frames import (
     TRAIL_POINTS,
     AnimationOptions,
     AnimationSummary,
-    Ring,
     body_scale,
     frame_indices,
     save_gif,
@@ -187,7 +187,7 @@ def animate_mujoco(
     ring_xy = None
     if ring is not None:
         a = np.linspace(0.0, 2.0 * np.pi, RING_SEGMENTS + 1)
-        ring_xy = np.column_stack((ring[0] + ring[2] * np.cos(a), ring[1] + ring[2] * np.sin(a)))
+        ring_xy = np.column_stack((ring.cx + ring.rho * np.cos(a), ring.cy + ring.rho * np.sin(a)))
     has_ref = all(n in sig for n in ("x_r", "y_r", "theta_r"))
     images = []
     try:
