@@ -33,6 +33,8 @@ ABOVE_MODELS = (
 )
 #: What viz must never import: it takes a Trajectory or typed results.
 ABOVE_VIZ = ("runner", "studies")
+#: Not models, but at their level: they never import the layers above the models either.
+BESIDE_MODELS = ("runtime", "metrics")
 
 
 def module_name(path: Path, root: Path) -> str:
@@ -163,6 +165,13 @@ def test_no_import_cycles(graph: dict[str, set[str]]) -> None:
 def test_models_do_not_import_the_layers_above(graph: dict[str, set[str]]) -> None:
     bad = forbidden_edges(graph, MODEL_PACKAGES, ABOVE_MODELS)
     assert not bad, "model package imports an upper layer: " + ", ".join(
+        f"{a} -> {b}" for a, b in bad
+    )
+
+
+def test_runtime_and_metrics_stay_at_the_models_level(graph: dict[str, set[str]]) -> None:
+    bad = forbidden_edges(graph, BESIDE_MODELS, ABOVE_MODELS)
+    assert not bad, "runtime or metrics imports an upper layer: " + ", ".join(
         f"{a} -> {b}" for a, b in bad
     )
 
