@@ -8,6 +8,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from ringnav.errors import require_extra
 from ringnav.references.base import FloatArray
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -117,7 +118,7 @@ class Trajectory:
         return cols
 
     def to_dataframe(self) -> pd.DataFrame:
-        """The signals as a pandas DataFrame (pandas is imported on demand)."""
-        import pandas as pd
-
-        return pd.DataFrame(self.columns())
+        """The signals as a pandas DataFrame (pandas, in the ``sweep`` extra, loads on demand)."""
+        pandas = require_extra("pandas", "sweep", field="to_dataframe")
+        frame: pd.DataFrame = pandas.DataFrame(self.columns())
+        return frame

@@ -8,6 +8,7 @@ from typing import Any
 import numpy as np
 
 from ringnav.batch.layout import METRICS
+from ringnav.errors import require_extra
 from ringnav.sweep.chunks import chunk_path
 from ringnav.sweep.spec import SweepSpec
 
@@ -36,7 +37,7 @@ def gather(spec: SweepSpec, out: Path) -> Path:
 
 def grid_dataset(spec: SweepSpec, table: Any) -> Any:
     """The results of a pure grid as an ``xarray.Dataset`` with one dimension per field."""
-    import xarray as xr
+    xr = require_extra("xarray", "sweep", field="sweep")
 
     dims = [a.name for a in spec.grid]
     shape = spec.shape
