@@ -70,8 +70,8 @@ class RingExit:
         out = np.zeros((*rs.shape[:-1], 9))
         out[..., X] = rs[..., 0]
         out[..., Y] = rs[..., 1]
-        circle = self.ring.ring  # the Ring (centre) of the ring reference
-        out[..., PHI_PREV] = circle.polar_angle(rs[..., 0], rs[..., 1])
+        around = self.ring.ring  # the Ring (its centre) of the circulating reference
+        out[..., PHI_PREV] = around.polar_angle(rs[..., 0], rs[..., 1])
         return out
 
     def _kappa(self, state: FloatArray) -> FloatArray:
@@ -107,8 +107,8 @@ class RingExit:
     def normalize(self, state: FloatArray) -> FloatArray:
         """Once per sample: detect the exit crossing and switch; wrap the heading."""
         out = np.array(state, dtype=np.float64, copy=True)
-        circle = self.ring.ring  # the Ring (centre) of the ring reference
-        phi = circle.polar_angle(out[..., X], out[..., Y])
+        around = self.ring.ring  # the Ring (its centre) of the circulating reference
+        phi = around.polar_angle(out[..., X], out[..., Y])
         before = wrap(out[..., PHI_PREV] - self.angle)
         now = wrap(phi - self.angle)
         crossed = (np.sign(before) != np.sign(now)) & (np.abs(before - now) < np.pi)
