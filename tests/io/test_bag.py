@@ -11,17 +11,16 @@ import numpy as np
 import pytest
 
 from ringnav.angles import wrap
-from ringnav.errors import ConfigError
+from ringnav.errors import ConfigError, MissingExtraError
 from ringnav.io.bag import (
-    DEFAULT_START_NS,
     BagOptions,
-    MissingExtraError,
     publish_stride,
-    require_rosbags,
     stamps_ns,
     write_bag,
     write_run_bag,
 )
+from ringnav.io.options import DEFAULT_START_NS
+from ringnav.references.ring import Ring
 from ringnav.runner import RunResult, run
 from ringnav.scenarios.loader import load_scenario
 
@@ -184,7 +183,9 @@ def test_imu_from_ground_truth(disturbed: RunResult, bag: dict[str, list]) -> No
 
 
 def test_ring_path(disturbed: RunResult, bag: dict[str, list]) -> None:
-    cx, cy, rho = disturbed.ring
+    ring = disturbed.ring
+    cx, cy, rho = ring.cx, ring.cy, ring.rho
+    assert ring.direction == "cw"
     path = bag["/ring"][0][1]
     assert len(path.poses) == BagOptions().ring_points + 1
     p = np.array([(q.pose.position.x, q.pose.position.y) for q in path.poses])
@@ -259,7 +260,7 @@ def test_batch_and_empty_runs_are_refused(tmp_path: Path) -> None:
     with pytest.raises(ConfigError, match="single run"):
         write_bag({"t": t, "v": np.zeros((2, 5)), "omega": np.zeros((2, 5))}, tmp_path / "b")
     with pytest.raises(ConfigError, match="single run"):
-        write_bag({"t": np.zeros(0)}, tmp_path / "b", ring=(0.0, 0.0, 1.0))
+        write_bag({"t": np.zeros(0)}, tmp_path / "b", ring=Ring(rho=1.0))
     with pytest.raises(ConfigError, match="no time signal"):
         write_bag({"x": np.zeros(3)}, tmp_path / "b")
     assert not (tmp_path / "b").exists()
@@ -301,12 +302,13 @@ def test_stride_and_stamps() -> None:
     assert stamps_ns(np.array([0.0, 0.001, 20.0]), 7).tolist() == [7, 1_000_007, 20_000_000_007]
 
 
-def test_missing_extra_names_it(monkeypatch: pytest.MonkeyPatch) -> None:
+def test_missing_extra_names_it(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
     for name in [m for m in sys.modules if m == "rosbags" or m.startswith("rosbags.")]:
         monkeypatch.delitem(sys.modules, name)
     monkeypatch.setitem(sys.modules, "rosbags", None)
     with pytest.raises(MissingExtraError, match=r"pip install 'ringnav\[ros\]'"):
-        require_rosbags()
+        write_bag({"t": np.arange(3.0)}, tmp_path / "bag")
+    assert not (tmp_path / "bag").exists()
 
 
 def test_same_run_same_bytes_and_unknown_signals_ignored(
