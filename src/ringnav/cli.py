@@ -160,6 +160,11 @@ def cmd_scenarios(args: argparse.Namespace) -> int:
     from ringnav.scenarios.loader import bundled_names, load_scenario
     from ringnav.scenarios.schema import REQUIRED, SCHEMA
 
+    if args.engines:
+        from ringnav.scenarios.engines import coverage_table
+
+        print(coverage_table(), end="")
+        return 0
     if args.keys:
         for section, keys in SCHEMA.items():
             for name, key in keys.items():
@@ -259,6 +264,11 @@ def build_parser() -> argparse.ArgumentParser:
 
     s = sub.add_parser("scenarios", help="list the bundled scenarios")
     s.add_argument("--keys", action="store_true", help="list every scenario key instead")
+    s.add_argument(
+        "--engines",
+        action="store_true",
+        help="which engine models which key (a markdown table; docs/ENGINES.md)",
+    )
     s.set_defaults(handler=cmd_scenarios)
 
     from ringnav.sweep.commands import add_commands as add_sweep_commands

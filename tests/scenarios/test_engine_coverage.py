@@ -14,6 +14,7 @@ from __future__ import annotations
 import functools
 import importlib.util
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -22,7 +23,7 @@ import pytest
 from ringnav.batch import pack_scenarios, simulate_batch
 from ringnav.errors import ConfigError
 from ringnav.runner import run
-from ringnav.scenarios.engines import DESCRIPTIVE, check_engine, engine_for
+from ringnav.scenarios.engines import DESCRIPTIVE, check_engine, coverage_table, engine_for
 from ringnav.scenarios.loader import Scenario, load_scenario
 from ringnav.scenarios.schema import SCHEMA
 
@@ -288,3 +289,8 @@ def test_an_override_may_make_the_files_values_moot() -> None:
 def test_scenario_base_cannot_be_overridden() -> None:
     with pytest.raises(ConfigError, match=r"scenario\.base"):
         load_scenario("fig2", ["scenario.base=fig3"])
+
+
+def test_the_docs_table_is_the_declared_one() -> None:
+    doc = (Path(__file__).parents[2] / "docs" / "ENGINES.md").read_text("utf-8")
+    assert coverage_table() in doc, "regenerate the table: ringnav scenarios --engines"

@@ -382,3 +382,42 @@ def check_batch(
             raise ConfigError(
                 key, f"is varied but {rule.why}; vary {rule.depends_on} too, or drop it"
             )
+
+
+#: Short column names of :data:`ENGINES` for the coverage table.
+SHORT_NAMES = {
+    SAMPLED.name: "sampled",
+    FILIPPOV.name: "filippov",
+    KINEMATIC.name: "kinematic",
+    MUJOCO.name: "mujoco",
+    PORTRAIT.name: "portrait",
+    BATCH.name: "batch",
+}
+
+
+def coverage(key: str, engine: Engine) -> str:
+    """How ``engine`` treats ``key``: ``yes``, ``no`` (refused unless at its default),
+    or the values it accepts."""
+    if not engine.models(key):
+        return "no"
+    allowed = engine.values.get(key)
+    return "yes" if allowed is None else " ".join(str(v) for v in allowed)
+
+
+def coverage_table() -> str:
+    """A markdown table: every non-descriptive key against every engine."""
+    names = [SHORT_NAMES[e.name] for e in ENGINES]
+    lines = [
+        "| key | " + " | ".join(names) + " | a set key is refused when it |",
+        "|---|" + "---|" * len(names) + "---|",
+    ]
+    for section, keys in SCHEMA.items():
+        if section in DESCRIPTIVE:
+            continue
+        for name in keys:
+            key = f"{section}.{name}"
+            rule = RELEVANCE.get(key)
+            when = "" if rule is None else rule.why
+            cells = " | ".join(coverage(key, e) for e in ENGINES)
+            lines.append(f"| `{key}` | {cells} | {when} |")
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,47 @@
+"""The reproduction's numbers do not move: every paper scenario's metrics.json against a
+stored copy (tests/data/reproduce-metrics.json, written by `ringnav reproduce`), to 1e-12.
+
+A refactor of the model, an engine or a kernel must leave these unchanged; a deliberate
+change of a number regenerates the copy and says why in docs/REPRODUCTION.md.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from ringnav.metrics import jsonable
+from ringnav.reproduce import paper_scenarios
+from ringnav.runner import run
+from ringnav.scenarios.loader import load_scenario
+
+STORED: dict[str, dict[str, Any]] = json.loads(
+    (Path(__file__).parent / "data" / "reproduce-metrics.json").read_text("utf-8")
+)
+RTOL = 1e-12
+
+
+def test_the_stored_copy_covers_every_paper_scenario() -> None:
+    assert sorted(STORED) == sorted(paper_scenarios())
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", sorted(STORED))
+def test_reproduce_metrics_are_unchanged(name: str) -> None:
+    sc = load_scenario(name)
+    if sc["plant.kind"] == "mujoco" and importlib.util.find_spec("mujoco") is None:
+        pytest.skip("needs the physics extra")
+    ours = jsonable(run(sc).metrics)
+    theirs = STORED[name]
+    assert sorted(ours) == sorted(theirs)
+    for key, want in theirs.items():
+        got = ours[key]
+        if isinstance(want, float) and isinstance(got, float):
+            assert math.isclose(got, want, rel_tol=RTOL, abs_tol=0.0), (key, got, want)
+        else:
+            assert got == want, (key, got, want)
