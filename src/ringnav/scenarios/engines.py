@@ -296,8 +296,12 @@ def _moot(sc: Scenario, key: str) -> bool:
     )
 
 
-def refusal(sc: Scenario, engine: Engine, key: str) -> str | None:
-    """Why ``engine`` refuses ``key`` of ``sc`` (one line naming the key), or None."""
+def refusal(sc: Scenario, engine: Engine, key: str, varied: Collection[str] = ()) -> str | None:
+    """Why ``engine`` refuses ``key`` of ``sc`` (one line naming the key), or None.
+
+    Whether a key matters is not decided here when what it depends on is in
+    ``varied`` (a batch column; :func:`check_batch` decides).
+    """
     value = sc.get(key)
     if key not in sc.values:
         return None
@@ -318,14 +322,18 @@ def refusal(sc: Scenario, engine: Engine, key: str) -> str | None:
             f"(it takes {names}); {engine.instead}"
         )
     rule = RELEVANCE.get(key)
-    if rule is not None and key in sc.explicit and _differs(key, value) and not rule.holds(sc):
+    if rule is None or rule.depends_on in varied:
+        return None
+    if key in sc.explicit and _differs(key, value) and not rule.holds(sc):
         if key not in sc.overridden and rule.depends_on in sc.overridden:
             return None  # the file's value, made moot by an override (a VdP start for a circle)
         return f"{key}: = {value!r} {rule.why}; remove it or set {rule.depends_on}"
     return None
 
 
-def check_engine(sc: Scenario, engine: Engine | None = None) -> Engine:
+def check_engine(
+    sc: Scenario, engine: Engine | None = None, varied: Collection[str] = ()
+) -> Engine:
     """Refuse ``sc`` unless ``engine`` (default: :func:`engine_for`) models every key it sets.
 
     Returns the engine. Raises :class:`~ringnav.errors.ConfigError` naming the first
@@ -334,7 +342,7 @@ def check_engine(sc: Scenario, engine: Engine | None = None) -> Engine:
     engine = engine or engine_for(sc)
     for section, keys in SCHEMA.items():
         for name in keys:
-            why = refusal(sc, engine, f"{section}.{name}")
+            why = refusal(sc, engine, f"{section}.{name}", varied)
             if why is not None:
                 key, _, detail = why.partition(": ")
                 raise ConfigError(key, detail)
@@ -355,7 +363,14 @@ def check_batch(
     one member: ``reference.phase`` varied over VdP members only is refused,
     varied over a mix of circles and VdP references it is not.
     """
-    check_engine(base, BATCH)
+    check_engine(base, BATCH, varied=columns)
+    for key in base.explicit - set(columns):
+        rule = RELEVANCE.get(key)
+        deps = None if rule is None else columns.get(rule.depends_on, ())
+        if rule is None or deps is None or not relevance or not _differs(key, base.get(key)):
+            continue
+        if deps and not any(rule.when(v) for v in deps):
+            raise ConfigError(key, f"= {base.get(key)!r} {rule.why} for every member of the batch")
     for key, col in columns.items():
         if not BATCH.models(key):
             raise ConfigError(

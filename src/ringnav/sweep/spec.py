@@ -46,7 +46,7 @@ from numpy.typing import NDArray
 
 from ringnav.batch.pack import MEMBER_KEYS
 from ringnav.errors import ConfigError
-from ringnav.scenarios.engines import check_batch
+from ringnav.scenarios.engines import RELEVANCE, check_batch
 from ringnav.scenarios.loader import Scenario, load_scenario
 from ringnav.scenarios.schema import key_for
 
@@ -380,12 +380,21 @@ def load_spec(path: str | Path) -> SweepSpec:
 
 def replay_command(spec: SweepSpec, row: Mapping[str, Any], seed: int, out: str = "replay") -> str:
     """The ``ringnav run`` command that replays one row."""
+    base = spec.scenario()
+
+    def value(name: str) -> Any:
+        return row[name] if name in spec.varied else base.get(name)
+
+    def moot(name: str) -> bool:
+        # A value that does nothing for this row (a circle's phase for a VdP row):
+        # the batch ignores it for the row, and `ringnav run` would refuse it.
+        rule = RELEVANCE.get(name)
+        return rule is not None and not rule.when(value(rule.depends_on))
+
     parts = ["ringnav", "run", spec.base]
-    sets = [*spec.overrides]
-    for name in spec.varied:
-        sets.append(f"{name}={_literal(row[name])}")
-    kind = row.get("disturbance.kind", spec.scenario().get("disturbance.kind"))
-    if "disturbance.seed" not in spec.varied and kind == "random":
+    sets = [s for s in spec.overrides if not moot(s.partition("=")[0].strip())]
+    sets += [f"{name}={_literal(row[name])}" for name in spec.varied if not moot(name)]
+    if "disturbance.seed" not in spec.varied and value("disturbance.kind") == "random":
         sets.append(f"disturbance.seed={seed}")
     parts += [f"--set {s}" for s in sets]
     parts += ["--out", out]

@@ -1,0 +1,53 @@
+"""Every row a sweep accepted replays with `ringnav run` to 1e-9: references, signs,
+disturbances and directions mixed in one sweep, each row through its --replay command."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import pytest
+
+pytest.importorskip("pyarrow")
+import pyarrow.parquet as pq
+
+from ringnav.cli import main
+
+MIXED = """
+[sweep]
+base = "fig3"
+set = ["sim.t_final=0.6", "controller.phi=0.05"]
+seed = 5
+chunk_size = 5
+
+[grid]
+"reference.kind" = {values = ["vdp", "circle"]}
+"reference.phase" = {values = [0.5, 2.0]}
+"controller.sign" = {values = ["explicit", "implicit", "saturation"]}
+"disturbance.kind" = {values = ["sinusoid", "random"]}
+"""
+
+
+def test_every_accepted_row_replays(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    spec = tmp_path / "mixed.toml"
+    spec.write_text(MIXED)
+    out = tmp_path / "out"
+    assert main(["sweep", str(spec), "--out", str(out), "--quiet"]) == 0
+    rows = pq.read_table(out / "results.parquet").to_pydict()
+    assert len(rows["run"]) == 24
+    assert set(rows["status"]) == {"ok"}
+    for row in range(24):
+        capsys.readouterr()
+        assert main(["sweep", str(spec), "--out", str(out), "--replay", str(row)]) == 0
+        command = capsys.readouterr().out.strip().split()
+        assert main([*command[1:], "--no-figures", "--quiet"]) == 0, command
+        replayed = Path(command[command.index("--out") + 1]) / "metrics.json"
+        for key, value in json.loads(replayed.read_text()).items():
+            got = rows[key][row]
+            if isinstance(value, str):
+                assert got == value, (row, key)
+            elif value is None:
+                assert got is None or math.isnan(got), (row, key)
+            else:
+                assert math.isclose(got, value, rel_tol=1e-9, abs_tol=1e-12), (row, key)
