@@ -10,7 +10,8 @@ from pathlib import Path
 from typing import Any
 
 from ringnav.errors import ConfigError
-from ringnav.scenarios.schema import REQUIRED, SCHEMA, flatten, key_for
+from ringnav.scenarios.config import NOT_SET, ScenarioConfig, parse_values
+from ringnav.scenarios.schema import flatten, key_for
 
 _DATA = "ringnav.scenarios.data"
 _BASE_IN_FILE = (
@@ -23,8 +24,11 @@ _BASE_IN_FILE = (
 class Scenario:
     """A validated scenario: every schema key resolved to a value (or left unset).
 
-    ``values`` maps ``section.key`` to its parsed value; required keys that the
-    file does not give are absent and reported by whatever needs them.
+    ``values`` maps ``section.key`` to its parsed value (the flat view that sweeps,
+    the engine checks and ``scenario.json`` use); required keys that the file
+    does not give are absent and reported by whatever needs them. ``config`` is
+    the typed view of the same values (``sc.config.reference.mu``), built and
+    validated with the scenario (:class:`~ringnav.scenarios.config.ScenarioConfig`).
     ``explicit`` holds the keys set by the scenario's own file, ``--set`` or
     :meth:`with_overrides` (not inherited through ``scenario.base``), and
     ``overridden`` those set by ``--set`` or :meth:`with_overrides`: a key set
@@ -37,11 +41,15 @@ class Scenario:
     source: str = ""
     explicit: frozenset[str] = frozenset()
     overridden: frozenset[str] = frozenset()
+    config: ScenarioConfig = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "config", ScenarioConfig.from_values(self.values))
 
     def __getitem__(self, field_name: str) -> Any:
         if field_name not in self.values:
             key_for(field_name)
-            raise ConfigError(field_name, "is required but not set (in the file or with --set)")
+            raise ConfigError(field_name, NOT_SET)
         return self.values[field_name]
 
     def get(self, field_name: str, default: Any = None) -> Any:
@@ -132,14 +140,7 @@ def _read(
 
 
 def _resolve(raw: Mapping[str, Any]) -> dict[str, Any]:
-    values: dict[str, Any] = {}
-    for section, keys in SCHEMA.items():
-        for name, key in keys.items():
-            fname = f"{section}.{name}"
-            if fname in raw:
-                values[fname] = key.parse(fname, raw[fname])
-            elif key.default is not REQUIRED:
-                values[fname] = key.default
+    values = parse_values(raw)
     for fname in raw:
         key_for(fname)
     return values

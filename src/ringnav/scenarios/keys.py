@@ -1,0 +1,120 @@
+"""One scenario key: its TOML kind, default and doc, and the parsers of TOML values.
+
+A :class:`Key` is what a field of a scenario config (:mod:`ringnav.scenarios.config`)
+carries in its metadata; :mod:`ringnav.scenarios.schema` collects them. Numbers may
+be written as TOML numbers or as simple expressions in ``pi`` (``"pi/4"``,
+``"-3*pi/2"``).
+"""
+
+from __future__ import annotations
+
+import ast
+import math
+import operator
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+from ringnav.errors import ConfigError
+
+#: The default of a key that has none: a scenario must give it where it is used.
+REQUIRED: Any = object()
+
+
+@dataclass(frozen=True, slots=True)
+class Key:
+    """One scenario key: its type, default and description."""
+
+    kind: str  # "number" | "int" | "str" | "choice" | "phase" | "bool"
+    default: Any = REQUIRED
+    doc: str = ""
+    choices: tuple[str, ...] = ()
+
+    def parse(self, field: str, value: Any) -> Any:
+        """Check and convert ``value``; raise :class:`ConfigError` naming ``field``."""
+        if self.kind == "number":
+            return to_number(field, value)
+        if self.kind == "int":
+            if isinstance(value, bool) or not isinstance(value, int):
+                raise ConfigError(field, f"must be an integer, got {value!r}")
+            return value
+        if self.kind == "bool":
+            if not isinstance(value, bool):
+                raise ConfigError(field, f"must be true or false, got {value!r}")
+            return value
+        if self.kind == "choice":
+            if value not in self.choices:
+                allowed = ", ".join(repr(c) for c in self.choices)
+                raise ConfigError(field, f"must be one of {allowed}, got {value!r}")
+            return value
+        if self.kind == "phase":  # a number or "nearest"
+            if value == "nearest":
+                return value
+            try:
+                return to_number(field, value)
+            except ConfigError:
+                raise ConfigError(
+                    field, f"must be a number (rad) or 'nearest', got {value!r}"
+                ) from None
+        if self.kind == "optional":
+            return None if value in (None, "none") else to_number(field, value)
+        if self.kind == "schedule":
+            return to_schedule(field, value)
+        if not isinstance(value, str):
+            raise ConfigError(field, f"must be a string, got {value!r}")
+        return value
+
+
+def to_schedule(field: str, value: Any) -> tuple[tuple[float, float], ...]:
+    """A list of ``[time, value]`` pairs, e.g. ``[[10, 2.5], [30, 2.0]]``."""
+    if not isinstance(value, list | tuple):
+        raise ConfigError(field, f"must be a list of [time, value] pairs, got {value!r}")
+    pairs = []
+    for item in value:
+        if not isinstance(item, list | tuple) or len(item) != 2:
+            raise ConfigError(field, f"must be a list of [time, value] pairs, got {value!r}")
+        pairs.append((to_number(field, item[0]), to_number(field, item[1])))
+    return tuple(pairs)
+
+
+_BINOPS: dict[type, Callable[[float, float], float]] = {
+    ast.Add: operator.add,
+    ast.Sub: operator.sub,
+    ast.Mult: operator.mul,
+    ast.Div: operator.truediv,
+}
+
+
+def to_number(field: str, value: Any) -> float:
+    """A finite float from a number or a ``pi`` expression string."""
+    if isinstance(value, bool):
+        raise ConfigError(field, f"must be a number, got {value!r}")
+    if isinstance(value, int | float):
+        out = float(value)
+    elif isinstance(value, str):
+        try:
+            out = float(_eval(ast.parse(value.strip(), mode="eval").body))
+        except (SyntaxError, ValueError, ZeroDivisionError, KeyError):
+            raise ConfigError(
+                field, f"must be a number (or an expression in pi such as 'pi/4'), got {value!r}"
+            ) from None
+    else:
+        raise ConfigError(field, f"must be a number, got {value!r}")
+    if not math.isfinite(out):
+        raise ConfigError(field, f"must be finite, got {value!r}")
+    return out
+
+
+def _eval(node: ast.AST) -> float:
+    if isinstance(node, ast.Constant) and isinstance(node.value, int | float):
+        if isinstance(node.value, bool):
+            raise ValueError("bool")
+        return float(node.value)
+    if isinstance(node, ast.Name) and node.id == "pi":
+        return math.pi
+    if isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.USub | ast.UAdd):
+        x = _eval(node.operand)
+        return -x if isinstance(node.op, ast.USub) else x
+    if isinstance(node, ast.BinOp) and type(node.op) in _BINOPS:
+        return _BINOPS[type(node.op)](_eval(node.left), _eval(node.right))
+    raise ValueError("unsupported expression")
