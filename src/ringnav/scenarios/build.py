@@ -1,4 +1,8 @@
-"""Turn a validated :class:`Scenario` into the library objects that simulate it."""
+"""Turn a validated :class:`Scenario` into the library objects that simulate it.
+
+The builders read the typed view ``sc.config`` (:mod:`ringnav.scenarios.config`);
+the models they build check their own ranges.
+"""
 
 from __future__ import annotations
 
@@ -24,107 +28,98 @@ from ringnav.references.governor import GovernedVanDerPol
 from ringnav.references.lanes import LaneChangingVanDerPol
 from ringnav.references.ring import Ring
 from ringnav.references.vdp import VanDerPol
+from ringnav.scenarios.config import (
+    CircleReference,
+    RandomDisturbance,
+    SinusoidDisturbance,
+    VdpReference,
+)
 from ringnav.scenarios.loader import Scenario
 from ringnav.sim.loop import ClosedLoop, SimConfig
 
 
 def build_ring(sc: Scenario) -> Ring:
     """The ring of ``[reference]`` (the first lane when there are lane changes)."""
-    return Ring(
-        cx=sc["reference.cx"],
-        cy=sc["reference.cy"],
-        rho=sc["reference.rho"],
-        direction=sc["reference.direction"],
-    )
+    cfg = sc.config.reference
+    return Ring(cx=cfg.cx, cy=cfg.cy, rho=cfg.rho, direction=cfg.direction)
 
 
 def final_ring(sc: Scenario) -> Ring:
     """The ring the run should end on: the last lane of ``maneuver.lanes``, else ``[reference]``."""
     ring = build_ring(sc)
-    lanes = sc.get("maneuver.lanes") or ()
+    lanes = sc.config.maneuver.lanes
     return ring.with_radius(lanes[-1][1]) if lanes else ring
 
 
 def build_reference(sc: Scenario) -> Reference:
     """The reference generator of ``[reference]``."""
     ring = build_ring(sc)
-    v_max, omega_max = sc["reference.v_max"], sc["reference.omega_max"]
-    for name, value in (("reference.v_max", v_max), ("reference.omega_max", omega_max)):
-        if value < 0:
-            raise ConfigError(name, f"must be >= 0 (0 turns the governor off), got {value!r}")
-    governed = bool(v_max or omega_max)
-    maneuver = bool(sc["maneuver.lanes"]) or sc["maneuver.exit_angle"] is not None
-    if sc["reference.kind"] == "circle":
-        if governed:
-            raise ConfigError(
-                "reference.v_max", "the speed governor applies to kind = 'vdp' only; set it to 0"
-            )
-        if maneuver:
+    kind = sc.config.reference.select()
+    maneuver = sc.config.maneuver
+    if isinstance(kind, CircleReference):
+        if maneuver.active:
             raise ConfigError(
                 "maneuver", "lane changes and exits need reference.kind = 'vdp', not 'circle'"
             )
-        return Circle(rate=sc["reference.mu"], ring=ring)
-    vdp = VanDerPol(mu=sc["reference.mu"], eps=sc["reference.eps"], ring=ring)
-    if governed:
-        if maneuver:
+        return Circle(rate=kind.mu, ring=ring)
+    vdp = VanDerPol(mu=kind.mu, eps=kind.eps, ring=ring)
+    if kind.governed:
+        if maneuver.active:
             raise ConfigError(
                 "maneuver", "lane changes and exits are not available with the speed governor yet"
             )
-        return GovernedVanDerPol(oscillator=vdp, v_max=v_max or None, omega_max=omega_max or None)
-    circulate: VanDerPol | LaneChangingVanDerPol = vdp
-    if sc["maneuver.lanes"]:
-        circulate = LaneChangingVanDerPol.from_radii(
-            base=vdp, schedule=sc["maneuver.lanes"], duration=sc["maneuver.lane_change_time"]
+        return GovernedVanDerPol(
+            oscillator=vdp, v_max=kind.v_max or None, omega_max=kind.omega_max or None
         )
-    if sc["maneuver.exit_angle"] is None:
+    circulate: VanDerPol | LaneChangingVanDerPol = vdp
+    if maneuver.lanes:
+        circulate = LaneChangingVanDerPol.from_radii(
+            base=vdp, schedule=maneuver.lanes, duration=maneuver.lane_change_time
+        )
+    if maneuver.exit_angle is None:
         return circulate
     return RingExit(
         ring=circulate,
-        angle=sc["maneuver.exit_angle"],
-        after=sc["maneuver.exit_after"],
-        ramp=sc["maneuver.exit_ramp"],
+        angle=maneuver.exit_angle,
+        after=maneuver.exit_after,
+        ramp=maneuver.exit_ramp,
     )
 
 
 def reference_start(sc: Scenario, ref: Reference, robot_xy: tuple[float, float]) -> FloatArray:
     """Initial reference state: VdP from (x0, y0); circle from its phase or the nearest point."""
+    kind = sc.config.reference.select()
+    if isinstance(ref, Circle):
+        assert isinstance(kind, CircleReference)
+        phase = kind.phase
+        if phase == "nearest":
+            phase = ref.nearest_phase(*robot_xy)
+        return ref.initial_state(float(phase))
+    assert isinstance(kind, VdpReference)
     if isinstance(ref, RingExit):
         ring = ref.ring.base if isinstance(ref.ring, LaneChangingVanDerPol) else ref.ring
-        return ref.initial_state(ring.initial_state(sc["reference.x0"], sc["reference.y0"]))
+        return ref.initial_state(ring.initial_state(kind.x0, kind.y0))
     if isinstance(ref, LaneChangingVanDerPol):
-        return ref.base.initial_state(sc["reference.x0"], sc["reference.y0"])
-    if isinstance(ref, VanDerPol | GovernedVanDerPol):
-        return ref.initial_state(sc["reference.x0"], sc["reference.y0"])
-    assert isinstance(ref, Circle)
-    phase = sc["reference.phase"]
-    if phase == "nearest":
-        phase = ref.nearest_phase(*robot_xy)
-    return ref.initial_state(float(phase))
+        return ref.base.initial_state(kind.x0, kind.y0)
+    assert isinstance(ref, VanDerPol | GovernedVanDerPol)
+    return ref.initial_state(kind.x0, kind.y0)
 
 
 def build_disturbance(sc: Scenario) -> Disturbance:
     """The disturbance of ``[disturbance]``."""
-    kind = sc["disturbance.kind"]
-    amp = (sc["disturbance.d1_amplitude"], sc["disturbance.d2_amplitude"])
-    if kind == "none":
+    kind = sc.config.disturbance.select()
+    if kind is None:
         return NoDisturbance()
-    if kind == "sinusoid":
-        return Sinusoidal(
-            amplitude=amp,
-            frequency=(sc["disturbance.d1_frequency"], sc["disturbance.d2_frequency"]),
-            phase=(sc["disturbance.d1_phase"], sc["disturbance.d2_phase"]),
-        )
-    if kind == "random":
+    if isinstance(kind, SinusoidDisturbance):
+        return Sinusoidal(amplitude=kind.amplitude, frequency=kind.frequency, phase=kind.phase)
+    if isinstance(kind, RandomDisturbance):
         return PiecewiseConstantRandom(
-            bound=amp,
-            hold=sc["disturbance.hold"],
-            seed=sc["disturbance.seed"],
-            horizon=sc["sim.t_final"],
+            bound=kind.bound, hold=kind.hold, seed=kind.seed, horizon=sc.config.sim.t_final
         )
-    fn = _import(sc["disturbance.function"])
+    fn = _import(kind.function)
     if not callable(fn):
-        raise ConfigError("disturbance.function", f"{sc['disturbance.function']!r} is not callable")
-    return FunctionDisturbance(function=fn, bound=amp)
+        raise ConfigError("disturbance.function", f"{kind.function!r} is not callable")
+    return FunctionDisturbance(function=fn, bound=kind.bound)
 
 
 def _import(spec: str) -> object:
@@ -142,38 +137,35 @@ def _import(spec: str) -> object:
 
 def build_controller(sc: Scenario) -> SlidingModeController | ImplicitWithObserver:
     """The law (26)-(27) of ``[controller]`` (implicit with a drift observer if asked)."""
-    gains = SlidingModeGains(
-        k1=sc["controller.k1"],
-        k2=sc["controller.k2"],
-        k3=sc["controller.k3"],
-        ks=sc["controller.ks"],
-    )
-    if sc["controller.observer_gain"] != 0.0:
-        if sc["controller.sign"] != "implicit":
+    cfg = sc.config.controller
+    gains = SlidingModeGains(k1=cfg.k1, k2=cfg.k2, k3=cfg.k3, ks=cfg.ks)
+    if cfg.observer_gain != 0.0:
+        if cfg.sign != "implicit":
             raise ConfigError(
                 "controller.observer_gain",
                 "the drift observer needs controller.sign = 'implicit' "
-                f"(got {sc['controller.sign']!r}); set it to 0 to turn it off",
+                f"(got {cfg.sign!r}); set it to 0 to turn it off",
             )
-        return ImplicitWithObserver(gains=gains, observer_gain=sc["controller.observer_gain"])
-    return SlidingModeController(gains=gains, sign=sc["controller.sign"], phi=sc["controller.phi"])
+        return ImplicitWithObserver(gains=gains, observer_gain=cfg.observer_gain)
+    return SlidingModeController(gains=gains, sign=cfg.sign, phi=cfg.phi)
 
 
 def build_sim(sc: Scenario) -> SimConfig:
     """The simulation settings of ``[sim]``."""
+    cfg = sc.config.sim
     return SimConfig(
-        t_final=sc["sim.t_final"],
-        dt=sc["sim.dt"],
-        max_step=sc["sim.max_step"],
-        method=sc["sim.method"],
-        rtol=sc["sim.rtol"],
-        atol=sc["sim.atol"],
+        t_final=cfg.t_final,
+        dt=cfg.dt,
+        max_step=cfg.max_step,
+        method=cfg.method,
+        rtol=cfg.rtol,
+        atol=cfg.atol,
     )
 
 
 def build_loop(sc: Scenario) -> ClosedLoop:
     """The closed loop of a ``closed-loop`` scenario."""
-    q0 = np.array([sc["robot.x0"], sc["robot.y0"], sc["robot.theta0"]], dtype=np.float64)
+    q0 = np.array(sc.config.robot.pose, dtype=np.float64)
     ref = build_reference(sc)
     return ClosedLoop(
         reference=ref,

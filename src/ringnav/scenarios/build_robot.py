@@ -7,6 +7,7 @@ from typing import Any
 
 import numpy as np
 
+from ringnav.errors import ConfigError
 from ringnav.faults import Faults
 from ringnav.plants.diffdrive import DiffDriveParams
 from ringnav.plants.physical import KinematicPlant, Plant
@@ -20,29 +21,28 @@ from ringnav.sensors.encoders import EncoderParams
 from ringnav.sensors.imu import AccelParams, GyroParams
 from ringnav.sim.trajectory import Trajectory
 
-FAULT_KEYS = tuple(Faults.__dataclass_fields__)
-
 
 def build_params(sc: Scenario) -> DiffDriveParams:
     """The physical parameters of ``[plant]``."""
+    cfg = sc.config.plant
     return DiffDriveParams(
         geometry=DriveGeometry(
-            wheel_separation=sc["plant.wheel_separation"], wheel_radius=sc["plant.wheel_radius"]
+            wheel_separation=cfg.wheel_separation, wheel_radius=cfg.wheel_radius
         ),
-        chassis_mass=sc["plant.chassis_mass"],
-        wheel_mass=sc["plant.wheel_mass"],
-        max_wheel_speed=sc["plant.max_wheel_speed"],
-        max_wheel_torque=sc["plant.max_wheel_torque"],
-        servo_gain=sc["plant.servo_gain"],
-        friction=sc["plant.friction"],
-        timestep=sc["plant.timestep"],
+        chassis_mass=cfg.chassis_mass,
+        wheel_mass=cfg.wheel_mass,
+        max_wheel_speed=cfg.max_wheel_speed,
+        max_wheel_torque=cfg.max_wheel_torque,
+        servo_gain=cfg.servo_gain,
+        friction=cfg.friction,
+        timestep=cfg.timestep,
     )
 
 
 def build_plant(sc: Scenario) -> Plant:
     """The kinematic or MuJoCo plant (MuJoCo imported only here)."""
     params = build_params(sc)
-    if sc["plant.kind"] == "mujoco":
+    if sc.config.plant.kind == "mujoco":
         from ringnav.plants.mujoco_robot import MujocoPlant
 
         return MujocoPlant(params)
@@ -51,62 +51,63 @@ def build_plant(sc: Scenario) -> Plant:
 
 def build_sensors(sc: Scenario) -> tuple[EncoderParams, GyroParams, AccelParams]:
     """The sensor models of ``[sensors]``."""
+    cfg = sc.config.sensors
     return (
-        EncoderParams(counts_per_rev=sc["sensors.encoder_cpr"], rate=sc["sensors.encoder_rate"]),
+        EncoderParams(counts_per_rev=cfg.encoder_cpr, rate=cfg.encoder_rate),
         GyroParams(
-            rate=sc["sensors.gyro_rate"],
-            noise_density=sc["sensors.gyro_noise_density"],
-            bias_sigma=sc["sensors.gyro_bias_sigma"],
+            rate=cfg.gyro_rate,
+            noise_density=cfg.gyro_noise_density,
+            bias_sigma=cfg.gyro_bias_sigma,
         ),
-        AccelParams(enabled=sc["sensors.accel"]),
+        AccelParams(enabled=cfg.accel),
     )
 
 
 def build_faults(sc: Scenario) -> Faults:
     """The faults of ``[faults]``."""
-    return Faults(**{k: sc[f"faults.{k}"] for k in FAULT_KEYS})
+    return Faults(**sc.config.faults.as_kwargs())
 
 
 def build_runtime_config(sc: Scenario) -> RuntimeConfig:
     """The runtime loop settings of ``[runtime]``, ``[estimator]`` and ``[sim]``."""
+    run, est, sim = sc.config.runtime, sc.config.estimator, sc.config.sim
     return RuntimeConfig(
-        t_final=sc["sim.t_final"],
-        dt=sc["sim.dt"],
+        t_final=sim.t_final,
+        dt=sim.dt,
         limits=DiffDriveLimits(
             linear_x=AxisLimits(
-                max_velocity=sc["runtime.linear_x_max_velocity"],
-                max_acceleration=sc["runtime.linear_x_max_acceleration"],
+                max_velocity=run.linear_x_max_velocity,
+                max_acceleration=run.linear_x_max_acceleration,
                 name="runtime.linear_x",
             ),
             angular_z=AxisLimits(
-                max_velocity=sc["runtime.angular_z_max_velocity"],
-                max_acceleration=sc["runtime.angular_z_max_acceleration"],
+                max_velocity=run.angular_z_max_velocity,
+                max_acceleration=run.angular_z_max_acceleration,
                 name="runtime.angular_z",
             ),
         ),
-        cmd_vel_timeout=sc["runtime.cmd_vel_timeout"],
-        calibration_time=sc["estimator.calibration_time"],
-        reference_step=sc["runtime.reference_step"],
-        hold_reference=sc["runtime.hold_reference"],
-        max_gyro_gap=sc["estimator.max_gyro_gap"],
+        cmd_vel_timeout=run.cmd_vel_timeout,
+        calibration_time=est.calibration_time,
+        reference_step=run.reference_step,
+        hold_reference=run.hold_reference,
+        max_gyro_gap=est.max_gyro_gap,
     )
 
 
 def build_robot(sc: Scenario) -> SimulatedRobot:
-    """The simulated robot at the scenario's start pose, seeded from ``sensors.seed``."""
-    if sc["sensors.seed"] < 0:
-        from ringnav.errors import ConfigError
+    """The simulated robot at the scenario's start pose, seeded from ``sensors.seed``.
 
-        raise ConfigError("sensors.seed", f"must be >= 0, got {sc['sensors.seed']}")
-    if sc["plant.kind"] != "mujoco" and sc["faults.slip_friction"] != 1.0:
-        from ringnav.errors import ConfigError
-
+    ``sensors.seed >= 0`` is checked when the scenario is loaded
+    (:class:`~ringnav.scenarios.config.SensorsSection`).
+    """
+    cfg = sc.config
+    if cfg.plant.kind != "mujoco" and cfg.faults.slip_friction != 1.0:
         raise ConfigError(
             "faults.slip_friction",
             "wheel slip needs plant.kind = 'mujoco' (the kinematic plant has no friction)",
         )
     plant = build_plant(sc)
-    plant.reset(sc["robot.x0"], sc["robot.y0"], sc["robot.theta0"])
+    plant.reset(*cfg.robot.pose)
     enc, gyro, accel = build_sensors(sc)
     return SimulatedRobot(
         plant,
@@ -114,8 +115,8 @@ def build_robot(sc: Scenario) -> SimulatedRobot:
         gyro=gyro,
         accel=accel,
         faults=build_faults(sc),
-        rng=np.random.default_rng(sc["sensors.seed"]),
-        fault_time_origin=sc["estimator.calibration_time"],
+        rng=np.random.default_rng(cfg.sensors.seed),
+        fault_time_origin=cfg.estimator.calibration_time,
     )
 
 
@@ -129,7 +130,7 @@ def run_robot(
     config = build_runtime_config(sc)
     robot = build_robot(sc)
     ref = build_reference(sc)
-    pose0 = (sc["robot.x0"], sc["robot.y0"], sc["robot.theta0"])
+    pose0 = sc.config.robot.pose
     s0 = reference_start(sc, ref, pose0[:2])
     enc, _, _ = build_sensors(sc)
     return run_runtime(
