@@ -13,6 +13,7 @@ from ringnav.errata import errata_checks
 from ringnav.references.vdp import VanDerPol
 from ringnav.runner import RunResult, run, write_outputs
 from ringnav.scenarios.build import build_reference
+from ringnav.scenarios.config import VdpReference
 from ringnav.scenarios.loader import bundled_names, load_scenario
 from ringnav.studies.circle_phase import PhaseScan, scan_circle_phase
 from ringnav.tables import cell
@@ -39,7 +40,7 @@ def paper_scenarios() -> list[str]:
     in the paper's order (by figure number, then name)."""
     keyed = []
     for name in bundled_names():
-        figure = load_scenario(name).get("scenario.figure")
+        figure = load_scenario(name).config.scenario.figure
         if figure:
             number = re.search(r"\d+", figure)
             keyed.append((int(number.group()) if number else 999, name))
@@ -123,14 +124,15 @@ def render_report(
         lines += [f"**Modified run**: every scenario was run with `{shown}`.", ""]
     for name, res in results.items():
         sc = res.scenario
-        lines += [f"## {sc.get('scenario.figure') or name} -- `{name}`", ""]
-        if sc.get("scenario.description"):
-            lines += [sc["scenario.description"], ""]
+        meta = sc.config.scenario
+        lines += [f"## {meta.figure or name} -- `{name}`", ""]
+        if meta.description:
+            lines += [meta.description, ""]
         sets = "".join(f" --set {o}" for o in overrides)
         lines += [f"Command: `ringnav run {name}{sets} --out DIR`", ""]
         paper = sc.paper
-        keys = list(res.metrics) if sc["scenario.kind"] == "portrait" else list(REPORT_METRICS)
-        if sc.get("plant.kind", "ideal") != "ideal":
+        keys = list(res.metrics) if meta.kind == "portrait" else list(REPORT_METRICS)
+        if sc.config.plant.kind != "ideal":
             from ringnav.section6 import RUNTIME_REPORT_METRICS
 
             keys += [k for k in RUNTIME_REPORT_METRICS if k not in keys]
@@ -140,8 +142,8 @@ def render_report(
             if k == "status":
                 continue
             lines.append(f"| {k} | {cell(paper.get(k))} | {cell(res.metrics.get(k))} |")
-        if sc.get("scenario.paper_source"):
-            lines += ["", f"Paper source: {sc['scenario.paper_source']}."]
+        if meta.paper_source:
+            lines += ["", f"Paper source: {meta.paper_source}."]
         lines.append("")
     if scan is not None:
         lines += _scan_section(scan)
@@ -173,8 +175,9 @@ def _scan_section(scan: PhaseScan) -> list[str]:
 
 
 def _errata_section(ref: VanDerPol, res: RunResult) -> list[str]:
-    sc = res.scenario
-    chk = errata_checks(ref, sc["reference.x0"], sc["reference.y0"])
+    start = res.scenario.config.reference.select()
+    assert isinstance(start, VdpReference)
+    chk = errata_checks(ref, start.x0, start.y0)
     return [
         "## Errata checks (NOTES.md)",
         "",

@@ -45,12 +45,12 @@ def run(scenario: Scenario, *, progress: Progress | None = None) -> RunResult:
     ring = final_ring(scenario)
     params = dict(scenario.values)
     config = build_sim(scenario)
-    if scenario["scenario.kind"] == "portrait":
+    if scenario.config.scenario.kind == "portrait":
         ref = build_reference(scenario)
         s0 = reference_start(scenario, ref, (0.0, 0.0))
         traj = simulate_reference(ref, s0, config, params=params)
         return RunResult(scenario, traj, reference_metrics(traj, ring=ring))
-    if scenario["plant.kind"] != "ideal":
+    if scenario.config.plant.kind != "ideal":
         from ringnav.estimation.metrics import runtime_metrics
         from ringnav.scenarios.build_robot import run_robot
 

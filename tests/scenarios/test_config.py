@@ -149,3 +149,11 @@ def test_base_resolves_relative_to_the_file_that_names_it(
         assert sc.config.controller.ks == 2.5
         assert sc.config.robot.x0 == 0.5
         assert sc.config.disturbance.kind == "sinusoid"
+
+
+def test_faults_section_is_the_faults_record() -> None:
+    from ringnav.faults import Faults
+
+    assert tuple(SCHEMA["faults"]) == tuple(f.name for f in dataclasses.fields(Faults))
+    faults = load_scenario("exp6", ["faults.latency=0.02"]).config.faults
+    assert Faults(**faults.as_kwargs()).latency == 0.02

@@ -28,7 +28,8 @@ def scan_circle_phase(
     phase = np.linspace(-np.pi, np.pi, n_phases, endpoint=False)
     pv: dict[str, FloatArray] = {}
     pw: dict[str, FloatArray] = {}
-    config = SimConfig(t_final=t_final, dt=scenario["sim.dt"], max_step=scenario["sim.max_step"])
+    sim = scenario.config.sim
+    config = SimConfig(t_final=t_final, dt=sim.dt, max_step=sim.max_step)
     nearest = 0.0
     for direction in ("cw", "ccw"):
         sc = scenario.with_overrides({"reference.direction": direction, "reference.kind": "circle"})

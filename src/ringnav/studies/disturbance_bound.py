@@ -56,7 +56,8 @@ def disturbance_bound(
 ) -> dict[str, Any]:
     """Run the sweep; return D, measured and implied bounds."""
     sc = load_scenario(base, [f"sim.t_final={t_final}"])
-    k1, k2, k3, ks = (sc[f"controller.{k}"] for k in ("k1", "k2", "k3", "ks"))
+    law = sc.config.controller
+    k1, k2, k3, ks = law.k1, law.k2, law.k3, law.ks
     D = np.linspace(0.0, 1.5 * ks, n_d)
     kinds = ["sinusoid"] * n_d + ["random"] * (n_d * seeds)
     dd = np.concatenate([D, np.repeat(D, seeds)])
@@ -100,7 +101,7 @@ def disturbance_bound(
             **res.table(),
         },
         "t_final": t_final,
-        "dt": sc["sim.dt"],
+        "dt": sc.config.sim.dt,
     }
 
 

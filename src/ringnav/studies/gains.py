@@ -35,7 +35,7 @@ def gain_sensitivity(
     """Run the scan; return ``metrics[gain][name]`` arrays over ``factor``."""
     sc = load_scenario(base, [f"sim.t_final={t_final}"])
     factor = np.geomspace(0.25, 4.0, n)
-    paper = {g: sc[f"controller.{g}"] for g in GAINS}
+    paper = {g: getattr(sc.config.controller, g) for g in GAINS}
     cols: dict[str, list[np.ndarray]] = {f"controller.{g}": [] for g in GAINS}
     for g in GAINS:
         for h in GAINS:

@@ -55,7 +55,7 @@ def save_watchdog_figure(row: FaultRow, path: Path) -> Path:
     axes[0].plot(tr.t, tr.v, lw=1.1, label="commanded v [m/s]")
     axes[0].plot(tr.t, sig["v_true"], lw=1.1, label="true v [m/s]")
     axes[1].plot(tr.t, sig["estimate_age"], lw=1.1, color="tab:purple", label="estimate age [s]")
-    timeout = row.result.scenario["runtime.cmd_vel_timeout"]
+    timeout = row.result.scenario.config.runtime.cmd_vel_timeout
     axes[1].axhline(timeout, color="tab:red", ls="--", label=f"cmd_vel_timeout = {timeout:g} s")
     stopped = np.asarray(sig["watchdog"]) > 0.5
     for ax in axes:

@@ -182,8 +182,8 @@ def portrait_figure(result: RunResult) -> Figure:
 def save_run_figures(result: RunResult, out: Path) -> list[Path]:
     """Write the run's PNGs into ``out``: the composite and one file per panel."""
     paths: list[Path] = []
-    label = result.scenario.get("scenario.figure") or result.scenario.name
-    if result.scenario["scenario.kind"] == "portrait":
+    label = result.scenario.config.scenario.figure or result.scenario.name
+    if result.scenario.config.scenario.kind == "portrait":
         fig = portrait_figure(result)
         paths.append(out / "portrait.png")
         fig.savefig(paths[-1], dpi=120)
