@@ -508,6 +508,15 @@ SECTIONS: dict[str, type] = {
 
 _S = TypeVar("_S")
 
+#: Per section: (field name, its ``section.key``, its Key, whether it must be given).
+_FIELDS: dict[str, tuple[tuple[str, str, Key, bool], ...]] = {
+    section: tuple(
+        (f.name, f"{section}.{f.name}", f.metadata["key"], f.default is MISSING)
+        for f in fields(cls)
+    )
+    for section, cls in SECTIONS.items()
+}
+
 
 def parse_values(raw: Mapping[str, Any]) -> dict[str, Any]:
     """Parse flat ``section.key`` values by their key kinds; fill in the defaults.
@@ -516,10 +525,9 @@ def parse_values(raw: Mapping[str, Any]) -> dict[str, Any]:
     value is checked under its bare name and reported as ``section.key``.
     """
     values: dict[str, Any] = {}
-    for section, cls in SECTIONS.items():
+    for section in SECTIONS:
         with prefixed(section):
-            for name, key in section_keys(cls).items():
-                fname = f"{section}.{name}"
+            for name, fname, key, _ in _FIELDS[section]:
                 if fname in raw:
                     values[fname] = key.parse(name, raw[fname])
                 elif key.default is not REQUIRED:
@@ -546,11 +554,10 @@ class ScenarioConfig:
         unset: dict[str, str] = {}
         for section, section_cls in SECTIONS.items():
             kwargs: dict[str, Any] = {}
-            for f in fields(section_cls):
-                fname = f"{section}.{f.name}"
+            for name, fname, _, required in _FIELDS[section]:
                 if fname in values:
-                    kwargs[f.name] = values[fname]
-                elif f.default is MISSING:
+                    kwargs[name] = values[fname]
+                elif required:
                     unset.setdefault(section, fname)
             if section in unset:
                 continue
