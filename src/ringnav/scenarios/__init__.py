@@ -1,4 +1,4 @@
-"""Scenarios as data: bundled TOML files, the schema, and builders of library objects."""
+"""Scenarios as data: bundled TOML files, their typed configs (the schema), and builders."""
 
 from ringnav.scenarios.build import (
     build_controller,
@@ -9,6 +9,7 @@ from ringnav.scenarios.build import (
     build_sim,
     final_ring,
 )
+from ringnav.scenarios.config import ScenarioConfig
 from ringnav.scenarios.loader import Scenario, bundled_names, load_scenario, parse_assignment
 from ringnav.scenarios.schema import SCHEMA, Key
 
@@ -16,6 +17,7 @@ __all__ = [
     "SCHEMA",
     "Key",
     "Scenario",
+    "ScenarioConfig",
     "build_controller",
     "build_disturbance",
     "build_loop",
