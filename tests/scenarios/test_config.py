@@ -157,3 +157,28 @@ def test_faults_section_is_the_faults_record() -> None:
     assert tuple(SCHEMA["faults"]) == tuple(f.name for f in dataclasses.fields(Faults))
     faults = load_scenario("exp6", ["faults.latency=0.02"]).config.faults
     assert Faults(**faults.as_kwargs()).latency == 0.02
+
+
+BAD_VALUE = {
+    "number": "fast",
+    "int": 1.5,
+    "bool": "maybe",
+    "choice": "no-such-choice",
+    "phase": "abc",
+    "optional": "abc",
+    "schedule": 5,
+    "str": 5,
+}
+FLAT_KEYS = [
+    f"{s}.{k}" for s, keys in SCHEMA.items() for k in keys if f"{s}.{k}" != "scenario.base"
+]
+
+
+@pytest.mark.parametrize("key", FLAT_KEYS)
+def test_a_bad_value_is_refused_at_load_naming_its_key(key: str) -> None:
+    section, _, name = key.partition(".")
+    bad = BAD_VALUE[SCHEMA[section][name].kind]
+    with pytest.raises(ConfigError) as info:
+        load_scenario("fig2").with_overrides({key: bad})
+    assert info.value.field == key
+    assert str(info.value).startswith(f"{key}: must be")
