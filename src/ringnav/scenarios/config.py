@@ -535,7 +535,7 @@ def parse_values(raw: Mapping[str, Any]) -> dict[str, Any]:
     return values
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(frozen=True, slots=True, kw_only=True)
 class ScenarioConfig:
     """The typed scenario: one validated section dataclass per ``[section]``.
 
