@@ -1,5 +1,7 @@
 """The reproduction's numbers do not move: every paper scenario's metrics.json against a
-stored copy (tests/data/reproduce-metrics.json, written by `ringnav reproduce`), to 1e-12.
+stored copy (tests/data/reproduce-metrics.json, written by `ringnav reproduce`), to 1e-12
+(relative, or absolute for the errors that end near zero: a final |e2| of 4e-9 m moves by
+1e-16 m when an engine's elementary functions differ by an ulp).
 
 A refactor of the model, an engine or a kernel must leave these unchanged; a deliberate
 change of a number regenerates the copy and says why in docs/REPRODUCTION.md.
@@ -23,7 +25,7 @@ from ringnav.scenarios.loader import load_scenario
 STORED: dict[str, dict[str, Any]] = json.loads(
     (Path(__file__).parent / "data" / "reproduce-metrics.json").read_text("utf-8")
 )
-RTOL = 1e-12
+RTOL = ATOL = 1e-12
 
 
 def test_the_stored_copy_covers_every_paper_scenario() -> None:
@@ -42,6 +44,6 @@ def test_reproduce_metrics_are_unchanged(name: str) -> None:
     for key, want in theirs.items():
         got = ours[key]
         if isinstance(want, float) and isinstance(got, float):
-            assert math.isclose(got, want, rel_tol=RTOL, abs_tol=0.0), (key, got, want)
+            assert math.isclose(got, want, rel_tol=RTOL, abs_tol=ATOL), (key, got, want)
         else:
             assert got == want, (key, got, want)
