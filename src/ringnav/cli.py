@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from ringnav import __version__
-from ringnav.errors import ConfigError
+from ringnav.errors import ConfigError, require_extra
 
 EXIT_USAGE = 2
 _ROS = "pip install 'ringnav[ros]'"
@@ -81,9 +81,9 @@ def _bag_options(args: argparse.Namespace) -> Any:
     """The ``--bag`` options, or None; raises the one-line missing-extra error early."""
     if not args.bag:
         return None
-    from ringnav.io.bag import BagOptions, check_bag_path, require_rosbags
+    from ringnav.io.bag import BagOptions, check_bag_path
 
-    require_rosbags()
+    require_extra("rosbags.rosbag2", "ros", field="bag", feature="writing a ROS 2 bag")
     check_bag_path(Path(args.bag))
     return BagOptions(rate=None if args.bag_rate == 0 else args.bag_rate)
 
@@ -160,6 +160,11 @@ def cmd_scenarios(args: argparse.Namespace) -> int:
     from ringnav.scenarios.loader import bundled_names, load_scenario
     from ringnav.scenarios.schema import REQUIRED, SCHEMA
 
+    if args.engines:
+        from ringnav.scenarios.engines import coverage_table
+
+        print(coverage_table(), end="")
+        return 0
     if args.keys:
         for section, keys in SCHEMA.items():
             for name, key in keys.items():
@@ -259,6 +264,11 @@ def build_parser() -> argparse.ArgumentParser:
 
     s = sub.add_parser("scenarios", help="list the bundled scenarios")
     s.add_argument("--keys", action="store_true", help="list every scenario key instead")
+    s.add_argument(
+        "--engines",
+        action="store_true",
+        help="which engine models which key (a markdown table; docs/ENGINES.md)",
+    )
     s.set_defaults(handler=cmd_scenarios)
 
     from ringnav.sweep.commands import add_commands as add_sweep_commands

@@ -23,7 +23,7 @@ from ringnav.controllers.law import SIGN_CODES, SlidingModeController
 from ringnav.controllers.observer import ImplicitWithObserver
 from ringnav.controllers.sliding_mode import lyapunov_value
 from ringnav.plants.disturbances import NoDisturbance, PiecewiseConstantRandom, Sinusoidal
-from ringnav.references.base import FloatArray, direction_sign
+from ringnav.references.base import FloatArray
 from ringnav.references.circle import Circle
 from ringnav.references.governor import GovernedVanDerPol
 from ringnav.references.vdp import VanDerPol
@@ -54,8 +54,8 @@ def packed(loop: ClosedLoop) -> tuple[FloatArray, FloatArray] | None:
         p[L.REF_KIND], p[L.MU] = L.REF_CIRCLE, ref.rate
     else:
         return None
-    p[L.RHO], p[L.CX], p[L.CY] = ref.rho, ref.cx, ref.cy
-    p[L.DSIGN] = direction_sign(ref.direction)
+    ring = ref.ring
+    p[L.RHO], p[L.CX], p[L.CY], p[L.DSIGN] = ring.rho, ring.cx, ring.cy, ring.sign
     g = ctrl.gains
     p[L.K1], p[L.K2], p[L.K3], p[L.KS] = g.k1, g.k2, g.k3, g.ks
     if isinstance(ctrl, ImplicitWithObserver):

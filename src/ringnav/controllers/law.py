@@ -26,6 +26,7 @@ from typing import Any, Literal
 
 import numpy as np
 
+from ringnav.controllers.base import Memoryless
 from ringnav.controllers.errors import E1, E2
 from ringnav.controllers.sliding_mode import (
     SlidingModeGains,
@@ -98,7 +99,7 @@ def sliding_mode_inputs(
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
-class SlidingModeController:
+class SlidingModeController(Memoryless):
     """Sampled-data implementation of (26)-(27).
 
     Parameters

@@ -8,9 +8,9 @@ from typing import Any
 import numpy as np
 
 from ringnav.elementary import sincos, wrap
-from ringnav.errors import require_choice, require_finite, require_positive
-from ringnav.references.base import DIRECTIONS, Direction, FloatArray, ReferenceSignals
-from ringnav.references.base import direction_sign as _sign
+from ringnav.errors import require_finite, require_positive
+from ringnav.references.base import FloatArray, ReferenceSignals
+from ringnav.references.ring import Ring, require_ring
 
 PHASE = 0
 
@@ -43,29 +43,19 @@ class Circle:
 
     Parameters
     ----------
-    rho : float
-        Radius, m (> 0).
     rate : float
         Angular rate, rad/s (> 0). The VdP oscillator circulates at ``mu`` on its
         cycle, so ``rate = mu`` is the like-for-like baseline.
-    cx, cy : float
-        Centre, m.
-    direction : {"cw", "ccw"}
-        Direction of circulation.
+    ring : Ring
+        The circle: centre, radius and direction of circulation.
     """
 
-    rho: float
     rate: float
-    cx: float = 0.0
-    cy: float = 0.0
-    direction: Direction = "cw"
+    ring: Ring
 
     def __post_init__(self) -> None:
-        require_positive("reference.rho", self.rho)
         require_positive("reference.mu", self.rate)
-        require_finite("reference.cx", self.cx)
-        require_finite("reference.cy", self.cy)
-        require_choice("reference.direction", self.direction, DIRECTIONS)
+        require_ring("reference.ring", self.ring)
 
     @property
     def state_dim(self) -> int:
@@ -74,9 +64,7 @@ class Circle:
 
     def nearest_phase(self, x: float, y: float) -> float:
         """Phase of the ring point nearest ``(x, y)`` (the fair baseline's start)."""
-        if np.hypot(x - self.cx, y - self.cy) == 0.0:
-            return 0.0
-        return float(np.arctan2(y - self.cy, x - self.cx))
+        return self.ring.nearest_phase(x, y)
 
     def initial_state(self, phase: float) -> FloatArray:
         """The state at a given start phase, rad."""
@@ -86,14 +74,14 @@ class Circle:
     def rhs(self, t: float | FloatArray, state: FloatArray) -> FloatArray:
         """Constant phase rate."""
         del t
-        return np.full_like(state, circle_rate(self.rate, _sign(self.direction)))
+        return np.full_like(state, circle_rate(self.rate, self.ring.sign))
 
     def signals(self, t: float | FloatArray, state: FloatArray) -> ReferenceSignals:
         """Position, tangent heading, speed rho*rate and turn rate -/+rate."""
         del t
         phi = state[..., PHASE]
         x_r, y_r, theta_r, v_r, omega_r = circle_signals(
-            phi, self.cx, self.cy, self.rho, self.rate, _sign(self.direction)
+            phi, self.ring.cx, self.ring.cy, self.ring.rho, self.rate, self.ring.sign
         )
         ones = np.ones_like(phi)
         return ReferenceSignals(

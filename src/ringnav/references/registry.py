@@ -18,6 +18,7 @@ from typing import Any, Protocol
 from ringnav.errors import ConfigError
 from ringnav.references.base import Reference
 from ringnav.references.circle import Circle
+from ringnav.references.ring import Ring
 from ringnav.references.vdp import VanDerPol
 
 #: Codes of the kinds the batch kernels simulate (``batch.layout.REF_KIND``).
@@ -48,12 +49,13 @@ class ReferenceKind:
 
 
 def _ring(values: Values) -> dict[str, Any]:
-    return {
-        "rho": values["reference.rho"],
-        "cx": values["reference.cx"],
-        "cy": values["reference.cy"],
-        "direction": values["reference.direction"],
-    }
+    ring = Ring(
+        rho=values["reference.rho"],
+        cx=values["reference.cx"],
+        cy=values["reference.cy"],
+        direction=values["reference.direction"],
+    )
+    return {"ring": ring}
 
 
 REFERENCE_KINDS: dict[str, ReferenceKind] = {

@@ -7,25 +7,14 @@ records the peak |v| and |omega| of each.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
 from ringnav.references.base import FloatArray
-from ringnav.scenarios.build import build_loop
+from ringnav.results import PhaseScan
+from ringnav.scenarios.build import build_loop, build_ring
 from ringnav.scenarios.loader import Scenario
 from ringnav.sim.loop import ClosedLoop, SimConfig
 from ringnav.sim.sampled import simulate
-
-
-@dataclass(frozen=True)
-class PhaseScan:
-    """Peak inputs against the circle's start phase, for each direction."""
-
-    phase: FloatArray  # (n,)
-    peak_abs_v: dict[str, FloatArray]
-    peak_abs_omega: dict[str, FloatArray]
-    nearest_phase: float
 
 
 def scan_circle_phase(
@@ -39,14 +28,13 @@ def scan_circle_phase(
     phase = np.linspace(-np.pi, np.pi, n_phases, endpoint=False)
     pv: dict[str, FloatArray] = {}
     pw: dict[str, FloatArray] = {}
-    config = SimConfig(t_final=t_final, dt=scenario["sim.dt"], max_step=scenario["sim.max_step"])
+    sim = scenario.config.sim
+    config = SimConfig(t_final=t_final, dt=sim.dt, max_step=sim.max_step)
     nearest = 0.0
     for direction in ("cw", "ccw"):
         sc = scenario.with_overrides({"reference.direction": direction, "reference.kind": "circle"})
         base = build_loop(sc)
-        nearest = float(
-            np.arctan2(base.q0[1] - sc["reference.cy"], base.q0[0] - sc["reference.cx"])
-        )
+        nearest = float(build_ring(sc).polar_angle(base.q0[0], base.q0[1]))
         loop = ClosedLoop(
             reference=base.reference,
             controller=base.controller,

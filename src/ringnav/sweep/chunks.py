@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -10,6 +11,11 @@ from ringnav.batch import pack, simulate_batch
 from ringnav.batch.engine import Backend
 from ringnav.scenarios.loader import Scenario
 from ringnav.sweep.spec import SweepSpec
+
+
+def chunk_path(out: Path, c: int) -> Path:
+    """Where chunk ``c`` is stored."""
+    return out / "chunks" / f"chunk-{c:05d}.parquet"
 
 
 def chunk_bounds(spec: SweepSpec, c: int) -> tuple[int, int]:
@@ -36,9 +42,10 @@ def run_chunk(
     start, stop = chunk_bounds(spec, c)
     cols, seeds = spec.rows(start, stop)
     member = dict(cols)
-    if "disturbance.seed" not in member:
+    base = base if base is not None else spec.scenario()
+    if "disturbance.seed" not in member and spec.seeds_matter(base):
         member["disturbance.seed"] = seeds
-    inputs = pack(base if base is not None else spec.scenario(), member, stop - start)
+    inputs = pack(base, member, stop - start)
     result = simulate_batch(inputs, backend=backend, threads=threads)
     out: dict[str, Any] = {"run": np.arange(start, stop, dtype=np.int64)}
     out.update(cols)
