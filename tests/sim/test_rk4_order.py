@@ -30,7 +30,7 @@ def _orders(errors: list[float]) -> np.ndarray:
 
 @pytest.mark.parametrize("direction", ["cw", "ccw"])
 def test_rk4_is_fourth_order_on_the_reference_ode(direction: str) -> None:
-    ref = VanDerPol(mu=1.0, eps=0.8, rho=2.0, cx=0.3, cy=-0.2, direction=direction)
+    ref = VanDerPol(mu=1.0, eps=0.8, ring=Ring(rho=2.0, cx=0.3, cy=-0.2, direction=direction))
     z0 = np.array([-3.0, 0.25])
     t_final = 1.0
     exact = solve_ivp(ref.rhs, (0.0, t_final), z0, method="DOP853", rtol=1e-13, atol=1e-13).y[:, -1]
@@ -103,7 +103,7 @@ def test_batch_kernels_are_fourth_order_in_max_step(backend: str) -> None:
 
 def test_circle_reference_is_exact_under_rk4() -> None:
     # A constant phase rate: RK4 is exact, whatever the step.
-    ref = Circle(rho=2.0, rate=1.5, direction="ccw")
+    ref = Circle(rate=1.5, ring=Ring(rho=2.0, direction="ccw"))
     z = ref.initial_state(0.3)
     for k in range(10):
         z = rk4_step(ref.rhs, 0.1 * k, z, 0.1)
