@@ -15,7 +15,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from ringnav.batch import pack, simulate_batch
-from ringnav.references import Circle, VanDerPol
+from ringnav.references import Circle, Ring, VanDerPol
 from ringnav.scenarios import build_loop, load_scenario
 from ringnav.sim import SimConfig, simulate
 from ringnav.sim.rk4 import rk4_step
