@@ -6,7 +6,9 @@ import json
 from collections.abc import Callable
 from pathlib import Path
 
+from ringnav.io.outdir import locked, staged
 from ringnav.io.timeseries import read_timeseries, write_events, write_timeseries
+from ringnav.limits import RunEstimate, check_run
 from ringnav.metrics import compute_metrics, jsonable, reference_metrics
 from ringnav.results import RunResult
 from ringnav.scenarios.build import (
@@ -17,15 +19,18 @@ from ringnav.scenarios.build import (
     reference_start,
 )
 from ringnav.scenarios.engines import check_engine
+from ringnav.runtime.loop import RUNTIME_SIGNALS
 from ringnav.scenarios.loader import Scenario
 from ringnav.sim.reference_only import simulate_reference
 from ringnav.sim.sampled import simulate
+from ringnav.sim.trajectory import SIGNALS
 
 Progress = Callable[[int, int], None]
 
 
 __all__ = [
     "RunResult",
+    "check_budget",
     "final_ring",
     "read_timeseries",
     "run",
@@ -39,9 +44,11 @@ def run(scenario: Scenario, *, progress: Progress | None = None) -> RunResult:
     """Simulate a scenario (closed loop, or the oscillator alone for ``portrait``).
 
     Raises :class:`~ringnav.errors.ConfigError` before running when the scenario
-    sets a key its engine does not model (:mod:`ringnav.scenarios.engines`).
+    sets a key its engine does not model (:mod:`ringnav.scenarios.engines`), or
+    when the run would exceed a size limit (:func:`check_budget`).
     """
     check_engine(scenario)
+    check_budget(scenario)
     ring = final_ring(scenario)
     params = dict(scenario.values)
     config = build_sim(scenario)
@@ -67,25 +74,49 @@ def run(scenario: Scenario, *, progress: Progress | None = None) -> RunResult:
     return RunResult(scenario, traj, compute_metrics(traj, ring=ring))
 
 
+def check_budget(scenario: Scenario) -> RunEstimate:
+    """Estimate the run's samples, memory and RK4 steps; refuse it above the limits.
+
+    Nothing is allocated: the estimate uses the scenario's numbers only
+    (:mod:`ringnav.limits`, ``RINGNAV_MAX_MEMORY`` and ``RINGNAV_MAX_STEPS``).
+    """
+    robot = scenario.get("plant.kind", "ideal") != "ideal"
+    signals = len(SIGNALS) + (len(RUNTIME_SIGNALS) if robot else 0)
+    random = scenario.get("disturbance.kind") == "random"
+    return check_run(
+        t_final=scenario["sim.t_final"],
+        dt=scenario["sim.dt"],
+        max_step=scenario["sim.max_step"],
+        signals=signals,
+        calibration_time=scenario.get("estimator.calibration_time", 0.0) if robot else 0.0,
+        hold=scenario["disturbance.hold"] if random else None,
+    )
+
+
 def write_outputs(result: RunResult, out: Path, *, figures: bool = True) -> list[Path]:
     """Write ``timeseries.csv``, ``metrics.json``, ``scenario.json`` and figures into ``out``.
 
     A run with events (``sim.method = "filippov"``) also gets ``events.csv``.
+
+    The folder is locked while written (a second writer is refused), every file
+    is written into a staging folder first and renamed into place, and the files
+    an earlier run left there (:data:`ringnav.io.outdir.RUN_FILES`) are removed,
+    so the folder never mixes two runs. An error or Ctrl-C leaves it unchanged.
     """
-    out.mkdir(parents=True, exist_ok=True)
-    write_timeseries(result.trajectory, out / "timeseries.csv")
-    (out / "metrics.json").write_text(json.dumps(jsonable(result.metrics), indent=2) + "\n")
-    (out / "scenario.json").write_text(json.dumps(result.scenario.values, indent=2) + "\n")
-    written = [out / "timeseries.csv", out / "metrics.json", out / "scenario.json"]
-    if result.trajectory.events:
-        write_events(result.trajectory, out / "events.csv")
-        written.append(out / "events.csv")
-    if figures:
-        from ringnav.viz.figures import save_run_figures
+    with locked(out), staged(out) as stage:
+        write_timeseries(result.trajectory, stage / "timeseries.csv")
+        (stage / "metrics.json").write_text(json.dumps(jsonable(result.metrics), indent=2) + "\n")
+        (stage / "scenario.json").write_text(json.dumps(result.scenario.values, indent=2) + "\n")
+        written = [stage / "timeseries.csv", stage / "metrics.json", stage / "scenario.json"]
+        if result.trajectory.events:
+            write_events(result.trajectory, stage / "events.csv")
+            written.append(stage / "events.csv")
+        if figures:
+            from ringnav.viz.figures import save_run_figures
 
-        written += save_run_figures(result, out)
-        if "est_pos_error" in result.trajectory.signals:
-            from ringnav.viz.estimation import save_estimation_figure
+            written += save_run_figures(result, stage)
+            if "est_pos_error" in result.trajectory.signals:
+                from ringnav.viz.estimation import save_estimation_figure
 
-            written.append(save_estimation_figure(result, out / "estimation.png"))
-    return written
+                written.append(save_estimation_figure(result, stage / "estimation.png"))
+    return [out / p.name for p in written]

@@ -13,6 +13,7 @@ from typing import Protocol
 import numpy as np
 
 from ringnav.errors import ConfigError, require_finite, require_nonnegative, require_positive
+from ringnav.limits import VALUE_BYTES, ceil_count, check_table
 from ringnav.references.base import FloatArray
 
 
@@ -114,7 +115,10 @@ class PiecewiseConstantRandom:
         require_positive("sim.t_final", self.horizon)
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
             raise ConfigError("disturbance.seed", f"must be an integer >= 0, got {self.seed!r}")
-        n = int(np.ceil(self.horizon / self.hold)) + 1
+        n = ceil_count("disturbance.hold", self.horizon / self.hold) + 1
+        check_table(
+            "disturbance.hold", n * 2 * VALUE_BYTES, f"{self.hold!r} s over {self.horizon!r} s"
+        )
         rng = np.random.default_rng(self.seed)
         table = rng.uniform(-1.0, 1.0, size=(n, 2)) * np.asarray(self.bound)
         object.__setattr__(self, "_table", table)

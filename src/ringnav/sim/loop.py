@@ -112,6 +112,10 @@ class SimConfig:
         if self.dt > self.t_final:
             raise ConfigError("sim.dt", f"must be <= sim.t_final = {self.t_final}, got {self.dt}")
         n = self.t_final / self.dt
+        if not np.isfinite(n):
+            raise ConfigError(
+                "sim.t_final", f"{self.t_final!r} s is too many control periods of {self.dt!r} s"
+            )
         if abs(n - round(n)) > 1e-6 * max(1.0, n):
             raise ConfigError(
                 "sim.t_final",

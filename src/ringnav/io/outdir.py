@@ -1,0 +1,196 @@
+"""Output folders: checked before computing, locked while written, filled atomically.
+
+* :func:`check_out_dir` refuses, before any simulation, an output path that is a
+  file or a device, that lies under a file, or whose folder cannot be written.
+* :func:`locked` takes an exclusive, non-blocking lock on ``DIR/.ringnav.lock``
+  (``fcntl.flock``); a second writer into the same folder is refused with one
+  line instead of interleaving its files with the first one's. The lock is
+  re-entrant within a process (the CLI holds it while the library writes).
+* :func:`staged` collects a run's files in a fresh hidden folder inside ``DIR``;
+  when all are written it removes the files a run owns (:data:`RUN_FILES`, so no
+  stale ``events.csv`` or PNG survives a rerun) and renames the new ones into
+  place with :func:`os.replace`. On an error or Ctrl-C the staging folder is
+  removed and ``DIR`` is left as it was.
+* :func:`atomic_path` does the same for a single file.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import stat
+import tempfile
+import uuid
+from collections.abc import Iterable, Iterator
+from contextlib import contextmanager
+from fnmatch import fnmatch
+from pathlib import Path
+
+from ringnav.errors import ConfigError
+
+#: The lock file of an output folder.
+LOCK_NAME = ".ringnav.lock"
+#: The files a run owns in its folder (glob patterns): removed before a rerun's land.
+RUN_FILES: tuple[str, ...] = (
+    "timeseries.csv",
+    "metrics.json",
+    "scenario.json",
+    "events.csv",
+    "*.png",
+    "animation*.gif",
+)
+_STAGING = ".ringnav-staging-"
+
+_held: dict[str, int] = {}
+
+
+def _kind(path: Path) -> str:
+    mode = path.stat().st_mode
+    if stat.S_ISCHR(mode) or stat.S_ISBLK(mode):
+        return "a device"
+    if stat.S_ISFIFO(mode) or stat.S_ISSOCK(mode):
+        return "a pipe or socket"
+    return "a file"
+
+
+def check_out_dir(path: Path, field: str = "--out") -> None:
+    """Raise :class:`ConfigError` unless ``path`` is, or can be made, a writable folder.
+
+    Nothing is created: the check probes the folder itself when it exists, or
+    its nearest existing parent, with a temporary file that is removed at once.
+    """
+    path = Path(path)
+    if path.exists():
+        if not path.is_dir():
+            raise ConfigError(field, f"{path} is {_kind(path)}, not a folder; give a folder path")
+        _probe(path, path, field)
+        return
+    parent = path.parent
+    while not parent.exists() and parent != parent.parent:
+        parent = parent.parent
+    if not parent.is_dir():
+        raise ConfigError(
+            field, f"{path} cannot be created: {parent} is {_kind(parent)}, not a folder"
+        )
+    _probe(parent, path, field)
+
+
+def _probe(folder: Path, target: Path, field: str) -> None:
+    try:
+        fd, name = tempfile.mkstemp(prefix=".ringnav-probe-", dir=folder)
+    except OSError as exc:
+        where = "" if folder == target else f" (in {folder})"
+        raise ConfigError(
+            field, f"{target} is not writable{where}: {exc.strerror or exc}"
+        ) from None
+    os.close(fd)
+    os.unlink(name)
+
+
+@contextmanager
+def locked(folder: Path, field: str = "--out") -> Iterator[None]:
+    """Hold an exclusive lock on ``folder`` (created if missing) for the block.
+
+    Raises
+    ------
+    ConfigError
+        One line when another process holds the lock.
+    """
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    key = str(folder.resolve())
+    if key in _held:
+        _held[key] += 1
+        try:
+            yield
+        finally:
+            _held[key] -= 1
+        return
+    try:
+        import fcntl
+    except ImportError:  # pragma: no cover - not POSIX: no lock
+        yield
+        return
+    with open(folder / LOCK_NAME, "a", encoding="utf-8") as fh:
+        try:
+            fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            raise ConfigError(
+                field,
+                f"{folder} is being written by another ringnav process; "
+                "wait for it to finish or choose another folder",
+            ) from None
+        _held[key] = 1
+        try:
+            yield
+        finally:
+            del _held[key]
+            fcntl.flock(fh.fileno(), fcntl.LOCK_UN)
+
+
+def owned_files(folder: Path, patterns: Iterable[str] = RUN_FILES) -> list[Path]:
+    """The files in ``folder`` that match one of ``patterns`` (sorted)."""
+    pats = tuple(patterns)
+    if not folder.is_dir():
+        return []
+    return sorted(
+        p for p in folder.iterdir() if p.is_file() and any(fnmatch(p.name, x) for x in pats)
+    )
+
+
+@contextmanager
+def staged(folder: Path, owned: Iterable[str] = RUN_FILES) -> Iterator[Path]:
+    """Yield an empty staging folder; on success, publish its files into ``folder``.
+
+    Publishing removes the files of ``folder`` that match ``owned``, then moves
+    every staged file in with :func:`os.replace` (atomic per file). On any
+    exception (Ctrl-C included) nothing in ``folder`` changes.
+    """
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    stage = Path(tempfile.mkdtemp(prefix=_STAGING, dir=folder))
+    try:
+        yield stage
+        for old in owned_files(folder, owned):
+            old.unlink()
+        for new in sorted(stage.iterdir()):
+            os.replace(new, folder / new.name)
+    finally:
+        shutil.rmtree(stage, ignore_errors=True)
+
+
+def temp_name(path: Path) -> Path:
+    """A fresh hidden name next to ``path`` that keeps its suffix (``.x.1a2b.tmp.png``)."""
+    return path.with_name(f".{path.stem}.{uuid.uuid4().hex[:8]}.tmp{path.suffix}")
+
+
+@contextmanager
+def atomic_path(path: Path) -> Iterator[Path]:
+    """Yield a temporary path next to ``path``; rename it onto ``path`` when the block succeeds.
+
+    The temporary file is removed on any exception (Ctrl-C included).
+    """
+    path = Path(path)
+    tmp = temp_name(path)
+    try:
+        yield tmp
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+
+
+def write_text_atomic(path: Path, text: str) -> None:
+    """Write ``text`` (UTF-8) to ``path`` through a temporary file and a rename."""
+    with atomic_path(path) as tmp:
+        tmp.write_text(text, "utf-8")
+
+
+def describe_os_error(exc: OSError) -> str:
+    """One line for an I/O error: the path(s) and what went wrong."""
+    what = exc.strerror or str(exc) or type(exc).__name__
+    if exc.filename is None:
+        return what
+    where = str(exc.filename)
+    if getattr(exc, "filename2", None) is not None:
+        where += f" -> {exc.filename2}"
+    return f"{where}: {what}"

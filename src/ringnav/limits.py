@@ -1,0 +1,239 @@
+"""Bounded work: estimate a run's or a sweep's size before anything is allocated.
+
+Every estimate is done with Python integers (no int64 overflow) from the
+scenario's numbers, and refused above a limit with one line naming the key,
+the estimate and how to raise the limit. The limits are read from the
+environment at each check, so they apply to the library and the CLI alike:
+
+==========================  ==============  =====================================
+variable                    default         what it bounds
+==========================  ==============  =====================================
+``RINGNAV_MAX_MEMORY``      ``2GiB``        recorded series of one run, and the
+                                            random disturbance tables of a run or
+                                            of a sweep chunk
+``RINGNAV_MAX_STEPS``       ``1000000000``  RK4 steps of one run (calibration
+                                            included): the work, not the memory
+``RINGNAV_MAX_RUNS``        ``10000000``    runs of one sweep
+==========================  ==============  =====================================
+
+A memory limit may carry a suffix (``512MiB``, ``8GiB``, ``1.5GB``); the others
+are plain numbers (``1e10`` is accepted). See ``docs/RELIABILITY.md``.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass
+
+from ringnav.errors import ConfigError
+
+MEMORY = "RINGNAV_MAX_MEMORY"
+STEPS = "RINGNAV_MAX_STEPS"
+RUNS = "RINGNAV_MAX_RUNS"
+
+DEFAULTS: dict[str, int] = {MEMORY: 2 * 1024**3, STEPS: 10**9, RUNS: 10**7}
+_SUFFIXES = {
+    "": 1,
+    "B": 1,
+    "K": 1024,
+    "KB": 1000,
+    "KIB": 1024,
+    "M": 1024**2,
+    "MB": 1000**2,
+    "MIB": 1024**2,
+    "G": 1024**3,
+    "GB": 1000**3,
+    "GIB": 1024**3,
+    "T": 1024**4,
+    "TB": 1000**4,
+    "TIB": 1024**4,
+}
+#: Bytes per recorded value (float64).
+VALUE_BYTES = 8
+
+
+def limit(name: str) -> int:
+    """The current value of the limit ``name`` (an environment variable), as an int."""
+    raw = os.environ.get(name, "").strip()
+    if not raw:
+        return DEFAULTS[name]
+    number, unit = raw, ""
+    if name == MEMORY:
+        stripped = raw.rstrip("BbIiKkMmGgTt")
+        number, unit = stripped.strip(), raw[len(stripped) :].strip().upper()
+    try:
+        value = float(number)
+    except ValueError:
+        value = float("nan")
+    if unit not in _SUFFIXES or not math.isfinite(value) or value < 1:
+        allowed = "bytes >= 1, optionally with a suffix such as 512MiB or 8GiB"
+        raise ConfigError(
+            name, f"must be {allowed if name == MEMORY else 'a number >= 1'}, got {raw!r}"
+        )
+    return int(value * _SUFFIXES[unit])
+
+
+def human_bytes(n: int) -> str:
+    """``n`` bytes as a short string (KiB, MiB, GiB, ...)."""
+    size = float(n)
+    for unit in ("B", "KiB", "MiB", "GiB", "TiB", "PiB"):
+        if size < 1024 or unit == "PiB":
+            return f"{size:.0f} {unit}" if unit == "B" else f"{size:.3g} {unit}"
+        size /= 1024
+    return f"{n} B"  # pragma: no cover
+
+
+def _human_count(n: int) -> str:
+    return str(n) if n < 10**7 else f"{float(n):.3g}"
+
+
+def ceil_count(field: str, value: float) -> int:
+    """``ceil(value)`` as a Python int, refusing a value too large to be a count."""
+    if not math.isfinite(value):
+        raise ConfigError(field, f"asks for {value!r} steps or samples, too many to count")
+    return max(0, math.ceil(value))
+
+
+def refuse_above(field: str, amount: int, name: str, what: str, hint: str) -> None:
+    """Raise :class:`ConfigError` when ``amount`` exceeds the limit ``name``.
+
+    ``what`` describes the estimate (``"records 1e8 samples x 17 signals = 12 GiB"``),
+    ``hint`` the usual fix (``"shorten sim.t_final"``).
+    """
+    cap = limit(name)
+    if amount <= cap:
+        return
+    shown = human_bytes(cap) if name == MEMORY else _human_count(cap)
+    raise ConfigError(
+        field,
+        f"{what}, above the limit of {shown}; {hint}, or raise the limit "
+        f"with the environment variable {name} (see docs/RELIABILITY.md)",
+    )
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class RunEstimate:
+    """The size of one simulation, estimated before it runs.
+
+    Attributes
+    ----------
+    samples : int
+        Recorded samples (control periods + 1).
+    substeps : int
+        RK4 steps per control period.
+    calibration : int
+        Control periods of the gyro calibration before the run.
+    steps : int
+        RK4 steps, calibration included.
+    series_bytes : int
+        Memory of the recorded series, bytes.
+    table_bytes : int
+        Memory of the random disturbance table, bytes.
+    """
+
+    samples: int
+    substeps: int
+    calibration: int
+    steps: int
+    series_bytes: int
+    table_bytes: int
+
+
+def estimate_run(
+    *,
+    t_final: float,
+    dt: float,
+    max_step: float,
+    signals: int,
+    calibration_time: float = 0.0,
+    hold: float | None = None,
+) -> RunEstimate:
+    """Estimate a run of ``t_final`` s sampled every ``dt`` s (``signals`` recorded series).
+
+    ``hold`` is the random disturbance's step, s (None: no random table). Inputs
+    must be positive finite numbers (the scenario has checked them); the counts
+    are Python ints, so no estimate overflows.
+    """
+    periods = ceil_count("sim.t_final", t_final / dt - 1e-9)
+    substeps = max(1, ceil_count("sim.max_step", dt / max_step - 1e-9))
+    calibration = ceil_count("estimator.calibration_time", calibration_time / dt - 1e-9)
+    samples = periods + 1
+    table = 0 if hold is None else (ceil_count("disturbance.hold", t_final / hold) + 1) * 2
+    return RunEstimate(
+        samples=samples,
+        substeps=substeps,
+        calibration=calibration,
+        steps=(periods + calibration) * substeps,
+        series_bytes=samples * signals * VALUE_BYTES,
+        table_bytes=table * VALUE_BYTES,
+    )
+
+
+def check_run(
+    *,
+    t_final: float,
+    dt: float,
+    max_step: float,
+    signals: int,
+    calibration_time: float = 0.0,
+    hold: float | None = None,
+) -> RunEstimate:
+    """:func:`estimate_run`, refused above ``RINGNAV_MAX_MEMORY`` or ``RINGNAV_MAX_STEPS``."""
+    est = estimate_run(
+        t_final=t_final,
+        dt=dt,
+        max_step=max_step,
+        signals=signals,
+        calibration_time=calibration_time,
+        hold=hold,
+    )
+    refuse_above(
+        "sim.t_final",
+        est.series_bytes,
+        MEMORY,
+        f"{t_final!r} s at sim.dt = {dt!r} records {_human_count(est.samples)} samples x "
+        f"{signals} signals = {human_bytes(est.series_bytes)}",
+        "shorten sim.t_final or lengthen sim.dt",
+    )
+    if hold is not None:
+        check_table("disturbance.hold", est.table_bytes, f"{hold!r} s over {t_final!r} s")
+    periods = est.samples - 1
+    if est.calibration > periods:
+        field, hint = "estimator.calibration_time", "shorten estimator.calibration_time"
+    elif est.substeps > 1 and est.substeps >= periods:
+        field, hint = "sim.max_step", "use a larger sim.max_step"
+    else:
+        field, hint = "sim.t_final", "shorten sim.t_final"
+    refuse_above(
+        field,
+        est.steps,
+        STEPS,
+        f"asks for {_human_count(est.steps)} RK4 steps (sim.t_final = {t_final!r}, "
+        f"sim.dt = {dt!r}, sim.max_step = {max_step!r}"
+        + (f", estimator.calibration_time = {calibration_time!r})" if calibration_time else ")"),
+        hint,
+    )
+    return est
+
+
+def check_table(field: str, nbytes: int, what: str) -> None:
+    """Refuse a random disturbance table of ``nbytes`` above ``RINGNAV_MAX_MEMORY``."""
+    refuse_above(
+        field,
+        nbytes,
+        MEMORY,
+        f"{what} needs a random disturbance table of {human_bytes(nbytes)}",
+        "use a longer disturbance.hold",
+    )
+
+
+def check_runs(field: str, runs: int) -> None:
+    """Refuse a sweep of more than ``RINGNAV_MAX_RUNS`` runs."""
+    refuse_above(
+        field,
+        runs,
+        RUNS,
+        f"the sweep has {_human_count(runs)} runs",
+        "use fewer grid points or random draws",
+    )
