@@ -48,16 +48,26 @@ def _progress_printer(label: str) -> Callable[[int, int], None]:
 
 def cmd_run(args: argparse.Namespace) -> int:
     """``ringnav run``."""
-    from ringnav.metrics import jsonable
-    from ringnav.runner import run, write_outputs
+    from ringnav.io.outdir import check_out_dir, locked
+    from ringnav.runner import check_budget
     from ringnav.scenarios.loader import load_scenario
 
     sc = load_scenario(args.scenario, args.set or [])
     bag_options = _bag_options(args)  # checks the extra and the flags before simulating
+    check_budget(sc)
+    out = Path(args.out)
+    check_out_dir(out)
+    with locked(out):
+        return _run_locked(args, sc, out, bag_options)
+
+
+def _run_locked(args: argparse.Namespace, sc: Any, out: Path, bag_options: Any) -> int:
+    from ringnav.metrics import jsonable
+    from ringnav.runner import run, write_outputs
+
     t0 = time.perf_counter()
     progress = None if args.quiet else _progress_printer(sc.name)
     result = run(sc, progress=progress)
-    out = Path(args.out)
     write_outputs(result, out, figures=not args.no_figures)
     if not args.quiet:
         m = jsonable(result.metrics)
@@ -82,9 +92,12 @@ def _bag_options(args: argparse.Namespace) -> Any:
     if not args.bag:
         return None
     from ringnav.io.bag import BagOptions, check_bag_path
+    from ringnav.io.outdir import check_out_dir
 
     require_extra("rosbags.rosbag2", "ros", field="bag", feature="writing a ROS 2 bag")
     check_bag_path(Path(args.bag))
+    check_out_dir(Path(args.bag), field="--bag")
+    check_out_dir(Path(args.bag).parent, field="--bag")
     return BagOptions(rate=None if args.bag_rate == 0 else args.bag_rate)
 
 
@@ -101,11 +114,15 @@ def _export(args: argparse.Namespace, result: Any, out: Path, bag_options: Any) 
             f"{time.perf_counter() - t0:.1f} s)"
         )
     if args.animate:
+        from ringnav.io.outdir import atomic_path
         from ringnav.viz.animate import animate_run
 
         t0 = time.perf_counter()
-        gif = animate_run(result, out / "animation.gif")
-        lines.append(f"wrote {gif.path} ({gif.frames} frames, {time.perf_counter() - t0:.1f} s)")
+        with atomic_path(out / "animation.gif") as tmp:
+            gif = animate_run(result, tmp)
+        lines.append(
+            f"wrote {out / 'animation.gif'} ({gif.frames} frames, {time.perf_counter() - t0:.1f} s)"
+        )
     return lines
 
 
@@ -125,11 +142,13 @@ def cmd_animate(args: argparse.Namespace) -> int:
 
 def cmd_reproduce(args: argparse.Namespace) -> int:
     """``ringnav reproduce``."""
+    from ringnav.io.outdir import checked_out
     from ringnav.reproduce import reproduce
 
     t0 = time.perf_counter()
     log = (lambda s: None) if args.quiet else print
-    results = reproduce(Path(args.out), overrides=args.set or [], log=log)
+    with checked_out(args.out):
+        results = reproduce(Path(args.out), overrides=args.set or [], log=log)
     if not args.quiet:
         print(f"reproduced {len(results)} scenarios in {time.perf_counter() - t0:.1f} s")
     return 0 if all(r.trajectory.ok for r in results.values()) else 1
@@ -138,19 +157,18 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
 def cmd_benchmark(args: argparse.Namespace) -> int:
     """``ringnav benchmark``: :func:`ringnav.benchmark.benchmark`."""
     from ringnav.benchmark import METHODS, BenchmarkConfig, benchmark, method_named
+    from ringnav.io.outdir import checked_out
 
     methods = (
         [method_named(n.strip()) for n in args.methods.split(",")] if args.methods else METHODS
     )
     t0 = time.perf_counter()
     log = (lambda s: None) if args.quiet else print
-    benchmark(
-        Path(args.out),
-        config=BenchmarkConfig(plant=args.plant, disturbance=args.disturbance),
-        methods=methods,
-        figures=not args.no_figures,
-        log=log,
-    )
+    config = BenchmarkConfig(plant=args.plant, disturbance=args.disturbance)
+    with checked_out(args.out):
+        benchmark(
+            Path(args.out), config=config, methods=methods, figures=not args.no_figures, log=log
+        )
     log(f"benchmark done in {time.perf_counter() - t0:.1f} s; wrote {args.out}/summary.md")
     return 0
 
@@ -280,6 +298,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         code: int = args.handler(args)
     except ConfigError as exc:
         print(f"ringnav: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except OSError as exc:
+        from ringnav.io.outdir import describe_os_error
+
+        print(f"ringnav: error: {describe_os_error(exc)}", file=sys.stderr)
         return EXIT_USAGE
     except KeyboardInterrupt:
         print("ringnav: interrupted", file=sys.stderr)

@@ -11,6 +11,7 @@ from ringnav.io.timeseries import read_timeseries, write_events, write_timeserie
 from ringnav.limits import RunEstimate, check_run
 from ringnav.metrics import compute_metrics, jsonable, reference_metrics
 from ringnav.results import RunResult
+from ringnav.runtime.loop import RUNTIME_SIGNALS
 from ringnav.scenarios.build import (
     build_loop,
     build_reference,
@@ -19,7 +20,6 @@ from ringnav.scenarios.build import (
     reference_start,
 )
 from ringnav.scenarios.engines import check_engine
-from ringnav.runtime.loop import RUNTIME_SIGNALS
 from ringnav.scenarios.loader import Scenario
 from ringnav.sim.reference_only import simulate_reference
 from ringnav.sim.sampled import simulate

@@ -34,8 +34,11 @@ zero stamp as "latest" (tf2). Header stamps equal the bag's receive times.
 from __future__ import annotations
 
 import json
+import os
 import shutil
+import tempfile
 from collections.abc import Iterator, Mapping
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Final
@@ -121,12 +124,24 @@ def check_bag_path(path: Path) -> None:
         )
 
 
-def _prepare_output(path: Path) -> None:
-    """Make room for the bag: replace an empty folder or an earlier bag, refuse anything else."""
+@contextmanager
+def _staged_bag(path: Path) -> Iterator[Path]:
+    """Yield where to write the bag; on success it replaces an earlier bag at ``path``.
+
+    The bag is written under a hidden folder beside ``path`` (same file system)
+    and renamed into place only when complete, so an error or Ctrl-C leaves any
+    earlier bag untouched and no half-written one.
+    """
     check_bag_path(path)
-    if path.exists():
-        shutil.rmtree(path)
     path.parent.mkdir(parents=True, exist_ok=True)
+    stage = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent))
+    try:
+        yield stage / path.name
+        if path.exists():
+            shutil.rmtree(path)
+        os.replace(stage / path.name, path)
+    finally:
+        shutil.rmtree(stage, ignore_errors=True)
 
 
 def single_run(signals: Mapping[str, Any]) -> dict[str, FloatArray]:
@@ -215,8 +230,6 @@ def write_bag(
     BagSummary
     """
     require_extra("rosbags.rosbag2", "ros", field="bag", feature="writing a ROS 2 bag")
-    from rosbags.rosbag2 import CompressionFormat, CompressionMode, StoragePlugin, Writer
-
     from ringnav.io.messages import Messages
 
     opts = options or BagOptions()
@@ -230,7 +243,27 @@ def write_bag(
     msgs = Messages(opts)
 
     path = Path(path)
-    _prepare_output(path)
+    with _staged_bag(path) as tmp:
+        counts = _write(tmp, opts, msgs, cols, stamps, sources, params, ring)
+    rate = 1.0 / (stride * (float(t[1] - t[0]))) if t.size > 1 else 0.0
+    return BagSummary(
+        path=path, counts=counts, stride=stride, rate=rate, start_ns=opts.start_ns, sources=sources
+    )
+
+
+def _write(
+    path: Path,
+    opts: BagOptions,
+    msgs: Messages,
+    cols: Mapping[str, list[float]],
+    stamps: list[int],
+    sources: Any,
+    params: Mapping[str, Any] | None,
+    ring: Any,
+) -> dict[str, int]:
+    """Write the bag's messages into ``path``; return the message count per topic."""
+    from rosbags.rosbag2 import CompressionFormat, CompressionMode, StoragePlugin, Writer
+
     counts: dict[str, int] = {}
     writer = Writer(path, version=BAG_VERSION, storage_plugin=StoragePlugin.MCAP)
     if opts.compress:
@@ -257,10 +290,7 @@ def write_bag(
         for k, stamp in enumerate(stamps):
             for topic, message in _sample_messages(msgs, cols, k, stamp, conns):
                 emit(topic, stamp, message)
-    rate = 1.0 / (stride * (float(t[1] - t[0]))) if t.size > 1 else 0.0
-    return BagSummary(
-        path=path, counts=counts, stride=stride, rate=rate, start_ns=opts.start_ns, sources=sources
-    )
+    return counts
 
 
 def _sample_messages(

@@ -128,6 +128,14 @@ def locked(folder: Path, field: str = "--out") -> Iterator[None]:
             fcntl.flock(fh.fileno(), fcntl.LOCK_UN)
 
 
+@contextmanager
+def checked_out(out: str | Path, field: str = "--out") -> Iterator[None]:
+    """:func:`check_out_dir` now, then hold the folder's :func:`locked` for the block."""
+    check_out_dir(Path(out), field)
+    with locked(Path(out), field):
+        yield
+
+
 def owned_files(folder: Path, patterns: Iterable[str] = RUN_FILES) -> list[Path]:
     """The files in ``folder`` that match one of ``patterns`` (sorted)."""
     pats = tuple(patterns)

@@ -6,8 +6,10 @@ Each disturbance is a frozen dataclass and a pure function of time:
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from numbers import Real
 from typing import Protocol
 
 import numpy as np
@@ -138,28 +140,73 @@ class PiecewiseConstantRandom:
 class FunctionDisturbance:
     """A user function ``f(t) -> (d1, d2)`` with its declared bounds.
 
-    ``f`` must accept a float and return two numbers; it is evaluated at every
-    integrator stage, so it should be cheap and deterministic.
+    ``f`` must accept a float and return two finite numbers; it is evaluated at
+    every integrator stage, so it should be cheap and deterministic. An
+    exception raised by ``f``, or anything but two finite numbers returned by
+    it, becomes a :class:`ConfigError` on ``disturbance.function`` naming the
+    function and the time.
+
+    Parameters
+    ----------
+    function : callable
+        ``f(t) -> (d1, d2)``, m/s and rad/s.
+    bound : (float, float)
+        Declared bounds of ``|d1|`` and ``|d2|`` (>= 0).
+    name : str
+        How errors name the function (default ``module:qualname``).
     """
 
     function: Callable[[float], tuple[float, float]]
     bound: tuple[float, float]
+    name: str = ""
 
     def __post_init__(self) -> None:
         if not callable(self.function):
             raise ConfigError("disturbance.function", "must be callable as f(t) -> (d1, d2)")
         for i in range(2):
             require_nonnegative(f"disturbance.d{i + 1}_amplitude", self.bound[i])
+        if not self.name:
+            fn = self.function
+            module = getattr(fn, "__module__", None) or "?"
+            attr = getattr(fn, "__qualname__", None) or type(fn).__qualname__
+            object.__setattr__(self, "name", f"{module}:{attr}")
 
     def __call__(self, t: float | FloatArray) -> FloatArray:
         """Evaluate ``f`` at each time."""
         tt = np.asarray(t, dtype=np.float64)
-        flat = [np.asarray(self.function(float(ti)), dtype=np.float64) for ti in tt.ravel()]
+        flat = [self._at(float(ti)) for ti in tt.ravel()]
         out = np.stack(flat) if flat else np.zeros((0, 2))
-        if out.shape[-1] != 2:
-            raise ConfigError("disturbance.function", "must return two values (d1, d2)")
         return out.reshape((*tt.shape, 2))
+
+    def _at(self, t: float) -> FloatArray:
+        try:
+            value = self.function(t)
+        except Exception as exc:
+            raise ConfigError(
+                "disturbance.function",
+                f"{self.name} raised {type(exc).__name__}: {_short(exc)} at t = {t!r}",
+            ) from None
+        try:
+            items = list(value)  # type: ignore[call-overload]
+        except TypeError:
+            items = []
+        ok = len(items) == 2 and all(
+            isinstance(v, Real) and not isinstance(v, bool) and math.isfinite(v) for v in items
+        )
+        if not ok:
+            raise ConfigError(
+                "disturbance.function",
+                f"{self.name} returned {_short(value)} at t = {t!r}; "
+                "must return two finite numbers (d1, d2)",
+            )
+        return np.asarray(items, dtype=np.float64)
 
     def channel_bounds(self) -> tuple[float, float]:
         """The declared bounds."""
         return (float(self.bound[0]), float(self.bound[1]))
+
+
+def _short(obj: object, width: int = 80) -> str:
+    """``repr``/``str`` of ``obj`` on one line, cut to ``width`` characters."""
+    text = (str(obj) if isinstance(obj, BaseException) else repr(obj)).replace("\n", " ")
+    return text if len(text) <= width else text[: width - 3] + "..."

@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 
 from ringnav.errors import ConfigError
+from ringnav.io.outdir import checked_out
 
 STUDIES = ("entry-map", "disturbance-bound", "gains", "faults")
 
@@ -102,8 +103,9 @@ def cmd_faults(args: argparse.Namespace) -> int:
     log = (lambda s: None) if args.quiet else print
     # --quick: a smoke version with 8 s runs (faults start at t = 6 s)
     t_final = min(args.t_final, 8.0) if args.quick else args.t_final
-    rows = run_fault_study(base, t_final=t_final, log=log)
-    paths = write_fault_study(rows, Path(args.out))
+    with checked_out(args.out):
+        rows = run_fault_study(base, t_final=t_final, log=log)
+        paths = write_fault_study(rows, Path(args.out))
     log(f"wrote {', '.join(str(p) for p in paths)}")
     return 0
 
@@ -116,7 +118,8 @@ def cmd_study(args: argparse.Namespace) -> int:
         return cmd_faults(args)
     module = importlib.import_module(f"ringnav.studies.{args.name.replace('-', '_')}")
     log = (lambda s: None) if args.quiet else print
-    written = module.run_study(Path(args.out), quick=args.quick, backend=args.backend, log=log)
+    with checked_out(args.out):
+        written = module.run_study(Path(args.out), quick=args.quick, backend=args.backend, log=log)
     if not args.quiet:
         print(f"wrote {len(written)} files into {args.out}/")
     return 0
