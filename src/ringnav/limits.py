@@ -217,14 +217,16 @@ def check_run(
     return est
 
 
-def check_table(field: str, nbytes: int, what: str) -> None:
+def check_table(
+    field: str, nbytes: int, what: str, hint: str = "use a longer disturbance.hold"
+) -> None:
     """Refuse a random disturbance table of ``nbytes`` above ``RINGNAV_MAX_MEMORY``."""
     refuse_above(
         field,
         nbytes,
         MEMORY,
         f"{what} needs a random disturbance table of {human_bytes(nbytes)}",
-        "use a longer disturbance.hold",
+        hint,
     )
 
 

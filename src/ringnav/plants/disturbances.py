@@ -187,7 +187,7 @@ class FunctionDisturbance:
                 f"{self.name} raised {type(exc).__name__}: {_short(exc)} at t = {t!r}",
             ) from None
         try:
-            items = list(value)  # type: ignore[call-overload]
+            items = list(value)
         except TypeError:
             items = []
         ok = len(items) == 2 and all(

@@ -1,8 +1,13 @@
 """Run a sweep chunk by chunk: in-process, on a LocalCluster, or on a Dask scheduler.
 
 Each finished chunk is written at once (``chunks/chunk-NNNNN.parquet``, via a
-temporary file and an atomic rename), so an interrupted sweep keeps every chunk
-it finished and a rerun of the same command skips them. When all chunks exist
+temporary file and an atomic rename) with its SHA-256 beside it
+(``chunk-NNNNN.sha256``), so an interrupted sweep keeps every chunk it finished
+and a rerun of the same command skips them. A rerun trusts nothing on disk: a
+chunk that is missing, truncated, changed or another chunk's copy is run again
+(:func:`ringnav.sweep.chunks.verify_chunk`), a folder of another sweep
+(``spec.json`` fingerprint) or with chunks but no ``spec.json`` is refused, and
+the folder is locked against a second writer. When all chunks exist
 they are gathered into ``results.parquet`` (row groups streamed, never all in
 memory) and, for pure grids, ``results.nc``.
 """
@@ -10,7 +15,6 @@ memory) and, for pure grids, ``results.nc``.
 from __future__ import annotations
 
 import json
-import os
 import sys
 import time
 from collections.abc import Callable, Iterator
@@ -18,24 +22,16 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any, TextIO
 
+from ringnav import __version__
 from ringnav.batch.engine import Backend
 from ringnav.errors import ConfigError, require_extra
+from ringnav.io.outdir import check_out_dir, locked, write_text_atomic
 from ringnav.scenarios.loader import Scenario
-from ringnav.sweep.chunks import chunk_path, run_chunk
+from ringnav.sweep.chunks import chunk_path, run_chunk, verify_chunk, write_chunk
 from ringnav.sweep.gather import gather
 from ringnav.sweep.spec import SweepSpec
 
 Log = Callable[[str], None]
-
-
-def write_chunk(columns: dict[str, Any], path: Path) -> None:
-    """Write a chunk's table atomically."""
-    import pyarrow as pa
-    import pyarrow.parquet as pq
-
-    tmp = path.with_suffix(".tmp")
-    pq.write_table(pa.table(columns), tmp)
-    os.replace(tmp, path)
 
 
 class Progress:
@@ -119,10 +115,25 @@ def run_sweep(
         raise ConfigError("--workers", f"must be >= 1, got {workers}")
     base = spec.scenario()
     spec.check(base)
-    out.mkdir(parents=True, exist_ok=True)
+    check_out_dir(out)
+    with locked(out):
+        return _run_locked(spec, base, out, workers, scheduler, backend, client, progress, log)
+
+
+def _run_locked(
+    spec: SweepSpec,
+    base: Scenario,
+    out: Path,
+    workers: int,
+    scheduler: str | None,
+    backend: Backend,
+    client: Any,
+    progress: TextIO | None,
+    log: Log,
+) -> Path:
     (out / "chunks").mkdir(exist_ok=True)
-    _check_spec(spec, out)
-    todo = [c for c in range(spec.n_chunks) if not chunk_path(out, c).exists()]
+    _check_spec(spec, out, base)
+    todo = _unverified(spec, out, log)
     skipped = spec.n_chunks - len(todo)
     if skipped:
         log(
@@ -167,19 +178,40 @@ def _distributed(
         client.cancel(futures)
 
 
-def _check_spec(spec: SweepSpec, out: Path) -> None:
+def _unverified(spec: SweepSpec, out: Path, log: Log) -> list[int]:
+    """The chunks to run: missing ones, and (said in one log line) those that fail verification."""
+    todo, bad = [], []
+    for c in range(spec.n_chunks):
+        why = verify_chunk(spec, out, c)
+        if why is not None:
+            todo.append(c)
+            if why != "missing":
+                bad.append(f"chunk {c} {why}")
+    if bad:
+        shown = "; ".join(bad[:5]) + (f"; and {len(bad) - 5} more" if len(bad) > 5 else "")
+        log(f"re-running {len(bad)} chunk(s) in {out} that failed verification: {shown}")
+    return todo
+
+
+def _check_spec(spec: SweepSpec, out: Path, base: Scenario) -> None:
     path = out / "spec.json"
-    mine = {"fingerprint": spec.fingerprint(), "spec": spec.to_json()}
+    mine = {"fingerprint": spec.fingerprint(base), "spec": spec.to_json(), "version": __version__}
+    if not path.exists() and any((out / "chunks").glob("chunk-*.parquet")):
+        raise ConfigError(
+            "--out",
+            f"{out} holds sweep chunks but no spec.json, so they cannot be checked "
+            "against this sweep; use another folder or delete it",
+        )
     if path.exists():
         try:
             theirs = json.loads(path.read_text("utf-8"))
-        except json.JSONDecodeError:
+        except (json.JSONDecodeError, UnicodeDecodeError):
             theirs = {}
-        if theirs.get("fingerprint") != mine["fingerprint"]:
+        if not isinstance(theirs, dict) or theirs.get("fingerprint") != mine["fingerprint"]:
             raise ConfigError(
                 "--out",
-                f"{out} holds the chunks of a different sweep (spec changed); "
-                "use another folder or delete it",
+                f"{out} holds the chunks of a different sweep (the spec, its base scenario "
+                "or the ringnav version changed); use another folder or delete it",
             )
         return
-    path.write_text(json.dumps(mine, indent=2) + "\n")
+    write_text_atomic(path, json.dumps(mine, indent=2) + "\n")

@@ -9,27 +9,32 @@ import numpy as np
 
 from ringnav.batch.layout import METRICS
 from ringnav.errors import require_extra
+from ringnav.io.outdir import atomic_path
 from ringnav.sweep.chunks import chunk_path
 from ringnav.sweep.spec import SweepSpec
 
 
 def gather(spec: SweepSpec, out: Path) -> Path:
-    """Write ``results.parquet`` from the chunks in order (streamed); return its path."""
+    """Write ``results.parquet`` from the chunks in order (streamed); return its path.
+
+    The table is written under a temporary name and renamed into place; on any
+    error (Ctrl-C included) the temporary file is removed and an earlier
+    ``results.parquet`` is left as it was.
+    """
     import pyarrow.parquet as pq
 
     target = out / "results.parquet"
-    tmp = target.with_suffix(".tmp")
-    writer = None
-    try:
-        for c in range(spec.n_chunks):
-            table = pq.read_table(chunk_path(out, c))
-            if writer is None:
-                writer = pq.ParquetWriter(tmp, table.schema)
-            writer.write_table(table)
-    finally:
-        if writer is not None:
-            writer.close()
-    tmp.replace(target)
+    with atomic_path(target) as tmp:
+        writer = None
+        try:
+            for c in range(spec.n_chunks):
+                table = pq.read_table(chunk_path(out, c))
+                if writer is None:
+                    writer = pq.ParquetWriter(tmp, table.schema)
+                writer.write_table(table)
+        finally:
+            if writer is not None:
+                writer.close()
     if spec.pure_grid:
         write_grid(spec, target, out / "results.nc")
     return target
@@ -61,6 +66,5 @@ def write_grid(spec: SweepSpec, parquet: Path, path: Path) -> None:
     ds = grid_dataset(spec, table)
     for name in ("circulation", "status"):
         ds[name] = ds[name].astype(str)
-    tmp = path.with_suffix(".tmp")
-    ds.to_netcdf(tmp, engine="h5netcdf")
-    tmp.replace(path)
+    with atomic_path(path) as tmp:
+        ds.to_netcdf(tmp, engine="h5netcdf")

@@ -44,8 +44,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from ringnav import __version__
 from ringnav.batch.pack import MEMBER_KEYS
 from ringnav.errors import ConfigError
+from ringnav.limits import VALUE_BYTES, ceil_count, check_run, check_runs, check_table
 from ringnav.scenarios.engines import check_batch
 from ringnav.scenarios.loader import Scenario, load_scenario
 from ringnav.scenarios.schema import key_for
@@ -127,6 +129,7 @@ class SweepSpec:
             raise ConfigError("grid", "a field is varied twice (in [grid] and [random])")
         if not names and self.n_random == 1:
             raise ConfigError("grid", "the spec varies nothing; add a [grid] or [random] table")
+        check_runs("grid" if self.size > self.n_random else "random.n", self.size)
         for name in [*names, *self.links]:
             key_for(name)
             if name not in MEMBER_KEYS:
@@ -146,8 +149,8 @@ class SweepSpec:
 
     @property
     def size(self) -> int:
-        """Total number of runs."""
-        return int(np.prod(self.shape, dtype=np.int64)) * self.n_random
+        """Total number of runs (a Python int: no overflow)."""
+        return math.prod(self.shape) * self.n_random
 
     @property
     def n_chunks(self) -> int:
@@ -187,15 +190,51 @@ class SweepSpec:
         return kinds is None or "random" in kinds
 
     def check(self, base: Scenario) -> None:
-        """Refuse, before anything runs, a sweep the batch engine cannot run as asked."""
+        """Refuse, before anything runs, a sweep the batch engine cannot run as asked.
+
+        Also refused: a run of more RK4 steps than ``RINGNAV_MAX_STEPS``, and a
+        chunk whose random disturbance tables exceed ``RINGNAV_MAX_MEMORY``
+        (:mod:`ringnav.limits`).
+        """
         columns = self.values()
         if self.seeds_matter(base):
             columns.setdefault("disturbance.seed", None)
         check_batch(base, columns)
+        t_final = base["sim.t_final"]
+        check_run(t_final=t_final, dt=base["sim.dt"], max_step=base["sim.max_step"], signals=0)
+        if self.seeds_matter(base):
+            holds = columns.get("disturbance.hold", (base.get("disturbance.hold"),))
+            if holds is None:  # drawn: the smallest value its distribution allows
+                drawn = next(r for r in self.random if r.name == "disturbance.hold")
+                holds = (drawn.args[0],) if drawn.dist in ("uniform", "loguniform") else ()
+            positive = [h for h in holds if isinstance(h, int | float) and h > 0]
+            if positive:
+                hold = min(positive)
+                rows = ceil_count("disturbance.hold", t_final / hold) + 1
+                members = min(self.chunk_size, self.size)
+                check_table(
+                    "disturbance.hold",
+                    members * rows * 2 * VALUE_BYTES,
+                    f"{hold!r} s over {t_final!r} s for the {members} runs of a chunk",
+                    "use a longer disturbance.hold or a smaller sweep.chunk_size",
+                )
 
-    def fingerprint(self) -> str:
-        """A hash of everything that determines the results."""
-        return hashlib.sha256(json.dumps(self.to_json(), sort_keys=True).encode()).hexdigest()[:16]
+    def fingerprint(self, base: Scenario | None = None) -> str:
+        """A hash of everything that determines the results.
+
+        It covers the spec, the *resolved* base scenario (every value of the base
+        file and of the files it inherits from, bundled ones included, after the
+        overrides: editing any of them changes the fingerprint) and the package
+        version. ``base`` is ``self.scenario()`` when the caller has it.
+        """
+        base = base if base is not None else self.scenario()
+        doc = {
+            "spec": self.to_json(),
+            "base_values": dict(base.values),
+            "version": __version__,
+        }
+        text = json.dumps(doc, sort_keys=True, default=repr)
+        return hashlib.sha256(text.encode()).hexdigest()[:16]
 
     def to_json(self) -> dict[str, Any]:
         """A JSON-able description (stored next to the results)."""
@@ -281,6 +320,25 @@ def _grid_axis(name: str, v: Any) -> GridAxis:
     return GridAxis(name=name, values=tuple(float(x) for x in np.linspace(start, stop, num)))
 
 
+def _check_run_count(grid: Mapping[str, Any], n_random: Any) -> None:
+    """Refuse a spec with more runs than ``RINGNAV_MAX_RUNS``, counted with Python ints."""
+    sizes: dict[str, int] = {}
+    for name, v in grid.items():
+        if not isinstance(v, Mapping):
+            continue
+        if "values" in v and isinstance(v["values"], list):
+            sizes[f"grid.{name}.values"] = len(v["values"])
+        elif isinstance(v.get("num"), int) and not isinstance(v["num"], bool) and v["num"] >= 1:
+            sizes[f"grid.{name}.num"] = v["num"]
+    if isinstance(n_random, int) and not isinstance(n_random, bool) and n_random >= 1:
+        sizes["random.n"] = n_random
+    if not sizes:
+        return
+    runs = math.prod(sizes.values())
+    largest = max(sizes, key=lambda k: sizes[k])
+    check_runs(largest, runs)
+
+
 def _random_field(name: str, v: Any) -> RandomField:
     where = f"random.{name}"
     if not isinstance(v, Mapping) or "dist" not in v:
@@ -341,11 +399,13 @@ def parse_spec(doc: Mapping[str, Any], *, source: str = "spec") -> SweepSpec:
     for t, s in links.items():
         if not isinstance(s, str):
             raise ConfigError(f"sweep.link.{t}", f"must name a varied field, got {s!r}")
-    grid = tuple(_grid_axis(k, v) for k, v in _leaves(doc.get("grid", {})).items())
+    grid_doc = _leaves(doc.get("grid", {}))
     rand_doc = dict(doc.get("random", {}))
     n_random = rand_doc.pop("n", 1 if not rand_doc else None)
     if n_random is None:
         raise ConfigError("random.n", "is required with random fields (draws per grid point)")
+    _check_run_count(grid_doc, n_random)  # before any axis is built
+    grid = tuple(_grid_axis(k, v) for k, v in grid_doc.items())
     rand = tuple(_random_field(k, v) for k, v in _leaves(rand_doc).items())
     spec = SweepSpec(
         base=str(sw["base"]),
