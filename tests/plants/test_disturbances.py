@@ -54,3 +54,35 @@ def test_unicycle_rhs_is_equations_1_to_3() -> None:
     d = np.array([[0.1, -0.2]])
     f = unicycle_rhs(q, u, d)
     np.testing.assert_allclose(f, [[2.1 * np.cos(0.3), 2.1 * np.sin(0.3), 0.3]])
+
+
+def _raises(t: float) -> tuple[float, float]:
+    if t > 0.25:
+        raise ZeroDivisionError("gust model blew up")
+    return (0.0, 0.0)
+
+
+@pytest.mark.parametrize(
+    ("fn", "match"),
+    [
+        (_raises, r"_raises raised ZeroDivisionError: gust model blew up at t = 0\.5$"),
+        (lambda t: "calm", r"returned 'calm' at t = 0\.5; must return two finite numbers"),
+        (lambda t: (1.0,), r"returned \(1\.0,\) at t = 0\.5"),
+        (lambda t: (1.0, float("nan")), r"returned \(1\.0, nan\) at t = 0\.5"),
+        (lambda t: (1.0, "2"), r"returned \(1\.0, '2'\)"),
+        (lambda t: None, r"returned None"),
+    ],
+)
+def test_function_disturbance_faults_name_the_function_and_the_time(fn: object, match: str) -> None:
+    d = FunctionDisturbance(function=fn, bound=(1.0, 1.0))  # type: ignore[arg-type]
+    if fn is _raises:
+        np.testing.assert_array_equal(d(0.0), [0.0, 0.0])
+    with pytest.raises(ConfigError, match=r"^disturbance\.function: .*" + match):
+        d(np.array([0.5]))
+
+
+def test_function_disturbance_is_named_by_its_scenario_value() -> None:
+    d = FunctionDisturbance(function=_raises, bound=(1.0, 1.0), name="gusts:model")
+    with pytest.raises(ConfigError, match=r"^disturbance\.function: gusts:model raised"):
+        d(1.0)
+    assert FunctionDisturbance(function=_raises, bound=(0.0, 0.0)).name.endswith(":_raises")

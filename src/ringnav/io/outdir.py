@@ -91,12 +91,16 @@ def _probe(folder: Path, target: Path, field: str) -> None:
 def locked(folder: Path, field: str = "--out") -> Iterator[None]:
     """Hold an exclusive lock on ``folder`` (created if missing) for the block.
 
+    A folder created here that holds nothing but the lock file at the end (the
+    block failed before writing) is removed again.
+
     Raises
     ------
     ConfigError
         One line when another process holds the lock.
     """
     folder = Path(folder)
+    created = not folder.exists()
     folder.mkdir(parents=True, exist_ok=True)
     key = str(folder.resolve())
     if key in _held:
@@ -125,6 +129,10 @@ def locked(folder: Path, field: str = "--out") -> Iterator[None]:
             yield
         finally:
             del _held[key]
+            if created and [p.name for p in folder.iterdir()] == [LOCK_NAME]:
+                # nothing was written: leave no empty folder behind
+                (folder / LOCK_NAME).unlink()
+                folder.rmdir()
             fcntl.flock(fh.fileno(), fcntl.LOCK_UN)
 
 
