@@ -10,6 +10,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from ringnav.errata import errata_checks
+from ringnav.io.outdir import atomic_path, write_text_atomic
 from ringnav.references.vdp import VanDerPol
 from ringnav.runner import RunResult, run, write_outputs
 from ringnav.scenarios.build import build_reference
@@ -85,16 +86,16 @@ def reproduce(
 
     save_fig8(results, out)
     report = render_report(results, scan, overrides)
-    (out / "report.md").write_text(report)
+    write_text_atomic(out / "report.md", report)
     summary = {n: r.metrics for n, r in results.items()}
-    (out / "summary.json").write_text(json.dumps(summary, indent=2, default=str) + "\n")
+    write_text_atomic(out / "summary.json", json.dumps(summary, indent=2, default=str) + "\n")
     log(f"report: {out / 'report.md'}")
     return results
 
 
 def _write_scan(scan: PhaseScan, out: Path) -> None:
     out.mkdir(parents=True, exist_ok=True)
-    with (out / "phase_scan.csv").open("w", newline="") as fh:
+    with atomic_path(out / "phase_scan.csv") as tmp, tmp.open("w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(["phase", "direction", "peak_abs_v", "peak_abs_omega"])
         for d in ("cw", "ccw"):
@@ -104,7 +105,8 @@ def _write_scan(scan: PhaseScan, out: Path) -> None:
                 w.writerow([f"{p:.17g}", d, f"{v:.17g}", f"{om:.17g}"])
     from ringnav.viz.compare import save_phase_scan
 
-    save_phase_scan(scan, out / "phase_scan.png")
+    with atomic_path(out / "phase_scan.png") as tmp:
+        save_phase_scan(scan, tmp)
 
 
 def render_report(
