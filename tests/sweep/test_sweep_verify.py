@@ -210,3 +210,13 @@ def test_random_tables_of_a_chunk_are_bounded(
     err = capsys.readouterr().err.strip()
     assert err.startswith("ringnav: error: disturbance.hold: ")
     assert "sweep.chunk_size" in err
+
+
+def test_a_spec_that_is_not_utf8_is_one_line(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    spec = tmp_path / "latin1.toml"
+    spec.write_bytes(b'[sweep]\nbase = "\xff\xfe"\n')
+    assert main(["sweep", str(spec), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [f"ringnav: error: spec: {spec} is not UTF-8 text (byte 16)"]

@@ -158,18 +158,23 @@ def owned_files(folder: Path, patterns: Iterable[str] = RUN_FILES) -> list[Path]
 def staged(folder: Path, owned: Iterable[str] = RUN_FILES) -> Iterator[Path]:
     """Yield an empty staging folder; on success, publish its files into ``folder``.
 
-    Publishing removes the files of ``folder`` that match ``owned``, then moves
-    every staged file in with :func:`os.replace` (atomic per file). On any
-    exception (Ctrl-C included) nothing in ``folder`` changes.
+    Publishing removes the files of ``folder`` that match ``owned`` and that the
+    new run does not write, then moves every staged file in with
+    :func:`os.replace` (atomic per file: a reader sees the old file or the new
+    one, never a part). On any exception (Ctrl-C included) nothing in
+    ``folder`` changes.
     """
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     stage = Path(tempfile.mkdtemp(prefix=_STAGING, dir=folder))
     try:
         yield stage
+        fresh = sorted(stage.iterdir())
+        names = {p.name for p in fresh}
         for old in owned_files(folder, owned):
-            old.unlink()
-        for new in sorted(stage.iterdir()):
+            if old.name not in names:  # stale: this run does not write it
+                old.unlink()
+        for new in fresh:
             os.replace(new, folder / new.name)
     finally:
         shutil.rmtree(stage, ignore_errors=True)

@@ -47,10 +47,11 @@ from numpy.typing import NDArray
 from ringnav import __version__
 from ringnav.batch.pack import MEMBER_KEYS
 from ringnav.errors import ConfigError
-from ringnav.limits import VALUE_BYTES, ceil_count, check_run, check_runs, check_table
+from ringnav.limits import check_runs
 from ringnav.scenarios.engines import check_batch
 from ringnav.scenarios.loader import Scenario, load_scenario
 from ringnav.scenarios.schema import key_for
+from ringnav.sweep.bounds import check_run_count, check_sweep_budget
 
 DISTRIBUTIONS = ("uniform", "normal", "loguniform", "choice")
 _LEAF_KEYS = {"start", "stop", "num", "values", "dist"}
@@ -200,24 +201,9 @@ class SweepSpec:
         if self.seeds_matter(base):
             columns.setdefault("disturbance.seed", None)
         check_batch(base, columns)
-        t_final = base["sim.t_final"]
-        check_run(t_final=t_final, dt=base["sim.dt"], max_step=base["sim.max_step"], signals=0)
-        if self.seeds_matter(base):
-            holds = columns.get("disturbance.hold", (base.get("disturbance.hold"),))
-            if holds is None:  # drawn: the smallest value its distribution allows
-                drawn = next(r for r in self.random if r.name == "disturbance.hold")
-                holds = (drawn.args[0],) if drawn.dist in ("uniform", "loguniform") else ()
-            positive = [h for h in holds if isinstance(h, int | float) and h > 0]
-            if positive:
-                hold = min(positive)
-                rows = ceil_count("disturbance.hold", t_final / hold) + 1
-                members = min(self.chunk_size, self.size)
-                check_table(
-                    "disturbance.hold",
-                    members * rows * 2 * VALUE_BYTES,
-                    f"{hold!r} s over {t_final!r} s for the {members} runs of a chunk",
-                    "use a longer disturbance.hold or a smaller sweep.chunk_size",
-                )
+        drawn = {r.name: (r.dist, r.args) for r in self.random}
+        members = min(self.chunk_size, self.size)
+        check_sweep_budget(base, columns, drawn, members, random=self.seeds_matter(base))
 
     def fingerprint(self, base: Scenario | None = None) -> str:
         """A hash of everything that determines the results.
@@ -320,25 +306,6 @@ def _grid_axis(name: str, v: Any) -> GridAxis:
     return GridAxis(name=name, values=tuple(float(x) for x in np.linspace(start, stop, num)))
 
 
-def _check_run_count(grid: Mapping[str, Any], n_random: Any) -> None:
-    """Refuse a spec with more runs than ``RINGNAV_MAX_RUNS``, counted with Python ints."""
-    sizes: dict[str, int] = {}
-    for name, v in grid.items():
-        if not isinstance(v, Mapping):
-            continue
-        if "values" in v and isinstance(v["values"], list):
-            sizes[f"grid.{name}.values"] = len(v["values"])
-        elif isinstance(v.get("num"), int) and not isinstance(v["num"], bool) and v["num"] >= 1:
-            sizes[f"grid.{name}.num"] = v["num"]
-    if isinstance(n_random, int) and not isinstance(n_random, bool) and n_random >= 1:
-        sizes["random.n"] = n_random
-    if not sizes:
-        return
-    runs = math.prod(sizes.values())
-    largest = max(sizes, key=lambda k: sizes[k])
-    check_runs(largest, runs)
-
-
 def _random_field(name: str, v: Any) -> RandomField:
     where = f"random.{name}"
     if not isinstance(v, Mapping) or "dist" not in v:
@@ -404,7 +371,7 @@ def parse_spec(doc: Mapping[str, Any], *, source: str = "spec") -> SweepSpec:
     n_random = rand_doc.pop("n", 1 if not rand_doc else None)
     if n_random is None:
         raise ConfigError("random.n", "is required with random fields (draws per grid point)")
-    _check_run_count(grid_doc, n_random)  # before any axis is built
+    check_run_count(grid_doc, n_random)  # before any axis is built
     grid = tuple(_grid_axis(k, v) for k, v in grid_doc.items())
     rand = tuple(_random_field(k, v) for k, v in _leaves(rand_doc).items())
     spec = SweepSpec(
@@ -430,6 +397,10 @@ def load_spec(path: str | Path) -> SweepSpec:
         doc = tomllib.loads(p.read_text("utf-8"))
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError("spec", f"{path} is not valid TOML: {exc}") from None
+    except UnicodeDecodeError as exc:
+        raise ConfigError("spec", f"{path} is not UTF-8 text (byte {exc.start})") from None
+    except OSError as exc:
+        raise ConfigError("spec", f"{path} cannot be read: {exc.strerror or exc}") from None
     base_dir = p.parent
     sw = doc.get("sweep", {})
     base = sw.get("base") if isinstance(sw, Mapping) else None
