@@ -130,3 +130,17 @@ def test_random_table_is_bounded_in_the_library() -> None:
         PiecewiseConstantRandom(bound=(0.1, 0.1), hold=1e-9, seed=0, horizon=20.0)
     with pytest.raises(ConfigError, match=r"^disturbance\.hold: "):
         PiecewiseConstantRandom(bound=(0.1, 0.1), hold=1e-300, seed=0, horizon=1e300)
+
+
+def test_reproduce_refuses_an_oversized_run_before_the_first_starts(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import ringnav.reproduce
+
+    def never(*a: object, **k: object) -> None:
+        raise AssertionError("ran a scenario anyway")
+
+    monkeypatch.setattr(ringnav.reproduce, "run", never)
+    out = tmp_path / "results"
+    _refused(capsys, ["reproduce", "--set", "sim.t_final=1e5", "--out", str(out)], "sim.t_final")
+    assert not out.exists()

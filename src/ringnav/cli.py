@@ -305,7 +305,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"ringnav: error: {describe_os_error(exc)}", file=sys.stderr)
         return EXIT_USAGE
     except KeyboardInterrupt:
-        print("ringnav: interrupted", file=sys.stderr)
+        # a progress line may be open on a terminal: start the message on its own line
+        start = "\n" if sys.stderr.isatty() else ""
+        print(f"{start}ringnav: interrupted", file=sys.stderr)
         return 130
     return code
 

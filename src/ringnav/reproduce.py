@@ -12,7 +12,7 @@ from pathlib import Path
 from ringnav.errata import errata_checks
 from ringnav.io.outdir import atomic_path, write_text_atomic
 from ringnav.references.vdp import VanDerPol
-from ringnav.runner import RunResult, run, write_outputs
+from ringnav.runner import RunResult, check_budget, run, write_outputs
 from ringnav.scenarios.build import build_reference
 from ringnav.scenarios.loader import bundled_names, load_scenario
 from ringnav.studies.circle_phase import PhaseScan, scan_circle_phase
@@ -55,12 +55,15 @@ def reproduce(
     ``overrides`` are ``--set KEY=VALUE`` strings applied to every scenario (a
     quick smoke run: ``sim.t_final=2``); the report then says so.
     """
+    names = paper_scenarios()
+    scenarios = {name: load_scenario(name, overrides) for name in names}
+    for sc in scenarios.values():  # refuse an oversized run before the first one starts
+        check_budget(sc)
     out.mkdir(parents=True, exist_ok=True)
     results: dict[str, RunResult] = {}
-    names = paper_scenarios()
     for i, name in enumerate(names, 1):
         t0 = time.perf_counter()
-        sc = load_scenario(name, overrides)
+        sc = scenarios[name]
         result = run(sc)
         write_outputs(result, out / name)
         results[name] = result

@@ -208,7 +208,7 @@ def write_text_atomic(path: Path, text: str) -> None:
 
 def describe_os_error(exc: OSError) -> str:
     """One line for an I/O error: the path(s) and what went wrong."""
-    what = exc.strerror or str(exc) or type(exc).__name__
+    what = " ".join((exc.strerror or str(exc) or type(exc).__name__).split())
     if exc.filename is None:
         return what
     where = str(exc.filename)
