@@ -151,3 +151,15 @@ def test_a_second_writer_is_refused_while_the_first_holds_the_lock(tmp_path: Pat
 def test_os_errors_are_one_line_with_the_path() -> None:
     err = OSError(28, "No space left on device", "/data/run/timeseries.csv")
     assert describe_os_error(err) == "/data/run/timeseries.csv: No space left on device"
+
+
+def test_an_os_error_without_a_file_name_gets_the_target_path(tmp_path: Path) -> None:
+    def full_disk() -> None:
+        with staged(tmp_path / "run") as stage:
+            (stage / "timeseries.csv").write_text("part")
+            raise OSError(28, "No space left on device")
+
+    with pytest.raises(OSError, match="No space left") as info:
+        full_disk()
+    assert info.value.filename == str(tmp_path / "run")
+    assert describe_os_error(info.value) == f"{tmp_path / 'run'}: No space left on device"

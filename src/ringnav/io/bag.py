@@ -48,6 +48,7 @@ import numpy as np
 from ringnav.errors import ConfigError, require_extra
 from ringnav.io.kinematics import body_twist, specific_force
 from ringnav.io.options import BagOptions
+from ringnav.io.outdir import naming
 from ringnav.references.base import FloatArray
 from ringnav.references.ring import Ring
 
@@ -136,7 +137,8 @@ def _staged_bag(path: Path) -> Iterator[Path]:
     path.parent.mkdir(parents=True, exist_ok=True)
     stage = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent))
     try:
-        yield stage / path.name
+        with naming(path):
+            yield stage / path.name
         if path.exists():
             shutil.rmtree(path)
         os.replace(stage / path.name, path)

@@ -168,7 +168,8 @@ def staged(folder: Path, owned: Iterable[str] = RUN_FILES) -> Iterator[Path]:
     folder.mkdir(parents=True, exist_ok=True)
     stage = Path(tempfile.mkdtemp(prefix=_STAGING, dir=folder))
     try:
-        yield stage
+        with naming(folder):
+            yield stage
         fresh = sorted(stage.iterdir())
         names = {p.name for p in fresh}
         for old in owned_files(folder, owned):
@@ -178,6 +179,21 @@ def staged(folder: Path, owned: Iterable[str] = RUN_FILES) -> Iterator[Path]:
             os.replace(new, folder / new.name)
     finally:
         shutil.rmtree(stage, ignore_errors=True)
+
+
+@contextmanager
+def naming(path: Path) -> Iterator[None]:
+    """Give an :class:`OSError` raised in the block without a file name the name ``path``.
+
+    A write through an open file (``np.savetxt``, a Parquet writer) reports a
+    full disk without saying which file; the one-line CLI error should.
+    """
+    try:
+        yield
+    except OSError as exc:
+        if exc.filename is not None or exc.errno is None:
+            raise
+        raise OSError(exc.errno, exc.strerror or str(exc), str(path)) from exc
 
 
 def temp_name(path: Path) -> Path:
@@ -194,7 +210,8 @@ def atomic_path(path: Path) -> Iterator[Path]:
     path = Path(path)
     tmp = temp_name(path)
     try:
-        yield tmp
+        with naming(path):
+            yield tmp
         os.replace(tmp, path)
     finally:
         tmp.unlink(missing_ok=True)
