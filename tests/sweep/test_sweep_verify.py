@@ -220,3 +220,59 @@ def test_a_spec_that_is_not_utf8_is_one_line(
     assert main(["sweep", str(spec), "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert err == [f"ringnav: error: spec: {spec} is not UTF-8 text (byte 16)"]
+
+
+def test_interrupt_inside_a_chunk_write_leaves_no_partial_file(
+    sweep: tuple[Path, Path], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    spec_path, out = sweep
+    real = pq.write_table
+
+    def half_then_interrupt(table, where, *a, **k):  # type: ignore[no-untyped-def]
+        Path(where).write_bytes(b"PAR1 half a chunk")
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(pq, "write_table", half_then_interrupt)
+    with pytest.raises(KeyboardInterrupt):
+        _run(spec_path, out)
+    assert sorted(p.name for p in (out / "chunks").iterdir()) == []
+    _no_temp_files(out)
+    monkeypatch.setattr(pq, "write_table", real)
+    assert _run(spec_path, out)["run"] == list(range(8))
+
+
+HOLD = """
+import sys
+from pathlib import Path
+from ringnav.io.outdir import locked
+with locked(Path(sys.argv[1])):
+    print("locked", flush=True)
+    sys.stdin.readline()
+"""
+
+
+def test_a_second_sweep_into_the_same_folder_is_refused(sweep: tuple[Path, Path]) -> None:
+    import os
+    import subprocess
+    import sys
+
+    pytest.importorskip("fcntl")
+    spec_path, out = sweep
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)}
+    with subprocess.Popen(
+        [sys.executable, "-c", HOLD, str(out)],
+        stdin=subprocess.PIPE,
+        stdout=subprocess.PIPE,
+        text=True,
+        env=env,
+    ) as first:
+        assert first.stdout is not None
+        assert first.stdin is not None
+        try:
+            assert first.stdout.readline().strip() == "locked"
+            with pytest.raises(ConfigError, match="being written by another ringnav process"):
+                _run(spec_path, out)
+        finally:
+            first.stdin.close()
+            first.wait(timeout=60)
+    assert not (out / "chunks").exists()
