@@ -15,6 +15,7 @@ from ringnav.errors import ConfigError
 from ringnav.sweep import execute, gather
 from ringnav.sweep.chunks import checksum_path, chunk_path, verify_chunk
 from ringnav.sweep.execute import run_sweep
+from ringnav.sweep.fingerprint import base_files as fingerprint_files
 from ringnav.sweep.spec import load_spec
 
 BASE = """
@@ -140,11 +141,25 @@ def test_editing_the_base_file_between_runs_is_refused(
 def test_fingerprint_follows_the_package_version(
     sweep: tuple[Path, Path], monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    from ringnav.sweep import spec as spec_module
+    from ringnav.sweep import fingerprint
 
     spec = load_spec(sweep[0])
     before = spec.fingerprint()
-    monkeypatch.setattr(spec_module, "__version__", "99.0")
+    monkeypatch.setattr(fingerprint, "__version__", "99.0")
+    assert spec.fingerprint() != before
+
+
+def test_fingerprint_covers_every_file_the_base_inherits_from(tmp_path: Path) -> None:
+    (tmp_path / "parent.toml").write_text('[scenario]\nbase = "fig2"\n[sim]\nt_final = 0.5\n')
+    (tmp_path / "child.toml").write_text('[scenario]\nbase = "parent.toml"\n')
+    (tmp_path / "spec.toml").write_text(SPEC.replace("base.toml", "child.toml"))
+    spec = load_spec(tmp_path / "spec.toml")
+    sources = [s for s, _ in fingerprint_files(spec.base)]
+    assert sources == [str(tmp_path / "child.toml"), str(tmp_path / "parent.toml"), "bundled:fig2"]
+    before = spec.fingerprint()
+    (tmp_path / "parent.toml").write_text(
+        '[scenario]\nbase = "fig2"\n[sim]\nt_final = 0.5  # same value, new text\n'
+    )
     assert spec.fingerprint() != before
 
 

@@ -32,8 +32,6 @@ index, never on chunking or on the machine, and replays with
 
 from __future__ import annotations
 
-import hashlib
-import json
 import math
 import tomllib
 from collections.abc import Mapping, Sequence
@@ -44,7 +42,6 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ringnav import __version__
 from ringnav.batch.pack import MEMBER_KEYS
 from ringnav.errors import ConfigError
 from ringnav.limits import check_runs
@@ -52,6 +49,7 @@ from ringnav.scenarios.engines import check_batch
 from ringnav.scenarios.loader import Scenario, load_scenario
 from ringnav.scenarios.schema import key_for
 from ringnav.sweep.bounds import check_run_count, check_sweep_budget
+from ringnav.sweep.fingerprint import fingerprint
 
 DISTRIBUTIONS = ("uniform", "normal", "loguniform", "choice")
 _LEAF_KEYS = {"start", "stop", "num", "values", "dist"}
@@ -208,19 +206,14 @@ class SweepSpec:
     def fingerprint(self, base: Scenario | None = None) -> str:
         """A hash of everything that determines the results.
 
-        It covers the spec, the *resolved* base scenario (every value of the base
-        file and of the files it inherits from, bundled ones included, after the
-        overrides: editing any of them changes the fingerprint) and the package
-        version. ``base`` is ``self.scenario()`` when the caller has it.
+        It covers the spec, the text of the base file and of every file it
+        inherits from (bundled ones included), the resolved base scenario after
+        the overrides, and the package version
+        (:func:`ringnav.sweep.fingerprint.fingerprint`). ``base`` is
+        ``self.scenario()`` when the caller has it.
         """
         base = base if base is not None else self.scenario()
-        doc = {
-            "spec": self.to_json(),
-            "base_values": dict(base.values),
-            "version": __version__,
-        }
-        text = json.dumps(doc, sort_keys=True, default=repr)
-        return hashlib.sha256(text.encode()).hexdigest()[:16]
+        return fingerprint(self.to_json(), self.base, base)
 
     def to_json(self) -> dict[str, Any]:
         """A JSON-able description (stored next to the results)."""
