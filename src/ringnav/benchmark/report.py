@@ -12,6 +12,7 @@ import numpy as np
 
 from ringnav.benchmark.metrics import RUN_METRICS
 from ringnav.benchmark.run import BenchmarkResult
+from ringnav.io.outdir import atomic_path, write_text_atomic
 from ringnav.tables import cell
 
 #: Summary columns: (column name, metric, statistic, runs used).
@@ -95,7 +96,7 @@ def summarize(result: BenchmarkResult, distance: float | None = None) -> list[di
 
 def write_csv(path: Path, rows: Sequence[dict[str, Any]]) -> None:
     """A CSV with the keys of the first row as header."""
-    with path.open("w", newline="") as fh:
+    with atomic_path(path) as tmp, tmp.open("w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=list(rows[0]))
         w.writeheader()
         for row in rows:
@@ -192,5 +193,5 @@ def write_tables(result: BenchmarkResult, out: Path) -> list[Path]:
     lines += ["## Methods", ""]
     for name, res in result.results.items():
         lines.append(f"- `{name}`: {res.method.label} (simulated in {res.seconds:.1f} s)")
-    (out / "summary.md").write_text("\n".join(lines) + "\n")
+    write_text_atomic(out / "summary.md", "\n".join(lines) + "\n")
     return [out / "runs.csv", out / "summary.csv", out / "summary.md"]

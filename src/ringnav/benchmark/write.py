@@ -11,6 +11,7 @@ from ringnav.benchmark.methods import METHODS, BenchmarkSetup, Method, replica_s
 from ringnav.benchmark.report import write_tables
 from ringnav.benchmark.run import BenchmarkConfig, BenchmarkResult, Log, run_benchmark
 from ringnav.benchmark.starts import StartSet
+from ringnav.io.outdir import write_text_atomic
 
 
 def benchmark(
@@ -36,7 +37,7 @@ def benchmark(
         "config": asdict(config),
         "methods": {m.name: m.label for m in methods},
     }
-    (out / "setup.json").write_text(json.dumps(meta, indent=2, default=str) + "\n")
+    write_text_atomic(out / "setup.json", json.dumps(meta, indent=2, default=str) + "\n")
     if figures:
         from ringnav.viz.benchmark import save_overlays
 

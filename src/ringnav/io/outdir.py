@@ -25,6 +25,7 @@ from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
 from fnmatch import fnmatch
 from pathlib import Path
+from typing import Any
 
 from ringnav.errors import ConfigError
 
@@ -215,6 +216,12 @@ def atomic_path(path: Path) -> Iterator[Path]:
         os.replace(tmp, path)
     finally:
         tmp.unlink(missing_ok=True)
+
+
+def save_figure(fig: Any, path: Path, **kwargs: Any) -> None:
+    """``fig.savefig(path, **kwargs)`` through a temporary name (the suffix picks the format)."""
+    with atomic_path(Path(path)) as tmp:
+        fig.savefig(tmp, **kwargs)
 
 
 def write_text_atomic(path: Path, text: str) -> None:

@@ -19,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ringnav.io.outdir import atomic_path, write_text_atomic
 from ringnav.metrics import radius_error
 from ringnav.results import FaultCase, FaultRow, RunResult
 from ringnav.runner import run
@@ -138,7 +139,7 @@ def write_fault_study(rows: Sequence[FaultRow], out: Path) -> list[Path]:
         "first_stop",
         "stopped_within",
     )
-    with (out / "faults.csv").open("w", newline="") as fh:
+    with atomic_path(out / "faults.csv") as tmp, tmp.open("w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(fields)
         for r in rows:
@@ -149,7 +150,7 @@ def write_fault_study(rows: Sequence[FaultRow], out: Path) -> list[Path]:
                     for k in fields[4:]
                 ]
             )
-    (out / "faults.md").write_text(render_fault_table(rows))
+    write_text_atomic(out / "faults.md", render_fault_table(rows))
     from ringnav.viz.faults import save_fault_figure, save_watchdog_figure
 
     fig = save_fault_figure(rows, out / "faults.png", hold_tolerance=HOLD_TOLERANCE)

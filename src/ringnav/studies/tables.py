@@ -10,13 +10,15 @@ from typing import Any
 
 import numpy as np
 
+from ringnav.io.outdir import atomic_path
+
 
 def write_csv(path: Path, columns: Mapping[str, Any]) -> Path:
     """Columns of equal length to ``path``; floats as ``repr`` (round-trip), NaN as empty."""
     names = list(columns)
     cols = [np.asarray(columns[n]).tolist() for n in names]
     n = len(cols[0]) if cols else 0
-    with path.open("w", newline="", encoding="utf-8") as fh:
+    with atomic_path(path) as tmp, tmp.open("w", newline="", encoding="utf-8") as fh:
         w = csv.writer(fh)
         w.writerow(names)
         for i in range(n):

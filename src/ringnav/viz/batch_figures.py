@@ -12,6 +12,7 @@ from matplotlib.colors import ListedColormap, LogNorm, Normalize
 from matplotlib.figure import Figure
 from matplotlib.ticker import NullFormatter
 
+from ringnav.io.outdir import save_figure
 from ringnav.references.ring import Ring
 
 LABELS = {
@@ -82,7 +83,7 @@ def entry_map_figures(data: Mapping[str, Any], out: Path) -> list[Path]:
             fontsize=10,
         )
         path = out / f"entry_map_{heading}.png"
-        fig.savefig(path, dpi=110)
+        save_figure(fig, path, dpi=110)
         written.append(path)
     fig = Figure(figsize=(9, 9), layout="constrained")
     axes = fig.subplots(2, 2)
@@ -97,7 +98,7 @@ def entry_map_figures(data: Mapping[str, Any], out: Path) -> list[Path]:
             ax.set_title(f"{ref}, {heading}: {n_fail} failing starts", fontsize=9)
     fig.suptitle("Where each reference fails to reach the ring (red; black: masked centre)")
     path = out / "entry_map_failures.png"
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, dpi=110)
     written.append(path)
     return written
 
@@ -144,7 +145,7 @@ def disturbance_bound_figure(data: Mapping[str, Any], out: Path) -> Path:
         ax.legend(fontsize=7)
     fig.suptitle("Ultimate bound against the residual set (34); second half of each run")
     path = out / "disturbance_bound.png"
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, dpi=110)
     return path
 
 
@@ -165,5 +166,5 @@ def gains_figure(data: Mapping[str, Any], out: Path) -> Path:
         ax.legend(fontsize=7)
     fig.suptitle(f"Sensitivity to the gains around the paper's values ({data['base']})")
     path = out / "gains.png"
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, dpi=110)
     return path

@@ -8,6 +8,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from matplotlib.figure import Figure
 
+from ringnav.io.outdir import save_figure
 from ringnav.viz.figures import draw_ring
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -75,6 +76,6 @@ def save_overlays(result: BenchmarkResult, out: Path) -> list[Path]:
             f"{row['heading']}"
         )
         path = out / f"start{i:02d}.png"
-        fig.savefig(path, dpi=100)
+        save_figure(fig, path, dpi=100)
         paths.append(path)
     return paths

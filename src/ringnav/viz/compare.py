@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from matplotlib.figure import Figure
 
+from ringnav.io.outdir import save_figure
 from ringnav.viz.figures import draw_ring
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -37,7 +38,7 @@ def save_comparison(
     for ax in axes:
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=8)
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, dpi=110)
 
 
 def save_phase_scan(scan: PhaseScan, path: Path, paper_omega: float = 12.0) -> None:
@@ -56,4 +57,4 @@ def save_phase_scan(scan: PhaseScan, path: Path, paper_omega: float = 12.0) -> N
     axes[0].set_ylabel("peak |omega| [rad/s]")
     axes[1].set_ylabel("peak |v| [m/s]")
     fig.suptitle("Fig. 4 baseline: peaks against the circle's unstated start phase and direction")
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, dpi=110)

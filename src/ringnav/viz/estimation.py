@@ -8,6 +8,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from matplotlib.figure import Figure
 
+from ringnav.io.outdir import save_figure
 from ringnav.viz.figures import draw_ring
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -58,5 +59,5 @@ def save_estimation_figure(result: RunResult, path: Path) -> Path:
             ax.legend(fontsize=8)
     name = result.scenario.name
     fig.suptitle(f"{name}: state estimator against ground truth")
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, dpi=110)
     return path

@@ -9,6 +9,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 from matplotlib.figure import Figure
 
+from ringnav.io.outdir import save_figure
+
 if TYPE_CHECKING:  # pragma: no cover
     from ringnav.results import FaultRow
 
@@ -42,7 +44,7 @@ def save_fault_figure(rows: Sequence[FaultRow], path: Path, *, hold_tolerance: f
     axes[0].legend(fontsize=7)
     axes[1].legend(fontsize=7)
     fig.suptitle("Fault study: does the replica still reach and hold the ring?")
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, dpi=110)
     return path
 
 
@@ -74,5 +76,5 @@ def save_watchdog_figure(row: FaultRow, path: Path) -> Path:
         ax.legend(fontsize=8)
     sev = row.case.severity
     fig.suptitle(f"Sensor blackout of {sev:g} s: the runtime's watchdog stops the robot")
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, dpi=110)
     return path

@@ -10,6 +10,7 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
+from ringnav.io.outdir import save_figure
 from ringnav.references.ring import Ring
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -186,12 +187,12 @@ def save_run_figures(result: RunResult, out: Path) -> list[Path]:
     if result.scenario["scenario.kind"] == "portrait":
         fig = portrait_figure(result)
         paths.append(out / "portrait.png")
-        fig.savefig(paths[-1], dpi=120)
+        save_figure(fig, paths[-1], dpi=120)
         return paths
     traj = result.trajectory
     fig = run_figure(traj, result.ring, title=f"{label}: {result.scenario.name}")
     paths.append(out / "figure.png")
-    fig.savefig(paths[-1], dpi=110)
+    save_figure(fig, paths[-1], dpi=110)
     for name, draw in PANELS.items():
         # fixed margins: a layout engine would cost more than the drawing
         fig = Figure(figsize=(6, 4.5))
@@ -200,5 +201,5 @@ def save_run_figures(result: RunResult, out: Path) -> list[Path]:
         draw(ax, traj, result.ring)
         _finish(ax)
         paths.append(out / f"{name}.png")
-        fig.savefig(paths[-1], dpi=110)
+        save_figure(fig, paths[-1], dpi=110)
     return paths
