@@ -114,15 +114,11 @@ def _export(args: argparse.Namespace, result: Any, out: Path, bag_options: Any) 
             f"{time.perf_counter() - t0:.1f} s)"
         )
     if args.animate:
-        from ringnav.io.outdir import atomic_path
         from ringnav.viz.animate import animate_run
 
         t0 = time.perf_counter()
-        with atomic_path(out / "animation.gif") as tmp:
-            gif = animate_run(result, tmp)
-        lines.append(
-            f"wrote {out / 'animation.gif'} ({gif.frames} frames, {time.perf_counter() - t0:.1f} s)"
-        )
+        gif = animate_run(result, out / "animation.gif")  # written atomically
+        lines.append(f"wrote {gif.path} ({gif.frames} frames, {time.perf_counter() - t0:.1f} s)")
     return lines
 
 

@@ -14,6 +14,7 @@ import numpy as np
 from PIL import Image
 
 from ringnav.errors import ConfigError, require_positive
+from ringnav.io.outdir import atomic_path
 from ringnav.references.base import FloatArray
 from ringnav.references.ring import Ring
 
@@ -144,12 +145,17 @@ def to_palette(rgb: np.ndarray, colors: int = 64) -> Image.Image:
 
 
 def save_gif(images: list[Image.Image], path: Path, fps: float) -> None:
-    """Write frames as a looping GIF at ``fps`` (GIF timing has 10 ms steps)."""
-    images[0].save(
-        path,
-        save_all=True,
-        append_images=images[1:],
-        duration=round(1000.0 / fps),
-        loop=0,
-        disposal=1,
-    )
+    """Write frames as a looping GIF at ``fps`` (GIF timing has 10 ms steps).
+
+    Written through a temporary name and renamed, so an interrupted write leaves
+    no partial GIF.
+    """
+    with atomic_path(Path(path)) as tmp:
+        images[0].save(
+            tmp,
+            save_all=True,
+            append_images=images[1:],
+            duration=round(1000.0 / fps),
+            loop=0,
+            disposal=1,
+        )
