@@ -16,6 +16,7 @@
 
 from __future__ import annotations
 
+import errno
 import os
 import shutil
 import stat
@@ -43,6 +44,7 @@ RUN_FILES: tuple[str, ...] = (
 _STAGING = ".ringnav-staging-"
 
 _held: dict[str, int] = {}
+_NO_LOCKS = {errno.ENOLCK, errno.EOPNOTSUPP, errno.ENOTSUP, errno.EINVAL}
 
 
 def _kind(path: Path) -> str:
@@ -125,6 +127,15 @@ def locked(folder: Path, field: str = "--out") -> Iterator[None]:
                 f"{folder} is being written by another ringnav process; "
                 "wait for it to finish or choose another folder",
             ) from None
+        except OSError as exc:
+            if exc.errno not in _NO_LOCKS:
+                raise
+            lockable = False  # a file system without locks (some network mounts)
+        else:
+            lockable = True
+        if not lockable:
+            yield
+            return
         _held[key] = 1
         try:
             yield
