@@ -32,8 +32,6 @@ index, never on chunking or on the machine, and replays with
 
 from __future__ import annotations
 
-import hashlib
-import json
 import math
 import tomllib
 from collections.abc import Mapping, Sequence
@@ -46,9 +44,12 @@ from numpy.typing import NDArray
 
 from ringnav.batch.pack import MEMBER_KEYS
 from ringnav.errors import ConfigError
+from ringnav.limits import check_runs
 from ringnav.scenarios.engines import RELEVANCE, check_batch
 from ringnav.scenarios.loader import Scenario, load_scenario
 from ringnav.scenarios.schema import key_for
+from ringnav.sweep.bounds import check_run_count, check_sweep_budget
+from ringnav.sweep.fingerprint import fingerprint
 
 DISTRIBUTIONS = ("uniform", "normal", "loguniform", "choice")
 _LEAF_KEYS = {"start", "stop", "num", "values", "dist"}
@@ -127,6 +128,7 @@ class SweepSpec:
             raise ConfigError("grid", "a field is varied twice (in [grid] and [random])")
         if not names and self.n_random == 1:
             raise ConfigError("grid", "the spec varies nothing; add a [grid] or [random] table")
+        check_runs("grid" if self.size > self.n_random else "random.n", self.size)
         for name in [*names, *self.links]:
             key_for(name)
             if name not in MEMBER_KEYS:
@@ -146,8 +148,8 @@ class SweepSpec:
 
     @property
     def size(self) -> int:
-        """Total number of runs."""
-        return int(np.prod(self.shape, dtype=np.int64)) * self.n_random
+        """Total number of runs (a Python int: no overflow)."""
+        return math.prod(self.shape) * self.n_random
 
     @property
     def n_chunks(self) -> int:
@@ -187,15 +189,31 @@ class SweepSpec:
         return kinds is None or "random" in kinds
 
     def check(self, base: Scenario) -> None:
-        """Refuse, before anything runs, a sweep the batch engine cannot run as asked."""
+        """Refuse, before anything runs, a sweep the batch engine cannot run as asked.
+
+        Also refused: a run of more RK4 steps than ``RINGNAV_MAX_STEPS``, and a
+        chunk whose random disturbance tables exceed ``RINGNAV_MAX_MEMORY``
+        (:mod:`ringnav.limits`).
+        """
         columns = self.values()
         if self.seeds_matter(base):
             columns.setdefault("disturbance.seed", None)
         check_batch(base, columns)
+        drawn = {r.name: (r.dist, r.args) for r in self.random}
+        members = min(self.chunk_size, self.size)
+        check_sweep_budget(base, columns, drawn, members, random=self.seeds_matter(base))
 
-    def fingerprint(self) -> str:
-        """A hash of everything that determines the results."""
-        return hashlib.sha256(json.dumps(self.to_json(), sort_keys=True).encode()).hexdigest()[:16]
+    def fingerprint(self, base: Scenario | None = None) -> str:
+        """A hash of everything that determines the results.
+
+        It covers the spec, the text of the base file and of every file it
+        inherits from (bundled ones included), the resolved base scenario after
+        the overrides, and the package version
+        (:func:`ringnav.sweep.fingerprint.fingerprint`). ``base`` is
+        ``self.scenario()`` when the caller has it.
+        """
+        base = base if base is not None else self.scenario()
+        return fingerprint(self.to_json(), self.base, base)
 
     def to_json(self) -> dict[str, Any]:
         """A JSON-able description (stored next to the results)."""
@@ -341,11 +359,13 @@ def parse_spec(doc: Mapping[str, Any], *, source: str = "spec") -> SweepSpec:
     for t, s in links.items():
         if not isinstance(s, str):
             raise ConfigError(f"sweep.link.{t}", f"must name a varied field, got {s!r}")
-    grid = tuple(_grid_axis(k, v) for k, v in _leaves(doc.get("grid", {})).items())
+    grid_doc = _leaves(doc.get("grid", {}))
     rand_doc = dict(doc.get("random", {}))
     n_random = rand_doc.pop("n", 1 if not rand_doc else None)
     if n_random is None:
         raise ConfigError("random.n", "is required with random fields (draws per grid point)")
+    check_run_count(grid_doc, n_random)  # before any axis is built
+    grid = tuple(_grid_axis(k, v) for k, v in grid_doc.items())
     rand = tuple(_random_field(k, v) for k, v in _leaves(rand_doc).items())
     spec = SweepSpec(
         base=str(sw["base"]),
@@ -370,6 +390,10 @@ def load_spec(path: str | Path) -> SweepSpec:
         doc = tomllib.loads(p.read_text("utf-8"))
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError("spec", f"{path} is not valid TOML: {exc}") from None
+    except UnicodeDecodeError as exc:
+        raise ConfigError("spec", f"{path} is not UTF-8 text (byte {exc.start})") from None
+    except OSError as exc:
+        raise ConfigError("spec", f"{path} cannot be read: {exc.strerror or exc}") from None
     base_dir = p.parent
     sw = doc.get("sweep", {})
     base = sw.get("base") if isinstance(sw, Mapping) else None
