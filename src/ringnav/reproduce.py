@@ -10,8 +10,9 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from ringnav.errata import errata_checks
+from ringnav.io.outdir import atomic_path, write_text_atomic
 from ringnav.references.vdp import VanDerPol
-from ringnav.runner import RunResult, run, write_outputs
+from ringnav.runner import RunResult, check_budget, run, write_outputs
 from ringnav.scenarios.build import build_reference
 from ringnav.scenarios.config import VdpReference
 from ringnav.scenarios.loader import bundled_names, load_scenario
@@ -55,12 +56,15 @@ def reproduce(
     ``overrides`` are ``--set KEY=VALUE`` strings applied to every scenario (a
     quick smoke run: ``sim.t_final=2``); the report then says so.
     """
+    names = paper_scenarios()
+    scenarios = {name: load_scenario(name, overrides) for name in names}
+    for sc in scenarios.values():  # refuse an oversized run before the first one starts
+        check_budget(sc)
     out.mkdir(parents=True, exist_ok=True)
     results: dict[str, RunResult] = {}
-    names = paper_scenarios()
     for i, name in enumerate(names, 1):
         t0 = time.perf_counter()
-        sc = load_scenario(name, overrides)
+        sc = scenarios[name]
         result = run(sc)
         write_outputs(result, out / name)
         results[name] = result
@@ -86,16 +90,16 @@ def reproduce(
 
     save_fig8(results, out)
     report = render_report(results, scan, overrides)
-    (out / "report.md").write_text(report)
+    write_text_atomic(out / "report.md", report)
     summary = {n: r.metrics for n, r in results.items()}
-    (out / "summary.json").write_text(json.dumps(summary, indent=2, default=str) + "\n")
+    write_text_atomic(out / "summary.json", json.dumps(summary, indent=2, default=str) + "\n")
     log(f"report: {out / 'report.md'}")
     return results
 
 
 def _write_scan(scan: PhaseScan, out: Path) -> None:
     out.mkdir(parents=True, exist_ok=True)
-    with (out / "phase_scan.csv").open("w", newline="") as fh:
+    with atomic_path(out / "phase_scan.csv") as tmp, tmp.open("w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(["phase", "direction", "peak_abs_v", "peak_abs_omega"])
         for d in ("cw", "ccw"):
@@ -105,7 +109,8 @@ def _write_scan(scan: PhaseScan, out: Path) -> None:
                 w.writerow([f"{p:.17g}", d, f"{v:.17g}", f"{om:.17g}"])
     from ringnav.viz.compare import save_phase_scan
 
-    save_phase_scan(scan, out / "phase_scan.png")
+    with atomic_path(out / "phase_scan.png") as tmp:
+        save_phase_scan(scan, tmp)
 
 
 def render_report(
