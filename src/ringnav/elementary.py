@@ -85,6 +85,15 @@ def _lookup(env: Mapping[Any, Any], value: Any) -> Any:
         return None
 
 
+def _global_names(code: types.CodeType) -> list[str]:
+    """Names ``code`` and the code nested in it (comprehensions, lambdas) may look up."""
+    names = list(code.co_names)
+    for const in code.co_consts:
+        if isinstance(const, types.CodeType):
+            names.extend(_global_names(const))
+    return names
+
+
 def rebind(
     fn: Callable[..., Any],
     env: Mapping[Any, Any],
@@ -105,7 +114,7 @@ def rebind(
     """
     memo: dict[Any, Any] = {} if _memo is None else _memo
     g = dict(fn.__globals__)
-    for name in fn.__code__.co_names:
+    for name in _global_names(fn.__code__):
         if name not in g:
             continue
         value = g[name]
