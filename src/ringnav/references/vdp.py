@@ -43,7 +43,8 @@ def vdp_field(x: Any, y: Any, mu: Any, eps: Any, rho: Any, s: Any) -> tuple[Any,
     the single-run engine and every batch kernel call it.
     """
     delta = x * x + y * y - rho**2
-    return s * mu * y, -s * mu * x - eps * delta * y
+    smu = s * mu  # -(s mu) x equals (-s) mu x exactly
+    return smu * y, -smu * x - eps * delta * y
 
 
 def vdp_turn_rate(x: Any, y: Any, mu: Any, eps: Any, rho: Any, s: Any) -> Any:
