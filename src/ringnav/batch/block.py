@@ -88,6 +88,8 @@ def run_block(P, Q0, S0, table, idx, nb, tstart, tlen, n, dt, sub, radius, M, F)
         Z[LAST_OUT, i] = -1.0
         for r in (DIED, FE1, FE2, FE3, FRERR):
             Z[r, i] = NAN
+        for r in (D1A, D2A, D1B, D2B, D1C, D2C):
+            Z[r, i] = 0.0
 
     for k in range(n + 1):
         t = k * dt
@@ -167,18 +169,20 @@ def run_block(P, Q0, S0, table, idx, nb, tstart, tlen, n, dt, sub, radius, M, F)
             break
         for j in range(sub):
             tau = t + j * h
-            # Disturbance at the three distinct stage times (stages 2 and 3 share one).
-            for i in range(LANES):
-                d1a, d2a, d1b, d2b, d1c, d2c = rk4_disturbances(
-                    tau, h, dkind, Z[A1, i], Z[A2, i], Z[W1, i], Z[W2, i], Z[P1, i], Z[P2, i],
-                    Z[HOLD, i], table, Z[TS, i], Z[TL, i],
-                )  # fmt: skip
-                Z[D1A, i] = d1a
-                Z[D2A, i] = d2a
-                Z[D1B, i] = d1b
-                Z[D2B, i] = d2b
-                Z[D1C, i] = d1c
-                Z[D2C, i] = d2c
+            # Disturbance at the three distinct stage times (stages 2 and 3 share one);
+            # a block without one keeps the zeros its rows start with.
+            if dkind != L.DIST_NONE:
+                for i in range(LANES):
+                    d1a, d2a, d1b, d2b, d1c, d2c = rk4_disturbances(
+                        tau, h, dkind, Z[A1, i], Z[A2, i], Z[W1, i], Z[W2, i], Z[P1, i], Z[P2, i],
+                        Z[HOLD, i], table, Z[TS, i], Z[TL, i],
+                    )  # fmt: skip
+                    Z[D1A, i] = d1a
+                    Z[D2A, i] = d2a
+                    Z[D1B, i] = d1b
+                    Z[D2B, i] = d2b
+                    Z[D1C, i] = d1c
+                    Z[D2C, i] = d2c
             # The four RK4 stages of robot and reference, lane by lane, in registers.
             for i in range(LANES):
                 x = Z[X, i]
