@@ -14,7 +14,7 @@ import pytest
 
 from ringnav.batch import pack
 from ringnav.errors import ConfigError
-from ringnav.references import Circle
+from ringnav.references import Circle, Ring
 from ringnav.references.registry import REFERENCE_KINDS, reference_kind
 from ringnav.scenarios import load_scenario
 
@@ -46,9 +46,10 @@ def test_the_new_kind_is_tracked(example: dict[str, object]) -> None:
 def test_ellipse_of_aspect_one_is_the_circle(example: dict[str, object]) -> None:
     phi = np.linspace(-3, 3, 13)
     for direction in ("cw", "ccw"):
-        ellipse = example["Ellipse"](rho=2.0, rate=1.5, aspect=1.0, direction=direction)  # type: ignore[operator]
+        ring = Ring(rho=2.0, direction=direction)
+        ellipse = example["Ellipse"](rate=1.5, ring=ring, aspect=1.0)  # type: ignore[operator]
         a = ellipse.signals(0.0, phi[:, None])
-        b = Circle(rho=2.0, rate=1.5, direction=direction).signals(0.0, phi[:, None])
+        b = Circle(rate=1.5, ring=ring).signals(0.0, phi[:, None])
         for name in ("x_r", "y_r", "v_r", "omega_r"):
             np.testing.assert_allclose(getattr(a, name), getattr(b, name), atol=1e-12)
         dth = np.angle(np.exp(1j * (a.theta_r - b.theta_r)))
@@ -56,7 +57,8 @@ def test_ellipse_of_aspect_one_is_the_circle(example: dict[str, object]) -> None
 
 
 def test_ellipse_turn_rate_is_the_derivative_of_its_heading(example: dict[str, object]) -> None:
-    ellipse = example["Ellipse"](rho=2.0, rate=0.7, aspect=0.4, direction="ccw")  # type: ignore[operator]
+    ring = Ring(rho=2.0, direction="ccw")
+    ellipse = example["Ellipse"](rate=0.7, ring=ring, aspect=0.4)  # type: ignore[operator]
     phi = np.linspace(-3, 3, 25)[:, None]
     dt = 1e-6
     rate = ellipse.rhs(0.0, phi)
