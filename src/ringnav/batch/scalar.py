@@ -62,6 +62,25 @@ TWO_PI = 2.0 * math.pi
 NAN = math.nan
 
 
+def reference_params(p):  # type: ignore[no-untyped-def]
+    """``(vdp, governed, mu, eps, rho, cx, cy, sgn, vmax, wmax)`` of a packed row."""
+    kind = p[REF_KIND]
+    return (
+        kind != REF_CIRCLE, kind == REF_GOVERNED, p[MU], p[EPS], p[RHO], p[CX], p[CY],
+        p[DSIGN], p[VMAX], p[WMAX],
+    )  # fmt: skip
+
+
+def law_params(p):  # type: ignore[no-untyped-def]
+    """``(k1, k2, k3, ks, mode, phi, observer gain)`` of a packed row."""
+    return p[K1], p[K2], p[K3], p[KS], p[SIGN_MODE], p[PHI], p[OBS]
+
+
+def disturbance_params(p):  # type: ignore[no-untyped-def]
+    """``(kind, a1, a2, w1, w2, p1, p2, hold)`` of a packed row."""
+    return p[DIST_KIND], p[A1], p[A2], p[W1], p[W2], p[P1], p[P2], p[HOLD]
+
+
 def run_member(p, q0, s0, table, tstart, tlen, n, dt, sub, radius, m_out, f_out):  # type: ignore[no-untyped-def]
     """Simulate one member and write its metrics row ``m_out`` and final state ``f_out``.
 
@@ -80,33 +99,11 @@ def run_member(p, q0, s0, table, tstart, tlen, n, dt, sub, radius, m_out, f_out)
     n, dt, sub, radius
         Control periods, period (s), RK4 steps per period, divergence radius (m).
     """
-    vdp = p[REF_KIND] != REF_CIRCLE
-    gov = p[REF_KIND] == REF_GOVERNED
-    vmax = p[VMAX]
-    wmax = p[WMAX]
-    gain = p[OBS]
+    vdp, gov, mu, eps, rho, cx, cy, sgn, vmax, wmax = reference_params(p)
+    k1, k2, k3, ks, mode, phi, gain = law_params(p)
+    dkind, a1, a2, w1, w2, p1, p2, hold = disturbance_params(p)
     drift = 0.0
     pred = NAN
-    mu = p[MU]
-    eps = p[EPS]
-    rho = p[RHO]
-    cx = p[CX]
-    cy = p[CY]
-    sgn = p[DSIGN]  # +1 cw, -1 ccw
-    k1 = p[K1]
-    k2 = p[K2]
-    k3 = p[K3]
-    ks = p[KS]
-    mode = p[SIGN_MODE]
-    phi = p[PHI]
-    dkind = p[DIST_KIND]
-    a1 = p[A1]
-    a2 = p[A2]
-    w1 = p[W1]
-    w2 = p[W2]
-    p1 = p[P1]
-    p2 = p[P2]
-    hold = p[HOLD]
     h = dt / sub
     tol = RING_TOLERANCE * rho
 
@@ -205,33 +202,11 @@ def run_record(p, q0, s0, table, tstart, tlen, n, dt, sub, radius, rec):  # type
     continuous as :func:`ringnav.sim.simulate` records them. Returns the time of
     divergence (NaN when the run completed); the rows from that sample on stay NaN.
     """
-    vdp = p[REF_KIND] != REF_CIRCLE
-    gov = p[REF_KIND] == REF_GOVERNED
-    vmax = p[VMAX]
-    wmax = p[WMAX]
-    gain = p[OBS]
+    vdp, gov, mu, eps, rho, cx, cy, sgn, vmax, wmax = reference_params(p)
+    k1, k2, k3, ks, mode, phi, gain = law_params(p)
+    dkind, a1, a2, w1, w2, p1, p2, hold = disturbance_params(p)
     drift = 0.0
     pred = NAN
-    mu = p[MU]
-    eps = p[EPS]
-    rho = p[RHO]
-    cx = p[CX]
-    cy = p[CY]
-    sgn = p[DSIGN]
-    k1 = p[K1]
-    k2 = p[K2]
-    k3 = p[K3]
-    ks = p[KS]
-    mode = p[SIGN_MODE]
-    phi = p[PHI]
-    dkind = p[DIST_KIND]
-    a1 = p[A1]
-    a2 = p[A2]
-    w1 = p[W1]
-    w2 = p[W2]
-    p1 = p[P1]
-    p2 = p[P2]
-    hold = p[HOLD]
     h = dt / sub
     x = q0[0]
     y = q0[1]
