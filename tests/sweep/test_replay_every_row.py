@@ -1,5 +1,6 @@
 """Every row a sweep accepted replays with `ringnav run` to 1e-9: references, signs,
-disturbances and directions mixed in one sweep, each row through its --replay command."""
+disturbances, the speed governor and the drift observer mixed in sweeps, each row
+through its --replay command."""
 
 from __future__ import annotations
 
@@ -29,15 +30,32 @@ chunk_size = 5
 """
 
 
-def test_every_accepted_row_replays(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    spec = tmp_path / "mixed.toml"
-    spec.write_text(MIXED)
+GOVERNED_OBSERVED = """
+[sweep]
+base = "fig3"
+set = ["sim.t_final=0.6", "controller.sign=implicit", "sim.dt=0.01", "sim.max_step=0.005"]
+seed = 9
+chunk_size = 4
+
+[grid]
+"reference.v_max" = {values = [0.0, 0.9]}
+"reference.omega_max" = {values = [0.0, 1.1]}
+"controller.observer_gain" = {values = [0.0, 0.5, 1.0]}
+"""
+
+
+@pytest.mark.parametrize(("text", "size"), [(MIXED, 24), (GOVERNED_OBSERVED, 12)])
+def test_every_accepted_row_replays(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], text: str, size: int
+) -> None:
+    spec = tmp_path / "spec.toml"
+    spec.write_text(text)
     out = tmp_path / "out"
     assert main(["sweep", str(spec), "--out", str(out), "--quiet"]) == 0
     rows = pq.read_table(out / "results.parquet").to_pydict()
-    assert len(rows["run"]) == 24
+    assert len(rows["run"]) == size
     assert set(rows["status"]) == {"ok"}
-    for row in range(24):
+    for row in range(size):
         capsys.readouterr()
         assert main(["sweep", str(spec), "--out", str(out), "--replay", str(row)]) == 0
         command = capsys.readouterr().out.strip().split()
