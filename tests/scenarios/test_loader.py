@@ -131,3 +131,24 @@ def test_fig3_inherits_model_but_not_paper_numbers() -> None:
     assert sc["controller.k3"] == 12.5
     assert sc.paper == {}
     assert load_scenario("fig2").paper == {"peak_abs_v": 4.0, "peak_abs_omega": 6.0}
+
+
+def test_unreadable_scenario_files_are_one_line(tmp_path: Path) -> None:
+    bad = tmp_path / "latin1.toml"
+    bad.write_bytes("[scenario]\ndescription = 'caf\xe9'\n".encode("latin-1"))
+    with pytest.raises(ConfigError, match=r"scenario: .*latin1\.toml is not UTF-8"):
+        load_scenario(str(bad))
+    folder = tmp_path / "dir.toml"
+    folder.mkdir()
+    with pytest.raises(ConfigError, match=r"scenario: "):
+        load_scenario(str(folder))
+
+
+def test_huge_pi_expressions_are_refused_not_a_recursion_error() -> None:
+    long = "+".join(["pi"] * 100_000)
+    with pytest.raises(ConfigError, match=r"robot\.theta0: .*at most 200 characters"):
+        load_scenario("fig2", [f"robot.theta0='{long}'"])
+    nested = "(" * 90 + "pi" + ")" * 90
+    assert load_scenario("fig2", [f"robot.theta0='{nested}'"]).get("robot.theta0") == pytest.approx(
+        3.141592653589793
+    )

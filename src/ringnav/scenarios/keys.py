@@ -85,6 +85,10 @@ _BINOPS: dict[type, Callable[[float, float], float]] = {
 }
 
 
+#: Longest ``pi`` expression a number may be written as (characters).
+MAX_EXPRESSION = 200
+
+
 def to_number(field: str, value: Any) -> float:
     """A finite float from a number or a ``pi`` expression string."""
     if isinstance(value, bool):
@@ -92,9 +96,17 @@ def to_number(field: str, value: Any) -> float:
     if isinstance(value, int | float):
         out = float(value)
     elif isinstance(value, str):
+        if len(value) > MAX_EXPRESSION:
+            raise ConfigError(
+                field, f"must be a number or a short expression in pi (at most "
+                f"{MAX_EXPRESSION} characters), got {len(value)} characters",
+            )  # fmt: skip
         try:
             out = float(_eval(ast.parse(value.strip(), mode="eval").body))
-        except (SyntaxError, ValueError, ZeroDivisionError, KeyError):
+        except (
+            SyntaxError, ValueError, ZeroDivisionError, KeyError, OverflowError, RecursionError,
+            MemoryError,
+        ):  # fmt: skip
             raise ConfigError(
                 field, f"must be a number (or an expression in pi such as 'pi/4'), got {value!r}"
             ) from None

@@ -106,7 +106,14 @@ def _read(
                 f"no such file {name_or_path!r}; bundled scenarios are "
                 f"{', '.join(bundled_names())}",
             )
-        text = path.read_text("utf-8")
+        try:
+            text = path.read_text("utf-8")
+        except UnicodeDecodeError as exc:
+            raise ConfigError(
+                "scenario", f"{path} is not UTF-8 text (byte {exc.start}); save it as UTF-8"
+            ) from None
+        except OSError as exc:
+            raise ConfigError("scenario", f"cannot read {path}: {exc.strerror or exc}") from None
         name, source = path.stem, name_or_path if relative_to is None else str(path)
     else:
         raise ConfigError(
