@@ -38,8 +38,7 @@ LANES = 8
 
 # Rows of the work array. Parameters first, then state, then metrics.
 (
-    MU, EPS, RHO, CX, CY, SGN, K1, K2, K3, KS, PHI, A1, A2, W1, W2, P1, P2, HOLD, VMAX, WMAX,
-    OBS, DRIFT, PRED, TS, TL, TOL,
+    MU, EPS, RHO, CX, CY, SGN, K1, K2, K3, KS, PHI, A1, A2, W1, W2, P1, P2, HOLD, TS, TL, TOL,
     X, Y, TH, SA, SB, V, OM, XR, YR, ALIVE,
     D1A, D2A, D1B, D2B, D1C, D2C,
     PK_V, PK_W, PK_E1, PK_E2, PK_E3, PK_POS, ULT_E1, ULT_S3,
@@ -47,19 +46,18 @@ LANES = 8
     LAST_OUT, ANG_FIRST, ANG_PREV, CORR, DIED,
     FE1, FE2, FE3, FRERR,
     ROWS,
-) = range(69)  # fmt: skip
+) = range(64)  # fmt: skip
 
 
 def run_block(P, Q0, S0, table, idx, nb, tstart, tlen, n, dt, sub, radius, M, F):  # type: ignore[no-untyped-def]
     """Simulate members ``idx[:nb]`` (``idx`` has ``LANES`` entries; extra lanes repeat one).
 
-    All members of a block share ``REF_KIND`` (VdP, governed VdP or circle),
-    ``SIGN_MODE`` and ``DIST_KIND``.
+    All members of a block share ``REF_KIND`` (VdP or circle), ``SIGN_MODE`` and
+    ``DIST_KIND``; none is governed or observed (:func:`block_plan`).
     """
     Z = np.empty((ROWS, LANES))
     first = idx[0]
     vdp = P[first, L.REF_KIND] != L.REF_CIRCLE
-    gov = P[first, L.REF_KIND] == L.REF_GOVERNED
     mode = P[first, L.SIGN_MODE]
     dkind = P[first, L.DIST_KIND]
     h = dt / sub
@@ -72,7 +70,6 @@ def run_block(P, Q0, S0, table, idx, nb, tstart, tlen, n, dt, sub, radius, M, F)
             (MU, L.MU), (EPS, L.EPS), (RHO, L.RHO), (CX, L.CX), (CY, L.CY), (SGN, L.DSIGN),
             (K1, L.K1), (K2, L.K2), (K3, L.K3), (KS, L.KS), (PHI, L.PHI), (A1, L.A1),
             (A2, L.A2), (W1, L.W1), (W2, L.W2), (P1, L.P1), (P2, L.P2), (HOLD, L.HOLD),
-            (VMAX, L.VMAX), (WMAX, L.WMAX), (OBS, L.OBS),
         ):  # fmt: skip
             Z[r, i] = P[m, c]
         Z[TS, i] = tstart[m]
@@ -84,8 +81,6 @@ def run_block(P, Q0, S0, table, idx, nb, tstart, tlen, n, dt, sub, radius, M, F)
         Z[SB, i] = S0[m, 1]
     for i in range(LANES):
         Z[TOL, i] = RING_TOLERANCE * Z[RHO, i]
-        Z[DRIFT, i] = 0.0
-        Z[PRED, i] = NAN
         Z[ALIVE, i] = 1.0
         for r in (PK_V, PK_W, PK_E1, PK_E2, PK_E3, PK_POS, ULT_E1, ULT_S3):
             Z[r, i] = -math.inf
@@ -100,14 +95,13 @@ def run_block(P, Q0, S0, table, idx, nb, tstart, tlen, n, dt, sub, radius, M, F)
     for k in range(n + 1):
         t = k * dt
         for i in range(LANES):
-            xr, yr, _, _, _, e1, e2, e3, v, om, drift, pred = control(
-                vdp, gov, Z[X, i], Z[Y, i], Z[TH, i], Z[SA, i], Z[SB, i], Z[CX, i], Z[CY, i],
-                Z[MU, i], Z[EPS, i], Z[RHO, i], Z[SGN, i], Z[VMAX, i], Z[WMAX, i], Z[K1, i],
-                Z[K2, i], Z[K3, i], Z[KS, i], mode, Z[PHI, i], dt, Z[OBS, i], Z[DRIFT, i],
-                Z[PRED, i],
+            # Governed or observed members run on the member kernel (block_plan):
+            # constant False lets the compiler drop those branches here.
+            xr, yr, _, _, _, e1, e2, e3, v, om, _, _ = control(
+                vdp, False, Z[X, i], Z[Y, i], Z[TH, i], Z[SA, i], Z[SB, i], Z[CX, i], Z[CY, i],
+                Z[MU, i], Z[EPS, i], Z[RHO, i], Z[SGN, i], 0.0, 0.0, Z[K1, i], Z[K2, i],
+                Z[K3, i], Z[KS, i], mode, Z[PHI, i], dt, False, 0.0, 0.0, 0.0,
             )  # fmt: skip
-            Z[DRIFT, i] = drift
-            Z[PRED, i] = pred
             Z[V, i] = v
             Z[OM, i] = om
             Z[XR, i] = xr
@@ -201,8 +195,8 @@ def run_block(P, Q0, S0, table, idx, nb, tstart, tlen, n, dt, sub, radius, M, F)
                 sb = Z[SB, i]
                 nx, ny, nt, na, nb_ = rk4_substep(
                     x, y, th, sa, sb, Z[V, i], Z[OM, i], Z[D1A, i], Z[D2A, i], Z[D1B, i],
-                    Z[D2B, i], Z[D1C, i], Z[D2C, i], h, vdp, gov, Z[CX, i], Z[CY, i], Z[MU, i],
-                    Z[EPS, i], Z[RHO, i], Z[SGN, i], Z[VMAX, i], Z[WMAX, i],
+                    Z[D2B, i], Z[D1C, i], Z[D2C, i], h, vdp, False, Z[CX, i], Z[CY, i],
+                    Z[MU, i], Z[EPS, i], Z[RHO, i], Z[SGN, i], 0.0, 0.0,
                 )  # fmt: skip
                 al = Z[ALIVE, i] > 0.5
                 Z[X, i] = nx if al else x
@@ -238,8 +232,18 @@ def run_block(P, Q0, S0, table, idx, nb, tstart, tlen, n, dt, sub, radius, M, F)
         F[m, 4] = Z[SB, i] if vdp else 0.0
 
 
+def on_members(P, valid):  # type: ignore[no-untyped-def]
+    """Valid members the block kernel leaves to the member kernel: the governed VdP
+    reference and the observed implicit law (their branches would keep the block loop
+    from vectorizing)."""
+    special = (P[:, L.REF_KIND] == L.REF_GOVERNED) | (P[:, L.SIGN_MODE] == L.SIGN_OBSERVER)
+    return valid & special
+
+
 def block_plan(P, valid):  # type: ignore[no-untyped-def]
-    """Group valid members by kind into blocks of ``LANES``: (idx (B, LANES), counts (B,))."""
+    """Group valid members by kind into blocks of ``LANES``: (idx (B, LANES), counts (B,)).
+
+    ``valid`` should exclude :func:`on_members`."""
     keys = (P[:, L.REF_KIND] * 100 + P[:, L.SIGN_MODE] * 10 + P[:, L.DIST_KIND]).astype(np.int64)
     members = np.flatnonzero(valid)
     order = members[np.argsort(keys[members], kind="stable")]

@@ -68,14 +68,19 @@ def reference_rate(
 def control(
     vdp: bool, gov: bool, x: F, y: F, th: F, sa: F, sb: F, cx: F, cy: F, mu: F, eps: F,
     rho: F, sgn: F, vmax: F, wmax: F, k1: F, k2: F, k3: F, ks: F, mode: F, phi: F, dt: F,
-    gain: F, drift: F, pred: F,
+    observed: bool, gain: F, drift: F, pred: F,
 ) -> tuple[F, F, F, F, F, F, F, F, F, F, F, F]:  # fmt: skip
     """One control sample: ``(x_r, y_r, theta_r, v_r, omega_r, e1, e2, e3, v, omega,
     drift, pred)``; the last two are the drift observer's state (``mode`` =
-    ``SIGN_OBSERVER``, gain ``gain``), passed through unchanged by the other laws."""
+    ``SIGN_OBSERVER``, gain ``gain``), passed through unchanged by the other laws.
+
+    ``gov`` and ``observed`` are constants where a kernel never meets the speed
+    governor or the observer (the SIMD block kernel), so that the compiler drops
+    their branches; the member kernels pass the member's values.
+    """
     xr, yr, thr, vr, wr = reference_signals(vdp, gov, sa, sb, cx, cy, mu, eps, rho, sgn, vmax, wmax)
     e1, e2, e3 = tracking_errors(x, y, th, xr, yr, thr)
-    if mode == SIGN_OBSERVER:
+    if observed and mode == SIGN_OBSERVER:
         v, om, drift, pred = observer_inputs(
             e1, e2, e3, vr, wr, k1, k2, k3, ks, gain, dt, drift, pred
         )

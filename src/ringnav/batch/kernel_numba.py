@@ -111,7 +111,8 @@ def run_compiled(*args: Any, threads: int | None = None, kernel: str = "block") 
     """Run the kernel with the arguments of :func:`ringnav.batch.scalar.run_members`.
 
     ``kernel="block"`` (default) runs members of the same kinds in SIMD blocks
-    (:mod:`ringnav.batch.block`); ``"member"`` runs each member's own time loop
+    (:mod:`ringnav.batch.block`), and governed or observed members on the member
+    kernel (:func:`ringnav.batch.block.on_members`); ``"member"`` runs each member's own time loop
     (:func:`ringnav.batch.scalar.run_member`, the straightforward compiled loop).
     ``threads=1`` runs on the calling thread (no thread pool: safe inside Dask
     workers and other threaded hosts); otherwise ``threads`` (default: all) cores.
@@ -122,7 +123,11 @@ def run_compiled(*args: Any, threads: int | None = None, kernel: str = "block") 
         (_members_serial if threads == 1 else _members)(*args)
         return
     P, Q0, S0, table, tstart, tlen, valid, n, dt, sub, radius, M, F = args
-    blocks, counts = block.block_plan(P, valid)
+    special = block.on_members(P, valid)
+    if special.any():
+        members = (P, Q0, S0, table, tstart, tlen, special, n, dt, sub, radius, M, F)
+        (_members_serial if threads == 1 else _members)(*members)
+    blocks, counts = block.block_plan(P, valid & ~special)
     run = _blocks_serial if threads == 1 else _blocks
     run(P, Q0, S0, table, tstart, tlen, blocks, counts, n, dt, sub, radius, M, F)
 

@@ -134,7 +134,7 @@ def run_member(p, q0, s0, table, tstart, tlen, n, dt, sub, radius, m_out, f_out)
         t = k * dt
         xr, yr, _, _, _, e1, e2, e3, v, om, drift, pred = control(
             vdp, gov, x, y, th, sa, sb, cx, cy, mu, eps, rho, sgn, vmax, wmax, k1, k2, k3, ks,
-            mode, phi, dt, gain, drift, pred,
+            mode, phi, dt, True, gain, drift, pred,
         )  # fmt: skip
         if not healthy(x, y, th, v, om, xr, yr, radius):
             died_at = t
@@ -219,7 +219,7 @@ def run_record(p, q0, s0, table, tstart, tlen, n, dt, sub, radius, rec):  # type
         t = k * dt
         xr, yr, thr, vr, wr, e1, e2, e3, v, om, drift, pred = control(
             vdp, gov, x, y, th, sa, sb, cx, cy, mu, eps, rho, sgn, vmax, wmax, k1, k2, k3, ks,
-            mode, phi, dt, gain, drift, pred,
+            mode, phi, dt, True, gain, drift, pred,
         )  # fmt: skip
         if not healthy(x, y, th, v, om, xr, yr, radius):
             return t
