@@ -172,7 +172,10 @@ def test_distributed_equals_in_process(tmp_path: Path) -> None:
     ("text", "match"),
     [
         ('[sweep]\nbase = "fig2"\n[grid]\n"robot.x0" = {start = 0, stop = 1}\n', "num"),
-        ('[sweep]\nbase = "fig2"\n[grid]\n"sim.dt" = {values = [0.001]}\n', "cannot be swept"),
+        (
+            '[sweep]\nbase = "fig2"\n[grid]\n"sim.method" = {values = ["filippov"]}\n',
+            "cannot be swept",
+        ),
         ('[sweep]\nbase = "fig2"\n[random]\nn = 2\n"robot.x0" = {dist = "beta"}\n', "dist"),
         ('[sweep]\nbase = "fig2"\n', "varies nothing"),
         ('[sweep]\nbase = "nope"\n[grid]\n"robot.x0" = {values = [1.0]}\n', "unknown scenario"),

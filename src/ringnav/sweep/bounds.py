@@ -50,8 +50,16 @@ def check_sweep_budget(
     each random field to its ``(dist, args)``, ``members`` is the number of runs
     in a chunk and ``random`` says whether some run draws a random disturbance.
     """
-    t_final = base["sim.t_final"]
-    check_run(t_final=t_final, dt=base["sim.dt"], max_step=base["sim.max_step"], signals=0)
+
+    def worst(key: str, pick: Any) -> Any:
+        values = [v for v in (columns.get(key) or ()) if isinstance(v, int | float)]
+        return pick([base[key], *values]) if key in columns else base[key]
+
+    # Swept sim keys: the longest run at the shortest period and step bounds the work.
+    t_final = worst("sim.t_final", max)
+    check_run(
+        t_final=t_final, dt=worst("sim.dt", min), max_step=worst("sim.max_step", min), signals=0
+    )
     if not random:
         return
     holds = columns.get("disturbance.hold", (base.get("disturbance.hold"),))

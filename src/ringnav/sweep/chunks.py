@@ -7,12 +7,15 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ringnav.batch import pack, simulate_batch
 from ringnav.batch.engine import Backend
+from ringnav.batch.layout import METRICS
+from ringnav.errors import ConfigError
 from ringnav.io.outdir import atomic_path, write_text_atomic
 from ringnav.scenarios.loader import Scenario
-from ringnav.sweep.spec import SweepSpec
+from ringnav.sweep.spec import SIM_KEYS, SweepSpec
 
 
 def chunk_path(out: Path, c: int) -> Path:
@@ -104,15 +107,49 @@ def run_chunk(
     """
     start, stop = chunk_bounds(spec, c)
     cols, seeds = spec.rows(start, stop)
-    member = dict(cols)
+    member = {k: v for k, v in cols.items() if k not in SIM_KEYS}
     base = base if base is not None else spec.scenario()
     if "disturbance.seed" not in member and spec.seeds_matter(base):
         member["disturbance.seed"] = seeds
-    inputs = pack(base, member, stop - start)
-    result = simulate_batch(inputs, backend=backend, threads=threads)
     out: dict[str, Any] = {"run": np.arange(start, stop, dtype=np.int64)}
     out.update(cols)
     out["seed"] = seeds
-    out.update(result.table())
-    out["error"] = np.asarray(result.errors, dtype=str)
+    out.update(_simulate_groups(base, cols, member, stop - start, backend, threads))
     return out
+
+
+def _simulate_groups(
+    base: Scenario,
+    cols: dict[str, Any],
+    member: dict[str, Any],
+    n: int,
+    backend: Backend,
+    threads: int | None,
+) -> dict[str, Any]:
+    """The metric, status and error columns of ``n`` runs: one batch per combination of the
+    swept ``sim.*`` values (a combination the engine refuses marks its runs invalid)."""
+    swept = [k for k in SIM_KEYS if k in cols]
+    if not swept:
+        result = simulate_batch(pack(base, member, n), backend=backend, threads=threads)
+        return {**result.table(), "error": np.asarray(result.errors, dtype=str)}
+    combos = list(zip(*(np.asarray(cols[k]).tolist() for k in swept), strict=True))
+    parts: list[tuple[NDArray[np.intp], dict[str, Any]]] = []
+    for combo in dict.fromkeys(combos):
+        idx = np.flatnonzero([c == combo for c in combos])
+        rows = {k: np.asarray(v)[idx] for k, v in member.items()}
+        try:
+            group = base.with_overrides(dict(zip(swept, combo, strict=True)))
+            result = simulate_batch(pack(group, rows, idx.size), backend=backend, threads=threads)
+        except ConfigError as exc:  # e.g. a sim.dt that does not divide sim.t_final
+            parts.append((idx, {"status": "invalid", "error": str(exc)}))
+            continue
+        parts.append((idx, {**result.table(), "error": np.asarray(result.errors, dtype=str)}))
+    names = [*(m for m in METRICS if m != "circulation"), "circulation", "status", "error"]
+    table: dict[str, Any] = {}
+    for name in names:
+        text = name in ("status", "error", "circulation")
+        col = np.full(n, "" if text else np.nan, dtype=object if text else np.float64)
+        for idx, part in parts:
+            col[idx] = part.get(name, "none" if name == "circulation" else np.nan)
+        table[name] = col.astype(str) if text else col
+    return table

@@ -51,6 +51,12 @@ from ringnav.scenarios.schema import key_for
 from ringnav.sweep.bounds import check_run_count, check_sweep_budget
 from ringnav.sweep.fingerprint import fingerprint
 
+#: The simulation keys a sweep may vary: runs are grouped by their values, one
+#: batch per group (the kernels share ``sim.*`` within a batch).
+SIM_KEYS: tuple[str, ...] = ("sim.t_final", "sim.dt", "sim.max_step")
+#: Every key a sweep may vary.
+SWEEPABLE: tuple[str, ...] = (*MEMBER_KEYS, *SIM_KEYS)
+
 DISTRIBUTIONS = ("uniform", "normal", "loguniform", "choice")
 _LEAF_KEYS = {"start", "stop", "num", "values", "dist"}
 
@@ -131,9 +137,16 @@ class SweepSpec:
         check_runs("grid" if self.size > self.n_random else "random.n", self.size)
         for name in [*names, *self.links]:
             key_for(name)
-            if name not in MEMBER_KEYS:
+            if name not in SWEEPABLE:
                 raise ConfigError(
-                    name, f"cannot be swept; the sweepable keys are {', '.join(MEMBER_KEYS)}"
+                    name, f"cannot be swept; the sweepable keys are {', '.join(SWEEPABLE)}"
+                )
+        for r in self.random:
+            if r.name in SIM_KEYS and r.dist != "choice":
+                raise ConfigError(
+                    r.name,
+                    f"is shared by the runs of one batch: vary it in [grid] or with "
+                    f"dist = 'choice', not {r.dist!r}",
                 )
         for target, source in self.links.items():
             if source not in names:

@@ -1,0 +1,71 @@
+"""Sweeping sim.* keys: one batch per combination of their values, every row replayable,
+and a combination the engine refuses marks only its own rows invalid."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import pytest
+
+pytest.importorskip("pyarrow")
+import pyarrow.parquet as pq
+
+from ringnav.cli import main
+from ringnav.errors import ConfigError
+from ringnav.sweep.spec import parse_spec
+
+SIM_GRID = """
+[sweep]
+base = "fig3"
+set = ["sim.t_final=0.6"]
+seed = 2
+chunk_size = 4
+
+[grid]
+"sim.dt" = {values = [0.001, 0.002, 0.007]}
+"controller.sign" = {values = ["explicit", "implicit"]}
+"sim.max_step" = {values = [0.001, 0.0005]}
+"""
+
+
+def test_sim_keys_sweep_and_replay(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    spec = tmp_path / "sim.toml"
+    spec.write_text(SIM_GRID)
+    out = tmp_path / "out"
+    assert main(["sweep", str(spec), "--out", str(out), "--quiet"]) == 0
+    rows = pq.read_table(out / "results.parquet").to_pydict()
+    assert len(rows["run"]) == 12
+    bad = [i for i, dt in enumerate(rows["sim.dt"]) if dt == 0.007]
+    assert {rows["status"][i] for i in bad} == {"invalid"}  # 0.6 s is not whole periods
+    assert all("sim.t_final" in rows["error"][i] for i in bad)
+    good = [i for i in range(12) if i not in bad]
+    assert {rows["status"][i] for i in good} == {"ok"}
+    # Different periods give different runs; each row replays with `ringnav run`.
+    assert len({round(rows["peak_abs_v"][i], 12) for i in good}) > 2
+    for row in good:
+        capsys.readouterr()
+        assert main(["sweep", str(spec), "--out", str(out), "--replay", str(row)]) == 0
+        command = capsys.readouterr().out.strip().split()
+        assert main([*command[1:], "--no-figures", "--quiet"]) == 0, command
+        replayed = json.loads(
+            (Path(command[command.index("--out") + 1]) / "metrics.json").read_text()
+        )
+        for key, value in replayed.items():
+            got = rows[key][row]
+            if isinstance(value, str):
+                assert got == value, (row, key)
+            elif value is None:
+                assert got is None or math.isnan(got), (row, key)
+            else:
+                assert math.isclose(got, value, rel_tol=1e-9, abs_tol=1e-12), (row, key)
+
+
+def test_sim_keys_cannot_be_drawn_from_a_distribution() -> None:
+    doc = {
+        "sweep": {"base": "fig2"},
+        "random": {"n": 3, "sim.dt": {"dist": "uniform", "low": 0.001, "high": 0.002}},
+    }
+    with pytest.raises(ConfigError, match=r"sim\.dt: .*\[grid\]"):
+        parse_spec(doc)
