@@ -26,7 +26,7 @@ import math
 import os
 from dataclasses import dataclass
 
-from ringnav.errors import ConfigError
+from ringnav.errors import ConfigError, require_nonnegative, require_positive
 
 MEMORY = "RINGNAV_MAX_MEMORY"
 STEPS = "RINGNAV_MAX_STEPS"
@@ -151,10 +151,16 @@ def estimate_run(
 ) -> RunEstimate:
     """Estimate a run of ``t_final`` s sampled every ``dt`` s (``signals`` recorded series).
 
-    ``hold`` is the random disturbance's step, s (None: no random table). Inputs
-    must be positive finite numbers (the scenario has checked them); the counts
-    are Python ints, so no estimate overflows.
+    ``hold`` is the random disturbance's step, s (None: no random table). The
+    counts are Python ints, so no estimate overflows; a duration, period or step
+    that is not a positive finite number is refused here (the estimate runs
+    before the engines check their settings).
     """
+    for name, value in (("sim.t_final", t_final), ("sim.dt", dt), ("sim.max_step", max_step)):
+        require_positive(name, value)
+    require_nonnegative("estimator.calibration_time", calibration_time)
+    if hold is not None:
+        require_positive("disturbance.hold", hold)
     periods = ceil_count("sim.t_final", t_final / dt - 1e-9)
     substeps = max(1, ceil_count("sim.max_step", dt / max_step - 1e-9))
     calibration = ceil_count("estimator.calibration_time", calibration_time / dt - 1e-9)

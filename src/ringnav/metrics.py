@@ -8,6 +8,7 @@ direction is measured, not assumed).
 from __future__ import annotations
 
 import math
+import warnings
 from typing import Any
 
 import numpy as np
@@ -79,7 +80,7 @@ def _integral(t: FloatArray, f: FloatArray, t_end: float) -> float:
 
 
 def compute_metrics(traj: Trajectory, *, ring: Ring) -> dict[str, Any]:
-    """Every metric of ``metrics.json`` for one run.
+    """Every metric of ``metrics.json`` for one run (NaN where a diverged run has none).
 
     Keys: ``peak_abs_v``, ``peak_abs_omega``, ``peak_abs_e1``, ``peak_abs_e2``,
     ``peak_abs_e3``, ``peak_pos_error`` (max of |e1|+|e2|), ``iae_pos_5s`` and
@@ -87,6 +88,14 @@ def compute_metrics(traj: Trajectory, *, ring: Ring) -> dict[str, Any]:
     ``final_radius_error``, ``time_to_ring`` (radius error below 1% of rho for
     good), ``circulation``, ``status``.
     """
+    # A run that diverged at its first sample has only NaN: its peaks are NaN, quietly.
+    with warnings.catch_warnings(), np.errstate(all="ignore"):
+        warnings.simplefilter("ignore", RuntimeWarning)
+        return _metrics(traj, ring)
+
+
+def _metrics(traj: Trajectory, ring: Ring) -> dict[str, Any]:
+    """The metrics of :func:`compute_metrics`, warnings not silenced."""
     t = traj.t
     e1, e2, e3 = np.abs(traj.e1), np.abs(traj.e2), np.abs(traj.e3)
     pos = e1 + e2

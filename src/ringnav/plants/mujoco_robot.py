@@ -27,7 +27,11 @@ class MujocoPlant:
         mj = require_extra("mujoco", "physics", field="plant.kind")
         self._mj = mj
         self._p = params
-        self.model = mj.MjModel.from_xml_string(mjcf(params))
+        try:
+            self.model = mj.MjModel.from_xml_string(mjcf(params))
+        except ValueError as exc:  # e.g. masses or inertias below MuJoCo's minimum
+            message = str(exc).removeprefix("Error: ").splitlines()[0]
+            raise ConfigError("plant", f"MuJoCo refuses the model: {message}") from None
         self.data = mj.MjData(self.model)
         m = self.model
         self._tyres = [

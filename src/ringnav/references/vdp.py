@@ -42,7 +42,7 @@ def vdp_field(x: Any, y: Any, mu: Any, eps: Any, rho: Any, s: Any) -> tuple[Any,
     Plain arithmetic: floats, or arrays element-wise. THE formula of (14)-(15):
     the single-run engine and every batch kernel call it.
     """
-    delta = x * x + y * y - rho**2
+    delta = x * x + y * y - rho * rho
     smu = s * mu  # -(s mu) x equals (-s) mu x exactly
     return smu * y, -smu * x - eps * delta * y
 
@@ -53,9 +53,10 @@ def vdp_turn_rate(x: Any, y: Any, mu: Any, eps: Any, rho: Any, s: Any) -> Any:
     Its denominator equals ``v_r**2`` and vanishes only at the centre.
     """
     r2 = x * x + y * y
-    delta = r2 - rho**2
-    num = mu * (2.0 * eps**2 * delta * y**4 - s * mu * eps * x * y * delta - mu**2 * r2)
-    den = mu**2 * r2 + 2.0 * s * mu * eps * x * y * delta + eps**2 * delta**2 * y**2
+    delta = r2 - rho * rho
+    # Products, not powers, of the parameters: a float's ** raises on overflow.
+    num = mu * (2.0 * (eps * eps) * delta * y**4 - s * mu * eps * x * y * delta - (mu * mu) * r2)
+    den = (mu * mu) * r2 + 2.0 * s * mu * eps * x * y * delta + (eps * eps) * delta**2 * y**2
     return s * num / den
 
 

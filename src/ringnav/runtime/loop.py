@@ -213,7 +213,15 @@ def run_runtime(
         t = k * dt
         robot.wait_until(t0 + t)
         est = apply_batch(est, robot.read(), est_p)
-        sig = reference.signals(t, s)
+        with np.errstate(all="ignore"):  # a runaway reference is checked just below
+            sig = reference.signals(t, s)
+        x_r, y_r = float(sig.x_r), float(sig.y_r)
+        if not (math.isfinite(x_r) and math.isfinite(y_r) and math.hypot(x_r, y_r) < 1e6):
+            # A reference that runs away (a VdP started far from its ring with a large
+            # eps) ends the run, as in the sampled engine.
+            status = STATUS_DIVERGED
+            message = f"reference state non-finite or beyond 1e6 m at t = {t:g} s"
+            break
         theta_r = float(sig.theta_r)
         theta_r = theta_r if theta_r_prev is None else float(nearest_turn(theta_r, theta_r_prev))
         theta_r_prev = theta_r
@@ -276,8 +284,9 @@ def run_runtime(
         if k == n:
             break
         if stale_since is None or not config.hold_reference:
-            for j in range(sub):
-                s = rk4_step(reference.rhs, t + j * h_ref, s, h_ref)
+            with np.errstate(all="ignore"):  # a runaway reference is stopped at the next sample
+                for j in range(sub):
+                    s = rk4_step(reference.rhs, t + j * h_ref, s, h_ref)
             s = reference.normalize(s)
         if progress is not None and k % report_every == 0:
             progress(k, n)

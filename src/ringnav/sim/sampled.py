@@ -85,6 +85,17 @@ def simulate(
             raise ConfigError(
                 "engine", "the kernel does not model this loop; use engine='numpy' or 'auto'"
             )
+    with np.errstate(all="ignore"):  # a diverging run overflows before _healthy stops it
+        return _numpy_engine(loop, config, params, progress)
+
+
+def _numpy_engine(
+    loop: ClosedLoop,
+    config: SimConfig,
+    params: Mapping[str, Any] | None,
+    progress: Progress | None,
+) -> Trajectory:
+    """The numpy engine of :func:`simulate`: any loop, batch axes included."""
     ref, ctrl, dist = loop.reference, loop.controller, loop.disturbance
     # The law's state (None for a memoryless law) travels from sample to sample.
     cstate = ctrl.init(loop.q0.shape[:-1])
