@@ -14,3 +14,47 @@ if sys.platform.startswith("linux"):
 import matplotlib
 
 matplotlib.use("Agg")
+
+import contextlib
+import subprocess
+from collections.abc import Callable, Iterator
+from pathlib import Path
+
+import pytest
+
+#: A second process that takes a folder's ringnav lock and holds it until told to stop.
+_HOLD = """
+import sys
+from pathlib import Path
+from ringnav.io.outdir import locked
+with locked(Path(sys.argv[1])):
+    print("locked", flush=True)
+    sys.stdin.readline()
+"""
+
+
+@pytest.fixture
+def other_writer() -> Callable[[Path], contextlib.AbstractContextManager[None]]:
+    """``with other_writer(folder):`` another ringnav process holds ``folder``'s lock."""
+    pytest.importorskip("fcntl")
+
+    @contextlib.contextmanager
+    def hold(folder: Path) -> Iterator[None]:
+        env = {**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)}
+        with subprocess.Popen(
+            [sys.executable, "-c", _HOLD, str(folder)],
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            text=True,
+            env=env,
+        ) as holder:
+            assert holder.stdout is not None
+            assert holder.stdin is not None
+            try:
+                assert holder.stdout.readline().strip() == "locked"
+                yield
+            finally:
+                holder.stdin.close()
+                holder.wait(timeout=60)
+
+    return hold

@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 import os
-import subprocess
-import sys
+from collections.abc import Callable
+from contextlib import AbstractContextManager
 from pathlib import Path
 
 import pytest
@@ -139,39 +139,17 @@ def test_fault_while_writing_leaves_the_old_outputs_and_no_debris(
     assert after == before
 
 
-HOLD = """
-import sys
-from pathlib import Path
-from ringnav.io.outdir import locked
-with locked(Path(sys.argv[1])):
-    print("locked", flush=True)
-    sys.stdin.readline()
-"""
-
-
 def test_a_second_writer_into_a_run_folder_is_refused_before_simulating(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+    tmp_path: Path,
+    capsys: pytest.CaptureFixture[str],
+    monkeypatch: pytest.MonkeyPatch,
+    other_writer: Callable[[Path], AbstractContextManager[None]],
 ) -> None:
-    pytest.importorskip("fcntl")
     out = tmp_path / "run"
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)}
     monkeypatch.setattr(ringnav.runner, "simulate", _never)
-    with subprocess.Popen(
-        [sys.executable, "-c", HOLD, str(out)],
-        stdin=subprocess.PIPE,
-        stdout=subprocess.PIPE,
-        text=True,
-        env=env,
-    ) as first:
-        assert first.stdout is not None
-        assert first.stdin is not None
-        try:
-            assert first.stdout.readline().strip() == "locked"
-            assert main(["run", "fig2", *SHORT, "--out", str(out), "--quiet"]) == 2
-            line = _one_line(capsys)
-        finally:
-            first.stdin.close()
-            first.wait(timeout=60)
+    with other_writer(out):
+        assert main(["run", "fig2", *SHORT, "--out", str(out), "--quiet"]) == 2
+        line = _one_line(capsys)
     assert line == (
         f"ringnav: error: --out: {out} is being written by another ringnav process; "
         "wait for it to finish or choose another folder"

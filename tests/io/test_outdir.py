@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 import os
-import subprocess
-import sys
+from collections.abc import Callable
+from contextlib import AbstractContextManager
 from pathlib import Path
 
 import pytest
@@ -111,39 +111,16 @@ def test_atomic_path_keeps_the_suffix_and_cleans_up(tmp_path: Path) -> None:
     assert sorted(p.name for p in tmp_path.iterdir()) == ["figure.png"]
 
 
-HOLD = """
-import sys
-from pathlib import Path
-from ringnav.io.outdir import locked
-with locked(Path(sys.argv[1])):
-    print("locked", flush=True)
-    sys.stdin.readline()
-"""
-
-
-def test_a_second_writer_is_refused_while_the_first_holds_the_lock(tmp_path: Path) -> None:
-    pytest.importorskip("fcntl")
+def test_a_second_writer_is_refused_while_the_first_holds_the_lock(
+    tmp_path: Path, other_writer: Callable[[Path], AbstractContextManager[None]]
+) -> None:
     out = tmp_path / "run"
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)}
-    with subprocess.Popen(
-        [sys.executable, "-c", HOLD, str(out)],
-        stdin=subprocess.PIPE,
-        stdout=subprocess.PIPE,
-        text=True,
-        env=env,
-    ) as holder:
-        assert holder.stdout is not None
-        assert holder.stdin is not None
-        try:
-            assert holder.stdout.readline().strip() == "locked"
-            with (
-                pytest.raises(ConfigError, match="being written by another ringnav process"),
-                locked(out),
-            ):
-                pass
-        finally:
-            holder.stdin.close()
-            holder.wait(timeout=60)
+    with (
+        other_writer(out),
+        pytest.raises(ConfigError, match="being written by another ringnav process"),
+        locked(out),
+    ):
+        pass
     with locked(out), locked(out):  # free again, and re-entrant in one process
         pass
 

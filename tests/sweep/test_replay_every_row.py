@@ -4,14 +4,13 @@ through its --replay command."""
 
 from __future__ import annotations
 
-import json
-import math
 from pathlib import Path
 
 import pytest
 
 pytest.importorskip("pyarrow")
 import pyarrow.parquet as pq
+from replay import assert_rows_replay
 
 from ringnav.cli import main
 
@@ -55,17 +54,4 @@ def test_every_accepted_row_replays(
     rows = pq.read_table(out / "results.parquet").to_pydict()
     assert len(rows["run"]) == size
     assert set(rows["status"]) == {"ok"}
-    for row in range(size):
-        capsys.readouterr()
-        assert main(["sweep", str(spec), "--out", str(out), "--replay", str(row)]) == 0
-        command = capsys.readouterr().out.strip().split()
-        assert main([*command[1:], "--no-figures", "--quiet"]) == 0, command
-        replayed = Path(command[command.index("--out") + 1]) / "metrics.json"
-        for key, value in json.loads(replayed.read_text()).items():
-            got = rows[key][row]
-            if isinstance(value, str):
-                assert got == value, (row, key)
-            elif value is None:
-                assert got is None or math.isnan(got), (row, key)
-            else:
-                assert math.isclose(got, value, rel_tol=1e-9, abs_tol=1e-12), (row, key)
+    assert_rows_replay(spec, out, rows, range(size), capsys)

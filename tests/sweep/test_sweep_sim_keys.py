@@ -3,14 +3,13 @@ and a combination the engine refuses marks only its own rows invalid."""
 
 from __future__ import annotations
 
-import json
-import math
 from pathlib import Path
 
 import pytest
 
 pytest.importorskip("pyarrow")
 import pyarrow.parquet as pq
+from replay import assert_rows_replay
 
 from ringnav.cli import main
 from ringnav.errors import ConfigError
@@ -44,22 +43,7 @@ def test_sim_keys_sweep_and_replay(tmp_path: Path, capsys: pytest.CaptureFixture
     assert {rows["status"][i] for i in good} == {"ok"}
     # Different periods give different runs; each row replays with `ringnav run`.
     assert len({round(rows["peak_abs_v"][i], 12) for i in good}) > 2
-    for row in good:
-        capsys.readouterr()
-        assert main(["sweep", str(spec), "--out", str(out), "--replay", str(row)]) == 0
-        command = capsys.readouterr().out.strip().split()
-        assert main([*command[1:], "--no-figures", "--quiet"]) == 0, command
-        replayed = json.loads(
-            (Path(command[command.index("--out") + 1]) / "metrics.json").read_text()
-        )
-        for key, value in replayed.items():
-            got = rows[key][row]
-            if isinstance(value, str):
-                assert got == value, (row, key)
-            elif value is None:
-                assert got is None or math.isnan(got), (row, key)
-            else:
-                assert math.isclose(got, value, rel_tol=1e-9, abs_tol=1e-12), (row, key)
+    assert_rows_replay(spec, out, rows, good, capsys)
 
 
 def test_sim_keys_cannot_be_drawn_from_a_distribution() -> None:

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import shutil
+from collections.abc import Callable
+from contextlib import AbstractContextManager
 from pathlib import Path
 
 import pytest
@@ -256,38 +258,13 @@ def test_interrupt_inside_a_chunk_write_leaves_no_partial_file(
     assert _run(spec_path, out)["run"] == list(range(8))
 
 
-HOLD = """
-import sys
-from pathlib import Path
-from ringnav.io.outdir import locked
-with locked(Path(sys.argv[1])):
-    print("locked", flush=True)
-    sys.stdin.readline()
-"""
-
-
-def test_a_second_sweep_into_the_same_folder_is_refused(sweep: tuple[Path, Path]) -> None:
-    import os
-    import subprocess
-    import sys
-
-    pytest.importorskip("fcntl")
+def test_a_second_sweep_into_the_same_folder_is_refused(
+    sweep: tuple[Path, Path], other_writer: Callable[[Path], AbstractContextManager[None]]
+) -> None:
     spec_path, out = sweep
-    env = {**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)}
-    with subprocess.Popen(
-        [sys.executable, "-c", HOLD, str(out)],
-        stdin=subprocess.PIPE,
-        stdout=subprocess.PIPE,
-        text=True,
-        env=env,
-    ) as first:
-        assert first.stdout is not None
-        assert first.stdin is not None
-        try:
-            assert first.stdout.readline().strip() == "locked"
-            with pytest.raises(ConfigError, match="being written by another ringnav process"):
-                _run(spec_path, out)
-        finally:
-            first.stdin.close()
-            first.wait(timeout=60)
+    with (
+        other_writer(out),
+        pytest.raises(ConfigError, match="being written by another ringnav process"),
+    ):
+        _run(spec_path, out)
     assert not (out / "chunks").exists()
