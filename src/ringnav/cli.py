@@ -9,11 +9,12 @@ naming the field and what is allowed.
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, TextIO
 
 from ringnav import __version__
 from ringnav.errors import ConfigError, require_extra
@@ -296,20 +297,44 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def _os_error(exc: OSError) -> int:
+    from ringnav.io.outdir import describe_os_error
+
+    print(f"ringnav: error: {describe_os_error(exc)}", file=sys.stderr)
+    return EXIT_USAGE
+
+
+def _reader_left(stream: TextIO) -> bool:
+    """True when ``stream`` is a pipe whose reading end is closed."""
+    import select
+
+    try:
+        poll = select.poll()
+        poll.register(stream.fileno(), select.POLLERR)
+        return any(event & select.POLLERR for _, event in poll.poll(0))
+    except (OSError, ValueError, AttributeError):
+        return False
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``ringnav`` console script."""
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
         code: int = args.handler(args)
+        sys.stdout.flush()  # a reader that left (`| head`) shows up here, not at exit
+    except BrokenPipeError as exc:
+        if not _reader_left(sys.stdout):
+            return _os_error(exc)  # another pipe (a worker's socket): a real fault
+        # `ringnav scenarios --keys | head`: the reader of our output left; say no more.
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 0
     except ConfigError as exc:
         print(f"ringnav: error: {exc}", file=sys.stderr)
         return EXIT_USAGE
     except OSError as exc:
-        from ringnav.io.outdir import describe_os_error
-
-        print(f"ringnav: error: {describe_os_error(exc)}", file=sys.stderr)
-        return EXIT_USAGE
+        return _os_error(exc)
     except KeyboardInterrupt:
         # a progress line may be open on a terminal: start the message on its own line
         start = "\n" if sys.stderr.isatty() else ""
