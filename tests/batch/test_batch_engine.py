@@ -59,6 +59,28 @@ MEMBERS = [
     # The drift observer of the implicit law, alone and with the governor.
     ("fig3", [T6, "controller.sign=implicit", "controller.observer_gain=1"]),
     ("fig3", [T6, "controller.sign=implicit", "controller.observer_gain=0.5", "reference.v_max=1"]),
+    # Lane changes: one, two with the observer counter-clockwise, the most the kernels hold.
+    ("lane-change", [T6, "maneuver.lanes=[[1.0, 2.5]]", "maneuver.lane_change_time=2"]),
+    (
+        "lane-change",
+        [
+            T6,
+            "maneuver.lanes=[[0.5, 2.6], [3.0, 1.8]]",
+            "maneuver.lane_change_time=1.5",
+            "reference.direction=ccw",
+            "controller.observer_gain=1",
+        ],
+    ),
+    (
+        "fig2",
+        [
+            T6,
+            "maneuver.lanes=[[0.2, 1.5], [1.5, 2.2], [3, 2.8], [4.5, 2.4]]",
+            "maneuver.lane_change_time=1",
+            "controller.sign=saturation",
+            "controller.phi=0.05",
+        ],
+    ),
 ]
 
 
@@ -113,7 +135,7 @@ def test_batch_equals_single_run(backend, singles, single_runs, batch_inputs) ->
 @pytest.mark.parametrize("backend", BACKENDS)
 def test_final_state_equals_single_run(backend, single_runs, batch_inputs) -> None:  # type: ignore[no-untyped-def]
     result = simulate_batch(batch_inputs, backend=backend)
-    for i in (0, 1, 2, 3, 5, 7):
+    for i in (0, 1, 2, 3, 5, 7, 14, 15, 16):
         traj = single_runs[i].trajectory
         assert abs(traj.x[-1] - result.final[i, 0]) <= 1e-12
         assert abs(traj.y[-1] - result.final[i, 1]) <= 1e-12
@@ -129,6 +151,17 @@ def test_divergence_does_not_spoil_others(backend, batch_inputs) -> None:  # typ
     assert together.status[6] == STATUS_DIVERGED
     np.testing.assert_array_equal(together.metrics[keep], alone.metrics)
     assert set(alone.status) == {STATUS_OK}
+
+
+def test_lane_schedules_the_kernels_do_not_hold_are_marked_invalid() -> None:
+    base = load_scenario("lane-change", ["sim.t_final=0.5", "maneuver.lane_change_time=0.05"])
+    five = [[0.1, 2.1], [0.2, 2.2], [0.3, 2.3], [0.4, 2.4], [0.5, 2.5]]
+    close = [[0.1, 2.1], [0.12, 2.2]]  # less than lane_change_time apart
+    res = simulate_batch(pack(base, {"maneuver.lanes": [five, five[:4], close]}), backend="numpy")
+    assert list(res.status) == [STATUS_INVALID, STATUS_OK, STATUS_INVALID]
+    assert "at most 4 lane changes" in res.errors[0]
+    assert res.errors[2].startswith("maneuver.lanes: lane changes must start")
+    assert res.errors[1] == ""
 
 
 def test_invalid_member_is_marked_not_raised() -> None:

@@ -43,6 +43,16 @@ CASES = [
     ("fig2", ["reference.v_max=0.8", "reference.direction=ccw", "reference.x0=5"]),
     ("fig3", ["controller.sign=implicit", "controller.observer_gain=1", "sim.dt=0.01"]),
     ("fig3", ["controller.sign=implicit", "controller.observer_gain=0.5", "reference.v_max=1"]),
+    ("lane-change", ["maneuver.lanes=[[0.5, 2.5]]", "maneuver.lane_change_time=1.5"]),
+    (
+        "lane-change",
+        [
+            "maneuver.lanes=[[0.2, 1.6], [1.0, 2.4], [2.0, 2.1]]",
+            "maneuver.lane_change_time=0.7",
+            "reference.direction=ccw",
+            "controller.observer_gain=1",
+        ],
+    ),
 ]
 HAS_NUMBA = importlib.util.find_spec("numba") is not None
 
@@ -90,8 +100,13 @@ def test_simulate_uses_the_kernel_and_falls_back_to_numpy() -> None:
     assert np.max(np.abs(simulate(limited, config).v)) <= 1.0
     with pytest.raises(ConfigError, match="engine"):
         simulate(limited, config, engine="kernel")
-    lanes = build_loop(load_scenario("lane-change", ["sim.t_final=0.5"]))
-    assert simulate_single(lanes, config) is None
+    exits = build_loop(load_scenario("exit", ["sim.t_final=0.5"]))
+    assert simulate_single(exits, config) is None
+    five = "maneuver.lanes=[[0.1, 2.1], [0.2, 2.2], [0.3, 2.3], [0.4, 2.4], [0.5, 2.5]]"
+    lanes = ["maneuver.lane_change_time=0.05", "sim.t_final=0.5"]
+    assert simulate_single(build_loop(load_scenario("lane-change", [five, *lanes])), config) is None
+    four = "maneuver.lanes=[[0.1, 2.1], [0.2, 2.2], [0.3, 2.3], [0.4, 2.4]]"
+    assert simulate_single(build_loop(load_scenario("lane-change", [four, *lanes])), config)
     with pytest.raises(ConfigError, match="engine"):
         simulate(loop, config, engine="gpu")
 

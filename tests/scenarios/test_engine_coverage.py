@@ -242,9 +242,8 @@ def test_every_key_is_honoured_or_refused(engine: str) -> None:
 @pytest.mark.parametrize(
     ("name", "sets", "field", "words"),
     [
-        # The examples: each used to run and report "ok" (the governor and the
-        # observer are now modelled by the batch engine: tests/batch).
-        ("lane-change", {}, "maneuver.lanes", "batch"),
+        # The examples: each used to run and report "ok" (the governor, the
+        # observer and lane changes are now modelled by the batch engine: tests/batch).
         ("exit", {}, "maneuver.exit_angle", "batch"),
         ("exp6", {}, "plant.kind", "batch"),
         ("fig2", {"sim.method": "filippov"}, "sim.method", "batch"),

@@ -1,5 +1,5 @@
 """Every row a sweep accepted replays with `ringnav run` to 1e-9: references, signs,
-disturbances, the speed governor and the drift observer mixed in sweeps, each row
+disturbances, the speed governor, the drift observer and lane changes mixed in sweeps, each row
 through its --replay command."""
 
 from __future__ import annotations
@@ -44,7 +44,25 @@ chunk_size = 4
 """
 
 
-@pytest.mark.parametrize(("text", "size"), [(MIXED, 24), (GOVERNED_OBSERVED, 12)])
+LANES = """
+[sweep]
+base = "lane-change"
+set = ["sim.t_final=1.2", "maneuver.lanes=[[0.2, 2.4], [0.7, 1.9]]", "sim.dt=0.01"]
+seed = 3
+chunk_size = 3
+
+[grid]
+"maneuver.lane_change_time" = {values = [0.3, 0.5]}
+"reference.direction" = {values = ["cw", "ccw"]}
+"controller.observer_gain" = {values = [0.0, 1.0]}
+"""
+
+
+@pytest.mark.parametrize(
+    ("text", "size"),
+    [(MIXED, 24), (GOVERNED_OBSERVED, 12), (LANES, 8)],
+    ids=["mixed", "gov", "lanes"],
+)
 def test_every_accepted_row_replays(
     tmp_path: Path, capsys: pytest.CaptureFixture[str], text: str, size: int
 ) -> None:

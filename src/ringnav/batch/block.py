@@ -53,7 +53,7 @@ def run_block(P, Q0, S0, table, idx, nb, tstart, tlen, n, dt, sub, radius, M, F)
     """Simulate members ``idx[:nb]`` (``idx`` has ``LANES`` entries; extra lanes repeat one).
 
     All members of a block share ``REF_KIND`` (VdP or circle), ``SIGN_MODE`` and
-    ``DIST_KIND``; none is governed or observed (:func:`block_plan`).
+    ``DIST_KIND``; none is governed, changes lanes or is observed (:func:`on_members`).
     """
     Z = np.empty((ROWS, LANES))
     first = idx[0]
@@ -95,12 +95,12 @@ def run_block(P, Q0, S0, table, idx, nb, tstart, tlen, n, dt, sub, radius, M, F)
     for k in range(n + 1):
         t = k * dt
         for i in range(LANES):
-            # Governed or observed members run on the member kernel (block_plan):
+            # Governed, lane-changing or observed members run on the member kernel:
             # constant False lets the compiler drop those branches here.
             xr, yr, _, _, _, e1, e2, e3, v, om, _, _ = control(
-                vdp, False, Z[X, i], Z[Y, i], Z[TH, i], Z[SA, i], Z[SB, i], Z[CX, i], Z[CY, i],
-                Z[MU, i], Z[EPS, i], Z[RHO, i], Z[SGN, i], 0.0, 0.0, Z[K1, i], Z[K2, i],
-                Z[K3, i], Z[KS, i], mode, Z[PHI, i], dt, False, 0.0, 0.0, 0.0,
+                vdp, False, False, Z[X, i], Z[Y, i], Z[TH, i], Z[SA, i], Z[SB, i], Z[CX, i],
+                Z[CY, i], Z[MU, i], Z[EPS, i], Z[RHO, i], 0.0, Z[SGN, i], 0.0, 0.0, Z[K1, i],
+                Z[K2, i], Z[K3, i], Z[KS, i], mode, Z[PHI, i], dt, False, 0.0, 0.0, 0.0,
             )  # fmt: skip
             Z[V, i] = v
             Z[OM, i] = om
@@ -196,7 +196,7 @@ def run_block(P, Q0, S0, table, idx, nb, tstart, tlen, n, dt, sub, radius, M, F)
                 nx, ny, nt, na, nb_ = rk4_substep(
                     x, y, th, sa, sb, Z[V, i], Z[OM, i], Z[D1A, i], Z[D2A, i], Z[D1B, i],
                     Z[D2B, i], Z[D1C, i], Z[D2C, i], h, vdp, False, Z[CX, i], Z[CY, i],
-                    Z[MU, i], Z[EPS, i], Z[RHO, i], Z[SGN, i], 0.0, 0.0,
+                    Z[MU, i], Z[EPS, i], Z[RHO, i], Z[RHO, i], Z[RHO, i], Z[SGN, i], 0.0, 0.0,
                 )  # fmt: skip
                 al = Z[ALIVE, i] > 0.5
                 Z[X, i] = nx if al else x
@@ -234,9 +234,11 @@ def run_block(P, Q0, S0, table, idx, nb, tstart, tlen, n, dt, sub, radius, M, F)
 
 def on_members(P, valid):  # type: ignore[no-untyped-def]
     """Valid members the block kernel leaves to the member kernel: the governed VdP
-    reference and the observed implicit law (their branches would keep the block loop
-    from vectorizing)."""
-    special = (P[:, L.REF_KIND] == L.REF_GOVERNED) | (P[:, L.SIGN_MODE] == L.SIGN_OBSERVER)
+    reference, the lane changes and the observed implicit law (their branches would
+    keep the block loop from vectorizing)."""
+    kind = P[:, L.REF_KIND]
+    special = (kind == L.REF_GOVERNED) | (kind == L.REF_LANES)
+    special = special | (P[:, L.SIGN_MODE] == L.SIGN_OBSERVER)
     return valid & special
 
 

@@ -26,20 +26,44 @@ from ringnav.plants.disturbances import hold_index, sinusoid
 from ringnav.plants.unicycle import unicycle_field
 from ringnav.references.circle import circle_rate, circle_signals
 from ringnav.references.governor import governor_scale
+from ringnav.references.lanes import lane_radius, lane_signals
 from ringnav.references.vdp import vdp_field, vdp_signals, vdp_turn_rate
 from ringnav.sim.rk4 import rk4_combine, rk4_full, rk4_half, rk4_stage_times
 
 F = Any
 
 
+def lane_state(lane: bool, t: F, rho: F, lanes: tuple[F, Any, Any]) -> tuple[F, F]:
+    """``(rho(t), d rho / dt)``: the lane schedule ``lanes = (duration, starts, radii)``
+    from the first lane ``rho`` when ``lane``, else ``(rho, 0)``."""
+    if lane:
+        duration, starts, radii = lanes
+        return lane_radius(t, rho, duration, starts, radii)
+    return rho, 0.0
+
+
+def lane_stage_radii(lane: bool, tau: F, h: F, rho: F, lanes: tuple[F, Any, Any]) -> tuple[F, F, F]:
+    """The radius at the three distinct stage times of an RK4 step from ``tau``."""
+    if lane:
+        t_mid, t_end = rk4_stage_times(tau, h)
+        rho_a, _ = lane_state(lane, tau, rho, lanes)
+        rho_b, _ = lane_state(lane, t_mid, rho, lanes)
+        rho_c, _ = lane_state(lane, t_end, rho, lanes)
+        return rho_a, rho_b, rho_c
+    return rho, rho, rho
+
+
 def reference_signals(
-    vdp: bool, gov: bool, sa: F, sb: F, cx: F, cy: F, mu: F, eps: F, rho: F, sgn: F,
-    vmax: F, wmax: F,
+    vdp: bool, gov: bool, lane: bool, sa: F, sb: F, cx: F, cy: F, mu: F, eps: F, rho: F,
+    rate: F, sgn: F, vmax: F, wmax: F,
 ) -> tuple[F, F, F, F, F]:  # fmt: skip
     """``(x_r, y_r, theta_r, v_r, omega_r)`` of the member's reference (``gov``: the VdP
-    reference re-timed by the speed governor, bounds ``vmax``, ``wmax``)."""
+    reference re-timed by the speed governor, bounds ``vmax``, ``wmax``; ``lane``: the
+    VdP reference changing lanes, radius ``rho`` moving at ``rate``)."""
     if not vdp:
         return circle_signals(sa, cx, cy, rho, mu, sgn)
+    if lane:
+        return lane_signals(sa, sb, cx, cy, mu, eps, rho, rate, sgn)
     xr, yr, thr, vr, wr = vdp_signals(sa, sb, cx, cy, mu, eps, rho, sgn)
     if gov:
         lam = governor_scale(vr, wr, vmax, wmax)
@@ -66,19 +90,22 @@ def reference_rate(
 
 
 def control(
-    vdp: bool, gov: bool, x: F, y: F, th: F, sa: F, sb: F, cx: F, cy: F, mu: F, eps: F,
-    rho: F, sgn: F, vmax: F, wmax: F, k1: F, k2: F, k3: F, ks: F, mode: F, phi: F, dt: F,
-    observed: bool, gain: F, drift: F, pred: F,
+    vdp: bool, gov: bool, lane: bool, x: F, y: F, th: F, sa: F, sb: F, cx: F, cy: F, mu: F,
+    eps: F, rho: F, rate: F, sgn: F, vmax: F, wmax: F, k1: F, k2: F, k3: F, ks: F, mode: F,
+    phi: F, dt: F, observed: bool, gain: F, drift: F, pred: F,
 ) -> tuple[F, F, F, F, F, F, F, F, F, F, F, F]:  # fmt: skip
     """One control sample: ``(x_r, y_r, theta_r, v_r, omega_r, e1, e2, e3, v, omega,
     drift, pred)``; the last two are the drift observer's state (``mode`` =
     ``SIGN_OBSERVER``, gain ``gain``), passed through unchanged by the other laws.
 
-    ``gov`` and ``observed`` are constants where a kernel never meets the speed
-    governor or the observer (the SIMD block kernel), so that the compiler drops
-    their branches; the member kernels pass the member's values.
+    ``rho`` and ``rate`` are the radius and its rate at this sample (:func:`lane_state`).
+    ``gov``, ``lane`` and ``observed`` are constants where a kernel never meets the
+    speed governor, lane changes or the observer (the SIMD block kernel), so that the
+    compiler drops their branches; the member kernels pass the member's values.
     """
-    xr, yr, thr, vr, wr = reference_signals(vdp, gov, sa, sb, cx, cy, mu, eps, rho, sgn, vmax, wmax)
+    xr, yr, thr, vr, wr = reference_signals(
+        vdp, gov, lane, sa, sb, cx, cy, mu, eps, rho, rate, sgn, vmax, wmax
+    )
     e1, e2, e3 = tracking_errors(x, y, th, xr, yr, thr)
     if observed and mode == SIGN_OBSERVER:
         v, om, drift, pred = observer_inputs(
@@ -136,28 +163,29 @@ def stage(
 
 def rk4_substep(
     x: F, y: F, th: F, sa: F, sb: F, v: F, om: F, d1a: F, d2a: F, d1b: F, d2b: F, d1c: F,
-    d2c: F, h: F, vdp: bool, gov: bool, cx: F, cy: F, mu: F, eps: F, rho: F, sgn: F, vmax: F,
-    wmax: F,
+    d2c: F, h: F, vdp: bool, gov: bool, cx: F, cy: F, mu: F, eps: F, rho_a: F, rho_b: F,
+    rho_c: F, sgn: F, vmax: F, wmax: F,
 ) -> tuple[F, F, F, F, F]:  # fmt: skip
     """One RK4 step of robot and reference with ``(v, omega)`` held.
 
     ``(d1a, d2a)``, ``(d1b, d2b)``, ``(d1c, d2c)``: the disturbance at the
-    step's start, midpoint (stages 2 and 3) and end.
+    step's start, midpoint (stages 2 and 3) and end; ``rho_a``, ``rho_b``,
+    ``rho_c`` the ring radius at those times (the same value without lane changes).
     """
     k1x, k1y, k1t, k1a, k1b = stage(
-        th, sa, sb, v, om, d1a, d2a, vdp, gov, cx, cy, mu, eps, rho, sgn, vmax, wmax
+        th, sa, sb, v, om, d1a, d2a, vdp, gov, cx, cy, mu, eps, rho_a, sgn, vmax, wmax
     )
     zt, za, zb = rk4_half(th, k1t, h), rk4_half(sa, k1a, h), rk4_half(sb, k1b, h)
     k2x, k2y, k2t, k2a, k2b = stage(
-        zt, za, zb, v, om, d1b, d2b, vdp, gov, cx, cy, mu, eps, rho, sgn, vmax, wmax
+        zt, za, zb, v, om, d1b, d2b, vdp, gov, cx, cy, mu, eps, rho_b, sgn, vmax, wmax
     )
     zt, za, zb = rk4_half(th, k2t, h), rk4_half(sa, k2a, h), rk4_half(sb, k2b, h)
     k3x, k3y, k3t, k3a, k3b = stage(
-        zt, za, zb, v, om, d1b, d2b, vdp, gov, cx, cy, mu, eps, rho, sgn, vmax, wmax
+        zt, za, zb, v, om, d1b, d2b, vdp, gov, cx, cy, mu, eps, rho_b, sgn, vmax, wmax
     )
     zt, za, zb = rk4_full(th, k3t, h), rk4_full(sa, k3a, h), rk4_full(sb, k3b, h)
     k4x, k4y, k4t, k4a, k4b = stage(
-        zt, za, zb, v, om, d1c, d2c, vdp, gov, cx, cy, mu, eps, rho, sgn, vmax, wmax
+        zt, za, zb, v, om, d1c, d2c, vdp, gov, cx, cy, mu, eps, rho_c, sgn, vmax, wmax
     )
     return (
         rk4_combine(x, k1x, k2x, k3x, k4x, h),
@@ -170,24 +198,25 @@ def rk4_substep(
 
 def advance(
     x: F, y: F, th: F, sa: F, sb: F, v: F, om: F, t: F, h: F, sub: int, vdp: bool, gov: bool,
-    ref: tuple[F, F, F, F, F, F, F, F], dkind: F, a1: F, a2: F, w1: F, w2: F, p1: F, p2: F,
-    hold: F, table: Any, tstart: F, tlen: F,
+    lane: bool, ref: tuple[F, F, F, F, F, F, F, F, Any], dkind: F, a1: F, a2: F, w1: F,
+    w2: F, p1: F, p2: F, hold: F, table: Any, tstart: F, tlen: F,
 ) -> tuple[F, F, F, F, F]:  # fmt: skip
     """One control period from ``t``: ``sub`` RK4 steps with ``(v, omega)`` held
     (zero-order hold), then the heading (and a circle's phase) wrapped.
 
-    ``ref`` is ``(cx, cy, mu, eps, rho, sgn, vmax, wmax)`` (numba inlines calls of
-    at most 30 arguments).
+    ``ref`` is ``(cx, cy, mu, eps, rho, sgn, vmax, wmax, lanes)`` with ``lanes`` the
+    schedule of :func:`lane_state` (numba inlines calls of at most 30 arguments).
     """
-    cx, cy, mu, eps, rho, sgn, vmax, wmax = ref
+    cx, cy, mu, eps, rho, sgn, vmax, wmax, lanes = ref
     for j in range(sub):
         tau = t + j * h
         d1a, d2a, d1b, d2b, d1c, d2c = rk4_disturbances(
             tau, h, dkind, a1, a2, w1, w2, p1, p2, hold, table, tstart, tlen
         )
+        rho_a, rho_b, rho_c = lane_stage_radii(lane, tau, h, rho, lanes)
         x, y, th, sa, sb = rk4_substep(
             x, y, th, sa, sb, v, om, d1a, d2a, d1b, d2b, d1c, d2c, h, vdp, gov, cx, cy, mu, eps,
-            rho, sgn, vmax, wmax,
+            rho_a, rho_b, rho_c, sgn, vmax, wmax,
         )  # fmt: skip
     th = wrap(th)
     if not vdp:

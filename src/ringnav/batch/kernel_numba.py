@@ -111,7 +111,7 @@ def run_compiled(*args: Any, threads: int | None = None, kernel: str = "block") 
     """Run the kernel with the arguments of :func:`ringnav.batch.scalar.run_members`.
 
     ``kernel="block"`` (default) runs members of the same kinds in SIMD blocks
-    (:mod:`ringnav.batch.block`), and governed or observed members on the member
+    (:mod:`ringnav.batch.block`), and governed, lane-changing or observed members on the member
     kernel (:func:`ringnav.batch.block.on_members`); ``"member"`` runs each member's own time loop
     (:func:`ringnav.batch.scalar.run_member`, the straightforward compiled loop).
     ``threads=1`` runs on the calling thread (no thread pool: safe inside Dask

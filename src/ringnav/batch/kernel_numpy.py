@@ -28,6 +28,7 @@ from ringnav.plants.unicycle import unicycle_field
 from ringnav.references.base import FloatArray
 from ringnav.references.circle import circle_rate, circle_signals
 from ringnav.references.governor import governor_scale
+from ringnav.references.lanes import lane_radius, lane_turn_rate
 from ringnav.references.vdp import vdp_field, vdp_signals, vdp_turn_rate
 from ringnav.sim.rk4 import rk4_combine, rk4_full, rk4_half, rk4_stage_times
 
@@ -56,6 +57,11 @@ def _run(inputs: BatchInputs, radius: float) -> tuple[FloatArray, FloatArray]:
     any_gov = bool(np.any(gov))
     vmax, wmax = P[:, L.VMAX], P[:, L.WMAX]
     mu, eps, rho = P[:, L.MU], P[:, L.EPS], P[:, L.RHO]
+    lane = P[:, L.REF_KIND] == L.REF_LANES
+    any_lane = bool(np.any(lane))
+    lane_dur = np.where(lane, P[:, L.LANE_DUR], 1.0)
+    starts = tuple(P[:, L.LANE_T + i] for i in range(L.MAX_LANES))
+    radii = tuple(np.where(lane, P[:, L.LANE_R + i], rho) for i in range(L.MAX_LANES))
     cx, cy, sgn = P[:, L.CX], P[:, L.CY], P[:, L.DSIGN]
     k1, k2, k3, ks, phi = P[:, L.K1], P[:, L.K2], P[:, L.K3], P[:, L.KS], P[:, L.PHI]
     mode = P[:, L.SIGN_MODE]
@@ -72,7 +78,15 @@ def _run(inputs: BatchInputs, radius: float) -> tuple[FloatArray, FloatArray]:
     tstart, tlast = inputs.table_start, inputs.table_len - 1
     table = inputs.table
     h = dt / sub
-    tol = RING_TOLERANCE * rho
+    ring = np.where(lane, radii[-1], rho)  # the metrics' ring: the last lane
+    tol = RING_TOLERANCE * ring
+
+    def radius_at(ts: float) -> tuple[FloatArray, FloatArray]:
+        """``(rho(ts), d rho / dt)``: the lane schedule, or the constant radius."""
+        if not any_lane:
+            return rho, np.zeros(N)
+        r, rate = lane_radius(ts, rho, lane_dur, starts, radii)
+        return np.where(lane, r, rho), np.where(lane, rate, 0.0)
 
     x, y, th = (inputs.q0[:, i].copy() for i in range(3))
     sa, sb = inputs.s0[:, 0].copy(), inputs.s0[:, 1].copy()
@@ -93,7 +107,8 @@ def _run(inputs: BatchInputs, radius: float) -> tuple[FloatArray, FloatArray]:
     ) -> tuple[FloatArray, ...]:
         d1, d2 = disturbance(ts)
         kx, ky, kt = unicycle_field(zt, v, om, d1, d2)
-        ka, kb = vdp_field(za - cx, zb - cy, mu, eps, rho, sgn)
+        rho_s, _ = radius_at(ts)
+        ka, kb = vdp_field(za - cx, zb - cy, mu, eps, rho_s, sgn)
         if any_gov:
             wr = np.where(wmax > 0.0, vdp_turn_rate(za - cx, zb - cy, mu, eps, rho, sgn), 1.0)
             lam = np.where(gov, governor_scale(hypot(ka, kb), wr, vmax, wmax), 1.0)
@@ -108,12 +123,16 @@ def _run(inputs: BatchInputs, radius: float) -> tuple[FloatArray, FloatArray]:
 
     for k in range(n + 1):
         t = k * dt
+        rho_t, rate = radius_at(t)
         ref = zip(
-            vdp_signals(sa, sb, cx, cy, mu, eps, rho, sgn),
+            vdp_signals(sa, sb, cx, cy, mu, eps, rho_t, sgn),
             circle_signals(sa, cx, cy, rho, mu, sgn),
             strict=True,
         )
         xr, yr, thr, vr, wr = (np.where(vdp, a, b) for a, b in ref)
+        if any_lane:
+            wl = lane_turn_rate(sa - cx, sb - cy, mu, eps, rho_t, rate, sgn)
+            wr = np.where(lane, wl, wr)
         if any_gov:
             lam = governor_scale(vr, wr, vmax, wmax)
             vr, wr = np.where(gov, lam * vr, vr), np.where(gov, lam * wr, wr)
@@ -144,7 +163,7 @@ def _run(inputs: BatchInputs, radius: float) -> tuple[FloatArray, FloatArray]:
             iae_pos, c_pos = np.where(alive, tot, iae_pos), np.where(alive, comp, c_pos)
             tot, comp = neumaier(iae_e3, c_e3, ae3)
             iae_e3, c_e3 = np.where(alive, tot, iae_e3), np.where(alive, comp, c_e3)
-        rerr = ring_error(x, y, cx, cy, rho)
+        rerr = ring_error(x, y, cx, cy, ring)
         last_out = np.where(alive & ~(rerr < tol), k, last_out)
         if k >= tail:
             ang = atan2(y - cy, x - cx)

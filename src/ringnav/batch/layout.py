@@ -28,7 +28,14 @@ DIST_KIND, A1, A2, W1, W2, P1, P2, HOLD = 13, 14, 15, 16, 17, 18, 19, 20
 VMAX, WMAX = 21, 22
 # Gain of the drift observer of the implicit law (controller.observer_gain).
 OBS = 23
-N_PARAMS = 24
+# Lane changes (maneuver.lanes): duration of each change (s), the start times and
+# the radii of at most MAX_LANES changes; a shorter schedule is padded with its
+# last lane (start 0, the same radius: a change that adds nothing).
+MAX_LANES = 4
+LANE_DUR = 24
+LANE_T = 25  # LANE_T + i: start of change i, s
+LANE_R = LANE_T + MAX_LANES  # LANE_R + i: radius after change i, m
+N_PARAMS = LANE_R + MAX_LANES
 
 #: Reference kinds the kernels simulate (codes from :mod:`ringnav.references.registry`).
 REF_VDP, REF_CIRCLE = BATCH_VDP, BATCH_CIRCLE
@@ -36,6 +43,9 @@ REF_CODES = {"vdp": REF_VDP, "circle": REF_CIRCLE}
 #: The VdP reference with the speed governor on (``VMAX`` or ``WMAX`` > 0): its own
 #: code, so that the kernels group governed members and test it once per block.
 REF_GOVERNED = 2
+#: The VdP reference with lane changes (``maneuver.lanes``): its own code, so that the
+#: kernels evaluate the lane schedule only for these members.
+REF_LANES = 3
 
 
 DIST_NONE, DIST_SINUSOID, DIST_RANDOM = 0, 1, 2

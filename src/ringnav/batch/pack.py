@@ -22,7 +22,10 @@ from ringnav.batch import layout as L
 from ringnav.errors import ConfigError
 from ringnav.plants.disturbances import PiecewiseConstantRandom
 from ringnav.references.base import FloatArray
+from ringnav.references.lanes import LaneChangingVanDerPol
 from ringnav.references.registry import batch_codes, reference_kind
+from ringnav.references.ring import Ring
+from ringnav.references.vdp import VanDerPol
 from ringnav.scenarios.engines import BATCH, check_batch, check_engine
 from ringnav.scenarios.loader import Scenario
 from ringnav.scenarios.schema import key_for
@@ -61,7 +64,11 @@ MEMBER_KEYS: tuple[str, ...] = (
     "disturbance.d2_phase",
     "disturbance.hold",
     "disturbance.seed",
+    "maneuver.lanes",
+    "maneuver.lane_change_time",
 )
+#: A schedule per member (a tuple of ``(t_start, rho)`` pairs), not a number.
+_SCHEDULES = ("maneuver.lanes",)
 _CHOICES = {
     "reference.kind": L.REF_CODES,  # the codes come from the registry (see _code)
     "controller.sign": L.SIGN_CODES,
@@ -127,7 +134,25 @@ class BatchInputs:
         return int(self.params.shape[0])
 
 
+def _schedules(base: Scenario, columns: Mapping[str, Any], name: str, n: int) -> NDArray[Any]:
+    """One schedule (tuple of pairs) per member, as an object array of shape ``(n,)``."""
+    out = np.empty(n, dtype=object)
+    if name not in columns:
+        for i in range(n):
+            out[i] = base.get(name)
+        return out
+    raw = list(columns[name])
+    if len(raw) != n:
+        raise ConfigError(name, f"needs one value per member ({n}), got {len(raw)}")
+    key = key_for(name)
+    for i, v in enumerate(raw):
+        out[i] = key.parse(name, v)
+    return out
+
+
 def _column(base: Scenario, columns: Mapping[str, Any], name: str, n: int) -> NDArray[Any]:
+    if name in _SCHEDULES:
+        return _schedules(base, columns, name, n)
     if name not in columns:
         value = base.get(name)
         if name in _CHOICES or name == "reference.phase":
@@ -184,7 +209,7 @@ def pack(
                 name, f"cannot vary per member; the batch may vary {', '.join(MEMBER_KEYS)}"
             )
     if n is None:
-        n = len(np.asarray(next(iter(cols.values())))) if cols else 1
+        n = len(next(iter(cols.values()))) if cols else 1  # type: ignore[arg-type]
     c = {name: _column(base, cols, name, n) for name in MEMBER_KEYS}
     config = SimConfig(
         t_final=base["sim.t_final"], dt=base["sim.dt"], max_step=base["sim.max_step"]
@@ -229,6 +254,7 @@ def pack(
         (c["reference.v_max"] > 0) | (c["reference.omega_max"] > 0)
     )
     params[governed, L.REF_KIND] = L.REF_GOVERNED
+    _pack_lanes(c, params)
     q0 = np.stack((c["robot.x0"], c["robot.y0"], c["robot.theta0"]), axis=-1)
     s0 = _reference_start(c, params, q0)
     table, start, length = _tables(c, params, config.t_final, errors)
@@ -261,8 +287,28 @@ def pack_scenarios(scenarios: Sequence[Scenario]) -> BatchInputs:
         for k in ("sim.t_final", "sim.dt", "sim.max_step"):
             if sc[k] != base[k]:
                 raise ConfigError(k, "must be the same for every member of a batch")
-    cols = {k: [sc.get(k) for sc in scenarios] for k in MEMBER_KEYS}
-    return pack(base, {k: np.array(v, dtype=object) for k, v in cols.items()}, len(scenarios))
+    cols: dict[str, Any] = {}
+    for k in MEMBER_KEYS:
+        values = [sc.get(k) for sc in scenarios]
+        if k in _SCHEDULES:
+            cols[k] = values
+        else:
+            cols[k] = np.array(values, dtype=object)
+    return pack(base, cols, len(scenarios))
+
+
+def _pack_lanes(c: Mapping[str, NDArray[Any]], params: FloatArray) -> None:
+    """The lane schedule of each VdP member with lane changes, padded to ``MAX_LANES``."""
+    for i, lanes in enumerate(c["maneuver.lanes"].tolist()):
+        if not lanes or params[i, L.REF_KIND] != L.REF_VDP or len(lanes) > L.MAX_LANES:
+            continue  # refused members (circle, governor, too many lanes) stay as they are
+        params[i, L.REF_KIND] = L.REF_LANES
+        params[i, L.LANE_DUR] = c["maneuver.lane_change_time"][i]
+        last = lanes[-1][1]
+        for j in range(L.MAX_LANES):
+            t_start, rho = lanes[j] if j < len(lanes) else (0.0, last)
+            params[i, L.LANE_T + j] = t_start
+            params[i, L.LANE_R + j] = rho
 
 
 def _validate(c: Mapping[str, NDArray[Any]], n: int) -> list[str]:
@@ -323,10 +369,36 @@ def _validate(c: Mapping[str, NDArray[Any]], n: int) -> list[str]:
         errors[i] = errors[i] or (
             "reference.v_max: the speed governor applies to kind = 'vdp' only; set it to 0"
         )
+    for m, lanes in enumerate(c["maneuver.lanes"].tolist()):
+        if lanes:
+            errors[m] = errors[m] or _lane_error(c, m, lanes)
     seeds = c["disturbance.seed"]
     for i in np.flatnonzero((kind == "random") & ~((seeds >= 0) & (seeds == np.floor(seeds)))):
         errors[i] = errors[i] or f"disturbance.seed: must be an integer >= 0, got {seeds[i]!r}"
     return errors
+
+
+def _lane_error(c: Mapping[str, NDArray[Any]], i: int, lanes: Any) -> str:
+    """Why member ``i`` cannot change lanes on the batch engine, or ``""``."""
+    if c["reference.kind"][i] != "vdp":
+        return "maneuver.lanes: lane changes need reference.kind = 'vdp', not 'circle'"
+    if c["reference.v_max"][i] > 0 or c["reference.omega_max"][i] > 0:
+        return "maneuver.lanes: lane changes are not available with the speed governor yet"
+    if len(lanes) > L.MAX_LANES:
+        return (
+            f"maneuver.lanes: the batch engine models at most {L.MAX_LANES} lane changes, "
+            f"got {len(lanes)}; run such scenarios with `ringnav run`"
+        )
+    try:  # the checks of the reference model (start times, radii, duration)
+        ring = Ring(cx=float(c["reference.cx"][i]), cy=float(c["reference.cy"][i]), rho=1.0)
+        LaneChangingVanDerPol.from_radii(
+            base=VanDerPol(mu=1.0, eps=1.0, ring=ring),
+            schedule=lanes,
+            duration=float(c["maneuver.lane_change_time"][i]),
+        )
+    except ConfigError as exc:
+        return str(exc)
+    return ""
 
 
 def _reference_start(

@@ -20,7 +20,7 @@ import math
 
 import numpy as np
 
-from ringnav.batch.closed_loop import advance, control, disturbance, healthy
+from ringnav.batch.closed_loop import advance, control, disturbance, healthy, lane_state
 from ringnav.batch.layout import (
     A1,
     A2,
@@ -34,6 +34,9 @@ from ringnav.batch.layout import (
     K2,
     K3,
     KS,
+    LANE_DUR,
+    LANE_R,
+    LANE_T,
     MU,
     N_METRICS,
     OBS,
@@ -43,6 +46,7 @@ from ringnav.batch.layout import (
     REF_CIRCLE,
     REF_GOVERNED,
     REF_KIND,
+    REF_LANES,
     RHO,
     SIGN_MODE,
     VMAX,
@@ -69,6 +73,17 @@ def reference_params(p):  # type: ignore[no-untyped-def]
         kind != REF_CIRCLE, kind == REF_GOVERNED, p[MU], p[EPS], p[RHO], p[CX], p[CY],
         p[DSIGN], p[VMAX], p[WMAX],
     )  # fmt: skip
+
+
+def lane_params(p):  # type: ignore[no-untyped-def]
+    """``(lane, (duration, starts, radii), ring radius)`` of a packed row: whether the
+    member changes lanes, its schedule (:func:`ringnav.batch.closed_loop.lane_state`)
+    and the radius of the ring the metrics measure against (the last lane)."""
+    lane = p[REF_KIND] == REF_LANES
+    starts = (p[LANE_T], p[LANE_T + 1], p[LANE_T + 2], p[LANE_T + 3])
+    radii = (p[LANE_R], p[LANE_R + 1], p[LANE_R + 2], p[LANE_R + 3])
+    ring = p[LANE_R + 3] if lane else p[RHO]
+    return lane, (p[LANE_DUR], starts, radii), ring
 
 
 def law_params(p):  # type: ignore[no-untyped-def]
@@ -102,10 +117,11 @@ def run_member(p, q0, s0, table, tstart, tlen, n, dt, sub, radius, m_out, f_out)
     vdp, gov, mu, eps, rho, cx, cy, sgn, vmax, wmax = reference_params(p)
     k1, k2, k3, ks, mode, phi, gain = law_params(p)
     dkind, a1, a2, w1, w2, p1, p2, hold = disturbance_params(p)
+    lane, lanes, ring = lane_params(p)
     drift = 0.0
     pred = NAN
     h = dt / sub
-    tol = RING_TOLERANCE * rho
+    tol = RING_TOLERANCE * ring
 
     x = q0[0]
     y = q0[1]
@@ -132,9 +148,10 @@ def run_member(p, q0, s0, table, tstart, tlen, n, dt, sub, radius, m_out, f_out)
 
     for k in range(n + 1):
         t = k * dt
+        rho_t, rate = lane_state(lane, t, rho, lanes)
         xr, yr, _, _, _, e1, e2, e3, v, om, drift, pred = control(
-            vdp, gov, x, y, th, sa, sb, cx, cy, mu, eps, rho, sgn, vmax, wmax, k1, k2, k3, ks,
-            mode, phi, dt, True, gain, drift, pred,
+            vdp, gov, lane, x, y, th, sa, sb, cx, cy, mu, eps, rho_t, rate, sgn, vmax, wmax, k1,
+            k2, k3, ks, mode, phi, dt, True, gain, drift, pred,
         )  # fmt: skip
         if not healthy(x, y, th, v, om, xr, yr, radius):
             died_at = t
@@ -151,7 +168,7 @@ def run_member(p, q0, s0, table, tstart, tlen, n, dt, sub, radius, m_out, f_out)
         if t < TRANSIENT_WINDOW:
             iae_pos, c_pos = neumaier(iae_pos, c_pos, ae1 + ae2)
             iae_e3, c_e3 = neumaier(iae_e3, c_e3, ae3)
-        rerr = ring_error(x, y, cx, cy, rho)
+        rerr = ring_error(x, y, cx, cy, ring)
         if not rerr < tol:
             last_out = k
         if k >= tail:
@@ -166,7 +183,8 @@ def run_member(p, q0, s0, table, tstart, tlen, n, dt, sub, radius, m_out, f_out)
             break
         # Zero-order hold of (v, om); RK4 of robot and reference between samples.
         x, y, th, sa, sb = advance(
-            x, y, th, sa, sb, v, om, t, h, sub, vdp, gov, (cx, cy, mu, eps, rho, sgn, vmax, wmax),
+            x, y, th, sa, sb, v, om, t, h, sub, vdp, gov, lane,
+            (cx, cy, mu, eps, rho, sgn, vmax, wmax, lanes),
             dkind, a1, a2, w1, w2, p1, p2, hold, table, tstart, tlen,
         )  # fmt: skip
 
@@ -205,6 +223,7 @@ def run_record(p, q0, s0, table, tstart, tlen, n, dt, sub, radius, rec):  # type
     vdp, gov, mu, eps, rho, cx, cy, sgn, vmax, wmax = reference_params(p)
     k1, k2, k3, ks, mode, phi, gain = law_params(p)
     dkind, a1, a2, w1, w2, p1, p2, hold = disturbance_params(p)
+    lane, lanes, _ = lane_params(p)
     drift = 0.0
     pred = NAN
     h = dt / sub
@@ -217,9 +236,10 @@ def run_record(p, q0, s0, table, tstart, tlen, n, dt, sub, radius, rec):  # type
     thr_c = NAN
     for k in range(n + 1):
         t = k * dt
+        rho_t, rate = lane_state(lane, t, rho, lanes)
         xr, yr, thr, vr, wr, e1, e2, e3, v, om, drift, pred = control(
-            vdp, gov, x, y, th, sa, sb, cx, cy, mu, eps, rho, sgn, vmax, wmax, k1, k2, k3, ks,
-            mode, phi, dt, True, gain, drift, pred,
+            vdp, gov, lane, x, y, th, sa, sb, cx, cy, mu, eps, rho_t, rate, sgn, vmax, wmax, k1,
+            k2, k3, ks, mode, phi, dt, True, gain, drift, pred,
         )  # fmt: skip
         if not healthy(x, y, th, v, om, xr, yr, radius):
             return t
@@ -245,7 +265,8 @@ def run_record(p, q0, s0, table, tstart, tlen, n, dt, sub, radius, rec):  # type
         if k == n:
             break
         x, y, th, sa, sb = advance(
-            x, y, th, sa, sb, v, om, t, h, sub, vdp, gov, (cx, cy, mu, eps, rho, sgn, vmax, wmax),
+            x, y, th, sa, sb, v, om, t, h, sub, vdp, gov, lane,
+            (cx, cy, mu, eps, rho, sgn, vmax, wmax, lanes),
             dkind, a1, a2, w1, w2, p1, p2, hold, table, tstart, tlen,
         )  # fmt: skip
     return NAN

@@ -2,7 +2,8 @@
 member of the batch kernel, with its time series recorded.
 
 :func:`ringnav.sim.simulate` calls :func:`simulate_single` first; it returns ``None``
-for anything the kernel does not model (another reference, law or disturbance,
+for anything the kernel does not model (another reference, law or disturbance, more
+than ``MAX_LANES`` lane changes,
 input limits, a batch of starts), and the numpy engine runs it instead. With the
 ``fast`` extra the kernel is compiled by numba (:mod:`ringnav.batch.kernel_numba`);
 without it, the same code runs in the interpreter, still several times faster
@@ -26,6 +27,7 @@ from ringnav.plants.disturbances import NoDisturbance, PiecewiseConstantRandom, 
 from ringnav.references.base import FloatArray
 from ringnav.references.circle import Circle
 from ringnav.references.governor import GovernedVanDerPol
+from ringnav.references.lanes import LaneChangingVanDerPol
 from ringnav.references.vdp import VanDerPol
 from ringnav.sim.loop import ClosedLoop, SimConfig
 from ringnav.sim.trajectory import SIGNALS, STATUS_DIVERGED, STATUS_OK, Trajectory
@@ -48,6 +50,13 @@ def packed(loop: ClosedLoop) -> tuple[FloatArray, FloatArray] | None:
         ref = ref.oscillator
         p[L.REF_KIND] = L.REF_GOVERNED if p[L.VMAX] > 0 or p[L.WMAX] > 0 else L.REF_VDP
         p[L.MU], p[L.EPS] = ref.mu, ref.eps
+    elif (
+        type(ref) is LaneChangingVanDerPol
+        and type(ref.base) is VanDerPol
+        and len(ref.schedule) <= L.MAX_LANES
+    ):
+        _pack_lanes(p, ref)
+        ref = ref.base
     elif type(ref) is VanDerPol:
         p[L.REF_KIND], p[L.MU], p[L.EPS] = L.REF_VDP, ref.mu, ref.eps
     elif type(ref) is Circle:
@@ -75,6 +84,18 @@ def packed(loop: ClosedLoop) -> tuple[FloatArray, FloatArray] | None:
     elif type(dist) is not NoDisturbance:
         return None
     return p, table
+
+
+def _pack_lanes(p: FloatArray, ref: LaneChangingVanDerPol) -> None:
+    """The lane schedule into ``p``, padded with the last lane (as :mod:`ringnav.batch.pack`)."""
+    p[L.REF_KIND], p[L.MU], p[L.EPS] = L.REF_LANES, ref.base.mu, ref.base.eps
+    p[L.LANE_DUR] = ref.duration
+    last = ref.ring.rho
+    for j in range(L.MAX_LANES):
+        t_start, rho = (
+            (ref.schedule[j][0], ref.schedule[j][1].rho) if j < len(ref.schedule) else (0.0, last)
+        )
+        p[L.LANE_T + j], p[L.LANE_R + j] = t_start, rho
 
 
 def has_numba() -> bool:

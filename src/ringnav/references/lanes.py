@@ -18,19 +18,71 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
+from ringnav.elementary import maximum, minimum
 from ringnav.errors import ConfigError, require_finite, require_positive
 from ringnav.references.base import FloatArray, ReferenceSignals
 from ringnav.references.ring import Ring
-from ringnav.references.vdp import X_R, Y_R, VanDerPol, vdp_field, vdp_turn_rate
+from ringnav.references.vdp import (
+    X_R,
+    Y_R,
+    VanDerPol,
+    vdp_field,
+    vdp_heading_speed,
+    vdp_turn_rate,
+)
 
 
-def _blend(u: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """Quintic smoothstep 10u^3 - 15u^4 + 6u^5 on [0, 1] and its derivative."""
-    u = np.clip(u, 0.0, 1.0)
-    return u**3 * (10.0 - 15.0 * u + 6.0 * u**2), 30.0 * u**2 * (1.0 - u) ** 2
+def lane_blend(u: Any) -> tuple[Any, Any]:
+    """Quintic smoothstep ``10u^3 - 15u^4 + 6u^5`` of ``u`` clipped to [0, 1] and its
+    derivative."""
+    u = minimum(maximum(u, 0.0), 1.0)
+    return u * u * u * (10.0 - 15.0 * u + 6.0 * u * u), 30.0 * u * u * (1.0 - u) * (1.0 - u)
+
+
+def lane_radius(t: Any, rho0: Any, duration: Any, starts: Any, radii: Any) -> tuple[Any, Any]:
+    """``(rho(t), d rho / dt)`` of the lane schedule; THE formula of the lane changes.
+
+    ``rho0`` is the first lane's radius; ``starts[i]`` and ``radii[i]`` (tuples of
+    equal length) the start time of the ``i``-th change and the radius it moves to,
+    each over ``duration`` s. Floats or arrays (element-wise); a change to the radius
+    the previous one reached adds exactly zero, so a schedule may be padded with its
+    last lane (the batch kernels' fixed number of lanes).
+    """
+    rho = rho0
+    rate = 0.0 * rho0
+    prev = rho0
+    for i in range(len(radii)):
+        new = radii[i]
+        b, db = lane_blend((t - starts[i]) / duration)
+        rho = rho + (new - prev) * b
+        rate = rate + (new - prev) * db / duration
+        prev = new
+    return rho, rate
+
+
+def lane_turn_rate(x: Any, y: Any, mu: Any, eps: Any, rho: Any, rate: Any, s: Any) -> Any:
+    """Turn rate with the radius moving at ``rate``: (21) plus ``rate 2 eps rho y f_x / v_r^2``.
+
+    ``(x, y)`` relative to the centre, ``rho`` the radius at this time.
+    """
+    fx, fy = vdp_field(x, y, mu, eps, rho, s)
+    lane = rate * 2.0 * eps * rho * y * fx / (fx * fx + fy * fy)
+    return vdp_turn_rate(x, y, mu, eps, rho, s) + lane
+
+
+def lane_signals(
+    x: Any, y: Any, cx: Any, cy: Any, mu: Any, eps: Any, rho: Any, rate: Any, s: Any
+) -> tuple[Any, Any, Any, Any, Any]:
+    """``(x_r, y_r, theta_r, v_r, omega_r)`` at the state ``(x, y)`` when the radius is
+    ``rho`` and moves at ``rate``: heading (16), speed (19), :func:`lane_turn_rate`."""
+    rx = x - cx
+    ry = y - cy
+    theta_r, v_r = vdp_heading_speed(rx, ry, mu, eps, rho, s)
+    return x, y, theta_r, v_r, lane_turn_rate(rx, ry, mu, eps, rho, rate, s)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -101,18 +153,12 @@ class LaneChangingVanDerPol:
         return self.schedule[-1][1] if self.schedule else self.base.ring
 
     def radius(self, t: float | FloatArray) -> tuple[FloatArray, FloatArray]:
-        """``(rho(t), d rho / dt)``."""
+        """``(rho(t), d rho / dt)`` (:func:`lane_radius`)."""
         tt = np.asarray(t, dtype=np.float64)
-        rho = np.full_like(tt, self.base.ring.rho)
-        rate = np.zeros_like(tt)
-        prev = self.base.ring.rho
-        for t_start, lane in self.schedule:
-            new = lane.rho
-            b, db = _blend((tt - t_start) / self.duration)
-            rho = rho + (new - prev) * b
-            rate = rate + (new - prev) * db / self.duration
-            prev = new
-        return rho, rate
+        starts = tuple(t_start for t_start, _ in self.schedule)
+        radii = tuple(lane.rho for _, lane in self.schedule)
+        rho, rate = lane_radius(tt, self.base.ring.rho, self.duration, starts, radii)
+        return np.broadcast_to(rho, tt.shape).copy(), np.broadcast_to(rate, tt.shape).copy()
 
     def rhs(self, t: float | FloatArray, state: FloatArray) -> FloatArray:
         """(14)-(15) with ``rho = rho(t)``."""
@@ -123,21 +169,19 @@ class LaneChangingVanDerPol:
         return np.stack(vdp_field(x, y, b.mu, b.eps, rho, b.ring.sign), axis=-1)
 
     def signals(self, t: float | FloatArray, state: FloatArray) -> ReferenceSignals:
-        """Heading, speed and turn rate with the lane-change term."""
+        """Heading, speed and turn rate with the lane-change term (:func:`lane_signals`)."""
         b = self.base
-        s = b.ring.sign
         rho, rate = self.radius(t)
-        x = state[..., X_R] - b.ring.cx
-        y = state[..., Y_R] - b.ring.cy
-        fx, fy = vdp_field(x, y, b.mu, b.eps, rho, s)
-        v2 = fx * fx + fy * fy
-        omega = vdp_turn_rate(x, y, b.mu, b.eps, rho, s) + rate * 2.0 * b.eps * rho * y * fx / v2
+        xr, yr, theta_r, v_r, omega_r = lane_signals(
+            state[..., X_R], state[..., Y_R], b.ring.cx, b.ring.cy, b.mu, b.eps, rho, rate,
+            b.ring.sign,
+        )  # fmt: skip
         return ReferenceSignals(
-            x_r=np.asarray(state[..., X_R], dtype=np.float64),
-            y_r=np.asarray(state[..., Y_R], dtype=np.float64),
-            theta_r=np.asarray(np.arctan2(fy, fx)),
-            v_r=np.asarray(np.sqrt(v2)),
-            omega_r=np.asarray(omega),
+            x_r=np.asarray(xr, dtype=np.float64),
+            y_r=np.asarray(yr, dtype=np.float64),
+            theta_r=np.asarray(theta_r),
+            v_r=np.asarray(v_r),
+            omega_r=np.asarray(omega_r),
         )
 
     def normalize(self, state: FloatArray) -> FloatArray:

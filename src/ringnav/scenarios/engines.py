@@ -174,6 +174,7 @@ BATCH = Engine(
     honours=REFERENCE
     | GOVERNOR
     | _keys("robot.*", "controller.*", "disturbance.*")
+    | _keys("maneuver.lanes", "maneuver.lane_change_time")
     | _keys("sim.t_final", "sim.dt", "sim.max_step", "sim.method", "plant.kind"),
     values={
         **_SELECT,
