@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import math
+import shlex
 from pathlib import Path
 
 import pytest
@@ -76,7 +77,7 @@ def test_every_accepted_row_replays(
     for row in range(size):
         capsys.readouterr()
         assert main(["sweep", str(spec), "--out", str(out), "--replay", str(row)]) == 0
-        command = capsys.readouterr().out.strip().split()
+        command = shlex.split(capsys.readouterr().out.strip())
         assert main([*command[1:], "--no-figures", "--quiet"]) == 0, command
         replayed = Path(command[command.index("--out") + 1]) / "metrics.json"
         for key, value in json.loads(replayed.read_text()).items():

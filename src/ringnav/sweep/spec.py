@@ -33,6 +33,7 @@ index, never on chunking or on the machine, and replays with
 from __future__ import annotations
 
 import math
+import shlex
 import tomllib
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -416,7 +417,7 @@ def load_spec(path: str | Path) -> SweepSpec:
 
 
 def replay_command(spec: SweepSpec, row: Mapping[str, Any], seed: int, out: str = "replay") -> str:
-    """The ``ringnav run`` command that replays one row."""
+    """The ``ringnav run`` command that replays one row, quoted for a POSIX shell."""
     base = spec.scenario()
 
     def value(name: str) -> Any:
@@ -433,8 +434,8 @@ def replay_command(spec: SweepSpec, row: Mapping[str, Any], seed: int, out: str 
     sets += [f"{name}={_literal(row[name])}" for name in spec.varied if not moot(name)]
     if "disturbance.seed" not in spec.varied and value("disturbance.kind") == "random":
         sets.append(f"disturbance.seed={seed}")
-    parts += [f"--set {s}" for s in sets]
-    parts += ["--out", out]
+    parts += [f"--set {shlex.quote(s)}" for s in sets]  # a lane schedule has spaces
+    parts += ["--out", shlex.quote(out)]
     return " ".join(parts)
 
 
