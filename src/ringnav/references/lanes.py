@@ -40,7 +40,7 @@ def lane_blend(u: Any) -> tuple[Any, Any]:
     """Quintic smoothstep ``10u^3 - 15u^4 + 6u^5`` of ``u`` clipped to [0, 1] and its
     derivative."""
     u = minimum(maximum(u, 0.0), 1.0)
-    return u * u * u * (10.0 - 15.0 * u + 6.0 * u * u), 30.0 * u * u * (1.0 - u) * (1.0 - u)
+    return u**3 * (10.0 - 15.0 * u + 6.0 * u**2), 30.0 * u**2 * (1.0 - u) ** 2
 
 
 def lane_radius(t: Any, rho0: Any, duration: Any, starts: Any, radii: Any) -> tuple[Any, Any]:
