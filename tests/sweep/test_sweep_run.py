@@ -176,6 +176,10 @@ def test_distributed_equals_in_process(tmp_path: Path) -> None:
             '[sweep]\nbase = "fig2"\n[grid]\n"sim.method" = {values = ["filippov"]}\n',
             "cannot be swept",
         ),
+        (
+            '[sweep]\nbase = "lane-change"\n[grid]\n"maneuver.lanes" = {values = [[[1, 2]]]}\n',
+            "cannot be swept",
+        ),
         ('[sweep]\nbase = "fig2"\n[random]\nn = 2\n"robot.x0" = {dist = "beta"}\n', "dist"),
         ('[sweep]\nbase = "fig2"\n', "varies nothing"),
         ('[sweep]\nbase = "nope"\n[grid]\n"robot.x0" = {values = [1.0]}\n', "unknown scenario"),

@@ -55,8 +55,13 @@ from ringnav.sweep.fingerprint import fingerprint
 #: The simulation keys a sweep may vary: runs are grouped by their values, one
 #: batch per group (the kernels share ``sim.*`` within a batch).
 SIM_KEYS: tuple[str, ...] = ("sim.t_final", "sim.dt", "sim.max_step")
-#: Every key a sweep may vary.
-SWEEPABLE: tuple[str, ...] = (*MEMBER_KEYS, *SIM_KEYS)
+#: Every key a sweep may vary. A lane schedule (``maneuver.lanes``) is no column of
+#: the results table: a sweep sets it for every row (``[sweep] set``) and may vary
+#: ``maneuver.lane_change_time``.
+SWEEPABLE: tuple[str, ...] = (
+    *(k for k in MEMBER_KEYS if k != "maneuver.lanes"),
+    *SIM_KEYS,
+)
 
 DISTRIBUTIONS = ("uniform", "normal", "loguniform", "choice")
 _LEAF_KEYS = {"start", "stop", "num", "values", "dist"}
