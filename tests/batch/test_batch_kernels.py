@@ -91,3 +91,37 @@ def test_block_kernel_equals_member_kernel(n: int) -> None:
         out.append((M, F))
     np.testing.assert_allclose(out[0][0], out[1][0], rtol=0, atol=1e-12)
     np.testing.assert_allclose(out[0][1], out[1][1], rtol=0, atol=1e-12)
+
+
+BACKENDS = [
+    "numpy",
+    "python",
+    pytest.param("numba", marks=pytest.mark.skipif(not has_numba(), reason="numba not installed")),
+]
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_input_limits_in_the_packed_row(backend: str) -> None:
+    """No scenario key sets input limits on the ideal plant; packed by hand, every
+    backend applies them (the member kernels) as the numpy kernel does."""
+    from dataclasses import replace
+
+    from ringnav.batch import simulate_batch
+
+    base = load_scenario("fig2", ["sim.t_final=1"])
+    x = np.array([-1.0, 0.5, 2.0, 3.0])
+    free = pack(base, {"robot.x0": x, "reference.x0": x + 0.3})
+    p = free.params.copy()
+    p[:, L.LIM_V] = [1.0, 0.0, 0.9, 1.5]
+    p[:, L.LIM_W] = [2.0, 1.5, 0.0, 3.0]
+    p[:, L.LIM_WHEEL] = [0.0, 0.0, 12.0, 15.0]
+    p[:, L.LIM_HALF], p[:, L.LIM_RADIUS] = 0.1, 0.066
+    limited = replace(free, params=p)
+    want = simulate_batch(limited, backend="numpy")
+    got = simulate_batch(limited, backend=backend)
+    np.testing.assert_allclose(got.metrics, want.metrics, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(got.final, want.final, rtol=0, atol=1e-12)
+    peak_v = got.column("peak_abs_v")
+    assert np.all(peak_v[[0, 2, 3]] <= p[[0, 2, 3], L.LIM_V])
+    assert np.all(got.column("peak_abs_omega")[[0, 1, 3]] <= p[[0, 1, 3], L.LIM_W])
+    assert np.all(peak_v < simulate_batch(free, backend="numpy").column("peak_abs_v"))

@@ -92,14 +92,10 @@ def test_simulate_uses_the_kernel_and_falls_back_to_numpy() -> None:
     auto = simulate(loop, config)
     kernel = simulate(loop, config, engine="kernel")
     np.testing.assert_array_equal(auto.signals["e1"], kernel.signals["e1"])
-    limited = dataclasses.replace(loop, limits=InputLimits(max_v=1.0, max_omega=2.0))
-    assert simulate_single(limited, config) is None
-    np.testing.assert_array_equal(
-        simulate(limited, config).signals["v"], simulate(limited, config, engine="numpy").v
-    )
-    assert np.max(np.abs(simulate(limited, config).v)) <= 1.0
+    several = dataclasses.replace(loop, q0=np.stack((loop.q0, loop.q0)))
+    assert simulate_single(several, config) is None
     with pytest.raises(ConfigError, match="engine"):
-        simulate(limited, config, engine="kernel")
+        simulate(several, config, engine="kernel")
     exits = build_loop(load_scenario("exit", ["sim.t_final=0.5"]))
     assert simulate_single(exits, config) is None
     five = "maneuver.lanes=[[0.1, 2.1], [0.2, 2.2], [0.3, 2.3], [0.4, 2.4], [0.5, 2.5]]"
@@ -109,6 +105,41 @@ def test_simulate_uses_the_kernel_and_falls_back_to_numpy() -> None:
     assert simulate_single(build_loop(load_scenario("lane-change", [four, *lanes])), config)
     with pytest.raises(ConfigError, match="engine"):
         simulate(loop, config, engine="gpu")
+
+
+LIMITS = [
+    InputLimits(max_v=1.0, max_omega=2.0),
+    InputLimits(max_v=3.0, max_omega=4.0, max_wheel_speed=20.0),
+    InputLimits(max_v=0.8, max_omega=1.0, max_wheel_speed=9.0, wheel_separation=0.3),
+]
+
+
+@pytest.mark.parametrize("limits", LIMITS)
+@pytest.mark.parametrize(
+    ("name", "sets"),
+    [
+        ("fig2", []),
+        ("fig3", ["controller.sign=implicit", "controller.observer_gain=1"]),
+        ("lane-change", ["maneuver.lanes=[[0.5, 2.5]]", "maneuver.lane_change_time=1"]),
+    ],
+)
+def test_kernel_applies_the_input_limits_as_the_numpy_engine(
+    limits: InputLimits, name: str, sets: list[str]
+) -> None:
+    loop, config = _loop(name, sets)
+    limited = dataclasses.replace(loop, limits=limits)
+    ref = simulate(limited, config, engine="numpy")
+    assert np.max(np.abs(ref.v)) <= limits.max_v
+    free = simulate(loop, config, engine="numpy")
+    assert np.max(np.abs(free.v)) > limits.max_v  # the limits are active
+    for compiled in (False, *((True,) if HAS_NUMBA else ())):
+        got = simulate_single(limited, config, compiled=compiled)
+        assert got is not None
+        assert got.status == ref.status == "ok"
+        for key in SIGNALS:
+            np.testing.assert_allclose(
+                got.signals[key], ref.signals[key], rtol=1e-9, atol=1e-9, err_msg=key
+            )
 
 
 def test_divergence_is_recorded_as_by_the_numpy_engine() -> None:

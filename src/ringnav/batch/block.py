@@ -53,7 +53,8 @@ def run_block(P, Q0, S0, table, idx, nb, tstart, tlen, n, dt, sub, radius, M, F)
     """Simulate members ``idx[:nb]`` (``idx`` has ``LANES`` entries; extra lanes repeat one).
 
     All members of a block share ``REF_KIND`` (VdP or circle), ``SIGN_MODE`` and
-    ``DIST_KIND``; none is governed, changes lanes or is observed (:func:`on_members`).
+    ``DIST_KIND``; none is governed, changes lanes, is observed or has input limits
+    (:func:`on_members`).
     """
     Z = np.empty((ROWS, LANES))
     first = idx[0]
@@ -234,11 +235,13 @@ def run_block(P, Q0, S0, table, idx, nb, tstart, tlen, n, dt, sub, radius, M, F)
 
 def on_members(P, valid):  # type: ignore[no-untyped-def]
     """Valid members the block kernel leaves to the member kernel: the governed VdP
-    reference, the lane changes and the observed implicit law (their branches would
-    keep the block loop from vectorizing)."""
+    reference, the lane changes, the observed implicit law and input limits (their
+    branches would keep the block loop from vectorizing)."""
     kind = P[:, L.REF_KIND]
     special = (kind == L.REF_GOVERNED) | (kind == L.REF_LANES)
     special = special | (P[:, L.SIGN_MODE] == L.SIGN_OBSERVER)
+    lim = (P[:, L.LIM_V] > 0) | (P[:, L.LIM_W] > 0) | (P[:, L.LIM_WHEEL] > 0)
+    special = special | lim
     return valid & special
 
 

@@ -17,6 +17,7 @@ import numpy as np
 from ringnav.batch import layout as L
 from ringnav.batch.closed_loop import healthy
 from ringnav.batch.pack import BatchInputs
+from ringnav.controllers.base import limit_inputs
 from ringnav.controllers.errors import tracking_errors
 from ringnav.controllers.law import sliding_mode_inputs
 from ringnav.controllers.observer import observer_inputs
@@ -68,6 +69,10 @@ def _run(inputs: BatchInputs, radius: float) -> tuple[FloatArray, FloatArray]:
     obs = mode == L.SIGN_OBSERVER
     any_obs = bool(np.any(obs))
     gain = P[:, L.OBS]
+    lim = tuple(P[:, c] for c in (L.LIM_V, L.LIM_W, L.LIM_WHEEL, L.LIM_HALF, L.LIM_RADIUS))
+    lim_on = (lim[0] > 0) | (lim[1] > 0) | (lim[2] > 0)
+    any_lim = bool(np.any(lim_on))
+    lim = (*lim[:4], np.where(lim_on, lim[4], 1.0))
     drift, pred = np.zeros(N), np.full(N, np.nan)
     dkind = P[:, L.DIST_KIND]
     a1, a2, w1, w2 = P[:, L.A1], P[:, L.A2], P[:, L.W1], P[:, L.W2]
@@ -144,6 +149,9 @@ def _run(inputs: BatchInputs, radius: float) -> tuple[FloatArray, FloatArray]:
             )
             v = np.where(obs, vo, v)
             drift, pred = np.where(obs, d_new, drift), np.where(obs, p_new, pred)
+        if any_lim:
+            vl, oml = limit_inputs(v, om, *lim)
+            v, om = np.where(lim_on, vl, v), np.where(lim_on, oml, om)
 
         bad = alive & ~healthy(x, y, th, v, om, xr, yr, radius)
         if np.any(bad):

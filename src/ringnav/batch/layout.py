@@ -35,7 +35,11 @@ MAX_LANES = 4
 LANE_DUR = 24
 LANE_T = 25  # LANE_T + i: start of change i, s
 LANE_R = LANE_T + MAX_LANES  # LANE_R + i: radius after change i, m
-N_PARAMS = LANE_R + MAX_LANES
+# Input limits of the robot (ClosedLoop.limits): bounds on |v|, |omega| and the wheel
+# speed (0: off), half the wheel separation and the wheel radius.
+LIM_V = LANE_R + MAX_LANES
+LIM_W, LIM_WHEEL, LIM_HALF, LIM_RADIUS = LIM_V + 1, LIM_V + 2, LIM_V + 3, LIM_V + 4
+N_PARAMS = LIM_V + 5
 
 #: Reference kinds the kernels simulate (codes from :mod:`ringnav.references.registry`).
 REF_VDP, REF_CIRCLE = BATCH_VDP, BATCH_CIRCLE

@@ -37,6 +37,11 @@ from ringnav.batch.layout import (
     LANE_DUR,
     LANE_R,
     LANE_T,
+    LIM_HALF,
+    LIM_RADIUS,
+    LIM_V,
+    LIM_W,
+    LIM_WHEEL,
     MU,
     N_METRICS,
     OBS,
@@ -54,6 +59,7 @@ from ringnav.batch.layout import (
     W2,
     WMAX,
 )  # fmt: skip
+from ringnav.controllers.base import limit_inputs
 from ringnav.elementary import SCALAR, atan2, rebind, sin
 from ringnav.fastmath import fast_atan2 as fast_atan2
 from ringnav.fastmath import fast_sincos as fast_sincos
@@ -91,6 +97,20 @@ def law_params(p):  # type: ignore[no-untyped-def]
     return p[K1], p[K2], p[K3], p[KS], p[SIGN_MODE], p[PHI], p[OBS]
 
 
+def limit_params(p):  # type: ignore[no-untyped-def]
+    """``(limited, (max_v, max_omega, max_wheel, half separation, wheel radius))``."""
+    lim = (p[LIM_V], p[LIM_W], p[LIM_WHEEL], p[LIM_HALF], p[LIM_RADIUS])
+    return (lim[0] > 0.0) | (lim[1] > 0.0) | (lim[2] > 0.0), lim
+
+
+def limited(v, om, on, lim):  # type: ignore[no-untyped-def]
+    """The inputs after the robot's limits (:func:`ringnav.controllers.base.limit_inputs`)
+    when ``on``, else unchanged."""
+    if on:
+        return limit_inputs(v, om, lim[0], lim[1], lim[2], lim[3], lim[4])
+    return v, om
+
+
 def disturbance_params(p):  # type: ignore[no-untyped-def]
     """``(kind, a1, a2, w1, w2, p1, p2, hold)`` of a packed row."""
     return p[DIST_KIND], p[A1], p[A2], p[W1], p[W2], p[P1], p[P2], p[HOLD]
@@ -118,6 +138,7 @@ def run_member(p, q0, s0, table, tstart, tlen, n, dt, sub, radius, m_out, f_out)
     k1, k2, k3, ks, mode, phi, gain = law_params(p)
     dkind, a1, a2, w1, w2, p1, p2, hold = disturbance_params(p)
     lane, lanes, ring = lane_params(p)
+    lim_on, lim = limit_params(p)
     drift = 0.0
     pred = NAN
     h = dt / sub
@@ -153,6 +174,7 @@ def run_member(p, q0, s0, table, tstart, tlen, n, dt, sub, radius, m_out, f_out)
             vdp, gov, lane, x, y, th, sa, sb, cx, cy, mu, eps, rho_t, rate, sgn, vmax, wmax, k1,
             k2, k3, ks, mode, phi, dt, True, gain, drift, pred,
         )  # fmt: skip
+        v, om = limited(v, om, lim_on, lim)
         if not healthy(x, y, th, v, om, xr, yr, radius):
             died_at = t
             last_out = n
@@ -224,6 +246,7 @@ def run_record(p, q0, s0, table, tstart, tlen, n, dt, sub, radius, rec):  # type
     k1, k2, k3, ks, mode, phi, gain = law_params(p)
     dkind, a1, a2, w1, w2, p1, p2, hold = disturbance_params(p)
     lane, lanes, _ = lane_params(p)
+    lim_on, lim = limit_params(p)
     drift = 0.0
     pred = NAN
     h = dt / sub
@@ -241,6 +264,7 @@ def run_record(p, q0, s0, table, tstart, tlen, n, dt, sub, radius, rec):  # type
             vdp, gov, lane, x, y, th, sa, sb, cx, cy, mu, eps, rho_t, rate, sgn, vmax, wmax, k1,
             k2, k3, ks, mode, phi, dt, True, gain, drift, pred,
         )  # fmt: skip
+        v, om = limited(v, om, lim_on, lim)
         if not healthy(x, y, th, v, om, xr, yr, radius):
             return t
         d1, d2 = disturbance(t, dkind, a1, a2, w1, w2, p1, p2, hold, table, tstart, tlen)

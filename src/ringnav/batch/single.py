@@ -3,8 +3,7 @@ member of the batch kernel, with its time series recorded.
 
 :func:`ringnav.sim.simulate` calls :func:`simulate_single` first; it returns ``None``
 for anything the kernel does not model (another reference, law or disturbance, more
-than ``MAX_LANES`` lane changes,
-input limits, a batch of starts), and the numpy engine runs it instead. With the
+than ``MAX_LANES`` lane changes, a batch of starts), and the numpy engine runs it instead. With the
 ``fast`` extra the kernel is compiled by numba (:mod:`ringnav.batch.kernel_numba`);
 without it, the same code runs in the interpreter, still several times faster
 than the numpy engine on one run (``benchmarks/RESULTS-batch.md``).
@@ -37,7 +36,7 @@ def packed(loop: ClosedLoop) -> tuple[FloatArray, FloatArray] | None:
     """The kernel's parameter row and disturbance table of ``loop``, or None if it has
     anything the kernel does not model."""
     ref, ctrl, dist = loop.reference, loop.controller, loop.disturbance
-    if loop.limits is not None or loop.q0.ndim != 1:
+    if loop.q0.ndim != 1:
         return None
     if not isinstance(ctrl, SlidingModeController | ImplicitWithObserver) or type(ctrl) not in (
         SlidingModeController,
@@ -63,6 +62,11 @@ def packed(loop: ClosedLoop) -> tuple[FloatArray, FloatArray] | None:
         p[L.REF_KIND], p[L.MU] = L.REF_CIRCLE, ref.rate
     else:
         return None
+    if loop.limits is not None:
+        lim = loop.limits
+        p[L.LIM_V], p[L.LIM_W] = lim.max_v, lim.max_omega
+        p[L.LIM_WHEEL] = lim.max_wheel_speed or 0.0
+        p[L.LIM_HALF], p[L.LIM_RADIUS] = 0.5 * lim.wheel_separation, lim.wheel_radius
     ring = ref.ring
     p[L.RHO], p[L.CX], p[L.CY], p[L.DSIGN] = ring.rho, ring.cx, ring.cy, ring.sign
     g = ctrl.gains

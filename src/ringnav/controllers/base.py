@@ -7,6 +7,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from ringnav.elementary import clip, maximum, minimum, select
 from ringnav.errors import require_positive
 from ringnav.references.base import FloatArray, ReferenceSignals
 
@@ -62,6 +63,23 @@ class Memoryless:
         return self(q, e, ref, h), None
 
 
+def limit_inputs(
+    v: Any, omega: Any, max_v: Any, max_omega: Any, max_wheel: Any, half: Any, radius: Any
+) -> tuple[Any, Any]:
+    """``(v, omega)`` clipped to ``|v| <= max_v``, ``|omega| <= max_omega``, then both scaled
+    by one factor so that no wheel exceeds ``max_wheel`` (rad/s; ``half`` is half the
+    wheel separation and ``radius`` the wheel radius, m). A bound ``<= 0`` is off.
+
+    Floats or arrays (element-wise); THE formula of :class:`InputLimits`, which the
+    single-run engine and the kernels call.
+    """
+    v = select(max_v > 0.0, clip(v, -max_v, max_v), v)
+    omega = select(max_omega > 0.0, clip(omega, -max_omega, max_omega), omega)
+    peak = (abs(v) + abs(omega) * half) / radius
+    scale = select(max_wheel > 0.0, minimum(1.0, max_wheel / maximum(peak, 1e-300)), 1.0)
+    return v * scale, omega * scale
+
+
 @dataclass(frozen=True, slots=True, kw_only=True)
 class InputLimits:
     """Limits of a differential-drive robot applied to the commanded (v, omega).
@@ -96,12 +114,14 @@ class InputLimits:
         require_positive("limits.wheel_radius", self.wheel_radius)
 
     def apply(self, u: FloatArray) -> FloatArray:
-        """The limited inputs ``(..., 2)``."""
-        v = np.clip(u[..., 0], -self.max_v, self.max_v)
-        w = np.clip(u[..., 1], -self.max_omega, self.max_omega)
-        if self.max_wheel_speed is not None:
-            half = 0.5 * self.wheel_separation
-            peak = (np.abs(v) + np.abs(w) * half) / self.wheel_radius
-            scale = np.minimum(1.0, self.max_wheel_speed / np.maximum(peak, 1e-300))
-            v, w = v * scale, w * scale
-        return np.stack((v, w), axis=-1)
+        """The limited inputs ``(..., 2)`` (:func:`limit_inputs`)."""
+        v, w = limit_inputs(
+            u[..., 0],
+            u[..., 1],
+            self.max_v,
+            self.max_omega,
+            self.max_wheel_speed or 0.0,
+            0.5 * self.wheel_separation,
+            self.wheel_radius,
+        )
+        return np.stack(np.broadcast_arrays(v, w), axis=-1)
