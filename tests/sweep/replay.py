@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import shlex
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -24,7 +25,7 @@ def assert_rows_replay(
     for row in indices:
         capsys.readouterr()
         assert main(["sweep", str(spec), "--out", str(out), "--replay", str(row)]) == 0
-        command = capsys.readouterr().out.strip().split()
+        command = shlex.split(capsys.readouterr().out.strip())
         assert main([*command[1:], "--no-figures", "--quiet"]) == 0, command
         replayed = Path(command[command.index("--out") + 1]) / "metrics.json"
         for key, value in json.loads(replayed.read_text()).items():

@@ -20,7 +20,7 @@ import math
 
 import numpy as np
 
-from ringnav.batch.closed_loop import advance, control, disturbance, healthy
+from ringnav.batch.closed_loop import advance, control, disturbance, healthy, lane_state
 from ringnav.batch.layout import (
     A1,
     A2,
@@ -34,6 +34,14 @@ from ringnav.batch.layout import (
     K2,
     K3,
     KS,
+    LANE_DUR,
+    LANE_R,
+    LANE_T,
+    LIM_HALF,
+    LIM_RADIUS,
+    LIM_V,
+    LIM_W,
+    LIM_WHEEL,
     MU,
     N_METRICS,
     OBS,
@@ -43,6 +51,7 @@ from ringnav.batch.layout import (
     REF_CIRCLE,
     REF_GOVERNED,
     REF_KIND,
+    REF_LANES,
     RHO,
     SIGN_MODE,
     VMAX,
@@ -50,6 +59,7 @@ from ringnav.batch.layout import (
     W2,
     WMAX,
 )  # fmt: skip
+from ringnav.controllers.base import limit_inputs
 from ringnav.elementary import SCALAR, atan2, rebind, sin
 from ringnav.fastmath import fast_atan2 as fast_atan2
 from ringnav.fastmath import fast_sincos as fast_sincos
@@ -71,9 +81,34 @@ def reference_params(p):  # type: ignore[no-untyped-def]
     )  # fmt: skip
 
 
+def lane_params(p):  # type: ignore[no-untyped-def]
+    """``(lane, (duration, starts, radii), ring radius)`` of a packed row: whether the
+    member changes lanes, its schedule (:func:`ringnav.batch.closed_loop.lane_state`)
+    and the radius of the ring the metrics measure against (the last lane)."""
+    lane = p[REF_KIND] == REF_LANES
+    starts = (p[LANE_T], p[LANE_T + 1], p[LANE_T + 2], p[LANE_T + 3])
+    radii = (p[LANE_R], p[LANE_R + 1], p[LANE_R + 2], p[LANE_R + 3])
+    ring = p[LANE_R + 3] if lane else p[RHO]
+    return lane, (p[LANE_DUR], starts, radii), ring
+
+
 def law_params(p):  # type: ignore[no-untyped-def]
     """``(k1, k2, k3, ks, mode, phi, observer gain)`` of a packed row."""
     return p[K1], p[K2], p[K3], p[KS], p[SIGN_MODE], p[PHI], p[OBS]
+
+
+def limit_params(p):  # type: ignore[no-untyped-def]
+    """``(limited, (max_v, max_omega, max_wheel, half separation, wheel radius))``."""
+    lim = (p[LIM_V], p[LIM_W], p[LIM_WHEEL], p[LIM_HALF], p[LIM_RADIUS])
+    return (lim[0] > 0.0) | (lim[1] > 0.0) | (lim[2] > 0.0), lim
+
+
+def limited(v, om, on, lim):  # type: ignore[no-untyped-def]
+    """The inputs after the robot's limits (:func:`ringnav.controllers.base.limit_inputs`)
+    when ``on``, else unchanged."""
+    if on:
+        return limit_inputs(v, om, lim[0], lim[1], lim[2], lim[3], lim[4])
+    return v, om
 
 
 def disturbance_params(p):  # type: ignore[no-untyped-def]
@@ -102,10 +137,12 @@ def run_member(p, q0, s0, table, tstart, tlen, n, dt, sub, radius, m_out, f_out)
     vdp, gov, mu, eps, rho, cx, cy, sgn, vmax, wmax = reference_params(p)
     k1, k2, k3, ks, mode, phi, gain = law_params(p)
     dkind, a1, a2, w1, w2, p1, p2, hold = disturbance_params(p)
+    lane, lanes, ring = lane_params(p)
+    lim_on, lim = limit_params(p)
     drift = 0.0
     pred = NAN
     h = dt / sub
-    tol = RING_TOLERANCE * rho
+    tol = RING_TOLERANCE * ring
 
     x = q0[0]
     y = q0[1]
@@ -132,10 +169,12 @@ def run_member(p, q0, s0, table, tstart, tlen, n, dt, sub, radius, m_out, f_out)
 
     for k in range(n + 1):
         t = k * dt
+        rho_t, rate = lane_state(lane, t, rho, lanes)
         xr, yr, _, _, _, e1, e2, e3, v, om, drift, pred = control(
-            vdp, gov, x, y, th, sa, sb, cx, cy, mu, eps, rho, sgn, vmax, wmax, k1, k2, k3, ks,
-            mode, phi, dt, True, gain, drift, pred,
+            vdp, gov, lane, x, y, th, sa, sb, cx, cy, mu, eps, rho_t, rate, sgn, vmax, wmax, k1,
+            k2, k3, ks, mode, phi, dt, True, gain, drift, pred,
         )  # fmt: skip
+        v, om = limited(v, om, lim_on, lim)
         if not healthy(x, y, th, v, om, xr, yr, radius):
             died_at = t
             last_out = n
@@ -151,7 +190,7 @@ def run_member(p, q0, s0, table, tstart, tlen, n, dt, sub, radius, m_out, f_out)
         if t < TRANSIENT_WINDOW:
             iae_pos, c_pos = neumaier(iae_pos, c_pos, ae1 + ae2)
             iae_e3, c_e3 = neumaier(iae_e3, c_e3, ae3)
-        rerr = ring_error(x, y, cx, cy, rho)
+        rerr = ring_error(x, y, cx, cy, ring)
         if not rerr < tol:
             last_out = k
         if k >= tail:
@@ -166,7 +205,8 @@ def run_member(p, q0, s0, table, tstart, tlen, n, dt, sub, radius, m_out, f_out)
             break
         # Zero-order hold of (v, om); RK4 of robot and reference between samples.
         x, y, th, sa, sb = advance(
-            x, y, th, sa, sb, v, om, t, h, sub, vdp, gov, (cx, cy, mu, eps, rho, sgn, vmax, wmax),
+            x, y, th, sa, sb, v, om, t, h, sub, vdp, gov, lane,
+            (cx, cy, mu, eps, rho, sgn, vmax, wmax, lanes),
             dkind, a1, a2, w1, w2, p1, p2, hold, table, tstart, tlen,
         )  # fmt: skip
 
@@ -205,6 +245,8 @@ def run_record(p, q0, s0, table, tstart, tlen, n, dt, sub, radius, rec):  # type
     vdp, gov, mu, eps, rho, cx, cy, sgn, vmax, wmax = reference_params(p)
     k1, k2, k3, ks, mode, phi, gain = law_params(p)
     dkind, a1, a2, w1, w2, p1, p2, hold = disturbance_params(p)
+    lane, lanes, _ = lane_params(p)
+    lim_on, lim = limit_params(p)
     drift = 0.0
     pred = NAN
     h = dt / sub
@@ -217,10 +259,12 @@ def run_record(p, q0, s0, table, tstart, tlen, n, dt, sub, radius, rec):  # type
     thr_c = NAN
     for k in range(n + 1):
         t = k * dt
+        rho_t, rate = lane_state(lane, t, rho, lanes)
         xr, yr, thr, vr, wr, e1, e2, e3, v, om, drift, pred = control(
-            vdp, gov, x, y, th, sa, sb, cx, cy, mu, eps, rho, sgn, vmax, wmax, k1, k2, k3, ks,
-            mode, phi, dt, True, gain, drift, pred,
+            vdp, gov, lane, x, y, th, sa, sb, cx, cy, mu, eps, rho_t, rate, sgn, vmax, wmax, k1,
+            k2, k3, ks, mode, phi, dt, True, gain, drift, pred,
         )  # fmt: skip
+        v, om = limited(v, om, lim_on, lim)
         if not healthy(x, y, th, v, om, xr, yr, radius):
             return t
         d1, d2 = disturbance(t, dkind, a1, a2, w1, w2, p1, p2, hold, table, tstart, tlen)
@@ -245,7 +289,8 @@ def run_record(p, q0, s0, table, tstart, tlen, n, dt, sub, radius, rec):  # type
         if k == n:
             break
         x, y, th, sa, sb = advance(
-            x, y, th, sa, sb, v, om, t, h, sub, vdp, gov, (cx, cy, mu, eps, rho, sgn, vmax, wmax),
+            x, y, th, sa, sb, v, om, t, h, sub, vdp, gov, lane,
+            (cx, cy, mu, eps, rho, sgn, vmax, wmax, lanes),
             dkind, a1, a2, w1, w2, p1, p2, hold, table, tstart, tlen,
         )  # fmt: skip
     return NAN

@@ -33,6 +33,7 @@ index, never on chunking or on the machine, and replays with
 from __future__ import annotations
 
 import math
+import shlex
 import tomllib
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -54,8 +55,13 @@ from ringnav.sweep.fingerprint import fingerprint
 #: The simulation keys a sweep may vary: runs are grouped by their values, one
 #: batch per group (the kernels share ``sim.*`` within a batch).
 SIM_KEYS: tuple[str, ...] = ("sim.t_final", "sim.dt", "sim.max_step")
-#: Every key a sweep may vary.
-SWEEPABLE: tuple[str, ...] = (*MEMBER_KEYS, *SIM_KEYS)
+#: Every key a sweep may vary. A lane schedule (``maneuver.lanes``) is no column of
+#: the results table: a sweep sets it for every row (``[sweep] set``) and may vary
+#: ``maneuver.lane_change_time``.
+SWEEPABLE: tuple[str, ...] = (
+    *(k for k in MEMBER_KEYS if k != "maneuver.lanes"),
+    *SIM_KEYS,
+)
 
 DISTRIBUTIONS = ("uniform", "normal", "loguniform", "choice")
 _LEAF_KEYS = {"start", "stop", "num", "values", "dist"}
@@ -416,7 +422,7 @@ def load_spec(path: str | Path) -> SweepSpec:
 
 
 def replay_command(spec: SweepSpec, row: Mapping[str, Any], seed: int, out: str = "replay") -> str:
-    """The ``ringnav run`` command that replays one row."""
+    """The ``ringnav run`` command that replays one row, quoted for a POSIX shell."""
     base = spec.scenario()
 
     def value(name: str) -> Any:
@@ -433,8 +439,8 @@ def replay_command(spec: SweepSpec, row: Mapping[str, Any], seed: int, out: str 
     sets += [f"{name}={_literal(row[name])}" for name in spec.varied if not moot(name)]
     if "disturbance.seed" not in spec.varied and value("disturbance.kind") == "random":
         sets.append(f"disturbance.seed={seed}")
-    parts += [f"--set {s}" for s in sets]
-    parts += ["--out", out]
+    parts += [f"--set {shlex.quote(s)}" for s in sets]  # a lane schedule has spaces
+    parts += ["--out", shlex.quote(out)]
     return " ".join(parts)
 
 
