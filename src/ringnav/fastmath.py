@@ -16,6 +16,14 @@ import math
 PI = math.pi
 TWO_PI = 2.0 * math.pi
 
+#: The accuracy contract of every backend: the largest ``|x|`` for which
+#: :func:`fast_sincos` is accurate (its reduction by pi/2 is exact while the
+#: quotient fits the 33 bits of ``_PIO2_1``, up to about 1.6e6). Every engine
+#: marks a run diverged once the heading's reach over one control period,
+#: ``|theta| + dt |omega|``, is not below it
+#: (:func:`ringnav.batch.closed_loop.healthy`), so that all agree on the status.
+ARGUMENT_BOUND = 1.0e6
+
 _TWO_OVER_PI = 0.63661977236758134308
 _PIO2_1 = 1.57079632673412561417e00
 _PIO2_2 = 6.07710050630396597660e-11
@@ -33,7 +41,7 @@ _T3P8 = 2.41421356237309504880
 
 
 def fast_sincos(x):  # type: ignore[no-untyped-def]
-    """``(sin x, cos x)`` to 1 ulp for ``|x|`` up to about 1e6."""
+    """``(sin x, cos x)`` to 1 ulp for ``|x|`` below :data:`ARGUMENT_BOUND` (wrong beyond)."""
     q = math.floor(x * _TWO_OVER_PI + 0.5)
     r = ((x - q * _PIO2_1) - q * _PIO2_2) - q * _PIO2_3
     z = r * r

@@ -71,6 +71,11 @@ def swept_direction(x: FloatArray, y: FloatArray, ring: Ring) -> str:
     return "ccw" if swept > 0 else "cw"
 
 
+def _peak(a: FloatArray) -> float:
+    # NaN, without numpy's warning, for a run that diverged at its first sample.
+    return float(np.nanmax(a)) if np.any(~np.isnan(a)) else math.nan
+
+
 def _integral(t: FloatArray, f: FloatArray, t_end: float) -> float:
     # Rectangle rule matching the zero-order hold of the sampled signals.
     mask = t < t_end
@@ -92,12 +97,12 @@ def compute_metrics(traj: Trajectory, *, ring: Ring) -> dict[str, Any]:
     pos = e1 + e2
     rerr = radius_error(traj, ring)
     out: dict[str, Any] = {
-        "peak_abs_v": float(np.nanmax(np.abs(traj.v))),
-        "peak_abs_omega": float(np.nanmax(np.abs(traj.omega))),
-        "peak_abs_e1": float(np.nanmax(e1)),
-        "peak_abs_e2": float(np.nanmax(e2)),
-        "peak_abs_e3": float(np.nanmax(e3)),
-        "peak_pos_error": float(np.nanmax(pos)),
+        "peak_abs_v": _peak(np.abs(traj.v)),
+        "peak_abs_omega": _peak(np.abs(traj.omega)),
+        "peak_abs_e1": _peak(e1),
+        "peak_abs_e2": _peak(e2),
+        "peak_abs_e3": _peak(e3),
+        "peak_pos_error": _peak(pos),
         "iae_pos_5s": _integral(t, pos, TRANSIENT_WINDOW),
         "iae_e3_5s": _integral(t, e3, TRANSIENT_WINDOW),
         "final_abs_e1": float(e1[-1]),

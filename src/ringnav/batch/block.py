@@ -113,7 +113,7 @@ def run_block(P, Q0, S0, table, idx, nb, tstart, tlen, n, dt, sub, radius, M, F)
         for i in range(LANES):
             x = Z[X, i]
             y = Z[Y, i]
-            ok = healthy(x, y, Z[TH, i], Z[V, i], Z[OM, i], Z[XR, i], Z[YR, i], radius)
+            ok = healthy(x, y, Z[TH, i], Z[V, i], Z[OM, i], Z[XR, i], Z[YR, i], radius, dt)
             was = Z[ALIVE, i] > 0.5
             dies = was & (not ok)
             al = was & ok

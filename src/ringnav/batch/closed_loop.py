@@ -22,6 +22,7 @@ from ringnav.controllers.errors import tracking_errors
 from ringnav.controllers.law import sliding_mode_inputs
 from ringnav.controllers.observer import observer_inputs
 from ringnav.elementary import hypot, isfinite, wrap
+from ringnav.fastmath import ARGUMENT_BOUND
 from ringnav.plants.disturbances import hold_index, sinusoid
 from ringnav.plants.unicycle import unicycle_field
 from ringnav.references.circle import circle_rate, circle_signals
@@ -89,10 +90,13 @@ def control(
     return xr, yr, thr, vr, wr, e1, e2, e3, v, om, drift, pred
 
 
-def healthy(x: F, y: F, th: F, v: F, om: F, xr: F, yr: F, radius: F) -> Any:
-    """Every value finite and robot and reference inside ``radius`` of the origin."""
+def healthy(x: F, y: F, th: F, v: F, om: F, xr: F, yr: F, radius: F, dt: F) -> Any:
+    """Every value finite, robot and reference inside ``radius`` of the origin, and the
+    heading's reach over the coming period, ``|theta| + dt |omega|`` (the arguments of
+    sin/cos in its RK4 stages), below :data:`~ringnav.fastmath.ARGUMENT_BOUND`: the
+    accuracy contract of every backend."""
     ok = isfinite(x) & isfinite(y) & isfinite(th) & isfinite(v) & isfinite(om)
-    ok = ok & isfinite(xr) & isfinite(yr)
+    ok = ok & isfinite(xr) & isfinite(yr) & (abs(th) + dt * abs(om) < ARGUMENT_BOUND)
     return ok & (hypot(x, y) < radius) & (hypot(xr, yr) < radius)
 
 

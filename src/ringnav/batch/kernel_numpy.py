@@ -126,7 +126,7 @@ def _run(inputs: BatchInputs, radius: float) -> tuple[FloatArray, FloatArray]:
             v = np.where(obs, vo, v)
             drift, pred = np.where(obs, d_new, drift), np.where(obs, p_new, pred)
 
-        bad = alive & ~healthy(x, y, th, v, om, xr, yr, radius)
+        bad = alive & ~healthy(x, y, th, v, om, xr, yr, radius, dt)
         if np.any(bad):
             died_at[bad] = t
             last_out[bad] = n

@@ -136,7 +136,7 @@ def run_member(p, q0, s0, table, tstart, tlen, n, dt, sub, radius, m_out, f_out)
             vdp, gov, x, y, th, sa, sb, cx, cy, mu, eps, rho, sgn, vmax, wmax, k1, k2, k3, ks,
             mode, phi, dt, True, gain, drift, pred,
         )  # fmt: skip
-        if not healthy(x, y, th, v, om, xr, yr, radius):
+        if not healthy(x, y, th, v, om, xr, yr, radius, dt):
             died_at = t
             last_out = n
             break
@@ -221,7 +221,7 @@ def run_record(p, q0, s0, table, tstart, tlen, n, dt, sub, radius, rec):  # type
             vdp, gov, x, y, th, sa, sb, cx, cy, mu, eps, rho, sgn, vmax, wmax, k1, k2, k3, ks,
             mode, phi, dt, True, gain, drift, pred,
         )  # fmt: skip
-        if not healthy(x, y, th, v, om, xr, yr, radius):
+        if not healthy(x, y, th, v, om, xr, yr, radius, dt):
             return t
         d1, d2 = disturbance(t, dkind, a1, a2, w1, w2, p1, p2, hold, table, tstart, tlen)
         th_c = continued(th, th_c)

@@ -123,7 +123,8 @@ def simulate_single(
             signals=ordered, status=STATUS_OK, message="completed", params=dict(params or {})
         )
     message = (
-        f"1 run(s) diverged (non-finite state or beyond {config.divergence_radius:g} m); "
+        f"1 run(s) diverged (non-finite state, beyond {config.divergence_radius:g} m, "
+        "or heading out of sin/cos range); "
         f"first at t = {died_at:g} s"
     )
     return Trajectory(

@@ -23,6 +23,7 @@ import numpy as np
 from ringnav.angles import nearest_turn, wrap
 from ringnav.controllers.errors import E1, E2, E3, body_frame_errors
 from ringnav.errors import ConfigError
+from ringnav.fastmath import ARGUMENT_BOUND
 from ringnav.plants.unicycle import THETA, X, Y, unicycle_rhs
 from ringnav.references.base import FloatArray
 from ringnav.sim.loop import ClosedLoop, SimConfig
@@ -130,7 +131,7 @@ def simulate(
         out["d2"][..., k] = d[..., 1]
         out["V"][..., k] = ctrl.lyapunov(e)
 
-        bad = alive & ~_healthy(q, sig.x_r, sig.y_r, u, config.divergence_radius)
+        bad = alive & ~_healthy(q, sig.x_r, sig.y_r, u, config.divergence_radius, dt)
         if np.any(bad):
             diverged_at[bad] = t
             alive &= ~bad
@@ -165,13 +166,17 @@ def simulate(
 
 
 def _healthy(
-    q: FloatArray, x_r: FloatArray, y_r: FloatArray, u: FloatArray, radius: float
+    q: FloatArray, x_r: FloatArray, y_r: FloatArray, u: FloatArray, radius: float, dt: float
 ) -> np.ndarray:
+    """As :func:`ringnav.batch.closed_loop.healthy`: finite, inside ``radius``, and
+    ``|theta| + dt |omega|`` below :data:`~ringnav.fastmath.ARGUMENT_BOUND` (the contract
+    every backend shares, although numpy's own sin/cos would be valid beyond it)."""
     finite = np.all(np.isfinite(q), axis=-1) & np.all(np.isfinite(u), axis=-1)
     finite &= np.isfinite(x_r) & np.isfinite(y_r)
     with np.errstate(invalid="ignore"):
         inside = (np.hypot(q[..., X], q[..., Y]) < radius) & (np.hypot(x_r, y_r) < radius)
-    return np.asarray(finite & inside)
+        valid = np.abs(q[..., THETA]) + dt * np.abs(u[..., 1]) < ARGUMENT_BOUND
+    return np.asarray(finite & inside & valid)
 
 
 def _status_message(diverged_at: FloatArray, radius: float) -> str:
@@ -180,6 +185,7 @@ def _status_message(diverged_at: FloatArray, radius: float) -> str:
     first = float(np.nanmin(diverged_at))
     count = int(np.sum(~np.isnan(diverged_at)))
     return (
-        f"{count} run(s) diverged (non-finite state or beyond {radius:g} m); "
+        f"{count} run(s) diverged (non-finite state, beyond {radius:g} m, "
+        "or heading out of sin/cos range); "
         f"first at t = {first:g} s"
     )
