@@ -194,7 +194,12 @@ def animate_run_dir(
     title = run_dir.name
     meta = run_dir / "scenario.json"
     if meta.is_file():
-        values = json.loads(meta.read_text("utf-8"))
+        try:
+            values = json.loads(meta.read_text("utf-8"))
+        except (OSError, UnicodeDecodeError, ValueError) as exc:
+            raise ConfigError("run_dir", f"{meta} cannot be read as JSON: {exc}") from None
+        if not isinstance(values, dict):
+            raise ConfigError("run_dir", f"{meta} is not a JSON object")
         if all(f"reference.{k}" in values for k in ("cx", "cy", "rho")):
             ring = Ring(
                 cx=values["reference.cx"],
@@ -207,4 +212,5 @@ def animate_run_dir(
     draw = animate
     if renderer == "mujoco":
         from ringnav.viz.mujoco_replay import animate_mujoco as draw
-    return draw(read_timeseries(csv), target, ring=ring, title=title, options=options)
+    signals = read_timeseries(csv, require=("t", "x", "y", "theta", "x_r", "y_r"))
+    return draw(signals, target, ring=ring, title=title, options=options)
