@@ -19,8 +19,8 @@ TWO_PI = 2.0 * math.pi
 #: The accuracy contract of every backend: the largest ``|x|`` for which
 #: :func:`fast_sincos` is accurate (its reduction by pi/2 is exact while the
 #: quotient fits the 33 bits of ``_PIO2_1``, up to about 1.6e6). Every engine
-#: marks a run diverged once the heading's reach over one control period,
-#: ``|theta| + dt |omega|``, is not below it
+#: marks a run diverged once its speed ``|v|`` or the heading's reach over one
+#: control period, ``|theta| + dt |omega|``, is not below it
 #: (:func:`ringnav.batch.closed_loop.healthy`), so that all agree on the status.
 ARGUMENT_BOUND = 1.0e6
 

@@ -2,8 +2,8 @@
 
 The compiled kernels' sin/cos (:mod:`ringnav.fastmath`) is accurate only below
 :data:`~ringnav.fastmath.ARGUMENT_BOUND`; every engine marks a run diverged once
-the heading's reach over a control period, ``|theta| + dt |omega|``, leaves
-that range, so that all backends agree on each member's status, at any gain.
+its speed or the heading's reach over a control period, ``|theta| + dt |omega|``,
+leaves that range, so that all backends agree on each member's status, at any gain.
 """
 
 from __future__ import annotations
@@ -23,9 +23,12 @@ from ringnav.scenarios.loader import load_scenario
 from ringnav.sim.sampled import simulate
 
 BACKENDS = ["numpy", "python", *(["numba"] if has_numba() else [])]
-#: Gains from vanishing to absurd; none sits at the bound itself, where the
-#: backends' sin/cos (one ulp apart) could round either way.
-GAINS = st.sampled_from([1e-200, 1e-3, 0.8, 2.0, 12.5, 1e3, 1e5, 1e7, 1e200])
+#: Gains that keep the sampled loop stable (gain x period < 1), or so large
+#: that the bound is crossed at the first samples on every backend. In between
+#: (a gain of 1e3 at dt = 2 ms, a sign gain of 3e4) the sampled loop is unstable
+#: or chaotic: backends one ulp apart then reach the bound at different samples,
+#: and no accuracy contract short of bitwise-equal arithmetic can make them agree.
+GAINS = st.sampled_from([1e-200, 1e-3, 0.8, 2.0, 12.5, 1e12, 1e200])
 DT = st.sampled_from([0.001, 0.002, 0.005, 0.01, 0.02])  # each divides t_final
 
 
@@ -49,7 +52,7 @@ def test_healthy_refuses_arguments_beyond_the_bound() -> None:
     ok = (0.0, 0.0, 0.0, 1.0, 1.0, 0.0, 0.0, 1e6, 1e-3)
     assert healthy(*ok)
     big = 1.5 * ARGUMENT_BOUND
-    for i, value in ((2, big), (2, -big), (4, big / 1e-3), (4, -big / 1e-3)):
+    for i, value in ((2, big), (2, -big), (3, big), (3, -big), (4, big / 1e-3), (4, -big / 1e-3)):
         args = list(ok)
         args[i] = value
         assert not healthy(*args), (i, value)
@@ -69,7 +72,7 @@ def test_k3_1e200_is_diverged_everywhere(engine: str) -> None:
         assert status == STATUS_DIVERGED, backend
 
 
-@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=100, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(
     gains=st.lists(st.tuples(GAINS, GAINS, GAINS, GAINS), min_size=1, max_size=3),
     starts=st.lists(

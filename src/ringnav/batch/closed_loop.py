@@ -91,12 +91,13 @@ def control(
 
 
 def healthy(x: F, y: F, th: F, v: F, om: F, xr: F, yr: F, radius: F, dt: F) -> Any:
-    """Every value finite, robot and reference inside ``radius`` of the origin, and the
-    heading's reach over the coming period, ``|theta| + dt |omega|`` (the arguments of
-    sin/cos in its RK4 stages), below :data:`~ringnav.fastmath.ARGUMENT_BOUND`: the
-    accuracy contract of every backend."""
+    """Every value finite, robot and reference inside ``radius`` of the origin, and
+    ``|v|`` and the heading's reach over the coming period, ``|theta| + dt |omega|``
+    (the arguments of sin/cos in its RK4 stages), below
+    :data:`~ringnav.fastmath.ARGUMENT_BOUND`: the accuracy contract of every backend."""
     ok = isfinite(x) & isfinite(y) & isfinite(th) & isfinite(v) & isfinite(om)
-    ok = ok & isfinite(xr) & isfinite(yr) & (abs(th) + dt * abs(om) < ARGUMENT_BOUND)
+    ok = ok & isfinite(xr) & isfinite(yr) & (abs(v) < ARGUMENT_BOUND)
+    ok = ok & (abs(th) + dt * abs(om) < ARGUMENT_BOUND)
     return ok & (hypot(x, y) < radius) & (hypot(xr, yr) < radius)
 
 

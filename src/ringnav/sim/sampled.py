@@ -169,13 +169,14 @@ def _healthy(
     q: FloatArray, x_r: FloatArray, y_r: FloatArray, u: FloatArray, radius: float, dt: float
 ) -> np.ndarray:
     """As :func:`ringnav.batch.closed_loop.healthy`: finite, inside ``radius``, and
-    ``|theta| + dt |omega|`` below :data:`~ringnav.fastmath.ARGUMENT_BOUND` (the contract
-    every backend shares, although numpy's own sin/cos would be valid beyond it)."""
+    ``|v|`` and ``|theta| + dt |omega|`` below :data:`~ringnav.fastmath.ARGUMENT_BOUND`
+    (the contract every backend shares; numpy's own sin/cos would be valid beyond it)."""
     finite = np.all(np.isfinite(q), axis=-1) & np.all(np.isfinite(u), axis=-1)
     finite &= np.isfinite(x_r) & np.isfinite(y_r)
     with np.errstate(invalid="ignore"):
         inside = (np.hypot(q[..., X], q[..., Y]) < radius) & (np.hypot(x_r, y_r) < radius)
         valid = np.abs(q[..., THETA]) + dt * np.abs(u[..., 1]) < ARGUMENT_BOUND
+        valid &= np.abs(u[..., 0]) < ARGUMENT_BOUND
     return np.asarray(finite & inside & valid)
 
 
