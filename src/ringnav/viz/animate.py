@@ -212,5 +212,5 @@ def animate_run_dir(
     draw = animate
     if renderer == "mujoco":
         from ringnav.viz.mujoco_replay import animate_mujoco as draw
-    signals = read_timeseries(csv, require=("t", "x", "y", "theta", "x_r", "y_r"))
+    signals = read_timeseries(csv, require=("t", "x", "y", "theta"))
     return draw(signals, target, ring=ring, title=title, options=options)
