@@ -119,7 +119,7 @@ class RunEstimate:
     Attributes
     ----------
     samples : int
-        Recorded samples (control periods + 1).
+        Control samples (control periods + 1).
     substeps : int
         RK4 steps per control period.
     calibration : int
@@ -127,9 +127,12 @@ class RunEstimate:
     steps : int
         RK4 steps, calibration included.
     series_bytes : int
-        Memory of the recorded series, bytes.
+        Memory of the recorded series, bytes: ``recorded x signals x 8``.
     table_bytes : int
         Memory of the random disturbance table, bytes.
+    recorded : int
+        Recorded samples: every ``record_every``-th control sample from the first
+        (``sim.record_every``), ``(samples - 1) // record_every + 1``.
     """
 
     samples: int
@@ -138,6 +141,7 @@ class RunEstimate:
     steps: int
     series_bytes: int
     table_bytes: int
+    recorded: int = 0
 
 
 def estimate_run(
@@ -148,6 +152,7 @@ def estimate_run(
     signals: int,
     calibration_time: float = 0.0,
     hold: float | None = None,
+    record_every: int = 1,
 ) -> RunEstimate:
     """Estimate a run of ``t_final`` s sampled every ``dt`` s (``signals`` recorded series).
 
@@ -159,14 +164,16 @@ def estimate_run(
     substeps = max(1, ceil_count("sim.max_step", dt / max_step - 1e-9))
     calibration = ceil_count("estimator.calibration_time", calibration_time / dt - 1e-9)
     samples = periods + 1
+    recorded = periods // max(1, record_every) + 1
     table = 0 if hold is None else (ceil_count("disturbance.hold", t_final / hold) + 1) * 2
     return RunEstimate(
         samples=samples,
         substeps=substeps,
         calibration=calibration,
         steps=(periods + calibration) * substeps,
-        series_bytes=samples * signals * VALUE_BYTES,
+        series_bytes=recorded * signals * VALUE_BYTES,
         table_bytes=table * VALUE_BYTES,
+        recorded=recorded,
     )
 
 
@@ -178,6 +185,7 @@ def check_run(
     signals: int,
     calibration_time: float = 0.0,
     hold: float | None = None,
+    record_every: int = 1,
 ) -> RunEstimate:
     """:func:`estimate_run`, refused above ``RINGNAV_MAX_MEMORY`` or ``RINGNAV_MAX_STEPS``."""
     est = estimate_run(
@@ -187,14 +195,16 @@ def check_run(
         signals=signals,
         calibration_time=calibration_time,
         hold=hold,
+        record_every=record_every,
     )
+    every = f" every {record_every}th" if record_every > 1 else ""
     refuse_above(
         "sim.t_final",
         est.series_bytes,
         MEMORY,
-        f"{t_final!r} s at sim.dt = {dt!r} records {_human_count(est.samples)} samples x "
+        f"{t_final!r} s at sim.dt = {dt!r} records{every} {_human_count(est.recorded)} samples x "
         f"{signals} signals = {human_bytes(est.series_bytes)}",
-        "shorten sim.t_final or lengthen sim.dt",
+        "shorten sim.t_final, lengthen sim.dt or raise sim.record_every",
     )
     if hold is not None:
         check_table("disturbance.hold", est.table_bytes, f"{hold!r} s over {t_final!r} s")

@@ -71,6 +71,8 @@ def run(scenario: Scenario, *, progress: Progress | None = None) -> RunResult:
         traj = simulate_filippov(loop, config, params=params, progress=progress)
     else:
         traj = simulate(loop, config, params=params, progress=progress)
+    if traj.metrics is not None:  # streamed over every sample: the series is decimated
+        return RunResult(scenario, traj, dict(traj.metrics))
     return RunResult(scenario, traj, compute_metrics(traj, ring=ring))
 
 
@@ -90,6 +92,7 @@ def check_budget(scenario: Scenario) -> RunEstimate:
         signals=signals,
         calibration_time=scenario.get("estimator.calibration_time", 0.0) if robot else 0.0,
         hold=scenario["disturbance.hold"] if random else None,
+        record_every=scenario.get("sim.record_every", 1),
     )
 
 

@@ -83,6 +83,7 @@ CHANGES: dict[str, tuple[Any, dict[str, Any]]] = {
     "sim.t_final": (0.4, {}),
     "sim.dt": (0.002, {}),
     "sim.max_step": (0.0004, {}),
+    "sim.record_every": (2, {}),
     "sim.method": (["filippov", "sampled"], {}),
     "sim.rtol": (1e-5, {}),
     "sim.atol": (1e-6, {}),

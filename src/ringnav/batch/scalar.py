@@ -194,9 +194,10 @@ def continued(w, previous):  # type: ignore[no-untyped-def]
     return w + TWO_PI * float(round((previous - w) / TWO_PI))
 
 
-def run_record(p, q0, s0, table, tstart, tlen, n, dt, sub, radius, rec):  # type: ignore[no-untyped-def]
-    """One run with its time series: row ``k`` of ``rec`` (shape ``(n + 1, len(RECORD))``,
-    NaN-filled by the caller) gets the signals of :data:`RECORD` at ``t = k dt``.
+def run_record(p, q0, s0, table, tstart, tlen, n, dt, sub, radius, every, rec):  # type: ignore[no-untyped-def]
+    """One run with its time series: row ``j`` of ``rec`` (shape
+    ``(n // every + 1, len(RECORD))``, NaN-filled by the caller) gets the signals of
+    :data:`RECORD` at ``t = j every dt`` (every ``every``-th sample, ``sim.record_every``).
 
     The operations of :func:`run_member`, in its order, with the headings made
     continuous as :func:`ringnav.sim.simulate` records them. Returns the time of
@@ -226,22 +227,23 @@ def run_record(p, q0, s0, table, tstart, tlen, n, dt, sub, radius, rec):  # type
         d1, d2 = disturbance(t, dkind, a1, a2, w1, w2, p1, p2, hold, table, tstart, tlen)
         th_c = continued(th, th_c)
         thr_c = thr if k == 0 else continued(thr, thr_c)
-        row = rec[k]
-        row[0] = x
-        row[1] = y
-        row[2] = th_c
-        row[3] = xr
-        row[4] = yr
-        row[5] = thr_c
-        row[6] = vr
-        row[7] = wr
-        row[8] = e1
-        row[9] = e2
-        row[10] = e3
-        row[11] = v
-        row[12] = om
-        row[13] = d1
-        row[14] = d2
+        if k % every == 0:
+            row = rec[k // every]
+            row[0] = x
+            row[1] = y
+            row[2] = th_c
+            row[3] = xr
+            row[4] = yr
+            row[5] = thr_c
+            row[6] = vr
+            row[7] = wr
+            row[8] = e1
+            row[9] = e2
+            row[10] = e3
+            row[11] = v
+            row[12] = om
+            row[13] = d1
+            row[14] = d2
         if k == n:
             break
         x, y, th, sa, sb = advance(

@@ -18,10 +18,11 @@ from typing import Any
 import numpy as np
 
 from ringnav.batch import layout as L
-from ringnav.batch.scalar import RECORD, interpreted_record
+from ringnav.batch.scalar import RECORD, interpreted_record, run_members_python
 from ringnav.controllers.law import SIGN_CODES, SlidingModeController
 from ringnav.controllers.observer import ImplicitWithObserver
 from ringnav.controllers.sliding_mode import lyapunov_value
+from ringnav.metrics import METRIC_KEYS
 from ringnav.plants.disturbances import NoDisturbance, PiecewiseConstantRandom, Sinusoidal
 from ringnav.references.base import FloatArray
 from ringnav.references.circle import Circle
@@ -103,8 +104,10 @@ def simulate_single(
     n, dt, sub = config.n_steps, config.dt, config.substeps
     s0 = np.zeros(2)
     s0[: loop.s0.shape[-1]] = loop.reference.normalize(loop.s0.copy())
-    rec = np.full((n + 1, len(RECORD)), np.nan)
-    args = (p, loop.q0, s0, table, 0, table.shape[0], n, dt, sub, config.divergence_radius, rec)
+    every = config.record_every
+    rec = np.full((n // every + 1, len(RECORD)), np.nan)
+    radius = config.divergence_radius
+    args = (p, loop.q0, s0, table, 0, table.shape[0], n, dt, sub, radius, every, rec)
     if compiled is None:
         compiled = has_numba()
     if compiled:
@@ -114,13 +117,18 @@ def simulate_single(
     else:
         with np.errstate(all="ignore"):
             died_at = float(interpreted_record(*args))
+    metrics = None if every == 1 else _streamed_metrics(p, loop.q0, s0, table, config, compiled)
     signals = {name: rec[:, j] for j, name in enumerate(RECORD)}
-    signals["t"] = np.arange(n + 1) * dt
+    signals["t"] = (np.arange(rec.shape[0]) * every) * dt
     signals["V"] = np.asarray(lyapunov_value(signals["e1"], signals["e2"], signals["e3"], p[L.K2]))
     ordered = {name: signals[name] for name in SIGNALS}
     if np.isnan(died_at):
         return Trajectory(
-            signals=ordered, status=STATUS_OK, message="completed", params=dict(params or {})
+            signals=ordered,
+            status=STATUS_OK,
+            message="completed",
+            params=dict(params or {}),
+            metrics=metrics,
         )
     message = (
         f"1 run(s) diverged (non-finite state, beyond {config.divergence_radius:g} m, "
@@ -128,5 +136,38 @@ def simulate_single(
         f"first at t = {died_at:g} s"
     )
     return Trajectory(
-        signals=ordered, status=STATUS_DIVERGED, message=message, params=dict(params or {})
+        signals=ordered,
+        status=STATUS_DIVERGED,
+        message=message,
+        params=dict(params or {}),
+        metrics=metrics,
     )
+
+
+def _streamed_metrics(
+    p: FloatArray, q0: FloatArray, s0: FloatArray, table: FloatArray, config: SimConfig,
+    compiled: bool,
+) -> dict[str, Any]:  # fmt: skip
+    """The metrics of the run, streamed over every control sample by the member kernel
+    (the same loop as :func:`~ringnav.batch.scalar.run_record`, and the same numbers as
+    :func:`ringnav.metrics.compute_metrics` of the full series, to 1e-12)."""
+    from ringnav.batch.engine import BatchResult
+
+    M = np.full((1, L.N_METRICS), np.nan)
+    F = np.zeros((1, L.N_FINAL))
+    args = (
+        p[None], q0[None], s0[None], table, np.zeros(1, np.int64),
+        np.full(1, table.shape[0], np.int64), np.ones(1, bool), config.n_steps, config.dt,
+        config.substeps, config.divergence_radius, M, F,
+    )  # fmt: skip
+    if compiled:
+        from ringnav.batch import kernel_numba
+
+        kernel_numba.run_compiled(*args, threads=1, kernel="member")
+    else:
+        run_members_python(*args)
+    died = np.isnan(M[:, L.M_DIVERGED_AT])
+    status = np.where(died, STATUS_OK, STATUS_DIVERGED)
+    result = BatchResult(metrics=M, final=F, status=status, errors=("",), backend="single")
+    row = result.member_metrics(0)
+    return {key: row[key] for key in METRIC_KEYS}

@@ -157,6 +157,7 @@ def build_sim(sc: Scenario) -> SimConfig:
         t_final=cfg.t_final,
         dt=cfg.dt,
         max_step=cfg.max_step,
+        record_every=cfg.record_every,
         method=cfg.method,
         rtol=cfg.rtol,
         atol=cfg.atol,

@@ -116,7 +116,8 @@ SAMPLED = Engine(
     honours=REFERENCE
     | GOVERNOR
     | _keys("robot.*", "controller.*", "disturbance.*", "maneuver.*")
-    | _keys("sim.t_final", "sim.dt", "sim.max_step", "sim.method", "plant.kind"),
+    | _keys("sim.t_final", "sim.dt", "sim.max_step", "sim.record_every", "sim.method")
+    | _keys("plant.kind"),
     values={**_SELECT, "sim.method": ("sampled",)},
     instead="the ideal plant (plant.kind = 'ideal') has no wheels, sensors or runtime; "
     "set plant.kind = 'kinematic' or 'mujoco' for the robot replica, or remove it",

@@ -261,6 +261,9 @@ class SimSection:
     t_final: float = setting("number", doc="duration, s (> 0)")
     dt: float = setting("number", 1e-3, "control period, s (> 0)")
     max_step: float = setting("number", 1e-3, "largest RK4 step between samples, s (> 0)")
+    record_every: int = setting(
+        "int", 1, "record every N-th control sample (>= 1); metrics still use every sample"
+    )
     method: Literal["sampled", "filippov"] = setting(
         "choice",
         "sampled",

@@ -86,6 +86,11 @@ class SimConfig:
     divergence_radius : float
         A run whose robot or reference leaves this distance from the origin, m,
         or produces a non-finite value is stopped and marked ``diverged``.
+    record_every : int
+        Record every ``record_every``-th control sample (>= 1, from the first); the
+        metrics are still streamed over every sample. Only the single-run kernel
+        decimates (:func:`ringnav.batch.single.simulate_single`); the other
+        engines refuse a value other than 1.
     """
 
     t_final: float
@@ -95,8 +100,12 @@ class SimConfig:
     divergence_radius: float = 1e6
     rtol: float | None = None
     atol: float | None = None
+    record_every: int = 1
 
     def __post_init__(self) -> None:
+        every = self.record_every
+        if isinstance(every, bool) or not isinstance(every, int) or every < 1:
+            raise ConfigError("sim.record_every", f"must be an integer >= 1, got {every!r}")
         require_positive("sim.t_final", self.t_final)
         require_positive("sim.dt", self.dt)
         require_positive("sim.max_step", self.max_step)

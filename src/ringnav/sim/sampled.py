@@ -65,6 +65,8 @@ def simulate(
         (:func:`ringnav.batch.single.simulate_single`, compiled with the ``fast``
         extra) when it models the loop, else the numpy engine below; ``kernel``
         refuses what the kernel does not model; ``numpy``: always the numpy engine.
+        Only the kernel decimates (``config.record_every`` > 1); the numpy engine
+        refuses it.
 
     Returns
     -------
@@ -86,6 +88,13 @@ def simulate(
             raise ConfigError(
                 "engine", "the kernel does not model this loop; use engine='numpy' or 'auto'"
             )
+    if config.record_every != 1:
+        raise ConfigError(
+            "sim.record_every",
+            f"{config.record_every} needs the single-run kernel, which does not model this "
+            "loop (input limits, maneuvers, another reference, law or disturbance, a batch of "
+            "starts) or was not chosen (engine='numpy'); the numpy engine records every sample",
+        )
     ref, ctrl, dist = loop.reference, loop.controller, loop.disturbance
     # The law's state (None for a memoryless law) travels from sample to sample.
     cstate = ctrl.init(loop.q0.shape[:-1])

@@ -68,6 +68,10 @@ class Trajectory:
         seeds included, so that it can be replayed.
     events : tuple of Event
         Discrete events (engines that detect them fill this in).
+    metrics : mapping or None
+        The run's metrics (as :func:`ringnav.metrics.compute_metrics` names them),
+        streamed over every control sample, when the signals are decimated
+        (``sim.record_every`` > 1) and so cannot give them; None otherwise.
     """
 
     signals: Mapping[str, FloatArray]
@@ -75,6 +79,7 @@ class Trajectory:
     message: str = ""
     params: Mapping[str, Any] = field(default_factory=dict)
     events: tuple[Event, ...] = ()
+    metrics: Mapping[str, Any] | None = None
 
     def __getattr__(self, name: str) -> FloatArray:
         # Signals read as attributes: ``traj.e1``, ``traj.omega``.
