@@ -153,7 +153,7 @@ def _run(inputs: BatchInputs, radius: float) -> tuple[FloatArray, FloatArray]:
             vl, oml = limit_inputs(v, om, *lim)
             v, om = np.where(lim_on, vl, v), np.where(lim_on, oml, om)
 
-        bad = alive & ~healthy(x, y, th, v, om, xr, yr, radius)
+        bad = alive & ~healthy(x, y, th, v, om, xr, yr, radius, dt)
         if np.any(bad):
             died_at[bad] = t
             last_out[bad] = n

@@ -23,6 +23,7 @@ import numpy as np
 from ringnav.angles import nearest_turn, wrap
 from ringnav.controllers.errors import E1, E2, E3, body_frame_errors
 from ringnav.errors import ConfigError
+from ringnav.fastmath import ARGUMENT_BOUND
 from ringnav.plants.unicycle import THETA, X, Y, unicycle_rhs
 from ringnav.references.base import FloatArray
 from ringnav.sim.loop import ClosedLoop, SimConfig
@@ -64,6 +65,8 @@ def simulate(
         (:func:`ringnav.batch.single.simulate_single`, compiled with the ``fast``
         extra) when it models the loop, else the numpy engine below; ``kernel``
         refuses what the kernel does not model; ``numpy``: always the numpy engine.
+        Only the kernel decimates (``config.record_every`` > 1); the numpy engine
+        refuses it.
 
     Returns
     -------
@@ -85,6 +88,13 @@ def simulate(
             raise ConfigError(
                 "engine", "the kernel does not model this loop; use engine='numpy' or 'auto'"
             )
+    if config.record_every != 1:
+        raise ConfigError(
+            "sim.record_every",
+            f"{config.record_every} needs the single-run kernel, which does not model this "
+            "loop (input limits, maneuvers, another reference, law or disturbance, a batch of "
+            "starts) or was not chosen (engine='numpy'); the numpy engine records every sample",
+        )
     with np.errstate(all="ignore"):  # a diverging run overflows before _healthy stops it
         return _numpy_engine(loop, config, params, progress)
 
@@ -141,7 +151,7 @@ def _numpy_engine(
         out["d2"][..., k] = d[..., 1]
         out["V"][..., k] = ctrl.lyapunov(e)
 
-        bad = alive & ~_healthy(q, sig.x_r, sig.y_r, u, config.divergence_radius)
+        bad = alive & ~_healthy(q, sig.x_r, sig.y_r, u, config.divergence_radius, dt)
         if np.any(bad):
             diverged_at[bad] = t
             alive &= ~bad
@@ -176,13 +186,18 @@ def _numpy_engine(
 
 
 def _healthy(
-    q: FloatArray, x_r: FloatArray, y_r: FloatArray, u: FloatArray, radius: float
+    q: FloatArray, x_r: FloatArray, y_r: FloatArray, u: FloatArray, radius: float, dt: float
 ) -> np.ndarray:
+    """As :func:`ringnav.batch.closed_loop.healthy`: finite, inside ``radius``, and
+    ``|v|`` and ``|theta| + dt |omega|`` below :data:`~ringnav.fastmath.ARGUMENT_BOUND`
+    (the contract every backend shares; numpy's own sin/cos would be valid beyond it)."""
     finite = np.all(np.isfinite(q), axis=-1) & np.all(np.isfinite(u), axis=-1)
     finite &= np.isfinite(x_r) & np.isfinite(y_r)
     with np.errstate(invalid="ignore"):
         inside = (np.hypot(q[..., X], q[..., Y]) < radius) & (np.hypot(x_r, y_r) < radius)
-    return np.asarray(finite & inside)
+        valid = np.abs(q[..., THETA]) + dt * np.abs(u[..., 1]) < ARGUMENT_BOUND
+        valid &= np.abs(u[..., 0]) < ARGUMENT_BOUND
+    return np.asarray(finite & inside & valid)
 
 
 def _status_message(diverged_at: FloatArray, radius: float) -> str:
@@ -191,6 +206,7 @@ def _status_message(diverged_at: FloatArray, radius: float) -> str:
     first = float(np.nanmin(diverged_at))
     count = int(np.sum(~np.isnan(diverged_at)))
     return (
-        f"{count} run(s) diverged (non-finite state or beyond {radius:g} m); "
+        f"{count} run(s) diverged (non-finite state, beyond {radius:g} m, "
+        "or heading out of sin/cos range); "
         f"first at t = {first:g} s"
     )
