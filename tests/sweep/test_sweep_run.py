@@ -218,3 +218,22 @@ def test_example_spec_in_docs_is_valid() -> None:
     spec = load_spec(Path(__file__).parents[2] / "docs" / "examples" / "sweep-starts.toml")
     assert spec.size == 21 * 21 * 2
     assert spec.pure_grid
+
+
+def test_a_dead_scheduler_is_one_line(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    pytest.importorskip("distributed")
+    import socket
+
+    with socket.socket() as sock:  # a port nothing listens on
+        sock.bind(("127.0.0.1", 0))
+        port = sock.getsockname()[1]
+    monkeypatch.setenv("RINGNAV_SCHEDULER_TIMEOUT", "1s")
+    spec = _spec(tmp_path, GRID)
+    address = f"tcp://127.0.0.1:{port}"
+    code = main(["sweep", str(spec), "--out", str(tmp_path / "o"), "--scheduler", address])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2
+    assert len(err) == 1
+    assert err[0].startswith("ringnav: error: --scheduler: cannot reach the Dask scheduler")

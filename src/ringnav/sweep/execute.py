@@ -15,6 +15,7 @@ memory) and, for pure grids, ``results.nc``.
 from __future__ import annotations
 
 import json
+import os
 import sys
 import time
 from collections.abc import Callable, Iterator
@@ -62,12 +63,25 @@ class Progress:
         self.stream.flush()
 
 
+#: How long to wait for ``--scheduler`` (a Dask duration such as ``"30s"``).
+SCHEDULER_TIMEOUT = "RINGNAV_SCHEDULER_TIMEOUT"
+
+
 @contextmanager
 def _client(scheduler: str | None, workers: int) -> Iterator[Any]:
     from distributed import Client, LocalCluster
 
     if scheduler:
-        client = Client(scheduler)
+        timeout = os.environ.get(SCHEDULER_TIMEOUT, "30s")
+        try:
+            client = Client(scheduler, timeout=timeout)
+        except (OSError, TimeoutError, ValueError) as exc:
+            raise ConfigError(
+                "--scheduler",
+                f"cannot reach the Dask scheduler at {scheduler!r} within {timeout} "
+                f"({type(exc).__name__}: {exc}); start it, check the address, or drop "
+                f"--scheduler to run here (the wait is {SCHEDULER_TIMEOUT})",
+            ) from None
         try:
             yield client
         finally:
