@@ -27,26 +27,6 @@ Command = tuple[Callable[[argparse.ArgumentParser], None], Callable[[argparse.Na
 EXTRA_COMMANDS: dict[str, tuple[str, Command]] = {}
 
 
-def _progress_printer(label: str) -> Callable[[int, int], None]:
-    stream = sys.stderr
-    tty = stream.isatty()
-    state = {"last": -1, "t0": time.perf_counter()}
-
-    def show(done: int, total: int) -> None:
-        pct = int(100 * done / max(total, 1))
-        if not tty or pct == state["last"]:
-            return
-        state["last"] = pct
-        elapsed = time.perf_counter() - state["t0"]
-        eta = elapsed * (total - done) / max(done, 1)
-        stream.write(f"\r{label}: {pct:3d}%  eta {eta:5.1f} s")
-        if done >= total:
-            stream.write("\n")
-        stream.flush()
-
-    return show
-
-
 def cmd_run(args: argparse.Namespace) -> int:
     """``ringnav run``."""
     from ringnav.io.outdir import check_out_dir, locked
@@ -64,11 +44,12 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 def _run_locked(args: argparse.Namespace, sc: Any, out: Path, bag_options: Any) -> int:
     from ringnav.metrics import jsonable
+    from ringnav.progress import progress_bar
     from ringnav.runner import run, write_outputs
 
     t0 = time.perf_counter()
-    progress = None if args.quiet else _progress_printer(sc.name)
-    result = run(sc, progress=progress)
+    with progress_bar(sc.name, unit="samples", enabled=not args.quiet) as progress:
+        result = run(sc, progress=progress)
     write_outputs(result, out, figures=not args.no_figures)
     if not args.quiet:
         m = jsonable(result.metrics)

@@ -37,6 +37,7 @@ def configure_sweep(p: argparse.ArgumentParser) -> None:
 
 def cmd_sweep(args: argparse.Namespace) -> int:
     """``ringnav sweep``."""
+    from ringnav.progress import progress_bar
     from ringnav.sweep.execute import run_sweep
     from ringnav.sweep.spec import load_spec, replay_command
 
@@ -52,15 +53,16 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         print(replay_command(spec, row, int(seeds[0]), out=str(out / f"run-{args.replay}")))
         return 0
     log = (lambda s: None) if args.quiet else (lambda s: print(s, file=sys.stderr))
-    path = run_sweep(
-        spec,
-        out,
-        workers=args.workers,
-        scheduler=args.scheduler,
-        backend=args.backend,
-        progress=None if args.quiet else sys.stderr,
-        log=log,
-    )
+    with progress_bar("sweep", unit="chunks", enabled=not args.quiet) as progress:
+        path = run_sweep(
+            spec,
+            out,
+            workers=args.workers,
+            scheduler=args.scheduler,
+            backend=args.backend,
+            progress=progress,
+            log=log,
+        )
     if not args.quiet:
         import pyarrow.compute as pc
         import pyarrow.parquet as pq

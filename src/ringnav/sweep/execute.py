@@ -16,17 +16,16 @@ from __future__ import annotations
 
 import json
 import os
-import sys
-import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Any, TextIO
+from typing import Any
 
 from ringnav import __version__
 from ringnav.batch.engine import Backend
 from ringnav.errors import ConfigError, require_extra
 from ringnav.io.outdir import check_out_dir, locked, write_text_atomic
+from ringnav.progress import Progress
 from ringnav.scenarios.loader import Scenario
 from ringnav.sweep.chunks import chunk_path, run_chunk, verify_chunk, write_chunk
 from ringnav.sweep.gather import gather
@@ -35,32 +34,19 @@ from ringnav.sweep.spec import SweepSpec
 Log = Callable[[str], None]
 
 
-class Progress:
-    """A progress line with an ETA on stderr (silent when ``stream`` is None)."""
+class _Chunks:
+    """Counts finished chunks for a ``progress(done, total)`` callback."""
 
-    def __init__(self, total: int, done: int, per_chunk: int, stream: TextIO | None) -> None:
-        self.total, self.done, self.per_chunk, self.stream = total, done, per_chunk, stream
-        self.t0 = time.perf_counter()
-        self.fresh = 0
+    def __init__(self, total: int, done: int, progress: Progress | None) -> None:
+        self.total, self.done, self.progress = total, done, progress
+        if progress is not None:
+            progress(done, total)
 
     def step(self) -> None:
         """One more chunk finished."""
         self.done += 1
-        self.fresh += 1
-        if self.stream is None:
-            return
-        elapsed = time.perf_counter() - self.t0
-        left = self.total - self.done
-        eta = elapsed / self.fresh * left
-        pct = 100.0 * self.done / max(self.total, 1)
-        width = 30
-        bar = "#" * int(width * self.done / max(self.total, 1))
-        end = "\n" if left == 0 else ""
-        self.stream.write(
-            f"\rsweep [{bar:<{width}}] {pct:5.1f}%  {self.done}/{self.total} chunks"
-            f"  {elapsed:6.1f} s elapsed  eta {eta:6.1f} s{end}"
-        )
-        self.stream.flush()
+        if self.progress is not None:
+            self.progress(self.done, self.total)
 
 
 #: How long to wait for ``--scheduler`` (a Dask duration such as ``"30s"``).
@@ -106,7 +92,7 @@ def run_sweep(
     scheduler: str | None = None,
     backend: Backend = "auto",
     client: Any = None,
-    progress: TextIO | None = sys.stderr,
+    progress: Progress | None = None,
     log: Log = print,
 ) -> Path:
     """Run (or finish) a sweep into ``out``; return the path of ``results.parquet``.
@@ -123,6 +109,9 @@ def run_sweep(
         Address of an existing Dask scheduler (``tcp://host:8786``).
     client : distributed.Client, optional
         An existing client (overrides ``workers`` and ``scheduler``).
+    progress : callable, optional
+        ``progress(done, total)`` in chunks, called once at the start (with the
+        chunks a rerun skips) and after each chunk; see :mod:`ringnav.progress`.
     """
     require_extra("pyarrow", "sweep", field="sweep")
     if workers < 1:
@@ -142,7 +131,7 @@ def _run_locked(
     scheduler: str | None,
     backend: Backend,
     client: Any,
-    progress: TextIO | None,
+    progress: Progress | None,
     log: Log,
 ) -> Path:
     (out / "chunks").mkdir(exist_ok=True)
@@ -154,7 +143,7 @@ def _run_locked(
             f"{skipped} of {spec.n_chunks} chunks already done in {out}; "
             f"running the other {len(todo)}"
         )
-    bar = Progress(spec.n_chunks, skipped, spec.chunk_size, progress)
+    bar = _Chunks(spec.n_chunks, skipped, progress)
     if todo and client is None and scheduler is None and workers == 1:
         for c in todo:
             write_chunk(run_chunk(spec, c, backend, base=base), chunk_path(out, c))
@@ -176,7 +165,7 @@ def _distributed(
     todo: list[int],
     out: Path,
     backend: Backend,
-    bar: Progress,
+    bar: _Chunks,
 ) -> None:
     from distributed import as_completed
 
