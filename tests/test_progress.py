@@ -118,9 +118,11 @@ def test_cli_sweep_progress_in_a_log_has_no_carriage_return(tmp_path: Path) -> N
     pytest.importorskip("pyarrow")
     spec = tmp_path / "spec.toml"
     spec.write_text(SWEEP)
-    proc = _cli("sweep", str(spec), "--out", str(tmp_path / "sweep"), "--backend", "numpy")
+    proc = _cli("-v", "sweep", str(spec), "--out", str(tmp_path / "sweep"), "--backend", "numpy")
     assert proc.returncode == 0, proc.stderr
     assert "\r" not in proc.stdout + proc.stderr
+    sweep_log = "ringnav: INFO ringnav.sweep.execute: sweep: 6 runs in 3 chunks of 2;"
+    assert f"{sweep_log} 3 to run, 0 verified on disk" in proc.stderr.splitlines()
     lines = [ln for ln in proc.stderr.splitlines() if ln.startswith("sweep:")]
     assert [ln.split(" chunks")[0] for ln in lines] == [
         "sweep:   0% 0/3",

@@ -14,7 +14,13 @@ The package follows the structure of the paper it implements:
 - :mod:`ringnav.metrics`, :mod:`ringnav.viz`, :mod:`ringnav.cli`.
 """
 
+import logging
+
 from ringnav.errors import ConfigError
+
+# The library logs (``logging.getLogger(__name__)``) but never configures logging:
+# without a handler of the application's, nothing is printed (``ringnav -v`` adds one).
+logging.getLogger(__name__).addHandler(logging.NullHandler())
 
 __all__ = ["ConfigError", "__version__"]
 __version__ = "0.1.0"

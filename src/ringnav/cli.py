@@ -9,10 +9,12 @@ naming the field and what is allowed.
 from __future__ import annotations
 
 import argparse
+import logging
 import os
 import sys
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any, TextIO
 
@@ -182,6 +184,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Enter and circulate on a ring by tracking a modified Van der Pol reference.",
     )
     p.add_argument("--version", action="version", version=f"ringnav {__version__}")
+    _add_verbose(p, default=0)
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     r = sub.add_parser("run", help="simulate one scenario and write its outputs")
@@ -275,7 +278,40 @@ def build_parser() -> argparse.ArgumentParser:
         sp = sub.add_parser(name, help=help_text)
         configure(sp)
         sp.set_defaults(handler=handler)
+    for command in sub.choices.values():  # `ringnav run -v ...` as well as `ringnav -v run ...`
+        _add_verbose(command, default=argparse.SUPPRESS)
     return p
+
+
+def _add_verbose(parser: argparse.ArgumentParser, default: Any) -> None:
+    parser.add_argument(
+        "-v",
+        "--verbose",
+        action="count",
+        default=default,
+        help="log what the library decides (engine, refused keys, sweep chunks, outputs) "
+        "to stderr; -vv also logs the details (limits checked, staging)",
+    )
+
+
+@contextmanager
+def _logging(verbosity: int) -> Iterator[None]:
+    """Send the ``ringnav`` loggers to stderr for ``-v`` (INFO) or ``-vv`` (DEBUG)."""
+    from ringnav.progress import log_handler
+
+    handler = log_handler(verbosity)
+    if handler is None:
+        yield
+        return
+    root = logging.getLogger("ringnav")
+    level = root.level
+    root.addHandler(handler)
+    root.setLevel(handler.level)
+    try:
+        yield
+    finally:
+        root.removeHandler(handler)
+        root.setLevel(level)
 
 
 def _os_error(exc: OSError) -> int:
@@ -302,7 +338,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
-        code: int = args.handler(args)
+        with _logging(args.verbose):
+            code: int = args.handler(args)
         sys.stdout.flush()  # a reader that left (`| head`) shows up here, not at exit
     except BrokenPipeError as exc:
         if not _reader_left(sys.stdout):

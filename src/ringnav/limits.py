@@ -22,11 +22,14 @@ are plain numbers (``1e10`` is accepted). See ``docs/RELIABILITY.md``.
 
 from __future__ import annotations
 
+import logging
 import math
 import os
 from dataclasses import dataclass
 
 from ringnav.errors import ConfigError, require_nonnegative, require_positive
+
+logger = logging.getLogger(__name__)
 
 MEMORY = "RINGNAV_MAX_MEMORY"
 STEPS = "RINGNAV_MAX_STEPS"
@@ -102,6 +105,7 @@ def refuse_above(field: str, amount: int, name: str, what: str, hint: str) -> No
     ``hint`` the usual fix (``"shorten sim.t_final"``).
     """
     cap = limit(name)
+    logger.debug("%s: %s against %s = %d", field, what, name, cap)
     if amount <= cap:
         return
     shown = human_bytes(cap) if name == MEMORY else _human_count(cap)

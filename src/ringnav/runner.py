@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 import json
-from collections.abc import Callable
+import logging
 from pathlib import Path
 
 from ringnav.io.outdir import locked, staged
 from ringnav.io.timeseries import read_timeseries, write_events, write_timeseries
 from ringnav.limits import RunEstimate, check_run
 from ringnav.metrics import compute_metrics, jsonable, reference_metrics
+from ringnav.progress import Progress
 from ringnav.results import RunResult
 from ringnav.runtime.loop import RUNTIME_SIGNALS
 from ringnav.scenarios.build import (
@@ -25,7 +26,7 @@ from ringnav.sim.reference_only import simulate_reference
 from ringnav.sim.sampled import simulate
 from ringnav.sim.trajectory import SIGNALS
 
-Progress = Callable[[int, int], None]
+logger = logging.getLogger(__name__)
 
 
 __all__ = [
@@ -47,8 +48,15 @@ def run(scenario: Scenario, *, progress: Progress | None = None) -> RunResult:
     sets a key its engine does not model (:mod:`ringnav.scenarios.engines`), or
     when the run would exceed a size limit (:func:`check_budget`).
     """
-    check_engine(scenario)
+    engine = check_engine(scenario)
     check_budget(scenario)
+    logger.info(
+        "%s: the %s engine, %g s at sim.dt = %g",
+        scenario.name,
+        engine.name,
+        scenario["sim.t_final"],
+        scenario["sim.dt"],
+    )
     ring = final_ring(scenario)
     params = dict(scenario.values)
     config = build_sim(scenario)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import importlib.util
+import logging
 from dataclasses import dataclass
 from typing import Any, Literal
 
@@ -13,6 +14,8 @@ from ringnav.batch import layout as L
 from ringnav.batch.pack import BatchInputs
 from ringnav.errors import ConfigError, require_extra
 from ringnav.references.base import FloatArray
+
+logger = logging.getLogger(__name__)
 
 Backend = Literal["auto", "numba", "numpy", "python"]
 BACKENDS: tuple[Backend, ...] = ("auto", "numba", "numpy", "python")
@@ -96,6 +99,13 @@ def simulate_batch(
         raise ConfigError("backend", f"must be one of {allowed}, got {backend!r}")
     if backend == "auto":
         backend = "numba" if has_numba() else "numpy"
+        logger.debug("backend auto: %s (numba %s)", backend, "found" if has_numba() else "missing")
+    logger.info(
+        "batch: %d runs of %d samples on the %s backend",
+        inputs.size,
+        inputs.config.n_steps,
+        backend,
+    )
     cfg = inputs.config
     if backend == "numpy":
         from ringnav.batch.kernel_numpy import run_numpy

@@ -12,6 +12,7 @@ than the numpy engine on one run (``benchmarks/RESULTS-batch.md``).
 from __future__ import annotations
 
 import importlib.util
+import logging
 from collections.abc import Mapping
 from typing import Any
 
@@ -31,6 +32,8 @@ from ringnav.references.lanes import LaneChangingVanDerPol
 from ringnav.references.vdp import VanDerPol
 from ringnav.sim.loop import ClosedLoop, SimConfig
 from ringnav.sim.trajectory import SIGNALS, STATUS_DIVERGED, STATUS_OK, Trajectory
+
+logger = logging.getLogger(__name__)
 
 
 def packed(loop: ClosedLoop) -> tuple[FloatArray, FloatArray] | None:
@@ -135,6 +138,7 @@ def simulate_single(
     args = (p, loop.q0, s0, table, 0, table.shape[0], n, dt, sub, radius, every, rec)
     if compiled is None:
         compiled = has_numba()
+    logger.debug("single-run kernel: %s", "compiled (numba)" if compiled else "interpreted")
     if compiled:
         from ringnav.batch import kernel_numba
 

@@ -17,6 +17,7 @@
 from __future__ import annotations
 
 import errno
+import logging
 import os
 import shutil
 import stat
@@ -29,6 +30,8 @@ from pathlib import Path
 from typing import Any
 
 from ringnav.errors import ConfigError
+
+logger = logging.getLogger(__name__)
 
 #: The lock file of an output folder.
 LOCK_NAME = ".ringnav.lock"
@@ -179,6 +182,7 @@ def staged(folder: Path, owned: Iterable[str] = RUN_FILES) -> Iterator[Path]:
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     stage = Path(tempfile.mkdtemp(prefix=_STAGING, dir=folder))
+    logger.debug("staging outputs in %s", stage)
     try:
         with naming(folder):
             yield stage
@@ -189,6 +193,7 @@ def staged(folder: Path, owned: Iterable[str] = RUN_FILES) -> Iterator[Path]:
                 old.unlink()
         for new in fresh:
             os.replace(new, folder / new.name)
+        logger.info("published %d files from %s into %s", len(fresh), stage.name, folder)
     finally:
         shutil.rmtree(stage, ignore_errors=True)
 

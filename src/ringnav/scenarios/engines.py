@@ -28,6 +28,7 @@ and asserts that the result changes or this check refuses the key.
 
 from __future__ import annotations
 
+import logging
 from collections.abc import Callable, Collection, Mapping
 from dataclasses import dataclass, field
 from typing import Any
@@ -35,6 +36,8 @@ from typing import Any
 from ringnav.errors import ConfigError
 from ringnav.scenarios.loader import Scenario
 from ringnav.scenarios.schema import REQUIRED, SCHEMA
+
+logger = logging.getLogger(__name__)
 
 #: Sections that describe a run and never change it.
 DESCRIPTIVE = ("scenario", "paper")
@@ -347,7 +350,9 @@ def check_engine(
             why = refusal(sc, engine, f"{section}.{name}", varied)
             if why is not None:
                 key, _, detail = why.partition(": ")
+                logger.debug("%s engine refuses %s", engine.name, key)
                 raise ConfigError(key, detail)
+    logger.debug("%s engine models every key %s sets", engine.name, sc.name)
     return engine
 
 

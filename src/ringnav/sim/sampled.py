@@ -15,6 +15,7 @@ sample index, never a running sum.
 
 from __future__ import annotations
 
+import logging
 from collections.abc import Callable, Mapping
 from typing import Any
 
@@ -29,6 +30,8 @@ from ringnav.references.base import FloatArray
 from ringnav.sim.loop import ClosedLoop, SimConfig
 from ringnav.sim.rk4 import rk4_step
 from ringnav.sim.trajectory import SIGNALS, STATUS_DIVERGED, STATUS_OK, Trajectory
+
+logger = logging.getLogger(__name__)
 
 Progress = Callable[[int, int], None]
 #: Engines :func:`simulate` may use for a loop.
@@ -81,6 +84,7 @@ def simulate(
 
         fast = simulate_single(loop, config, params=params)
         if fast is not None:
+            logger.info("engine: the single-run kernel (%d samples)", config.n_steps)
             if progress is not None:
                 progress(config.n_steps, config.n_steps)
             return fast
@@ -95,6 +99,11 @@ def simulate(
             "loop (input limits, maneuvers, another reference, law or disturbance, a batch of "
             "starts) or was not chosen (engine='numpy'); the numpy engine records every sample",
         )
+    logger.info(
+        "engine: numpy (%d samples; %s)",
+        config.n_steps,
+        "engine='numpy'" if engine == "numpy" else "the single-run kernel does not model this loop",
+    )
     with np.errstate(all="ignore"):  # a diverging run overflows before _healthy stops it
         return _numpy_engine(loop, config, params, progress)
 

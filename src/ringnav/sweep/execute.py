@@ -15,6 +15,7 @@ memory) and, for pure grids, ``results.nc``.
 from __future__ import annotations
 
 import json
+import logging
 import os
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -30,6 +31,8 @@ from ringnav.scenarios.loader import Scenario
 from ringnav.sweep.chunks import chunk_path, run_chunk, verify_chunk, write_chunk
 from ringnav.sweep.gather import gather
 from ringnav.sweep.spec import SweepSpec
+
+logger = logging.getLogger(__name__)
 
 Log = Callable[[str], None]
 
@@ -138,6 +141,14 @@ def _run_locked(
     _check_spec(spec, out, base)
     todo = _unverified(spec, out, log)
     skipped = spec.n_chunks - len(todo)
+    logger.info(
+        "sweep: %d runs in %d chunks of %d; %d to run, %d verified on disk",
+        spec.size,
+        spec.n_chunks,
+        spec.chunk_size,
+        len(todo),
+        skipped,
+    )
     if skipped:
         log(
             f"{skipped} of {spec.n_chunks} chunks already done in {out}; "
