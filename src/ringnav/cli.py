@@ -19,6 +19,7 @@ from pathlib import Path
 from typing import Any, TextIO
 
 from ringnav import __version__
+from ringnav.cli_help import document
 from ringnav.errors import ConfigError, require_extra
 
 EXIT_USAGE = 2
@@ -177,6 +178,26 @@ def cmd_scenarios(args: argparse.Namespace) -> int:
     return 0
 
 
+class _MethodsAction(argparse.Action):
+    """``--methods``: the value, or with ``list`` every method with its line, then exit."""
+
+    def __call__(
+        self,
+        parser: argparse.ArgumentParser,
+        namespace: argparse.Namespace,
+        values: Any,
+        option_string: str | None = None,
+    ) -> None:
+        if values != "list":
+            setattr(namespace, self.dest, values)
+            return
+        from ringnav.benchmark import METHODS
+
+        width = max(len(m.name) for m in METHODS)
+        sys.stdout.write("".join(f"{m.name:<{width}}  {m.label}\n" for m in METHODS))
+        parser.exit(0)
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of every subcommand."""
     p = argparse.ArgumentParser(
@@ -256,7 +277,12 @@ def build_parser() -> argparse.ArgumentParser:
         default="none",
         help="matched disturbance for every run: none, or the paper's Fig. 3 sinusoids",
     )
-    b.add_argument("--methods", help="comma-separated subset of the methods (default: all)")
+    b.add_argument(
+        "--methods",
+        action=_MethodsAction,
+        metavar="NAME[,NAME...]|list",
+        help="comma-separated subset of the methods (default: all); `list` prints them",
+    )
     b.add_argument("--no-figures", action="store_true", help="skip the PNG plots")
     b.add_argument("--quiet", action="store_true", help="print nothing on success")
     b.set_defaults(handler=cmd_benchmark)
@@ -280,6 +306,7 @@ def build_parser() -> argparse.ArgumentParser:
         sp.set_defaults(handler=handler)
     for command in sub.choices.values():  # `ringnav run -v ...` as well as `ringnav -v run ...`
         _add_verbose(command, default=argparse.SUPPRESS)
+    document(p, sub)
     return p
 
 

@@ -9,7 +9,13 @@ from pathlib import Path
 from ringnav.errors import ConfigError
 from ringnav.io.outdir import checked_out
 
-STUDIES = ("entry-map", "disturbance-bound", "gains", "faults")
+#: Every study of ``ringnav study``, with the line its help shows.
+STUDIES = {
+    "entry-map": "starts on a 41 x 41 grid: errors, inputs, time to ring (VdP vs circle)",
+    "disturbance-bound": "measured ultimate bound against the residual set (34), D = 0..1.5 ks",
+    "gains": "metrics when one of k1, k2, k3, ks is scaled from 1/4 to 4",
+    "faults": "robot replica under dropouts, latency, drift, slip, stalls (needs physics)",
+}
 
 
 def configure_sweep(p: argparse.ArgumentParser) -> None:
@@ -79,7 +85,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
 def configure_study(p: argparse.ArgumentParser) -> None:
     """Arguments of ``ringnav study``."""
-    p.add_argument("name", choices=STUDIES, help="which study")
+    p.add_argument("name", choices=tuple(STUDIES), help="which study (see studies above)")
     p.add_argument("--out", required=True, help="output folder")
     p.add_argument("--quick", action="store_true", help="a coarse, short version (smoke test)")
     p.add_argument(
@@ -132,8 +138,6 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     s = sub.add_parser("sweep", help="run a parameter sweep (grid / random) into a Parquet table")
     configure_sweep(s)
     s.set_defaults(handler=cmd_sweep)
-    t = sub.add_parser(
-        "study", help="run a bundled study (entry-map, disturbance-bound, gains, faults)"
-    )
+    t = sub.add_parser("study", help=f"run a bundled study ({', '.join(STUDIES)})")
     configure_study(t)
     t.set_defaults(handler=cmd_study)
