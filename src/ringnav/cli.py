@@ -360,11 +360,24 @@ def _reader_left(stream: TextIO) -> bool:
         return False
 
 
+def _parse(parser: argparse.ArgumentParser, argv: Sequence[str] | None) -> argparse.Namespace:
+    """``parse_args``; what ``--help`` or ``--methods list`` printed is flushed here.
+
+    So a reader that left (``ringnav study --help | head -1``) is a
+    :class:`BrokenPipeError` that :func:`main` handles, not one at exit.
+    """
+    try:
+        return parser.parse_args(argv)
+    except SystemExit:
+        sys.stdout.flush()
+        raise
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``ringnav`` console script."""
     parser = build_parser()
-    args = parser.parse_args(argv)
     try:
+        args = _parse(parser, argv)
         with _logging(args.verbose):
             code: int = args.handler(args)
         sys.stdout.flush()  # a reader that left (`| head`) shows up here, not at exit
@@ -381,9 +394,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     except OSError as exc:
         return _os_error(exc)
     except KeyboardInterrupt:
-        # a progress line may be open on a terminal: start the message on its own line
-        start = "\n" if sys.stderr.isatty() else ""
-        print(f"{start}ringnav: interrupted", file=sys.stderr)
+        # a progress bar was closed on its way out (ringnav.progress): the line is free
+        print("ringnav: interrupted", file=sys.stderr)
         return 130
     return code
 
