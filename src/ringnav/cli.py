@@ -139,16 +139,25 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
     """``ringnav benchmark``: :func:`ringnav.benchmark.benchmark`."""
     from ringnav.benchmark import METHODS, BenchmarkConfig, benchmark, method_named
     from ringnav.io.outdir import checked_out
+    from ringnav.progress import echo, progress_bar
 
     methods = (
         [method_named(n.strip()) for n in args.methods.split(",")] if args.methods else METHODS
     )
     t0 = time.perf_counter()
-    log = (lambda s: None) if args.quiet else print
+    log = (lambda s: None) if args.quiet else echo
     config = BenchmarkConfig(plant=args.plant, disturbance=args.disturbance)
-    with checked_out(args.out):
+    with (
+        checked_out(args.out),
+        progress_bar("benchmark", unit="runs", enabled=not args.quiet) as progress,
+    ):
         benchmark(
-            Path(args.out), config=config, methods=methods, figures=not args.no_figures, log=log
+            Path(args.out),
+            config=config,
+            methods=methods,
+            figures=not args.no_figures,
+            log=log,
+            progress=progress,
         )
     log(f"benchmark done in {time.perf_counter() - t0:.1f} s; wrote {args.out}/summary.md")
     return 0

@@ -1,7 +1,8 @@
 """Progress of long work and the CLI's log output, through tqdm.
 
 The library reports progress through a plain callback, ``progress(done,
-total)`` (a run in control samples, a sweep in chunks); it never draws
+total)`` (a run in control samples, a sweep in chunks, the benchmark in
+runs); it never draws
 anything itself. :func:`progress_bar` turns such a callback into a tqdm bar on
 a stream:
 
@@ -11,8 +12,9 @@ a stream:
   shorter than that prints no progress at all), and a last line when done.
 
 :func:`log_handler` is the handler the CLI installs on the ``ringnav`` logger
-for ``-v``: its lines go through :func:`tqdm.tqdm.write`, so they do not break
-a bar that is drawn on the same terminal. The library never configures logging.
+for ``-v``, and :func:`echo` prints a result line; both write through
+:func:`tqdm.tqdm.write`, so they do not break a bar drawn on the same terminal.
+The library never configures logging.
 """
 
 from __future__ import annotations
@@ -141,6 +143,13 @@ def progress_bar(
     finally:
         if "bar" in state:
             state["bar"].close()
+
+
+def echo(text: str) -> None:
+    """Print a line on stdout without breaking a bar drawn on the same terminal."""
+    from tqdm import tqdm
+
+    tqdm.write(text, file=sys.stdout)
 
 
 class _TqdmHandler(logging.Handler):

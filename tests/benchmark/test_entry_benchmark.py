@@ -47,12 +47,19 @@ def test_every_method_reaches_the_ring_from_2_rho() -> None:
     starts = StartSet(
         ring=Ring(rho=2.0), n_directions=2, distances=(2.0,), headings=("toward",), offset=0.4
     )
+    calls: list[tuple[int, int]] = []
     res = run_benchmark(
         setup=BenchmarkSetup(),
         starts=starts,
         config=BenchmarkConfig(t_final=24.0, dt=4e-3),
+        progress=lambda done, total: calls.append((done, total)),
     )
     assert set(res.results) == {m.name for m in METHODS}
+    # progress in runs (methods x starts), never backwards
+    total = 2 * len(METHODS)
+    assert {t for _, t in calls} == {total}
+    assert sorted({d for d, _ in calls}) == list(range(0, total + 1, 2))
+    assert [d for d, _ in calls] == sorted(d for d, _ in calls)
     for name, r in res.results.items():
         assert np.all(r.metrics["success"]), name
         assert np.all(np.isfinite(r.metrics["time_to_ring"])), name
@@ -133,12 +140,15 @@ def test_mujoco_plant_runs_the_methods_on_the_replica() -> None:
 
     setup = replica_setup()
     starts = StartSet(ring=setup.ring, n_directions=1, distances=(2.0,), headings=("along",))
+    calls: list[tuple[int, int]] = []
     res = run_benchmark(
         setup=setup,
         starts=starts,
         config=BenchmarkConfig(t_final=15.0, dt=2e-3, plant="mujoco"),
         methods=[method_named("smc-vdp-gov"), method_named("gvf")],
+        progress=lambda done, total: calls.append((done, total)),
     )
+    assert sorted(set(calls)) == [(0, 2), (1, 2), (2, 2)]  # each start on the replica
     for name, r in res.results.items():
         assert np.all(np.isfinite(r.x)), name
         # the replica, sensors and estimator in the loop still bring it onto the ring

@@ -12,11 +12,10 @@ kinematic plant has none).
 
 from __future__ import annotations
 
-from collections.abc import Callable
-
 import numpy as np
 
 from ringnav.errors import ConfigError
+from ringnav.progress import Progress
 from ringnav.runtime.limits import AxisLimits, DiffDriveLimits
 from ringnav.runtime.loop import RuntimeConfig, run_runtime
 from ringnav.scenarios.build_robot import build_robot, build_sensors
@@ -34,9 +33,12 @@ def simulate_on_replica(
     config: SimConfig,
     *,
     plant: str = "mujoco",
-    log: Callable[[str], None] | None = None,
+    progress: Progress | None = None,
 ) -> Trajectory:
-    """Simulate every start of ``loop`` on the robot replica; a batch :class:`Trajectory`."""
+    """Simulate every start of ``loop`` on the robot replica; a batch :class:`Trajectory`.
+
+    ``progress(done, total)`` is called after each start.
+    """
     if loop.limits is None or loop.limits.max_wheel_speed is None:
         raise ConfigError("benchmark.limits", "the replica needs a wheel-speed limit")
     lim = loop.limits
@@ -86,8 +88,8 @@ def simulate_on_replica(
                 runtime,
             )
         )
-        if log is not None and (i + 1) % 12 == 0:
-            log(f"  replica: {i + 1}/{len(q0)} starts")
+        if progress is not None:
+            progress(i + 1, len(q0))
     signals = {name: np.stack([m.signals[name] for m in members]) for name in SIGNALS[1:]}
     signals["t"] = members[0].signals["t"]
     status = np.array([str(m.status) for m in members])

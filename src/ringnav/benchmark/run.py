@@ -14,6 +14,7 @@ from ringnav.benchmark.metrics import run_metrics
 from ringnav.benchmark.starts import StartSet
 from ringnav.errors import ConfigError, require_choice, require_positive
 from ringnav.plants.disturbances import Disturbance, NoDisturbance, Sinusoidal
+from ringnav.progress import Progress
 from ringnav.references.base import FloatArray
 from ringnav.sim.loop import ClosedLoop, SimConfig
 from ringnav.sim.sampled import simulate
@@ -106,8 +107,10 @@ class BenchmarkResult:
         return self.starts.table()
 
 
-def simulate_plant(plant: Plant, loop: ClosedLoop, config: SimConfig) -> Trajectory:
-    """Simulate ``loop`` on the chosen robot model."""
+def simulate_plant(
+    plant: Plant, loop: ClosedLoop, config: SimConfig, progress: Progress | None = None
+) -> Trajectory:
+    """Simulate ``loop`` on the chosen robot model (``progress`` in starts, on the replica)."""
     if plant == "kinematic":
         return simulate(loop, config)
     from ringnav.benchmark.replica import simulate_on_replica
@@ -115,7 +118,7 @@ def simulate_plant(plant: Plant, loop: ClosedLoop, config: SimConfig) -> Traject
 
     require_extra("mujoco", "physics", field="--plant")
 
-    return simulate_on_replica(loop, config, plant="mujoco")
+    return simulate_on_replica(loop, config, plant="mujoco", progress=progress)
 
 
 def run_benchmark(
@@ -125,8 +128,13 @@ def run_benchmark(
     config: BenchmarkConfig,
     methods: Sequence[Method] = METHODS,
     log: Log | None = None,
+    progress: Progress | None = None,
 ) -> BenchmarkResult:
-    """Run ``methods`` from every start of ``starts``: one batched simulation per method."""
+    """Run ``methods`` from every start of ``starts``: one batched simulation per method.
+
+    ``progress(done, total)`` counts runs (methods x starts): after each method,
+    and after each start on the replica.
+    """
     if (starts.ring.cx, starts.ring.cy, starts.ring.rho) != (
         setup.ring.cx,
         setup.ring.cy,
@@ -138,10 +146,13 @@ def run_benchmark(
     q0 = starts.poses()
     out: dict[str, MethodResult] = {}
     k = config.keep_every
-    for method in methods:
+    n, total = q0.shape[0], q0.shape[0] * len(methods)
+    for j, method in enumerate(methods):
         t0 = time.perf_counter()
         loop = replace(method.build(setup, q0), disturbance=config.disturbance_model())
-        traj = simulate_plant(config.plant, loop, config.sim)
+        starts_done = _offset(progress, j * n, total)
+        starts_done(0, n)
+        traj = simulate_plant(config.plant, loop, config.sim, starts_done)
         seconds = time.perf_counter() - t0
         metrics = run_metrics(traj, ring=setup.ring, limits=setup.limits)
         out[method.name] = MethodResult(
@@ -156,4 +167,15 @@ def run_benchmark(
         if log is not None:
             ok = int(np.sum(metrics["success"]))
             log(f"{method.name}: {ok}/{q0.shape[0]} reached the ring ({seconds:.1f} s)")
+        starts_done(n, n)
     return BenchmarkResult(setup=setup, starts=starts, config=config, results=out)
+
+
+def _offset(progress: Progress | None, before: int, total: int) -> Progress:
+    """``progress`` of one method's starts, counted after the ``before`` runs already done."""
+
+    def show(done: int, _: int) -> None:
+        if progress is not None:
+            progress(before + done, total)
+
+    return show

@@ -12,6 +12,7 @@ from ringnav.benchmark.report import write_tables
 from ringnav.benchmark.run import BenchmarkConfig, BenchmarkResult, Log, run_benchmark
 from ringnav.benchmark.starts import StartSet
 from ringnav.io.outdir import write_text_atomic
+from ringnav.progress import Progress
 
 
 def benchmark(
@@ -23,13 +24,16 @@ def benchmark(
     methods: Sequence[Method] = METHODS,
     figures: bool = True,
     log: Log | None = None,
+    progress: Progress | None = None,
 ) -> BenchmarkResult:
     """Run the benchmark and write ``runs.csv``, ``summary.csv``, ``summary.md``,
     ``setup.json`` and ``plots/start*.png`` into ``out``."""
     config = config or BenchmarkConfig()
     setup = setup or (replica_setup() if config.plant == "mujoco" else BenchmarkSetup())
     starts = starts or StartSet(ring=setup.ring)
-    result = run_benchmark(setup=setup, starts=starts, config=config, methods=methods, log=log)
+    result = run_benchmark(
+        setup=setup, starts=starts, config=config, methods=methods, log=log, progress=progress
+    )
     write_tables(result, out)
     meta = {
         "setup": asdict(setup),
