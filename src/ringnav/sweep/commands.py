@@ -9,6 +9,8 @@ from pathlib import Path
 from ringnav.errors import ConfigError
 from ringnav.io.outdir import checked_out
 
+BACKEND_HELP = "batch kernel: auto (default; numba when installed), numba or numpy"
+
 #: Every study of ``ringnav study``, with the line its help shows.
 STUDIES = {
     "entry-map": "starts on a 41 x 41 grid: errors, inputs, time to ring (VdP vs circle)",
@@ -30,7 +32,7 @@ def configure_sweep(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument("--scheduler", metavar="ADDRESS", help="run on an existing Dask scheduler")
     p.add_argument(
-        "--backend", default="auto", choices=("auto", "numba", "numpy"), help="batch kernel"
+        "--backend", default="auto", choices=("auto", "numba", "numpy"), help=BACKEND_HELP
     )
     p.add_argument(
         "--replay",
@@ -89,7 +91,7 @@ def configure_study(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", required=True, help="output folder")
     p.add_argument("--quick", action="store_true", help="a coarse, short version (smoke test)")
     p.add_argument(
-        "--backend", default="auto", choices=("auto", "numba", "numpy"), help="batch kernel"
+        "--backend", default="auto", choices=("auto", "numba", "numpy"), help=BACKEND_HELP
     )
     p.add_argument("--quiet", action="store_true", help="print nothing on success")
     p.add_argument(
