@@ -108,3 +108,15 @@ def test_benchmark_methods_list_and_a_bad_name(
     err = capsys.readouterr().err
     assert len(err.splitlines()) == 1
     assert f"unknown method 'magic'; methods are {', '.join(m.name for m in METHODS)}" in err
+
+
+def test_the_readme_command_lines_parse() -> None:
+    section = (REPO / "README.md").read_text().split("## Command line", 1)[1]
+    block = section.split("```sh\n", 1)[1].split("```", 1)[0]
+    lines = [ln for ln in block.splitlines() if ln.startswith("ringnav ")]
+    assert len(lines) >= 8
+    parser = build_parser()
+    for line in lines:
+        argv = shlex.split(line, comments=True)[1:]
+        if argv not in (["benchmark", "--methods", "list"], ["study", "--help"]):
+            assert parser.parse_args(argv).handler, line
