@@ -209,10 +209,7 @@ class _MethodsAction(argparse.Action):
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of every subcommand."""
-    p = argparse.ArgumentParser(
-        prog="ringnav",
-        description="Enter and circulate on a ring by tracking a modified Van der Pol reference.",
-    )
+    p = argparse.ArgumentParser(prog="ringnav")  # description and examples: cli_help
     p.add_argument("--version", action="version", version=f"ringnav {__version__}")
     _add_verbose(p, default=0)
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
