@@ -9,14 +9,17 @@ naming the field and what is allowed.
 from __future__ import annotations
 
 import argparse
+import logging
 import os
 import sys
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any, TextIO
 
 from ringnav import __version__
+from ringnav.cli_help import document
 from ringnav.errors import ConfigError, require_extra
 
 EXIT_USAGE = 2
@@ -25,26 +28,6 @@ _ROS = "pip install 'ringnav[ros]'"
 #: Subcommands contributed by other modules: name -> (configure parser, handler).
 Command = tuple[Callable[[argparse.ArgumentParser], None], Callable[[argparse.Namespace], int]]
 EXTRA_COMMANDS: dict[str, tuple[str, Command]] = {}
-
-
-def _progress_printer(label: str) -> Callable[[int, int], None]:
-    stream = sys.stderr
-    tty = stream.isatty()
-    state = {"last": -1, "t0": time.perf_counter()}
-
-    def show(done: int, total: int) -> None:
-        pct = int(100 * done / max(total, 1))
-        if not tty or pct == state["last"]:
-            return
-        state["last"] = pct
-        elapsed = time.perf_counter() - state["t0"]
-        eta = elapsed * (total - done) / max(done, 1)
-        stream.write(f"\r{label}: {pct:3d}%  eta {eta:5.1f} s")
-        if done >= total:
-            stream.write("\n")
-        stream.flush()
-
-    return show
 
 
 def cmd_run(args: argparse.Namespace) -> int:
@@ -64,11 +47,12 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 def _run_locked(args: argparse.Namespace, sc: Any, out: Path, bag_options: Any) -> int:
     from ringnav.metrics import jsonable
+    from ringnav.progress import progress_bar
     from ringnav.runner import run, write_outputs
 
     t0 = time.perf_counter()
-    progress = None if args.quiet else _progress_printer(sc.name)
-    result = run(sc, progress=progress)
+    with progress_bar(sc.name, unit="samples", enabled=not args.quiet) as progress:
+        result = run(sc, progress=progress)
     write_outputs(result, out, figures=not args.no_figures)
     if not args.quiet:
         m = jsonable(result.metrics)
@@ -155,16 +139,25 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
     """``ringnav benchmark``: :func:`ringnav.benchmark.benchmark`."""
     from ringnav.benchmark import METHODS, BenchmarkConfig, benchmark, method_named
     from ringnav.io.outdir import checked_out
+    from ringnav.progress import echo, progress_bar
 
     methods = (
         [method_named(n.strip()) for n in args.methods.split(",")] if args.methods else METHODS
     )
     t0 = time.perf_counter()
-    log = (lambda s: None) if args.quiet else print
+    log = (lambda s: None) if args.quiet else echo
     config = BenchmarkConfig(plant=args.plant, disturbance=args.disturbance)
-    with checked_out(args.out):
+    with (
+        checked_out(args.out),
+        progress_bar("benchmark", unit="runs", enabled=not args.quiet) as progress,
+    ):
         benchmark(
-            Path(args.out), config=config, methods=methods, figures=not args.no_figures, log=log
+            Path(args.out),
+            config=config,
+            methods=methods,
+            figures=not args.no_figures,
+            log=log,
+            progress=progress,
         )
     log(f"benchmark done in {time.perf_counter() - t0:.1f} s; wrote {args.out}/summary.md")
     return 0
@@ -194,13 +187,31 @@ def cmd_scenarios(args: argparse.Namespace) -> int:
     return 0
 
 
+class _MethodsAction(argparse.Action):
+    """``--methods``: the value, or with ``list`` every method with its line, then exit."""
+
+    def __call__(
+        self,
+        parser: argparse.ArgumentParser,
+        namespace: argparse.Namespace,
+        values: Any,
+        option_string: str | None = None,
+    ) -> None:
+        if values != "list":
+            setattr(namespace, self.dest, values)
+            return
+        from ringnav.benchmark import METHODS
+
+        width = max(len(m.name) for m in METHODS)
+        sys.stdout.write("".join(f"{m.name:<{width}}  {m.label}\n" for m in METHODS))
+        parser.exit(0)
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of every subcommand."""
-    p = argparse.ArgumentParser(
-        prog="ringnav",
-        description="Enter and circulate on a ring by tracking a modified Van der Pol reference.",
-    )
+    p = argparse.ArgumentParser(prog="ringnav")  # description and examples: cli_help
     p.add_argument("--version", action="version", version=f"ringnav {__version__}")
+    _add_verbose(p, default=0)
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     r = sub.add_parser("run", help="simulate one scenario and write its outputs")
@@ -272,7 +283,12 @@ def build_parser() -> argparse.ArgumentParser:
         default="none",
         help="matched disturbance for every run: none, or the paper's Fig. 3 sinusoids",
     )
-    b.add_argument("--methods", help="comma-separated subset of the methods (default: all)")
+    b.add_argument(
+        "--methods",
+        action=_MethodsAction,
+        metavar="NAME[,NAME...]|list",
+        help="comma-separated subset of the methods (default: all); `list` prints them",
+    )
     b.add_argument("--no-figures", action="store_true", help="skip the PNG plots")
     b.add_argument("--quiet", action="store_true", help="print nothing on success")
     b.set_defaults(handler=cmd_benchmark)
@@ -294,7 +310,41 @@ def build_parser() -> argparse.ArgumentParser:
         sp = sub.add_parser(name, help=help_text)
         configure(sp)
         sp.set_defaults(handler=handler)
+    for command in sub.choices.values():  # `ringnav run -v ...` as well as `ringnav -v run ...`
+        _add_verbose(command, default=argparse.SUPPRESS)
+    document(p, sub)
     return p
+
+
+def _add_verbose(parser: argparse.ArgumentParser, default: Any) -> None:
+    parser.add_argument(
+        "-v",
+        "--verbose",
+        action="count",
+        default=default,
+        help="log what the library decides (engine, refused keys, sweep chunks, outputs) "
+        "to stderr; -vv also logs the details (limits checked, staging)",
+    )
+
+
+@contextmanager
+def _logging(verbosity: int) -> Iterator[None]:
+    """Send the ``ringnav`` loggers to stderr for ``-v`` (INFO) or ``-vv`` (DEBUG)."""
+    from ringnav.progress import log_handler
+
+    handler = log_handler(verbosity)
+    if handler is None:
+        yield
+        return
+    root = logging.getLogger("ringnav")
+    level = root.level
+    root.addHandler(handler)
+    root.setLevel(handler.level)
+    try:
+        yield
+    finally:
+        root.removeHandler(handler)
+        root.setLevel(level)
 
 
 def _os_error(exc: OSError) -> int:
@@ -316,12 +366,26 @@ def _reader_left(stream: TextIO) -> bool:
         return False
 
 
+def _parse(parser: argparse.ArgumentParser, argv: Sequence[str] | None) -> argparse.Namespace:
+    """``parse_args``; what ``--help`` or ``--methods list`` printed is flushed here.
+
+    So a reader that left (``ringnav study --help | head -1``) is a
+    :class:`BrokenPipeError` that :func:`main` handles, not one at exit.
+    """
+    try:
+        return parser.parse_args(argv)
+    except SystemExit:
+        sys.stdout.flush()
+        raise
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``ringnav`` console script."""
     parser = build_parser()
-    args = parser.parse_args(argv)
     try:
-        code: int = args.handler(args)
+        args = _parse(parser, argv)
+        with _logging(args.verbose):
+            code: int = args.handler(args)
         sys.stdout.flush()  # a reader that left (`| head`) shows up here, not at exit
     except BrokenPipeError as exc:
         if not _reader_left(sys.stdout):
@@ -336,9 +400,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     except OSError as exc:
         return _os_error(exc)
     except KeyboardInterrupt:
-        # a progress line may be open on a terminal: start the message on its own line
-        start = "\n" if sys.stderr.isatty() else ""
-        print(f"{start}ringnav: interrupted", file=sys.stderr)
+        # a progress bar was closed on its way out (ringnav.progress): the line is free
+        print("ringnav: interrupted", file=sys.stderr)
         return 130
     return code
 
