@@ -97,12 +97,20 @@ def test_rerun_into_a_folder_leaves_nothing_stale(
 ) -> None:
     out = tmp_path / "run"
     out.mkdir()
-    for name in ("events.csv", "old-panel.png", "animation.gif"):
+    stale = ("events.csv", "events.units.json", "timeseries.parquet", "old-panel.png")
+    for name in (*stale, "animation.gif"):
         (out / name).write_text("from an earlier run")
     (out / "mine.txt").write_text("not a run file")
     assert main(["run", "fig2", *SHORT, "--out", str(out), "--no-figures", "--quiet"]) == 0
     names = sorted(p.name for p in out.iterdir())
-    assert names == [LOCK_NAME, "metrics.json", "mine.txt", "scenario.json", "timeseries.csv"]
+    assert names == [
+        LOCK_NAME,
+        "metrics.json",
+        "mine.txt",
+        "scenario.json",
+        "timeseries.csv",
+        "timeseries.units.json",
+    ]
 
 
 @pytest.mark.parametrize(

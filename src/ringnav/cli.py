@@ -54,6 +54,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     from ringnav.scenarios.loader import load_scenario
 
     sc = load_scenario(args.scenario, args.set or [])
+    args.formats = _formats(args.format)  # checks the extra before simulating
     bag_options = _bag_options(args)  # checks the extra and the flags before simulating
     check_budget(sc)
     out = Path(args.out)
@@ -69,7 +70,7 @@ def _run_locked(args: argparse.Namespace, sc: Any, out: Path, bag_options: Any) 
     t0 = time.perf_counter()
     progress = None if args.quiet else _progress_printer(sc.name)
     result = run(sc, progress=progress)
-    write_outputs(result, out, figures=not args.no_figures)
+    write_outputs(result, out, figures=not args.no_figures, formats=args.formats)
     if not args.quiet:
         m = jsonable(result.metrics)
         keys = (
@@ -86,6 +87,16 @@ def _run_locked(args: argparse.Namespace, sc: Any, out: Path, bag_options: Any) 
         if not args.quiet:
             print(line)
     return 0 if result.trajectory.ok else 1
+
+
+def _formats(text: str) -> tuple[str, ...]:
+    """The ``--format`` of ``ringnav run``; Parquet needs pyarrow (the ``sweep`` extra)."""
+    from ringnav.io.timeseries import parse_formats
+
+    formats = parse_formats(text)
+    if "parquet" in formats:
+        require_extra("pyarrow", "sweep", field="--format", feature="writing timeseries.parquet")
+    return formats
 
 
 def _bag_options(args: argparse.Namespace) -> Any:
@@ -227,10 +238,18 @@ def build_parser() -> argparse.ArgumentParser:
         help="publish rate of the bag, Hz (default 100; 0 = every control sample)",
     )
     r.add_argument("--animate", action="store_true", help="also write OUT/animation.gif")
+    r.add_argument(
+        "--format",
+        default="csv",
+        metavar="FMT",
+        help="time series format: csv (default), parquet (needs ringnav[sweep]) or csv,parquet",
+    )
     r.set_defaults(handler=cmd_run)
 
     an = sub.add_parser("animate", help="write a GIF of a run folder written by `ringnav run`")
-    an.add_argument("run_dir", help="folder with timeseries.csv (and scenario.json)")
+    an.add_argument(
+        "run_dir", help="folder with timeseries.csv or timeseries.parquet (and scenario.json)"
+    )
     an.add_argument("--out", help="GIF path (default RUN_DIR/animation.gif, -mujoco.gif)")
     an.add_argument("--fps", type=float, default=20.0, help="frames per second (default 20)")
     an.add_argument("--max-frames", type=int, default=200, help="frame cap (default 200)")

@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 
+from ringnav.jsonio import strict
 from ringnav.references.base import FloatArray
 from ringnav.references.ring import Ring
 from ringnav.sim.trajectory import Trajectory
@@ -33,6 +34,17 @@ METRIC_KEYS: tuple[str, ...] = (
     "final_radius_error",
     "time_to_ring",
     "circulation",
+    "status",
+)
+
+#: The keys of :func:`reference_metrics` (the oscillator alone), in order.
+REFERENCE_METRIC_KEYS: tuple[str, ...] = (
+    "peak_v_r",
+    "peak_abs_omega_r",
+    "final_radius_error",
+    "time_to_ring",
+    "circulation",
+    "period",
     "status",
 )
 
@@ -127,11 +139,9 @@ def _metrics(traj: Trajectory, ring: Ring) -> dict[str, Any]:
 
 
 def jsonable(metrics: dict[str, Any]) -> dict[str, Any]:
-    """Replace non-finite floats by None so the JSON is standard."""
-    return {
-        k: (None if isinstance(v, float) and not math.isfinite(v) else v)
-        for k, v in metrics.items()
-    }
+    """Replace non-finite floats by None so the JSON is standard (:func:`ringnav.jsonio.strict`)."""
+    out: dict[str, Any] = strict(metrics)
+    return out
 
 
 def reference_metrics(traj: Trajectory, *, ring: Ring) -> dict[str, Any]:
@@ -147,7 +157,7 @@ def reference_metrics(traj: Trajectory, *, ring: Ring) -> dict[str, Any]:
     turns = (phi - phi[-1]) / (2 * np.pi)
     back = np.flatnonzero(np.abs(turns) >= 1.0)
     period = float(t[-1] - t[back[-1]]) if back.size else math.nan
-    return {
+    out = {
         "peak_v_r": float(np.max(traj.v_r)),
         "peak_abs_omega_r": float(np.max(np.abs(traj.omega_r))),
         "final_radius_error": float(rerr[-1]),
@@ -156,3 +166,5 @@ def reference_metrics(traj: Trajectory, *, ring: Ring) -> dict[str, Any]:
         "period": period,
         "status": str(traj.status),
     }
+    assert tuple(out) == REFERENCE_METRIC_KEYS
+    return out

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import csv
-import json
 import re
 import time
 from collections.abc import Callable, Sequence
@@ -11,6 +10,8 @@ from pathlib import Path
 
 from ringnav.errata import errata_checks
 from ringnav.io.outdir import atomic_path, write_text_atomic
+from ringnav.jsonio import dumps
+from ringnav.provenance import markdown, provenance_of_many
 from ringnav.references.vdp import VanDerPol
 from ringnav.runner import RunResult, check_budget, run, write_outputs
 from ringnav.scenarios.build import build_reference
@@ -18,6 +19,7 @@ from ringnav.scenarios.config import VdpReference
 from ringnav.scenarios.loader import bundled_names, load_scenario
 from ringnav.studies.circle_phase import PhaseScan, scan_circle_phase
 from ringnav.tables import cell
+from ringnav.units import units_of
 
 Log = Callable[[str], None]
 
@@ -91,8 +93,10 @@ def reproduce(
     save_fig8(results, out)
     report = render_report(results, scan, overrides)
     write_text_atomic(out / "report.md", report)
-    summary = {n: r.metrics for n, r in results.items()}
-    write_text_atomic(out / "summary.json", json.dumps(summary, indent=2, default=str) + "\n")
+    summary: dict[str, object] = {n: r.metrics for n, r in results.items()}
+    summary["units"] = units_of(dict.fromkeys(k for r in results.values() for k in r.metrics))
+    summary["provenance"] = provenance_of_many({n: r.scenario.values for n, r in results.items()})
+    write_text_atomic(out / "summary.json", dumps(summary))
     log(f"report: {out / 'report.md'}")
     return results
 
@@ -160,6 +164,7 @@ def render_report(
         ref = build_reference(ref_sc.scenario)
         if isinstance(ref, VanDerPol):
             lines += _errata_section(ref, ref_sc)
+    lines += markdown(provenance_of_many({n: r.scenario.values for n, r in results.items()}))
     return "\n".join(lines) + "\n"
 
 

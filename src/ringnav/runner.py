@@ -2,14 +2,26 @@
 
 from __future__ import annotations
 
-import json
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import Any
 
+from ringnav.errors import ConfigError
 from ringnav.io.outdir import locked, staged
-from ringnav.io.timeseries import read_timeseries, write_events, write_timeseries
+from ringnav.io.timeseries import (
+    FORMATS,
+    UNITS_SIDECAR,
+    read_timeseries,
+    timeseries_columns,
+    write_events,
+    write_timeseries,
+    write_timeseries_parquet,
+    write_units,
+)
+from ringnav.jsonio import dumps
 from ringnav.limits import RunEstimate, check_run
-from ringnav.metrics import compute_metrics, jsonable, reference_metrics
+from ringnav.metrics import compute_metrics, reference_metrics
+from ringnav.provenance import provenance
 from ringnav.results import RunResult
 from ringnav.runtime.loop import RUNTIME_SIGNALS
 from ringnav.scenarios.build import (
@@ -24,6 +36,7 @@ from ringnav.scenarios.loader import Scenario
 from ringnav.sim.reference_only import simulate_reference
 from ringnav.sim.sampled import simulate
 from ringnav.sim.trajectory import SIGNALS
+from ringnav.units import units_of
 
 Progress = Callable[[int, int], None]
 
@@ -96,24 +109,46 @@ def check_budget(scenario: Scenario) -> RunEstimate:
     )
 
 
-def write_outputs(result: RunResult, out: Path, *, figures: bool = True) -> list[Path]:
-    """Write ``timeseries.csv``, ``metrics.json``, ``scenario.json`` and figures into ``out``.
+def write_outputs(
+    result: RunResult, out: Path, *, figures: bool = True, formats: Sequence[str] = ("csv",)
+) -> list[Path]:
+    """Write the time series, ``metrics.json``, ``scenario.json`` and figures into ``out``.
 
-    A run with events (``sim.method = "filippov"``) also gets ``events.csv``.
+    ``formats`` picks the time series files (:data:`ringnav.io.timeseries.FORMATS`):
+    ``timeseries.csv`` (default) and/or ``timeseries.parquet`` (needs the
+    ``sweep`` extra); ``timeseries.units.json`` gives their columns' units. A run
+    with events (``sim.method = "filippov"``) also gets ``events.csv`` and
+    ``events.units.json``. ``metrics.json`` holds the metrics, their ``units``
+    and the ``provenance`` record; ``scenario.json`` every resolved key and the
+    ``provenance`` (:mod:`ringnav.provenance`). Every JSON file is strict
+    (``null`` for a metric a run has none of, never ``NaN``).
 
     The folder is locked while written (a second writer is refused), every file
     is written into a staging folder first and renamed into place, and the files
     an earlier run left there (:data:`ringnav.io.outdir.RUN_FILES`) are removed,
     so the folder never mixes two runs. An error or Ctrl-C leaves it unchanged.
     """
+    unknown = [f for f in formats if f not in FORMATS]
+    if unknown or not formats:
+        raise ConfigError("--format", f"must name csv and/or parquet, got {list(formats)!r}")
+    record = provenance(result.scenario.values)
     with locked(out), staged(out) as stage:
-        write_timeseries(result.trajectory, stage / "timeseries.csv")
-        (stage / "metrics.json").write_text(json.dumps(jsonable(result.metrics), indent=2) + "\n")
-        (stage / "scenario.json").write_text(json.dumps(result.scenario.values, indent=2) + "\n")
-        written = [stage / "timeseries.csv", stage / "metrics.json", stage / "scenario.json"]
+        written = [stage / FORMATS[f] for f in FORMATS if f in formats]
+        for path in written:
+            if path.suffix == ".parquet":
+                write_timeseries_parquet(result.trajectory, path, record)
+            else:
+                write_timeseries(result.trajectory, path)
+        write_units(stage / UNITS_SIDECAR, timeseries_columns(result.trajectory))
+        (stage / "metrics.json").write_text(dumps(metrics_document(result, record)), "utf-8")
+        (stage / "scenario.json").write_text(
+            dumps({**result.scenario.values, "provenance": record}), "utf-8"
+        )
+        written += [stage / UNITS_SIDECAR, stage / "metrics.json", stage / "scenario.json"]
         if result.trajectory.events:
             write_events(result.trajectory, stage / "events.csv")
-            written.append(stage / "events.csv")
+            write_units(stage / "events.units.json", ("t", "kind"))
+            written += [stage / "events.csv", stage / "events.units.json"]
         if figures:
             from ringnav.viz.figures import save_run_figures
 
@@ -123,3 +158,10 @@ def write_outputs(result: RunResult, out: Path, *, figures: bool = True) -> list
 
                 written.append(save_estimation_figure(result, stage / "estimation.png"))
     return [out / p.name for p in written]
+
+
+def metrics_document(result: RunResult, record: dict[str, Any] | None = None) -> dict[str, Any]:
+    """What ``metrics.json`` holds: the metrics, then ``units`` (of each) and ``provenance``."""
+    metrics = dict(result.metrics)
+    record = record if record is not None else provenance(result.scenario.values)
+    return {**metrics, "units": units_of(metrics), "provenance": record}

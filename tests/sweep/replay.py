@@ -28,7 +28,9 @@ def assert_rows_replay(
         command = shlex.split(capsys.readouterr().out.strip())
         assert main([*command[1:], "--no-figures", "--quiet"]) == 0, command
         replayed = Path(command[command.index("--out") + 1]) / "metrics.json"
-        for key, value in json.loads(replayed.read_text()).items():
+        metrics = json.loads(replayed.read_text())
+        del metrics["units"], metrics["provenance"]  # what describes the metrics
+        for key, value in metrics.items():
             got = rows[key][row]
             if isinstance(value, str):
                 assert got == value, (row, key)

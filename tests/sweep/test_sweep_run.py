@@ -88,6 +88,7 @@ def test_row_replays_with_ringnav_run(tmp_path: Path, capsys: pytest.CaptureFixt
     assert main([*command[1:], "--no-figures", "--quiet"]) == 0
     replay_dir = Path(command[command.index("--out") + 1])
     metrics = json.loads((replay_dir / "metrics.json").read_text())
+    del metrics["units"], metrics["provenance"]  # what describes the metrics
     for key, value in metrics.items():
         got = rows[key][row]
         if isinstance(value, str):

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 from collections.abc import Sequence
 from dataclasses import asdict
 from pathlib import Path
@@ -12,6 +11,8 @@ from ringnav.benchmark.report import write_tables
 from ringnav.benchmark.run import BenchmarkConfig, BenchmarkResult, Log, run_benchmark
 from ringnav.benchmark.starts import StartSet
 from ringnav.io.outdir import write_text_atomic
+from ringnav.jsonio import dumps
+from ringnav.provenance import provenance
 
 
 def benchmark(
@@ -36,8 +37,9 @@ def benchmark(
         "starts": asdict(starts),
         "config": asdict(config),
         "methods": {m.name: m.label for m in methods},
+        "provenance": provenance(),
     }
-    write_text_atomic(out / "setup.json", json.dumps(meta, indent=2, default=str) + "\n")
+    write_text_atomic(out / "setup.json", dumps(meta, default=str))
     if figures:
         from ringnav.viz.benchmark import save_overlays
 

@@ -11,6 +11,24 @@ import numpy as np
 from ringnav.metrics import TRANSIENT_WINDOW
 from ringnav.sim.trajectory import Trajectory
 
+#: The keys of :func:`runtime_metrics`, in order.
+RUNTIME_METRIC_KEYS: tuple[str, ...] = (
+    "peak_pos_error_5s",
+    "peak_abs_e3_5s",
+    "peak_abs_e1_hat",
+    "peak_abs_e2_hat",
+    "peak_abs_e3_hat",
+    "peak_pos_error_5s_hat",
+    "est_pos_error_max",
+    "est_pos_error_rms",
+    "est_pos_error_final",
+    "est_theta_error_max",
+    "est_theta_error_final",
+    "watchdog_stops",
+    "watchdog_time",
+    "gyro_bias_estimate",
+)
+
 
 def _peak(x: np.ndarray) -> float:
     return float(np.nanmax(np.abs(x))) if x.size and np.any(np.isfinite(x)) else math.nan
@@ -34,7 +52,7 @@ def runtime_metrics(traj: Trajectory) -> dict[str, Any]:
     ep = np.asarray(sig["est_pos_error"])
     et = np.asarray(sig["est_theta_error"])
     stops = sum(1 for e in traj.events if e.kind == "watchdog_stop")
-    return {
+    out = {
         "peak_pos_error_5s": _peak(pos[first]),
         "peak_abs_e3_5s": _peak(np.asarray(sig["e3"])[first]),
         "peak_abs_e1_hat": _peak(np.asarray(sig["e1_hat"])),
@@ -50,3 +68,5 @@ def runtime_metrics(traj: Trajectory) -> dict[str, Any]:
         "watchdog_time": float(np.nansum(sig["watchdog"]) * traj.dt),
         "gyro_bias_estimate": float(traj.params.get("runtime.gyro_bias_estimate", math.nan)),
     }
+    assert tuple(out) == RUNTIME_METRIC_KEYS
+    return out

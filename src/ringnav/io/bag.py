@@ -33,7 +33,6 @@ zero stamp as "latest" (tf2). Header stamps equal the bag's receive times.
 
 from __future__ import annotations
 
-import json
 import os
 import shutil
 import tempfile
@@ -49,6 +48,8 @@ from ringnav.errors import ConfigError, require_extra
 from ringnav.io.kinematics import body_twist, specific_force
 from ringnav.io.options import BagOptions
 from ringnav.io.outdir import naming
+from ringnav.jsonio import dumps
+from ringnav.provenance import provenance
 from ringnav.references.base import FloatArray
 from ringnav.references.ring import Ring
 
@@ -224,7 +225,9 @@ def write_bag(
     ring : Ring, optional
         The ring published on ``/ring`` (its poses follow ``ring.direction``).
     params : mapping, optional
-        The scenario, stored as JSON in the bag's metadata ``custom_data``.
+        The scenario, stored as JSON in the bag's metadata ``custom_data``
+        (``ringnav.params``), with the provenance record (``ringnav.provenance``:
+        versions and, with ``params``, the scenario hash; :mod:`ringnav.provenance`).
     options : BagOptions, optional
 
     Returns
@@ -272,9 +275,11 @@ def _write(
         writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
     with writer:
         writer.set_custom_data("ringnav.start_ns", str(opts.start_ns))
-        writer.set_custom_data("ringnav.sources", json.dumps(sources))
+        writer.set_custom_data("ringnav.sources", dumps(sources, indent=None))
         if params:
-            writer.set_custom_data("ringnav.params", json.dumps(dict(params), default=str))
+            writer.set_custom_data("ringnav.params", dumps(dict(params), indent=None, default=str))
+        record = provenance(params) if params else provenance()
+        writer.set_custom_data("ringnav.provenance", dumps(record, indent=None))
         conns = {}
         for topic, msgtype, latched in msgs.topics(cols, ring is not None):
             qos = [msgs.latched_qos()] if latched else []

@@ -35,9 +35,12 @@ LOCK_NAME = ".ringnav.lock"
 #: The files a run owns in its folder (glob patterns): removed before a rerun's land.
 RUN_FILES: tuple[str, ...] = (
     "timeseries.csv",
+    "timeseries.parquet",
+    "timeseries.units.json",
     "metrics.json",
     "scenario.json",
     "events.csv",
+    "events.units.json",
     "*.png",
     "animation*.gif",
 )

@@ -1,22 +1,133 @@
-"""A run's samples and events as CSV files: what ``ringnav run`` writes and ``animate`` reads."""
+"""A run's samples and events as files: what ``ringnav run`` writes and ``animate`` reads.
+
+``timeseries.csv`` (the default) or ``timeseries.parquet`` (``--format parquet``,
+needs the ``sweep`` extra) hold one row per sample; both read back bit for bit.
+``timeseries.units.json`` (and ``events.units.json`` beside ``events.csv``)
+give the unit of every column (:mod:`ringnav.units`); the Parquet file carries
+them in its schema too, with the provenance record.
+"""
 
 from __future__ import annotations
 
+from collections.abc import Iterable, Mapping
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from ringnav.errors import ConfigError
+from ringnav.jsonio import dumps
+from ringnav.references.base import FloatArray
 from ringnav.sim.trajectory import SIGNALS, Trajectory
+from ringnav.units import units_of
+
+#: The formats of a run's time series (``ringnav run --format``) and their file names.
+FORMATS: dict[str, str] = {"csv": "timeseries.csv", "parquet": "timeseries.parquet"}
+#: The units sidecar of ``timeseries.*``.
+UNITS_SIDECAR = "timeseries.units.json"
+
+
+def parse_formats(text: str, field: str = "--format") -> tuple[str, ...]:
+    """``"csv"``, ``"parquet"`` or ``"csv,parquet"`` as a tuple of formats (in that order)."""
+    names = [n.strip() for n in text.split(",")]
+    bad = [n for n in names if n not in FORMATS]
+    if bad or not names:
+        allowed = ", ".join(FORMATS)
+        raise ConfigError(
+            field, f"must be {allowed} or both comma-separated (csv,parquet), got {text!r}"
+        )
+    return tuple(f for f in FORMATS if f in names)
+
+
+def timeseries_columns(traj: Trajectory) -> dict[str, FloatArray]:
+    """The columns of ``timeseries.*``: SIGNALS first, in their order; extra signals after."""
+    names = [n for n in SIGNALS if n in traj.signals]
+    names += [n for n in traj.signals if n not in SIGNALS]
+    return {n: np.asarray(traj.signals[n], dtype=np.float64) for n in names}
 
 
 def write_timeseries(traj: Trajectory, path: Path) -> None:
     """CSV with a header row and one row per sample; floats round-trip exactly (%.17g)."""
-    # SIGNALS first, in their order; extra signals (e.g. the runtime's estimate) after.
-    names = [n for n in SIGNALS if n in traj.signals]
-    names += [n for n in traj.signals if n not in SIGNALS]
-    data = np.column_stack([np.asarray(traj.signals[n], dtype=np.float64) for n in names])
-    np.savetxt(path, data, delimiter=",", header=",".join(names), comments="", fmt="%.17g")
+    cols = timeseries_columns(traj)
+    units_of(cols)  # every column has a unit before anything is written
+    data = np.column_stack(list(cols.values()))
+    np.savetxt(path, data, delimiter=",", header=",".join(cols), comments="", fmt="%.17g")
+
+
+def write_timeseries_parquet(
+    traj: Trajectory, path: Path, record: Mapping[str, Any] | None = None
+) -> None:
+    """``timeseries.parquet``: float64 columns with their units and the provenance record."""
+    from ringnav.io.parquet import write_parquet
+
+    write_parquet(timeseries_columns(traj), path, record)
+
+
+def write_units(path: Path, names: Iterable[str]) -> None:
+    """A units sidecar: strict JSON ``{column: unit}`` in column order."""
+    Path(path).write_text(dumps(units_of(names)), "utf-8")
+
+
+def find_timeseries(run_dir: Path) -> Path:
+    """The time series of a run folder: ``timeseries.csv``, else ``timeseries.parquet``.
+
+    Raises :class:`~ringnav.errors.ConfigError` (field ``run_dir``) when it has neither.
+    """
+    for name in FORMATS.values():
+        if (Path(run_dir) / name).is_file():
+            return Path(run_dir) / name
+    raise ConfigError(
+        "run_dir",
+        f"{run_dir} has no timeseries.csv or timeseries.parquet (write one with ringnav run)",
+    )
+
+
+def read_run_timeseries(run_dir: Path, *, require: tuple[str, ...] = ()) -> dict[str, np.ndarray]:
+    """Read the time series of a run folder, whichever format it was written in."""
+    path = find_timeseries(run_dir)
+    if path.suffix == ".parquet":
+        return read_timeseries_parquet(path, require=require)
+    return read_timeseries(path, require=require)
+
+
+def read_timeseries_parquet(path: Path, *, require: tuple[str, ...] = ()) -> dict[str, np.ndarray]:
+    """Read a ``timeseries.parquet`` back into float64 columns (bit for bit).
+
+    Raises :class:`~ringnav.errors.ConfigError`: the missing-extra line without
+    pyarrow, or (field ``timeseries``) one line for a file that is not a
+    readable Parquet table, lacks a column of ``require``, has a column that is
+    not float64, or has no samples.
+    """
+    from ringnav.io.parquet import pyarrow
+
+    pyarrow(field="timeseries", feature="reading timeseries.parquet")
+    import pyarrow.parquet as pq
+
+    path = Path(path)
+    try:
+        table = pq.read_table(path)
+    except OSError as exc:
+        if not path.is_file():
+            raise ConfigError("timeseries", f"cannot read {path}: {exc}") from None
+        raise _bad(path, f"is not a readable Parquet file ({type(exc).__name__})") from None
+    except Exception as exc:  # pyarrow raises several types for a damaged file
+        raise _bad(path, f"is not a readable Parquet file ({type(exc).__name__})") from None
+    missing = [n for n in require if n not in table.column_names]
+    if missing:
+        raise _bad(path, f"has no column {', '.join(missing)}")
+    if table.num_rows == 0:
+        raise _bad(path, "has no samples")
+    out = {}
+    for name in table.column_names:
+        col = table.column(name)
+        if str(col.type) != "double" or col.null_count:
+            raise _bad(path, f"has a column {name!r} of {col.type}, not float64 numbers")
+        out[name] = np.array(col.to_numpy(), dtype=np.float64)
+    return out
+
+
+def _bad(path: Path, what: str) -> ConfigError:
+    return ConfigError("timeseries", f"{path} {what}; write it again with ringnav run")
 
 
 def read_timeseries(path: Path, *, require: tuple[str, ...] = ()) -> dict[str, np.ndarray]:
@@ -30,7 +141,7 @@ def read_timeseries(path: Path, *, require: tuple[str, ...] = ()) -> dict[str, n
     path = Path(path)
 
     def bad(what: str) -> ConfigError:
-        return ConfigError("timeseries", f"{path} {what}; write it again with ringnav run")
+        return _bad(path, what)
 
     try:
         text = path.read_text("utf-8")

@@ -14,6 +14,7 @@ from ringnav.batch.engine import Backend
 from ringnav.batch.layout import METRICS
 from ringnav.errors import ConfigError
 from ringnav.io.outdir import atomic_path, write_text_atomic
+from ringnav.io.parquet import arrow_table
 from ringnav.scenarios.loader import Scenario
 from ringnav.sweep.spec import SIM_KEYS, SweepSpec
 
@@ -43,11 +44,10 @@ def write_chunk(columns: dict[str, Any], path: Path) -> None:
     The Parquet file lands first, its checksum second: a chunk interrupted in
     between has no checksum and is run again by a resume.
     """
-    import pyarrow as pa
     import pyarrow.parquet as pq
 
     with atomic_path(path) as tmp:
-        pq.write_table(pa.table(columns), tmp)
+        pq.write_table(arrow_table(columns), tmp)  # every column with its unit
         digest = sha256_file(tmp)
     write_text_atomic(checksum_path(path), f"{digest}  {path.name}\n")
 

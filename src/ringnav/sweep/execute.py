@@ -27,6 +27,8 @@ from ringnav import __version__
 from ringnav.batch.engine import Backend
 from ringnav.errors import ConfigError, require_extra
 from ringnav.io.outdir import check_out_dir, locked, write_text_atomic
+from ringnav.jsonio import dumps
+from ringnav.provenance import provenance
 from ringnav.scenarios.loader import Scenario
 from ringnav.sweep.chunks import chunk_path, run_chunk, verify_chunk, write_chunk
 from ringnav.sweep.gather import gather
@@ -166,7 +168,7 @@ def _run_locked(
         else:
             with _client(scheduler, workers) as cl:
                 _distributed(cl, spec, base, todo, out, backend, bar)
-    return gather(spec, out)
+    return gather(spec, out, provenance(base.values))
 
 
 def _distributed(
@@ -209,7 +211,12 @@ def _unverified(spec: SweepSpec, out: Path, log: Log) -> list[int]:
 
 def _check_spec(spec: SweepSpec, out: Path, base: Scenario) -> None:
     path = out / "spec.json"
-    mine = {"fingerprint": spec.fingerprint(base), "spec": spec.to_json(), "version": __version__}
+    mine = {
+        "fingerprint": spec.fingerprint(base),
+        "spec": spec.to_json(),
+        "version": __version__,
+        "provenance": provenance(base.values),
+    }
     if not path.exists() and any((out / "chunks").glob("chunk-*.parquet")):
         raise ConfigError(
             "--out",
@@ -228,4 +235,4 @@ def _check_spec(spec: SweepSpec, out: Path, base: Scenario) -> None:
                 "or the ringnav version changed); use another folder or delete it",
             )
         return
-    write_text_atomic(path, json.dumps(mine, indent=2) + "\n")
+    write_text_atomic(path, dumps(mine))

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
@@ -10,12 +11,19 @@ import numpy as np
 from ringnav.batch.layout import METRICS
 from ringnav.errors import require_extra
 from ringnav.io.outdir import atomic_path
+from ringnav.io.parquet import relabel
+from ringnav.provenance import netcdf_attributes, provenance
 from ringnav.sweep.chunks import chunk_path
 from ringnav.sweep.spec import SweepSpec
+from ringnav.units import TEXT, unit_of
 
 
-def gather(spec: SweepSpec, out: Path) -> Path:
+def gather(spec: SweepSpec, out: Path, record: Mapping[str, Any] | None = None) -> Path:
     """Write ``results.parquet`` from the chunks in order (streamed); return its path.
+
+    Every column carries its unit and the schema the provenance ``record``
+    (default: :func:`ringnav.provenance.provenance` of the spec's base
+    scenario), as :mod:`ringnav.io.parquet` writes them.
 
     The table is written under a temporary name and renamed into place; on any
     error (Ctrl-C included) the temporary file is removed and an earlier
@@ -23,12 +31,14 @@ def gather(spec: SweepSpec, out: Path) -> Path:
     """
     import pyarrow.parquet as pq
 
+    if record is None:
+        record = provenance(spec.scenario().values)
     target = out / "results.parquet"
     with atomic_path(target) as tmp:
         writer = None
         try:
             for c in range(spec.n_chunks):
-                table = pq.read_table(chunk_path(out, c))
+                table = relabel(pq.read_table(chunk_path(out, c)), record)
                 if writer is None:
                     writer = pq.ParquetWriter(tmp, table.schema)
                 writer.write_table(table)
@@ -36,12 +46,16 @@ def gather(spec: SweepSpec, out: Path) -> Path:
             if writer is not None:
                 writer.close()
     if spec.pure_grid:
-        write_grid(spec, target, out / "results.nc")
+        write_grid(spec, target, out / "results.nc", record)
     return target
 
 
-def grid_dataset(spec: SweepSpec, table: Any) -> Any:
-    """The results of a pure grid as an ``xarray.Dataset`` with one dimension per field."""
+def grid_dataset(spec: SweepSpec, table: Any, record: Mapping[str, Any] | None = None) -> Any:
+    """The results of a pure grid as an ``xarray.Dataset`` with one dimension per field.
+
+    Every variable and coordinate of a quantity has its CF ``units`` attribute
+    (text ones have none); the provenance ``record`` becomes global attributes.
+    """
     xr = require_extra("xarray", "sweep", field="sweep")
 
     dims = [a.name for a in spec.grid]
@@ -52,18 +66,26 @@ def grid_dataset(spec: SweepSpec, table: Any) -> Any:
         col = table[name].to_numpy()
         data[name] = (dims, np.asarray(col).reshape(shape))
     ds = xr.Dataset(data, coords=coords)
+    for name in ds.variables:
+        unit = unit_of(str(name))
+        if unit != TEXT:
+            ds[name].attrs["units"] = unit
     ds.attrs["base"] = spec.base
     ds.attrs["overrides"] = " ".join(spec.overrides)
     ds.attrs["seed"] = spec.seed
+    if record is not None:
+        ds.attrs.update(netcdf_attributes(record))
     return ds
 
 
-def write_grid(spec: SweepSpec, parquet: Path, path: Path) -> None:
+def write_grid(
+    spec: SweepSpec, parquet: Path, path: Path, record: Mapping[str, Any] | None = None
+) -> None:
     """Write the netCDF grid (h5netcdf engine)."""
     import pyarrow.parquet as pq
 
     table = pq.read_table(parquet)
-    ds = grid_dataset(spec, table)
+    ds = grid_dataset(spec, table, record)
     for name in ("circulation", "status"):
         ds[name] = ds[name].astype(str)
     with atomic_path(path) as tmp:

@@ -21,7 +21,7 @@ from matplotlib.patches import Polygon
 from PIL import Image
 
 from ringnav.errors import ConfigError, require_choice
-from ringnav.io.timeseries import read_timeseries
+from ringnav.io.timeseries import find_timeseries, read_run_timeseries
 from ringnav.references.ring import Ring
 from ringnav.viz.figures import draw_ring
 from ringnav.viz.frames import (
@@ -178,18 +178,15 @@ def animate_run_dir(
     *,
     renderer: str = "matplotlib",
 ) -> AnimationSummary:
-    """Animate a folder written by ``ringnav run`` (its ``timeseries.csv`` and ``scenario.json``).
+    """Animate a folder written by ``ringnav run``: its ``timeseries.csv`` (or
+    ``timeseries.parquet``) and ``scenario.json``.
 
     Writes ``run_dir/animation.gif`` (``animation-mujoco.gif`` with
     ``renderer="mujoco"``, see :mod:`ringnav.viz.mujoco_replay`) unless ``path`` is given.
     """
     require_choice("renderer", renderer, tuple(RENDERERS))
     run_dir = Path(run_dir)
-    csv = run_dir / "timeseries.csv"
-    if not csv.is_file():
-        raise ConfigError(
-            "run_dir", f"{run_dir} has no timeseries.csv (write one with ringnav run)"
-        )
+    find_timeseries(run_dir)  # a folder without a time series is refused before anything else
     ring: Ring | None = None
     title = run_dir.name
     meta = run_dir / "scenario.json"
@@ -212,5 +209,5 @@ def animate_run_dir(
     draw = animate
     if renderer == "mujoco":
         from ringnav.viz.mujoco_replay import animate_mujoco as draw
-    signals = read_timeseries(csv, require=("t", "x", "y", "theta"))
+    signals = read_run_timeseries(run_dir, require=("t", "x", "y", "theta"))
     return draw(signals, target, ring=ring, title=title, options=options)

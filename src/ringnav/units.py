@@ -1,0 +1,186 @@
+"""The unit of every column and metric ringnav writes: one table, read by every writer.
+
+:data:`UNITS` maps a name to its unit, written as UDUNITS / CF strings (``m``,
+``rad/s``, ``m^2``; ``1`` for a dimensionless number or a count, as CF does):
+
+* every time-series column of a run (``timeseries.csv`` / ``.parquet``, the
+  columns of :data:`ringnav.sim.SIGNALS` and of the robot runtime's
+  :data:`ringnav.runtime.RUNTIME_SIGNALS`) and of ``events.csv``;
+* every metric (``metrics.json``, the batch engine's and the sweeps' tables);
+* the other columns of a sweep's table (``run``, ``seed``, ``error``) and
+  every scenario key a sweep may vary (``robot.x0``, ``controller.ks``, ...),
+  in the unit of its entry in ``ringnav scenarios --keys``.
+
+A text-valued column (``status``, ``circulation``, a choice key such as
+``controller.sign``) has the unit :data:`TEXT`, the empty string: it is a
+category, not a quantity (netCDF variables of text get no ``units`` attribute).
+
+The writers look their columns up with :func:`units_of`, which refuses a name
+that is not in the table: a new column or metric needs its unit here first
+(``tests/test_units.py`` also checks every declared name).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping
+from types import MappingProxyType
+from typing import Final
+
+#: The unit of a text-valued column (a category, not a quantity).
+TEXT: Final = ""
+
+_SIGNALS = {
+    # Standard signals of every closed-loop run (ringnav.sim.trajectory.SIGNALS).
+    "t": "s",
+    "x": "m",
+    "y": "m",
+    "theta": "rad",
+    "x_r": "m",
+    "y_r": "m",
+    "theta_r": "rad",
+    "v_r": "m/s",
+    "omega_r": "rad/s",
+    "e1": "m",
+    "e2": "m",
+    "e3": "rad",
+    "v": "m/s",
+    "omega": "rad/s",
+    "d1": "m/s",
+    "d2": "rad/s",
+    "V": "m^2",  # (31): e1^2/2 + e2^2/2 + (1 - cos e3)/k2, k2 in rad/m^2
+    # The robot runtime's extra signals (ringnav.runtime.loop.RUNTIME_SIGNALS).
+    "x_hat": "m",
+    "y_hat": "m",
+    "theta_hat": "rad",
+    "e1_hat": "m",
+    "e2_hat": "m",
+    "e3_hat": "rad",
+    "est_pos_error": "m",
+    "est_theta_error": "rad",
+    "wheel_cmd_left": "rad/s",
+    "wheel_cmd_right": "rad/s",
+    "wheel_speed_left": "rad/s",
+    "wheel_speed_right": "rad/s",
+    "v_true": "m/s",
+    "omega_true": "rad/s",
+    "estimate_age": "s",
+    "watchdog": "1",  # 1 while the watchdog holds the robot, else 0
+    # events.csv: the time of an event and what it is.
+    "kind": TEXT,
+}
+
+_METRICS = {
+    # ringnav.metrics.METRIC_KEYS
+    "peak_abs_v": "m/s",
+    "peak_abs_omega": "rad/s",
+    "peak_abs_e1": "m",
+    "peak_abs_e2": "m",
+    "peak_abs_e3": "rad",
+    "peak_pos_error": "m",
+    "iae_pos_5s": "m s",
+    "iae_e3_5s": "rad s",
+    "final_abs_e1": "m",
+    "final_abs_e2": "m",
+    "final_abs_e3": "rad",
+    "final_radius_error": "m",
+    "time_to_ring": "s",
+    "circulation": TEXT,
+    "status": TEXT,
+    # ringnav.metrics.REFERENCE_METRIC_KEYS (the oscillator alone)
+    "peak_v_r": "m/s",
+    "peak_abs_omega_r": "rad/s",
+    "period": "s",
+    # ringnav.estimation.metrics.RUNTIME_METRIC_KEYS (the robot replica)
+    "peak_pos_error_5s": "m",
+    "peak_abs_e3_5s": "rad",
+    "peak_abs_e1_hat": "m",
+    "peak_abs_e2_hat": "m",
+    "peak_abs_e3_hat": "rad",
+    "peak_pos_error_5s_hat": "m",
+    "est_pos_error_max": "m",
+    "est_pos_error_rms": "m",
+    "est_pos_error_final": "m",
+    "est_theta_error_max": "rad",
+    "est_theta_error_final": "rad",
+    "watchdog_stops": "1",
+    "watchdog_time": "s",
+    "gyro_bias_estimate": "rad/s",
+    # ringnav.metrics_stream.STREAMED_METRICS beyond METRIC_KEYS (batch, sweeps)
+    "diverged_at": "s",
+    "ultimate_abs_e1": "m",
+    "ultimate_abs_sin_e3": "1",
+}
+
+_TABLES = {
+    # The other columns of a sweep's results table.
+    "run": "1",
+    "seed": "1",
+    "error": TEXT,
+}
+
+_PARAMETERS = {
+    # Every scenario key a sweep may vary (ringnav.sweep.spec.SWEEPABLE), in the
+    # unit that `ringnav scenarios --keys` states for it.
+    "reference.kind": TEXT,
+    "reference.mu": "rad/s",
+    "reference.eps": "1/(m^2 s)",
+    "reference.rho": "m",
+    "reference.direction": TEXT,
+    "reference.x0": "m",
+    "reference.y0": "m",
+    "reference.cx": "m",
+    "reference.cy": "m",
+    "reference.phase": "rad",
+    "reference.v_max": "m/s",
+    "reference.omega_max": "rad/s",
+    "robot.x0": "m",
+    "robot.y0": "m",
+    "robot.theta0": "rad",
+    "controller.k1": "1/s",
+    "controller.k2": "rad/m^2",
+    "controller.k3": "rad/s",
+    "controller.ks": "m/s",
+    "controller.sign": TEXT,
+    "controller.phi": "m",
+    "controller.observer_gain": "1",
+    "disturbance.kind": TEXT,
+    "disturbance.d1_amplitude": "m/s",
+    "disturbance.d1_frequency": "rad/s",
+    "disturbance.d1_phase": "rad",
+    "disturbance.d2_amplitude": "rad/s",
+    "disturbance.d2_frequency": "rad/s",
+    "disturbance.d2_phase": "rad",
+    "disturbance.hold": "s",
+    "disturbance.seed": "1",
+    "maneuver.lane_change_time": "s",
+    "sim.t_final": "s",
+    "sim.dt": "s",
+    "sim.max_step": "s",
+}
+
+
+def _merge(*parts: Mapping[str, str]) -> Mapping[str, str]:
+    out: dict[str, str] = {}
+    for part in parts:
+        clash = out.keys() & part.keys()
+        if clash:  # pragma: no cover - a programming error caught at import
+            raise AssertionError(f"units declared twice: {sorted(clash)}")
+        out.update(part)
+    return MappingProxyType(out)
+
+
+#: The unit of every column and metric (read-only).
+UNITS: Final[Mapping[str, str]] = _merge(_SIGNALS, _METRICS, _TABLES, _PARAMETERS)
+
+
+def unit_of(name: str) -> str:
+    """The unit of ``name``; raises :class:`KeyError` naming the table for an unknown name."""
+    try:
+        return UNITS[name]
+    except KeyError:
+        raise KeyError(f"{name!r} has no unit: add it to ringnav.units before writing it") from None
+
+
+def units_of(names: Iterable[str]) -> dict[str, str]:
+    """``{name: unit}`` for ``names``, in their order (every name must be in :data:`UNITS`)."""
+    return {name: unit_of(name) for name in names}
