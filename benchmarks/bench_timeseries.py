@@ -9,6 +9,7 @@ the best is reported, and every read is checked bit for bit against the run.
 from __future__ import annotations
 
 import argparse
+import os
 import tempfile
 import time
 from collections.abc import Callable
@@ -91,7 +92,7 @@ def main() -> None:
     ]
     lines += [
         "",
-        f"Machine: {cpu_model()}; Python {record['python']}; numpy {record['numpy']}, "
+        f"Machine: {cpu_model()}, nproc {os.cpu_count()}; Python {record['python']}; numpy {record['numpy']}, "
         f"pyarrow {pyarrow.__version__}; ringnav {record['ringnav']} (git {record['git']}).",
         "",
     ]
