@@ -37,6 +37,18 @@ def test_parse_formats() -> None:
         parse_formats("xlsx")
 
 
+def test_a_bad_format_is_one_line_before_running(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "o"
+    assert main(["run", "fig2", "--format", "csv,hdf5", "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1
+    assert err[0].startswith("ringnav: error: --format: must be csv, parquet or both")
+    assert "'csv,hdf5'" in err[0]
+    assert not out.exists()
+
+
 def test_parquet_reads_back_bit_for_bit_with_units_and_provenance(tmp_path: Path) -> None:
     pq = pytest.importorskip("pyarrow.parquet")
     from ringnav.io.parquet import field_units, schema_provenance
