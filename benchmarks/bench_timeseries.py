@@ -92,7 +92,8 @@ def main() -> None:
     ]
     lines += [
         "",
-        f"Machine: {cpu_model()}, nproc {os.cpu_count()}; Python {record['python']}; numpy {record['numpy']}, "
+        f"Machine: {cpu_model()}, nproc {os.cpu_count()}; Python {record['python']}; "
+        f"numpy {record['numpy']}, "
         f"pyarrow {pyarrow.__version__}; ringnav {record['ringnav']} (git {record['git']}).",
         "",
     ]

@@ -139,6 +139,12 @@ def markdown(record: Mapping[str, Any]) -> list[str]:
         "",
     ]
     hashes = record.get("scenario_sha256")
+    if hashes:
+        lines += [
+            "The scenario hash is the SHA-256 of the canonical JSON of the resolved scenario",
+            "(every key of `scenario.json` but `provenance`; see docs/OUTPUTS.md).",
+            "",
+        ]
     if isinstance(hashes, Mapping):
         lines += ["| scenario | scenario_sha256 |", "|---|---|"]
         lines += [f"| {name} | `{h}` |" for name, h in hashes.items()]
