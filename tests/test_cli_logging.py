@@ -38,7 +38,7 @@ def test_v_logs_which_engine_ran(
         "ringnav: INFO ringnav.runner: fig2: the sampled engine, 0.5 s at sim.dt = 0.001" in lines
     )
     assert "ringnav: INFO ringnav.sim.sampled: engine: the single-run kernel (500 samples)" in lines
-    assert any(ln.startswith("ringnav: INFO ringnav.io.outdir: published 3 files") for ln in lines)
+    assert any(ln.startswith("ringnav: INFO ringnav.io.outdir: published 4 files") for ln in lines)
     assert not any(" DEBUG " in ln for ln in lines)
 
 
