@@ -1,4 +1,13 @@
-"""Figures in the paper's layout, from a :class:`~ringnav.results.RunResult`."""
+"""Figures in the paper's layout, from a :class:`~ringnav.results.RunResult`.
+
+The panels are those of the paper's Figs. 2-4: (a) the plane, (b) the tracking
+errors, (c) the inputs, (d) the headings, (e) the turn rates, plus (f) the
+Lyapunov function (31) and, for a disturbed run, (g) the disturbances. Every
+axis holds one quantity and names it with its SI unit; a panel with two units
+((b): e1, e2 in m and e3 in rad; (c): v in m/s and omega in rad/s; (g)) is two
+axes stacked on a shared time axis. A chattering input is drawn as its moving
+mean and min-max envelope (:mod:`ringnav.viz.signals`).
+"""
 
 from __future__ import annotations
 
@@ -9,44 +18,41 @@ from typing import TYPE_CHECKING
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
+from matplotlib.gridspec import SubplotSpec
 
 from ringnav.io.outdir import save_figure
 from ringnav.references.ring import Ring
+from ringnav.viz.layout import settle_legends
+from ringnav.viz.signals import chatters, envelope, moving_band
 
 if TYPE_CHECKING:  # pragma: no cover
     from ringnav.results import RunResult
     from ringnav.sim.trajectory import Trajectory
 
-#: Plotted points per curve; longer signals are reduced to their min/max envelope.
-MAX_POINTS = 3000
+#: Draws one panel into ``spec`` of a figure and returns its axes.
+Panel = Callable[[Figure, SubplotSpec, "Trajectory", Ring], list[Axes]]
 
-
-def envelope(
-    t: np.ndarray, y: np.ndarray, max_points: int = MAX_POINTS
-) -> tuple[np.ndarray, np.ndarray]:
-    """Reduce ``(t, y)`` to at most ``max_points`` keeping each bucket's min and max.
-
-    A chattering input then still shows its full band, and figures of hour-long
-    runs render in a fraction of a second.
-    """
-    n = y.size
-    if n <= max_points:
-        return t, y
-    size = int(np.ceil(2 * n / max_points))
-    m = n // size
-    yb = y[: m * size].reshape(m, size)
-    tb = t[: m * size].reshape(m, size)
-    lo, hi = np.nanargmin(yb, axis=1), np.nanargmax(yb, axis=1)
-    first = np.minimum(lo, hi)
-    second = np.maximum(lo, hi)
-    rows = np.arange(m)
-    tt = np.column_stack((tb[rows, first], tb[rows, second])).ravel()
-    yy = np.column_stack((yb[rows, first], yb[rows, second])).ravel()
-    return np.append(tt, t[m * size :]), np.append(yy, y[m * size :])
+T_LABEL = "t [s]"
 
 
 def _plot(ax: Axes, t: np.ndarray, y: np.ndarray, **kw: object) -> None:
     ax.plot(*envelope(t, y), **kw)  # type: ignore[arg-type]
+
+
+def plot_input(ax: Axes, t: np.ndarray, y: np.ndarray, label: str, color: str) -> None:
+    """A control input: the plain line, or its moving mean and envelope when it chatters.
+
+    The window (:data:`~ringnav.viz.signals.CHATTER_WINDOW`) is named in the legend.
+    """
+    if not chatters(y):
+        _plot(ax, t, y, lw=1.2, color=color, label=label)
+        return
+    band = moving_band(t, y)
+    w = f"{band.window:.3g} s"
+    ax.fill_between(
+        band.t, band.lo, band.hi, color=color, alpha=0.25, lw=0, label=f"{label}: min-max over {w}"
+    )
+    ax.plot(band.t, band.mean, color=color, lw=1.3, label=f"{label}: mean over {w}")
 
 
 def draw_ring(ax: Axes, ring: Ring, **kw: object) -> None:
@@ -58,8 +64,18 @@ def draw_ring(ax: Axes, ring: Ring, **kw: object) -> None:
     ax.plot(cx + rho * np.cos(a), cy + rho * np.sin(a), **style)  # type: ignore[arg-type]
 
 
-def panel_trajectory(ax: Axes, traj: Trajectory, ring: Ring) -> None:
-    """(a) The plane: robot, reference and ring."""
+def _stacked(fig: Figure, spec: SubplotSpec) -> tuple[Axes, Axes]:
+    inner = spec.subgridspec(2, 1, hspace=0.0)
+    top = fig.add_subplot(inner[0])
+    bottom = fig.add_subplot(inner[1], sharex=top)
+    top.tick_params(labelbottom=False)
+    bottom.set_xlabel(T_LABEL)
+    return top, bottom
+
+
+def panel_trajectory(fig: Figure, spec: SubplotSpec, traj: Trajectory, ring: Ring) -> list[Axes]:
+    """(a) The plane: robot, reference and ring; dots mark the starts."""
+    ax = fig.add_subplot(spec)
     draw_ring(ax, ring)
     ax.plot(traj.x_r, traj.y_r, color="tab:red", lw=1.0, label="reference")
     ax.plot(traj.x, traj.y, color="k", lw=1.4, label="robot")
@@ -69,60 +85,87 @@ def panel_trajectory(ax: Axes, traj: Trajectory, ring: Ring) -> None:
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.set_title("(a) trajectory")
+    return [ax]
 
 
-def panel_errors(ax: Axes, traj: Trajectory, ring: Ring) -> None:
-    """(b) The body-frame errors (22)."""
+def panel_errors(fig: Figure, spec: SubplotSpec, traj: Trajectory, ring: Ring) -> list[Axes]:
+    """(b) The body-frame errors (22): e1, e2 in m above e3 in rad."""
     del ring
-    for name, label in (("e1", "$e_1$ [m]"), ("e2", "$e_2$ [m]"), ("e3", "$e_3$ [rad]")):
-        _plot(ax, traj.t, traj.signals[name], lw=1.0, label=label)
-    ax.set_xlabel("t [s]")
-    ax.set_title("(b) tracking errors")
+    top, bottom = _stacked(fig, spec)
+    _plot(top, traj.t, traj.e1, lw=1.0, color="tab:blue", label="$e_1$")
+    _plot(top, traj.t, traj.e2, lw=1.0, color="tab:orange", label="$e_2$")
+    _plot(bottom, traj.t, traj.e3, lw=1.0, color="tab:green", label="$e_3$")
+    top.set_ylabel("$e_1$, $e_2$ [m]")
+    bottom.set_ylabel("$e_3$ [rad]")
+    top.set_title("(b) tracking errors")
+    return [top, bottom]
 
 
-def panel_inputs(ax: Axes, traj: Trajectory, ring: Ring) -> None:
-    """(c) The inputs v and omega."""
+def panel_inputs(fig: Figure, spec: SubplotSpec, traj: Trajectory, ring: Ring) -> list[Axes]:
+    """(c) The inputs: v in m/s above omega in rad/s."""
     del ring
-    _plot(ax, traj.t, traj.v, lw=1.0, label="v [m/s]")
-    _plot(ax, traj.t, traj.omega, lw=1.0, label=r"$\omega$ [rad/s]")
-    ax.set_xlabel("t [s]")
-    ax.set_title("(c) control inputs")
+    top, bottom = _stacked(fig, spec)
+    plot_input(top, traj.t, traj.v, "$v$", "tab:blue")
+    plot_input(bottom, traj.t, traj.omega, r"$\omega$", "tab:orange")
+    top.set_ylabel("$v$ [m/s]")
+    bottom.set_ylabel(r"$\omega$ [rad/s]")
+    top.set_title("(c) control inputs")
+    return [top, bottom]
 
 
-def _robot_vs_reference(
-    ax: Axes, traj: Trajectory, names: tuple[str, str], labels: tuple[str, str], unit: str
-) -> None:
-    _plot(ax, traj.t, traj.signals[names[0]], lw=1.2, label=labels[0])
-    _plot(ax, traj.t, traj.signals[names[1]], lw=1.0, ls="--", label=labels[1])
-    ax.set_xlabel("t [s]")
-    ax.set_ylabel(unit)
-
-
-def panel_orientation(ax: Axes, traj: Trajectory, ring: Ring) -> None:
+def panel_orientation(fig: Figure, spec: SubplotSpec, traj: Trajectory, ring: Ring) -> list[Axes]:
     """(d) Robot and reference headings (continuous)."""
     del ring
-    _robot_vs_reference(ax, traj, ("theta", "theta_r"), (r"$\theta$", r"$\theta_r$"), "[rad]")
+    ax = fig.add_subplot(spec)
+    _plot(ax, traj.t, traj.theta, lw=1.2, label=r"$\theta$")
+    _plot(ax, traj.t, traj.theta_r, lw=1.0, ls="--", label=r"$\theta_r$")
+    ax.set_xlabel(T_LABEL)
+    ax.set_ylabel(r"$\theta$, $\theta_r$ [rad]")
     ax.set_title("(d) orientation")
+    return [ax]
 
 
-def panel_angular_velocity(ax: Axes, traj: Trajectory, ring: Ring) -> None:
+def panel_angular_velocity(
+    fig: Figure, spec: SubplotSpec, traj: Trajectory, ring: Ring
+) -> list[Axes]:
     """(e) Robot and reference turn rates."""
     del ring
-    labels = (r"$\omega$", r"$\omega_r$")
-    _robot_vs_reference(ax, traj, ("omega", "omega_r"), labels, "[rad/s]")
+    ax = fig.add_subplot(spec)
+    plot_input(ax, traj.t, traj.omega, r"$\omega$", "tab:blue")
+    _plot(ax, traj.t, traj.omega_r, lw=1.0, ls="--", color="tab:orange", label=r"$\omega_r$")
+    ax.set_xlabel(T_LABEL)
+    ax.set_ylabel(r"$\omega$, $\omega_r$ [rad/s]")
     ax.set_title("(e) angular velocities")
+    return [ax]
 
 
-def panel_lyapunov(ax: Axes, traj: Trajectory, ring: Ring) -> None:
-    """(f) The Lyapunov function (31) along the run (log scale)."""
+def panel_lyapunov(fig: Figure, spec: SubplotSpec, traj: Trajectory, ring: Ring) -> list[Axes]:
+    """(f) The Lyapunov function (31) along the run (log scale); with k2 in 1/m^2 it is in m^2."""
     del ring
+    ax = fig.add_subplot(spec)
     _plot(ax, traj.t, np.maximum(traj.V, 1e-16), lw=1.2, color="tab:purple")
     ax.set_yscale("log")
-    ax.set_xlabel("t [s]")
+    ax.set_xlabel(T_LABEL)
+    ax.set_ylabel("V [m$^2$]")
     ax.set_title("(f) Lyapunov function V (31)")
+    return [ax]
 
 
-PANELS: dict[str, Callable[[Axes, Trajectory, Ring], None]] = {
+def panel_disturbances(
+    fig: Figure, spec: SubplotSpec, traj: Trajectory, ring: Ring
+) -> list[Axes]:
+    """(g) The matched disturbances: d1 (on v) in m/s above d2 (on omega) in rad/s."""
+    del ring
+    top, bottom = _stacked(fig, spec)
+    _plot(top, traj.t, traj.d1, lw=1.2, color="tab:brown", label="$d_1$")
+    _plot(bottom, traj.t, traj.d2, lw=1.2, color="tab:olive", label="$d_2$")
+    top.set_ylabel("$d_1$ [m/s]")
+    bottom.set_ylabel("$d_2$ [rad/s]")
+    top.set_title("(g) disturbances")
+    return [top, bottom]
+
+
+PANELS: dict[str, Panel] = {
     "trajectory": panel_trajectory,
     "errors": panel_errors,
     "inputs": panel_inputs,
@@ -131,23 +174,79 @@ PANELS: dict[str, Callable[[Axes, Trajectory, Ring], None]] = {
     "lyapunov": panel_lyapunov,
 }
 
+#: Drawn only for a disturbed run (:func:`is_disturbed`).
+DISTURBANCE_PANEL: tuple[str, Panel] = ("disturbances", panel_disturbances)
 
-def _finish(ax: Axes) -> None:
-    ax.grid(True, alpha=0.3)
-    if ax.get_legend_handles_labels()[0]:
-        ax.legend(fontsize=8, loc="best")
+
+def is_disturbed(traj: Trajectory) -> bool:
+    """True when d1 or d2 is nonzero somewhere in the run."""
+    return any(
+        name in traj.signals and bool(np.any(np.asarray(traj.signals[name]) != 0))
+        for name in ("d1", "d2")
+    )
+
+
+def panels_of(traj: Trajectory) -> dict[str, Panel]:
+    """The panels drawn for ``traj``: :data:`PANELS`, plus (g) when it is disturbed."""
+    panels = dict(PANELS)
+    if is_disturbed(traj):
+        panels[DISTURBANCE_PANEL[0]] = DISTURBANCE_PANEL[1]
+    return panels
+
+
+def _finish(axes: list[Axes]) -> None:
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize=8, loc="best")
 
 
 def run_figure(traj: Trajectory, ring: Ring, title: str = "") -> Figure:
-    """All panels of a closed-loop run on one figure, in the paper's order."""
-    fig = Figure(figsize=(15, 8.5), layout="constrained")
-    axes = fig.subplots(2, 3)
-    for ax, draw in zip(axes.ravel(), PANELS.values(), strict=True):
-        draw(ax, traj, ring)
-        _finish(ax)
+    """All panels of a closed-loop run on one figure, in the paper's order.
+
+    (a)-(c) on the top row, (d)-(f) below; a disturbed run adds (g) as a fourth column.
+    """
+    panels = panels_of(traj)
+    disturbed = len(panels) > len(PANELS)
+    fig = Figure(figsize=(20 if disturbed else 15, 8.5), layout="constrained")
+    grid = fig.add_gridspec(2, 4 if disturbed else 3)
+    specs = [grid[i // 3, i % 3] for i in range(len(PANELS))]
+    if disturbed:
+        specs.append(grid[:, 3])
+    for spec, draw in zip(specs, panels.values(), strict=True):
+        _finish(draw(fig, spec, traj, ring))
     if title:
         fig.suptitle(title)
+    settle_legends(fig)
     return fig
+
+
+def panel_figure(name: str, traj: Trajectory, ring: Ring) -> Figure:
+    """One panel of :func:`panels_of` alone on a figure (``<name>.png``)."""
+    # fixed margins: a layout engine would cost more than the drawing
+    fig = Figure(figsize=(6, 4.5))
+    fig.subplots_adjust(left=0.15, right=0.97, bottom=0.12, top=0.92)
+    _finish(panels_of(traj)[name](fig, fig.add_gridspec(1, 1)[0], traj, ring))
+    settle_legends(fig)
+    return fig
+
+
+def figure_title(result: RunResult) -> str:
+    """What the run shows: the scenario's figure label and description, and its name.
+
+    "Fig. 3: VdP reference, d1 = ... (scenario fig3); disturbed: d1, d2 in (g)".
+    """
+    meta = result.scenario.config.scenario
+    name = result.scenario.name
+    label, desc = meta.figure, meta.description
+    if label and desc and not desc.startswith(label):
+        head = f"{label}: {desc}"
+    else:
+        head = desc or label or name
+    title = f"{head} (scenario {name})"
+    if is_disturbed(result.trajectory):
+        title += "; disturbed run: d1, d2 in (g)"
+    return title
 
 
 def portrait_figure(result: RunResult) -> Figure:
@@ -167,7 +266,7 @@ def portrait_figure(result: RunResult) -> Figure:
     fig = Figure(figsize=(6.5, 6.5), layout="constrained")
     ax = fig.subplots()
     ax.quiver(gx, gy, f[..., 0] / norm, f[..., 1] / norm, color="0.55", width=0.002, scale=40)
-    draw_ring(ax, ring, label=f"limit cycle r = {rho:g}")
+    draw_ring(ax, ring, label=f"limit cycle r = {rho:g} m")
     ax.plot(traj.x_r, traj.y_r, color="tab:red", lw=1.6, label="VdP trajectory")
     ax.plot(traj.x_r[0], traj.y_r[0], "o", color="tab:red")
     ax.set_aspect("equal")
@@ -175,31 +274,25 @@ def portrait_figure(result: RunResult) -> Figure:
     ax.set_ylim(cy - span, cy + span)
     ax.set_xlabel("$x_r$ [m]")
     ax.set_ylabel("$y_r$ [m]")
-    ax.set_title("Phase portrait of the modified Van der Pol oscillator (14)-(15)")
-    _finish(ax)
+    ax.set_title("Fig. 1: phase portrait of the modified Van der Pol oscillator (14)-(15)")
+    _finish([ax])
+    settle_legends(fig)
     return fig
 
 
 def save_run_figures(result: RunResult, out: Path) -> list[Path]:
     """Write the run's PNGs into ``out``: the composite and one file per panel."""
     paths: list[Path] = []
-    label = result.scenario.config.scenario.figure or result.scenario.name
     if result.scenario.config.scenario.kind == "portrait":
         fig = portrait_figure(result)
         paths.append(out / "portrait.png")
         save_figure(fig, paths[-1], dpi=120)
         return paths
     traj = result.trajectory
-    fig = run_figure(traj, result.ring, title=f"{label}: {result.scenario.name}")
+    fig = run_figure(traj, result.ring, title=figure_title(result))
     paths.append(out / "figure.png")
     save_figure(fig, paths[-1], dpi=110)
-    for name, draw in PANELS.items():
-        # fixed margins: a layout engine would cost more than the drawing
-        fig = Figure(figsize=(6, 4.5))
-        ax = fig.subplots()
-        fig.subplots_adjust(left=0.14, right=0.97, bottom=0.12, top=0.92)
-        draw(ax, traj, result.ring)
-        _finish(ax)
+    for name in panels_of(traj):
         paths.append(out / f"{name}.png")
-        save_figure(fig, paths[-1], dpi=110)
+        save_figure(panel_figure(name, traj, result.ring), paths[-1], dpi=110)
     return paths
