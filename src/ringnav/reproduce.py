@@ -85,6 +85,7 @@ def reproduce(
             [results["fig2"], results["fig4"], results["fig4-fair"]],
             ["VdP (fig2)", "circle, paper (fig4)", "circle, fair (fig4-fair)"],
             out / "comparison.png",
+            title="Figs. 2 and 4: VdP reference against the circle baselines (simulation)",
         )
     from ringnav.section6 import save_fig8
 

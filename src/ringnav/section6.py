@@ -57,8 +57,9 @@ def save_fig8(results: Mapping[str, RunResult], out: Path) -> list[Path]:
         if vdp in results and circle in results:
             save_comparison(
                 [results[vdp], results[circle]],
-                [f"VdP ({vdp}, {caption})", f"circle ({circle}, {caption})"],
+                [f"VdP reference ({vdp})", f"circle reference ({circle})"],
                 out / name,
+                title=f"Fig. 8: VdP reference against the circle, MuJoCo replica ({caption})",
             )
             paths.append(out / name)
     return paths

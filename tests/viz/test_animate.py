@@ -44,7 +44,7 @@ def test_real_time_gif(short_run: RunResult, tmp_path: Path) -> None:
     assert summary.frames == 40  # 2 s at 20 fps
     n, size, durations = gif_facts(tmp_path / "a.gif")
     assert n == 40
-    assert size == (320, 320)  # 4 in at 80 dpi
+    assert size == (640, 640)  # 6.4 in at 100 dpi
     assert set(durations) == {50}
     assert 5_000 < (tmp_path / "a.gif").stat().st_size < 2_000_000
 

@@ -76,11 +76,11 @@ def animate(
     ax.set_ylim(lo_y, hi_y)
     ax.set_aspect("equal")
     ax.grid(True, alpha=0.3)
-    ax.tick_params(labelsize=7)
-    ax.set_xlabel("x [m]", fontsize=8)
-    ax.set_ylabel("y [m]", fontsize=8)
+    ax.tick_params(labelsize=10)
+    ax.set_xlabel("x [m]", fontsize=11)
+    ax.set_ylabel("y [m]", fontsize=11)
     if title:
-        ax.set_title(title, fontsize=9)
+        ax.set_title(title, fontsize=12)
     if ring is not None:
         draw_ring(ax, ring, lw=1.0)
     moving: dict[str, Any] = {}
@@ -96,8 +96,10 @@ def animate(
         ax.add_patch(moving["body"])
     if has_ref:  # drawn over the body: the point the robot chases
         (moving["ref_dot"],) = ax.plot([], [], "o", color="tab:red", ms=4)
-    moving["clock"] = ax.text(0.03, 0.96, "", transform=ax.transAxes, va="top", fontsize=8)
-    ax.legend(fontsize=7, loc="lower right")
+    moving["clock"] = ax.text(0.03, 0.96, "", transform=ax.transAxes, va="top", fontsize=11)
+    handles, labels = ax.get_legend_handles_labels()
+    # below the axes: inside, the legend would cover part of the ring or a trail
+    fig.legend(handles, labels, loc="outside lower center", ncols=min(4, len(labels)), fontsize=10)
     for artist in moving.values():
         artist.set_animated(True)
 
@@ -154,6 +156,11 @@ def _render(
     return images
 
 
+def gif_title(name: str, figure: object = None) -> str:
+    """The GIF's title: ``Fig. 2 (scenario fig2)`` for a paper scenario, else the name."""
+    return f"{figure} (scenario {name})" if figure else name
+
+
 def animate_run(
     result: RunResult, path: Path, options: AnimationOptions | None = None
 ) -> AnimationSummary:
@@ -162,7 +169,7 @@ def animate_run(
         result.trajectory.signals,
         path,
         ring=result.ring,
-        title=result.scenario.name,
+        title=gif_title(result.scenario.name, result.scenario.config.scenario.figure),
         options=options,
     )
 
@@ -207,7 +214,7 @@ def animate_run_dir(
                 rho=values["reference.rho"],
                 direction=values.get("reference.direction", "cw"),
             )
-        title = str(values.get("scenario.name", title))
+        title = gif_title(str(values.get("scenario.name", title)), values.get("scenario.figure"))
     target = run_dir / RENDERERS[renderer] if path is None else Path(path)
     draw = animate
     if renderer == "mujoco":

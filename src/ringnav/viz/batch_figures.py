@@ -14,17 +14,20 @@ from matplotlib.ticker import NullFormatter
 
 from ringnav.io.outdir import save_figure
 from ringnav.references.ring import Ring
+from ringnav.viz.layout import settle_legends
 
 LABELS = {
-    "peak_pos_error": "peak |e1| + |e2|, m",
-    "peak_abs_omega": "peak |omega|, rad/s",
-    "peak_abs_v": "peak |v|, m/s",
-    "time_to_ring": "time to ring, s",
-    "iae_pos_5s": "IAE of |e1|+|e2| over 5 s, m s",
-    "final_radius_error": "final radius error, m",
-    "ultimate_abs_e1": "ultimate |e1|, m",
-    "ultimate_abs_sin_e3": "ultimate |sin e3|",
+    "peak_pos_error": "peak |e1| + |e2| [m]",
+    "peak_abs_omega": "peak |omega| [rad/s]",
+    "peak_abs_v": "peak |v| [m/s]",
+    "time_to_ring": "time to ring [s]",
+    "iae_pos_5s": "IAE of |e1| + |e2| over 5 s [m s]",
+    "final_radius_error": "final radius error [m]",
+    "ultimate_abs_e1": "ultimate |e1| [m]",
+    "ultimate_abs_sin_e3": "ultimate |sin e3| [-]",
 }
+
+X0, Y0 = "start x0 [m]", "start y0 [m]"
 
 
 def _ring(ax: Axes, ring: Ring) -> None:
@@ -74,8 +77,8 @@ def entry_map_figures(data: Mapping[str, Any], out: Path) -> list[Path]:
                 _ring(ax, ring)
                 if row == 0:
                     ax.set_title(titles[ref], fontsize=9)
-                ax.set_xlabel("x0, m", fontsize=8)
-                ax.set_ylabel("y0, m", fontsize=8)
+                ax.set_xlabel(X0, fontsize=8)
+                ax.set_ylabel(Y0, fontsize=8)
             fig.colorbar(mesh, ax=axes[row, :], label=LABELS[name], shrink=0.9)
         fig.suptitle(
             f"Entry map, heading {heading} (t_final = {data['t_final']:g} s; hatched: fails to"
@@ -96,6 +99,8 @@ def entry_map_figures(data: Mapping[str, Any], out: Path) -> list[Path]:
             _ring(ax, ring)
             n_fail = int(np.sum(fails[ref][heading]))
             ax.set_title(f"{ref}, {heading}: {n_fail} failing starts", fontsize=9)
+            ax.set_xlabel(X0, fontsize=8)
+            ax.set_ylabel(Y0, fontsize=8)
     fig.suptitle("Where each reference fails to reach the ring (red; black: masked centre)")
     path = out / "entry_map_failures.png"
     save_figure(fig, path, dpi=110)
@@ -140,10 +145,11 @@ def disturbance_bound_figure(data: Mapping[str, Any], out: Path) -> Path:
         ax.text(ks, ax.get_ylim()[1] * 0.95, " D = ks", color="grey", va="top")
         ax.set_yscale("symlog", linthresh=1e-4)
         ax.set_ylim(bottom=0.0)
-        ax.set_xlabel("disturbance bound D (both channels)")
+        ax.set_xlabel("disturbance bound D [m/s on d1, rad/s on d2]")
         ax.set_ylabel(LABELS[name])
         ax.legend(fontsize=7)
     fig.suptitle("Ultimate bound against the residual set (34); second half of each run")
+    settle_legends(fig)
     path = out / "disturbance_bound.png"
     save_figure(fig, path, dpi=110)
     return path
@@ -154,6 +160,8 @@ def gains_figure(data: Mapping[str, Any], out: Path) -> Path:
     names = data["metric_names"]
     fig = Figure(figsize=(13, 7), layout="constrained")
     axes = fig.subplots(2, (len(names) + 1) // 2)
+    for ax in np.ravel(axes)[len(names) :]:
+        ax.remove()
     for ax, name in zip(np.ravel(axes), names, strict=False):
         for gain in ("k1", "k2", "k3", "ks"):
             ax.plot(data["factor"], data["metrics"][gain][name], "o-", ms=3, label=gain)
@@ -161,10 +169,11 @@ def gains_figure(data: Mapping[str, Any], out: Path) -> Path:
         ax.xaxis.set_minor_formatter(NullFormatter())
         ax.set_xticks([0.25, 0.5, 1.0, 2.0, 4.0], ["1/4", "1/2", "1", "2", "4"])
         ax.axvline(1.0, color="grey", lw=0.8)
-        ax.set_xlabel("gain / paper value")
+        ax.set_xlabel("gain / paper value [-]")
         ax.set_ylabel(LABELS.get(name, name))
         ax.legend(fontsize=7)
     fig.suptitle(f"Sensitivity to the gains around the paper's values ({data['base']})")
+    settle_legends(fig)
     path = out / "gains.png"
     save_figure(fig, path, dpi=110)
     return path

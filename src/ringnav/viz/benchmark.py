@@ -10,6 +10,7 @@ from matplotlib.figure import Figure
 
 from ringnav.io.outdir import save_figure
 from ringnav.viz.figures import draw_ring
+from ringnav.viz.layout import settle_legends
 
 if TYPE_CHECKING:  # pragma: no cover
     from ringnav.benchmark.run import BenchmarkResult
@@ -66,15 +67,18 @@ def save_overlays(result: BenchmarkResult, out: Path) -> list[Path]:
         axes[0].set_ylabel("y [m]")
         axes[0].legend(fontsize=8, loc="best")
         axes[0].grid(True, alpha=0.3)
-        axes[1].axhline(0.01 * rho, color="k", ls=":", lw=1, label="1 % of rho")
+        axes[0].set_title("(a) paths from the start (arrow: initial heading)")
+        axes[1].axhline(0.01 * rho, color="k", ls=":", lw=1, label=f"1 % of rho ({0.01 * rho:g} m)")
         axes[1].set_xlabel("t [s]")
         axes[1].set_ylabel("distance from the ring [m]")
+        axes[1].set_title("(b) distance from the ring, every method")
         axes[1].grid(True, alpha=0.3)
         axes[1].legend(fontsize=8)
         fig.suptitle(
-            f"start {i}: {row['distance']:g} rho at {row['polar_deg']:g} deg, heading "
-            f"{row['heading']}"
+            f"Entry benchmark, start {i}: {row['distance']:g} rho from the centre at polar angle "
+            f"{row['polar_deg']:g} deg, heading {row['heading']}"
         )
+        settle_legends(fig)
         path = out / f"start{i:02d}.png"
         save_figure(fig, path, dpi=100)
         paths.append(path)

@@ -10,13 +10,14 @@ from matplotlib.figure import Figure
 
 from ringnav.io.outdir import save_figure
 from ringnav.viz.figures import draw_ring
+from ringnav.viz.layout import BACKGROUND, settle_legends
 
 if TYPE_CHECKING:  # pragma: no cover
     from ringnav.results import RunResult
 
 
 def save_estimation_figure(result: RunResult, path: Path) -> Path:
-    """Three panels: true and estimated paths, position error, heading error.
+    """Three panels: true and estimated paths, position error [m], heading error [rad].
 
     Shaded spans mark where the runtime's watchdog held the robot stopped.
     """
@@ -32,14 +33,14 @@ def save_estimation_figure(result: RunResult, path: Path) -> Path:
     axes[0].set_xlabel("x [m]")
     axes[0].set_ylabel("y [m]")
     axes[0].set_title("(a) path: truth and odometry + gyro estimate")
-    axes[1].plot(t, 100.0 * np.asarray(sig["est_pos_error"]), color="tab:red", lw=1.1)
+    axes[1].plot(t, sig["est_pos_error"], color="tab:red", lw=1.1)
     axes[1].set_xlabel("t [s]")
-    axes[1].set_ylabel("[cm]")
-    axes[1].set_title("(b) position error |p_hat - p|")
-    axes[2].plot(t, np.degrees(sig["est_theta_error"]), color="tab:purple", lw=1.1)
+    axes[1].set_ylabel(r"$\|\hat p - p\|$ [m]")
+    axes[1].set_title("(b) position error of the estimate")
+    axes[2].plot(t, sig["est_theta_error"], color="tab:purple", lw=1.1)
     axes[2].set_xlabel("t [s]")
-    axes[2].set_ylabel("[deg]")
-    axes[2].set_title(r"(c) heading error $\hat\theta - \theta$")
+    axes[2].set_ylabel(r"$\hat\theta - \theta$ [rad]")
+    axes[2].set_title("(c) heading error of the estimate")
     stopped = np.asarray(sig["watchdog"]) > 0.5
     if np.any(stopped):
         for ax in axes[1:]:
@@ -52,12 +53,15 @@ def save_estimation_figure(result: RunResult, path: Path) -> Path:
                 color="0.8",
                 alpha=0.6,
                 label="watchdog stop",
+                gid=BACKGROUND,
             )
     for ax in axes:
         ax.grid(True, alpha=0.3)
         if ax.get_legend_handles_labels()[0]:
             ax.legend(fontsize=8)
     name = result.scenario.name
-    fig.suptitle(f"{name}: state estimator against ground truth")
+    label = result.scenario.config.scenario.figure or name
+    fig.suptitle(f"{label} (scenario {name}): odometry + gyro estimate against ground truth")
+    settle_legends(fig)
     save_figure(fig, path, dpi=110)
     return path

@@ -151,9 +151,7 @@ def panel_lyapunov(fig: Figure, spec: SubplotSpec, traj: Trajectory, ring: Ring)
     return [ax]
 
 
-def panel_disturbances(
-    fig: Figure, spec: SubplotSpec, traj: Trajectory, ring: Ring
-) -> list[Axes]:
+def panel_disturbances(fig: Figure, spec: SubplotSpec, traj: Trajectory, ring: Ring) -> list[Axes]:
     """(g) The matched disturbances: d1 (on v) in m/s above d2 (on omega) in rad/s."""
     del ring
     top, bottom = _stacked(fig, spec)

@@ -45,7 +45,7 @@ class AnimationOptions:
     size : float
         Figure width and height, inches.
     dpi : int
-        Pixels per inch: the GIF is ``size * dpi`` pixels square.
+        Pixels per inch: the GIF is ``size * dpi`` pixels square (default 640 x 640).
     """
 
     fps: float = 20.0
@@ -55,8 +55,8 @@ class AnimationOptions:
     body_length: float = 0.23
     body_width: float = 0.12
     min_body_fraction: float = 0.05
-    size: float = 4.0
-    dpi: int = 80
+    size: float = 6.4
+    dpi: int = 100
 
     def __post_init__(self) -> None:
         require_positive("fps", self.fps)

@@ -2,13 +2,15 @@
 
 :func:`legend_hits` lists the data artists a legend covers (lines and markers by
 their segments, filled areas by their outline); :func:`settle_legends` moves
-each axes legend to the first corner where it covers nothing, or outside the
-axes when no corner is free. Artists whose ``gid`` is :data:`BACKGROUND` (shaded
-time spans) may be covered.
+each axes legend to the first corner where it covers nothing, else adds headroom
+above the data, else puts it outside the axes. Artists whose ``gid`` is :data:`BACKGROUND` (shaded
+time spans) may be covered. :func:`unreadable` lists what a reader would stumble
+on in a figure (the tests run it on every figure the package draws).
 """
 
 from __future__ import annotations
 
+import re
 from typing import Any
 
 import numpy as np
@@ -27,7 +29,7 @@ from matplotlib.transforms import Bbox
 BACKGROUND = "background"
 
 #: Corners tried, in order, before a legend goes outside its axes.
-CORNERS = (
+CORNERS: tuple[Any, ...] = (
     "upper right",
     "upper left",
     "lower right",
@@ -67,7 +69,7 @@ def _segments_hit(xy: np.ndarray, box: Bbox) -> bool:
 
 def _outline_hit(path: MplPath, box: Bbox) -> bool:
     inside = path.contains_points(box.corners())
-    return bool(np.any(inside)) or _segments_hit(path.vertices, box)
+    return bool(np.any(inside)) or _segments_hit(np.asarray(path.vertices, dtype=float), box)
 
 
 def _data_artists(ax: Axes) -> list[Artist]:
@@ -80,7 +82,8 @@ def _data_artists(ax: Axes) -> list[Artist]:
 
 def _hits(artist: Artist, box: Bbox) -> bool:
     if isinstance(artist, Line2D):
-        xy = artist.get_transform().transform(np.asarray(artist.get_xydata(), dtype=float))
+        data = np.asarray(artist.get_xydata(), dtype=float)
+        xy = artist.get_transform().transform(data)
         return _segments_hit(xy, box)
     if isinstance(artist, PolyCollection):
         tr = artist.get_transform()
@@ -213,3 +216,42 @@ def _settle_fixed(fig: Figure) -> None:
         need = max(need, leg.get_window_extent(renderer).width + 0.03 * fig.bbox.width)
     if need:
         fig.subplots_adjust(right=fig.subplotpars.right - need / fig.bbox.width)
+
+
+#: A label names its quantity and, in brackets, its unit: "e3 [rad]", never just "[rad]".
+LABEL = re.compile(r"\S.*\[[^\]]+\]")
+
+
+def _has_data(ax: Axes) -> bool:
+    return bool(ax.lines or ax.collections or ax.images or ax.patches)
+
+
+def _x_labelled(ax: Axes) -> bool:
+    if LABEL.match(ax.get_xlabel()):
+        return True
+    siblings = ax.get_shared_x_axes().get_siblings(ax)
+    return any(LABEL.match(other.get_xlabel()) for other in siblings if other is not ax)
+
+
+def unreadable(fig: Figure) -> list[str]:
+    """What a reader would stumble on: axes without a quantity-and-unit label on x and y
+    ("e3 [rad]", not "[rad]"; a stacked axis may take x from the axis it shares), colorbars
+    without one, and legends that cover data (:func:`figure_legend_hits`). Empty when fine.
+    """
+    found = []
+    for i, ax in enumerate(fig.axes):
+        if hasattr(ax, "_colorbar"):  # a colorbar: its label is on the long axis
+            cb = ax._colorbar
+            label = cb.ax.get_ylabel() if cb.orientation == "vertical" else cb.ax.get_xlabel()
+            if not LABEL.match(label):
+                found.append(f"colorbar {i}: label {label!r}")
+            continue
+        if not _has_data(ax):
+            continue
+        if not LABEL.match(ax.get_ylabel()):
+            found.append(f"axes {i} ({ax.get_title()!r}): y label {ax.get_ylabel()!r}")
+        if not _x_labelled(ax):
+            found.append(f"axes {i} ({ax.get_title()!r}): x label {ax.get_xlabel()!r}")
+    for labels, hit in figure_legend_hits(fig).items():
+        found.append(f"legend [{labels}] covers {len(hit)} data artists")
+    return found

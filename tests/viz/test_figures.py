@@ -1,0 +1,136 @@
+"""The figures a reader sees: labelled axes, legends off the data, chattering drawn as
+mean and envelope, disturbances shown, SI units, titles that say what the figure is.
+
+Checked on the matplotlib Figure objects (:func:`ringnav.viz.layout.unreadable`), not on
+pixels.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+from matplotlib.collections import PolyCollection
+from matplotlib.figure import Figure
+
+from ringnav.runner import RunResult, run
+from ringnav.scenarios.loader import load_scenario
+from ringnav.viz import compare, figures
+from ringnav.viz.figures import figure_title, panel_figure, panels_of, run_figure
+from ringnav.viz.layout import unreadable as problems
+
+
+@pytest.fixture(scope="module")
+def explicit() -> RunResult:
+    return run(load_scenario("fig2", ["sim.t_final=3.0"]))
+
+
+@pytest.fixture(scope="module")
+def implicit() -> RunResult:
+    return run(load_scenario("fig2", ["sim.t_final=3.0", "controller.sign=implicit"]))
+
+
+@pytest.fixture(scope="module")
+def disturbed() -> RunResult:
+    return run(load_scenario("fig3", ["sim.t_final=3.0"]))
+
+
+def _by_ylabel(fig: Figure, text: str) -> Any:
+    return next(ax for ax in fig.axes if ax.get_ylabel() == text)
+
+
+def test_every_run_figure_and_panel_is_labelled_and_uncovered(
+    explicit: RunResult, disturbed: RunResult
+) -> None:
+    for res in (explicit, disturbed):
+        fig = run_figure(res.trajectory, res.ring, title=figure_title(res))
+        assert problems(fig) == []
+        for name in panels_of(res.trajectory):
+            assert problems(panel_figure(name, res.trajectory, res.ring)) == [], name
+
+
+def test_each_axis_holds_one_unit(explicit: RunResult) -> None:
+    fig = run_figure(explicit.trajectory, explicit.ring)
+    units = {ax.get_ylabel().rsplit("[", 1)[1] for ax in fig.axes}
+    assert {"m]", "rad]", "m/s]", "rad/s]", "m$^2$]"} <= units
+    # e1, e2 (m) and e3 (rad) on separate axes; v (m/s) and omega (rad/s) too
+    assert _by_ylabel(fig, "$e_1$, $e_2$ [m]") is not _by_ylabel(fig, "$e_3$ [rad]")
+    v_ax = _by_ylabel(fig, "$v$ [m/s]")
+    assert all("omega" not in line.get_label() for line in v_ax.lines)
+
+
+def test_chattering_v_is_drawn_as_mean_and_envelope(explicit: RunResult) -> None:
+    v_ax = _by_ylabel(run_figure(explicit.trajectory, explicit.ring), "$v$ [m/s]")
+    (band,) = [c for c in v_ax.collections if isinstance(c, PolyCollection)]
+    assert "min-max over" in band.get_label()
+    (mean,) = [ln for ln in v_ax.lines if "mean over" in ln.get_label()]
+    assert mean.get_label().endswith(" s")  # the window is named, in seconds
+    # on the ring the explicit sign swings v between -0.5 and 4.5 m/s; the mean is ~ v_r = 2
+    t, y = np.asarray(mean.get_xdata()), np.asarray(mean.get_ydata())
+    late = (t > 2.5) & (t < 2.9)
+    assert np.all(np.abs(y[late] - 2.0) < 0.1)
+    xy = band.get_paths()[0].vertices
+    on_ring = xy[(xy[:, 0] > 2.5) & (xy[:, 0] < 2.9), 1]
+    assert on_ring.min() == pytest.approx(-0.5, abs=0.05)
+    assert on_ring.max() == pytest.approx(4.5, abs=0.05)
+
+
+def test_a_smooth_input_keeps_the_plain_line(implicit: RunResult) -> None:
+    v_ax = _by_ylabel(run_figure(implicit.trajectory, implicit.ring), "$v$ [m/s]")
+    assert not [c for c in v_ax.collections if isinstance(c, PolyCollection)]
+    assert [ln.get_label() for ln in v_ax.lines] == ["$v$"]
+
+
+def test_disturbed_run_plots_d1_d2_and_says_so(disturbed: RunResult, explicit: RunResult) -> None:
+    fig = run_figure(disturbed.trajectory, disturbed.ring, title=figure_title(disturbed))
+    d1 = _by_ylabel(fig, "$d_1$ [m/s]")
+    d2 = _by_ylabel(fig, "$d_2$ [rad/s]")
+    t = disturbed.trajectory.t
+    assert np.max(np.asarray(d1.lines[0].get_ydata())) == pytest.approx(
+        np.max(0.25 * np.sin(0.5 * t)), rel=1e-6
+    )
+    assert np.asarray(d2.lines[0].get_ydata())[0] == pytest.approx(0.15)
+    title = fig.get_suptitle()
+    assert title.startswith("Fig. 3: VdP reference, d1 = 0.25 sin(0.5 t)")
+    assert "disturbed" in title
+    assert "disturbances" not in panels_of(explicit.trajectory)
+    assert "disturbed" not in figure_title(explicit)
+
+
+def test_suptitle_comes_from_the_scenario_description(explicit: RunResult) -> None:
+    assert figure_title(explicit) == (
+        "Fig. 2: VdP reference, no disturbance, paper gains and start (scenario fig2)"
+    )
+
+
+def capture(monkeypatch: pytest.MonkeyPatch, *modules: Any) -> list[Figure]:
+    """Figures the modules would save, kept instead of written."""
+    saved: list[Figure] = []
+    for module in modules:
+        monkeypatch.setattr(module, "save_figure", lambda fig, path, **kw: saved.append(fig))
+    return saved
+
+
+def test_comparison_figure_is_labelled_with_one_legend_outside(
+    explicit: RunResult, implicit: RunResult, monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+) -> None:
+    saved = capture(monkeypatch, compare)
+    compare.save_comparison(
+        [explicit, implicit], ["explicit", "implicit"], tmp_path / "c.png", title="Fig. 8: test"
+    )
+    (fig,) = saved
+    assert problems(fig) == []
+    assert fig.get_suptitle() == "Fig. 8: test"
+    assert len(fig.legends) == 1
+    assert all(ax.get_legend() is None for ax in fig.axes)
+    texts = [t.get_text() for t in fig.legends[0].get_texts()]
+    assert texts[:3] == ["ring", "explicit", "implicit"]
+
+
+def test_portrait_is_labelled(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
+    saved = capture(monkeypatch, figures)
+    figures.save_run_figures(run(load_scenario("fig1", ["sim.t_final=2.0"])), tmp_path)
+    (fig,) = saved
+    assert problems(fig) == []
