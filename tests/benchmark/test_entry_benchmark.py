@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from matplotlib.figure import Figure
 
 from ringnav.benchmark import (
     METHODS,
@@ -23,6 +24,7 @@ from ringnav.controllers.base import InputLimits
 from ringnav.errors import ConfigError
 from ringnav.references.ring import Ring
 from ringnav.sim.trajectory import SIGNALS, Trajectory
+from ringnav.viz.layout import unreadable
 
 
 def test_start_set_is_directions_by_distances_by_headings() -> None:
@@ -63,7 +65,14 @@ def test_every_method_reaches_the_ring_from_2_rho() -> None:
         assert np.all(r.metrics["peak_abs_omega"] <= 6.0 + 1e-12), name
 
 
-def test_benchmark_writes_tables_and_plots(tmp_path: Path) -> None:
+def test_benchmark_writes_tables_and_plots(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    import ringnav.viz.benchmark as viz
+
+    figures: list[Figure] = []
+    save = viz.save_figure
+    monkeypatch.setattr(
+        viz, "save_figure", lambda fig, path, **kw: (figures.append(fig), save(fig, path, **kw))
+    )
     starts = StartSet(
         ring=Ring(rho=2.0), n_directions=1, distances=(1.2, 4.0), headings=("toward", "away")
     )
@@ -89,6 +98,9 @@ def test_benchmark_writes_tables_and_plots(tmp_path: Path) -> None:
     pngs = sorted((tmp_path / "plots").glob("start*.png"))
     assert len(pngs) == 3  # one per distance, plus the farthest facing away
     assert all(p.stat().st_size > 1000 for p in pngs)
+    assert len(figures) == 3
+    for fig in figures:
+        assert unreadable(fig) == [], fig.get_suptitle()
 
 
 def _traj(x: np.ndarray, y: np.ndarray, v: np.ndarray, w: np.ndarray, dt: float) -> Trajectory:

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from matplotlib.figure import Figure
 from PIL import Image
 
 from ringnav.errors import ConfigError
@@ -47,6 +48,32 @@ def test_real_time_gif(short_run: RunResult, tmp_path: Path) -> None:
     assert size == (640, 640)  # 6.4 in at 100 dpi
     assert set(durations) == {50}
     assert 5_000 < (tmp_path / "a.gif").stat().st_size < 2_000_000
+
+
+def test_gif_fonts_are_readable_and_the_legend_is_below_the_plot(
+    short_run: RunResult, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import ringnav.viz.animate as module
+
+    figures: list[Figure] = []
+    render = module._render
+
+    def keep(fig: Figure, *args: Any) -> Any:
+        figures.append(fig)
+        return render(fig, *args)
+
+    monkeypatch.setattr(module, "_render", keep)
+    animate_run(short_run, tmp_path / "a.gif")
+    (fig,) = figures
+    ax = fig.axes[0]
+    renderer = fig.canvas.get_renderer()  # type: ignore[attr-defined]
+    assert ax.get_legend() is None
+    (legend,) = fig.legends
+    assert not legend.get_window_extent(renderer).overlaps(ax.get_window_extent(renderer))
+    assert min(t.get_fontsize() for t in legend.get_texts()) >= 10
+    assert ax.xaxis.label.get_fontsize() >= 10
+    assert min(t.get_fontsize() for t in ax.get_xticklabels()) >= 10
+    assert ax.get_title() == "Fig. 2 (scenario fig2)"
 
 
 def test_frame_cap_and_duration(short_run: RunResult, tmp_path: Path) -> None:

@@ -15,9 +15,11 @@ import pytest
 from matplotlib.collections import PolyCollection
 from matplotlib.figure import Figure
 
+from ringnav.io.outdir import save_figure
+from ringnav.references.ring import Ring
 from ringnav.runner import RunResult, run
 from ringnav.scenarios.loader import load_scenario
-from ringnav.viz import compare, figures
+from ringnav.viz import batch_figures, compare, estimation, figures
 from ringnav.viz.figures import figure_title, panel_figure, panels_of, run_figure
 from ringnav.viz.layout import unreadable as problems
 
@@ -106,10 +108,15 @@ def test_suptitle_comes_from_the_scenario_description(explicit: RunResult) -> No
 
 
 def capture(monkeypatch: pytest.MonkeyPatch, *modules: Any) -> list[Figure]:
-    """Figures the modules would save, kept instead of written."""
+    """Figures the modules save, kept (and still written)."""
     saved: list[Figure] = []
+
+    def keep(fig: Figure, path: Path, **kw: Any) -> None:
+        saved.append(fig)
+        save_figure(fig, path, **kw)
+
     for module in modules:
-        monkeypatch.setattr(module, "save_figure", lambda fig, path, **kw: saved.append(fig))
+        monkeypatch.setattr(module, "save_figure", keep)
     return saved
 
 
@@ -134,3 +141,66 @@ def test_portrait_is_labelled(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -
     figures.save_run_figures(run(load_scenario("fig1", ["sim.t_final=2.0"])), tmp_path)
     (fig,) = saved
     assert problems(fig) == []
+
+
+def test_estimation_figure_is_in_si_units(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
+    pytest.importorskip("mujoco")
+    res = run(load_scenario("exp7", ["sim.t_final=2"]))
+    saved = capture(monkeypatch, estimation)
+    estimation.save_estimation_figure(res, tmp_path / "estimation.png")
+    (fig,) = saved
+    assert problems(fig) == []
+    labels = [ax.get_ylabel() for ax in fig.axes]
+    assert labels[1].endswith("[m]")
+    assert labels[2].endswith("[rad]")
+    # metres, not centimetres: the plotted error is the recorded one
+    line = fig.axes[1].lines[0]
+    assert np.array_equal(line.get_ydata(), res.trajectory.signals["est_pos_error"])
+    assert fig.get_suptitle().startswith("Fig. 7 (scenario exp7)")
+
+
+RING = Ring(cx=0.0, cy=0.0, rho=2.0, direction="cw")
+
+
+def test_study_figures_are_labelled(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
+    saved = capture(monkeypatch, batch_figures)
+    rng = np.random.default_rng(0)
+    g = np.linspace(-6, 6, 7)
+    x, y = np.meshgrid(g, g)
+    names = ("peak_pos_error", "peak_abs_omega", "peak_abs_v", "time_to_ring")
+    refs, headings = ("vdp", "circle"), ("toward-centre", "along-ring")
+    masked = np.hypot(x, y) < 1
+    metrics = {
+        r: {h: {n: rng.uniform(0.1, 5, x.shape) for n in names} for h in headings} for r in refs
+    }
+    fails = {r: {h: np.abs(x) > 5 for h in headings} for r in refs}
+    data = {"x": x, "y": y, "ring": RING, "metrics": metrics, "fails": fails, "masked": masked}
+    batch_figures.entry_map_figures({**data, "t_final": 8.0}, tmp_path)
+    D = np.linspace(0, 3.75, 5)
+    measured = {
+        "sinusoid": {"ultimate_abs_e1": D / 3 + 1e-3, "ultimate_abs_sin_e3": D / 10 + 1e-4},
+        "random": {
+            "ultimate_abs_e1": np.tile(D[:, None] / 4, 2),
+            "ultimate_abs_sin_e3": np.tile(D[:, None] / 12, 2),
+        },
+    }
+    failed = {"sinusoid": np.zeros(5, bool), "random": np.zeros((5, 2), bool)}
+    bound = {"bound_e1": D / 2, "bound_sin_e3": D / 8}
+    batch_figures.disturbance_bound_figure(
+        {"D": D, "ks": 2.5, "dt": 1e-3, "measured": measured, "failed": failed, **bound}, tmp_path
+    )
+    factor = np.array([0.25, 0.5, 1.0, 2.0, 4.0])
+    gains = ("k1", "k2", "k3", "ks")
+    metric_names = ("peak_abs_v", "peak_abs_omega", "final_radius_error")
+    batch_figures.gains_figure(
+        {
+            "metric_names": metric_names,
+            "factor": factor,
+            "metrics": {k: {n: rng.uniform(1, 2, 5) for n in metric_names} for k in gains},
+            "base": "fig3",
+        },
+        tmp_path,
+    )
+    assert len(saved) == 5
+    for fig in saved:
+        assert problems(fig) == [], fig.get_suptitle()
