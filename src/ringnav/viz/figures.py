@@ -22,7 +22,7 @@ from matplotlib.gridspec import SubplotSpec
 
 from ringnav.io.outdir import save_figure
 from ringnav.references.ring import Ring
-from ringnav.viz.layout import settle_legends
+from ringnav.viz.layout import BACKGROUND, settle_legends
 from ringnav.viz.signals import chatters, envelope, moving_band
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -152,14 +152,21 @@ def panel_lyapunov(fig: Figure, spec: SubplotSpec, traj: Trajectory, ring: Ring)
 
 
 def panel_disturbances(fig: Figure, spec: SubplotSpec, traj: Trajectory, ring: Ring) -> list[Axes]:
-    """(g) The matched disturbances: d1 (on v) in m/s above d2 (on omega) in rad/s."""
+    """(g) The matched disturbances: d1 (on v) in m/s above d2 (on omega) in rad/s.
+
+    For a physics plant d1, d2 are what the unicycle (1)-(3) would call a matched
+    disturbance: the true velocities minus the commands held over the period.
+    """
     del ring
     top, bottom = _stacked(fig, spec)
+    effective = traj.params.get("plant.kind", "ideal") != "ideal"
     _plot(top, traj.t, traj.d1, lw=1.2, color="tab:brown", label="$d_1$")
     _plot(bottom, traj.t, traj.d2, lw=1.2, color="tab:olive", label="$d_2$")
     top.set_ylabel("$d_1$ [m/s]")
     bottom.set_ylabel("$d_2$ [rad/s]")
-    top.set_title("(g) disturbances")
+    top.set_title(
+        "(g) effective disturbances: true - commanded" if effective else "(g) disturbances"
+    )
     return [top, bottom]
 
 
@@ -243,7 +250,10 @@ def figure_title(result: RunResult) -> str:
         head = desc or label or name
     title = f"{head} (scenario {name})"
     if is_disturbed(result.trajectory):
-        title += "; disturbed run: d1, d2 in (g)"
+        if result.scenario.config.plant.kind != "ideal":
+            title += "; (g): true minus commanded velocities"
+        else:
+            title += "; disturbed run: d1, d2 in (g)"
     return title
 
 
@@ -263,7 +273,16 @@ def portrait_figure(result: RunResult) -> Figure:
     norm[norm == 0] = 1.0
     fig = Figure(figsize=(6.5, 6.5), layout="constrained")
     ax = fig.subplots()
-    ax.quiver(gx, gy, f[..., 0] / norm, f[..., 1] / norm, color="0.55", width=0.002, scale=40)
+    ax.quiver(  # the field is the background: a legend may cover some arrows
+        gx,
+        gy,
+        f[..., 0] / norm,
+        f[..., 1] / norm,
+        color="0.55",
+        width=0.002,
+        scale=40,
+        gid=BACKGROUND,
+    )
     draw_ring(ax, ring, label=f"limit cycle r = {rho:g} m")
     ax.plot(traj.x_r, traj.y_r, color="tab:red", lw=1.6, label="VdP trajectory")
     ax.plot(traj.x_r[0], traj.y_r[0], "o", color="tab:red")
