@@ -4,16 +4,19 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
+from typing import Any
 
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
+from matplotlib.figure import Figure
 
 from ringnav.cli import main
 from ringnav.errors import ConfigError
 from ringnav.faults import Faults, dead_zone
 from ringnav.scenarios.loader import load_scenario
 from ringnav.studies import faults as study
+from ringnav.viz.layout import unreadable
 
 
 @given(p=st.floats(-2, 2, allow_nan=False))
@@ -45,8 +48,18 @@ def test_slip_needs_physics() -> None:
         run(sc)
 
 
-def test_study_reports_hold_and_watchdog(tmp_path: Path) -> None:
+def test_study_reports_hold_and_watchdog(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     pytest.importorskip("mujoco")
+    import ringnav.viz.faults as viz
+
+    figures: list[Figure] = []
+    save = viz.save_figure
+
+    def keep(fig: Figure, path: Path, **kw: Any) -> None:
+        figures.append(fig)
+        save(fig, path, **kw)
+
+    monkeypatch.setattr(viz, "save_figure", keep)
     cases = [
         study.FaultCase("none", 0.0, "", {}),
         study.FaultCase(
@@ -68,6 +81,9 @@ def test_study_reports_hold_and_watchdog(tmp_path: Path) -> None:
     assert {p.name for p in paths} == {"faults.csv", "faults.md", "faults.png", "watchdog.png"}
     table = (tmp_path / "faults.md").read_text()
     assert "| blackout | 2 s |" in table
+    assert len(figures) == 2
+    for fig in figures:  # labelled in SI units, legends off the data
+        assert unreadable(fig) == [], fig.get_suptitle()
 
 
 def test_cli_study_faults(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:

@@ -17,6 +17,7 @@ from matplotlib.figure import Figure
 
 from ringnav.io.outdir import save_figure
 from ringnav.references.ring import Ring
+from ringnav.results import PhaseScan
 from ringnav.runner import RunResult, run
 from ringnav.scenarios.loader import load_scenario
 from ringnav.viz import batch_figures, compare, estimation, figures
@@ -204,3 +205,17 @@ def test_study_figures_are_labelled(monkeypatch: pytest.MonkeyPatch, tmp_path: P
     assert len(saved) == 5
     for fig in saved:
         assert problems(fig) == [], fig.get_suptitle()
+
+
+def test_phase_scan_figure_is_labelled(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
+    saved = capture(monkeypatch, compare)
+    phase = np.linspace(-np.pi, np.pi, 73)
+    scan = PhaseScan(
+        phase=phase,
+        peak_abs_v={"cw": 5 + np.cos(phase), "ccw": 5 + np.sin(phase)},
+        peak_abs_omega={"cw": 12 + 10 * np.cos(phase), "ccw": 12 + 10 * np.sin(phase)},
+        nearest_phase=3.05,
+    )
+    compare.save_phase_scan(scan, tmp_path / "scan.png")
+    (fig,) = saved
+    assert problems(fig) == []

@@ -3,9 +3,10 @@
 :func:`legend_hits` lists the data artists a legend covers (lines and markers by
 their segments, filled areas by their outline); :func:`settle_legends` moves
 each axes legend to the first corner where it covers nothing, else adds headroom
-above the data, else puts it outside the axes. Artists whose ``gid`` is :data:`BACKGROUND` (shaded
-time spans) may be covered. :func:`unreadable` lists what a reader would stumble
-on in a figure (the tests run it on every figure the package draws).
+above the data, else puts it outside the axes. Artists whose ``gid`` is
+:data:`BACKGROUND` (shaded time spans, a vector field) may be covered.
+:func:`unreadable` lists what a reader would stumble on in a figure (the tests
+run it on every kind of PNG figure the package writes).
 """
 
 from __future__ import annotations
