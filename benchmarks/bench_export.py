@@ -81,14 +81,17 @@ def main() -> None:
                 summary = write_run_bag(result, path, opts)
                 best = min(best, time.perf_counter() - t0)
             rows.append((label, summary.messages, best, folder_size(path)))
-        best = float("inf")
-        for r in range(args.repeat):
-            gif = Path(tmp) / f"anim{r}.gif"
-            t0 = time.perf_counter()
-            anim = animate_run(result, gif, AnimationOptions())
-            best = min(best, time.perf_counter() - t0)
-        label = f"GIF (matplotlib), {anim.frames} frames, 320x320 px"
-        rows.append((label, anim.frames, best, gif.stat().st_size))
+        for gif_opts in (AnimationOptions(), AnimationOptions(size=4.0, dpi=80)):
+            best = float("inf")
+            for r in range(args.repeat):
+                gif = Path(tmp) / f"anim{r}.gif"
+                t0 = time.perf_counter()
+                anim = animate_run(result, gif, gif_opts)
+                best = min(best, time.perf_counter() - t0)
+            px = round(gif_opts.size * gif_opts.dpi)
+            default = " (default)" if gif_opts == AnimationOptions() else ""
+            label = f"GIF (matplotlib), {anim.frames} frames, {px}x{px} px{default}"
+            rows.append((label, anim.frames, best, gif.stat().st_size))
         rows.append(mujoco_row(result, Path(tmp), args.repeat))
 
     lines = [
