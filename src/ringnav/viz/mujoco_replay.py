@@ -155,7 +155,7 @@ def animate_mujoco(
     RendererUnavailable
         No headless OpenGL context can be created.
     """
-    from PIL import Image, ImageDraw
+    from PIL import Image, ImageDraw, ImageFont
 
     opts = options or AnimationOptions()
     sig = {k: np.asarray(v, dtype=np.float64) for k, v in signals.items()}
@@ -171,6 +171,7 @@ def animate_mujoco(
     model = mujoco.MjModel.from_xml_string(replay_xml(limits=limits, scale=scale, options=opts))
     data = mujoco.MjData(model)
     px = round(opts.size * opts.dpi)
+    font = ImageFont.load_default(size=max(11, px // 36))  # 18 px text on the 640 px GIF
     try:
         renderer = mujoco.Renderer(model, px, px)
     except Exception as exc:  # no GL context: mujoco raises several kinds
@@ -213,7 +214,7 @@ def animate_mujoco(
             _add_trail(mujoco, renderer.scene, xy, robot_rgba, 0.003)
             image = Image.fromarray(renderer.render())
             draw = ImageDraw.Draw(image)
-            draw.text((6, 4), f"{title}  t = {t[k]:5.2f} s".strip(), fill=(0, 0, 0))
+            draw.text((8, 6), f"{title}  t = {t[k]:5.2f} s".strip(), fill=(0, 0, 0), font=font)
             images.append(to_palette(np.asarray(image)))
     finally:
         renderer.close()
