@@ -158,6 +158,11 @@ def test_estimation_figure_is_in_si_units(monkeypatch: pytest.MonkeyPatch, tmp_p
     line = fig.axes[1].lines[0]
     assert np.array_equal(line.get_ydata(), res.trajectory.signals["est_pos_error"])
     assert fig.get_suptitle().startswith("Fig. 7 (scenario exp7)")
+    # the replica's d1, d2 are true minus commanded velocities, not an applied disturbance
+    title = figure_title(res)
+    assert "true minus commanded" in title
+    assert "disturbed run" not in title
+    assert problems(run_figure(res.trajectory, res.ring, title=title)) == []
 
 
 RING = Ring(cx=0.0, cy=0.0, rho=2.0, direction="cw")

@@ -164,9 +164,7 @@ def panel_disturbances(fig: Figure, spec: SubplotSpec, traj: Trajectory, ring: R
     _plot(bottom, traj.t, traj.d2, lw=1.2, color="tab:olive", label="$d_2$")
     top.set_ylabel("$d_1$ [m/s]")
     bottom.set_ylabel("$d_2$ [rad/s]")
-    top.set_title(
-        "(g) effective disturbances: true - commanded" if effective else "(g) disturbances"
-    )
+    top.set_title("(g) effective disturbances" if effective else "(g) disturbances")
     return [top, bottom]
 
 
