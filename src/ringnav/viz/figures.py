@@ -40,7 +40,8 @@ def _plot(ax: Axes, t: np.ndarray, y: np.ndarray, **kw: object) -> None:
 
 
 def plot_input(ax: Axes, t: np.ndarray, y: np.ndarray, label: str, color: str) -> None:
-    """A control input: the plain line, or its moving mean and envelope when it chatters.
+    """An input (or disturbance): the plain line, or its moving mean and envelope when
+    it chatters.
 
     The window (:data:`~ringnav.viz.signals.CHATTER_WINDOW`) is named in the legend.
     """
@@ -155,13 +156,14 @@ def panel_disturbances(fig: Figure, spec: SubplotSpec, traj: Trajectory, ring: R
     """(g) The matched disturbances: d1 (on v) in m/s above d2 (on omega) in rad/s.
 
     For a physics plant d1, d2 are what the unicycle (1)-(3) would call a matched
-    disturbance: the true velocities minus the commands held over the period.
+    disturbance: the true velocities minus the commands held over the period; they
+    chatter with the commands and are then drawn as moving mean and envelope.
     """
     del ring
     top, bottom = _stacked(fig, spec)
     effective = traj.params.get("plant.kind", "ideal") != "ideal"
-    _plot(top, traj.t, traj.d1, lw=1.2, color="tab:brown", label="$d_1$")
-    _plot(bottom, traj.t, traj.d2, lw=1.2, color="tab:olive", label="$d_2$")
+    plot_input(top, traj.t, traj.d1, "$d_1$", "tab:brown")
+    plot_input(bottom, traj.t, traj.d2, "$d_2$", "tab:olive")
     top.set_ylabel("$d_1$ [m/s]")
     bottom.set_ylabel("$d_2$ [rad/s]")
     top.set_title("(g) effective disturbances" if effective else "(g) disturbances")
