@@ -69,3 +69,12 @@ def test_envelope_keeps_every_bucket_extreme() -> None:
     assert yy.size <= MAX_POINTS + 2
     assert yy.max() == y.max()
     assert yy.min() == y.min()
+
+
+def test_a_gap_of_non_finite_samples_stays_local() -> None:
+    y = period2(np.full(T.size, 2.0), 2.5)
+    y[5000:5100] = np.nan  # a stretch the run could not record
+    band = moving_band(T, y)
+    far = np.abs(band.t - 5.05) > 0.5
+    assert np.all(np.isfinite(band.mean[far]))
+    assert np.allclose(band.mean[far & (band.t > 0.5) & (band.t < 19.5)], 2.0, atol=0.02)

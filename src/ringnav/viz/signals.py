@@ -73,12 +73,19 @@ def chatters(y: np.ndarray) -> bool:
 
 
 def _centred_mean(y: np.ndarray, n: int) -> np.ndarray:
-    """Mean over the ``n`` samples centred on each sample; the window shrinks at the ends."""
-    c = np.concatenate(([0.0], np.cumsum(y)))
+    """Mean over the ``n`` samples centred on each sample; the window shrinks at the ends.
+
+    Non-finite samples (a diverged run) are left out; a window with none is NaN.
+    """
+    ok = np.isfinite(y)
+    c = np.concatenate(([0.0], np.cumsum(np.where(ok, y, 0.0))))
+    m = np.concatenate(([0], np.cumsum(ok)))
     k = np.arange(y.size)
     lo = np.maximum(0, k - n // 2)
     hi = np.minimum(y.size, k + n - n // 2)
-    mean: np.ndarray = (c[hi] - c[lo]) / (hi - lo)
+    count = m[hi] - m[lo]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        mean: np.ndarray = np.where(count > 0, (c[hi] - c[lo]) / count, np.nan)
     return mean
 
 
