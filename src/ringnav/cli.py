@@ -99,7 +99,10 @@ def _bag_options(args: argparse.Namespace) -> Any:
     check_bag_path(Path(args.bag))
     check_out_dir(Path(args.bag), field="--bag")
     check_out_dir(Path(args.bag).parent, field="--bag")
-    return BagOptions(rate=None if args.bag_rate == 0 else args.bag_rate)
+    return BagOptions(
+        rate=None if args.bag_rate == 0 else args.bag_rate,
+        cmd_vel_stamped=args.bag_twist_stamped,
+    )
 
 
 def _export(args: argparse.Namespace, result: Any, out: Path, bag_options: Any) -> list[str]:
@@ -225,6 +228,11 @@ def build_parser() -> argparse.ArgumentParser:
         default=100.0,
         metavar="HZ",
         help="publish rate of the bag, Hz (default 100; 0 = every control sample)",
+    )
+    r.add_argument(
+        "--bag-twist-stamped",
+        action="store_true",
+        help="write /cmd_vel as geometry_msgs/TwistStamped (diff_drive_controller since Jazzy)",
     )
     r.add_argument("--animate", action="store_true", help="also write OUT/animation.gif")
     r.set_defaults(handler=cmd_run)

@@ -86,6 +86,15 @@ def published(result: RunResult, name: str, stride: int = 10) -> np.ndarray:
     return np.asarray(result.trajectory.signals[name])[::stride]
 
 
+def window_mean(a: np.ndarray, stride: int = 10) -> np.ndarray:
+    """Mean over each publish period [k, k + stride), at the published samples."""
+    return np.array([np.mean(a[k : k + stride]) for k in range(0, a.size, stride)])
+
+
+def signal(result: RunResult, name: str) -> np.ndarray:
+    return np.asarray(result.trajectory.signals[name])
+
+
 def test_counts_and_timestamps(disturbed: RunResult, bag: dict[str, list]) -> None:
     t = published(disturbed, "t")
     assert t.size == 101
@@ -128,8 +137,9 @@ def test_ground_truth_pose_and_twist(disturbed: RunResult, bag: dict[str, list])
     vx = np.array([m.twist.twist.linear.x for m in msgs])
     vy = np.array([m.twist.twist.linear.y for m in msgs])
     wz = np.array([m.twist.twist.angular.z for m in msgs])
-    speed = published(disturbed, "v") + published(disturbed, "d1")
-    turn = published(disturbed, "omega") + published(disturbed, "d2")
+    # (averaged over each 10-sample publish period, as the pose moved over it)
+    speed = window_mean(signal(disturbed, "v") + signal(disturbed, "d1"))
+    turn = window_mean(signal(disturbed, "omega") + signal(disturbed, "d2"))
     np.testing.assert_allclose(vx[:-1], speed[:-1], rtol=1e-4, atol=2e-4)
     np.testing.assert_allclose(vy, 0.0, atol=1e-6)
     np.testing.assert_allclose(wz[:-1], turn[:-1], atol=2e-4)
@@ -148,8 +158,9 @@ def test_estimate_defaults_to_ground_truth(bag: dict[str, list]) -> None:
 
 def test_commands_reference_and_errors(disturbed: RunResult, bag: dict[str, list]) -> None:
     cmd = [m for _, m in bag["/cmd_vel"]]
-    np.testing.assert_array_equal([m.linear.x for m in cmd], published(disturbed, "v"))
-    np.testing.assert_array_equal([m.angular.z for m in cmd], published(disturbed, "omega"))
+    # the command held over each publish period, averaged
+    np.testing.assert_allclose([m.linear.x for m in cmd], window_mean(signal(disturbed, "v")))
+    np.testing.assert_allclose([m.angular.z for m in cmd], window_mean(signal(disturbed, "omega")))
     assert all(m.linear.y == m.linear.z == m.angular.x == m.angular.y == 0.0 for m in cmd)
     ref = [m for _, m in bag["/reference/odom"]]
     np.testing.assert_array_equal(
@@ -172,12 +183,13 @@ def test_commands_reference_and_errors(disturbed: RunResult, bag: dict[str, list
 
 def test_imu_from_ground_truth(disturbed: RunResult, bag: dict[str, list]) -> None:
     imu = [m for _, m in bag["/imu"]]
-    turn = published(disturbed, "omega") + published(disturbed, "d2")
+    turn = window_mean(signal(disturbed, "omega") + signal(disturbed, "d2"))
     np.testing.assert_allclose([m.angular_velocity.z for m in imu][:-1], turn[:-1], atol=2e-4)
     assert all(m.orientation_covariance[0] == -1.0 for m in imu)  # no orientation estimate
     assert all(m.linear_acceleration.z == pytest.approx(9.80665) for m in imu)
     # lateral specific force of a unicycle: (v + d1) (omega + d2), on average over 10 ms
     speed = published(disturbed, "v") + published(disturbed, "d1")
+    turn = published(disturbed, "omega") + published(disturbed, "d2")
     ay = np.array([m.linear_acceleration.y for m in imu])
     np.testing.assert_allclose(ay[:-1], (speed * turn)[:-1], rtol=0.05, atol=0.05)
 
@@ -233,6 +245,12 @@ def test_optional_signals_are_published(disturbed: RunResult, tmp_path: Path) ->
     assert len(wheels) == n
     assert list(wheels[0].name) == ["left_wheel_joint", "right_wheel_joint"]
     assert wheels[0].velocity.tolist() == [3.0, 4.0]
+    # no encoder angles in the run: positions integrate the wheel speeds from 0
+    t = sig["t"]
+    np.testing.assert_allclose(
+        [list(m.position) for m in wheels], np.column_stack([3.0 * t, 4.0 * t]), atol=1e-12
+    )
+    assert summary.sources["/joint_states.position"] == "integrated wheel speed"
 
 
 def test_reference_only_run(tmp_path: Path) -> None:

@@ -58,3 +58,21 @@ def test_needs_a_single_run() -> None:
         body_twist(np.zeros((2, 5)), np.zeros((2, 5)), np.zeros((2, 5)), np.zeros((2, 5)))
     with pytest.raises(ValueError, match="stride"):
         specific_force(np.arange(3.0), np.zeros(3), np.zeros(3), np.zeros(3), stride=0)
+
+
+def test_period_mean_is_the_window_mean() -> None:
+    from ringnav.io.kinematics import period_mean
+
+    rng = np.random.default_rng(3)
+    a = rng.normal(size=57)
+    for stride in (1, 2, 10, 57, 100):
+        expected = [np.mean(a[k : k + stride]) for k in range(a.size)]
+        np.testing.assert_allclose(period_mean(a, stride), expected, rtol=1e-12, atol=1e-14)
+    # a sign flipping every sample averages to its mean, whatever the phase
+    flip = np.where(np.arange(100) % 2 == 0, 4.5, -0.5)
+    np.testing.assert_allclose(period_mean(flip, 10)[:91], 2.0)
+    # NaN samples (no reading) are left out; a window of NaN stays NaN
+    b = np.array([1.0, np.nan, 3.0, np.nan, np.nan, np.nan])
+    np.testing.assert_array_equal(period_mean(b, 2), [1.0, 3.0, 3.0, np.nan, np.nan, np.nan])
+    with pytest.raises(ValueError, match="stride"):
+        period_mean(b, 0)

@@ -16,10 +16,12 @@ topic              type                             source
                                                     ground truth when the run has none
 /ground_truth/odom nav_msgs/msg/Odometry            ``x, y, theta``
 /reference/odom    nav_msgs/msg/Odometry            ``x_r, y_r, theta_r, v_r, omega_r``
-/cmd_vel           geometry_msgs/msg/Twist          ``v, omega`` (held to the next sample)
+/cmd_vel           geometry_msgs/msg/Twist          ``v, omega`` (held to the next sample);
+                   (or TwistStamped)                averaged over the publish period
 /imu               sensor_msgs/msg/Imu              ``gyro_z, accel_x, accel_y``; ground
                                                     truth rates when absent
-/joint_states      sensor_msgs/msg/JointState       ``wheel_speed_left, wheel_speed_right``
+/joint_states      sensor_msgs/msg/JointState       ``wheel_pos_*`` (or the integral of
+                                                    the speeds), ``wheel_speed_*``
 /tracking_error    geometry_msgs/msg/Vector3Stamped ``e1, e2, e3`` of (22)
 /tf                tf2_msgs/msg/TFMessage           odom -> base_link from /odom
 /ring              nav_msgs/msg/Path                the ring, once, transient-local
@@ -29,6 +31,10 @@ Time: message ``t`` of the run is stamped ``start_ns + round(t * 1e9)``. The
 default start, :data:`~ringnav.io.options.DEFAULT_START_NS` (2023-11-14T22:13:20Z), is fixed so that
 one run always gives the same stamps, and is not zero because ROS tools read a
 zero stamp as "latest" (tf2). Header stamps equal the bag's receive times.
+
+Twists and the gyro's rate are averaged over each publish period
+(:func:`derived_signals`); the estimate's odometry carries the covariance of its
+noise model (:mod:`ringnav.estimation.covariance`).
 """
 
 from __future__ import annotations
@@ -46,7 +52,8 @@ from typing import TYPE_CHECKING, Any, Final
 import numpy as np
 
 from ringnav.errors import ConfigError, require_extra
-from ringnav.io.kinematics import body_twist, specific_force
+from ringnav.estimation.covariance import OdometryNoise, pose_covariance, twist_covariance
+from ringnav.io.kinematics import body_twist, period_mean, specific_force
 from ringnav.io.options import BagOptions
 from ringnav.io.outdir import naming
 from ringnav.references.base import FloatArray
@@ -69,6 +76,7 @@ USED = (
     *REFERENCE,
     *("v", "omega", "e1", "e2", "e3"),
     *("gyro_z", "accel_x", "accel_y", "wheel_speed_left", "wheel_speed_right"),
+    *("wheel_pos_left", "wheel_pos_right"),
 )
 
 
@@ -165,23 +173,60 @@ def single_run(signals: Mapping[str, Any]) -> dict[str, FloatArray]:
     return out
 
 
+def _integral(t: FloatArray, rate: FloatArray) -> FloatArray:
+    """Cumulative trapezoid integral of ``rate`` from 0 at ``t[0]``."""
+    out = np.zeros_like(rate)
+    out[1:] = np.cumsum(0.5 * (rate[1:] + rate[:-1]) * np.diff(t))
+    return out
+
+
 def derived_signals(
-    signals: Mapping[str, Any], stride: int
+    signals: Mapping[str, Any], stride: int, noise: OdometryNoise | None = None
 ) -> tuple[dict[str, FloatArray], dict[str, str]]:
-    """The full-rate rates the bag publishes: twists, IMU, and where each came from."""
+    """The rates the bag publishes at every sample, and where each came from.
+
+    Twists, ``/cmd_vel`` and the gyro's rate are means over the publish period
+    that starts at the sample (:func:`~ringnav.io.kinematics.period_mean`), so a
+    bag published at a fraction of the control rate reports what happened between
+    two messages, not one sample of it. With ``noise`` (a run with an estimator),
+    the estimate's pose and twist covariances come with it.
+    """
     t = np.asarray(signals["t"], dtype=np.float64)
     out: dict[str, FloatArray] = {}
     sources: dict[str, str] = {}
+
+    def mean(a: Any) -> FloatArray:
+        return period_mean(np.asarray(a, dtype=np.float64), stride)
+
+    if _has(signals, ("v", "omega")):
+        out["cmd_v"], out["cmd_omega"] = mean(signals["v"]), mean(signals["omega"])
+    if _has(signals, ("wheel_speed_left", "wheel_speed_right")):
+        for side in ("left", "right"):
+            speed = np.asarray(signals[f"wheel_speed_{side}"], dtype=np.float64)
+            pos = signals.get(f"wheel_pos_{side}")
+            out[f"wheel_pos_{side}"] = (
+                np.asarray(pos, dtype=np.float64) if pos is not None else _integral(t, speed)
+            )
+        sources["/joint_states.position"] = (
+            "encoder counts" if "wheel_pos_left" in signals else "integrated wheel speed"
+        )
     if _has(signals, GROUND_TRUTH) and t.size >= 2:
         vx, vy, wz = body_twist(t, *(np.asarray(signals[n]) for n in GROUND_TRUTH))
-        out |= {"gt_vx": vx, "gt_vy": vy, "gt_wz": wz}
+        out |= {"gt_vx": mean(vx), "gt_vy": mean(vy), "gt_wz": mean(wz)}
         est = ESTIMATE if _has(signals, ESTIMATE) else GROUND_TRUTH
         sources["/odom"] = "estimate" if est is ESTIMATE else "ground truth"
         out["est_x"], out["est_y"], out["est_theta"] = (np.asarray(signals[n]) for n in est)
-        out["est_vx"], out["est_vy"], out["est_wz"] = body_twist(
-            t, out["est_x"], out["est_y"], out["est_theta"]
+        out["est_vx"], out["est_vy"], out["est_wz"] = (
+            mean(a) for a in body_twist(t, out["est_x"], out["est_y"], out["est_theta"])
         )
-        out["imu_wz"] = np.asarray(signals.get("gyro_z", wz))
+        if noise is not None and est is ESTIMATE:
+            out["pose_cov"] = pose_covariance(
+                t, out["est_x"], out["est_y"], out["est_theta"], noise
+            )
+            period = stride * float(t[1] - t[0])
+            out["twist_cov"] = np.tile(twist_covariance(noise, period), (t.size, 1))
+            sources["/odom.covariance"] = "estimator noise model"
+        out["imu_wz"] = mean(signals["gyro_z"]) if "gyro_z" in signals else mean(wz)
         sources["/imu.angular_velocity"] = "gyro_z" if "gyro_z" in signals else "ground truth"
         ax, ay, az = specific_force(t, vx, vy, wz, stride=stride)
         if _has(signals, ("accel_x", "accel_y")):
@@ -194,13 +239,23 @@ def derived_signals(
 
 
 def write_run_bag(result: RunResult, path: Path, options: BagOptions | None = None) -> BagSummary:
-    """:func:`write_bag` for a :class:`~ringnav.results.RunResult` (its ring and scenario)."""
+    """:func:`write_bag` for a :class:`~ringnav.results.RunResult` (its ring and scenario).
+
+    A robot-replica run (``plant.kind`` kinematic or mujoco) gives ``/odom`` the
+    covariance of its estimator's noise model (:mod:`ringnav.estimation.covariance`).
+    """
+    noise = None
+    if result.scenario.config.plant.kind != "ideal":
+        from ringnav.scenarios.build_robot import build_odometry_noise
+
+        noise = build_odometry_noise(result.scenario)
     return write_bag(
         result.trajectory.signals,
         path,
         ring=result.ring,
         params=dict(result.scenario.values),
         options=options,
+        noise=noise,
     )
 
 
@@ -211,6 +266,7 @@ def write_bag(
     ring: Ring | None = None,
     params: Mapping[str, Any] | None = None,
     options: BagOptions | None = None,
+    noise: OdometryNoise | None = None,
 ) -> BagSummary:
     """Write a single run's signals (a ``Trajectory.signals`` or CSV columns) as a bag.
 
@@ -226,6 +282,10 @@ def write_bag(
     params : mapping, optional
         The scenario, stored as JSON in the bag's metadata ``custom_data``.
     options : BagOptions, optional
+    noise : OdometryNoise, optional
+        The estimator's noise figures: ``/odom`` (when it is the estimate) then
+        carries their pose and twist covariances; without, covariances are zero
+        ("unknown").
 
     Returns
     -------
@@ -239,7 +299,7 @@ def write_bag(
     t = sig["t"]
     stride = publish_stride(t, opts.rate)
     idx = np.arange(0, t.size, stride)
-    derived, sources = derived_signals(sig, stride)
+    derived, sources = derived_signals(sig, stride, noise)
     cols = {name: values[idx].tolist() for name, values in {**sig, **derived}.items()}
     stamps = stamps_ns(t[idx], opts.start_ns).tolist()
     msgs = Messages(opts)
@@ -302,7 +362,8 @@ def _sample_messages(
     c = {name: values[k] for name, values in cols.items()}
     if "/odom" in topics:
         est = (c["est_x"], c["est_y"], c["est_theta"], c["est_vx"], c["est_vy"], c["est_wz"])
-        yield "/odom", msgs.odometry(stamp, msgs.opts.base_frame, *est)
+        cov = (c["pose_cov"], c["twist_cov"]) if "pose_cov" in c else None
+        yield "/odom", msgs.odometry(stamp, msgs.opts.base_frame, *est, covariance=cov)
         yield "/tf", msgs.transform(stamp, *est[:3])
     if "/ground_truth/odom" in topics:
         gt = (c["x"], c["y"], c["theta"], c["gt_vx"], c["gt_vy"], c["gt_wz"])
@@ -311,13 +372,17 @@ def _sample_messages(
         ref = (c["x_r"], c["y_r"], c["theta_r"], c["v_r"], 0.0, c["omega_r"])
         yield "/reference/odom", msgs.odometry(stamp, msgs.opts.reference_frame, *ref)
     if "/cmd_vel" in topics:
-        yield "/cmd_vel", msgs.twist(c["v"], c["omega"])
+        yield "/cmd_vel", msgs.command(stamp, c["cmd_v"], c["cmd_omega"])
     if "/imu" in topics:
         yield "/imu", msgs.imu(stamp, c["imu_wz"], c["imu_ax"], c["imu_ay"], c["imu_az"])
     if "/joint_states" in topics:
         yield (
             "/joint_states",
-            msgs.joint_state(stamp, c["wheel_speed_left"], c["wheel_speed_right"]),
+            msgs.joint_state(
+                stamp,
+                (c["wheel_pos_left"], c["wheel_pos_right"]),
+                (c["wheel_speed_left"], c["wheel_speed_right"]),
+            ),
         )
     if "/tracking_error" in topics:
         yield "/tracking_error", msgs.vector3(stamp, c["e1"], c["e2"], c["e3"])

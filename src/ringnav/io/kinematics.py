@@ -105,3 +105,28 @@ def specific_force(
     ax = (v_x[hi] - v_x[lo]) / span - omega_z * v_y
     ay = (v_y[hi] - v_y[lo]) / span + omega_z * v_x
     return ax, ay, az
+
+
+def period_mean(a: FloatArray, stride: int) -> FloatArray:
+    """Mean of ``a`` over each publish period ``[k, k + stride)``, at every sample ``k``.
+
+    A message published at sample ``k`` then reports what happened until the
+    next one (``stride`` samples later) instead of the value at one phase of it:
+    a command that switches sign at every sample (the explicit sign of the
+    sliding-mode law) averages to the speed the robot actually had. Near the end
+    the window is shortened to the samples there are; NaN samples (no sensor
+    reading in that sample) are left out, and a window of NaN only gives NaN.
+    """
+    if stride < 1:
+        raise ValueError(f"stride must be >= 1, got {stride}")
+    a = np.asarray(a, dtype=np.float64)
+    if stride == 1:
+        return a.copy()
+    ok = np.isfinite(a)
+    total = np.concatenate(([0.0], np.cumsum(np.where(ok, a, 0.0))))
+    count = np.concatenate(([0], np.cumsum(ok)))
+    lo = np.arange(a.size)
+    hi = np.minimum(lo + stride, a.size)
+    n = count[hi] - count[lo]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(n > 0, (total[hi] - total[lo]) / n, np.nan)

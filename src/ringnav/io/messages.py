@@ -1,9 +1,10 @@
 """ROS 2 message construction for :mod:`ringnav.io.bag` (needs the ``ringnav[ros]`` extra).
 
 Messages come from the ``rosbags`` typestore of ROS 2 Humble; the definitions of
-every type used here are the same in later distributions. Covariances are left
-all zero, which the message definitions read as "unknown"; the IMU reports no
-orientation (``orientation_covariance[0] = -1``, as sensor_msgs/Imu prescribes).
+every type used here are the same in later distributions. Covariances are all
+zero ("unknown", as the message definitions read it) unless given: the
+estimator's odometry carries its noise model's. The IMU reports no orientation
+(``orientation_covariance[0] = -1``, as sensor_msgs/Imu prescribes).
 """
 
 from __future__ import annotations
@@ -41,7 +42,7 @@ TOPICS: dict[str, tuple[str, tuple[str, ...], bool]] = {
         ("x_r", "y_r", "theta_r", "v_r", "omega_r"),
         False,
     ),
-    "/cmd_vel": ("geometry_msgs/msg/Twist", ("v", "omega"), False),
+    "/cmd_vel": ("geometry_msgs/msg/Twist", ("cmd_v", "cmd_omega"), False),
     "/imu": ("sensor_msgs/msg/Imu", ("imu_wz",), False),
     "/joint_states": (
         "sensor_msgs/msg/JointState",
@@ -73,6 +74,8 @@ class Messages:
         for topic, (msgtype, needs, latched) in TOPICS.items():
             if topic == "/ring" and not has_ring:
                 continue
+            if topic == "/cmd_vel" and self.opts.cmd_vel_stamped:
+                msgtype = "geometry_msgs/msg/TwistStamped"
             if all(n in cols for n in needs):
                 yield topic, msgtype, latched
 
@@ -118,6 +121,15 @@ class Messages:
             linear=self.vec(v, v_y, 0.0), angular=self.vec(0.0, 0.0, omega)
         )
 
+    def command(self, stamp: int, v: float, omega: float) -> Any:
+        """``/cmd_vel``: a Twist, or a TwistStamped in ``base_link`` (diff_drive_controller)."""
+        twist = self.twist(v, omega)
+        if not self.opts.cmd_vel_stamped:
+            return twist
+        return self.T["geometry_msgs/msg/TwistStamped"](
+            header=self.header(stamp, self.opts.base_frame), twist=twist
+        )
+
     def odometry(
         self,
         stamp: int,
@@ -128,17 +140,25 @@ class Messages:
         v_x: float,
         v_y: float,
         omega: float,
+        *,
+        covariance: tuple[Any, Any] | None = None,
     ) -> Any:
-        """Pose in ``odom``, twist in the child frame (nav_msgs/Odometry's convention)."""
+        """Pose in ``odom``, twist in the child frame (nav_msgs/Odometry's convention);
+        ``covariance`` is the (pose, twist) pair of row-major 6x6, zero when None."""
         T = self.T
+        pose_cov, twist_cov = (
+            (self._zeros36, self._zeros36)
+            if covariance is None
+            else tuple(np.asarray(c, dtype=np.float64) for c in covariance)
+        )
         return T["nav_msgs/msg/Odometry"](
             header=self.header(stamp, self.opts.odom_frame),
             child_frame_id=child,
             pose=T["geometry_msgs/msg/PoseWithCovariance"](
-                pose=self.pose(x, y, yaw), covariance=self._zeros36
+                pose=self.pose(x, y, yaw), covariance=pose_cov
             ),
             twist=T["geometry_msgs/msg/TwistWithCovariance"](
-                twist=self.twist(v_x, omega, v_y), covariance=self._zeros36
+                twist=self.twist(v_x, omega, v_y), covariance=twist_cov
             ),
         )
 
@@ -167,12 +187,15 @@ class Messages:
             linear_acceleration_covariance=self._zeros9,
         )
 
-    def joint_state(self, stamp: int, left: float, right: float) -> Any:
+    def joint_state(
+        self, stamp: int, position: tuple[float, float], velocity: tuple[float, float]
+    ) -> Any:
+        """Wheel angles (rad) and speeds (rad/s), left then right."""
         return self.T["sensor_msgs/msg/JointState"](
             header=self.header(stamp, self.opts.base_frame),
             name=list(WHEEL_JOINTS),
-            position=np.zeros(0),
-            velocity=np.array([left, right]),
+            position=np.array(position, dtype=np.float64),
+            velocity=np.array(velocity, dtype=np.float64),
             effort=np.zeros(0),
         )
 

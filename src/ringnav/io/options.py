@@ -32,6 +32,9 @@ class BagOptions:
     ring_points : int
         Segments of the closed ``/ring`` path (>= 3): ``ring_points + 1`` poses, the
         last repeating the first.
+    cmd_vel_stamped : bool
+        Write ``/cmd_vel`` as ``geometry_msgs/TwistStamped`` (in ``base_frame``), the
+        only type diff_drive_controller accepts since ROS 2 Jazzy, instead of ``Twist``.
     compress : bool
         zstd-compress the MCAP chunks (rosbag2's "storage" compression mode, read
         natively by Foxglove, PlotJuggler and ``ros2 bag``); about 10x smaller here.
@@ -44,6 +47,7 @@ class BagOptions:
     reference_frame: str = "reference"
     ring_points: int = 360
     compress: bool = True
+    cmd_vel_stamped: bool = False
 
     def __post_init__(self) -> None:
         if self.rate is not None:

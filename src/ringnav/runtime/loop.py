@@ -20,6 +20,12 @@ limits, so the robot brakes as hard as allowed), logs a warning on the
 ``watchdog_resume`` event follows when fresh data return. With
 ``hold_reference`` the reference stands still while the robot is held.
 
+Besides the pose estimate, the record keeps what the sensors said: ``gyro_z``,
+the mean of the raw gyro samples read in the period (bias and noise included,
+NaN when none arrived; at t = 0 the last sample of the calibration), and
+``wheel_pos_left``/``wheel_pos_right``, the wheel angles of the last encoder
+counts used (rad).
+
 When the robot is simulated (it has ``truth()``), the record carries the true
 pose as ``x, y, theta`` and the true errors ``e1, e2, e3``; the estimate and the
 errors the controller saw are the extra signals ``x_hat ... e3_hat``.
@@ -68,6 +74,9 @@ RUNTIME_SIGNALS: tuple[str, ...] = (
     "omega_true",
     "estimate_age",
     "watchdog",
+    "gyro_z",
+    "wheel_pos_left",
+    "wheel_pos_right",
 )
 
 Progress = Callable[[int, int], None]
@@ -212,7 +221,8 @@ def run_runtime(
     for k in range(n + 1):
         t = k * dt
         robot.wait_until(t0 + t)
-        est = apply_batch(est, robot.read(), est_p)
+        batch = robot.read()
+        est = apply_batch(est, batch, est_p)
         with np.errstate(all="ignore"):  # a runaway reference is checked just below
             sig = reference.signals(t, s)
         x_r, y_r = float(sig.x_r), float(sig.y_r)
@@ -260,6 +270,16 @@ def run_runtime(
         rec["wheel_cmd_left"][k], rec["wheel_cmd_right"][k] = wl, wr
         rec["estimate_age"][k] = age
         rec["watchdog"][k] = 1.0 if stale_since is not None else 0.0
+        # the sensor as it reads, bias and noise included (at t = 0 the calibration
+        # has read everything so far: its last sample)
+        raw = batch.imu or (cal.imu[-1:] if k == 0 else ())
+        if raw:
+            rec["gyro_z"][k] = math.fsum(m.gyro_z for m in raw) / len(raw)
+        rad = encoders.radians_per_count
+        rec["wheel_pos_left"][k], rec["wheel_pos_right"][k] = (
+            est.counts_left * rad,
+            est.counts_right * rad,
+        )
         if truth_of is not None:
             tr = truth_of()
             q = np.array([tr.x, tr.y, tr.theta])

@@ -8,6 +8,7 @@ from typing import Any
 import numpy as np
 
 from ringnav.errors import ConfigError
+from ringnav.estimation.covariance import OdometryNoise, odometry_noise
 from ringnav.faults import Faults
 from ringnav.plants.diffdrive import DiffDriveParams
 from ringnav.plants.physical import KinematicPlant, Plant
@@ -60,6 +61,14 @@ def build_sensors(sc: Scenario) -> tuple[EncoderParams, GyroParams, AccelParams]
             bias_sigma=cfg.gyro_bias_sigma,
         ),
         AccelParams(enabled=cfg.accel),
+    )
+
+
+def build_odometry_noise(sc: Scenario) -> OdometryNoise:
+    """The noise figures of the estimator's covariance (:mod:`ringnav.estimation.covariance`)."""
+    encoders, gyro, _ = build_sensors(sc)
+    return odometry_noise(
+        build_params(sc).geometry, encoders, gyro, sc.config.estimator.calibration_time
     )
 
 
