@@ -48,7 +48,7 @@ from ringnav.errors import ConfigError, require_positive
 from ringnav.estimation.odometry import OdometryParams, apply_batch, init_estimate
 from ringnav.plants.physical import Truth
 from ringnav.plants.robot import Robot, SensorBatch
-from ringnav.references.base import FloatArray, Reference
+from ringnav.references.base import FloatArray, Reference, ReferenceSignals
 from ringnav.runtime.limits import DiffDriveLimits, wheel_speeds
 from ringnav.sensors.encoders import EncoderParams
 from ringnav.sim.rk4 import rk4_step
@@ -142,6 +142,115 @@ class RuntimeConfig:
         return round(self.t_final / self.dt)
 
 
+@dataclass(frozen=True, slots=True)
+class Step:
+    """One control period's decision: the limited command and what it was made from."""
+
+    v: float
+    omega: float
+    reference: ReferenceSignals
+    theta_r: float
+    errors: FloatArray
+    age: float
+    stale: bool
+
+
+class ControlCore:
+    """The part of the loop that decides: reference, law, watchdog and limits.
+
+    It is the same for every source of the pose: :func:`run_runtime` feeds it the
+    odometry + gyro estimate of a :class:`Robot`, the ROS 2 node
+    (:mod:`ringnav.ros2.node`) the poses of ``nav_msgs/Odometry`` messages.
+
+    Every period, :meth:`command` evaluates the reference at ``t``, and, when the
+    pose is fresh (``age <= cmd_vel_timeout``), the law on it; when stale, the
+    target is zero (a ``watchdog_stop`` event and a warning, then
+    ``watchdog_resume`` when fresh data return, with the law's memory reset).
+    The target goes through the diff_drive limits from the previous command.
+    :meth:`advance` then moves the reference by one period (RK4), or holds it
+    while the watchdog holds the robot if ``hold_reference``.
+    """
+
+    def __init__(
+        self,
+        reference: Reference,
+        s0: FloatArray,
+        controller: Controller,
+        config: RuntimeConfig,
+    ) -> None:
+        self.reference, self.controller, self.config = reference, controller, config
+        self.sub = max(1, math.ceil(config.dt / config.reference_step - 1e-9))
+        self.h_ref = config.dt / self.sub
+        self.s = reference.normalize(np.asarray(s0, dtype=np.float64).copy())
+        self.cstate = controller.init(())
+        self.prev_u = (0.0, 0.0)
+        self.theta_r_prev: float | None = None
+        self.stale_since: float | None = None
+        self.events: list[Event] = []
+
+    def command(self, t: float, pose: tuple[float, float, float], age: float) -> Step | None:
+        """The limited ``(v, omega)`` at run time ``t`` for a pose ``age`` s old;
+        None when the reference has run away (non-finite or beyond 1e6 m)."""
+        config, controller = self.config, self.controller
+        with np.errstate(all="ignore"):  # a runaway reference is checked just below
+            sig = self.reference.signals(t, self.s)
+        x_r, y_r = float(sig.x_r), float(sig.y_r)
+        if not (math.isfinite(x_r) and math.isfinite(y_r) and math.hypot(x_r, y_r) < 1e6):
+            # A reference that runs away (a VdP started far from its ring with a large
+            # eps) ends the run, as in the sampled engine.
+            return None
+        theta_r = float(sig.theta_r)
+        if self.theta_r_prev is not None:
+            theta_r = float(nearest_turn(theta_r, self.theta_r_prev))
+        self.theta_r_prev = theta_r
+        q_hat = np.array(pose)
+        e_hat = body_frame_errors(q_hat, sig.x_r, sig.y_r, sig.theta_r)
+        if age > config.cmd_vel_timeout:
+            target = (0.0, 0.0)
+            if self.stale_since is None:
+                self.stale_since = t
+                self.events.append(Event(t=t, kind="watchdog_stop"))
+                LOG.warning(
+                    "t=%.3f s: estimate is %.3f s old (> cmd_vel_timeout %.3g s): commanding zero",
+                    t,
+                    age,
+                    config.cmd_vel_timeout,
+                )
+        else:
+            if self.stale_since is not None:
+                self.events.append(Event(t=t, kind="watchdog_resume"))
+                LOG.warning("t=%.3f s: fresh estimate again; control resumes", t)
+                self.stale_since = None
+                # The law's memory (e.g. a drift estimate) predates the stop: start afresh.
+                self.cstate = controller.init(())
+            u, self.cstate = controller.step(q_hat, e_hat, sig, config.dt, self.cstate)
+            target = (float(u[0]), float(u[1]))
+        v, w = config.limits.limit(target[0], target[1], self.prev_u, config.dt)
+        self.prev_u = (v, w)
+        return Step(
+            v=v,
+            omega=w,
+            reference=sig,
+            theta_r=theta_r,
+            errors=e_hat,
+            age=age,
+            stale=self.stale_since is not None,
+        )
+
+    @property
+    def stale(self) -> bool:
+        """True while the watchdog holds the robot."""
+        return self.stale_since is not None
+
+    def advance(self, t: float) -> None:
+        """Move the reference on from ``t`` by one period (held while stale, if ``hold_reference``)."""
+        if self.stale_since is None or not self.config.hold_reference:
+            with np.errstate(all="ignore"):  # a runaway reference is stopped at the next sample
+                for j in range(self.sub):
+                    self.s = rk4_step(self.reference.rhs, t + j * self.h_ref, self.s, self.h_ref)
+            self.s = self.reference.normalize(self.s)
+
+
 def calibrate_gyro(robot: Robot, duration: float) -> tuple[float, SensorBatch]:
     """Hold still for ``duration`` s and return the mean gyro reading (the bias) and
     everything read. With no gyro sample the bias is 0 (and a warning is logged)."""
@@ -204,17 +313,10 @@ def run_runtime(
     truth_of: Callable[[], Truth] | None = getattr(robot, "truth", None)
 
     n, dt = config.n_steps, config.dt
-    sub = max(1, math.ceil(dt / config.reference_step - 1e-9))
-    h_ref = dt / sub
     names = SIGNALS + RUNTIME_SIGNALS
     rec = {k: np.full(n + 1, np.nan) for k in names}
     rec["t"] = np.arange(n + 1) * dt
-    s = reference.normalize(np.asarray(s0, dtype=np.float64).copy())
-    cstate = controller.init(())
-    prev_u = (0.0, 0.0)
-    theta_r_prev: float | None = None
-    stale_since: float | None = None
-    events: list[Event] = []
+    core = ControlCore(reference, s0, controller, config)
     status, message = STATUS_OK, "completed"
     report_every = max(1, n // 100)
 
@@ -223,53 +325,24 @@ def run_runtime(
         robot.wait_until(t0 + t)
         batch = robot.read()
         est = apply_batch(est, batch, est_p)
-        with np.errstate(all="ignore"):  # a runaway reference is checked just below
-            sig = reference.signals(t, s)
-        x_r, y_r = float(sig.x_r), float(sig.y_r)
-        if not (math.isfinite(x_r) and math.isfinite(y_r) and math.hypot(x_r, y_r) < 1e6):
-            # A reference that runs away (a VdP started far from its ring with a large
-            # eps) ends the run, as in the sampled engine.
+        prev_u = core.prev_u
+        step = core.command(t, (est.x, est.y, est.theta), robot.now() - est.t_pose)
+        if step is None:
             status = STATUS_DIVERGED
             message = f"reference state non-finite or beyond 1e6 m at t = {t:g} s"
             break
-        theta_r = float(sig.theta_r)
-        theta_r = theta_r if theta_r_prev is None else float(nearest_turn(theta_r, theta_r_prev))
-        theta_r_prev = theta_r
-        q_hat = np.array([est.x, est.y, est.theta])
-        e_hat = body_frame_errors(q_hat, sig.x_r, sig.y_r, sig.theta_r)
-        age = robot.now() - est.t_pose
-        if age > config.cmd_vel_timeout:
-            target = (0.0, 0.0)
-            if stale_since is None:
-                stale_since = t
-                events.append(Event(t=t, kind="watchdog_stop"))
-                LOG.warning(
-                    "t=%.3f s: estimate is %.3f s old (> cmd_vel_timeout %.3g s): commanding zero",
-                    t,
-                    age,
-                    config.cmd_vel_timeout,
-                )
-        else:
-            if stale_since is not None:
-                events.append(Event(t=t, kind="watchdog_resume"))
-                LOG.warning("t=%.3f s: fresh estimate again; control resumes", t)
-                stale_since = None
-                # The law's memory (e.g. a drift estimate) predates the stop: start afresh.
-                cstate = controller.init(())
-            u, cstate = controller.step(q_hat, e_hat, sig, dt, cstate)
-            target = (float(u[0]), float(u[1]))
-        v, w = config.limits.limit(target[0], target[1], prev_u, dt)
+        sig, v, w = step.reference, step.v, step.omega
         wl, wr = wheel_speeds(v, w, robot.geometry)
         robot.send(wl, wr)
 
         rec["x_r"][k], rec["y_r"][k] = float(sig.x_r), float(sig.y_r)
-        rec["theta_r"][k], rec["v_r"][k], rec["omega_r"][k] = theta_r, sig.v_r, sig.omega_r
+        rec["theta_r"][k], rec["v_r"][k], rec["omega_r"][k] = step.theta_r, sig.v_r, sig.omega_r
         rec["v"][k], rec["omega"][k] = v, w
         rec["x_hat"][k], rec["y_hat"][k], rec["theta_hat"][k] = est.x, est.y, est.theta
-        rec["e1_hat"][k], rec["e2_hat"][k], rec["e3_hat"][k] = e_hat
+        rec["e1_hat"][k], rec["e2_hat"][k], rec["e3_hat"][k] = step.errors
         rec["wheel_cmd_left"][k], rec["wheel_cmd_right"][k] = wl, wr
-        rec["estimate_age"][k] = age
-        rec["watchdog"][k] = 1.0 if stale_since is not None else 0.0
+        rec["estimate_age"][k] = step.age
+        rec["watchdog"][k] = 1.0 if step.stale else 0.0
         # the sensor as it reads, bias and noise included (at t = 0 the calibration
         # has read everything so far: its last sample)
         raw = batch.imu or (cal.imu[-1:] if k == 0 else ())
@@ -300,14 +373,9 @@ def run_runtime(
             if not (math.isfinite(tr.x) and math.isfinite(tr.y) and math.hypot(tr.x, tr.y) < 1e6):
                 status, message = STATUS_DIVERGED, f"robot state non-finite at t = {t:g} s"
                 break
-        prev_u = (v, w)
         if k == n:
             break
-        if stale_since is None or not config.hold_reference:
-            with np.errstate(all="ignore"):  # a runaway reference is stopped at the next sample
-                for j in range(sub):
-                    s = rk4_step(reference.rhs, t + j * h_ref, s, h_ref)
-            s = reference.normalize(s)
+        core.advance(t)
         if progress is not None and k % report_every == 0:
             progress(k, n)
     if progress is not None:
@@ -321,5 +389,5 @@ def run_runtime(
     meta = dict(params or {})
     meta["runtime.gyro_bias_estimate"] = bias
     return Trajectory(
-        signals=rec, status=status, message=message, params=meta, events=tuple(events)
+        signals=rec, status=status, message=message, params=meta, events=tuple(core.events)
     )
