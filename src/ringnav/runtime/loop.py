@@ -243,7 +243,7 @@ class ControlCore:
         return self.stale_since is not None
 
     def advance(self, t: float) -> None:
-        """Move the reference on from ``t`` by one period (held while stale, if ``hold_reference``)."""
+        """Move the reference on by one period from ``t`` (held while stale if asked)."""
         if self.stale_since is None or not self.config.hold_reference:
             with np.errstate(all="ignore"):  # a runaway reference is stopped at the next sample
                 for j in range(self.sub):
