@@ -30,6 +30,7 @@ ABOVE_MODELS = (
     "sweep",
     "benchmark",
     "reproduce",
+    "ros2",
 )
 #: What viz must never import: it takes a Trajectory or typed results.
 ABOVE_VIZ = ("runner", "studies")
@@ -179,6 +180,22 @@ def test_runtime_and_metrics_stay_at_the_models_level(graph: dict[str, set[str]]
 def test_viz_takes_results_not_runners(graph: dict[str, set[str]]) -> None:
     bad = forbidden_edges(graph, ("viz",), ABOVE_VIZ)
     assert not bad, "viz imports runner or studies: " + ", ".join(f"{a} -> {b}" for a, b in bad)
+
+
+#: The ROS 2 node and robot: a driver layer only the CLI loads.
+ROS2_USERS = ("ringnav.cli", "ringnav.ros2")
+
+
+def test_ros2_is_a_driver_only_the_cli_loads(graph: dict[str, set[str]]) -> None:
+    users = sorted(
+        a
+        for a, deps in graph.items()
+        if any(d == "ringnav.ros2" or d.startswith("ringnav.ros2.") for d in deps)
+        and not any(a == u or a.startswith(u + ".") for u in ROS2_USERS)
+    )
+    assert not users, "imports ringnav.ros2 (only the CLI may): " + ", ".join(users)
+    # the wire contract is plain data: it loads without any optional extra or model
+    assert graph["ringnav.ros2.contract"] <= {"ringnav.errors"}
 
 
 def test_checks_can_fail() -> None:

@@ -298,6 +298,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     add_sweep_commands(sub)
 
+    from ringnav.ros2.commands import add_commands as add_ros2_commands
+
+    add_ros2_commands(sub)
+
     for name, (help_text, (configure, handler)) in EXTRA_COMMANDS.items():
         sp = sub.add_parser(name, help=help_text)
         configure(sp)

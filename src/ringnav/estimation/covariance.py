@@ -106,6 +106,39 @@ def _planar_to_ros(p3: FloatArray) -> FloatArray:
     return out
 
 
+class PoseCovariance:
+    """The pose covariance propagated interval by interval, for a live estimator.
+
+    :meth:`step` takes the estimate's pose before and after an interval of
+    ``dt`` s; :attr:`ros` is the current covariance as ``nav_msgs/Odometry``
+    wants it.
+    """
+
+    def __init__(self, noise: OdometryNoise) -> None:
+        self.noise = noise
+        self.p = np.zeros((4, 4))
+        self.p[3, 3] = noise.bias_sigma**2
+        self._gyro_q = noise.gyro_sigma**2 / noise.gyro_rate
+
+    def step(
+        self, dt: float, start: tuple[float, float, float], end: tuple[float, float, float]
+    ) -> None:
+        """Propagate over one interval from pose ``start`` to ``end`` (x, y, theta)."""
+        mid = 0.5 * (start[2] + end[2])
+        c, s = math.cos(mid), math.sin(mid)
+        ds = c * (end[0] - start[0]) + s * (end[1] - start[1])
+        f = np.eye(4)
+        f[0, 2], f[1, 2], f[2, 3] = -ds * s, ds * c, -dt
+        g = np.array([c, s, 0.0, 0.0])
+        self.p = f @ self.p @ f.T + self.noise.ds_variance * np.outer(g, g)
+        self.p[2, 2] += self._gyro_q * dt
+
+    @property
+    def ros(self) -> FloatArray:
+        """The row-major 6x6 over (x, y, z, roll, pitch, yaw), shape (36,)."""
+        return _planar_to_ros(self.p[:3, :3])
+
+
 def pose_covariance(
     t: FloatArray, x: FloatArray, y: FloatArray, theta: FloatArray, noise: OdometryNoise
 ) -> FloatArray:
@@ -116,24 +149,17 @@ def pose_covariance(
     motion and have zero variance.
     """
     t, x, y, theta = (np.asarray(a, dtype=np.float64) for a in (t, x, y, theta))
-    n = t.size
-    out = np.zeros((n, 36))
-    p = np.zeros((4, 4))
-    p[3, 3] = noise.bias_sigma**2
-    gyro_q = noise.gyro_sigma**2 / noise.gyro_rate
-    for k in range(n):
-        out[k] = _planar_to_ros(p[:3, :3])
-        if k == n - 1:
-            break
-        dt = t[k + 1] - t[k]
-        mid = 0.5 * (theta[k] + theta[k + 1])
-        c, s = math.cos(mid), math.sin(mid)
-        ds = c * (x[k + 1] - x[k]) + s * (y[k + 1] - y[k])
-        f = np.eye(4)
-        f[0, 2], f[1, 2], f[2, 3] = -ds * s, ds * c, -dt
-        g = np.array([c, s, 0.0, 0.0])
-        p = f @ p @ f.T + noise.ds_variance * np.outer(g, g)
-        p[2, 2] += gyro_q * dt
+    out = np.zeros((t.size, 36))
+    cov = PoseCovariance(noise)
+    for k in range(t.size):
+        out[k] = cov.ros
+        if k + 1 < t.size:
+            start = (float(x[k]), float(y[k]), float(theta[k]))
+            cov.step(
+                float(t[k + 1] - t[k]),
+                start,
+                (float(x[k + 1]), float(y[k + 1]), float(theta[k + 1])),
+            )
     return out
 
 

@@ -61,9 +61,9 @@ def yaw_quaternion(yaw: float) -> tuple[float, float, float, float]:
 class Messages:
     """Builds and serializes the bag's messages for one set of :class:`BagOptions`."""
 
-    def __init__(self, opts: BagOptions) -> None:
+    def __init__(self, opts: BagOptions, distro: Stores = Stores.ROS2_HUMBLE) -> None:
         self.opts = opts
-        self.store = get_typestore(Stores.ROS2_HUMBLE)
+        self.store = get_typestore(distro)
         self.T = self.store.types
         self._zeros36 = np.zeros(36)
         self._zeros9 = np.zeros(9)
@@ -176,15 +176,29 @@ class Messages:
         )
         return T["tf2_msgs/msg/TFMessage"](transforms=[tf])
 
-    def imu(self, stamp: int, omega_z: float, a_x: float, a_y: float, a_z: float) -> Any:
+    def imu(
+        self,
+        stamp: int,
+        omega_z: float,
+        a_x: float,
+        a_y: float,
+        a_z: float,
+        *,
+        gyro_variance: float = 0.0,
+    ) -> Any:
+        """A yaw-rate IMU; a non-finite acceleration is reported as absent
+        (``linear_acceleration_covariance[0] = -1``), as for the orientation."""
+        accel = all(math.isfinite(a) for a in (a_x, a_y, a_z))
+        gyro_cov = self._zeros9.copy()
+        gyro_cov[8] = gyro_variance
         return self.T["sensor_msgs/msg/Imu"](
             header=self.header(stamp, self.opts.base_frame),
             orientation=self.T["geometry_msgs/msg/Quaternion"](x=0.0, y=0.0, z=0.0, w=1.0),
             orientation_covariance=self._no_orientation,
             angular_velocity=self.vec(0.0, 0.0, omega_z),
-            angular_velocity_covariance=self._zeros9,
-            linear_acceleration=self.vec(a_x, a_y, a_z),
-            linear_acceleration_covariance=self._zeros9,
+            angular_velocity_covariance=gyro_cov,
+            linear_acceleration=self.vec(a_x, a_y, a_z) if accel else self.vec(0.0, 0.0, 0.0),
+            linear_acceleration_covariance=self._zeros9 if accel else self._no_orientation,
         )
 
     def joint_state(

@@ -153,6 +153,12 @@ class Step:
     errors: FloatArray
     age: float
     stale: bool
+    target: tuple[float, float] = (0.0, 0.0)
+
+    @property
+    def limited(self) -> bool:
+        """True when the limits changed the law's command (not while stale)."""
+        return not self.stale and (self.v, self.omega) != self.target
 
 
 class ControlCore:
@@ -169,6 +175,11 @@ class ControlCore:
     The target goes through the diff_drive limits from the previous command.
     :meth:`advance` then moves the reference by one period (RK4), or holds it
     while the watchdog holds the robot if ``hold_reference``.
+
+    With ``hard_stop`` a stale pose commands exactly zero at once, instead of
+    braking through the acceleration limits: for a node whose command goes to a
+    controller that applies its own limits (diff_drive_controller), so that no
+    motion is ever commanded on stale data.
     """
 
     def __init__(
@@ -177,8 +188,11 @@ class ControlCore:
         s0: FloatArray,
         controller: Controller,
         config: RuntimeConfig,
+        *,
+        hard_stop: bool = False,
     ) -> None:
         self.reference, self.controller, self.config = reference, controller, config
+        self.hard_stop = hard_stop
         self.sub = max(1, math.ceil(config.dt / config.reference_step - 1e-9))
         self.h_ref = config.dt / self.sub
         self.s = reference.normalize(np.asarray(s0, dtype=np.float64).copy())
@@ -225,7 +239,10 @@ class ControlCore:
                 self.cstate = controller.init(())
             u, self.cstate = controller.step(q_hat, e_hat, sig, config.dt, self.cstate)
             target = (float(u[0]), float(u[1]))
-        v, w = config.limits.limit(target[0], target[1], self.prev_u, config.dt)
+        if self.hard_stop and self.stale_since is not None:
+            v, w = 0.0, 0.0
+        else:
+            v, w = config.limits.limit(target[0], target[1], self.prev_u, config.dt)
         self.prev_u = (v, w)
         return Step(
             v=v,
@@ -235,6 +252,7 @@ class ControlCore:
             errors=e_hat,
             age=age,
             stale=self.stale_since is not None,
+            target=target,
         )
 
     @property

@@ -1,0 +1,207 @@
+"""The ``ringnav ros2`` and ``ringnav ros2-robot`` commands (parsing only; the rest is lazy)."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import signal
+import sys
+import threading
+from typing import Any
+
+from ringnav.errors import ConfigError
+
+_ROS2 = "pip install 'ringnav[ros2]'"
+
+
+def _domain_default() -> int:
+    raw = os.environ.get("ROS_DOMAIN_ID", "0") or "0"
+    try:
+        return int(raw)
+    except ValueError:
+        raise ConfigError("ROS_DOMAIN_ID", f"must be an integer, got {raw!r}") from None
+
+
+def _transport_args(p: argparse.ArgumentParser, node: str) -> None:
+    p.add_argument("scenario", help="bundled scenario name or TOML file")
+    p.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a scenario key")
+    g = p.add_argument_group("transport (Zenoh, rmw_zenoh's wire format; docs/ROS2.md)")
+    g.add_argument(
+        "--domain", type=int, default=None, help="ROS domain id (default $ROS_DOMAIN_ID or 0)"
+    )
+    g.add_argument(
+        "--connect",
+        action="append",
+        metavar="ENDPOINT",
+        help="Zenoh endpoint to connect to (default tcp/localhost:7447, rmw_zenoh's router)",
+    )
+    g.add_argument(
+        "--listen", action="append", metavar="ENDPOINT", help="Zenoh endpoint to listen on"
+    )
+    g.add_argument("--mode", choices=("peer", "client"), default="peer", help="Zenoh mode")
+    g.add_argument("--node-name", default=node, help=f"ROS node name (default {node})")
+    g.add_argument("--namespace", default="/", help="ROS namespace of the node (default /)")
+    g.add_argument(
+        "--reliability",
+        choices=("reliable", "best_effort"),
+        default="reliable",
+        help="QoS reliability of the topics (default reliable)",
+    )
+    g.add_argument("--depth", type=int, default=10, help="QoS keep-last depth (default 10)")
+    p.add_argument("--odom-frame", default="odom", help="odometry frame (REP-105, default odom)")
+    p.add_argument("--base-frame", default="base_link", help="robot frame (default base_link)")
+    p.add_argument(
+        "--twist",
+        action="store_true",
+        help="/cmd_vel as geometry_msgs/Twist instead of TwistStamped",
+    )
+    p.add_argument("--duration", type=float, help="stop after this many seconds (default: never)")
+    p.add_argument("--quiet", action="store_true", help="print nothing but errors")
+
+
+def _configure_node(p: argparse.ArgumentParser) -> None:
+    _transport_args(p, "ringnav_controller")
+    p.add_argument("--odom", default="/odom", help="nav_msgs/Odometry input (default /odom)")
+    p.add_argument("--imu", help="optional sensor_msgs/Imu input, counted in the diagnostics")
+    p.add_argument("--cmd-vel", default="/cmd_vel", help="command output (default /cmd_vel)")
+    p.add_argument(
+        "--odom-wait",
+        type=float,
+        default=10.0,
+        help="seconds to wait for the first odometry before giving up (default 10)",
+    )
+    p.set_defaults(handler=cmd_ros2)
+
+
+def _configure_robot(p: argparse.ArgumentParser) -> None:
+    _transport_args(p, "ringnav_robot")
+    p.add_argument("--cmd-vel", default="/cmd_vel", help="command input (default /cmd_vel)")
+    p.add_argument("--odom", default="/odom", help="odometry output (default /odom)")
+    p.add_argument("--imu", default="/imu", help="gyro output (default /imu)")
+    p.add_argument("--no-truth", action="store_true", help="do not publish /ground_truth/odom")
+    p.add_argument(
+        "--cmd-vel-timeout",
+        type=float,
+        default=0.5,
+        help="stop the wheels when the newest command is older, s (default 0.5)",
+    )
+    p.set_defaults(handler=cmd_ros2_robot)
+
+
+def add_commands(sub: Any) -> None:
+    """Add ``ros2`` and ``ros2-robot`` to the ``ringnav`` subcommands."""
+    _configure_node(
+        sub.add_parser(
+            "ros2",
+            help=f"run SCENARIO's controller as a live ROS 2 node over Zenoh (needs {_ROS2})",
+        )
+    )
+    _configure_robot(
+        sub.add_parser(
+            "ros2-robot",
+            help=f"serve SCENARIO's simulated robot over ROS 2 (Zenoh; needs {_ROS2})",
+        )
+    )
+
+
+def _qos(args: argparse.Namespace) -> Any:
+    from ringnav.ros2.contract import Qos
+
+    return Qos(reliability=args.reliability, depth=args.depth)
+
+
+def _session(args: argparse.Namespace, say: Any) -> Any:
+    from ringnav.ros2.transport import DEFAULT_ROUTER, Ros2Session, TransportConfig
+
+    listen = tuple(args.listen or ())
+    connect = tuple(args.connect or ()) or (() if listen else (DEFAULT_ROUTER,))
+    config = TransportConfig(
+        domain=_domain_default() if args.domain is None else args.domain,
+        mode=args.mode,
+        connect=connect,
+        listen=listen,
+    )
+    return Ros2Session(config, args.node_name, namespace=args.namespace, on_problem=say)
+
+
+def _stop_on_sigterm() -> threading.Event:
+    stop = threading.Event()
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGTERM, lambda *_: stop.set())
+    return stop
+
+
+def _printer(quiet: bool, name: str) -> Any:
+    def say(line: str) -> None:
+        if not quiet:
+            print(f"ringnav {name}: {line}", file=sys.stderr, flush=True)
+
+    return say
+
+
+def cmd_ros2(args: argparse.Namespace) -> int:
+    """``ringnav ros2``: the live controller node."""
+    from ringnav.ros2.node import ControllerNode, NodeOptions
+    from ringnav.scenarios.loader import load_scenario
+
+    sc = load_scenario(args.scenario, args.set or [])
+    say = _printer(args.quiet, "ros2")
+    qos = _qos(args)
+    session = _session(args, lambda line: print(f"ringnav ros2: {line}", file=sys.stderr))
+    with session:
+        opts = NodeOptions(
+            odom_topic=args.odom,
+            imu_topic=args.imu,
+            cmd_vel_topic=args.cmd_vel,
+            cmd_vel_stamped=not args.twist,
+            odom_frame=args.odom_frame,
+            base_frame=args.base_frame,
+            qos=qos,
+            odom_qos=qos,
+            odom_wait=args.odom_wait,
+            duration=args.duration,
+        )
+        node = ControllerNode(sc, session, opts)
+        kind = "Twist" if args.twist else "TwistStamped"
+        say(
+            f"node {session.identity.node} on domain {session.config.domain}: waiting for "
+            f"{args.odom}, commanding {args.cmd_vel} ({kind}) at {1 / node.config.dt:g} Hz"
+        )
+        summary = node.run(_stop_on_sigterm(), say)
+    say(
+        f"stopped after {summary.periods} periods ({summary.odometry} odometry messages, "
+        f"{sum(1 for _, k in summary.events if k == 'watchdog_stop')} watchdog stops)"
+    )
+    return 1 if summary.status == "diverged" else 0
+
+
+def cmd_ros2_robot(args: argparse.Namespace) -> int:
+    """``ringnav ros2-robot``: the simulated robot over ROS 2."""
+    from ringnav.ros2.robot import RobotOptions, RobotServer
+    from ringnav.scenarios.loader import load_scenario
+
+    sc = load_scenario(args.scenario, args.set or [])
+    say = _printer(args.quiet, "ros2-robot")
+    opts = RobotOptions(
+        cmd_vel_topic=args.cmd_vel,
+        cmd_vel_stamped=not args.twist,
+        odom_topic=args.odom,
+        imu_topic=args.imu,
+        truth=not args.no_truth,
+        odom_frame=args.odom_frame,
+        base_frame=args.base_frame,
+        cmd_vel_timeout=args.cmd_vel_timeout,
+        duration=args.duration,
+        qos=_qos(args),
+    )
+    session = _session(args, lambda line: print(f"ringnav ros2-robot: {line}", file=sys.stderr))
+    with session:
+        server = RobotServer(sc, session, opts)
+        say(
+            f"robot {session.identity.node} ({sc.config.plant.kind}) on domain "
+            f"{session.config.domain}: {args.odom}, {args.imu}, /joint_states, /tf; "
+            f"listening to {args.cmd_vel}"
+        )
+        sent = server.run(_stop_on_sigterm(), say)
+    say(f"stopped after {sent} odometry messages")
+    return 0

@@ -1,0 +1,240 @@
+"""``ringnav ros2-robot SCENARIO``: the simulated robot, served over ROS 2.
+
+What Gazebo with ros2_control's diff_drive_controller gives a controller, from
+the scenario's robot replica (``plant.kind`` kinematic or mujoco) stepped in
+real time:
+
+* it subscribes to ``/cmd_vel`` (``geometry_msgs/TwistStamped``, or ``Twist``) and
+  drives the wheels at ``((v - omega b/2)/r, (v + omega b/2)/r)``; a command older
+  than ``cmd_vel_timeout`` (0.5 s, diff_drive_controller's default) stops them;
+* every encoder sample (100 Hz by default) it folds the simulated encoders and
+  gyro into the on-board odometry + gyro estimate (the gyro calibrated at rest
+  first, as the runtime does) and publishes ``/odom`` (pose in ``odom``, twist in
+  ``base_link``, with the covariance of the estimator's noise model,
+  :mod:`ringnav.estimation.covariance`), ``/tf`` (odom -> base_link) and
+  ``/joint_states`` (encoder angles and speeds of both wheels);
+* every gyro sample it publishes ``/imu`` (the raw gyro, bias and noise included,
+  stamped at its measurement time);
+* with ``truth`` it also publishes ``/ground_truth/odom`` (only a simulation has it).
+
+Stamps are this machine's wall clock (``time.time_ns``) at the robot time of each
+sample.
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+from ringnav.errors import ConfigError, require_positive
+from ringnav.estimation.covariance import PoseCovariance, twist_covariance
+from ringnav.estimation.odometry import OdometryParams, apply_batch, init_estimate
+from ringnav.io.kinematics import STANDARD_GRAVITY
+from ringnav.ros2.contract import DEFAULT_QOS, SENSOR_QOS, Qos, check_topic
+from ringnav.ros2.transport import Ros2Session
+from ringnav.runtime.limits import wheel_speeds
+from ringnav.runtime.loop import calibrate_gyro
+from ringnav.scenarios.build_robot import (
+    build_odometry_noise,
+    build_robot,
+    build_runtime_config,
+    build_sensors,
+)
+from ringnav.scenarios.loader import Scenario
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class RobotOptions:
+    """Topics, frames and QoS of the simulated robot (ROS-like defaults)."""
+
+    cmd_vel_topic: str = "/cmd_vel"
+    cmd_vel_stamped: bool = True
+    odom_topic: str = "/odom"
+    imu_topic: str = "/imu"
+    joint_states_topic: str = "/joint_states"
+    tf_topic: str = "/tf"
+    truth_topic: str = "/ground_truth/odom"
+    truth: bool = True
+    odom_frame: str = "odom"
+    base_frame: str = "base_link"
+    qos: Qos = DEFAULT_QOS
+    imu_qos: Qos = SENSOR_QOS
+    cmd_vel_timeout: float = 0.5
+    duration: float | None = None
+
+    def __post_init__(self) -> None:
+        for name in (
+            "cmd_vel_topic",
+            "odom_topic",
+            "imu_topic",
+            "joint_states_topic",
+            "tf_topic",
+            "truth_topic",
+        ):
+            check_topic(name, getattr(self, name))
+        for name in ("odom_frame", "base_frame"):
+            value = getattr(self, name)
+            if not isinstance(value, str) or not value or "/" in value:
+                raise ConfigError(name, f"must be a frame id like odom (no /), got {value!r}")
+        require_positive("cmd_vel_timeout", self.cmd_vel_timeout)
+        if self.duration is not None:
+            require_positive("duration", self.duration)
+
+
+class _Command:
+    """The newest ``/cmd_vel`` and its receive time, shared with Zenoh's threads."""
+
+    def __init__(self) -> None:
+        self.lock = threading.Lock()
+        self.v = self.omega = 0.0
+        self.t_recv = -math.inf
+        self.count = 0
+
+    def update(self, msg: Any, t_recv: float) -> None:
+        twist = getattr(msg, "twist", msg)  # TwistStamped or Twist
+        with self.lock:
+            self.v, self.omega = float(twist.linear.x), float(twist.angular.z)
+            self.t_recv = t_recv
+            self.count += 1
+
+    def get(self) -> tuple[float, float, float]:
+        with self.lock:
+            return self.v, self.omega, self.t_recv
+
+
+class RobotServer:
+    """The simulated robot of a scenario behind ROS 2 topics on a :class:`Ros2Session`."""
+
+    def __init__(self, sc: Scenario, session: Ros2Session, options: RobotOptions) -> None:
+        from ringnav.io.messages import Messages
+        from ringnav.io.options import BagOptions
+
+        if sc.config.plant.kind == "ideal":
+            raise ConfigError(
+                "plant.kind",
+                "ros2-robot serves a robot replica: set plant.kind=kinematic or mujoco",
+            )
+        self.sc, self.session, self.opts = sc, session, options
+        self.robot = build_robot(sc)
+        self.encoders, _, _ = build_sensors(sc)
+        self.config = build_runtime_config(sc)
+        self.noise = build_odometry_noise(sc)
+        self.msgs = Messages(
+            BagOptions(odom_frame=options.odom_frame, base_frame=options.base_frame),
+            session.store_id,
+        )
+        q = options.qos
+        self.odom_pub = session.publisher(options.odom_topic, "nav_msgs/msg/Odometry", q)
+        self.tf_pub = session.publisher(options.tf_topic, "tf2_msgs/msg/TFMessage", q)
+        self.js_pub = session.publisher(options.joint_states_topic, "sensor_msgs/msg/JointState", q)
+        self.imu_pub = session.publisher(options.imu_topic, "sensor_msgs/msg/Imu", options.imu_qos)
+        self.truth_pub = (
+            session.publisher(options.truth_topic, "nav_msgs/msg/Odometry", q)
+            if options.truth
+            else None
+        )
+        self.command = _Command()
+        cmd_type = (
+            "geometry_msgs/msg/TwistStamped"
+            if options.cmd_vel_stamped
+            else "geometry_msgs/msg/Twist"
+        )
+        session.subscribe(options.cmd_vel_topic, cmd_type, self.command.update, q)
+
+    def run(
+        self, stop: threading.Event | None = None, log: Callable[[str], None] | None = None
+    ) -> int:
+        """Serve until ``duration`` or ``stop``; returns the number of odometry messages."""
+        stop = stop or threading.Event()
+        say = log or (lambda line: None)
+        robot, cfg, m = self.robot, self.config, self.msgs
+        bias, cal = calibrate_gyro(robot, cfg.calibration_time)
+        say(f"gyro calibrated at rest: bias {bias:.5f} rad/s")
+        c0 = (cal.encoders[-1].left, cal.encoders[-1].right) if cal.encoders else (0, 0)
+        est_p = OdometryParams(
+            geometry=robot.geometry,
+            encoders=self.encoders,
+            gyro_bias=bias,
+            max_gyro_gap=cfg.max_gyro_gap,
+        )
+        pose0 = self.sc.config.robot.pose
+        t0 = robot.now()
+        est = init_estimate(*pose0, t0, *c0)
+        cov = PoseCovariance(self.noise)
+        period = 1.0 / self.encoders.rate
+        twist_cov = twist_covariance(self.noise, period)
+        rad = self.encoders.radians_per_count
+        gyro_var = self.noise.gyro_sigma**2
+        wall0, mono0 = time.time_ns(), time.monotonic()
+
+        def stamp(t: float) -> int:
+            return wall0 + round((t - t0) * 1e9)
+
+        prev_counts = c0
+        sent = 0
+        k = 0
+        n_max = None if self.opts.duration is None else round(self.opts.duration / period)
+        while not stop.is_set() and (n_max is None or k <= n_max):
+            delay = mono0 + k * period - time.monotonic()
+            if delay > 0:
+                time.sleep(delay)
+            t = t0 + k * period
+            v, omega, t_recv = self.command.get()
+            if time.monotonic() - t_recv > self.opts.cmd_vel_timeout:
+                v = omega = 0.0
+            robot.send(*wheel_speeds(v, omega, robot.geometry))
+            robot.wait_until(t)
+            batch = robot.read()
+            before = (est.x, est.y, est.theta)
+            est = apply_batch(est, batch, est_p)
+            cov.step(period, before, (est.x, est.y, est.theta))
+            for s in batch.imu:
+                a_z = STANDARD_GRAVITY if math.isfinite(s.accel_x) else math.nan
+                self.imu_pub.publish(
+                    m.imu(stamp(s.t), s.gyro_z, s.accel_x, s.accel_y, a_z, gyro_variance=gyro_var)
+                )
+            ds = math.cos(0.5 * (before[2] + est.theta)) * (est.x - before[0]) + math.sin(
+                0.5 * (before[2] + est.theta)
+            ) * (est.y - before[1])
+            wz = (est.theta - before[2]) / period
+            st = stamp(est.t_pose)
+            odom = m.odometry(
+                st,
+                self.opts.base_frame,
+                est.x,
+                est.y,
+                est.theta,
+                ds / period,
+                0.0,
+                wz,
+                covariance=(cov.ros, twist_cov),
+            )
+            self.odom_pub.publish(odom)
+            self.tf_pub.publish(m.transform(st, est.x, est.y, est.theta))
+            counts = (est.counts_left, est.counts_right)
+            self.js_pub.publish(
+                m.joint_state(
+                    st,
+                    (counts[0] * rad, counts[1] * rad),
+                    (
+                        (counts[0] - prev_counts[0]) * rad / period,
+                        (counts[1] - prev_counts[1]) * rad / period,
+                    ),
+                )
+            )
+            prev_counts = counts
+            if self.truth_pub is not None:
+                tr = robot.truth()
+                self.truth_pub.publish(
+                    m.odometry(
+                        stamp(t), self.opts.base_frame, tr.x, tr.y, tr.theta, tr.v, 0.0, tr.omega
+                    )
+                )
+            sent += 1
+            k += 1
+        robot.send(0.0, 0.0)
+        return sent
