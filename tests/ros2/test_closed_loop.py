@@ -138,7 +138,8 @@ def test_node_and_robot_close_the_loop_across_processes(
     after = [(t, v, w) for t, v, w in rec.copy("cmd") if t > t_last]
     zeros = [t for t, v, w in after if v == 0.0 and w == 0.0]
     assert zeros, "no zero command after the odometry stopped"
-    assert zeros[0] <= limit, f"first zero command {zeros[0] - t_last:.3f} s after the last odometry"
+    first = zeros[0] - t_last
+    assert zeros[0] <= limit, f"first zero command {first:.3f} s after the last odometry"
     late = [(t - t_last, v, w) for t, v, w in after if t > limit]
     assert late
     assert all(v == 0.0 and w == 0.0 for _, v, w in late), "a non-zero command on stale odometry"
