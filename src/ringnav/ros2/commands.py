@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import logging
 import os
 import signal
 import sys
@@ -142,25 +143,29 @@ def _printer(quiet: bool, name: str) -> Any:
 def cmd_ros2(args: argparse.Namespace) -> int:
     """``ringnav ros2``: the live controller node."""
     from ringnav.ros2.node import ControllerNode, NodeOptions
+    from ringnav.scenarios.engines import check_engine
     from ringnav.scenarios.loader import load_scenario
 
+    # the node says what the watchdog does in its own lines (and on /diagnostics)
+    logging.getLogger("ringnav.runtime").addHandler(logging.NullHandler())
     sc = load_scenario(args.scenario, args.set or [])
+    check_engine(sc)  # the same keys as `ringnav run` models, refused before anything starts
     say = _printer(args.quiet, "ros2")
     qos = _qos(args)
+    opts = NodeOptions(
+        odom_topic=args.odom,
+        imu_topic=args.imu,
+        cmd_vel_topic=args.cmd_vel,
+        cmd_vel_stamped=not args.twist,
+        odom_frame=args.odom_frame,
+        base_frame=args.base_frame,
+        qos=qos,
+        odom_qos=qos,
+        odom_wait=args.odom_wait,
+        duration=args.duration,
+    )
     session = _session(args, lambda line: print(f"ringnav ros2: {line}", file=sys.stderr))
     with session:
-        opts = NodeOptions(
-            odom_topic=args.odom,
-            imu_topic=args.imu,
-            cmd_vel_topic=args.cmd_vel,
-            cmd_vel_stamped=not args.twist,
-            odom_frame=args.odom_frame,
-            base_frame=args.base_frame,
-            qos=qos,
-            odom_qos=qos,
-            odom_wait=args.odom_wait,
-            duration=args.duration,
-        )
         node = ControllerNode(sc, session, opts)
         kind = "Twist" if args.twist else "TwistStamped"
         say(
@@ -178,9 +183,15 @@ def cmd_ros2(args: argparse.Namespace) -> int:
 def cmd_ros2_robot(args: argparse.Namespace) -> int:
     """``ringnav ros2-robot``: the simulated robot over ROS 2."""
     from ringnav.ros2.robot import RobotOptions, RobotServer
+    from ringnav.scenarios.engines import check_engine
     from ringnav.scenarios.loader import load_scenario
 
     sc = load_scenario(args.scenario, args.set or [])
+    if sc.config.plant.kind == "ideal":
+        raise ConfigError(
+            "plant.kind", "ros2-robot serves a robot replica: set plant.kind=kinematic or mujoco"
+        )
+    check_engine(sc)
     say = _printer(args.quiet, "ros2-robot")
     opts = RobotOptions(
         cmd_vel_topic=args.cmd_vel,

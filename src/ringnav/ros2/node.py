@@ -220,8 +220,9 @@ class ControllerNode:
     # -- the loop ---------------------------------------------------------------------------
     def wait_for_odometry(
         self, stop: threading.Event, stamp_of: Callable[[], int]
-    ) -> tuple[float, float, float]:
-        """Publish zero commands until the first odometry; raise after ``odom_wait`` s."""
+    ) -> tuple[float, float, float] | None:
+        """Publish zero commands until the first odometry (None if stopped before);
+        raise after ``odom_wait`` s."""
         dt = self.config.dt
         deadline = time.monotonic() + self.opts.odom_wait
         while not stop.is_set():
@@ -237,7 +238,7 @@ class ControllerNode:
                 )
             self.send(stamp_of(), 0.0, 0.0)
             time.sleep(dt)
-        raise KeyboardInterrupt
+        return None
 
     def run(
         self, stop: threading.Event | None = None, log: Callable[[str], None] | None = None
@@ -254,6 +255,8 @@ class ControllerNode:
 
         try:
             pose0 = self.wait_for_odometry(stop, stamp_of)
+            if pose0 is None:
+                return summary
             say(
                 f"odometry on {self.opts.odom_topic}: starting at x={pose0[0]:.3f} y={pose0[1]:.3f}"
             )
