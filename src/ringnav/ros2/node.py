@@ -131,6 +131,10 @@ class _Latest:
         with self.lock:
             return self.pose, self.t_recv, self.count
 
+    def imu_received(self) -> int:
+        with self.lock:
+            return self.imu_count
+
 
 class ControllerNode:
     """The live node: its publishers and subscriptions on a :class:`Ros2Session`."""
@@ -330,16 +334,19 @@ class ControllerNode:
             (ERROR, "odometry stale: commanding zero") if step.stale else (OK, "odometry fresh")
         )
         limits = (WARN, "command limited") if step.limited else (OK, "within limits")
+        watch = {
+            "odometry_age_s": f"{age:.3f}",
+            "cmd_vel_timeout_s": f"{cfg.cmd_vel_timeout:g}",
+            "odometry_received": str(count),
+        }
+        if self.opts.imu_topic is not None:
+            watch["imu_received"] = str(self.latest.imu_received())
         return [
             (
                 watchdog[0],
                 "ringnav: watchdog",
                 watchdog[1],
-                {
-                    "odometry_age_s": f"{age:.3f}",
-                    "cmd_vel_timeout_s": f"{cfg.cmd_vel_timeout:g}",
-                    "odometry_received": str(count),
-                },
+                watch,
             ),
             (
                 limits[0],
