@@ -174,3 +174,16 @@ def test_robot_joint_states_and_twist_stamped(robot: tuple[RunResult, Path]) -> 
     mc = [np.asarray(m.pose.covariance) for m in msgs["/odom"]]
     np.testing.assert_array_equal(mc, [np.asarray(m.pose.covariance) for m in bag["/odom"]])
     assert list(msgs["/joint_states"][5].position) == list(js[5].position)
+
+
+def test_cli_twist_stamped_flag(tmp_path: Path) -> None:
+    from ringnav.cli import main
+
+    bag = tmp_path / "bag"
+    argv = ["run", "fig2", "--set", "sim.t_final=0.2", "--out", str(tmp_path / "out")]
+    assert main([*argv, "--no-figures", "--quiet", "--bag", str(bag), "--bag-twist-stamped"]) == 0
+    with Reader(bag) as reader:
+        types = {c.topic: c.msgtype for c in reader.connections}
+    assert types["/cmd_vel"] == "geometry_msgs/msg/TwistStamped"
+    cmd = read_rosbags(bag)["/cmd_vel"]
+    assert all(m.header.frame_id == "base_link" for m in cmd)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import logging
 import os
 import signal
@@ -27,6 +28,13 @@ def _transport_args(p: argparse.ArgumentParser, node: str) -> None:
     p.add_argument("scenario", help="bundled scenario name or TOML file")
     p.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a scenario key")
     g = p.add_argument_group("transport (Zenoh, rmw_zenoh's wire format; docs/ROS2.md)")
+    g.add_argument(
+        "--transport",
+        choices=("auto", "zenoh", "rclpy"),
+        default="auto",
+        help="zenoh (pip-installed, rmw_zenoh's wire format) or rclpy (a ROS 2 install's "
+        "RMW); auto: rclpy when importable and no --connect/--listen is given, else zenoh",
+    )
     g.add_argument(
         "--domain", type=int, default=None, help="ROS domain id (default $ROS_DOMAIN_ID or 0)"
     )
@@ -111,13 +119,30 @@ def _qos(args: argparse.Namespace) -> Any:
     return Qos(reliability=args.reliability, depth=args.depth)
 
 
+def _transport(args: argparse.Namespace) -> str:
+    """The transport ``--transport`` selects (auto: rclpy if importable, unless endpoints)."""
+    endpoints = bool(args.connect or args.listen)
+    if args.transport == "rclpy" and endpoints:
+        raise ConfigError(
+            "--transport", "--connect/--listen are Zenoh endpoints; rclpy uses its RMW's config"
+        )
+    if args.transport != "auto":
+        return str(args.transport)
+    return "rclpy" if not endpoints and importlib.util.find_spec("rclpy") else "zenoh"
+
+
 def _session(args: argparse.Namespace, say: Any) -> Any:
     from ringnav.ros2.transport import DEFAULT_ROUTER, Ros2Session, TransportConfig
 
+    domain = _domain_default() if args.domain is None else args.domain
+    if _transport(args) == "rclpy":
+        from ringnav.ros2.rclpy_session import RclpySession
+
+        return RclpySession(args.node_name, domain=domain, namespace=args.namespace)
     listen = tuple(args.listen or ())
     connect = tuple(args.connect or ()) or (() if listen else (DEFAULT_ROUTER,))
     config = TransportConfig(
-        domain=_domain_default() if args.domain is None else args.domain,
+        domain=domain,
         mode=args.mode,
         connect=connect,
         listen=listen,

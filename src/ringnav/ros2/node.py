@@ -38,7 +38,7 @@ from typing import Any
 
 from ringnav.errors import ConfigError, require_positive
 from ringnav.ros2.contract import DEFAULT_QOS, Qos, check_topic
-from ringnav.ros2.transport import Ros2Session
+from ringnav.ros2.transport import Session
 from ringnav.runtime.loop import ControlCore, Step
 from ringnav.scenarios.build import build_controller, build_reference, reference_start
 from ringnav.scenarios.build_robot import build_runtime_config
@@ -137,9 +137,9 @@ class _Latest:
 
 
 class ControllerNode:
-    """The live node: its publishers and subscriptions on a :class:`Ros2Session`."""
+    """The live node: its publishers and subscriptions on a ROS 2 session (Zenoh or rclpy)."""
 
-    def __init__(self, sc: Scenario, session: Ros2Session, options: NodeOptions) -> None:
+    def __init__(self, sc: Scenario, session: Session, options: NodeOptions) -> None:
         from ringnav.io.messages import Messages
         from ringnav.io.options import BagOptions
 

@@ -35,7 +35,7 @@ from ringnav.estimation.covariance import PoseCovariance, twist_covariance
 from ringnav.estimation.odometry import OdometryParams, apply_batch, init_estimate
 from ringnav.io.kinematics import STANDARD_GRAVITY
 from ringnav.ros2.contract import DEFAULT_QOS, SENSOR_QOS, Qos, check_topic
-from ringnav.ros2.transport import Ros2Session
+from ringnav.ros2.transport import Session
 from ringnav.runtime.limits import wheel_speeds
 from ringnav.runtime.loop import calibrate_gyro
 from ringnav.scenarios.build_robot import (
@@ -107,9 +107,9 @@ class _Command:
 
 
 class RobotServer:
-    """The simulated robot of a scenario behind ROS 2 topics on a :class:`Ros2Session`."""
+    """The simulated robot of a scenario behind ROS 2 topics (a Zenoh or an rclpy session)."""
 
-    def __init__(self, sc: Scenario, session: Ros2Session, options: RobotOptions) -> None:
+    def __init__(self, sc: Scenario, session: Session, options: RobotOptions) -> None:
         from ringnav.io.messages import Messages
         from ringnav.io.options import BagOptions
 

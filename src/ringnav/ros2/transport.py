@@ -22,7 +22,7 @@ import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Protocol
 
 from ringnav.errors import ConfigError, require_extra
 from ringnav.ros2.contract import (
@@ -46,6 +46,30 @@ DEFAULT_ROUTER = "tcp/localhost:7447"
 _ENDPOINT = re.compile(r"^(tcp|udp|tls|quic|unixsock-stream)/.+$")
 
 Callback = Callable[[Any, float], None]
+
+
+class MessagePublisher(Protocol):
+    """What the node and the robot publish through."""
+
+    def publish(self, message: Any) -> None: ...
+
+
+class Session(Protocol):
+    """A ROS 2 node's connection: :class:`Ros2Session` (Zenoh) or
+    :class:`~ringnav.ros2.rclpy_session.RclpySession` (a ROS 2 install)."""
+
+    store: Any
+    store_id: Any
+    identity: NodeIdentity
+
+    @property
+    def config(self) -> Any: ...
+
+    def publisher(self, topic: str, msgtype: str, qos: Qos = ...) -> MessagePublisher: ...
+
+    def subscribe(self, topic: str, msgtype: str, callback: Callback, qos: Qos = ...) -> Any: ...
+
+    def close(self) -> None: ...
 
 
 def _endpoints(field_name: str, values: tuple[str, ...]) -> tuple[str, ...]:
