@@ -6,7 +6,7 @@ VENV   ?= .venv
 BIN    := $(VENV)/bin
 OUT    ?= results
 # Extras installed for `make test`: every optional part is tested in CI.
-TEST_EXTRAS ?= dev,fast,sweep,ros,ros2,physics
+TEST_EXTRAS ?= dev,fast,sweep,ros,ros2,live,physics
 
 .PHONY: reproduce test lint typecheck install install-test clean
 

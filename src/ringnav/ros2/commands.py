@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import importlib.util
 import logging
 import os
 import signal
 import sys
 import threading
+from collections.abc import Iterator
 from typing import Any
 
 from ringnav.errors import ConfigError
@@ -65,6 +67,15 @@ def _transport_args(p: argparse.ArgumentParser, node: str) -> None:
         help="/cmd_vel as geometry_msgs/Twist instead of TwistStamped",
     )
     p.add_argument("--duration", type=float, help="stop after this many seconds (default: never)")
+    p.add_argument(
+        "--live",
+        type=int,
+        nargs="?",
+        const=8765,
+        metavar="PORT",
+        help="also serve every message to Foxglove on ws://127.0.0.1:PORT (default 8765; "
+        "needs pip install 'ringnav[live]')",
+    )
     p.add_argument("--quiet", action="store_true", help="print nothing but errors")
 
 
@@ -150,6 +161,24 @@ def _session(args: argparse.Namespace, say: Any) -> Any:
     return Ros2Session(config, args.node_name, namespace=args.namespace, on_problem=say)
 
 
+@contextlib.contextmanager
+def _live(args: argparse.Namespace, session: Any, say: Any) -> Iterator[None]:
+    """With ``--live PORT``: mirror the session's messages to a Foxglove server."""
+    if args.live is None:
+        yield
+        return
+    from ringnav.ros2.live import LiveView
+
+    view = LiveView(args.live)
+    session.tap = view.tap
+    say(f"Foxglove live view on ws://127.0.0.1:{view.port}")
+    try:
+        yield
+    finally:
+        session.tap = None
+        view.close()
+
+
 def _stop_on_sigterm() -> threading.Event:
     stop = threading.Event()
     if threading.current_thread() is threading.main_thread():
@@ -190,7 +219,7 @@ def cmd_ros2(args: argparse.Namespace) -> int:
         duration=args.duration,
     )
     session = _session(args, lambda line: print(f"ringnav ros2: {line}", file=sys.stderr))
-    with session:
+    with session, _live(args, session, say):
         node = ControllerNode(sc, session, opts)
         kind = "Twist" if args.twist else "TwistStamped"
         say(
@@ -231,7 +260,7 @@ def cmd_ros2_robot(args: argparse.Namespace) -> int:
         qos=_qos(args),
     )
     session = _session(args, lambda line: print(f"ringnav ros2-robot: {line}", file=sys.stderr))
-    with session:
+    with session, _live(args, session, say):
         server = RobotServer(sc, session, opts)
         say(
             f"robot {session.identity.node} ({sc.config.plant.kind}) on domain "

@@ -17,7 +17,7 @@ from typing import Any
 
 from ringnav.errors import require_extra
 from ringnav.ros2.contract import DEFAULT_QOS, NodeIdentity, Qos, check_topic, type_hash
-from ringnav.ros2.transport import Callback
+from ringnav.ros2.transport import Callback, Tap
 
 
 @dataclass(frozen=True, slots=True)
@@ -28,11 +28,14 @@ class RclpyConfig:
 
 
 class _Publisher:
-    def __init__(self, session: RclpySession, handle: Any, msgtype: str) -> None:
-        self.session, self.handle, self.msgtype = session, handle, msgtype
+    def __init__(self, session: RclpySession, handle: Any, topic: str, msgtype: str) -> None:
+        self.session, self.handle, self.topic, self.msgtype = session, handle, topic, msgtype
 
     def publish(self, message: Any) -> None:
-        self.handle.publish(bytes(self.session.store.serialize_cdr(message, self.msgtype)))
+        payload = bytes(self.session.store.serialize_cdr(message, self.msgtype))
+        self.handle.publish(payload)
+        if self.session.tap is not None:
+            self.session.tap(self.topic, self.msgtype, payload)
 
 
 class RclpySession:
@@ -58,6 +61,7 @@ class RclpySession:
         self._spin = threading.Thread(target=self._executor.spin, daemon=True)
         self._spin.start()
         self._closed = False
+        self.tap: Tap | None = None
 
     def _profile(self, qos: Qos) -> Any:
         q = self._qos_mod
@@ -79,23 +83,26 @@ class RclpySession:
     def publisher(self, topic: str, msgtype: str, qos: Qos = DEFAULT_QOS) -> _Publisher:
         """An rclpy publisher of ``msgtype`` on ``topic``."""
         type_hash(msgtype)  # one of the types ringnav speaks
-        handle = self._node.create_publisher(
-            self._get_message(msgtype), check_topic("topic", topic), self._profile(qos)
-        )
-        return _Publisher(self, handle, msgtype)
+        topic = check_topic("topic", topic)
+        handle = self._node.create_publisher(self._get_message(msgtype), topic, self._profile(qos))
+        return _Publisher(self, handle, topic, msgtype)
 
     def subscribe(
         self, topic: str, msgtype: str, callback: Callback, qos: Qos = DEFAULT_QOS
     ) -> Any:
         """``callback(message, monotonic receive time)`` for each message (raw CDR in)."""
         type_hash(msgtype)
+        topic = check_topic("topic", topic)
 
         def on_raw(raw: bytes) -> None:
-            callback(self.store.deserialize_cdr(bytes(raw), msgtype), time.monotonic())
+            t_recv = time.monotonic()
+            if self.tap is not None:
+                self.tap(topic, msgtype, bytes(raw))
+            callback(self.store.deserialize_cdr(bytes(raw), msgtype), t_recv)
 
         return self._node.create_subscription(
             self._get_message(msgtype),
-            check_topic("topic", topic),
+            topic,
             on_raw,
             self._profile(qos),
             raw=True,

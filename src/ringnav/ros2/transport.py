@@ -46,6 +46,8 @@ DEFAULT_ROUTER = "tcp/localhost:7447"
 _ENDPOINT = re.compile(r"^(tcp|udp|tls|quic|unixsock-stream)/.+$")
 
 Callback = Callable[[Any, float], None]
+#: ``tap(topic, msgtype, cdr)``: sees every message sent and received (the live view).
+Tap = Callable[[str, str, bytes], None]
 
 
 class MessagePublisher(Protocol):
@@ -61,6 +63,7 @@ class Session(Protocol):
     store: Any
     store_id: Any
     identity: NodeIdentity
+    tap: Tap | None
 
     @property
     def config(self) -> Any: ...
@@ -157,6 +160,8 @@ class Publisher:
         """Put already serialized CDR bytes, with the rmw_zenoh attachment."""
         self.sequence += 1
         self.handle.put(payload, attachment=attachment(self.sequence, time.time_ns(), self.gid))
+        if self.session.tap is not None:
+            self.session.tap(self.topic, self.msgtype, payload)
 
 
 @dataclass
@@ -214,6 +219,7 @@ class Ros2Session:
         self._lock = threading.Lock()
         self.publishers: list[Publisher] = []
         self.subscriptions: list[Subscription] = []
+        self.tap: Tap | None = None
 
     def _entity_id(self) -> int:
         with self._lock:
@@ -277,14 +283,17 @@ class Ros2Session:
                         f"({expected[:15]}...); its messages are ignored"
                     )
                 return
+            payload = sample.payload.to_bytes()
             try:
-                message = self.store.deserialize_cdr(sample.payload.to_bytes(), msgtype)
+                message = self.store.deserialize_cdr(payload, msgtype)
             except Exception as exc:  # a malformed payload is reported, not raised in zenoh
                 if "payload" not in sub.refused:
                     sub.refused.add("payload")
                     self._problem(f"topic {topic}: a {msgtype} that does not decode ({exc})")
                 return
             sub.received += 1
+            if self.tap is not None:
+                self.tap(topic, msgtype, payload)
             callback(message, t_recv)
 
         sub.handle = self.z.declare_subscriber(topic_wildcard(self.config.domain, topic), handler)
