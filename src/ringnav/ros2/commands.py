@@ -229,7 +229,8 @@ def cmd_ros2(args: argparse.Namespace) -> int:
         summary = node.run(_stop_on_sigterm(), say)
     say(
         f"stopped after {summary.periods} periods ({summary.odometry} odometry messages, "
-        f"{sum(1 for _, k in summary.events if k == 'watchdog_stop')} watchdog stops)"
+        f"{sum(1 for _, k in summary.events if k == 'watchdog_stop')} watchdog stops, "
+        f"{summary.skipped} periods skipped)"
     )
     return 1 if summary.status == "diverged" else 0
 

@@ -92,13 +92,15 @@ class NodeOptions:
 
 @dataclass
 class NodeSummary:
-    """What a node session did: periods run, commands sent, watchdog events."""
+    """What a node session did: periods run, commands sent, watchdog events, and
+    periods skipped because the machine stalled for longer than a period."""
 
     periods: int = 0
     commands: int = 0
     odometry: int = 0
     events: list[tuple[float, str]] = field(default_factory=list)
     status: str = "ok"
+    skipped: int = 0
 
 
 def yaw_of(q: Any) -> float:
@@ -294,11 +296,16 @@ class ControllerNode:
         next_diag = 0.0
         k = 0
         while not stop.is_set() and (n_max is None or k <= n_max):
-            target_time = start + k * dt
-            delay = target_time - time.monotonic()
+            delay = start + k * dt - time.monotonic()
             if delay > 0:
                 time.sleep(delay)
             now = time.monotonic()
+            # More than a period late (a stall of this machine): skip the periods that
+            # passed, the reference moving on through them, instead of a burst of commands.
+            while start + (k + 1) * dt <= now:
+                core.advance(k * dt)
+                k += 1
+                summary.skipped += 1
             pose, t_recv, count = self.latest.get()
             assert pose is not None
             t = k * dt
