@@ -150,3 +150,24 @@ def test_cli_bad_transport_is_one_line(capsys: pytest.CaptureFixture[str]) -> No
     assert err[0].startswith("ringnav: error: ros2.transport: cannot start the Zenoh transport")
     assert main(["ros2", "exp6", "--connect", "7447"]) == 2
     assert "ros2.connect" in capsys.readouterr().err
+
+
+def test_the_robot_says_how_to_take_a_plain_twist(pair: Any) -> None:
+    from ringnav.ros2.robot import RobotOptions, RobotServer
+
+    a, b = pair
+    problems: list[str] = []
+    a._problem = problems.append
+    RobotServer(load_scenario("exp6", ["plant.kind=kinematic"]), a, RobotOptions())
+    pub = b.publisher("/cmd_vel", "geometry_msgs/msg/Twist")
+    m = b.store.types
+    v = m["geometry_msgs/msg/Vector3"](x=0.0, y=0.0, z=0.0)
+    deadline = time.monotonic() + 10.0
+    while not problems and time.monotonic() < deadline:
+        pub.publish(m["geometry_msgs/msg/Twist"](linear=v, angular=v))
+        time.sleep(0.05)
+    (line,) = problems
+    assert line.startswith("topic /cmd_vel: a publisher sends geometry_msgs/msg/Twist")
+    assert line.endswith(
+        "ignored (for geometry_msgs/msg/Twist run ringnav ros2-robot with --twist)"
+    )

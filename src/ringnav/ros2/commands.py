@@ -84,6 +84,16 @@ def _configure_node(p: argparse.ArgumentParser) -> None:
     p.add_argument("--odom", default="/odom", help="nav_msgs/Odometry input (default /odom)")
     p.add_argument("--imu", help="optional sensor_msgs/Imu input, counted in the diagnostics")
     p.add_argument("--cmd-vel", default="/cmd_vel", help="command output (default /cmd_vel)")
+    p.add_argument("--reference-pose", default="/reference/pose", help="PoseStamped output")
+    p.add_argument("--reference-path", default="/reference/path", help="rolling Path output")
+    p.add_argument("--tracking-error", default="/tracking_error", help="Vector3Stamped output")
+    p.add_argument("--diagnostics", default="/diagnostics", help="DiagnosticArray output")
+    p.add_argument(
+        "--path-seconds",
+        type=float,
+        default=5.0,
+        help="span of the rolling reference path, s (default 5)",
+    )
     p.add_argument(
         "--odom-wait",
         type=float,
@@ -98,6 +108,11 @@ def _configure_robot(p: argparse.ArgumentParser) -> None:
     p.add_argument("--cmd-vel", default="/cmd_vel", help="command input (default /cmd_vel)")
     p.add_argument("--odom", default="/odom", help="odometry output (default /odom)")
     p.add_argument("--imu", default="/imu", help="gyro output (default /imu)")
+    p.add_argument("--joint-states", default="/joint_states", help="wheel joints output")
+    p.add_argument("--tf", default="/tf", help="odom -> base_link transform output (default /tf)")
+    p.add_argument(
+        "--truth-topic", default="/ground_truth/odom", help="ground truth output of the simulation"
+    )
     p.add_argument("--no-truth", action="store_true", help="do not publish /ground_truth/odom")
     p.add_argument(
         "--cmd-vel-timeout",
@@ -211,6 +226,11 @@ def cmd_ros2(args: argparse.Namespace) -> int:
         imu_topic=args.imu,
         cmd_vel_topic=args.cmd_vel,
         cmd_vel_stamped=not args.twist,
+        reference_pose_topic=args.reference_pose,
+        reference_path_topic=args.reference_path,
+        tracking_error_topic=args.tracking_error,
+        diagnostics_topic=args.diagnostics,
+        path_seconds=args.path_seconds,
         odom_frame=args.odom_frame,
         base_frame=args.base_frame,
         qos=qos,
@@ -253,6 +273,9 @@ def cmd_ros2_robot(args: argparse.Namespace) -> int:
         cmd_vel_stamped=not args.twist,
         odom_topic=args.odom,
         imu_topic=args.imu,
+        joint_states_topic=args.joint_states,
+        tf_topic=args.tf,
+        truth_topic=args.truth_topic,
         truth=not args.no_truth,
         odom_frame=args.odom_frame,
         base_frame=args.base_frame,

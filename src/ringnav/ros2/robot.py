@@ -35,7 +35,7 @@ from ringnav.estimation.covariance import PoseCovariance, twist_covariance
 from ringnav.estimation.odometry import OdometryParams, apply_batch, init_estimate
 from ringnav.io.kinematics import STANDARD_GRAVITY
 from ringnav.ros2.contract import DEFAULT_QOS, SENSOR_QOS, Qos, check_topic
-from ringnav.ros2.transport import Session
+from ringnav.ros2.transport import Ros2Session, Session
 from ringnav.runtime.limits import wheel_speeds
 from ringnav.runtime.loop import calibrate_gyro
 from ringnav.scenarios.build_robot import (
@@ -143,7 +143,13 @@ class RobotServer:
             if options.cmd_vel_stamped
             else "geometry_msgs/msg/Twist"
         )
-        session.subscribe(options.cmd_vel_topic, cmd_type, self.command.update, q)
+        other = "TwistStamped" if not options.cmd_vel_stamped else "Twist"
+        flag = "without --twist" if not options.cmd_vel_stamped else "with --twist"
+        hint = f" (for geometry_msgs/msg/{other} run ringnav ros2-robot {flag})"
+        if isinstance(session, Ros2Session):
+            session.subscribe(options.cmd_vel_topic, cmd_type, self.command.update, q, hint=hint)
+        else:
+            session.subscribe(options.cmd_vel_topic, cmd_type, self.command.update, q)
 
     def run(
         self, stop: threading.Event | None = None, log: Callable[[str], None] | None = None

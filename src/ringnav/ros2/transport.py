@@ -257,11 +257,18 @@ class Ros2Session:
         return pub
 
     def subscribe(
-        self, topic: str, msgtype: str, callback: Callback, qos: Qos = DEFAULT_QOS
+        self,
+        topic: str,
+        msgtype: str,
+        callback: Callback,
+        qos: Qos = DEFAULT_QOS,
+        *,
+        hint: str = "",
     ) -> Subscription:
         """Call ``callback(message, monotonic receive time)`` for each sample of ``msgtype``.
 
-        Samples of another type on ``topic`` are dropped and reported once per type.
+        Samples of another type on ``topic`` are dropped and reported once per type
+        (``hint`` ends that line: what to do about it).
         """
         topic = check_topic("topic", topic)
         expected = type_hash(msgtype)
@@ -280,7 +287,7 @@ class Ros2Session:
                     sub.refused.add(what)
                     self._problem(
                         f"topic {topic}: a publisher sends {what}, expected {msgtype} "
-                        f"({expected[:15]}...); its messages are ignored"
+                        f"({expected[:15]}...); its messages are ignored{hint}"
                     )
                 return
             payload = sample.payload.to_bytes()
