@@ -171,3 +171,21 @@ def test_the_robot_says_how_to_take_a_plain_twist(pair: Any) -> None:
     assert line.endswith(
         "ignored (for geometry_msgs/msg/Twist run ringnav ros2-robot with --twist)"
     )
+
+
+def test_a_republished_old_odometry_is_not_fresh() -> None:
+    from ringnav.io.messages import Messages
+    from ringnav.io.options import BagOptions
+    from ringnav.ros2.node import _Latest
+
+    msgs = Messages(BagOptions())
+    latest = _Latest()
+    latest.odom(msgs.odometry(5_000_000_000, "base_link", 1.0, 2.0, 0.0, 0.0, 0.0, 0.0), 10.0)
+    latest.odom(msgs.odometry(5_000_000_000, "base_link", 1.0, 2.0, 0.0, 0.0, 0.0, 0.0), 11.0)
+    pose, fresh, count = latest.get()
+    assert (pose, fresh, count) == ((1.0, 2.0, 0.0), 10.0, 2)  # same stamp: not fresh
+    latest.odom(msgs.odometry(6_000_000_000, "base_link", 1.5, 2.0, 0.0, 0.0, 0.0, 0.0), 12.0)
+    assert latest.get() == ((1.5, 2.0, 0.0), 12.0, 3)
+    # a restarted robot whose clock starts over is fresh again
+    latest.odom(msgs.odometry(5, "base_link", 0.0, 0.0, 0.0, 0.0, 0.0, 0.0), 13.0)
+    assert latest.get()[1] == 13.0

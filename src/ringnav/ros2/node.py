@@ -109,20 +109,30 @@ def yaw_of(q: Any) -> float:
 
 
 class _Latest:
-    """The newest odometry pose and its receive time, shared with Zenoh's threads."""
+    """The newest odometry pose and when it was fresh, shared with the transport's threads.
+
+    Freshness is the receive time of the last message whose ``header.stamp``
+    moved on: a driver that republishes an old estimate (its encoders silent)
+    does not keep the watchdog quiet. A zero stamp (unset) counts as new, and so
+    does one more than 1 s behind the last (a restarted robot, a reset sim clock).
+    """
 
     def __init__(self) -> None:
         self.lock = threading.Lock()
         self.pose: tuple[float, float, float] | None = None
         self.t_recv = -math.inf
+        self.stamp = -1
         self.count = 0
         self.imu_count = 0
 
     def odom(self, msg: Any, t_recv: float) -> None:
         p = msg.pose.pose
         pose = (float(p.position.x), float(p.position.y), yaw_of(p.orientation))
+        stamp = int(msg.header.stamp.sec) * 1_000_000_000 + int(msg.header.stamp.nanosec)
         with self.lock:
-            self.pose, self.t_recv = pose, t_recv
+            self.pose = pose
+            if stamp > self.stamp or stamp == 0 or stamp < self.stamp - 1_000_000_000:
+                self.t_recv, self.stamp = t_recv, stamp
             self.count += 1
 
     def imu(self, msg: Any, t_recv: float) -> None:
