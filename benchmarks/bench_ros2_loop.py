@@ -130,7 +130,9 @@ def main() -> None:
     ap.add_argument("--seconds", type=float, default=30.0, help="measured seconds (default 30)")
     ap.add_argument("--out", type=Path, default=Path("benchmarks/RESULTS-ros2.md"))
     args = ap.parse_args()
+    load_before = os.getloadavg()[0]
     m = measure(args.seconds)
+    load_after = os.getloadavg()[0]
     jitter = np.abs(m["period_ms"] - 20.0)
     rate = 1e3 / float(np.mean(m["period_ms"]))
     lines = [
@@ -157,8 +159,10 @@ def main() -> None:
         "odometry-to-command age includes the phase between the robot's 100 Hz odometry",
         "and the node's 50 Hz loop (up to 10 ms by construction) and the node's own work.",
         "",
-        f"Machine: {_cpu_model()}, {os.cpu_count()} logical CPUs (shared with other jobs),",
+        f"Machine: {_cpu_model()}, {os.cpu_count()} logical CPUs (shared with other jobs:",
+        f"1-minute load average {load_before:.1f} before the run, {load_after:.1f} after),",
         f"Python {platform.python_version()}, {platform.system()} {platform.release()}.",
+        "On a loaded machine the tail (p99, max) is the scheduler's, not the loop's.",
         "",
     ]
     args.out.write_text("\n".join(lines), encoding="utf-8")
