@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import sys
 import threading
 import time
 from typing import Any
@@ -189,3 +190,16 @@ def test_a_republished_old_odometry_is_not_fresh() -> None:
     # a restarted robot whose clock starts over is fresh again
     latest.odom(msgs.odometry(5, "base_link", 0.0, 0.0, 0.0, 0.0, 0.0, 0.0), 13.0)
     assert latest.get()[1] == 13.0
+
+
+def test_missing_extra_names_it(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    monkeypatch.setitem(sys.modules, "zenoh", None)
+    monkeypatch.setattr("importlib.util.find_spec", lambda name, *a: None)  # no rclpy either
+    assert main(["ros2", "exp6", "--listen", endpoint(free_port())]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [
+        "ringnav: error: ros2: ROS 2 over Zenoh needs the optional extra: "
+        "pip install 'ringnav[ros2]'"
+    ]
