@@ -15,7 +15,12 @@ from ringnav.sweep.commands import STUDIES
 
 REPO = Path(__file__).resolve().parents[1]
 #: What an example's ``# needs ringnav[X]`` comment asks for.
-EXTRA_MODULES = {"ros": "rosbags", "physics": "mujoco", "sweep": "pyarrow"}
+EXTRA_MODULES = {
+    "ros": "rosbags",
+    "ros2": "zenoh",
+    "physics": "mujoco",
+    "sweep": "pyarrow",
+}
 
 
 def _subcommands() -> dict[str, object]:

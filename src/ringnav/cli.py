@@ -94,7 +94,10 @@ def _bag_options(args: argparse.Namespace) -> Any:
     check_bag_path(Path(args.bag))
     check_out_dir(Path(args.bag), field="--bag")
     check_out_dir(Path(args.bag).parent, field="--bag")
-    return BagOptions(rate=None if args.bag_rate == 0 else args.bag_rate)
+    return BagOptions(
+        rate=None if args.bag_rate == 0 else args.bag_rate,
+        cmd_vel_stamped=args.bag_twist_stamped,
+    )
 
 
 def _export(args: argparse.Namespace, result: Any, out: Path, bag_options: Any) -> list[str]:
@@ -248,6 +251,11 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="HZ",
         help="publish rate of the bag, Hz (default 100; 0 = every control sample)",
     )
+    r.add_argument(
+        "--bag-twist-stamped",
+        action="store_true",
+        help="write /cmd_vel as geometry_msgs/TwistStamped (diff_drive_controller since Jazzy)",
+    )
     r.add_argument("--animate", action="store_true", help="also write OUT/animation.gif")
     r.add_argument(
         "--format",
@@ -324,6 +332,10 @@ def build_parser() -> argparse.ArgumentParser:
     from ringnav.sweep.commands import add_commands as add_sweep_commands
 
     add_sweep_commands(sub)
+
+    from ringnav.ros2.commands import add_commands as add_ros2_commands
+
+    add_ros2_commands(sub)
 
     for name, (help_text, (configure, handler)) in EXTRA_COMMANDS.items():
         sp = sub.add_parser(name, help=help_text)

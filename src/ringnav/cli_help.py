@@ -122,6 +122,33 @@ studies:
   ringnav study disturbance-bound --out out/bound --quick --backend numpy
   ringnav study faults --out out/faults --quick    # needs ringnav[physics]""",
     ),
+    "ros2": (
+        """\
+Run SCENARIO's controller as a live ROS 2 node: it subscribes to
+nav_msgs/Odometry (/odom), runs the runtime loop (the scenario's limits and the
+cmd_vel_timeout watchdog) at the scenario's control rate, and publishes
+geometry_msgs/TwistStamped on /cmd_vel (--twist for Twist), the reference
+(/reference/pose, /reference/path), /tracking_error and /diagnostics. Without
+fresh odometry it publishes zero commands. It speaks rmw_zenoh's wire format
+over eclipse-zenoh (no ROS install needed; with rclpy importable, --transport
+auto uses it). docs/ROS2.md has the wire contract and how to check it with
+`ros2 topic list`. Needs ringnav[ros2].""",
+        """\
+  ringnav ros2 exp6-matched          # needs ringnav[ros2], and a router on tcp/localhost:7447
+  ringnav ros2 exp6 --set plant.kind=kinematic --listen tcp/127.0.0.1:7450""",
+    ),
+    "ros2-robot": (
+        """\
+Serve SCENARIO's simulated robot (the kinematic unicycle or the MuJoCo replica
+of Section 6) over ROS 2, as Gazebo with ros2_control would: it publishes /odom
+(the on-board estimate with its covariance), /imu (the raw gyro),
+/joint_states, /tf and /ground_truth/odom, and drives the wheels from /cmd_vel,
+stopping them when the newest command is older than --cmd-vel-timeout. Needs
+ringnav[ros2] (and ringnav[physics] for the MuJoCo replica).""",
+        """\
+  ringnav ros2-robot exp6-matched    # needs ringnav[ros2], and a router on tcp/localhost:7447
+  ringnav ros2-robot exp6 --set plant.kind=kinematic --connect tcp/127.0.0.1:7450""",
+    ),
 }
 
 

@@ -1,9 +1,10 @@
 """ROS 2 message construction for :mod:`ringnav.io.bag` (needs the ``ringnav[ros]`` extra).
 
 Messages come from the ``rosbags`` typestore of ROS 2 Humble; the definitions of
-every type used here are the same in later distributions. Covariances are left
-all zero, which the message definitions read as "unknown"; the IMU reports no
-orientation (``orientation_covariance[0] = -1``, as sensor_msgs/Imu prescribes).
+every type used here are the same in later distributions. Covariances are all
+zero ("unknown", as the message definitions read it) unless given: the
+estimator's odometry carries its noise model's. The IMU reports no orientation
+(``orientation_covariance[0] = -1``, as sensor_msgs/Imu prescribes).
 """
 
 from __future__ import annotations
@@ -41,7 +42,7 @@ TOPICS: dict[str, tuple[str, tuple[str, ...], bool]] = {
         ("x_r", "y_r", "theta_r", "v_r", "omega_r"),
         False,
     ),
-    "/cmd_vel": ("geometry_msgs/msg/Twist", ("v", "omega"), False),
+    "/cmd_vel": ("geometry_msgs/msg/Twist", ("cmd_v", "cmd_omega"), False),
     "/imu": ("sensor_msgs/msg/Imu", ("imu_wz",), False),
     "/joint_states": (
         "sensor_msgs/msg/JointState",
@@ -60,9 +61,9 @@ def yaw_quaternion(yaw: float) -> tuple[float, float, float, float]:
 class Messages:
     """Builds and serializes the bag's messages for one set of :class:`BagOptions`."""
 
-    def __init__(self, opts: BagOptions) -> None:
+    def __init__(self, opts: BagOptions, distro: Stores = Stores.ROS2_HUMBLE) -> None:
         self.opts = opts
-        self.store = get_typestore(Stores.ROS2_HUMBLE)
+        self.store = get_typestore(distro)
         self.T = self.store.types
         self._zeros36 = np.zeros(36)
         self._zeros9 = np.zeros(9)
@@ -73,6 +74,8 @@ class Messages:
         for topic, (msgtype, needs, latched) in TOPICS.items():
             if topic == "/ring" and not has_ring:
                 continue
+            if topic == "/cmd_vel" and self.opts.cmd_vel_stamped:
+                msgtype = "geometry_msgs/msg/TwistStamped"
             if all(n in cols for n in needs):
                 yield topic, msgtype, latched
 
@@ -118,6 +121,15 @@ class Messages:
             linear=self.vec(v, v_y, 0.0), angular=self.vec(0.0, 0.0, omega)
         )
 
+    def command(self, stamp: int, v: float, omega: float) -> Any:
+        """``/cmd_vel``: a Twist, or a TwistStamped in ``base_link`` (diff_drive_controller)."""
+        twist = self.twist(v, omega)
+        if not self.opts.cmd_vel_stamped:
+            return twist
+        return self.T["geometry_msgs/msg/TwistStamped"](
+            header=self.header(stamp, self.opts.base_frame), twist=twist
+        )
+
     def odometry(
         self,
         stamp: int,
@@ -128,17 +140,25 @@ class Messages:
         v_x: float,
         v_y: float,
         omega: float,
+        *,
+        covariance: tuple[Any, Any] | None = None,
     ) -> Any:
-        """Pose in ``odom``, twist in the child frame (nav_msgs/Odometry's convention)."""
+        """Pose in ``odom``, twist in the child frame (nav_msgs/Odometry's convention);
+        ``covariance`` is the (pose, twist) pair of row-major 6x6, zero when None."""
         T = self.T
+        pose_cov, twist_cov = (
+            (self._zeros36, self._zeros36)
+            if covariance is None
+            else tuple(np.asarray(c, dtype=np.float64) for c in covariance)
+        )
         return T["nav_msgs/msg/Odometry"](
             header=self.header(stamp, self.opts.odom_frame),
             child_frame_id=child,
             pose=T["geometry_msgs/msg/PoseWithCovariance"](
-                pose=self.pose(x, y, yaw), covariance=self._zeros36
+                pose=self.pose(x, y, yaw), covariance=pose_cov
             ),
             twist=T["geometry_msgs/msg/TwistWithCovariance"](
-                twist=self.twist(v_x, omega, v_y), covariance=self._zeros36
+                twist=self.twist(v_x, omega, v_y), covariance=twist_cov
             ),
         )
 
@@ -156,23 +176,40 @@ class Messages:
         )
         return T["tf2_msgs/msg/TFMessage"](transforms=[tf])
 
-    def imu(self, stamp: int, omega_z: float, a_x: float, a_y: float, a_z: float) -> Any:
+    def imu(
+        self,
+        stamp: int,
+        omega_z: float,
+        a_x: float,
+        a_y: float,
+        a_z: float,
+        *,
+        gyro_variance: float = 0.0,
+    ) -> Any:
+        """A yaw-rate IMU; a non-finite acceleration is reported as absent
+        (``linear_acceleration_covariance[0] = -1``), as for the orientation."""
+        accel = all(math.isfinite(a) for a in (a_x, a_y, a_z))
+        gyro_cov = self._zeros9.copy()
+        gyro_cov[8] = gyro_variance
         return self.T["sensor_msgs/msg/Imu"](
             header=self.header(stamp, self.opts.base_frame),
             orientation=self.T["geometry_msgs/msg/Quaternion"](x=0.0, y=0.0, z=0.0, w=1.0),
             orientation_covariance=self._no_orientation,
             angular_velocity=self.vec(0.0, 0.0, omega_z),
-            angular_velocity_covariance=self._zeros9,
-            linear_acceleration=self.vec(a_x, a_y, a_z),
-            linear_acceleration_covariance=self._zeros9,
+            angular_velocity_covariance=gyro_cov,
+            linear_acceleration=self.vec(a_x, a_y, a_z) if accel else self.vec(0.0, 0.0, 0.0),
+            linear_acceleration_covariance=self._zeros9 if accel else self._no_orientation,
         )
 
-    def joint_state(self, stamp: int, left: float, right: float) -> Any:
+    def joint_state(
+        self, stamp: int, position: tuple[float, float], velocity: tuple[float, float]
+    ) -> Any:
+        """Wheel angles (rad) and speeds (rad/s), left then right."""
         return self.T["sensor_msgs/msg/JointState"](
             header=self.header(stamp, self.opts.base_frame),
             name=list(WHEEL_JOINTS),
-            position=np.zeros(0),
-            velocity=np.array([left, right]),
+            position=np.array(position, dtype=np.float64),
+            velocity=np.array(velocity, dtype=np.float64),
             effort=np.zeros(0),
         )
 
