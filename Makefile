@@ -6,9 +6,12 @@ VENV   ?= .venv
 BIN    := $(VENV)/bin
 OUT    ?= results
 # Extras installed for `make test`: every optional part is tested in CI.
-TEST_EXTRAS ?= dev,fast,sweep,ros,physics
+TEST_EXTRAS ?= dev,fast,sweep,ros,physics,explore,browser
+# The explorer's browser tests drive this Chromium (Debian package `chromium`);
+# under `make test` they fail, not skip, when it is missing.
+CHROMIUM ?= chromium
 
-.PHONY: reproduce test lint typecheck install install-test clean
+.PHONY: reproduce test lint typecheck install install-test chromium clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -25,8 +28,18 @@ $(VENV)/.stamp-test: pyproject.toml | $(BIN)/python
 	$(BIN)/python -m pip install --quiet -e ".[$(TEST_EXTRAS)]"
 	touch $@ $(VENV)/.stamp-run
 
+# Headless Chromium for the browser tests: installed with apt-get when run as root.
+chromium:
+	@if command -v $(CHROMIUM) >/dev/null 2>&1; then :; \
+	elif [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then \
+		apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null; \
+	else \
+		echo "make: the browser tests need Chromium: install the Debian package 'chromium'" \
+			"(sudo apt-get install chromium) or set CHROMIUM=/path/to/chromium" >&2; exit 1; \
+	fi
+
 install: $(VENV)/.stamp-run
-install-test: $(VENV)/.stamp-test
+install-test: $(VENV)/.stamp-test chromium
 
 reproduce: install
 	$(BIN)/ringnav reproduce --out $(OUT)
@@ -39,7 +52,8 @@ typecheck: install-test
 	$(BIN)/mypy
 
 test: lint typecheck
-	MPLBACKEND=Agg $(BIN)/python -m pytest -q
+	MPLBACKEND=Agg RINGNAV_BROWSER_TESTS=required RINGNAV_CHROMIUM="$$(command -v $(CHROMIUM))" \
+		$(BIN)/python -m pytest -q
 
 clean:
 	rm -rf $(VENV) $(OUT)

@@ -33,6 +33,8 @@ ABOVE_MODELS = (
 )
 #: What viz must never import: it takes a Trajectory or typed results.
 ABOVE_VIZ = ("runner", "studies")
+#: The explorer page (a driver like the CLI): only the CLI imports it.
+EXPLORE = "explore"
 #: Not models, but at their level: they never import the layers above the models either.
 BESIDE_MODELS = ("runtime", "metrics")
 
@@ -179,6 +181,18 @@ def test_runtime_and_metrics_stay_at_the_models_level(graph: dict[str, set[str]]
 def test_viz_takes_results_not_runners(graph: dict[str, set[str]]) -> None:
     bad = forbidden_edges(graph, ("viz",), ABOVE_VIZ)
     assert not bad, "viz imports runner or studies: " + ", ".join(f"{a} -> {b}" for a, b in bad)
+
+
+def test_only_the_cli_imports_the_explorer(graph: dict[str, set[str]]) -> None:
+    bad = sorted(
+        (src, dst)
+        for src, targets in graph.items()
+        if not _within(src, EXPLORE) and src != f"{PACKAGE}.cli"
+        for dst in targets
+        if _within(dst, EXPLORE)
+    )
+    assert not bad, "imports the explorer: " + ", ".join(f"{a} -> {b}" for a, b in bad)
+    assert f"{PACKAGE}.{EXPLORE}.app" in graph["ringnav.explore.serve"]
 
 
 def test_checks_can_fail() -> None:

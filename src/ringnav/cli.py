@@ -170,6 +170,15 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_explore(args: argparse.Namespace) -> int:
+    """``ringnav explore``."""
+    from ringnav.explore.serve import explore
+
+    return explore(
+        args.scenario, port=args.port, address=args.address, open_browser=not args.no_browser
+    )
+
+
 def cmd_scenarios(args: argparse.Namespace) -> int:
     """``ringnav scenarios``."""
     from ringnav.scenarios.loader import bundled_names, load_scenario
@@ -285,6 +294,21 @@ def build_parser() -> argparse.ArgumentParser:
         help="which engine models which key (a markdown table; docs/ENGINES.md)",
     )
     s.set_defaults(handler=cmd_scenarios)
+
+    ex = sub.add_parser(
+        "explore", help="serve an interactive page: drag the start, change values, see the run"
+    )
+    ex.add_argument(
+        "scenario", nargs="?", default="fig2", help="bundled name or .toml path (default fig2)"
+    )
+    ex.add_argument(
+        "--port", type=int, default=5006, help="port to listen on (default 5006; 0 = any free)"
+    )
+    ex.add_argument(
+        "--address", default="127.0.0.1", help="address to listen on (default 127.0.0.1)"
+    )
+    ex.add_argument("--no-browser", action="store_true", help="do not open a browser")
+    ex.set_defaults(handler=cmd_explore)
 
     from ringnav.sweep.commands import add_commands as add_sweep_commands
 
