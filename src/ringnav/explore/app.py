@@ -27,6 +27,7 @@ from bokeh.models import (
     Div,
     Legend,
     LinearColorMapper,
+    LogColorMapper,
     PointDrawTool,
     Range1d,
     Select,
@@ -53,6 +54,32 @@ from ringnav.scenarios.schema import key_for
 
 #: Colours of the baselines' overlays (colour-blind safe, Okabe-Ito).
 BASELINE_COLOURS = ("#D55E00", "#009E73", "#CC79A7")
+#: The controls, grouped as the scenario file's sections are.
+CONTROL_GROUPS: tuple[tuple[str, tuple[str, ...]], ...] = (
+    (
+        "Reference: modified Van der Pol",
+        ("reference.mu", "reference.eps", "reference.rho", "reference.direction"),
+    ),
+    (
+        "Controller (26)-(27)",
+        ("controller.k1", "controller.k2", "controller.k3", "controller.ks", "controller.sign"),
+    ),
+    ("Simulation", ("sim.dt", "sim.t_final")),
+    ("Speed governor", ("reference.v_max", "reference.omega_max")),
+    (
+        "Disturbance (matched)",
+        (
+            "disturbance.kind",
+            "disturbance.d1_amplitude",
+            "disturbance.d1_frequency",
+            "disturbance.d2_amplitude",
+            "disturbance.d2_frequency",
+        ),
+    ),
+    ("Start pose (or drag it)", ("robot.x0", "robot.y0", "robot.theta0")),
+)
+#: Width of a control, px.
+WIDGET_WIDTH = 190
 #: Length of the heading handle, as a fraction of the ring radius.
 HANDLE = 0.35
 #: Metrics in the table, with their units.
@@ -166,8 +193,13 @@ class ExplorerPage:
             y_range=Range1d(-6.0, 6.0),
         )
         self.plane = plane
-        self.mapper = LinearColorMapper(palette="Viridis256", nan_color=(0, 0, 0, 0))
-        entry_r = plane.image(
+        # Peaks of |omega| span decades over the grid: a log scale shows the ring's basin.
+        self.mappers = {
+            "peak_abs_omega": LogColorMapper(palette="Viridis256", nan_color=(0, 0, 0, 0)),
+            "time_to_ring": LinearColorMapper(palette="Viridis256", nan_color=(0, 0, 0, 0)),
+        }
+        self.mapper = self.mappers["peak_abs_omega"]
+        self.entry_r = entry_r = plane.image(
             image="image",
             x="x",
             y="y",
@@ -291,25 +323,14 @@ class ExplorerPage:
 
         self.inputs: dict[str, TextInput | Select] = {}
         self.errors: dict[str, Div] = {}
-        widgets: list[Any] = [Div(text="<b>Scenario</b> (values as in <code>--set</code>)")]
-        for key, label in CONTROLS:
-            spec = key_for(key)
-            value = self.explorer.texts.get(key, "")
-            widget: TextInput | Select
-            if spec.kind == "choice":
-                widget = Select(title=label, value=value, options=list(spec.choices), width=260)
-            else:
-                widget = TextInput(title=label, value=value, width=260)
-            widget.css_classes = [css_name(key)]
-            widget.on_change("value", partial(self._on_text, key))
-            error = Div(
-                text="",
-                width=260,
-                css_classes=[css_name(key) + "-error", "rn-error"],
-                styles={"color": "#B00020", "font-size": "12px"},
-            )
-            self.inputs[key], self.errors[key] = widget, error
-            widgets += [widget, error]
+        labels = dict(CONTROLS)
+        groups: list[list[Any]] = []
+        for title, keys in CONTROL_GROUPS:
+            widgets: list[Any] = [Div(text=f"<b>{title}</b>", width=WIDGET_WIDTH)]
+            for key in keys:
+                widgets += self._control(key, labels[key])
+            groups.append(widgets)
+        half = (len(groups) + 1) // 2
 
         self.status = Div(text="", width=340, css_classes=["rn-status"])
         self.table = Div(text="", width=340, css_classes=["rn-metrics"])
@@ -347,7 +368,18 @@ class ExplorerPage:
             self.overlay_status,
             export,
         )
-        controls = column(*widgets, width=280, height=980, styles={"overflow-y": "auto"})
+        note = Div(
+            text="Values are read as <code>ringnav run --set KEY=VALUE</code> reads them "
+            "(<code>pi/4</code> works); press Enter to apply.",
+            width=2 * WIDGET_WIDTH + 20,
+        )
+        controls = column(
+            note,
+            row(
+                column(*[w for g in groups[:half] for w in g]),
+                column(*[w for g in groups[half:] for w in g]),
+            ),
+        )
         centre = column(
             row(plane, side),
             row(self.slider, play),
@@ -356,6 +388,26 @@ class ExplorerPage:
         self.doc.title = f"ringnav explore: {self.explorer.base.name}"
         self.doc.add_root(row(controls, centre, name="root"))
         self.doc.add_root(self.metrics)  # the exact values, for tools reading the page
+
+    def _control(self, key: str, label: str) -> list[Any]:
+        """The widget of scenario key ``key`` and the line under it for its error."""
+        spec = key_for(key)
+        value = self.explorer.texts.get(key, "")
+        widget: TextInput | Select
+        if spec.kind == "choice":
+            widget = Select(title=label, value=value, options=list(spec.choices))
+        else:
+            widget = TextInput(title=label, value=value)
+        widget.update(width=WIDGET_WIDTH, css_classes=[css_name(key)])
+        widget.on_change("value", partial(self._on_text, key))
+        error = Div(
+            text="",
+            width=WIDGET_WIDTH,
+            css_classes=[css_name(key) + "-error", "rn-error"],
+            styles={"color": "#B00020", "font-size": "12px"},
+        )
+        self.inputs[key], self.errors[key] = widget, error
+        return [widget, error]
 
     def _time_plot(self, title: str, y_label: str, share: Any) -> Any:
         shared = {"x_range": share.x_range} if share is not None else {}
@@ -568,14 +620,21 @@ class ExplorerPage:
                 "dh": [float(layer.y[-1] - layer.y[0]) + dx],
             }
             finite = layer.values[np.isfinite(layer.values)]
+            mapper = self.mappers[layer.metric]
             if finite.size:
-                self.mapper.update(low=float(finite.min()), high=float(finite.max()))
+                mapper.update(low=float(finite.min()), high=float(finite.max()))
+            self.entry_r.glyph.color_mapper = mapper
             self.colour_bar.update(
                 visible=True,
-                title=f"entry map: {label}, starts heading {layer.heading:.2f} rad "
-                "(blank: never reaches the ring)",
+                color_mapper=mapper,
+                title=f"entry map: {label}, every start heading {layer.heading:.2f} rad",
             )
-        self.overlay_status.text = f"overlays computed in {seconds:.1f} s"
+        note = (
+            f"; entry map of {layer.values.size} starts (blank: never reaches the ring)"
+            if layer is not None
+            else ""
+        )
+        self.overlay_status.text = f"overlays computed in {seconds:.1f} s{note}"
 
 
 def _shown(value: Any) -> str:

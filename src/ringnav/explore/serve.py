@@ -53,21 +53,22 @@ def make_server(
     scenario is refused with its one-line error and the compiled kernel is
     ready (numba compiles it on the first run of a machine, then caches it).
     """
+    from ringnav.explore.model import Explorer, run_view
+
+    explorer = Explorer.open(scenario)  # a bad scenario or port is refused first
+    _check_port(address, port)
+    port = free_port(address) if port == 0 else port
     require_extra("bokeh", _EXTRA, field="explore", feature="the explorer page")
     from bokeh.application import Application
     from bokeh.application.handlers.function import FunctionHandler
     from bokeh.server.server import Server
 
     from ringnav.explore.app import ExplorerPage
-    from ringnav.explore.model import Explorer, run_view
 
-    explorer = Explorer.open(scenario)
     t0 = time.perf_counter()
     log(f"ringnav explore: running {explorer.base.name} once (the first run compiles the kernel)")
     run_view(explorer.scenario())
     log(f"ringnav explore: ready in {time.perf_counter() - t0:.1f} s")
-    port = free_port(address) if port == 0 else port
-    _check_port(address, port)
     executor = ThreadPoolExecutor(max_workers=1, thread_name_prefix="ringnav-overlays")
 
     def page(doc: Any) -> None:

@@ -132,3 +132,10 @@ def test_explore_refuses_what_it_cannot_show(capsys: pytest.CaptureFixture[str])
     assert capsys.readouterr().err.startswith("ringnav: error: scenario: unknown scenario")
     assert main(["explore", "fig1", "--no-browser"]) == 2
     assert "not a closed-loop run" in capsys.readouterr().err
+
+
+def test_explore_refuses_a_bad_port_before_running(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["explore", "fig2", "--port", "70000", "--no-browser"]) == 2
+    err = capsys.readouterr()
+    assert err.err == "ringnav: error: --port: must be in 0..65535, got 70000\n"
+    assert "running" not in err.out
