@@ -71,7 +71,10 @@ def test_the_page_shows_the_run_of_ringnav_run(page: Any) -> None:
     for key in ("peak_abs_v", "peak_abs_omega", "peak_pos_error", "time_to_ring"):
         assert close(shown[key], expected[key]), key
     assert data(page, "trajectory", "x")[0] == -3.1
-    assert len(data(page, "trajectory", "t")) == 20001
+    t = data(page, "trajectory", "t")
+    assert t[0] == 0.0
+    assert t[-1] == 20.0  # the whole run, drawn from at most PATH_POINTS samples
+    assert max(data(page, "series", "omega")) == max(run(load_scenario("fig2")).trajectory.omega)
     assert page.locator(".rn-reference-mu input").input_value() == "1.0"
     assert not page.errors
 

@@ -16,7 +16,9 @@ from ringnav.explore.model import (
     Explorer,
     baseline_runs,
     entry_layer,
+    envelope,
     export_toml,
+    path_samples,
     run_view,
 )
 from ringnav.scenarios.loader import load_scenario
@@ -139,3 +141,20 @@ def test_explore_refuses_a_bad_port_before_running(capsys: pytest.CaptureFixture
     err = capsys.readouterr()
     assert err.err == "ringnav: error: --port: must be in 0..65535, got 70000\n"
     assert "running" not in err.out
+
+
+def test_the_page_gets_every_peak_and_the_whole_path() -> None:
+    view = run_view(Explorer.open("fig2").scenario())
+    s = view.series
+    for name in ("v", "omega", "e1"):
+        t, y = envelope(s["t"], s[name], buckets=700)
+        assert len(y) <= 2 * 700 + 2
+        assert y.max() == s[name].max()
+        assert y.min() == s[name].min()
+        assert np.all(np.diff(t) >= 0)  # in time order
+        assert set(t) <= set(s["t"])  # samples of the run, not interpolated
+    path = path_samples(s, points=2500)
+    assert len(path["t"]) <= 2501
+    assert (path["x"][0], path["x"][-1]) == (s["x"][0], s["x"][-1])
+    t, y = envelope(s["t"][:100], s["v"][:100], buckets=700)  # short runs are sent whole
+    assert len(t) == 100

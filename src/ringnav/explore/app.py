@@ -47,7 +47,9 @@ from ringnav.explore.model import (
     baseline_runs,
     entry_layer,
     export_toml,
+    path_samples,
     run_view,
+    time_samples,
 )
 from ringnav.scenarios.loader import Scenario
 from ringnav.scenarios.schema import key_for
@@ -163,7 +165,8 @@ class ExplorerPage:
 
     # -- layout ------------------------------------------------------------------------
     def _build(self) -> None:
-        self.traj = ColumnDataSource(self._series(self.view), name="trajectory")
+        self.traj = ColumnDataSource(path_samples(self.view.series), name="trajectory")
+        self.series = ColumnDataSource(time_samples(self.view.series), name="series")
         self.ring_src = ColumnDataSource({"x": [], "y": []})
         self.start = ColumnDataSource({"x": [0.0], "y": [0.0], "angle": [0.0]}, name="start")
         self.handle = ColumnDataSource({"x": [0.0], "y": [0.0]}, name="handle")
@@ -285,12 +288,14 @@ class ExplorerPage:
         self.tcursor = ColumnDataSource({"t": [0.0]})
         err = self._time_plot("Tracking errors", "e1, e2 (m); e3 (rad)", None)
         for name, colour in zip(("e1", "e2", "e3"), ("#0072B2", "#D55E00", "#009E73"), strict=True):
-            err.line("t", name, source=self.traj, color=colour, legend_label=name)
+            err.line(f"t_{name}", name, source=self.series, color=colour, legend_label=name)
         inputs = self._time_plot("Inputs", "v (m/s); omega (rad/s)", err)
-        inputs.line("t", "v", source=self.traj, color="#0072B2", legend_label="v (m/s)")
-        inputs.line("t", "omega", source=self.traj, color="#D55E00", legend_label="omega (rad/s)")
+        inputs.line("t_v", "v", source=self.series, color="#0072B2", legend_label="v (m/s)")
+        inputs.line(
+            "t_omega", "omega", source=self.series, color="#D55E00", legend_label="omega (rad/s)"
+        )
         lyap = self._time_plot("Lyapunov function", "V", err)
-        lyap.line("t", "V", source=self.traj, color="#000000", legend_label="V")
+        lyap.line("t_V", "V", source=self.series, color="#000000", legend_label="V")
         for p in (err, inputs, lyap):
             p.legend.click_policy = "hide"
             p.add_layout(p.legend[0], "right")  # beside the plot: it hides no data
@@ -425,10 +430,6 @@ class ExplorerPage:
         return p
 
     # -- data ---------------------------------------------------------------------------
-    @staticmethod
-    def _series(view: RunView) -> dict[str, np.ndarray]:
-        return dict(view.series)
-
     def _pose(self) -> tuple[float, float, float]:
         sc = self.scenario
         return float(sc["robot.x0"]), float(sc["robot.y0"]), float(sc["robot.theta0"])
@@ -444,7 +445,8 @@ class ExplorerPage:
         self.slider.update(
             end=t_end, step=max(t_end / 1000, 1e-6), value=min(self.slider.value, t_end)
         )
-        self.traj.data = self._series(view)
+        self.series.data = time_samples(view.series)
+        self.traj.data = path_samples(view.series)
         s = view.series
         i = min(int(np.searchsorted(s["t"], self.slider.value)), len(s["t"]) - 1)
         self.cursor.data = {

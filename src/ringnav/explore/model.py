@@ -73,6 +73,12 @@ ENTRY_METRICS: tuple[tuple[str, str], ...] = (
 )
 #: The series the page plots.
 SERIES = ("t", "x", "y", "theta", "x_r", "y_r", "e1", "e2", "e3", "v", "omega", "V")
+#: The signals of the time plots.
+TIME_SIGNALS = ("e1", "e2", "e3", "v", "omega", "V")
+#: At most this many samples of the path are sent to the page (a 560 px plot).
+PATH_POINTS = 2500
+#: Buckets of the time plots: each sends its minimum and maximum sample.
+TIME_BUCKETS = 700
 
 
 def format_value(value: Any) -> str:
@@ -183,6 +189,47 @@ def run_view(sc: Scenario) -> RunView:
         message=traj.message,
         ring=(ring.cx, ring.cy, ring.rho),
     )
+
+
+def path_samples(series: Mapping[str, np.ndarray], points: int = PATH_POINTS) -> dict[str, Any]:
+    """Every k-th sample of the path (and the last), at most about ``points``.
+
+    The path is smooth at the sampling rate, so a plot of these samples is the
+    plot of all of them; the time cursor reads its pose from them too.
+    """
+    n = len(series["t"])
+    step = max(1, -(-n // points))
+    idx = np.unique(np.r_[np.arange(0, n, step), n - 1])
+    return {k: series[k][idx] for k in ("t", "x", "y", "theta", "x_r", "y_r")}
+
+
+def envelope(t: np.ndarray, y: np.ndarray, buckets: int = TIME_BUCKETS) -> tuple[Any, Any]:
+    """The samples of ``y`` that a plot ``buckets`` pixels wide shows: each bucket's min and max.
+
+    Every peak is kept exactly (a chattering input stays a band, not an alias);
+    the samples stay in time order.
+    """
+    n = len(t)
+    if n <= 2 * buckets:
+        return t, y
+    k = n // buckets
+    rows = y[: k * buckets].reshape(buckets, k)
+    base = np.arange(buckets)[:, None] * k
+    pair = np.sort(np.stack([rows.argmin(axis=1), rows.argmax(axis=1)], axis=1), axis=1) + base
+    tail = np.arange(k * buckets, n)
+    if tail.size:
+        rest = y[tail]
+        pair = np.concatenate([pair.ravel(), np.sort([tail[rest.argmin()], tail[rest.argmax()]])])
+    idx = pair.ravel()
+    return t[idx], y[idx]
+
+
+def time_samples(series: Mapping[str, np.ndarray]) -> dict[str, Any]:
+    """``t_<signal>`` and ``<signal>`` columns of each time plot's :func:`envelope`."""
+    out: dict[str, Any] = {}
+    for name in TIME_SIGNALS:
+        out[f"t_{name}"], out[name] = envelope(series["t"], series[name])
+    return out
 
 
 def baseline_setup(sc: Scenario) -> BenchmarkSetup:
