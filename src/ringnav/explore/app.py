@@ -168,8 +168,8 @@ class ExplorerPage:
         self.traj = ColumnDataSource(path_samples(self.view.series), name="trajectory")
         self.series = ColumnDataSource(time_samples(self.view.series), name="series")
         self.ring_src = ColumnDataSource({"x": [], "y": []})
-        self.start = ColumnDataSource({"x": [0.0], "y": [0.0], "angle": [0.0]}, name="start")
-        self.handle = ColumnDataSource({"x": [0.0], "y": [0.0]}, name="handle")
+        self.start = ColumnDataSource({"x": [0.0], "y": [0.0]}, name="start")
+        self.handle = ColumnDataSource({"x": [0.0], "y": [0.0], "angle": [0.0]}, name="handle")
         self.arrow = ColumnDataSource({"x": [0.0, 0.0], "y": [0.0, 0.0]})
         self.cursor = ColumnDataSource({"x": [], "y": [], "x_r": [], "y_r": [], "angle": []})
         self.metrics = ColumnDataSource(
@@ -184,8 +184,8 @@ class ExplorerPage:
 
         plane = figure(
             name="plane",
-            title="Robot path in the plane (drag the triangle to move the start, "
-            "the round handle to turn it)",
+            title="Robot path in the plane: drag the yellow dot to move the start, "
+            "the arrow's head to turn it",
             x_axis_label="x (m)",
             y_axis_label="y (m)",
             frame_width=560,
@@ -225,14 +225,13 @@ class ExplorerPage:
             )
             for (name, _), colour in zip(BASELINES, BASELINE_COLOURS, strict=True)
         ]
-        plane.line("x", "y", source=self.arrow, color="black", line_width=1.5)
+        plane.line("x", "y", source=self.arrow, color="black", line_width=2.5)
         start_r = plane.scatter(
             "x",
             "y",
             source=self.start,
-            marker="triangle",
-            size=20,
-            angle="angle",
+            marker="circle",
+            size=16,
             fill_color="#F0E442",
             line_color="black",
         )
@@ -240,9 +239,10 @@ class ExplorerPage:
             "x",
             "y",
             source=self.handle,
-            marker="circle",
-            size=12,
-            fill_color="white",
+            marker="triangle",
+            size=16,
+            angle="angle",
+            fill_color="#F0E442",
             line_color="black",
         )
         cursor_r = plane.scatter(
@@ -273,7 +273,7 @@ class ExplorerPage:
                 ("VdP reference", [ref_r]),
                 ("robot (this scenario)", [robot_r]),
                 *[(label, [r]) for (_, label), r in zip(BASELINES, base_r, strict=True)],
-                ("start pose", [start_r]),
+                ("start pose and heading", [start_r, handle_r]),
                 ("robot / reference at t", [cursor_r, cursor_ref_r]),
                 ("entry map", [entry_r]),
             ],
@@ -290,7 +290,9 @@ class ExplorerPage:
         for name, colour in zip(("e1", "e2", "e3"), ("#0072B2", "#D55E00", "#009E73"), strict=True):
             err.line(f"t_{name}", name, source=self.series, color=colour, legend_label=name)
         inputs = self._time_plot("Inputs", "v (m/s); omega (rad/s)", err)
-        inputs.line("t_v", "v", source=self.series, color="#0072B2", legend_label="v (m/s)")
+        inputs.line(
+            "t_v", "v", source=self.series, color="#0072B2", alpha=0.6, legend_label="v (m/s)"
+        )
         inputs.line(
             "t_omega", "omega", source=self.series, color="#D55E00", legend_label="omega (rad/s)"
         )
@@ -298,7 +300,8 @@ class ExplorerPage:
         lyap.line("t_V", "V", source=self.series, color="#000000", legend_label="V")
         for p in (err, inputs, lyap):
             p.legend.click_policy = "hide"
-            p.add_layout(p.legend[0], "right")  # beside the plot: it hides no data
+            p.legend.orientation = "horizontal"
+            p.add_layout(p.legend[0], "above")  # above the plot: it hides no data
 
         t_end = float(self.view.series["t"][-1])
         self.slider = Slider(
@@ -420,8 +423,8 @@ class ExplorerPage:
             title=title,
             x_axis_label="t (s)",
             y_axis_label=y_label,
-            width=470,
-            height=250,
+            frame_width=330,
+            frame_height=190,
             tools="xpan,xwheel_zoom,reset,save",
             **shared,
         )
@@ -485,8 +488,8 @@ class ExplorerPage:
         self._placed = [*self._placed[-3:], (hx, hy)]
         self._syncing = True
         try:
-            self.start.data = {"x": [x], "y": [y], "angle": [theta - math.pi / 2]}
-            self.handle.data = {"x": [hx], "y": [hy]}
+            self.start.data = {"x": [x], "y": [y]}
+            self.handle.data = {"x": [hx], "y": [hy], "angle": [theta - math.pi / 2]}
             self.arrow.data = {"x": [x, hx], "y": [y, hy]}
         finally:
             self._syncing = False
@@ -495,7 +498,7 @@ class ExplorerPage:
     def _on_text(self, key: str, _attr: str, _old: Any, new: Any) -> None:
         if self._syncing:
             return
-        self._apply(self.explorer.with_text(key, str(new)))
+        self._apply(self.explorer.with_text(key, str(new)), changed=key)
 
     def _on_drag(self, _attr: str, _old: Any, _new: Any) -> None:
         if self._syncing:
@@ -521,10 +524,10 @@ class ExplorerPage:
                 self.inputs[key].value = repr(value)
         finally:
             self._syncing = False
-        if not self._apply(explorer):
+        if not self._apply(explorer, changed="robot.x0"):
             self._place_start(x0, y0, theta0)
 
-    def _apply(self, explorer: Explorer) -> bool:
+    def _apply(self, explorer: Explorer, changed: str) -> bool:
         """Validate and run ``explorer``'s scenario; on an error keep the last valid run."""
         self.explorer = explorer
         t0 = time.perf_counter()
@@ -532,7 +535,7 @@ class ExplorerPage:
             sc = explorer.scenario()
             view = run_view(sc)
         except ConfigError as exc:
-            self._show_error(exc)
+            self._show_error(exc, changed)
             return False
         compute = time.perf_counter() - t0
         for div in self.errors.values():
@@ -547,13 +550,14 @@ class ExplorerPage:
         self._request_overlays()
         return True
 
-    def _show_error(self, exc: ConfigError) -> None:
+    def _show_error(self, exc: ConfigError, changed: str) -> None:
+        """The CLI's line under the control it names, and under the one just changed."""
         message = f"ringnav: error: {exc}"
         for div in self.errors.values():
             div.text = ""
-        target = self.errors.get(exc.field)
-        if target is not None:
-            target.text = message
+        for key in {exc.field, changed}:
+            if key in self.errors:
+                self.errors[key].text = message
         self.status.text = (
             f"<span style='color:#B00020'>{message}</span> (showing the last valid run)"
         )

@@ -212,15 +212,11 @@ def envelope(t: np.ndarray, y: np.ndarray, buckets: int = TIME_BUCKETS) -> tuple
     n = len(t)
     if n <= 2 * buckets:
         return t, y
-    k = n // buckets
-    rows = y[: k * buckets].reshape(buckets, k)
+    k = -(-n // buckets)  # samples per bucket; the last bucket is padded with the last sample
+    padded = np.concatenate([y, np.full(k * buckets - n, y[-1])]).reshape(buckets, k)
     base = np.arange(buckets)[:, None] * k
-    pair = np.sort(np.stack([rows.argmin(axis=1), rows.argmax(axis=1)], axis=1), axis=1) + base
-    tail = np.arange(k * buckets, n)
-    if tail.size:
-        rest = y[tail]
-        pair = np.concatenate([pair.ravel(), np.sort([tail[rest.argmin()], tail[rest.argmax()]])])
-    idx = pair.ravel()
+    pair = np.sort(np.stack([padded.argmin(axis=1), padded.argmax(axis=1)], axis=1), axis=1)
+    idx = np.minimum(pair + base, n - 1).ravel()
     return t[idx], y[idx]
 
 

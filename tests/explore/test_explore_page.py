@@ -1,0 +1,62 @@
+"""The page's Python side on a Bokeh document, without a browser (needs the explore extra)."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterator
+from concurrent.futures import ThreadPoolExecutor
+from typing import Any
+
+import pytest
+
+pytest.importorskip("bokeh")
+
+from bokeh.document import Document
+
+from ringnav.explore.app import CONTROL_GROUPS, ExplorerPage
+from ringnav.explore.model import CONTROL_KEYS, Explorer
+
+
+@pytest.fixture
+def page() -> Iterator[Any]:
+    with ThreadPoolExecutor(max_workers=1) as pool:
+        yield ExplorerPage(Document(), Explorer.open("fig2"), pool)
+
+
+def test_every_control_is_shown_once() -> None:
+    shown = [k for _, keys in CONTROL_GROUPS for k in keys]
+    assert sorted(shown) == sorted(CONTROL_KEYS)
+
+
+def test_a_drag_moves_the_start_and_keeps_the_heading(page: Any) -> None:
+    theta = page.scenario["robot.theta0"]
+    page.start.data = {"x": [1.0], "y": [3.0]}
+    assert (page.scenario["robot.x0"], page.scenario["robot.y0"]) == (1.0, 3.0)
+    assert page.scenario["robot.theta0"] == theta
+    assert page.inputs["robot.x0"].value == "1.0"
+    assert page.traj.data["x"][0] == 1.0
+    hx, hy = page.handle.data["x"][0], page.handle.data["y"][0]
+    assert math.atan2(hy - 3.0, hx - 1.0) == pytest.approx(theta)
+
+
+def test_the_handle_turns_the_start_and_an_echo_does_not(page: Any) -> None:
+    x, y = page.scenario["robot.x0"], page.scenario["robot.y0"]
+    old = (page.handle.data["x"][0], page.handle.data["y"][0])
+    page.handle.data = {"x": [old[0]], "y": [old[1]], "angle": [0.0]}  # sent back by the browser
+    assert page.scenario["robot.theta0"] == pytest.approx(math.pi / 4)
+    page.handle.data = {"x": [x], "y": [y + 1.0], "angle": [0.0]}  # dragged above the start
+    assert page.scenario["robot.theta0"] == pytest.approx(math.pi / 2)
+    assert (page.scenario["robot.x0"], page.scenario["robot.y0"]) == (x, y)
+
+
+def test_a_bad_value_is_shown_and_the_last_run_kept(page: Any) -> None:
+    before = dict(page.metrics.data)
+    page.inputs["sim.dt"].value = "1e-7"
+    message = page.errors["sim.dt"].text
+    assert message.startswith("ringnav: error: sim.t_final: 20.0 s at sim.dt = 1e-07")
+    assert page.errors["sim.t_final"].text == message  # the field the error names
+    assert page.metrics.data == before
+    page.inputs["sim.dt"].value = "0.002"
+    assert page.errors["sim.dt"].text == ""
+    assert page.scenario["sim.dt"] == 0.002
+    assert len(page.series.data["t_v"]) <= 2 * 700 + 2
