@@ -55,6 +55,8 @@ INPUT_JS = """() => {
   window.addEventListener("pointerup", () => { window.rn_input = performance.now(); }, true);
   window.addEventListener("keydown", (e) => {
     if (e.key == "Enter") { window.rn_input = performance.now(); } }, true);
+  const src = Bokeh.documents[0].get_model_by_name("trajectory");
+  src.connect(src.properties.data.change, () => { window.rn_arrived = performance.now(); });
 }"""
 
 
@@ -80,6 +82,28 @@ def compute_times(n: int, seed: int = 1) -> list[float]:
     return out
 
 
+def callback_times(n: int, seed: int = 2) -> list[float]:
+    """Milliseconds of the page's whole Python callback for a moved start (no browser):
+    validate, run, and prepare what is drawn (samples, envelopes, metrics, export TOML)."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    from bokeh.document import Document
+
+    from ringnav.explore.app import ExplorerPage
+
+    rng = random.Random(seed)
+    with ThreadPoolExecutor(max_workers=1) as pool:
+        page = ExplorerPage(Document(), Explorer.open("fig2"), pool)
+        out = []
+        for _ in range(n):
+            x, y = rng.uniform(-5, 5), rng.uniform(-5, 5)
+            t0 = time.perf_counter()
+            page.start.data = {"x": [x], "y": [y]}  # what a drag does on the server
+            out.append(1e3 * (time.perf_counter() - t0))
+            assert page.scenario["robot.x0"] == x
+    return out
+
+
 def serve() -> tuple[subprocess.Popen[str], str]:
     proc = subprocess.Popen(
         [sys.executable, "-m", "ringnav", "explore", "fig2", "--no-browser", "--port", "0"],
@@ -94,14 +118,21 @@ def serve() -> tuple[subprocess.Popen[str], str]:
     raise SystemExit("ringnav explore did not start")
 
 
-def _wait(page: Any, count: int) -> float:
+def _wait(page: Any, count: int) -> tuple[float, float]:
+    """Milliseconds from the input to the new data's arrival, and to its redraw."""
     page.wait_for_function(
         f"window.ringnav_drawn && window.ringnav_drawn.count > {count}", timeout=30_000
     )
-    return float(page.evaluate("window.ringnav_drawn.at - window.rn_input"))
+    arrived, drawn = page.evaluate(
+        "[window.rn_arrived - window.rn_input, window.ringnav_drawn.at - window.rn_input]"
+    )
+    return float(arrived), float(drawn)
 
 
-def browser_latencies(drags: int, typing: int) -> tuple[list[float], list[float], str]:
+Pairs = list[tuple[float, float]]
+
+
+def browser_latencies(drags: int, typing: int) -> tuple[Pairs, Pairs, str]:
     from playwright.sync_api import sync_playwright
 
     chromium = os.environ.get("RINGNAV_CHROMIUM") or shutil.which("chromium")
@@ -167,11 +198,15 @@ def main() -> None:
     ap.add_argument("--out", type=Path, help="write the results markdown here")
     args = ap.parse_args()
     compute = compute_times(args.runs)
+    callback = callback_times(args.runs)
     drag_ms, type_ms, chromium = browser_latencies(args.drags, args.typing)
     rows = [
         ("compute per change: validate + run, 20 s Fig. 2 at 1 kHz", compute),
-        ("browser: drag of the start, pointerup to redraw", drag_ms),
-        ("browser: gain typed + Enter, keydown to redraw", type_ms),
+        ("server callback per drag: compute + what is drawn (no browser)", callback),
+        ("browser: drag of the start, pointerup to data arrived", [a for a, _ in drag_ms]),
+        ("browser: drag of the start, pointerup to redraw", [d for _, d in drag_ms]),
+        ("browser: gain typed + Enter, keydown to data arrived", [a for a, _ in type_ms]),
+        ("browser: gain typed + Enter, keydown to redraw", [d for _, d in type_ms]),
     ]
     lines = [
         "# Explorer latency",
@@ -179,7 +214,9 @@ def main() -> None:
         "Written by `benchmarks/bench_explore.py`; all rows measured side by side in one run.",
         "Compute: `Explorer.scenario()` (the CLI's loader and checks) and `run_view()`",
         "(`ringnav.runner.run` on the compiled single-run kernel) of a 20 s Fig. 2 run at",
-        "dt = 1 ms (20 001 samples), from random starts. Browser: `ringnav explore fig2` in",
+        "dt = 1 ms (20 001 samples), from random starts. Server callback: the page's whole",
+        "Python callback for a drag (compute, then the path samples, the time plots'",
+        "envelopes, the metrics table and the export TOML). Browser: `ringnav explore fig2` in",
         "headless Chromium (Playwright), from the page's `pointerup` (drag) or `keydown`",
         "(Enter) to the second animation frame after the new trajectory arrived; this",
         "includes the websocket round trip, the compute, the transfer of what is drawn",
