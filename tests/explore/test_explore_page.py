@@ -60,3 +60,24 @@ def test_a_bad_value_is_shown_and_the_last_run_kept(page: Any) -> None:
     assert page.errors["sim.dt"].text == ""
     assert page.scenario["sim.dt"] == 0.002
     assert len(page.series.data["t_v"]) <= 2 * 700 + 2
+
+
+def test_overlays_are_computed_off_the_callback_and_drawn(page: Any, monkeypatch: Any) -> None:
+    done: list[Any] = []
+    monkeypatch.setattr(page.doc, "add_next_tick_callback", done.append)
+    page.inputs["sim.t_final"].value = "6"
+    page.baselines.active = [1]  # guiding vector field
+    page.entry_on.active = [0]
+    page.entry_metric.value = "time_to_ring"
+    page.executor.shutdown(wait=True)  # let the worker finish what was asked
+    assert done, "the worker handed nothing back to the document"
+    for callback in done:
+        callback()  # the newest request wins, older ones are dropped
+    gvf = page.base_src["gvf"].data
+    assert (gvf["x"][0], gvf["y"][0]) == (page.scenario["robot.x0"], page.scenario["robot.y0"])
+    assert len(page.base_src["smc-circle-fair"].data["x"]) == 0  # not asked for
+    image = page.entry.data["image"][0]
+    assert image.shape == (21, 21)
+    assert page.colour_bar.visible
+    assert page.entry_r.glyph.color_mapper is page.mappers["time_to_ring"]
+    assert "entry map of 441 starts" in page.overlay_status.text
