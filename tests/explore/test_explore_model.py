@@ -84,6 +84,9 @@ def _same(a: object, b: object) -> bool:
         ("fig2", {"robot.x0": "1.2345678901234567", "controller.sign": "implicit"}),
         ("fig3", {"disturbance.kind": "none", "reference.v_max": "2.4"}),
         ("fig3", {"reference.direction": "ccw", "sim.dt": "0.002"}),
+        ("fig4", {"robot.x0": "1.5"}),  # a circle reference
+        ("lane-change", {}),  # a schedule of lanes: nested arrays
+        ("exit", {"controller.k3": "10"}),
     ],
 )
 def test_export_round_trips_through_ringnav_run(

@@ -589,6 +589,8 @@ class ExplorerPage:
         self.executor.submit(self._overlays, gen, sc, names, metric if want_entry else None)
 
     def _overlays(self, gen: int, sc: Scenario, names: tuple[str, ...], metric: str | None) -> None:
+        if gen != self.generation:
+            return  # a newer change was made while this one waited: skip its work
         t0 = time.perf_counter()
         try:
             paths = baseline_runs(sc, names) if names else {}
