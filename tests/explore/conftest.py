@@ -12,6 +12,7 @@ import os
 import shutil
 import subprocess
 import sys
+import threading
 import time
 from collections.abc import Iterator
 from pathlib import Path
@@ -68,6 +69,14 @@ class Served:
         if not self.url:
             self.proc.kill()
             raise AssertionError("ringnav explore did not start:\n" + "".join(self.lines))
+        # Keep reading what the server prints, so that a full pipe never blocks it.
+        self._reader = threading.Thread(target=self._drain, daemon=True)
+        self._reader.start()
+
+    def _drain(self) -> None:
+        assert self.proc.stdout is not None
+        for line in self.proc.stdout:
+            self.lines.append(line)
 
     def stop(self) -> tuple[int, str]:
         """Ctrl-C the server; its exit status and the rest of its output."""
@@ -75,11 +84,14 @@ class Served:
 
         self.proc.send_signal(signal.SIGINT)
         try:
-            out, _ = self.proc.communicate(timeout=20)
+            self.proc.wait(timeout=20)
         except subprocess.TimeoutExpired:
             self.proc.kill()
-            out, _ = self.proc.communicate()
-        return self.proc.returncode, "".join(self.lines) + out
+            self.proc.wait()
+        self._reader.join(timeout=5)
+        if self.proc.stdout is not None:
+            self.proc.stdout.close()
+        return self.proc.returncode, "".join(self.lines)
 
 
 @pytest.fixture(scope="module")
