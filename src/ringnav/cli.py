@@ -9,14 +9,17 @@ naming the field and what is allowed.
 from __future__ import annotations
 
 import argparse
+import logging
 import os
 import sys
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any, TextIO
 
 from ringnav import __version__
+from ringnav.cli_help import document
 from ringnav.errors import ConfigError, require_extra
 
 EXIT_USAGE = 2
@@ -27,26 +30,6 @@ Command = tuple[Callable[[argparse.ArgumentParser], None], Callable[[argparse.Na
 EXTRA_COMMANDS: dict[str, tuple[str, Command]] = {}
 
 
-def _progress_printer(label: str) -> Callable[[int, int], None]:
-    stream = sys.stderr
-    tty = stream.isatty()
-    state = {"last": -1, "t0": time.perf_counter()}
-
-    def show(done: int, total: int) -> None:
-        pct = int(100 * done / max(total, 1))
-        if not tty or pct == state["last"]:
-            return
-        state["last"] = pct
-        elapsed = time.perf_counter() - state["t0"]
-        eta = elapsed * (total - done) / max(done, 1)
-        stream.write(f"\r{label}: {pct:3d}%  eta {eta:5.1f} s")
-        if done >= total:
-            stream.write("\n")
-        stream.flush()
-
-    return show
-
-
 def cmd_run(args: argparse.Namespace) -> int:
     """``ringnav run``."""
     from ringnav.io.outdir import check_out_dir, locked
@@ -54,6 +37,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     from ringnav.scenarios.loader import load_scenario
 
     sc = load_scenario(args.scenario, args.set or [])
+    args.formats = _formats(args.format)  # checks the extra before simulating
     bag_options = _bag_options(args)  # checks the extra and the flags before simulating
     check_budget(sc)
     out = Path(args.out)
@@ -64,12 +48,13 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 def _run_locked(args: argparse.Namespace, sc: Any, out: Path, bag_options: Any) -> int:
     from ringnav.metrics import jsonable
+    from ringnav.progress import progress_bar
     from ringnav.runner import run, write_outputs
 
     t0 = time.perf_counter()
-    progress = None if args.quiet else _progress_printer(sc.name)
-    result = run(sc, progress=progress)
-    write_outputs(result, out, figures=not args.no_figures)
+    with progress_bar(sc.name, unit="samples", enabled=not args.quiet) as progress:
+        result = run(sc, progress=progress)
+    write_outputs(result, out, figures=not args.no_figures, formats=args.formats)
     if not args.quiet:
         m = jsonable(result.metrics)
         keys = (
@@ -86,6 +71,16 @@ def _run_locked(args: argparse.Namespace, sc: Any, out: Path, bag_options: Any) 
         if not args.quiet:
             print(line)
     return 0 if result.trajectory.ok else 1
+
+
+def _formats(text: str) -> tuple[str, ...]:
+    """The ``--format`` of ``ringnav run``; Parquet needs pyarrow (the ``sweep`` extra)."""
+    from ringnav.io.timeseries import parse_formats
+
+    formats = parse_formats(text)
+    if "parquet" in formats:
+        require_extra("pyarrow", "sweep", field="--format", feature="writing timeseries.parquet")
+    return formats
 
 
 def _bag_options(args: argparse.Namespace) -> Any:
@@ -155,16 +150,25 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
     """``ringnav benchmark``: :func:`ringnav.benchmark.benchmark`."""
     from ringnav.benchmark import METHODS, BenchmarkConfig, benchmark, method_named
     from ringnav.io.outdir import checked_out
+    from ringnav.progress import echo, progress_bar
 
     methods = (
         [method_named(n.strip()) for n in args.methods.split(",")] if args.methods else METHODS
     )
     t0 = time.perf_counter()
-    log = (lambda s: None) if args.quiet else print
+    log = (lambda s: None) if args.quiet else echo
     config = BenchmarkConfig(plant=args.plant, disturbance=args.disturbance)
-    with checked_out(args.out):
+    with (
+        checked_out(args.out),
+        progress_bar("benchmark", unit="runs", enabled=not args.quiet) as progress,
+    ):
         benchmark(
-            Path(args.out), config=config, methods=methods, figures=not args.no_figures, log=log
+            Path(args.out),
+            config=config,
+            methods=methods,
+            figures=not args.no_figures,
+            log=log,
+            progress=progress,
         )
     log(f"benchmark done in {time.perf_counter() - t0:.1f} s; wrote {args.out}/summary.md")
     return 0
@@ -203,13 +207,31 @@ def cmd_scenarios(args: argparse.Namespace) -> int:
     return 0
 
 
+class _MethodsAction(argparse.Action):
+    """``--methods``: the value, or with ``list`` every method with its line, then exit."""
+
+    def __call__(
+        self,
+        parser: argparse.ArgumentParser,
+        namespace: argparse.Namespace,
+        values: Any,
+        option_string: str | None = None,
+    ) -> None:
+        if values != "list":
+            setattr(namespace, self.dest, values)
+            return
+        from ringnav.benchmark import METHODS
+
+        width = max(len(m.name) for m in METHODS)
+        sys.stdout.write("".join(f"{m.name:<{width}}  {m.label}\n" for m in METHODS))
+        parser.exit(0)
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of every subcommand."""
-    p = argparse.ArgumentParser(
-        prog="ringnav",
-        description="Enter and circulate on a ring by tracking a modified Van der Pol reference.",
-    )
+    p = argparse.ArgumentParser(prog="ringnav")  # description and examples: cli_help
     p.add_argument("--version", action="version", version=f"ringnav {__version__}")
+    _add_verbose(p, default=0)
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     r = sub.add_parser("run", help="simulate one scenario and write its outputs")
@@ -236,10 +258,18 @@ def build_parser() -> argparse.ArgumentParser:
         help="publish rate of the bag, Hz (default 100; 0 = every control sample)",
     )
     r.add_argument("--animate", action="store_true", help="also write OUT/animation.gif")
+    r.add_argument(
+        "--format",
+        default="csv",
+        metavar="FMT",
+        help="time series format: csv (default), parquet (needs ringnav[sweep]) or csv,parquet",
+    )
     r.set_defaults(handler=cmd_run)
 
     an = sub.add_parser("animate", help="write a GIF of a run folder written by `ringnav run`")
-    an.add_argument("run_dir", help="folder with timeseries.csv (and scenario.json)")
+    an.add_argument(
+        "run_dir", help="folder with timeseries.csv or timeseries.parquet (and scenario.json)"
+    )
     an.add_argument("--out", help="GIF path (default RUN_DIR/animation.gif, -mujoco.gif)")
     an.add_argument("--fps", type=float, default=20.0, help="frames per second (default 20)")
     an.add_argument("--max-frames", type=int, default=200, help="frame cap (default 200)")
@@ -281,7 +311,12 @@ def build_parser() -> argparse.ArgumentParser:
         default="none",
         help="matched disturbance for every run: none, or the paper's Fig. 3 sinusoids",
     )
-    b.add_argument("--methods", help="comma-separated subset of the methods (default: all)")
+    b.add_argument(
+        "--methods",
+        action=_MethodsAction,
+        metavar="NAME[,NAME...]|list",
+        help="comma-separated subset of the methods (default: all); `list` prints them",
+    )
     b.add_argument("--no-figures", action="store_true", help="skip the PNG plots")
     b.add_argument("--quiet", action="store_true", help="print nothing on success")
     b.set_defaults(handler=cmd_benchmark)
@@ -318,7 +353,41 @@ def build_parser() -> argparse.ArgumentParser:
         sp = sub.add_parser(name, help=help_text)
         configure(sp)
         sp.set_defaults(handler=handler)
+    for command in sub.choices.values():  # `ringnav run -v ...` as well as `ringnav -v run ...`
+        _add_verbose(command, default=argparse.SUPPRESS)
+    document(p, sub)
     return p
+
+
+def _add_verbose(parser: argparse.ArgumentParser, default: Any) -> None:
+    parser.add_argument(
+        "-v",
+        "--verbose",
+        action="count",
+        default=default,
+        help="log what the library decides (engine, refused keys, sweep chunks, outputs) "
+        "to stderr; -vv also logs the details (limits checked, staging)",
+    )
+
+
+@contextmanager
+def _logging(verbosity: int) -> Iterator[None]:
+    """Send the ``ringnav`` loggers to stderr for ``-v`` (INFO) or ``-vv`` (DEBUG)."""
+    from ringnav.progress import log_handler
+
+    handler = log_handler(verbosity)
+    if handler is None:
+        yield
+        return
+    root = logging.getLogger("ringnav")
+    level = root.level
+    root.addHandler(handler)
+    root.setLevel(handler.level)
+    try:
+        yield
+    finally:
+        root.removeHandler(handler)
+        root.setLevel(level)
 
 
 def _os_error(exc: OSError) -> int:
@@ -340,12 +409,26 @@ def _reader_left(stream: TextIO) -> bool:
         return False
 
 
+def _parse(parser: argparse.ArgumentParser, argv: Sequence[str] | None) -> argparse.Namespace:
+    """``parse_args``; what ``--help`` or ``--methods list`` printed is flushed here.
+
+    So a reader that left (``ringnav study --help | head -1``) is a
+    :class:`BrokenPipeError` that :func:`main` handles, not one at exit.
+    """
+    try:
+        return parser.parse_args(argv)
+    except SystemExit:
+        sys.stdout.flush()
+        raise
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``ringnav`` console script."""
     parser = build_parser()
-    args = parser.parse_args(argv)
     try:
-        code: int = args.handler(args)
+        args = _parse(parser, argv)
+        with _logging(args.verbose):
+            code: int = args.handler(args)
         sys.stdout.flush()  # a reader that left (`| head`) shows up here, not at exit
     except BrokenPipeError as exc:
         if not _reader_left(sys.stdout):
@@ -360,9 +443,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     except OSError as exc:
         return _os_error(exc)
     except KeyboardInterrupt:
-        # a progress line may be open on a terminal: start the message on its own line
-        start = "\n" if sys.stderr.isatty() else ""
-        print(f"{start}ringnav: interrupted", file=sys.stderr)
+        # a progress bar was closed on its way out (ringnav.progress): the line is free
+        print("ringnav: interrupted", file=sys.stderr)
         return 130
     return code
 

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from matplotlib.figure import Figure
 
 from ringnav.benchmark import (
     METHODS,
@@ -23,6 +24,7 @@ from ringnav.controllers.base import InputLimits
 from ringnav.errors import ConfigError
 from ringnav.references.ring import Ring
 from ringnav.sim.trajectory import SIGNALS, Trajectory
+from ringnav.viz.layout import unreadable
 
 
 def test_start_set_is_directions_by_distances_by_headings() -> None:
@@ -47,12 +49,19 @@ def test_every_method_reaches_the_ring_from_2_rho() -> None:
     starts = StartSet(
         ring=Ring(rho=2.0), n_directions=2, distances=(2.0,), headings=("toward",), offset=0.4
     )
+    calls: list[tuple[int, int]] = []
     res = run_benchmark(
         setup=BenchmarkSetup(),
         starts=starts,
         config=BenchmarkConfig(t_final=24.0, dt=4e-3),
+        progress=lambda done, total: calls.append((done, total)),
     )
     assert set(res.results) == {m.name for m in METHODS}
+    # progress in runs (methods x starts), never backwards
+    total = 2 * len(METHODS)
+    assert {t for _, t in calls} == {total}
+    assert sorted({d for d, _ in calls}) == list(range(0, total + 1, 2))
+    assert [d for d, _ in calls] == sorted(d for d, _ in calls)
     for name, r in res.results.items():
         assert np.all(r.metrics["success"]), name
         assert np.all(np.isfinite(r.metrics["time_to_ring"])), name
@@ -63,7 +72,14 @@ def test_every_method_reaches_the_ring_from_2_rho() -> None:
         assert np.all(r.metrics["peak_abs_omega"] <= 6.0 + 1e-12), name
 
 
-def test_benchmark_writes_tables_and_plots(tmp_path: Path) -> None:
+def test_benchmark_writes_tables_and_plots(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    import ringnav.viz.benchmark as viz
+
+    figures: list[Figure] = []
+    save = viz.save_figure
+    monkeypatch.setattr(
+        viz, "save_figure", lambda fig, path, **kw: (figures.append(fig), save(fig, path, **kw))
+    )
     starts = StartSet(
         ring=Ring(rho=2.0), n_directions=1, distances=(1.2, 4.0), headings=("toward", "away")
     )
@@ -89,6 +105,9 @@ def test_benchmark_writes_tables_and_plots(tmp_path: Path) -> None:
     pngs = sorted((tmp_path / "plots").glob("start*.png"))
     assert len(pngs) == 3  # one per distance, plus the farthest facing away
     assert all(p.stat().st_size > 1000 for p in pngs)
+    assert len(figures) == 3
+    for fig in figures:
+        assert unreadable(fig) == [], fig.get_suptitle()
 
 
 def _traj(x: np.ndarray, y: np.ndarray, v: np.ndarray, w: np.ndarray, dt: float) -> Trajectory:
@@ -133,12 +152,15 @@ def test_mujoco_plant_runs_the_methods_on_the_replica() -> None:
 
     setup = replica_setup()
     starts = StartSet(ring=setup.ring, n_directions=1, distances=(2.0,), headings=("along",))
+    calls: list[tuple[int, int]] = []
     res = run_benchmark(
         setup=setup,
         starts=starts,
         config=BenchmarkConfig(t_final=15.0, dt=2e-3, plant="mujoco"),
         methods=[method_named("smc-vdp-gov"), method_named("gvf")],
+        progress=lambda done, total: calls.append((done, total)),
     )
+    assert sorted(set(calls)) == [(0, 2), (1, 2), (2, 2)]  # each start on the replica
     for name, r in res.results.items():
         assert np.all(np.isfinite(r.x)), name
         # the replica, sensors and estimator in the loop still bring it onto the ring

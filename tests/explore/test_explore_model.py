@@ -101,7 +101,7 @@ def test_export_round_trips_through_ringnav_run(
     path.write_text(export_toml(sc))
     assert main(["run", str(path), "--out", str(tmp_path / "run"), "--no-figures", "--quiet"]) == 0
     cli = json.loads((tmp_path / "run" / "metrics.json").read_text())
-    assert set(cli) == set(page)
+    assert set(page) <= set(cli)  # metrics.json adds its units and provenance
     bad = {
         k: (page[k], cli[k])
         for k in page

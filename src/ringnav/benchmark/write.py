@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 from collections.abc import Sequence
 from dataclasses import asdict
 from pathlib import Path
@@ -12,6 +11,9 @@ from ringnav.benchmark.report import write_tables
 from ringnav.benchmark.run import BenchmarkConfig, BenchmarkResult, Log, run_benchmark
 from ringnav.benchmark.starts import StartSet
 from ringnav.io.outdir import write_text_atomic
+from ringnav.jsonio import dumps
+from ringnav.progress import Progress
+from ringnav.provenance import provenance
 
 
 def benchmark(
@@ -23,21 +25,25 @@ def benchmark(
     methods: Sequence[Method] = METHODS,
     figures: bool = True,
     log: Log | None = None,
+    progress: Progress | None = None,
 ) -> BenchmarkResult:
     """Run the benchmark and write ``runs.csv``, ``summary.csv``, ``summary.md``,
     ``setup.json`` and ``plots/start*.png`` into ``out``."""
     config = config or BenchmarkConfig()
     setup = setup or (replica_setup() if config.plant == "mujoco" else BenchmarkSetup())
     starts = starts or StartSet(ring=setup.ring)
-    result = run_benchmark(setup=setup, starts=starts, config=config, methods=methods, log=log)
+    result = run_benchmark(
+        setup=setup, starts=starts, config=config, methods=methods, log=log, progress=progress
+    )
     write_tables(result, out)
     meta = {
         "setup": asdict(setup),
         "starts": asdict(starts),
         "config": asdict(config),
         "methods": {m.name: m.label for m in methods},
+        "provenance": provenance(),
     }
-    write_text_atomic(out / "setup.json", json.dumps(meta, indent=2, default=str) + "\n")
+    write_text_atomic(out / "setup.json", dumps(meta, default=str))
     if figures:
         from ringnav.viz.benchmark import save_overlays
 

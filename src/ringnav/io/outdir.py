@@ -17,6 +17,7 @@
 from __future__ import annotations
 
 import errno
+import logging
 import os
 import shutil
 import stat
@@ -30,14 +31,19 @@ from typing import Any
 
 from ringnav.errors import ConfigError
 
+logger = logging.getLogger(__name__)
+
 #: The lock file of an output folder.
 LOCK_NAME = ".ringnav.lock"
 #: The files a run owns in its folder (glob patterns): removed before a rerun's land.
 RUN_FILES: tuple[str, ...] = (
     "timeseries.csv",
+    "timeseries.parquet",
+    "timeseries.units.json",
     "metrics.json",
     "scenario.json",
     "events.csv",
+    "events.units.json",
     "*.png",
     "animation*.gif",
 )
@@ -179,6 +185,7 @@ def staged(folder: Path, owned: Iterable[str] = RUN_FILES) -> Iterator[Path]:
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     stage = Path(tempfile.mkdtemp(prefix=_STAGING, dir=folder))
+    logger.debug("staging outputs in %s", stage)
     try:
         with naming(folder):
             yield stage
@@ -189,6 +196,7 @@ def staged(folder: Path, owned: Iterable[str] = RUN_FILES) -> Iterator[Path]:
                 old.unlink()
         for new in fresh:
             os.replace(new, folder / new.name)
+        logger.info("published %d files from %s into %s", len(fresh), stage.name, folder)
     finally:
         shutil.rmtree(stage, ignore_errors=True)
 

@@ -9,7 +9,15 @@ from pathlib import Path
 from ringnav.errors import ConfigError
 from ringnav.io.outdir import checked_out
 
-STUDIES = ("entry-map", "disturbance-bound", "gains", "faults")
+BACKEND_HELP = "batch kernel: auto (default; numba when installed), numba or numpy"
+
+#: Every study of ``ringnav study``, with the line its help shows.
+STUDIES = {
+    "entry-map": "starts on a 41 x 41 grid: errors, inputs, time to ring (VdP vs circle)",
+    "disturbance-bound": "measured ultimate bound against the residual set (34), D = 0..1.5 ks",
+    "gains": "metrics when one of k1, k2, k3, ks is scaled from 1/4 to 4",
+    "faults": "robot replica under dropouts, latency, drift, slip, stalls (needs physics)",
+}
 
 
 def configure_sweep(p: argparse.ArgumentParser) -> None:
@@ -24,7 +32,7 @@ def configure_sweep(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument("--scheduler", metavar="ADDRESS", help="run on an existing Dask scheduler")
     p.add_argument(
-        "--backend", default="auto", choices=("auto", "numba", "numpy"), help="batch kernel"
+        "--backend", default="auto", choices=("auto", "numba", "numpy"), help=BACKEND_HELP
     )
     p.add_argument(
         "--replay",
@@ -37,6 +45,7 @@ def configure_sweep(p: argparse.ArgumentParser) -> None:
 
 def cmd_sweep(args: argparse.Namespace) -> int:
     """``ringnav sweep``."""
+    from ringnav.progress import progress_bar
     from ringnav.sweep.execute import run_sweep
     from ringnav.sweep.spec import load_spec, replay_command
 
@@ -52,15 +61,16 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         print(replay_command(spec, row, int(seeds[0]), out=str(out / f"run-{args.replay}")))
         return 0
     log = (lambda s: None) if args.quiet else (lambda s: print(s, file=sys.stderr))
-    path = run_sweep(
-        spec,
-        out,
-        workers=args.workers,
-        scheduler=args.scheduler,
-        backend=args.backend,
-        progress=None if args.quiet else sys.stderr,
-        log=log,
-    )
+    with progress_bar("sweep", unit="chunks", enabled=not args.quiet) as progress:
+        path = run_sweep(
+            spec,
+            out,
+            workers=args.workers,
+            scheduler=args.scheduler,
+            backend=args.backend,
+            progress=progress,
+            log=log,
+        )
     if not args.quiet:
         import pyarrow.compute as pc
         import pyarrow.parquet as pq
@@ -77,11 +87,11 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 
 def configure_study(p: argparse.ArgumentParser) -> None:
     """Arguments of ``ringnav study``."""
-    p.add_argument("name", choices=STUDIES, help="which study")
+    p.add_argument("name", choices=tuple(STUDIES), help="which study (see studies above)")
     p.add_argument("--out", required=True, help="output folder")
     p.add_argument("--quick", action="store_true", help="a coarse, short version (smoke test)")
     p.add_argument(
-        "--backend", default="auto", choices=("auto", "numba", "numpy"), help="batch kernel"
+        "--backend", default="auto", choices=("auto", "numba", "numpy"), help=BACKEND_HELP
     )
     p.add_argument("--quiet", action="store_true", help="print nothing on success")
     p.add_argument(
@@ -130,8 +140,6 @@ def add_commands(sub: argparse._SubParsersAction) -> None:
     s = sub.add_parser("sweep", help="run a parameter sweep (grid / random) into a Parquet table")
     configure_sweep(s)
     s.set_defaults(handler=cmd_sweep)
-    t = sub.add_parser(
-        "study", help="run a bundled study (entry-map, disturbance-bound, gains, faults)"
-    )
+    t = sub.add_parser("study", help=f"run a bundled study ({', '.join(STUDIES)})")
     configure_study(t)
     t.set_defaults(handler=cmd_study)

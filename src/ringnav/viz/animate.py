@@ -21,7 +21,7 @@ from matplotlib.patches import Polygon
 from PIL import Image
 
 from ringnav.errors import ConfigError, require_choice
-from ringnav.io.timeseries import read_timeseries
+from ringnav.io.timeseries import find_timeseries, read_run_timeseries
 from ringnav.references.ring import Ring
 from ringnav.viz.figures import draw_ring
 from ringnav.viz.frames import (
@@ -76,11 +76,11 @@ def animate(
     ax.set_ylim(lo_y, hi_y)
     ax.set_aspect("equal")
     ax.grid(True, alpha=0.3)
-    ax.tick_params(labelsize=7)
-    ax.set_xlabel("x [m]", fontsize=8)
-    ax.set_ylabel("y [m]", fontsize=8)
+    ax.tick_params(labelsize=10)
+    ax.set_xlabel("x [m]", fontsize=11)
+    ax.set_ylabel("y [m]", fontsize=11)
     if title:
-        ax.set_title(title, fontsize=9)
+        ax.set_title(title, fontsize=12)
     if ring is not None:
         draw_ring(ax, ring, lw=1.0)
     moving: dict[str, Any] = {}
@@ -96,8 +96,10 @@ def animate(
         ax.add_patch(moving["body"])
     if has_ref:  # drawn over the body: the point the robot chases
         (moving["ref_dot"],) = ax.plot([], [], "o", color="tab:red", ms=4)
-    moving["clock"] = ax.text(0.03, 0.96, "", transform=ax.transAxes, va="top", fontsize=8)
-    ax.legend(fontsize=7, loc="lower right")
+    moving["clock"] = ax.text(0.03, 0.96, "", transform=ax.transAxes, va="top", fontsize=11)
+    handles, labels = ax.get_legend_handles_labels()
+    # below the axes: inside, the legend would cover part of the ring or a trail
+    fig.legend(handles, labels, loc="outside lower center", ncols=min(4, len(labels)), fontsize=10)
     for artist in moving.values():
         artist.set_animated(True)
 
@@ -154,6 +156,11 @@ def _render(
     return images
 
 
+def gif_title(name: str, figure: object = None) -> str:
+    """The GIF's title: ``Fig. 2 (scenario fig2)`` for a paper scenario, else the name."""
+    return f"{figure} (scenario {name})" if figure else name
+
+
 def animate_run(
     result: RunResult, path: Path, options: AnimationOptions | None = None
 ) -> AnimationSummary:
@@ -162,7 +169,7 @@ def animate_run(
         result.trajectory.signals,
         path,
         ring=result.ring,
-        title=result.scenario.name,
+        title=gif_title(result.scenario.name, result.scenario.config.scenario.figure),
         options=options,
     )
 
@@ -178,18 +185,15 @@ def animate_run_dir(
     *,
     renderer: str = "matplotlib",
 ) -> AnimationSummary:
-    """Animate a folder written by ``ringnav run`` (its ``timeseries.csv`` and ``scenario.json``).
+    """Animate a folder written by ``ringnav run``: its ``timeseries.csv`` (or
+    ``timeseries.parquet``) and ``scenario.json``.
 
     Writes ``run_dir/animation.gif`` (``animation-mujoco.gif`` with
     ``renderer="mujoco"``, see :mod:`ringnav.viz.mujoco_replay`) unless ``path`` is given.
     """
     require_choice("renderer", renderer, tuple(RENDERERS))
     run_dir = Path(run_dir)
-    csv = run_dir / "timeseries.csv"
-    if not csv.is_file():
-        raise ConfigError(
-            "run_dir", f"{run_dir} has no timeseries.csv (write one with ringnav run)"
-        )
+    find_timeseries(run_dir)  # a folder without a time series is refused before anything else
     ring: Ring | None = None
     title = run_dir.name
     meta = run_dir / "scenario.json"
@@ -207,10 +211,10 @@ def animate_run_dir(
                 rho=values["reference.rho"],
                 direction=values.get("reference.direction", "cw"),
             )
-        title = str(values.get("scenario.name", title))
+        title = gif_title(str(values.get("scenario.name", title)), values.get("scenario.figure"))
     target = run_dir / RENDERERS[renderer] if path is None else Path(path)
     draw = animate
     if renderer == "mujoco":
         from ringnav.viz.mujoco_replay import animate_mujoco as draw
-    signals = read_timeseries(csv, require=("t", "x", "y", "theta"))
+    signals = read_run_timeseries(run_dir, require=("t", "x", "y", "theta"))
     return draw(signals, target, ring=ring, title=title, options=options)
