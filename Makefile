@@ -32,7 +32,9 @@ $(VENV)/.stamp-test: pyproject.toml | $(BIN)/python
 chromium:
 	@if command -v $(CHROMIUM) >/dev/null 2>&1; then :; \
 	elif [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then \
-		apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null; \
+		apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null \
+			&& command -v $(CHROMIUM) >/dev/null \
+			|| { echo "make: apt-get did not install Chromium ('$(CHROMIUM)' not found)" >&2; exit 1; }; \
 	else \
 		echo "make: the browser tests need Chromium: install the Debian package 'chromium'" \
 			"(sudo apt-get install chromium) or set CHROMIUM=/path/to/chromium" >&2; exit 1; \
