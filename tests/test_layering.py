@@ -34,6 +34,8 @@ ABOVE_MODELS = (
 )
 #: What viz must never import: it takes a Trajectory or typed results.
 ABOVE_VIZ = ("runner", "studies")
+#: The explorer page (a driver like the CLI): only the CLI imports it.
+EXPLORE = "explore"
 #: Not models, but at their level: they never import the layers above the models either.
 BESIDE_MODELS = ("runtime", "metrics")
 
@@ -196,6 +198,18 @@ def test_ros2_is_a_driver_only_the_cli_loads(graph: dict[str, set[str]]) -> None
     assert not users, "imports ringnav.ros2 (only the CLI may): " + ", ".join(users)
     # the wire contract is plain data: it loads without any optional extra or model
     assert graph["ringnav.ros2.contract"] <= {"ringnav.errors"}
+
+
+def test_only_the_cli_imports_the_explorer(graph: dict[str, set[str]]) -> None:
+    bad = sorted(
+        (src, dst)
+        for src, targets in graph.items()
+        if not _within(src, EXPLORE) and src != f"{PACKAGE}.cli"
+        for dst in targets
+        if _within(dst, EXPLORE)
+    )
+    assert not bad, "imports the explorer: " + ", ".join(f"{a} -> {b}" for a, b in bad)
+    assert f"{PACKAGE}.{EXPLORE}.app" in graph["ringnav.explore.serve"]
 
 
 def test_checks_can_fail() -> None:

@@ -97,6 +97,19 @@ engine models which key (a markdown table, as in docs/ENGINES.md).""",
   ringnav scenarios --keys
   ringnav scenarios --engines""",
     ),
+    "explore": (
+        """\
+Serve an interactive page on this machine (127.0.0.1; the URL is printed) and
+open it in the browser where one exists: drag the robot's start and turn its
+heading, change the reference, the gains, the sign mode, dt, the governor or
+the disturbance, and every change is run by the library call behind
+`ringnav run`. Overlays the baselines from the same start and an entry map
+(batch engine); "export" downloads the scenario shown as TOML. Ctrl-C stops
+the server (status 0). Needs ringnav[explore]; docs/EXPLORER.md.""",
+        """\
+  ringnav explore                                  # fig2 on port 5006
+  ringnav explore fig3 --port 8000 --no-browser    # needs ringnav[explore]""",
+    ),
     "sweep": (
         """\
 Run a parameter sweep: a base scenario and [grid] and/or [random] fields (a
