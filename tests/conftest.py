@@ -15,6 +15,12 @@ import matplotlib
 
 matplotlib.use("Agg")
 
+if os.environ.get("RINGNAV_HIDE_EXTRAS"):  # `make test-core`: the extras must really be hidden
+    import sitecustomize
+
+    if not hasattr(sitecustomize, "EXTRA_MODULES"):
+        raise RuntimeError("RINGNAV_HIDE_EXTRAS is set but tests/core_only is not on PYTHONPATH")
+
 import contextlib
 import subprocess
 from collections.abc import Callable, Iterator

@@ -1,5 +1,6 @@
 """The CLI end to end, in a subprocess like a user would run it."""
 
+import importlib.util
 import json
 import subprocess
 import sys
@@ -122,3 +123,11 @@ def test_reproduce_smoke_writes_every_scenario_and_report(tmp_path: Path) -> Non
     assert (out / "fig4-scan" / "phase_scan.png").exists()
     assert (out / "comparison.png").exists()
     assert "Errata checks" in report
+    experiment = ("exp6", "exp6-matched", "exp7", "exp7-matched")
+    if importlib.util.find_spec("mujoco") is not None:
+        assert all((out / name / "metrics.json").exists() for name in experiment)
+        assert (out / "fig8-comparison.png").exists()
+        assert "Incomplete run" not in report
+    else:  # the core-only install: the Section 6 replica is skipped, and the report says so
+        assert not any((out / name).exists() for name in experiment)
+        assert f"- {', '.join(experiment)}: plant.kind: 'mujoco' needs" in report

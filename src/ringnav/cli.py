@@ -3,7 +3,8 @@
 Every command is one library call: ``run`` is :func:`ringnav.runner.run` plus
 :func:`ringnav.runner.write_outputs`, ``reproduce`` is
 :func:`ringnav.reproduce.reproduce`. Bad input exits with status 2 and one line
-naming the field and what is allowed.
+naming the field and what is allowed; a feature whose optional extra is not
+installed exits with status 3 and one line naming the extra to install.
 """
 
 from __future__ import annotations
@@ -17,9 +18,11 @@ from pathlib import Path
 from typing import Any, TextIO
 
 from ringnav import __version__
-from ringnav.errors import ConfigError, require_extra
+from ringnav.errors import ConfigError, MissingExtraError, require_extra
 
 EXIT_USAGE = 2
+#: A requested feature needs an optional extra that is not installed (docs/RELIABILITY.md).
+EXIT_MISSING_EXTRA = 3
 _ROS = "pip install 'ringnav[ros]'"
 
 #: Subcommands contributed by other modules: name -> (configure parser, handler).
@@ -330,6 +333,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())
         return 0
+    except MissingExtraError as exc:
+        print(f"ringnav: error: {exc}", file=sys.stderr)
+        return EXIT_MISSING_EXTRA
     except ConfigError as exc:
         print(f"ringnav: error: {exc}", file=sys.stderr)
         return EXIT_USAGE

@@ -6,16 +6,19 @@ import csv
 import json
 import re
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 
 from ringnav.errata import errata_checks
+from ringnav.errors import MissingExtraError
 from ringnav.io.outdir import atomic_path, write_text_atomic
 from ringnav.references.vdp import VanDerPol
 from ringnav.runner import RunResult, check_budget, run, write_outputs
 from ringnav.scenarios.build import build_reference
 from ringnav.scenarios.config import VdpReference
-from ringnav.scenarios.loader import bundled_names, load_scenario
+from ringnav.scenarios.engines import check_engine
+from ringnav.scenarios.loader import Scenario, bundled_names, load_scenario
 from ringnav.studies.circle_phase import PhaseScan, scan_circle_phase
 from ringnav.tables import cell
 
@@ -48,18 +51,52 @@ def paper_scenarios() -> list[str]:
     return [name for _, name in sorted(keyed)]
 
 
+@dataclass(frozen=True, slots=True)
+class Skipped:
+    """A paper scenario left out because an optional extra it needs is not installed."""
+
+    name: str
+    figure: str
+    reason: str  # the one-line MissingExtraError, with the pip command that installs the extra
+
+
+def skipped_scenarios(scenarios: Mapping[str, Scenario]) -> list[Skipped]:
+    """The scenarios whose engine needs a missing extra (``exp6``/``exp7`` without MuJoCo)."""
+    skipped = []
+    for name, sc in scenarios.items():
+        try:
+            check_engine(sc)
+        except MissingExtraError as exc:
+            skipped.append(Skipped(name, sc.config.scenario.figure, str(exc)))
+    return skipped
+
+
+def skipped_lines(skipped: Sequence[Skipped]) -> list[str]:
+    """One line per missing extra: the scenarios it leaves out and how to install it."""
+    by_reason: dict[str, list[str]] = {}
+    for s in skipped:
+        by_reason.setdefault(s.reason, []).append(s.name)
+    return [f"{', '.join(names)}: {reason}" for reason, names in by_reason.items()]
+
+
 def reproduce(
     out: Path, *, overrides: Sequence[str] = (), log: Log = print
 ) -> dict[str, RunResult]:
     """Run the paper scenarios into ``out/<name>/`` and write ``out/report.md``.
 
     ``overrides`` are ``--set KEY=VALUE`` strings applied to every scenario (a
-    quick smoke run: ``sim.t_final=2``); the report then says so.
+    quick smoke run: ``sim.t_final=2``); the report then says so. A scenario
+    whose engine needs an optional extra that is not installed (the Section 6
+    MuJoCo replica without ``ringnav[physics]``) is skipped, and both the log
+    and the report say which and how to install it.
     """
-    names = paper_scenarios()
-    scenarios = {name: load_scenario(name, overrides) for name in names}
+    scenarios = {name: load_scenario(name, overrides) for name in paper_scenarios()}
     for sc in scenarios.values():  # refuse an oversized run before the first one starts
         check_budget(sc)
+    skipped = skipped_scenarios(scenarios)
+    for line in skipped_lines(skipped):
+        log(f"skipping {line}")
+    names = [n for n in scenarios if n not in {s.name for s in skipped}]
     out.mkdir(parents=True, exist_ok=True)
     results: dict[str, RunResult] = {}
     for i, name in enumerate(names, 1):
@@ -89,11 +126,13 @@ def reproduce(
     from ringnav.section6 import save_fig8
 
     save_fig8(results, out)
-    report = render_report(results, scan, overrides)
+    report = render_report(results, scan, overrides, skipped=skipped)
     write_text_atomic(out / "report.md", report)
     summary = {n: r.metrics for n, r in results.items()}
     write_text_atomic(out / "summary.json", json.dumps(summary, indent=2, default=str) + "\n")
     log(f"report: {out / 'report.md'}")
+    for line in skipped_lines(skipped):
+        log(f"not reproduced: {line}")
     return results
 
 
@@ -114,9 +153,16 @@ def _write_scan(scan: PhaseScan, out: Path) -> None:
 
 
 def render_report(
-    results: dict[str, RunResult], scan: PhaseScan | None, overrides: Sequence[str] = ()
+    results: dict[str, RunResult],
+    scan: PhaseScan | None,
+    overrides: Sequence[str] = (),
+    *,
+    skipped: Sequence[Skipped] = (),
 ) -> str:
-    """The markdown report: paper numbers beside ours, per scenario, and the errata checks."""
+    """The markdown report: paper numbers beside ours, per scenario, and the errata checks.
+
+    ``skipped`` scenarios (an optional extra missing) are listed at the top.
+    """
     lines = [
         "# ringnav reproduction report",
         "",
@@ -127,6 +173,17 @@ def render_report(
     if overrides:
         shown = " ".join(f"--set {o}" for o in overrides)
         lines += [f"**Modified run**: every scenario was run with `{shown}`.", ""]
+    if skipped:
+        figures = ", ".join(dict.fromkeys(s.figure for s in skipped if s.figure))
+        lines += [
+            f"**Incomplete run**: {len(skipped)} paper scenario(s) ({figures}) were not run,",
+            "because an optional extra they need is not installed:",
+            "",
+            *(f"- {line}" for line in skipped_lines(skipped)),
+            "",
+            "Install the extra and rerun `ringnav reproduce` to add them.",
+            "",
+        ]
     for name, res in results.items():
         sc = res.scenario
         meta = sc.config.scenario

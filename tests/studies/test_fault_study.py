@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import sys
 from pathlib import Path
 
 import pytest
@@ -71,6 +72,7 @@ def test_study_reports_hold_and_watchdog(tmp_path: Path) -> None:
 
 
 def test_cli_study_faults(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    pytest.importorskip("mujoco")
     monkeypatch.setattr(
         study,
         "default_cases",
@@ -94,4 +96,17 @@ def test_cli_study_faults(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> No
     )
     assert code == 0
     assert (tmp_path / "faults.csv").read_text().count("\n") == 3
-    assert main(["study", "faults", "--out", str(tmp_path), "--base", "fig2"]) == 2
+
+
+def test_cli_study_faults_refusals(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Without a robot: bad input (2); without MuJoCo: the missing extra (3); nothing written."""
+    assert main(["study", "faults", "--out", str(tmp_path / "a"), "--base", "fig2"]) == 2
+    assert "--base: 'fig2' has plant.kind = 'ideal'" in capsys.readouterr().err
+    monkeypatch.setitem(sys.modules, "mujoco", None)  # as if ringnav[physics] were missing
+    assert main(["study", "faults", "--out", str(tmp_path / "b"), "--quick"]) == 3
+    err = capsys.readouterr().err.strip().splitlines()
+    extra = "needs the optional extra: pip install 'ringnav[physics]'"
+    assert err == [f"ringnav: error: plant.kind: 'mujoco' {extra}"]
+    assert not (tmp_path / "b").exists()

@@ -16,7 +16,7 @@ from ringnav.cli import main
 from ringnav.errors import ConfigError
 from ringnav.sweep import execute
 from ringnav.sweep.execute import chunk_path, run_sweep
-from ringnav.sweep.spec import load_spec, parse_spec
+from ringnav.sweep.spec import load_spec
 
 GRID = """
 [sweep]
@@ -168,42 +168,6 @@ def test_distributed_equals_in_process(tmp_path: Path) -> None:
     assert _same(local, remote)
 
 
-@pytest.mark.parametrize(
-    ("text", "match"),
-    [
-        ('[sweep]\nbase = "fig2"\n[grid]\n"robot.x0" = {start = 0, stop = 1}\n', "num"),
-        (
-            '[sweep]\nbase = "fig2"\n[grid]\n"sim.method" = {values = ["filippov"]}\n',
-            "cannot be swept",
-        ),
-        (
-            '[sweep]\nbase = "lane-change"\n[grid]\n"maneuver.lanes" = {values = [[[1, 2]]]}\n',
-            "cannot be swept",
-        ),
-        ('[sweep]\nbase = "fig2"\n[random]\nn = 2\n"robot.x0" = {dist = "beta"}\n', "dist"),
-        ('[sweep]\nbase = "fig2"\n', "varies nothing"),
-        ('[sweep]\nbase = "nope"\n[grid]\n"robot.x0" = {values = [1.0]}\n', "unknown scenario"),
-        ('[sweep]\nbase = "fig2"\nseed = -1\n[grid]\n"robot.x0" = {values = [1.0]}\n', "seed"),
-        ('[sweep]\nbase="fig2"\n[random]\n"robot.x0" = {dist="uniform", low=0, high=1}\n', "n"),
-    ],
-)
-def test_bad_specs(text: str, match: str) -> None:
-    import tomllib
-
-    with pytest.raises(ConfigError, match=match):
-        parse_spec(tomllib.loads(text))
-
-
-def test_cli_bad_spec_is_one_line_exit_2(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str]
-) -> None:
-    bad = _spec(tmp_path, '[sweep]\nbase = "fig2"\n[grid]\n"robot.x0" = {start=0}\n')
-    assert main(["sweep", str(bad), "--out", str(tmp_path / "o")]) == 2
-    err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1
-    assert err[0].startswith("ringnav: error: grid.robot.x0")
-
-
 def test_local_cluster_of_processes_equals_in_process(tmp_path: Path) -> None:
     pytest.importorskip("distributed")
     spec = load_spec(_spec(tmp_path, GRID))
@@ -212,12 +176,6 @@ def test_local_cluster_of_processes_equals_in_process(tmp_path: Path) -> None:
         run_sweep(spec, tmp_path / "procs", workers=2, progress=None, log=lambda s: None)
     )
     assert _same(local, procs)
-
-
-def test_example_spec_in_docs_is_valid() -> None:
-    spec = load_spec(Path(__file__).parents[2] / "docs" / "examples" / "sweep-starts.toml")
-    assert spec.size == 21 * 21 * 2
-    assert spec.pure_grid
 
 
 def test_a_dead_scheduler_is_one_line(

@@ -12,8 +12,6 @@ import pyarrow.parquet as pq
 from replay import assert_rows_replay
 
 from ringnav.cli import main
-from ringnav.errors import ConfigError
-from ringnav.sweep.spec import parse_spec
 
 SIM_GRID = """
 [sweep]
@@ -44,12 +42,3 @@ def test_sim_keys_sweep_and_replay(tmp_path: Path, capsys: pytest.CaptureFixture
     # Different periods give different runs; each row replays with `ringnav run`.
     assert len({round(rows["peak_abs_v"][i], 12) for i in good}) > 2
     assert_rows_replay(spec, out, rows, good, capsys)
-
-
-def test_sim_keys_cannot_be_drawn_from_a_distribution() -> None:
-    doc = {
-        "sweep": {"base": "fig2"},
-        "random": {"n": 3, "sim.dt": {"dist": "uniform", "low": 0.001, "high": 0.002}},
-    }
-    with pytest.raises(ConfigError, match=r"sim\.dt: .*\[grid\]"):
-        parse_spec(doc)

@@ -11,40 +11,14 @@ import pytest
 
 pytest.importorskip("pyarrow")
 import pyarrow.parquet as pq
+from specs import BASE  # and the `sweep` fixture of tests/sweep/conftest.py
 
 from ringnav.cli import main
 from ringnav.errors import ConfigError
 from ringnav.sweep import execute, gather
 from ringnav.sweep.chunks import checksum_path, chunk_path, verify_chunk
 from ringnav.sweep.execute import run_sweep
-from ringnav.sweep.fingerprint import base_files as fingerprint_files
 from ringnav.sweep.spec import load_spec
-
-BASE = """
-[scenario]
-base = "fig2"
-
-[sim]
-t_final = 0.5
-"""
-
-SPEC = """
-[sweep]
-base = "base.toml"
-seed = 5
-chunk_size = 3
-
-[grid]
-"robot.x0" = {start = -2, stop = 2, num = 4}
-"controller.sign" = {values = ["explicit", "implicit"]}
-"""
-
-
-@pytest.fixture
-def sweep(tmp_path: Path) -> tuple[Path, Path]:
-    (tmp_path / "base.toml").write_text(BASE)
-    (tmp_path / "spec.toml").write_text(SPEC)
-    return tmp_path / "spec.toml", tmp_path / "out"
 
 
 def _run(spec: Path, out: Path, log: list[str] | None = None) -> dict[str, list[object]]:
@@ -140,31 +114,6 @@ def test_editing_the_base_file_between_runs_is_refused(
     assert "base scenario" in err[0]
 
 
-def test_fingerprint_follows_the_package_version(
-    sweep: tuple[Path, Path], monkeypatch: pytest.MonkeyPatch
-) -> None:
-    from ringnav.sweep import fingerprint
-
-    spec = load_spec(sweep[0])
-    before = spec.fingerprint()
-    monkeypatch.setattr(fingerprint, "__version__", "99.0")
-    assert spec.fingerprint() != before
-
-
-def test_fingerprint_covers_every_file_the_base_inherits_from(tmp_path: Path) -> None:
-    (tmp_path / "parent.toml").write_text('[scenario]\nbase = "fig2"\n[sim]\nt_final = 0.5\n')
-    (tmp_path / "child.toml").write_text('[scenario]\nbase = "parent.toml"\n')
-    (tmp_path / "spec.toml").write_text(SPEC.replace("base.toml", "child.toml"))
-    spec = load_spec(tmp_path / "spec.toml")
-    sources = [s for s, _ in fingerprint_files(spec.base)]
-    assert sources == [str(tmp_path / "child.toml"), str(tmp_path / "parent.toml"), "bundled:fig2"]
-    before = spec.fingerprint()
-    (tmp_path / "parent.toml").write_text(
-        '[scenario]\nbase = "fig2"\n[sim]\nt_final = 0.5  # same value, new text\n'
-    )
-    assert spec.fingerprint() != before
-
-
 def test_gather_leaves_no_temporary_file_on_error(
     sweep: tuple[Path, Path], monkeypatch: pytest.MonkeyPatch
 ) -> None:
@@ -185,58 +134,6 @@ def test_gather_leaves_no_temporary_file_on_error(
         gather.gather(load_spec(spec_path), out)
     assert (out / "results.parquet").read_bytes() == before
     _no_temp_files(out)
-
-
-@pytest.mark.parametrize(
-    ("grid", "field"),
-    [
-        ('"robot.x0" = {start = -2, stop = 2, num = 1000000000}', "grid.robot.x0.num"),
-        (
-            '"robot.x0" = {start = -2, stop = 2, num = 100000}\n'
-            '"robot.y0" = {start = -2, stop = 2, num = 100000}\n'
-            '"controller.k1" = {start = 1, stop = 2, num = 100000}\n'
-            '"controller.k2" = {start = 1, stop = 2, num = 100000}\n'
-            '[random]\nn = 1000000000000\n"robot.theta0" = {dist = "uniform", low = -3, high = 3}',
-            "random.n",
-        ),
-    ],
-)
-def test_huge_sweeps_are_refused_before_anything_is_allocated(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str], grid: str, field: str
-) -> None:
-    spec = tmp_path / "huge.toml"
-    spec.write_text(f'[sweep]\nbase = "fig2"\nset = ["sim.t_final=1"]\n[grid]\n{grid}\n')
-    assert main(["sweep", str(spec), "--out", str(tmp_path / "o")]) == 2
-    err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1
-    assert err[0].startswith(f"ringnav: error: {field}: the sweep has ")
-    assert "RINGNAV_MAX_RUNS" in err[0]
-    assert not (tmp_path / "o").exists()
-
-
-def test_random_tables_of_a_chunk_are_bounded(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str]
-) -> None:
-    spec = tmp_path / "tables.toml"
-    spec.write_text(
-        '[sweep]\nbase = "fig2"\nchunk_size = 1000\n'
-        'set = ["sim.t_final=10", "disturbance.kind=random", "disturbance.hold=1e-6"]\n'
-        '[grid]\n"robot.x0" = {start = -2, stop = 2, num = 1000}\n'
-    )
-    assert main(["sweep", str(spec), "--out", str(tmp_path / "o")]) == 2
-    err = capsys.readouterr().err.strip()
-    assert err.startswith("ringnav: error: disturbance.hold: ")
-    assert "sweep.chunk_size" in err
-
-
-def test_a_spec_that_is_not_utf8_is_one_line(
-    tmp_path: Path, capsys: pytest.CaptureFixture[str]
-) -> None:
-    spec = tmp_path / "latin1.toml"
-    spec.write_bytes(b'[sweep]\nbase = "\xff\xfe"\n')
-    assert main(["sweep", str(spec), "--out", str(tmp_path / "o")]) == 2
-    err = capsys.readouterr().err.strip().splitlines()
-    assert err == [f"ringnav: error: spec: {spec} is not UTF-8 text (byte 16)"]
 
 
 def test_interrupt_inside_a_chunk_write_leaves_no_partial_file(

@@ -32,7 +32,7 @@ from collections.abc import Callable, Collection, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
-from ringnav.errors import ConfigError
+from ringnav.errors import ConfigError, require_extra
 from ringnav.scenarios.loader import Scenario
 from ringnav.scenarios.schema import REQUIRED, SCHEMA
 
@@ -96,12 +96,18 @@ class Engine:
         ...), the values this engine accepts.
     instead : str
         What to do for a key this engine does not model.
+    extra : (str, str, str), optional
+        ``(key, module, extra)`` when the engine needs an optional dependency:
+        the key that selects the engine, the module and the ringnav extra that
+        installs it. :func:`check_engine` imports it through
+        :func:`~ringnav.errors.require_extra` before anything runs.
     """
 
     name: str
     honours: frozenset[str]
     values: Mapping[str, tuple[Any, ...]] = field(default_factory=dict)
     instead: str = ""
+    extra: tuple[str, str, str] | None = None
 
     def models(self, key: str) -> bool:
         """True when the engine reads and models ``key``."""
@@ -161,6 +167,7 @@ MUJOCO = Engine(
     values={**KINEMATIC.values, "plant.kind": ("mujoco",)},
     instead="the replica is disturbed by its physics and [faults], not by [disturbance], "
     "and integrates the reference with runtime.reference_step; remove it",
+    extra=("plant.kind", "mujoco", "physics"),
 )
 PORTRAIT = Engine(
     name="portrait",
@@ -339,7 +346,9 @@ def check_engine(
     """Refuse ``sc`` unless ``engine`` (default: :func:`engine_for`) models every key it sets.
 
     Returns the engine. Raises :class:`~ringnav.errors.ConfigError` naming the first
-    offending key, the engine and what to do instead.
+    offending key, the engine and what to do instead, and then
+    :class:`~ringnav.errors.MissingExtraError` when the engine needs an optional
+    extra that is not installed (``plant.kind = 'mujoco'`` without ``ringnav[physics]``).
     """
     engine = engine or engine_for(sc)
     for section, keys in SCHEMA.items():
@@ -348,6 +357,9 @@ def check_engine(
             if why is not None:
                 key, _, detail = why.partition(": ")
                 raise ConfigError(key, detail)
+    if engine.extra is not None:
+        key, module, extra = engine.extra
+        require_extra(module, extra, field=key)
     return engine
 
 

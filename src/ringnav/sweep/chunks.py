@@ -12,7 +12,7 @@ from numpy.typing import NDArray
 from ringnav.batch import pack, simulate_batch
 from ringnav.batch.engine import Backend
 from ringnav.batch.layout import METRICS
-from ringnav.errors import ConfigError
+from ringnav.errors import ConfigError, MissingExtraError
 from ringnav.io.outdir import atomic_path, write_text_atomic
 from ringnav.scenarios.loader import Scenario
 from ringnav.sweep.spec import SIM_KEYS, SweepSpec
@@ -140,6 +140,8 @@ def _simulate_groups(
         try:
             group = base.with_overrides(dict(zip(swept, combo, strict=True)))
             result = simulate_batch(pack(group, rows, idx.size), backend=backend, threads=threads)
+        except MissingExtraError:
+            raise  # the environment, not this combination: no row is "invalid" for it
         except ConfigError as exc:  # e.g. a sim.dt that does not divide sim.t_final
             parts.append((idx, {"status": "invalid", "error": str(exc)}))
             continue

@@ -14,8 +14,12 @@ STUDIES = ("entry-map", "disturbance-bound", "gains", "faults")
 
 def configure_sweep(p: argparse.ArgumentParser) -> None:
     """Arguments of ``ringnav sweep``."""
-    p.add_argument("spec", help="sweep spec (.toml): base scenario, [grid] and/or [random] fields")
-    p.add_argument("--out", required=True, help="output folder (a rerun resumes it)")
+    p.add_argument(
+        "spec", nargs="?", help="sweep spec (.toml): base scenario, [grid] and/or [random] fields"
+    )
+    p.add_argument("--example", metavar="NAME", help="run a shipped example spec instead")
+    p.add_argument("--examples", action="store_true", help="list the example specs and exit")
+    p.add_argument("--out", help="output folder (a rerun resumes it); required to run")
     p.add_argument(
         "--workers",
         type=int,
@@ -38,9 +42,17 @@ def configure_sweep(p: argparse.ArgumentParser) -> None:
 def cmd_sweep(args: argparse.Namespace) -> int:
     """``ringnav sweep``."""
     from ringnav.sweep.execute import run_sweep
-    from ringnav.sweep.spec import load_spec, replay_command
+    from ringnav.sweep.spec import example_listing, load_example, load_spec, replay_command
 
-    spec = load_spec(args.spec)
+    if args.examples:
+        print(example_listing(), end="")
+        return 0
+    if (args.spec is None) == (args.example is None):
+        given = "both" if args.spec else "neither"
+        raise ConfigError("spec", f"give a spec file or --example NAME, got {given}")
+    spec = load_example(args.example) if args.example else load_spec(args.spec)
+    if args.out is None:
+        raise ConfigError("--out", "is required (the output folder)")
     out = Path(args.out)
     if args.replay is not None:
         if not 0 <= args.replay < spec.size:

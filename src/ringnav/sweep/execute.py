@@ -124,11 +124,11 @@ def run_sweep(
     client : distributed.Client, optional
         An existing client (overrides ``workers`` and ``scheduler``).
     """
-    require_extra("pyarrow", "sweep", field="sweep")
     if workers < 1:
         raise ConfigError("--workers", f"must be >= 1, got {workers}")
     base = spec.scenario()
-    spec.check(base)
+    spec.check(base)  # the spec is refused (exit 2) with or without the extra
+    require_extra("pyarrow", "sweep", field="sweep")
     check_out_dir(out)
     with locked(out):
         return _run_locked(spec, base, out, workers, scheduler, backend, client, progress, log)

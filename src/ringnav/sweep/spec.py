@@ -37,6 +37,7 @@ import shlex
 import tomllib
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from importlib import resources
 from pathlib import Path
 from typing import Any
 
@@ -455,3 +456,38 @@ def _literal(v: Any) -> str:
 def as_overrides(names: Sequence[str], values: Sequence[Any]) -> list[str]:
     """``KEY=VALUE`` strings for ``load_scenario``."""
     return [f"{n}={_literal(v)}" for n, v in zip(names, values, strict=True)]
+
+
+#: The package holding the example specs of ``ringnav sweep --example NAME``.
+_EXAMPLES = "ringnav.sweep.data"
+
+
+def example_names() -> list[str]:
+    """Names of the example sweep specs shipped with ringnav, sorted."""
+    files = resources.files(_EXAMPLES).iterdir()
+    return sorted(p.name[:-5] for p in files if p.name.endswith(".toml"))
+
+
+def example_text(name: str) -> str:
+    """The text of the example spec ``name``; refuses an unknown name with the known ones."""
+    names = example_names()
+    if name not in names:
+        raise ConfigError("--example", f"unknown example {name!r}; one of {', '.join(names)}")
+    return resources.files(_EXAMPLES).joinpath(f"{name}.toml").read_text("utf-8")
+
+
+def load_example(name: str) -> SweepSpec:
+    """The example spec ``name``, read and validated like :func:`load_spec`."""
+    return parse_spec(tomllib.loads(example_text(name)), source=f"example {name}")
+
+
+def example_listing() -> str:
+    """One line per example (its name and the first line of its comment), then their folder."""
+    names = example_names()
+    width = max(len(n) for n in names)
+    lines = []
+    for name in names:
+        first = example_text(name).splitlines()[0].removeprefix("#").strip()
+        lines.append(f"{name:<{width}}  {first}")
+    lines.append(f"(the files are in {resources.files(_EXAMPLES)}; copy one to edit it)")
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,1 @@
+"""Example sweep specs shipped with ringnav: ``ringnav sweep --example NAME``."""
