@@ -8,7 +8,7 @@ OUT    ?= results
 # Extras installed for `make test`: every optional part is tested in CI.
 TEST_EXTRAS ?= dev,fast,sweep,ros,physics
 
-.PHONY: reproduce test lint typecheck install install-test clean
+.PHONY: reproduce test test-core lint typecheck install install-test clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -40,6 +40,16 @@ typecheck: install-test
 
 test: lint typecheck
 	MPLBACKEND=Agg $(BIN)/python -m pytest -q
+	$(MAKE) --no-print-directory test-core
+
+# The test files that use an optional extra or the CLI, run again with every extra hidden
+# from interpreter start-up (tests/core_only/sitecustomize.py), as in a core-only install:
+# a test that needs an extra must skip, every other one must pass (docs/RELIABILITY.md).
+CORE_TESTS ?= $(shell grep -rlE 'importorskip|find_spec|has_numba|MissingExtra|ringnav\.cli|"ringnav"|exp6|exp7|mujoco' tests --include='test_*.py' | sort)
+
+test-core: install-test
+	RINGNAV_HIDE_EXTRAS=all PYTHONPATH=tests/core_only MPLBACKEND=Agg \
+		$(BIN)/python -m pytest -q -p no:cacheprovider $(CORE_TESTS)
 
 clean:
 	rm -rf $(VENV) $(OUT)

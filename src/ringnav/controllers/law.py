@@ -13,8 +13,10 @@ value for it at each sample; three choices are offered:
     ``s`` in ``Sign(e1+)``, whose unique solution is
     ``s = sat((e1 + h e2 omega) / (h ks))``,
     ``e1+ = (e1 + h e2 omega - h ks s) / (1 + h k1)``; the controller applies
-    ``v = k1 e1+ + ks s + v_r cos(e3)``. When ``|e1 + h e2 omega| <= h ks`` it
-    lands e1 on zero in one step without switching.
+    ``v = k1 e1+ + ks s + v_r cos(e3)``. When ``|e1 + h e2 omega| <= h ks`` the
+    predicted ``e1+`` is exactly zero, without switching; the ``e1`` the plant
+    reaches at the next sample carries the disturbance and the ``O(h^2)``
+    inter-sample drift the prediction leaves out (docs/SLIDING-MODE.md).
 ``saturation``
     The boundary-layer approximation ``sat(e1 / phi)``.
 """
