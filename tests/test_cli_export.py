@@ -48,7 +48,7 @@ def test_missing_extra_is_one_line(
     monkeypatch.setitem(sys.modules, "rosbags", None)
     out = tmp_path / "run"
     code = main(["run", "fig2", "--out", str(out), *SHORT, "--bag", str(tmp_path / "bag")])
-    assert code == 2
+    assert code == 3  # a missing extra, not bad input
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1
     assert "pip install 'ringnav[ros]'" in err[0]

@@ -95,6 +95,10 @@ def test_the_hider_hides_every_module_of_every_extra() -> None:
     assert imported == "ImportError"
 
 
+@pytest.mark.skipif(
+    bool(os.environ.get("RINGNAV_HIDE_EXTRAS")),
+    reason="make test-core runs test_cli's reproduce smoke with the extras hidden already",
+)
 def test_reproduce_completes_core_only_and_says_what_it_skipped(tmp_path: Path) -> None:
     """`pip install ringnav && ringnav reproduce`: every extra hidden, the experiment skipped."""
     out = tmp_path / "rep"

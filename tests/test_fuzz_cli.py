@@ -3,12 +3,14 @@
 The property: every call either exits 0 with consistent outputs (strict JSON
 metrics, a time series with one row per sample), exits 1 with the same outputs
 when the run diverged (``status = "diverged"``), or exits 2 with one line naming
-what is wrong. Never a traceback, never a hang: the work is bounded by the
-estimate of ``ringnav.limits`` (the tests lower ``RINGNAV_MAX_STEPS``).
+what is wrong (3, with the extra to install, where ``exp6`` finds no MuJoCo).
+Never a traceback, never a hang: the work is bounded by the estimate of
+``ringnav.limits`` (the tests lower ``RINGNAV_MAX_STEPS``).
 """
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import math
 import re
@@ -25,6 +27,8 @@ from ringnav.scenarios.schema import SCHEMA
 KEYS = sorted(f"{s}.{k}" for s, keys in SCHEMA.items() for k in keys if s != "paper")
 #: One line: ``ringnav: error: FIELD: message`` (a key, a flag, a path or ``scenario``).
 ONE_LINE = re.compile(r"^ringnav: error: \S+.*$")
+#: Exit 3 (a missing optional extra) is a valid answer only where MuJoCo (``exp6``) is missing.
+EXITS = (0, 1, 2, 3) if importlib.util.find_spec("mujoco") is None else (0, 1, 2)
 
 numbers = st.one_of(
     st.floats(allow_nan=False, allow_infinity=False, min_value=-1e3, max_value=1e3),
@@ -94,12 +98,13 @@ assignments = st.lists(assignment, max_size=3)
 
 def _check(code: int, err: str, out_dir: Path, *, sweep: bool = False) -> None:
     event(f"exit {code}")
-    assert code in (0, 1, 2), (code, err)
+    assert code in EXITS, (code, err)
     assert "Traceback" not in err
     lines = [ln for ln in err.splitlines() if ln.strip()]
-    if code == 2:
+    if code in (2, 3):
         assert len(lines) == 1, err
         assert ONE_LINE.match(lines[0]), err
+        assert (code == 3) == ("needs the optional extra: pip install" in lines[0]), err
         assert "Traceback" not in err
         return
     if sweep:

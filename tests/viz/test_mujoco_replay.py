@@ -93,7 +93,7 @@ def test_missing_mujoco_is_one_line(
     assert not (tmp_path / "x.gif").exists()
     (tmp_path / "run").mkdir()
     (tmp_path / "run" / "timeseries.csv").write_text("t,x,y,theta\n0,0,0,0\n1,1,0,0\n")
-    assert main(["animate", str(tmp_path / "run"), "--renderer", "mujoco"]) == 2
+    assert main(["animate", str(tmp_path / "run"), "--renderer", "mujoco"]) == 3  # missing extra
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1
     assert "ringnav[physics]" in err[0]
