@@ -45,7 +45,10 @@ test: lint typecheck
 # The test files that use an optional extra or the CLI, run again with every extra hidden
 # from interpreter start-up (tests/core_only/sitecustomize.py), as in a core-only install:
 # a test that needs an extra must skip, every other one must pass (docs/RELIABILITY.md).
-CORE_TESTS ?= $(shell grep -rlE 'importorskip|find_spec|has_numba|MissingExtra|ringnav\.cli|"ringnav"|exp6|exp7|mujoco' tests --include='test_*.py' | sort)
+# Left out to keep it near 2 minutes: test_batch_engine.py, whose numba cases are skipped by
+# the same has_numba() mark as test_batch_kernels.py and whose other cases run in every CI run.
+CORE_SKIP ?= tests/batch/test_batch_engine.py
+CORE_TESTS ?= $(filter-out $(CORE_SKIP),$(shell grep -rlE 'importorskip|find_spec|has_numba|MissingExtra|ringnav\.cli|"ringnav"|exp6|exp7|mujoco' tests --include='test_*.py' | sort))
 
 test-core: install-test
 	RINGNAV_HIDE_EXTRAS=all PYTHONPATH=tests/core_only MPLBACKEND=Agg \
