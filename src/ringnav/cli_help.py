@@ -118,9 +118,10 @@ results.nc for pure grids), on the batch engine, in-process or on Dask. A
 rerun of the same command resumes: verified chunks are kept. --replay ROW
 prints the `ringnav run` command that reproduces one row. Needs ringnav[sweep].""",
         """\
-  ringnav sweep docs/examples/sweep-starts.toml --out results/sweep-starts
-  ringnav sweep docs/examples/sweep-starts.toml --out results/sweep-starts --replay 100
-  ringnav sweep docs/examples/sweep-starts.toml --out out/sweep --workers 2""",
+  ringnav sweep --examples
+  ringnav sweep --example starts --out results/sweep-starts
+  ringnav sweep --example starts --out results/sweep-starts --replay 100
+  ringnav sweep --example sign-dt --out out/sign-dt --workers 2""",
     ),
     "study": (
         f"""\

@@ -197,7 +197,7 @@ def test_missing_extra_names_it(
 ) -> None:
     monkeypatch.setitem(sys.modules, "zenoh", None)
     monkeypatch.setattr("importlib.util.find_spec", lambda name, *a: None)  # no rclpy either
-    assert main(["ros2", "exp6", "--listen", endpoint(free_port())]) == 2
+    assert main(["ros2", "exp6", "--listen", endpoint(free_port())]) == 3
     err = capsys.readouterr().err.strip().splitlines()
     assert err == [
         "ringnav: error: ros2: ROS 2 over Zenoh needs the optional extra: "
