@@ -65,6 +65,9 @@ _SIGNALS = {
     "omega_true": "rad/s",
     "estimate_age": "s",
     "watchdog": "1",  # 1 while the watchdog holds the robot, else 0
+    "gyro_z": "rad/s",  # mean of the raw gyro samples of the control period
+    "wheel_pos_left": "rad",  # wheel angle from the encoder counts
+    "wheel_pos_right": "rad",
     # events.csv: the time of an event and what it is.
     "kind": TEXT,
 }
