@@ -19,7 +19,15 @@ SRC = Path(__file__).resolve().parents[1] / "src"
 PACKAGE = "ringnav"
 
 #: Packages that hold the models; they sit below everything that runs them.
-MODEL_PACKAGES = ("references", "plants", "controllers", "sim", "sensors", "estimation")
+MODEL_PACKAGES = (
+    "references",
+    "plants",
+    "controllers",
+    "sim",
+    "sensors",
+    "estimation",
+    "fleet",
+)
 #: What the model packages must never import.
 ABOVE_MODELS = (
     "scenarios",
@@ -30,9 +38,10 @@ ABOVE_MODELS = (
     "sweep",
     "benchmark",
     "reproduce",
+    "fleet_run",
 )
 #: What viz must never import: it takes a Trajectory or typed results.
-ABOVE_VIZ = ("runner", "studies")
+ABOVE_VIZ = ("runner", "studies", "fleet_run")
 #: Not models, but at their level: they never import the layers above the models either.
 BESIDE_MODELS = ("runtime", "metrics")
 

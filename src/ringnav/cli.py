@@ -54,6 +54,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     from ringnav.scenarios.loader import load_scenario
 
     sc = load_scenario(args.scenario, args.set or [])
+    if sc.config.scenario.kind == "fleet":
+        return _run_fleet(args, sc)
     bag_options = _bag_options(args)  # checks the extra and the flags before simulating
     check_budget(sc)
     out = Path(args.out)
@@ -85,6 +87,37 @@ def _run_locked(args: argparse.Namespace, sc: Any, out: Path, bag_options: Any) 
     for line in _export(args, result, out, bag_options):
         if not args.quiet:
             print(line)
+    return 0 if result.trajectory.ok else 1
+
+
+def _run_fleet(args: argparse.Namespace, sc: Any) -> int:
+    """``ringnav run`` of a ``scenario.kind = 'fleet'`` scenario (docs/FLEET.md)."""
+    from ringnav.fleet_run import check_fleet_budget, run_fleet, write_fleet_outputs
+    from ringnav.io.outdir import check_out_dir
+
+    for flag in ("bag", "animate"):
+        if getattr(args, flag):
+            raise ConfigError(f"--{flag}", "is not available for fleet runs yet")
+    check_fleet_budget(sc)
+    out = Path(args.out)
+    check_out_dir(out)
+    t0 = time.perf_counter()
+    result = run_fleet(sc, progress=None if args.quiet else _progress_printer(sc.name))
+    write_fleet_outputs(result, out, figures=not args.no_figures)
+    if not args.quiet:
+        m = result.metrics
+        shown = ", ".join(
+            f"{k}={m[k]:.4g}"
+            for k in (
+                "time_to_spacing",
+                "final_max_gap_error_deg",
+                "min_distance",
+                "collisions",
+                "filter_activity",
+            )
+        )
+        print(f"{sc.name}: {m['status']} in {time.perf_counter() - t0:.1f} s; {shown}")
+        print(f"wrote {out}/")
     return 0 if result.trajectory.ok else 1
 
 

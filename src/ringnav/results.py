@@ -16,6 +16,7 @@ from ringnav.scenarios.build import final_ring
 from ringnav.sim.trajectory import Trajectory
 
 if TYPE_CHECKING:  # pragma: no cover
+    from ringnav.fleet.simulate import FleetTrajectory
     from ringnav.scenarios.loader import Scenario
 
 
@@ -67,3 +68,13 @@ class FaultRow:
     watchdog_time: float
     first_stop: float  # time of the first watchdog stop, s (NaN if none)
     stopped_within: float  # s from the first stop until true speed < 0.01 m/s (NaN if none)
+
+
+@dataclass(frozen=True)
+class FleetResult:
+    """A fleet scenario's run (:class:`~ringnav.fleet.FleetTrajectory`), its metrics and ring."""
+
+    scenario: Scenario
+    trajectory: FleetTrajectory
+    metrics: dict[str, Any]
+    ring: Ring

@@ -62,8 +62,8 @@ def test_typed_view_agrees_with_the_flat_view(name: str) -> None:
 
 
 def test_sections_are_frozen_slotted_and_keyword_only() -> None:
-    sc = load_scenario("fig2")
     for section, cls in SECTIONS.items():
+        sc = load_scenario("fleet-splay" if section == "fleet" else "fig2")
         params = cls.__dataclass_params__  # type: ignore[attr-defined]
         assert params.frozen, section
         assert hasattr(cls, "__slots__"), section
@@ -168,6 +168,9 @@ BAD_VALUE = {
     "optional": "abc",
     "schedule": 5,
     "str": 5,
+    "numbers": "abc",
+    "ints": [1.5],
+    "poses": 5,
 }
 FLAT_KEYS = [
     f"{s}.{k}" for s, keys in SCHEMA.items() for k in keys if f"{s}.{k}" != "scenario.base"

@@ -22,6 +22,7 @@ import pytest
 
 from ringnav.batch import pack_scenarios, simulate_batch
 from ringnav.errors import ConfigError
+from ringnav.fleet_run import run_fleet
 from ringnav.runner import run
 from ringnav.scenarios.engines import DESCRIPTIVE, check_engine, coverage_table, engine_for
 from ringnav.scenarios.loader import Scenario, load_scenario
@@ -39,6 +40,23 @@ def calm(t: float) -> tuple[float, float]:
 
 
 LANE = [[0.05, 2.4]]
+FLEET_GAPS = ["pi/2", "pi/2", "pi/4", "3*pi/4"]
+#: Four robots, one crossing the ring towards another: the filter acts at once.
+FLEET_STARTS = [
+    [2.0, 0.0, "-pi/2"],
+    [1.911, 0.591, "0.3 - pi/2"],
+    [-1.6, 1.2, 2.5],
+    [2.0, -0.7, "pi/2"],
+]
+FLEET = {
+    "sim.t_final": 0.3,
+    "fleet.n": 4,
+    "fleet.starts": FLEET_STARTS,
+    "fleet.start_annulus": [],
+    "fleet.start_seed": 0,
+    "fleet.gain": 0.2,
+    "fleet.max_scale": 0.2,
+}
 BLACKOUT = {"faults.blackout_start": 0.1, "faults.blackout_duration": 1.0}
 
 #: key -> (new value, companion keys set on both sides of the comparison). A list of
@@ -131,6 +149,36 @@ CHANGES: dict[str, tuple[Any, dict[str, Any]]] = {
     "faults.stall_duration": (0.4, {"faults.stall_wheel": "left"}),
     "faults.blackout_start": (0.2, {"faults.blackout_duration": 0.3}),
     "faults.blackout_duration": (0.3, {}),
+    "fleet.n": (3, {}),
+    "fleet.starts": (
+        [[2.0, 0.0, "-pi/2"], [0.0, 2.0, 0.0], [-2.0, 0.0, "pi/2"], [0, -2, "pi"]],
+        {},
+    ),
+    "fleet.start_region": ("box", {"fleet.start_box": [-3.0, 3.0, -3.0, 3.0]}),
+    "fleet.start_annulus": ([0.6, 5.0], {}),
+    "fleet.start_box": ([-3.0, 3.0, -3.0, 3.0], {"fleet.start_region": "box"}),
+    "fleet.start_seed": (4, {}),
+    "fleet.spacing": ("gaps", {"fleet.gaps": FLEET_GAPS}),
+    "fleet.gaps": (FLEET_GAPS, {"fleet.spacing": "gaps"}),
+    "fleet.coupling": ("all", {}),
+    "fleet.gain": (0.4, {}),
+    "fleet.max_scale": (0.05, {}),
+    "fleet.radius": (0.2, {}),
+    "fleet.margin": (0.07, {}),
+    "fleet.safety": (False, {}),
+    "fleet.barrier_rate": (8.0, {}),
+    "fleet.lookahead": (0.02, {}),
+    "fleet.v_limit": (0.5, {}),
+    "fleet.omega_limit": (0.5, {}),
+    "fleet.seeds": ([5, 6, 7, 8], {"disturbance.kind": "random", "disturbance.d1_amplitude": 0.2}),
+    "fleet.disturbance_scale": (
+        [0.5, 1.0, 1.0, 2.0],
+        {
+            "disturbance.kind": "sinusoid",
+            "disturbance.d1_amplitude": 0.2,
+            "disturbance.d1_frequency": 1.0,
+        },
+    ),
 }
 
 SHORT = {"sim.t_final": 0.3}
@@ -144,6 +192,7 @@ BASES: dict[str, tuple[str, dict[str, Any], str]] = {
     "kinematic": ("exp6", {**REPLICA, "plant.kind": "kinematic"}, "run"),
     "mujoco": ("exp6", REPLICA, "run"),
     "portrait": ("fig1", SHORT, "run"),
+    "fleet": ("fleet-splay", FLEET, "fleet"),
 }
 KEYS = [f"{s}.{k}" for s, keys in SCHEMA.items() if s not in DESCRIPTIVE for k in keys]
 
@@ -168,6 +217,11 @@ def _outcome(engine: str, overrides: tuple[tuple[str, Any], ...]) -> dict[str, n
         for k, v in res.metrics.items():
             out[f"metric:{k}"] = np.asarray(v, dtype=object if isinstance(v, str) else None)
         return out
+    if how == "fleet":
+        fleet = run_fleet(sc)
+        out = {f"signal:{k}": np.asarray(v) for k, v in fleet.trajectory.signals.items()}
+        scalars = {k: v for k, v in fleet.metrics.items() if k != "robots"}
+        return out | {f"metric:{k}": np.asarray(v, dtype=object) for k, v in scalars.items()}
     result = simulate_batch(pack_scenarios([sc]), backend=how)  # type: ignore[arg-type]
     return {"metrics": result.metrics, "final": result.final, "status": result.status}
 
@@ -279,6 +333,16 @@ def test_an_override_may_make_the_files_values_moot() -> None:
     # but a key set on the command line must matter.
     with pytest.raises(ConfigError, match=r"sensors\.seed"):
         check_engine(load_scenario("fig2", ["sensors.seed=3"]))
+
+
+def test_every_engine_but_the_fleet_refuses_fleet_keys_in_one_line() -> None:
+    for name, sets in (("fig2", ["fleet.n=5"]), ("fig2", ["fleet.coupling=all"])):
+        with pytest.raises(ConfigError, match=r"fleets run with scenario.kind = 'fleet'") as info:
+            run(load_scenario(name, [*sets, "sim.t_final=0.1"]))
+        assert info.value.field == sets[0].partition("=")[0]
+        assert "\n" not in str(info.value)
+    with pytest.raises(ConfigError, match=r"fleet\.n: .*batch engine"):
+        pack_scenarios([load_scenario("fig3", ["fleet.n=2", "sim.t_final=0.1"])])
 
 
 def test_scenario_base_cannot_be_overridden() -> None:

@@ -33,6 +33,7 @@ from typing import Any, TypeVar
 
 from ringnav.errors import ConfigError
 from ringnav.scenarios.fields import NOT_SET, prefixed, section_keys, setting
+from ringnav.scenarios.fleet_section import FleetSection
 from ringnav.scenarios.keys import REQUIRED, Key
 from ringnav.scenarios.replica_sections import (
     EstimatorSection,
@@ -65,6 +66,7 @@ __all__ = [
     "DisturbanceSection",
     "EstimatorSection",
     "FaultsSection",
+    "FleetSection",
     "FunctionDisturbance",
     "ManeuverSection",
     "PaperSection",
@@ -103,6 +105,7 @@ SECTIONS: dict[str, type] = {
         EstimatorSection,
         RuntimeSection,
         FaultsSection,
+        FleetSection,
     )
 }
 
@@ -236,3 +239,8 @@ class ScenarioConfig:
     def faults(self) -> FaultsSection:
         """``[faults]``."""
         return self._section("faults", FaultsSection)
+
+    @property
+    def fleet(self) -> FleetSection:
+        """``[fleet]`` (``scenario.kind = 'fleet'``)."""
+        return self._section("fleet", FleetSection)

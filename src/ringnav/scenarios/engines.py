@@ -185,13 +185,37 @@ BATCH = Engine(
     instead=_RUN,
 )
 
-ENGINES: tuple[Engine, ...] = (SAMPLED, FILIPPOV, KINEMATIC, MUJOCO, PORTRAIT, BATCH)
+#: Several robots on one ring (``scenario.kind = 'fleet'``, docs/FLEET.md).
+FLEET = Engine(
+    name="fleet",
+    honours=(REFERENCE - _keys("reference.x0", "reference.y0", "reference.phase"))
+    | GOVERNOR
+    | _keys("controller.*", "disturbance.*", "fleet.*")
+    | _keys("sim.t_final", "sim.dt", "sim.max_step", "sim.method", "plant.kind"),
+    values={
+        "scenario.kind": ("fleet",),
+        "plant.kind": ("ideal",),
+        "sim.method": ("sampled",),
+        "reference.kind": ("vdp",),
+        "disturbance.kind": ("none", "sinusoid", "random"),
+    },
+    instead="the fleet engine starts each robot and its reference at fleet.starts (or the "
+    "seeded random starts) on the ideal plant, sampled-data; remove it",
+)
+
+ENGINES: tuple[Engine, ...] = (SAMPLED, FILIPPOV, KINEMATIC, MUJOCO, PORTRAIT, BATCH, FLEET)
+#: What to do instead, for a section's keys on an engine that does not model the section.
+SECTION_INSTEAD = {
+    "fleet": "fleets run with scenario.kind = 'fleet' (e.g. `ringnav run fleet-splay`)",
+}
 
 
 def engine_for(sc: Scenario) -> Engine:
     """The engine ``ringnav run`` uses for ``sc``."""
     if sc.get("scenario.kind") == "portrait":
         return PORTRAIT
+    if sc.get("scenario.kind") == "fleet":
+        return FLEET
     plant = sc.get("plant.kind")
     if plant == "kinematic":
         return KINEMATIC
@@ -264,6 +288,10 @@ RELEVANCE: dict[str, Relevance] = {
     "faults.stall_start": _nonzero("faults.stall_duration"),
     "faults.stall_duration": _nonzero("faults.stall_wheel", "none"),
     "faults.blackout_start": _nonzero("faults.blackout_duration"),
+    "fleet.start_annulus": _is("fleet.start_region", "annulus"),
+    "fleet.start_box": _is("fleet.start_region", "box"),
+    "fleet.barrier_rate": _is("fleet.safety", True),
+    "fleet.lookahead": _is("fleet.safety", True),
 }
 
 
@@ -312,9 +340,8 @@ def refusal(sc: Scenario, engine: Engine, key: str, varied: Collection[str] = ()
         if (_default(key) is REQUIRED and not set_here) or _moot(sc, key):
             return None  # a required value inherited through scenario.base, or moot
         if _differs(key, value):
-            return (
-                f"{key}: = {value!r} is not modelled by the {engine.name} engine; {engine.instead}"
-            )
+            instead = SECTION_INSTEAD.get(key.partition(".")[0], engine.instead)
+            return f"{key}: = {value!r} is not modelled by the {engine.name} engine; {instead}"
         return None
     allowed = engine.values.get(key)
     if allowed is not None and value not in allowed:
@@ -409,6 +436,7 @@ SHORT_NAMES = {
     MUJOCO.name: "mujoco",
     PORTRAIT.name: "portrait",
     BATCH.name: "batch",
+    FLEET.name: "fleet",
 }
 
 

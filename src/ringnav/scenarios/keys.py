@@ -25,7 +25,7 @@ REQUIRED: Any = object()
 class Key:
     """One scenario key: its type, default and description."""
 
-    kind: str  # "number" | "int" | "str" | "choice" | "phase" | "bool"
+    kind: str  # "number" | "int" | "str" | "choice" | "phase" | "bool" | LIST_KINDS
     default: Any = REQUIRED
     doc: str = ""
     choices: tuple[str, ...] = ()
@@ -60,6 +60,8 @@ class Key:
             return None if value in (None, "none") else to_number(field, value)
         if self.kind == "schedule":
             return to_schedule(field, value)
+        if self.kind in LIST_KINDS:
+            return LIST_KINDS[self.kind](field, value)
         if not isinstance(value, str):
             raise ConfigError(field, f"must be a string, got {value!r}")
         return value
@@ -75,6 +77,43 @@ def to_schedule(field: str, value: Any) -> tuple[tuple[float, float], ...]:
             raise ConfigError(field, f"must be a list of [time, value] pairs, got {value!r}")
         pairs.append((to_number(field, item[0]), to_number(field, item[1])))
     return tuple(pairs)
+
+
+def to_numbers(field: str, value: Any) -> tuple[float, ...]:
+    """A list of numbers (or ``pi`` expressions), e.g. ``[1.0, "pi/2"]``."""
+    if not isinstance(value, list | tuple):
+        raise ConfigError(field, f"must be a list of numbers, got {value!r}")
+    return tuple(to_number(field, v) for v in value)
+
+
+def to_ints(field: str, value: Any) -> tuple[int, ...]:
+    """A list of integers, e.g. ``[3, 4, 5]``."""
+    if not isinstance(value, list | tuple) or any(
+        isinstance(v, bool) or not isinstance(v, int) for v in value
+    ):
+        raise ConfigError(field, f"must be a list of integers, got {value!r}")
+    return tuple(value)
+
+
+def to_poses(field: str, value: Any) -> tuple[tuple[float, float, float], ...]:
+    """A list of ``[x, y, theta]`` poses, e.g. ``[[3, 0, "pi/2"], [-3, 0, 0]]``."""
+    if not isinstance(value, list | tuple):
+        raise ConfigError(field, f"must be a list of [x, y, theta] poses, got {value!r}")
+    poses = []
+    for item in value:
+        if not isinstance(item, list | tuple) or len(item) != 3:
+            raise ConfigError(field, f"must be a list of [x, y, theta] poses, got {item!r}")
+        x, y, theta = (to_number(field, v) for v in item)
+        poses.append((x, y, theta))
+    return tuple(poses)
+
+
+#: The list kinds of a key and their parsers.
+LIST_KINDS: dict[str, Callable[[str, Any], Any]] = {
+    "numbers": to_numbers,
+    "ints": to_ints,
+    "poses": to_poses,
+}
 
 
 _BINOPS: dict[type, Callable[[float, float], float]] = {

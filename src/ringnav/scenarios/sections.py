@@ -25,11 +25,11 @@ class ScenarioSection:
 
     name: str = setting("str", "", "short name")
     description: str = setting("str", "", "one line shown by `ringnav scenarios`")
-    kind: Literal["closed-loop", "portrait"] = setting(
+    kind: Literal["closed-loop", "portrait", "fleet"] = setting(
         "choice",
         "closed-loop",
-        "closed-loop run, or the oscillator alone",
-        ("closed-loop", "portrait"),
+        "closed-loop run, the oscillator alone, or several robots ([fleet])",
+        ("closed-loop", "portrait", "fleet"),
     )
     figure: str = setting("str", "", "the paper figure this reproduces, e.g. 'Fig. 2'")
     paper_source: str = setting("str", "", "where the [paper] numbers are stated")

@@ -1,0 +1,157 @@
+"""The metrics of a fleet run: spacing, distances, collisions, the filter, imposed slow-downs.
+
+Gaps are measured on the robots' own polar angles about the ring centre (and,
+for the law's claim, on the references'), slot by slot, against the target
+gap ahead of each slot; errors are wrapped to (-pi, pi].
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from ringnav.angles import wrap
+from ringnav.fleet.phase import ring_phase
+from ringnav.fleet.simulate import FleetTrajectory
+from ringnav.metrics import RING_TOLERANCE, compute_metrics
+from ringnav.references.base import FloatArray
+from ringnav.references.ring import Ring
+
+#: Spacing tolerance of ``time_to_spacing``, deg.
+SPACING_TOLERANCE_DEG = 2.0
+
+#: The keys of :func:`fleet_metrics` (besides ``robots``), in the order of ``metrics.json``.
+FLEET_METRIC_KEYS: tuple[str, ...] = (
+    "n_robots",
+    "final_max_gap_error_deg",
+    "time_to_spacing",
+    "final_max_ref_gap_error_deg",
+    "min_distance",
+    "collisions",
+    "filter_activity",
+    "filter_infeasible_samples",
+    "min_lambda",
+    "max_lambda",
+    "peak_slowdown_circulating",
+    "peak_deceleration_circulating",
+    "peak_filter_speed_cut",
+    "status",
+)
+
+
+def gap_errors(traj: FleetTrajectory, ring: Ring, *, reference: bool = False) -> FloatArray:
+    """Gap error ahead of each slot over time, ``(N, n_samples)``, rad in (-pi, pi]."""
+    x, y = ("x_r", "y_r") if reference else ("x", "y")
+    psi = np.asarray(ring_phase(ring, traj.signals[x], traj.signals[y]))[traj.order]
+    gaps = np.roll(psi, 1, axis=0) - psi
+    return wrap(gaps - traj.target_gaps[:, None])
+
+
+def pair_distances(traj: FleetTrajectory) -> FloatArray:
+    """Centre distances of every pair over time, ``(n_pairs, n_samples)``, m."""
+    i, j = np.triu_indices(traj.n_robots, 1)
+    x, y = traj.signals["x"], traj.signals["y"]
+    return np.asarray(np.hypot(x[i] - x[j], y[i] - y[j]))
+
+
+def min_distance_series(traj: FleetTrajectory) -> FloatArray:
+    """The smallest centre distance over the pairs at each sample, m (inf for one robot)."""
+    d = pair_distances(traj)
+    return np.min(d, axis=0) if d.size else np.full(traj.t.shape, np.inf)
+
+
+def settling_time(t: FloatArray, err: FloatArray, tol: float) -> float:
+    """The first time after which ``err <= tol`` holds to the end (NaN if not at the end)."""
+    bad = ~(err <= tol)
+    if bad[-1]:
+        return math.nan
+    last = np.flatnonzero(bad)
+    return float(t[0] if last.size == 0 else t[last[-1] + 1])
+
+
+def collisions(traj: FleetTrajectory) -> int:
+    """Contacts: the times a pair's centre distance drops below ``2 radius`` (onsets)."""
+    inside = pair_distances(traj) < 2.0 * traj.radius
+    if inside.size == 0:
+        return 0
+    onsets = inside[:, 1:] & ~inside[:, :-1]
+    return int(np.sum(inside[:, 0]) + np.sum(onsets))
+
+
+def circulating(traj: FleetTrajectory, ring: Ring) -> np.ndarray:
+    """Where a robot and its reference are on the ring (within 1 % of rho), ``(N, n_samples)``."""
+    sig = traj.signals
+    on = np.abs(np.hypot(sig["x"] - ring.cx, sig["y"] - ring.cy) - ring.rho)
+    on_r = np.abs(np.hypot(sig["x_r"] - ring.cx, sig["y_r"] - ring.cy) - ring.rho)
+    tol = RING_TOLERANCE * ring.rho
+    return np.asarray((on <= tol) & (on_r <= tol))
+
+
+def _peak(a: FloatArray) -> float:
+    a = a[np.isfinite(a)]
+    return float(np.max(a)) if a.size else 0.0
+
+
+def fleet_metrics(traj: FleetTrajectory, *, ring: Ring, mu: float) -> dict[str, Any]:
+    """The fleet's metrics and, under ``robots``, each robot's single-run metrics.
+
+    ``peak_slowdown_circulating`` is the largest ``mu rho - v_r`` of a circulating
+    robot's reference (m/s; the law bounds it by ``c mu rho``);
+    ``peak_deceleration_circulating`` the largest ``-dv_r/dt`` there (m/s^2);
+    ``peak_filter_speed_cut`` the largest ``v_nom - v`` the filter imposed on a
+    circulating robot (m/s).
+    """
+    sig, t = traj.signals, traj.t
+    n = traj.n_robots
+    err = np.degrees(np.max(np.abs(gap_errors(traj, ring)), axis=0)) if n > 1 else np.zeros(t.shape)
+    err_r = (
+        np.degrees(np.max(np.abs(gap_errors(traj, ring, reference=True)), axis=0))
+        if n > 1 else np.zeros(t.shape)
+    )  # fmt: skip
+    dmin = min_distance_series(traj)
+    circ = circulating(traj, ring)
+    v_r = sig["v_r"]
+    decel = np.full(v_r.shape, np.nan)
+    if t.size > 1:
+        decel[:, 1:] = -np.diff(v_r, axis=1) / np.diff(t)
+    both = circ.copy()
+    both[:, 1:] &= circ[:, :-1]
+    slow = np.where(circ, mu * ring.rho - v_r, np.nan)
+    cut = np.where(circ, sig["v_nom"] - sig["v"], np.nan)
+    lam = sig["lambda"][np.isfinite(sig["lambda"])]
+    out: dict[str, Any] = {
+        "n_robots": n,
+        "final_max_gap_error_deg": float(err[-1]),
+        "time_to_spacing": settling_time(t, err, SPACING_TOLERANCE_DEG),
+        "final_max_ref_gap_error_deg": float(err_r[-1]),
+        "min_distance": float(np.min(dmin)),
+        "collisions": collisions(traj),
+        "filter_activity": float(np.nanmean(sig["filtered"])),
+        "filter_infeasible_samples": int(np.nansum(sig["infeasible"])),
+        "min_lambda": float(np.min(lam)) if lam.size else math.nan,
+        "max_lambda": float(np.max(lam)) if lam.size else math.nan,
+        "peak_slowdown_circulating": _peak(slow),
+        "peak_deceleration_circulating": _peak(np.where(both, decel, np.nan)),
+        "peak_filter_speed_cut": _peak(cut),
+        "status": traj.status,
+    }
+    out["robots"] = [compute_metrics(traj.robot(i), ring=ring) for i in range(n)]
+    return out
+
+
+def fleet_series(traj: FleetTrajectory, ring: Ring) -> dict[str, FloatArray]:
+    """The fleet's own time series: max gap error (robots, references), deg; min distance, m."""
+    n = traj.n_robots
+    zero = np.zeros(traj.t.shape)
+    return {
+        "t": traj.t,
+        "max_gap_error_deg": np.degrees(np.max(np.abs(gap_errors(traj, ring)), axis=0))
+        if n > 1 else zero,
+        "max_ref_gap_error_deg": np.degrees(
+            np.max(np.abs(gap_errors(traj, ring, reference=True)), axis=0)
+        ) if n > 1 else zero,
+        "min_distance": min_distance_series(traj),
+        "filtered_robots": np.nansum(traj.signals["filtered"], axis=0),
+    }  # fmt: skip

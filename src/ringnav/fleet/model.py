@@ -1,0 +1,169 @@
+"""A fleet on one ring: N robots (1)-(3), each tracking its own re-timed VdP reference.
+
+The parts are the single-robot models, not copies: the oscillator (14)-(15) and
+its outputs (16), (19), (21) (:class:`~ringnav.references.vdp.VanDerPol`), the
+governor's formula (:func:`~ringnav.references.governor.governor_scale`), the
+errors (22) and the law (26)-(27) (any :class:`~ringnav.controllers.base.Controller`),
+the unicycle (1)-(3) and the RK4 step. :mod:`ringnav.fleet.phase` adds the
+phase coordination (the time scaling ``lambda_i``) and :mod:`ringnav.fleet.safety`
+the filter on the inputs.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+import numpy as np
+
+from ringnav.angles import TWO_PI, nearest_turn
+from ringnav.controllers.base import Controller, limit_inputs
+from ringnav.errors import ConfigError, require_choice, require_nonnegative, require_positive
+from ringnav.fleet.phase import (
+    COUPLINGS,
+    Coupling,
+    consensus,
+    offsets,
+    ring_phase,
+    slot_order,
+    time_scale,
+    unwrap_start,
+)
+from ringnav.fleet.safety import SafetyFilter
+from ringnav.plants.disturbances import Disturbance
+from ringnav.references.base import FloatArray
+from ringnav.references.ring import Ring
+from ringnav.references.vdp import VanDerPol, vdp_field, vdp_signals, vdp_turn_rate
+
+Spacing = Literal["splay", "gaps"]
+
+
+@dataclass(frozen=True, kw_only=True)
+class Fleet:
+    """What a fleet run simulates (the starts are given to :func:`~ringnav.fleet.simulate_fleet`).
+
+    Parameters
+    ----------
+    oscillator : VanDerPol
+        Every robot's reference oscillator (14)-(15) and its ring.
+    controller : Controller
+        The law applied by every robot to its own errors (22), e.g. (26)-(27).
+    v_max, omega_max : float
+        The governor's bounds on each reference's ``v_r`` m/s and ``|omega_r|`` rad/s (0: off).
+    coupling : {"neighbours", "all"}
+        Who each robot's phase consensus hears.
+    gain : float
+        Consensus gain ``K``, 1/s (>= 0; 0: the references are not coordinated).
+    max_scale : float
+        ``c`` in [0, 1): the coordination keeps ``lambda`` in ``[1 - c, 1 + c]``.
+    gaps : tuple of float or None
+        Target gaps, rad, robot ``i + 1`` behind robot ``i`` (sum 2 pi); None: splay.
+    safety : SafetyFilter or None
+        The CBF filter on the inputs (None: the nominal law's inputs are applied).
+    radius : float
+        Footprint radius, m (> 0): a collision is a centre distance below ``2 radius``.
+    disturbances : tuple of Disturbance
+        One matched disturbance per robot (empty: none).
+    v_limit, omega_limit : float
+        The robots' input limits ``|v|`` m/s, ``|omega|`` rad/s, applied to the law's
+        inputs as :func:`~ringnav.controllers.base.limit_inputs` does (0: none).
+    """
+
+    oscillator: VanDerPol
+    controller: Controller
+    v_max: float = 0.0
+    omega_max: float = 0.0
+    coupling: Coupling = "neighbours"
+    gain: float = 0.0
+    max_scale: float = 0.0
+    gaps: tuple[float, ...] | None = None
+    safety: SafetyFilter | None = None
+    radius: float = 0.15
+    disturbances: tuple[Disturbance, ...] = field(default_factory=tuple)
+    v_limit: float = 0.0
+    omega_limit: float = 0.0
+
+    def __post_init__(self) -> None:
+        require_choice("fleet.coupling", self.coupling, COUPLINGS)
+        require_nonnegative("fleet.gain", self.gain)
+        require_nonnegative("reference.v_max", self.v_max)
+        require_nonnegative("reference.omega_max", self.omega_max)
+        require_positive("fleet.radius", self.radius)
+        require_nonnegative("fleet.v_limit", self.v_limit)
+        require_nonnegative("fleet.omega_limit", self.omega_limit)
+        if not 0.0 <= self.max_scale < 1.0:
+            raise ConfigError("fleet.max_scale", f"must be in [0, 1), got {self.max_scale!r}")
+
+    @property
+    def ring(self) -> Ring:
+        """The ring every reference circulates on."""
+        return self.oscillator.ring
+
+    def target_gaps(self, n: int) -> FloatArray:
+        """Target gap ahead of each slot, rad (slot ``k`` follows slot ``k - 1``)."""
+        if self.gaps is None:
+            return np.full(n, TWO_PI / n)
+        if len(self.gaps) != n:
+            raise ConfigError("fleet.gaps", f"needs one gap per robot ({n}), got {len(self.gaps)}")
+        # gaps[i]: robot i+1 behind robot i; slot k = robot k, so slot k's gap ahead is gaps[k-1].
+        return np.roll(np.asarray(self.gaps, dtype=np.float64), 1)
+
+    def slots(self, s0: FloatArray) -> tuple[np.ndarray, FloatArray, FloatArray]:
+        """``(order, psi0, delta)``: the robot of each slot, the slots' continuous start
+        phases and the offsets that make the target a consensus."""
+        n = s0.shape[0]
+        psi = np.asarray(ring_phase(self.ring, s0[:, 0], s0[:, 1]))
+        order = slot_order(psi, by_index=self.gaps is not None)
+        return order, unwrap_start(psi[order]), offsets(self.target_gaps(n))
+
+    def oscillator_signals(self, s: FloatArray) -> tuple[Any, Any, Any, Any, Any]:
+        """``(x_r, y_r, theta_r, v_r, omega_r)`` of the un-scaled oscillator at ``s`` ``(N, 2)``."""
+        r = self.ring
+        return vdp_signals(s[:, 0], s[:, 1], r.cx, r.cy, self.oscillator.mu,
+                           self.oscillator.eps, r.rho, r.sign)  # fmt: skip
+
+    def scales(
+        self, s: FloatArray, psi_slots: FloatArray, order: np.ndarray, delta: FloatArray,
+        v_r: Any, omega_r: Any,
+    ) -> FloatArray:  # fmt: skip
+        """``lambda_i`` of every robot (robot order) at the oscillator states ``s``."""
+        u_slots = consensus(psi_slots + delta, self.coupling, self.gain)
+        u = np.empty_like(u_slots)
+        u[order] = u_slots
+        return np.asarray(
+            time_scale(
+                u, self.oscillator.mu, self.max_scale, v_r, omega_r, self.v_max, self.omega_max
+            )
+        )
+
+    def phases(self, s: FloatArray, order: np.ndarray, previous: FloatArray) -> FloatArray:
+        """Continuous slot phases at ``s``, each the turn of ``psi`` nearest ``previous``."""
+        psi = ring_phase(self.ring, s[order, 0], s[order, 1])
+        return nearest_turn(psi, previous)
+
+    def reference_rhs(
+        self, s: FloatArray, order: np.ndarray, delta: FloatArray, psi_prev: FloatArray
+    ) -> FloatArray:
+        """``ds_i/dt = lambda_i f(s_i)``: the coupled, re-timed oscillators (robot order)."""
+        r, mu, eps = self.ring, self.oscillator.mu, self.oscillator.eps
+        x, y = s[:, 0] - r.cx, s[:, 1] - r.cy
+        fx, fy = vdp_field(x, y, mu, eps, r.rho, r.sign)
+        # The governor's v_r is |f|, as GovernedVanDerPol.rhs computes it.
+        v_r = np.hypot(fx, fy)
+        omega_r = vdp_turn_rate(x, y, mu, eps, r.rho, r.sign)
+        lam = self.scales(s, self.phases(s, order, psi_prev), order, delta, v_r, omega_r)
+        f = np.stack((fx, fy), axis=-1)
+        return np.asarray(lam[:, None] * f)
+
+    def limit(self, u: FloatArray) -> FloatArray:
+        """The law's inputs ``(N, 2)`` within the robots' limits (unchanged without limits)."""
+        if not (self.v_limit or self.omega_limit):
+            return u
+        v, w = limit_inputs(u[:, 0], u[:, 1], self.v_limit, self.omega_limit, 0.0, 1.0, 1.0)
+        return np.stack((v, w), axis=-1)
+
+    def disturbance(self, t: float, n: int) -> FloatArray:
+        """``(N, 2)`` matched disturbances at ``t``."""
+        if not self.disturbances:
+            return np.zeros((n, 2))
+        return np.stack([np.asarray(d(t), dtype=np.float64).reshape(2) for d in self.disturbances])

@@ -1,0 +1,121 @@
+"""Phase coordination of the fleet's references: slots, target offsets and the consensus law.
+
+Each robot's reference is the modified Van der Pol oscillator (14)-(15),
+re-timed by a scalar ``lambda_i > 0`` as the speed governor re-times it
+(:mod:`ringnav.references.governor`): ``ds_i/dt = lambda_i f(s_i)``. The path
+is the oscillator's; only the speed along it changes. The ring phase
+``psi_i`` is the polar angle of ``s_i`` counted in the direction of
+circulation, kept continuous (unwrapped); on the cycle ``dpsi_i/dt = mu lambda_i``.
+
+Slots. The robots are ordered once, at the start: slot 0 leads, slot ``k`` is
+the ``k``-th behind it. For ``splay`` the order is the one of the starting
+phases; for explicit ``gaps`` it is the robots' index (robot ``i + 1`` follows
+robot ``i``). With the target gap ``g*_k`` ahead of slot ``k`` and the offsets
+``delta_k = g*_1 + ... + g*_k`` (``delta_0 = 0``), the shifted phases
+``theta~_k = psi_k + delta_k`` are all equal exactly when every gap is its
+target, and the gap error ahead of slot ``k`` is ``theta~_{k-1} - theta~_k``
+(cyclically, without a multiple of 2 pi, because the targets sum to one turn).
+
+The law (docs/FLEET.md). ``u_k = (K / d) sum_{j in N(k)} (theta~_j - theta~_k)``,
+rad/s, with ``N(k)`` the two ring neighbours (``d = 2``) or all the others
+(``d = N - 1``); ``lambda_k = 1 + clip(u_k / mu, -c, c)``, then capped by the
+governor's bounds. On the cycle and unsaturated this is the linear consensus
+``dtheta~/dt = mu 1 - (K / d) L theta~`` on the graph Laplacian ``L``, so the
+gap errors decay like ``exp(-rate t)`` with :func:`predicted_rate`.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Literal
+
+import numpy as np
+
+from ringnav.angles import TWO_PI
+from ringnav.elementary import atan2, clip
+from ringnav.references.base import FloatArray
+from ringnav.references.governor import governor_scale
+from ringnav.references.ring import Ring
+
+Coupling = Literal["neighbours", "all"]
+COUPLINGS: tuple[Coupling, ...] = ("neighbours", "all")
+
+
+def ring_phase(ring: Ring, x: Any, y: Any) -> Any:
+    """The polar angle about the ring centre, counted in the direction of circulation, rad."""
+    return -ring.sign * atan2(y - ring.cy, x - ring.cx)
+
+
+def slot_order(psi0: FloatArray, by_index: bool) -> np.ndarray:
+    """``order[k]``: the robot in slot ``k`` (slot 0 leads; ties keep the index order)."""
+    n = psi0.shape[0]
+    if by_index:
+        return np.arange(n)
+    ahead = np.mod(psi0 - psi0[0], TWO_PI)  # robot 0 leads; the others follow within one turn
+    return np.argsort(-np.where(np.arange(n) == 0, TWO_PI, ahead), kind="stable")
+
+
+def unwrap_start(psi0_slots: FloatArray) -> FloatArray:
+    """Slot phases made continuous so that ``psi_0 >= psi_1 >= ... > psi_0 - 2 pi``."""
+    behind = np.mod(psi0_slots[0] - psi0_slots, TWO_PI)
+    return np.asarray(psi0_slots[0] - behind)
+
+
+def offsets(target_gaps: FloatArray) -> FloatArray:
+    """``delta_k = g*_1 + ... + g*_k`` (``delta_0 = 0``) of the slots' target gaps."""
+    return np.concatenate(([0.0], np.cumsum(target_gaps[1:])))
+
+
+def gap_errors(theta_tilde: FloatArray) -> FloatArray:
+    """Gap error ahead of each slot, ``theta~_{k-1} - theta~_k`` (slot 0: ``theta~_{N-1}``), rad."""
+    return np.asarray(np.roll(theta_tilde, 1, axis=-1) - theta_tilde)
+
+
+def consensus(theta_tilde: FloatArray, coupling: Coupling, gain: float) -> FloatArray:
+    """``u_k = (K / d) sum_{j in N(k)} (theta~_j - theta~_k)``, rad/s, slot by slot.
+
+    A robot alone (``N = 1``) has no neighbour: ``u = 0``. ``theta~`` is taken
+    relative to slot 0, so that growing phases lose no precision.
+    """
+    n = theta_tilde.shape[-1]
+    if n == 1 or gain == 0.0:
+        return np.zeros_like(theta_tilde)
+    rel = theta_tilde - theta_tilde[..., :1]
+    if coupling == "neighbours":
+        lap = np.roll(rel, 1, axis=-1) + np.roll(rel, -1, axis=-1) - 2.0 * rel
+        return np.asarray((gain / 2.0) * lap)
+    total = np.sum(rel, axis=-1, keepdims=True)
+    return np.asarray((gain / (n - 1)) * (total - n * rel))
+
+
+def time_scale(
+    u: Any, mu: float, max_scale: float, v_r: Any, omega_r: Any, v_max: float, omega_max: float
+) -> Any:
+    """``lambda = min(1 + clip(u / mu, -c, c), v_max / v_r, omega_max / |omega_r|)``.
+
+    ``v_r`` and ``omega_r`` are the oscillator's speed (19) and turn rate (21); a
+    bound ``<= 0`` is off. The governor's formula is applied to the coordinated
+    speed ``(1 + c_k) v_r``, so with ``u = 0`` this is exactly the governor's lambda.
+    """
+    one_plus = 1.0 + clip(u / mu, -max_scale, max_scale)
+    return governor_scale(v_r * one_plus, omega_r * one_plus, v_max, omega_max) * one_plus
+
+
+def laplacian_eigenvalues(n: int, coupling: Coupling) -> FloatArray:
+    """Eigenvalues of the normalized Laplacian ``L / d`` of the coupling graph (``n >= 2``)."""
+    m = np.arange(n)
+    if coupling == "neighbours":
+        return np.asarray(1.0 - np.cos(TWO_PI * m / n))
+    return np.asarray(np.where(m == 0, 0.0, n / (n - 1.0)))
+
+
+def predicted_rate(n: int, coupling: Coupling, gain: float) -> float:
+    """Decay rate, 1/s, of the gap errors on the cycle, unsaturated: ``K lambda_2(L / d)``.
+
+    Ring neighbours: ``K (1 - cos(2 pi / N))`` (``2 K`` for ``N = 2``, whose two
+    neighbours are one robot); all-to-all:
+    ``K N / (N - 1)``.
+    """
+    if n < 2:
+        return float("inf")
+    eig = np.sort(laplacian_eigenvalues(n, coupling))
+    return float(gain * eig[1])

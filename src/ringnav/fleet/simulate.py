@@ -1,0 +1,211 @@
+"""The fleet's sampled-data loop, and the record of a fleet run.
+
+The timing is the single robot's (:mod:`ringnav.sim.sampled`): at each sample
+``t_k = k dt`` every robot reads its pose and its reference, computes (22) and
+its law, the safety filter corrects the inputs where a barrier condition
+needs it, and the inputs are held until ``t_{k+1}``. Between samples the N
+robots (1)-(3) and the N coupled, re-timed oscillators are integrated together
+with the RK4 step of :mod:`ringnav.sim.rk4`. With one robot (or no coupling and
+robots far apart) the arithmetic is the single-robot numpy engine's, bit for bit.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ringnav.angles import nearest_turn, wrap
+from ringnav.controllers.errors import E1, E2, E3, body_frame_errors
+from ringnav.errors import ConfigError
+from ringnav.fleet.model import Fleet
+from ringnav.plants.unicycle import THETA, X, Y, unicycle_rhs
+from ringnav.references.base import FloatArray, ReferenceSignals
+from ringnav.sim.loop import SimConfig
+from ringnav.sim.rk4 import rk4_step
+from ringnav.sim.trajectory import SIGNALS, STATUS_DIVERGED, STATUS_OK, Trajectory
+
+Progress = Callable[[int, int], None]
+
+#: The per-robot signals of a fleet run: the single run's, and the fleet's own.
+FLEET_SIGNALS: tuple[str, ...] = (
+    *SIGNALS[1:],
+    "lambda",
+    "v_nom",
+    "omega_nom",
+    "filtered",
+    "infeasible",
+)
+
+
+@dataclass(frozen=True, kw_only=True)
+class FleetTrajectory:
+    """A fleet run: per-robot signals of shape ``(N, n_samples)`` and the slots.
+
+    Attributes
+    ----------
+    t : array (n_samples,)
+        Sample times, s.
+    signals : mapping
+        Every name of :data:`FLEET_SIGNALS` to an ``(N, n_samples)`` array
+        (``filtered``, ``infeasible``: 1.0 where the filter changed the input /
+        found no input in the box that keeps every barrier condition).
+    order : array (N,)
+        The robot in each slot (slot 0 leads).
+    target_gaps : array (N,)
+        Target gap ahead of each slot, rad.
+    radius : float
+        Footprint radius, m.
+    safe_distance : float or None
+        The distance the filter keeps between projection points, m (None: no filter).
+    status, message, params
+        As :class:`~ringnav.sim.trajectory.Trajectory`.
+    """
+
+    t: FloatArray
+    signals: Mapping[str, FloatArray]
+    order: np.ndarray
+    target_gaps: FloatArray
+    radius: float
+    safe_distance: float | None = None
+    status: str = STATUS_OK
+    message: str = ""
+    params: Mapping[str, Any] = field(default_factory=dict)
+
+    @property
+    def n_robots(self) -> int:
+        """N."""
+        return int(self.order.shape[0])
+
+    @property
+    def ok(self) -> bool:
+        """True when the run finished without diverging."""
+        return self.status == STATUS_OK
+
+    def robot(self, i: int) -> Trajectory:
+        """Robot ``i`` as a single-run :class:`~ringnav.sim.trajectory.Trajectory`."""
+        sig = {name: self.signals[name][i] for name in SIGNALS[1:]}
+        return Trajectory(
+            signals={"t": self.t, **sig}, status=self.status, message=self.message,
+            params=self.params,
+        )  # fmt: skip
+
+
+def simulate_fleet(
+    fleet: Fleet,
+    q0: FloatArray,
+    s0: FloatArray,
+    config: SimConfig,
+    *,
+    params: Mapping[str, Any] | None = None,
+    progress: Progress | None = None,
+) -> FleetTrajectory:
+    """Run the fleet from robot poses ``q0`` ``(N, 3)`` and oscillator states ``s0`` ``(N, 2)``."""
+    q0 = np.asarray(q0, dtype=np.float64)
+    s0 = np.asarray(s0, dtype=np.float64)
+    if q0.ndim != 2 or q0.shape[1] != 3 or s0.shape != (q0.shape[0], 2):
+        raise ConfigError("fleet.starts", f"need (N, 3) poses and (N, 2) references, got "
+                          f"{q0.shape} and {s0.shape}")  # fmt: skip
+    if config.record_every != 1:
+        raise ConfigError("sim.record_every", "the fleet engine records every sample; set it to 1")
+    with np.errstate(all="ignore"):
+        return _run(fleet, q0, s0, config, dict(params or {}), progress)
+
+
+def _run(
+    fleet: Fleet,
+    q0: FloatArray,
+    s0: FloatArray,
+    config: SimConfig,
+    params: dict[str, Any],
+    progress: Progress | None,
+) -> FleetTrajectory:
+    ctrl, safety = fleet.controller, fleet.safety
+    n_rob = q0.shape[0]
+    n, dt = config.n_steps, config.dt
+    h = dt / config.substeps
+    cstate = ctrl.init((n_rob,))
+    q, s = q0.copy(), s0.copy()
+    order, psi, delta = fleet.slots(s0)
+    out = {name: np.full((n_rob, n + 1), np.nan) for name in FLEET_SIGNALS}
+    theta_prev = q[:, THETA].copy()
+    theta_r_prev: FloatArray | None = None
+    report_every = max(1, n // 100)
+    status, message = STATUS_OK, "completed"
+
+    for k in range(n + 1):
+        t = k * dt
+        psi = fleet.phases(s, order, psi)
+        x_r, y_r, theta_r, v_r0, omega_r0 = fleet.oscillator_signals(s)
+        lam = fleet.scales(s, psi, order, delta, v_r0, omega_r0)
+        sig = ReferenceSignals(
+            x_r=np.asarray(x_r), y_r=np.asarray(y_r), theta_r=np.asarray(theta_r),
+            v_r=np.asarray(lam * v_r0), omega_r=np.asarray(lam * omega_r0),
+        )  # fmt: skip
+        e = body_frame_errors(q, sig.x_r, sig.y_r, sig.theta_r)
+        u_law, cstate = ctrl.step(q, e, sig, dt, cstate)
+        u_nom = fleet.limit(u_law)
+        if safety is not None:
+            u, changed, infeasible = safety.apply(q, u_nom)
+        else:
+            u, changed, infeasible = u_nom, np.zeros(n_rob, bool), np.zeros(n_rob, bool)
+        d = fleet.disturbance(t, n_rob)
+        theta_c = nearest_turn(q[:, THETA], theta_prev)
+        theta_r_c = sig.theta_r if theta_r_prev is None else nearest_turn(sig.theta_r, theta_r_prev)
+        theta_prev, theta_r_prev = theta_c, theta_r_c
+        row = {
+            "x": q[:, X], "y": q[:, Y], "theta": theta_c, "x_r": sig.x_r, "y_r": sig.y_r,
+            "theta_r": theta_r_c, "v_r": sig.v_r, "omega_r": sig.omega_r, "e1": e[:, E1],
+            "e2": e[:, E2], "e3": e[:, E3], "v": u[:, 0], "omega": u[:, 1], "d1": d[:, 0],
+            "d2": d[:, 1], "V": ctrl.lyapunov(e), "lambda": lam, "v_nom": u_nom[:, 0],
+            "omega_nom": u_nom[:, 1], "filtered": changed, "infeasible": infeasible,
+        }  # fmt: skip
+        for name, value in row.items():
+            out[name][:, k] = value
+        if not _healthy(q, s, u, config.divergence_radius):
+            status = STATUS_DIVERGED
+            message = (
+                f"diverged at t = {t:g} s (non-finite state or beyond "
+                f"{config.divergence_radius:g} m)"
+            )
+            break
+        if k == n:
+            break
+
+        def rhs(tau: float, z: FloatArray, u: FloatArray = u, psi: FloatArray = psi) -> FloatArray:
+            return np.concatenate(
+                (
+                    unicycle_rhs(z[:, :3], u, fleet.disturbance(tau, n_rob)),
+                    fleet.reference_rhs(z[:, 3:], order, delta, psi),
+                ),
+                axis=-1,
+            )
+
+        z = np.concatenate((q, s), axis=-1)
+        for j in range(config.substeps):
+            z = rk4_step(rhs, t + j * h, z, h)
+        q = z[:, :3].copy()
+        q[:, THETA] = wrap(q[:, THETA])
+        s = z[:, 3:]
+        if progress is not None and k % report_every == 0:
+            progress(k, n)
+    if progress is not None:
+        progress(n, n)
+    return FleetTrajectory(
+        t=np.asarray(np.arange(n + 1) * dt, dtype=np.float64),
+        signals=out,
+        order=order,
+        target_gaps=fleet.target_gaps(n_rob),
+        radius=fleet.radius,
+        safe_distance=None if safety is None else safety.safe_distance,
+        status=status,
+        message=message,
+        params=params,
+    )
+
+
+def _healthy(q: FloatArray, s: FloatArray, u: FloatArray, radius: float) -> bool:
+    finite = bool(np.all(np.isfinite(q)) and np.all(np.isfinite(s)) and np.all(np.isfinite(u)))
+    return finite and bool(np.all(np.hypot(q[:, X], q[:, Y]) < radius))
