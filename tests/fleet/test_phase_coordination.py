@@ -16,7 +16,8 @@ from ringnav.controllers.law import SlidingModeController
 from ringnav.controllers.sliding_mode import SlidingModeGains
 from ringnav.fleet import Fleet, SafetyFilter, simulate_fleet
 from ringnav.fleet.metrics import fleet_metrics, gap_errors
-from ringnav.fleet.phase import consensus, gap_errors as slot_gap_errors, predicted_rate
+from ringnav.fleet.phase import consensus, predicted_rate
+from ringnav.fleet.phase import gap_errors as slot_gap_errors
 from ringnav.references.governor import GovernedVanDerPol
 from ringnav.references.ring import Ring
 from ringnav.references.vdp import VanDerPol
