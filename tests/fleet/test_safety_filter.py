@@ -21,9 +21,9 @@ def test_projection_is_the_exact_qp_minimum() -> None:
         if not ok:
             continue
         ref = minimize(
-            lambda x: np.sum((x - z0) ** 2),
+            lambda x, z0=z0: np.sum((x - z0) ** 2),
             np.zeros(2),
-            constraints=[{"type": "ineq", "fun": lambda x: b - a @ x}],
+            constraints=[{"type": "ineq", "fun": lambda x, a=a, b=b: b - a @ x}],
             method="SLSQP",
             options={"ftol": 1e-12, "maxiter": 500},
         )
