@@ -16,7 +16,7 @@ from typing import Any, Literal
 
 import numpy as np
 
-from ringnav.angles import TWO_PI, nearest_turn
+from ringnav.angles import TWO_PI, nearest_turn, wrap
 from ringnav.controllers.base import Controller, limit_inputs
 from ringnav.errors import ConfigError, require_choice, require_nonnegative, require_positive
 from ringnav.fleet.phase import (
@@ -64,6 +64,14 @@ class Fleet:
         Footprint radius, m (> 0): a collision is a centre distance below ``2 radius``.
     disturbances : tuple of Disturbance
         One matched disturbance per robot (empty: none).
+    join_band : float
+        A robot is heard by the others once its reference is within ``join_band rho``
+        of the ring (> 0; a reference that starts there is heard from the start).
+    join_phase : float
+        ... and once it is within ``join_phase`` rad of its slot, relative to a heard
+        robot (> 0; the first robot on the ring joins on the band alone).
+    join_time : float
+        Seconds over which a joining robot's weight ramps from 0 to 1 (>= 0).
     v_limit, omega_limit : float
         The robots' input limits ``|v|`` m/s, ``|omega|`` rad/s, applied to the law's
         inputs as :func:`~ringnav.controllers.base.limit_inputs` does (0: none).
@@ -82,6 +90,9 @@ class Fleet:
     disturbances: tuple[Disturbance, ...] = field(default_factory=tuple)
     v_limit: float = 0.0
     omega_limit: float = 0.0
+    join_band: float = 0.05
+    join_phase: float = 0.1
+    join_time: float = 5.0
 
     def __post_init__(self) -> None:
         require_choice("fleet.coupling", self.coupling, COUPLINGS)
@@ -89,6 +100,9 @@ class Fleet:
         require_nonnegative("reference.v_max", self.v_max)
         require_nonnegative("reference.omega_max", self.omega_max)
         require_positive("fleet.radius", self.radius)
+        require_positive("fleet.join_band", self.join_band)
+        require_positive("fleet.join_phase", self.join_phase)
+        require_nonnegative("fleet.join_time", self.join_time)
         require_nonnegative("fleet.v_limit", self.v_limit)
         require_nonnegative("fleet.omega_limit", self.omega_limit)
         if not 0.0 <= self.max_scale < 1.0:
@@ -110,11 +124,16 @@ class Fleet:
 
     def slots(self, s0: FloatArray) -> tuple[np.ndarray, FloatArray, FloatArray]:
         """``(order, psi0, delta)``: the robot of each slot, the slots' continuous start
-        phases and the offsets that make the target a consensus."""
+        phases and the offsets that make the target a consensus (:mod:`ringnav.fleet.phase`)."""
         n = s0.shape[0]
         psi = np.asarray(ring_phase(self.ring, s0[:, 0], s0[:, 1]))
         order = slot_order(psi, by_index=self.gaps is not None)
-        return order, unwrap_start(psi[order]), offsets(self.target_gaps(n))
+        delta = offsets(self.target_gaps(n))
+        if self.gaps is None:
+            return order, unwrap_start(psi[order]), delta
+        # Explicit gaps keep the index order: each robot takes the turn of its phase
+        # nearest its target, so it never goes most of a lap round to reach its slot.
+        return order, nearest_turn(psi[order] + delta, psi[order][0]) - delta, delta
 
     def oscillator_signals(self, s: FloatArray) -> tuple[Any, Any, Any, Any, Any]:
         """``(x_r, y_r, theta_r, v_r, omega_r)`` of the un-scaled oscillator at ``s`` ``(N, 2)``."""
@@ -124,10 +143,13 @@ class Fleet:
 
     def scales(
         self, s: FloatArray, psi_slots: FloatArray, order: np.ndarray, delta: FloatArray,
-        v_r: Any, omega_r: Any,
+        v_r: Any, omega_r: Any, heard: FloatArray | None = None,
     ) -> FloatArray:  # fmt: skip
-        """``lambda_i`` of every robot (robot order) at the oscillator states ``s``."""
-        u_slots = consensus(psi_slots + delta, self.coupling, self.gain)
+        """``lambda_i`` of every robot (robot order) at the oscillator states ``s``.
+
+        ``heard`` is each robot's weight (robot order; default: all heard)."""
+        w = None if heard is None else heard[order]
+        u_slots = consensus(psi_slots + delta, self.coupling, self.gain, w)
         u = np.empty_like(u_slots)
         u[order] = u_slots
         return np.asarray(
@@ -141,9 +163,46 @@ class Fleet:
         psi = ring_phase(self.ring, s[order, 0], s[order, 1])
         return nearest_turn(psi, previous)
 
+    def rewind(self, psi_slots: FloatArray, delta: FloatArray, heard: FloatArray) -> FloatArray:
+        """Slot phases with each robot nobody hears yet put on the turn nearest its target.
+
+        A robot still entering has no lap count of its own: it aims at its slot
+        modulo one turn (relative to a heard robot, or to slot 0 when none is). Once
+        heard its phase stays continuous. ``heard`` is in slot order.
+        """
+        theta = psi_slots + delta
+        free = heard <= 0.0
+        if not np.any(free):
+            return psi_slots
+        anchor = theta[int(np.argmax(heard))] if np.any(~free) else theta[0]
+        theta = np.where(free, nearest_turn(theta, anchor), theta)
+        return np.asarray(theta - delta)
+
+    def may_join(
+        self, s: FloatArray, order: np.ndarray, psi_slots: FloatArray, delta: FloatArray,
+        heard: FloatArray,
+    ) -> np.ndarray:  # fmt: skip
+        """Which robots (robot order) are on the ring and, if anyone is heard, near their slot."""
+        on = self.on_ring(s)
+        heard_slots = heard[order]
+        if not np.any(heard_slots > 0.0):
+            return on
+        theta = psi_slots + delta
+        err = np.abs(wrap(theta - theta[int(np.argmax(heard_slots))]))
+        near = np.empty_like(on)
+        near[order] = err <= self.join_phase
+        return np.asarray(on & near)
+
+    def on_ring(self, s: FloatArray) -> np.ndarray:
+        """Which references are within ``join_band rho`` of the ring."""
+        r = self.ring
+        err = np.abs(np.hypot(s[:, 0] - r.cx, s[:, 1] - r.cy) - r.rho)
+        return np.asarray(err <= self.join_band * r.rho)
+
     def reference_rhs(
-        self, s: FloatArray, order: np.ndarray, delta: FloatArray, psi_prev: FloatArray
-    ) -> FloatArray:
+        self, s: FloatArray, order: np.ndarray, delta: FloatArray, psi_prev: FloatArray,
+        heard: FloatArray | None = None,
+    ) -> FloatArray:  # fmt: skip
         """``ds_i/dt = lambda_i f(s_i)``: the coupled, re-timed oscillators (robot order)."""
         r, mu, eps = self.ring, self.oscillator.mu, self.oscillator.eps
         x, y = s[:, 0] - r.cx, s[:, 1] - r.cy
@@ -151,7 +210,7 @@ class Fleet:
         # The governor's v_r is |f|, as GovernedVanDerPol.rhs computes it.
         v_r = np.hypot(fx, fy)
         omega_r = vdp_turn_rate(x, y, mu, eps, r.rho, r.sign)
-        lam = self.scales(s, self.phases(s, order, psi_prev), order, delta, v_r, omega_r)
+        lam = self.scales(s, self.phases(s, order, psi_prev), order, delta, v_r, omega_r, heard)
         f = np.stack((fx, fy), axis=-1)
         return np.asarray(lam[:, None] * f)
 

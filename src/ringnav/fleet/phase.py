@@ -70,21 +70,64 @@ def gap_errors(theta_tilde: FloatArray) -> FloatArray:
     return np.asarray(np.roll(theta_tilde, 1, axis=-1) - theta_tilde)
 
 
-def consensus(theta_tilde: FloatArray, coupling: Coupling, gain: float) -> FloatArray:
-    """``u_k = (K / d) sum_{j in N(k)} (theta~_j - theta~_k)``, rad/s, slot by slot.
+def _side(rel: FloatArray, heard: FloatArray, step: int) -> tuple[FloatArray, FloatArray]:
+    """The nearest heard robot on one side of each slot (``step`` +1: behind, -1: ahead).
 
-    A robot alone (``N = 1``) has no neighbour: ``u = 0``. ``theta~`` is taken
-    relative to slot 0, so that growing phases lose no precision.
+    Returns ``(acc, weight)``: walking away from slot ``k``, each robot ``j`` adds
+    ``rest * w_j * rel_j`` to ``acc`` and leaves ``rest * (1 - w_j)`` for the next; a
+    fully heard neighbour (``w = 1``) ends the walk. ``weight = 1 - rest``.
+    """
+    n = rel.shape[-1]
+    acc = np.zeros_like(rel)
+    rest = np.ones_like(rel)
+    for m in range(1, n):
+        w = np.roll(heard, -step * m, axis=-1)
+        acc = acc + rest * w * np.roll(rel, -step * m, axis=-1)
+        rest = rest * (1.0 - w)
+        if not np.any(rest):
+            break
+    return acc, 1.0 - rest
+
+
+def consensus(
+    theta_tilde: FloatArray, coupling: Coupling, gain: float, heard: FloatArray | None = None
+) -> FloatArray:
+    """``u_k = (K / d) sum_{j in N(k)} w_j (theta~_j - theta~_k)``, rad/s, slot by slot.
+
+    ``heard`` (default all 1) is how much each slot's robot is heard, in [0, 1]: a
+    robot entering from afar is not heard until its reference is on the ring
+    (:class:`~ringnav.fleet.model.Fleet`), while it hears the others and times
+    itself into its slot. ``neighbours``: the nearest heard robot ahead and
+    behind (``d = 2``; a partly heard robot blends with the next one);
+    ``all``: every other robot (``d = N - 1``). A robot alone has no neighbour:
+    ``u = 0``. ``theta~`` is taken relative to slot 0, so growing phases lose no
+    precision.
     """
     n = theta_tilde.shape[-1]
     if n == 1 or gain == 0.0:
         return np.zeros_like(theta_tilde)
     rel = theta_tilde - theta_tilde[..., :1]
+    if heard is None:
+        if coupling == "neighbours":
+            lap = np.roll(rel, 1, axis=-1) + np.roll(rel, -1, axis=-1) - 2.0 * rel
+            return np.asarray((gain / 2.0) * lap)
+        total = np.sum(rel, axis=-1, keepdims=True)
+        return np.asarray((gain / (n - 1)) * (total - n * rel))
     if coupling == "neighbours":
-        lap = np.roll(rel, 1, axis=-1) + np.roll(rel, -1, axis=-1) - 2.0 * rel
-        return np.asarray((gain / 2.0) * lap)
-    total = np.sum(rel, axis=-1, keepdims=True)
-    return np.asarray((gain / (n - 1)) * (total - n * rel))
+        acc_a, w_a = _side(rel, heard, -1)
+        acc_b, w_b = _side(rel, heard, +1)
+        return np.asarray((gain / 2.0) * (acc_a + acc_b - (w_a + w_b) * rel))
+    w_total = np.sum(heard, axis=-1, keepdims=True) - heard
+    w_rel = np.sum(heard * rel, axis=-1, keepdims=True) - heard * rel
+    return np.asarray((gain / (n - 1)) * (w_rel - w_total * rel))
+
+
+def join_weights(t: float, joined_at: FloatArray, join_time: float) -> FloatArray:
+    """How much each robot is heard at ``t``: 0 before it joins, ramping to 1 over ``join_time``."""
+    since = t - joined_at
+    if join_time <= 0.0:
+        return np.asarray(np.where(since >= 0.0, 1.0, 0.0))
+    return np.asarray(np.nan_to_num(np.clip(since / join_time, 0.0, 1.0), nan=0.0))
 
 
 def time_scale(

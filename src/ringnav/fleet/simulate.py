@@ -21,6 +21,7 @@ from ringnav.angles import nearest_turn, wrap
 from ringnav.controllers.errors import E1, E2, E3, body_frame_errors
 from ringnav.errors import ConfigError
 from ringnav.fleet.model import Fleet
+from ringnav.fleet.phase import join_weights
 from ringnav.plants.unicycle import THETA, X, Y, unicycle_rhs
 from ringnav.references.base import FloatArray, ReferenceSignals
 from ringnav.sim.loop import SimConfig
@@ -37,6 +38,7 @@ FLEET_SIGNALS: tuple[str, ...] = (
     "omega_nom",
     "filtered",
     "infeasible",
+    "heard",
 )
 
 
@@ -51,7 +53,8 @@ class FleetTrajectory:
     signals : mapping
         Every name of :data:`FLEET_SIGNALS` to an ``(N, n_samples)`` array
         (``filtered``, ``infeasible``: 1.0 where the filter changed the input /
-        found no input in the box that keeps every barrier condition).
+        found no input in the box that keeps every barrier condition; ``heard``:
+        the weight with which the others hear the robot's phase).
     order : array (N,)
         The robot in each slot (slot 0 leads).
     target_gaps : array (N,)
@@ -134,12 +137,19 @@ def _run(
     theta_r_prev: FloatArray | None = None
     report_every = max(1, n // 100)
     status, message = STATUS_OK, "completed"
+    # A reference that starts on the ring is heard from the start; the others join later.
+    joined_at = np.where(fleet.on_ring(s), -np.inf, np.nan)
 
     for k in range(n + 1):
         t = k * dt
-        psi = fleet.phases(s, order, psi)
+        heard = join_weights(t, joined_at, fleet.join_time)
+        psi = fleet.rewind(fleet.phases(s, order, psi), delta, heard[order])
+        joining = np.isnan(joined_at) & fleet.may_join(s, order, psi, delta, heard)
+        if np.any(joining):
+            joined_at = np.where(joining, t, joined_at)
+            heard = join_weights(t, joined_at, fleet.join_time)
         x_r, y_r, theta_r, v_r0, omega_r0 = fleet.oscillator_signals(s)
-        lam = fleet.scales(s, psi, order, delta, v_r0, omega_r0)
+        lam = fleet.scales(s, psi, order, delta, v_r0, omega_r0, heard)
         sig = ReferenceSignals(
             x_r=np.asarray(x_r), y_r=np.asarray(y_r), theta_r=np.asarray(theta_r),
             v_r=np.asarray(lam * v_r0), omega_r=np.asarray(lam * omega_r0),
@@ -161,6 +171,7 @@ def _run(
             "e2": e[:, E2], "e3": e[:, E3], "v": u[:, 0], "omega": u[:, 1], "d1": d[:, 0],
             "d2": d[:, 1], "V": ctrl.lyapunov(e), "lambda": lam, "v_nom": u_nom[:, 0],
             "omega_nom": u_nom[:, 1], "filtered": changed, "infeasible": infeasible,
+            "heard": heard,
         }  # fmt: skip
         for name, value in row.items():
             out[name][:, k] = value
@@ -174,11 +185,14 @@ def _run(
         if k == n:
             break
 
-        def rhs(tau: float, z: FloatArray, u: FloatArray = u, psi: FloatArray = psi) -> FloatArray:
+        def rhs(
+            tau: float, z: FloatArray, u: FloatArray = u, psi: FloatArray = psi,
+            heard: FloatArray = heard,
+        ) -> FloatArray:  # fmt: skip
             return np.concatenate(
                 (
                     unicycle_rhs(z[:, :3], u, fleet.disturbance(tau, n_rob)),
-                    fleet.reference_rhs(z[:, 3:], order, delta, psi),
+                    fleet.reference_rhs(z[:, 3:], order, delta, psi, heard),
                 ),
                 axis=-1,
             )

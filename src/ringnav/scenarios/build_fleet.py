@@ -165,6 +165,9 @@ def build_fleet(sc: Scenario) -> FleetSetup:
         disturbances=_disturbances(sc, cfg),
         v_limit=cfg.v_limit,
         omega_limit=cfg.omega_limit,
+        join_band=cfg.join_band,
+        join_phase=cfg.join_phase,
+        join_time=cfg.join_time,
     )
     return FleetSetup(fleet=fleet, q0=q0, s0=s0)
 

@@ -62,6 +62,13 @@ class FleetSection:
     max_scale: float = setting(
         "number", 0.3, "bound c of the time scaling: lambda in [1 - c, 1 + c] (0 <= c < 1)"
     )
+    join_band: float = setting(
+        "number", 0.05, "a robot is heard once its reference is within join_band rho of the ring"
+    )
+    join_phase: float = setting(
+        "number", 0.1, "... and, once another is heard, within join_phase rad of its slot (> 0)"
+    )
+    join_time: float = setting("number", 5.0, "seconds a joining robot's weight ramps to 1 (>= 0)")
     radius: float = setting("number", 0.15, "robot footprint radius, m (> 0)")
     margin: float = setting("number", 0.05, "safety margin added to each footprint, m (>= 0)")
     safety: bool = setting("bool", True, "the CBF safety filter on (v, omega)")
@@ -98,9 +105,9 @@ class FleetSection:
                 )  # fmt: skip
         elif self.gaps:
             raise ConfigError("gaps", "applies to spacing = 'gaps' only; remove it or set spacing")
-        for name in ("gain", "margin", "v_limit", "omega_limit"):
+        for name in ("gain", "margin", "v_limit", "omega_limit", "join_time"):
             not_negative(name, getattr(self, name))
-        for name in ("radius", "barrier_rate", "lookahead"):
+        for name in ("radius", "barrier_rate", "lookahead", "join_band", "join_phase"):
             require_finite(name, getattr(self, name))
             if not getattr(self, name) > 0.0:
                 raise ConfigError(name, f"must be > 0, got {getattr(self, name)!r}")
