@@ -95,9 +95,8 @@ def _run_fleet(args: argparse.Namespace, sc: Any) -> int:
     from ringnav.fleet_run import check_fleet_budget, run_fleet, write_fleet_outputs
     from ringnav.io.outdir import check_out_dir
 
-    for flag in ("bag", "animate"):
-        if getattr(args, flag):
-            raise ConfigError(f"--{flag}", "is not available for fleet runs yet")
+    if args.bag:
+        raise ConfigError("--bag", "is not available for fleet runs yet")
     check_fleet_budget(sc)
     out = Path(args.out)
     check_out_dir(out)
@@ -118,6 +117,13 @@ def _run_fleet(args: argparse.Namespace, sc: Any) -> int:
         )
         print(f"{sc.name}: {m['status']} in {time.perf_counter() - t0:.1f} s; {shown}")
         print(f"wrote {out}/")
+    if args.animate:
+        from ringnav.viz.fleet_animate import animate_fleet
+
+        t0 = time.perf_counter()
+        gif = animate_fleet(result, out / "animation.gif")  # written atomically
+        if not args.quiet:
+            print(f"wrote {gif.path} ({gif.frames} frames, {time.perf_counter() - t0:.1f} s)")
     return 0 if result.trajectory.ok else 1
 
 

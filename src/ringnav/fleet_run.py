@@ -61,7 +61,7 @@ def run_fleet(sc: Scenario, *, progress: Progress | None = None) -> FleetResult:
 def _write_csv(path: Path, columns: dict[str, np.ndarray]) -> None:
     names = list(columns)
     data = np.column_stack([np.asarray(columns[k], dtype=np.float64) for k in names])
-    np.savetxt(path, data, delimiter=",", header=",".join(names), comments="", fmt="%.10g")
+    np.savetxt(path, data, delimiter=",", header=",".join(names), comments="", fmt="%.17g")
 
 
 def write_fleet_outputs(result: FleetResult, out: Path, *, figures: bool = True) -> list[Path]:

@@ -81,12 +81,13 @@ def collisions(traj: FleetTrajectory) -> int:
 
 
 def circulating(traj: FleetTrajectory, ring: Ring) -> np.ndarray:
-    """Where a robot and its reference are on the ring (within 1 % of rho), ``(N, n_samples)``."""
+    """Where a robot circulates, ``(N, n_samples)``: fully heard by the others (so not still
+    timing its own entry) with the robot and its reference within 1 % of rho of the ring."""
     sig = traj.signals
     on = np.abs(np.hypot(sig["x"] - ring.cx, sig["y"] - ring.cy) - ring.rho)
     on_r = np.abs(np.hypot(sig["x_r"] - ring.cx, sig["y_r"] - ring.cy) - ring.rho)
     tol = RING_TOLERANCE * ring.rho
-    return np.asarray((on <= tol) & (on_r <= tol))
+    return np.asarray((on <= tol) & (on_r <= tol) & (sig["heard"] >= 1.0))
 
 
 def _peak(a: FloatArray) -> float:

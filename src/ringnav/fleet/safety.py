@@ -7,8 +7,11 @@ barrier on the projection points is a barrier on the inputs (Cortes and
 Egerstedt's construction, used by the Robotarium's unicycle certificates).
 
 Barrier. For robots ``i, j`` with ``D = 2 (radius + margin)``,
-``h_ij = |p_i - p_j|^2 - D^2``. Each robot takes half of the condition
-``dh_ij/dt >= -gamma h_ij``: ``-2 (p_i - p_j) . R(theta_i) z_i <= (gamma / 2) h_ij``.
+``h_ij = |p_i - p_j| - D``. Each robot takes half of the condition
+``dh_ij/dt >= -gamma h_ij``: ``-n_ij . R(theta_i) z_i <= (gamma / 2) h_ij`` with the
+unit vector ``n_ij = (p_i - p_j) / |p_i - p_j|``. (The distance itself, not its
+square: the squared barrier lets robots close in at only ``gamma (d^2 - D^2) / (4 d)``
+far from each other, and it deadlocked two robots 2.6 m apart in a merge.)
 If both robots of every pair keep their half, ``h_ij`` stays >= 0 (in continuous
 time), so ``|p_i - p_j| >= D`` and, with ``l <= margin``, the axles stay at least
 ``2 radius`` apart: no footprint overlap.
@@ -71,13 +74,15 @@ class SafetyFilter:
         ``A[i, j] . z_i <= b[i, j]`` for every ``j != i`` (the diagonal is void)."""
         p = self.points(q)
         diff = p[:, None, :] - p[None, :, :]
-        h = np.sum(diff * diff, axis=-1) - self.safe_distance**2
+        n = q.shape[0]
+        dist = np.hypot(diff[..., 0], diff[..., 1])
+        dist[np.arange(n), np.arange(n)] = 1.0  # the void diagonal
         c, s = np.cos(q[:, 2]), np.sin(q[:, 2])
-        # -2 diff . R(theta_i) z: the row in z = (v, l omega) coordinates.
-        a_v = -2.0 * (diff[..., 0] * c[:, None] + diff[..., 1] * s[:, None])
-        a_w = -2.0 * (-diff[..., 0] * s[:, None] + diff[..., 1] * c[:, None])
+        # -(p_i - p_j)/|p_i - p_j| . R(theta_i) z: the row in z = (v, l omega) coordinates.
+        a_v = -(diff[..., 0] * c[:, None] + diff[..., 1] * s[:, None]) / dist
+        a_w = -(-diff[..., 0] * s[:, None] + diff[..., 1] * c[:, None]) / dist
         a = np.stack((a_v, a_w), axis=-1)
-        b = 0.5 * self.rate * h
+        b = 0.5 * self.rate * (dist - self.safe_distance)
         n = q.shape[0]
         a[np.arange(n), np.arange(n)] = 0.0
         b[np.arange(n), np.arange(n)] = np.inf

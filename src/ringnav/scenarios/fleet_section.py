@@ -72,7 +72,7 @@ class FleetSection:
     radius: float = setting("number", 0.15, "robot footprint radius, m (> 0)")
     margin: float = setting("number", 0.05, "safety margin added to each footprint, m (>= 0)")
     safety: bool = setting("bool", True, "the CBF safety filter on (v, omega)")
-    barrier_rate: float = setting("number", 2.0, "CBF class-K rate gamma, 1/s (> 0)")
+    barrier_rate: float = setting("number", 3.0, "CBF class-K rate gamma, 1/s (> 0)")
     lookahead: float = setting(
         "number", 0.05, "CBF projection point ahead of the axle, m (0 < l <= margin)"
     )

@@ -1,0 +1,55 @@
+"""``ringnav run`` of a fleet: its files, its figure and GIF, and a merge that keeps its bound."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+from PIL import Image
+
+from ringnav.cli import main
+from ringnav.fleet_run import run_fleet
+from ringnav.scenarios.loader import load_scenario
+
+
+def test_cli_writes_per_robot_series_fleet_metrics_figure_and_gif(tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    sets = ["sim.t_final=4.0", "sim.dt=0.02", "sim.max_step=0.02", "fleet.n=3"]
+    args = ["run", "fleet-splay", "--out", str(out), "--animate", "--quiet"]
+    assert main([*args, *[a for s in sets for a in ("--set", s)]]) == 0
+    names = sorted(p.name for p in out.iterdir() if not p.name.startswith("."))
+    assert names == [
+        "animation.gif", "fleet.csv", "fleet.png", "metrics.json", "robot_0.csv", "robot_1.csv",
+        "robot_2.csv", "scenario.json",
+    ]  # fmt: skip
+    m = json.loads((out / "metrics.json").read_text())
+    assert m["n_robots"] == 3
+    assert len(m["robots"]) == 3
+    assert m["collisions"] == 0
+    fleet = np.genfromtxt(out / "fleet.csv", delimiter=",", names=True)
+    assert fleet["min_distance"].min() == m["min_distance"]
+    robot = np.genfromtxt(out / "robot_1.csv", delimiter=",", names=True)
+    assert {"x", "v_nom", "lambda", "filtered", "heard"} <= set(robot.dtype.names or ())
+    with Image.open(out / "animation.gif") as gif:
+        assert gif.n_frames > 10
+    # a rerun with fewer robots leaves no stale robot file
+    sets[-1] = "fleet.n=2"
+    assert main([*args, *[a for s in sets for a in ("--set", s)]]) == 0
+    assert not (out / "robot_2.csv").exists()
+
+
+def test_merge_times_the_entering_robot_and_spares_the_circulating_ones() -> None:
+    sc = load_scenario("fleet-merge", ["sim.dt=0.02", "sim.max_step=0.02", "sim.t_final=70.0"])
+    res = run_fleet(sc)
+    m = res.metrics
+    assert m["collisions"] == 0
+    assert m["time_to_spacing"] < 70.0
+    # circulating robots: lambda >= 1 - c and the on-cycle rate bound 2 K c mu rho
+    c, k, mu, rho = 0.3, 0.5, 0.5, 2.0
+    assert m["peak_slowdown_circulating"] <= c * mu * rho + 1e-9
+    assert m["peak_deceleration_circulating"] <= 2 * k * c * mu * rho
+    heard = res.trajectory.signals["heard"]
+    assert np.all(heard[:4] == 1.0)  # the four circulating robots are heard throughout
+    assert heard[4, 0] == 0.0  # the entering one joins later
+    assert heard[4, -1] == 1.0
