@@ -46,7 +46,7 @@ def fleet_figure(result: FleetResult) -> Figure:
                     label="references")  # fmt: skip
     ax_gap.axhline(SPACING_TOLERANCE_DEG, color="k", lw=0.8, ls=":", label="$\\pm$2 deg")
     ax_gap.set_xlabel("t (s)")
-    ax_gap.set_ylabel("largest |gap error| (deg)")
+    ax_gap.set_ylabel("largest |gap error| (deg, floored at 1e-3)")
     ax_gap.set_title("spacing", fontsize=9)
     ax_gap.legend(fontsize=8)
     ax_d.plot(t, series["min_distance"], label="closest pair")
