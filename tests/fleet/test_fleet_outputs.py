@@ -39,6 +39,17 @@ def test_cli_writes_per_robot_series_fleet_metrics_figure_and_gif(tmp_path: Path
     assert not (out / "robot_2.csv").exists()
 
 
+def test_a_fleet_of_one_runs_and_draws(tmp_path: Path) -> None:
+    sets = ["sim.t_final=1.0", "sim.dt=0.02", "sim.max_step=0.02", "fleet.n=1"]
+    code = main(["run", "fleet-splay", "--out", str(tmp_path), "--quiet",
+                 *[a for s in sets for a in ("--set", s)]])  # fmt: skip
+    assert code == 0
+    m = json.loads((tmp_path / "metrics.json").read_text())
+    assert m["collisions"] == 0
+    assert m["min_distance"] is None  # no pair: +inf, written as null
+    assert (tmp_path / "fleet.png").stat().st_size > 0
+
+
 def test_merge_times_the_entering_robot_and_spares_the_circulating_ones() -> None:
     sc = load_scenario("fleet-merge", ["sim.dt=0.02", "sim.max_step=0.02", "sim.t_final=70.0"])
     res = run_fleet(sc)

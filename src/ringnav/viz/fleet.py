@@ -56,7 +56,8 @@ def fleet_figure(result: FleetResult) -> Figure:
                      label="safe distance 2 (radius + margin)")  # fmt: skip
     ax_d.set_xlabel("t (s)")
     ax_d.set_ylabel("min pairwise distance (m)")
-    top = float(np.nanpercentile(series["min_distance"], 95))
+    finite = series["min_distance"][np.isfinite(series["min_distance"])]
+    top = float(np.percentile(finite, 95)) if finite.size else 0.0  # one robot: no pair
     ax_d.set_ylim(0.0, max(top, 3.0 * traj.radius) * 1.2)
     ax_d.set_title(f"safety ({result.metrics['collisions']} collisions)", fontsize=9)
     ax_d.legend(fontsize=8)
