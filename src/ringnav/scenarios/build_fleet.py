@@ -24,7 +24,7 @@ from ringnav.references.base import FloatArray
 from ringnav.references.ring import Ring
 from ringnav.references.vdp import VanDerPol
 from ringnav.scenarios.build import build_controller, build_ring
-from ringnav.scenarios.config import RandomDisturbance, SinusoidDisturbance, VdpReference
+from ringnav.scenarios.config import RandomDisturbance, SinusoidDisturbance
 from ringnav.scenarios.fleet_section import FleetSection
 from ringnav.scenarios.loader import Scenario
 
@@ -172,4 +172,4 @@ def build_fleet(sc: Scenario) -> FleetSetup:
     return FleetSetup(fleet=fleet, q0=q0, s0=s0)
 
 
-__all__ = ["FleetSetup", "VdpReference", "build_fleet", "check_fits", "fleet_starts"]
+__all__ = ["FleetSetup", "build_fleet", "check_fits", "fleet_starts"]
