@@ -19,7 +19,15 @@ SRC = Path(__file__).resolve().parents[1] / "src"
 PACKAGE = "ringnav"
 
 #: Packages that hold the models; they sit below everything that runs them.
-MODEL_PACKAGES = ("references", "plants", "controllers", "sim", "sensors", "estimation")
+MODEL_PACKAGES = (
+    "references",
+    "plants",
+    "controllers",
+    "sim",
+    "sensors",
+    "estimation",
+    "fleet",
+)
 #: What the model packages must never import.
 ABOVE_MODELS = (
     "scenarios",
@@ -31,9 +39,10 @@ ABOVE_MODELS = (
     "benchmark",
     "reproduce",
     "ros2",
+    "fleet_run",
 )
 #: What viz must never import: it takes a Trajectory or typed results.
-ABOVE_VIZ = ("runner", "studies")
+ABOVE_VIZ = ("runner", "studies", "fleet_run")
 #: The explorer page (a driver like the CLI): only the CLI imports it.
 EXPLORE = "explore"
 #: Not models, but at their level: they never import the layers above the models either.

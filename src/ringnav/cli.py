@@ -41,6 +41,8 @@ def cmd_run(args: argparse.Namespace) -> int:
 
     sc = load_scenario(args.scenario, args.set or [])
     args.formats = _formats(args.format)  # checks the extra before simulating
+    if sc.config.scenario.kind == "fleet":
+        return _run_fleet(args, sc)
     bag_options = _bag_options(args)  # checks the extra and the flags before simulating
     check_budget(sc)
     out = Path(args.out)
@@ -84,6 +86,47 @@ def _formats(text: str) -> tuple[str, ...]:
     if "parquet" in formats:
         require_extra("pyarrow", "sweep", field="--format", feature="writing timeseries.parquet")
     return formats
+
+
+def _run_fleet(args: argparse.Namespace, sc: Any) -> int:
+    """``ringnav run`` of a ``scenario.kind = 'fleet'`` scenario (docs/FLEET.md)."""
+    from ringnav.fleet_run import check_fleet_budget, run_fleet, write_fleet_outputs
+    from ringnav.io.outdir import check_out_dir
+    from ringnav.progress import progress_bar
+
+    if args.bag:
+        raise ConfigError("--bag", "is not available for fleet runs yet")
+    if args.formats != ("csv",):
+        raise ConfigError("--format", "fleet runs write CSV only (fleet.csv, robot_<i>.csv)")
+    check_fleet_budget(sc)
+    out = Path(args.out)
+    check_out_dir(out)
+    t0 = time.perf_counter()
+    with progress_bar(sc.name, unit="samples", enabled=not args.quiet) as progress:
+        result = run_fleet(sc, progress=progress)
+    write_fleet_outputs(result, out, figures=not args.no_figures)
+    if not args.quiet:
+        m = result.metrics
+        shown = ", ".join(
+            f"{k}={m[k]:.4g}"
+            for k in (
+                "time_to_spacing",
+                "final_max_gap_error_deg",
+                "min_distance",
+                "collisions",
+                "filter_activity",
+            )
+        )
+        print(f"{sc.name}: {m['status']} in {time.perf_counter() - t0:.1f} s; {shown}")
+        print(f"wrote {out}/")
+    if args.animate:
+        from ringnav.viz.fleet_animate import animate_fleet
+
+        t0 = time.perf_counter()
+        gif = animate_fleet(result, out / "animation.gif")  # written atomically
+        if not args.quiet:
+            print(f"wrote {gif.path} ({gif.frames} frames, {time.perf_counter() - t0:.1f} s)")
+    return 0 if result.trajectory.ok else 1
 
 
 def _bag_options(args: argparse.Namespace) -> Any:
