@@ -81,6 +81,21 @@ MEMBERS = [
             "controller.phi=0.05",
         ],
     ),
+    # The ring exit: alone, after lane changes with the observer, counter-clockwise.
+    ("exit", [T6, "maneuver.exit_after=2"]),
+    (
+        "exit",
+        [
+            T6,
+            "maneuver.exit_angle=1.5",
+            "maneuver.exit_after=1",
+            "maneuver.exit_ramp=0.5",
+            "maneuver.lanes=[[0.5, 2.5]]",
+            "maneuver.lane_change_time=1",
+            "controller.observer_gain=1",
+        ],
+    ),
+    ("exit", [T6, "maneuver.exit_angle=-2", "reference.direction=ccw", "controller.sign=explicit"]),
 ]
 
 

@@ -53,6 +53,21 @@ CASES = [
             "controller.observer_gain=1",
         ],
     ),
+    # The ring exit (switching at about 2.5 s), also after a lane change.
+    ("exit", ["maneuver.exit_angle=1.5", "maneuver.exit_after=1", "maneuver.exit_ramp=0.5"]),
+    (
+        "exit",
+        [
+            "maneuver.exit_angle=1.5",
+            "maneuver.exit_after=1",
+            "maneuver.exit_ramp=0.5",
+            "maneuver.lanes=[[0.5, 2.5]]",
+            "maneuver.lane_change_time=1",
+            "controller.observer_gain=1",
+            "disturbance.kind=sinusoid",
+            "disturbance.d1_amplitude=0.1",
+        ],
+    ),
 ]
 HAS_NUMBA = importlib.util.find_spec("numba") is not None
 
@@ -75,6 +90,9 @@ def test_kernel_records_what_the_numpy_engine_records(name: str, sets: list[str]
             np.testing.assert_allclose(
                 got.signals[key], ref.signals[key], rtol=1e-9, atol=1e-9, err_msg=key
             )
+    if name == "exit":  # the reference did leave the ring for a straight road
+        assert ref.signals["omega_r"][-1] == 0.0  # on the ring it is about -1 rad/s
+        assert ref.signals["v_r"][-1] > 1.0
 
 
 @pytest.mark.skipif(not HAS_NUMBA, reason="needs the fast extra")
@@ -97,7 +115,10 @@ def test_simulate_uses_the_kernel_and_falls_back_to_numpy() -> None:
     with pytest.raises(ConfigError, match="engine"):
         simulate(several, config, engine="kernel")
     exits = build_loop(load_scenario("exit", ["sim.t_final=0.5"]))
-    assert simulate_single(exits, config) is None
+    assert simulate_single(exits, config) is not None
+    s0 = exits.s0.copy()
+    s0[4] = 1.0  # a ring exit started on its exit path: the numpy engine's
+    assert simulate_single(dataclasses.replace(exits, s0=s0), config) is None
     five = "maneuver.lanes=[[0.1, 2.1], [0.2, 2.2], [0.3, 2.3], [0.4, 2.4], [0.5, 2.5]]"
     lanes = ["maneuver.lane_change_time=0.05", "sim.t_final=0.5"]
     assert simulate_single(build_loop(load_scenario("lane-change", [five, *lanes])), config) is None

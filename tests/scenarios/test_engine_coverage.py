@@ -244,8 +244,8 @@ def test_every_key_is_honoured_or_refused(engine: str) -> None:
     ("name", "sets", "field", "words"),
     [
         # The examples: each used to run and report "ok" (the governor, the
-        # observer and lane changes are now modelled by the batch engine: tests/batch).
-        ("exit", {}, "maneuver.exit_angle", "batch"),
+        # observer, lane changes and the ring exit are now modelled by the batch engine:
+        # tests/batch).
         ("exp6", {}, "plant.kind", "batch"),
         ("fig2", {"sim.method": "filippov"}, "sim.method", "batch"),
     ],

@@ -1,6 +1,6 @@
 """Every row a sweep accepted replays with `ringnav run` to 1e-9: references, signs,
-disturbances, the speed governor, the drift observer and lane changes mixed in sweeps, each row
-through its --replay command."""
+disturbances, the speed governor, the drift observer, lane changes and the ring exit mixed in
+sweeps, each row through its --replay command."""
 
 from __future__ import annotations
 
@@ -57,10 +57,26 @@ chunk_size = 3
 """
 
 
+# The ring exit (at about 2.5 s or 3.4 s on fig2's entry) from two rings.
+EXIT = """
+[sweep]
+base = "exit"
+set = ["sim.t_final=5", "sim.dt=0.01", "maneuver.exit_after=1"]
+seed = 4
+chunk_size = 4
+
+[grid]
+"maneuver.exit_angle" = {values = [1.5, 0.5]}
+"maneuver.exit_ramp" = {values = [0.3, 1.2]}
+"controller.observer_gain" = {values = [0.0, 1.0]}
+"reference.rho" = {values = [2.0, 2.2]}
+"""
+
+
 @pytest.mark.parametrize(
     ("text", "size"),
-    [(MIXED, 24), (GOVERNED_OBSERVED, 12), (LANES, 8)],
-    ids=["mixed", "gov", "lanes"],
+    [(MIXED, 24), (GOVERNED_OBSERVED, 12), (LANES, 8), (EXIT, 16)],
+    ids=["mixed", "gov", "lanes", "exit"],
 )
 def test_every_accepted_row_replays(
     tmp_path: Path, capsys: pytest.CaptureFixture[str], text: str, size: int
@@ -72,4 +88,6 @@ def test_every_accepted_row_replays(
     rows = pq.read_table(out / "results.parquet").to_pydict()
     assert len(rows["run"]) == size
     assert set(rows["status"]) == {"ok"}
+    if text is EXIT:  # every row did leave the ring (a radius error of metres, not mm)
+        assert min(rows["final_radius_error"]) > 0.3
     assert_rows_replay(spec, out, rows, range(size), capsys)

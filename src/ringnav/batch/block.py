@@ -21,7 +21,7 @@ import math
 import numpy as np
 
 from ringnav.batch import layout as L
-from ringnav.batch.closed_loop import control, healthy, rk4_disturbances, rk4_substep
+from ringnav.batch.closed_loop import NO_EXIT, control, healthy, rk4_disturbances, rk4_substep
 from ringnav.elementary import atan2, sin, wrap
 from ringnav.metrics import RING_TOLERANCE, TRANSIENT_WINDOW
 from ringnav.metrics_stream import (
@@ -53,7 +53,7 @@ def run_block(P, Q0, S0, table, idx, nb, tstart, tlen, n, dt, sub, radius, M, F)
     """Simulate members ``idx[:nb]`` (``idx`` has ``LANES`` entries; extra lanes repeat one).
 
     All members of a block share ``REF_KIND`` (VdP or circle), ``SIGN_MODE`` and
-    ``DIST_KIND``; none is governed, changes lanes, is observed or has input limits
+    ``DIST_KIND``; none is governed, changes lanes, exits, is observed or has input limits
     (:func:`on_members`).
     """
     Z = np.empty((ROWS, LANES))
@@ -101,7 +101,7 @@ def run_block(P, Q0, S0, table, idx, nb, tstart, tlen, n, dt, sub, radius, M, F)
             xr, yr, _, _, _, e1, e2, e3, v, om, _, _ = control(
                 vdp, False, False, Z[X, i], Z[Y, i], Z[TH, i], Z[SA, i], Z[SB, i], Z[CX, i],
                 Z[CY, i], Z[MU, i], Z[EPS, i], Z[RHO, i], 0.0, Z[SGN, i], 0.0, 0.0, Z[K1, i],
-                Z[K2, i], Z[K3, i], Z[KS, i], mode, Z[PHI, i], dt, False, 0.0, 0.0, 0.0,
+                Z[K2, i], Z[K3, i], Z[KS, i], mode, Z[PHI, i], dt, False, 0.0, 0.0, 0.0, NO_EXIT,
             )  # fmt: skip
             Z[V, i] = v
             Z[OM, i] = om
@@ -235,13 +235,13 @@ def run_block(P, Q0, S0, table, idx, nb, tstart, tlen, n, dt, sub, radius, M, F)
 
 def on_members(P, valid):  # type: ignore[no-untyped-def]
     """Valid members the block kernel leaves to the member kernel: the governed VdP
-    reference, the lane changes, the observed implicit law and input limits (their
-    branches would keep the block loop from vectorizing)."""
+    reference, the lane changes, the ring exit, the observed implicit law and input
+    limits (their branches would keep the block loop from vectorizing)."""
     kind = P[:, L.REF_KIND]
     special = (kind == L.REF_GOVERNED) | (kind == L.REF_LANES)
     special = special | (P[:, L.SIGN_MODE] == L.SIGN_OBSERVER)
     lim = (P[:, L.LIM_V] > 0) | (P[:, L.LIM_W] > 0) | (P[:, L.LIM_WHEEL] > 0)
-    special = special | lim
+    special = special | lim | (P[:, L.EXIT_ON] > 0.5)
     return valid & special
 
 

@@ -21,11 +21,12 @@ from ringnav.batch.layout import DIST_RANDOM, DIST_SINUSOID, SIGN_OBSERVER
 from ringnav.controllers.errors import tracking_errors
 from ringnav.controllers.law import sliding_mode_inputs
 from ringnav.controllers.observer import observer_inputs
-from ringnav.elementary import hypot, isfinite, wrap
+from ringnav.elementary import atan2, hypot, isfinite, wrap
 from ringnav.fastmath import ARGUMENT_BOUND
 from ringnav.plants.disturbances import hold_index, sinusoid
 from ringnav.plants.unicycle import unicycle_field
 from ringnav.references.circle import circle_rate, circle_signals
+from ringnav.references.exit import exit_crossed, exit_field, exit_signals
 from ringnav.references.governor import governor_scale
 from ringnav.references.lanes import lane_radius, lane_signals
 from ringnav.references.vdp import vdp_field, vdp_signals, vdp_turn_rate
@@ -93,20 +94,25 @@ def reference_rate(
 def control(
     vdp: bool, gov: bool, lane: bool, x: F, y: F, th: F, sa: F, sb: F, cx: F, cy: F, mu: F,
     eps: F, rho: F, rate: F, sgn: F, vmax: F, wmax: F, k1: F, k2: F, k3: F, ks: F, mode: F,
-    phi: F, dt: F, observed: bool, gain: F, drift: F, pred: F,
+    phi: F, dt: F, observed: bool, gain: F, drift: F, pred: F, exiting: tuple[Any, ...],
 ) -> tuple[F, F, F, F, F, F, F, F, F, F, F, F]:  # fmt: skip
     """One control sample: ``(x_r, y_r, theta_r, v_r, omega_r, e1, e2, e3, v, omega,
     drift, pred)``; the last two are the drift observer's state (``mode`` =
     ``SIGN_OBSERVER``, gain ``gain``), passed through unchanged by the other laws.
 
     ``rho`` and ``rate`` are the radius and its rate at this sample (:func:`lane_state`).
-    ``gov``, ``lane`` and ``observed`` are constants where a kernel never meets the
-    speed governor, lane changes or the observer (the SIMD block kernel), so that the
-    compiler drops their branches; the member kernels pass the member's values.
+    ``exiting`` is :func:`exit_reference`: whether the reference has left the ring,
+    and its exit path. ``gov``, ``lane``, ``observed`` and ``exiting[0]`` are constants
+    where a kernel never meets the speed governor, lane changes, the observer or the
+    ring exit (the SIMD block kernel), so that the compiler drops their branches; the
+    member kernels pass the member's values.
     """
     xr, yr, thr, vr, wr = reference_signals(
         vdp, gov, lane, sa, sb, cx, cy, mu, eps, rho, rate, sgn, vmax, wmax
     )
+    if exiting[0]:
+        _, eth, arc, vex, k0, ramp = exiting
+        xr, yr, thr, vr, wr = exit_signals(sa, sb, eth, arc, vex, k0, ramp)
     e1, e2, e3 = tracking_errors(x, y, th, xr, yr, thr)
     if observed and mode == SIGN_OBSERVER:
         v, om, drift, pred = observer_inputs(
@@ -115,6 +121,59 @@ def control(
     else:
         v, om = sliding_mode_inputs(e1, e2, e3, vr, wr, k1, k2, k3, ks, mode, phi, dt)
     return xr, yr, thr, vr, wr, e1, e2, e3, v, om, drift, pred
+
+
+#: ``exiting`` of :func:`control` for a kernel without the ring exit.
+NO_EXIT = (False, 0.0, 0.0, 0.0, 0.0, 1.0)
+
+
+def exit_start(xp: tuple[Any, F, F, F], sa: F, sb: F, cx: F, cy: F) -> tuple[F, ...]:
+    """The exit state ``(mode, theta, arc, v, kappa0, clock, phi_prev)`` of a member
+    whose reference starts on the ring at ``(sa, sb)`` (as ``RingExit.initial_state``);
+    ``xp = (on, angle, after, ramp)`` are its exit parameters."""
+    phi = atan2(sb - cy, sa - cx) if xp[0] else 0.0
+    return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, phi
+
+
+def exit_reference(xp: tuple[Any, F, F, F], ex: tuple[F, ...]) -> tuple[Any, F, F, F, F, F]:
+    """``exiting`` of :func:`control`: whether the reference is on its exit path, and
+    that path's ``(theta, arc, v, kappa0, ramp)``."""
+    mode, eth, arc, vex, k0, _, _ = ex
+    return xp[0] and mode > 0.5, eth, arc, vex, k0, xp[3]
+
+
+def exit_substep(x: F, y: F, th: F, arc: F, v: F, k0: F, ramp: F, h: F) -> tuple[F, F, F, F]:
+    """One RK4 step of the reference along its exit path (:func:`exit_field`)."""
+    k1x, k1y, k1t, k1a = exit_field(th, arc, v, k0, ramp)
+    k2x, k2y, k2t, k2a = exit_field(rk4_half(th, k1t, h), rk4_half(arc, k1a, h), v, k0, ramp)
+    k3x, k3y, k3t, k3a = exit_field(rk4_half(th, k2t, h), rk4_half(arc, k2a, h), v, k0, ramp)
+    k4x, k4y, k4t, k4a = exit_field(rk4_full(th, k3t, h), rk4_full(arc, k3a, h), v, k0, ramp)
+    return (
+        rk4_combine(x, k1x, k2x, k3x, k4x, h),
+        rk4_combine(y, k1y, k2y, k3y, k4y, h),
+        rk4_combine(th, k1t, k2t, k3t, k4t, h),
+        rk4_combine(arc, k1a, k2a, k3a, k4a, h),
+    )
+
+
+def exit_switch(
+    sa: F, sb: F, lane: bool, ref: tuple[F, F, F, F, F, F, F, F, Any],
+    xp: tuple[Any, F, F, F], ex: tuple[F, ...],
+) -> tuple[F, ...]:  # fmt: skip
+    """The exit state after a control period (``RingExit.normalize``): the switch to the
+    exit path when the reference crossed the exit's polar angle after the earliest exit
+    time, with the heading, speed and curvature it had on the ring; heading wrapped."""
+    cx, cy, mu, eps, rho, sgn, _, _, lanes = ref
+    _, angle, after, _ = xp
+    mode, eth, arc, vex, k0, clock, phi_prev = ex
+    phi = atan2(sb - cy, sa - cx)
+    if mode < 0.5 and clock >= after and exit_crossed(phi_prev, phi, angle):
+        rho_c, rate_c = lane_state(lane, clock, rho, lanes)
+        _, _, thr, vr, wr = reference_signals(
+            True, False, lane, sa, sb, cx, cy, mu, eps, rho_c, rate_c, sgn, 0.0, 0.0
+        )
+        eth, vex, k0, mode = thr, vr, wr / vr, 1.0
+    return mode, wrap(eth), arc, vex, k0, clock, phi
 
 
 def healthy(x: F, y: F, th: F, v: F, om: F, xr: F, yr: F, radius: F, dt: F) -> Any:
@@ -204,26 +263,41 @@ def rk4_substep(
 def advance(
     x: F, y: F, th: F, sa: F, sb: F, v: F, om: F, t: F, h: F, sub: int, vdp: bool, gov: bool,
     lane: bool, ref: tuple[F, F, F, F, F, F, F, F, Any], dkind: F, a1: F, a2: F, w1: F,
-    w2: F, p1: F, p2: F, hold: F, table: Any, tstart: F, tlen: F,
-) -> tuple[F, F, F, F, F]:  # fmt: skip
+    w2: F, p1: F, p2: F, hold: F, table: Any, tstart: F, tlen: F, xp: tuple[Any, F, F, F],
+    ex: tuple[F, ...],
+) -> tuple[F, F, F, F, F, tuple[F, ...]]:  # fmt: skip
     """One control period from ``t``: ``sub`` RK4 steps with ``(v, omega)`` held
     (zero-order hold), then the heading (and a circle's phase) wrapped.
 
     ``ref`` is ``(cx, cy, mu, eps, rho, sgn, vmax, wmax, lanes)`` with ``lanes`` the
     schedule of :func:`lane_state` (numba inlines calls of at most 30 arguments).
+    ``xp = (on, angle, after, ramp)`` and ``ex`` are the ring exit's parameters and
+    state (:func:`exit_start`); the exit state comes back with the robot's and the
+    reference's, after :func:`exit_switch`.
     """
     cx, cy, mu, eps, rho, sgn, vmax, wmax, lanes = ref
+    on = xp[0]
+    exiting, eth, arc, vex, k0, ramp = exit_reference(xp, ex)
+    clock = ex[5]
     for j in range(sub):
         tau = t + j * h
         d1a, d2a, d1b, d2b, d1c, d2c = rk4_disturbances(
             tau, h, dkind, a1, a2, w1, w2, p1, p2, hold, table, tstart, tlen
         )
         rho_a, rho_b, rho_c = lane_stage_radii(lane, tau, h, rho, lanes)
-        x, y, th, sa, sb = rk4_substep(
+        x, y, th, ra, rb = rk4_substep(
             x, y, th, sa, sb, v, om, d1a, d2a, d1b, d2b, d1c, d2c, h, vdp, gov, cx, cy, mu, eps,
             rho_a, rho_b, rho_c, sgn, vmax, wmax,
         )  # fmt: skip
+        if exiting:
+            sa, sb, eth, arc = exit_substep(sa, sb, eth, arc, vex, k0, ramp, h)
+        else:
+            sa, sb = ra, rb
+        if on:
+            clock = rk4_combine(clock, 1.0, 1.0, 1.0, 1.0, h)
     th = wrap(th)
     if not vdp:
         sa = wrap(sa)
-    return x, y, th, sa, sb
+    if on:
+        ex = exit_switch(sa, sb, lane, ref, xp, (ex[0], eth, arc, vex, k0, clock, ex[6]))
+    return x, y, th, sa, sb, ex

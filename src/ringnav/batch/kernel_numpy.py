@@ -28,15 +28,20 @@ from ringnav.plants.disturbances import hold_index, sinusoid
 from ringnav.plants.unicycle import unicycle_field
 from ringnav.references.base import FloatArray
 from ringnav.references.circle import circle_rate, circle_signals
+from ringnav.references.exit import exit_crossed, exit_field, exit_signals
 from ringnav.references.governor import governor_scale
 from ringnav.references.lanes import lane_radius, lane_turn_rate
 from ringnav.references.vdp import vdp_field, vdp_signals, vdp_turn_rate
 from ringnav.sim.rk4 import rk4_combine, rk4_full, rk4_half, rk4_stage_times
 
 
-def _move(step: Any, z: tuple[Any, ...], k: tuple[Any, ...], h: float) -> tuple[Any, Any, Any]:
-    """The stage argument ``(theta, sa, sb)`` (x and y do not enter the derivatives)."""
-    return step(z[2], k[2], h), step(z[3], k[3], h), step(z[4], k[4], h)
+def _move(
+    step: Any, z: tuple[Any, ...], k: tuple[Any, ...], h: float
+) -> tuple[Any, Any, Any, Any, Any]:
+    """The stage argument ``(theta, sa, sb, exit heading, exit arc)`` (x and y do not
+    enter the derivatives)."""
+    a, b, c, d, e = (step(z[i], k[i], h) for i in range(2, 7))
+    return a, b, c, d, e
 
 
 def run_numpy(inputs: BatchInputs, *, radius: float | None = None) -> tuple[FloatArray, FloatArray]:
@@ -84,6 +89,13 @@ def _run(inputs: BatchInputs, radius: float) -> tuple[FloatArray, FloatArray]:
     table = inputs.table
     h = dt / sub
     ring = np.where(lane, radii[-1], rho)  # the metrics' ring: the last lane
+    # The ring exit: its parameters and state (RingExit's, without x and y: sa and sb).
+    ex_on = P[:, L.EXIT_ON] > 0.5
+    any_exit = bool(np.any(ex_on))
+    angle, after = P[:, L.EXIT_ANGLE], P[:, L.EXIT_AFTER]
+    ramp = np.where(ex_on, P[:, L.EXIT_RAMP], 1.0)
+    e_mode, e_th, e_arc, e_v, e_k0, e_clock = (np.zeros(N) for _ in range(6))
+    exiting = np.zeros(N, dtype=bool)
     tol = RING_TOLERANCE * ring
 
     def radius_at(ts: float) -> tuple[FloatArray, FloatArray]:
@@ -95,6 +107,7 @@ def _run(inputs: BatchInputs, radius: float) -> tuple[FloatArray, FloatArray]:
 
     x, y, th = (inputs.q0[:, i].copy() for i in range(3))
     sa, sb = inputs.s0[:, 0].copy(), inputs.s0[:, 1].copy()
+    e_phi = np.where(ex_on, atan2(sb - cy, sa - cx), 0.0)
     alive = inputs.valid.copy()
     pk = tuple(np.full(N, -np.inf) for _ in range(6))
     ult_e1, ult_s3 = np.full(N, -np.inf), np.full(N, -np.inf)
@@ -107,9 +120,27 @@ def _run(inputs: BatchInputs, radius: float) -> tuple[FloatArray, FloatArray]:
     died_at = np.full(N, np.nan)
     final: tuple[Any, ...] = tuple(np.full(N, np.nan) for _ in range(4))
 
+    def ring_signals(ts: Any, za: FloatArray, zb: FloatArray) -> tuple[FloatArray, ...]:
+        """``(x_r, y_r, theta_r, v_r, omega_r)`` of the ring references at time ``ts``."""
+        rho_t, rate = radius_at(ts)
+        ref = zip(
+            vdp_signals(za, zb, cx, cy, mu, eps, rho_t, sgn),
+            circle_signals(za, cx, cy, rho, mu, sgn),
+            strict=True,
+        )
+        xr, yr, thr, vr, wr = (np.where(vdp, a, b) for a, b in ref)
+        if any_lane:
+            wl = lane_turn_rate(za - cx, zb - cy, mu, eps, rho_t, rate, sgn)
+            wr = np.where(lane, wl, wr)
+        if any_gov:
+            lam = governor_scale(vr, wr, vmax, wmax)
+            vr, wr = np.where(gov, lam * vr, vr), np.where(gov, lam * wr, wr)
+        return xr, yr, thr, vr, wr
+
     def stage(
-        zt: FloatArray, za: FloatArray, zb: FloatArray, v: FloatArray, om: FloatArray, ts: float
-    ) -> tuple[FloatArray, ...]:
+        zt: FloatArray, za: FloatArray, zb: FloatArray, ze: FloatArray, zarc: FloatArray,
+        v: FloatArray, om: FloatArray, ts: float,
+    ) -> tuple[Any, ...]:  # fmt: skip
         d1, d2 = disturbance(ts)
         kx, ky, kt = unicycle_field(zt, v, om, d1, d2)
         rho_s, _ = radius_at(ts)
@@ -118,7 +149,12 @@ def _run(inputs: BatchInputs, radius: float) -> tuple[FloatArray, FloatArray]:
             wr = np.where(wmax > 0.0, vdp_turn_rate(za - cx, zb - cy, mu, eps, rho, sgn), 1.0)
             lam = np.where(gov, governor_scale(hypot(ka, kb), wr, vmax, wmax), 1.0)
             ka, kb = np.where(gov, lam * ka, ka), np.where(gov, lam * kb, kb)
-        return kx, ky, kt, np.where(vdp, ka, circle_rate(mu, sgn)), np.where(vdp, kb, 0.0)
+        ka, kb = np.where(vdp, ka, circle_rate(mu, sgn)), np.where(vdp, kb, 0.0)
+        if not any_exit:
+            return kx, ky, kt, ka, kb, 0.0, 0.0
+        fx, fy, fth, farc = exit_field(ze, zarc, e_v, e_k0, ramp)
+        ka, kb = np.where(exiting, fx, ka), np.where(exiting, fy, kb)
+        return kx, ky, kt, ka, kb, np.where(exiting, fth, 0.0), np.where(exiting, farc, 0.0)
 
     def disturbance(ts: float) -> tuple[FloatArray, FloatArray]:
         idx = hold_index(ts, hold, tlast).astype(np.int64) + tstart
@@ -128,19 +164,13 @@ def _run(inputs: BatchInputs, radius: float) -> tuple[FloatArray, FloatArray]:
 
     for k in range(n + 1):
         t = k * dt
-        rho_t, rate = radius_at(t)
-        ref = zip(
-            vdp_signals(sa, sb, cx, cy, mu, eps, rho_t, sgn),
-            circle_signals(sa, cx, cy, rho, mu, sgn),
-            strict=True,
-        )
-        xr, yr, thr, vr, wr = (np.where(vdp, a, b) for a, b in ref)
-        if any_lane:
-            wl = lane_turn_rate(sa - cx, sb - cy, mu, eps, rho_t, rate, sgn)
-            wr = np.where(lane, wl, wr)
-        if any_gov:
-            lam = governor_scale(vr, wr, vmax, wmax)
-            vr, wr = np.where(gov, lam * vr, vr), np.where(gov, lam * wr, wr)
+        xr, yr, thr, vr, wr = ring_signals(t, sa, sb)
+        if any_exit:
+            exiting = ex_on & (e_mode > 0.5)
+            path = exit_signals(sa, sb, e_th, e_arc, e_v, e_k0, ramp)
+            xr, yr, thr, vr, wr = (
+                np.where(exiting, a, b) for a, b in zip(path, (xr, yr, thr, vr, wr), strict=True)
+            )
         e1, e2, e3 = tracking_errors(x, y, th, xr, yr, thr)
         v, om = sliding_mode_inputs(e1, e2, e3, vr, wr, k1, k2, k3, ks, mode, phi, dt)
         if any_obs:
@@ -186,18 +216,31 @@ def _run(inputs: BatchInputs, radius: float) -> tuple[FloatArray, FloatArray]:
         for j in range(sub):
             tau = t + j * h
             t_mid, t_end = rk4_stage_times(tau, h)
-            z = (x, y, th, sa, sb)
-            k_1 = stage(th, sa, sb, v, om, tau)
+            z = (x, y, th, sa, sb, e_th, e_arc)
+            k_1 = stage(th, sa, sb, e_th, e_arc, v, om, tau)
             k_2 = stage(*_move(rk4_half, z, k_1, h), v, om, t_mid)
             k_3 = stage(*_move(rk4_half, z, k_2, h), v, om, t_mid)
             k_4 = stage(*_move(rk4_full, z, k_3, h), v, om, t_end)
             # Stopped members keep the state they were stopped in.
-            x, y, th, sa, sb = (
+            x, y, th, sa, sb, e_th, e_arc = (
                 np.where(alive, rk4_combine(z[i], k_1[i], k_2[i], k_3[i], k_4[i], h), z[i])
-                for i in range(5)
+                for i in range(7)
             )
+            if any_exit:
+                e_clock = rk4_combine(e_clock, 1.0, 1.0, 1.0, 1.0, h)
         th = np.where(alive, wrap(th), th)
         sa = np.where(alive & ~vdp, wrap(sa), sa)
+        if any_exit:  # RingExit.normalize: the switch to the exit path, heading wrapped
+            polar = atan2(sb - cy, sa - cx)
+            switch = alive & ex_on & (e_mode < 0.5) & (e_clock >= after)
+            switch &= exit_crossed(e_phi, polar, angle)
+            if np.any(switch):
+                _, _, thr, vr, wr = ring_signals(e_clock, sa, sb)
+                e_th, e_v = np.where(switch, thr, e_th), np.where(switch, vr, e_v)
+                e_k0 = np.where(switch, wr / vr, e_k0)
+                e_mode = np.where(switch, 1.0, e_mode)
+            e_phi = np.where(alive, polar, e_phi)
+            e_th = np.where(alive, wrap(e_th), e_th)
 
     swept = (ang_prev + corr) - ang_first
     iae = (iae_pos, c_pos, iae_e3, c_e3)

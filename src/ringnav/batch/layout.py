@@ -39,7 +39,11 @@ LANE_R = LANE_T + MAX_LANES  # LANE_R + i: radius after change i, m
 # speed (0: off), half the wheel separation and the wheel radius.
 LIM_V = LANE_R + MAX_LANES
 LIM_W, LIM_WHEEL, LIM_HALF, LIM_RADIUS = LIM_V + 1, LIM_V + 2, LIM_V + 3, LIM_V + 4
-N_PARAMS = LIM_V + 5
+# The ring exit (maneuver.exit_*): 1 when the member exits (else 0), the polar angle of
+# the exit (rad), the earliest exit time (s) and the clothoid's length (m).
+EXIT_ON = LIM_V + 5
+EXIT_ANGLE, EXIT_AFTER, EXIT_RAMP = EXIT_ON + 1, EXIT_ON + 2, EXIT_ON + 3
+N_PARAMS = EXIT_ON + 4
 
 #: Reference kinds the kernels simulate (codes from :mod:`ringnav.references.registry`).
 REF_VDP, REF_CIRCLE = BATCH_VDP, BATCH_CIRCLE

@@ -22,6 +22,7 @@ from ringnav.batch import layout as L
 from ringnav.errors import ConfigError
 from ringnav.plants.disturbances import PiecewiseConstantRandom
 from ringnav.references.base import FloatArray
+from ringnav.references.exit import RingExit
 from ringnav.references.lanes import LaneChangingVanDerPol
 from ringnav.references.registry import batch_codes, reference_kind
 from ringnav.references.ring import Ring
@@ -66,6 +67,9 @@ MEMBER_KEYS: tuple[str, ...] = (
     "disturbance.seed",
     "maneuver.lanes",
     "maneuver.lane_change_time",
+    "maneuver.exit_angle",
+    "maneuver.exit_after",
+    "maneuver.exit_ramp",
 )
 #: A schedule per member (a tuple of ``(t_start, rho)`` pairs), not a number.
 _SCHEDULES = ("maneuver.lanes",)
@@ -255,6 +259,7 @@ def pack(
     )
     params[governed, L.REF_KIND] = L.REF_GOVERNED
     _pack_lanes(c, params)
+    _pack_exit(c, params)
     q0 = np.stack((c["robot.x0"], c["robot.y0"], c["robot.theta0"]), axis=-1)
     s0 = _reference_start(c, params, q0)
     table, start, length = _tables(c, params, config.t_final, errors)
@@ -309,6 +314,16 @@ def _pack_lanes(c: Mapping[str, NDArray[Any]], params: FloatArray) -> None:
             t_start, rho = lanes[j] if j < len(lanes) else (0.0, last)
             params[i, L.LANE_T + j] = t_start
             params[i, L.LANE_R + j] = rho
+
+
+def _pack_exit(c: Mapping[str, NDArray[Any]], params: FloatArray) -> None:
+    """The ring exit of each VdP member that has one (``maneuver.exit_angle`` set)."""
+    angle = c["maneuver.exit_angle"]
+    on = np.isfinite(angle) & np.isin(params[:, L.REF_KIND], (L.REF_VDP, L.REF_LANES))
+    params[on, L.EXIT_ON] = 1.0
+    params[on, L.EXIT_ANGLE] = angle[on]
+    params[on, L.EXIT_AFTER] = c["maneuver.exit_after"][on]
+    params[on, L.EXIT_RAMP] = c["maneuver.exit_ramp"][on]
 
 
 def _validate(c: Mapping[str, NDArray[Any]], n: int) -> list[str]:
@@ -372,6 +387,8 @@ def _validate(c: Mapping[str, NDArray[Any]], n: int) -> list[str]:
     for m, lanes in enumerate(c["maneuver.lanes"].tolist()):
         if lanes:
             errors[m] = errors[m] or _lane_error(c, m, lanes)
+    for i in np.flatnonzero(np.isfinite(c["maneuver.exit_angle"])):
+        errors[i] = errors[i] or _exit_error(c, int(i))
     seeds = c["disturbance.seed"]
     for i in np.flatnonzero((kind == "random") & ~((seeds >= 0) & (seeds == np.floor(seeds)))):
         errors[i] = errors[i] or f"disturbance.seed: must be an integer >= 0, got {seeds[i]!r}"
@@ -395,6 +412,24 @@ def _lane_error(c: Mapping[str, NDArray[Any]], i: int, lanes: Any) -> str:
             base=VanDerPol(mu=1.0, eps=1.0, ring=ring),
             schedule=lanes,
             duration=float(c["maneuver.lane_change_time"][i]),
+        )
+    except ConfigError as exc:
+        return str(exc)
+    return ""
+
+
+def _exit_error(c: Mapping[str, NDArray[Any]], i: int) -> str:
+    """Why member ``i`` cannot take the ring exit, or ``""``."""
+    if c["reference.kind"][i] != "vdp":
+        return "maneuver.exit_angle: exits need reference.kind = 'vdp', not 'circle'"
+    if c["reference.v_max"][i] > 0 or c["reference.omega_max"][i] > 0:
+        return "maneuver.exit_angle: exits are not available with the speed governor yet"
+    try:  # the checks of the reference model (angle, earliest time, ramp)
+        RingExit(
+            ring=VanDerPol(mu=1.0, eps=1.0, ring=Ring(cx=0.0, cy=0.0, rho=1.0)),
+            angle=float(c["maneuver.exit_angle"][i]),
+            after=float(c["maneuver.exit_after"][i]),
+            ramp=float(c["maneuver.exit_ramp"][i]),
         )
     except ConfigError as exc:
         return str(exc)

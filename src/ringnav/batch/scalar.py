@@ -20,7 +20,15 @@ import math
 
 import numpy as np
 
-from ringnav.batch.closed_loop import advance, control, disturbance, healthy, lane_state
+from ringnav.batch.closed_loop import (
+    advance,
+    control,
+    disturbance,
+    exit_reference,
+    exit_start,
+    healthy,
+    lane_state,
+)
 from ringnav.batch.layout import (
     A1,
     A2,
@@ -29,6 +37,10 @@ from ringnav.batch.layout import (
     DIST_KIND,
     DSIGN,
     EPS,
+    EXIT_AFTER,
+    EXIT_ANGLE,
+    EXIT_ON,
+    EXIT_RAMP,
     HOLD,
     K1,
     K2,
@@ -116,6 +128,12 @@ def disturbance_params(p):  # type: ignore[no-untyped-def]
     return p[DIST_KIND], p[A1], p[A2], p[W1], p[W2], p[P1], p[P2], p[HOLD]
 
 
+def exit_params(p):  # type: ignore[no-untyped-def]
+    """``(on, angle, after, ramp)``: the ring exit of a packed row
+    (:func:`ringnav.batch.closed_loop.exit_start`)."""
+    return p[EXIT_ON] > 0.5, p[EXIT_ANGLE], p[EXIT_AFTER], p[EXIT_RAMP]
+
+
 def run_member(p, q0, s0, table, tstart, tlen, n, dt, sub, radius, m_out, f_out):  # type: ignore[no-untyped-def]
     """Simulate one member and write its metrics row ``m_out`` and final state ``f_out``.
 
@@ -149,6 +167,8 @@ def run_member(p, q0, s0, table, tstart, tlen, n, dt, sub, radius, m_out, f_out)
     th = q0[2]
     sa = s0[0]
     sb = s0[1]
+    xp = exit_params(p)
+    ex = exit_start(xp, sa, sb, cx, cy)
 
     pk = (-math.inf, -math.inf, -math.inf, -math.inf, -math.inf, -math.inf)
     ult_e1 = -math.inf
@@ -172,7 +192,7 @@ def run_member(p, q0, s0, table, tstart, tlen, n, dt, sub, radius, m_out, f_out)
         rho_t, rate = lane_state(lane, t, rho, lanes)
         xr, yr, _, _, _, e1, e2, e3, v, om, drift, pred = control(
             vdp, gov, lane, x, y, th, sa, sb, cx, cy, mu, eps, rho_t, rate, sgn, vmax, wmax, k1,
-            k2, k3, ks, mode, phi, dt, True, gain, drift, pred,
+            k2, k3, ks, mode, phi, dt, True, gain, drift, pred, exit_reference(xp, ex),
         )  # fmt: skip
         v, om = limited(v, om, lim_on, lim)
         if not healthy(x, y, th, v, om, xr, yr, radius, dt):
@@ -204,10 +224,10 @@ def run_member(p, q0, s0, table, tstart, tlen, n, dt, sub, radius, m_out, f_out)
             final = (ae1, ae2, ae3, rerr)
             break
         # Zero-order hold of (v, om); RK4 of robot and reference between samples.
-        x, y, th, sa, sb = advance(
+        x, y, th, sa, sb, ex = advance(
             x, y, th, sa, sb, v, om, t, h, sub, vdp, gov, lane,
             (cx, cy, mu, eps, rho, sgn, vmax, wmax, lanes),
-            dkind, a1, a2, w1, w2, p1, p2, hold, table, tstart, tlen,
+            dkind, a1, a2, w1, w2, p1, p2, hold, table, tstart, tlen, xp, ex,
         )  # fmt: skip
 
     swept = (ang_prev + corr) - ang_first
@@ -256,6 +276,8 @@ def run_record(p, q0, s0, table, tstart, tlen, n, dt, sub, radius, every, rec): 
     th = q0[2]
     sa = s0[0]
     sb = s0[1]
+    xp = exit_params(p)
+    ex = exit_start(xp, sa, sb, cx, cy)
     th_c = th
     thr_c = NAN
     for k in range(n + 1):
@@ -263,7 +285,7 @@ def run_record(p, q0, s0, table, tstart, tlen, n, dt, sub, radius, every, rec): 
         rho_t, rate = lane_state(lane, t, rho, lanes)
         xr, yr, thr, vr, wr, e1, e2, e3, v, om, drift, pred = control(
             vdp, gov, lane, x, y, th, sa, sb, cx, cy, mu, eps, rho_t, rate, sgn, vmax, wmax, k1,
-            k2, k3, ks, mode, phi, dt, True, gain, drift, pred,
+            k2, k3, ks, mode, phi, dt, True, gain, drift, pred, exit_reference(xp, ex),
         )  # fmt: skip
         v, om = limited(v, om, lim_on, lim)
         if not healthy(x, y, th, v, om, xr, yr, radius, dt):
@@ -290,10 +312,10 @@ def run_record(p, q0, s0, table, tstart, tlen, n, dt, sub, radius, every, rec): 
             row[14] = d2
         if k == n:
             break
-        x, y, th, sa, sb = advance(
+        x, y, th, sa, sb, ex = advance(
             x, y, th, sa, sb, v, om, t, h, sub, vdp, gov, lane,
             (cx, cy, mu, eps, rho, sgn, vmax, wmax, lanes),
-            dkind, a1, a2, w1, w2, p1, p2, hold, table, tstart, tlen,
+            dkind, a1, a2, w1, w2, p1, p2, hold, table, tstart, tlen, xp, ex,
         )  # fmt: skip
     return NAN
 

@@ -3,10 +3,11 @@ member of the batch kernel, with its time series recorded.
 
 :func:`ringnav.sim.simulate` calls :func:`simulate_single` first; it returns ``None``
 for anything the kernel does not model (another reference, law or disturbance, more
-than ``MAX_LANES`` lane changes, a batch of starts), and the numpy engine runs it instead. With the
-``fast`` extra the kernel is compiled by numba (:mod:`ringnav.batch.kernel_numba`);
-without it, the same code runs in the interpreter, still several times faster
-than the numpy engine on one run (``benchmarks/RESULTS-batch.md``).
+than ``MAX_LANES`` lane changes, a batch of starts, a ring exit started off the
+ring), and the numpy engine runs it instead. With the ``fast`` extra the kernel is
+compiled by numba (:mod:`ringnav.batch.kernel_numba`); without it, the same code runs
+in the interpreter, still several times faster than the numpy engine on one run
+(``benchmarks/RESULTS-batch.md``).
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ from ringnav.metrics import METRIC_KEYS
 from ringnav.plants.disturbances import NoDisturbance, PiecewiseConstantRandom, Sinusoidal
 from ringnav.references.base import FloatArray
 from ringnav.references.circle import Circle
+from ringnav.references.exit import RingExit
 from ringnav.references.governor import GovernedVanDerPol
 from ringnav.references.lanes import LaneChangingVanDerPol
 from ringnav.references.vdp import VanDerPol
@@ -45,6 +47,10 @@ def packed(loop: ClosedLoop) -> tuple[FloatArray, FloatArray] | None:
     ):
         return None
     p = np.zeros(L.N_PARAMS)
+    if type(ref) is RingExit:
+        p[L.EXIT_ON], p[L.EXIT_ANGLE] = 1.0, ref.angle
+        p[L.EXIT_AFTER], p[L.EXIT_RAMP] = ref.after, ref.ramp
+        ref = ref.ring
     if type(ref) is GovernedVanDerPol and type(ref.oscillator) is VanDerPol:
         p[L.VMAX], p[L.WMAX] = ref.v_max or 0.0, ref.omega_max or 0.0
         ref = ref.oscillator
@@ -128,7 +134,10 @@ def simulate_single(
     p, table = pack
     n, dt, sub = config.n_steps, config.dt, config.substeps
     s0 = np.zeros(2)
-    s0[: loop.s0.shape[-1]] = loop.reference.normalize(loop.s0.copy())
+    start = loop.reference.normalize(loop.s0.copy())
+    if isinstance(loop.reference, RingExit) and np.any(start[2:8] != 0.0):
+        return None  # the kernel starts a ring exit on the ring, at the clock's zero
+    s0[: min(2, start.shape[-1])] = start[:2]  # a ring exit: its position (x, y)
     every = config.record_every
     rec = np.full((n // every + 1, len(RECORD)), np.nan)
     radius = config.divergence_radius

@@ -18,11 +18,14 @@ timing resolution is the control period.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
 from ringnav.angles import wrap
+from ringnav.elementary import clip, sign, sincos
 from ringnav.errors import require_finite, require_nonnegative, require_positive
 from ringnav.references.base import FloatArray, ReferenceSignals
 from ringnav.references.lanes import LaneChangingVanDerPol
@@ -31,6 +34,33 @@ from ringnav.references.vdp import VanDerPol
 X, Y, THETA, ARC, MODE, V_EXIT, KAPPA0, CLOCK, PHI_PREV = range(9)
 
 RingReference = VanDerPol | LaneChangingVanDerPol
+
+
+def exit_curvature(kappa0: Any, arc: Any, ramp: Any) -> Any:
+    """Curvature of the exit path ``arc`` metres after the switch: the clothoid from
+    ``kappa0`` to zero over ``ramp`` metres, then straight."""
+    return kappa0 * clip(1.0 - arc / ramp, 0.0, 1.0)
+
+
+def exit_field(theta: Any, arc: Any, v: Any, kappa0: Any, ramp: Any) -> tuple[Any, Any, Any, Any]:
+    """Derivatives of ``(x, y, theta, arc)`` along the exit path at speed ``v``."""
+    s, c = sincos(theta)
+    return v * c, v * s, exit_curvature(kappa0, arc, ramp) * v, v
+
+
+def exit_signals(
+    x: Any, y: Any, theta: Any, arc: Any, v: Any, kappa0: Any, ramp: Any
+) -> tuple[Any, Any, Any, Any, Any]:
+    """``(x_r, y_r, theta_r, v_r, omega_r)`` of the reference on the exit path."""
+    return x, y, wrap(theta), v, exit_curvature(kappa0, arc, ramp) * v
+
+
+def exit_crossed(phi_prev: Any, phi: Any, angle: Any) -> Any:
+    """True where the polar angle went from ``phi_prev`` to ``phi`` across ``angle``
+    (a change of sign of the wrapped difference that is not the jump at +-pi)."""
+    before = wrap(phi_prev - angle)
+    now = wrap(phi - angle)
+    return (sign(before) != sign(now)) & (abs(before - now) < math.pi)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -74,34 +104,36 @@ class RingExit:
         out[..., PHI_PREV] = around.polar_angle(rs[..., 0], rs[..., 1])
         return out
 
-    def _kappa(self, state: FloatArray) -> FloatArray:
-        return np.asarray(state[..., KAPPA0] * np.clip(1.0 - state[..., ARC] / self.ramp, 0.0, 1.0))
-
     def rhs(self, t: float | FloatArray, state: FloatArray) -> FloatArray:
-        """Ring dynamics in mode 0, clothoid-then-straight kinematics in mode 1."""
+        """Ring dynamics in mode 0, clothoid-then-straight kinematics in mode 1
+        (:func:`exit_field`)."""
         exiting = state[..., MODE] > 0.5
         ring = self.ring.rhs(t, state[..., :2])
-        v = state[..., V_EXIT]
-        th = state[..., THETA]
+        dx, dy, dth, darc = exit_field(
+            state[..., THETA], state[..., ARC], state[..., V_EXIT], state[..., KAPPA0], self.ramp
+        )
         out = np.zeros_like(state)
-        out[..., X] = np.where(exiting, v * np.cos(th), ring[..., 0])
-        out[..., Y] = np.where(exiting, v * np.sin(th), ring[..., 1])
-        out[..., THETA] = np.where(exiting, self._kappa(state) * v, 0.0)
-        out[..., ARC] = np.where(exiting, v, 0.0)
+        out[..., X] = np.where(exiting, dx, ring[..., 0])
+        out[..., Y] = np.where(exiting, dy, ring[..., 1])
+        out[..., THETA] = np.where(exiting, dth, 0.0)
+        out[..., ARC] = np.where(exiting, darc, 0.0)
         out[..., CLOCK] = 1.0
         return out
 
     def signals(self, t: float | FloatArray, state: FloatArray) -> ReferenceSignals:
-        """The ring's signals before the exit, the exit path's after."""
+        """The ring's signals before the exit, the exit path's after (:func:`exit_signals`)."""
         exiting = state[..., MODE] > 0.5
         ring = self.ring.signals(t, state[..., :2])
-        v = state[..., V_EXIT]
+        _, _, theta_r, v_r, omega_r = exit_signals(
+            state[..., X], state[..., Y], state[..., THETA], state[..., ARC],
+            state[..., V_EXIT], state[..., KAPPA0], self.ramp,
+        )  # fmt: skip
         return ReferenceSignals(
             x_r=np.asarray(state[..., X], dtype=np.float64),
             y_r=np.asarray(state[..., Y], dtype=np.float64),
-            theta_r=np.where(exiting, wrap(state[..., THETA]), ring.theta_r),
-            v_r=np.where(exiting, v, ring.v_r),
-            omega_r=np.where(exiting, self._kappa(state) * v, ring.omega_r),
+            theta_r=np.where(exiting, theta_r, ring.theta_r),
+            v_r=np.where(exiting, v_r, ring.v_r),
+            omega_r=np.where(exiting, omega_r, ring.omega_r),
         )
 
     def normalize(self, state: FloatArray) -> FloatArray:
@@ -109,9 +141,7 @@ class RingExit:
         out = np.array(state, dtype=np.float64, copy=True)
         around = self.ring.ring  # the Ring (its centre) of the circulating reference
         phi = around.polar_angle(out[..., X], out[..., Y])
-        before = wrap(out[..., PHI_PREV] - self.angle)
-        now = wrap(phi - self.angle)
-        crossed = (np.sign(before) != np.sign(now)) & (np.abs(before - now) < np.pi)
+        crossed = exit_crossed(out[..., PHI_PREV], phi, self.angle)
         switch = (out[..., MODE] < 0.5) & (out[..., CLOCK] >= self.after) & crossed
         if np.any(switch):
             ring = self.ring.signals(out[..., CLOCK], out[..., :2])

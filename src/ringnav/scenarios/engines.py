@@ -174,8 +174,7 @@ BATCH = Engine(
     name="batch",
     honours=REFERENCE
     | GOVERNOR
-    | _keys("robot.*", "controller.*", "disturbance.*")
-    | _keys("maneuver.lanes", "maneuver.lane_change_time")
+    | _keys("robot.*", "controller.*", "disturbance.*", "maneuver.*")
     | _keys("sim.t_final", "sim.dt", "sim.max_step", "sim.method", "plant.kind"),
     values={
         **_SELECT,

@@ -92,8 +92,8 @@ def simulate(
         raise ConfigError(
             "sim.record_every",
             f"{config.record_every} needs the single-run kernel, which does not model this "
-            "loop (input limits, maneuvers, another reference, law or disturbance, a batch of "
-            "starts) or was not chosen (engine='numpy'); the numpy engine records every sample",
+            "loop (another reference, law or disturbance, more than four lane changes, a batch "
+            "of starts) or was not chosen (engine='numpy'); the numpy engine records every sample",
         )
     with np.errstate(all="ignore"):  # a diverging run overflows before _healthy stops it
         return _numpy_engine(loop, config, params, progress)
