@@ -57,6 +57,23 @@ chunk_size = 3
 """
 
 
+# Lane schedules varied as a whole (grid and choice), with the change's duration.
+SCHEDULES = """
+[sweep]
+base = "lane-change"
+set = ["sim.t_final=1.2", "sim.dt=0.01"]
+seed = 6
+chunk_size = 3
+
+[grid]
+"maneuver.lanes" = {values = [[[0.2, 2.4], [0.7, 1.9]], [[0.3, 1.7]], []]}
+"maneuver.lane_change_time" = {values = [0.3, 0.4]}
+
+[random]
+n = 2
+"controller.observer_gain" = {dist = "choice", values = [0.0, 1.0]}
+"""
+
 # The ring exit (at about 2.5 s or 3.4 s on fig2's entry) from two rings.
 EXIT = """
 [sweep]
@@ -75,8 +92,8 @@ chunk_size = 4
 
 @pytest.mark.parametrize(
     ("text", "size"),
-    [(MIXED, 24), (GOVERNED_OBSERVED, 12), (LANES, 8), (EXIT, 16)],
-    ids=["mixed", "gov", "lanes", "exit"],
+    [(MIXED, 24), (GOVERNED_OBSERVED, 12), (LANES, 8), (SCHEDULES, 12), (EXIT, 16)],
+    ids=["mixed", "gov", "lanes", "schedules", "exit"],
 )
 def test_every_accepted_row_replays(
     tmp_path: Path, capsys: pytest.CaptureFixture[str], text: str, size: int
@@ -88,6 +105,9 @@ def test_every_accepted_row_replays(
     rows = pq.read_table(out / "results.parquet").to_pydict()
     assert len(rows["run"]) == size
     assert set(rows["status"]) == {"ok"}
+    if text is SCHEDULES:  # the schedule column holds what --set reads back
+        assert rows["maneuver.lanes"][:4] == ["[[0.2, 2.4], [0.7, 1.9]]"] * 4
+        assert rows["maneuver.lanes"][-1] == "[]"
     if text is EXIT:  # every row did leave the ring (a radius error of metres, not mm)
         assert min(rows["final_radius_error"]) > 0.3
     assert_rows_replay(spec, out, rows, range(size), capsys)

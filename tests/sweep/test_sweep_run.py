@@ -177,8 +177,14 @@ def test_distributed_equals_in_process(tmp_path: Path) -> None:
             "cannot be swept",
         ),
         (
-            '[sweep]\nbase = "lane-change"\n[grid]\n"maneuver.lanes" = {values = [[[1, 2]]]}\n',
-            "cannot be swept",
+            '[sweep]\nbase = "lane-change"\n[grid]\n'
+            '"maneuver.lanes" = {start = 1, stop = 2, num = 2}\n',
+            r"grid\.maneuver\.lanes: a schedule is varied with \{values",
+        ),
+        (
+            '[sweep]\nbase = "lane-change"\n[random]\nn = 2\n'
+            '"maneuver.lanes" = {dist = "uniform", low = 1, high = 2}\n',
+            r"random\.maneuver\.lanes\.dist: a schedule is drawn with dist = 'choice' only",
         ),
         ('[sweep]\nbase = "fig2"\n[random]\nn = 2\n"robot.x0" = {dist = "beta"}\n', "dist"),
         ('[sweep]\nbase = "fig2"\n', "varies nothing"),

@@ -15,7 +15,7 @@ from ringnav.batch.layout import METRICS
 from ringnav.errors import ConfigError
 from ringnav.io.outdir import atomic_path, write_text_atomic
 from ringnav.scenarios.loader import Scenario
-from ringnav.sweep.spec import SIM_KEYS, SweepSpec
+from ringnav.sweep.spec import SIM_KEYS, SweepSpec, table_column
 
 
 def chunk_path(out: Path, c: int) -> Path:
@@ -112,7 +112,7 @@ def run_chunk(
     if "disturbance.seed" not in member and spec.seeds_matter(base):
         member["disturbance.seed"] = seeds
     out: dict[str, Any] = {"run": np.arange(start, stop, dtype=np.int64)}
-    out.update(cols)
+    out.update({k: table_column(k, v) for k, v in cols.items()})
     out["seed"] = seeds
     out.update(_simulate_groups(base, cols, member, stop - start, backend, threads))
     return out

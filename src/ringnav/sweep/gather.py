@@ -11,7 +11,7 @@ from ringnav.batch.layout import METRICS
 from ringnav.errors import require_extra
 from ringnav.io.outdir import atomic_path
 from ringnav.sweep.chunks import chunk_path
-from ringnav.sweep.spec import SweepSpec
+from ringnav.sweep.spec import SweepSpec, table_column
 
 
 def gather(spec: SweepSpec, out: Path) -> Path:
@@ -46,7 +46,7 @@ def grid_dataset(spec: SweepSpec, table: Any) -> Any:
 
     dims = [a.name for a in spec.grid]
     shape = spec.shape
-    coords = {a.name: np.asarray(a.values) for a in spec.grid}
+    coords = {a.name: table_column(a.name, a.values) for a in spec.grid}
     data: dict[str, Any] = {}
     for name in (*[m for m in METRICS if m != "circulation"], "circulation", "status", "seed"):
         col = table[name].to_numpy()

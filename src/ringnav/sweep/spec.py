@@ -55,13 +55,25 @@ from ringnav.sweep.fingerprint import fingerprint
 #: The simulation keys a sweep may vary: runs are grouped by their values, one
 #: batch per group (the kernels share ``sim.*`` within a batch).
 SIM_KEYS: tuple[str, ...] = ("sim.t_final", "sim.dt", "sim.max_step")
-#: Every key a sweep may vary. A lane schedule (``maneuver.lanes``) is no column of
-#: the results table: a sweep sets it for every row (``[sweep] set``) and may vary
-#: ``maneuver.lane_change_time``.
-SWEEPABLE: tuple[str, ...] = (
-    *(k for k in MEMBER_KEYS if k != "maneuver.lanes"),
-    *SIM_KEYS,
-)
+#: Every key a sweep may vary. A lane schedule (``maneuver.lanes``) is varied as a whole
+#: (``{values = [[[12, 2.6]], [[12, 2.6], [28, 2.0]]]}`` or ``dist = 'choice'``); its
+#: column in the results holds each schedule as it is written after ``--set``.
+SWEEPABLE: tuple[str, ...] = (*MEMBER_KEYS, *SIM_KEYS)
+#: Keys whose values are schedules (lists of ``[time, value]`` pairs), not numbers.
+SCHEDULE_KEYS: tuple[str, ...] = ("maneuver.lanes",)
+
+
+def schedule_literal(value: Sequence[Sequence[float]]) -> str:
+    """A schedule as ``--set`` reads it back: ``[[12.0, 2.6], [28.0, 2.0]]``."""
+    return "[" + ", ".join(f"[{float(a)!r}, {float(b)!r}]" for a, b in value) + "]"
+
+
+def table_column(name: str, values: Sequence[Any] | NDArray[Any]) -> NDArray[Any]:
+    """The values of a varied key as a column of the results table (schedules as text)."""
+    if name in SCHEDULE_KEYS:
+        return np.array([schedule_literal(v) for v in values], dtype=str)
+    return np.asarray(values)
+
 
 DISTRIBUTIONS = ("uniform", "normal", "loguniform", "choice")
 _LEAF_KEYS = {"start", "stop", "num", "values", "dist"}
@@ -272,11 +284,13 @@ class SweepSpec:
                 cols[r.name] = np.asarray(vals, dtype=object)
         for target, source in self.links.items():
             cols[target] = cols[source]
-        return {k: _tidy(v) for k, v in cols.items()}, seeds
+        return {k: _tidy(k, v) for k, v in cols.items()}, seeds
 
 
-def _tidy(col: NDArray[Any]) -> NDArray[Any]:
-    """Numeric object columns become float64; others stay as they are."""
+def _tidy(name: str, col: NDArray[Any]) -> NDArray[Any]:
+    """Numeric object columns become float64, schedules stay tuples, others text."""
+    if name in SCHEDULE_KEYS:
+        return col
     if all(isinstance(v, int | float) and not isinstance(v, bool) for v in col.tolist()):
         return col.astype(np.float64)
     return col.astype(str)
@@ -303,6 +317,8 @@ def _grid_axis(name: str, v: Any) -> GridAxis:
             raise ConfigError(where, "values must be a non-empty list")
         key = key_for(name)
         return GridAxis(name=name, values=tuple(key.parse(name, x) for x in values))
+    if name in SCHEDULE_KEYS:
+        raise ConfigError(where, "a schedule is varied with {values = [...]} only")
     missing = {"start", "stop", "num"} - set(v)
     if missing:
         raise ConfigError(
@@ -338,6 +354,10 @@ def _random_field(name: str, v: Any) -> RandomField:
     missing = [k for k in need[dist] if k not in v]
     if missing:
         raise ConfigError(where, f"dist = {dist!r} needs {', '.join(need[dist])}")
+    if name in SCHEDULE_KEYS and dist != "choice":
+        raise ConfigError(
+            f"{where}.dist", f"a schedule is drawn with dist = 'choice' only, got {dist!r}"
+        )
     if dist == "choice":
         values = v["values"]
         if not isinstance(values, list) or not values:
@@ -445,6 +465,8 @@ def replay_command(spec: SweepSpec, row: Mapping[str, Any], seed: int, out: str 
 
 
 def _literal(v: Any) -> str:
+    if isinstance(v, tuple | list):  # a schedule
+        return schedule_literal(v)
     if isinstance(v, float | np.floating):
         return repr(float(v))
     if isinstance(v, int | np.integer):
