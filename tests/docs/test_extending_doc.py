@@ -17,6 +17,8 @@ from ringnav.errors import ConfigError
 from ringnav.references import Circle, Ring
 from ringnav.references.registry import REFERENCE_KINDS, reference_kind
 from ringnav.scenarios import load_scenario
+from ringnav.scenarios.build import build_loop, build_reference
+from ringnav.scenarios.schema import key_for
 
 DOC = Path(__file__).resolve().parents[2] / "docs" / "EXTENDING.md"
 
@@ -81,3 +83,19 @@ def test_batch_refuses_a_kind_without_kernel(example: dict[str, object]) -> None
         pack_module._code("reference.kind", "spiral")
     with pytest.raises(ConfigError, match=r"reference\.kind"):
         pack(load_scenario("fig2"), {"reference.kind": ["ellipse"]})
+
+
+def test_the_registry_entry_is_a_choice_of_the_scenario_key(example: dict[str, object]) -> None:
+    # One entry, no other edit: the key's choices, the builder and the start follow it.
+    assert "ellipse" in key_for("reference.kind").choices
+    sc = load_scenario("fig3", ["reference.kind=ellipse", "sim.t_final=0.2"])
+    ref = build_reference(sc)
+    assert isinstance(ref, example["Ellipse"])  # type: ignore[arg-type]
+    loop = build_loop(sc)
+    assert loop.s0.shape == (1,)
+    np.testing.assert_allclose(loop.s0[0], np.arctan2(sc["robot.y0"], sc["robot.x0"]))
+
+
+def test_an_unregistered_kind_is_refused_by_the_scenario() -> None:
+    with pytest.raises(ConfigError, match=r"reference\.kind: must be one of 'vdp', 'circle'"):
+        load_scenario("fig2", ["reference.kind=ellipse"])

@@ -1,23 +1,29 @@
 """Reference kinds by name: what ``reference.kind`` may be, and how each is built.
 
-One entry per kind: a builder from the scenario's ``reference.*`` values to a
-:class:`~ringnav.references.base.Reference`, and the code of the kind in the
-batch kernels (``None``: the batch engine does not simulate it and refuses it
-with a clear error). :func:`ringnav.scenarios.build.build_reference` and
-:func:`ringnav.batch.pack` look kinds up here; an unknown name is a
-:class:`~ringnav.errors.ConfigError` naming the known ones. See
-``docs/EXTENDING.md`` for adding a kind.
+One entry per kind: a builder from the scenario's values to a
+:class:`~ringnav.references.base.Reference`, the reference's start state, and
+the code of the kind in the batch kernels (``None``: the batch engine does not
+simulate it and refuses it with a clear error). This is the one list of kinds:
+the choices of the scenario key ``reference.kind`` are :data:`REFERENCE_NAMES`
+(a live view of :data:`REFERENCE_KINDS`), and
+:func:`ringnav.scenarios.build.build_reference`,
+:func:`~ringnav.scenarios.build.reference_start` and :func:`ringnav.batch.pack`
+look kinds up here; an unknown name is a :class:`~ringnav.errors.ConfigError`
+naming the known ones. See ``docs/EXTENDING.md`` for adding a kind.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
-from typing import Any, Protocol
+from typing import Any, Protocol, overload
 
 from ringnav.errors import ConfigError
-from ringnav.references.base import Reference
+from ringnav.references.base import FloatArray, Reference
 from ringnav.references.circle import Circle
+from ringnav.references.exit import RingExit
+from ringnav.references.governor import GovernedVanDerPol
+from ringnav.references.lanes import LaneChangingVanDerPol
 from ringnav.references.ring import Ring
 from ringnav.references.vdp import VanDerPol
 
@@ -31,6 +37,10 @@ class Values(Protocol):
     def __getitem__(self, key: str, /) -> Any: ...
 
 
+#: ``start(values, reference, (x, y) of the robot) -> the reference's start state``.
+Start = Callable[[Values, Any, tuple[float, float]], FloatArray]
+
+
 @dataclass(frozen=True, slots=True, kw_only=True)
 class ReferenceKind:
     """How to build one kind of reference.
@@ -40,12 +50,23 @@ class ReferenceKind:
     build : callable
         ``build(values) -> Reference``; ``values[key]`` is the scenario value of
         ``reference.<key>`` (and any other ``section.key``).
+    start : callable
+        ``start(values, reference, robot_xy) -> state``: the start state of the
+        reference ``build`` returned, for a robot starting at ``robot_xy``.
     batch_code : int or None
         The kind's code in the batch kernels, or None if they do not simulate it.
     """
 
     build: Callable[[Values], Reference]
+    start: Start
     batch_code: int | None = None
+
+
+def _get(values: Values, key: str, default: Any) -> Any:
+    try:
+        return values[key]
+    except KeyError:  # a plain dict without the key
+        return default
 
 
 def _ring(values: Values) -> dict[str, Any]:
@@ -58,19 +79,107 @@ def _ring(values: Values) -> dict[str, Any]:
     return {"ring": ring}
 
 
+def _maneuvers(values: Values) -> tuple[Any, Any]:
+    """``(lanes, exit_angle)`` of ``[maneuver]`` (none when the values have no such keys)."""
+    return _get(values, "maneuver.lanes", ()), _get(values, "maneuver.exit_angle", None)
+
+
+def _vdp(values: Values) -> Reference:
+    """The VdP reference, governed, or changing lanes and/or exiting (``[maneuver]``)."""
+    vdp = VanDerPol(mu=values["reference.mu"], eps=values["reference.eps"], **_ring(values))
+    v_max, omega_max = (
+        _get(values, "reference.v_max", 0.0),
+        _get(values, "reference.omega_max", 0.0),
+    )
+    lanes, exit_angle = _maneuvers(values)
+    if v_max or omega_max:
+        if lanes or exit_angle is not None:
+            raise ConfigError(
+                "maneuver", "lane changes and exits are not available with the speed governor yet"
+            )
+        return GovernedVanDerPol(oscillator=vdp, v_max=v_max or None, omega_max=omega_max or None)
+    circulate: VanDerPol | LaneChangingVanDerPol = vdp
+    if lanes:
+        circulate = LaneChangingVanDerPol.from_radii(
+            base=vdp, schedule=lanes, duration=values["maneuver.lane_change_time"]
+        )
+    if exit_angle is None:
+        return circulate
+    return RingExit(
+        ring=circulate,
+        angle=exit_angle,
+        after=values["maneuver.exit_after"],
+        ramp=values["maneuver.exit_ramp"],
+    )
+
+
+def _vdp_start(values: Values, ref: Any, robot_xy: tuple[float, float]) -> FloatArray:
+    """The VdP state at ``(reference.x0, reference.y0)``, inside a maneuver's state."""
+    x0, y0 = values["reference.x0"], values["reference.y0"]
+    if isinstance(ref, RingExit):
+        ring = ref.ring.base if isinstance(ref.ring, LaneChangingVanDerPol) else ref.ring
+        return ref.initial_state(ring.initial_state(x0, y0))
+    if isinstance(ref, LaneChangingVanDerPol):
+        return ref.base.initial_state(x0, y0)
+    return ref.initial_state(x0, y0)
+
+
+def _circle(values: Values) -> Reference:
+    lanes, exit_angle = _maneuvers(values)
+    if lanes or exit_angle is not None:
+        raise ConfigError(
+            "maneuver", "lane changes and exits need reference.kind = 'vdp', not 'circle'"
+        )
+    return Circle(rate=values["reference.mu"], **_ring(values))
+
+
+def _circle_start(values: Values, ref: Any, robot_xy: tuple[float, float]) -> FloatArray:
+    """The circle's phase: ``reference.phase``, or the robot's polar angle (``nearest``)."""
+    phase = values["reference.phase"]
+    if phase == "nearest":
+        phase = ref.nearest_phase(*robot_xy)
+    return ref.initial_state(float(phase))
+
+
 REFERENCE_KINDS: dict[str, ReferenceKind] = {
-    "vdp": ReferenceKind(
-        build=lambda v: VanDerPol(mu=v["reference.mu"], eps=v["reference.eps"], **_ring(v)),
-        batch_code=BATCH_VDP,
-    ),
-    "circle": ReferenceKind(
-        build=lambda v: Circle(rate=v["reference.mu"], **_ring(v)), batch_code=BATCH_CIRCLE
-    ),
+    "vdp": ReferenceKind(build=_vdp, start=_vdp_start, batch_code=BATCH_VDP),
+    "circle": ReferenceKind(build=_circle, start=_circle_start, batch_code=BATCH_CIRCLE),
 }
 
 
+class KindNames(Sequence[str]):
+    """The names of the registered kinds, in order, read live from :data:`REFERENCE_KINDS`
+    (the choices of ``reference.kind``: a kind registered later is a valid choice)."""
+
+    def __init__(self, kinds: dict[str, ReferenceKind]) -> None:
+        self._kinds = kinds
+
+    @overload
+    def __getitem__(self, i: int) -> str: ...
+    @overload
+    def __getitem__(self, i: slice) -> Sequence[str]: ...
+    def __getitem__(self, i: int | slice) -> str | Sequence[str]:
+        return tuple(self._kinds)[i]
+
+    def __len__(self) -> int:
+        return len(self._kinds)
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(tuple(self._kinds))
+
+    def __contains__(self, name: object) -> bool:
+        return name in self._kinds
+
+    def __repr__(self) -> str:
+        return repr(tuple(self._kinds))
+
+
+#: The choices of ``reference.kind``.
+REFERENCE_NAMES = KindNames(REFERENCE_KINDS)
+
+
 def register_reference(name: str, kind: ReferenceKind) -> None:
-    """Add (or replace) the reference kind ``name``."""
+    """Add (or replace) the reference kind ``name``: also a choice of ``reference.kind``."""
     REFERENCE_KINDS[name] = kind
 
 

@@ -22,18 +22,9 @@ from ringnav.plants.disturbances import (
     Sinusoidal,
 )
 from ringnav.references.base import FloatArray, Reference
-from ringnav.references.circle import Circle
-from ringnav.references.exit import RingExit
-from ringnav.references.governor import GovernedVanDerPol
-from ringnav.references.lanes import LaneChangingVanDerPol
+from ringnav.references.registry import reference_kind
 from ringnav.references.ring import Ring
-from ringnav.references.vdp import VanDerPol
-from ringnav.scenarios.config import (
-    CircleReference,
-    RandomDisturbance,
-    SinusoidDisturbance,
-    VdpReference,
-)
+from ringnav.scenarios.config import RandomDisturbance, SinusoidDisturbance
 from ringnav.scenarios.loader import Scenario
 from ringnav.sim.loop import ClosedLoop, SimConfig
 
@@ -52,57 +43,18 @@ def final_ring(sc: Scenario) -> Ring:
 
 
 def build_reference(sc: Scenario) -> Reference:
-    """The reference generator of ``[reference]``."""
-    ring = build_ring(sc)
-    kind = sc.config.reference.select()
-    maneuver = sc.config.maneuver
-    if isinstance(kind, CircleReference):
-        if maneuver.active:
-            raise ConfigError(
-                "maneuver", "lane changes and exits need reference.kind = 'vdp', not 'circle'"
-            )
-        return Circle(rate=kind.mu, ring=ring)
-    vdp = VanDerPol(mu=kind.mu, eps=kind.eps, ring=ring)
-    if kind.governed:
-        if maneuver.active:
-            raise ConfigError(
-                "maneuver", "lane changes and exits are not available with the speed governor yet"
-            )
-        return GovernedVanDerPol(
-            oscillator=vdp, v_max=kind.v_max or None, omega_max=kind.omega_max or None
-        )
-    circulate: VanDerPol | LaneChangingVanDerPol = vdp
-    if maneuver.lanes:
-        circulate = LaneChangingVanDerPol.from_radii(
-            base=vdp, schedule=maneuver.lanes, duration=maneuver.lane_change_time
-        )
-    if maneuver.exit_angle is None:
-        return circulate
-    return RingExit(
-        ring=circulate,
-        angle=maneuver.exit_angle,
-        after=maneuver.exit_after,
-        ramp=maneuver.exit_ramp,
-    )
+    """The reference generator of ``[reference]`` and ``[maneuver]``: the builder of
+    ``reference.kind`` in :mod:`ringnav.references.registry`, after the typed checks
+    of ``[reference]`` (a VdP start, no governor on a circle)."""
+    build_ring(sc)
+    sc.config.reference.select()
+    return reference_kind(sc.config.reference.kind).build(sc)
 
 
 def reference_start(sc: Scenario, ref: Reference, robot_xy: tuple[float, float]) -> FloatArray:
-    """Initial reference state: VdP from (x0, y0); circle from its phase or the nearest point."""
-    kind = sc.config.reference.select()
-    if isinstance(ref, Circle):
-        assert isinstance(kind, CircleReference)
-        phase = kind.phase
-        if phase == "nearest":
-            phase = ref.nearest_phase(*robot_xy)
-        return ref.initial_state(float(phase))
-    assert isinstance(kind, VdpReference)
-    if isinstance(ref, RingExit):
-        ring = ref.ring.base if isinstance(ref.ring, LaneChangingVanDerPol) else ref.ring
-        return ref.initial_state(ring.initial_state(kind.x0, kind.y0))
-    if isinstance(ref, LaneChangingVanDerPol):
-        return ref.base.initial_state(kind.x0, kind.y0)
-    assert isinstance(ref, VanDerPol | GovernedVanDerPol)
-    return ref.initial_state(kind.x0, kind.y0)
+    """Initial reference state (the registry entry's ``start``): VdP from (x0, y0);
+    circle from its phase or the nearest point."""
+    return reference_kind(sc.config.reference.kind).start(sc, ref, robot_xy)
 
 
 def build_disturbance(sc: Scenario) -> Disturbance:

@@ -9,7 +9,7 @@ into ``section.field``.
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import field, fields
 from typing import Any
@@ -27,7 +27,7 @@ def setting(
     kind: str,
     default: Any = REQUIRED,
     doc: str = "",
-    choices: tuple[str, ...] = (),
+    choices: Sequence[str] = (),
     *,
     unset: bool = False,
 ) -> Any:
@@ -42,14 +42,17 @@ def setting(
         The value when the file does not give one; ``REQUIRED`` for none.
     doc : str
         Meaning and unit, as ``ringnav scenarios --keys`` prints them.
-    choices : tuple of str
-        The allowed values of a ``choice``.
+    choices : sequence of str
+        The allowed values of a ``choice``: a tuple, or a live view such as
+        :data:`ringnav.references.registry.REFERENCE_NAMES` (kept as it is).
     unset : bool
         For a key without a default that only some uses need (the VdP start, the
         paper's numbers): the field is ``None`` when the file does not give it,
         instead of leaving the whole section unset.
     """
-    meta = {"key": Key(kind, default, doc, tuple(choices))}
+    meta = {
+        "key": Key(kind, default, doc, tuple(choices) if isinstance(choices, list) else choices)
+    }
     if default is not REQUIRED:
         return field(default=default, metadata=meta)
     if unset:

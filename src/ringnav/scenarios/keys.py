@@ -11,7 +11,7 @@ from __future__ import annotations
 import ast
 import math
 import operator
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -28,7 +28,7 @@ class Key:
     kind: str  # "number" | "int" | "str" | "choice" | "phase" | "bool"
     default: Any = REQUIRED
     doc: str = ""
-    choices: tuple[str, ...] = ()
+    choices: Sequence[str] = ()
 
     def parse(self, field: str, value: Any) -> Any:
         """Check and convert ``value``; raise :class:`ConfigError` naming ``field``."""

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 from typing import Any, ClassVar, Literal
 
 from ringnav.errors import ConfigError
+from ringnav.references.registry import REFERENCE_NAMES
 from ringnav.scenarios.fields import NOT_SET, Pair, not_negative, setting
 
 # --- descriptive sections ------------------------------------------------------------------
@@ -96,9 +97,7 @@ class ReferenceSection:
 
     SECTION: ClassVar[str] = "reference"
 
-    kind: Literal["vdp", "circle"] = setting(
-        "choice", "vdp", "reference generator", ("vdp", "circle")
-    )
+    kind: str = setting("choice", "vdp", "reference generator", REFERENCE_NAMES)
     mu: float = setting("number", doc="angular rate on the cycle, rad/s (> 0); the circle's rate")
     eps: float = setting("number", 0.8, "VdP radial attraction, 1/(m^2 s) (> 0)")
     rho: float = setting("number", doc="ring radius, m (> 0)")
@@ -121,8 +120,15 @@ class ReferenceSection:
         for name in ("v_max", "omega_max"):
             not_negative(name, getattr(self, name), " (0 turns the governor off)")
 
-    def select(self) -> VdpReference | CircleReference:
-        """The typed view of ``kind``; a VdP reference needs its start ``(x0, y0)``."""
+    def select(self) -> VdpReference | CircleReference | None:
+        """The typed view of ``kind``; a VdP reference needs its start ``(x0, y0)``.
+
+        ``None`` for a kind registered beyond the two built-in ones: its registry
+        entry reads and checks the values it uses
+        (:mod:`ringnav.references.registry`).
+        """
+        if self.kind not in ("vdp", "circle"):
+            return None
         if self.kind == "circle":
             if self.v_max or self.omega_max:
                 raise ConfigError(
