@@ -27,49 +27,20 @@ from ringnav.references.lanes import LaneChangingVanDerPol
 from ringnav.references.registry import batch_codes, reference_kind
 from ringnav.references.ring import Ring
 from ringnav.references.vdp import VanDerPol
-from ringnav.scenarios.engines import BATCH, check_batch, check_engine
+from ringnav.scenarios.engines import BATCH, DESCRIPTIVE, check_batch, check_engine
 from ringnav.scenarios.loader import Scenario
-from ringnav.scenarios.schema import key_for
+from ringnav.scenarios.schema import SCHEMA, key_for
 from ringnav.sim.loop import SimConfig
 
-#: Keys a batch may vary per member (``sim.*`` is shared by the whole batch).
-MEMBER_KEYS: tuple[str, ...] = (
-    "reference.kind",
-    "reference.mu",
-    "reference.eps",
-    "reference.rho",
-    "reference.direction",
-    "reference.x0",
-    "reference.y0",
-    "reference.cx",
-    "reference.cy",
-    "reference.phase",
-    "reference.v_max",
-    "reference.omega_max",
-    "robot.x0",
-    "robot.y0",
-    "robot.theta0",
-    "controller.k1",
-    "controller.k2",
-    "controller.k3",
-    "controller.ks",
-    "controller.sign",
-    "controller.phi",
-    "controller.observer_gain",
-    "disturbance.kind",
-    "disturbance.d1_amplitude",
-    "disturbance.d1_frequency",
-    "disturbance.d1_phase",
-    "disturbance.d2_amplitude",
-    "disturbance.d2_frequency",
-    "disturbance.d2_phase",
-    "disturbance.hold",
-    "disturbance.seed",
-    "maneuver.lanes",
-    "maneuver.lane_change_time",
-    "maneuver.exit_angle",
-    "maneuver.exit_after",
-    "maneuver.exit_ramp",
+#: Keys a batch may vary per member: those the batch engine models (``engines.BATCH``),
+#: in schema order, but ``sim.*`` and ``plant.kind`` (shared by the whole batch) and
+#: ``disturbance.function`` (the kernels run the built-in kinds only).
+MEMBER_KEYS: tuple[str, ...] = tuple(
+    key
+    for key in (f"{section}.{name}" for section, names in SCHEMA.items() for name in names)
+    if BATCH.models(key)
+    and key.partition(".")[0] not in (*DESCRIPTIVE, "sim", "plant")
+    and key != "disturbance.function"
 )
 #: A schedule per member (a tuple of ``(t_start, rho)`` pairs), not a number.
 _SCHEDULES = ("maneuver.lanes",)

@@ -134,6 +134,45 @@ def exit_params(p):  # type: ignore[no-untyped-def]
     return p[EXIT_ON] > 0.5, p[EXIT_ANGLE], p[EXIT_AFTER], p[EXIT_RAMP]
 
 
+def member_params(p):  # type: ignore[no-untyped-def]
+    """Every parameter of a packed row, as the tuples :func:`sample` and :func:`period`
+    read: reference, law, disturbance, lanes, input limits, ring exit."""
+    return (
+        reference_params(p), law_params(p), disturbance_params(p), lane_params(p),
+        limit_params(p), exit_params(p),
+    )  # fmt: skip
+
+
+def sample(m, x, y, th, sa, sb, t, dt, radius, drift, pred, ex):  # type: ignore[no-untyped-def]
+    """One control sample of the member ``m`` (:func:`member_params`) at time ``t``:
+    ``(healthy, x_r, y_r, theta_r, v_r, omega_r, e1, e2, e3, v, omega, drift, pred)``,
+    the inputs after the robot's limits."""
+    vdp, gov, mu, eps, rho, cx, cy, sgn, vmax, wmax = m[0]
+    k1, k2, k3, ks, mode, phi, gain = m[1]
+    lane, lanes, _ = m[3]
+    rho_t, rate = lane_state(lane, t, rho, lanes)
+    xr, yr, thr, vr, wr, e1, e2, e3, v, om, drift, pred = control(
+        vdp, gov, lane, x, y, th, sa, sb, cx, cy, mu, eps, rho_t, rate, sgn, vmax, wmax, k1,
+        k2, k3, ks, mode, phi, dt, True, gain, drift, pred, exit_reference(m[5], ex),
+    )  # fmt: skip
+    v, om = limited(v, om, m[4][0], m[4][1])
+    ok = healthy(x, y, th, v, om, xr, yr, radius, dt)
+    return ok, xr, yr, thr, vr, wr, e1, e2, e3, v, om, drift, pred
+
+
+def period(m, x, y, th, sa, sb, v, om, t, h, sub, table, tstart, tlen, ex):  # type: ignore[no-untyped-def]
+    """The member ``m`` over one control period from ``t`` with ``(v, omega)`` held
+    (:func:`ringnav.batch.closed_loop.advance`): ``(x, y, theta, sa, sb, exit state)``."""
+    vdp, gov, mu, eps, rho, cx, cy, sgn, vmax, wmax = m[0]
+    dkind, a1, a2, w1, w2, p1, p2, hold = m[2]
+    lane, lanes, _ = m[3]
+    return advance(
+        x, y, th, sa, sb, v, om, t, h, sub, vdp, gov, lane,
+        (cx, cy, mu, eps, rho, sgn, vmax, wmax, lanes),
+        dkind, a1, a2, w1, w2, p1, p2, hold, table, tstart, tlen, m[5], ex,
+    )  # fmt: skip
+
+
 def run_member(p, q0, s0, table, tstart, tlen, n, dt, sub, radius, m_out, f_out):  # type: ignore[no-untyped-def]
     """Simulate one member and write its metrics row ``m_out`` and final state ``f_out``.
 
@@ -152,11 +191,9 @@ def run_member(p, q0, s0, table, tstart, tlen, n, dt, sub, radius, m_out, f_out)
     n, dt, sub, radius
         Control periods, period (s), RK4 steps per period, divergence radius (m).
     """
-    vdp, gov, mu, eps, rho, cx, cy, sgn, vmax, wmax = reference_params(p)
-    k1, k2, k3, ks, mode, phi, gain = law_params(p)
-    dkind, a1, a2, w1, w2, p1, p2, hold = disturbance_params(p)
-    lane, lanes, ring = lane_params(p)
-    lim_on, lim = limit_params(p)
+    m = member_params(p)
+    vdp, cx, cy = m[0][0], m[0][5], m[0][6]
+    ring = m[3][2]
     drift = 0.0
     pred = NAN
     h = dt / sub
@@ -167,8 +204,7 @@ def run_member(p, q0, s0, table, tstart, tlen, n, dt, sub, radius, m_out, f_out)
     th = q0[2]
     sa = s0[0]
     sb = s0[1]
-    xp = exit_params(p)
-    ex = exit_start(xp, sa, sb, cx, cy)
+    ex = exit_start(m[5], sa, sb, cx, cy)
 
     pk = (-math.inf, -math.inf, -math.inf, -math.inf, -math.inf, -math.inf)
     ult_e1 = -math.inf
@@ -189,13 +225,10 @@ def run_member(p, q0, s0, table, tstart, tlen, n, dt, sub, radius, m_out, f_out)
 
     for k in range(n + 1):
         t = k * dt
-        rho_t, rate = lane_state(lane, t, rho, lanes)
-        xr, yr, _, _, _, e1, e2, e3, v, om, drift, pred = control(
-            vdp, gov, lane, x, y, th, sa, sb, cx, cy, mu, eps, rho_t, rate, sgn, vmax, wmax, k1,
-            k2, k3, ks, mode, phi, dt, True, gain, drift, pred, exit_reference(xp, ex),
-        )  # fmt: skip
-        v, om = limited(v, om, lim_on, lim)
-        if not healthy(x, y, th, v, om, xr, yr, radius, dt):
+        ok, _, _, _, _, _, e1, e2, e3, v, om, drift, pred = sample(
+            m, x, y, th, sa, sb, t, dt, radius, drift, pred, ex
+        )
+        if not ok:
             died_at = t
             last_out = n
             break
@@ -224,11 +257,9 @@ def run_member(p, q0, s0, table, tstart, tlen, n, dt, sub, radius, m_out, f_out)
             final = (ae1, ae2, ae3, rerr)
             break
         # Zero-order hold of (v, om); RK4 of robot and reference between samples.
-        x, y, th, sa, sb, ex = advance(
-            x, y, th, sa, sb, v, om, t, h, sub, vdp, gov, lane,
-            (cx, cy, mu, eps, rho, sgn, vmax, wmax, lanes),
-            dkind, a1, a2, w1, w2, p1, p2, hold, table, tstart, tlen, xp, ex,
-        )  # fmt: skip
+        x, y, th, sa, sb, ex = period(
+            m, x, y, th, sa, sb, v, om, t, h, sub, table, tstart, tlen, ex
+        )
 
     swept = (ang_prev + corr) - ang_first
     iae = (iae_pos, c_pos, iae_e3, c_e3)
@@ -263,11 +294,8 @@ def run_record(p, q0, s0, table, tstart, tlen, n, dt, sub, radius, every, rec): 
     continuous as :func:`ringnav.sim.simulate` records them. Returns the time of
     divergence (NaN when the run completed); the rows from that sample on stay NaN.
     """
-    vdp, gov, mu, eps, rho, cx, cy, sgn, vmax, wmax = reference_params(p)
-    k1, k2, k3, ks, mode, phi, gain = law_params(p)
-    dkind, a1, a2, w1, w2, p1, p2, hold = disturbance_params(p)
-    lane, lanes, _ = lane_params(p)
-    lim_on, lim = limit_params(p)
+    m = member_params(p)
+    dkind, a1, a2, w1, w2, p1, p2, hold = m[2]
     drift = 0.0
     pred = NAN
     h = dt / sub
@@ -276,19 +304,15 @@ def run_record(p, q0, s0, table, tstart, tlen, n, dt, sub, radius, every, rec): 
     th = q0[2]
     sa = s0[0]
     sb = s0[1]
-    xp = exit_params(p)
-    ex = exit_start(xp, sa, sb, cx, cy)
+    ex = exit_start(m[5], sa, sb, m[0][5], m[0][6])
     th_c = th
     thr_c = NAN
     for k in range(n + 1):
         t = k * dt
-        rho_t, rate = lane_state(lane, t, rho, lanes)
-        xr, yr, thr, vr, wr, e1, e2, e3, v, om, drift, pred = control(
-            vdp, gov, lane, x, y, th, sa, sb, cx, cy, mu, eps, rho_t, rate, sgn, vmax, wmax, k1,
-            k2, k3, ks, mode, phi, dt, True, gain, drift, pred, exit_reference(xp, ex),
-        )  # fmt: skip
-        v, om = limited(v, om, lim_on, lim)
-        if not healthy(x, y, th, v, om, xr, yr, radius, dt):
+        ok, xr, yr, thr, vr, wr, e1, e2, e3, v, om, drift, pred = sample(
+            m, x, y, th, sa, sb, t, dt, radius, drift, pred, ex
+        )
+        if not ok:
             return t
         d1, d2 = disturbance(t, dkind, a1, a2, w1, w2, p1, p2, hold, table, tstart, tlen)
         th_c = continued(th, th_c)
@@ -312,11 +336,9 @@ def run_record(p, q0, s0, table, tstart, tlen, n, dt, sub, radius, every, rec): 
             row[14] = d2
         if k == n:
             break
-        x, y, th, sa, sb, ex = advance(
-            x, y, th, sa, sb, v, om, t, h, sub, vdp, gov, lane,
-            (cx, cy, mu, eps, rho, sgn, vmax, wmax, lanes),
-            dkind, a1, a2, w1, w2, p1, p2, hold, table, tstart, tlen, xp, ex,
-        )  # fmt: skip
+        x, y, th, sa, sb, ex = period(
+            m, x, y, th, sa, sb, v, om, t, h, sub, table, tstart, tlen, ex
+        )
     return NAN
 
 
