@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import importlib
+from collections.abc import Iterator, Mapping
+from contextlib import contextmanager
 from types import ModuleType
 
 
@@ -17,6 +19,24 @@ class ConfigError(ValueError):
         self.field = field
         self.detail = message
         super().__init__(f"{field}: {message}")
+
+
+@contextmanager
+def prefixed(section: str, rename: Mapping[str, str] | None = None) -> Iterator[None]:
+    """Re-raise a :class:`ConfigError` that names a bare field as ``section.field``.
+
+    Models name their own fields (``rho: must be > 0, got -1``); whoever builds a
+    model from scenario keys adds the section (``reference.rho: ...``). ``rename``
+    maps a model's field to its key where the two differ (``{"rate": "mu"}``). An
+    error that already names a ``section.key`` passes unchanged.
+    """
+    try:
+        yield
+    except ConfigError as exc:
+        if "." in exc.field:
+            raise
+        name = (rename or {}).get(exc.field, exc.field)
+        raise ConfigError(f"{section}.{name}", exc.detail) from None
 
 
 def require_positive(field: str, value: float) -> None:

@@ -179,6 +179,15 @@ def test_lane_schedules_the_kernels_do_not_hold_are_marked_invalid() -> None:
     assert res.errors[1] == ""
 
 
+def test_exits_the_reference_model_refuses_are_marked_invalid() -> None:
+    base = load_scenario("exit", ["sim.t_final=0.5"])
+    cols = {"maneuver.exit_ramp": [0.0, 1.0, 1.0], "reference.kind": ["vdp", "vdp", "circle"]}
+    res = simulate_batch(pack(base, cols), backend="numpy")
+    assert list(res.status) == [STATUS_INVALID, STATUS_OK, STATUS_INVALID]
+    assert res.errors[0] == "maneuver.exit_ramp: must be > 0, got 0.0"
+    assert res.errors[2].startswith("maneuver.exit_angle: exits need reference.kind = 'vdp'")
+
+
 def test_invalid_member_is_marked_not_raised() -> None:
     base = load_scenario("fig2", ["sim.t_final=0.5"])
     xs = np.array([1.0, 0.0, -2.0])

@@ -3,6 +3,8 @@ import pytest
 
 from ringnav.errors import ConfigError
 from ringnav.references import Circle, Ring
+from ringnav.scenarios import load_scenario
+from ringnav.scenarios.build import build_reference
 
 
 @pytest.mark.parametrize(("direction", "sign"), [("cw", -1.0), ("ccw", 1.0)])
@@ -31,6 +33,8 @@ def test_phase_is_wrapped() -> None:
     assert float(c.normalize(np.array([7.0]))[0]) == pytest.approx(7.0 - 2 * np.pi)
 
 
-def test_rate_validated_under_the_scenario_name() -> None:
-    with pytest.raises(ConfigError, match=r"reference\.mu"):
+def test_rate_validated_under_its_own_name_and_the_scenario_key() -> None:
+    with pytest.raises(ConfigError, match=r"^rate: must be > 0"):
         Circle(rate=0.0, ring=Ring(rho=1.0))
+    with pytest.raises(ConfigError, match=r"^reference\.mu: must be > 0, got 0\.0$"):
+        build_reference(load_scenario("fig2", ["reference.kind=circle", "reference.mu=0"]))

@@ -31,16 +31,16 @@ def test_lane_change_turn_rate_is_the_heading_derivative(direction: str) -> None
 
 
 def test_lane_schedule_validation() -> None:
-    with pytest.raises(ConfigError, match=r"maneuver\.lanes"):
+    with pytest.raises(ConfigError, match=r"^schedule: "):
         LaneChangingVanDerPol.from_radii(base=BASE, schedule=((3.0, 2.6), (4.0, 1.7)), duration=3.0)
-    with pytest.raises(ConfigError, match=r"maneuver\.lanes"):
+    with pytest.raises(ConfigError, match=r"^schedule: "):
         LaneChangingVanDerPol.from_radii(base=BASE, schedule=((3.0, -1.0),), duration=3.0)
     # Lanes are rings around the same centre, in the same direction.
     moved = Ring(cx=1.0, rho=2.6)
-    with pytest.raises(ConfigError, match=r"maneuver\.lanes"):
+    with pytest.raises(ConfigError, match=r"^schedule: "):
         LaneChangingVanDerPol(base=BASE, schedule=((3.0, moved),), duration=3.0)
     reverse = Ring(rho=2.6, direction="ccw")
-    with pytest.raises(ConfigError, match=r"maneuver\.lanes"):
+    with pytest.raises(ConfigError, match=r"^schedule: "):
         LaneChangingVanDerPol(base=BASE, schedule=((3.0, reverse),), duration=3.0)
 
 
@@ -100,3 +100,25 @@ def test_maneuvers_need_the_vdp_reference() -> None:
 
     with pytest.raises(ConfigError, match="maneuver"):
         build_loop(load_scenario("fig4-fair", ["maneuver.exit_angle=0"]))
+
+
+@pytest.mark.parametrize(
+    ("sets", "message"),
+    [
+        (["maneuver.exit_ramp=0"], "maneuver.exit_ramp: must be > 0, got 0.0"),
+        (["maneuver.exit_after=-1"], "maneuver.exit_after: must be >= 0, got -1.0"),
+        (
+            ["maneuver.lanes=[[1, 2.5]]", "maneuver.lane_change_time=0"],
+            "maneuver.lane_change_time: must be > 0, got 0.0",
+        ),
+        (["maneuver.lanes=[[1, -2.5]]"], "maneuver.lanes: must be > 0, got -2.5"),
+    ],
+)
+def test_the_loader_names_the_scenario_key_of_a_model_field(sets: list[str], message: str) -> None:
+    # RingExit and LaneChangingVanDerPol name their own fields (ramp, duration, schedule);
+    # built from a scenario, the message names the key.
+    from ringnav.scenarios import build_loop
+
+    with pytest.raises(ConfigError) as info:
+        build_loop(load_scenario("exit", sets))
+    assert str(info.value) == message

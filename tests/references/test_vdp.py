@@ -26,7 +26,7 @@ def test_theorem1_converges_to_radius_rho(direction: str, start: tuple[float, fl
 def test_centre_is_an_equilibrium_and_refused_as_start(direction: str) -> None:
     ref = VanDerPol(mu=1.0, eps=0.8, ring=Ring(cx=1.0, cy=2.0, rho=2.0, direction=direction))
     assert np.all(ref.rhs(0.0, np.array([1.0, 2.0])) == 0.0)
-    with pytest.raises(ConfigError, match=r"reference\.x0.*unstable equilibrium"):
+    with pytest.raises(ConfigError, match=r"^x0: .*unstable equilibrium"):
         ref.initial_state(1.0, 2.0)
 
 
@@ -88,12 +88,12 @@ def test_signals_heading_is_tangent_from_atan2() -> None:
 @pytest.mark.parametrize(
     ("field", "kwargs", "ring_kwargs"),
     [
-        ("reference.mu", {"mu": 0.0}, {}),
-        ("reference.eps", {"eps": -1.0}, {}),
-        ("reference.rho", {}, {"rho": float("nan")}),
-        ("reference.cx", {}, {"cx": float("inf")}),
-        ("reference.cy", {}, {"cy": "0"}),
-        ("reference.direction", {}, {"direction": "up"}),
+        ("mu", {"mu": 0.0}, {}),
+        ("eps", {"eps": -1.0}, {}),
+        ("rho", {}, {"rho": float("nan")}),
+        ("cx", {}, {"cx": float("inf")}),
+        ("cy", {}, {"cy": "0"}),
+        ("direction", {}, {"direction": "up"}),
     ],
 )
 def test_validation_names_the_field(field: str, kwargs: dict, ring_kwargs: dict) -> None:
@@ -106,7 +106,7 @@ def test_validation_names_the_field(field: str, kwargs: dict, ring_kwargs: dict)
 def test_ring_is_required_and_typed() -> None:
     with pytest.raises(ConfigError) as info:
         VanDerPol(mu=1.0, eps=0.8, ring=2.0)  # type: ignore[arg-type]
-    assert info.value.field == "reference.ring"
+    assert info.value.field == "ring"
 
 
 def test_ring_helpers() -> None:

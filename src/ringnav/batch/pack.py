@@ -19,12 +19,12 @@ from numpy.typing import ArrayLike, NDArray
 
 from ringnav.angles import wrap
 from ringnav.batch import layout as L
-from ringnav.errors import ConfigError
+from ringnav.errors import ConfigError, prefixed
 from ringnav.plants.disturbances import PiecewiseConstantRandom
 from ringnav.references.base import FloatArray
 from ringnav.references.exit import RingExit
 from ringnav.references.lanes import LaneChangingVanDerPol
-from ringnav.references.registry import batch_codes, reference_kind
+from ringnav.references.registry import EXIT_KEYS, LANE_KEYS, batch_codes, reference_kind
 from ringnav.references.ring import Ring
 from ringnav.references.vdp import VanDerPol
 from ringnav.scenarios.engines import BATCH, DESCRIPTIVE, check_batch, check_engine
@@ -379,11 +379,12 @@ def _lane_error(c: Mapping[str, NDArray[Any]], i: int, lanes: Any) -> str:
         )
     try:  # the checks of the reference model (start times, radii, duration)
         ring = Ring(cx=float(c["reference.cx"][i]), cy=float(c["reference.cy"][i]), rho=1.0)
-        LaneChangingVanDerPol.from_radii(
-            base=VanDerPol(mu=1.0, eps=1.0, ring=ring),
-            schedule=lanes,
-            duration=float(c["maneuver.lane_change_time"][i]),
-        )
+        with prefixed("maneuver", LANE_KEYS):
+            LaneChangingVanDerPol.from_radii(
+                base=VanDerPol(mu=1.0, eps=1.0, ring=ring),
+                schedule=lanes,
+                duration=float(c["maneuver.lane_change_time"][i]),
+            )
     except ConfigError as exc:
         return str(exc)
     return ""
@@ -396,12 +397,13 @@ def _exit_error(c: Mapping[str, NDArray[Any]], i: int) -> str:
     if c["reference.v_max"][i] > 0 or c["reference.omega_max"][i] > 0:
         return "maneuver.exit_angle: exits are not available with the speed governor yet"
     try:  # the checks of the reference model (angle, earliest time, ramp)
-        RingExit(
-            ring=VanDerPol(mu=1.0, eps=1.0, ring=Ring(cx=0.0, cy=0.0, rho=1.0)),
-            angle=float(c["maneuver.exit_angle"][i]),
-            after=float(c["maneuver.exit_after"][i]),
-            ramp=float(c["maneuver.exit_ramp"][i]),
-        )
+        with prefixed("maneuver", EXIT_KEYS):
+            RingExit(
+                ring=VanDerPol(mu=1.0, eps=1.0, ring=Ring(cx=0.0, cy=0.0, rho=1.0)),
+                angle=float(c["maneuver.exit_angle"][i]),
+                after=float(c["maneuver.exit_after"][i]),
+                ramp=float(c["maneuver.exit_ramp"][i]),
+            )
     except ConfigError as exc:
         return str(exc)
     return ""

@@ -54,8 +54,8 @@ class Circle:
     ring: Ring
 
     def __post_init__(self) -> None:
-        require_positive("reference.mu", self.rate)
-        require_ring("reference.ring", self.ring)
+        require_positive("rate", self.rate)
+        require_ring("ring", self.ring)
 
     @property
     def state_dim(self) -> int:
@@ -68,7 +68,7 @@ class Circle:
 
     def initial_state(self, phase: float) -> FloatArray:
         """The state at a given start phase, rad."""
-        require_finite("reference.phase", phase)
+        require_finite("phase", phase)
         return np.array([float(wrap(phase))], dtype=np.float64)
 
     def rhs(self, t: float | FloatArray, state: FloatArray) -> FloatArray:

@@ -85,9 +85,9 @@ class RingExit:
     ramp: float = 1.0
 
     def __post_init__(self) -> None:
-        require_finite("maneuver.exit_angle", self.angle)
-        require_nonnegative("maneuver.exit_after", self.after)
-        require_positive("maneuver.exit_ramp", self.ramp)
+        require_finite("angle", self.angle)
+        require_nonnegative("after", self.after)
+        require_positive("ramp", self.ramp)
 
     @property
     def state_dim(self) -> int:

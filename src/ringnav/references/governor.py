@@ -79,9 +79,9 @@ class GovernedVanDerPol:
 
     def __post_init__(self) -> None:
         if self.v_max is not None:
-            require_positive("reference.v_max", self.v_max)
+            require_positive("v_max", self.v_max)
         if self.omega_max is not None:
-            require_positive("reference.omega_max", self.omega_max)
+            require_positive("omega_max", self.omega_max)
 
     @property
     def ring(self) -> Ring:

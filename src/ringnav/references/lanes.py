@@ -114,31 +114,31 @@ class LaneChangingVanDerPol:
         """Lanes given as ``(t_start, rho_new)`` pairs (``maneuver.lanes``) around ``base.ring``."""
         lanes = []
         for t_start, rho in schedule:
-            require_positive("maneuver.lanes", rho)
+            require_positive("schedule", rho)
             lanes.append((t_start, base.ring.with_radius(rho)))
         return cls(base=base, schedule=tuple(lanes), duration=duration)
 
     def __post_init__(self) -> None:
-        require_positive("maneuver.lane_change_time", self.duration)
+        require_positive("duration", self.duration)
         last = -np.inf
         for t_start, ring in self.schedule:
-            require_finite("maneuver.lanes", t_start)
+            require_finite("schedule", t_start)
             if not isinstance(ring, Ring):
-                raise ConfigError("maneuver.lanes", f"each lane must be a Ring, got {ring!r}")
+                raise ConfigError("schedule", f"each lane must be a Ring, got {ring!r}")
             if (ring.cx, ring.cy, ring.direction) != (
                 self.base.ring.cx,
                 self.base.ring.cy,
                 self.base.ring.direction,
             ):
                 raise ConfigError(
-                    "maneuver.lanes",
+                    "schedule",
                     f"lanes share the centre and direction of {self.base.ring}, got {ring}",
                 )
             if t_start < last + self.duration:
                 raise ConfigError(
-                    "maneuver.lanes",
-                    f"lane changes must start at increasing times at least "
-                    f"maneuver.lane_change_time = {self.duration} s apart, got {self.schedule}",
+                    "schedule",
+                    f"lane changes must start at increasing times at least the lane-change "
+                    f"duration ({self.duration} s) apart, got {self.schedule}",
                 )
             last = t_start
 

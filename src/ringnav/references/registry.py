@@ -18,7 +18,7 @@ from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any, Protocol, overload
 
-from ringnav.errors import ConfigError
+from ringnav.errors import ConfigError, prefixed
 from ringnav.references.base import FloatArray, Reference
 from ringnav.references.circle import Circle
 from ringnav.references.exit import RingExit
@@ -62,6 +62,13 @@ class ReferenceKind:
     batch_code: int | None = None
 
 
+#: The ``[maneuver]`` keys of the lane-change model's fields and of the ring exit's.
+LANE_KEYS = {"schedule": "lanes", "duration": "lane_change_time"}
+EXIT_KEYS = {"angle": "exit_angle", "after": "exit_after", "ramp": "exit_ramp"}
+#: The circle's rate is ``reference.mu``.
+CIRCLE_KEYS = {"rate": "mu"}
+
+
 def _get(values: Values, key: str, default: Any) -> Any:
     try:
         return values[key]
@@ -70,12 +77,13 @@ def _get(values: Values, key: str, default: Any) -> Any:
 
 
 def _ring(values: Values) -> dict[str, Any]:
-    ring = Ring(
-        rho=values["reference.rho"],
-        cx=values["reference.cx"],
-        cy=values["reference.cy"],
-        direction=values["reference.direction"],
-    )
+    with prefixed("reference"):
+        ring = Ring(
+            rho=values["reference.rho"],
+            cx=values["reference.cx"],
+            cy=values["reference.cy"],
+            direction=values["reference.direction"],
+        )
     return {"ring": ring}
 
 
@@ -86,7 +94,9 @@ def _maneuvers(values: Values) -> tuple[Any, Any]:
 
 def _vdp(values: Values) -> Reference:
     """The VdP reference, governed, or changing lanes and/or exiting (``[maneuver]``)."""
-    vdp = VanDerPol(mu=values["reference.mu"], eps=values["reference.eps"], **_ring(values))
+    ring = _ring(values)
+    with prefixed("reference"):
+        vdp = VanDerPol(mu=values["reference.mu"], eps=values["reference.eps"], **ring)
     v_max, omega_max = (
         _get(values, "reference.v_max", 0.0),
         _get(values, "reference.omega_max", 0.0),
@@ -97,31 +107,37 @@ def _vdp(values: Values) -> Reference:
             raise ConfigError(
                 "maneuver", "lane changes and exits are not available with the speed governor yet"
             )
-        return GovernedVanDerPol(oscillator=vdp, v_max=v_max or None, omega_max=omega_max or None)
+        with prefixed("reference"):
+            return GovernedVanDerPol(
+                oscillator=vdp, v_max=v_max or None, omega_max=omega_max or None
+            )
     circulate: VanDerPol | LaneChangingVanDerPol = vdp
     if lanes:
-        circulate = LaneChangingVanDerPol.from_radii(
-            base=vdp, schedule=lanes, duration=values["maneuver.lane_change_time"]
-        )
+        with prefixed("maneuver", LANE_KEYS):
+            circulate = LaneChangingVanDerPol.from_radii(
+                base=vdp, schedule=lanes, duration=values["maneuver.lane_change_time"]
+            )
     if exit_angle is None:
         return circulate
-    return RingExit(
-        ring=circulate,
-        angle=exit_angle,
-        after=values["maneuver.exit_after"],
-        ramp=values["maneuver.exit_ramp"],
-    )
+    with prefixed("maneuver", EXIT_KEYS):
+        return RingExit(
+            ring=circulate,
+            angle=exit_angle,
+            after=values["maneuver.exit_after"],
+            ramp=values["maneuver.exit_ramp"],
+        )
 
 
 def _vdp_start(values: Values, ref: Any, robot_xy: tuple[float, float]) -> FloatArray:
     """The VdP state at ``(reference.x0, reference.y0)``, inside a maneuver's state."""
     x0, y0 = values["reference.x0"], values["reference.y0"]
-    if isinstance(ref, RingExit):
-        ring = ref.ring.base if isinstance(ref.ring, LaneChangingVanDerPol) else ref.ring
-        return ref.initial_state(ring.initial_state(x0, y0))
-    if isinstance(ref, LaneChangingVanDerPol):
-        return ref.base.initial_state(x0, y0)
-    return ref.initial_state(x0, y0)
+    with prefixed("reference"):
+        if isinstance(ref, RingExit):
+            ring = ref.ring.base if isinstance(ref.ring, LaneChangingVanDerPol) else ref.ring
+            return ref.initial_state(ring.initial_state(x0, y0))
+        if isinstance(ref, LaneChangingVanDerPol):
+            return ref.base.initial_state(x0, y0)
+        return ref.initial_state(x0, y0)
 
 
 def _circle(values: Values) -> Reference:
@@ -130,7 +146,9 @@ def _circle(values: Values) -> Reference:
         raise ConfigError(
             "maneuver", "lane changes and exits need reference.kind = 'vdp', not 'circle'"
         )
-    return Circle(rate=values["reference.mu"], **_ring(values))
+    ring = _ring(values)
+    with prefixed("reference", CIRCLE_KEYS):
+        return Circle(rate=values["reference.mu"], **ring)
 
 
 def _circle_start(values: Values, ref: Any, robot_xy: tuple[float, float]) -> FloatArray:
@@ -138,7 +156,8 @@ def _circle_start(values: Values, ref: Any, robot_xy: tuple[float, float]) -> Fl
     phase = values["reference.phase"]
     if phase == "nearest":
         phase = ref.nearest_phase(*robot_xy)
-    return ref.initial_state(float(phase))
+    with prefixed("reference"):
+        return ref.initial_state(float(phase))
 
 
 REFERENCE_KINDS: dict[str, ReferenceKind] = {

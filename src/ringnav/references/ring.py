@@ -33,10 +33,10 @@ class Ring:
     direction: Direction = "cw"
 
     def __post_init__(self) -> None:
-        require_positive("reference.rho", self.rho)
-        require_finite("reference.cx", self.cx)
-        require_finite("reference.cy", self.cy)
-        require_choice("reference.direction", self.direction, DIRECTIONS)
+        require_positive("rho", self.rho)
+        require_finite("cx", self.cx)
+        require_finite("cy", self.cy)
+        require_choice("direction", self.direction, DIRECTIONS)
 
     @property
     def sign(self) -> float:

@@ -99,9 +99,9 @@ class VanDerPol:
     ring: Ring
 
     def __post_init__(self) -> None:
-        require_positive("reference.mu", self.mu)
-        require_positive("reference.eps", self.eps)
-        require_ring("reference.ring", self.ring)
+        require_positive("mu", self.mu)
+        require_positive("eps", self.eps)
+        require_ring("ring", self.ring)
 
     @property
     def state_dim(self) -> int:
@@ -110,11 +110,11 @@ class VanDerPol:
 
     def initial_state(self, x0: float, y0: float) -> FloatArray:
         """The state at ``(x0, y0)``; the centre (the unstable equilibrium) is refused."""
-        require_finite("reference.x0", x0)
-        require_finite("reference.y0", y0)
+        require_finite("x0", x0)
+        require_finite("y0", y0)
         if np.hypot(x0 - self.ring.cx, y0 - self.ring.cy) <= 1e-9 * self.ring.rho:
             raise ConfigError(
-                "reference.x0",
+                "x0",
                 f"the reference starts at the ring centre ({self.ring.cx}, {self.ring.cy}), the "
                 "oscillator's unstable equilibrium, and would never move; start it "
                 "anywhere else",

@@ -13,7 +13,7 @@ import numpy as np
 from ringnav.controllers.law import SlidingModeController
 from ringnav.controllers.observer import ImplicitWithObserver
 from ringnav.controllers.sliding_mode import SlidingModeGains
-from ringnav.errors import ConfigError
+from ringnav.errors import ConfigError, prefixed
 from ringnav.plants.disturbances import (
     Disturbance,
     FunctionDisturbance,
@@ -32,7 +32,8 @@ from ringnav.sim.loop import ClosedLoop, SimConfig
 def build_ring(sc: Scenario) -> Ring:
     """The ring of ``[reference]`` (the first lane when there are lane changes)."""
     cfg = sc.config.reference
-    return Ring(cx=cfg.cx, cy=cfg.cy, rho=cfg.rho, direction=cfg.direction)
+    with prefixed("reference"):
+        return Ring(cx=cfg.cx, cy=cfg.cy, rho=cfg.rho, direction=cfg.direction)
 
 
 def final_ring(sc: Scenario) -> Ring:

@@ -31,8 +31,8 @@ from collections.abc import Mapping
 from dataclasses import MISSING, dataclass, field, fields
 from typing import Any, TypeVar
 
-from ringnav.errors import ConfigError
-from ringnav.scenarios.fields import NOT_SET, prefixed, section_keys, setting
+from ringnav.errors import ConfigError, prefixed
+from ringnav.scenarios.fields import NOT_SET, section_keys, setting
 from ringnav.scenarios.keys import REQUIRED, Key
 from ringnav.scenarios.replica_sections import (
     EstimatorSection,

@@ -9,8 +9,7 @@ into ``section.field``.
 
 from __future__ import annotations
 
-from collections.abc import Iterator, Sequence
-from contextlib import contextmanager
+from collections.abc import Sequence
 from dataclasses import field, fields
 from typing import Any
 
@@ -63,17 +62,6 @@ def setting(
 def section_keys(cls: type) -> dict[str, Key]:
     """The scenario keys of a section dataclass, in field order."""
     return {f.name: f.metadata["key"] for f in fields(cls)}
-
-
-@contextmanager
-def prefixed(section: str) -> Iterator[None]:
-    """Re-raise a :class:`ConfigError` that names a bare field as ``section.field``."""
-    try:
-        yield
-    except ConfigError as exc:
-        if "." in exc.field:
-            raise
-        raise ConfigError(f"{section}.{exc.field}", exc.detail) from None
 
 
 def not_negative(name: str, value: float, why: str = "") -> None:

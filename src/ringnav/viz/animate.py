@@ -20,7 +20,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Polygon
 from PIL import Image
 
-from ringnav.errors import ConfigError, require_choice
+from ringnav.errors import ConfigError, prefixed, require_choice
 from ringnav.io.timeseries import read_timeseries
 from ringnav.references.ring import Ring
 from ringnav.viz.figures import draw_ring
@@ -201,12 +201,13 @@ def animate_run_dir(
         if not isinstance(values, dict):
             raise ConfigError("run_dir", f"{meta} is not a JSON object")
         if all(f"reference.{k}" in values for k in ("cx", "cy", "rho")):
-            ring = Ring(
-                cx=values["reference.cx"],
-                cy=values["reference.cy"],
-                rho=values["reference.rho"],
-                direction=values.get("reference.direction", "cw"),
-            )
+            with prefixed("reference"):
+                ring = Ring(
+                    cx=values["reference.cx"],
+                    cy=values["reference.cy"],
+                    rho=values["reference.rho"],
+                    direction=values.get("reference.direction", "cw"),
+                )
         title = str(values.get("scenario.name", title))
     target = run_dir / RENDERERS[renderer] if path is None else Path(path)
     draw = animate
