@@ -81,6 +81,21 @@ MEMBERS = [
             "controller.phi=0.05",
         ],
     ),
+    # The ring exit: alone, after lane changes with the observer, counter-clockwise.
+    ("exit", [T6, "maneuver.exit_after=2"]),
+    (
+        "exit",
+        [
+            T6,
+            "maneuver.exit_angle=1.5",
+            "maneuver.exit_after=1",
+            "maneuver.exit_ramp=0.5",
+            "maneuver.lanes=[[0.5, 2.5]]",
+            "maneuver.lane_change_time=1",
+            "controller.observer_gain=1",
+        ],
+    ),
+    ("exit", [T6, "maneuver.exit_angle=-2", "reference.direction=ccw", "controller.sign=explicit"]),
 ]
 
 
@@ -162,6 +177,15 @@ def test_lane_schedules_the_kernels_do_not_hold_are_marked_invalid() -> None:
     assert "at most 4 lane changes" in res.errors[0]
     assert res.errors[2].startswith("maneuver.lanes: lane changes must start")
     assert res.errors[1] == ""
+
+
+def test_exits_the_reference_model_refuses_are_marked_invalid() -> None:
+    base = load_scenario("exit", ["sim.t_final=0.5"])
+    cols = {"maneuver.exit_ramp": [0.0, 1.0, 1.0], "reference.kind": ["vdp", "vdp", "circle"]}
+    res = simulate_batch(pack(base, cols), backend="numpy")
+    assert list(res.status) == [STATUS_INVALID, STATUS_OK, STATUS_INVALID]
+    assert res.errors[0] == "maneuver.exit_ramp: must be > 0, got 0.0"
+    assert res.errors[2].startswith("maneuver.exit_angle: exits need reference.kind = 'vdp'")
 
 
 def test_invalid_member_is_marked_not_raised() -> None:

@@ -19,53 +19,28 @@ from numpy.typing import ArrayLike, NDArray
 
 from ringnav.angles import wrap
 from ringnav.batch import layout as L
-from ringnav.errors import ConfigError
+from ringnav.errors import ConfigError, prefixed
 from ringnav.plants.disturbances import PiecewiseConstantRandom
 from ringnav.references.base import FloatArray
+from ringnav.references.exit import RingExit
 from ringnav.references.lanes import LaneChangingVanDerPol
-from ringnav.references.registry import batch_codes, reference_kind
+from ringnav.references.registry import EXIT_KEYS, LANE_KEYS, batch_codes, reference_kind
 from ringnav.references.ring import Ring
 from ringnav.references.vdp import VanDerPol
-from ringnav.scenarios.engines import BATCH, check_batch, check_engine
+from ringnav.scenarios.engines import BATCH, DESCRIPTIVE, check_batch, check_engine
 from ringnav.scenarios.loader import Scenario
-from ringnav.scenarios.schema import key_for
+from ringnav.scenarios.schema import SCHEMA, key_for
 from ringnav.sim.loop import SimConfig
 
-#: Keys a batch may vary per member (``sim.*`` is shared by the whole batch).
-MEMBER_KEYS: tuple[str, ...] = (
-    "reference.kind",
-    "reference.mu",
-    "reference.eps",
-    "reference.rho",
-    "reference.direction",
-    "reference.x0",
-    "reference.y0",
-    "reference.cx",
-    "reference.cy",
-    "reference.phase",
-    "reference.v_max",
-    "reference.omega_max",
-    "robot.x0",
-    "robot.y0",
-    "robot.theta0",
-    "controller.k1",
-    "controller.k2",
-    "controller.k3",
-    "controller.ks",
-    "controller.sign",
-    "controller.phi",
-    "controller.observer_gain",
-    "disturbance.kind",
-    "disturbance.d1_amplitude",
-    "disturbance.d1_frequency",
-    "disturbance.d1_phase",
-    "disturbance.d2_amplitude",
-    "disturbance.d2_frequency",
-    "disturbance.d2_phase",
-    "disturbance.hold",
-    "disturbance.seed",
-    "maneuver.lanes",
-    "maneuver.lane_change_time",
+#: Keys a batch may vary per member: those the batch engine models (``engines.BATCH``),
+#: in schema order, but ``sim.*`` and ``plant.kind`` (shared by the whole batch) and
+#: ``disturbance.function`` (the kernels run the built-in kinds only).
+MEMBER_KEYS: tuple[str, ...] = tuple(
+    key
+    for key in (f"{section}.{name}" for section, names in SCHEMA.items() for name in names)
+    if BATCH.models(key)
+    and key.partition(".")[0] not in (*DESCRIPTIVE, "sim", "plant")
+    and key != "disturbance.function"
 )
 #: A schedule per member (a tuple of ``(t_start, rho)`` pairs), not a number.
 _SCHEDULES = ("maneuver.lanes",)
@@ -255,6 +230,7 @@ def pack(
     )
     params[governed, L.REF_KIND] = L.REF_GOVERNED
     _pack_lanes(c, params)
+    _pack_exit(c, params)
     q0 = np.stack((c["robot.x0"], c["robot.y0"], c["robot.theta0"]), axis=-1)
     s0 = _reference_start(c, params, q0)
     table, start, length = _tables(c, params, config.t_final, errors)
@@ -309,6 +285,16 @@ def _pack_lanes(c: Mapping[str, NDArray[Any]], params: FloatArray) -> None:
             t_start, rho = lanes[j] if j < len(lanes) else (0.0, last)
             params[i, L.LANE_T + j] = t_start
             params[i, L.LANE_R + j] = rho
+
+
+def _pack_exit(c: Mapping[str, NDArray[Any]], params: FloatArray) -> None:
+    """The ring exit of each VdP member that has one (``maneuver.exit_angle`` set)."""
+    angle = c["maneuver.exit_angle"]
+    on = np.isfinite(angle) & np.isin(params[:, L.REF_KIND], (L.REF_VDP, L.REF_LANES))
+    params[on, L.EXIT_ON] = 1.0
+    params[on, L.EXIT_ANGLE] = angle[on]
+    params[on, L.EXIT_AFTER] = c["maneuver.exit_after"][on]
+    params[on, L.EXIT_RAMP] = c["maneuver.exit_ramp"][on]
 
 
 def _validate(c: Mapping[str, NDArray[Any]], n: int) -> list[str]:
@@ -372,6 +358,8 @@ def _validate(c: Mapping[str, NDArray[Any]], n: int) -> list[str]:
     for m, lanes in enumerate(c["maneuver.lanes"].tolist()):
         if lanes:
             errors[m] = errors[m] or _lane_error(c, m, lanes)
+    for i in np.flatnonzero(np.isfinite(c["maneuver.exit_angle"])):
+        errors[i] = errors[i] or _exit_error(c, int(i))
     seeds = c["disturbance.seed"]
     for i in np.flatnonzero((kind == "random") & ~((seeds >= 0) & (seeds == np.floor(seeds)))):
         errors[i] = errors[i] or f"disturbance.seed: must be an integer >= 0, got {seeds[i]!r}"
@@ -391,11 +379,31 @@ def _lane_error(c: Mapping[str, NDArray[Any]], i: int, lanes: Any) -> str:
         )
     try:  # the checks of the reference model (start times, radii, duration)
         ring = Ring(cx=float(c["reference.cx"][i]), cy=float(c["reference.cy"][i]), rho=1.0)
-        LaneChangingVanDerPol.from_radii(
-            base=VanDerPol(mu=1.0, eps=1.0, ring=ring),
-            schedule=lanes,
-            duration=float(c["maneuver.lane_change_time"][i]),
-        )
+        with prefixed("maneuver", LANE_KEYS):
+            LaneChangingVanDerPol.from_radii(
+                base=VanDerPol(mu=1.0, eps=1.0, ring=ring),
+                schedule=lanes,
+                duration=float(c["maneuver.lane_change_time"][i]),
+            )
+    except ConfigError as exc:
+        return str(exc)
+    return ""
+
+
+def _exit_error(c: Mapping[str, NDArray[Any]], i: int) -> str:
+    """Why member ``i`` cannot take the ring exit, or ``""``."""
+    if c["reference.kind"][i] != "vdp":
+        return "maneuver.exit_angle: exits need reference.kind = 'vdp', not 'circle'"
+    if c["reference.v_max"][i] > 0 or c["reference.omega_max"][i] > 0:
+        return "maneuver.exit_angle: exits are not available with the speed governor yet"
+    try:  # the checks of the reference model (angle, earliest time, ramp)
+        with prefixed("maneuver", EXIT_KEYS):
+            RingExit(
+                ring=VanDerPol(mu=1.0, eps=1.0, ring=Ring(cx=0.0, cy=0.0, rho=1.0)),
+                angle=float(c["maneuver.exit_angle"][i]),
+                after=float(c["maneuver.exit_after"][i]),
+                ramp=float(c["maneuver.exit_ramp"][i]),
+            )
     except ConfigError as exc:
         return str(exc)
     return ""

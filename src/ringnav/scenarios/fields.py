@@ -9,8 +9,7 @@ into ``section.field``.
 
 from __future__ import annotations
 
-from collections.abc import Iterator
-from contextlib import contextmanager
+from collections.abc import Sequence
 from dataclasses import field, fields
 from typing import Any
 
@@ -27,7 +26,7 @@ def setting(
     kind: str,
     default: Any = REQUIRED,
     doc: str = "",
-    choices: tuple[str, ...] = (),
+    choices: Sequence[str] = (),
     *,
     unset: bool = False,
 ) -> Any:
@@ -42,14 +41,17 @@ def setting(
         The value when the file does not give one; ``REQUIRED`` for none.
     doc : str
         Meaning and unit, as ``ringnav scenarios --keys`` prints them.
-    choices : tuple of str
-        The allowed values of a ``choice``.
+    choices : sequence of str
+        The allowed values of a ``choice``: a tuple, or a live view such as
+        :data:`ringnav.references.registry.REFERENCE_NAMES` (kept as it is).
     unset : bool
         For a key without a default that only some uses need (the VdP start, the
         paper's numbers): the field is ``None`` when the file does not give it,
         instead of leaving the whole section unset.
     """
-    meta = {"key": Key(kind, default, doc, tuple(choices))}
+    meta = {
+        "key": Key(kind, default, doc, tuple(choices) if isinstance(choices, list) else choices)
+    }
     if default is not REQUIRED:
         return field(default=default, metadata=meta)
     if unset:
@@ -60,17 +62,6 @@ def setting(
 def section_keys(cls: type) -> dict[str, Key]:
     """The scenario keys of a section dataclass, in field order."""
     return {f.name: f.metadata["key"] for f in fields(cls)}
-
-
-@contextmanager
-def prefixed(section: str) -> Iterator[None]:
-    """Re-raise a :class:`ConfigError` that names a bare field as ``section.field``."""
-    try:
-        yield
-    except ConfigError as exc:
-        if "." in exc.field:
-            raise
-        raise ConfigError(f"{section}.{exc.field}", exc.detail) from None
 
 
 def not_negative(name: str, value: float, why: str = "") -> None:

@@ -14,7 +14,7 @@ from ringnav.io.outdir import atomic_path
 from ringnav.io.parquet import relabel
 from ringnav.provenance import netcdf_attributes, provenance
 from ringnav.sweep.chunks import chunk_path
-from ringnav.sweep.spec import SweepSpec
+from ringnav.sweep.spec import SweepSpec, table_column
 from ringnav.units import TEXT, unit_of
 
 
@@ -60,7 +60,7 @@ def grid_dataset(spec: SweepSpec, table: Any, record: Mapping[str, Any] | None =
 
     dims = [a.name for a in spec.grid]
     shape = spec.shape
-    coords = {a.name: np.asarray(a.values) for a in spec.grid}
+    coords = {a.name: table_column(a.name, a.values) for a in spec.grid}
     data: dict[str, Any] = {}
     for name in (*[m for m in METRICS if m != "circulation"], "circulation", "status", "seed"):
         col = table[name].to_numpy()
