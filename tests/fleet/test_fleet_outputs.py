@@ -64,3 +64,12 @@ def test_merge_times_the_entering_robot_and_spares_the_circulating_ones() -> Non
     assert np.all(heard[:4] == 1.0)  # the four circulating robots are heard throughout
     assert heard[4, 0] == 0.0  # the entering one joins later
     assert heard[4, -1] == 1.0
+
+
+def test_the_fleet_figure_labels_every_axis_with_its_unit() -> None:
+    from ringnav.viz.fleet import fleet_figure
+    from ringnav.viz.layout import unreadable
+
+    sets = ["sim.t_final=1.0", "sim.dt=0.02", "sim.max_step=0.02", "fleet.n=3"]
+    result = run_fleet(load_scenario("fleet-splay", sets))
+    assert unreadable(fleet_figure(result)) == []

@@ -36,8 +36,8 @@ def fleet_figure(result: FleetResult) -> Figure:
         ax.plot([x, x + 1.5 * traj.radius * np.cos(th)], [y, y + 1.5 * traj.radius * np.sin(th)],
                 color="k", lw=0.8)  # fmt: skip
     ax.set_aspect("equal")
-    ax.set_xlabel("x (m)")
-    ax.set_ylabel("y (m)")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
     ax.set_title(f"{traj.n_robots} robots: paths, final footprints (dotted: safety discs)",
                  fontsize=9)  # fmt: skip
     t = series["t"]
@@ -45,8 +45,8 @@ def fleet_figure(result: FleetResult) -> Figure:
     ax_gap.semilogy(t, np.maximum(series["max_ref_gap_error_deg"], 1e-3), "--",
                     label="references")  # fmt: skip
     ax_gap.axhline(SPACING_TOLERANCE_DEG, color="k", lw=0.8, ls=":", label="$\\pm$2 deg")
-    ax_gap.set_xlabel("t (s)")
-    ax_gap.set_ylabel("largest |gap error| (deg, floored at 1e-3)")
+    ax_gap.set_xlabel("t [s]")
+    ax_gap.set_ylabel("largest |gap error| [deg] (floored at 1e-3)")
     ax_gap.set_title("spacing", fontsize=9)
     ax_gap.legend(fontsize=8)
     ax_d.plot(t, series["min_distance"], label="closest pair")
@@ -54,8 +54,8 @@ def fleet_figure(result: FleetResult) -> Figure:
     if traj.safe_distance is not None:
         ax_d.axhline(traj.safe_distance, color="k", lw=0.8, ls=":",
                      label="safe distance 2 (radius + margin)")  # fmt: skip
-    ax_d.set_xlabel("t (s)")
-    ax_d.set_ylabel("min pairwise distance (m)")
+    ax_d.set_xlabel("t [s]")
+    ax_d.set_ylabel("min pairwise distance [m]")
     finite = series["min_distance"][np.isfinite(series["min_distance"])]
     top = float(np.percentile(finite, 95)) if finite.size else 0.0  # one robot: no pair
     ax_d.set_ylim(0.0, max(top, 3.0 * traj.radius) * 1.2)

@@ -35,8 +35,8 @@ def animate_fleet(
     ax.set_ylim(lo, hi)
     ax.set_aspect("equal")
     ax.tick_params(labelsize=7)
-    ax.set_xlabel("x (m)", fontsize=7)
-    ax.set_ylabel("y (m)", fontsize=7)
+    ax.set_xlabel("x [m]", fontsize=7)
+    ax.set_ylabel("y [m]", fontsize=7)
     a = np.linspace(0.0, 2.0 * np.pi, 300)
     ax.plot(ring.cx + ring.rho * np.cos(a), ring.cy + ring.rho * np.sin(a), "k--", lw=0.6)
     half = None if traj.safe_distance is None else traj.safe_distance / 2.0
