@@ -186,8 +186,8 @@ class ExplorerPage:
             name="plane",
             title="Robot path in the plane: drag the yellow dot to move the start, "
             "the arrow's head to turn it",
-            x_axis_label="x (m)",
-            y_axis_label="y (m)",
+            x_axis_label="x [m]",
+            y_axis_label="y [m]",
             frame_width=560,
             frame_height=560,
             match_aspect=True,
@@ -286,17 +286,17 @@ class ExplorerPage:
         self.handle.on_change("data", self._on_drag)
 
         self.tcursor = ColumnDataSource({"t": [0.0]})
-        err = self._time_plot("Tracking errors", "e1, e2 (m); e3 (rad)", None)
+        err = self._time_plot("Tracking errors", "e1, e2 [m]; e3 [rad]", None)
         for name, colour in zip(("e1", "e2", "e3"), ("#0072B2", "#D55E00", "#009E73"), strict=True):
             err.line(f"t_{name}", name, source=self.series, color=colour, legend_label=name)
-        inputs = self._time_plot("Inputs", "v (m/s); omega (rad/s)", err)
+        inputs = self._time_plot("Inputs", "v [m/s]; omega [rad/s]", err)
         inputs.line(
             "t_v", "v", source=self.series, color="#0072B2", alpha=0.6, legend_label="v (m/s)"
         )
         inputs.line(
             "t_omega", "omega", source=self.series, color="#D55E00", legend_label="omega (rad/s)"
         )
-        lyap = self._time_plot("Lyapunov function", "V", err)
+        lyap = self._time_plot("Lyapunov function", "V [m²]", err)
         lyap.line("t_V", "V", source=self.series, color="#000000", legend_label="V")
         for p in (err, inputs, lyap):
             p.legend.click_policy = "hide"
@@ -421,7 +421,7 @@ class ExplorerPage:
         shared = {"x_range": share.x_range} if share is not None else {}
         p = figure(
             title=title,
-            x_axis_label="t (s)",
+            x_axis_label="t [s]",
             y_axis_label=y_label,
             frame_width=330,
             frame_height=190,
