@@ -50,7 +50,8 @@ def test_a_name_without_a_unit_is_refused_with_the_table_named() -> None:
 
 def test_text_is_the_unit_of_text_values_only() -> None:
     texts = {name for name, unit in UNITS.items() if unit == TEXT}
-    choices = {name for name in SWEEPABLE if key_for(name).kind == "choice"}
+    # choices, and lane schedules (written as the text `--set` reads back)
+    choices = {name for name in SWEEPABLE if key_for(name).kind in ("choice", "schedule")}
     assert texts == TEXT_VALUED | choices
 
 

@@ -155,7 +155,11 @@ _PARAMETERS = {
     "disturbance.d2_phase": "rad",
     "disturbance.hold": "s",
     "disturbance.seed": "1",
+    "maneuver.lanes": TEXT,  # a schedule, written as the text `--set` reads back
     "maneuver.lane_change_time": "s",
+    "maneuver.exit_angle": "rad",
+    "maneuver.exit_after": "s",
+    "maneuver.exit_ramp": "m",
     "sim.t_final": "s",
     "sim.dt": "s",
     "sim.max_step": "s",

@@ -312,7 +312,7 @@ class ControllerNode:
             now = time.monotonic()
             # More than a period late (a stall of this machine): skip the periods that
             # passed, the reference moving on through them, instead of a burst of commands.
-            while start + (k + 1) * dt <= now:
+            while start + (k + 1) * dt <= now and (n_max is None or k < n_max):
                 core.advance(k * dt)
                 k += 1
                 summary.skipped += 1
