@@ -54,7 +54,8 @@ def seen() -> dict[str, list[tuple[float, Any]]]:
     node = ControllerNode(
         sc, node_s, NodeOptions(cmd_vel_stamped=False, duration=4.0, path_seconds=2.0)
     )
-    robot = RobotServer(sc, robot_s, RobotOptions(cmd_vel_stamped=False, duration=4.5))
+    # the robot outlives the node, which starts its clock only once odometry arrives
+    robot = RobotServer(sc, robot_s, RobotOptions(cmd_vel_stamped=False, duration=6.0))
     out: dict[str, Any] = {}
     threads = [
         threading.Thread(target=lambda: out.setdefault("node", node.run())),
