@@ -8,7 +8,6 @@ and the metrics (:mod:`ringnav.fleet.metrics`).
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -19,14 +18,13 @@ from ringnav.fleet.metrics import fleet_series
 from ringnav.io.outdir import RUN_FILES, locked, staged
 from ringnav.jsonio import dumps
 from ringnav.limits import RunEstimate, check_run
+from ringnav.progress import Progress
 from ringnav.provenance import provenance
 from ringnav.results import FleetResult
 from ringnav.scenarios.build import build_ring, build_sim
 from ringnav.scenarios.build_fleet import build_fleet
 from ringnav.scenarios.engines import FLEET, check_engine
 from ringnav.scenarios.loader import Scenario
-
-Progress = Callable[[int, int], None]
 
 #: The files a fleet run owns in its folder (a rerun removes the stale ones).
 FLEET_FILES: tuple[str, ...] = (*RUN_FILES, "fleet.csv", "robot_*.csv")
