@@ -40,16 +40,8 @@ from typing import Any
 import numpy as np
 
 from ringnav.explore.model import Explorer, run_view
+from ringnav.explore.probe import POINT_JS
 
-#: Pixel position of the first point of a named ColumnDataSource on the plane figure.
-POINT_JS = """(name) => {
-  const doc = Bokeh.documents[0];
-  const view = Bokeh.index.get_one(doc.get_model_by_name("plane"));
-  const src = doc.get_model_by_name(name);
-  const box = view.canvas_view.el.getBoundingClientRect();
-  return [box.left + view.frame.x_scale.compute(src.data.x[0]),
-          box.top + view.frame.y_scale.compute(src.data.y[0])];
-}"""
 #: Timestamps of the user's last input, taken by the page itself.
 INPUT_JS = """() => {
   window.addEventListener("pointerup", () => { window.rn_input = performance.now(); }, true);

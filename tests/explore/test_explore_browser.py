@@ -10,20 +10,11 @@ from typing import Any
 import pytest
 
 from ringnav.cli import main
+from ringnav.explore.probe import POINT_JS
 from ringnav.runner import run
 from ringnav.scenarios.loader import load_scenario
 
 pytestmark = pytest.mark.browser
-
-#: Pixel position of the first point of a named ColumnDataSource on the plane figure.
-POINT_JS = """(name) => {
-  const doc = Bokeh.documents[0];
-  const view = Bokeh.index.get_one(doc.get_model_by_name("plane"));
-  const src = doc.get_model_by_name(name);
-  const box = view.canvas_view.el.getBoundingClientRect();
-  return [box.left + view.frame.x_scale.compute(src.data.x[0]),
-          box.top + view.frame.y_scale.compute(src.data.y[0])];
-}"""
 
 
 def data(page: Any, name: str, column: str) -> list[Any]:

@@ -24,8 +24,10 @@ from bokeh.models import (
     ColorBar,
     ColumnDataSource,
     CustomJS,
+    DataRange1d,
     Div,
     Legend,
+    LinearAxis,
     LinearColorMapper,
     LogColorMapper,
     PointDrawTool,
@@ -286,16 +288,22 @@ class ExplorerPage:
         self.handle.on_change("data", self._on_drag)
 
         self.tcursor = ColumnDataSource({"t": [0.0]})
-        err = self._time_plot("Tracking errors", "e1, e2 [m]; e3 [rad]", None)
-        for name, colour in zip(("e1", "e2", "e3"), ("#0072B2", "#D55E00", "#009E73"), strict=True):
+        err = self._time_plot("Tracking errors", "e1, e2 [m]", None)
+        for name, colour in zip(("e1", "e2"), ("#0072B2", "#D55E00"), strict=True):
             err.line(f"t_{name}", name, source=self.series, color=colour, legend_label=name)
-        inputs = self._time_plot("Inputs", "v [m/s]; omega [rad/s]", err)
-        inputs.line(
-            "t_v", "v", source=self.series, color="#0072B2", alpha=0.6, legend_label="v (m/s)"
-        )
-        inputs.line(
-            "t_omega", "omega", source=self.series, color="#D55E00", legend_label="omega (rad/s)"
-        )
+        # One unit per axis: the heading error on its own axis, on the right.
+        e3 = err.line(
+            "t_e3", "e3", source=self.series, color="#009E73", legend_label="e3 (right axis)",
+            y_range_name="rad",
+        )  # fmt: skip
+        twin_axis(err, "rad", "e3 [rad]", e3)
+        inputs = self._time_plot("Inputs", "v [m/s]", err)
+        inputs.line("t_v", "v", source=self.series, color="#0072B2", alpha=0.6, legend_label="v")
+        omega = inputs.line(
+            "t_omega", "omega", source=self.series, color="#D55E00",
+            legend_label="omega (right axis)", y_range_name="rad",
+        )  # fmt: skip
+        twin_axis(inputs, "rad", "omega [rad/s]", omega)
         lyap = self._time_plot("Lyapunov function", "V [m²]", err)
         lyap.line("t_V", "V", source=self.series, color="#000000", legend_label="V")
         for p in (err, inputs, lyap):
@@ -649,3 +657,10 @@ def _shown(value: Any) -> str:
     if isinstance(value, float):
         return "not reached" if math.isnan(value) else f"{value:.4g}"
     return "" if value is None else str(value)
+
+
+def twin_axis(p: Any, name: str, label: str, renderer: Any) -> None:
+    """A second y axis on the right of ``p``, ranged on ``renderer`` alone (one unit per axis)."""
+    p.extra_y_ranges = {name: DataRange1d(renderers=[renderer])}
+    p.y_range.renderers = [r for r in p.renderers if r is not renderer and hasattr(r, "glyph")]
+    p.add_layout(LinearAxis(y_range_name=name, axis_label=label), "right")
