@@ -11,7 +11,7 @@ robots far apart) the arithmetic is the single-robot numpy engine's, bit for bit
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -23,12 +23,11 @@ from ringnav.errors import ConfigError
 from ringnav.fleet.model import Fleet
 from ringnav.fleet.phase import join_weights
 from ringnav.plants.unicycle import THETA, X, Y, unicycle_rhs
+from ringnav.progress import Progress
 from ringnav.references.base import FloatArray, ReferenceSignals
 from ringnav.sim.loop import SimConfig
 from ringnav.sim.rk4 import rk4_step
 from ringnav.sim.trajectory import SIGNALS, STATUS_DIVERGED, STATUS_OK, Trajectory
-
-Progress = Callable[[int, int], None]
 
 #: The per-robot signals of a fleet run: the single run's, and the fleet's own.
 FLEET_SIGNALS: tuple[str, ...] = (

@@ -48,6 +48,7 @@ from ringnav.errors import ConfigError, require_positive
 from ringnav.estimation.odometry import OdometryParams, apply_batch, init_estimate
 from ringnav.plants.physical import Truth
 from ringnav.plants.robot import Robot, SensorBatch
+from ringnav.progress import Progress
 from ringnav.references.base import FloatArray, Reference, ReferenceSignals
 from ringnav.runtime.limits import DiffDriveLimits, wheel_speeds
 from ringnav.sensors.encoders import EncoderParams
@@ -78,8 +79,6 @@ RUNTIME_SIGNALS: tuple[str, ...] = (
     "wheel_pos_left",
     "wheel_pos_right",
 )
-
-Progress = Callable[[int, int], None]
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
@@ -14,6 +14,7 @@ from ringnav.plants.diffdrive import DiffDriveParams
 from ringnav.plants.physical import KinematicPlant, Plant
 from ringnav.plants.robot import DriveGeometry
 from ringnav.plants.simulated import SimulatedRobot
+from ringnav.progress import Progress
 from ringnav.runtime.limits import AxisLimits, DiffDriveLimits
 from ringnav.runtime.loop import RuntimeConfig, run_runtime
 from ringnav.scenarios.build import build_controller, build_reference, reference_start
@@ -133,7 +134,7 @@ def run_robot(
     sc: Scenario,
     *,
     params: Mapping[str, Any] | None = None,
-    progress: Callable[[int, int], None] | None = None,
+    progress: Progress | None = None,
 ) -> Trajectory:
     """Run a robot-replica scenario through the runtime loop."""
     config = build_runtime_config(sc)

@@ -46,6 +46,7 @@ from ringnav.controllers.law import SlidingModeController
 from ringnav.controllers.sliding_mode import speed_law, turn_rate_law
 from ringnav.errors import ConfigError
 from ringnav.plants.unicycle import THETA, X, Y, unicycle_rhs
+from ringnav.progress import Progress
 from ringnav.references.base import FloatArray, ReferenceSignals
 from ringnav.references.exit import RingExit
 from ringnav.sim.loop import ClosedLoop, SimConfig
@@ -118,7 +119,7 @@ def simulate_filippov(
     config: SimConfig,
     *,
     params: Mapping[str, Any] | None = None,
-    progress: Callable[[int, int], None] | None = None,
+    progress: Progress | None = None,
     max_events: int = 100_000,
 ) -> Trajectory:
     """Filippov solution of the continuous closed loop (1)-(3), (14)-(15), (26)-(27).

@@ -16,7 +16,7 @@ sample index, never a running sum.
 from __future__ import annotations
 
 import logging
-from collections.abc import Callable, Mapping
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
@@ -26,6 +26,7 @@ from ringnav.controllers.errors import E1, E2, E3, body_frame_errors
 from ringnav.errors import ConfigError
 from ringnav.fastmath import ARGUMENT_BOUND
 from ringnav.plants.unicycle import THETA, X, Y, unicycle_rhs
+from ringnav.progress import Progress
 from ringnav.references.base import FloatArray
 from ringnav.sim.loop import ClosedLoop, SimConfig
 from ringnav.sim.rk4 import rk4_step
@@ -33,7 +34,6 @@ from ringnav.sim.trajectory import SIGNALS, STATUS_DIVERGED, STATUS_OK, Trajecto
 
 logger = logging.getLogger(__name__)
 
-Progress = Callable[[int, int], None]
 #: Engines :func:`simulate` may use for a loop.
 ENGINES = ("auto", "kernel", "numpy")
 
