@@ -13,19 +13,21 @@ from ringnav.scenarios import load_scenario
 from ringnav.scenarios.build import build_loop, build_sim
 from ringnav.sim import simulate
 
-RUN = ["fig2", "--set", "sim.t_final=0.5", "--no-figures", "--quiet"]
+RUN = ["fig2", "--set", "sim.t_final=0.5", "--no-figures"]
+QUIET = [*RUN, "--quiet"]
 
 
 def _ringnav(argv: list[str], capsys: pytest.CaptureFixture[str]) -> str:
+    """stderr of a successful command (stdout holds its result lines, if any)."""
     capsys.readouterr()
     assert main(argv) == 0
     out, err = capsys.readouterr()
-    assert out == ""
+    assert "--quiet" not in argv or out == ""
     return err
 
 
 def test_no_log_lines_by_default(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    assert _ringnav(["run", *RUN, "--out", str(tmp_path)], capsys) == ""
+    assert _ringnav(["run", *QUIET, "--out", str(tmp_path)], capsys) == ""
 
 
 @pytest.mark.parametrize("where", ["before", "after"])
@@ -69,3 +71,22 @@ def test_the_library_logs_but_prints_nothing(
     messages = [(r.name, r.getMessage()) for r in caplog.records]
     assert ("ringnav.sim.sampled", "engine: the single-run kernel (200 samples)") in messages
     assert ("ringnav.sim.sampled", "engine: numpy (200 samples; engine='numpy')") in messages
+
+
+@pytest.mark.parametrize("verbose", ["-v", "-vv"])
+def test_quiet_wins_over_verbose(
+    verbose: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    # --quiet with -v: neither log lines nor progress, wherever -v is given.
+    assert _ringnav([verbose, "run", *QUIET, "--out", str(tmp_path / "a")], capsys) == ""
+    assert _ringnav(["run", verbose, *QUIET, "--out", str(tmp_path / "b")], capsys) == ""
+    # ... while -v alone logs (test_v_logs_which_engine_ran) ...
+    assert "ringnav: INFO" in _ringnav([verbose, "run", *RUN, "--out", str(tmp_path / "d")], capsys)
+    # ... and an error is still one line on stderr.
+    bad = ["run", verbose, *QUIET, "--set", "controller.k1=-1", "--out", str(tmp_path / "c")]
+    capsys.readouterr()
+    assert main(bad) == 2
+    out, err = capsys.readouterr()
+    assert out == ""
+    assert err.startswith("ringnav: error: controller.k1")
+    assert err.count("\n") == 1

@@ -424,7 +424,7 @@ def _add_verbose(parser: argparse.ArgumentParser, default: Any) -> None:
         action="count",
         default=default,
         help="log what the library decides (engine, refused keys, sweep chunks, outputs) "
-        "to stderr; -vv also logs the details (limits checked, staging)",
+        "to stderr; -vv also logs the details (limits checked, staging); --quiet wins",
     )
 
 
@@ -485,7 +485,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     try:
         args = _parse(parser, argv)
-        with _logging(args.verbose):
+        # --quiet wins over -v: no progress, no log lines; errors still reach stderr.
+        with _logging(0 if getattr(args, "quiet", False) else args.verbose):
             code: int = args.handler(args)
         sys.stdout.flush()  # a reader that left (`| head`) shows up here, not at exit
     except BrokenPipeError as exc:
