@@ -197,22 +197,27 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
 
 def cmd_benchmark(args: argparse.Namespace) -> int:
     """``ringnav benchmark``: :func:`ringnav.benchmark.benchmark`."""
-    from ringnav.benchmark import METHODS, BenchmarkConfig, benchmark, method_named
+    from ringnav.benchmark import METHODS, benchmark, method_named
+    from ringnav.benchmark.scenario import benchmark_inputs, benchmark_scenario
     from ringnav.io.outdir import checked_out
     from ringnav.progress import echo, progress_bar
+    from ringnav.scenarios.loader import parse_assignment
 
     methods = (
         [method_named(n.strip()) for n in args.methods.split(",")] if args.methods else METHODS
     )
     t0 = time.perf_counter()
     log = (lambda s: None) if args.quiet else echo
-    config = BenchmarkConfig(plant=args.plant, disturbance=args.disturbance)
+    sc = benchmark_scenario(args.plant, args.disturbance)
+    sc = sc.with_overrides(dict(parse_assignment(text) for text in args.set or []))
+    setup, config = benchmark_inputs(sc)  # a key the benchmark does not model: refused here
     with (
         checked_out(args.out),
         progress_bar("benchmark", unit="runs", enabled=not args.quiet) as progress,
     ):
         benchmark(
             Path(args.out),
+            setup=setup,
             config=config,
             methods=methods,
             figures=not args.no_figures,
@@ -370,6 +375,13 @@ def build_parser() -> argparse.ArgumentParser:
         action=_MethodsAction,
         metavar="NAME[,NAME...]|list",
         help="comma-separated subset of the methods (default: all); `list` prints them",
+    )
+    b.add_argument(
+        "--set",
+        action="append",
+        metavar="KEY=VALUE",
+        help="change the set-up through a scenario key, e.g. --set controller.observer_gain=1 "
+        "(repeatable; `ringnav scenarios --engines` shows the keys the benchmark models)",
     )
     b.add_argument("--no-figures", action="store_true", help="skip the PNG plots")
     b.add_argument("--quiet", action="store_true", help="print nothing on success")

@@ -79,12 +79,16 @@ tracking of the VdP reference (with and without a speed governor) against the
 paper's circle, a fair circle, Kanayama's law, guiding-vector-field path
 following and pure pursuit, from 72 starts. Writes CSV and markdown tables and
 overlaid trajectory plots into OUT (docs/BENCHMARKS.md). `--methods list`
-prints every method with one line.""",
+prints every method with one line. `--set KEY=VALUE` changes the ring, the
+oscillator, the governor, the law (gains, sign, observer), the disturbance or
+sim.t_final / sim.dt; any other key is refused before anything runs
+(docs/ENGINES.md).""",
         """\
   ringnav benchmark --methods list
   ringnav benchmark --out results/benchmark
   ringnav benchmark --out out/bench --methods gvf,smc-vdp-gov --no-figures
   ringnav benchmark --out out/bench-d --disturbance fig3
+  ringnav benchmark --out out/bench-o --set controller.observer_gain=1 --disturbance fig3
   ringnav benchmark --out out/bench-robot --plant mujoco    # needs ringnav[physics]""",
     ),
     "scenarios": (

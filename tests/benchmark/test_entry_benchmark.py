@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import csv
+import dataclasses
+import importlib.util
+import json
 from pathlib import Path
 
 import numpy as np
@@ -16,12 +19,15 @@ from ringnav.benchmark import (
     StartSet,
     benchmark,
     method_named,
+    replica_setup,
     run_benchmark,
 )
 from ringnav.benchmark.metrics import run_metrics, saturated
+from ringnav.benchmark.scenario import benchmark_inputs, benchmark_scenario
 from ringnav.cli import main
 from ringnav.controllers.base import InputLimits
 from ringnav.errors import ConfigError
+from ringnav.plants.disturbances import PiecewiseConstantRandom
 from ringnav.references.ring import Ring
 from ringnav.sim.trajectory import SIGNALS, Trajectory
 from ringnav.viz.layout import unreadable
@@ -148,8 +154,6 @@ def test_saturation_detects_the_wheel_limit() -> None:
 
 def test_mujoco_plant_runs_the_methods_on_the_replica() -> None:
     pytest.importorskip("mujoco")
-    from ringnav.benchmark import method_named, replica_setup
-
     setup = replica_setup()
     starts = StartSet(ring=setup.ring, n_directions=1, distances=(2.0,), headings=("along",))
     calls: list[tuple[int, int]] = []
@@ -187,3 +191,90 @@ def test_disturbance_option_reaches_every_run() -> None:
         BenchmarkConfig(disturbance="wind")  # type: ignore[arg-type]
     with pytest.raises(ConfigError, match="plant"):
         BenchmarkConfig(plant="gazebo")  # type: ignore[arg-type]
+
+
+def test_the_benchmark_scenario_is_todays_set_up() -> None:
+    # `ringnav benchmark` without --set runs exactly the bundled set-ups.
+    assert benchmark_inputs(benchmark_scenario()) == (BenchmarkSetup(), BenchmarkConfig())
+    if importlib.util.find_spec("mujoco") is not None:
+        assert benchmark_inputs(benchmark_scenario("mujoco")) == (
+            replica_setup(),
+            BenchmarkConfig(plant="mujoco"),
+        )
+    _, config = benchmark_inputs(benchmark_scenario("kinematic", "fig3"))
+    assert config == BenchmarkConfig(disturbance="fig3")
+    random = {"disturbance.kind": "random", "disturbance.d1_amplitude": 0.1}
+    sc = benchmark_scenario().with_overrides(random)
+    _, config = benchmark_inputs(sc)
+    assert isinstance(config.disturbance_model(), PiecewiseConstantRandom)
+
+
+def _observed(gain: float, plant: str) -> np.ndarray:
+    sc = benchmark_scenario(plant, "fig3" if plant == "kinematic" else "none")  # type: ignore[arg-type]
+    setup, config = benchmark_inputs(
+        sc.with_overrides({"controller.observer_gain": gain, "sim.t_final": 1.0})
+    )
+    starts = StartSet(ring=setup.ring, n_directions=1, distances=(1.5,), headings=("along",))
+    res = run_benchmark(
+        setup=setup,
+        starts=starts,
+        config=dataclasses.replace(config, keep_every=1),
+        methods=[method_named("smc-vdp-gov"), method_named("smc-vdp-gov-explicit")],
+    )
+    # the explicit method has no observer: its run is the same for every gain
+    explicit = res.results["smc-vdp-gov-explicit"]
+    return np.stack([res.results["smc-vdp-gov"].x, explicit.x])
+
+
+@pytest.mark.parametrize("plant", ["kinematic", "mujoco"])
+def test_the_observer_gain_changes_the_benchmark(plant: str) -> None:
+    # The implicit law's drift observer carries its state through the sampled engine
+    # (unicycle) and the runtime loop (replica) alike: its gain changes the run.
+    if plant == "mujoco":
+        pytest.importorskip("mujoco")
+    off, on = _observed(0.0, plant), _observed(1.0, plant)
+    assert np.all(np.isfinite(on))
+    assert np.max(np.abs(on[0] - off[0])) > 1e-6
+    np.testing.assert_array_equal(on[1], off[1])
+
+
+def test_cli_set_changes_the_benchmark_or_refuses_the_key(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    argv = ["benchmark", "--methods", "gvf", "--no-figures", "--quiet"]
+    short = ["--set", "sim.t_final=2", "--set", "sim.dt=0.01"]
+    assert main([*argv, "--out", str(tmp_path / "a"), *short]) == 0
+    assert main([*argv, "--out", str(tmp_path / "b"), *short, "--set", "reference.rho=2.5"]) == 0
+    a = json.loads((tmp_path / "a" / "setup.json").read_text())
+    b = json.loads((tmp_path / "b" / "setup.json").read_text())
+    assert (a["setup"]["ring"]["rho"], b["setup"]["ring"]["rho"]) == (2.0, 2.5)
+    assert b["config"]["t_final"] == 2.0
+    assert (tmp_path / "a" / "summary.csv").read_text() != (
+        tmp_path / "b" / "summary.csv"
+    ).read_text()
+    capsys.readouterr()
+    for key, words in (
+        ("robot.x0=1", "robot.x0: = 1 is not modelled by the benchmark engine"),
+        ("reference.kind=circle", "reference.kind: = 'circle' is not modelled by the benchmark"),
+        ("controller.phi=0.1", "controller.phi: = 0.1 applies to controller.sign = 'saturation'"),
+        ("reference.v_max=0", "reference.v_max: must be > 0"),
+    ):
+        assert main([*argv, "--out", str(tmp_path / "c"), "--set", key]) == 2, key
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1, err
+        assert words in err, err
+    assert not (tmp_path / "c").exists()
+
+
+def test_the_replica_refuses_a_disturbance() -> None:
+    # It used to run the replica undisturbed and say "Disturbance: fig3".
+    with pytest.raises(ConfigError, match="disturbed by its physics"):
+        BenchmarkConfig(plant="mujoco", disturbance="fig3")
+    from ringnav.benchmark.scenario import benchmark_inputs, benchmark_scenario
+
+    with pytest.raises(
+        ConfigError, match=r"disturbance\.kind: .*benchmark \(plant.kind = 'mujoco'\)"
+    ):
+        benchmark_inputs(
+            benchmark_scenario("mujoco").with_overrides({"disturbance.kind": "random"})
+        )

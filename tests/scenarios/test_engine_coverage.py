@@ -1,16 +1,19 @@
 """Every scenario key on every engine: changing it changes the result, or the engine refuses it.
 
 For each engine (sampled, Filippov, batch numpy, batch numba, the kinematic and
-MuJoCo replicas, the oscillator portrait) and each key of the schema, the key is
-changed from its value in the engine's base scenario (:data:`CHANGES`, with the
+MuJoCo replicas, the oscillator portrait, the fleet, the entry benchmark on the
+unicycle and on the replica) and each key of the schema, the key is changed
+from its value in the engine's base scenario (:data:`CHANGES`, with the
 companion keys that make it matter on both sides of the comparison). Either the
 run refuses it with a ConfigError that names the key, or the result differs.
-"Silently ignored" fails the test, and a new schema key without an entry in
+"Silently ignored" fails the test (and a self-check shows that it does, on an
+engine made deaf to one key), and a new schema key without an entry in
 :data:`CHANGES` fails it too.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import importlib.util
 from collections.abc import Callable
@@ -21,6 +24,8 @@ import numpy as np
 import pytest
 
 from ringnav.batch import pack_scenarios, simulate_batch
+from ringnav.benchmark import METHODS, StartSet, method_named, run_benchmark
+from ringnav.benchmark.scenario import benchmark_inputs, benchmark_scenario
 from ringnav.errors import ConfigError
 from ringnav.fleet_run import run_fleet
 from ringnav.runner import run
@@ -196,18 +201,46 @@ BASES: dict[str, tuple[str, dict[str, Any], str]] = {
     "mujoco": ("exp6", REPLICA, "run"),
     "portrait": ("fig1", SHORT, "run"),
     "fleet": ("fleet-splay", FLEET, "fleet"),
+    # The benchmark's own set-ups (ringnav.benchmark.scenario), the unicycle one under
+    # the Fig. 3 disturbance (so that every [disturbance] key can matter).
+    "benchmark": ("benchmark:kinematic:fig3", {**SHORT, "sim.dt": 0.004}, "benchmark"),
+    "benchmark-mujoco": ("benchmark:mujoco:none", SHORT, "benchmark"),
 }
 KEYS = [f"{s}.{k}" for s, keys in SCHEMA.items() if s not in DESCRIPTIVE for k in keys]
 
 
 def _available(engine: str) -> bool:
-    need = {"batch-numba": "numba", "mujoco": "mujoco"}.get(engine)
+    need = {"batch-numba": "numba", "mujoco": "mujoco", "benchmark-mujoco": "mujoco"}.get(engine)
     return need is None or importlib.util.find_spec(need) is not None
 
 
 def _load(engine: str, overrides: dict[str, Any]) -> Scenario:
     name, base, _ = BASES[engine]
-    return load_scenario(name).with_overrides({**base, **overrides})
+    if name.startswith("benchmark:"):
+        _, plant, disturbance = name.split(":")
+        scenario = benchmark_scenario(plant, disturbance)  # type: ignore[arg-type]
+    else:
+        scenario = load_scenario(name)
+    return scenario.with_overrides({**base, **overrides})
+
+
+def _benchmark(sc: Scenario) -> dict[str, np.ndarray]:
+    """Every method's paths and metrics from one start (the replica: the governed SMC,
+    which reads every key the benchmark honours, to keep the replica runs few)."""
+    setup, config = benchmark_inputs(sc)
+    starts = StartSet(ring=setup.ring, n_directions=1, distances=(1.5,), headings=("along",))
+    methods = METHODS if config.plant == "kinematic" else (method_named("smc-vdp-gov"),)
+    res = run_benchmark(
+        setup=setup,
+        starts=starts,
+        config=dataclasses.replace(config, keep_every=1),
+        methods=methods,
+    )
+    out: dict[str, np.ndarray] = {}
+    for name, r in res.results.items():
+        out |= {f"{name}:t": r.t, f"{name}:x": r.x, f"{name}:y": r.y, f"{name}:omega": r.omega}
+        out |= {f"{name}:metric:{k}": np.asarray(v) for k, v in r.metrics.items()}
+    return out
 
 
 def _outcome(engine: str, overrides: tuple[tuple[str, Any], ...]) -> dict[str, np.ndarray]:
@@ -225,6 +258,8 @@ def _outcome(engine: str, overrides: tuple[tuple[str, Any], ...]) -> dict[str, n
         out = {f"signal:{k}": np.asarray(v) for k, v in fleet.trajectory.signals.items()}
         scalars = {k: v for k, v in fleet.metrics.items() if k != "robots"}
         return out | {f"metric:{k}": np.asarray(v, dtype=object) for k, v in scalars.items()}
+    if how == "benchmark":
+        return _benchmark(sc)
     result = simulate_batch(pack_scenarios([sc]), backend=how)  # type: ignore[arg-type]
     return {"metrics": result.metrics, "final": result.final, "status": result.status}
 
@@ -265,23 +300,29 @@ def test_every_key_has_a_change() -> None:
     assert not missing, f"add a change for {missing} to CHANGES (and model or refuse the key)"
 
 
-@pytest.mark.parametrize("engine", list(BASES))
-def test_every_key_is_honoured_or_refused(engine: str) -> None:
-    if not _available(engine):
-        pytest.skip(f"{engine} needs its optional extra")
-    freeze: Callable[[dict[str, Any]], tuple[tuple[str, Any], ...]] = lambda d: tuple(  # noqa: E731
-        sorted((k, _freeze(v)) for k, v in d.items())
-    )
-    base = _cached(engine, ())
+Outcome = Callable[[str, tuple[tuple[str, Any], ...]], Any]
+
+
+def _freeze_all(d: dict[str, Any]) -> tuple[tuple[str, Any], ...]:
+    return tuple(sorted((k, _freeze(v)) for k, v in d.items()))
+
+
+def silently_ignored(engine: str, keys: list[str], outcome: Outcome = _cached) -> list[str]:
+    """The keys of ``keys`` whose change leaves ``engine``'s result as it was, unrefused.
+
+    ``outcome(engine, overrides)`` is the result of a run, or the ConfigError
+    that refused it; a refusal must be the one line that names a key.
+    """
+    base = outcome(engine, ())
     assert not isinstance(base, ConfigError), f"the {engine} base scenario is refused: {base}"
     silent = []
-    for key in KEYS:
+    for key in keys:
         value, companions = CHANGES[key]
         if isinstance(value, list) and isinstance(value[0], str):  # choices
             current = _load(engine, {}).get(key)
             value = next(v for v in value if v != current)
-        before = _cached(engine, freeze(companions))
-        after = _cached(engine, freeze({**companions, key: value}))
+        before = outcome(engine, _freeze_all(companions))
+        after = outcome(engine, _freeze_all({**companions, key: value}))
         if isinstance(before, ConfigError):
             # The companions need the key (a fault's wheel and its duration), or the
             # engine refuses what the key needs: compare with the base instead.
@@ -291,10 +332,38 @@ def test_every_key_is_honoured_or_refused(engine: str) -> None:
             # the change makes unsupported, e.g. a disturbance on the replica).
             assert after.field, after
             assert str(after).startswith(f"{after.field}: "), after
+            assert "\n" not in str(after), after
             continue
         if _same(before, after):
             silent.append(key)
+    return silent
+
+
+@pytest.mark.parametrize("engine", list(BASES))
+def test_every_key_is_honoured_or_refused(engine: str) -> None:
+    if not _available(engine):
+        pytest.skip(f"{engine} needs its optional extra")
+    silent = silently_ignored(engine, KEYS)
     assert not silent, f"the {engine} engine silently ignores {silent}"
+
+
+DEAF_TO = ("reference.eps", "controller.observer_gain")
+
+
+@functools.cache
+def _deaf(engine: str, overrides: tuple[tuple[str, Any], ...]) -> Any:
+    """The engine's outcome, had it dropped the keys of DEAF_TO while declaring them."""
+    return _cached(engine, tuple((k, v) for k, v in overrides if k not in DEAF_TO))
+
+
+@pytest.mark.parametrize("engine", ["sampled", "benchmark"])
+def test_the_property_catches_a_silently_ignored_key(engine: str) -> None:
+    # The check itself can fail: an engine that declares eps and the observer but
+    # drops them is caught on exactly those keys, next to a key it honours
+    # (mu) and one it refuses (robot.x0 on the benchmark, cmd_vel_timeout on sampled).
+    keys = ["reference.mu", *DEAF_TO, "robot.x0", "runtime.cmd_vel_timeout"]
+    assert silently_ignored(engine, keys, _cached) == []
+    assert silently_ignored(engine, keys, _deaf) == list(DEAF_TO)
 
 
 @pytest.mark.parametrize(

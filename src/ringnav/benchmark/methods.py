@@ -17,6 +17,7 @@ from ringnav.controllers.base import Controller, InputLimits
 from ringnav.controllers.gvf import GuidingVectorFieldController
 from ringnav.controllers.kanayama import KanayamaController
 from ringnav.controllers.law import SignMode, SlidingModeController
+from ringnav.controllers.observer import ImplicitWithObserver
 from ringnav.controllers.pure_pursuit import PurePursuitController
 from ringnav.controllers.sliding_mode import SlidingModeGains
 from ringnav.errors import ConfigError, require_positive
@@ -48,6 +49,8 @@ class BenchmarkSetup:
         default_factory=lambda: SlidingModeGains(k1=0.8, k2=2.0, k3=12.5, ks=2.5)
     )
     smc_sign: SignMode = "implicit"
+    smc_phi: float | None = None
+    smc_observer_gain: float = 0.0
     kanayama: KanayamaController = field(
         default_factory=lambda: KanayamaController(kx=0.8, ky=2.0, ktheta=6.25)
     )
@@ -75,6 +78,13 @@ class BenchmarkSetup:
             "pp_rotate_speed",
         ):
             require_positive(f"benchmark.{name}", getattr(self, name))
+        self.sliding_mode()  # the law's own checks: a saturation width, the observer's gain
+        if self.smc_observer_gain != 0.0 and self.smc_sign != "implicit":
+            raise ConfigError(
+                "controller.observer_gain",
+                "the drift observer needs controller.sign = 'implicit' "
+                f"(got {self.smc_sign!r}); set it to 0 to turn it off",
+            )
 
     @property
     def oscillator(self) -> VanDerPol:
@@ -94,9 +104,17 @@ class BenchmarkSetup:
         """The time-parameterized circle at the cycle's rate ``mu``."""
         return Circle(rate=self.mu, ring=replace(self.ring, direction=direction))
 
-    def sliding_mode(self, sign: SignMode | None = None) -> SlidingModeController:
-        """The law (26)-(27) with the set-up's gains and sign discretization."""
-        return SlidingModeController(gains=self.smc, sign=sign or self.smc_sign, phi=None)
+    def sliding_mode(self, sign: SignMode | None = None) -> Controller:
+        """The law (26)-(27) with the set-up's gains and sign discretization.
+
+        With ``smc_observer_gain`` > 0 the implicit law carries the drift observer
+        (its state threaded by every engine, :class:`~ringnav.controllers.base.Controller`);
+        a law asked for another sign (the explicit method) has none.
+        """
+        mode = sign or self.smc_sign
+        if mode == "implicit" and self.smc_observer_gain != 0.0:
+            return ImplicitWithObserver(gains=self.smc, observer_gain=self.smc_observer_gain)
+        return SlidingModeController(gains=self.smc, sign=mode, phi=self.smc_phi)
 
 
 def replica_setup() -> BenchmarkSetup:

@@ -43,9 +43,11 @@ class BenchmarkConfig:
         their quantization steps into input chatter.
     plant : {"kinematic", "mujoco"}
         Robot model: the unicycle (1)-(3), or the MuJoCo robot.
-    disturbance : {"none", "fig3"}
-        Matched disturbance applied to every run: none, or the paper's Fig. 3
-        ``d1 = 0.25 sin(0.5 t)`` m/s, ``d2 = 0.15 cos(0.7 t)`` rad/s.
+    disturbance : {"none", "fig3"} or Disturbance
+        Matched disturbance applied to every run: none, the paper's Fig. 3
+        ``d1 = 0.25 sin(0.5 t)`` m/s, ``d2 = 0.15 cos(0.7 t)`` rad/s, or a
+        model (a scenario's ``[disturbance]``, :mod:`ringnav.benchmark.scenario`).
+        Kinematic plant only: the replica is disturbed by its physics.
     keep_every : int
         Keep every ``keep_every``-th sample of the paths for the plots (>= 1).
     """
@@ -53,7 +55,7 @@ class BenchmarkConfig:
     t_final: float = 40.0
     dt: float | None = None
     plant: Plant = "kinematic"
-    disturbance: DisturbanceName = "none"
+    disturbance: DisturbanceName | Disturbance = "none"
     keep_every: int = 10
 
     def __post_init__(self) -> None:
@@ -62,7 +64,14 @@ class BenchmarkConfig:
         object.__setattr__(self, "dt", dt)
         require_positive("benchmark.dt", dt)
         require_choice("benchmark.plant", self.plant, PLANTS)
-        require_choice("benchmark.disturbance", self.disturbance, DISTURBANCES)
+        if isinstance(self.disturbance, str):
+            require_choice("benchmark.disturbance", self.disturbance, DISTURBANCES)
+        if self.plant == "mujoco" and not isinstance(self.disturbance_model(), NoDisturbance):
+            raise ConfigError(
+                "benchmark.disturbance",
+                "the replica (plant 'mujoco') is disturbed by its physics only, not by an "
+                "injected disturbance; use the kinematic plant for a disturbance, or drop it",
+            )
         if self.keep_every < 1:
             raise ConfigError("benchmark.keep_every", f"must be >= 1, got {self.keep_every}")
 
@@ -74,6 +83,8 @@ class BenchmarkConfig:
 
     def disturbance_model(self) -> Disturbance:
         """The disturbance every run gets."""
+        if not isinstance(self.disturbance, str):
+            return self.disturbance
         if self.disturbance == "fig3":
             return Sinusoidal(amplitude=(0.25, 0.15), frequency=(0.5, 0.7), phase=(0.0, np.pi / 2))
         return NoDisturbance()

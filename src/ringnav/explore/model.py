@@ -229,7 +229,7 @@ def time_samples(series: Mapping[str, np.ndarray]) -> dict[str, Any]:
 
 
 def baseline_setup(sc: Scenario) -> BenchmarkSetup:
-    """The entry benchmark's set-up on this scenario's ring, oscillator, gains and sign.
+    """The entry benchmark's set-up on this scenario's ring, oscillator and law.
 
     Robot limits and the path followers' tuning are the benchmark's
     (``docs/BENCHMARKS.md``).
@@ -241,6 +241,8 @@ def baseline_setup(sc: Scenario) -> BenchmarkSetup:
         eps=float(sc["reference.eps"]),
         smc=SlidingModeGains(k1=cfg.k1, k2=cfg.k2, k3=cfg.k3, ks=cfg.ks),
         smc_sign=cfg.sign,
+        smc_phi=cfg.phi if cfg.sign == "saturation" else None,
+        smc_observer_gain=cfg.observer_gain,
     )
 
 

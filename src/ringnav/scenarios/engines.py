@@ -21,7 +21,9 @@ runs: no engine silently ignores a key. Two rules apply, in this order.
 ``scenario.*`` and ``paper.*`` describe a run and never change it; every engine
 accepts them. :func:`engine_for` names the engine that ``ringnav run`` uses
 for a scenario; the batch engine (``ringnav sweep``, the studies) checks its
-base scenario and its varied columns with :func:`check_batch`.
+base scenario and its varied columns with :func:`check_batch`, and the benchmark
+(``ringnav benchmark --set``) its scenario with :data:`BENCHMARK` or
+:data:`BENCHMARK_MUJOCO` (``ringnav.benchmark.scenario``).
 ``tests/scenarios/test_engine_coverage.py`` changes every key on every engine
 and asserts that the result changes or this check refuses the key.
 """
@@ -212,7 +214,50 @@ FLEET = Engine(
     "seeded random starts) on the ideal plant, sampled-data; remove it",
 )
 
-ENGINES: tuple[Engine, ...] = (SAMPLED, FILIPPOV, KINEMATIC, MUJOCO, PORTRAIT, BATCH, FLEET)
+_BENCHMARK_COMMON = (
+    (REFERENCE - _keys("reference.kind", "reference.x0", "reference.y0", "reference.phase"))
+    | GOVERNOR
+    | _keys("controller.*", "sim.t_final", "sim.dt", "sim.method", "plant.kind")
+)
+_BENCHMARK_INSTEAD = (
+    "the benchmark runs each method on its own reference from its own start set, "
+    "with its own robot limits, one RK4 step per control period; "
+    "run a scenario with `ringnav run` for that"
+)
+#: The entry benchmark (``ringnav benchmark``, ringnav.benchmark.scenario) on the unicycle.
+BENCHMARK = Engine(
+    name="benchmark",
+    honours=_BENCHMARK_COMMON | _keys("disturbance.*"),
+    values={**_SELECT, "sim.method": ("sampled",)},
+    instead=_BENCHMARK_INSTEAD,
+)
+#: The entry benchmark on the MuJoCo replica (``ringnav benchmark --plant mujoco``).
+BENCHMARK_MUJOCO = Engine(
+    name="benchmark (plant.kind = 'mujoco')",
+    honours=_BENCHMARK_COMMON | _keys("disturbance.kind"),
+    values={
+        "scenario.kind": ("closed-loop",),
+        "plant.kind": ("mujoco",),
+        "sim.method": ("sampled",),
+        "disturbance.kind": ("none",),
+    },
+    instead="the benchmark runs the bundled Section 6 replica, disturbed by its physics only, "
+    "each method on its own reference from its own start set; "
+    "run a scenario with `ringnav run` for that",
+    extra=("plant.kind", "mujoco", "physics"),
+)
+
+ENGINES: tuple[Engine, ...] = (
+    SAMPLED,
+    FILIPPOV,
+    KINEMATIC,
+    MUJOCO,
+    PORTRAIT,
+    BATCH,
+    FLEET,
+    BENCHMARK,
+    BENCHMARK_MUJOCO,
+)
 #: What to do instead, for a section's keys on an engine that does not model the section.
 SECTION_INSTEAD = {
     "fleet": "fleets run with scenario.kind = 'fleet' (e.g. `ringnav run fleet-splay`)",
@@ -453,6 +498,8 @@ SHORT_NAMES = {
     PORTRAIT.name: "portrait",
     BATCH.name: "batch",
     FLEET.name: "fleet",
+    BENCHMARK.name: "benchmark",
+    BENCHMARK_MUJOCO.name: "benchmark mujoco",
 }
 
 
