@@ -208,6 +208,8 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
     )
     t0 = time.perf_counter()
     log = (lambda s: None) if args.quiet else echo
+    if args.plant == "mujoco":
+        require_extra("mujoco", "physics", field="--plant")  # the option that asked for it
     sc = benchmark_scenario(args.plant, args.disturbance)
     sc = sc.with_overrides(dict(parse_assignment(text) for text in args.set or []))
     setup, config = benchmark_inputs(sc)  # a key the benchmark does not model: refused here

@@ -254,7 +254,7 @@ def test_cli_set_changes_the_benchmark_or_refuses_the_key(
     ).read_text()
     capsys.readouterr()
     for key, words in (
-        ("robot.x0=1", "robot.x0: = 1 is not modelled by the benchmark engine"),
+        ("robot.x0=1", "robot.x0: = 1.0 is not modelled by the benchmark engine"),
         ("reference.kind=circle", "reference.kind: = 'circle' is not modelled by the benchmark"),
         ("controller.phi=0.1", "controller.phi: = 0.1 applies to controller.sign = 'saturation'"),
         ("reference.v_max=0", "reference.v_max: must be > 0"),
