@@ -3,7 +3,11 @@
 ``scenario.kind = 'fleet'`` scenarios (docs/FLEET.md) run here: the engine check
 (:mod:`ringnav.scenarios.engines`), the size estimate, the build with its checks
 (:mod:`ringnav.scenarios.build_fleet`), the loop (:func:`ringnav.fleet.simulate_fleet`)
-and the metrics (:mod:`ringnav.fleet.metrics`).
+and the metrics (:mod:`ringnav.fleet.metrics`). With ``plant.kind = 'mujoco'`` the
+fleet runs on N robot replicas in one MuJoCo world, each with its own sensors,
+estimator and runtime (:mod:`ringnav.scenarios.build_fleet_replica`); its metrics
+add the physical contacts between robots (:data:`REPLICA_METRIC_KEYS`) and, per
+robot, the runtime's metrics.
 """
 
 from __future__ import annotations
@@ -23,16 +27,33 @@ from ringnav.provenance import provenance
 from ringnav.results import FleetResult
 from ringnav.scenarios.build import build_ring, build_sim
 from ringnav.scenarios.build_fleet import build_fleet
-from ringnav.scenarios.engines import FLEET, check_engine
+from ringnav.scenarios.engines import FLEET, FLEET_REPLICA, check_engine
 from ringnav.scenarios.loader import Scenario
 
 #: The files a fleet run owns in its folder (a rerun removes the stale ones).
 FLEET_FILES: tuple[str, ...] = (*RUN_FILES, "fleet.csv", "robot_*.csv")
 
+#: The fleet replica's metrics beyond the fleet's: contact onsets between the bodies of
+#: two robots (MuJoCo contacts, every pair), and the seconds with at least one.
+REPLICA_METRIC_KEYS: tuple[str, ...] = ("body_contacts", "body_contact_time")
+
+
+def _replica(sc: Scenario) -> bool:
+    return sc.get("plant.kind") == "mujoco"
+
 
 def check_fleet_budget(sc: Scenario) -> RunEstimate:
     """The size estimate of a fleet run (every robot's signals), refused above the limits."""
     n = int(sc["fleet.n"])
+    if _replica(sc):
+        from ringnav.runtime.fleet import FLEET_RUNTIME_SIGNALS
+
+        return check_run(
+            t_final=sc["sim.t_final"],
+            dt=sc["sim.dt"],
+            max_step=sc["plant.timestep"],
+            signals=n * (len(FLEET_SIGNALS) + len(FLEET_RUNTIME_SIGNALS) + 1),
+        )
     return check_run(
         t_final=sc["sim.t_final"],
         dt=sc["sim.dt"],
@@ -44,6 +65,8 @@ def check_fleet_budget(sc: Scenario) -> RunEstimate:
 
 def run_fleet(sc: Scenario, *, progress: Progress | None = None) -> FleetResult:
     """Simulate a ``scenario.kind = 'fleet'`` scenario; refused before running if unfit."""
+    if _replica(sc):
+        return _run_replica(sc, progress)
     check_engine(sc, FLEET)
     check_fleet_budget(sc)
     setup = build_fleet(sc)
@@ -53,6 +76,27 @@ def run_fleet(sc: Scenario, *, progress: Progress | None = None) -> FleetResult:
     )
     ring = build_ring(sc)
     metrics = compute_fleet_metrics(traj, ring=ring, mu=setup.fleet.oscillator.mu)
+    return FleetResult(sc, traj, metrics, ring)
+
+
+def _run_replica(sc: Scenario, progress: Progress | None) -> FleetResult:
+    from ringnav.estimation.metrics import runtime_metrics
+    from ringnav.metrics import compute_metrics
+    from ringnav.scenarios.build_fleet_replica import run_fleet_replica
+
+    check_engine(sc, FLEET_REPLICA)
+    check_fleet_budget(sc)
+    run = run_fleet_replica(sc, params=dict(sc.values), progress=progress)
+    ring = build_ring(sc)
+    traj = run.trajectory
+    metrics = compute_fleet_metrics(traj, ring=ring, mu=sc.config.reference.mu)
+    robots = metrics.pop("robots")
+    metrics["body_contacts"] = run.contacts
+    metrics["body_contact_time"] = run.contact_time
+    metrics["robots"] = [
+        compute_metrics(run.robot(i), ring=ring) | runtime_metrics(run.robot(i))
+        for i in range(len(robots))
+    ]
     return FleetResult(sc, traj, metrics, ring)
 
 
@@ -70,10 +114,14 @@ def write_fleet_outputs(result: FleetResult, out: Path, *, figures: bool = True)
     """
     traj = result.trajectory
     with locked(out), staged(out, FLEET_FILES) as stage:
-        _write_csv(stage / "fleet.csv", fleet_series(traj, result.ring))
+        series = fleet_series(traj, result.ring)
+        extra = [k for k in traj.signals if k not in FLEET_SIGNALS]
+        if "robots_touched" in traj.signals:  # the replica: pairs in physical contact
+            series["contact_pairs"] = np.sum(traj.signals["robots_touched"], axis=0) / 2.0
+        _write_csv(stage / "fleet.csv", series)
         written = [stage / "fleet.csv"]
         for i in range(traj.n_robots):
-            cols = {"t": traj.t, **{k: traj.signals[k][i] for k in FLEET_SIGNALS}}
+            cols = {"t": traj.t, **{k: traj.signals[k][i] for k in (*FLEET_SIGNALS, *extra)}}
             _write_csv(stage / f"robot_{i}.csv", cols)
             written.append(stage / f"robot_{i}.csv")
         record = provenance(result.scenario.values)

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 from collections import deque
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
@@ -103,12 +104,22 @@ class SimulatedRobot:
         """Step the physics to time ``t`` (rounded to whole steps), sampling the sensors."""
         target = round(t / self._h)
         while self._k < target:
-            n = min(self._tick - self._k % self._tick, target - self._k)
-            self._update_faults()
+            n = self.before_steps(target)
             self.plant.step(n)
-            self._k += n
-            if self._k % self._tick == 0:
-                self._sample(self._k * self._h)
+            self.after_steps(n)
+
+    def before_steps(self, target: int) -> int:
+        """Apply the faults due now and return how many physics steps to take towards
+        step ``target`` (up to the next sensor tick)."""
+        n = min(self._tick - self._k % self._tick, target - self._k)
+        self._update_faults()
+        return n
+
+    def after_steps(self, n: int) -> None:
+        """Account for ``n`` physics steps taken; sample the sensors at a tick."""
+        self._k += n
+        if self._k % self._tick == 0:
+            self._sample(self._k * self._h)
 
     # -- internals -------------------------------------------------------
     def _fault_time(self) -> float:
@@ -183,3 +194,26 @@ def _period_steps(field: str, rate: float, h: float) -> int:
             f"plant.timestep = {h:g} s",
         )
     return steps
+
+
+def step_together(robots: Sequence[SimulatedRobot], t: float, step: Callable[[int], None]) -> None:
+    """Advance robots that share one physics world to time ``t``, in lockstep.
+
+    ``step(n)`` advances the shared world ``n`` physics steps (e.g.
+    :meth:`~ringnav.plants.mujoco_world.MujocoWorld.step`). Each block of steps
+    ends at the robots' common sensor tick, where every robot samples its own
+    sensors, so each robot sees the world exactly as :meth:`SimulatedRobot.wait_until`
+    would show it to a robot alone. The robots must share the physics step and
+    sensor rates.
+    """
+    lead = robots[0]
+    if any(r._tick != lead._tick or r._h != lead._h or r._k != lead._k for r in robots):
+        raise ConfigError("sensors", "robots stepped together need the same rates and clock")
+    target = round(t / lead._h)
+    while lead._k < target:
+        n = lead.before_steps(target)
+        for r in robots[1:]:
+            r.before_steps(target)
+        step(n)
+        for r in robots:
+            r.after_steps(n)

@@ -275,11 +275,17 @@ def calibrate_gyro(robot: Robot, duration: float) -> tuple[float, SensorBatch]:
     robot.send(0.0, 0.0)
     robot.wait_until(robot.now() + duration)
     batch = robot.read()
+    return gyro_bias(batch, duration), batch
+
+
+def gyro_bias(batch: SensorBatch, duration: float) -> float:
+    """The mean gyro reading of a batch read at rest over ``duration`` s (0, and a
+    warning, when it holds no gyro sample)."""
     if not batch.imu:
         if duration > 0:
             LOG.warning("gyro calibration: no gyro sample in %.3g s; bias taken as 0", duration)
-        return 0.0, batch
-    return float(np.mean([s.gyro_z for s in batch.imu])), batch
+        return 0.0
+    return float(np.mean([s.gyro_z for s in batch.imu]))
 
 
 def run_runtime(

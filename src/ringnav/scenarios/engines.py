@@ -209,10 +209,40 @@ FLEET = Engine(
         "disturbance.kind": ("none", "sinusoid", "random"),
     },
     instead="the fleet engine starts each robot and its reference at fleet.starts (or the "
-    "seeded random starts) on the ideal plant, sampled-data; remove it",
+    "seeded random starts) on the ideal plant, sampled-data (plant.kind = 'mujoco' runs the "
+    "fleet replica); remove it",
+)
+#: N robot replicas in one MuJoCo world (``scenario.kind = 'fleet'``, ``plant.kind = 'mujoco'``).
+FLEET_REPLICA = Engine(
+    name="fleet replica (plant.kind = 'mujoco')",
+    honours=(REFERENCE - _keys("reference.x0", "reference.y0", "reference.phase"))
+    | GOVERNOR
+    | _keys("controller.*", "fleet.*", "disturbance.kind")
+    | (ROBOT_REPLICA - _keys("plant.kind"))
+    | _keys("sim.t_final", "sim.dt", "sim.method", "plant.kind"),
+    values={
+        "scenario.kind": ("fleet",),
+        "plant.kind": ("mujoco",),
+        "sim.method": ("sampled",),
+        "reference.kind": ("vdp",),
+        "disturbance.kind": ("none",),
+    },
+    instead="the fleet replica starts each robot at fleet.starts (or the seeded random "
+    "starts), is disturbed by its physics and [faults], not by [disturbance], and integrates "
+    "the references with runtime.reference_step; remove it",
+    extra=("plant.kind", "mujoco", "physics"),
 )
 
-ENGINES: tuple[Engine, ...] = (SAMPLED, FILIPPOV, KINEMATIC, MUJOCO, PORTRAIT, BATCH, FLEET)
+ENGINES: tuple[Engine, ...] = (
+    SAMPLED,
+    FILIPPOV,
+    KINEMATIC,
+    MUJOCO,
+    PORTRAIT,
+    BATCH,
+    FLEET,
+    FLEET_REPLICA,
+)
 #: What to do instead, for a section's keys on an engine that does not model the section.
 SECTION_INSTEAD = {
     "fleet": "fleets run with scenario.kind = 'fleet' (e.g. `ringnav run fleet-splay`)",
@@ -224,7 +254,7 @@ def engine_for(sc: Scenario) -> Engine:
     if sc.get("scenario.kind") == "portrait":
         return PORTRAIT
     if sc.get("scenario.kind") == "fleet":
-        return FLEET
+        return FLEET_REPLICA if sc.get("plant.kind") == "mujoco" else FLEET
     plant = sc.get("plant.kind")
     if plant == "kinematic":
         return KINEMATIC
@@ -453,6 +483,7 @@ SHORT_NAMES = {
     PORTRAIT.name: "portrait",
     BATCH.name: "batch",
     FLEET.name: "fleet",
+    FLEET_REPLICA.name: "fleet-replica",
 }
 
 

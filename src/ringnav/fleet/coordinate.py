@@ -1,0 +1,98 @@
+"""One sample of the fleet's coordination: who is heard, the re-timed references, the law, the filter.
+
+This is the per-sample block that every fleet loop runs, whatever moves the robots:
+:func:`~ringnav.fleet.simulate.simulate_fleet` feeds it the true poses of the N
+unicycles (1)-(3), the replica's runtime (:mod:`ringnav.runtime.fleet`) each
+robot's own odometry + gyro estimate. Given the poses ``q`` and the oscillator
+states ``s`` at ``t`` it
+
+1. updates the join bookkeeping (the weights with which the robots are heard, and
+   who joins now) and the continuous slot phases,
+2. evaluates each reference re-timed by its ``lambda_i``
+   (:meth:`~ringnav.fleet.model.Fleet.scales`),
+3. computes the errors (22) and the law (any
+   :class:`~ringnav.controllers.base.Controller`) on ``q``, limits its inputs to
+   the robots' limits and passes them through the CBF filter (if any).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ringnav.controllers.errors import body_frame_errors
+from ringnav.fleet.model import Fleet
+from ringnav.fleet.phase import join_weights
+from ringnav.references.base import FloatArray, ReferenceSignals
+
+
+@dataclass(frozen=True, slots=True)
+class Coordinated:
+    """What one sample of :func:`coordinate` decided (arrays in robot order).
+
+    ``heard`` the join weights, ``psi`` the slot phases (slot order), ``joined_at``
+    when each robot joined (NaN: not yet), ``lam`` the time scalings, ``sig`` the
+    re-timed reference signals, ``e`` the errors (22) on the given poses,
+    ``u_nom`` the law's inputs within the robots' limits, ``u`` the filtered
+    inputs, ``changed``/``infeasible`` the filter's flags and ``cstate`` the law's
+    state for the next sample.
+    """
+
+    heard: FloatArray
+    psi: FloatArray
+    joined_at: FloatArray
+    lam: FloatArray
+    sig: ReferenceSignals
+    e: FloatArray
+    u_nom: FloatArray
+    u: FloatArray
+    changed: np.ndarray
+    infeasible: np.ndarray
+    cstate: Any
+
+
+def coordinate(
+    fleet: Fleet,
+    t: float,
+    q: FloatArray,
+    s: FloatArray,
+    *,
+    psi: FloatArray,
+    joined_at: FloatArray,
+    order: np.ndarray,
+    delta: FloatArray,
+    cstate: Any,
+    dt: float,
+) -> Coordinated:
+    """The fleet's decision at ``t`` for poses ``q`` ``(N, 3)`` and oscillator states ``s`` ``(N, 2)``.
+
+    ``psi`` are the previous slot phases, ``joined_at`` the join times so far,
+    ``order``/``delta`` the slots and offsets of :meth:`~ringnav.fleet.model.Fleet.slots`,
+    ``cstate`` the law's state and ``dt`` the sample period, s.
+    """
+    heard = join_weights(t, joined_at, fleet.join_time)
+    psi = fleet.rewind(fleet.phases(s, order, psi), delta, heard[order])
+    joining = np.isnan(joined_at) & fleet.may_join(s, order, psi, delta, heard)
+    if np.any(joining):
+        joined_at = np.where(joining, t, joined_at)
+        heard = join_weights(t, joined_at, fleet.join_time)
+    x_r, y_r, theta_r, v_r0, omega_r0 = fleet.oscillator_signals(s)
+    lam = fleet.scales(s, psi, order, delta, v_r0, omega_r0, heard)
+    sig = ReferenceSignals(
+        x_r=np.asarray(x_r), y_r=np.asarray(y_r), theta_r=np.asarray(theta_r),
+        v_r=np.asarray(lam * v_r0), omega_r=np.asarray(lam * omega_r0),
+    )  # fmt: skip
+    e = body_frame_errors(q, sig.x_r, sig.y_r, sig.theta_r)
+    u_law, cstate = fleet.controller.step(q, e, sig, dt, cstate)
+    u_nom = fleet.limit(u_law)
+    n_rob = q.shape[0]
+    if fleet.safety is not None:
+        u, changed, infeasible = fleet.safety.apply(q, u_nom)
+    else:
+        u, changed, infeasible = u_nom, np.zeros(n_rob, bool), np.zeros(n_rob, bool)
+    return Coordinated(
+        heard=heard, psi=psi, joined_at=joined_at, lam=lam, sig=sig, e=e, u_nom=u_nom, u=u,
+        changed=changed, infeasible=infeasible, cstate=cstate,
+    )  # fmt: skip

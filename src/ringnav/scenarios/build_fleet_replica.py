@@ -1,0 +1,62 @@
+"""Build the fleet replica of a ``scenario.kind = 'fleet'``, ``plant.kind = 'mujoco'`` scenario.
+
+N replicas of the Section 6 robot in one MuJoCo world
+(:class:`~ringnav.plants.mujoco_world.MujocoWorld`), each with its own encoders
+and gyro (``[sensors]``; robot ``i``'s noise, bias and dropouts are seeded with
+``sensors.seed + i``), the faults of ``[faults]`` (every robot has them), its own
+estimator (``[estimator]``) and 50 Hz loop (``[runtime]``); the fleet
+(``[fleet]``, ``[reference]``, ``[controller]``) and its starts are those of
+:func:`~ringnav.scenarios.build_fleet.build_fleet`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from ringnav.plants.simulated import SimulatedRobot
+from ringnav.progress import Progress
+from ringnav.runtime.fleet import FleetReplicaRun, run_fleet_runtime
+from ringnav.scenarios.build_fleet import build_fleet
+from ringnav.scenarios.build_robot import (
+    build_faults,
+    build_params,
+    build_runtime_config,
+    build_sensors,
+)
+from ringnav.scenarios.loader import Scenario
+
+
+def run_fleet_replica(
+    sc: Scenario,
+    *,
+    params: Mapping[str, Any] | None = None,
+    progress: Progress | None = None,
+) -> FleetReplicaRun:
+    """Build the world, the robots and the fleet of ``sc`` and run their runtimes."""
+    from ringnav.plants.mujoco_world import MujocoWorld
+
+    setup = build_fleet(sc)
+    config = build_runtime_config(sc)
+    enc, gyro, accel = build_sensors(sc)
+    faults = build_faults(sc)
+    world = MujocoWorld(build_params(sc), setup.q0.shape[0])
+    world.place(setup.q0)
+    seed = sc.config.sensors.seed
+    robots = [
+        SimulatedRobot(
+            world.plant(i), encoders=enc, gyro=gyro, accel=accel, faults=faults,
+            rng=np.random.default_rng(seed + i),
+            fault_time_origin=sc.config.estimator.calibration_time,
+        )  # fmt: skip
+        for i in range(world.n)
+    ]
+    return run_fleet_runtime(
+        world, robots, setup.fleet, setup.q0, setup.s0, enc, config, params=params,
+        progress=progress,
+    )  # fmt: skip
+
+
+__all__ = ["run_fleet_replica"]
