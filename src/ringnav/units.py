@@ -114,6 +114,15 @@ _METRICS = {
     "ultimate_abs_sin_e3": "1",
 }
 
+_FLEET_REPLICA = {
+    # The fleet replica (ringnav.fleet_run.REPLICA_METRIC_KEYS, ringnav.runtime.fleet):
+    # MuJoCo contacts between the bodies of two robots.
+    "body_contacts": "1",  # contact onsets, every pair
+    "body_contact_time": "s",  # seconds with at least one robot-robot contact
+    "robots_touched": "1",  # per robot and period: other robots it touched
+    "contact_pairs": "1",  # fleet.csv: pairs in contact during the period
+}
+
 _TABLES = {
     # The other columns of a sweep's results table.
     "run": "1",
@@ -177,7 +186,7 @@ def _merge(*parts: Mapping[str, str]) -> Mapping[str, str]:
 
 
 #: The unit of every column and metric (read-only).
-UNITS: Final[Mapping[str, str]] = _merge(_SIGNALS, _METRICS, _TABLES, _PARAMETERS)
+UNITS: Final[Mapping[str, str]] = _merge(_SIGNALS, _METRICS, _FLEET_REPLICA, _TABLES, _PARAMETERS)
 
 
 def unit_of(name: str) -> str:

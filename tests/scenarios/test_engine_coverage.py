@@ -1,9 +1,10 @@
 """Every scenario key on every engine: changing it changes the result, or the engine refuses it.
 
 For each engine (sampled, Filippov, batch numpy, batch numba, the kinematic and
-MuJoCo replicas, the oscillator portrait) and each key of the schema, the key is
-changed from its value in the engine's base scenario (:data:`CHANGES`, with the
-companion keys that make it matter on both sides of the comparison). Either the
+MuJoCo replicas, the oscillator portrait, the fleet and its MuJoCo replica) and
+each key of the schema, the key is changed from its value in the engine's base
+scenario (:data:`CHANGES`, with the companion keys that make it matter on both
+sides of the comparison). Either the
 run refuses it with a ConfigError that names the key, or the result differs.
 "Silently ignored" fails the test, and a new schema key without an entry in
 :data:`CHANGES` fails it too.
@@ -58,6 +59,20 @@ FLEET = {
     "fleet.max_scale": 0.2,
 }
 BLACKOUT = {"faults.blackout_start": 0.1, "faults.blackout_duration": 1.0}
+#: The fleet replica at Section 6 scale: four robots, one heading at another (the filter acts).
+FLEET_REPLICA = {
+    "sim.t_final": 1.0,
+    "estimator.calibration_time": 0.1,
+    "fleet.n": 4,
+    "fleet.starts": [
+        [0.69, 0.0, "-pi/2"],
+        [0.527, 0.445, "0.7 - pi/2"],
+        [-1.0, 0.6, 2.5],
+        [0.69, -0.5, "pi/2"],
+    ],
+    "fleet.gain": 0.2,
+    "fleet.max_scale": 0.2,
+}
 
 #: key -> (new value, companion keys set on both sides of the comparison). A list of
 #: values for a choice: the first that differs from the engine's base is taken.
@@ -196,12 +211,13 @@ BASES: dict[str, tuple[str, dict[str, Any], str]] = {
     "mujoco": ("exp6", REPLICA, "run"),
     "portrait": ("fig1", SHORT, "run"),
     "fleet": ("fleet-splay", FLEET, "fleet"),
+    "fleet-replica": ("fleet-replica", FLEET_REPLICA, "fleet"),
 }
 KEYS = [f"{s}.{k}" for s, keys in SCHEMA.items() if s not in DESCRIPTIVE for k in keys]
 
 
 def _available(engine: str) -> bool:
-    need = {"batch-numba": "numba", "mujoco": "mujoco"}.get(engine)
+    need = {"batch-numba": "numba", "mujoco": "mujoco", "fleet-replica": "mujoco"}.get(engine)
     return need is None or importlib.util.find_spec(need) is not None
 
 

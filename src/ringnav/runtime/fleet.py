@@ -22,7 +22,10 @@ The record is the fleet engine's (:data:`~ringnav.fleet.simulate.FLEET_SIGNALS`,
 with the **true** pose from the physics and the true errors) plus the single
 runtime's signals (:data:`~ringnav.runtime.loop.RUNTIME_SIGNALS`: the estimate,
 the errors the law saw, wheels, watchdog) and ``robots_touched``, the number of
-other robots a robot was in physical contact with during the period.
+other robots a robot was in physical contact with during the period. ``v`` and
+``omega`` are the commands sent (after the watchdog and the diff_drive limits);
+``v_nom`` and ``omega_nom`` add back what the safety filter took off, so that
+``v_nom - v`` is the filter's cut as in the fleet engine.
 """
 
 from __future__ import annotations
@@ -211,6 +214,7 @@ def run_fleet_runtime(
                 target = (float(c.u[i, 0]), float(c.u[i, 1]))
             held[i] = stale_since[i] is not None
             u[i] = config.limits.limit(target[0], target[1], (prev_u[i, 0], prev_u[i, 1]), dt)
+        cut = np.where(held[:, None], 0.0, c.u_nom - c.u)  # what the filter took off
         truth = [r.truth() for r in robots]
         wheels = np.array([wheel_speeds(float(v), float(w), geometry) for v, w in u])
         for r, (wl, wr) in zip(robots, wheels, strict=True):
@@ -229,8 +233,8 @@ def run_fleet_runtime(
             "theta_r": theta_r, "v_r": sig.v_r, "omega_r": sig.omega_r, "e1": e[:, E1],
             "e2": e[:, E2], "e3": e[:, E3], "v": u[:, 0], "omega": u[:, 1],
             "d1": v_true - prev_u[:, 0], "d2": omega_true - prev_u[:, 1],
-            "V": ctrl.lyapunov(e), "lambda": c.lam, "v_nom": c.u_nom[:, 0],
-            "omega_nom": c.u_nom[:, 1], "filtered": c.changed, "infeasible": c.infeasible,
+            "V": ctrl.lyapunov(e), "lambda": c.lam, "v_nom": u[:, 0] + cut[:, 0],
+            "omega_nom": u[:, 1] + cut[:, 1], "filtered": c.changed, "infeasible": c.infeasible,
             "heard": c.heard, "x_hat": q_hat[:, 0], "y_hat": q_hat[:, 1],
             "theta_hat": q_hat[:, 2], "e1_hat": c.e[:, E1], "e2_hat": c.e[:, E2],
             "e3_hat": c.e[:, E3], "est_pos_error": np.hypot(q_hat[:, 0] - q[:, 0],

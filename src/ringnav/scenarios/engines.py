@@ -217,7 +217,8 @@ FLEET_REPLICA = Engine(
     name="fleet replica (plant.kind = 'mujoco')",
     honours=(REFERENCE - _keys("reference.x0", "reference.y0", "reference.phase"))
     | GOVERNOR
-    | _keys("controller.*", "fleet.*", "disturbance.kind")
+    | _keys("controller.*", "disturbance.kind")
+    | (_keys("fleet.*") - _keys("fleet.seeds", "fleet.disturbance_scale"))
     | (ROBOT_REPLICA - _keys("plant.kind"))
     | _keys("sim.t_final", "sim.dt", "sim.method", "plant.kind"),
     values={
@@ -228,8 +229,9 @@ FLEET_REPLICA = Engine(
         "disturbance.kind": ("none",),
     },
     instead="the fleet replica starts each robot at fleet.starts (or the seeded random "
-    "starts), is disturbed by its physics and [faults], not by [disturbance], and integrates "
-    "the references with runtime.reference_step; remove it",
+    "starts), is disturbed by its physics and [faults], not by [disturbance] (nor "
+    "fleet.seeds, fleet.disturbance_scale), steps its physics at plant.timestep and "
+    "integrates the references with runtime.reference_step; remove it",
     extra=("plant.kind", "mujoco", "physics"),
 )
 

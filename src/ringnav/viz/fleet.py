@@ -59,7 +59,10 @@ def fleet_figure(result: FleetResult) -> Figure:
     finite = series["min_distance"][np.isfinite(series["min_distance"])]
     top = float(np.percentile(finite, 95)) if finite.size else 0.0  # one robot: no pair
     ax_d.set_ylim(0.0, max(top, 3.0 * traj.radius) * 1.2)
-    ax_d.set_title(f"safety ({result.metrics['collisions']} collisions)", fontsize=9)
+    title = f"safety ({result.metrics['collisions']} collisions"
+    if "body_contacts" in result.metrics:  # the fleet replica: physical contacts too
+        title += f", {result.metrics['body_contacts']} body contacts"
+    ax_d.set_title(title + ")", fontsize=9)
     ax_d.legend(fontsize=8)
     return fig
 
