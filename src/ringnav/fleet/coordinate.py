@@ -1,10 +1,12 @@
-"""One sample of the fleet's coordination: who is heard, the re-timed references, the law, the filter.
+"""One sample of the fleet's coordination: who is heard, the re-timed references, law, filter.
 
-This is the per-sample block that every fleet loop runs, whatever moves the robots:
-:func:`~ringnav.fleet.simulate.simulate_fleet` feeds it the true poses of the N
-unicycles (1)-(3), the replica's runtime (:mod:`ringnav.runtime.fleet`) each
-robot's own odometry + gyro estimate. Given the poses ``q`` and the oscillator
-states ``s`` at ``t`` it
+This is the per-sample block of the fleet engine's loop
+(:func:`~ringnav.fleet.simulate.simulate_fleet`, which feeds it the true poses of
+the N unicycles (1)-(3)), for loops where something else moves the robots: the
+replica's runtime (:mod:`ringnav.runtime.fleet`) feeds it each robot's own
+odometry + gyro estimate. ``tests/fleet/test_coordinate.py`` checks that a loop
+built on it reproduces the fleet engine bit for bit. Given the poses ``q`` and
+the oscillator states ``s`` at ``t`` it
 
 1. updates the join bookkeeping (the weights with which the robots are heard, and
    who joins now) and the continuous slot phases,
@@ -66,7 +68,7 @@ def coordinate(
     cstate: Any,
     dt: float,
 ) -> Coordinated:
-    """The fleet's decision at ``t`` for poses ``q`` ``(N, 3)`` and oscillator states ``s`` ``(N, 2)``.
+    """The fleet's decision at ``t`` for poses ``q`` ``(N, 3)``, oscillator states ``s`` ``(N, 2)``.
 
     ``psi`` are the previous slot phases, ``joined_at`` the join times so far,
     ``order``/``delta`` the slots and offsets of :meth:`~ringnav.fleet.model.Fleet.slots`,

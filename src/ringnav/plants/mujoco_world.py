@@ -58,9 +58,13 @@ def fleet_mjcf(params: DiffDriveParams, n: int) -> str:
     body = single.find("worldbody/body")
     actuators = single.find("actuator")
     sensors = single.find("sensor")
-    assert body is not None and actuators is not None and sensors is not None
+    assert body is not None
+    assert actuators is not None
+    assert sensors is not None
     worldbody, wact, wsens = world.find("worldbody"), world.find("actuator"), world.find("sensor")
-    assert worldbody is not None and wact is not None and wsens is not None
+    assert worldbody is not None
+    assert wact is not None
+    assert wsens is not None
     for parent in (worldbody, wact, wsens):
         for child in list(parent):
             if child.tag != "geom":  # keep the one floor

@@ -152,7 +152,8 @@ def run_fleet_runtime(
             geometry=geometry, encoders=encoders, gyro_bias=biases[i],
             max_gyro_gap=config.max_gyro_gap,
         ))  # fmt: skip
-        est.append(init_estimate(*(float(v) for v in q0[i]), t0, *c0))
+        x, y, theta = (float(v) for v in q0[i])
+        est.append(init_estimate(x, y, theta, t0, int(c0[0]), int(c0[1])))
     world.take_touched()
 
     ctrl = fleet.controller

@@ -47,10 +47,14 @@ def run_fleet_replica(
     seed = sc.config.sensors.seed
     robots = [
         SimulatedRobot(
-            world.plant(i), encoders=enc, gyro=gyro, accel=accel, faults=faults,
+            world.plant(i),
+            encoders=enc,
+            gyro=gyro,
+            accel=accel,
+            faults=faults,
             rng=np.random.default_rng(seed + i),
             fault_time_origin=sc.config.estimator.calibration_time,
-        )  # fmt: skip
+        )
         for i in range(world.n)
     ]
     return run_fleet_runtime(
