@@ -1,0 +1,164 @@
+"""Speed of the fleet replica (N robots in one MuJoCo world) as a multiple of real time.
+
+Usage::
+
+    python benchmarks/bench_fleet_replica.py [--repeat 2] [--t-final 40] \
+        [--out benchmarks/RESULTS-fleet-replica.md]
+
+Pins itself to one CPU core, then times, best of ``--repeat``, for N = 3 and 5:
+
+* ``physics only``: ``mujoco.mj_step`` of the N-robot world (robot-robot
+  contacts on) with constant wheel setpoints, the robots apart (the ceiling);
+* ``fleet replica``: the full path of ``ringnav run fleet-replica`` without
+  writing outputs -- one MuJoCo world at 1 ms, each robot's encoders and gyro,
+  its odometry + gyro estimator and its 50 Hz loop, the fleet's phase
+  coordination, the law (26)-(27), the CBF filter, the diff_drive limits, and
+  the contact check between robots. N = 3 is the bundled scenario; N = 5 draws
+  seeded starts in the annulus 0.3 m to 1.5 m about the ring's centre.
+
+The real-time factor is simulated seconds (the gyro calibration included) over
+the process's CPU seconds, so other load on the machine does not count against
+it; wall-clock seconds are reported beside it. Each replica row also reports
+what the run did (the robots' and the references' gap errors, collisions by
+distance, contacts between bodies), so a fast but wrong run would show.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+#: The N = 5 case: the bundled scenario with seeded starts around the ring.
+FIVE = ["fleet.n=5", "fleet.starts=[]", "fleet.start_annulus=[0.3, 1.5]", "fleet.start_seed=1"]
+
+
+def _cpu_model() -> str:
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "unknown"
+
+
+def _best(fn: Callable[[], tuple[float, Any]], repeat: int) -> tuple[float, float, float, Any]:
+    """(simulated s, best CPU s, wall s of that run, what the run returned)."""
+    best: tuple[float, float, float, Any] = (0.0, float("inf"), 0.0, None)
+    for _ in range(repeat):
+        c0, w0 = time.process_time(), time.perf_counter()
+        sim, out = fn()
+        c, w = time.process_time() - c0, time.perf_counter() - w0
+        if c < best[1]:
+            best = (sim, c, w, out)
+    return best
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeat", type=int, default=2)
+    ap.add_argument("--t-final", type=float, default=40.0)
+    ap.add_argument("--out", type=Path, default=None, help="write a markdown results file")
+    args = ap.parse_args()
+    if hasattr(os, "sched_setaffinity"):
+        os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})
+
+    import mujoco
+    import numpy as np
+
+    import ringnav
+    from ringnav.fleet.metrics import fleet_series
+    from ringnav.fleet_run import run_fleet
+    from ringnav.plants.diffdrive import DiffDriveParams
+    from ringnav.plants.mujoco_world import MujocoWorld
+    from ringnav.scenarios.loader import load_scenario
+
+    tf = args.t_final
+
+    def physics_only(n: int) -> Callable[[], tuple[float, Any]]:
+        def go() -> tuple[float, Any]:
+            world = MujocoWorld(DiffDriveParams(timestep=1e-3), n)
+            a = np.linspace(0.0, 2 * np.pi, n, endpoint=False)
+            world.place(np.column_stack((3 * np.cos(a), 3 * np.sin(a), a)))
+            for i in range(n):
+                world.plant(i).set_wheel_speeds(8.0, 9.0)
+            steps = round(tf / 1e-3)
+            world.step(steps)  # in blocks of 50 steps, the contacts checked after each
+            return steps * 1e-3, {"body_contacts": world.contacts}
+
+        return go
+
+    def replica(*sets: str) -> Callable[[], tuple[float, Any]]:
+        sc = load_scenario("fleet-replica", [f"sim.t_final={tf}", *sets])
+
+        def go() -> tuple[float, Any]:
+            res = run_fleet(sc)
+            gap = fleet_series(res.trajectory, res.ring)["max_gap_error_deg"]
+            late = float(np.max(gap[res.trajectory.t > tf - 10.0]))
+            return tf + sc["estimator.calibration_time"], {**res.metrics, "late_gap": late}
+
+        return go
+
+    cases = [
+        ("physics only, 3 robots", 3, physics_only(3)),
+        ("fleet replica, 3 robots (fleet-replica)", 3, replica()),
+        ("physics only, 5 robots", 5, physics_only(5)),
+        ("fleet replica, 5 robots (seeded starts)", 5, replica(*FIVE)),
+    ]
+
+    def what(m: dict[str, Any]) -> str:
+        if "time_to_spacing" not in m:
+            return f"{m['body_contacts']} body contacts"
+        return (
+            f"largest gap error of the robots over the last 10 s {m['late_gap']:.2f} deg, "
+            f"of the references at the end {m['final_max_ref_gap_error_deg']:.2g} deg; "
+            f"min distance {m['min_distance']:.2f} m; {m['collisions']} collisions, "
+            f"{m['body_contacts']} body contacts"
+        )
+
+    rows = []
+    for name, n, fn in cases:
+        sim, cpu, wall, m = _best(fn, args.repeat)
+        rows.append((name, n, sim, cpu, wall, m))
+        print(
+            f"{name}: {sim:.0f} s simulated in {cpu:.3f} s CPU ({wall:.3f} s wall): "
+            f"{sim / cpu:.1f}x real time; {what(m)}"
+        )
+
+    lines = [
+        "# Fleet replica: speed as a multiple of real time",
+        "",
+        "Measured by `python benchmarks/bench_fleet_replica.py"
+        + (f" --t-final {tf:g}" if tf != 40.0 else "")
+        + f" --repeat {args.repeat}` (best of {args.repeat}),",
+        "pinned to one core. Real-time factor = simulated seconds (including the 1 s gyro",
+        "calibration) / CPU seconds of the process. One MuJoCo world at a 1 ms step; each",
+        "robot with its own sensors, estimator and 50 Hz loop.",
+        "",
+        "| case | N | simulated [s] | CPU [s] | wall [s] | real-time factor | the run |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    lines += [
+        f"| {name} | {n} | {s:.0f} | {c:.3f} | {w:.3f} | {s / c:.1f}x | {what(m)} |"
+        for name, n, s, c, w, m in rows
+    ]
+    lines += [
+        "",
+        "Machine: "
+        f"{os.cpu_count()} CPUs (nproc), {_cpu_model()}; Python {platform.python_version()}, "
+        f"numpy {np.__version__}, mujoco {mujoco.__version__}, ringnav {ringnav.__version__}; "
+        f"load average {os.getloadavg()[0]:.1f} at the end.",
+        "",
+    ]
+    if args.out is not None:
+        args.out.write_text("\n".join(lines))
+        print(f"wrote {args.out}")
+
+
+if __name__ == "__main__":
+    main()
