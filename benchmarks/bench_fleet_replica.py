@@ -2,7 +2,7 @@
 
 Usage::
 
-    python benchmarks/bench_fleet_replica.py [--repeat 2] [--t-final 40] \
+    python benchmarks/bench_fleet_replica.py [--repeat 2] [--t-final 60] \
         [--out benchmarks/RESULTS-fleet-replica.md]
 
 Pins itself to one CPU core, then times, best of ``--repeat``, for N = 3 and 5:
@@ -14,7 +14,10 @@ Pins itself to one CPU core, then times, best of ``--repeat``, for N = 3 and 5:
   its odometry + gyro estimator and its 50 Hz loop, the fleet's phase
   coordination, the law (26)-(27), the CBF filter, the diff_drive limits, and
   the contact check between robots. N = 3 is the bundled scenario; N = 5 draws
-  seeded starts in the annulus 0.3 m to 1.5 m about the ring's centre.
+  seeded starts in the annulus 0.3 m to 1.5 m about the ring's centre. A last
+  row runs two robots whose declared footprint (``fleet.radius``) is too small
+  for their bodies, without the filter: the distance metric sees no collision,
+  the physics counts the contacts.
 
 The real-time factor is simulated seconds (the gyro calibration included) over
 the process's CPU seconds, so other load on the machine does not count against
@@ -26,6 +29,7 @@ distance, contacts between bodies), so a fast but wrong run would show.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import os
 import platform
 import time
@@ -35,6 +39,18 @@ from typing import Any
 
 #: The N = 5 case: the bundled scenario with seeded starts around the ring.
 FIVE = ["fleet.n=5", "fleet.starts=[]", "fleet.start_annulus=[0.3, 1.5]", "fleet.start_seed=1"]
+#: Two robots told they are 5 cm in radius, no filter, a 0.22 rad target gap (15 cm on
+#: the ring): safe for the distance metric, but the chassis are 23 cm long.
+TOO_SMALL = [
+    "fleet.n=2",
+    'fleet.starts=[[0.69, 0, "-pi/2"], [0.5695, 0.3896, "0.6 - pi/2"]]',
+    "fleet.spacing=gaps",
+    'fleet.gaps=[0.22, "2*pi - 0.22"]',
+    "fleet.safety=false",
+    "fleet.radius=0.05",
+    "fleet.margin=0",
+    "fleet.gain=0.5",
+]
 
 
 def _cpu_model() -> str:
@@ -62,7 +78,7 @@ def _best(fn: Callable[[], tuple[float, Any]], repeat: int) -> tuple[float, floa
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=2)
-    ap.add_argument("--t-final", type=float, default=40.0)
+    ap.add_argument("--t-final", type=float, default=60.0)
     ap.add_argument("--out", type=Path, default=None, help="write a markdown results file")
     args = ap.parse_args()
     if hasattr(os, "sched_setaffinity"):
@@ -98,9 +114,16 @@ def main() -> None:
 
         def go() -> tuple[float, Any]:
             res = run_fleet(sc)
-            gap = fleet_series(res.trajectory, res.ring)["max_gap_error_deg"]
-            late = float(np.max(gap[res.trajectory.t > tf - 10.0]))
-            return tf + sc["estimator.calibration_time"], {**res.metrics, "late_gap": late}
+            traj = res.trajectory
+            # the same gaps in the robots' own estimates (x_hat, y_hat), as they coordinate
+            sig = traj.signals
+            seen = dataclasses.replace(traj, signals={**sig, "x": sig["x_hat"], "y": sig["y_hat"]})
+            late = traj.t > tf - 10.0
+            gaps = {
+                key: float(np.max(fleet_series(tr, res.ring)["max_gap_error_deg"][late]))
+                for key, tr in (("late_gap", traj), ("late_gap_hat", seen))
+            }
+            return tf + sc["estimator.calibration_time"], {**res.metrics, **gaps}
 
         return go
 
@@ -109,16 +132,20 @@ def main() -> None:
         ("fleet replica, 3 robots (fleet-replica)", 3, replica()),
         ("physics only, 5 robots", 5, physics_only(5)),
         ("fleet replica, 5 robots (seeded starts)", 5, replica(*FIVE)),
+        ("fleet replica, 2 robots declared 5 cm in radius, no filter", 2, replica(*TOO_SMALL)),
     ]
 
     def what(m: dict[str, Any]) -> str:
         if "time_to_spacing" not in m:
             return f"{m['body_contacts']} body contacts"
+        spaced = m["time_to_spacing"]
+        when = "not reached" if spaced is None or spaced != spaced else f"at {spaced:.1f} s"
         return (
-            f"largest gap error of the robots over the last 10 s {m['late_gap']:.2f} deg, "
+            f"every gap within 2 deg {when}; largest robot gap error over the last 10 s "
+            f"{m['late_gap']:.2f} deg (in their estimates {m['late_gap_hat']:.2f} deg), "
             f"of the references at the end {m['final_max_ref_gap_error_deg']:.2g} deg; "
             f"min distance {m['min_distance']:.2f} m; {m['collisions']} collisions, "
-            f"{m['body_contacts']} body contacts"
+            f"{m['body_contacts']} body contacts ({m['body_contact_time']:.1f} s in contact)"
         )
 
     rows = []
@@ -134,7 +161,7 @@ def main() -> None:
         "# Fleet replica: speed as a multiple of real time",
         "",
         "Measured by `python benchmarks/bench_fleet_replica.py"
-        + (f" --t-final {tf:g}" if tf != 40.0 else "")
+        + (f" --t-final {tf:g}" if tf != 60.0 else "")
         + f" --repeat {args.repeat}` (best of {args.repeat}),",
         "pinned to one core. Real-time factor = simulated seconds (including the 1 s gyro",
         "calibration) / CPU seconds of the process. One MuJoCo world at a 1 ms step; each",

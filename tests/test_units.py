@@ -8,10 +8,12 @@ import numpy as np
 import pytest
 
 from ringnav.estimation.metrics import RUNTIME_METRIC_KEYS
+from ringnav.fleet_run import REPLICA_METRIC_KEYS
 from ringnav.metrics import METRIC_KEYS, REFERENCE_METRIC_KEYS, compute_metrics
 from ringnav.metrics_stream import STREAMED_METRICS
 from ringnav.references.ring import Ring
 from ringnav.runner import run
+from ringnav.runtime.fleet import FLEET_RUNTIME_SIGNALS
 from ringnav.runtime.loop import RUNTIME_SIGNALS
 from ringnav.scenarios.loader import load_scenario
 from ringnav.scenarios.schema import key_for
@@ -29,6 +31,7 @@ DECLARED = {
     "reference metrics": REFERENCE_METRIC_KEYS,
     "runtime metrics": RUNTIME_METRIC_KEYS,
     "batch metrics": STREAMED_METRICS,
+    "fleet replica": (*REPLICA_METRIC_KEYS, *FLEET_RUNTIME_SIGNALS, "contact_pairs"),
     "sweep columns": ("run", "seed", "status", "error", "circulation"),
     "sweep fields": SWEEPABLE,
 }
