@@ -211,7 +211,30 @@ FLEET = Engine(
         "disturbance.kind": ("none", "sinusoid", "random"),
     },
     instead="the fleet engine starts each robot and its reference at fleet.starts (or the "
-    "seeded random starts) on the ideal plant, sampled-data; remove it",
+    "seeded random starts) on the ideal plant, sampled-data (plant.kind = 'mujoco' runs the "
+    "fleet replica); remove it",
+)
+#: N robot replicas in one MuJoCo world (``scenario.kind = 'fleet'``, ``plant.kind = 'mujoco'``).
+FLEET_REPLICA = Engine(
+    name="fleet replica (plant.kind = 'mujoco')",
+    honours=(REFERENCE - _keys("reference.x0", "reference.y0", "reference.phase"))
+    | GOVERNOR
+    | _keys("controller.*", "disturbance.kind")
+    | (_keys("fleet.*") - _keys("fleet.seeds", "fleet.disturbance_scale"))
+    | (ROBOT_REPLICA - _keys("plant.kind"))
+    | _keys("sim.t_final", "sim.dt", "sim.method", "plant.kind"),
+    values={
+        "scenario.kind": ("fleet",),
+        "plant.kind": ("mujoco",),
+        "sim.method": ("sampled",),
+        "reference.kind": ("vdp",),
+        "disturbance.kind": ("none",),
+    },
+    instead="the fleet replica starts each robot at fleet.starts (or the seeded random "
+    "starts), is disturbed by its physics and [faults], not by [disturbance] (nor "
+    "fleet.seeds, fleet.disturbance_scale), steps its physics at plant.timestep and "
+    "integrates the references with runtime.reference_step; remove it",
+    extra=("plant.kind", "mujoco", "physics"),
 )
 
 _BENCHMARK_COMMON = (
@@ -255,6 +278,7 @@ ENGINES: tuple[Engine, ...] = (
     PORTRAIT,
     BATCH,
     FLEET,
+    FLEET_REPLICA,
     BENCHMARK,
     BENCHMARK_MUJOCO,
 )
@@ -269,7 +293,7 @@ def engine_for(sc: Scenario) -> Engine:
     if sc.get("scenario.kind") == "portrait":
         return PORTRAIT
     if sc.get("scenario.kind") == "fleet":
-        return FLEET
+        return FLEET_REPLICA if sc.get("plant.kind") == "mujoco" else FLEET
     plant = sc.get("plant.kind")
     if plant == "kinematic":
         return KINEMATIC
@@ -498,6 +522,7 @@ SHORT_NAMES = {
     PORTRAIT.name: "portrait",
     BATCH.name: "batch",
     FLEET.name: "fleet",
+    FLEET_REPLICA.name: "fleet-replica",
     BENCHMARK.name: "benchmark",
     BENCHMARK_MUJOCO.name: "benchmark mujoco",
 }
