@@ -58,7 +58,11 @@ def _compile(fn: Any, env: dict[Any, Any], **names: Any) -> Any:
     return elementary.rebind(fn, env, jit=_inline, names=names, files=_SOURCES)
 
 
-def _guard_kernel_cache(files: set[str]) -> None:
+def _guard_kernel_cache(
+    files: set[str],
+    here: Path | None = None,
+    patterns: tuple[str, ...] = ("block.*.nb[ic]", "scalar.*.nb[ic]"),
+) -> None:
     """Drop numba's cache of the kernels when any code they inline changed.
 
     numba checks only the timestamp of the file that defines a function, but the
@@ -66,10 +70,13 @@ def _guard_kernel_cache(files: set[str]) -> None:
     controllers, plants, sim.rk4, metrics_stream, elementary, fastmath) and the
     codes of :mod:`ringnav.batch.layout` (some from the reference registry and
     the sign modes of the law); a stamp of the contents of every such file decides.
+    ``here`` is the package whose ``__pycache__`` holds the kernels' cache files
+    (``patterns``); default this one (the fleet kernel passes its own).
     """
-    here = Path(block.__file__).parent
+    layout_dir = Path(block.__file__).parent
+    here = layout_dir if here is None else here
     digest = hashlib.sha256()
-    constants = {str(here / "layout.py"), registry.__file__, law.__file__}
+    constants = {str(layout_dir / "layout.py"), registry.__file__, law.__file__}
     for name in sorted(files | constants):
         digest.update(Path(name).read_bytes())
     cache = here / "__pycache__"
@@ -77,7 +84,7 @@ def _guard_kernel_cache(files: set[str]) -> None:
     try:
         if stamp.exists() and stamp.read_text() == digest.hexdigest():
             return
-        for pattern in ("block.*.nb[ic]", "scalar.*.nb[ic]"):
+        for pattern in patterns:
             for f in cache.glob(pattern):
                 f.unlink()
         cache.mkdir(exist_ok=True)

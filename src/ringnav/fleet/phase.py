@@ -40,9 +40,15 @@ Coupling = Literal["neighbours", "all"]
 COUPLINGS: tuple[Coupling, ...] = ("neighbours", "all")
 
 
+def polar_phase(x: Any, y: Any, cx: Any, cy: Any, sign: Any) -> Any:
+    """The polar angle about ``(cx, cy)`` counted in the direction of circulation ``sign``
+    (+1 cw), rad; floats or arrays (the compiled fleet kernel calls it on floats)."""
+    return -sign * atan2(y - cy, x - cx)
+
+
 def ring_phase(ring: Ring, x: Any, y: Any) -> Any:
     """The polar angle about the ring centre, counted in the direction of circulation, rad."""
-    return -ring.sign * atan2(y - ring.cy, x - ring.cx)
+    return polar_phase(x, y, ring.cx, ring.cy, ring.sign)
 
 
 def slot_order(psi0: FloatArray, by_index: bool) -> np.ndarray:

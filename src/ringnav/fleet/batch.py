@@ -1,0 +1,257 @@
+"""Fleet episodes in the compiled batch engine: one episode a member, its robots inside it.
+
+:func:`pack_episode` turns a :class:`~ringnav.fleet.Fleet` and its starts into the
+numbers of :func:`ringnav.fleet.kernel.run_episode`; :func:`simulate_episodes` runs
+many of them (grouped by their number of robots) on the compiled kernel
+(:mod:`ringnav.fleet.kernel_numba`, ``ringnav[fast]``) or, with
+``backend="numpy"``, on the same source interpreted (slow; for checks).
+
+What the kernel does not model is refused with one line naming the field: the
+drift observer (``controller.observer_gain``), a disturbance other than none,
+sinusoid or random (or robots with different kinds or holds), and input limits
+of the law that differ from those of the filter.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any, Literal
+
+import numpy as np
+
+from ringnav.batch.layout import DIST_NONE, DIST_RANDOM, DIST_SINUSOID
+from ringnav.controllers.law import SIGN_CODES, SlidingModeController
+from ringnav.errors import ConfigError
+from ringnav.fleet import kernel as K
+from ringnav.fleet.model import Fleet
+from ringnav.plants.disturbances import PiecewiseConstantRandom, Sinusoidal
+from ringnav.references.base import FloatArray
+from ringnav.sim.loop import SimConfig
+
+Backend = Literal["auto", "numba", "numpy"]
+
+#: The metrics of an episode row, in column order (those of ``fleet_metrics``).
+EPISODE_METRICS: tuple[str, ...] = K.KERNEL_METRICS
+
+
+@dataclass(frozen=True, kw_only=True)
+class Episode:
+    """The kernel's inputs for one episode (see :func:`ringnav.fleet.kernel.run_episode`)."""
+
+    params: FloatArray
+    q0: FloatArray
+    s0: FloatArray
+    order: np.ndarray
+    psi0: FloatArray
+    delta: FloatArray
+    target: FloatArray
+    dpar: FloatArray
+    table: FloatArray
+    tstart: np.ndarray
+    tlen: np.ndarray
+
+    @property
+    def n_robots(self) -> int:
+        """N."""
+        return int(self.q0.shape[0])
+
+
+def _disturbance_rows(fleet: Fleet, n: int) -> tuple[float, float, FloatArray, FloatArray, Any]:
+    """``(kind, hold, dpar, table, (tstart, tlen))`` of the robots' disturbances."""
+    dpar = np.zeros((n, 6))
+    tstart = np.zeros(n, dtype=np.int64)
+    tlen = np.ones(n, dtype=np.int64)
+    ds = fleet.disturbances
+    if not ds:
+        return float(DIST_NONE), 1.0, dpar, np.zeros((1, 2)), (tstart, tlen)
+    if len(ds) != n:
+        raise ConfigError("fleet.seeds", f"needs one disturbance per robot ({n}), got {len(ds)}")
+    if all(isinstance(d, Sinusoidal) for d in ds):
+        for r, d in enumerate(ds):
+            assert isinstance(d, Sinusoidal)
+            dpar[r] = (*d.amplitude, *d.frequency, *d.phase)
+        return float(DIST_SINUSOID), 1.0, dpar, np.zeros((1, 2)), (tstart, tlen)
+    if all(isinstance(d, PiecewiseConstantRandom) for d in ds):
+        holds = {d.hold for d in ds if isinstance(d, PiecewiseConstantRandom)}
+        if len(holds) != 1:
+            raise ConfigError(
+                "disturbance.hold", "the compiled fleet kernel needs one hold for every robot"
+            )
+        parts = [np.zeros((1, 2))]
+        offset = 1
+        for r, d in enumerate(ds):
+            assert isinstance(d, PiecewiseConstantRandom)
+            tab = np.asarray(d._table)
+            parts.append(tab)
+            tstart[r], tlen[r] = offset, tab.shape[0]
+            offset += tab.shape[0]
+        return float(DIST_RANDOM), holds.pop(), dpar, np.concatenate(parts), (tstart, tlen)
+    raise ConfigError(
+        "disturbance.kind",
+        "the compiled fleet kernel models 'none', 'sinusoid' or 'random', the same for every robot",
+    )
+
+
+def pack_episode(fleet: Fleet, q0: FloatArray, s0: FloatArray) -> Episode:
+    """The kernel's numbers for ``fleet`` started from poses ``q0`` and oscillator states ``s0``."""
+    q0 = np.ascontiguousarray(q0, dtype=np.float64)
+    s0 = np.ascontiguousarray(s0, dtype=np.float64)
+    n = q0.shape[0]
+    if q0.shape != (n, 3) or s0.shape != (n, 2):
+        raise ConfigError(
+            "fleet.starts", f"need (N, 3) poses and (N, 2) references, got {q0.shape}, {s0.shape}"
+        )
+    ctrl = fleet.controller
+    if not isinstance(ctrl, SlidingModeController):
+        raise ConfigError(
+            "controller.observer_gain",
+            f"the compiled fleet kernel models the law (26)-(27) without the drift observer "
+            f"(got {type(ctrl).__name__}); set it to 0 or run the fleet with `ringnav run`",
+        )
+    safety = fleet.safety
+    if safety is not None and (
+        safety.v_limit != fleet.v_limit or safety.omega_limit != fleet.omega_limit
+    ):
+        raise ConfigError(
+            "fleet.v_limit", "the compiled fleet kernel needs the filter's input box to be the "
+            "law's input limits (fleet.v_limit, fleet.omega_limit)",
+        )  # fmt: skip
+    osc, ring = fleet.oscillator, fleet.ring
+    dkind, hold, dpar, table, (tstart, tlen) = _disturbance_rows(fleet, n)
+    p = np.zeros(K.N_PARAMS)
+    p[K.MU], p[K.EPS], p[K.RHO] = osc.mu, osc.eps, ring.rho
+    p[K.CX], p[K.CY], p[K.SGN] = ring.cx, ring.cy, ring.sign
+    p[K.VMAX], p[K.WMAX] = fleet.v_max, fleet.omega_max
+    g = ctrl.gains
+    p[K.K1], p[K.K2], p[K.K3], p[K.KS] = g.k1, g.k2, g.k3, g.ks
+    p[K.MODE], p[K.PHI] = SIGN_CODES[ctrl.sign], ctrl.phi or 0.0
+    p[K.ALL] = 1.0 if fleet.coupling == "all" else 0.0
+    p[K.GAIN], p[K.CMAX] = fleet.gain, fleet.max_scale
+    p[K.JBAND], p[K.JPHASE], p[K.JTIME] = fleet.join_band, fleet.join_phase, fleet.join_time
+    p[K.RADIUS] = fleet.radius
+    if safety is not None:
+        p[K.SAFE], p[K.SAFE_D] = 1.0, safety.safe_distance
+        p[K.LOOK], p[K.RATE] = safety.lookahead, safety.rate
+    else:
+        p[K.LOOK], p[K.RATE] = 1.0, 1.0  # unused
+    p[K.VLIM], p[K.WLIM] = fleet.v_limit, fleet.omega_limit
+    p[K.DKIND], p[K.HOLD] = dkind, hold
+    order, psi0, delta = fleet.slots(s0)
+    return Episode(
+        params=p, q0=q0, s0=s0, order=np.asarray(order, dtype=np.int64),
+        psi0=np.asarray(psi0, dtype=np.float64), delta=np.asarray(delta, dtype=np.float64),
+        target=np.asarray(fleet.target_gaps(n), dtype=np.float64), dpar=dpar, table=table,
+        tstart=tstart, tlen=tlen,
+    )  # fmt: skip
+
+
+def _timing(config: SimConfig) -> tuple[int, float, int, float]:
+    if config.method != "sampled":
+        raise ConfigError("sim.method", "the fleet is a sampled-data loop; set it to 'sampled'")
+    return config.n_steps, config.dt, config.substeps, config.divergence_radius
+
+
+def resolve_backend(backend: Backend) -> str:
+    """``numba`` or ``numpy`` (``auto``: numba when installed)."""
+    if backend == "auto":
+        try:
+            import numba  # noqa: F401
+        except ImportError:
+            return "numpy"
+        return "numba"
+    if backend not in ("numba", "numpy"):
+        raise ConfigError("--backend", f"must be auto, numba or numpy, got {backend!r}")
+    return backend
+
+
+def simulate_episodes(
+    episodes: Sequence[Episode],
+    config: SimConfig,
+    *,
+    backend: Backend = "auto",
+    threads: int | None = None,
+) -> tuple[FloatArray, list[str]]:
+    """The metrics ``(E, len(EPISODE_METRICS))`` and status (``ok``/``diverged``) of each episode.
+
+    Episodes of the same N run in one call of the kernel (in parallel when
+    compiled; ``threads=1`` stays on the calling thread, as in a Dask worker).
+    """
+    n, dt, sub, radius = _timing(config)
+    kind = resolve_backend(backend)
+    metrics = np.full((len(episodes), K.N_METRICS), np.nan)
+    status = np.zeros(len(episodes), dtype=np.int64)
+    sizes = np.array([e.n_robots for e in episodes], dtype=np.int64)
+    for size in np.unique(sizes):
+        idx = np.flatnonzero(sizes == size)
+        group = [episodes[i] for i in idx]
+        args = _stack(group)
+        m = np.full((idx.size, K.N_METRICS), np.nan)
+        f = np.zeros((idx.size, int(size), 5))
+        st = np.zeros(idx.size, dtype=np.int64)
+        if kind == "numba":
+            from ringnav.fleet.kernel_numba import run_compiled
+
+            run_compiled(*args, n, dt, sub, radius, m, f, st, threads=threads)
+        else:
+            with np.errstate(all="ignore"):
+                K.run_episodes(*args, n, dt, sub, radius, m, f, st)
+        metrics[idx], status[idx] = m, st
+    names = ["ok" if s == K.STATUS_OK_CODE else "diverged" for s in status]
+    return metrics, names
+
+
+def _stack(group: Sequence[Episode]) -> tuple[Any, ...]:
+    """The stacked arrays of episodes of one N, with their random tables concatenated."""
+    tables, tstart = [], []
+    offset = 0
+    for e in group:
+        tables.append(e.table)
+        tstart.append(e.tstart + offset)
+        offset += e.table.shape[0]
+    return (
+        np.stack([e.params for e in group]),
+        np.stack([e.q0 for e in group]),
+        np.stack([e.s0 for e in group]),
+        np.stack([e.order for e in group]),
+        np.stack([e.psi0 for e in group]),
+        np.stack([e.delta for e in group]),
+        np.stack([e.target for e in group]),
+        np.stack([e.dpar for e in group]),
+        np.concatenate(tables),
+        np.stack(tstart).astype(np.int64),
+        np.stack([e.tlen for e in group]),
+    )
+
+
+def record_episode(
+    episode: Episode, config: SimConfig, *, backend: Backend = "auto"
+) -> tuple[FloatArray, FloatArray, str]:
+    """One episode's :data:`~ringnav.fleet.kernel.RECORD_SIGNALS` ``(n + 1, N, N_RECORD)``
+    (samples after a divergence are NaN), its metrics and its status (the agreement tests')."""
+    n, dt, sub, radius = _timing(config)
+    nr = episode.n_robots
+    rec = np.full((n + 1, nr, K.N_RECORD), np.nan)
+    m = np.full(K.N_METRICS, np.nan)
+    f = np.zeros((nr, 5))
+    e = episode
+    args = (e.params, e.q0, e.s0, e.order, e.psi0, e.delta, e.target, e.dpar, e.table,
+            e.tstart, e.tlen, n, dt, sub, radius, m, f, rec)  # fmt: skip
+    if resolve_backend(backend) == "numba":
+        from ringnav.fleet.kernel_numba import record
+
+        code = record(*args)
+    else:
+        with np.errstate(all="ignore"):
+            code = K.run_episode(*args)
+    return rec, m, "ok" if code == K.STATUS_OK_CODE else "diverged"
+
+
+__all__ = [
+    "EPISODE_METRICS",
+    "Episode",
+    "pack_episode",
+    "record_episode",
+    "resolve_backend",
+    "simulate_episodes",
+]

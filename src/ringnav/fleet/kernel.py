@@ -1,0 +1,608 @@
+"""One fleet episode, scalar code: the source of the compiled fleet kernel.
+
+:func:`run_episode` simulates one episode (a fleet of N robots) with its whole
+time loop, in the order of :func:`ringnav.fleet.simulate_fleet`: at each
+sample the join weights, the slot phases, the references' signals re-timed by
+``lambda_i`` (:func:`ringnav.fleet.phase.time_scale`), the errors (22), the law
+(26)-(27), the input limits, the CBF filter, then RK4 steps of the N unicycles
+and the N coupled oscillators with the inputs held. The model formulas are the
+single robot's (:mod:`ringnav.batch.closed_loop`'s and the model modules'
+scalar functions); what is the fleet's own is written here once, on floats:
+the consensus of one slot (:func:`slot_consensus`, the scalar form of
+:func:`ringnav.fleet.phase.consensus`), a join weight and the exact 2-D
+projection of the filter (:func:`project_rows`, the scalar form of
+:func:`ringnav.fleet.safety.project_polygon`). The numpy loop stays the
+reference; ``tests/fleet/test_fleet_kernel.py`` checks the kernel against it.
+
+The fleet metrics of :func:`ringnav.fleet.metrics.fleet_metrics` are streamed
+sample by sample (:data:`KERNEL_METRICS`); no time series is stored unless a
+record array is given (the agreement test's). Pairs of robots whose projection
+points are farther apart than ``D + 2 |z|max / gamma`` are culled before the
+filter's rows are built: no input in the box can bring such a pair's barrier
+condition into play (the numpy filter drops the same rows).
+
+Plain Python on numpy arrays; :mod:`ringnav.fleet.kernel_numba` compiles it with
+the scalar elementary functions (:func:`ringnav.elementary.rebind`).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ringnav.batch.closed_loop import disturbance
+from ringnav.controllers.base import limit_inputs
+from ringnav.controllers.errors import tracking_errors
+from ringnav.controllers.law import sliding_mode_inputs
+from ringnav.elementary import hypot, isfinite, sincos, wrap
+from ringnav.fleet.phase import polar_phase, time_scale
+from ringnav.fleet.safety import FEASIBLE_TOL
+from ringnav.metrics import RING_TOLERANCE
+from ringnav.plants.unicycle import unicycle_field
+from ringnav.references.vdp import vdp_field, vdp_signals, vdp_turn_rate
+from ringnav.sim.rk4 import rk4_combine, rk4_full, rk4_half, rk4_stage_times
+
+TWO_PI = 2.0 * math.pi
+NAN = math.nan
+INF = math.inf
+DEG = 180.0 / math.pi
+
+# Columns of an episode's parameter row.
+(
+    MU, EPS, RHO, CX, CY, SGN, VMAX, WMAX, K1, K2, K3, KS, MODE, PHI, ALL, GAIN, CMAX,
+    JBAND, JPHASE, JTIME, RADIUS, SAFE, SAFE_D, LOOK, RATE, VLIM, WLIM, DKIND, HOLD,
+    N_PARAMS,
+) = range(30)  # fmt: skip
+
+# Columns of an episode's robot disturbance parameters (amplitude, frequency, phase).
+DA1, DA2, DW1, DW2, DP1, DP2 = range(6)
+
+#: The streamed metrics, in column order (the names of ``fleet_metrics``).
+KERNEL_METRICS: tuple[str, ...] = (
+    "final_max_gap_error_deg",
+    "time_to_spacing",
+    "final_max_ref_gap_error_deg",
+    "min_distance",
+    "collisions",
+    "filter_activity",
+    "filter_infeasible_samples",
+    "min_lambda",
+    "max_lambda",
+    "peak_slowdown_circulating",
+    "peak_deceleration_circulating",
+    "peak_filter_speed_cut",
+)
+N_METRICS = len(KERNEL_METRICS)
+
+#: The signals of a record (agreement tests), per sample and robot.
+RECORD_SIGNALS: tuple[str, ...] = (
+    "x", "y", "theta", "x_r", "y_r", "v_r", "v", "omega", "lambda", "v_nom", "filtered", "heard",
+)  # fmt: skip
+N_RECORD = len(RECORD_SIGNALS)
+
+STATUS_OK_CODE, STATUS_DIVERGED_CODE = 0, 1
+
+
+def round_half_even(x):  # type: ignore[no-untyped-def]
+    """``numpy.round`` of a float (ties to even)."""
+    r = math.floor(x + 0.5)
+    if r - x == 0.5 and r - 2.0 * math.floor(0.5 * r) != 0.0:
+        r -= 1.0
+    return r
+
+
+def turn_nearest(w, p):  # type: ignore[no-untyped-def]
+    """``w + 2 pi k`` nearest ``p`` (:func:`ringnav.angles.nearest_turn` of floats)."""
+    return w + TWO_PI * round_half_even((p - w) / TWO_PI)
+
+
+def join_weight(t, joined_at, join_time):  # type: ignore[no-untyped-def]
+    """How much a robot that joined at ``joined_at`` (NaN: not yet) is heard at ``t``
+    (:func:`ringnav.fleet.phase.join_weights` of one robot)."""
+    since = t - joined_at
+    if join_time <= 0.0:
+        return 1.0 if since >= 0.0 else 0.0
+    if since != since:
+        return 0.0
+    return min(max(since / join_time, 0.0), 1.0)
+
+
+def slot_consensus(k, theta, w, n, all_to_all, gain):  # type: ignore[no-untyped-def]
+    """``u_k`` of slot ``k`` (:func:`ringnav.fleet.phase.consensus` with the weights ``w``,
+    slot order): ``theta`` are the shifted phases ``theta~``, rad; ``u_k`` rad/s."""
+    if n == 1 or gain == 0.0:
+        return 0.0
+    base = theta[0]
+    rel_k = theta[k] - base
+    if all_to_all:
+        w_total = 0.0
+        w_rel = 0.0
+        for j in range(n):
+            w_total += w[j]
+            w_rel += w[j] * (theta[j] - base)
+        w_total = w_total - w[k]
+        w_rel = w_rel - w[k] * rel_k
+        return (gain / (n - 1)) * (w_rel - w_total * rel_k)
+    acc_a = 0.0
+    rest_a = 1.0
+    acc_b = 0.0
+    rest_b = 1.0
+    for m in range(1, n):
+        if rest_a != 0.0:
+            j = (k - m) % n
+            acc_a = acc_a + rest_a * w[j] * (theta[j] - base)
+            rest_a = rest_a * (1.0 - w[j])
+        if rest_b != 0.0:
+            j = (k + m) % n
+            acc_b = acc_b + rest_b * w[j] * (theta[j] - base)
+            rest_b = rest_b * (1.0 - w[j])
+        if rest_a == 0.0 and rest_b == 0.0:
+            break
+    return (gain / 2.0) * (acc_a + acc_b - ((1.0 - rest_a) + (1.0 - rest_b)) * rel_k)
+
+
+def project_rows(z0x, z0y, ax, ay, b, hard, m):  # type: ignore[no-untyped-def]
+    """``argmin |z - z0|^2`` subject to ``a_r . z <= b_r``, ``r < m``, exactly; and whether
+    feasible (:func:`ringnav.fleet.safety.project_polygon`: the same candidates, in its
+    order, the same choice). A zero row (two robots at one point) is ignored."""
+    if m == 0:
+        return z0x, z0y, True
+    best = INF
+    bx = z0x
+    by = z0y
+    soft_best = INF
+    sx = z0x
+    sy = z0y
+    n_pairs = m * (m - 1) // 2
+    for c in range(1 + m + n_pairs):
+        if c == 0:
+            zx = z0x
+            zy = z0y
+        elif c <= m:
+            r = c - 1
+            nr = ax[r] * ax[r] + ay[r] * ay[r]
+            if nr == 0.0:
+                continue
+            f = (ax[r] * z0x + ay[r] * z0y - b[r]) / nr
+            zx = z0x - f * ax[r]
+            zy = z0y - f * ay[r]
+        else:
+            q = c - 1 - m
+            i = 0
+            while q >= m - 1 - i:
+                q -= m - 1 - i
+                i += 1
+            j = i + 1 + q
+            ni = ax[i] * ax[i] + ay[i] * ay[i]
+            nj = ax[j] * ax[j] + ay[j] * ay[j]
+            det = ax[i] * ay[j] - ay[i] * ax[j]
+            if not abs(det) > 1e-12 * math.sqrt(ni * nj):
+                continue
+            zx = (b[i] * ay[j] - b[j] * ay[i]) / det
+            zy = (ax[i] * b[j] - ax[j] * b[i]) / det
+        feasible = True
+        hard_ok = True
+        worst = -INF
+        for r in range(m):
+            viol = zx * ax[r] + zy * ay[r] - b[r] - FEASIBLE_TOL * (1.0 + abs(b[r]))
+            if viol > 0.0:
+                feasible = False
+                if hard[r]:
+                    hard_ok = False
+            if not hard[r]:
+                worst = max(worst, viol)
+        if feasible:
+            d = (zx - z0x) * (zx - z0x) + (zy - z0y) * (zy - z0y)
+            if d < best:
+                best = d
+                bx = zx
+                by = zy
+        elif hard_ok and worst < soft_best:
+            soft_best = worst
+            sx = zx
+            sy = zy
+    if best < INF:
+        return bx, by, True
+    return sx, sy, False
+
+
+def reference_stage(sa, sb, order, delta, psi_prev, w_slot, theta, u, p, nr, ka, kb):  # type: ignore[no-untyped-def]
+    """``ds_i/dt = lambda_i f(s_i)`` of every robot into ``ka``, ``kb``
+    (:meth:`ringnav.fleet.model.Fleet.reference_rhs`); ``theta``, ``u`` are scratch."""
+    cx, cy, sgn = p[CX], p[CY], p[SGN]
+    mu, eps, rho = p[MU], p[EPS], p[RHO]
+    for kk in range(nr):
+        r = order[kk]
+        psi = turn_nearest(polar_phase(sa[r], sb[r], cx, cy, sgn), psi_prev[kk])
+        theta[kk] = psi + delta[kk]
+    for kk in range(nr):
+        u[order[kk]] = slot_consensus(kk, theta, w_slot, nr, p[ALL] > 0.5, p[GAIN])
+    for r in range(nr):
+        rx = sa[r] - cx
+        ry = sb[r] - cy
+        fx, fy = vdp_field(rx, ry, mu, eps, rho, sgn)
+        vr = hypot(fx, fy)
+        wr = vdp_turn_rate(rx, ry, mu, eps, rho, sgn)
+        lam = time_scale(u[r], mu, p[CMAX], vr, wr, p[VMAX], p[WMAX])
+        ka[r] = lam * fx
+        kb[r] = lam * fy
+
+
+def filter_inputs(x, y, th, vn, wn, p, nr, v, om, changed, infeasible, px, py, ra, rb, rr, hard):  # type: ignore[no-untyped-def]
+    """The CBF filter (:meth:`ringnav.fleet.safety.SafetyFilter.apply`): ``v``, ``om`` and
+    the flags of every robot from the nominal ``vn``, ``wn``; the rest are scratch."""
+    look, rate, dsafe = p[LOOK], p[RATE], p[SAFE_D]
+    vlim, wlim = p[VLIM], p[WLIM]
+    zw = look * wlim
+    zmax = hypot(vlim, zw) if (vlim > 0.0 and wlim > 0.0) else INF
+    # Pairs farther apart than this cannot constrain an input in the box (numpy: "needed").
+    reach = dsafe + 2.0 * zmax * (1.0 + 1e-9) / rate + 1e-12
+    reach2 = reach * reach
+    for i in range(nr):
+        s, c = sincos(th[i])
+        px[i] = x[i] + look * c
+        py[i] = y[i] + look * s
+    for i in range(nr):
+        z0x = vn[i]
+        z0y = look * wn[i]
+        in_box = True
+        if vlim > 0.0:
+            in_box = in_box and z0x <= vlim and -z0x <= vlim
+        if wlim > 0.0:
+            in_box = in_box and z0y <= zw and -z0y <= zw
+        s, c = sincos(th[i])
+        m = 0
+        ok = in_box
+        for j in range(nr):
+            if j == i:
+                continue
+            dx = px[i] - px[j]
+            dy = py[i] - py[j]
+            if dx * dx + dy * dy > reach2:
+                continue
+            dist = hypot(dx, dy)
+            a_v = -(dx * c + dy * s) / dist
+            a_w = -(-dx * s + dy * c) / dist
+            bb = 0.5 * rate * (dist - dsafe)
+            if a_v * z0x + a_w * z0y - bb > 0.0:
+                ok = False
+            if hypot(a_v, a_w) * zmax > bb:
+                ra[m] = a_v
+                rb[m] = a_w
+                rr[m] = bb
+                hard[m] = False
+                m += 1
+        infeasible[i] = False
+        if ok:
+            v[i] = vn[i]
+            om[i] = wn[i]
+            changed[i] = False
+            continue
+        changed[i] = True
+        if vlim > 0.0:
+            ra[m], rb[m], rr[m], hard[m] = 1.0, 0.0, vlim, True
+            ra[m + 1], rb[m + 1], rr[m + 1], hard[m + 1] = -1.0, 0.0, vlim, True
+            m += 2
+        if wlim > 0.0:
+            ra[m], rb[m], rr[m], hard[m] = 0.0, 1.0, zw, True
+            ra[m + 1], rb[m + 1], rr[m + 1], hard[m + 1] = 0.0, -1.0, zw, True
+            m += 2
+        zx, zy, feasible = project_rows(z0x, z0y, ra, rb, rr, hard, m)
+        v[i] = zx
+        om[i] = zy / look
+        infeasible[i] = not feasible
+
+
+def run_episode(p, q0, s0, order, psi0, delta, target, dpar, table, tstart, tlen, n, dt, sub, radius, m_out, f_out, rec):  # type: ignore[no-untyped-def]
+    """Simulate one episode; write its metrics row ``m_out`` (:data:`KERNEL_METRICS`) and
+    final states ``f_out`` ``(N, 5)``; return its status code. ``rec`` ``(n + 1, N,
+    N_RECORD)`` receives :data:`RECORD_SIGNALS` when it has rows (else nothing).
+
+    ``order``, ``psi0``, ``delta`` and ``target`` are the slots of
+    :meth:`ringnav.fleet.model.Fleet.slots` and the target gaps; ``dpar`` ``(N, 6)`` and
+    ``tstart``, ``tlen`` ``(N,)`` the robots' disturbances (``table``: random ones).
+    """
+    nr = q0.shape[0]
+    cx, cy, sgn = p[CX], p[CY], p[SGN]
+    mu, eps, rho = p[MU], p[EPS], p[RHO]
+    k1, k2, k3, ks, mode, phi = p[K1], p[K2], p[K3], p[KS], p[MODE], p[PHI]
+    vlim, wlim = p[VLIM], p[WLIM]
+    limited = vlim > 0.0 or wlim > 0.0
+    safe = p[SAFE] > 0.5
+    dkind, hold = p[DKIND], p[HOLD]
+    band = p[JBAND] * rho
+    jtime = p[JTIME]
+    h = dt / sub
+    recording = rec.shape[0] > 0
+    x = q0[:, 0].copy()
+    y = q0[:, 1].copy()
+    th = q0[:, 2].copy()
+    sa = s0[:, 0].copy()
+    sb = s0[:, 1].copy()
+    psi = psi0.copy()
+    joined = np.empty(nr)
+    heard = np.empty(nr)
+    w_slot = np.empty(nr)
+    theta = np.empty(nr)
+    u_sc = np.empty(nr)
+    lam = np.empty(nr)
+    vr = np.empty(nr)
+    wr = np.empty(nr)
+    v = np.empty(nr)
+    om = np.empty(nr)
+    vn = np.empty(nr)
+    wn = np.empty(nr)
+    d1 = np.zeros((3, nr))
+    d2 = np.zeros((3, nr))
+    changed = np.zeros(nr, dtype=np.bool_)
+    infeasible = np.zeros(nr, dtype=np.bool_)
+    px = np.empty(nr)
+    py = np.empty(nr)
+    rows = nr + 4
+    ra = np.empty(rows)
+    rb = np.empty(rows)
+    rr = np.empty(rows)
+    hard = np.zeros(rows, dtype=np.bool_)
+    zs = np.empty((5, nr))
+    ks_ = np.empty((4, 5, nr))
+    inside = np.zeros((nr, nr), dtype=np.bool_)
+    prev_vr = np.zeros(nr)
+    prev_circ = np.zeros(nr, dtype=np.bool_)
+    tol_ring = RING_TOLERANCE * rho
+    for r in range(nr):
+        off = abs(hypot(sa[r] - cx, sb[r] - cy) - rho)
+        joined[r] = -INF if off <= band else NAN
+    # Streamed metrics.
+    last_bad = -1
+    final_gap = NAN
+    final_ref = NAN
+    min_dist = INF
+    n_coll = 0
+    n_filtered = 0
+    n_infeasible = 0
+    n_robot_samples = 0
+    lam_min = INF
+    lam_max = -INF
+    pk_slow = -INF
+    pk_decel = -INF
+    pk_cut = -INF
+    status = STATUS_OK_CODE
+    gap_err = 0.0
+    for k in range(n + 1):
+        t = k * dt
+        for r in range(nr):
+            heard[r] = join_weight(t, joined[r], jtime)
+        # Slot phases, continuous; a robot nobody hears yet aims at its slot modulo a turn.
+        any_heard = False
+        best = 0
+        for kk in range(nr):
+            r = order[kk]
+            psi[kk] = turn_nearest(polar_phase(sa[r], sb[r], cx, cy, sgn), psi[kk])
+            w_slot[kk] = heard[r]
+            if w_slot[kk] > w_slot[best]:
+                best = kk
+            if w_slot[kk] > 0.0:
+                any_heard = True
+        any_free = False
+        for kk in range(nr):
+            if w_slot[kk] <= 0.0:
+                any_free = True
+        if any_free:
+            anchor = psi[best] + delta[best] if any_heard else psi[0] + delta[0]
+            for kk in range(nr):
+                th_k = psi[kk] + delta[kk]
+                if w_slot[kk] <= 0.0:
+                    th_k = turn_nearest(th_k, anchor)
+                psi[kk] = th_k - delta[kk]
+        # Joins: on the ring and, once anyone is heard, near the slot.
+        ref_theta = psi[best] + delta[best]
+        joins = False
+        for kk in range(nr):
+            r = order[kk]
+            if joined[r] == joined[r]:
+                continue
+            on = abs(hypot(sa[r] - cx, sb[r] - cy) - rho) <= band
+            near = True
+            if any_heard:
+                near = abs(wrap(psi[kk] + delta[kk] - ref_theta)) <= p[JPHASE]
+            if on and near:
+                joined[r] = t
+                joins = True
+        if joins:
+            for r in range(nr):
+                heard[r] = join_weight(t, joined[r], jtime)
+            for kk in range(nr):
+                w_slot[kk] = heard[order[kk]]
+        # References re-timed by the consensus, the law, the limits, the filter.
+        for kk in range(nr):
+            theta[kk] = psi[kk] + delta[kk]
+        for kk in range(nr):
+            u_sc[order[kk]] = slot_consensus(kk, theta, w_slot, nr, p[ALL] > 0.5, p[GAIN])
+        for r in range(nr):
+            xr, yr, thr, vr0, wr0 = vdp_signals(sa[r], sb[r], cx, cy, mu, eps, rho, sgn)
+            lam[r] = time_scale(u_sc[r], mu, p[CMAX], vr0, wr0, p[VMAX], p[WMAX])
+            vr[r] = lam[r] * vr0
+            wr[r] = lam[r] * wr0
+            e1, e2, e3 = tracking_errors(x[r], y[r], th[r], xr, yr, thr)
+            vv, ww = sliding_mode_inputs(e1, e2, e3, vr[r], wr[r], k1, k2, k3, ks, mode, phi, dt)
+            if limited:
+                vv, ww = limit_inputs(vv, ww, vlim, wlim, 0.0, 1.0, 1.0)
+            vn[r] = vv
+            wn[r] = ww
+        if safe:
+            filter_inputs(x, y, th, vn, wn, p, nr, v, om, changed, infeasible, px, py, ra, rb,
+                          rr, hard)  # fmt: skip
+        else:
+            for r in range(nr):
+                v[r] = vn[r]
+                om[r] = wn[r]
+                changed[r] = False
+                infeasible[r] = False
+        # Metrics of this sample.
+        gap_err = 0.0
+        if nr > 1:
+            for kk in range(nr):
+                a = order[kk - 1] if kk > 0 else order[nr - 1]
+                b = order[kk]
+                pa = polar_phase(x[a], y[a], cx, cy, sgn)
+                pb = polar_phase(x[b], y[b], cx, cy, sgn)
+                e = abs(wrap(pa - pb - target[kk]))
+                gap_err = e if not e <= gap_err else gap_err
+            gap_err = gap_err * DEG
+        if not gap_err <= 2.0:
+            last_bad = k
+        for i in range(nr):
+            for j in range(i + 1, nr):
+                dd = hypot(x[i] - x[j], y[i] - y[j])
+                min_dist = dd if not dd >= min_dist else min_dist
+                now = dd < 2.0 * p[RADIUS]
+                if now and (k == 0 or not inside[i, j]):
+                    n_coll += 1
+                inside[i, j] = now
+        for r in range(nr):
+            n_robot_samples += 1
+            n_filtered += 1 if changed[r] else 0
+            n_infeasible += 1 if infeasible[r] else 0
+            if isfinite(lam[r]):
+                lam_min = min(lam_min, lam[r])
+                lam_max = max(lam_max, lam[r])
+            on = abs(hypot(x[r] - cx, y[r] - cy) - rho) <= tol_ring
+            on_r = abs(hypot(sa[r] - cx, sb[r] - cy) - rho) <= tol_ring
+            circ = on and on_r and heard[r] >= 1.0
+            if circ:
+                slow = mu * rho - vr[r]
+                cut = vn[r] - v[r]
+                if isfinite(slow):
+                    pk_slow = max(pk_slow, slow)
+                if isfinite(cut):
+                    pk_cut = max(pk_cut, cut)
+                if k > 0 and prev_circ[r]:
+                    decel = -(vr[r] - prev_vr[r]) / (k * dt - (k - 1) * dt)
+                    if isfinite(decel):
+                        pk_decel = max(pk_decel, decel)
+            prev_circ[r] = circ
+            prev_vr[r] = vr[r]
+        if recording:
+            for r in range(nr):
+                rec[k, r, 0] = x[r]
+                rec[k, r, 1] = y[r]
+                rec[k, r, 2] = th[r]
+                rec[k, r, 3] = sa[r]
+                rec[k, r, 4] = sb[r]
+                rec[k, r, 5] = vr[r]
+                rec[k, r, 6] = v[r]
+                rec[k, r, 7] = om[r]
+                rec[k, r, 8] = lam[r]
+                rec[k, r, 9] = vn[r]
+                rec[k, r, 10] = 1.0 if changed[r] else 0.0
+                rec[k, r, 11] = heard[r]
+        ok = True
+        for r in range(nr):
+            fin = isfinite(x[r]) and isfinite(y[r]) and isfinite(th[r])
+            fin = fin and isfinite(sa[r]) and isfinite(sb[r]) and isfinite(v[r]) and isfinite(om[r])
+            ok = ok and fin and hypot(x[r], y[r]) < radius
+        if not ok:
+            status = STATUS_DIVERGED_CODE
+            break
+        if k == n:
+            final_gap = gap_err
+            if nr > 1:
+                worst = 0.0
+                for kk in range(nr):
+                    a = order[kk - 1] if kk > 0 else order[nr - 1]
+                    b = order[kk]
+                    pa = polar_phase(sa[a], sb[a], cx, cy, sgn)
+                    pb = polar_phase(sa[b], sb[b], cx, cy, sgn)
+                    e = abs(wrap(pa - pb - target[kk]))
+                    worst = e if not e <= worst else worst
+                final_ref = worst * DEG
+            else:
+                final_ref = 0.0
+            break
+        # RK4 steps of the robots and the coupled references, inputs held.
+        for jsub in range(sub):
+            tau = t + jsub * h
+            t_mid, t_end = rk4_stage_times(tau, h)
+            if dkind != 0.0:
+                for r in range(nr):
+                    dp = dpar[r]
+                    d1[0, r], d2[0, r] = disturbance(tau, dkind, dp[DA1], dp[DA2], dp[DW1],
+                                                     dp[DW2], dp[DP1], dp[DP2], hold, table,
+                                                     tstart[r], tlen[r])  # fmt: skip
+                    d1[1, r], d2[1, r] = disturbance(t_mid, dkind, dp[DA1], dp[DA2], dp[DW1],
+                                                     dp[DW2], dp[DP1], dp[DP2], hold, table,
+                                                     tstart[r], tlen[r])  # fmt: skip
+                    d1[2, r], d2[2, r] = disturbance(t_end, dkind, dp[DA1], dp[DA2], dp[DW1],
+                                                     dp[DW2], dp[DP1], dp[DP2], hold, table,
+                                                     tstart[r], tlen[r])  # fmt: skip
+            for r in range(nr):
+                zs[0, r] = x[r]
+                zs[1, r] = y[r]
+                zs[2, r] = th[r]
+                zs[3, r] = sa[r]
+                zs[4, r] = sb[r]
+            for st in range(4):
+                di = 0 if st == 0 else (1 if st < 3 else 2)
+                for r in range(nr):
+                    kx, ky, kt = unicycle_field(zs[2, r], v[r], om[r], d1[di, r], d2[di, r])
+                    ks_[st, 0, r] = kx
+                    ks_[st, 1, r] = ky
+                    ks_[st, 2, r] = kt
+                reference_stage(zs[3], zs[4], order, delta, psi, w_slot, theta, u_sc, p, nr,
+                                ks_[st, 3], ks_[st, 4])  # fmt: skip
+                if st < 3:
+                    for c in range(5):
+                        for r in range(nr):
+                            z0 = x[r] if c == 0 else (y[r] if c == 1 else (
+                                th[r] if c == 2 else (sa[r] if c == 3 else sb[r])))  # fmt: skip
+                            if st < 2:
+                                zs[c, r] = rk4_half(z0, ks_[st, c, r], h)
+                            else:
+                                zs[c, r] = rk4_full(z0, ks_[st, c, r], h)
+            for r in range(nr):
+                x[r] = rk4_combine(x[r], ks_[0, 0, r], ks_[1, 0, r], ks_[2, 0, r], ks_[3, 0, r], h)
+                y[r] = rk4_combine(y[r], ks_[0, 1, r], ks_[1, 1, r], ks_[2, 1, r], ks_[3, 1, r], h)
+                th[r] = rk4_combine(th[r], ks_[0, 2, r], ks_[1, 2, r], ks_[2, 2, r],
+                                    ks_[3, 2, r], h)  # fmt: skip
+                sa[r] = rk4_combine(sa[r], ks_[0, 3, r], ks_[1, 3, r], ks_[2, 3, r],
+                                    ks_[3, 3, r], h)  # fmt: skip
+                sb[r] = rk4_combine(sb[r], ks_[0, 4, r], ks_[1, 4, r], ks_[2, 4, r],
+                                    ks_[3, 4, r], h)  # fmt: skip
+        for r in range(nr):
+            th[r] = wrap(th[r])
+    diverged = status != STATUS_OK_CODE
+    m_out[0] = NAN if diverged else final_gap
+    if diverged or gap_err != gap_err or not gap_err <= 2.0:
+        m_out[1] = NAN
+    else:
+        m_out[1] = 0.0 if last_bad < 0 else (last_bad + 1) * dt
+    m_out[2] = NAN if diverged else final_ref
+    m_out[3] = NAN if diverged else (min_dist if nr > 1 else INF)
+    m_out[4] = n_coll
+    m_out[5] = n_filtered / n_robot_samples
+    m_out[6] = n_infeasible
+    m_out[7] = lam_min if lam_min < INF else NAN
+    m_out[8] = lam_max if lam_max > -INF else NAN
+    m_out[9] = pk_slow if pk_slow > -INF else 0.0
+    m_out[10] = pk_decel if pk_decel > -INF else 0.0
+    m_out[11] = pk_cut if pk_cut > -INF else 0.0
+    for r in range(nr):
+        f_out[r, 0] = x[r]
+        f_out[r, 1] = y[r]
+        f_out[r, 2] = th[r]
+        f_out[r, 3] = sa[r]
+        f_out[r, 4] = sb[r]
+    return status
+
+
+def run_episodes(P, Q0, S0, ORDER, PSI0, DELTA, TARGET, DPAR, table, TSTART, TLEN, n, dt, sub, radius, M, F, STATUS):  # type: ignore[no-untyped-def]
+    """Every episode (``prange`` is ``numba.prange`` when compiled); no record."""
+    none = np.zeros((0, 0, N_RECORD))
+    for e in prange(P.shape[0]):
+        STATUS[e] = episode(P[e], Q0[e], S0[e], ORDER[e], PSI0[e], DELTA[e], TARGET[e], DPAR[e],
+                            table, TSTART[e], TLEN[e], n, dt, sub, radius, M[e], F[e], none)  # fmt: skip
+
+
+prange = range
+episode = run_episode
