@@ -184,7 +184,7 @@ def simulate_episodes(
     sizes = np.array([e.n_robots for e in episodes], dtype=np.int64)
     for size in np.unique(sizes):
         idx = np.flatnonzero(sizes == size)
-        group = [episodes[i] for i in idx]
+        group = [episodes[int(i)] for i in idx]
         args = _stack(group)
         m = np.full((idx.size, K.N_METRICS), np.nan)
         f = np.zeros((idx.size, int(size), 5))
@@ -194,8 +194,9 @@ def simulate_episodes(
 
             run_compiled(*args, n, dt, sub, radius, m, f, st, threads=threads)
         else:
+            interpreted: Any = K.run_episodes
             with np.errstate(all="ignore"):
-                K.run_episodes(*args, n, dt, sub, radius, m, f, st)
+                interpreted(*args, n, dt, sub, radius, m, f, st)
         metrics[idx], status[idx] = m, st
     names = ["ok" if s == K.STATUS_OK_CODE else "diverged" for s in status]
     return metrics, names

@@ -1,3 +1,4 @@
+# mypy: allow-untyped-defs
 """One fleet episode, scalar code: the source of the compiled fleet kernel.
 
 :func:`run_episode` simulates one episode (a fleet of N robots) with its whole
@@ -8,7 +9,7 @@ sample the join weights, the slot phases, the references' signals re-timed by
 and the N coupled oscillators with the inputs held. The model formulas are the
 single robot's (:mod:`ringnav.batch.closed_loop`'s and the model modules'
 scalar functions); what is the fleet's own is written here once, on floats:
-the consensus of one slot (:func:`slot_consensus`, the scalar form of
+the consensus of the slots (:func:`consensus_slots`, the scalar form of
 :func:`ringnav.fleet.phase.consensus`), a join weight and the exact 2-D
 projection of the filter (:func:`project_rows`, the scalar form of
 :func:`ringnav.fleet.safety.project_polygon`). The numpy loop stays the
@@ -84,7 +85,7 @@ N_RECORD = len(RECORD_SIGNALS)
 STATUS_OK_CODE, STATUS_DIVERGED_CODE = 0, 1
 
 
-def round_half_even(x):  # type: ignore[no-untyped-def]
+def round_half_even(x):
     """``numpy.round`` of a float (ties to even)."""
     r = math.floor(x + 0.5)
     if r - x == 0.5 and r - 2.0 * math.floor(0.5 * r) != 0.0:
@@ -92,12 +93,12 @@ def round_half_even(x):  # type: ignore[no-untyped-def]
     return r
 
 
-def turn_nearest(w, p):  # type: ignore[no-untyped-def]
+def turn_nearest(w, p):
     """``w + 2 pi k`` nearest ``p`` (:func:`ringnav.angles.nearest_turn` of floats)."""
     return w + TWO_PI * round_half_even((p - w) / TWO_PI)
 
 
-def join_weight(t, joined_at, join_time):  # type: ignore[no-untyped-def]
+def join_weight(t, joined_at, join_time):
     """How much a robot that joined at ``joined_at`` (NaN: not yet) is heard at ``t``
     (:func:`ringnav.fleet.phase.join_weights` of one robot)."""
     since = t - joined_at
@@ -108,106 +109,164 @@ def join_weight(t, joined_at, join_time):  # type: ignore[no-untyped-def]
     return min(max(since / join_time, 0.0), 1.0)
 
 
-def slot_consensus(k, theta, w, n, all_to_all, gain):  # type: ignore[no-untyped-def]
-    """``u_k`` of slot ``k`` (:func:`ringnav.fleet.phase.consensus` with the weights ``w``,
-    slot order): ``theta`` are the shifted phases ``theta~``, rad; ``u_k`` rad/s."""
-    if n == 1 or gain == 0.0:
-        return 0.0
-    base = theta[0]
-    rel_k = theta[k] - base
-    if all_to_all:
-        w_total = 0.0
-        w_rel = 0.0
-        for j in range(n):
-            w_total += w[j]
-            w_rel += w[j] * (theta[j] - base)
-        w_total = w_total - w[k]
-        w_rel = w_rel - w[k] * rel_k
-        return (gain / (n - 1)) * (w_rel - w_total * rel_k)
-    acc_a = 0.0
-    rest_a = 1.0
-    acc_b = 0.0
-    rest_b = 1.0
-    for m in range(1, n):
-        if rest_a != 0.0:
+def heard_links(w, n, links):
+    """``links[0, k]``: the nearest slot ahead of slot ``k`` (``k - 1``, ``k - 2``, ...) that
+    is heard at all (``w > 0``), ``links[1, k]`` the nearest behind; -1 when none.
+
+    A robot nobody hears adds exactly nothing to the neighbour walk of
+    :func:`ringnav.fleet.phase.consensus` (its term is ``rest * 0 * rel``), so the walk
+    may skip it: the sums are the same, with the robots still entering left out."""
+    for k in range(n):
+        links[0, k] = -1
+        links[1, k] = -1
+        for m in range(1, n):
             j = (k - m) % n
-            acc_a = acc_a + rest_a * w[j] * (theta[j] - base)
-            rest_a = rest_a * (1.0 - w[j])
-        if rest_b != 0.0:
+            if w[j] > 0.0:
+                links[0, k] = j
+                break
+        for m in range(1, n):
             j = (k + m) % n
-            acc_b = acc_b + rest_b * w[j] * (theta[j] - base)
-            rest_b = rest_b * (1.0 - w[j])
-        if rest_a == 0.0 and rest_b == 0.0:
+            if w[j] > 0.0:
+                links[1, k] = j
+                break
+
+
+def _walk(k, theta, w, n, links, side, base):
+    """``(acc, weight)`` of one side of slot ``k`` (``side`` 0: ahead, 1: behind), as
+    :func:`ringnav.fleet.phase._side` walks it, over the heard robots only."""
+    acc = 0.0
+    rest = 1.0
+    prev = 0
+    j = links[side, k]
+    while j >= 0 and rest != 0.0:
+        off = (k - j) % n if side == 0 else (j - k) % n
+        if off <= prev:  # back at (or past) slot k: every other robot was visited
             break
-    return (gain / 2.0) * (acc_a + acc_b - ((1.0 - rest_a) + (1.0 - rest_b)) * rel_k)
+        acc = acc + rest * w[j] * (theta[j] - base)
+        rest = rest * (1.0 - w[j])
+        prev = off
+        j = links[side, j]
+    return acc, 1.0 - rest
 
 
-def project_rows(z0x, z0y, ax, ay, b, hard, m):  # type: ignore[no-untyped-def]
+def consensus_slots(theta, w, n, all_to_all, gain, links, order, u):
+    """``u[order[k]] = u_k`` of every slot (:func:`ringnav.fleet.phase.consensus` with the
+    weights ``w``, slot order): ``theta`` are the shifted phases ``theta~``, rad; ``u``
+    rad/s; ``links`` from :func:`heard_links`."""
+    if n == 1 or gain == 0.0:
+        for k in range(n):
+            u[order[k]] = 0.0
+        return
+    base = theta[0]
+    if all_to_all:
+        tot_w = 0.0
+        tot_rel = 0.0
+        for j in range(n):
+            tot_w += w[j]
+            tot_rel += w[j] * (theta[j] - base)
+        for k in range(n):
+            rel_k = theta[k] - base
+            w_total = tot_w - w[k]
+            w_rel = tot_rel - w[k] * rel_k
+            u[order[k]] = (gain / (n - 1)) * (w_rel - w_total * rel_k)
+        return
+    for k in range(n):
+        rel_k = theta[k] - base
+        acc_a, w_a = _walk(k, theta, w, n, links, 0, base)
+        acc_b, w_b = _walk(k, theta, w, n, links, 1, base)
+        u[order[k]] = (gain / 2.0) * (acc_a + acc_b - (w_a + w_b) * rel_k)
+
+
+def project_rows(z0x, z0y, ax, ay, b, hard, m):
     """``argmin |z - z0|^2`` subject to ``a_r . z <= b_r``, ``r < m``, exactly; and whether
     feasible (:func:`ringnav.fleet.safety.project_polygon`: the same candidates, in its
-    order, the same choice). A zero row (two robots at one point) is ignored."""
+    order, the same choice). A zero row (two robots at one point) is ignored.
+
+    A first pass tests a candidate's feasibility only when it is nearer than the best
+    feasible one so far (the choice is the same, the cost far lower); only when no
+    candidate is feasible does :func:`_project_scan` look for the least violation."""
     if m == 0:
         return z0x, z0y, True
     best = INF
     bx = z0x
     by = z0y
+    n_pairs = m * (m - 1) // 2
+    for c in range(1 + m + n_pairs):
+        ok, zx, zy = _candidate(c, z0x, z0y, ax, ay, b, m)
+        if not ok:
+            continue
+        d = (zx - z0x) * (zx - z0x) + (zy - z0y) * (zy - z0y)
+        if not d < best:
+            continue
+        feasible = True
+        for r in range(m):
+            if zx * ax[r] + zy * ay[r] - b[r] - FEASIBLE_TOL * (1.0 + abs(b[r])) > 0.0:
+                feasible = False
+                break
+        if feasible:
+            best = d
+            bx = zx
+            by = zy
+    if best < INF:
+        return bx, by, True
+    return _project_scan(z0x, z0y, ax, ay, b, hard, m)
+
+
+def _candidate(c, z0x, z0y, ax, ay, b, m):
+    """Candidate ``c`` of :func:`project_rows`: ``(exists, z_x, z_y)`` (``z0``, then the
+    projections onto each line, then the vertices of pairs of lines in ``triu`` order)."""
+    if c == 0:
+        return True, z0x, z0y
+    if c <= m:
+        r = c - 1
+        nr = ax[r] * ax[r] + ay[r] * ay[r]
+        if nr == 0.0:
+            return False, z0x, z0y
+        f = (ax[r] * z0x + ay[r] * z0y - b[r]) / nr
+        return True, z0x - f * ax[r], z0y - f * ay[r]
+    q = c - 1 - m
+    i = 0
+    while q >= m - 1 - i:
+        q -= m - 1 - i
+        i += 1
+    j = i + 1 + q
+    ni = ax[i] * ax[i] + ay[i] * ay[i]
+    nj = ax[j] * ax[j] + ay[j] * ay[j]
+    det = ax[i] * ay[j] - ay[i] * ax[j]
+    if not abs(det) > 1e-12 * math.sqrt(ni * nj):
+        return False, z0x, z0y
+    return True, (b[i] * ay[j] - b[j] * ay[i]) / det, (ax[i] * b[j] - ax[j] * b[i]) / det
+
+
+def _project_scan(z0x, z0y, ax, ay, b, hard, m):
+    """No candidate of :func:`project_rows` is feasible: the one keeping the ``hard`` rows
+    (the input box) with the least largest violation of the others, flagged infeasible."""
     soft_best = INF
     sx = z0x
     sy = z0y
     n_pairs = m * (m - 1) // 2
     for c in range(1 + m + n_pairs):
-        if c == 0:
-            zx = z0x
-            zy = z0y
-        elif c <= m:
-            r = c - 1
-            nr = ax[r] * ax[r] + ay[r] * ay[r]
-            if nr == 0.0:
-                continue
-            f = (ax[r] * z0x + ay[r] * z0y - b[r]) / nr
-            zx = z0x - f * ax[r]
-            zy = z0y - f * ay[r]
-        else:
-            q = c - 1 - m
-            i = 0
-            while q >= m - 1 - i:
-                q -= m - 1 - i
-                i += 1
-            j = i + 1 + q
-            ni = ax[i] * ax[i] + ay[i] * ay[i]
-            nj = ax[j] * ax[j] + ay[j] * ay[j]
-            det = ax[i] * ay[j] - ay[i] * ax[j]
-            if not abs(det) > 1e-12 * math.sqrt(ni * nj):
-                continue
-            zx = (b[i] * ay[j] - b[j] * ay[i]) / det
-            zy = (ax[i] * b[j] - ax[j] * b[i]) / det
-        feasible = True
+        ok, zx, zy = _candidate(c, z0x, z0y, ax, ay, b, m)
+        if not ok:
+            continue
         hard_ok = True
         worst = -INF
         for r in range(m):
             viol = zx * ax[r] + zy * ay[r] - b[r] - FEASIBLE_TOL * (1.0 + abs(b[r]))
-            if viol > 0.0:
-                feasible = False
-                if hard[r]:
+            if hard[r]:
+                if viol > 0.0:
                     hard_ok = False
-            if not hard[r]:
+                    break
+            else:
                 worst = max(worst, viol)
-        if feasible:
-            d = (zx - z0x) * (zx - z0x) + (zy - z0y) * (zy - z0y)
-            if d < best:
-                best = d
-                bx = zx
-                by = zy
-        elif hard_ok and worst < soft_best:
+        if hard_ok and worst < soft_best:
             soft_best = worst
             sx = zx
             sy = zy
-    if best < INF:
-        return bx, by, True
     return sx, sy, False
 
 
-def reference_stage(sa, sb, order, delta, psi_prev, w_slot, theta, u, p, nr, ka, kb):  # type: ignore[no-untyped-def]
+def reference_stage(sa, sb, order, delta, psi_prev, w_slot, links, theta, u, p, nr, ka, kb):
     """``ds_i/dt = lambda_i f(s_i)`` of every robot into ``ka``, ``kb``
     (:meth:`ringnav.fleet.model.Fleet.reference_rhs`); ``theta``, ``u`` are scratch."""
     cx, cy, sgn = p[CX], p[CY], p[SGN]
@@ -216,8 +275,7 @@ def reference_stage(sa, sb, order, delta, psi_prev, w_slot, theta, u, p, nr, ka,
         r = order[kk]
         psi = turn_nearest(polar_phase(sa[r], sb[r], cx, cy, sgn), psi_prev[kk])
         theta[kk] = psi + delta[kk]
-    for kk in range(nr):
-        u[order[kk]] = slot_consensus(kk, theta, w_slot, nr, p[ALL] > 0.5, p[GAIN])
+    consensus_slots(theta, w_slot, nr, p[ALL] > 0.5, p[GAIN], links, order, u)
     for r in range(nr):
         rx = sa[r] - cx
         ry = sb[r] - cy
@@ -229,7 +287,7 @@ def reference_stage(sa, sb, order, delta, psi_prev, w_slot, theta, u, p, nr, ka,
         kb[r] = lam * fy
 
 
-def filter_inputs(x, y, th, vn, wn, p, nr, v, om, changed, infeasible, px, py, ra, rb, rr, hard):  # type: ignore[no-untyped-def]
+def filter_inputs(x, y, th, vn, wn, p, nr, v, om, changed, infeasible, px, py, ra, rb, rr, hard):
     """The CBF filter (:meth:`ringnav.fleet.safety.SafetyFilter.apply`): ``v``, ``om`` and
     the flags of every robot from the nominal ``vn``, ``wn``; the rest are scratch."""
     look, rate, dsafe = p[LOOK], p[RATE], p[SAFE_D]
@@ -294,7 +352,26 @@ def filter_inputs(x, y, th, vn, wn, p, nr, v, om, changed, infeasible, px, py, r
         infeasible[i] = not feasible
 
 
-def run_episode(p, q0, s0, order, psi0, delta, target, dpar, table, tstart, tlen, n, dt, sub, radius, m_out, f_out, rec):  # type: ignore[no-untyped-def]
+def run_episode(
+    p,
+    q0,
+    s0,
+    order,
+    psi0,
+    delta,
+    target,
+    dpar,
+    table,
+    tstart,
+    tlen,
+    n,
+    dt,
+    sub,
+    radius,
+    m_out,
+    f_out,
+    rec,
+):
     """Simulate one episode; write its metrics row ``m_out`` (:data:`KERNEL_METRICS`) and
     final states ``f_out`` ``(N, 5)``; return its status code. ``rec`` ``(n + 1, N,
     N_RECORD)`` receives :data:`RECORD_SIGNALS` when it has rows (else nothing).
@@ -324,6 +401,7 @@ def run_episode(p, q0, s0, order, psi0, delta, target, dpar, table, tstart, tlen
     joined = np.empty(nr)
     heard = np.empty(nr)
     w_slot = np.empty(nr)
+    links = np.empty((2, nr), dtype=np.int64)
     theta = np.empty(nr)
     u_sc = np.empty(nr)
     lam = np.empty(nr)
@@ -358,6 +436,8 @@ def run_episode(p, q0, s0, order, psi0, delta, target, dpar, table, tstart, tlen
     final_gap = NAN
     final_ref = NAN
     min_dist = INF
+    min_d2 = INF
+    contact2 = (2.0 * p[RADIUS]) * (2.0 * p[RADIUS])
     n_coll = 0
     n_filtered = 0
     n_infeasible = 0
@@ -417,8 +497,8 @@ def run_episode(p, q0, s0, order, psi0, delta, target, dpar, table, tstart, tlen
         # References re-timed by the consensus, the law, the limits, the filter.
         for kk in range(nr):
             theta[kk] = psi[kk] + delta[kk]
-        for kk in range(nr):
-            u_sc[order[kk]] = slot_consensus(kk, theta, w_slot, nr, p[ALL] > 0.5, p[GAIN])
+        heard_links(w_slot, nr, links)
+        consensus_slots(theta, w_slot, nr, p[ALL] > 0.5, p[GAIN], links, order, u_sc)
         for r in range(nr):
             xr, yr, thr, vr0, wr0 = vdp_signals(sa[r], sb[r], cx, cy, mu, eps, rho, sgn)
             lam[r] = time_scale(u_sc[r], mu, p[CMAX], vr0, wr0, p[VMAX], p[WMAX])
@@ -454,9 +534,13 @@ def run_episode(p, q0, s0, order, psi0, delta, target, dpar, table, tstart, tlen
             last_bad = k
         for i in range(nr):
             for j in range(i + 1, nr):
-                dd = hypot(x[i] - x[j], y[i] - y[j])
-                min_dist = dd if not dd >= min_dist else min_dist
-                now = dd < 2.0 * p[RADIUS]
+                dx = x[i] - x[j]
+                dy = y[i] - y[j]
+                dd2 = dx * dx + dy * dy
+                if not dd2 >= min_d2:  # the square root only for a new closest pair
+                    min_d2 = dd2
+                    min_dist = hypot(dx, dy)
+                now = dd2 < contact2
                 if now and (k == 0 or not inside[i, j]):
                     n_coll += 1
                 inside[i, j] = now
@@ -549,7 +633,7 @@ def run_episode(p, q0, s0, order, psi0, delta, target, dpar, table, tstart, tlen
                     ks_[st, 0, r] = kx
                     ks_[st, 1, r] = ky
                     ks_[st, 2, r] = kt
-                reference_stage(zs[3], zs[4], order, delta, psi, w_slot, theta, u_sc, p, nr,
+                reference_stage(zs[3], zs[4], order, delta, psi, w_slot, links, theta, u_sc, p, nr,
                                 ks_[st, 3], ks_[st, 4])  # fmt: skip
                 if st < 3:
                     for c in range(5):
@@ -596,12 +680,33 @@ def run_episode(p, q0, s0, order, psi0, delta, target, dpar, table, tstart, tlen
     return status
 
 
-def run_episodes(P, Q0, S0, ORDER, PSI0, DELTA, TARGET, DPAR, table, TSTART, TLEN, n, dt, sub, radius, M, F, STATUS):  # type: ignore[no-untyped-def]
+def run_episodes(
+    P,
+    Q0,
+    S0,
+    ORDER,
+    PSI0,
+    DELTA,
+    TARGET,
+    DPAR,
+    table,
+    TSTART,
+    TLEN,
+    n,
+    dt,
+    sub,
+    radius,
+    M,
+    F,
+    STATUS,
+):
     """Every episode (``prange`` is ``numba.prange`` when compiled); no record."""
     none = np.zeros((0, 0, N_RECORD))
     for e in prange(P.shape[0]):
-        STATUS[e] = episode(P[e], Q0[e], S0[e], ORDER[e], PSI0[e], DELTA[e], TARGET[e], DPAR[e],
-                            table, TSTART[e], TLEN[e], n, dt, sub, radius, M[e], F[e], none)  # fmt: skip
+        STATUS[e] = episode(
+            P[e], Q0[e], S0[e], ORDER[e], PSI0[e], DELTA[e], TARGET[e], DPAR[e], table,
+            TSTART[e], TLEN[e], n, dt, sub, radius, M[e], F[e], none,
+        )  # fmt: skip
 
 
 prange = range

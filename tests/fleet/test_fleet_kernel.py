@@ -1,0 +1,156 @@
+"""The compiled fleet kernel against the numpy fleet loop (``fleet/simulate.py``), the reference.
+
+Seeded episodes of the bundled fleets, with the safety filter acting, robots
+joining (their weights ramping in), all-to-all coupling and both disturbance
+kinds: every recorded signal and every streamed metric agree to tight
+tolerances; the flags of the filter and the join weights are equal. What the
+kernel does not model is refused with one line naming the field.
+
+The filter's projection can be ill-conditioned (two nearly parallel barrier
+lines: a vertex divides by a small determinant), so rounding differences of
+1e-16 (numpy's matrix products against the kernel's sums) grow where robots
+crowd; the cases are chosen so that they stay below the tolerance, and the
+all-to-all case runs without the filter.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+import pytest
+
+from ringnav.errors import ConfigError
+from ringnav.fleet import simulate_fleet
+from ringnav.fleet.batch import (
+    EPISODE_METRICS,
+    pack_episode,
+    record_episode,
+    resolve_backend,
+    simulate_episodes,
+)
+from ringnav.fleet.kernel import RECORD_SIGNALS
+from ringnav.fleet.metrics import fleet_metrics
+from ringnav.scenarios.build import build_sim
+from ringnav.scenarios.build_fleet import build_fleet
+from ringnav.scenarios.loader import load_scenario
+from ringnav.sim.loop import SimConfig
+
+BACKEND = resolve_backend("auto")  # the compiled kernel when numba is installed
+#: Largest difference allowed per signal (default 1e-6: positions m, heading rad, v_r, lambda).
+#: The inputs are the law's gains times the errors (k3 = 4), through the implicit sign.
+TOLERANCE = {"v": 1e-5, "omega": 1e-5, "v_nom": 1e-5, "filtered": 0.0, "heard": 0.0}
+
+MERGE_STARTS = (
+    "fleet.starts=[[2.0, 0.0, -1.5708], [0.0, 2.0, 0.0], [-2.0, 0.0, 1.5708], "
+    "[0.0, -2.0, 3.1416], [2.7, 0.9, 3.1416]]"
+)
+CASES = {
+    "splay-filter": ("fleet-splay", ["sim.t_final=4"]),
+    "all-to-all-sinusoid": (
+        "fleet-splay",
+        [
+            "sim.t_final=6",
+            "fleet.n=7",
+            "fleet.coupling=all",
+            "fleet.start_seed=11",
+            "fleet.safety=false",
+            "disturbance.kind=sinusoid",
+            "disturbance.d1_amplitude=0.1",
+            "disturbance.d1_frequency=1.3",
+            "disturbance.d2_amplitude=0.2",
+            "disturbance.d2_frequency=0.7",
+            "disturbance.d2_phase=0.4",
+        ],
+    ),
+    "merge-join-random": (
+        "fleet-merge",
+        [
+            "sim.t_final=16",
+            MERGE_STARTS,
+            "fleet.join_time=2",
+            "fleet.join_phase=0.6",
+            "disturbance.kind=random",
+            "disturbance.d1_amplitude=0.05",
+            "disturbance.d2_amplitude=0.1",
+            "disturbance.hold=0.5",
+            "disturbance.seed=4",
+        ],
+    ),
+}
+
+
+def _setup(name: str) -> tuple[Any, SimConfig]:
+    base, sets = CASES[name]
+    sc = load_scenario(base, sets)
+    return build_fleet(sc), build_sim(sc)
+
+
+@pytest.fixture(scope="module", params=sorted(CASES))
+def agreement(request: pytest.FixtureRequest) -> tuple[str, Any, Any, Any, Any, str]:
+    """One case run by the numpy loop and by the kernel (with its record)."""
+    setup, cfg = _setup(request.param)
+    traj = simulate_fleet(setup.fleet, setup.q0, setup.s0, cfg)
+    episode = pack_episode(setup.fleet, setup.q0, setup.s0)
+    rec, m, status = record_episode(episode, cfg, backend=BACKEND)
+    return request.param, setup, traj, rec, m, status
+
+
+def test_signals_agree(agreement: tuple[str, Any, Any, Any, Any, str]) -> None:
+    name, _, traj, rec, _, status = agreement
+    assert traj.ok
+    assert status == "ok"
+    for j, sig in enumerate(RECORD_SIGNALS):
+        ours, ref = rec[:, :, j].T, traj.signals[sig]
+        # the numpy record unwraps the heading, the kernel's is wrapped
+        diff = np.angle(np.exp(1j * (ours - ref))) if sig == "theta" else ours - ref
+        err = float(np.nanmax(np.abs(diff)))
+        assert err <= TOLERANCE.get(sig, 1e-6), f"{name}: {sig} differs by {err:.3g}"
+    # What each case is there for actually happens.
+    if name == "splay-filter":
+        assert np.max(traj.signals["filtered"]) == 1.0  # the filter acts
+    if name == "merge-join-random":
+        heard = traj.signals["heard"][4]  # the entering robot joins, its weight ramping in
+        assert heard[0] == 0.0
+        assert heard[-1] == 1.0
+        assert np.any((heard > 0.0) & (heard < 1.0))
+
+
+def test_metrics_agree(agreement: tuple[str, Any, Any, Any, Any, str]) -> None:
+    name, setup, traj, _, m, _ = agreement
+    ref = fleet_metrics(traj, ring=setup.fleet.ring, mu=setup.fleet.oscillator.mu)
+    for i, key in enumerate(EPISODE_METRICS):
+        a, b = float(m[i]), float(ref[key])
+        if math.isnan(b):
+            assert math.isnan(a), f"{name}: {key} = {a}, numpy NaN"
+        else:
+            assert a == pytest.approx(b, rel=1e-7, abs=1e-7), f"{name}: {key}"
+
+
+def test_batch_of_episodes_is_each_episode() -> None:
+    """Episodes of different N in one call: each row is its own episode's metrics."""
+    eps, cfg = [], None
+    for n, seed in ((3, 1), (2, 5), (3, 2)):
+        sc = load_scenario(
+            "fleet-splay", ["sim.t_final=3", f"fleet.n={n}", f"fleet.start_seed={seed}"]
+        )
+        setup, cfg = build_fleet(sc), build_sim(sc)
+        eps.append(pack_episode(setup.fleet, setup.q0, setup.s0))
+    assert cfg is not None
+    m, status = simulate_episodes(eps, cfg, backend=BACKEND)
+    assert status == ["ok", "ok", "ok"]
+    for i, e in enumerate(eps):
+        _, one, _ = record_episode(e, cfg, backend=BACKEND)
+        np.testing.assert_array_equal(m[i], one)
+
+
+def test_refuses_what_it_does_not_model() -> None:
+    sc = load_scenario("fleet-splay", ["controller.observer_gain=0.5"])
+    setup = build_fleet(sc)
+    with pytest.raises(ConfigError, match=r"controller\.observer_gain"):
+        pack_episode(setup.fleet, setup.q0, setup.s0)
+    sc = load_scenario("fleet-splay", ["sim.method=filippov", "sim.rtol=1e-6", "sim.atol=1e-8"])
+    setup = build_fleet(load_scenario("fleet-splay"))
+    with pytest.raises(ConfigError, match=r"sim\.method"):
+        record_episode(pack_episode(setup.fleet, setup.q0, setup.s0), build_sim(sc))
