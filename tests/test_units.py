@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from ringnav.estimation.metrics import RUNTIME_METRIC_KEYS
+from ringnav.fleet.batch import EPISODE_METRICS
 from ringnav.metrics import METRIC_KEYS, REFERENCE_METRIC_KEYS, compute_metrics
 from ringnav.metrics_stream import STREAMED_METRICS
 from ringnav.references.ring import Ring
@@ -17,6 +18,7 @@ from ringnav.scenarios.loader import load_scenario
 from ringnav.scenarios.schema import key_for
 from ringnav.sim.reference_only import REFERENCE_SIGNALS
 from ringnav.sim.trajectory import SIGNALS, Trajectory
+from ringnav.studies.fleet import SUMMARY_COLUMNS
 from ringnav.sweep.spec import SWEEPABLE
 from ringnav.units import TEXT, UNITS, unit_of, units_of
 
@@ -31,6 +33,8 @@ DECLARED = {
     "batch metrics": STREAMED_METRICS,
     "sweep columns": ("run", "seed", "status", "error", "circulation"),
     "sweep fields": SWEEPABLE,
+    "fleet episode metrics": EPISODE_METRICS,
+    "fleet study table": SUMMARY_COLUMNS,
 }
 #: What a text-valued name holds; everything else is a number.
 TEXT_VALUED = {"kind", "circulation", "status", "error"}

@@ -126,7 +126,9 @@ prints the `ringnav run` command that reproduces one row. Needs ringnav[sweep]."
     "study": (
         f"""\
 Run a bundled multi-run study into OUT (CSV tables and figures; docs/BATCH.md).
---quick runs a coarse, short version (a smoke test).
+--quick runs a coarse, short version (a smoke test). `fleet` runs through the
+sweep machinery (OUT/sweep; a rerun resumes; --workers or --scheduler send its
+chunks to Dask) and writes fleet_study.csv and fleet_study.md (docs/FLEET.md).
 
 studies:
 {_STUDY_LINES}""",
@@ -134,7 +136,9 @@ studies:
   ringnav study entry-map --out results/entry-map
   ringnav study gains --out out/gains --quick
   ringnav study disturbance-bound --out out/bound --quick --backend numpy
-  ringnav study faults --out out/faults --quick    # needs ringnav[physics]""",
+  ringnav study faults --out out/faults --quick    # needs ringnav[physics]
+  ringnav study fleet --out out/fleet               # 5 x 10^4 episodes (docs/FLEET.md)
+  ringnav study fleet --out out/fleet --episodes 200 --n 2,5 --scheduler tcp://host:8786""",
     ),
     "ros2": (
         """\

@@ -16,7 +16,7 @@ from ringnav.errors import ConfigError, MissingExtraError
 from ringnav.io.outdir import atomic_path, write_text_atomic
 from ringnav.io.parquet import arrow_table
 from ringnav.scenarios.loader import Scenario
-from ringnav.sweep.spec import SIM_KEYS, SweepSpec, table_column
+from ringnav.sweep.spec import SIM_KEYS, SweepSpec, is_fleet, table_column
 
 
 def chunk_path(out: Path, c: int) -> Path:
@@ -114,8 +114,62 @@ def run_chunk(
     out: dict[str, Any] = {"run": np.arange(start, stop, dtype=np.int64)}
     out.update({k: table_column(k, v) for k, v in cols.items()})
     out["seed"] = seeds
+    if is_fleet(base):
+        out.update(_simulate_fleets(base, cols, seeds, backend, threads))
+        return out
     out.update(_simulate_groups(base, cols, member, stop - start, backend, threads))
     return out
+
+
+def _simulate_fleets(
+    base: Scenario,
+    cols: dict[str, Any],
+    seeds: NDArray[np.int64],
+    backend: Backend,
+    threads: int | None,
+) -> dict[str, Any]:
+    """The fleet metric, status and error columns: each run one episode of the compiled
+    fleet kernel (its seed is ``fleet.start_seed`` unless that is varied); a run whose
+    scenario is refused (a fleet that does not fit the ring) is ``invalid`` with the reason.
+    One kernel call per combination of the swept ``sim.*`` values."""
+    from ringnav.fleet.batch import EPISODE_METRICS, pack_episode, simulate_episodes
+    from ringnav.scenarios.build import build_sim
+    from ringnav.scenarios.build_fleet import build_fleet
+
+    n = seeds.shape[0]
+    table: dict[str, Any] = {name: np.full(n, np.nan) for name in EPISODE_METRICS}
+    status = np.full(n, "invalid", dtype=object)
+    error = np.full(n, "", dtype=object)
+    groups: dict[tuple[Any, ...], list[tuple[int, Any]]] = {}
+    configs: dict[tuple[Any, ...], Any] = {}
+    for i in range(n):
+        sets = {k: np.asarray(v)[i].item() for k, v in cols.items()}
+        sets["fleet.n"] = int(sets.get("fleet.n", base.get("fleet.n")))
+        sets["fleet.start_seed"] = int(sets.get("fleet.start_seed", seeds[i]))
+        if base.get("disturbance.kind") == "random":
+            sets.setdefault("disturbance.seed", int(seeds[i]))
+        try:
+            sc = base.with_overrides(sets)
+            setup = build_fleet(sc)
+            episode = pack_episode(setup.fleet, setup.q0, setup.s0)
+            key = tuple(sc.get(k) for k in SIM_KEYS)
+            configs.setdefault(key, build_sim(sc))
+        except MissingExtraError:
+            raise
+        except ConfigError as exc:
+            error[i] = str(exc)
+            continue
+        groups.setdefault(key, []).append((i, episode))
+    for key, rows in groups.items():
+        idx = np.array([i for i, _ in rows])
+        m, st = simulate_episodes(
+            [e for _, e in rows], configs[key], threads=threads,
+            backend="numpy" if backend == "python" else backend,  # the interpreted source
+        )  # fmt: skip
+        for j, name in enumerate(EPISODE_METRICS):
+            table[name][idx] = m[:, j]
+        status[idx] = st
+    return {**table, "status": status.astype(str), "error": error.astype(str)}
 
 
 def _simulate_groups(

@@ -17,6 +17,7 @@ STUDIES = {
     "disturbance-bound": "measured ultimate bound against the residual set (34), D = 0..1.5 ks",
     "gains": "metrics when one of k1, k2, k3, ks is scaled from 1/4 to 4",
     "faults": "robot replica under dropouts, latency, drift, slip, stalls (needs physics)",
+    "fleet": "10^4 seeded fleet episodes per N in 2, 5, 10, 20, 50: collisions, spacing",
 }
 
 
@@ -107,10 +108,33 @@ def configure_study(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument("--quiet", action="store_true", help="print nothing on success")
     p.add_argument(
-        "--base", default="exp6", help="faults only: robot-replica scenario (default exp6)"
+        "--base",
+        help="faults: robot-replica scenario (default exp6); fleet: fleet scenario "
+        "(default fleet-splay)",
     )
     p.add_argument(
         "--t-final", type=float, default=20.0, help="faults only: seconds per run (default 20)"
+    )
+    p.add_argument(
+        "--episodes",
+        type=int,
+        default=None,
+        help="fleet only: seeded episodes per fleet size (default 10000; --quick 20)",
+    )
+    p.add_argument(
+        "--n",
+        default=None,
+        metavar="N,N,...",
+        help="fleet only: the fleet sizes (default 2,5,10,20,50)",
+    )
+    p.add_argument(
+        "--workers",
+        type=int,
+        default=1,
+        help="fleet only: 1 in-process (default); N > 1 a Dask LocalCluster of N workers",
+    )
+    p.add_argument(
+        "--scheduler", metavar="ADDRESS", help="fleet only: run on an existing Dask scheduler"
     )
 
 
@@ -119,7 +143,7 @@ def cmd_faults(args: argparse.Namespace) -> int:
     from ringnav.scenarios.loader import load_scenario
     from ringnav.studies.faults import run_fault_study, write_fault_study
 
-    base = load_scenario(args.base)
+    base = load_scenario(args.base or "exp6")
     if base["plant.kind"] == "ideal":
         raise ConfigError("--base", f"{args.base!r} has plant.kind = 'ideal'; faults need a robot")
     log = (lambda s: None) if args.quiet else print
@@ -132,12 +156,48 @@ def cmd_faults(args: argparse.Namespace) -> int:
     return 0
 
 
+def _sizes(text: str | None) -> tuple[int, ...]:
+    from ringnav.studies.fleet import SIZES
+
+    if text is None:
+        return SIZES
+    try:
+        sizes = tuple(int(v) for v in text.split(",") if v.strip())
+    except ValueError:
+        sizes = ()
+    if not sizes or any(n < 1 for n in sizes):
+        raise ConfigError("--n", f"must be fleet sizes >= 1 separated by commas, got {text!r}")
+    return sizes
+
+
+def cmd_fleet(args: argparse.Namespace) -> int:
+    """``ringnav study fleet``: seeded episodes of the compiled fleet kernel per fleet size."""
+    from ringnav.progress import progress_bar
+    from ringnav.studies.fleet import EPISODES, run_study
+
+    episodes = args.episodes if args.episodes is not None else (20 if args.quick else EPISODES)
+    sizes = _sizes(args.n)
+    log = (lambda s: None) if args.quiet else (lambda s: print(s, file=sys.stderr))
+    with checked_out(args.out), progress_bar("fleet", unit="chunks", enabled=not args.quiet) as bar:
+        written = run_study(
+            Path(args.out), episodes=episodes, sizes=sizes, base=args.base or "fleet-splay",
+            workers=args.workers, scheduler=args.scheduler, backend=args.backend,
+            progress=bar, log=log,
+        )  # fmt: skip
+    if not args.quiet:
+        print(Path(written[-1]).read_text("utf-8"), end="")
+        print(f"wrote {', '.join(str(p) for p in written)}")
+    return 0
+
+
 def cmd_study(args: argparse.Namespace) -> int:
     """``ringnav study``."""
     import importlib
 
     if args.name == "faults":
         return cmd_faults(args)
+    if args.name == "fleet":
+        return cmd_fleet(args)
     module = importlib.import_module(f"ringnav.studies.{args.name.replace('-', '_')}")
     log = (lambda s: None) if args.quiet else print
     with checked_out(args.out):

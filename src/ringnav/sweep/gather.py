@@ -62,7 +62,13 @@ def grid_dataset(spec: SweepSpec, table: Any, record: Mapping[str, Any] | None =
     shape = spec.shape
     coords = {a.name: table_column(a.name, a.values) for a in spec.grid}
     data: dict[str, Any] = {}
-    for name in (*[m for m in METRICS if m != "circulation"], "circulation", "status", "seed"):
+    if "circulation" in table.column_names:
+        names: tuple[str, ...] = (*[m for m in METRICS if m != "circulation"], "circulation")
+    else:  # a sweep of fleets (ringnav.fleet.batch)
+        from ringnav.fleet.batch import EPISODE_METRICS
+
+        names = EPISODE_METRICS
+    for name in (*names, "status", "seed"):
         col = table[name].to_numpy()
         data[name] = (dims, np.asarray(col).reshape(shape))
     ds = xr.Dataset(data, coords=coords)
@@ -87,6 +93,7 @@ def write_grid(
     table = pq.read_table(parquet)
     ds = grid_dataset(spec, table, record)
     for name in ("circulation", "status"):
-        ds[name] = ds[name].astype(str)
+        if name in ds:
+            ds[name] = ds[name].astype(str)
     with atomic_path(path) as tmp:
         ds.to_netcdf(tmp, engine="h5netcdf")

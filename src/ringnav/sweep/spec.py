@@ -47,7 +47,7 @@ from numpy.typing import NDArray
 from ringnav.batch.pack import MEMBER_KEYS
 from ringnav.errors import ConfigError
 from ringnav.limits import check_runs
-from ringnav.scenarios.engines import RELEVANCE, check_batch
+from ringnav.scenarios.engines import FLEET, RELEVANCE, check_batch, check_engine
 from ringnav.scenarios.loader import Scenario, load_scenario
 from ringnav.scenarios.schema import key_for
 from ringnav.sweep.bounds import check_run_count, check_sweep_budget
@@ -56,10 +56,14 @@ from ringnav.sweep.fingerprint import fingerprint
 #: The simulation keys a sweep may vary: runs are grouped by their values, one
 #: batch per group (the kernels share ``sim.*`` within a batch).
 SIM_KEYS: tuple[str, ...] = ("sim.t_final", "sim.dt", "sim.max_step")
+#: The keys a sweep of a fleet (``scenario.kind = 'fleet'``) may vary besides ``sim.*``:
+#: each run is one episode of the compiled fleet kernel (:mod:`ringnav.fleet.batch`). Unless
+#: ``fleet.start_seed`` is varied, each run's seed is its start seed.
+FLEET_KEYS: tuple[str, ...] = ("fleet.n", "fleet.start_seed")
 #: Every key a sweep may vary. A lane schedule (``maneuver.lanes``) is varied as a whole
 #: (``{values = [[[12, 2.6]], [[12, 2.6], [28, 2.0]]]}`` or ``dist = 'choice'``); its
 #: column in the results holds each schedule as it is written after ``--set``.
-SWEEPABLE: tuple[str, ...] = (*MEMBER_KEYS, *SIM_KEYS)
+SWEEPABLE: tuple[str, ...] = (*MEMBER_KEYS, *SIM_KEYS, *FLEET_KEYS)
 #: Keys whose values are schedules (lists of ``[time, value]`` pairs), not numbers.
 SCHEDULE_KEYS: tuple[str, ...] = ("maneuver.lanes",)
 
@@ -228,6 +232,9 @@ class SweepSpec:
         (:mod:`ringnav.limits`).
         """
         columns = self.values()
+        if is_fleet(base):
+            check_fleet_sweep(base, columns)
+            return
         if self.seeds_matter(base):
             columns.setdefault("disturbance.seed", None)
         check_batch(base, columns)
@@ -286,6 +293,23 @@ class SweepSpec:
         for target, source in self.links.items():
             cols[target] = cols[source]
         return {k: _tidy(k, v) for k, v in cols.items()}, seeds
+
+
+def is_fleet(base: Scenario) -> bool:
+    """True when the sweep's runs are fleet episodes (``scenario.kind = 'fleet'``)."""
+    return bool(base.get("scenario.kind") == "fleet")
+
+
+def check_fleet_sweep(base: Scenario, columns: Mapping[str, Any]) -> None:
+    """Refuse a fleet sweep that varies a key other than :data:`FLEET_KEYS` and ``sim.*``,
+    or whose base the fleet engine refuses."""
+    check_engine(base, FLEET, varied=columns)
+    for key in columns:
+        if key not in (*FLEET_KEYS, *SIM_KEYS):
+            raise ConfigError(
+                key, f"cannot vary in a sweep of fleets; a fleet sweep varies "
+                f"{', '.join((*FLEET_KEYS, *SIM_KEYS))}",
+            )  # fmt: skip
 
 
 def _tidy(name: str, col: NDArray[Any]) -> NDArray[Any]:
