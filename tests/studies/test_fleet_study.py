@@ -16,7 +16,7 @@ from ringnav.cli import main  # noqa: E402
 from ringnav.errors import ConfigError  # noqa: E402
 from ringnav.studies.fleet import SUMMARY_COLUMNS, horizon, study_spec, summarize  # noqa: E402
 from ringnav.sweep.chunks import run_chunk  # noqa: E402
-from ringnav.sweep.spec import parse_spec  # noqa: E402
+from ringnav.sweep.spec import parse_spec, replay_command  # noqa: E402
 
 
 def test_study_writes_its_table_and_refuses_a_fleet_that_does_not_fit(tmp_path: Path) -> None:
@@ -58,6 +58,9 @@ def test_each_run_is_the_episode_of_its_seed() -> None:
     one = run_chunk(alone, 0)
     for name in ("time_to_spacing", "min_distance", "collisions", "filter_activity"):
         np.testing.assert_array_equal(one[name][0], cols[name][1])
+    # ... and `--replay` gives the `ringnav run` command of that episode.
+    command = replay_command(spec, {"fleet.n": float(cols["fleet.n"][1])}, seed)
+    assert f"--set fleet.n=3 --set fleet.start_seed={seed} " in command
 
 
 def test_summary_counts() -> None:

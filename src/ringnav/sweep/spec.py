@@ -481,12 +481,23 @@ def replay_command(spec: SweepSpec, row: Mapping[str, Any], seed: int, out: str 
 
     parts = ["ringnav", "run", spec.base]
     sets = [s for s in spec.overrides if not moot(s.partition("=")[0].strip())]
-    sets += [f"{name}={_literal(row[name])}" for name in spec.varied if not moot(name)]
+    sets += [
+        f"{name}={_literal(_typed(name, row[name]))}" for name in spec.varied if not moot(name)
+    ]
     if "disturbance.seed" not in spec.varied and value("disturbance.kind") == "random":
         sets.append(f"disturbance.seed={seed}")
+    if is_fleet(base) and "fleet.start_seed" not in spec.varied:
+        sets.append(f"fleet.start_seed={seed}")  # a fleet run's seed is its start seed
     parts += [f"--set {shlex.quote(s)}" for s in sets]  # a lane schedule has spaces
     parts += ["--out", shlex.quote(out)]
     return " ".join(parts)
+
+
+def _typed(name: str, v: Any) -> Any:
+    """An integer key's value as an int (a results column holds numbers as floats)."""
+    if key_for(name).kind == "int" and isinstance(v, float | np.floating) and float(v).is_integer():
+        return int(v)
+    return v
 
 
 def _literal(v: Any) -> str:
