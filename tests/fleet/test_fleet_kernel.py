@@ -140,6 +140,8 @@ def test_batch_of_episodes_is_each_episode() -> None:
     assert cfg is not None
     m, status = simulate_episodes(eps, cfg, backend=BACKEND)
     assert status == ["ok", "ok", "ok"]
+    serial, _ = simulate_episodes(eps, cfg, backend=BACKEND, threads=1)  # as in a Dask worker
+    np.testing.assert_array_equal(serial, m)
     for i, e in enumerate(eps):
         _, one, _ = record_episode(e, cfg, backend=BACKEND)
         np.testing.assert_array_equal(m[i], one)

@@ -709,5 +709,19 @@ def run_episodes(
         )  # fmt: skip
 
 
+def run_episodes_serial(
+    P, Q0, S0, ORDER, PSI0, DELTA, TARGET, DPAR, table, TSTART, TLEN, n, dt, sub, radius, M, F,
+    STATUS,
+):  # fmt: skip
+    """Every episode in turn on the calling thread (its own function, so that numba's
+    cache never hands the parallel kernel to a caller that asked for one thread)."""
+    none = np.zeros((0, 0, N_RECORD))
+    for e in range(P.shape[0]):
+        STATUS[e] = episode(
+            P[e], Q0[e], S0[e], ORDER[e], PSI0[e], DELTA[e], TARGET[e], DPAR[e], table,
+            TSTART[e], TLEN[e], n, dt, sub, radius, M[e], F[e], none,
+        )  # fmt: skip
+
+
 prange = range
 episode = run_episode

@@ -34,7 +34,7 @@ _episodes: Any = numba.njit(parallel=True, **_JIT)(  # type: ignore[call-overloa
     _compile(kernel.run_episodes, episode=record, prange=numba.prange)
 )
 _episodes_serial: Any = numba.njit(**_JIT)(  # type: ignore[call-overload]
-    _compile(kernel.run_episodes, episode=record, prange=range)
+    _compile(kernel.run_episodes_serial, episode=record)
 )
 batch_numba._guard_kernel_cache(_SOURCES, Path(kernel.__file__).parent, ("kernel.*.nb[ic]",))
 
