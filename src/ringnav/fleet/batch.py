@@ -22,7 +22,7 @@ import numpy as np
 
 from ringnav.batch.layout import DIST_NONE, DIST_RANDOM, DIST_SINUSOID
 from ringnav.controllers.law import SIGN_CODES, SlidingModeController
-from ringnav.errors import ConfigError
+from ringnav.errors import ConfigError, require_extra
 from ringnav.fleet import kernel as K
 from ringnav.fleet.model import Fleet
 from ringnav.plants.disturbances import PiecewiseConstantRandom, Sinusoidal
@@ -162,6 +162,8 @@ def resolve_backend(backend: Backend) -> str:
         return "numba"
     if backend not in ("numba", "numpy"):
         raise ConfigError("--backend", f"must be auto, numba or numpy, got {backend!r}")
+    if backend == "numba":
+        require_extra("numba", "fast", field="backend")
     return backend
 
 
