@@ -121,14 +121,14 @@ def test_small_runs_pass() -> None:
 
 
 def test_sim_config_refuses_an_uncountable_duration() -> None:
-    with pytest.raises(ConfigError, match=r"^sim\.t_final: "):
+    with pytest.raises(ConfigError, match=r"^t_final: "):
         SimConfig(t_final=1e308, dt=1e-9)
 
 
 def test_random_table_is_bounded_in_the_library() -> None:
-    with pytest.raises(ConfigError, match=r"^disturbance\.hold: .*RINGNAV_MAX_MEMORY"):
+    with pytest.raises(ConfigError, match=r"^hold: .*RINGNAV_MAX_MEMORY"):
         PiecewiseConstantRandom(bound=(0.1, 0.1), hold=1e-9, seed=0, horizon=20.0)
-    with pytest.raises(ConfigError, match=r"^disturbance\.hold: "):
+    with pytest.raises(ConfigError, match=r"^hold: "):
         PiecewiseConstantRandom(bound=(0.1, 0.1), hold=1e-300, seed=0, horizon=1e300)
 
 

@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 import importlib
-from collections.abc import Iterator, Mapping
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from contextlib import contextmanager
+from string import Template
 from types import ModuleType
 
 
@@ -13,12 +14,33 @@ class ConfigError(ValueError):
 
     The message always names the field, the offending value and what is allowed,
     so the CLI can print it as one line.
+
+    A model names its own fields bare (``rho: must be > 0``); where the message
+    also names another of its fields, it writes that one as ``$name`` and lists
+    it in ``mentions`` (``ConfigError("dt", "must be <= $t_final = 1", mentions=("t_final",))``
+    reads ``dt: must be <= t_final = 1``), so that :func:`prefixed` can turn both
+    into scenario keys (``sim.dt: must be <= sim.t_final = 1``).
     """
 
-    def __init__(self, field: str, message: str) -> None:
+    def __init__(self, field: str, message: str, *, mentions: Sequence[str] = ()) -> None:
         self.field = field
-        self.detail = message
-        super().__init__(f"{field}: {message}")
+        self.template = message
+        self.mentions = tuple(mentions)
+        self.detail = _fill(message, {name: name for name in self.mentions})
+        super().__init__(f"{field}: {self.detail}")
+
+    def renamed(self, key: Callable[[str], str | None]) -> ConfigError:
+        """The same error (same class) with its field and mentions named by ``key``.
+
+        ``key(name)`` is the new name of a field, or ``None`` to keep it.
+        """
+        field = key(self.field) or self.field
+        names = {name: key(name) or name for name in self.mentions}
+        return type(self)(field, _fill(self.template, names))
+
+
+def _fill(template: str, names: Mapping[str, str]) -> str:
+    return Template(template).safe_substitute(names) if names else template
 
 
 @contextmanager
@@ -27,16 +49,43 @@ def prefixed(section: str, rename: Mapping[str, str] | None = None) -> Iterator[
 
     Models name their own fields (``rho: must be > 0, got -1``); whoever builds a
     model from scenario keys adds the section (``reference.rho: ...``). ``rename``
-    maps a model's field to its key where the two differ (``{"rate": "mu"}``). An
-    error that already names a ``section.key`` passes unchanged.
+    maps a model's field to its key where the two differ (``{"rate": "mu"}``); a
+    key with a dot is a whole key of another section (``{"horizon": "sim.t_final"}``).
+    The fields the message mentions (:class:`ConfigError`) are named the same way.
+    An error that already names a ``section.key`` passes unchanged.
     """
+    table = rename or {}
+
+    def key(name: str) -> str:
+        out = table.get(name, name)
+        return out if "." in out else f"{section}.{out}"
+
+    with _keyed(key):
+        yield
+
+
+@contextmanager
+def renamed(keys: Mapping[str, str]) -> Iterator[None]:
+    """Re-raise a :class:`ConfigError` whose bare field is one of ``keys`` as ``keys[field]``.
+
+    For a call that spans sections, such as a simulation, which may refuse its
+    ``method`` (``sim.method``) or its law's ``sign`` (``controller.sign``).
+    Other fields pass unchanged, as does an error that already names a
+    ``section.key``; the mentions of the message are renamed the same way.
+    """
+    with _keyed(keys.get):
+        yield
+
+
+@contextmanager
+def _keyed(key: Callable[[str], str | None]) -> Iterator[None]:
     try:
         yield
     except ConfigError as exc:
-        if "." in exc.field:
+        names = (exc.field, *exc.mentions)
+        if "." in exc.field or all(key(name) is None for name in names):
             raise
-        name = (rename or {}).get(exc.field, exc.field)
-        raise ConfigError(f"{section}.{name}", exc.detail) from None
+        raise exc.renamed(key) from None
 
 
 def require_positive(field: str, value: float) -> None:

@@ -62,9 +62,9 @@ class Faults:
     def __post_init__(self) -> None:
         for name in ("encoder_dropout", "gyro_dropout"):
             p = getattr(self, name)
-            require_nonnegative(f"faults.{name}", p)
+            require_nonnegative(name, p)
             if p >= 1.0:
-                raise ConfigError(f"faults.{name}", f"must be in [0, 1), got {p!r}")
+                raise ConfigError(name, f"must be in [0, 1), got {p!r}")
         for name in (
             "latency",
             "dead_zone",
@@ -75,13 +75,11 @@ class Faults:
             "blackout_start",
             "blackout_duration",
         ):
-            require_nonnegative(f"faults.{name}", getattr(self, name))
+            require_nonnegative(name, getattr(self, name))
         if not math.isfinite(self.gyro_bias_drift):
-            raise ConfigError(
-                "faults.gyro_bias_drift", f"must be finite, got {self.gyro_bias_drift}"
-            )
-        require_positive("faults.slip_friction", self.slip_friction)
-        require_choice("faults.stall_wheel", self.stall_wheel, WHEELS)
+            raise ConfigError("gyro_bias_drift", f"must be finite, got {self.gyro_bias_drift}")
+        require_positive("slip_friction", self.slip_friction)
+        require_choice("stall_wheel", self.stall_wheel, WHEELS)
 
     @property
     def any(self) -> bool:

@@ -97,7 +97,7 @@ def test_batch_equals_loop() -> None:
 
 @pytest.mark.parametrize("gain", [-0.1, 2.0, float("nan")])
 def test_observer_gain_is_validated(gain: float) -> None:
-    with pytest.raises(ConfigError, match=r"controller\.observer_gain"):
+    with pytest.raises(ConfigError, match=r"^observer_gain: "):
         ImplicitWithObserver(gains=GAINS, observer_gain=gain)
 
 

@@ -69,13 +69,13 @@ def test_gains_must_be_positive(name: str, value: float) -> None:
     kw = {"k1": 1.0, "k2": 1.0, "k3": 1.0, "ks": 1.0, name: value}
     with pytest.raises(ConfigError) as info:
         SlidingModeGains(**kw)
-    assert info.value.field == f"controller.{name}"
+    assert info.value.field == name  # the model names its own field; the loader adds controller.
 
 
 def test_saturation_needs_phi() -> None:
-    with pytest.raises(ConfigError, match=r"controller\.phi"):
+    with pytest.raises(ConfigError, match=r"^phi: must be set .* when sign = 'saturation'"):
         SlidingModeController(gains=GAINS, sign="saturation")
-    with pytest.raises(ConfigError, match=r"controller\.sign"):
+    with pytest.raises(ConfigError, match=r"^sign: "):
         SlidingModeController(gains=GAINS, sign="smooth")  # type: ignore[arg-type]
 
 

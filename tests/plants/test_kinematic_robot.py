@@ -116,7 +116,7 @@ def test_dead_zone_and_stall() -> None:
 
 def test_sensor_rate_must_divide_the_physics_step() -> None:
     plant = KinematicPlant(DiffDriveParams(timestep=0.002))
-    with pytest.raises(ConfigError, match=r"sensors\.gyro_rate"):
+    with pytest.raises(ConfigError, match=r"^gyro_rate: .* steps timestep = 0.002 s"):
         SimulatedRobot(
             plant,
             encoders=EncoderParams(),

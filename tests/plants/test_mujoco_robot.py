@@ -29,11 +29,11 @@ def test_mjcf_compiles_with_the_parameters() -> None:
 
 
 def test_params_are_validated() -> None:
-    with pytest.raises(ConfigError, match=r"plant\.timestep"):
+    with pytest.raises(ConfigError, match=r"^timestep: "):
         DiffDriveParams(timestep=0.01)
-    with pytest.raises(ConfigError, match=r"plant\.friction"):
+    with pytest.raises(ConfigError, match=r"^friction: "):
         DiffDriveParams(friction=0.0)
-    with pytest.raises(ConfigError, match=r"plant\.caster_radius"):
+    with pytest.raises(ConfigError, match=r"^caster_radius: "):
         DiffDriveParams(caster_radius=0.1)
 
 

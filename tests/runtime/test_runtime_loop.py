@@ -121,9 +121,9 @@ def test_a_robot_without_ground_truth_records_the_estimate() -> None:
 
 
 def test_runtime_config_is_validated() -> None:
-    with pytest.raises(ConfigError, match=r"sim\.t_final"):
+    with pytest.raises(ConfigError, match=r"^t_final: .* periods dt = 0.02"):
         RuntimeConfig(t_final=1.01, dt=0.02)
-    with pytest.raises(ConfigError, match=r"runtime\.cmd_vel_timeout"):
+    with pytest.raises(ConfigError, match=r"^cmd_vel_timeout: "):
         RuntimeConfig(t_final=1.0, dt=0.02, cmd_vel_timeout=0.0)
 
 

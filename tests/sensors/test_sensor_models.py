@@ -34,7 +34,7 @@ def test_encoder_counts_are_monotone(a: float, b: float) -> None:
 
 @pytest.mark.parametrize("cpr", [0, -5, 1.5, True])
 def test_encoder_params_refuse_bad_counts(cpr: object) -> None:
-    with pytest.raises(ConfigError, match=r"sensors\.encoder_cpr"):
+    with pytest.raises(ConfigError, match=r"^counts_per_rev: "):
         EncoderParams(counts_per_rev=cpr)  # type: ignore[arg-type]
 
 

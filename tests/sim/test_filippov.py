@@ -174,7 +174,7 @@ def test_final_state_error_falls_with_the_tolerance(name: str) -> None:
 
 
 def test_filippov_refuses_what_it_does_not_model() -> None:
-    with pytest.raises(ConfigError, match=r"sim\.rtol"):
+    with pytest.raises(ConfigError, match=r"^rtol: .* when method = 'filippov'"):
         SimConfig(t_final=1.0, method="filippov")
     config = SimConfig(t_final=1.0, method="filippov", rtol=1e-8, atol=1e-10)
     for sign in ("saturation", "implicit"):

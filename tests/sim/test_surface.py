@@ -43,7 +43,7 @@ def test_a_step_starting_on_the_surface_never_fires() -> None:
 
 
 def test_witness_direction_is_validated() -> None:
-    with pytest.raises(ConfigError, match=r"witness\.direction"):
+    with pytest.raises(ConfigError, match=r"^direction: "):
         WitnessFunction(name="w", function=lambda t, z: 0.0, direction="sideways")  # type: ignore[arg-type]
 
 

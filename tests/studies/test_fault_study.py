@@ -25,7 +25,7 @@ def test_dropout_must_be_a_probability(p: float) -> None:
     if 0 <= p < 1:
         assert Faults(encoder_dropout=p).encoder_dropout == p
     else:
-        with pytest.raises(ConfigError, match=r"faults\.encoder_dropout"):
+        with pytest.raises(ConfigError, match=r"^encoder_dropout: "):
             Faults(encoder_dropout=p)
 
 

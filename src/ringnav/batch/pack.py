@@ -186,9 +186,10 @@ def pack(
     if n is None:
         n = len(next(iter(cols.values()))) if cols else 1  # type: ignore[arg-type]
     c = {name: _column(base, cols, name, n) for name in MEMBER_KEYS}
-    config = SimConfig(
-        t_final=base["sim.t_final"], dt=base["sim.dt"], max_step=base["sim.max_step"]
-    )
+    with prefixed("sim"):
+        config = SimConfig(
+            t_final=base["sim.t_final"], dt=base["sim.dt"], max_step=base["sim.max_step"]
+        )
     errors = _validate(c, n)
     params = np.zeros((n, L.N_PARAMS))
     for name, col in (

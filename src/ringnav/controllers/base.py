@@ -106,12 +106,12 @@ class InputLimits:
     wheel_radius: float = 0.066
 
     def __post_init__(self) -> None:
-        require_positive("limits.max_v", self.max_v)
-        require_positive("limits.max_omega", self.max_omega)
+        require_positive("max_v", self.max_v)
+        require_positive("max_omega", self.max_omega)
         if self.max_wheel_speed is not None:
-            require_positive("limits.max_wheel_speed", self.max_wheel_speed)
-        require_positive("limits.wheel_separation", self.wheel_separation)
-        require_positive("limits.wheel_radius", self.wheel_radius)
+            require_positive("max_wheel_speed", self.max_wheel_speed)
+        require_positive("wheel_separation", self.wheel_separation)
+        require_positive("wheel_radius", self.wheel_radius)
 
     def apply(self, u: FloatArray) -> FloatArray:
         """The limited inputs ``(..., 2)`` (:func:`limit_inputs`)."""

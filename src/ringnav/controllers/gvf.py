@@ -73,10 +73,10 @@ class GuidingVectorFieldController(Memoryless):
     k_n: float
 
     def __post_init__(self) -> None:
-        require_ring("gvf.ring", self.ring)
-        require_positive("gvf.speed", self.speed)
-        require_positive("gvf.k_e", self.k_e)
-        require_positive("gvf.k_n", self.k_n)
+        require_ring("ring", self.ring)
+        require_positive("speed", self.speed)
+        require_positive("k_e", self.k_e)
+        require_positive("k_n", self.k_n)
 
     def field(self, p: FloatArray) -> FloatArray:
         """The guiding field ``chi`` at positions ``p`` (..., 2)."""

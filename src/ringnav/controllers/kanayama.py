@@ -43,9 +43,9 @@ class KanayamaController(Memoryless):
     ktheta: float
 
     def __post_init__(self) -> None:
-        require_positive("kanayama.kx", self.kx)
-        require_positive("kanayama.ky", self.ky)
-        require_positive("kanayama.ktheta", self.ktheta)
+        require_positive("kx", self.kx)
+        require_positive("ky", self.ky)
+        require_positive("ktheta", self.ktheta)
 
     def __call__(self, q: FloatArray, e: FloatArray, ref: ReferenceSignals, h: float) -> FloatArray:
         """Inputs ``(..., 2)`` = (v, omega)."""

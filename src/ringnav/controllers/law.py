@@ -119,13 +119,13 @@ class SlidingModeController(Memoryless):
     phi: float | None = None
 
     def __post_init__(self) -> None:
-        require_choice("controller.sign", self.sign, SIGN_MODES)
+        require_choice("sign", self.sign, SIGN_MODES)
         if self.sign == "saturation":
             if self.phi is None:
                 raise ConfigError(
-                    "controller.phi", "must be set (> 0, in m) when controller.sign = 'saturation'"
+                    "phi", "must be set (> 0, in m) when $sign = 'saturation'", mentions=("sign",)
                 )
-            require_positive("controller.phi", self.phi)
+            require_positive("phi", self.phi)
 
     def sign_value(
         self, e: FloatArray, omega: FloatArray, h: float

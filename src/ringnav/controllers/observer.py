@@ -89,10 +89,10 @@ class ImplicitWithObserver:
     observer_gain: float
 
     def __post_init__(self) -> None:
-        require_positive("controller.observer_gain", self.observer_gain)
+        require_positive("observer_gain", self.observer_gain)
         if not self.observer_gain < 2.0:
             raise ConfigError(
-                "controller.observer_gain",
+                "observer_gain",
                 f"must be in (0, 2) for a stable observer, got {self.observer_gain!r}",
             )
 

@@ -67,15 +67,15 @@ class PurePursuitController(Memoryless):
     rotate_speed: float
 
     def __post_init__(self) -> None:
-        require_ring("pure_pursuit.ring", self.ring)
-        require_positive("pure_pursuit.speed", self.speed)
-        require_positive("pure_pursuit.lookahead", self.lookahead)
-        require_positive("pure_pursuit.rotate_min_angle", self.rotate_min_angle)
+        require_ring("ring", self.ring)
+        require_positive("speed", self.speed)
+        require_positive("lookahead", self.lookahead)
+        require_positive("rotate_min_angle", self.rotate_min_angle)
         if self.rotate_min_angle > np.pi:
             raise ConfigError(
-                "pure_pursuit.rotate_min_angle", f"must be in (0, pi], got {self.rotate_min_angle}"
+                "rotate_min_angle", f"must be in (0, pi], got {self.rotate_min_angle}"
             )
-        require_positive("pure_pursuit.rotate_speed", self.rotate_speed)
+        require_positive("rotate_speed", self.rotate_speed)
 
     def carrot(self, p: FloatArray) -> FloatArray:
         """The lookahead point (..., 2) for robot positions ``p`` (..., 2)."""

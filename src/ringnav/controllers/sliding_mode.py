@@ -36,7 +36,7 @@ class SlidingModeGains:
 
     def __post_init__(self) -> None:
         for name in ("k1", "k2", "k3", "ks"):
-            require_positive(f"controller.{name}", getattr(self, name))
+            require_positive(name, getattr(self, name))
 
 
 def omega_input(e2: Any, e3: Any, v_r: Any, omega_r: Any, k2: Any, k3: Any) -> Any:

@@ -21,7 +21,7 @@ import numpy as np
 from ringnav.batch import pack, simulate_batch
 from ringnav.benchmark.methods import BenchmarkSetup, method_named
 from ringnav.controllers.sliding_mode import SlidingModeGains
-from ringnav.errors import ConfigError
+from ringnav.errors import ConfigError, prefixed
 from ringnav.results import RunResult
 from ringnav.runner import check_budget, run
 from ringnav.scenarios.build import build_loop, build_ring, final_ring
@@ -235,11 +235,13 @@ def baseline_setup(sc: Scenario) -> BenchmarkSetup:
     (``docs/BENCHMARKS.md``).
     """
     cfg = sc.config.controller
+    with prefixed("controller"):
+        smc = SlidingModeGains(k1=cfg.k1, k2=cfg.k2, k3=cfg.k3, ks=cfg.ks)
     return BenchmarkSetup(
         ring=build_ring(sc),
         mu=float(sc["reference.mu"]),
         eps=float(sc["reference.eps"]),
-        smc=SlidingModeGains(k1=cfg.k1, k2=cfg.k2, k3=cfg.k3, ks=cfg.ks),
+        smc=smc,
         smc_sign=cfg.sign,
     )
 
@@ -258,7 +260,9 @@ def baseline_runs(sc: Scenario, names: tuple[str, ...]) -> dict[str, dict[str, n
         loop = method_named(name).build(setup, q0)
         loop = replace(loop, q0=loop.q0[0], s0=loop.s0[0])  # one run, not a batch of one
         step = dt if name == "smc-circle-fair" else max(dt, PATH_FOLLOWER_DT)
-        traj = simulate(loop, SimConfig(t_final=t_final, dt=step, max_step=min(step, 1e-3)))
+        with prefixed("sim"):
+            config = SimConfig(t_final=t_final, dt=step, max_step=min(step, 1e-3))
+        traj = simulate(loop, config)
         out[name] = {k: np.asarray(traj.signals[k], dtype=float) for k in ("t", "x", "y")}
     return out
 

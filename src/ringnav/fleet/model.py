@@ -95,18 +95,18 @@ class Fleet:
     join_time: float = 5.0
 
     def __post_init__(self) -> None:
-        require_choice("fleet.coupling", self.coupling, COUPLINGS)
-        require_nonnegative("fleet.gain", self.gain)
-        require_nonnegative("reference.v_max", self.v_max)
-        require_nonnegative("reference.omega_max", self.omega_max)
-        require_positive("fleet.radius", self.radius)
-        require_positive("fleet.join_band", self.join_band)
-        require_positive("fleet.join_phase", self.join_phase)
-        require_nonnegative("fleet.join_time", self.join_time)
-        require_nonnegative("fleet.v_limit", self.v_limit)
-        require_nonnegative("fleet.omega_limit", self.omega_limit)
+        require_choice("coupling", self.coupling, COUPLINGS)
+        require_nonnegative("gain", self.gain)
+        require_nonnegative("v_max", self.v_max)
+        require_nonnegative("omega_max", self.omega_max)
+        require_positive("radius", self.radius)
+        require_positive("join_band", self.join_band)
+        require_positive("join_phase", self.join_phase)
+        require_nonnegative("join_time", self.join_time)
+        require_nonnegative("v_limit", self.v_limit)
+        require_nonnegative("omega_limit", self.omega_limit)
         if not 0.0 <= self.max_scale < 1.0:
-            raise ConfigError("fleet.max_scale", f"must be in [0, 1), got {self.max_scale!r}")
+            raise ConfigError("max_scale", f"must be in [0, 1), got {self.max_scale!r}")
 
     @property
     def ring(self) -> Ring:

@@ -58,11 +58,11 @@ class SafetyFilter:
     omega_limit: float = 0.0
 
     def __post_init__(self) -> None:
-        require_positive("fleet.safe_distance", self.safe_distance)
-        require_positive("fleet.lookahead", self.lookahead)
-        require_positive("fleet.barrier_rate", self.rate)
-        require_nonnegative("fleet.v_limit", self.v_limit)
-        require_nonnegative("fleet.omega_limit", self.omega_limit)
+        require_positive("safe_distance", self.safe_distance)
+        require_positive("lookahead", self.lookahead)
+        require_positive("rate", self.rate)
+        require_nonnegative("v_limit", self.v_limit)
+        require_nonnegative("omega_limit", self.omega_limit)
 
     def points(self, q: FloatArray) -> FloatArray:
         """Projection points ``(N, 2)`` of the poses ``q`` ``(N, 3)``."""

@@ -79,7 +79,7 @@ class DiffDriveParams:
 
     def __post_init__(self) -> None:
         for i, name in enumerate(("length", "width", "height")):
-            require_positive(f"plant.chassis_{name}", self.chassis_size[i])
+            require_positive(f"chassis_{name}", self.chassis_size[i])
         for name in (
             "chassis_mass",
             "wheel_mass",
@@ -91,16 +91,14 @@ class DiffDriveParams:
             "servo_gain",
             "friction",
         ):
-            require_positive(f"plant.{name}", getattr(self, name))
-        require_nonnegative("plant.wheel_damping", self.wheel_damping)
-        require_positive("plant.timestep", self.timestep)
+            require_positive(name, getattr(self, name))
+        require_nonnegative("wheel_damping", self.wheel_damping)
+        require_positive("timestep", self.timestep)
         if not 1e-4 <= self.timestep <= 5e-3:
-            raise ConfigError(
-                "plant.timestep", f"must be in [0.0001, 0.005] s, got {self.timestep!r}"
-            )
+            raise ConfigError("timestep", f"must be in [0.0001, 0.005] s, got {self.timestep!r}")
         if self.caster_radius >= self.geometry.wheel_radius:
             raise ConfigError(
-                "plant.caster_radius",
+                "caster_radius",
                 f"must be smaller than the wheel radius {self.geometry.wheel_radius}, "
                 f"got {self.caster_radius!r}",
             )

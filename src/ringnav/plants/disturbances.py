@@ -78,9 +78,9 @@ class Sinusoidal:
 
     def __post_init__(self) -> None:
         for i in range(2):
-            require_nonnegative(f"disturbance.d{i + 1}_amplitude", self.amplitude[i])
-            require_nonnegative(f"disturbance.d{i + 1}_frequency", self.frequency[i])
-            require_finite(f"disturbance.d{i + 1}_phase", self.phase[i])
+            require_nonnegative(f"d{i + 1}_amplitude", self.amplitude[i])
+            require_nonnegative(f"d{i + 1}_frequency", self.frequency[i])
+            require_finite(f"d{i + 1}_phase", self.phase[i])
 
     def __call__(self, t: float | FloatArray) -> FloatArray:
         """Both channels at ``t``."""
@@ -123,15 +123,13 @@ class PiecewiseConstantRandom:
 
     def __post_init__(self) -> None:
         for i in range(2):
-            require_nonnegative(f"disturbance.d{i + 1}_amplitude", self.bound[i])
-        require_positive("disturbance.hold", self.hold)
-        require_positive("sim.t_final", self.horizon)
+            require_nonnegative(f"d{i + 1}_amplitude", self.bound[i])
+        require_positive("hold", self.hold)
+        require_positive("horizon", self.horizon)
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
-            raise ConfigError("disturbance.seed", f"must be an integer >= 0, got {self.seed!r}")
-        n = ceil_count("disturbance.hold", self.horizon / self.hold) + 1
-        check_table(
-            "disturbance.hold", n * 2 * VALUE_BYTES, f"{self.hold!r} s over {self.horizon!r} s"
-        )
+            raise ConfigError("seed", f"must be an integer >= 0, got {self.seed!r}")
+        n = ceil_count("hold", self.horizon / self.hold) + 1
+        check_table("hold", n * 2 * VALUE_BYTES, f"{self.hold!r} s over {self.horizon!r} s")
         rng = np.random.default_rng(self.seed)
         table = rng.uniform(-1.0, 1.0, size=(n, 2)) * np.asarray(self.bound)
         object.__setattr__(self, "_table", table)
@@ -173,9 +171,9 @@ class FunctionDisturbance:
 
     def __post_init__(self) -> None:
         if not callable(self.function):
-            raise ConfigError("disturbance.function", "must be callable as f(t) -> (d1, d2)")
+            raise ConfigError("function", "must be callable as f(t) -> (d1, d2)")
         for i in range(2):
-            require_nonnegative(f"disturbance.d{i + 1}_amplitude", self.bound[i])
+            require_nonnegative(f"d{i + 1}_amplitude", self.bound[i])
         if not self.name:
             fn = self.function
             module = getattr(fn, "__module__", None) or "?"

@@ -24,14 +24,14 @@ class MujocoPlant:
     """
 
     def __init__(self, params: DiffDriveParams) -> None:
-        mj = require_extra("mujoco", "physics", field="plant.kind")
+        mj = require_extra("mujoco", "physics", field="kind")
         self._mj = mj
         self._p = params
         try:
             self.model = mj.MjModel.from_xml_string(mjcf(params))
         except ValueError as exc:  # e.g. masses or inertias below MuJoCo's minimum
             message = str(exc).removeprefix("Error: ").splitlines()[0]
-            raise ConfigError("plant", f"MuJoCo refuses the model: {message}") from None
+            raise ConfigError("params", f"MuJoCo refuses the model: {message}") from None
         self.data = mj.MjData(self.model)
         m = self.model
         self._tyres = [
@@ -71,7 +71,7 @@ class MujocoPlant:
     def set_friction_scale(self, scale: float) -> None:
         """Scale the tyres' sliding friction (a wet or dusty patch)."""
         if not scale > 0:
-            raise ConfigError("faults.slip_friction", f"must be > 0, got {scale!r}")
+            raise ConfigError("scale", f"must be > 0, got {scale!r}")
         self.model.geom_friction[self._tyres, 0] = self._friction0 * scale
 
     def step(self, n: int) -> None:

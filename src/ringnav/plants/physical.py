@@ -109,7 +109,9 @@ class KinematicPlant:
             from ringnav.errors import ConfigError
 
             raise ConfigError(
-                "faults.slip_friction", "wheel slip needs plant.kind = 'mujoco' (physics)"
+                "scale",
+                f"must be 1, got {scale!r}: the kinematic plant has no friction (a "
+                "wheel slip needs the physics plant, MujocoPlant)",
             )
 
     def step(self, n: int) -> None:

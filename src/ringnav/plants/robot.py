@@ -32,8 +32,8 @@ class DriveGeometry:
     wheel_radius: float = 0.066
 
     def __post_init__(self) -> None:
-        require_positive("plant.wheel_separation", self.wheel_separation)
-        require_positive("plant.wheel_radius", self.wheel_radius)
+        require_positive("wheel_separation", self.wheel_separation)
+        require_positive("wheel_radius", self.wheel_radius)
 
 
 @dataclass(frozen=True, slots=True)

@@ -54,8 +54,8 @@ class SimulatedRobot:
         self.encoders, self.gyro, self.accel, self.faults = encoders, gyro, accel, faults
         h = plant.params.timestep
         self._h = h
-        self._enc_every = _period_steps("sensors.encoder_rate", encoders.rate, h)
-        self._imu_every = _period_steps("sensors.gyro_rate", gyro.rate, h)
+        self._enc_every = _period_steps("encoder_rate", encoders.rate, h)
+        self._imu_every = _period_steps("gyro_rate", gyro.rate, h)
         self._tick = math.gcd(self._enc_every, self._imu_every)
         self._k = 0
         self._origin = fault_time_origin
@@ -180,6 +180,7 @@ def _period_steps(field: str, rate: float, h: float) -> int:
         raise ConfigError(
             field,
             f"the sample period 1/{rate:g} s must be a whole number of physics steps "
-            f"plant.timestep = {h:g} s",
+            f"$timestep = {h:g} s",
+            mentions=("timestep",),
         )
     return steps

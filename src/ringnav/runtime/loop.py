@@ -119,21 +119,20 @@ class RuntimeConfig:
     max_gyro_gap: float = 0.05
 
     def __post_init__(self) -> None:
-        require_positive("sim.t_final", self.t_final)
-        require_positive("sim.dt", self.dt)
-        require_positive("runtime.cmd_vel_timeout", self.cmd_vel_timeout)
-        require_positive("runtime.reference_step", self.reference_step)
-        require_positive("estimator.max_gyro_gap", self.max_gyro_gap)
+        require_positive("t_final", self.t_final)
+        require_positive("dt", self.dt)
+        require_positive("cmd_vel_timeout", self.cmd_vel_timeout)
+        require_positive("reference_step", self.reference_step)
+        require_positive("max_gyro_gap", self.max_gyro_gap)
         if not self.calibration_time >= 0:
-            raise ConfigError(
-                "estimator.calibration_time", f"must be >= 0, got {self.calibration_time!r}"
-            )
+            raise ConfigError("calibration_time", f"must be >= 0, got {self.calibration_time!r}")
         n = self.t_final / self.dt
         if abs(n - round(n)) > 1e-6 * max(1.0, n) or round(n) < 1:
             raise ConfigError(
-                "sim.t_final",
-                f"must be a whole number (>= 1) of control periods sim.dt = {self.dt}, "
+                "t_final",
+                f"must be a whole number (>= 1) of control periods $dt = {self.dt}, "
                 f"got {self.t_final}",
+                mentions=("dt",),
             )
 
     @property

@@ -1,7 +1,9 @@
 """Turn a validated :class:`Scenario` into the library objects that simulate it.
 
 The builders read the typed view ``sc.config`` (:mod:`ringnav.scenarios.config`);
-the models they build check their own ranges.
+the models they build check their own ranges and name their fields bare; each
+builder adds the scenario section (:func:`~ringnav.errors.prefixed`), so a bad
+``[controller]`` gain reads ``controller.k1: must be > 0, got -1``.
 """
 
 from __future__ import annotations
@@ -63,16 +65,17 @@ def build_disturbance(sc: Scenario) -> Disturbance:
     kind = sc.config.disturbance.select()
     if kind is None:
         return NoDisturbance()
-    if isinstance(kind, SinusoidDisturbance):
-        return Sinusoidal(amplitude=kind.amplitude, frequency=kind.frequency, phase=kind.phase)
-    if isinstance(kind, RandomDisturbance):
-        return PiecewiseConstantRandom(
-            bound=kind.bound, hold=kind.hold, seed=kind.seed, horizon=sc.config.sim.t_final
-        )
-    fn = _import(kind.function)
-    if not callable(fn):
-        raise ConfigError("disturbance.function", f"{kind.function!r} is not callable")
-    return FunctionDisturbance(function=fn, bound=kind.bound)
+    with prefixed("disturbance", {"horizon": "sim.t_final"}):
+        if isinstance(kind, SinusoidDisturbance):
+            return Sinusoidal(amplitude=kind.amplitude, frequency=kind.frequency, phase=kind.phase)
+        if isinstance(kind, RandomDisturbance):
+            return PiecewiseConstantRandom(
+                bound=kind.bound, hold=kind.hold, seed=kind.seed, horizon=sc.config.sim.t_final
+            )
+        fn = _import(kind.function)
+        if not callable(fn):
+            raise ConfigError("function", f"{kind.function!r} is not callable")
+        return FunctionDisturbance(function=fn, bound=kind.bound)
 
 
 def _import(spec: str) -> object:
@@ -91,30 +94,33 @@ def _import(spec: str) -> object:
 def build_controller(sc: Scenario) -> SlidingModeController | ImplicitWithObserver:
     """The law (26)-(27) of ``[controller]`` (implicit with a drift observer if asked)."""
     cfg = sc.config.controller
-    gains = SlidingModeGains(k1=cfg.k1, k2=cfg.k2, k3=cfg.k3, ks=cfg.ks)
-    if cfg.observer_gain != 0.0:
-        if cfg.sign != "implicit":
-            raise ConfigError(
-                "controller.observer_gain",
-                "the drift observer needs controller.sign = 'implicit' "
-                f"(got {cfg.sign!r}); set it to 0 to turn it off",
-            )
-        return ImplicitWithObserver(gains=gains, observer_gain=cfg.observer_gain)
-    return SlidingModeController(gains=gains, sign=cfg.sign, phi=cfg.phi)
+    with prefixed("controller"):
+        gains = SlidingModeGains(k1=cfg.k1, k2=cfg.k2, k3=cfg.k3, ks=cfg.ks)
+        if cfg.observer_gain != 0.0:
+            if cfg.sign != "implicit":
+                raise ConfigError(
+                    "observer_gain",
+                    f"the drift observer needs $sign = 'implicit' (got {cfg.sign!r}); "
+                    "set it to 0 to turn it off",
+                    mentions=("sign",),
+                )
+            return ImplicitWithObserver(gains=gains, observer_gain=cfg.observer_gain)
+        return SlidingModeController(gains=gains, sign=cfg.sign, phi=cfg.phi)
 
 
 def build_sim(sc: Scenario) -> SimConfig:
     """The simulation settings of ``[sim]``."""
     cfg = sc.config.sim
-    return SimConfig(
-        t_final=cfg.t_final,
-        dt=cfg.dt,
-        max_step=cfg.max_step,
-        record_every=cfg.record_every,
-        method=cfg.method,
-        rtol=cfg.rtol,
-        atol=cfg.atol,
-    )
+    with prefixed("sim"):
+        return SimConfig(
+            t_final=cfg.t_final,
+            dt=cfg.dt,
+            max_step=cfg.max_step,
+            record_every=cfg.record_every,
+            method=cfg.method,
+            rtol=cfg.rtol,
+            atol=cfg.atol,
+        )
 
 
 def build_loop(sc: Scenario) -> ClosedLoop:

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ringnav.errors import ConfigError
+from ringnav.errors import ConfigError, prefixed
 from ringnav.fleet import Fleet, SafetyFilter
 from ringnav.plants.disturbances import (
     Disturbance,
@@ -105,6 +105,11 @@ def fleet_starts(cfg: FleetSection, ring: Ring) -> FloatArray:
 
 
 def _disturbances(sc: Scenario, cfg: FleetSection) -> tuple[Disturbance, ...]:
+    with prefixed("disturbance", {"horizon": "sim.t_final"}):
+        return _each_disturbance(sc, cfg)
+
+
+def _each_disturbance(sc: Scenario, cfg: FleetSection) -> tuple[Disturbance, ...]:
     kind = sc.config.disturbance.select()
     if kind is None:
         return ()
@@ -140,18 +145,26 @@ def build_fleet(sc: Scenario) -> FleetSetup:
         raise ConfigError("reference.kind", "a fleet tracks VdP references; set it to 'vdp'")
     check_fits(cfg, ring)
     q0 = fleet_starts(cfg, ring)
-    vdp = VanDerPol(mu=kind.mu, eps=kind.eps, ring=ring)
+    with prefixed("reference"):
+        vdp = VanDerPol(mu=kind.mu, eps=kind.eps, ring=ring)
     try:
         s0 = np.stack([vdp.initial_state(float(x), float(y)) for x, y in q0[:, :2]])
     except ConfigError as exc:
         raise ConfigError("fleet.starts", exc.detail) from None
+    with prefixed("fleet", {"rate": "barrier_rate", "v_max": "reference.v_max",
+                            "omega_max": "reference.omega_max"}):  # fmt: skip
+        return FleetSetup(fleet=_fleet(sc, cfg, vdp), q0=q0, s0=s0)
+
+
+def _fleet(sc: Scenario, cfg: FleetSection, vdp: VanDerPol) -> Fleet:
+    kind = sc.config.reference
     safety = None
     if cfg.safety:
         safety = SafetyFilter(
             safe_distance=cfg.safe_distance, lookahead=cfg.lookahead, rate=cfg.barrier_rate,
             v_limit=cfg.v_limit, omega_limit=cfg.omega_limit,
         )  # fmt: skip
-    fleet = Fleet(
+    return Fleet(
         oscillator=vdp,
         controller=build_controller(sc),
         v_max=kind.v_max,
@@ -169,7 +182,6 @@ def build_fleet(sc: Scenario) -> FleetSetup:
         join_phase=cfg.join_phase,
         join_time=cfg.join_time,
     )
-    return FleetSetup(fleet=fleet, q0=q0, s0=s0)
 
 
 __all__ = ["FleetSetup", "build_fleet", "check_fits", "fleet_starts"]

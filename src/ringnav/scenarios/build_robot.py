@@ -1,4 +1,9 @@
-"""Build the robot replica of a scenario (``plant.kind`` kinematic or mujoco) and run it."""
+"""Build the robot replica of a scenario (``plant.kind`` kinematic or mujoco) and run it.
+
+The models name their fields bare; each builder adds the scenario key
+(:func:`~ringnav.errors.prefixed`), renaming the fields whose key differs
+(the encoder's ``counts_per_rev`` is ``sensors.encoder_cpr``).
+"""
 
 from __future__ import annotations
 
@@ -7,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from ringnav.errors import ConfigError
+from ringnav.errors import ConfigError, prefixed, renamed
 from ringnav.estimation.covariance import OdometryNoise, odometry_noise
 from ringnav.faults import Faults
 from ringnav.plants.diffdrive import DiffDriveParams
@@ -17,27 +22,51 @@ from ringnav.plants.simulated import SimulatedRobot
 from ringnav.runtime.limits import AxisLimits, DiffDriveLimits
 from ringnav.runtime.loop import RuntimeConfig, run_runtime
 from ringnav.scenarios.build import build_controller, build_reference, reference_start
+from ringnav.scenarios.config import EstimatorSection, RuntimeSection, SimSection
 from ringnav.scenarios.loader import Scenario
 from ringnav.sensors.encoders import EncoderParams
 from ringnav.sensors.imu import AccelParams, GyroParams
 from ringnav.sim.trajectory import Trajectory
 
+#: Scenario keys (in ``[sensors]``) of the sensor models' fields, where they differ.
+ENCODER_KEYS = {"counts_per_rev": "encoder_cpr", "rate": "encoder_rate"}
+GYRO_KEYS = {
+    "rate": "gyro_rate",
+    "noise_density": "gyro_noise_density",
+    "bias_sigma": "gyro_bias_sigma",
+    "full_scale": "gyro_full_scale",
+    "resolution": "gyro_resolution",
+}
+ACCEL_KEYS = {
+    "noise_density": "accel_noise_density",
+    "full_scale": "accel_full_scale",
+    "resolution": "accel_resolution",
+}
+#: Scenario keys of :class:`RuntimeConfig`'s fields that are not in ``[runtime]``.
+RUNTIME_KEYS = {
+    "t_final": "sim.t_final",
+    "dt": "sim.dt",
+    "calibration_time": "estimator.calibration_time",
+    "max_gyro_gap": "estimator.max_gyro_gap",
+}
+
 
 def build_params(sc: Scenario) -> DiffDriveParams:
     """The physical parameters of ``[plant]``."""
     cfg = sc.config.plant
-    return DiffDriveParams(
-        geometry=DriveGeometry(
-            wheel_separation=cfg.wheel_separation, wheel_radius=cfg.wheel_radius
-        ),
-        chassis_mass=cfg.chassis_mass,
-        wheel_mass=cfg.wheel_mass,
-        max_wheel_speed=cfg.max_wheel_speed,
-        max_wheel_torque=cfg.max_wheel_torque,
-        servo_gain=cfg.servo_gain,
-        friction=cfg.friction,
-        timestep=cfg.timestep,
-    )
+    with prefixed("plant"):
+        return DiffDriveParams(
+            geometry=DriveGeometry(
+                wheel_separation=cfg.wheel_separation, wheel_radius=cfg.wheel_radius
+            ),
+            chassis_mass=cfg.chassis_mass,
+            wheel_mass=cfg.wheel_mass,
+            max_wheel_speed=cfg.max_wheel_speed,
+            max_wheel_torque=cfg.max_wheel_torque,
+            servo_gain=cfg.servo_gain,
+            friction=cfg.friction,
+            timestep=cfg.timestep,
+        )
 
 
 def build_plant(sc: Scenario) -> Plant:
@@ -46,22 +75,25 @@ def build_plant(sc: Scenario) -> Plant:
     if sc.config.plant.kind == "mujoco":
         from ringnav.plants.mujoco_robot import MujocoPlant
 
-        return MujocoPlant(params)
+        with renamed({"kind": "plant.kind", "params": "plant"}):
+            return MujocoPlant(params)
     return KinematicPlant(params)
 
 
 def build_sensors(sc: Scenario) -> tuple[EncoderParams, GyroParams, AccelParams]:
     """The sensor models of ``[sensors]``."""
     cfg = sc.config.sensors
-    return (
-        EncoderParams(counts_per_rev=cfg.encoder_cpr, rate=cfg.encoder_rate),
-        GyroParams(
+    with prefixed("sensors", ENCODER_KEYS):
+        encoders = EncoderParams(counts_per_rev=cfg.encoder_cpr, rate=cfg.encoder_rate)
+    with prefixed("sensors", GYRO_KEYS):
+        gyro = GyroParams(
             rate=cfg.gyro_rate,
             noise_density=cfg.gyro_noise_density,
             bias_sigma=cfg.gyro_bias_sigma,
-        ),
-        AccelParams(enabled=cfg.accel),
-    )
+        )
+    with prefixed("sensors", ACCEL_KEYS):
+        accel = AccelParams(enabled=cfg.accel)
+    return encoders, gyro, accel
 
 
 def build_odometry_noise(sc: Scenario) -> OdometryNoise:
@@ -74,12 +106,18 @@ def build_odometry_noise(sc: Scenario) -> OdometryNoise:
 
 def build_faults(sc: Scenario) -> Faults:
     """The faults of ``[faults]``."""
-    return Faults(**sc.config.faults.as_kwargs())
+    with prefixed("faults"):
+        return Faults(**sc.config.faults.as_kwargs())
 
 
 def build_runtime_config(sc: Scenario) -> RuntimeConfig:
     """The runtime loop settings of ``[runtime]``, ``[estimator]`` and ``[sim]``."""
     run, est, sim = sc.config.runtime, sc.config.estimator, sc.config.sim
+    with prefixed("runtime", RUNTIME_KEYS):
+        return _runtime_config(run, est, sim)
+
+
+def _runtime_config(run: RuntimeSection, est: EstimatorSection, sim: SimSection) -> RuntimeConfig:
     return RuntimeConfig(
         t_final=sim.t_final,
         dt=sim.dt,
@@ -118,15 +156,17 @@ def build_robot(sc: Scenario) -> SimulatedRobot:
     plant = build_plant(sc)
     plant.reset(*cfg.robot.pose)
     enc, gyro, accel = build_sensors(sc)
-    return SimulatedRobot(
-        plant,
-        encoders=enc,
-        gyro=gyro,
-        accel=accel,
-        faults=build_faults(sc),
-        rng=np.random.default_rng(cfg.sensors.seed),
-        fault_time_origin=cfg.estimator.calibration_time,
-    )
+    faults = build_faults(sc)
+    with prefixed("sensors", {"timestep": "plant.timestep"}):
+        return SimulatedRobot(
+            plant,
+            encoders=enc,
+            gyro=gyro,
+            accel=accel,
+            faults=faults,
+            rng=np.random.default_rng(cfg.sensors.seed),
+            fault_time_origin=cfg.estimator.calibration_time,
+        )
 
 
 def run_robot(

@@ -27,12 +27,10 @@ class EncoderParams:
 
     def __post_init__(self) -> None:
         if isinstance(self.counts_per_rev, bool) or not isinstance(self.counts_per_rev, int):
-            raise ConfigError(
-                "sensors.encoder_cpr", f"must be an integer, got {self.counts_per_rev!r}"
-            )
+            raise ConfigError("counts_per_rev", f"must be an integer, got {self.counts_per_rev!r}")
         if self.counts_per_rev <= 0:
-            raise ConfigError("sensors.encoder_cpr", f"must be > 0, got {self.counts_per_rev!r}")
-        require_positive("sensors.encoder_rate", self.rate)
+            raise ConfigError("counts_per_rev", f"must be > 0, got {self.counts_per_rev!r}")
+        require_positive("rate", self.rate)
 
     @property
     def radians_per_count(self) -> float:

@@ -50,11 +50,11 @@ class GyroParams:
     resolution: float = DEG / 131.0
 
     def __post_init__(self) -> None:
-        require_positive("sensors.gyro_rate", self.rate)
-        require_nonnegative("sensors.gyro_noise_density", self.noise_density)
-        require_nonnegative("sensors.gyro_bias_sigma", self.bias_sigma)
-        require_positive("sensors.gyro_full_scale", self.full_scale)
-        require_nonnegative("sensors.gyro_resolution", self.resolution)
+        require_positive("rate", self.rate)
+        require_nonnegative("noise_density", self.noise_density)
+        require_nonnegative("bias_sigma", self.bias_sigma)
+        require_positive("full_scale", self.full_scale)
+        require_nonnegative("resolution", self.resolution)
 
     @property
     def sigma(self) -> float:
@@ -85,9 +85,9 @@ class AccelParams:
     resolution: float = G / 16384.0
 
     def __post_init__(self) -> None:
-        require_nonnegative("sensors.accel_noise_density", self.noise_density)
-        require_positive("sensors.accel_full_scale", self.full_scale)
-        require_nonnegative("sensors.accel_resolution", self.resolution)
+        require_nonnegative("noise_density", self.noise_density)
+        require_positive("full_scale", self.full_scale)
+        require_nonnegative("resolution", self.resolution)
 
     def sigma(self, rate: float) -> float:
         """Per-sample white-noise standard deviation at ``rate`` Hz, m/s^2."""

@@ -105,30 +105,37 @@ class SimConfig:
     def __post_init__(self) -> None:
         every = self.record_every
         if isinstance(every, bool) or not isinstance(every, int) or every < 1:
-            raise ConfigError("sim.record_every", f"must be an integer >= 1, got {every!r}")
-        require_positive("sim.t_final", self.t_final)
-        require_positive("sim.dt", self.dt)
-        require_positive("sim.max_step", self.max_step)
-        require_positive("sim.divergence_radius", self.divergence_radius)
-        require_choice("sim.method", self.method, METHODS)
+            raise ConfigError("record_every", f"must be an integer >= 1, got {every!r}")
+        require_positive("t_final", self.t_final)
+        require_positive("dt", self.dt)
+        require_positive("max_step", self.max_step)
+        require_positive("divergence_radius", self.divergence_radius)
+        require_choice("method", self.method, METHODS)
         for name in ("rtol", "atol"):
             value = getattr(self, name)
             if value is not None:
-                require_positive(f"sim.{name}", value)
+                require_positive(name, value)
             elif self.method == "filippov":
-                raise ConfigError(f"sim.{name}", "must be set (> 0) when sim.method = 'filippov'")
-        require_finite("sim.t_final", self.t_final)
+                raise ConfigError(
+                    name, "must be set (> 0) when $method = 'filippov'", mentions=("method",)
+                )
+        require_finite("t_final", self.t_final)
         if self.dt > self.t_final:
-            raise ConfigError("sim.dt", f"must be <= sim.t_final = {self.t_final}, got {self.dt}")
+            raise ConfigError(
+                "dt",
+                f"must be <= $t_final = {self.t_final}, got {self.dt}",
+                mentions=("t_final",),
+            )
         n = self.t_final / self.dt
         if not np.isfinite(n):
             raise ConfigError(
-                "sim.t_final", f"{self.t_final!r} s is too many control periods of {self.dt!r} s"
+                "t_final", f"{self.t_final!r} s is too many control periods of {self.dt!r} s"
             )
         if abs(n - round(n)) > 1e-6 * max(1.0, n):
             raise ConfigError(
-                "sim.t_final",
-                f"must be a whole number of control periods sim.dt = {self.dt}, got {self.t_final}",
+                "t_final",
+                f"must be a whole number of control periods $dt = {self.dt}, got {self.t_final}",
+                mentions=("dt",),
             )
 
     @property

@@ -69,7 +69,7 @@ class WitnessFunction:
     direction: WitnessDirection
 
     def __post_init__(self) -> None:
-        require_choice("witness.direction", self.direction, WITNESS_DIRECTIONS)
+        require_choice("direction", self.direction, WITNESS_DIRECTIONS)
 
     def __call__(self, t: float, state: FloatArray) -> float:
         """The witness value."""

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ringnav.errors import prefixed
 from ringnav.references.base import FloatArray
 from ringnav.results import PhaseScan
 from ringnav.scenarios.build import build_loop, build_ring
@@ -29,7 +30,8 @@ def scan_circle_phase(
     pv: dict[str, FloatArray] = {}
     pw: dict[str, FloatArray] = {}
     sim = scenario.config.sim
-    config = SimConfig(t_final=t_final, dt=sim.dt, max_step=sim.max_step)
+    with prefixed("sim"):
+        config = SimConfig(t_final=t_final, dt=sim.dt, max_step=sim.max_step)
     nearest = 0.0
     for direction in ("cw", "ccw"):
         sc = scenario.with_overrides({"reference.direction": direction, "reference.kind": "circle"})
