@@ -88,6 +88,18 @@ def test_user_toml_file(tmp_path: Path) -> None:
             "unstable equilibrium",
         ),
         (["run", "fig9"], "unknown scenario 'fig9'; bundled scenarios are "),
+        # a model refuses its bare field; the CLI names the scenario key
+        (["run", "fig2", "--set", "controller.k1=-1"], "controller.k1: must be > 0, got -1.0"),
+        (
+            ["run", "fig2", "--set", "sim.dt=0.3"],
+            "sim.t_final: must be a whole number of control periods sim.dt = 0.3, got 20.0",
+        ),
+        (["run", "exp6", "--set", "plant.friction=0"], "plant.friction: must be > 0, got 0.0"),
+        (["run", "exp6", "--set", "sensors.encoder_cpr=0"], "sensors.encoder_cpr: must be > 0"),
+        (
+            ["run", "exp6", "--set", "estimator.max_gyro_gap=0"],
+            "estimator.max_gyro_gap: must be > 0, got 0.0",
+        ),
     ],
 )
 def test_bad_input_is_one_line_exit_2_no_traceback(
