@@ -4,10 +4,12 @@ The same bad value raises ``k1: ...`` when the model is built directly and
 ``controller.k1: ...`` (with the same text) when it comes from a scenario file.
 """
 
+import dataclasses
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pytest
 
 from ringnav.controllers.base import InputLimits
@@ -22,7 +24,7 @@ from ringnav.plants.robot import DriveGeometry
 from ringnav.references.ring import Ring
 from ringnav.runtime.loop import RuntimeConfig
 from ringnav.scenarios import load_scenario
-from ringnav.scenarios.build import build_controller, build_disturbance, build_sim
+from ringnav.scenarios.build import build_controller, build_disturbance, build_loop, build_sim
 from ringnav.scenarios.build_robot import (
     build_params,
     build_robot,
@@ -80,6 +82,12 @@ def test_a_model_names_its_field_bare(build: Callable[[], Any], field: str, text
         build()
     assert info.value.field == field
     assert str(info.value) == f"{field}: {text}"
+
+
+def test_a_closed_loop_names_its_start_bare() -> None:
+    loop = build_loop(load_scenario("fig2"))
+    with pytest.raises(ConfigError, match=r"^theta0: must be finite, got \[inf\]$"):
+        dataclasses.replace(loop, q0=np.array([0.0, 0.0, np.inf]))
 
 
 def _scenario(tmp_path: Path, toml: str) -> Scenario:

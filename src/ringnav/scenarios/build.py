@@ -15,7 +15,7 @@ import numpy as np
 from ringnav.controllers.law import SlidingModeController
 from ringnav.controllers.observer import ImplicitWithObserver
 from ringnav.controllers.sliding_mode import SlidingModeGains
-from ringnav.errors import ConfigError, prefixed
+from ringnav.errors import ConfigError, prefixed, renamed
 from ringnav.plants.disturbances import (
     Disturbance,
     FunctionDisturbance,
@@ -29,6 +29,15 @@ from ringnav.references.ring import Ring
 from ringnav.scenarios.config import RandomDisturbance, SinusoidDisturbance
 from ringnav.scenarios.loader import Scenario
 from ringnav.sim.loop import ClosedLoop, SimConfig
+
+#: Scenario keys of the start a :class:`ClosedLoop` refuses.
+LOOP_KEYS = {
+    "q0": "robot",
+    "x0": "robot.x0",
+    "y0": "robot.y0",
+    "theta0": "robot.theta0",
+    "s0": "reference",
+}
 
 
 def build_ring(sc: Scenario) -> Ring:
@@ -127,10 +136,10 @@ def build_loop(sc: Scenario) -> ClosedLoop:
     """The closed loop of a ``closed-loop`` scenario."""
     q0 = np.array(sc.config.robot.pose, dtype=np.float64)
     ref = build_reference(sc)
-    return ClosedLoop(
-        reference=ref,
-        controller=build_controller(sc),
-        q0=q0,
-        s0=reference_start(sc, ref, (float(q0[0]), float(q0[1]))),
-        disturbance=build_disturbance(sc),
-    )
+    controller = build_controller(sc)
+    s0 = reference_start(sc, ref, (float(q0[0]), float(q0[1])))
+    disturbance = build_disturbance(sc)
+    with renamed(LOOP_KEYS):
+        return ClosedLoop(
+            reference=ref, controller=controller, q0=q0, s0=s0, disturbance=disturbance
+        )

@@ -47,16 +47,12 @@ class ClosedLoop:
         q0 = np.asarray(self.q0, dtype=np.float64)
         s0 = np.asarray(self.s0, dtype=np.float64)
         if q0.shape[-1:] != (3,):
-            raise ConfigError("robot", f"start pose must have 3 values, got shape {q0.shape}")
-        for name, value in zip(
-            ("robot.x0", "robot.y0", "robot.theta0"), q0.reshape(-1, 3).T, strict=True
-        ):
+            raise ConfigError("q0", f"start pose must have 3 values, got shape {q0.shape}")
+        for name, value in zip(("x0", "y0", "theta0"), q0.reshape(-1, 3).T, strict=True):
             if not np.all(np.isfinite(value)):
                 raise ConfigError(name, f"must be finite, got {value}")
         if s0.shape[-1:] != (self.reference.state_dim,):
-            raise ConfigError(
-                "reference", f"start state must have {self.reference.state_dim} values"
-            )
+            raise ConfigError("s0", f"start state must have {self.reference.state_dim} values")
         object.__setattr__(self, "q0", q0)
         object.__setattr__(self, "s0", s0)
 
