@@ -110,8 +110,8 @@ class KinematicPlant:
 
             raise ConfigError(
                 "scale",
-                f"must be 1, got {scale!r}: the kinematic plant has no friction (a "
-                "wheel slip needs the physics plant, MujocoPlant)",
+                f"must be 1, got {scale!r}: the kinematic plant has no friction "
+                "(a wheel slip needs the 'mujoco' plant, physics)",
             )
 
     def step(self, n: int) -> None:
