@@ -1,7 +1,9 @@
 """Turn a validated :class:`Scenario` into the library objects that simulate it.
 
 The builders read the typed view ``sc.config`` (:mod:`ringnav.scenarios.config`);
-the models they build check their own ranges.
+the models they build check their own ranges and name their fields bare; each
+builder adds the scenario section (:func:`~ringnav.errors.prefixed`), so a bad
+``[controller]`` gain reads ``controller.k1: must be > 0, got -1``.
 """
 
 from __future__ import annotations
@@ -13,7 +15,7 @@ import numpy as np
 from ringnav.controllers.law import SlidingModeController
 from ringnav.controllers.observer import ImplicitWithObserver
 from ringnav.controllers.sliding_mode import SlidingModeGains
-from ringnav.errors import ConfigError, prefixed
+from ringnav.errors import ConfigError, prefixed, renamed
 from ringnav.plants.disturbances import (
     Disturbance,
     FunctionDisturbance,
@@ -27,6 +29,15 @@ from ringnav.references.ring import Ring
 from ringnav.scenarios.config import RandomDisturbance, SinusoidDisturbance
 from ringnav.scenarios.loader import Scenario
 from ringnav.sim.loop import ClosedLoop, SimConfig
+
+#: Scenario keys of the start a :class:`ClosedLoop` refuses.
+LOOP_KEYS = {
+    "q0": "robot",
+    "x0": "robot.x0",
+    "y0": "robot.y0",
+    "theta0": "robot.theta0",
+    "s0": "reference",
+}
 
 
 def build_ring(sc: Scenario) -> Ring:
@@ -63,16 +74,17 @@ def build_disturbance(sc: Scenario) -> Disturbance:
     kind = sc.config.disturbance.select()
     if kind is None:
         return NoDisturbance()
-    if isinstance(kind, SinusoidDisturbance):
-        return Sinusoidal(amplitude=kind.amplitude, frequency=kind.frequency, phase=kind.phase)
-    if isinstance(kind, RandomDisturbance):
-        return PiecewiseConstantRandom(
-            bound=kind.bound, hold=kind.hold, seed=kind.seed, horizon=sc.config.sim.t_final
-        )
-    fn = _import(kind.function)
-    if not callable(fn):
-        raise ConfigError("disturbance.function", f"{kind.function!r} is not callable")
-    return FunctionDisturbance(function=fn, bound=kind.bound)
+    with prefixed("disturbance", {"horizon": "sim.t_final"}):
+        if isinstance(kind, SinusoidDisturbance):
+            return Sinusoidal(amplitude=kind.amplitude, frequency=kind.frequency, phase=kind.phase)
+        if isinstance(kind, RandomDisturbance):
+            return PiecewiseConstantRandom(
+                bound=kind.bound, hold=kind.hold, seed=kind.seed, horizon=sc.config.sim.t_final
+            )
+        fn = _import(kind.function)
+        if not callable(fn):
+            raise ConfigError("function", f"{kind.function!r} is not callable")
+        return FunctionDisturbance(function=fn, bound=kind.bound)
 
 
 def _import(spec: str) -> object:
@@ -91,40 +103,43 @@ def _import(spec: str) -> object:
 def build_controller(sc: Scenario) -> SlidingModeController | ImplicitWithObserver:
     """The law (26)-(27) of ``[controller]`` (implicit with a drift observer if asked)."""
     cfg = sc.config.controller
-    gains = SlidingModeGains(k1=cfg.k1, k2=cfg.k2, k3=cfg.k3, ks=cfg.ks)
-    if cfg.observer_gain != 0.0:
-        if cfg.sign != "implicit":
-            raise ConfigError(
-                "controller.observer_gain",
-                "the drift observer needs controller.sign = 'implicit' "
-                f"(got {cfg.sign!r}); set it to 0 to turn it off",
-            )
-        return ImplicitWithObserver(gains=gains, observer_gain=cfg.observer_gain)
-    return SlidingModeController(gains=gains, sign=cfg.sign, phi=cfg.phi)
+    with prefixed("controller"):
+        gains = SlidingModeGains(k1=cfg.k1, k2=cfg.k2, k3=cfg.k3, ks=cfg.ks)
+        if cfg.observer_gain != 0.0:
+            if cfg.sign != "implicit":
+                raise ConfigError(
+                    "observer_gain",
+                    f"the drift observer needs $sign = 'implicit' (got {cfg.sign!r}); "
+                    "set it to 0 to turn it off",
+                    mentions=("sign",),
+                )
+            return ImplicitWithObserver(gains=gains, observer_gain=cfg.observer_gain)
+        return SlidingModeController(gains=gains, sign=cfg.sign, phi=cfg.phi)
 
 
 def build_sim(sc: Scenario) -> SimConfig:
     """The simulation settings of ``[sim]``."""
     cfg = sc.config.sim
-    return SimConfig(
-        t_final=cfg.t_final,
-        dt=cfg.dt,
-        max_step=cfg.max_step,
-        record_every=cfg.record_every,
-        method=cfg.method,
-        rtol=cfg.rtol,
-        atol=cfg.atol,
-    )
+    with prefixed("sim"):
+        return SimConfig(
+            t_final=cfg.t_final,
+            dt=cfg.dt,
+            max_step=cfg.max_step,
+            record_every=cfg.record_every,
+            method=cfg.method,
+            rtol=cfg.rtol,
+            atol=cfg.atol,
+        )
 
 
 def build_loop(sc: Scenario) -> ClosedLoop:
     """The closed loop of a ``closed-loop`` scenario."""
     q0 = np.array(sc.config.robot.pose, dtype=np.float64)
     ref = build_reference(sc)
-    return ClosedLoop(
-        reference=ref,
-        controller=build_controller(sc),
-        q0=q0,
-        s0=reference_start(sc, ref, (float(q0[0]), float(q0[1]))),
-        disturbance=build_disturbance(sc),
-    )
+    controller = build_controller(sc)
+    s0 = reference_start(sc, ref, (float(q0[0]), float(q0[1])))
+    disturbance = build_disturbance(sc)
+    with renamed(LOOP_KEYS):
+        return ClosedLoop(
+            reference=ref, controller=controller, q0=q0, s0=s0, disturbance=disturbance
+        )
