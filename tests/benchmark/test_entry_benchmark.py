@@ -258,6 +258,11 @@ def test_cli_set_changes_the_benchmark_or_refuses_the_key(
         ("reference.kind=circle", "reference.kind: = 'circle' is not modelled by the benchmark"),
         ("controller.phi=0.1", "controller.phi: = 0.1 applies to controller.sign = 'saturation'"),
         ("reference.v_max=0", "reference.v_max: must be > 0"),
+        # The models and the run's options name their own fields; the user sees the keys.
+        ("controller.k1=-1", "controller.k1: must be > 0, got -1.0"),
+        ("controller.k3=-2", "controller.k3: must be > 0, got -2.0"),
+        ("sim.dt=-1", "sim.dt: must be > 0, got -1.0"),
+        ("sim.t_final=0", "sim.t_final: must be > 0, got 0.0"),
     ):
         assert main([*argv, "--out", str(tmp_path / "c"), "--set", key]) == 2, key
         err = capsys.readouterr().err

@@ -36,7 +36,7 @@ from ringnav.benchmark.methods import BenchmarkSetup, replica_setup
 from ringnav.benchmark.run import DISTURBANCES, BenchmarkConfig, DisturbanceName, Plant
 from ringnav.controllers.kanayama import KanayamaController
 from ringnav.controllers.sliding_mode import SlidingModeGains
-from ringnav.errors import ConfigError
+from ringnav.errors import ConfigError, prefixed
 from ringnav.plants.disturbances import Disturbance, NoDisturbance
 from ringnav.scenarios.build import build_disturbance, build_ring
 from ringnav.scenarios.config import parse_values
@@ -89,6 +89,10 @@ def benchmark_scenario(
     )
 
 
+#: The benchmark's own option names of the scenario's sim keys.
+_SIM_KEYS = {"benchmark.t_final": "sim.t_final", "benchmark.dt": "sim.dt"}
+
+
 def benchmark_engine(sc: Scenario) -> Engine:
     """The declared engine that runs ``sc`` as a benchmark."""
     return BENCHMARK_MUJOCO if sc.get("plant.kind") == "mujoco" else BENCHMARK
@@ -111,16 +115,20 @@ def benchmark_inputs(sc: Scenario) -> tuple[BenchmarkSetup, BenchmarkConfig]:
             )
     ring = build_ring(sc)
     base = replica_setup() if mujoco else BenchmarkSetup()
+    # The models name their own fields; the user set the scenario's keys.
+    with prefixed("controller", {"kx": "k1", "ky": "k2", "ktheta": "k3"}):
+        smc = SlidingModeGains(k1=ctrl.k1, k2=ctrl.k2, k3=ctrl.k3, ks=ctrl.ks)
+        kanayama = KanayamaController(kx=ctrl.k1, ky=ctrl.k2, ktheta=ctrl.k3 / (ref.mu * ring.rho))
     setup = replace(
         base,
         ring=ring,
         mu=ref.mu,
         eps=ref.eps,
-        smc=SlidingModeGains(k1=ctrl.k1, k2=ctrl.k2, k3=ctrl.k3, ks=ctrl.ks),
+        smc=smc,
         smc_sign=ctrl.sign,
         smc_phi=ctrl.phi if ctrl.sign == "saturation" else None,
         smc_observer_gain=ctrl.observer_gain,
-        kanayama=KanayamaController(kx=ctrl.k1, ky=ctrl.k2, ktheta=ctrl.k3 / (ref.mu * ring.rho)),
+        kanayama=kanayama,
         governor_v_max=ref.v_max,
         governor_omega_max=ref.omega_max,
         path_speed=ref.mu * ring.rho,
@@ -130,10 +138,13 @@ def benchmark_inputs(sc: Scenario) -> tuple[BenchmarkSetup, BenchmarkConfig]:
     for name in DISTURBANCES:  # by its name in the report when it is a named one
         if model == BenchmarkConfig(disturbance=name).disturbance_model():
             disturbance = name
-    config = BenchmarkConfig(
-        t_final=sim.t_final,
-        dt=sim.dt,
-        plant="mujoco" if mujoco else "kinematic",
-        disturbance=disturbance,
-    )
+    try:
+        config = BenchmarkConfig(
+            t_final=sim.t_final,
+            dt=sim.dt,
+            plant="mujoco" if mujoco else "kinematic",
+            disturbance=disturbance,
+        )
+    except ConfigError as exc:  # the run's options, named as the scenario's keys
+        raise exc.renamed(_SIM_KEYS.get) from None
     return setup, config
