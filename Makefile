@@ -53,9 +53,17 @@ lint: install-test
 typecheck: install-test
 	$(BIN)/mypy
 
+# pytest runs in two passes: every test on PYTEST_WORKERS pytest-xdist workers (0: in one
+# process), a test file's tests on one worker, then the tests marked `serial` alone
+# (tests/conftest.py: the ROS 2 nodes in real time, the browser, servers in subprocesses).
+PYTEST_WORKERS ?= 2
+PARALLEL := -n $(PYTEST_WORKERS) --dist loadfile -m "not serial"
+
 test: lint typecheck
 	MPLBACKEND=Agg RINGNAV_BROWSER_TESTS=required RINGNAV_CHROMIUM="$$(command -v $(CHROMIUM))" \
-		$(BIN)/python -m pytest -q
+		$(BIN)/python -m pytest -q $(PARALLEL)
+	MPLBACKEND=Agg RINGNAV_BROWSER_TESTS=required RINGNAV_CHROMIUM="$$(command -v $(CHROMIUM))" \
+		$(BIN)/python -m pytest -q -m serial
 	$(MAKE) --no-print-directory test-core
 
 # The test files that use an optional extra or the CLI, run again with every extra hidden
@@ -66,9 +74,13 @@ test: lint typecheck
 CORE_SKIP ?= tests/batch/test_batch_engine.py
 CORE_TESTS ?= $(filter-out $(CORE_SKIP),$(shell grep -rlE 'importorskip|find_spec|has_numba|MissingExtra|ringnav\.cli|"ringnav"|exp6|exp7|mujoco' tests --include='test_*.py' | sort))
 
+# The serial pass first here (with the extras hidden its tests skip), so that the last line
+# of `make test` counts tests that ran.
 test-core: install-test
 	RINGNAV_HIDE_EXTRAS=all PYTHONPATH=tests/core_only MPLBACKEND=Agg \
-		$(BIN)/python -m pytest -q -p no:cacheprovider $(CORE_TESTS)
+		$(BIN)/python -m pytest -q -p no:cacheprovider -m serial $(CORE_TESTS)
+	RINGNAV_HIDE_EXTRAS=all PYTHONPATH=tests/core_only MPLBACKEND=Agg \
+		$(BIN)/python -m pytest -q -p no:cacheprovider $(PARALLEL) $(CORE_TESTS)
 
 clean:
 	rm -rf $(VENV) $(OUT)

@@ -64,3 +64,29 @@ def other_writer() -> Callable[[Path], contextlib.AbstractContextManager[None]]:
                 holder.wait(timeout=60)
 
     return hold
+
+
+#: Folders whose every test runs in the serial pass of ``make test``: the ROS 2 nodes run in
+#: real time over loopback ports (``ringnav ros2`` in subprocesses, Zenoh sessions in-process).
+_SERIAL_FOLDERS = ("ros2",)
+#: Fixtures of a ``ringnav explore`` server in a subprocess and the headless Chromium on it.
+_SERIAL_FIXTURES = frozenset({"served", "page"})
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """Mark ``serial`` the tests that must not share the machine with other test workers.
+
+    ``make test`` runs the other tests on pytest-xdist workers, then these alone: the ROS 2
+    tests, the browser tests and those marked ``serial`` by hand (servers in subprocesses,
+    a port that must stay free).
+    """
+    tests = Path(__file__).parent
+    for item in items:
+        path = Path(item.path)
+        folder = path.relative_to(tests).parts[0] if path.is_relative_to(tests) else ""
+        if (
+            folder in _SERIAL_FOLDERS
+            or item.get_closest_marker("browser") is not None
+            or _SERIAL_FIXTURES & set(getattr(item, "fixturenames", ()))
+        ):
+            item.add_marker(pytest.mark.serial)

@@ -169,6 +169,7 @@ def test_distributed_equals_in_process(tmp_path: Path) -> None:
     assert _same(local, remote)
 
 
+@pytest.mark.serial  # a Dask scheduler and two worker processes on loopback ports
 def test_local_cluster_of_processes_equals_in_process(tmp_path: Path) -> None:
     pytest.importorskip("distributed")
     spec = load_spec(_spec(tmp_path, GRID))
@@ -179,6 +180,7 @@ def test_local_cluster_of_processes_equals_in_process(tmp_path: Path) -> None:
     assert _same(local, procs)
 
 
+@pytest.mark.serial  # the port it frees must stay free
 def test_a_dead_scheduler_is_one_line(
     tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
 ) -> None:
