@@ -20,13 +20,22 @@ $(BIN)/python:
 # The reproduction needs the MuJoCo replica of the paper's robot (Section 6).
 RUN_EXTRAS ?= physics
 
-$(VENV)/.stamp-run: pyproject.toml | $(BIN)/python
+# An install is done once: its stamp, named after its extras, is newer than pyproject.toml.
+# Other extras (RUN_EXTRAS=..., TEST_EXTRAS=...) or a changed pyproject.toml install again;
+# the test install also stands for the run install when it holds the run extras.
+comma := ,
+extras = $(subst $(comma),-,$(1))
+STAMP_RUN  := $(VENV)/.stamp-run-$(call extras,$(RUN_EXTRAS))
+STAMP_TEST := $(VENV)/.stamp-test-$(call extras,$(TEST_EXTRAS))
+RUN_IN_TEST := $(if $(filter-out $(subst $(comma), ,$(TEST_EXTRAS)),$(subst $(comma), ,$(RUN_EXTRAS))),,yes)
+
+$(STAMP_RUN): pyproject.toml | $(BIN)/python
 	$(BIN)/python -m pip install --quiet -e ".[$(RUN_EXTRAS)]"
 	touch $@
 
-$(VENV)/.stamp-test: pyproject.toml | $(BIN)/python
+$(STAMP_TEST): pyproject.toml | $(BIN)/python
 	$(BIN)/python -m pip install --quiet -e ".[$(TEST_EXTRAS)]"
-	touch $@ $(VENV)/.stamp-run
+	touch $@ $(if $(RUN_IN_TEST),$(STAMP_RUN))
 
 # Headless Chromium for the browser tests: installed with apt-get when run as root.
 chromium:
@@ -40,8 +49,8 @@ chromium:
 			"(sudo apt-get install chromium) or set CHROMIUM=/path/to/chromium" >&2; exit 1; \
 	fi
 
-install: $(VENV)/.stamp-run
-install-test: $(VENV)/.stamp-test chromium
+install: $(STAMP_RUN)
+install-test: $(STAMP_TEST) chromium
 
 reproduce: install
 	$(BIN)/ringnav reproduce --out $(OUT)
