@@ -113,12 +113,12 @@ def test_scenarios_lists_each_with_one_line(capsys: pytest.CaptureFixture[str]) 
 
 def test_reproduce_smoke_writes_every_scenario_and_report(tmp_path: Path) -> None:
     out = tmp_path / "rep"
-    assert main(["reproduce", "--out", str(out), "--set", "sim.t_final=2", "--quiet"]) == 0
+    assert main(["reproduce", "--out", str(out), "--set", "sim.t_final=1", "--quiet"]) == 0
     report = (out / "report.md").read_text()
     for name in ("fig1", "fig2", "fig3", "fig4", "fig4-fair"):
         assert (out / name / "metrics.json").exists()
         assert f"`{name}`" in report
-    assert "--set sim.t_final=2" in report
+    assert "--set sim.t_final=1" in report
     assert "| peak_abs_omega | 6 |" in report
     assert (out / "fig4-scan" / "phase_scan.png").exists()
     assert (out / "comparison.png").exists()

@@ -93,7 +93,7 @@ def test_the_bag_metadata_holds_the_provenance(tmp_path: Path) -> None:
 @pytest.mark.slow
 def test_reproduce_writes_strict_json_and_reports_its_provenance(tmp_path: Path) -> None:
     out = tmp_path / "rep"
-    code = main(["reproduce", "--out", str(out), "--set", "sim.t_final=2", "--quiet"])
+    code = main(["reproduce", "--out", str(out), "--set", "sim.t_final=1", "--quiet"])
     assert code in (0, 1)
     files = every_json(out)
     summary = files["summary.json"]

@@ -118,6 +118,19 @@ def batch_inputs():  # type: ignore[no-untyped-def]
     return pack_scenarios([load_scenario(name, sets) for name, sets in MEMBERS])
 
 
+@pytest.fixture(scope="module")
+def batch_of(batch_inputs):  # type: ignore[no-untyped-def]
+    """``batch_of(backend)``: the batch run of :data:`MEMBERS` on that backend, run once."""
+    runs: dict[str, object] = {}
+
+    def run_on(backend: str):  # type: ignore[no-untyped-def]
+        if backend not in runs:
+            runs[backend] = simulate_batch(batch_inputs, backend=backend)
+        return runs[backend]
+
+    return run_on
+
+
 def _close(a: object, b: object) -> bool:
     if isinstance(a, str) or isinstance(b, str):
         return a == b
@@ -128,8 +141,8 @@ def _close(a: object, b: object) -> bool:
 
 
 @pytest.mark.parametrize("backend", BACKENDS)
-def test_batch_equals_single_run(backend, singles, single_runs, batch_inputs) -> None:  # type: ignore[no-untyped-def]
-    result = simulate_batch(batch_inputs, backend=backend)
+def test_batch_equals_single_run(backend, singles, single_runs, batch_of) -> None:  # type: ignore[no-untyped-def]
+    result = batch_of(backend)
     assert result.backend == backend
     for i, single in enumerate(singles):
         got = result.member_metrics(i)
@@ -148,8 +161,8 @@ def test_batch_equals_single_run(backend, singles, single_runs, batch_inputs) ->
 
 
 @pytest.mark.parametrize("backend", BACKENDS)
-def test_final_state_equals_single_run(backend, single_runs, batch_inputs) -> None:  # type: ignore[no-untyped-def]
-    result = simulate_batch(batch_inputs, backend=backend)
+def test_final_state_equals_single_run(backend, single_runs, batch_of) -> None:  # type: ignore[no-untyped-def]
+    result = batch_of(backend)
     for i in (0, 1, 2, 3, 5, 7, 14, 15, 16):
         traj = single_runs[i].trajectory
         assert abs(traj.x[-1] - result.final[i, 0]) <= 1e-12

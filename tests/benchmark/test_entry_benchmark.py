@@ -53,7 +53,8 @@ def test_every_method_reaches_the_ring_from_2_rho() -> None:
     res = run_benchmark(
         setup=BenchmarkSetup(),
         starts=starts,
-        config=BenchmarkConfig(t_final=24.0, dt=4e-3),
+        # the slowest method (smc-vdp) is on the ring after 8.5 s
+        config=BenchmarkConfig(t_final=12.0, dt=4e-3),
         progress=lambda done, total: calls.append((done, total)),
     )
     assert set(res.results) == {m.name for m in METHODS}
