@@ -20,13 +20,22 @@ $(BIN)/python:
 # The reproduction needs the MuJoCo replica of the paper's robot (Section 6).
 RUN_EXTRAS ?= physics
 
-$(VENV)/.stamp-run: pyproject.toml | $(BIN)/python
+# An install is done once: its stamp, named after its extras, is newer than pyproject.toml.
+# Other extras (RUN_EXTRAS=..., TEST_EXTRAS=...) or a changed pyproject.toml install again;
+# the test install also stands for the run install when it holds the run extras.
+comma := ,
+extras = $(subst $(comma),-,$(1))
+STAMP_RUN  := $(VENV)/.stamp-run-$(call extras,$(RUN_EXTRAS))
+STAMP_TEST := $(VENV)/.stamp-test-$(call extras,$(TEST_EXTRAS))
+RUN_IN_TEST := $(if $(filter-out $(subst $(comma), ,$(TEST_EXTRAS)),$(subst $(comma), ,$(RUN_EXTRAS))),,yes)
+
+$(STAMP_RUN): pyproject.toml | $(BIN)/python
 	$(BIN)/python -m pip install --quiet -e ".[$(RUN_EXTRAS)]"
 	touch $@
 
-$(VENV)/.stamp-test: pyproject.toml | $(BIN)/python
+$(STAMP_TEST): pyproject.toml | $(BIN)/python
 	$(BIN)/python -m pip install --quiet -e ".[$(TEST_EXTRAS)]"
-	touch $@ $(VENV)/.stamp-run
+	touch $@ $(if $(RUN_IN_TEST),$(STAMP_RUN))
 
 # Headless Chromium for the browser tests: installed with apt-get when run as root.
 chromium:
@@ -40,8 +49,8 @@ chromium:
 			"(sudo apt-get install chromium) or set CHROMIUM=/path/to/chromium" >&2; exit 1; \
 	fi
 
-install: $(VENV)/.stamp-run
-install-test: $(VENV)/.stamp-test chromium
+install: $(STAMP_RUN)
+install-test: $(STAMP_TEST) chromium
 
 reproduce: install
 	$(BIN)/ringnav reproduce --out $(OUT)
@@ -53,9 +62,17 @@ lint: install-test
 typecheck: install-test
 	$(BIN)/mypy
 
+# pytest runs in two passes: every test on PYTEST_WORKERS pytest-xdist workers (0: in one
+# process), a test file's tests on one worker, then the tests marked `serial` alone
+# (tests/conftest.py: the ROS 2 nodes in real time, the browser, servers in subprocesses).
+PYTEST_WORKERS ?= 2
+PARALLEL := -n $(PYTEST_WORKERS) --dist loadfile -m "not serial"
+
 test: lint typecheck
 	MPLBACKEND=Agg RINGNAV_BROWSER_TESTS=required RINGNAV_CHROMIUM="$$(command -v $(CHROMIUM))" \
-		$(BIN)/python -m pytest -q
+		$(BIN)/python -m pytest -q $(PARALLEL)
+	MPLBACKEND=Agg RINGNAV_BROWSER_TESTS=required RINGNAV_CHROMIUM="$$(command -v $(CHROMIUM))" \
+		$(BIN)/python -m pytest -q -m serial
 	$(MAKE) --no-print-directory test-core
 
 # The test files that use an optional extra or the CLI, run again with every extra hidden
@@ -66,9 +83,13 @@ test: lint typecheck
 CORE_SKIP ?= tests/batch/test_batch_engine.py
 CORE_TESTS ?= $(filter-out $(CORE_SKIP),$(shell grep -rlE 'importorskip|find_spec|has_numba|MissingExtra|ringnav\.cli|"ringnav"|exp6|exp7|mujoco' tests --include='test_*.py' | sort))
 
+# The serial pass first here (with the extras hidden its tests skip), so that the last line
+# of `make test` counts tests that ran.
 test-core: install-test
 	RINGNAV_HIDE_EXTRAS=all PYTHONPATH=tests/core_only MPLBACKEND=Agg \
-		$(BIN)/python -m pytest -q -p no:cacheprovider $(CORE_TESTS)
+		$(BIN)/python -m pytest -q -p no:cacheprovider -m serial $(CORE_TESTS)
+	RINGNAV_HIDE_EXTRAS=all PYTHONPATH=tests/core_only MPLBACKEND=Agg \
+		$(BIN)/python -m pytest -q -p no:cacheprovider $(PARALLEL) $(CORE_TESTS)
 
 clean:
 	rm -rf $(VENV) $(OUT)
