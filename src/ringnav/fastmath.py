@@ -59,12 +59,30 @@ def fast_sincos(x):  # type: ignore[no-untyped-def]
     return first * (1.0 - (n & 2)), second * (1.0 - ((n + 1) & 2))
 
 
+def _atan2_finish(y, x, u, base, extra, t):  # type: ignore[no-untyped-def]
+    """``atan2(y, x)`` from ``u = y / x`` and the reduced argument ``t`` of ``|u|``."""
+    z = t * t
+    p = (((_P0 * z + _P1) * z + _P2) * z + _P3) * z + _P4
+    qq = ((((z + _Q0) * z + _Q1) * z + _Q2) * z + _Q3) * z + _Q4
+    r = base + ((t * (z * p / qq) + t) + extra)
+    if u < 0.0:
+        r = -r
+    if x < 0.0:
+        r = r + PI if math.copysign(1.0, y) > 0.0 else r - PI
+    return r
+
+
+def _atan2_axis(y, x):  # type: ignore[no-untyped-def]
+    """``atan2(y, 0)`` (``x`` is a zero of either sign)."""
+    if y == 0.0:
+        return math.copysign(PI, y) if math.copysign(1.0, x) < 0.0 else math.copysign(0.0, y)
+    return math.copysign(0.5 * PI, y)
+
+
 def fast_atan2(y, x):  # type: ignore[no-untyped-def]
     """``atan2(y, x)`` to 1 ulp (finite arguments)."""
     if x == 0.0:
-        if y == 0.0:
-            return math.copysign(PI, y) if math.copysign(1.0, x) < 0.0 else math.copysign(0.0, y)
-        return math.copysign(0.5 * PI, y)
+        return _atan2_axis(y, x)
     u = y / x
     a = abs(u)
     if a > _T3P8:
@@ -79,15 +97,27 @@ def fast_atan2(y, x):  # type: ignore[no-untyped-def]
         base = 0.25 * PI
         extra = 0.5 * _MOREBITS
         t = (a - 1.0) / (a + 1.0)
-    z = t * t
-    p = (((_P0 * z + _P1) * z + _P2) * z + _P3) * z + _P4
-    qq = ((((z + _Q0) * z + _Q1) * z + _Q2) * z + _Q3) * z + _Q4
-    r = base + ((t * (z * p / qq) + t) + extra)
-    if u < 0.0:
-        r = -r
-    if x < 0.0:
-        r = r + PI if math.copysign(1.0, y) > 0.0 else r - PI
-    return r
+    return _atan2_finish(y, x, u, base, extra, t)
+
+
+def lanes_atan2(y, x):  # type: ignore[no-untyped-def]
+    """:func:`fast_atan2`, bit for bit, for a loop over SIMD lanes.
+
+    There every branch is evaluated and selected; here the three reductions share
+    one division (``a / 1`` is ``a`` exactly) instead of two. (A lone member's
+    dependent chain is shorter with :func:`fast_atan2`, which divides only where
+    its branch needs it.)
+    """
+    u = y / (1.0 if x == 0.0 else x)  # finite for x = 0, whose result is _atan2_axis
+    a = abs(u)
+    big = a > _T3P8
+    small = a <= 0.66
+    base = 0.5 * PI if big else (0.0 if small else 0.25 * PI)
+    extra = _MOREBITS if big else (0.0 if small else 0.5 * _MOREBITS)
+    num = -1.0 if big else (a if small else a - 1.0)
+    den = a if big else (1.0 if small else a + 1.0)
+    r = _atan2_finish(y, x, u, base, extra, num / den)
+    return _atan2_axis(y, x) if x == 0.0 else r
 
 
 def fast_wrap(a):  # type: ignore[no-untyped-def]

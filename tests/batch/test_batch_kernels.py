@@ -14,6 +14,7 @@ from ringnav.batch import has_numba, pack
 from ringnav.batch import layout as L
 from ringnav.batch.block import LANES, block_plan
 from ringnav.batch.scalar import fast_atan2, fast_sincos, fast_wrap
+from ringnav.fastmath import lanes_atan2
 from ringnav.scenarios import load_scenario
 
 finite = st.floats(-1e3, 1e3, allow_nan=False, allow_infinity=False)
@@ -39,6 +40,26 @@ def test_fast_atan2_within_one_ulp(y: float, x: float) -> None:
 def test_fast_atan2_axes() -> None:
     for y, x in [(0.0, 1.0), (1.0, 0.0), (-1.0, 0.0), (0.0, -1.0), (-0.0, -1.0), (0.0, 0.0)]:
         assert fast_atan2(y, x) == math.atan2(y, x)
+
+
+# Around every edge of the reduction: |y / x| near 0.66 and tan(3 pi / 8), and the axes.
+_EDGES = [0.66, math.nextafter(0.66, 1.0), 2.414213562373095, 2.4142135623730954, 1.0, 0.0]
+
+
+@given(finite, finite)
+def test_lanes_atan2_is_fast_atan2_bit_for_bit(y: float, x: float) -> None:
+    # The block kernel's atan2 (one division for the three branches) must not change a bit.
+    assert math.copysign(1.0, lanes_atan2(y, x)) == math.copysign(1.0, fast_atan2(y, x))
+    assert lanes_atan2(y, x) == fast_atan2(y, x)
+
+
+def test_lanes_atan2_edges_and_axes() -> None:
+    for a in _EDGES:
+        for sy in (1.0, -1.0, 0.0, -0.0):
+            for x in (1.0, -1.0, 0.0, -0.0, 3.7, -1e-3):
+                y = sy * a * abs(x) if x != 0.0 else sy
+                got, want = lanes_atan2(y, x), fast_atan2(y, x)
+                assert got == want and math.copysign(1.0, got) == math.copysign(1.0, want), (y, x)
 
 
 @given(st.floats(-20, 20, allow_nan=False))

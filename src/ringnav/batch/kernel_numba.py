@@ -43,11 +43,13 @@ def _scalar_env() -> dict[Any, Any]:
 
 #: The member kernel's binding: the scalar functions of ``SCALAR``.
 _MEMBER_ENV = _scalar_env()
-#: The block kernel's: the same, with the comparisons and square roots that vectorize.
+#: The block kernel's: the same, with the comparisons, square roots and atan2 (one
+#: division for its three branches) that vectorize best; each equal to the member's.
 _BLOCK_ENV = {
     **_MEMBER_ENV,
     elementary.hypot: _inline(fastmath.sqrt_hypot),
     elementary.isfinite: _inline(fastmath.finite),
+    elementary.atan2: _inline(elementary.rebind(fastmath.lanes_atan2, {}, jit=_inline)),
 }
 #: Every source file the compiled kernels inline (filled while they are built).
 _SOURCES: set[str] = set()
@@ -70,6 +72,7 @@ def _guard_kernel_cache(files: set[str]) -> None:
     here = Path(block.__file__).parent
     digest = hashlib.sha256()
     constants = {str(here / "layout.py"), registry.__file__, law.__file__}
+    constants |= {elementary.__file__, fastmath.__file__}  # bound, not rebound: not in files
     for name in sorted(files | constants):
         digest.update(Path(name).read_bytes())
     cache = here / "__pycache__"
