@@ -22,6 +22,7 @@ import numpy as np
 
 from ringnav.batch import layout as L
 from ringnav.batch.closed_loop import NO_EXIT, control, healthy, rk4_disturbances, rk4_substep
+from ringnav.controllers.law import SIGN_EXPLICIT, SIGN_IMPLICIT
 from ringnav.elementary import atan2, sin, wrap
 from ringnav.metrics import RING_TOLERANCE, TRANSIENT_WINDOW
 from ringnav.metrics_stream import (
@@ -33,8 +34,11 @@ from ringnav.metrics_stream import (
     unwrap_correction,
 )
 
-#: Members per block (vector lanes; 8 doubles fill an AVX-512 register).
-LANES = 8
+#: Members per block: two AVX-512 registers of 8 doubles (four AVX2 ones) per row. Each
+#: step of the sample is a chain of dependent operations; two registers per row give the
+#: core two independent chains to interleave, which measured faster than 8 lanes
+#: (latency-bound) and 32 (more spills) (benchmarks/RESULTS-batch.md).
+LANES = 16
 
 # Rows of the work array. Parameters first, then state, then metrics.
 (
@@ -47,6 +51,27 @@ LANES = 8
     FE1, FE2, FE3, FRERR,
     ROWS,
 ) = range(64)  # fmt: skip
+
+
+def sample_lanes(Z, vdp, mode, dt):  # type: ignore[no-untyped-def]
+    """One control sample of every lane: reference, errors (22) and law (26)-(27) into
+    the rows ``V``, ``OM``, ``XR``, ``YR`` and the absolute errors of the metrics."""
+    for i in range(LANES):
+        # Governed, lane-changing or observed members run on the member kernel:
+        # constant False lets the compiler drop those branches here.
+        xr, yr, _, _, _, e1, e2, e3, v, om, _, _ = control(
+            vdp, False, False, Z[X, i], Z[Y, i], Z[TH, i], Z[SA, i], Z[SB, i], Z[CX, i],
+            Z[CY, i], Z[MU, i], Z[EPS, i], Z[RHO, i], 0.0, Z[SGN, i], 0.0, 0.0, Z[K1, i],
+            Z[K2, i], Z[K3, i], Z[KS, i], mode, Z[PHI, i], dt, False, 0.0, 0.0, 0.0, NO_EXIT,
+        )  # fmt: skip
+        Z[V, i] = v
+        Z[OM, i] = om
+        Z[XR, i] = xr
+        Z[YR, i] = yr
+        Z[AE1, i] = abs(e1)
+        Z[AE2, i] = abs(e2)
+        Z[AE3, i] = abs(e3)
+        Z[AS3, i] = abs(sin(e3))
 
 
 def run_block(P, Q0, S0, table, idx, nb, tstart, tlen, n, dt, sub, radius, M, F):  # type: ignore[no-untyped-def]
@@ -95,22 +120,17 @@ def run_block(P, Q0, S0, table, idx, nb, tstart, tlen, n, dt, sub, radius, M, F)
 
     for k in range(n + 1):
         t = k * dt
-        for i in range(LANES):
-            # Governed, lane-changing or observed members run on the member kernel:
-            # constant False lets the compiler drop those branches here.
-            xr, yr, _, _, _, e1, e2, e3, v, om, _, _ = control(
-                vdp, False, False, Z[X, i], Z[Y, i], Z[TH, i], Z[SA, i], Z[SB, i], Z[CX, i],
-                Z[CY, i], Z[MU, i], Z[EPS, i], Z[RHO, i], 0.0, Z[SGN, i], 0.0, 0.0, Z[K1, i],
-                Z[K2, i], Z[K3, i], Z[KS, i], mode, Z[PHI, i], dt, False, 0.0, 0.0, 0.0, NO_EXIT,
-            )  # fmt: skip
-            Z[V, i] = v
-            Z[OM, i] = om
-            Z[XR, i] = xr
-            Z[YR, i] = yr
-            Z[AE1, i] = abs(e1)
-            Z[AE2, i] = abs(e2)
-            Z[AE3, i] = abs(e3)
-            Z[AS3, i] = abs(sin(e3))
+        # The sample, with the block's reference kind and sign mode as constants where
+        # they are the common ones: the compiler then drops the other reference and
+        # the other sign modes (each evaluated and selected in a generic copy).
+        if vdp and mode == SIGN_EXPLICIT:
+            sample_lanes(Z, True, SIGN_EXPLICIT, dt)
+        elif vdp and mode == SIGN_IMPLICIT:
+            sample_lanes(Z, True, SIGN_IMPLICIT, dt)
+        elif vdp:
+            sample_lanes(Z, True, mode, dt)
+        else:
+            sample_lanes(Z, False, mode, dt)
         for i in range(LANES):
             x = Z[X, i]
             y = Z[Y, i]
@@ -157,14 +177,13 @@ def run_block(P, Q0, S0, table, idx, nb, tstart, tlen, n, dt, sub, radius, M, F)
                 Z[IAE_E3, i] = tot if al else Z[IAE_E3, i]
                 Z[C_E3, i] = comp if al else Z[C_E3, i]
         if k >= tail:
+            first_tail = k == tail
             for i in range(LANES):
                 al = Z[ALIVE, i] > 0.5
                 ang = atan2(Z[Y, i] - Z[CY, i], Z[X, i] - Z[CX, i])
-                if k == tail:
-                    Z[ANG_FIRST, i] = ang if al else Z[ANG_FIRST, i]
-                else:
-                    corr = unwrap_correction(ang, Z[ANG_PREV, i], Z[CORR, i])
-                    Z[CORR, i] = corr if al else Z[CORR, i]
+                corr = unwrap_correction(ang, Z[ANG_PREV, i], Z[CORR, i])
+                Z[ANG_FIRST, i] = ang if al & first_tail else Z[ANG_FIRST, i]
+                Z[CORR, i] = corr if al & (not first_tail) else Z[CORR, i]
                 Z[ANG_PREV, i] = ang if al else Z[ANG_PREV, i]
         alive = 0
         for i in range(LANES):
@@ -205,11 +224,15 @@ def run_block(P, Q0, S0, table, idx, nb, tstart, tlen, n, dt, sub, radius, M, F)
                 Z[TH, i] = nt if al else th
                 Z[SA, i] = na if al else sa
                 Z[SB, i] = nb_ if al else sb
+        # wrap is evaluated for every lane and then selected: a call under the condition
+        # would be a branch per lane, which keeps the loop from vectorizing.
         for i in range(LANES):
-            al = Z[ALIVE, i] > 0.5
-            Z[TH, i] = wrap(Z[TH, i]) if al else Z[TH, i]
-            if not vdp:
-                Z[SA, i] = wrap(Z[SA, i]) if al else Z[SA, i]
+            w = wrap(Z[TH, i])
+            Z[TH, i] = w if Z[ALIVE, i] > 0.5 else Z[TH, i]
+        if not vdp:
+            for i in range(LANES):
+                w = wrap(Z[SA, i])
+                Z[SA, i] = w if Z[ALIVE, i] > 0.5 else Z[SA, i]
 
     for i in range(nb):
         m = idx[i]
