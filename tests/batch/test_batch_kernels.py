@@ -59,7 +59,8 @@ def test_lanes_atan2_edges_and_axes() -> None:
             for x in (1.0, -1.0, 0.0, -0.0, 3.7, -1e-3):
                 y = sy * a * abs(x) if x != 0.0 else sy
                 got, want = lanes_atan2(y, x), fast_atan2(y, x)
-                assert got == want and math.copysign(1.0, got) == math.copysign(1.0, want), (y, x)
+                assert got == want, (y, x)
+                assert math.copysign(1.0, got) == math.copysign(1.0, want), (y, x)
 
 
 @given(st.floats(-20, 20, allow_nan=False))
