@@ -33,7 +33,7 @@ DECLARED = {
     "sweep fields": SWEEPABLE,
 }
 #: What a text-valued name holds; everything else is a number.
-TEXT_VALUED = {"kind", "circulation", "status", "error"}
+TEXT_VALUED = {"kind", "circulation", "status", "error", "scenario", "method"}
 
 
 @pytest.mark.parametrize("group", sorted(DECLARED))

@@ -134,7 +134,8 @@ studies:
   ringnav study entry-map --out results/entry-map
   ringnav study gains --out out/gains --quick
   ringnav study disturbance-bound --out out/bound --quick --backend numpy
-  ringnav study faults --out out/faults --quick    # needs ringnav[physics]""",
+  ringnav study faults --out out/faults --quick    # needs ringnav[physics]
+  ringnav study fleet-baselines --out out/fleet-baselines --quick""",
     ),
     "ros2": (
         """\

@@ -121,6 +121,24 @@ _TABLES = {
     "error": TEXT,
 }
 
+_FLEET_BASELINES = {
+    # ringnav.fleet.baselines.BASELINE_METRIC_KEYS beyond METRIC_KEYS, and the episode
+    # columns of `ringnav study fleet-baselines` (ringnav.studies.fleet_baselines).
+    "collisions": "1",
+    "min_distance": "m",
+    "time_to_spacing": "s",
+    "final_max_gap_error_deg": "degree",
+    "entry_overshoot": "m",
+    "peak_slowdown": "m/s",
+    "peak_deceleration": "m/s^2",
+    "filter_activity": "1",
+    "scenario": TEXT,
+    "n_robots": "1",
+    "start_seed": "1",
+    "safety": "1",  # 1: the safety filter on, 0: off
+    "method": TEXT,
+}
+
 _PARAMETERS = {
     # Every scenario key a sweep may vary (ringnav.sweep.spec.SWEEPABLE), in the
     # unit that `ringnav scenarios --keys` states for it.
@@ -177,7 +195,7 @@ def _merge(*parts: Mapping[str, str]) -> Mapping[str, str]:
 
 
 #: The unit of every column and metric (read-only).
-UNITS: Final[Mapping[str, str]] = _merge(_SIGNALS, _METRICS, _TABLES, _PARAMETERS)
+UNITS: Final[Mapping[str, str]] = _merge(_SIGNALS, _METRICS, _TABLES, _FLEET_BASELINES, _PARAMETERS)
 
 
 def unit_of(name: str) -> str:

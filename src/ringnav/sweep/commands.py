@@ -17,6 +17,7 @@ STUDIES = {
     "disturbance-bound": "measured ultimate bound against the residual set (34), D = 0..1.5 ks",
     "gains": "metrics when one of k1, k2, k3, ks is scaled from 1/4 to 4",
     "faults": "robot replica under dropouts, latency, drift, slip, stalls (needs physics)",
+    "fleet-baselines": "fleet-splay, fleet-merge: ours vs 4 baselines, same starts and limits",
 }
 
 
