@@ -34,7 +34,7 @@ from ringnav.studies.tables import write_csv
 #: Fleet sizes of the ``fleet-splay`` episodes.
 SPLAY_NS: tuple[int, ...] = (3, 5, 8)
 #: Start seeds of the ``fleet-splay`` episodes.
-SEEDS: tuple[int, ...] = (0, 1, 2)
+SEEDS: tuple[int, ...] = (0, 1)
 #: The columns of ``baselines.csv`` before the metrics.
 EPISODE_KEYS: tuple[str, ...] = ("scenario", "n_robots", "start_seed", "safety", "method")
 
