@@ -86,7 +86,7 @@ def test_paley_phase_term_vanishes_at_its_targets_only() -> None:
     splay = 0.7 + 2 * math.pi * np.arange(5) / 5
     assert np.allclose(law.phase_term(splay), 0.0, atol=1e-12)
     assert np.allclose(law.phase_term(splay[[0, 2, 4, 1, 3]]), 0.0, atol=1e-12)  # any order
-    assert np.max(np.abs(law.phase_term(splay + [0, 0.2, 0, 0, 0]))) > 0.01
+    assert np.max(np.abs(law.phase_term(splay + np.array([0, 0.2, 0, 0, 0])))) > 0.01
     gaps = np.array([math.pi / 2, math.pi / 2, math.pi / 2, math.pi / 4, math.pi / 4])
     shift = ring.sign * offsets(np.roll(gaps, 1))
     shifted = replace(law, shift=shift)
@@ -195,16 +195,20 @@ def test_the_table_builder_gives_real_numbers_for_every_method() -> None:
         for key in ("collisions", "min_distance", "peak_abs_v", "peak_abs_omega",
                     "final_max_gap_error_deg", "peak_slowdown", "peak_deceleration"):  # fmt: skip
             assert np.isfinite(r[key]), (r["method"], key)
-        assert 0.0 < r["peak_abs_v"] <= 2.0 and r["min_distance"] > 0.3
+        assert 0.0 < r["peak_abs_v"] <= 2.0
+        assert r["min_distance"] > 0.3
     # circle-splay's references start in their slots; it is spaced first
     by = {r["method"]: r for r in rows}
-    assert by["circle-splay"]["final_max_gap_error_deg"] < by["uncoordinated"][
-        "final_max_gap_error_deg"
-    ]
+    assert (
+        by["circle-splay"]["final_max_gap_error_deg"]
+        < by["uncoordinated"]["final_max_gap_error_deg"]
+    )
     summary = summarize(rows + rows)
-    assert len(summary) == len(METHODS) and all(s["episodes"] == 2 for s in summary)
+    assert len(summary) == len(METHODS)
+    assert all(s["episodes"] == 2 for s in summary)
     table = markdown_table(summary)
-    assert table.count("\n") == len(METHODS) + 2 and "| fleet-splay | on | ours |" in table
+    assert table.count("\n") == len(METHODS) + 2
+    assert "| fleet-splay | on | ours |" in table
 
 
 def test_baseline_metrics_of_one_robot_are_spacing_free() -> None:
@@ -212,5 +216,6 @@ def test_baseline_metrics_of_one_robot_are_spacing_free() -> None:
     q0 = _on_ring(fleet, [0.0])
     traj = run_method("ours", fleet, q0, _refs(fleet, q0), config, safety=None)
     m = baseline_metrics(traj, ring=build_ring(load_scenario("fleet-splay")), mu=0.5)
-    assert m["time_to_spacing"] == 0.0 and m["collisions"] == 0
+    assert m["time_to_spacing"] == 0.0
+    assert m["collisions"] == 0
     assert math.isinf(m["min_distance"])
