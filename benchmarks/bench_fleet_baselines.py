@@ -1,0 +1,85 @@
+"""Rerun the fleet baselines study and write ``benchmarks/RESULTS-fleet-baselines.md``.
+
+Usage (from the repository root)::
+
+    python benchmarks/bench_fleet_baselines.py [--out DIR] [--reuse]
+
+Runs ``ringnav study fleet-baselines --out DIR`` (default DIR
+``results/fleet-baselines``; 9 episodes x 5 methods, tens of minutes on a shared
+2-core machine) and writes a results file with its summary table (``baselines.md``),
+the wall-clock time and the machine. ``--reuse`` writes the results file from a study
+already in DIR (the same command's output) without running it again.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import sys
+import time
+from importlib import metadata
+from pathlib import Path
+
+from ringnav.studies.fleet_baselines import run_study
+
+
+def machine() -> list[str]:
+    """nproc, CPU model, load average, Python and package versions."""
+    cpu = "unknown"
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    pkgs = ", ".join(f"{p} {metadata.version(p)}" for p in ("ringnav", "numpy", "scipy"))
+    load = ", ".join(f"{x:.1f}" for x in os.getloadavg())
+    return [
+        f"- nproc: {os.cpu_count()}, load average {load}",
+        f"- CPU: {cpu}",
+        f"- Python {platform.python_version()} on {platform.system()} {platform.machine()}",
+        f"- {pkgs}",
+    ]
+
+
+def main() -> int:
+    """Run (or reuse) the study and write the results file next to this script."""
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--out", default="results/fleet-baselines", help="the study's folder")
+    p.add_argument("--reuse", action="store_true", help="write the results of a study in --out")
+    args = p.parse_args()
+    out = Path(args.out)
+    wall = "not measured (--reuse: the study in the folder was run before)"
+    if not args.reuse:
+        t0 = time.perf_counter()
+        run_study(out, log=lambda s: print(s, file=sys.stderr))
+        wall = f"{time.perf_counter() - t0:.0f} s"
+    table = (out / "baselines.md").read_text("utf-8")
+    text = "\n".join(
+        [
+            "# Fleet baselines: results",
+            "",
+            "Produced by `python benchmarks/bench_fleet_baselines.py`, which runs",
+            "`ringnav study fleet-baselines --out results/fleet-baselines` (docs/FLEET.md,",
+            "Baselines). The per-run rows are in that folder's `baselines.csv`.",
+            "",
+            "## Machine",
+            "",
+            *machine(),
+            f"- wall-clock time of the study: {wall}",
+            "",
+            "## Summary",
+            "",
+            table,
+        ]
+    )
+    path = Path(__file__).with_name("RESULTS-fleet-baselines.md")
+    path.write_text(text, "utf-8")
+    print(f"wrote {path}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
