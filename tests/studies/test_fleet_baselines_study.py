@@ -1,0 +1,47 @@
+"""`ringnav study fleet-baselines` writes the per-run table and the summary of docs/FLEET.md."""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+
+import pytest
+
+from ringnav.cli import main
+from ringnav.fleet.baselines import BASELINE_METRIC_KEYS, METHODS
+from ringnav.studies import fleet_baselines
+from ringnav.studies.fleet_baselines import EPISODE_KEYS, Episode, episodes
+from ringnav.units import unit_of
+
+
+def test_the_episodes_are_the_bundled_starts_with_the_filter_the_same_for_all() -> None:
+    full = episodes()
+    assert {e.scenario for e in full} == {"fleet-splay", "fleet-merge"}
+    assert sorted({e.n for e in full if e.scenario == "fleet-splay"}) == [3, 5, 8]
+    off = [e for e in full if not e.safety]
+    assert all("fleet.safety=false" in e.sets for e in off)
+    assert len(off) == 2
+    quick = episodes(quick=True)
+    assert all("sim.t_final=20" in e.sets for e in quick)
+
+
+def test_every_column_has_a_unit() -> None:
+    for name in (*EPISODE_KEYS, *BASELINE_METRIC_KEYS):
+        unit_of(name)
+
+
+def test_the_study_command_writes_both_tables(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    tiny = [Episode("fleet-splay", 2, 0, True, ("fleet.n=2", "sim.t_final=1"))]
+    monkeypatch.setattr(fleet_baselines, "episodes", lambda quick=False: tiny)
+    out = tmp_path / "fb"
+    assert main(["study", "fleet-baselines", "--out", str(out), "--quick"]) == 0
+    with (out / "baselines.csv").open(encoding="utf-8") as fh:
+        rows = list(csv.DictReader(fh))
+    assert [r["method"] for r in rows] == list(METHODS)
+    assert all(r["collisions"] == "0" and float(r["min_distance"]) > 0.3 for r in rows)
+    md = (out / "baselines.md").read_text("utf-8")
+    assert "`ringnav study fleet-baselines --quick --out OUT`" in md
+    assert md.count("| fleet-splay | on |") == len(METHODS)
+    assert "wrote 2 files" in capsys.readouterr().out
