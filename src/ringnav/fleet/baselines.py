@@ -438,13 +438,15 @@ def _after_arrival(r_err: FloatArray, tol: float) -> np.ndarray:
 
 def _settled(r_err: FloatArray, tol: float, samples: int) -> np.ndarray:
     """``(N, n)``: True where a robot has been within ``tol`` of the ring for the last
-    ``samples`` samples (this one included)."""
+    ``samples`` samples (this one included), or since the start (a robot that starts
+    on the ring circulates from the start)."""
     inside = (r_err < tol).astype(np.int64)
     c = np.cumsum(inside, axis=1)
     run = c.copy()
     run[:, samples:] -= c[:, :-samples]  # samples within tol in the window ending here
     full = run >= samples
-    full[:, : samples - 1] = False
+    head = min(samples - 1, c.shape[1])
+    full[:, :head] = c[:, :head] == np.arange(1, head + 1)
     return np.asarray(full)
 
 
