@@ -19,12 +19,14 @@ metrics (:func:`baseline_metrics`). They differ in what each robot steers by:
     Paparazzi ``modules/multi/dcf``): each robot follows the guiding vector
     field (:class:`~ringnav.controllers.gvf.GuidingVectorFieldController`) of a
     circle of radius ``rho + u_i``, ``u_i = k sum_j (wrap(psi_i - psi_j) -
-    psi*_ij)``, at constant speed ``mu rho``.
+    psi*_ij)`` over the edges of a chain of slots (a tree; on a closed ring graph
+    the synchronized state is an equilibrium), at constant speed ``mu rho``.
 ``paley``
     The constant-speed circular-formation steering law of Sepulchre, Paley and
     Leonard (IEEE TAC 52(5) 2007 and 53(3) 2008), about the ring centre:
     ``omega_k = omega_0 (1 + kappa <r_k - c, e^{i theta_k}>) + K_p sum_m sum_j
-    sin(m (theta_k - theta_j)) / (m N)``, ``m = 1 .. floor(N / 2)`` (splay).
+    sin(m (theta_k - theta_j)) / (m N)``, ``m = 1 .. floor(N / 2)`` (splay; for
+    explicit gaps, the synchronizing term of the shifted headings).
 
 The gains of the baselines are matched to ours (docs/FLEET.md): the linear rate
 at which their gap errors decay on the ring is ours, and the change of their
