@@ -7,8 +7,10 @@ Usage (from the repository root)::
 Runs ``ringnav study fleet-baselines --out DIR`` (default DIR
 ``results/fleet-baselines``; 9 episodes x 5 methods, tens of minutes on a shared
 2-core machine) and writes a results file with its summary table (``baselines.md``),
-the wall-clock time and the machine. ``--reuse`` writes the results file from a study
-already in DIR (the same command's output) without running it again.
+the peak slow-down of each robot of ``fleet-merge`` for ours and ``circle-splay``
+(four more runs), the wall-clock time and the machine. ``--reuse`` writes the
+results file from a study already in DIR (the same command's output) without
+running the study again (the four runs are made).
 """
 
 from __future__ import annotations
@@ -21,7 +23,7 @@ import time
 from importlib import metadata
 from pathlib import Path
 
-from ringnav.studies.fleet_baselines import run_study
+from ringnav.studies.fleet_baselines import merge_slowdowns, run_study
 
 
 def machine() -> list[str]:
@@ -57,6 +59,13 @@ def main() -> int:
         run_study(out, log=lambda s: print(s, file=sys.stderr))
         wall = f"{time.perf_counter() - t0:.0f} s"
     table = (out / "baselines.md").read_text("utf-8")
+    per_robot = [
+        "| filter | method | robot 0 | robot 1 | robot 2 | robot 3 | robot 4 (entering) |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for r in merge_slowdowns():
+        cells = " | ".join(f"{v:.4f}" for v in r["peak_slowdown"])
+        per_robot.append(f"| {'on' if r['safety'] else 'off'} | {r['method']} | {cells} |")
     text = "\n".join(
         [
             "# Fleet baselines: results",
@@ -73,6 +82,12 @@ def main() -> int:
             "## Summary",
             "",
             table,
+            "## fleet-merge: peak slow-down per robot, m/s",
+            "",
+            "Whom each method slows (`merge_slowdowns`): robots 0-3 circulate from the start.",
+            "",
+            *per_robot,
+            "",
         ]
     )
     path = Path(__file__).with_name("RESULTS-fleet-baselines.md")

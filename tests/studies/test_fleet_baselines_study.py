@@ -5,6 +5,7 @@ from __future__ import annotations
 import csv
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from ringnav.cli import main
@@ -45,3 +46,16 @@ def test_the_study_command_writes_both_tables(
     assert "`ringnav study fleet-baselines --quick --out OUT`" in md
     assert md.count("| fleet-splay | on |") == len(METHODS)
     assert "wrote 2 files" in capsys.readouterr().out
+
+
+def test_merge_slowdowns_say_whom_each_method_slows() -> None:
+    rows = fleet_baselines.merge_slowdowns(t_final=3.0)
+    assert [(r["safety"], r["method"]) for r in rows] == [
+        (1, "ours"), (1, "circle-splay"), (0, "ours"), (0, "circle-splay"),
+    ]  # fmt: skip
+    by = {(r["safety"], r["method"]): r["peak_slowdown"] for r in rows}
+    # the preassigned pattern is turned to fit the entering robot: the four on the ring brake
+    assert np.all(by[(0, "circle-splay")][:4] > 0.5)
+    # ours leaves the circulating references in place
+    assert np.all(by[(0, "ours")][:4] < 0.01)
+    assert by[(0, "ours")][4] == 0.0  # the entering robot is not on the ring yet

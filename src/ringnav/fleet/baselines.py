@@ -452,6 +452,21 @@ def _settled(r_err: FloatArray, tol: float, samples: int) -> np.ndarray:
     return np.asarray(full)
 
 
+def circulating_robots(traj: FleetTrajectory, ring: Ring) -> np.ndarray:
+    """``(N, n)``: where a robot circulates in :func:`baseline_metrics`' sense."""
+    sig, t = traj.signals, traj.t
+    r_err = np.abs(np.hypot(sig["x"] - ring.cx, sig["y"] - ring.cy) - ring.rho)
+    r_err = np.where(np.isfinite(r_err), r_err, np.inf)
+    dt = float(t[1] - t[0]) if t.size > 1 else 1.0
+    return _settled(r_err, RING_TOLERANCE * ring.rho, max(1, round(SETTLE_TIME / dt)))
+
+
+def robot_slowdowns(traj: FleetTrajectory, *, ring: Ring, mu: float) -> FloatArray:
+    """Each robot's ``peak_slowdown`` (:func:`baseline_metrics`), m/s, ``(N,)``."""
+    slow = np.where(circulating_robots(traj, ring), mu * ring.rho - traj.signals["v"], np.nan)
+    return np.array([max(0.0, _peak(row)) for row in slow])
+
+
 def spacing_errors(traj: FleetTrajectory, ring: Ring) -> FloatArray:
     """Largest gap error over time, deg, ``(n_samples,)``.
 
@@ -495,10 +510,8 @@ def baseline_metrics(traj: FleetTrajectory, *, ring: Ring, mu: float) -> dict[st
     err = spacing_errors(traj, ring)
     r_err = np.abs(np.hypot(sig["x"] - ring.cx, sig["y"] - ring.cy) - ring.rho)
     r_err = np.where(np.isfinite(r_err), r_err, np.inf)
-    tol = RING_TOLERANCE * ring.rho
-    after = _after_arrival(r_err, tol)
-    dt = float(t[1] - t[0]) if t.size > 1 else 1.0
-    circ = _settled(r_err, tol, max(1, round(SETTLE_TIME / dt)))
+    after = _after_arrival(r_err, RING_TOLERANCE * ring.rho)
+    circ = circulating_robots(traj, ring)
     v = sig["v"]
     decel = np.full(v.shape, np.nan)
     if t.size > 1:
@@ -537,8 +550,10 @@ __all__ = [
     "DcfController",
     "PaleyController",
     "baseline_metrics",
+    "circulating_robots",
     "dcf_edges",
     "method_setup",
+    "robot_slowdowns",
     "run_method",
     "spacing_errors",
     "splay_phases",

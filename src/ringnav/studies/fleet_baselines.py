@@ -24,7 +24,13 @@ from typing import Any
 
 import numpy as np
 
-from ringnav.fleet.baselines import BASELINE_METRIC_KEYS, METHODS, baseline_metrics, run_method
+from ringnav.fleet.baselines import (
+    BASELINE_METRIC_KEYS,
+    METHODS,
+    baseline_metrics,
+    robot_slowdowns,
+    run_method,
+)
 from ringnav.io.outdir import write_text_atomic
 from ringnav.scenarios.build import build_ring, build_sim
 from ringnav.scenarios.build_fleet import build_fleet
@@ -82,6 +88,30 @@ def run_episode(ep: Episode, methods: Sequence[str] = METHODS) -> list[dict[str,
             {"scenario": ep.scenario, "n_robots": ep.n, "start_seed": seed,
              "safety": int(ep.safety), "method": method, **m}
         )  # fmt: skip
+    return rows
+
+
+def merge_slowdowns(
+    methods: Sequence[str] = ("ours", "circle-splay"), *, t_final: float | None = None
+) -> list[dict[str, Any]]:
+    """Per robot of ``fleet-merge`` (filter on and off): its ``peak_slowdown``, m/s.
+
+    Says whom a method slows: robots 0-3 circulate from the start, robot 4 enters.
+    """
+    rows = []
+    for safety in (True, False):
+        sets = [] if safety else ["fleet.safety=false"]
+        if t_final is not None:
+            sets.append(f"sim.t_final={t_final}")
+        sc = load_scenario("fleet-merge", sets)
+        setup = build_fleet(sc)
+        config, ring = build_sim(sc), build_ring(sc)
+        for method in methods:
+            traj = run_method(
+                method, setup.fleet, setup.q0, setup.s0, config, safety=setup.fleet.safety
+            )
+            slow = robot_slowdowns(traj, ring=ring, mu=setup.fleet.oscillator.mu)
+            rows.append({"safety": int(safety), "method": method, "peak_slowdown": slow})
     return rows
 
 
@@ -193,6 +223,7 @@ __all__ = [
     "Episode",
     "episodes",
     "markdown_table",
+    "merge_slowdowns",
     "run_episode",
     "run_study",
     "summarize",
