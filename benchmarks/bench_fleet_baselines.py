@@ -53,7 +53,15 @@ def main() -> int:
     p.add_argument("--reuse", action="store_true", help="write the results of a study in --out")
     args = p.parse_args()
     out = Path(args.out)
+    path = Path(__file__).with_name("RESULTS-fleet-baselines.md")
     wall = "not measured (--reuse: the study in the folder was run before)"
+    marker = "- wall-clock time of the study: "
+    if args.reuse and path.exists():  # keep the time measured when the study ran
+        for line in path.read_text("utf-8").splitlines():
+            if line.startswith(marker) and line.endswith(" s"):
+                wall = (
+                    line[len(marker) :] + " (when the study ran; this file rewritten with --reuse)"
+                )
     if not args.reuse:
         t0 = time.perf_counter()
         run_study(out, log=lambda s: print(s, file=sys.stderr))
@@ -90,7 +98,6 @@ def main() -> int:
             "",
         ]
     )
-    path = Path(__file__).with_name("RESULTS-fleet-baselines.md")
     path.write_text(text, "utf-8")
     print(f"wrote {path}")
     return 0
