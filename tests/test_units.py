@@ -40,7 +40,7 @@ DECLARED = {
     "fleet study table": SUMMARY_COLUMNS,
 }
 #: What a text-valued name holds; everything else is a number.
-TEXT_VALUED = {"kind", "circulation", "status", "error"}
+TEXT_VALUED = {"kind", "circulation", "status", "error", "scenario", "method"}
 
 
 @pytest.mark.parametrize("group", sorted(DECLARED))

@@ -142,7 +142,8 @@ studies:
   ringnav study disturbance-bound --out out/bound --quick --backend numpy
   ringnav study faults --out out/faults --quick    # needs ringnav[physics]
   ringnav study fleet --out out/fleet               # 5 x 10^4 episodes (docs/FLEET.md)
-  ringnav study fleet --out out/fleet --episodes 200 --n 2,5 --scheduler tcp://host:8786""",
+  ringnav study fleet --out out/fleet --episodes 200 --n 2,5 --scheduler tcp://host:8786
+  ringnav study fleet-baselines --out out/fleet-baselines --quick""",
     ),
     "ros2": (
         """\

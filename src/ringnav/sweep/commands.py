@@ -18,6 +18,7 @@ STUDIES = {
     "gains": "metrics when one of k1, k2, k3, ks is scaled from 1/4 to 4",
     "faults": "robot replica under dropouts, latency, drift, slip, stalls (needs physics)",
     "fleet": "10^4 seeded fleet episodes per N in 2, 5, 10, 20, 50: collisions, spacing",
+    "fleet-baselines": "fleet-splay, fleet-merge: ours vs 4 baselines, same starts and limits",
 }
 
 
