@@ -8,6 +8,8 @@ import numpy as np
 import pytest
 
 from ringnav.estimation.metrics import RUNTIME_METRIC_KEYS
+from ringnav.fleet import FLEET_SIGNALS
+from ringnav.fleet.metrics import FLEET_SERIES
 from ringnav.metrics import METRIC_KEYS, REFERENCE_METRIC_KEYS, compute_metrics
 from ringnav.metrics_stream import STREAMED_METRICS
 from ringnav.references.ring import Ring
@@ -25,6 +27,8 @@ from ringnav.units import TEXT, UNITS, unit_of, units_of
 DECLARED = {
     "signals": (*SIGNALS, *RUNTIME_SIGNALS, *REFERENCE_SIGNALS),
     "events": ("t", "kind"),
+    "fleet signals": ("t", *FLEET_SIGNALS),
+    "fleet series": FLEET_SERIES,
     "metrics": METRIC_KEYS,
     "reference metrics": REFERENCE_METRIC_KEYS,
     "runtime metrics": RUNTIME_METRIC_KEYS,

@@ -10,12 +10,11 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import numpy as np
-
 from ringnav.fleet import FLEET_SIGNALS, simulate_fleet
 from ringnav.fleet.metrics import fleet_metrics as compute_fleet_metrics
 from ringnav.fleet.metrics import fleet_series
 from ringnav.io.outdir import RUN_FILES, locked, staged
+from ringnav.io.timeseries import write_table
 from ringnav.jsonio import dumps
 from ringnav.limits import RunEstimate, check_run
 from ringnav.progress import Progress
@@ -27,7 +26,9 @@ from ringnav.scenarios.engines import FLEET, check_engine
 from ringnav.scenarios.loader import Scenario
 
 #: The files a fleet run owns in its folder (a rerun removes the stale ones).
-FLEET_FILES: tuple[str, ...] = (*RUN_FILES, "fleet.csv", "robot_*.csv")
+FLEET_FILES: tuple[str, ...] = (
+    *RUN_FILES, "fleet.csv", "fleet.units.json", "robot_*.csv", "robot_*.units.json",
+)  # fmt: skip
 
 
 def check_fleet_budget(sc: Scenario) -> RunEstimate:
@@ -56,26 +57,21 @@ def run_fleet(sc: Scenario, *, progress: Progress | None = None) -> FleetResult:
     return FleetResult(sc, traj, metrics, ring)
 
 
-def _write_csv(path: Path, columns: dict[str, np.ndarray]) -> None:
-    names = list(columns)
-    data = np.column_stack([np.asarray(columns[k], dtype=np.float64) for k in names])
-    np.savetxt(path, data, delimiter=",", header=",".join(names), comments="", fmt="%.17g")
-
-
 def write_fleet_outputs(result: FleetResult, out: Path, *, figures: bool = True) -> list[Path]:
     """Write ``fleet.csv``, ``robot_<i>.csv``, ``metrics.json``, ``scenario.json`` (and figures).
+
+    Each CSV has its units sidecar beside it (``fleet.units.json``, ``robot_<i>.units.json``,
+    :func:`ringnav.io.timeseries.write_table`), as ``timeseries.csv`` has.
 
     Locked and staged as :func:`ringnav.runner.write_outputs`: a rerun replaces
     every file of the earlier run, an error leaves the folder as it was.
     """
     traj = result.trajectory
     with locked(out), staged(out, FLEET_FILES) as stage:
-        _write_csv(stage / "fleet.csv", fleet_series(traj, result.ring))
-        written = [stage / "fleet.csv"]
+        written = write_table(fleet_series(traj, result.ring), stage / "fleet.csv")
         for i in range(traj.n_robots):
             cols = {"t": traj.t, **{k: traj.signals[k][i] for k in FLEET_SIGNALS}}
-            _write_csv(stage / f"robot_{i}.csv", cols)
-            written.append(stage / f"robot_{i}.csv")
+            written += write_table(cols, stage / f"robot_{i}.csv")
         record = provenance(result.scenario.values)
         metrics = {**result.metrics, "provenance": record}
         (stage / "metrics.json").write_text(dumps(metrics), "utf-8")

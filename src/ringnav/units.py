@@ -68,6 +68,18 @@ _SIGNALS = {
     "gyro_z": "rad/s",  # mean of the raw gyro samples of the control period
     "wheel_pos_left": "rad",  # wheel angle from the encoder counts
     "wheel_pos_right": "rad",
+    # A fleet run's robot_<i>.csv (ringnav.fleet.FLEET_SIGNALS) and fleet.csv
+    # (ringnav.fleet.metrics.FLEET_SERIES).
+    "lambda": "1",  # the time scaling of the robot's reference
+    "v_nom": "m/s",  # the law's inputs before the safety filter
+    "omega_nom": "rad/s",
+    "filtered": "1",  # 1 where the filter changed the input
+    "infeasible": "1",  # 1 where no input in the box keeps every barrier condition
+    "heard": "1",  # the weight with which the others hear the robot's phase
+    "max_gap_error_deg": "degree",
+    "max_ref_gap_error_deg": "degree",
+    "min_distance": "m",
+    "filtered_robots": "1",
     # events.csv: the time of an event and what it is.
     "kind": TEXT,
 }

@@ -20,8 +20,9 @@ def test_cli_writes_per_robot_series_fleet_metrics_figure_and_gif(tmp_path: Path
     assert main([*args, *[a for s in sets for a in ("--set", s)]]) == 0
     names = sorted(p.name for p in out.iterdir() if not p.name.startswith("."))
     assert names == [
-        "animation.gif", "fleet.csv", "fleet.png", "metrics.json", "robot_0.csv", "robot_1.csv",
-        "robot_2.csv", "scenario.json",
+        "animation.gif", "fleet.csv", "fleet.png", "fleet.units.json", "metrics.json",
+        "robot_0.csv", "robot_0.units.json", "robot_1.csv", "robot_1.units.json", "robot_2.csv",
+        "robot_2.units.json", "scenario.json",
     ]  # fmt: skip
     m = json.loads((out / "metrics.json").read_text())
     assert m["n_robots"] == 3
@@ -31,12 +32,20 @@ def test_cli_writes_per_robot_series_fleet_metrics_figure_and_gif(tmp_path: Path
     assert fleet["min_distance"].min() == m["min_distance"]
     robot = np.genfromtxt(out / "robot_1.csv", delimiter=",", names=True)
     assert {"x", "v_nom", "lambda", "filtered", "heard"} <= set(robot.dtype.names or ())
+    # every column of every CSV has its unit in the sidecar beside it, in column order
+    for stem in ("fleet", "robot_0", "robot_2"):
+        header = (out / f"{stem}.csv").read_text().splitlines()[0].split(",")
+        units = json.loads((out / f"{stem}.units.json").read_text())
+        assert list(units) == header
+    assert json.loads((out / "robot_1.units.json").read_text())["v_nom"] == "m/s"
+    assert json.loads((out / "fleet.units.json").read_text())["max_gap_error_deg"] == "degree"
     with Image.open(out / "animation.gif") as gif:
         assert gif.n_frames > 10
     # a rerun with fewer robots leaves no stale robot file
     sets[-1] = "fleet.n=2"
     assert main([*args, *[a for s in sets for a in ("--set", s)]]) == 0
     assert not (out / "robot_2.csv").exists()
+    assert not (out / "robot_2.units.json").exists()
 
 
 def test_a_fleet_of_one_runs_and_draws(tmp_path: Path) -> None:

@@ -166,6 +166,7 @@ CHANGES: dict[str, tuple[Any, dict[str, Any]]] = {
     "fleet.join_band": (0.1, {}),
     "fleet.join_phase": (3.0, {"fleet.join_band": 0.059}),
     "fleet.join_time": (0.05, {"fleet.join_band": 0.059, "fleet.join_phase": 3.0}),
+    "fleet.hold_gap": (0.6, {}),
     "fleet.radius": (0.2, {}),
     "fleet.margin": (0.07, {}),
     "fleet.safety": (False, {}),

@@ -142,6 +142,12 @@ def fleet_metrics(traj: FleetTrajectory, *, ring: Ring, mu: float) -> dict[str, 
     return out
 
 
+#: The columns of ``fleet.csv`` (:func:`fleet_series`), each with its unit in :mod:`ringnav.units`.
+FLEET_SERIES: tuple[str, ...] = (
+    "t", "max_gap_error_deg", "max_ref_gap_error_deg", "min_distance", "filtered_robots",
+)  # fmt: skip
+
+
 def fleet_series(traj: FleetTrajectory, ring: Ring) -> dict[str, FloatArray]:
     """The fleet's own time series: max gap error (robots, references), deg; min distance, m."""
     n = traj.n_robots

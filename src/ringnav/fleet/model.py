@@ -34,8 +34,13 @@ from ringnav.plants.disturbances import Disturbance
 from ringnav.references.base import FloatArray
 from ringnav.references.ring import Ring
 from ringnav.references.vdp import VanDerPol, vdp_field, vdp_signals, vdp_turn_rate
+from ringnav.sim.rk4 import rk4_step
 
 Spacing = Literal["splay", "gaps"]
+
+#: Admission stages (:meth:`Fleet.admit`): a reference on its way to the holding
+#: distance ``hold_gap``, held there, or admitted (it runs and may join).
+APPROACH, HOLD, ADMITTED = 0, 1, 2
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -72,6 +77,12 @@ class Fleet:
         robot (> 0; the first robot on the ring joins on the band alone).
     join_time : float
         Seconds over which a joining robot's weight ramps from 0 to 1 (>= 0).
+    hold_gap : float
+        Admission, m (>= 0; 0: none): an entering robot's reference is held (``lambda = 0``)
+        once it is within ``hold_gap`` of the ring, and released when its predicted
+        arrival on the ring falls in its slot (docs/FLEET.md, Admission). A reference that
+        starts on the ring (within ``join_band rho``) is admitted from the start; one
+        that starts off it but within ``hold_gap`` holds from the start.
     v_limit, omega_limit : float
         The robots' input limits ``|v|`` m/s, ``|omega|`` rad/s, applied to the law's
         inputs as :func:`~ringnav.controllers.base.limit_inputs` does (0: none).
@@ -93,6 +104,7 @@ class Fleet:
     join_band: float = 0.05
     join_phase: float = 0.1
     join_time: float = 5.0
+    hold_gap: float = 0.0
 
     def __post_init__(self) -> None:
         require_choice("fleet.coupling", self.coupling, COUPLINGS)
@@ -103,6 +115,7 @@ class Fleet:
         require_positive("fleet.join_band", self.join_band)
         require_positive("fleet.join_phase", self.join_phase)
         require_nonnegative("fleet.join_time", self.join_time)
+        require_nonnegative("fleet.hold_gap", self.hold_gap)
         require_nonnegative("fleet.v_limit", self.v_limit)
         require_nonnegative("fleet.omega_limit", self.omega_limit)
         if not 0.0 <= self.max_scale < 1.0:
@@ -144,19 +157,20 @@ class Fleet:
     def scales(
         self, s: FloatArray, psi_slots: FloatArray, order: np.ndarray, delta: FloatArray,
         v_r: Any, omega_r: Any, heard: FloatArray | None = None,
+        held: np.ndarray | None = None,
     ) -> FloatArray:  # fmt: skip
         """``lambda_i`` of every robot (robot order) at the oscillator states ``s``.
 
-        ``heard`` is each robot's weight (robot order; default: all heard)."""
+        ``heard`` is each robot's weight (robot order; default: all heard); a ``held``
+        robot's reference waits for admission (``lambda = 0``)."""
         w = None if heard is None else heard[order]
         u_slots = consensus(psi_slots + delta, self.coupling, self.gain, w)
         u = np.empty_like(u_slots)
         u[order] = u_slots
-        return np.asarray(
-            time_scale(
-                u, self.oscillator.mu, self.max_scale, v_r, omega_r, self.v_max, self.omega_max
-            )
+        lam = time_scale(
+            u, self.oscillator.mu, self.max_scale, v_r, omega_r, self.v_max, self.omega_max
         )
+        return np.asarray(lam if held is None else np.where(held, 0.0, lam))
 
     def phases(self, s: FloatArray, order: np.ndarray, previous: FloatArray) -> FloatArray:
         """Continuous slot phases at ``s``, each the turn of ``psi`` nearest ``previous``."""
@@ -201,7 +215,7 @@ class Fleet:
 
     def reference_rhs(
         self, s: FloatArray, order: np.ndarray, delta: FloatArray, psi_prev: FloatArray,
-        heard: FloatArray | None = None,
+        heard: FloatArray | None = None, held: np.ndarray | None = None,
     ) -> FloatArray:  # fmt: skip
         """``ds_i/dt = lambda_i f(s_i)``: the coupled, re-timed oscillators (robot order)."""
         r, mu, eps = self.ring, self.oscillator.mu, self.oscillator.eps
@@ -210,9 +224,102 @@ class Fleet:
         # The governor's v_r is |f|, as GovernedVanDerPol.rhs computes it.
         v_r = np.hypot(fx, fy)
         omega_r = vdp_turn_rate(x, y, mu, eps, r.rho, r.sign)
-        lam = self.scales(s, self.phases(s, order, psi_prev), order, delta, v_r, omega_r, heard)
+        psi = self.phases(s, order, psi_prev)
+        lam = self.scales(s, psi, order, delta, v_r, omega_r, heard, held)
         f = np.stack((fx, fy), axis=-1)
         return np.asarray(lam[:, None] * f)
+
+    def ring_offset(self, s: FloatArray) -> FloatArray:
+        """``| |s_i - centre| - rho |``: each reference's distance from the ring, m."""
+        r = self.ring
+        return np.asarray(np.abs(np.hypot(s[:, 0] - r.cx, s[:, 1] - r.cy) - r.rho))
+
+    def admission_start(self, s: FloatArray) -> tuple[np.ndarray, FloatArray]:
+        """``(stage, lead)`` at the start: with admission (``hold_gap > 0``) every robot
+        whose reference is not on the ring (:meth:`on_ring`) is ``APPROACH`` (it holds at
+        once if it starts within ``hold_gap``, :meth:`admit`), the others ``ADMITTED``;
+        ``lead`` is 0 until a robot holds."""
+        n = s.shape[0]
+        stage = np.full(n, ADMITTED, dtype=np.int8)
+        if self.hold_gap > 0.0:
+            stage[~self.on_ring(s)] = APPROACH
+        return stage, np.zeros(n)
+
+    def entry_lead(self, s: FloatArray) -> FloatArray:
+        """Predicted ``dpsi - mu T`` of references released at ``s`` ``(M, 2)``, rad.
+
+        Each is run alone, governed (``lambda = time_scale(0)``), until it is within
+        ``join_band rho`` of the ring: ``T`` seconds and ``dpsi`` of ring phase later.
+        Its slot moves ``mu T`` meanwhile (the heard fleet's mean rate), so a reference
+        released with phase error ``e`` arrives with ``e + dpsi - mu T``. RK4 with a step
+        well inside the oscillator's stability limit there; at most two laps.
+        """
+        r, mu, eps = self.ring, self.oscillator.mu, self.oscillator.eps
+        z = np.asarray(s, dtype=np.float64).copy()
+        stiff = eps * (2.0 * r.rho * self.hold_gap + self.hold_gap**2) + mu
+        h = min(0.05, 0.5 / stiff)
+        horizon = 2.0 * TWO_PI / mu
+        psi0 = np.asarray(ring_phase(r, z[:, 0], z[:, 1]))
+        psi = psi0.copy()
+        t_arrive = np.full(z.shape[0], horizon)
+        done = self.on_ring(z)
+        t_arrive[done] = 0.0
+
+        def rhs(_t: float, w: FloatArray) -> FloatArray:
+            x, y = w[:, 0] - r.cx, w[:, 1] - r.cy
+            fx, fy = vdp_field(x, y, mu, eps, r.rho, r.sign)
+            omega = vdp_turn_rate(x, y, mu, eps, r.rho, r.sign)
+            lam = time_scale(0.0, mu, 0.0, np.hypot(fx, fy), omega, self.v_max, self.omega_max)
+            return np.asarray(lam[:, None] * np.stack((fx, fy), axis=-1))
+
+        t = 0.0
+        while not np.all(done) and t < horizon:
+            z = np.where(done[:, None], z, rk4_step(rhs, t, z, h))
+            t += h
+            psi = nearest_turn(np.asarray(ring_phase(r, z[:, 0], z[:, 1])), psi)
+            arrived = ~done & self.on_ring(z)
+            t_arrive[arrived] = t
+            done = done | arrived
+        return np.asarray(psi - psi0 - mu * t_arrive)
+
+    def admit(
+        self, s: FloatArray, order: np.ndarray, psi_slots: FloatArray, delta: FloatArray,
+        heard: FloatArray, stage: np.ndarray, lead: FloatArray,
+    ) -> tuple[np.ndarray, FloatArray]:  # fmt: skip
+        """The next admission ``(stage, lead)`` (robot order; :data:`APPROACH`, :data:`HOLD`,
+        :data:`ADMITTED`).
+
+        An approaching reference within ``hold_gap`` of the ring holds there and its
+        :meth:`entry_lead` is computed once (it does not move while held). A held robot
+        is released when its predicted arrival error ``wrap(e + lead)`` is in
+        ``[-join_phase, 0]``, ``e`` its slot's phase error against the circular mean of
+        the heard robots' shifted phases (held, ``e`` falls at ``mu``: it is released as
+        its slot comes by). While nobody is heard, one robot at a time is released.
+        """
+        if self.hold_gap <= 0.0 or not np.any(stage != ADMITTED):
+            return stage, lead
+        stage, lead = stage.copy(), lead.copy()
+        arriving = (stage == APPROACH) & (self.ring_offset(s) <= self.hold_gap)
+        if np.any(arriving):
+            stage[arriving] = HOLD
+            lead[arriving] = self.entry_lead(s[arriving])
+        waiting = stage == HOLD
+        if not np.any(waiting):
+            return stage, lead
+        w = heard[order]
+        if np.any(w > 0.0):
+            theta = psi_slots + delta
+            anchor = np.angle(np.sum(w * np.exp(1j * theta)))
+            e = np.empty_like(theta)
+            e[order] = wrap(theta - anchor)
+            arrival = wrap(e + lead)
+            release = waiting & (arrival <= 0.0) & (arrival >= -self.join_phase)
+        else:
+            release = np.zeros_like(waiting)
+            if not np.any((stage == ADMITTED) & (heard <= 0.0)):
+                release[int(np.argmax(waiting))] = True
+        stage[release] = ADMITTED
+        return stage, lead
 
     def limit(self, u: FloatArray) -> FloatArray:
         """The law's inputs ``(N, 2)`` within the robots' limits (unchanged without limits)."""

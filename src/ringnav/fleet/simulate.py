@@ -20,7 +20,7 @@ import numpy as np
 from ringnav.angles import nearest_turn, wrap
 from ringnav.controllers.errors import E1, E2, E3, body_frame_errors
 from ringnav.errors import ConfigError
-from ringnav.fleet.model import Fleet
+from ringnav.fleet.model import HOLD, Fleet
 from ringnav.fleet.phase import join_weights
 from ringnav.plants.unicycle import THETA, X, Y, unicycle_rhs
 from ringnav.references.base import FloatArray, ReferenceSignals
@@ -139,6 +139,7 @@ def _run(
     status, message = STATUS_OK, "completed"
     # A reference that starts on the ring is heard from the start; the others join later.
     joined_at = np.where(fleet.on_ring(s), -np.inf, np.nan)
+    stage, lead = fleet.admission_start(s)
 
     for k in range(n + 1):
         t = k * dt
@@ -148,8 +149,10 @@ def _run(
         if np.any(joining):
             joined_at = np.where(joining, t, joined_at)
             heard = join_weights(t, joined_at, fleet.join_time)
+        stage, lead = fleet.admit(s, order, psi, delta, heard, stage, lead)
+        held = stage == HOLD
         x_r, y_r, theta_r, v_r0, omega_r0 = fleet.oscillator_signals(s)
-        lam = fleet.scales(s, psi, order, delta, v_r0, omega_r0, heard)
+        lam = fleet.scales(s, psi, order, delta, v_r0, omega_r0, heard, held)
         sig = ReferenceSignals(
             x_r=np.asarray(x_r), y_r=np.asarray(y_r), theta_r=np.asarray(theta_r),
             v_r=np.asarray(lam * v_r0), omega_r=np.asarray(lam * omega_r0),
@@ -187,12 +190,12 @@ def _run(
 
         def rhs(
             tau: float, z: FloatArray, u: FloatArray = u, psi: FloatArray = psi,
-            heard: FloatArray = heard,
+            heard: FloatArray = heard, held: np.ndarray = held,
         ) -> FloatArray:  # fmt: skip
             return np.concatenate(
                 (
                     unicycle_rhs(z[:, :3], u, fleet.disturbance(tau, n_rob)),
-                    fleet.reference_rhs(z[:, 3:], order, delta, psi, heard),
+                    fleet.reference_rhs(z[:, 3:], order, delta, psi, heard, held),
                 ),
                 axis=-1,
             )

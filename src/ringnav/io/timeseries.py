@@ -48,10 +48,29 @@ def timeseries_columns(traj: Trajectory) -> dict[str, FloatArray]:
 
 def write_timeseries(traj: Trajectory, path: Path) -> None:
     """CSV with a header row and one row per sample; floats round-trip exactly (%.17g)."""
-    cols = timeseries_columns(traj)
-    units_of(cols)  # every column has a unit before anything is written
-    data = np.column_stack(list(cols.values()))
-    np.savetxt(path, data, delimiter=",", header=",".join(cols), comments="", fmt="%.17g")
+    write_csv(timeseries_columns(traj), path)
+
+
+def write_csv(columns: Mapping[str, Any], path: Path) -> None:
+    """Equal-length float columns as a CSV with a header row (%.17g, read back exactly).
+
+    Every column must have a unit (:func:`~ringnav.units.units_of`) before anything is written.
+    """
+    units_of(columns)
+    data = np.column_stack([np.asarray(v, dtype=np.float64) for v in columns.values()])
+    np.savetxt(path, data, delimiter=",", header=",".join(columns), comments="", fmt="%.17g")
+
+
+def units_path(path: Path) -> Path:
+    """The units sidecar of a table: ``robot_0.csv`` -> ``robot_0.units.json`` (same folder)."""
+    return Path(path).with_name(f"{Path(path).stem}.units.json")
+
+
+def write_table(columns: Mapping[str, Any], path: Path) -> list[Path]:
+    """:func:`write_csv` and its units sidecar (:func:`units_path`); returns both paths."""
+    write_csv(columns, path)
+    write_units(units_path(path), columns)
+    return [Path(path), units_path(path)]
 
 
 def write_timeseries_parquet(

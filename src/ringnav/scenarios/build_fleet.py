@@ -168,6 +168,7 @@ def build_fleet(sc: Scenario) -> FleetSetup:
         join_band=cfg.join_band,
         join_phase=cfg.join_phase,
         join_time=cfg.join_time,
+        hold_gap=cfg.hold_gap,
     )
     return FleetSetup(fleet=fleet, q0=q0, s0=s0)
 

@@ -69,6 +69,10 @@ class FleetSection:
         "number", 0.1, "... and, once another is heard, within join_phase rad of its slot (> 0)"
     )
     join_time: float = setting("number", 5.0, "seconds a joining robot's weight ramps to 1 (>= 0)")
+    hold_gap: float = setting(
+        "number", 0.0, "admission: entering references wait hold_gap m off the ring until their "
+        "slot comes by, m (>= 0; 0: none)",
+    )  # fmt: skip
     radius: float = setting("number", 0.15, "robot footprint radius, m (> 0)")
     margin: float = setting("number", 0.05, "safety margin added to each footprint, m (>= 0)")
     safety: bool = setting("bool", True, "the CBF safety filter on (v, omega)")
@@ -105,7 +109,7 @@ class FleetSection:
                 )  # fmt: skip
         elif self.gaps:
             raise ConfigError("gaps", "applies to spacing = 'gaps' only; remove it or set spacing")
-        for name in ("gain", "margin", "v_limit", "omega_limit", "join_time"):
+        for name in ("gain", "margin", "v_limit", "omega_limit", "join_time", "hold_gap"):
             not_negative(name, getattr(self, name))
         for name in ("radius", "barrier_rate", "lookahead", "join_band", "join_phase"):
             require_finite(name, getattr(self, name))
