@@ -90,12 +90,16 @@ def _formats(text: str) -> tuple[str, ...]:
 
 def _run_fleet(args: argparse.Namespace, sc: Any) -> int:
     """``ringnav run`` of a ``scenario.kind = 'fleet'`` scenario (docs/FLEET.md)."""
-    from ringnav.fleet_run import check_fleet_budget, run_fleet, write_fleet_outputs
+    from ringnav.fleet_run import (
+        check_fleet_budget,
+        run_fleet,
+        write_fleet_outputs,
+        write_fleet_run_bag,
+    )
     from ringnav.io.outdir import check_out_dir
     from ringnav.progress import progress_bar
 
-    if args.bag:
-        raise ConfigError("--bag", "is not available for fleet runs yet")
+    bag_options = _bag_options(args)  # checks the extra and the flags before simulating
     if args.formats != ("csv",):
         raise ConfigError("--format", "fleet runs write CSV only (fleet.csv, robot_<i>.csv)")
     check_fleet_budget(sc)
@@ -119,6 +123,14 @@ def _run_fleet(args: argparse.Namespace, sc: Any) -> int:
         )
         print(f"{sc.name}: {m['status']} in {time.perf_counter() - t0:.1f} s; {shown}")
         print(f"wrote {out}/")
+    if bag_options is not None:
+        t0 = time.perf_counter()
+        bag = write_fleet_run_bag(result, Path(args.bag), bag_options)
+        if not args.quiet:
+            print(
+                f"wrote bag {bag.path}/ ({bag.messages} messages, {bag.rate:g} Hz, "
+                f"{time.perf_counter() - t0:.1f} s)"
+            )
     if args.animate:
         from ringnav.viz.fleet_animate import animate_fleet
 

@@ -9,6 +9,7 @@ and the metrics (:mod:`ringnav.fleet.metrics`).
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from ringnav.fleet import FLEET_SIGNALS, simulate_fleet
 from ringnav.fleet.metrics import fleet_metrics as compute_fleet_metrics
@@ -24,6 +25,10 @@ from ringnav.scenarios.build import build_ring, build_sim
 from ringnav.scenarios.build_fleet import build_fleet
 from ringnav.scenarios.engines import FLEET, check_engine
 from ringnav.scenarios.loader import Scenario
+
+if TYPE_CHECKING:  # pragma: no cover
+    from ringnav.io.bag import BagSummary
+    from ringnav.io.options import BagOptions
 
 #: The files a fleet run owns in its folder (a rerun removes the stale ones).
 FLEET_FILES: tuple[str, ...] = (
@@ -84,3 +89,20 @@ def write_fleet_outputs(result: FleetResult, out: Path, *, figures: bool = True)
 
             written += save_fleet_figures(result, stage)
     return [out / p.name for p in written]
+
+
+def write_fleet_run_bag(
+    result: FleetResult, path: Path, options: BagOptions | None = None
+) -> BagSummary:
+    """The fleet run as one ROS 2 bag, robot ``i`` under ``/robot_i`` (``ringnav[ros]``).
+
+    :func:`ringnav.io.bag.write_fleet_bag` with each robot's single-run signals, the
+    ring and the scenario.
+    """
+    from ringnav.io.bag import write_fleet_bag
+
+    traj = result.trajectory
+    robots = [traj.robot(i).signals for i in range(traj.n_robots)]
+    return write_fleet_bag(
+        robots, path, ring=result.ring, params=dict(result.scenario.values), options=options
+    )

@@ -42,9 +42,9 @@ from __future__ import annotations
 import os
 import shutil
 import tempfile
-from collections.abc import Iterator, Mapping
+from collections.abc import Iterator, Mapping, Sequence
 from contextlib import contextmanager
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Final
 
@@ -309,24 +309,92 @@ def write_bag(
 
     path = Path(path)
     with _staged_bag(path) as tmp:
-        counts = _write(tmp, opts, msgs, cols, stamps, sources, params, ring)
+        counts = _write(tmp, opts, [("", msgs, cols)], stamps, sources, params, ring)
     rate = 1.0 / (stride * (float(t[1] - t[0]))) if t.size > 1 else 0.0
     return BagSummary(
         path=path, counts=counts, stride=stride, rate=rate, start_ns=opts.start_ns, sources=sources
     )
 
 
+def write_fleet_bag(
+    robots: Sequence[Mapping[str, Any]],
+    path: Path,
+    *,
+    ring: Ring | None = None,
+    params: Mapping[str, Any] | None = None,
+    options: BagOptions | None = None,
+) -> BagSummary:
+    """Write a fleet run as one bag, robot ``i``'s topics under the namespace ``/robot_i``.
+
+    Each robot gets the single run's topics (:func:`write_bag`) with its own name:
+    ``/robot_0/odom``, ``/robot_0/ground_truth/odom``, ``/robot_0/reference/odom``,
+    ``/robot_0/cmd_vel``, ``/robot_0/imu``, ``/robot_0/tracking_error``; its frames
+    are ``robot_0/base_link`` and ``robot_0/reference`` in the shared ``odom`` (the
+    plane of the run). ``/tf`` (every robot's ``odom -> robot_i/base_link``) and
+    ``/ring`` are shared. ``robots`` holds each robot's signals, all on one time base.
+    """
+    require_extra("rosbags.rosbag2", "ros", field="bag", feature="writing a ROS 2 bag")
+    from ringnav.io.messages import Messages
+
+    opts = options or BagOptions()
+    if not robots:
+        raise ConfigError("bag", "a fleet bag needs at least one robot")
+    streams: list[Stream] = []
+    sources: dict[str, dict[str, str]] = {}
+    t = single_run(robots[0])["t"]
+    stride = publish_stride(t, opts.rate)
+    idx = np.arange(0, t.size, stride)
+    for i, signals in enumerate(robots):
+        ns = robot_namespace(i)
+        sig = single_run(signals)
+        if not np.array_equal(sig["t"], t):
+            raise ConfigError("bag", f"robot {i}'s samples are not on robot 0's time base")
+        derived, sources[ns] = derived_signals(sig, stride)
+        cols = {name: values[idx].tolist() for name, values in {**sig, **derived}.items()}
+        frames = replace(
+            opts,
+            base_frame=f"{ns}/{opts.base_frame}",
+            reference_frame=f"{ns}/{opts.reference_frame}",
+        )
+        streams.append((ns, Messages(frames), cols))
+    stamps = stamps_ns(t[idx], opts.start_ns).tolist()
+    path = Path(path)
+    with _staged_bag(path) as tmp:
+        counts = _write(tmp, opts, streams, stamps, sources, params, ring)
+    rate = 1.0 / (stride * (float(t[1] - t[0]))) if t.size > 1 else 0.0
+    return BagSummary(
+        path=path, counts=counts, stride=stride, rate=rate, start_ns=opts.start_ns,
+        sources={f"{ns}:{k}": v for ns, src in sources.items() for k, v in src.items()},
+    )  # fmt: skip
+
+
+def robot_namespace(i: int) -> str:
+    """The namespace of robot ``i`` in a fleet bag: ``robot_<i>``."""
+    return f"robot_{i}"
+
+
+#: One robot's messages in a bag: its namespace ("" for a single run), its message
+#: builder (with that robot's frames) and its published columns.
+Stream = tuple[str, "Messages", Mapping[str, list[float]]]
+
+
+def topic_name(namespace: str, topic: str) -> str:
+    """``/odom`` of robot ``robot_0`` is ``/robot_0/odom``; ``/tf`` and ``/ring`` are shared."""
+    if not namespace or topic in ("/tf", "/ring"):
+        return topic
+    return f"/{namespace}{topic}"
+
+
 def _write(
     path: Path,
     opts: BagOptions,
-    msgs: Messages,
-    cols: Mapping[str, list[float]],
+    streams: list[Stream],
     stamps: list[int],
     sources: Any,
     params: Mapping[str, Any] | None,
     ring: Any,
 ) -> dict[str, int]:
-    """Write the bag's messages into ``path``; return the message count per topic."""
+    """Write the streams' messages into ``path``; return the message count per topic."""
     from rosbags.rosbag2 import CompressionFormat, CompressionMode, StoragePlugin, Writer
 
     counts: dict[str, int] = {}
@@ -340,23 +408,31 @@ def _write(
             writer.set_custom_data("ringnav.params", dumps(dict(params), indent=None, default=str))
         record = provenance(params) if params else provenance()
         writer.set_custom_data("ringnav.provenance", dumps(record, indent=None))
-        conns = {}
-        for topic, msgtype, latched in msgs.topics(cols, ring is not None):
-            qos = [msgs.latched_qos()] if latched else []
-            conns[topic] = writer.add_connection(
-                topic, msgtype, typestore=msgs.store, offered_qos_profiles=qos
-            )
-            counts[topic] = 0
+        conns: dict[str, Any] = {}
+        own: list[dict[str, Any]] = []  # each stream's topics, by their un-namespaced names
+        for i, (ns, msgs, cols) in enumerate(streams):
+            mine: dict[str, Any] = {}
+            for topic, msgtype, latched in msgs.topics(cols, ring is not None and i == 0):
+                name = topic_name(ns, topic)
+                if name not in conns:
+                    qos = [msgs.latched_qos()] if latched else []
+                    conns[name] = writer.add_connection(
+                        name, msgtype, typestore=msgs.store, offered_qos_profiles=qos
+                    )
+                    counts[name] = 0
+                mine[topic] = conns[name]
+            own.append(mine)
 
         def emit(topic: str, stamp: int, message: object) -> None:
-            writer.write(conns[topic], stamp, msgs.serialize(message))
+            writer.write(conns[topic], stamp, streams[0][1].serialize(message))
             counts[topic] += 1
 
         if ring is not None:
-            emit("/ring", stamps[0], msgs.ring_path(ring, stamps[0]))
+            emit("/ring", stamps[0], streams[0][1].ring_path(ring, stamps[0]))
         for k, stamp in enumerate(stamps):
-            for topic, message in _sample_messages(msgs, cols, k, stamp, conns):
-                emit(topic, stamp, message)
+            for (ns, msgs, cols), mine in zip(streams, own, strict=True):
+                for topic, message in _sample_messages(msgs, cols, k, stamp, mine):
+                    emit(topic_name(ns, topic), stamp, message)
     return counts
 
 
