@@ -1,0 +1,72 @@
+"""Admission (docs/FLEET.md): entering references wait off the ring until their slot comes by."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ringnav.fleet import Fleet
+from ringnav.fleet.model import ADMITTED, APPROACH, HOLD
+from ringnav.fleet_run import run_fleet
+from ringnav.scenarios.build_fleet import build_fleet
+from ringnav.scenarios.loader import load_scenario
+
+
+def _fleet(hold_gap: float) -> Fleet:
+    sc = load_scenario("fleet-splay", [f"fleet.hold_gap={hold_gap}"])
+    return build_fleet(sc).fleet
+
+
+def test_without_admission_every_robot_is_admitted_from_the_start() -> None:
+    s = np.array([[2.0, 0.0], [5.0, 0.0], [0.5, 0.0]])
+    stage, lead = _fleet(0.0).admission_start(s)
+    assert np.all(stage == ADMITTED)
+    assert np.all(lead == 0.0)
+
+
+def test_a_reference_holds_within_hold_gap_and_is_released_when_its_slot_comes_by() -> None:
+    fleet = _fleet(0.6)
+    # robot 0 on the ring (heard), robot 1 far out, robot 2 within hold_gap of the ring
+    s = np.array([[2.0, 0.0], [6.0, 0.0], [0.0, 2.5]])
+    stage, lead = fleet.admission_start(s)
+    assert stage.tolist() == [ADMITTED, APPROACH, APPROACH]
+    order, psi, delta = fleet.slots(s)
+    heard = np.array([1.0, 0.0, 0.0])
+    stage, lead = fleet.admit(s, order, psi, delta, heard, stage, lead)
+    assert stage[1] == APPROACH  # still 4 m off the ring
+    assert stage[2] in (HOLD, ADMITTED)
+    assert lead[2] != 0.0  # its predicted arrival lead is computed once, when it holds
+    # held, its reference does not move: lambda = 0
+    held = stage == HOLD
+    v_r = np.ones(3)
+    lam = fleet.scales(s, psi, order, delta, v_r, v_r, heard, held)
+    assert np.all(lam[held] == 0.0)
+    assert np.all(lam[~held] > 0.0)
+    # it is released exactly when its predicted arrival error falls in [-join_phase, 0]:
+    # sweep robot 0 (the heard one) round the ring and record where robot 2 is released
+    released = []
+    for a in np.linspace(0.0, 2.0 * np.pi, 721):
+        s2 = s.copy()
+        s2[0] = 2.0 * np.cos(a), 2.0 * np.sin(a)
+        st, _ = fleet.admit(s2, order, fleet.phases(s2, order, psi), delta, heard,
+                            np.array([ADMITTED, APPROACH, HOLD]), lead)  # fmt: skip
+        released.append(st[2] == ADMITTED)
+    share = np.mean(released)
+    # the release window is join_phase wide out of a full turn
+    assert 0.5 * fleet.join_phase / (2 * np.pi) < share < 1.5 * fleet.join_phase / (2 * np.pi)
+
+
+def test_a_scattered_fleet_of_20_enters_through_admission_without_collision() -> None:
+    # the bundled scale case (fleet-50) with 20 robots and a shorter run
+    sc = load_scenario("fleet-50", ["fleet.n=20", "sim.t_final=70.0"])
+    assert sc["fleet.hold_gap"] > 0.0
+    res = run_fleet(sc)
+    m = res.metrics
+    assert m["collisions"] == 0
+    assert m["min_distance"] > 2 * sc["fleet.radius"]
+    assert m["time_to_spacing"] < 70.0
+    assert m["final_max_gap_error_deg"] < 2.0
+    lam = res.trajectory.signals["lambda"]
+    waited = np.any(lam == 0.0, axis=1)
+    assert waited.sum() >= 10  # most robots held off the ring for a while
+    assert np.all(lam[:, -1] > 0.0)  # and every one was released
+    assert np.all(res.trajectory.signals["heard"][:, -1] == 1.0)
