@@ -69,4 +69,7 @@ def test_a_scattered_fleet_of_20_enters_through_admission_without_collision() ->
     waited = np.any(lam == 0.0, axis=1)
     assert waited.sum() >= 10  # most robots held off the ring for a while
     assert np.all(lam[:, -1] > 0.0)  # and every one was released
+    # within about one lap of the fleet, 2 pi / mu (plus the anchor's shifts as others join)
+    wait = np.sum(lam == 0.0, axis=1) * sc["sim.dt"]
+    assert wait.max() <= 1.25 * 2.0 * np.pi / sc["reference.mu"]
     assert np.all(res.trajectory.signals["heard"][:, -1] == 1.0)
