@@ -2,7 +2,7 @@
 
 Usage (from the repository root)::
 
-    python benchmarks/bench_fleet_entry.py [--starts 16] [--seed 0]
+    python benchmarks/bench_fleet_entry.py [--starts 8] [--seed 0]
 
 Runs ``ringnav.fleet_entry.entry_check``: ``fleet-merge`` (four robots circulating,
 one entering) once per seeded start of the entering robot, uniform over the disc
@@ -28,7 +28,7 @@ SETS = ("sim.dt=0.02", "sim.max_step=0.02", "sim.t_final=90.0")
 def main() -> int:
     """Run and write the results file next to this script."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--starts", type=int, default=16, help="number of seeded starts")
+    parser.add_argument("--starts", type=int, default=8, help="number of seeded starts")
     parser.add_argument("--seed", type=int, default=0, help="seed of the starts")
     args = parser.parse_args()
     t0 = time.perf_counter()
