@@ -8,7 +8,9 @@ import numpy as np
 import pytest
 
 from ringnav.estimation.metrics import RUNTIME_METRIC_KEYS
+from ringnav.fleet import FLEET_SIGNALS
 from ringnav.fleet.batch import EPISODE_METRICS
+from ringnav.fleet.metrics import FLEET_SERIES
 from ringnav.fleet_run import REPLICA_METRIC_KEYS
 from ringnav.metrics import METRIC_KEYS, REFERENCE_METRIC_KEYS, compute_metrics
 from ringnav.metrics_stream import STREAMED_METRICS
@@ -29,6 +31,8 @@ from ringnav.units import TEXT, UNITS, unit_of, units_of
 DECLARED = {
     "signals": (*SIGNALS, *RUNTIME_SIGNALS, *REFERENCE_SIGNALS),
     "events": ("t", "kind"),
+    "fleet signals": ("t", *FLEET_SIGNALS),
+    "fleet series": FLEET_SERIES,
     "metrics": METRIC_KEYS,
     "reference metrics": REFERENCE_METRIC_KEYS,
     "runtime metrics": RUNTIME_METRIC_KEYS,

@@ -13,6 +13,7 @@ robot, the runtime's metrics.
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -20,6 +21,7 @@ from ringnav.fleet import FLEET_SIGNALS, simulate_fleet
 from ringnav.fleet.metrics import fleet_metrics as compute_fleet_metrics
 from ringnav.fleet.metrics import fleet_series
 from ringnav.io.outdir import RUN_FILES, locked, staged
+from ringnav.io.timeseries import write_table
 from ringnav.jsonio import dumps
 from ringnav.limits import RunEstimate, check_run
 from ringnav.progress import Progress
@@ -30,8 +32,14 @@ from ringnav.scenarios.build_fleet import build_fleet
 from ringnav.scenarios.engines import FLEET, FLEET_REPLICA, check_engine
 from ringnav.scenarios.loader import Scenario
 
+if TYPE_CHECKING:  # pragma: no cover
+    from ringnav.io.bag import BagSummary
+    from ringnav.io.options import BagOptions
+
 #: The files a fleet run owns in its folder (a rerun removes the stale ones).
-FLEET_FILES: tuple[str, ...] = (*RUN_FILES, "fleet.csv", "robot_*.csv")
+FLEET_FILES: tuple[str, ...] = (
+    *RUN_FILES, "fleet.csv", "fleet.units.json", "robot_*.csv", "robot_*.units.json",
+)  # fmt: skip
 
 #: The fleet replica's metrics beyond the fleet's: contact onsets between the bodies of
 #: two robots (MuJoCo contacts, every pair), and the seconds with at least one.
@@ -100,14 +108,11 @@ def _run_replica(sc: Scenario, progress: Progress | None) -> FleetResult:
     return FleetResult(sc, traj, metrics, ring)
 
 
-def _write_csv(path: Path, columns: dict[str, np.ndarray]) -> None:
-    names = list(columns)
-    data = np.column_stack([np.asarray(columns[k], dtype=np.float64) for k in names])
-    np.savetxt(path, data, delimiter=",", header=",".join(names), comments="", fmt="%.17g")
-
-
 def write_fleet_outputs(result: FleetResult, out: Path, *, figures: bool = True) -> list[Path]:
     """Write ``fleet.csv``, ``robot_<i>.csv``, ``metrics.json``, ``scenario.json`` (and figures).
+
+    Each CSV has its units sidecar beside it (``fleet.units.json``, ``robot_<i>.units.json``,
+    :func:`ringnav.io.timeseries.write_table`), as ``timeseries.csv`` has.
 
     Locked and staged as :func:`ringnav.runner.write_outputs`: a rerun replaces
     every file of the earlier run, an error leaves the folder as it was.
@@ -118,12 +123,10 @@ def write_fleet_outputs(result: FleetResult, out: Path, *, figures: bool = True)
         extra = [k for k in traj.signals if k not in FLEET_SIGNALS]
         if "robots_touched" in traj.signals:  # the replica: pairs in physical contact
             series["contact_pairs"] = np.sum(traj.signals["robots_touched"], axis=0) / 2.0
-        _write_csv(stage / "fleet.csv", series)
-        written = [stage / "fleet.csv"]
+        written = write_table(series, stage / "fleet.csv")
         for i in range(traj.n_robots):
             cols = {"t": traj.t, **{k: traj.signals[k][i] for k in (*FLEET_SIGNALS, *extra)}}
-            _write_csv(stage / f"robot_{i}.csv", cols)
-            written.append(stage / f"robot_{i}.csv")
+            written += write_table(cols, stage / f"robot_{i}.csv")
         record = provenance(result.scenario.values)
         metrics = {**result.metrics, "provenance": record}
         (stage / "metrics.json").write_text(dumps(metrics), "utf-8")
@@ -136,3 +139,20 @@ def write_fleet_outputs(result: FleetResult, out: Path, *, figures: bool = True)
 
             written += save_fleet_figures(result, stage)
     return [out / p.name for p in written]
+
+
+def write_fleet_run_bag(
+    result: FleetResult, path: Path, options: BagOptions | None = None
+) -> BagSummary:
+    """The fleet run as one ROS 2 bag, robot ``i`` under ``/robot_i`` (``ringnav[ros]``).
+
+    :func:`ringnav.io.bag.write_fleet_bag` with each robot's single-run signals, the
+    ring and the scenario.
+    """
+    from ringnav.io.bag import write_fleet_bag
+
+    traj = result.trajectory
+    robots = [traj.robot(i).signals for i in range(traj.n_robots)]
+    return write_fleet_bag(
+        robots, path, ring=result.ring, params=dict(result.scenario.values), options=options
+    )

@@ -2,8 +2,10 @@
 
 A loop built on :func:`ringnav.fleet.coordinate.coordinate` with the fleet
 engine's integration reproduces :func:`ringnav.fleet.simulate.simulate_fleet`
-bit for bit, in a merge (a robot joins, the filter acts). A change to the
-engine's sample that is not made in ``coordinate`` fails here.
+bit for bit, in a merge (a robot joins, the filter acts) and with admission (a
+robot is held outside the ring). The engine calls ``coordinate`` itself; what
+this pins is that the replica's runtime, which integrates the references on its
+own, gets from ``Coordinated`` everything the engine's integration uses.
 """
 
 from __future__ import annotations
@@ -27,6 +29,7 @@ from ringnav.sim.rk4 import rk4_step
     [
         ("fleet-merge", ["sim.t_final=6", "fleet.join_time=0.5"]),
         ("fleet-splay", ["sim.t_final=3", "fleet.coupling=all", "fleet.gain=1.0"]),
+        ("fleet-merge", ["sim.t_final=6", "fleet.hold_gap=1.0"]),
     ],
 )
 def test_a_loop_on_coordinate_is_the_fleet_engine(name: str, sets: list[str]) -> None:
@@ -39,28 +42,30 @@ def test_a_loop_on_coordinate_is_the_fleet_engine(name: str, sets: list[str]) ->
     q, s = setup.q0.copy(), setup.s0.copy()
     order, psi, delta = fleet.slots(s)
     joined_at = np.where(fleet.on_ring(s), -np.inf, np.nan)
+    stage, lead = fleet.admission_start(s)
     cstate = fleet.controller.init((n_rob,))
-    filtered = 0
+    filtered = held = 0
     with np.errstate(all="ignore"):
         for k in range(config.n_steps):
             c = coordinate(
-                fleet, k * dt, q, s, psi=psi, joined_at=joined_at, order=order, delta=delta,
-                cstate=cstate, dt=dt,
+                fleet, k * dt, q, s, psi=psi, joined_at=joined_at, stage=stage, lead=lead,
+                order=order, delta=delta, cstate=cstate, dt=dt,
             )  # fmt: skip
-            psi, joined_at, cstate = c.psi, c.joined_at, c.cstate
+            psi, joined_at, cstate, stage, lead = c.psi, c.joined_at, c.cstate, c.stage, c.lead
             for name_, value in (("v", c.u[:, 0]), ("lambda", c.lam), ("heard", c.heard)):
                 np.testing.assert_array_equal(traj.signals[name_][:, k], value, err_msg=name_)
             np.testing.assert_array_equal(traj.signals["x"][:, k], q[:, 0])
             filtered += int(np.sum(c.changed))
+            held += int(np.sum(c.held))
 
             def rhs(
                 tau: float, z: FloatArray, u: FloatArray = c.u, psi: FloatArray = psi,
-                heard: FloatArray = c.heard,
+                heard: FloatArray = c.heard, admitting: np.ndarray = c.held,
             ) -> FloatArray:  # fmt: skip
                 return np.concatenate(
                     (
                         unicycle_rhs(z[:, :3], u, fleet.disturbance(tau, n_rob)),
-                        fleet.reference_rhs(z[:, 3:], order, delta, psi, heard),
+                        fleet.reference_rhs(z[:, 3:], order, delta, psi, heard, admitting),
                     ),
                     axis=-1,
                 )
@@ -74,3 +79,5 @@ def test_a_loop_on_coordinate_is_the_fleet_engine(name: str, sets: list[str]) ->
     # the comparison covered what the coordination does: re-timing, and joining or filtering
     assert np.ptp(traj.signals["lambda"]) > 0
     assert filtered > 0 or np.ptp(traj.signals["heard"]) > 0
+    if "fleet.hold_gap=1.0" in sets:
+        assert held > 0  # the admission case held a robot

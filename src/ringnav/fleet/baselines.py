@@ -144,13 +144,14 @@ class CircleFleet(Fleet):
     def scales(
         self, s: FloatArray, psi_slots: FloatArray, order: np.ndarray, delta: FloatArray,
         v_r: Any, omega_r: Any, heard: FloatArray | None = None,
+        held: np.ndarray | None = None,
     ) -> FloatArray:  # fmt: skip
-        """No re-timing: ``lambda = 1``."""
+        """No re-timing: ``lambda = 1`` (no admission: the circle fleet is built without it)."""
         return np.ones(s.shape[0])
 
     def reference_rhs(
         self, s: FloatArray, order: np.ndarray, delta: FloatArray, psi_prev: FloatArray,
-        heard: FloatArray | None = None,
+        heard: FloatArray | None = None, held: np.ndarray | None = None,
     ) -> FloatArray:  # fmt: skip
         """Rotation about the centre at ``-sign mu`` rad/s."""
         r = self.ring
@@ -375,7 +376,7 @@ def method_setup(
     if method == "uncoordinated":
         return replace(fleet, gain=0.0), s0
     circle = CircleFleet(**{f.name: getattr(fleet, f.name) for f in fields(fleet)})
-    circle = replace(circle, gain=0.0)
+    circle = replace(circle, gain=0.0, hold_gap=0.0)  # a circle point is never held
     if method == "circle-splay":
         _, psi = splay_phases(fleet, q0)
         return circle, ring_points(ring, psi)

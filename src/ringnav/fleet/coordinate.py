@@ -9,7 +9,8 @@ built on it reproduces the fleet engine bit for bit. Given the poses ``q`` and
 the oscillator states ``s`` at ``t`` it
 
 1. updates the join bookkeeping (the weights with which the robots are heard, and
-   who joins now) and the continuous slot phases,
+   who joins now), the continuous slot phases and the admission stages
+   (:meth:`~ringnav.fleet.model.Fleet.admit`: who is held outside the ring),
 2. evaluates each reference re-timed by its ``lambda_i``
    (:meth:`~ringnav.fleet.model.Fleet.scales`),
 3. computes the errors (22) and the law (any
@@ -25,7 +26,7 @@ from typing import Any
 import numpy as np
 
 from ringnav.controllers.errors import body_frame_errors
-from ringnav.fleet.model import Fleet
+from ringnav.fleet.model import HOLD, Fleet
 from ringnav.fleet.phase import join_weights
 from ringnav.references.base import FloatArray, ReferenceSignals
 
@@ -35,8 +36,10 @@ class Coordinated:
     """What one sample of :func:`coordinate` decided (arrays in robot order).
 
     ``heard`` the join weights, ``psi`` the slot phases (slot order), ``joined_at``
-    when each robot joined (NaN: not yet), ``lam`` the time scalings, ``sig`` the
-    re-timed reference signals, ``e`` the errors (22) on the given poses,
+    when each robot joined (NaN: not yet), ``stage``/``lead`` the admission
+    stages and leads (:meth:`~ringnav.fleet.model.Fleet.admit`), ``held`` who is
+    held (its reference stands still: pass it to ``reference_rhs``), ``lam`` the
+    time scalings, ``sig`` the re-timed reference signals, ``e`` the errors (22) on the given poses,
     ``u_nom`` the law's inputs within the robots' limits, ``u`` the filtered
     inputs, ``changed``/``infeasible`` the filter's flags and ``cstate`` the law's
     state for the next sample.
@@ -45,6 +48,9 @@ class Coordinated:
     heard: FloatArray
     psi: FloatArray
     joined_at: FloatArray
+    stage: np.ndarray
+    lead: FloatArray
+    held: np.ndarray
     lam: FloatArray
     sig: ReferenceSignals
     e: FloatArray
@@ -63,6 +69,8 @@ def coordinate(
     *,
     psi: FloatArray,
     joined_at: FloatArray,
+    stage: np.ndarray,
+    lead: FloatArray,
     order: np.ndarray,
     delta: FloatArray,
     cstate: Any,
@@ -71,6 +79,8 @@ def coordinate(
     """The fleet's decision at ``t`` for poses ``q`` ``(N, 3)``, oscillator states ``s`` ``(N, 2)``.
 
     ``psi`` are the previous slot phases, ``joined_at`` the join times so far,
+    ``stage``/``lead`` the admission state so far (start:
+    :meth:`~ringnav.fleet.model.Fleet.admission_start`),
     ``order``/``delta`` the slots and offsets of :meth:`~ringnav.fleet.model.Fleet.slots`,
     ``cstate`` the law's state and ``dt`` the sample period, s.
     """
@@ -80,8 +90,10 @@ def coordinate(
     if np.any(joining):
         joined_at = np.where(joining, t, joined_at)
         heard = join_weights(t, joined_at, fleet.join_time)
+    stage, lead = fleet.admit(s, order, psi, delta, heard, stage, lead)
+    held = stage == HOLD
     x_r, y_r, theta_r, v_r0, omega_r0 = fleet.oscillator_signals(s)
-    lam = fleet.scales(s, psi, order, delta, v_r0, omega_r0, heard)
+    lam = fleet.scales(s, psi, order, delta, v_r0, omega_r0, heard, held)
     sig = ReferenceSignals(
         x_r=np.asarray(x_r), y_r=np.asarray(y_r), theta_r=np.asarray(theta_r),
         v_r=np.asarray(lam * v_r0), omega_r=np.asarray(lam * omega_r0),
@@ -95,6 +107,6 @@ def coordinate(
     else:
         u, changed, infeasible = u_nom, np.zeros(n_rob, bool), np.zeros(n_rob, bool)
     return Coordinated(
-        heard=heard, psi=psi, joined_at=joined_at, lam=lam, sig=sig, e=e, u_nom=u_nom, u=u,
-        changed=changed, infeasible=infeasible, cstate=cstate,
+        heard=heard, psi=psi, joined_at=joined_at, stage=stage, lead=lead, held=held, lam=lam,
+        sig=sig, e=e, u_nom=u_nom, u=u, changed=changed, infeasible=infeasible, cstate=cstate,
     )  # fmt: skip

@@ -18,13 +18,13 @@ from typing import Any
 import numpy as np
 
 from ringnav.angles import nearest_turn, wrap
-from ringnav.controllers.errors import E1, E2, E3, body_frame_errors
+from ringnav.controllers.errors import E1, E2, E3
 from ringnav.errors import ConfigError
+from ringnav.fleet.coordinate import coordinate
 from ringnav.fleet.model import Fleet
-from ringnav.fleet.phase import join_weights
 from ringnav.plants.unicycle import THETA, X, Y, unicycle_rhs
 from ringnav.progress import Progress
-from ringnav.references.base import FloatArray, ReferenceSignals
+from ringnav.references.base import FloatArray
 from ringnav.sim.loop import SimConfig
 from ringnav.sim.rk4 import rk4_step
 from ringnav.sim.trajectory import SIGNALS, STATUS_DIVERGED, STATUS_OK, Trajectory
@@ -138,28 +138,17 @@ def _run(
     status, message = STATUS_OK, "completed"
     # A reference that starts on the ring is heard from the start; the others join later.
     joined_at = np.where(fleet.on_ring(s), -np.inf, np.nan)
+    stage, lead = fleet.admission_start(s)
 
     for k in range(n + 1):
         t = k * dt
-        heard = join_weights(t, joined_at, fleet.join_time)
-        psi = fleet.rewind(fleet.phases(s, order, psi), delta, heard[order])
-        joining = np.isnan(joined_at) & fleet.may_join(s, order, psi, delta, heard)
-        if np.any(joining):
-            joined_at = np.where(joining, t, joined_at)
-            heard = join_weights(t, joined_at, fleet.join_time)
-        x_r, y_r, theta_r, v_r0, omega_r0 = fleet.oscillator_signals(s)
-        lam = fleet.scales(s, psi, order, delta, v_r0, omega_r0, heard)
-        sig = ReferenceSignals(
-            x_r=np.asarray(x_r), y_r=np.asarray(y_r), theta_r=np.asarray(theta_r),
-            v_r=np.asarray(lam * v_r0), omega_r=np.asarray(lam * omega_r0),
+        c = coordinate(
+            fleet, t, q, s, psi=psi, joined_at=joined_at, stage=stage, lead=lead, order=order,
+            delta=delta, cstate=cstate, dt=dt,
         )  # fmt: skip
-        e = body_frame_errors(q, sig.x_r, sig.y_r, sig.theta_r)
-        u_law, cstate = ctrl.step(q, e, sig, dt, cstate)
-        u_nom = fleet.limit(u_law)
-        if safety is not None:
-            u, changed, infeasible = safety.apply(q, u_nom)
-        else:
-            u, changed, infeasible = u_nom, np.zeros(n_rob, bool), np.zeros(n_rob, bool)
+        psi, joined_at, stage, lead, cstate = c.psi, c.joined_at, c.stage, c.lead, c.cstate
+        sig, e, lam, u_nom, u, heard, held = c.sig, c.e, c.lam, c.u_nom, c.u, c.heard, c.held
+        changed, infeasible = c.changed, c.infeasible
         d = fleet.disturbance(t, n_rob)
         theta_c = nearest_turn(q[:, THETA], theta_prev)
         theta_r_c = sig.theta_r if theta_r_prev is None else nearest_turn(sig.theta_r, theta_r_prev)
@@ -186,12 +175,12 @@ def _run(
 
         def rhs(
             tau: float, z: FloatArray, u: FloatArray = u, psi: FloatArray = psi,
-            heard: FloatArray = heard,
+            heard: FloatArray = heard, held: np.ndarray = held,
         ) -> FloatArray:  # fmt: skip
             return np.concatenate(
                 (
                     unicycle_rhs(z[:, :3], u, fleet.disturbance(tau, n_rob)),
-                    fleet.reference_rhs(z[:, 3:], order, delta, psi, heard),
+                    fleet.reference_rhs(z[:, 3:], order, delta, psi, heard, held),
                 ),
                 axis=-1,
             )

@@ -164,6 +164,7 @@ def run_fleet_runtime(
     out = {name: np.full((n_rob, n + 1), np.nan) for name in names}
     order, psi, delta = fleet.slots(s)
     joined_at = np.where(fleet.on_ring(s), -np.inf, np.nan)
+    stage, lead = fleet.admission_start(s)
     cstate = ctrl.init((n_rob,))
     prev_u = np.zeros((n_rob, 2))
     stale_since: list[float | None] = [None] * n_rob
@@ -184,10 +185,11 @@ def run_fleet_runtime(
         age = np.array([now - e.t_pose for e in est])
         with np.errstate(all="ignore"):  # a runaway reference is caught below
             c = coordinate(
-                fleet, t, q_hat, s, psi=psi, joined_at=joined_at, order=order, delta=delta,
-                cstate=cstate, dt=dt,
+                fleet, t, q_hat, s, psi=psi, joined_at=joined_at, stage=stage, lead=lead,
+                order=order, delta=delta, cstate=cstate, dt=dt,
             )  # fmt: skip
         psi, joined_at, cstate, sig = c.psi, c.joined_at, c.cstate, c.sig
+        stage, lead = c.stage, c.lead
         if not (np.all(np.isfinite(s)) and np.all(np.hypot(sig.x_r, sig.y_r) < 1e6)):
             status = STATUS_DIVERGED
             message = f"reference state non-finite or beyond 1e6 m at t = {t:g} s"
@@ -261,8 +263,8 @@ def run_fleet_runtime(
         go = np.where(held & config.hold_reference, 0.0, 1.0)[:, None]
 
         def rhs(tau: float, z: FloatArray, psi: FloatArray = psi, heard: FloatArray = c.heard,
-                go: FloatArray = go) -> FloatArray:  # fmt: skip
-            return np.asarray(go * fleet.reference_rhs(z, order, delta, psi, heard))
+                admitting: np.ndarray = c.held, go: FloatArray = go) -> FloatArray:  # fmt: skip
+            return np.asarray(go * fleet.reference_rhs(z, order, delta, psi, heard, admitting))
 
         with np.errstate(all="ignore"):  # a runaway reference is stopped at the next sample
             for j in range(sub):

@@ -181,6 +181,7 @@ def _fleet(sc: Scenario, cfg: FleetSection, vdp: VanDerPol) -> Fleet:
         join_band=cfg.join_band,
         join_phase=cfg.join_phase,
         join_time=cfg.join_time,
+        hold_gap=cfg.hold_gap,
     )
 
 
