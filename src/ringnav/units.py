@@ -78,8 +78,7 @@ _SIGNALS = {
     "heard": "1",  # the weight with which the others hear the robot's phase
     "max_gap_error_deg": "degree",
     "max_ref_gap_error_deg": "degree",
-    "min_distance": "m",
-    "filtered_robots": "1",
+    "filtered_robots": "1",  # (and min_distance, m: with the episode metrics below)
     # events.csv: the time of an event and what it is.
     "kind": TEXT,
 }
@@ -165,15 +164,12 @@ _TABLES = {
 
 _FLEET_BASELINES = {
     # ringnav.fleet.baselines.BASELINE_METRIC_KEYS beyond METRIC_KEYS, and the episode
-    # columns of `ringnav study fleet-baselines` (ringnav.studies.fleet_baselines).
-    "collisions": "1",
-    "min_distance": "m",
-    "time_to_spacing": "s",
-    "final_max_gap_error_deg": "degree",
+    # columns of `ringnav study fleet-baselines` (ringnav.studies.fleet_baselines);
+    # collisions, min_distance, time_to_spacing, final_max_gap_error_deg and
+    # filter_activity are the fleet kernel's episode metrics (above).
     "entry_overshoot": "m",
     "peak_slowdown": "m/s",
     "peak_deceleration": "m/s^2",
-    "filter_activity": "1",
     "scenario": TEXT,
     "n_robots": "1",
     "start_seed": "1",

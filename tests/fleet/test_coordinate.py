@@ -29,7 +29,7 @@ from ringnav.sim.rk4 import rk4_step
     [
         ("fleet-merge", ["sim.t_final=6", "fleet.join_time=0.5"]),
         ("fleet-splay", ["sim.t_final=3", "fleet.coupling=all", "fleet.gain=1.0"]),
-        ("fleet-merge", ["sim.t_final=6", "fleet.hold_gap=1.0"]),
+        ("fleet-50", ["sim.t_final=10", "fleet.n=6"]),  # admission: hold_gap = 1 m
     ],
 )
 def test_a_loop_on_coordinate_is_the_fleet_engine(name: str, sets: list[str]) -> None:
@@ -79,5 +79,5 @@ def test_a_loop_on_coordinate_is_the_fleet_engine(name: str, sets: list[str]) ->
     # the comparison covered what the coordination does: re-timing, and joining or filtering
     assert np.ptp(traj.signals["lambda"]) > 0
     assert filtered > 0 or np.ptp(traj.signals["heard"]) > 0
-    if "fleet.hold_gap=1.0" in sets:
+    if name == "fleet-50":
         assert held > 0  # the admission case held a robot

@@ -156,3 +156,6 @@ def test_refuses_what_it_does_not_model() -> None:
     setup = build_fleet(load_scenario("fleet-splay"))
     with pytest.raises(ConfigError, match=r"sim\.method"):
         record_episode(pack_episode(setup.fleet, setup.q0, setup.s0), build_sim(sc))
+    held = build_fleet(load_scenario("fleet-50", ["fleet.n=4"]))  # admission: hold_gap = 1 m
+    with pytest.raises(ConfigError, match=r"fleet\.hold_gap: = 1.0 m: .*does not model admission"):
+        pack_episode(held.fleet, held.q0, held.s0)

@@ -109,6 +109,11 @@ def pack_episode(fleet: Fleet, q0: FloatArray, s0: FloatArray) -> Episode:
             f"the compiled fleet kernel models the law (26)-(27) without the drift observer "
             f"(got {type(ctrl).__name__}); set it to 0 or run the fleet with `ringnav run`",
         )
+    if fleet.hold_gap > 0.0:
+        raise ConfigError(
+            "fleet.hold_gap", f"= {fleet.hold_gap} m: the compiled fleet kernel does not model "
+            "admission; set it to 0 or run the fleet with `ringnav run`",
+        )  # fmt: skip
     safety = fleet.safety
     if safety is not None and (
         safety.v_limit != fleet.v_limit or safety.omega_limit != fleet.omega_limit
