@@ -33,12 +33,12 @@ def test_more_robots_than_fit_names_n_and_rho() -> None:
     assert str(err).startswith("fleet.n: 30 robots 0.5 m apart")
 
 
-def test_a_margin_that_leaves_no_room_on_the_ring_names_the_margin() -> None:
+def test_a_margin_that_leaves_no_room_on_the_ring_is_named_in_the_line() -> None:
     # 5 footprints fit on the ring (5 x 0.3 m < 12.6 m); with a 5 m margin they do not
     err = _refusal(["fleet.margin=5"])
-    assert err.field == "fleet.margin"
-    assert "infeasible" in str(err)
-    assert "at most 1 fit" in str(err)
+    assert err.field == "fleet.n"
+    assert "fleet.margin 5.0 m" in str(err)
+    assert "at most 1 fit (fewer robots, a smaller fleet.margin" in str(err)
 
 
 def test_overlapping_starts() -> None:

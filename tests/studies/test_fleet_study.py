@@ -33,7 +33,7 @@ def test_study_writes_its_table_and_refuses_a_fleet_that_does_not_fit(tmp_path: 
     assert float(two["min_min_distance"]) >= 0.3  # above twice the robot radius
     assert thirty["episodes_run"] == "0"  # 30 x 0.5 m > 2 pi 2 m
     md = (out / "fleet_study.md").read_text("utf-8")
-    assert "does not fit: fleet.n: = 30 robots" in md
+    assert "does not fit: fleet.n: 30 robots 0.5 m apart" in md
     assert "at most 25 fit" in md
     assert (out / "sweep" / "results.parquet").is_file()
     # A rerun resumes: every chunk verified, the same table.

@@ -47,20 +47,12 @@ def check_fits(cfg: FleetSection, ring: Ring) -> None:
     circumference = 2.0 * math.pi * ring.rho
     if cfg.n * d > circumference:
         fits = int(circumference // d)
-        need = (
-            f"{cfg.n} robots {d:.3g} m apart (2 (fleet.radius + fleet.margin)) need "
-            f"{cfg.n * d:.3g} m of ring, more than its circumference 2 pi reference.rho = "
-            f"{circumference:.3g} m"
-        )
-        if cfg.margin > 0.0 and cfg.n * 2.0 * cfg.radius <= circumference:
-            # the footprints alone fit: it is the margin that does not
-            raise ConfigError(
-                "fleet.margin", f"= {cfg.margin} m makes the target spacing infeasible: {need}; "
-                f"at most {fits} fit (a smaller margin, fewer robots or a larger reference.rho)",
-            )  # fmt: skip
         raise ConfigError(
-            "fleet.n", f"{need}; at most {fits} fit (fewer robots or a larger reference.rho)"
-        )
+            "fleet.n", f"{cfg.n} robots {d:.3g} m apart (2 (fleet.radius {cfg.radius} m + "
+            f"fleet.margin {cfg.margin} m)) need {cfg.n * d:.3g} m of ring, more than its "
+            f"circumference 2 pi reference.rho = {circumference:.3g} m; at most {fits} fit "
+            "(fewer robots, a smaller fleet.margin or a larger reference.rho)",
+        )  # fmt: skip
     gaps = cfg.gaps if cfg.spacing == "gaps" else (2.0 * math.pi / cfg.n,) * cfg.n
     if cfg.n < 2:
         return
