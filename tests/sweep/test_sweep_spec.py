@@ -4,6 +4,7 @@ fingerprint, the shipped examples and `--replay` (the sweep extra only writes th
 from __future__ import annotations
 
 import tomllib
+import tracemalloc
 from pathlib import Path
 
 import pytest
@@ -143,6 +144,12 @@ def test_fingerprint_covers_every_file_the_base_inherits_from(tmp_path: Path) ->
     ("grid", "field"),
     [
         ('"robot.x0" = {start = -2, stop = 2, num = 1000000000}', "grid.robot.x0.num"),
+        # an axis is bounded by itself: with an empty axis after it the sweep has 0 runs,
+        # and the 1e9 points were once made (8 GB) before that axis was read
+        (
+            '"robot.x0" = {start = -2, stop = 2, num = 1000000000}\n"robot.y0" = {values = []}',
+            "grid.robot.x0.num",
+        ),
         (
             '"robot.x0" = {start = -2, stop = 2, num = 100000}\n'
             '"robot.y0" = {start = -2, stop = 2, num = 100000}\n'
@@ -158,7 +165,13 @@ def test_huge_sweeps_are_refused_before_anything_is_allocated(
 ) -> None:
     spec = tmp_path / "huge.toml"
     spec.write_text(f'[sweep]\nbase = "fig2"\nset = ["sim.t_final=1"]\n[grid]\n{grid}\n')
-    assert main(["sweep", str(spec), "--out", str(tmp_path / "o")]) == 2
+    tracemalloc.start()  # numpy reports its arrays to tracemalloc
+    try:
+        assert main(["sweep", str(spec), "--out", str(tmp_path / "o")]) == 2
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert peak < 64 * 2**20
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1
     assert err[0].startswith(f"ringnav: error: {field}: the sweep has ")

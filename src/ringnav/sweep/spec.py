@@ -352,6 +352,7 @@ def _grid_axis(name: str, v: Any) -> GridAxis:
     num = v["num"]
     if isinstance(num, bool) or not isinstance(num, int) or num < 1:
         raise ConfigError(f"{where}.num", f"must be an integer >= 1, got {num!r}")
+    check_runs(f"{where}.num", num)  # before the axis is made: one axis alone may not exceed it
     start = key_for(name).parse(f"{where}.start", v["start"])
     stop = key_for(name).parse(f"{where}.stop", v["stop"])
     if not isinstance(start, float) or not isinstance(stop, float):
