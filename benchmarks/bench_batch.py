@@ -27,6 +27,7 @@ from pathlib import Path
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from machine import cpu_model
 from ringnav.batch import pack, simulate_batch
 from ringnav.batch.layout import N_FINAL, N_METRICS
 from ringnav.batch.scalar import run_members_python
@@ -253,12 +254,7 @@ def sweep_memory(text: str) -> tuple[float, float]:
 
 
 def machine() -> list[str]:
-    model = "unknown"
-    with open("/proc/cpuinfo", encoding="utf-8") as fh:
-        for line in fh:
-            if line.startswith("model name"):
-                model = line.split(":", 1)[1].strip()
-                break
+    model = cpu_model()
     pk = ("numpy", "scipy", "numba", "llvmlite", "pyarrow", "dask")
     vers = ", ".join(f"{p} {md.version(p)}" for p in pk if _has(p))
     return [

@@ -22,19 +22,13 @@ import time
 from importlib import metadata
 from pathlib import Path
 
+from machine import cpu_model
 from ringnav.benchmark import BenchmarkConfig, benchmark
 
 
 def machine() -> list[str]:
     """nproc, CPU model, Python and package versions."""
-    cpu = "unknown"
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
+    cpu = cpu_model()
     pkgs = ", ".join(
         f"{p} {metadata.version(p)}" for p in ("ringnav", "numpy", "scipy", "matplotlib")
     )

@@ -39,6 +39,7 @@ from typing import Any
 
 import numpy as np
 
+from machine import cpu_model
 from ringnav.explore.model import Explorer, run_view
 from ringnav.explore.probe import POINT_JS
 
@@ -168,11 +169,7 @@ def browser_latencies(drags: int, typing: int) -> tuple[Pairs, Pairs, str]:
 
 
 def machine(chromium: str) -> list[str]:
-    model = "unknown"
-    with open("/proc/cpuinfo", encoding="utf-8") as fh:
-        model = next(
-            (ln.split(":", 1)[1].strip() for ln in fh if ln.startswith("model name")), model
-        )
+    model = cpu_model()
     vers = ", ".join(f"{p} {md.version(p)}" for p in ("numpy", "numba", "bokeh", "playwright"))
     return [
         f"- CPU: {model}, nproc = {os.cpu_count()}; load average while measured "

@@ -15,6 +15,7 @@ import time
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
+from machine import cpu_model
 from ringnav.io.bag import BagOptions, write_run_bag
 from ringnav.runner import RunResult, run
 from ringnav.scenarios.loader import load_scenario
@@ -48,13 +49,6 @@ def mujoco_row(result: RunResult, tmp: Path, repeat: int) -> tuple[str, int, flo
         return (f"GIF (MuJoCo): not made: {exc}", 0, float("nan"), 0)
     label = f"GIF (MuJoCo, MUJOCO_GL={os.environ.get('MUJOCO_GL')}), {anim.frames} frames"
     return (label, anim.frames, best, gif.stat().st_size)
-
-
-def cpu_model() -> str:
-    for line in Path("/proc/cpuinfo").read_text().splitlines():
-        if line.startswith("model name"):
-            return line.split(":", 1)[1].strip()
-    return platform.processor() or "unknown"
 
 
 def main() -> None:

@@ -35,6 +35,7 @@ import numpy as np
 import scipy
 from scipy.integrate import solve_ivp
 
+from machine import cpu_model
 from ringnav.scenarios.build import build_loop, build_sim
 from ringnav.scenarios.loader import load_scenario
 from ringnav.sim.filippov import continuous_rhs, simulate_filippov
@@ -300,14 +301,7 @@ def plot(points: list[Point], traces: dict, out_dir: Path, limit: float) -> None
 
 
 def machine() -> str:
-    cpu = "unknown"
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
+    cpu = cpu_model()
     import os
 
     return (

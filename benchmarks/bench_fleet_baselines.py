@@ -23,19 +23,13 @@ import time
 from importlib import metadata
 from pathlib import Path
 
+from machine import cpu_model
 from ringnav.studies.fleet_baselines import merge_slowdowns, run_study
 
 
 def machine() -> list[str]:
     """nproc, CPU model, load average, Python and package versions."""
-    cpu = "unknown"
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
+    cpu = cpu_model()
     pkgs = ", ".join(f"{p} {metadata.version(p)}" for p in ("ringnav", "numpy", "scipy"))
     load = ", ".join(f"{x:.1f}" for x in os.getloadavg())
     return [

@@ -37,6 +37,8 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from machine import cpu_model
+
 #: The N = 5 case: the bundled scenario with seeded starts around the ring.
 FIVE = ["fleet.n=5", "fleet.starts=[]", "fleet.start_annulus=[0.3, 1.5]", "fleet.start_seed=1"]
 #: Two robots told they are 5 cm in radius, no filter, a 0.22 rad target gap (15 cm on
@@ -51,16 +53,6 @@ TOO_SMALL = [
     "fleet.margin=0",
     "fleet.gain=0.5",
 ]
-
-
-def _cpu_model() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown"
 
 
 def _best(fn: Callable[[], tuple[float, Any]], repeat: int) -> tuple[float, float, float, Any]:
@@ -177,7 +169,7 @@ def main() -> None:
     lines += [
         "",
         "Machine: "
-        f"{os.cpu_count()} CPUs (nproc), {_cpu_model()}; Python {platform.python_version()}, "
+        f"{os.cpu_count()} CPUs (nproc), {cpu_model()}; Python {platform.python_version()}, "
         f"numpy {np.__version__}, mujoco {mujoco.__version__}, ringnav {ringnav.__version__}; "
         f"load average {os.getloadavg()[0]:.1f} at the end.",
         "",

@@ -29,15 +29,7 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
-
-def _cpu_model() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown"
+from machine import cpu_model
 
 
 def _best(fn: Callable[[], float], repeat: int) -> tuple[float, float, float]:
@@ -126,7 +118,7 @@ def main() -> None:
     lines += [
         "",
         "Machine: "
-        f"{os.cpu_count()} CPUs (nproc), {_cpu_model()}; Python {platform.python_version()}, "
+        f"{os.cpu_count()} CPUs (nproc), {cpu_model()}; Python {platform.python_version()}, "
         f"numpy {np.__version__}, mujoco {mujoco.__version__}, ringnav {ringnav.__version__}.",
         "",
     ]

@@ -35,6 +35,7 @@ from pathlib import Path
 
 import numpy as np
 
+from machine import cpu_model
 from ringnav.ros2.contract import parse_attachment, topic_keyexpr
 from ringnav.ros2.transport import Ros2Session, TransportConfig
 
@@ -43,16 +44,6 @@ def _port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         return int(s.getsockname()[1])
-
-
-def _cpu_model() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown"
 
 
 def _spawn(*args: str) -> subprocess.Popen[bytes]:
@@ -159,7 +150,7 @@ def main() -> None:
         "odometry-to-command age includes the phase between the robot's 100 Hz odometry",
         "and the node's 50 Hz loop (up to 10 ms by construction) and the node's own work.",
         "",
-        f"Machine: {_cpu_model()}, {os.cpu_count()} logical CPUs (shared with other jobs:",
+        f"Machine: {cpu_model()}, {os.cpu_count()} logical CPUs (shared with other jobs:",
         f"1-minute load average {load_before:.1f} before the run, {load_after:.1f} after),",
         f"Python {platform.python_version()}, {platform.system()} {platform.release()}.",
         "On a loaded machine the tail (p99, max) is the scheduler's, not the loop's.",

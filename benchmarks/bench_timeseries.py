@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 import pyarrow
 
+from machine import cpu_model
 from ringnav.io.timeseries import (
     read_timeseries,
     read_timeseries_parquet,
@@ -38,13 +39,6 @@ def best(repeat: int, call: Callable[[], object]) -> float:
         call()
         times.append(time.perf_counter() - t0)
     return min(times)
-
-
-def cpu_model() -> str:
-    for line in Path("/proc/cpuinfo").read_text().splitlines():
-        if line.startswith("model name"):
-            return line.split(":", 1)[1].strip()
-    return "unknown"
 
 
 def main() -> None:
