@@ -33,7 +33,8 @@ def test_study_writes_its_table_and_refuses_a_fleet_that_does_not_fit(tmp_path: 
     assert float(two["min_min_distance"]) >= 0.3  # above twice the robot radius
     assert thirty["episodes_run"] == "0"  # 30 x 0.5 m > 2 pi 2 m
     md = (out / "fleet_study.md").read_text("utf-8")
-    assert "does not fit: fleet.n: = 30 robots" in md
+    # the footprints fit (30 x 0.3 m), the margin does not: the refusal names it
+    assert "does not fit: fleet.margin: = 0.1 m makes the target spacing infeasible" in md
     assert "at most 25 fit" in md
     assert (out / "sweep" / "results.parquet").is_file()
     # A rerun resumes: every chunk verified, the same table.
