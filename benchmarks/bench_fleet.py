@@ -27,14 +27,14 @@ from ringnav.fleet.batch import pack_episode, simulate_episodes
 from ringnav.scenarios.build import build_sim
 from ringnav.scenarios.build_fleet import build_fleet
 from ringnav.scenarios.loader import load_scenario
-from ringnav.studies.fleet import EPISODES, SIZES, horizon, run_study
+from ringnav.studies.fleet import BASE, EPISODES, SIZES, horizon, run_study
 
 HERE = Path(__file__).resolve().parent
 
 
 def warm_up() -> None:
     """Compile the fleet kernel (or load its cache) outside the timing."""
-    sc = load_scenario("fleet-splay", ["sim.t_final=0.1", "fleet.n=2"])
+    sc = load_scenario(BASE, ["sim.t_final=0.1", "fleet.n=2"])
     setup = build_fleet(sc)
     simulate_episodes([pack_episode(setup.fleet, setup.q0, setup.s0)], build_sim(sc))
 
@@ -59,7 +59,8 @@ def main() -> None:
             full = wall * EPISODES / args.episodes
             rows.append(f"| {n} | {args.episodes} | {wall:.1f} s | {full / 60:.1f} min |")
             print(rows[-1], flush=True)
-    mu = float(load_scenario("fleet-splay").get("reference.mu"))
+    base = load_scenario(BASE)
+    mu = float(base.get("reference.mu"))
     load = os.getloadavg()
     full_total = total * EPISODES / args.episodes
     lines = [
@@ -69,8 +70,10 @@ def main() -> None:
         "",
         f"- command: `python benchmarks/bench_fleet.py --episodes {args.episodes}` "
         f"(each size run as `ringnav study fleet --episodes {args.episodes} --n N`, in-process)",
-        f"- base `fleet-splay` (rho = 2 m, starts 0.6-6 m from the centre, neighbours, "
-        f"filter on), {horizon(mu):g} s per episode at dt = 10 ms",
+        f"- base `{BASE}` (`fleet-splay`: rho = 2 m, starts 0.6-6 m from the centre, "
+        f"neighbours, filter on; with eps = {base.get('reference.eps'):g} and barrier rate "
+        f"{base.get('fleet.barrier_rate'):g} 1/s), "
+        f"{horizon(mu):g} s per episode at dt = 10 ms",
         f"- machine: {os.cpu_count()} cores ({platform.processor() or platform.machine()}), "
         f"numba {numba.__version__} with {numba.get_num_threads()} threads, "
         f"Python {platform.python_version()}",

@@ -14,7 +14,15 @@ pytest.importorskip("numba")
 
 from ringnav.cli import main  # noqa: E402
 from ringnav.errors import ConfigError  # noqa: E402
-from ringnav.studies.fleet import SUMMARY_COLUMNS, horizon, study_spec, summarize  # noqa: E402
+from ringnav.scenarios.loader import load_scenario  # noqa: E402
+from ringnav.studies.fleet import (  # noqa: E402
+    BASE,
+    LAPS,
+    SUMMARY_COLUMNS,
+    horizon,
+    study_spec,
+    summarize,
+)
 from ringnav.sweep.chunks import run_chunk  # noqa: E402
 from ringnav.sweep.spec import parse_spec, replay_command  # noqa: E402
 
@@ -53,7 +61,7 @@ def test_each_run_is_the_episode_of_its_seed() -> None:
     assert list(cols["status"]) == ["ok", "ok"]
     seed = int(cols["seed"][1])
     alone = parse_spec(
-        {"sweep": {"base": "fleet-splay", "set": [f"sim.t_final={horizon(0.5)!r}", "fleet.n=3"]},
+        {"sweep": {"base": BASE, "set": [f"sim.t_final={horizon(0.5)!r}", "fleet.n=3"]},
          "grid": {"fleet.start_seed": {"values": [seed]}}}
     )  # fmt: skip
     one = run_chunk(alone, 0)
@@ -62,6 +70,48 @@ def test_each_run_is_the_episode_of_its_seed() -> None:
     # ... and `--replay` gives the `ringnav run` command of that episode.
     command = replay_command(spec, {"fleet.n": float(cols["fleet.n"][1])}, seed)
     assert f"--set fleet.n=3 --set fleet.start_seed={seed} " in command
+
+
+def test_the_base_is_fleet_splay_with_a_smaller_eps_and_a_faster_barrier() -> None:
+    study, splay = load_scenario(BASE), load_scenario("fleet-splay")
+    differ = {
+        k for k in set(study.values) | set(splay.values)
+        if k.split(".")[0] != "scenario" and study.values.get(k) != splay.values.get(k)
+    }  # fmt: skip
+    assert differ == {"reference.eps", "fleet.barrier_rate"}
+    assert study.get("reference.eps") < splay.get("reference.eps")
+    assert study.get("fleet.barrier_rate") > splay.get("fleet.barrier_rate")
+
+
+def _variant(tmp_path: Path, text: str) -> str:
+    path = tmp_path / "variant.toml"
+    path.write_text(f'[scenario]\nbase = "{BASE}"\n{text}', encoding="utf-8")
+    return str(path)
+
+
+def _time_to_spacing(base: str, n: int, episodes: int) -> np.ndarray:
+    cols = run_chunk(study_spec(episodes=episodes, sizes=(n,), base=base), 0)
+    assert not np.any(cols["collisions"])
+    return np.asarray(cols["time_to_spacing"], dtype=np.float64)
+
+
+def test_far_starts_reach_the_ring_in_time_with_the_study_eps(tmp_path: Path) -> None:
+    """The study's first 8 episodes of 5 robots all space within 3 laps; with fleet-splay's
+    eps = 0.8 the approach from the far starts is slower and some do not."""
+    laps = LAPS * 2.0 * math.pi / 0.5
+    assert np.all(_time_to_spacing(BASE, 5, 8) <= laps)
+    slow = _time_to_spacing(_variant(tmp_path, "[reference]\neps = 0.8\n"), 5, 8)
+    assert not np.all(slow <= laps)
+
+
+def test_a_crowded_ring_needs_the_study_barrier_rate(tmp_path: Path) -> None:
+    """20 robots on the 2 m ring: with the study's barrier rate the first 4 episodes space
+    within 3 laps; with fleet-splay's 3 1/s the filter lets no robot close in fast enough
+    and none does."""
+    laps = LAPS * 2.0 * math.pi / 0.5
+    assert np.all(_time_to_spacing(BASE, 20, 4) <= laps)
+    jam = _time_to_spacing(_variant(tmp_path, "[fleet]\nbarrier_rate = 3.0\n"), 20, 4)
+    assert not np.any(jam <= laps)
 
 
 def test_summary_counts() -> None:

@@ -1,6 +1,6 @@
 """Fleets at scale: seeded episodes of the compiled fleet kernel for each fleet size N.
 
-A sweep (:mod:`ringnav.sweep`) of ``fleet-splay`` (or another fleet scenario) with
+A sweep (:mod:`ringnav.sweep`) of :data:`BASE` (or another fleet scenario) with
 ``fleet.n`` on a grid and ``episodes`` draws per size: each run is one episode,
 its seed the episode's ``fleet.start_seed`` (seeded random starts in the annulus of
 the scenario), run by the compiled fleet kernel (:mod:`ringnav.fleet.batch`),
@@ -33,6 +33,11 @@ from ringnav.scenarios.loader import load_scenario
 from ringnav.studies.tables import write_csv
 from ringnav.sweep.spec import GridAxis, SweepSpec
 
+#: The study's base scenario: ``fleet-splay`` (rho = 2 m, starts 0.6-6 m from the centre,
+#: ring neighbours, the filter on) with ``reference.eps = 0.15`` (the approach from the far
+#: starts takes time proportional to eps) and ``fleet.barrier_rate = 30`` (a crowded ring jams
+#: when the filter lets robots close in more slowly than the ring speed); docs/FLEET.md, At scale.
+BASE = "fleet-study"
 #: The fleet sizes and episodes per size of the full study.
 SIZES: tuple[int, ...] = (2, 5, 10, 20, 50)
 EPISODES = 10_000
@@ -63,7 +68,7 @@ def horizon(mu: float) -> float:
 
 
 def study_spec(
-    *, episodes: int = EPISODES, sizes: Sequence[int] = SIZES, base: str = "fleet-splay"
+    *, episodes: int = EPISODES, sizes: Sequence[int] = SIZES, base: str = BASE
 ) -> SweepSpec:
     """The study's sweep: ``fleet.n`` over ``sizes``, ``episodes`` seeded episodes each."""
     if episodes < 1:
@@ -140,7 +145,7 @@ def run_study(
     *,
     episodes: int = EPISODES,
     sizes: Sequence[int] = SIZES,
-    base: str = "fleet-splay",
+    base: str = BASE,
     workers: int = 1,
     scheduler: str | None = None,
     backend: Backend = "auto",
@@ -178,4 +183,4 @@ def run_study(
     return [path, csv_path, md_path]
 
 
-__all__ = ["SUMMARY_COLUMNS", "run_study", "study_spec", "summarize"]
+__all__ = ["BASE", "SUMMARY_COLUMNS", "run_study", "study_spec", "summarize"]

@@ -111,7 +111,7 @@ def configure_study(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--base",
         help="faults: robot-replica scenario (default exp6); fleet: fleet scenario "
-        "(default fleet-splay)",
+        "(default fleet-study)",
     )
     p.add_argument(
         "--t-final", type=float, default=20.0, help="faults only: seconds per run (default 20)"
@@ -174,6 +174,7 @@ def _sizes(text: str | None) -> tuple[int, ...]:
 def cmd_fleet(args: argparse.Namespace) -> int:
     """``ringnav study fleet``: seeded episodes of the compiled fleet kernel per fleet size."""
     from ringnav.progress import progress_bar
+    from ringnav.studies.fleet import BASE as FLEET_BASE
     from ringnav.studies.fleet import EPISODES, run_study
 
     episodes = args.episodes if args.episodes is not None else (20 if args.quick else EPISODES)
@@ -181,7 +182,7 @@ def cmd_fleet(args: argparse.Namespace) -> int:
     log = (lambda s: None) if args.quiet else (lambda s: print(s, file=sys.stderr))
     with checked_out(args.out), progress_bar("fleet", unit="chunks", enabled=not args.quiet) as bar:
         written = run_study(
-            Path(args.out), episodes=episodes, sizes=sizes, base=args.base or "fleet-splay",
+            Path(args.out), episodes=episodes, sizes=sizes, base=args.base or FLEET_BASE,
             workers=args.workers, scheduler=args.scheduler, backend=args.backend,
             progress=bar, log=log,
         )  # fmt: skip
