@@ -26,11 +26,12 @@ def test_no_robots() -> None:
 
 
 def test_more_robots_than_fit_names_n_and_rho() -> None:
-    err = _refusal(["fleet.n=30", "fleet.start_annulus=[0.6, 30.0]"])
+    # 50 footprints alone (50 x 0.3 m) do not fit the 12.6 m ring (30 would: the margin names it)
+    err = _refusal(["fleet.n=50", "fleet.start_annulus=[0.6, 30.0]"])
     assert err.field == "fleet.n"
     assert "reference.rho" in str(err)
     assert "at most 25 fit" in str(err)  # 2 pi 2 m / 0.5 m = 25.1
-    assert str(err).startswith("fleet.n: 30 robots 0.5 m apart")
+    assert str(err).startswith("fleet.n: 50 robots 0.5 m apart")
 
 
 def test_a_margin_that_leaves_no_room_on_the_ring_names_the_margin() -> None:
