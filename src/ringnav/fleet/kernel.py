@@ -131,24 +131,6 @@ def heard_links(w, n, links):
                 break
 
 
-def _walk(k, theta, w, n, links, side, base):
-    """``(acc, weight)`` of one side of slot ``k`` (``side`` 0: ahead, 1: behind), as
-    :func:`ringnav.fleet.phase._side` walks it, over the heard robots only."""
-    acc = 0.0
-    rest = 1.0
-    prev = 0
-    j = links[side, k]
-    while j >= 0 and rest != 0.0:
-        off = (k - j) % n if side == 0 else (j - k) % n
-        if off <= prev:  # back at (or past) slot k: every other robot was visited
-            break
-        acc = acc + rest * w[j] * (theta[j] - base)
-        rest = rest * (1.0 - w[j])
-        prev = off
-        j = links[side, j]
-    return acc, 1.0 - rest
-
-
 def consensus_slots(theta, w, n, all_to_all, gain, links, order, u):
     """``u[order[k]] = u_k`` of every slot (:func:`ringnav.fleet.phase.consensus` with the
     weights ``w``, slot order): ``theta`` are the shifted phases ``theta~``, rad; ``u``
@@ -170,10 +152,35 @@ def consensus_slots(theta, w, n, all_to_all, gain, links, order, u):
             w_rel = tot_rel - w[k] * rel_k
             u[order[k]] = (gain / (n - 1)) * (w_rel - w_total * rel_k)
         return
+    # Each side's walk, as :func:`ringnav.fleet.phase._side` walks it, over the heard
+    # robots only (``links``). Written out here, not as a function called per slot:
+    # numba counts the references of every array handed to an inlined function
+    # (two atomic operations a call), which cost more than the walk itself.
     for k in range(n):
         rel_k = theta[k] - base
-        acc_a, w_a = _walk(k, theta, w, n, links, 0, base)
-        acc_b, w_b = _walk(k, theta, w, n, links, 1, base)
+        acc_a = 0.0
+        w_a = 0.0
+        acc_b = 0.0
+        w_b = 0.0
+        for side in range(2):
+            acc = 0.0
+            rest = 1.0
+            prev = 0
+            j = links[side, k]
+            while j >= 0 and rest != 0.0:
+                off = (k - j) % n if side == 0 else (j - k) % n
+                if off <= prev:  # back at (or past) slot k: every other robot was visited
+                    break
+                acc = acc + rest * w[j] * (theta[j] - base)
+                rest = rest * (1.0 - w[j])
+                prev = off
+                j = links[side, j]
+            if side == 0:
+                acc_a = acc
+                w_a = 1.0 - rest
+            else:
+                acc_b = acc
+                w_b = 1.0 - rest
         u[order[k]] = (gain / 2.0) * (acc_a + acc_b - (w_a + w_b) * rel_k)
 
 
