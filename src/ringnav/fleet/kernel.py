@@ -56,6 +56,16 @@ DEG = 180.0 / math.pi
     N_PARAMS,
 ) = range(30)  # fmt: skip
 
+# Rows of the consensus scratch: float ``cs`` (shifted phases, weights, consensus) and
+# int ``ci`` (the heard links ahead and behind, the slot order). Scratch is passed to the
+# helpers as few arrays as possible: each costs two atomic reference counts a call.
+THETA, W, U = 0, 1, 2
+AHEAD, BEHIND, SLOTS = 0, 1, 2
+# Rows of the filter's scratch: per robot ``fs`` (projection point, sin and cos of the
+# heading) and per constraint ``fr`` (the row ``a``, its bound ``b``, 1.0 for the box's).
+PX, PY, SIN, COS = 0, 1, 2, 3
+A_V, A_W, B, HARD = 0, 1, 2, 3
+
 # Columns of an episode's robot disturbance parameters (amplitude, frequency, phase).
 DA1, DA2, DW1, DW2, DP1, DP2 = range(6)
 
@@ -109,55 +119,56 @@ def join_weight(t, joined_at, join_time):
     return min(max(since / join_time, 0.0), 1.0)
 
 
-def heard_links(w, n, links):
-    """``links[0, k]``: the nearest slot ahead of slot ``k`` (``k - 1``, ``k - 2``, ...) that
-    is heard at all (``w > 0``), ``links[1, k]`` the nearest behind; -1 when none.
+def heard_links(cs, ci, n):
+    """``ci[AHEAD, k]``: the nearest slot ahead of slot ``k`` (``k - 1``, ``k - 2``, ...)
+    that is heard at all (``cs[W, .] > 0``), ``ci[BEHIND, k]`` the nearest behind; -1 when
+    none.
 
     A robot nobody hears adds exactly nothing to the neighbour walk of
     :func:`ringnav.fleet.phase.consensus` (its term is ``rest * 0 * rel``), so the walk
     may skip it: the sums are the same, with the robots still entering left out."""
     for k in range(n):
-        links[0, k] = -1
-        links[1, k] = -1
+        ci[AHEAD, k] = -1
+        ci[BEHIND, k] = -1
         for m in range(1, n):
             j = (k - m) % n
-            if w[j] > 0.0:
-                links[0, k] = j
+            if cs[W, j] > 0.0:
+                ci[AHEAD, k] = j
                 break
         for m in range(1, n):
             j = (k + m) % n
-            if w[j] > 0.0:
-                links[1, k] = j
+            if cs[W, j] > 0.0:
+                ci[BEHIND, k] = j
                 break
 
 
-def consensus_slots(theta, w, n, all_to_all, gain, links, order, u):
-    """``u[order[k]] = u_k`` of every slot (:func:`ringnav.fleet.phase.consensus` with the
-    weights ``w``, slot order): ``theta`` are the shifted phases ``theta~``, rad; ``u``
-    rad/s; ``links`` from :func:`heard_links`."""
+def consensus_slots(cs, ci, n, all_to_all, gain):
+    """``cs[U, order[k]] = u_k`` of every slot (:func:`ringnav.fleet.phase.consensus` with
+    the weights ``cs[W]``, slot order): ``cs[THETA]`` are the shifted phases ``theta~``,
+    rad; ``u`` rad/s; ``ci`` the links of :func:`heard_links` and the slot order."""
     if n == 1 or gain == 0.0:
         for k in range(n):
-            u[order[k]] = 0.0
+            cs[U, ci[SLOTS, k]] = 0.0
         return
-    base = theta[0]
+    base = cs[THETA, 0]
     if all_to_all:
         tot_w = 0.0
         tot_rel = 0.0
         for j in range(n):
-            tot_w += w[j]
-            tot_rel += w[j] * (theta[j] - base)
+            tot_w += cs[W, j]
+            tot_rel += cs[W, j] * (cs[THETA, j] - base)
         for k in range(n):
-            rel_k = theta[k] - base
-            w_total = tot_w - w[k]
-            w_rel = tot_rel - w[k] * rel_k
-            u[order[k]] = (gain / (n - 1)) * (w_rel - w_total * rel_k)
+            rel_k = cs[THETA, k] - base
+            w_total = tot_w - cs[W, k]
+            w_rel = tot_rel - cs[W, k] * rel_k
+            cs[U, ci[SLOTS, k]] = (gain / (n - 1)) * (w_rel - w_total * rel_k)
         return
     # Each side's walk, as :func:`ringnav.fleet.phase._side` walks it, over the heard
-    # robots only (``links``). Written out here, not as a function called per slot:
-    # numba counts the references of every array handed to an inlined function
-    # (two atomic operations a call), which cost more than the walk itself.
+    # robots only (the links). Written out here, not as a function called per slot: numba
+    # counts the references of every array handed to an inlined function (two atomic
+    # operations a call), which cost more than the walk itself.
     for k in range(n):
-        rel_k = theta[k] - base
+        rel_k = cs[THETA, k] - base
         acc_a = 0.0
         w_a = 0.0
         acc_b = 0.0
@@ -166,137 +177,132 @@ def consensus_slots(theta, w, n, all_to_all, gain, links, order, u):
             acc = 0.0
             rest = 1.0
             prev = 0
-            j = links[side, k]
+            j = ci[side, k]
             while j >= 0 and rest != 0.0:
-                off = (k - j) % n if side == 0 else (j - k) % n
+                off = (k - j) % n if side == AHEAD else (j - k) % n
                 if off <= prev:  # back at (or past) slot k: every other robot was visited
                     break
-                acc = acc + rest * w[j] * (theta[j] - base)
-                rest = rest * (1.0 - w[j])
+                acc = acc + rest * cs[W, j] * (cs[THETA, j] - base)
+                rest = rest * (1.0 - cs[W, j])
                 prev = off
-                j = links[side, j]
-            if side == 0:
+                j = ci[side, j]
+            if side == AHEAD:
                 acc_a = acc
                 w_a = 1.0 - rest
             else:
                 acc_b = acc
                 w_b = 1.0 - rest
-        u[order[k]] = (gain / 2.0) * (acc_a + acc_b - (w_a + w_b) * rel_k)
+        cs[U, ci[SLOTS, k]] = (gain / 2.0) * (acc_a + acc_b - (w_a + w_b) * rel_k)
 
 
-def project_rows(z0x, z0y, ax, ay, b, hard, m):
+def project_rows(z0x, z0y, fr, m):
     """``argmin |z - z0|^2`` subject to ``a_r . z <= b_r``, ``r < m``, exactly; and whether
     feasible (:func:`ringnav.fleet.safety.project_polygon`: the same candidates, in its
-    order, the same choice). A zero row (two robots at one point) is ignored.
+    order, the same choice). Row ``r`` is ``fr[A_V, r] v + fr[A_W, r] l omega <=
+    fr[B, r]``, ``fr[HARD, r] = 1`` for a row of the input box. A zero row (two robots at
+    one point) is ignored.
 
-    A first pass tests a candidate's feasibility only when it is nearer than the best
-    feasible one so far (the choice is the same, the cost far lower); only when no
-    candidate is feasible does :func:`_project_scan` look for the least violation."""
+    The candidates are ``z0``, then the projections onto each line, then the vertices of
+    pairs of lines in ``triu`` order. A first pass tests a candidate's feasibility only
+    when it is nearer than the best feasible one so far (the choice is the same, the cost
+    far lower); only when no candidate is feasible does a second pass take the one
+    keeping the hard rows with the least largest violation of the others, flagged
+    infeasible. (The candidates are generated in the loop, not by a function handed the
+    rows: each array handed to an inlined function costs two atomic reference counts.)"""
     if m == 0:
         return z0x, z0y, True
     best = INF
     bx = z0x
     by = z0y
-    n_pairs = m * (m - 1) // 2
-    for c in range(1 + m + n_pairs):
-        ok, zx, zy = _candidate(c, z0x, z0y, ax, ay, b, m)
-        if not ok:
-            continue
-        d = (zx - z0x) * (zx - z0x) + (zy - z0y) * (zy - z0y)
-        if not d < best:
-            continue
-        feasible = True
-        for r in range(m):
-            if zx * ax[r] + zy * ay[r] - b[r] - FEASIBLE_TOL * (1.0 + abs(b[r])) > 0.0:
-                feasible = False
-                break
-        if feasible:
-            best = d
-            bx = zx
-            by = zy
-    if best < INF:
-        return bx, by, True
-    return _project_scan(z0x, z0y, ax, ay, b, hard, m)
-
-
-def _candidate(c, z0x, z0y, ax, ay, b, m):
-    """Candidate ``c`` of :func:`project_rows`: ``(exists, z_x, z_y)`` (``z0``, then the
-    projections onto each line, then the vertices of pairs of lines in ``triu`` order)."""
-    if c == 0:
-        return True, z0x, z0y
-    if c <= m:
-        r = c - 1
-        nr = ax[r] * ax[r] + ay[r] * ay[r]
-        if nr == 0.0:
-            return False, z0x, z0y
-        f = (ax[r] * z0x + ay[r] * z0y - b[r]) / nr
-        return True, z0x - f * ax[r], z0y - f * ay[r]
-    q = c - 1 - m
-    i = 0
-    while q >= m - 1 - i:
-        q -= m - 1 - i
-        i += 1
-    j = i + 1 + q
-    ni = ax[i] * ax[i] + ay[i] * ay[i]
-    nj = ax[j] * ax[j] + ay[j] * ay[j]
-    det = ax[i] * ay[j] - ay[i] * ax[j]
-    if not abs(det) > 1e-12 * math.sqrt(ni * nj):
-        return False, z0x, z0y
-    return True, (b[i] * ay[j] - b[j] * ay[i]) / det, (ax[i] * b[j] - ax[j] * b[i]) / det
-
-
-def _project_scan(z0x, z0y, ax, ay, b, hard, m):
-    """No candidate of :func:`project_rows` is feasible: the one keeping the ``hard`` rows
-    (the input box) with the least largest violation of the others, flagged infeasible."""
     soft_best = INF
     sx = z0x
     sy = z0y
-    n_pairs = m * (m - 1) // 2
-    for c in range(1 + m + n_pairs):
-        ok, zx, zy = _candidate(c, z0x, z0y, ax, ay, b, m)
-        if not ok:
-            continue
-        hard_ok = True
-        worst = -INF
-        for r in range(m):
-            viol = zx * ax[r] + zy * ay[r] - b[r] - FEASIBLE_TOL * (1.0 + abs(b[r]))
-            if hard[r]:
-                if viol > 0.0:
-                    hard_ok = False
-                    break
+    n_cand = 1 + m + m * (m - 1) // 2
+    for scan in range(2):
+        if scan == 1 and best < INF:
+            break
+        i = 0
+        j = 0
+        for c in range(n_cand):
+            exists = True
+            zx = z0x
+            zy = z0y
+            if c == 0:
+                pass
+            elif c <= m:
+                r = c - 1
+                nr = fr[A_V, r] * fr[A_V, r] + fr[A_W, r] * fr[A_W, r]
+                if nr == 0.0:
+                    exists = False
+                else:
+                    f = (fr[A_V, r] * z0x + fr[A_W, r] * z0y - fr[B, r]) / nr
+                    zx = z0x - f * fr[A_V, r]
+                    zy = z0y - f * fr[A_W, r]
             else:
-                worst = max(worst, viol)
-        if hard_ok and worst < soft_best:
-            soft_best = worst
-            sx = zx
-            sy = zy
+                if c == m + 1:
+                    i = 0
+                    j = 1
+                else:
+                    j += 1
+                    if j == m:
+                        i += 1
+                        j = i + 1
+                ni = fr[A_V, i] * fr[A_V, i] + fr[A_W, i] * fr[A_W, i]
+                nj = fr[A_V, j] * fr[A_V, j] + fr[A_W, j] * fr[A_W, j]
+                det = fr[A_V, i] * fr[A_W, j] - fr[A_W, i] * fr[A_V, j]
+                if not abs(det) > 1e-12 * math.sqrt(ni * nj):
+                    exists = False
+                else:
+                    zx = (fr[B, i] * fr[A_W, j] - fr[B, j] * fr[A_W, i]) / det
+                    zy = (fr[A_V, i] * fr[B, j] - fr[A_V, j] * fr[B, i]) / det
+            if not exists:
+                continue
+            if scan == 0:
+                d = (zx - z0x) * (zx - z0x) + (zy - z0y) * (zy - z0y)
+                if not d < best:
+                    continue
+                feasible = True
+                for r in range(m):
+                    viol = zx * fr[A_V, r] + zy * fr[A_W, r] - fr[B, r]
+                    if viol - FEASIBLE_TOL * (1.0 + abs(fr[B, r])) > 0.0:
+                        feasible = False
+                        break
+                if feasible:
+                    best = d
+                    bx = zx
+                    by = zy
+            else:
+                hard_ok = True
+                worst = -INF
+                for r in range(m):
+                    viol = zx * fr[A_V, r] + zy * fr[A_W, r] - fr[B, r]
+                    viol = viol - FEASIBLE_TOL * (1.0 + abs(fr[B, r]))
+                    if fr[HARD, r] > 0.5:
+                        if viol > 0.0:
+                            hard_ok = False
+                            break
+                    else:
+                        worst = max(worst, viol)
+                if hard_ok and worst < soft_best:
+                    soft_best = worst
+                    sx = zx
+                    sy = zy
+    if best < INF:
+        return bx, by, True
     return sx, sy, False
 
 
-def reference_stage(sa, sb, order, delta, psi_prev, w_slot, links, theta, u, p, nr, ka, kb):
-    """``ds_i/dt = lambda_i f(s_i)`` of every robot into ``ka``, ``kb``
-    (:meth:`ringnav.fleet.model.Fleet.reference_rhs`); ``theta``, ``u`` are scratch."""
-    cx, cy, sgn = p[CX], p[CY], p[SGN]
-    mu, eps, rho = p[MU], p[EPS], p[RHO]
-    for kk in range(nr):
-        r = order[kk]
-        psi = turn_nearest(polar_phase(sa[r], sb[r], cx, cy, sgn), psi_prev[kk])
-        theta[kk] = psi + delta[kk]
-    consensus_slots(theta, w_slot, nr, p[ALL] > 0.5, p[GAIN], links, order, u)
-    for r in range(nr):
-        rx = sa[r] - cx
-        ry = sb[r] - cy
-        fx, fy = vdp_field(rx, ry, mu, eps, rho, sgn)
-        vr = hypot(fx, fy)
-        wr = vdp_turn_rate(rx, ry, mu, eps, rho, sgn)
-        lam = time_scale(u[r], mu, p[CMAX], vr, wr, p[VMAX], p[WMAX])
-        ka[r] = lam * fx
-        kb[r] = lam * fy
-
-
-def filter_inputs(x, y, th, vn, wn, p, nr, v, om, changed, infeasible, px, py, ra, rb, rr, hard):
+def filter_inputs(x, y, th, vn, wn, p, nr, v, om, changed, infeasible, fs, fr):
     """The CBF filter (:meth:`ringnav.fleet.safety.SafetyFilter.apply`): ``v``, ``om`` and
-    the flags of every robot from the nominal ``vn``, ``wn``; the rest are scratch."""
+    the flags of every robot from the nominal ``vn``, ``wn``; ``fs`` ``(4, N)`` (projection
+    points, sin and cos of the headings) and ``fr`` ``(4, N + 4)`` (the rows of
+    :func:`project_rows`) are scratch.
+
+    A robot whose nominal input keeps every barrier condition and the box keeps it, as
+    the numpy filter decides; a pair is ruled out of that test without its row when
+    ``|z_nom|`` (with a relative slack of 1e-9, far above the rounding of the row's
+    dot product) is below a lower bound of its ``b``. Only the robots the filter changes
+    build their rows."""
     look, rate, dsafe = p[LOOK], p[RATE], p[SAFE_D]
     vlim, wlim = p[VLIM], p[WLIM]
     zw = look * wlim
@@ -306,8 +312,10 @@ def filter_inputs(x, y, th, vn, wn, p, nr, v, om, changed, infeasible, px, py, r
     reach2 = reach * reach
     for i in range(nr):
         s, c = sincos(th[i])
-        px[i] = x[i] + look * c
-        py[i] = y[i] + look * s
+        fs[PX, i] = x[i] + look * c
+        fs[PY, i] = y[i] + look * s
+        fs[SIN, i] = s
+        fs[COS, i] = c
     for i in range(nr):
         z0x = vn[i]
         z0y = look * wn[i]
@@ -316,28 +324,29 @@ def filter_inputs(x, y, th, vn, wn, p, nr, v, om, changed, infeasible, px, py, r
             in_box = in_box and z0x <= vlim and -z0x <= vlim
         if wlim > 0.0:
             in_box = in_box and z0y <= zw and -z0y <= zw
-        s, c = sincos(th[i])
-        m = 0
+        s, c = fs[SIN, i], fs[COS, i]
         ok = in_box
-        for j in range(nr):
-            if j == i:
-                continue
-            dx = px[i] - px[j]
-            dy = py[i] - py[j]
-            if dx * dx + dy * dy > reach2:
-                continue
-            dist = hypot(dx, dy)
-            a_v = -(dx * c + dy * s) / dist
-            a_w = -(-dx * s + dy * c) / dist
-            bb = 0.5 * rate * (dist - dsafe)
-            if a_v * z0x + a_w * z0y - bb > 0.0:
-                ok = False
-            if hypot(a_v, a_w) * zmax > bb:
-                ra[m] = a_v
-                rb[m] = a_w
-                rr[m] = bb
-                hard[m] = False
-                m += 1
+        # |a . z0| <= |z0| (1 + 1e-12) for a row a of unit norm (to rounding); b grows with
+        # the distance, whose hypot is at least sqrt(dx^2 + dy^2) (1 - 1e-12).
+        z_hi = math.sqrt(z0x * z0x + z0y * z0y) * (1.0 + 1e-9) + 1e-300
+        if ok:
+            for j in range(nr):
+                if j == i:
+                    continue
+                dx = fs[PX, i] - fs[PX, j]
+                dy = fs[PY, i] - fs[PY, j]
+                dd2 = dx * dx + dy * dy
+                if dd2 > reach2:
+                    continue
+                if z_hi < 0.5 * rate * (math.sqrt(dd2) * (1.0 - 1e-12) - dsafe):
+                    continue
+                dist = hypot(dx, dy)
+                a_v = -(dx * c + dy * s) / dist
+                a_w = -(-dx * s + dy * c) / dist
+                bb = 0.5 * rate * (dist - dsafe)
+                if a_v * z0x + a_w * z0y - bb > 0.0:
+                    ok = False
+                    break
         infeasible[i] = False
         if ok:
             v[i] = vn[i]
@@ -345,15 +354,33 @@ def filter_inputs(x, y, th, vn, wn, p, nr, v, om, changed, infeasible, px, py, r
             changed[i] = False
             continue
         changed[i] = True
+        m = 0
+        for j in range(nr):
+            if j == i:
+                continue
+            dx = fs[PX, i] - fs[PX, j]
+            dy = fs[PY, i] - fs[PY, j]
+            if dx * dx + dy * dy > reach2:
+                continue
+            dist = hypot(dx, dy)
+            a_v = -(dx * c + dy * s) / dist
+            a_w = -(-dx * s + dy * c) / dist
+            bb = 0.5 * rate * (dist - dsafe)
+            if hypot(a_v, a_w) * zmax > bb:
+                fr[A_V, m] = a_v
+                fr[A_W, m] = a_w
+                fr[B, m] = bb
+                fr[HARD, m] = 0.0
+                m += 1
         if vlim > 0.0:
-            ra[m], rb[m], rr[m], hard[m] = 1.0, 0.0, vlim, True
-            ra[m + 1], rb[m + 1], rr[m + 1], hard[m + 1] = -1.0, 0.0, vlim, True
+            fr[A_V, m], fr[A_W, m], fr[B, m], fr[HARD, m] = 1.0, 0.0, vlim, 1.0
+            fr[A_V, m + 1], fr[A_W, m + 1], fr[B, m + 1], fr[HARD, m + 1] = -1.0, 0.0, vlim, 1.0
             m += 2
         if wlim > 0.0:
-            ra[m], rb[m], rr[m], hard[m] = 0.0, 1.0, zw, True
-            ra[m + 1], rb[m + 1], rr[m + 1], hard[m + 1] = 0.0, -1.0, zw, True
+            fr[A_V, m], fr[A_W, m], fr[B, m], fr[HARD, m] = 0.0, 1.0, zw, 1.0
+            fr[A_V, m + 1], fr[A_W, m + 1], fr[B, m + 1], fr[HARD, m + 1] = 0.0, -1.0, zw, 1.0
             m += 2
-        zx, zy, feasible = project_rows(z0x, z0y, ra, rb, rr, hard, m)
+        zx, zy, feasible = project_rows(z0x, z0y, fr, m)
         v[i] = zx
         om[i] = zy / look
         infeasible[i] = not feasible
@@ -394,6 +421,8 @@ def run_episode(
     vlim, wlim = p[VLIM], p[WLIM]
     limited = vlim > 0.0 or wlim > 0.0
     safe = p[SAFE] > 0.5
+    all_to_all, gain = p[ALL] > 0.5, p[GAIN]
+    cmax, vmax, wmax = p[CMAX], p[VMAX], p[WMAX]
     dkind, hold = p[DKIND], p[HOLD]
     band = p[JBAND] * rho
     jtime = p[JTIME]
@@ -407,10 +436,10 @@ def run_episode(
     psi = psi0.copy()
     joined = np.empty(nr)
     heard = np.empty(nr)
-    w_slot = np.empty(nr)
-    links = np.empty((2, nr), dtype=np.int64)
-    theta = np.empty(nr)
-    u_sc = np.empty(nr)
+    cs = np.empty((3, nr))
+    ci = np.empty((3, nr), dtype=np.int64)
+    for kk in range(nr):
+        ci[SLOTS, kk] = order[kk]
     lam = np.empty(nr)
     vr = np.empty(nr)
     wr = np.empty(nr)
@@ -422,13 +451,8 @@ def run_episode(
     d2 = np.zeros((3, nr))
     changed = np.zeros(nr, dtype=np.bool_)
     infeasible = np.zeros(nr, dtype=np.bool_)
-    px = np.empty(nr)
-    py = np.empty(nr)
-    rows = nr + 4
-    ra = np.empty(rows)
-    rb = np.empty(rows)
-    rr = np.empty(rows)
-    hard = np.zeros(rows, dtype=np.bool_)
+    fs = np.empty((4, nr))
+    fr = np.zeros((4, nr + 4))
     zs = np.empty((5, nr))
     ks_ = np.empty((4, 5, nr))
     inside = np.zeros((nr, nr), dtype=np.bool_)
@@ -466,20 +490,20 @@ def run_episode(
         for kk in range(nr):
             r = order[kk]
             psi[kk] = turn_nearest(polar_phase(sa[r], sb[r], cx, cy, sgn), psi[kk])
-            w_slot[kk] = heard[r]
-            if w_slot[kk] > w_slot[best]:
+            cs[W, kk] = heard[r]
+            if cs[W, kk] > cs[W, best]:
                 best = kk
-            if w_slot[kk] > 0.0:
+            if cs[W, kk] > 0.0:
                 any_heard = True
         any_free = False
         for kk in range(nr):
-            if w_slot[kk] <= 0.0:
+            if cs[W, kk] <= 0.0:
                 any_free = True
         if any_free:
             anchor = psi[best] + delta[best] if any_heard else psi[0] + delta[0]
             for kk in range(nr):
                 th_k = psi[kk] + delta[kk]
-                if w_slot[kk] <= 0.0:
+                if cs[W, kk] <= 0.0:
                     th_k = turn_nearest(th_k, anchor)
                 psi[kk] = th_k - delta[kk]
         # Joins: on the ring and, once anyone is heard, near the slot.
@@ -500,15 +524,15 @@ def run_episode(
             for r in range(nr):
                 heard[r] = join_weight(t, joined[r], jtime)
             for kk in range(nr):
-                w_slot[kk] = heard[order[kk]]
+                cs[W, kk] = heard[order[kk]]
         # References re-timed by the consensus, the law, the limits, the filter.
         for kk in range(nr):
-            theta[kk] = psi[kk] + delta[kk]
-        heard_links(w_slot, nr, links)
-        consensus_slots(theta, w_slot, nr, p[ALL] > 0.5, p[GAIN], links, order, u_sc)
+            cs[THETA, kk] = psi[kk] + delta[kk]
+        heard_links(cs, ci, nr)
+        consensus_slots(cs, ci, nr, all_to_all, gain)
         for r in range(nr):
             xr, yr, thr, vr0, wr0 = vdp_signals(sa[r], sb[r], cx, cy, mu, eps, rho, sgn)
-            lam[r] = time_scale(u_sc[r], mu, p[CMAX], vr0, wr0, p[VMAX], p[WMAX])
+            lam[r] = time_scale(cs[U, r], mu, cmax, vr0, wr0, vmax, wmax)
             vr[r] = lam[r] * vr0
             wr[r] = lam[r] * wr0
             e1, e2, e3 = tracking_errors(x[r], y[r], th[r], xr, yr, thr)
@@ -518,8 +542,7 @@ def run_episode(
             vn[r] = vv
             wn[r] = ww
         if safe:
-            filter_inputs(x, y, th, vn, wn, p, nr, v, om, changed, infeasible, px, py, ra, rb,
-                          rr, hard)  # fmt: skip
+            filter_inputs(x, y, th, vn, wn, p, nr, v, om, changed, infeasible, fs, fr)
         else:
             for r in range(nr):
                 v[r] = vn[r]
@@ -617,16 +640,14 @@ def run_episode(
             t_mid, t_end = rk4_stage_times(tau, h)
             if dkind != 0.0:
                 for r in range(nr):
-                    dp = dpar[r]
-                    d1[0, r], d2[0, r] = disturbance(tau, dkind, dp[DA1], dp[DA2], dp[DW1],
-                                                     dp[DW2], dp[DP1], dp[DP2], hold, table,
-                                                     tstart[r], tlen[r])  # fmt: skip
-                    d1[1, r], d2[1, r] = disturbance(t_mid, dkind, dp[DA1], dp[DA2], dp[DW1],
-                                                     dp[DW2], dp[DP1], dp[DP2], hold, table,
-                                                     tstart[r], tlen[r])  # fmt: skip
-                    d1[2, r], d2[2, r] = disturbance(t_end, dkind, dp[DA1], dp[DA2], dp[DW1],
-                                                     dp[DW2], dp[DP1], dp[DP2], hold, table,
-                                                     tstart[r], tlen[r])  # fmt: skip
+                    a1, a2, w1, w2 = dpar[r, DA1], dpar[r, DA2], dpar[r, DW1], dpar[r, DW2]
+                    f1, f2 = dpar[r, DP1], dpar[r, DP2]
+                    d1[0, r], d2[0, r] = disturbance(tau, dkind, a1, a2, w1, w2, f1, f2, hold,
+                                                     table, tstart[r], tlen[r])  # fmt: skip
+                    d1[1, r], d2[1, r] = disturbance(t_mid, dkind, a1, a2, w1, w2, f1, f2, hold,
+                                                     table, tstart[r], tlen[r])  # fmt: skip
+                    d1[2, r], d2[2, r] = disturbance(t_end, dkind, a1, a2, w1, w2, f1, f2, hold,
+                                                     table, tstart[r], tlen[r])  # fmt: skip
             for r in range(nr):
                 zs[0, r] = x[r]
                 zs[1, r] = y[r]
@@ -640,8 +661,21 @@ def run_episode(
                     ks_[st, 0, r] = kx
                     ks_[st, 1, r] = ky
                     ks_[st, 2, r] = kt
-                reference_stage(zs[3], zs[4], order, delta, psi, w_slot, links, theta, u_sc, p, nr,
-                                ks_[st, 3], ks_[st, 4])  # fmt: skip
+                # ds_i/dt = lambda_i f(s_i) (Fleet.reference_rhs), in place.
+                for kk in range(nr):
+                    r = order[kk]
+                    psi_st = turn_nearest(polar_phase(zs[3, r], zs[4, r], cx, cy, sgn), psi[kk])
+                    cs[THETA, kk] = psi_st + delta[kk]
+                consensus_slots(cs, ci, nr, all_to_all, gain)
+                for r in range(nr):
+                    rx = zs[3, r] - cx
+                    ry = zs[4, r] - cy
+                    fx, fy = vdp_field(rx, ry, mu, eps, rho, sgn)
+                    vr_st = hypot(fx, fy)
+                    wr_st = vdp_turn_rate(rx, ry, mu, eps, rho, sgn)
+                    lam_st = time_scale(cs[U, r], mu, cmax, vr_st, wr_st, vmax, wmax)
+                    ks_[st, 3, r] = lam_st * fx
+                    ks_[st, 4, r] = lam_st * fy
                 if st < 3:
                     for c in range(5):
                         for r in range(nr):
