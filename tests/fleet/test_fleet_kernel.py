@@ -159,3 +159,33 @@ def test_refuses_what_it_does_not_model() -> None:
     held = build_fleet(load_scenario("fleet-50", ["fleet.n=4"]))  # admission: hold_gap = 1 m
     with pytest.raises(ConfigError, match=r"fleet\.hold_gap: = 1.0 m: .*does not model admission"):
         pack_episode(held.fleet, held.q0, held.s0)
+
+
+def test_projection_is_the_numpy_filters() -> None:
+    """The kernel's projection (its candidates, the bound that rules vertices out, the
+    least-violation scan) chooses what :func:`ringnav.fleet.safety.project_polygon`
+    chooses, on seeded polygons with nearly parallel lines, far bounds and empty ones."""
+    from ringnav.fleet.kernel import N_FILTER_ROWS, project_rows
+    from ringnav.fleet.safety import project_polygon
+
+    rng = np.random.default_rng(7)
+    box_a = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])
+    box_b = np.array([2.0, 2.0, 0.15, 0.15])
+    seen = {"feasible": 0, "infeasible": 0}
+    for _ in range(3000):
+        m_soft = int(rng.integers(0, 9))
+        ang = rng.uniform(-np.pi, np.pi, m_soft)
+        if m_soft >= 2 and rng.random() < 0.3:
+            ang[1] = ang[0] + rng.choice([1e-4, 1e-7, 1e-10])
+        a = np.concatenate((np.stack((np.cos(ang), np.sin(ang)), axis=-1), box_a))
+        b = np.concatenate((rng.normal(0.2, 0.5, m_soft) * rng.choice([1e-3, 1.0, 10.0]), box_b))
+        hard = np.arange(a.shape[0]) >= m_soft
+        z0 = np.array([rng.normal(0.0, 2.0), rng.normal(0.0, 0.3)])
+        fr = np.zeros((N_FILTER_ROWS, a.shape[0]))
+        fr[0], fr[1], fr[2], fr[3] = a[:, 0], a[:, 1], b, hard
+        zx, zy, feasible = project_rows(z0[0], z0[1], fr, a.shape[0])
+        z, feasible_np = project_polygon(z0, a, b, hard=hard)
+        assert feasible == feasible_np
+        np.testing.assert_allclose((zx, zy), z, rtol=1e-9, atol=1e-9)
+        seen["feasible" if feasible else "infeasible"] += 1
+    assert min(seen.values()) > 100  # both outcomes are exercised

@@ -62,9 +62,11 @@ DEG = 180.0 / math.pi
 THETA, W, U = 0, 1, 2
 AHEAD, BEHIND, SLOTS = 0, 1, 2
 # Rows of the filter's scratch: per robot ``fs`` (projection point, sin and cos of the
-# heading) and per constraint ``fr`` (the row ``a``, its bound ``b``, 1.0 for the box's).
+# heading) and per constraint ``fr`` (the row ``a``, its bound ``b``, 1.0 for the box's,
+# the distance of ``z_nom`` from its line and ``|b| / |a|``).
 PX, PY, SIN, COS = 0, 1, 2, 3
-A_V, A_W, B, HARD = 0, 1, 2, 3
+A_V, A_W, B, HARD, LINE, SCALE = 0, 1, 2, 3, 4, 5
+N_FILTER_ROWS = 6
 
 # Columns of an episode's robot disturbance parameters (amplitude, frequency, phase).
 DA1, DA2, DW1, DW2, DP1, DP2 = range(6)
@@ -218,6 +220,13 @@ def project_rows(z0x, z0y, fr, m):
     sx = z0x
     sy = z0y
     n_cand = 1 + m + m * (m - 1) // 2
+    # A vertex lies on both its lines, so it is no nearer z0 than either: a bound that
+    # rules a vertex out of the first pass without computing it (see the pair branch).
+    z_abs = abs(z0x) + abs(z0y)
+    for r in range(m):
+        norm = math.sqrt(fr[A_V, r] * fr[A_V, r] + fr[A_W, r] * fr[A_W, r])
+        fr[LINE, r] = abs(fr[A_V, r] * z0x + fr[A_W, r] * z0y - fr[B, r]) / norm
+        fr[SCALE, r] = abs(fr[B, r]) / norm
     for scan in range(2):
         if scan == 1 and best < INF:
             break
@@ -250,6 +259,15 @@ def project_rows(z0x, z0y, fr, m):
                 ni = fr[A_V, i] * fr[A_V, i] + fr[A_W, i] * fr[A_W, i]
                 nj = fr[A_V, j] * fr[A_V, j] + fr[A_W, j] * fr[A_W, j]
                 det = fr[A_V, i] * fr[A_W, j] - fr[A_W, i] * fr[A_V, j]
+                if scan == 0 and best < INF and det * det >= 1e-6 * (ni * nj):
+                    # Lines at least 1e-3 rad from parallel: the computed vertex is within
+                    # about 1e-9 (|b_i| / |a_i| + |b_j| / |a_j|) of the true one, and the
+                    # distances to the lines within rounding; with a slack of 1e-8 the
+                    # vertex is provably not nearer than the best so far.
+                    slack = 1e-8 * (z_abs + fr[SCALE, i] + fr[SCALE, j])
+                    lb = max(fr[LINE, i], fr[LINE, j]) - slack
+                    if lb > 0.0 and lb * lb * (1.0 - 1e-12) >= best:
+                        continue
                 if not abs(det) > 1e-12 * math.sqrt(ni * nj):
                     exists = False
                 else:
@@ -295,7 +313,7 @@ def project_rows(z0x, z0y, fr, m):
 def filter_inputs(x, y, th, vn, wn, p, nr, v, om, changed, infeasible, fs, fr):
     """The CBF filter (:meth:`ringnav.fleet.safety.SafetyFilter.apply`): ``v``, ``om`` and
     the flags of every robot from the nominal ``vn``, ``wn``; ``fs`` ``(4, N)`` (projection
-    points, sin and cos of the headings) and ``fr`` ``(4, N + 4)`` (the rows of
+    points, sin and cos of the headings) and ``fr`` ``(6, N + 4)`` (the rows of
     :func:`project_rows`) are scratch.
 
     A robot whose nominal input keeps every barrier condition and the box keeps it, as
@@ -366,7 +384,15 @@ def filter_inputs(x, y, th, vn, wn, p, nr, v, om, changed, infeasible, fs, fr):
             a_v = -(dx * c + dy * s) / dist
             a_w = -(-dx * s + dy * c) / dist
             bb = 0.5 * rate * (dist - dsafe)
-            if hypot(a_v, a_w) * zmax > bb:
+            # |a| is 1 to within 1e-13: a row far from the edge of "needed" is decided
+            # without its hypot.
+            if zmax < INF and a_v == a_v and a_w == a_w and bb <= zmax * (1.0 - 1e-9):
+                needed = True
+            elif zmax < INF and a_v == a_v and a_w == a_w and bb > zmax * (1.0 + 1e-9):
+                needed = False
+            else:
+                needed = hypot(a_v, a_w) * zmax > bb
+            if needed:
                 fr[A_V, m] = a_v
                 fr[A_W, m] = a_w
                 fr[B, m] = bb
@@ -452,7 +478,7 @@ def run_episode(
     changed = np.zeros(nr, dtype=np.bool_)
     infeasible = np.zeros(nr, dtype=np.bool_)
     fs = np.empty((4, nr))
-    fr = np.zeros((4, nr + 4))
+    fr = np.zeros((N_FILTER_ROWS, nr + 4))
     zs = np.empty((5, nr))
     ks_ = np.empty((4, 5, nr))
     inside = np.zeros((nr, nr), dtype=np.bool_)
