@@ -65,6 +65,9 @@ AHEAD, BEHIND, SLOTS = 0, 1, 2
 # heading) and per constraint ``fr`` (the row ``a``, its bound ``b``, 1.0 for the box's,
 # the distance of ``z_nom`` from its line and ``|b| / |a|``).
 PX, PY, SIN, COS = 0, 1, 2, 3
+# Rows of the per-robot scratch ``rs``: the reference's ring phase, speed (19) and turn
+# rate (21) at the sample (the first RK4 stage's too), and the robot's ring phase.
+REF_PHASE, REF_SPEED, REF_TURN, ROBOT_PHASE = 0, 1, 2, 3
 A_V, A_W, B, HARD, LINE, SCALE = 0, 1, 2, 3, 4, 5
 N_FILTER_ROWS = 6
 
@@ -478,6 +481,7 @@ def run_episode(
     changed = np.zeros(nr, dtype=np.bool_)
     infeasible = np.zeros(nr, dtype=np.bool_)
     fs = np.empty((4, nr))
+    rs = np.empty((4, nr))
     fr = np.zeros((N_FILTER_ROWS, nr + 4))
     zs = np.empty((5, nr))
     ks_ = np.empty((4, 5, nr))
@@ -515,7 +519,8 @@ def run_episode(
         best = 0
         for kk in range(nr):
             r = order[kk]
-            psi[kk] = turn_nearest(polar_phase(sa[r], sb[r], cx, cy, sgn), psi[kk])
+            rs[REF_PHASE, r] = polar_phase(sa[r], sb[r], cx, cy, sgn)
+            psi[kk] = turn_nearest(rs[REF_PHASE, r], psi[kk])
             cs[W, kk] = heard[r]
             if cs[W, kk] > cs[W, best]:
                 best = kk
@@ -558,6 +563,8 @@ def run_episode(
         consensus_slots(cs, ci, nr, all_to_all, gain)
         for r in range(nr):
             xr, yr, thr, vr0, wr0 = vdp_signals(sa[r], sb[r], cx, cy, mu, eps, rho, sgn)
+            rs[REF_SPEED, r] = vr0
+            rs[REF_TURN, r] = wr0
             lam[r] = time_scale(cs[U, r], mu, cmax, vr0, wr0, vmax, wmax)
             vr[r] = lam[r] * vr0
             wr[r] = lam[r] * wr0
@@ -578,12 +585,12 @@ def run_episode(
         # Metrics of this sample.
         gap_err = 0.0
         if nr > 1:
+            for r in range(nr):
+                rs[ROBOT_PHASE, r] = polar_phase(x[r], y[r], cx, cy, sgn)
             for kk in range(nr):
                 a = order[kk - 1] if kk > 0 else order[nr - 1]
                 b = order[kk]
-                pa = polar_phase(x[a], y[a], cx, cy, sgn)
-                pb = polar_phase(x[b], y[b], cx, cy, sgn)
-                e = abs(wrap(pa - pb - target[kk]))
+                e = abs(wrap(rs[ROBOT_PHASE, a] - rs[ROBOT_PHASE, b] - target[kk]))
                 gap_err = e if not e <= gap_err else gap_err
             gap_err = gap_err * DEG
         if not gap_err <= 2.0:
@@ -687,18 +694,29 @@ def run_episode(
                     ks_[st, 0, r] = kx
                     ks_[st, 1, r] = ky
                     ks_[st, 2, r] = kt
-                # ds_i/dt = lambda_i f(s_i) (Fleet.reference_rhs), in place.
+                # ds_i/dt = lambda_i f(s_i) (Fleet.reference_rhs), in place. The first stage
+                # is at the sample's states: their phases, speeds (19) and turn rates (21)
+                # are the sample's, the same numbers (the consensus is evaluated again, as
+                # the numpy engine does: a robot nobody hears has its phase rewound).
+                at_sample = jsub == 0 and st == 0
                 for kk in range(nr):
                     r = order[kk]
-                    psi_st = turn_nearest(polar_phase(zs[3, r], zs[4, r], cx, cy, sgn), psi[kk])
-                    cs[THETA, kk] = psi_st + delta[kk]
+                    if at_sample:
+                        ph = rs[REF_PHASE, r]
+                    else:
+                        ph = polar_phase(zs[3, r], zs[4, r], cx, cy, sgn)
+                    cs[THETA, kk] = turn_nearest(ph, psi[kk]) + delta[kk]
                 consensus_slots(cs, ci, nr, all_to_all, gain)
                 for r in range(nr):
                     rx = zs[3, r] - cx
                     ry = zs[4, r] - cy
                     fx, fy = vdp_field(rx, ry, mu, eps, rho, sgn)
-                    vr_st = hypot(fx, fy)
-                    wr_st = vdp_turn_rate(rx, ry, mu, eps, rho, sgn)
+                    if at_sample:
+                        vr_st = rs[REF_SPEED, r]
+                        wr_st = rs[REF_TURN, r]
+                    else:
+                        vr_st = hypot(fx, fy)
+                        wr_st = vdp_turn_rate(rx, ry, mu, eps, rho, sgn)
                     lam_st = time_scale(cs[U, r], mu, cmax, vr_st, wr_st, vmax, wmax)
                     ks_[st, 3, r] = lam_st * fx
                     ks_[st, 4, r] = lam_st * fy
