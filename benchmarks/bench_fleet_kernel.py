@@ -4,7 +4,8 @@ Packs ``--episodes`` seeded episodes of ``fleet-splay`` per N (``fleet.start_see
 0, 1, ...; the study's horizon, 3 laps and 1 s) once, then times
 :func:`ringnav.fleet.batch.simulate_episodes` on them, on the calling thread
 (``threads=1``) and on every core numba sees, ``--repeat`` times each (the best
-is reported: the machine is shared). The kernel is compiled (or its cache
+is reported: the machine is shared; on one thread also its CPU time, which other
+jobs on the machine disturb less than the wall time). The kernel is compiled (or its cache
 loaded) before the timing; packing is not timed. A robot-step is one robot over
 one control period (``N x steps`` per episode). The last column extrapolates the
 parallel time to the kernel's share of the full study (10^4 episodes for each N
@@ -47,14 +48,18 @@ def episodes(n: int, count: int, t_final: float) -> tuple[list[Episode], SimConf
     return out, cfg
 
 
-def best_time(eps: list[Episode], cfg: SimConfig, threads: int | None, repeat: int) -> float:
-    """The least wall time of ``repeat`` runs of the kernel on ``eps``, s."""
-    best = float("inf")
+def best_time(
+    eps: list[Episode], cfg: SimConfig, threads: int | None, repeat: int
+) -> tuple[float, float]:
+    """The least wall time and the least CPU time of the calling thread of ``repeat``
+    runs of the kernel on ``eps``, s (the CPU time counts only with ``threads=1``)."""
+    wall = cpu = float("inf")
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.thread_time()
         simulate_episodes(eps, cfg, backend="numba", threads=threads)
-        best = min(best, time.perf_counter() - t0)
-    return best
+        wall = min(wall, time.perf_counter() - t0)
+        cpu = min(cpu, time.thread_time() - c0)
+    return wall, cpu
 
 
 def main() -> None:
@@ -76,14 +81,14 @@ def main() -> None:
     for n in sizes:
         eps, cfg = episodes(n, args.episodes, t_final)
         steps = args.episodes * n * cfg.n_steps
-        serial = best_time(eps, cfg, 1, args.repeat)
-        par = best_time(eps, cfg, None, args.repeat)
+        serial, cpu = best_time(eps, cfg, 1, args.repeat)
+        par, _ = best_time(eps, cfg, None, args.repeat)
         full = par * EPISODES / args.episodes
         total += full
         load = os.getloadavg()[0]
         rows.append(
-            f"| {n} | {args.episodes} | {steps:.3g} | {serial:.2f} s | "
-            f"{1e6 * serial / steps:.3f} us | {steps / serial:.3g} | {par:.2f} s | "
+            f"| {n} | {args.episodes} | {steps:.3g} | {serial:.2f} s | {cpu:.2f} s | "
+            f"{1e6 * cpu / steps:.3f} us | {steps / serial:.3g} | {par:.2f} s | "
             f"{steps / par:.3g} | {load:.1f} | {full / 60:.1f} min |"
         )
         print(rows[-1], flush=True)
@@ -103,9 +108,10 @@ def main() -> None:
         f"- load average at the end (1, 5, 15 min): {load3[0]:.1f}, {load3[1]:.1f}, "
         f"{load3[2]:.1f} (a shared machine; the 1-min load after each size is in its row)",
         "",
-        f"| N | episodes | robot-steps | 1 thread | per robot-step | robot-steps/s | "
-        f"{n_threads} threads | robot-steps/s | load | 10^4 episodes ({n_threads} threads) |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        f"| N | episodes | robot-steps | 1 thread | its CPU time | CPU per robot-step | "
+        f"robot-steps/s | {n_threads} threads | robot-steps/s | load | "
+        f"10^4 episodes ({n_threads} threads) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
         *rows,
         "",
         f"The kernel's share of the full study ({EPISODES} episodes for each N above), "

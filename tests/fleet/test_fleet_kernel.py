@@ -1,8 +1,9 @@
 """The compiled fleet kernel against the numpy fleet loop (``fleet/simulate.py``), the reference.
 
 Seeded episodes of the bundled fleets, with the safety filter acting, robots
-joining (their weights ramping in), all-to-all coupling and both disturbance
-kinds: every recorded signal and every streamed metric agree to tight
+joining (their weights ramping in), robots held off the ring for admission and
+released into their slots (``fleet.hold_gap``), all-to-all coupling and both
+disturbance kinds: every recorded signal and every streamed metric agree to tight
 tolerances; the flags of the filter and the join weights are equal. What the
 kernel does not model is refused with one line naming the field.
 
@@ -30,7 +31,7 @@ from ringnav.fleet.batch import (
     resolve_backend,
     simulate_episodes,
 )
-from ringnav.fleet.kernel import RECORD_SIGNALS
+from ringnav.fleet.kernel import HOLD_GAP, RECORD_SIGNALS
 from ringnav.fleet.metrics import fleet_metrics
 from ringnav.scenarios.build import build_sim
 from ringnav.scenarios.build_fleet import build_fleet
@@ -78,6 +79,9 @@ CASES = {
             "disturbance.seed=4",
         ],
     ),
+    # fleet-50's admission (hold_gap = 1 m, all-to-all, filter on) with 6 robots: four
+    # hold within 10 s, one of them is released into its slot and joins.
+    "admission": ("fleet-50", ["fleet.n=6", "sim.t_final=10"]),
 }
 
 
@@ -110,6 +114,11 @@ def test_signals_agree(agreement: tuple[str, Any, Any, Any, Any, str]) -> None:
     # What each case is there for actually happens.
     if name == "splay-filter":
         assert np.max(traj.signals["filtered"]) == 1.0  # the filter acts
+    if name == "admission":
+        held = traj.signals["lambda"] == 0.0  # a held reference stands still
+        assert held.any(axis=1).sum() >= 2
+        after = [np.any(~h[np.argmax(h) :]) for h in held if h.any()]
+        assert any(after)  # ... and one is released
     if name == "merge-join-random":
         heard = traj.signals["heard"][4]  # the entering robot joins, its weight ramping in
         assert heard[0] == 0.0
@@ -156,9 +165,9 @@ def test_refuses_what_it_does_not_model() -> None:
     setup = build_fleet(load_scenario("fleet-splay"))
     with pytest.raises(ConfigError, match=r"sim\.method"):
         record_episode(pack_episode(setup.fleet, setup.q0, setup.s0), build_sim(sc))
-    held = build_fleet(load_scenario("fleet-50", ["fleet.n=4"]))  # admission: hold_gap = 1 m
-    with pytest.raises(ConfigError, match=r"fleet\.hold_gap: = 1.0 m: .*does not model admission"):
-        pack_episode(held.fleet, held.q0, held.s0)
+    # Admission (fleet.hold_gap) is modelled: the "admission" case checks it agrees.
+    held = build_fleet(load_scenario("fleet-50", ["fleet.n=4"]))  # hold_gap = 1 m
+    assert pack_episode(held.fleet, held.q0, held.s0).params[HOLD_GAP] == 1.0
 
 
 def test_projection_is_the_numpy_filters() -> None:

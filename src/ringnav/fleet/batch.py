@@ -109,11 +109,6 @@ def pack_episode(fleet: Fleet, q0: FloatArray, s0: FloatArray) -> Episode:
             f"the compiled fleet kernel models the law (26)-(27) without the drift observer "
             f"(got {type(ctrl).__name__}); set it to 0 or run the fleet with `ringnav run`",
         )
-    if fleet.hold_gap > 0.0:
-        raise ConfigError(
-            "fleet.hold_gap", f"= {fleet.hold_gap} m: the compiled fleet kernel does not model "
-            "admission; set it to 0 or run the fleet with `ringnav run`",
-        )  # fmt: skip
     safety = fleet.safety
     if safety is not None and (
         safety.v_limit != fleet.v_limit or safety.omega_limit != fleet.omega_limit
@@ -142,6 +137,7 @@ def pack_episode(fleet: Fleet, q0: FloatArray, s0: FloatArray) -> Episode:
         p[K.LOOK], p[K.RATE] = 1.0, 1.0  # unused
     p[K.VLIM], p[K.WLIM] = fleet.v_limit, fleet.omega_limit
     p[K.DKIND], p[K.HOLD] = dkind, hold
+    p[K.HOLD_GAP] = fleet.hold_gap
     order, psi0, delta = fleet.slots(s0)
     return Episode(
         params=p, q0=q0, s0=s0, order=np.asarray(order, dtype=np.int64),

@@ -3,7 +3,8 @@
 
 :func:`run_episode` simulates one episode (a fleet of N robots) with its whole
 time loop, in the order of :func:`ringnav.fleet.simulate_fleet`: at each
-sample the join weights, the slot phases, the references' signals re-timed by
+sample the join weights, the slot phases, admission (:func:`admit`: who is held
+off the ring, ``fleet.hold_gap``), the references' signals re-timed by
 ``lambda_i`` (:func:`ringnav.fleet.phase.time_scale`), the errors (22), the law
 (26)-(27), the input limits, the CBF filter, then RK4 steps of the N unicycles
 and the N coupled oscillators with the inputs held. The model formulas are the
@@ -36,7 +37,7 @@ from ringnav.batch.closed_loop import disturbance
 from ringnav.controllers.base import limit_inputs
 from ringnav.controllers.errors import tracking_errors
 from ringnav.controllers.law import sliding_mode_inputs
-from ringnav.elementary import hypot, isfinite, sincos, wrap
+from ringnav.elementary import atan2, hypot, isfinite, sincos, wrap
 from ringnav.fleet.phase import polar_phase, time_scale
 from ringnav.fleet.safety import FEASIBLE_TOL
 from ringnav.metrics import RING_TOLERANCE
@@ -53,8 +54,11 @@ DEG = 180.0 / math.pi
 (
     MU, EPS, RHO, CX, CY, SGN, VMAX, WMAX, K1, K2, K3, KS, MODE, PHI, ALL, GAIN, CMAX,
     JBAND, JPHASE, JTIME, RADIUS, SAFE, SAFE_D, LOOK, RATE, VLIM, WLIM, DKIND, HOLD,
-    N_PARAMS,
-) = range(30)  # fmt: skip
+    HOLD_GAP, N_PARAMS,
+) = range(31)  # fmt: skip
+
+#: Admission stages (:data:`ringnav.fleet.model.APPROACH`, ``HOLD``, ``ADMITTED``).
+APPROACH, HELD, ADMITTED = 0, 1, 2
 
 # Rows of the consensus scratch: float ``cs`` (shifted phases, weights, consensus) and
 # int ``ci`` (the heard links ahead and behind, the slot order). Scratch is passed to the
@@ -198,6 +202,50 @@ def consensus_slots(cs, ci, n, all_to_all, gain):
                 acc_b = acc
                 w_b = 1.0 - rest
         cs[U, ci[SLOTS, k]] = (gain / 2.0) * (acc_a + acc_b - (w_a + w_b) * rel_k)
+
+
+def _governed_field(x, y, p):
+    """``lambda f`` of a reference run alone, governed (``lambda = time_scale(0)``), at
+    ``(x, y)`` (the field of :meth:`ringnav.fleet.model.Fleet.entry_lead`)."""
+    mu, eps, rho, sgn = p[MU], p[EPS], p[RHO], p[SGN]
+    rx = x - p[CX]
+    ry = y - p[CY]
+    fx, fy = vdp_field(rx, ry, mu, eps, rho, sgn)
+    omega = vdp_turn_rate(rx, ry, mu, eps, rho, sgn)
+    lam = time_scale(0.0, mu, 0.0, hypot(fx, fy), omega, p[VMAX], p[WMAX])
+    return lam * fx, lam * fy
+
+
+def entry_lead(x, y, p):
+    """Predicted ``dpsi - mu T`` of a reference released at ``(x, y)``, rad
+    (:meth:`ringnav.fleet.model.Fleet.entry_lead` of one reference: run alone, governed,
+    by RK4 until it is within ``join_band rho`` of the ring, at most two laps)."""
+    mu, rho, cx, cy, sgn = p[MU], p[RHO], p[CX], p[CY], p[SGN]
+    gap = p[HOLD_GAP]
+    band = p[JBAND] * rho
+    stiff = p[EPS] * (2.0 * rho * gap + gap * gap) + mu
+    h = min(0.05, 0.5 / stiff)
+    horizon = 2.0 * TWO_PI / mu
+    psi0 = polar_phase(x, y, cx, cy, sgn)
+    psi = psi0
+    t_arrive = horizon
+    done = abs(hypot(x - cx, y - cy) - rho) <= band
+    if done:
+        t_arrive = 0.0
+    t = 0.0
+    while not done and t < horizon:
+        k1x, k1y = _governed_field(x, y, p)  # the field is autonomous: no stage times
+        k2x, k2y = _governed_field(rk4_half(x, k1x, h), rk4_half(y, k1y, h), p)
+        k3x, k3y = _governed_field(rk4_half(x, k2x, h), rk4_half(y, k2y, h), p)
+        k4x, k4y = _governed_field(rk4_full(x, k3x, h), rk4_full(y, k3y, h), p)
+        x = rk4_combine(x, k1x, k2x, k3x, k4x, h)
+        y = rk4_combine(y, k1y, k2y, k3y, k4y, h)
+        t += h
+        psi = turn_nearest(polar_phase(x, y, cx, cy, sgn), psi)
+        if abs(hypot(x - cx, y - cy) - rho) <= band:
+            t_arrive = t
+            done = True
+    return psi - psi0 - mu * t_arrive
 
 
 def project_rows(z0x, z0y, fr, m):
@@ -415,6 +463,60 @@ def filter_inputs(x, y, th, vn, wn, p, nr, v, om, changed, infeasible, fs, fr):
         infeasible[i] = not feasible
 
 
+def admit(sa, sb, psi, delta, order, heard, stage, lead, p, nr):
+    """The next admission ``stage``, ``lead`` (robot order; :meth:`ringnav.fleet.model.Fleet.admit`)
+    from the slot phases ``psi`` and the weights ``heard``; whether anyone is still not
+    admitted.
+
+    An approaching reference within ``hold_gap`` of the ring holds there and its
+    :func:`entry_lead` is computed once. A held robot is released when its predicted
+    arrival error ``wrap(e + lead)`` is in ``[-join_phase, 0]``, ``e`` its slot's phase
+    error against the circular mean of the heard robots' shifted phases; while nobody is
+    heard, one robot at a time is released."""
+    cx, cy, rho = p[CX], p[CY], p[RHO]
+    waiting = False
+    for r in range(nr):
+        if stage[r] == APPROACH and abs(hypot(sa[r] - cx, sb[r] - cy) - rho) <= p[HOLD_GAP]:
+            stage[r] = HELD
+            lead[r] = entry_lead(sa[r], sb[r], p)
+        if stage[r] == HELD:
+            waiting = True
+    if waiting:
+        any_heard = False
+        sum_c = 0.0
+        sum_s = 0.0
+        for kk in range(nr):
+            w = heard[order[kk]]
+            if w > 0.0:
+                any_heard = True
+            s_k, c_k = sincos(psi[kk] + delta[kk])
+            sum_c += w * c_k
+            sum_s += w * s_k
+        if any_heard:
+            anchor = atan2(sum_s, sum_c)
+            for kk in range(nr):
+                r = order[kk]
+                if stage[r] == HELD:
+                    arrival = wrap(wrap(psi[kk] + delta[kk] - anchor) + lead[r])
+                    if arrival <= 0.0 and arrival >= -p[JPHASE]:
+                        stage[r] = ADMITTED
+        else:
+            silent = False  # an admitted robot not heard yet: the one released before
+            for r in range(nr):
+                if stage[r] == ADMITTED and heard[r] <= 0.0:
+                    silent = True
+            if not silent:
+                for r in range(nr):
+                    if stage[r] == HELD:
+                        stage[r] = ADMITTED
+                        break
+    pending = False
+    for r in range(nr):
+        if stage[r] != ADMITTED:
+            pending = True
+    return pending
+
+
 def run_episode(
     p,
     q0,
@@ -482,6 +584,8 @@ def run_episode(
     infeasible = np.zeros(nr, dtype=np.bool_)
     fs = np.empty((4, nr))
     rs = np.empty((4, nr))
+    stage = np.full(nr, ADMITTED, dtype=np.int64)
+    lead = np.zeros(nr)
     fr = np.zeros((N_FILTER_ROWS, nr + 4))
     zs = np.empty((5, nr))
     ks_ = np.empty((4, 5, nr))
@@ -489,9 +593,15 @@ def run_episode(
     prev_vr = np.zeros(nr)
     prev_circ = np.zeros(nr, dtype=np.bool_)
     tol_ring = RING_TOLERANCE * rho
+    gap = p[HOLD_GAP]
+    admitting = False
     for r in range(nr):
         off = abs(hypot(sa[r] - cx, sb[r] - cy) - rho)
         joined[r] = -INF if off <= band else NAN
+        # Admission (Fleet.admission_start): a reference off the ring approaches.
+        if gap > 0.0 and not off <= band:
+            stage[r] = APPROACH
+            admitting = True
     # Streamed metrics.
     last_bad = -1
     final_gap = NAN
@@ -556,6 +666,9 @@ def run_episode(
                 heard[r] = join_weight(t, joined[r], jtime)
             for kk in range(nr):
                 cs[W, kk] = heard[order[kk]]
+        # Admission (Fleet.admit): who holds off the ring, who is released into its slot.
+        if admitting:
+            admitting = admit(sa, sb, psi, delta, order, heard, stage, lead, p, nr)
         # References re-timed by the consensus, the law, the limits, the filter.
         for kk in range(nr):
             cs[THETA, kk] = psi[kk] + delta[kk]
@@ -566,6 +679,8 @@ def run_episode(
             rs[REF_SPEED, r] = vr0
             rs[REF_TURN, r] = wr0
             lam[r] = time_scale(cs[U, r], mu, cmax, vr0, wr0, vmax, wmax)
+            if stage[r] == HELD:
+                lam[r] = 0.0  # waits for admission
             vr[r] = lam[r] * vr0
             wr[r] = lam[r] * wr0
             e1, e2, e3 = tracking_errors(x[r], y[r], th[r], xr, yr, thr)
@@ -718,6 +833,8 @@ def run_episode(
                         vr_st = hypot(fx, fy)
                         wr_st = vdp_turn_rate(rx, ry, mu, eps, rho, sgn)
                     lam_st = time_scale(cs[U, r], mu, cmax, vr_st, wr_st, vmax, wmax)
+                    if stage[r] == HELD:
+                        lam_st = 0.0
                     ks_[st, 3, r] = lam_st * fx
                     ks_[st, 4, r] = lam_st * fy
                 if st < 3:
