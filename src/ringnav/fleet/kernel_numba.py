@@ -36,6 +36,9 @@ _episodes: Any = numba.njit(parallel=True, **_JIT)(  # type: ignore[call-overloa
 _episodes_serial: Any = numba.njit(**_JIT)(  # type: ignore[call-overload]
     _compile(kernel.run_episodes_serial, episode=record)
 )
+# This file's binding (which functions are compiled how) is part of the compiled code too:
+# numba's own check sees only kernel.py's timestamp.
+_SOURCES.add(__file__)
 batch_numba._guard_kernel_cache(_SOURCES, Path(kernel.__file__).parent, ("kernel.*.nb[ic]",))
 
 
