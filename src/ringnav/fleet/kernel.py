@@ -140,12 +140,12 @@ def heard_links(cs, ci, n):
         ci[AHEAD, k] = -1
         ci[BEHIND, k] = -1
         for m in range(1, n):
-            j = (k - m) % n
+            j = k - m if k >= m else k - m + n  # (k - m) % n without a division
             if cs[W, j] > 0.0:
                 ci[AHEAD, k] = j
                 break
         for m in range(1, n):
-            j = (k + m) % n
+            j = k + m if k + m < n else k + m - n  # (k + m) % n
             if cs[W, j] > 0.0:
                 ci[BEHIND, k] = j
                 break
@@ -188,7 +188,9 @@ def consensus_slots(cs, ci, n, all_to_all, gain):
             prev = 0
             j = ci[side, k]
             while j >= 0 and rest != 0.0:
-                off = (k - j) % n if side == AHEAD else (j - k) % n
+                off = k - j if side == AHEAD else j - k  # ... modulo n, without a division
+                if off < 0:
+                    off += n
                 if off <= prev:  # back at (or past) slot k: every other robot was visited
                     break
                 acc = acc + rest * cs[W, j] * (cs[THETA, j] - base)
