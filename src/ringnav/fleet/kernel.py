@@ -3,7 +3,8 @@
 
 :func:`run_episode` simulates one episode (a fleet of N robots) with its whole
 time loop, in the order of :func:`ringnav.fleet.simulate_fleet`: at each
-sample the join weights, the slot phases, the references' signals re-timed by
+sample the join weights, the slot phases, admission (:func:`admit`: who is held
+off the ring, ``fleet.hold_gap``), the references' signals re-timed by
 ``lambda_i`` (:func:`ringnav.fleet.phase.time_scale`), the errors (22), the law
 (26)-(27), the input limits, the CBF filter, then RK4 steps of the N unicycles
 and the N coupled oscillators with the inputs held. The model formulas are the
@@ -36,7 +37,7 @@ from ringnav.batch.closed_loop import disturbance
 from ringnav.controllers.base import limit_inputs
 from ringnav.controllers.errors import tracking_errors
 from ringnav.controllers.law import sliding_mode_inputs
-from ringnav.elementary import hypot, isfinite, sincos, wrap
+from ringnav.elementary import atan2, hypot, isfinite, sincos, wrap
 from ringnav.fleet.phase import polar_phase, time_scale
 from ringnav.fleet.safety import FEASIBLE_TOL
 from ringnav.metrics import RING_TOLERANCE
@@ -53,8 +54,26 @@ DEG = 180.0 / math.pi
 (
     MU, EPS, RHO, CX, CY, SGN, VMAX, WMAX, K1, K2, K3, KS, MODE, PHI, ALL, GAIN, CMAX,
     JBAND, JPHASE, JTIME, RADIUS, SAFE, SAFE_D, LOOK, RATE, VLIM, WLIM, DKIND, HOLD,
-    N_PARAMS,
-) = range(30)  # fmt: skip
+    HOLD_GAP, N_PARAMS,
+) = range(31)  # fmt: skip
+
+#: Admission stages (:data:`ringnav.fleet.model.APPROACH`, ``HOLD``, ``ADMITTED``).
+APPROACH, HELD, ADMITTED = 0, 1, 2
+
+# Rows of the consensus scratch: float ``cs`` (shifted phases, weights, consensus) and
+# int ``ci`` (the heard links ahead and behind, the slot order). Scratch is passed to the
+# helpers as few arrays as possible: each costs two atomic reference counts a call.
+THETA, W, U = 0, 1, 2
+AHEAD, BEHIND, SLOTS = 0, 1, 2
+# Rows of the filter's scratch: per robot ``fs`` (projection point, sin and cos of the
+# heading) and per constraint ``fr`` (the row ``a``, its bound ``b``, 1.0 for the box's,
+# the distance of ``z_nom`` from its line and ``|b| / |a|``).
+PX, PY, SIN, COS = 0, 1, 2, 3
+# Rows of the per-robot scratch ``rs``: the reference's ring phase, speed (19) and turn
+# rate (21) at the sample (the first RK4 stage's too), and the robot's ring phase.
+REF_PHASE, REF_SPEED, REF_TURN, ROBOT_PHASE = 0, 1, 2, 3
+A_V, A_W, B, HARD, LINE, SCALE = 0, 1, 2, 3, 4, 5
+N_FILTER_ROWS = 6
 
 # Columns of an episode's robot disturbance parameters (amplitude, frequency, phase).
 DA1, DA2, DW1, DW2, DP1, DP2 = range(6)
@@ -109,187 +128,252 @@ def join_weight(t, joined_at, join_time):
     return min(max(since / join_time, 0.0), 1.0)
 
 
-def heard_links(w, n, links):
-    """``links[0, k]``: the nearest slot ahead of slot ``k`` (``k - 1``, ``k - 2``, ...) that
-    is heard at all (``w > 0``), ``links[1, k]`` the nearest behind; -1 when none.
+def heard_links(cs, ci, n):
+    """``ci[AHEAD, k]``: the nearest slot ahead of slot ``k`` (``k - 1``, ``k - 2``, ...)
+    that is heard at all (``cs[W, .] > 0``), ``ci[BEHIND, k]`` the nearest behind; -1 when
+    none.
 
     A robot nobody hears adds exactly nothing to the neighbour walk of
     :func:`ringnav.fleet.phase.consensus` (its term is ``rest * 0 * rel``), so the walk
     may skip it: the sums are the same, with the robots still entering left out."""
     for k in range(n):
-        links[0, k] = -1
-        links[1, k] = -1
+        ci[AHEAD, k] = -1
+        ci[BEHIND, k] = -1
         for m in range(1, n):
-            j = (k - m) % n
-            if w[j] > 0.0:
-                links[0, k] = j
+            j = k - m if k >= m else k - m + n  # (k - m) % n without a division
+            if cs[W, j] > 0.0:
+                ci[AHEAD, k] = j
                 break
         for m in range(1, n):
-            j = (k + m) % n
-            if w[j] > 0.0:
-                links[1, k] = j
+            j = k + m if k + m < n else k + m - n  # (k + m) % n
+            if cs[W, j] > 0.0:
+                ci[BEHIND, k] = j
                 break
 
 
-def _walk(k, theta, w, n, links, side, base):
-    """``(acc, weight)`` of one side of slot ``k`` (``side`` 0: ahead, 1: behind), as
-    :func:`ringnav.fleet.phase._side` walks it, over the heard robots only."""
-    acc = 0.0
-    rest = 1.0
-    prev = 0
-    j = links[side, k]
-    while j >= 0 and rest != 0.0:
-        off = (k - j) % n if side == 0 else (j - k) % n
-        if off <= prev:  # back at (or past) slot k: every other robot was visited
-            break
-        acc = acc + rest * w[j] * (theta[j] - base)
-        rest = rest * (1.0 - w[j])
-        prev = off
-        j = links[side, j]
-    return acc, 1.0 - rest
-
-
-def consensus_slots(theta, w, n, all_to_all, gain, links, order, u):
-    """``u[order[k]] = u_k`` of every slot (:func:`ringnav.fleet.phase.consensus` with the
-    weights ``w``, slot order): ``theta`` are the shifted phases ``theta~``, rad; ``u``
-    rad/s; ``links`` from :func:`heard_links`."""
+def consensus_slots(cs, ci, n, all_to_all, gain):
+    """``cs[U, order[k]] = u_k`` of every slot (:func:`ringnav.fleet.phase.consensus` with
+    the weights ``cs[W]``, slot order): ``cs[THETA]`` are the shifted phases ``theta~``,
+    rad; ``u`` rad/s; ``ci`` the links of :func:`heard_links` and the slot order."""
     if n == 1 or gain == 0.0:
         for k in range(n):
-            u[order[k]] = 0.0
+            cs[U, ci[SLOTS, k]] = 0.0
         return
-    base = theta[0]
+    base = cs[THETA, 0]
     if all_to_all:
         tot_w = 0.0
         tot_rel = 0.0
         for j in range(n):
-            tot_w += w[j]
-            tot_rel += w[j] * (theta[j] - base)
+            tot_w += cs[W, j]
+            tot_rel += cs[W, j] * (cs[THETA, j] - base)
         for k in range(n):
-            rel_k = theta[k] - base
-            w_total = tot_w - w[k]
-            w_rel = tot_rel - w[k] * rel_k
-            u[order[k]] = (gain / (n - 1)) * (w_rel - w_total * rel_k)
+            rel_k = cs[THETA, k] - base
+            w_total = tot_w - cs[W, k]
+            w_rel = tot_rel - cs[W, k] * rel_k
+            cs[U, ci[SLOTS, k]] = (gain / (n - 1)) * (w_rel - w_total * rel_k)
         return
+    # Each side's walk, as :func:`ringnav.fleet.phase._side` walks it, over the heard
+    # robots only (the links). Written out here, not as a function called per slot: numba
+    # counts the references of every array handed to an inlined function (two atomic
+    # operations a call), which cost more than the walk itself.
     for k in range(n):
-        rel_k = theta[k] - base
-        acc_a, w_a = _walk(k, theta, w, n, links, 0, base)
-        acc_b, w_b = _walk(k, theta, w, n, links, 1, base)
-        u[order[k]] = (gain / 2.0) * (acc_a + acc_b - (w_a + w_b) * rel_k)
+        rel_k = cs[THETA, k] - base
+        acc_a = 0.0
+        w_a = 0.0
+        acc_b = 0.0
+        w_b = 0.0
+        for side in range(2):
+            acc = 0.0
+            rest = 1.0
+            prev = 0
+            j = ci[side, k]
+            while j >= 0 and rest != 0.0:
+                off = k - j if side == AHEAD else j - k  # ... modulo n, without a division
+                if off < 0:
+                    off += n
+                if off <= prev:  # back at (or past) slot k: every other robot was visited
+                    break
+                acc = acc + rest * cs[W, j] * (cs[THETA, j] - base)
+                rest = rest * (1.0 - cs[W, j])
+                prev = off
+                j = ci[side, j]
+            if side == AHEAD:
+                acc_a = acc
+                w_a = 1.0 - rest
+            else:
+                acc_b = acc
+                w_b = 1.0 - rest
+        cs[U, ci[SLOTS, k]] = (gain / 2.0) * (acc_a + acc_b - (w_a + w_b) * rel_k)
 
 
-def project_rows(z0x, z0y, ax, ay, b, hard, m):
+def _governed_field(x, y, p):
+    """``lambda f`` of a reference run alone, governed (``lambda = time_scale(0)``), at
+    ``(x, y)`` (the field of :meth:`ringnav.fleet.model.Fleet.entry_lead`)."""
+    mu, eps, rho, sgn = p[MU], p[EPS], p[RHO], p[SGN]
+    rx = x - p[CX]
+    ry = y - p[CY]
+    fx, fy = vdp_field(rx, ry, mu, eps, rho, sgn)
+    omega = vdp_turn_rate(rx, ry, mu, eps, rho, sgn)
+    lam = time_scale(0.0, mu, 0.0, hypot(fx, fy), omega, p[VMAX], p[WMAX])
+    return lam * fx, lam * fy
+
+
+def entry_lead(x, y, p):
+    """Predicted ``dpsi - mu T`` of a reference released at ``(x, y)``, rad
+    (:meth:`ringnav.fleet.model.Fleet.entry_lead` of one reference: run alone, governed,
+    by RK4 until it is within ``join_band rho`` of the ring, at most two laps)."""
+    mu, rho, cx, cy, sgn = p[MU], p[RHO], p[CX], p[CY], p[SGN]
+    gap = p[HOLD_GAP]
+    band = p[JBAND] * rho
+    stiff = p[EPS] * (2.0 * rho * gap + gap * gap) + mu
+    h = min(0.05, 0.5 / stiff)
+    horizon = 2.0 * TWO_PI / mu
+    psi0 = polar_phase(x, y, cx, cy, sgn)
+    psi = psi0
+    t_arrive = horizon
+    done = abs(hypot(x - cx, y - cy) - rho) <= band
+    if done:
+        t_arrive = 0.0
+    t = 0.0
+    while not done and t < horizon:
+        k1x, k1y = _governed_field(x, y, p)  # the field is autonomous: no stage times
+        k2x, k2y = _governed_field(rk4_half(x, k1x, h), rk4_half(y, k1y, h), p)
+        k3x, k3y = _governed_field(rk4_half(x, k2x, h), rk4_half(y, k2y, h), p)
+        k4x, k4y = _governed_field(rk4_full(x, k3x, h), rk4_full(y, k3y, h), p)
+        x = rk4_combine(x, k1x, k2x, k3x, k4x, h)
+        y = rk4_combine(y, k1y, k2y, k3y, k4y, h)
+        t += h
+        psi = turn_nearest(polar_phase(x, y, cx, cy, sgn), psi)
+        if abs(hypot(x - cx, y - cy) - rho) <= band:
+            t_arrive = t
+            done = True
+    return psi - psi0 - mu * t_arrive
+
+
+def project_rows(z0x, z0y, fr, m):
     """``argmin |z - z0|^2`` subject to ``a_r . z <= b_r``, ``r < m``, exactly; and whether
     feasible (:func:`ringnav.fleet.safety.project_polygon`: the same candidates, in its
-    order, the same choice). A zero row (two robots at one point) is ignored.
+    order, the same choice). Row ``r`` is ``fr[A_V, r] v + fr[A_W, r] l omega <=
+    fr[B, r]``, ``fr[HARD, r] = 1`` for a row of the input box. A zero row (two robots at
+    one point) is ignored.
 
-    A first pass tests a candidate's feasibility only when it is nearer than the best
-    feasible one so far (the choice is the same, the cost far lower); only when no
-    candidate is feasible does :func:`_project_scan` look for the least violation."""
+    The candidates are ``z0``, then the projections onto each line, then the vertices of
+    pairs of lines in ``triu`` order. A first pass tests a candidate's feasibility only
+    when it is nearer than the best feasible one so far (the choice is the same, the cost
+    far lower); only when no candidate is feasible does a second pass take the one
+    keeping the hard rows with the least largest violation of the others, flagged
+    infeasible. (The candidates are generated in the loop, not by a function handed the
+    rows: each array handed to an inlined function costs two atomic reference counts.)"""
     if m == 0:
         return z0x, z0y, True
     best = INF
     bx = z0x
     by = z0y
-    n_pairs = m * (m - 1) // 2
-    for c in range(1 + m + n_pairs):
-        ok, zx, zy = _candidate(c, z0x, z0y, ax, ay, b, m)
-        if not ok:
-            continue
-        d = (zx - z0x) * (zx - z0x) + (zy - z0y) * (zy - z0y)
-        if not d < best:
-            continue
-        feasible = True
-        for r in range(m):
-            if zx * ax[r] + zy * ay[r] - b[r] - FEASIBLE_TOL * (1.0 + abs(b[r])) > 0.0:
-                feasible = False
-                break
-        if feasible:
-            best = d
-            bx = zx
-            by = zy
-    if best < INF:
-        return bx, by, True
-    return _project_scan(z0x, z0y, ax, ay, b, hard, m)
-
-
-def _candidate(c, z0x, z0y, ax, ay, b, m):
-    """Candidate ``c`` of :func:`project_rows`: ``(exists, z_x, z_y)`` (``z0``, then the
-    projections onto each line, then the vertices of pairs of lines in ``triu`` order)."""
-    if c == 0:
-        return True, z0x, z0y
-    if c <= m:
-        r = c - 1
-        nr = ax[r] * ax[r] + ay[r] * ay[r]
-        if nr == 0.0:
-            return False, z0x, z0y
-        f = (ax[r] * z0x + ay[r] * z0y - b[r]) / nr
-        return True, z0x - f * ax[r], z0y - f * ay[r]
-    q = c - 1 - m
-    i = 0
-    while q >= m - 1 - i:
-        q -= m - 1 - i
-        i += 1
-    j = i + 1 + q
-    ni = ax[i] * ax[i] + ay[i] * ay[i]
-    nj = ax[j] * ax[j] + ay[j] * ay[j]
-    det = ax[i] * ay[j] - ay[i] * ax[j]
-    if not abs(det) > 1e-12 * math.sqrt(ni * nj):
-        return False, z0x, z0y
-    return True, (b[i] * ay[j] - b[j] * ay[i]) / det, (ax[i] * b[j] - ax[j] * b[i]) / det
-
-
-def _project_scan(z0x, z0y, ax, ay, b, hard, m):
-    """No candidate of :func:`project_rows` is feasible: the one keeping the ``hard`` rows
-    (the input box) with the least largest violation of the others, flagged infeasible."""
     soft_best = INF
     sx = z0x
     sy = z0y
-    n_pairs = m * (m - 1) // 2
-    for c in range(1 + m + n_pairs):
-        ok, zx, zy = _candidate(c, z0x, z0y, ax, ay, b, m)
-        if not ok:
-            continue
-        hard_ok = True
-        worst = -INF
-        for r in range(m):
-            viol = zx * ax[r] + zy * ay[r] - b[r] - FEASIBLE_TOL * (1.0 + abs(b[r]))
-            if hard[r]:
-                if viol > 0.0:
-                    hard_ok = False
-                    break
+    n_cand = 1 + m + m * (m - 1) // 2
+    # A vertex lies on both its lines, so it is no nearer z0 than either: a bound that
+    # rules a vertex out of the first pass without computing it (see the pair branch).
+    z_abs = abs(z0x) + abs(z0y)
+    for r in range(m):
+        norm = math.sqrt(fr[A_V, r] * fr[A_V, r] + fr[A_W, r] * fr[A_W, r])
+        fr[LINE, r] = abs(fr[A_V, r] * z0x + fr[A_W, r] * z0y - fr[B, r]) / norm
+        fr[SCALE, r] = abs(fr[B, r]) / norm
+    for scan in range(2):
+        if scan == 1 and best < INF:
+            break
+        i = 0
+        j = 0
+        for c in range(n_cand):
+            exists = True
+            zx = z0x
+            zy = z0y
+            if c == 0:
+                pass
+            elif c <= m:
+                r = c - 1
+                nr = fr[A_V, r] * fr[A_V, r] + fr[A_W, r] * fr[A_W, r]
+                if nr == 0.0:
+                    exists = False
+                else:
+                    f = (fr[A_V, r] * z0x + fr[A_W, r] * z0y - fr[B, r]) / nr
+                    zx = z0x - f * fr[A_V, r]
+                    zy = z0y - f * fr[A_W, r]
             else:
-                worst = max(worst, viol)
-        if hard_ok and worst < soft_best:
-            soft_best = worst
-            sx = zx
-            sy = zy
+                if c == m + 1:
+                    i = 0
+                    j = 1
+                else:
+                    j += 1
+                    if j == m:
+                        i += 1
+                        j = i + 1
+                ni = fr[A_V, i] * fr[A_V, i] + fr[A_W, i] * fr[A_W, i]
+                nj = fr[A_V, j] * fr[A_V, j] + fr[A_W, j] * fr[A_W, j]
+                det = fr[A_V, i] * fr[A_W, j] - fr[A_W, i] * fr[A_V, j]
+                if scan == 0 and best < INF and det * det >= 1e-6 * (ni * nj):
+                    # Lines at least 1e-3 rad from parallel: the computed vertex is within
+                    # about 1e-9 (|b_i| / |a_i| + |b_j| / |a_j|) of the true one, and the
+                    # distances to the lines within rounding; with a slack of 1e-8 the
+                    # vertex is provably not nearer than the best so far.
+                    slack = 1e-8 * (z_abs + fr[SCALE, i] + fr[SCALE, j])
+                    lb = max(fr[LINE, i], fr[LINE, j]) - slack
+                    if lb > 0.0 and lb * lb * (1.0 - 1e-12) >= best:
+                        continue
+                if not abs(det) > 1e-12 * math.sqrt(ni * nj):
+                    exists = False
+                else:
+                    zx = (fr[B, i] * fr[A_W, j] - fr[B, j] * fr[A_W, i]) / det
+                    zy = (fr[A_V, i] * fr[B, j] - fr[A_V, j] * fr[B, i]) / det
+            if not exists:
+                continue
+            if scan == 0:
+                d = (zx - z0x) * (zx - z0x) + (zy - z0y) * (zy - z0y)
+                if not d < best:
+                    continue
+                feasible = True
+                for r in range(m):
+                    viol = zx * fr[A_V, r] + zy * fr[A_W, r] - fr[B, r]
+                    if viol - FEASIBLE_TOL * (1.0 + abs(fr[B, r])) > 0.0:
+                        feasible = False
+                        break
+                if feasible:
+                    best = d
+                    bx = zx
+                    by = zy
+            else:
+                hard_ok = True
+                worst = -INF
+                for r in range(m):
+                    viol = zx * fr[A_V, r] + zy * fr[A_W, r] - fr[B, r]
+                    viol = viol - FEASIBLE_TOL * (1.0 + abs(fr[B, r]))
+                    if fr[HARD, r] > 0.5:
+                        if viol > 0.0:
+                            hard_ok = False
+                            break
+                    else:
+                        worst = max(worst, viol)
+                if hard_ok and worst < soft_best:
+                    soft_best = worst
+                    sx = zx
+                    sy = zy
+    if best < INF:
+        return bx, by, True
     return sx, sy, False
 
 
-def reference_stage(sa, sb, order, delta, psi_prev, w_slot, links, theta, u, p, nr, ka, kb):
-    """``ds_i/dt = lambda_i f(s_i)`` of every robot into ``ka``, ``kb``
-    (:meth:`ringnav.fleet.model.Fleet.reference_rhs`); ``theta``, ``u`` are scratch."""
-    cx, cy, sgn = p[CX], p[CY], p[SGN]
-    mu, eps, rho = p[MU], p[EPS], p[RHO]
-    for kk in range(nr):
-        r = order[kk]
-        psi = turn_nearest(polar_phase(sa[r], sb[r], cx, cy, sgn), psi_prev[kk])
-        theta[kk] = psi + delta[kk]
-    consensus_slots(theta, w_slot, nr, p[ALL] > 0.5, p[GAIN], links, order, u)
-    for r in range(nr):
-        rx = sa[r] - cx
-        ry = sb[r] - cy
-        fx, fy = vdp_field(rx, ry, mu, eps, rho, sgn)
-        vr = hypot(fx, fy)
-        wr = vdp_turn_rate(rx, ry, mu, eps, rho, sgn)
-        lam = time_scale(u[r], mu, p[CMAX], vr, wr, p[VMAX], p[WMAX])
-        ka[r] = lam * fx
-        kb[r] = lam * fy
-
-
-def filter_inputs(x, y, th, vn, wn, p, nr, v, om, changed, infeasible, px, py, ra, rb, rr, hard):
+def filter_inputs(x, y, th, vn, wn, p, nr, v, om, changed, infeasible, fs, fr):
     """The CBF filter (:meth:`ringnav.fleet.safety.SafetyFilter.apply`): ``v``, ``om`` and
-    the flags of every robot from the nominal ``vn``, ``wn``; the rest are scratch."""
+    the flags of every robot from the nominal ``vn``, ``wn``; ``fs`` ``(4, N)`` (projection
+    points, sin and cos of the headings) and ``fr`` ``(6, N + 4)`` (the rows of
+    :func:`project_rows`) are scratch.
+
+    A robot whose nominal input keeps every barrier condition and the box keeps it, as
+    the numpy filter decides; a pair is ruled out of that test without its row when
+    ``|z_nom|`` (with a relative slack of 1e-9, far above the rounding of the row's
+    dot product) is below a lower bound of its ``b``. Only the robots the filter changes
+    build their rows."""
     look, rate, dsafe = p[LOOK], p[RATE], p[SAFE_D]
     vlim, wlim = p[VLIM], p[WLIM]
     zw = look * wlim
@@ -299,8 +383,10 @@ def filter_inputs(x, y, th, vn, wn, p, nr, v, om, changed, infeasible, px, py, r
     reach2 = reach * reach
     for i in range(nr):
         s, c = sincos(th[i])
-        px[i] = x[i] + look * c
-        py[i] = y[i] + look * s
+        fs[PX, i] = x[i] + look * c
+        fs[PY, i] = y[i] + look * s
+        fs[SIN, i] = s
+        fs[COS, i] = c
     for i in range(nr):
         z0x = vn[i]
         z0y = look * wn[i]
@@ -309,28 +395,29 @@ def filter_inputs(x, y, th, vn, wn, p, nr, v, om, changed, infeasible, px, py, r
             in_box = in_box and z0x <= vlim and -z0x <= vlim
         if wlim > 0.0:
             in_box = in_box and z0y <= zw and -z0y <= zw
-        s, c = sincos(th[i])
-        m = 0
+        s, c = fs[SIN, i], fs[COS, i]
         ok = in_box
-        for j in range(nr):
-            if j == i:
-                continue
-            dx = px[i] - px[j]
-            dy = py[i] - py[j]
-            if dx * dx + dy * dy > reach2:
-                continue
-            dist = hypot(dx, dy)
-            a_v = -(dx * c + dy * s) / dist
-            a_w = -(-dx * s + dy * c) / dist
-            bb = 0.5 * rate * (dist - dsafe)
-            if a_v * z0x + a_w * z0y - bb > 0.0:
-                ok = False
-            if hypot(a_v, a_w) * zmax > bb:
-                ra[m] = a_v
-                rb[m] = a_w
-                rr[m] = bb
-                hard[m] = False
-                m += 1
+        # |a . z0| <= |z0| (1 + 1e-12) for a row a of unit norm (to rounding); b grows with
+        # the distance, whose hypot is at least sqrt(dx^2 + dy^2) (1 - 1e-12).
+        z_hi = math.sqrt(z0x * z0x + z0y * z0y) * (1.0 + 1e-9) + 1e-300
+        if ok:
+            for j in range(nr):
+                if j == i:
+                    continue
+                dx = fs[PX, i] - fs[PX, j]
+                dy = fs[PY, i] - fs[PY, j]
+                dd2 = dx * dx + dy * dy
+                if dd2 > reach2:
+                    continue
+                if z_hi < 0.5 * rate * (math.sqrt(dd2) * (1.0 - 1e-12) - dsafe):
+                    continue
+                dist = hypot(dx, dy)
+                a_v = -(dx * c + dy * s) / dist
+                a_w = -(-dx * s + dy * c) / dist
+                bb = 0.5 * rate * (dist - dsafe)
+                if a_v * z0x + a_w * z0y - bb > 0.0:
+                    ok = False
+                    break
         infeasible[i] = False
         if ok:
             v[i] = vn[i]
@@ -338,18 +425,98 @@ def filter_inputs(x, y, th, vn, wn, p, nr, v, om, changed, infeasible, px, py, r
             changed[i] = False
             continue
         changed[i] = True
+        m = 0
+        for j in range(nr):
+            if j == i:
+                continue
+            dx = fs[PX, i] - fs[PX, j]
+            dy = fs[PY, i] - fs[PY, j]
+            if dx * dx + dy * dy > reach2:
+                continue
+            dist = hypot(dx, dy)
+            a_v = -(dx * c + dy * s) / dist
+            a_w = -(-dx * s + dy * c) / dist
+            bb = 0.5 * rate * (dist - dsafe)
+            # |a| is 1 to within 1e-13: a row far from the edge of "needed" is decided
+            # without its hypot.
+            if zmax < INF and a_v == a_v and a_w == a_w and bb <= zmax * (1.0 - 1e-9):
+                needed = True
+            elif zmax < INF and a_v == a_v and a_w == a_w and bb > zmax * (1.0 + 1e-9):
+                needed = False
+            else:
+                needed = hypot(a_v, a_w) * zmax > bb
+            if needed:
+                fr[A_V, m] = a_v
+                fr[A_W, m] = a_w
+                fr[B, m] = bb
+                fr[HARD, m] = 0.0
+                m += 1
         if vlim > 0.0:
-            ra[m], rb[m], rr[m], hard[m] = 1.0, 0.0, vlim, True
-            ra[m + 1], rb[m + 1], rr[m + 1], hard[m + 1] = -1.0, 0.0, vlim, True
+            fr[A_V, m], fr[A_W, m], fr[B, m], fr[HARD, m] = 1.0, 0.0, vlim, 1.0
+            fr[A_V, m + 1], fr[A_W, m + 1], fr[B, m + 1], fr[HARD, m + 1] = -1.0, 0.0, vlim, 1.0
             m += 2
         if wlim > 0.0:
-            ra[m], rb[m], rr[m], hard[m] = 0.0, 1.0, zw, True
-            ra[m + 1], rb[m + 1], rr[m + 1], hard[m + 1] = 0.0, -1.0, zw, True
+            fr[A_V, m], fr[A_W, m], fr[B, m], fr[HARD, m] = 0.0, 1.0, zw, 1.0
+            fr[A_V, m + 1], fr[A_W, m + 1], fr[B, m + 1], fr[HARD, m + 1] = 0.0, -1.0, zw, 1.0
             m += 2
-        zx, zy, feasible = project_rows(z0x, z0y, ra, rb, rr, hard, m)
+        zx, zy, feasible = project_rows(z0x, z0y, fr, m)
         v[i] = zx
         om[i] = zy / look
         infeasible[i] = not feasible
+
+
+def admit(sa, sb, psi, delta, order, heard, stage, lead, p, nr):
+    """The next admission ``stage``, ``lead`` (robot order; :meth:`ringnav.fleet.model.Fleet.admit`)
+    from the slot phases ``psi`` and the weights ``heard``; whether anyone is still not
+    admitted.
+
+    An approaching reference within ``hold_gap`` of the ring holds there and its
+    :func:`entry_lead` is computed once. A held robot is released when its predicted
+    arrival error ``wrap(e + lead)`` is in ``[-join_phase, 0]``, ``e`` its slot's phase
+    error against the circular mean of the heard robots' shifted phases; while nobody is
+    heard, one robot at a time is released."""
+    cx, cy, rho = p[CX], p[CY], p[RHO]
+    waiting = False
+    for r in range(nr):
+        if stage[r] == APPROACH and abs(hypot(sa[r] - cx, sb[r] - cy) - rho) <= p[HOLD_GAP]:
+            stage[r] = HELD
+            lead[r] = entry_lead(sa[r], sb[r], p)
+        if stage[r] == HELD:
+            waiting = True
+    if waiting:
+        any_heard = False
+        sum_c = 0.0
+        sum_s = 0.0
+        for kk in range(nr):
+            w = heard[order[kk]]
+            if w > 0.0:
+                any_heard = True
+            s_k, c_k = sincos(psi[kk] + delta[kk])
+            sum_c += w * c_k
+            sum_s += w * s_k
+        if any_heard:
+            anchor = atan2(sum_s, sum_c)
+            for kk in range(nr):
+                r = order[kk]
+                if stage[r] == HELD:
+                    arrival = wrap(wrap(psi[kk] + delta[kk] - anchor) + lead[r])
+                    if arrival <= 0.0 and arrival >= -p[JPHASE]:
+                        stage[r] = ADMITTED
+        else:
+            silent = False  # an admitted robot not heard yet: the one released before
+            for r in range(nr):
+                if stage[r] == ADMITTED and heard[r] <= 0.0:
+                    silent = True
+            if not silent:
+                for r in range(nr):
+                    if stage[r] == HELD:
+                        stage[r] = ADMITTED
+                        break
+    pending = False
+    for r in range(nr):
+        if stage[r] != ADMITTED:
+            pending = True
+    return pending
 
 
 def run_episode(
@@ -387,6 +554,8 @@ def run_episode(
     vlim, wlim = p[VLIM], p[WLIM]
     limited = vlim > 0.0 or wlim > 0.0
     safe = p[SAFE] > 0.5
+    all_to_all, gain = p[ALL] > 0.5, p[GAIN]
+    cmax, vmax, wmax = p[CMAX], p[VMAX], p[WMAX]
     dkind, hold = p[DKIND], p[HOLD]
     band = p[JBAND] * rho
     jtime = p[JTIME]
@@ -400,10 +569,10 @@ def run_episode(
     psi = psi0.copy()
     joined = np.empty(nr)
     heard = np.empty(nr)
-    w_slot = np.empty(nr)
-    links = np.empty((2, nr), dtype=np.int64)
-    theta = np.empty(nr)
-    u_sc = np.empty(nr)
+    cs = np.empty((3, nr))
+    ci = np.empty((3, nr), dtype=np.int64)
+    for kk in range(nr):
+        ci[SLOTS, kk] = order[kk]
     lam = np.empty(nr)
     vr = np.empty(nr)
     wr = np.empty(nr)
@@ -415,22 +584,26 @@ def run_episode(
     d2 = np.zeros((3, nr))
     changed = np.zeros(nr, dtype=np.bool_)
     infeasible = np.zeros(nr, dtype=np.bool_)
-    px = np.empty(nr)
-    py = np.empty(nr)
-    rows = nr + 4
-    ra = np.empty(rows)
-    rb = np.empty(rows)
-    rr = np.empty(rows)
-    hard = np.zeros(rows, dtype=np.bool_)
+    fs = np.empty((4, nr))
+    rs = np.empty((4, nr))
+    stage = np.full(nr, ADMITTED, dtype=np.int64)
+    lead = np.zeros(nr)
+    fr = np.zeros((N_FILTER_ROWS, nr + 4))
     zs = np.empty((5, nr))
     ks_ = np.empty((4, 5, nr))
     inside = np.zeros((nr, nr), dtype=np.bool_)
     prev_vr = np.zeros(nr)
     prev_circ = np.zeros(nr, dtype=np.bool_)
     tol_ring = RING_TOLERANCE * rho
+    gap = p[HOLD_GAP]
+    admitting = False
     for r in range(nr):
         off = abs(hypot(sa[r] - cx, sb[r] - cy) - rho)
         joined[r] = -INF if off <= band else NAN
+        # Admission (Fleet.admission_start): a reference off the ring approaches.
+        if gap > 0.0 and not off <= band:
+            stage[r] = APPROACH
+            admitting = True
     # Streamed metrics.
     last_bad = -1
     final_gap = NAN
@@ -458,21 +631,22 @@ def run_episode(
         best = 0
         for kk in range(nr):
             r = order[kk]
-            psi[kk] = turn_nearest(polar_phase(sa[r], sb[r], cx, cy, sgn), psi[kk])
-            w_slot[kk] = heard[r]
-            if w_slot[kk] > w_slot[best]:
+            rs[REF_PHASE, r] = polar_phase(sa[r], sb[r], cx, cy, sgn)
+            psi[kk] = turn_nearest(rs[REF_PHASE, r], psi[kk])
+            cs[W, kk] = heard[r]
+            if cs[W, kk] > cs[W, best]:
                 best = kk
-            if w_slot[kk] > 0.0:
+            if cs[W, kk] > 0.0:
                 any_heard = True
         any_free = False
         for kk in range(nr):
-            if w_slot[kk] <= 0.0:
+            if cs[W, kk] <= 0.0:
                 any_free = True
         if any_free:
             anchor = psi[best] + delta[best] if any_heard else psi[0] + delta[0]
             for kk in range(nr):
                 th_k = psi[kk] + delta[kk]
-                if w_slot[kk] <= 0.0:
+                if cs[W, kk] <= 0.0:
                     th_k = turn_nearest(th_k, anchor)
                 psi[kk] = th_k - delta[kk]
         # Joins: on the ring and, once anyone is heard, near the slot.
@@ -493,15 +667,22 @@ def run_episode(
             for r in range(nr):
                 heard[r] = join_weight(t, joined[r], jtime)
             for kk in range(nr):
-                w_slot[kk] = heard[order[kk]]
+                cs[W, kk] = heard[order[kk]]
+        # Admission (Fleet.admit): who holds off the ring, who is released into its slot.
+        if admitting:
+            admitting = admit(sa, sb, psi, delta, order, heard, stage, lead, p, nr)
         # References re-timed by the consensus, the law, the limits, the filter.
         for kk in range(nr):
-            theta[kk] = psi[kk] + delta[kk]
-        heard_links(w_slot, nr, links)
-        consensus_slots(theta, w_slot, nr, p[ALL] > 0.5, p[GAIN], links, order, u_sc)
+            cs[THETA, kk] = psi[kk] + delta[kk]
+        heard_links(cs, ci, nr)
+        consensus_slots(cs, ci, nr, all_to_all, gain)
         for r in range(nr):
             xr, yr, thr, vr0, wr0 = vdp_signals(sa[r], sb[r], cx, cy, mu, eps, rho, sgn)
-            lam[r] = time_scale(u_sc[r], mu, p[CMAX], vr0, wr0, p[VMAX], p[WMAX])
+            rs[REF_SPEED, r] = vr0
+            rs[REF_TURN, r] = wr0
+            lam[r] = time_scale(cs[U, r], mu, cmax, vr0, wr0, vmax, wmax)
+            if stage[r] == HELD:
+                lam[r] = 0.0  # waits for admission
             vr[r] = lam[r] * vr0
             wr[r] = lam[r] * wr0
             e1, e2, e3 = tracking_errors(x[r], y[r], th[r], xr, yr, thr)
@@ -511,8 +692,7 @@ def run_episode(
             vn[r] = vv
             wn[r] = ww
         if safe:
-            filter_inputs(x, y, th, vn, wn, p, nr, v, om, changed, infeasible, px, py, ra, rb,
-                          rr, hard)  # fmt: skip
+            filter_inputs(x, y, th, vn, wn, p, nr, v, om, changed, infeasible, fs, fr)
         else:
             for r in range(nr):
                 v[r] = vn[r]
@@ -522,12 +702,12 @@ def run_episode(
         # Metrics of this sample.
         gap_err = 0.0
         if nr > 1:
+            for r in range(nr):
+                rs[ROBOT_PHASE, r] = polar_phase(x[r], y[r], cx, cy, sgn)
             for kk in range(nr):
                 a = order[kk - 1] if kk > 0 else order[nr - 1]
                 b = order[kk]
-                pa = polar_phase(x[a], y[a], cx, cy, sgn)
-                pb = polar_phase(x[b], y[b], cx, cy, sgn)
-                e = abs(wrap(pa - pb - target[kk]))
+                e = abs(wrap(rs[ROBOT_PHASE, a] - rs[ROBOT_PHASE, b] - target[kk]))
                 gap_err = e if not e <= gap_err else gap_err
             gap_err = gap_err * DEG
         if not gap_err <= 2.0:
@@ -610,16 +790,14 @@ def run_episode(
             t_mid, t_end = rk4_stage_times(tau, h)
             if dkind != 0.0:
                 for r in range(nr):
-                    dp = dpar[r]
-                    d1[0, r], d2[0, r] = disturbance(tau, dkind, dp[DA1], dp[DA2], dp[DW1],
-                                                     dp[DW2], dp[DP1], dp[DP2], hold, table,
-                                                     tstart[r], tlen[r])  # fmt: skip
-                    d1[1, r], d2[1, r] = disturbance(t_mid, dkind, dp[DA1], dp[DA2], dp[DW1],
-                                                     dp[DW2], dp[DP1], dp[DP2], hold, table,
-                                                     tstart[r], tlen[r])  # fmt: skip
-                    d1[2, r], d2[2, r] = disturbance(t_end, dkind, dp[DA1], dp[DA2], dp[DW1],
-                                                     dp[DW2], dp[DP1], dp[DP2], hold, table,
-                                                     tstart[r], tlen[r])  # fmt: skip
+                    a1, a2, w1, w2 = dpar[r, DA1], dpar[r, DA2], dpar[r, DW1], dpar[r, DW2]
+                    f1, f2 = dpar[r, DP1], dpar[r, DP2]
+                    d1[0, r], d2[0, r] = disturbance(tau, dkind, a1, a2, w1, w2, f1, f2, hold,
+                                                     table, tstart[r], tlen[r])  # fmt: skip
+                    d1[1, r], d2[1, r] = disturbance(t_mid, dkind, a1, a2, w1, w2, f1, f2, hold,
+                                                     table, tstart[r], tlen[r])  # fmt: skip
+                    d1[2, r], d2[2, r] = disturbance(t_end, dkind, a1, a2, w1, w2, f1, f2, hold,
+                                                     table, tstart[r], tlen[r])  # fmt: skip
             for r in range(nr):
                 zs[0, r] = x[r]
                 zs[1, r] = y[r]
@@ -633,8 +811,34 @@ def run_episode(
                     ks_[st, 0, r] = kx
                     ks_[st, 1, r] = ky
                     ks_[st, 2, r] = kt
-                reference_stage(zs[3], zs[4], order, delta, psi, w_slot, links, theta, u_sc, p, nr,
-                                ks_[st, 3], ks_[st, 4])  # fmt: skip
+                # ds_i/dt = lambda_i f(s_i) (Fleet.reference_rhs), in place. The first stage
+                # is at the sample's states: their phases, speeds (19) and turn rates (21)
+                # are the sample's, the same numbers (the consensus is evaluated again, as
+                # the numpy engine does: a robot nobody hears has its phase rewound).
+                at_sample = jsub == 0 and st == 0
+                for kk in range(nr):
+                    r = order[kk]
+                    if at_sample:
+                        ph = rs[REF_PHASE, r]
+                    else:
+                        ph = polar_phase(zs[3, r], zs[4, r], cx, cy, sgn)
+                    cs[THETA, kk] = turn_nearest(ph, psi[kk]) + delta[kk]
+                consensus_slots(cs, ci, nr, all_to_all, gain)
+                for r in range(nr):
+                    rx = zs[3, r] - cx
+                    ry = zs[4, r] - cy
+                    fx, fy = vdp_field(rx, ry, mu, eps, rho, sgn)
+                    if at_sample:
+                        vr_st = rs[REF_SPEED, r]
+                        wr_st = rs[REF_TURN, r]
+                    else:
+                        vr_st = hypot(fx, fy)
+                        wr_st = vdp_turn_rate(rx, ry, mu, eps, rho, sgn)
+                    lam_st = time_scale(cs[U, r], mu, cmax, vr_st, wr_st, vmax, wmax)
+                    if stage[r] == HELD:
+                        lam_st = 0.0
+                    ks_[st, 3, r] = lam_st * fx
+                    ks_[st, 4, r] = lam_st * fy
                 if st < 3:
                     for c in range(5):
                         for r in range(nr):
