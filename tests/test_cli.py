@@ -105,6 +105,8 @@ def test_user_toml_file(tmp_path: Path) -> None:
 def test_bad_input_is_one_line_exit_2_no_traceback(
     tmp_path: Path, args: list[str], needle: str
 ) -> None:
+    if "exp6" in args:  # without MuJoCo the missing extra is named first (exit 3)
+        pytest.importorskip("mujoco")
     proc = _ringnav(*args, "--out", str(tmp_path))
     assert proc.returncode == 2
     assert "Traceback" not in proc.stderr

@@ -166,6 +166,8 @@ def _scenario(tmp_path: Path, toml: str) -> Scenario:
 def test_a_scenario_names_the_full_key(
     tmp_path: Path, toml: str, build: Callable[[Scenario], Any], message: str
 ) -> None:
+    if build is build_robot:  # it builds the MuJoCo replica: without it, the extra is named
+        pytest.importorskip("mujoco")
     sc = _scenario(tmp_path, toml)
     with pytest.raises(ConfigError) as info:
         build(sc)
