@@ -32,12 +32,11 @@ import argparse
 import dataclasses
 import os
 import platform
-import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from machine import cpu_model
+from machine import best_cpu, cpu_model, pin_to_one_core
 
 #: The N = 5 case: the bundled scenario with seeded starts around the ring.
 FIVE = ["fleet.n=5", "fleet.starts=[]", "fleet.start_annulus=[0.3, 1.5]", "fleet.start_seed=1"]
@@ -55,26 +54,13 @@ TOO_SMALL = [
 ]
 
 
-def _best(fn: Callable[[], tuple[float, Any]], repeat: int) -> tuple[float, float, float, Any]:
-    """(simulated s, best CPU s, wall s of that run, what the run returned)."""
-    best: tuple[float, float, float, Any] = (0.0, float("inf"), 0.0, None)
-    for _ in range(repeat):
-        c0, w0 = time.process_time(), time.perf_counter()
-        sim, out = fn()
-        c, w = time.process_time() - c0, time.perf_counter() - w0
-        if c < best[1]:
-            best = (sim, c, w, out)
-    return best
-
-
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=2)
     ap.add_argument("--t-final", type=float, default=60.0)
     ap.add_argument("--out", type=Path, default=None, help="write a markdown results file")
     args = ap.parse_args()
-    if hasattr(os, "sched_setaffinity"):
-        os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})
+    pin_to_one_core()
 
     import mujoco
     import numpy as np
@@ -142,7 +128,7 @@ def main() -> None:
 
     rows = []
     for name, n, fn in cases:
-        sim, cpu, wall, m = _best(fn, args.repeat)
+        (sim, m), cpu, wall = best_cpu(fn, args.repeat)
         rows.append((name, n, sim, cpu, wall, m))
         print(
             f"{name}: {sim:.0f} s simulated in {cpu:.3f} s CPU ({wall:.3f} s wall): "

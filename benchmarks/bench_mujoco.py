@@ -25,23 +25,10 @@ from __future__ import annotations
 import argparse
 import os
 import platform
-import time
 from collections.abc import Callable
 from pathlib import Path
 
-from machine import cpu_model
-
-
-def _best(fn: Callable[[], float], repeat: int) -> tuple[float, float, float]:
-    """(simulated s, best CPU s, wall s of that run)."""
-    best = (0.0, float("inf"), 0.0)
-    for _ in range(repeat):
-        c0, w0 = time.process_time(), time.perf_counter()
-        sim = fn()
-        c, w = time.process_time() - c0, time.perf_counter() - w0
-        if c < best[1]:
-            best = (sim, c, w)
-    return best
+from machine import best_cpu, cpu_model, pin_to_one_core
 
 
 def main() -> None:
@@ -50,8 +37,7 @@ def main() -> None:
     ap.add_argument("--t-final", type=float, default=30.0)
     ap.add_argument("--out", type=Path, default=None, help="write a markdown results file")
     args = ap.parse_args()
-    if hasattr(os, "sched_setaffinity"):
-        os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})
+    pin_to_one_core()
 
     import mujoco
     import numpy as np
@@ -95,7 +81,7 @@ def main() -> None:
     ]
     rows = []
     for name, fn in cases:
-        sim, cpu, wall = _best(fn, args.repeat)
+        sim, cpu, wall = best_cpu(fn, args.repeat)
         rows.append((name, sim, cpu, wall))
         print(
             f"{name}: {sim:.0f} s simulated in {cpu:.3f} s CPU ({wall:.3f} s wall): "
