@@ -38,6 +38,7 @@ from ringnav.controllers.base import limit_inputs
 from ringnav.controllers.errors import tracking_errors
 from ringnav.controllers.law import sliding_mode_inputs
 from ringnav.elementary import atan2, hypot, isfinite, sincos, wrap
+from ringnav.fleet.metrics import STREAMED_FLEET_METRICS
 from ringnav.fleet.phase import polar_phase, time_scale
 from ringnav.fleet.safety import FEASIBLE_TOL
 from ringnav.metrics import RING_TOLERANCE
@@ -79,20 +80,7 @@ N_FILTER_ROWS = 6
 DA1, DA2, DW1, DW2, DP1, DP2 = range(6)
 
 #: The streamed metrics, in column order (the names of ``fleet_metrics``).
-KERNEL_METRICS: tuple[str, ...] = (
-    "final_max_gap_error_deg",
-    "time_to_spacing",
-    "final_max_ref_gap_error_deg",
-    "min_distance",
-    "collisions",
-    "filter_activity",
-    "filter_infeasible_samples",
-    "min_lambda",
-    "max_lambda",
-    "peak_slowdown_circulating",
-    "peak_deceleration_circulating",
-    "peak_filter_speed_cut",
-)
+KERNEL_METRICS: tuple[str, ...] = STREAMED_FLEET_METRICS
 N_METRICS = len(KERNEL_METRICS)
 
 #: The signals of a record (agreement tests), per sample and robot.

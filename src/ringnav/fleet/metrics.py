@@ -22,9 +22,9 @@ from ringnav.references.ring import Ring
 #: Spacing tolerance of ``time_to_spacing``, deg.
 SPACING_TOLERANCE_DEG = 2.0
 
-#: The keys of :func:`fleet_metrics` (besides ``robots``), in the order of ``metrics.json``.
-FLEET_METRIC_KEYS: tuple[str, ...] = (
-    "n_robots",
+#: The metrics of :func:`fleet_metrics` that the compiled fleet kernel streams too
+#: (:data:`ringnav.fleet.kernel.KERNEL_METRICS`, its column order).
+STREAMED_FLEET_METRICS: tuple[str, ...] = (
     "final_max_gap_error_deg",
     "time_to_spacing",
     "final_max_ref_gap_error_deg",
@@ -37,8 +37,10 @@ FLEET_METRIC_KEYS: tuple[str, ...] = (
     "peak_slowdown_circulating",
     "peak_deceleration_circulating",
     "peak_filter_speed_cut",
-    "status",
 )
+
+#: The keys of :func:`fleet_metrics` (besides ``robots``), in the order of ``metrics.json``.
+FLEET_METRIC_KEYS: tuple[str, ...] = ("n_robots", *STREAMED_FLEET_METRICS, "status")
 
 
 def gap_errors(traj: FleetTrajectory, ring: Ring, *, reference: bool = False) -> FloatArray:
