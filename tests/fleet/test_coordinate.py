@@ -60,12 +60,12 @@ def test_a_loop_on_coordinate_is_the_fleet_engine(name: str, sets: list[str]) ->
 
             def rhs(
                 tau: float, z: FloatArray, u: FloatArray = c.u, psi: FloatArray = psi,
-                heard: FloatArray = c.heard, admitting: np.ndarray = c.held,
+                heard: FloatArray = c.heard, waiting: np.ndarray = c.held,
             ) -> FloatArray:  # fmt: skip
                 return np.concatenate(
                     (
                         unicycle_rhs(z[:, :3], u, fleet.disturbance(tau, n_rob)),
-                        fleet.reference_rhs(z[:, 3:], order, delta, psi, heard, admitting),
+                        fleet.reference_rhs(z[:, 3:], order, delta, psi, heard, waiting),
                     ),
                     axis=-1,
                 )

@@ -263,8 +263,8 @@ def run_fleet_runtime(
         go = np.where(held & config.hold_reference, 0.0, 1.0)[:, None]
 
         def rhs(tau: float, z: FloatArray, psi: FloatArray = psi, heard: FloatArray = c.heard,
-                admitting: np.ndarray = c.held, go: FloatArray = go) -> FloatArray:  # fmt: skip
-            return np.asarray(go * fleet.reference_rhs(z, order, delta, psi, heard, admitting))
+                waiting: np.ndarray = c.held, go: FloatArray = go) -> FloatArray:  # fmt: skip
+            return np.asarray(go * fleet.reference_rhs(z, order, delta, psi, heard, waiting))
 
         with np.errstate(all="ignore"):  # a runaway reference is stopped at the next sample
             for j in range(sub):
