@@ -76,6 +76,13 @@ def _transport_args(p: argparse.ArgumentParser, node: str) -> None:
         help="also serve every message to Foxglove on ws://127.0.0.1:PORT (default 8765; "
         "needs pip install 'ringnav[live]')",
     )
+    p.add_argument(
+        "--live-origin",
+        action="append",
+        metavar="ORIGIN",
+        help="also serve the live view to pages of this web origin, e.g. "
+        "https://app.foxglove.dev (default: local pages and programs only; repeatable)",
+    )
     p.add_argument("--quiet", action="store_true", help="print nothing but errors")
 
 
@@ -180,11 +187,13 @@ def _session(args: argparse.Namespace, say: Any) -> Any:
 def _live(args: argparse.Namespace, session: Any, say: Any) -> Iterator[None]:
     """With ``--live PORT``: mirror the session's messages to a Foxglove server."""
     if args.live is None:
+        if args.live_origin:
+            raise ConfigError("--live-origin", "names who may see the live view: give --live too")
         yield
         return
     from ringnav.ros2.live import LiveView
 
-    view = LiveView(args.live)
+    view = LiveView(args.live, origins=tuple(args.live_origin or ()), on_refused=say)
     session.tap = view.tap
     say(f"Foxglove live view on ws://127.0.0.1:{view.port}")
     try:

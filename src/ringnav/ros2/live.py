@@ -6,41 +6,92 @@ channel of the same topic, with the ``ros2msg`` schema of its type (ROS 2 Jazzy'
 definition, as ``rosbags`` generates it) and the CDR payload as it went on the
 wire, so Foxglove (*Open connection*, ``ws://localhost:8765``) shows the live loop
 without a bag and without ROS.
+
+Only local pages and programs are served: :mod:`ringnav.ros2.origin_gate` refuses a
+handshake from a web page of another origin unless ``--live-origin`` names it.
 """
 
 from __future__ import annotations
 
 import threading
 import time
+from collections.abc import Callable
 from typing import Any
 
 from ringnav.errors import ConfigError, require_extra
+from ringnav.ros2.origin_gate import OriginGate, OriginRule, self_signed
 
 #: Foxglove's default WebSocket port.
 DEFAULT_PORT = 8765
 
 
 class LiveView:
-    """A Foxglove WebSocket server; :meth:`tap` logs one message to it."""
+    """A Foxglove WebSocket server behind an origin gate; :meth:`tap` logs one message to it.
 
-    def __init__(self, port: int = DEFAULT_PORT, *, host: str = "127.0.0.1") -> None:
+    Parameters
+    ----------
+    port : int
+        The port served on ``host`` (0: one the system chooses).
+    host : str
+        The address served (default 127.0.0.1).
+    origins : tuple of str
+        Web origins served besides the local ones (``--live-origin``; see
+        :class:`~ringnav.ros2.origin_gate.OriginRule`).
+    on_refused : callable, optional
+        Told once, in a line, of each origin whose handshake was refused.
+    """
+
+    def __init__(
+        self,
+        port: int = DEFAULT_PORT,
+        *,
+        host: str = "127.0.0.1",
+        origins: tuple[str, ...] = (),
+        on_refused: Callable[[str], None] | None = None,
+    ) -> None:
         self._fox = require_extra("foxglove", "live", field="--live", feature="the live view")
         typesys = require_extra("rosbags.typesys", "live", field="--live")
         if isinstance(port, bool) or not isinstance(port, int) or not 0 <= port <= 65535:
             raise ConfigError("--live", f"must be a TCP port in [0, 65535], got {port!r}")
+        rule = OriginRule(allowed=origins)
         self._store = typesys.get_typestore(typesys.Stores.ROS2_JAZZY)
+        cert, key = self_signed()
+        self.server = self._fox.start_server(
+            name="ringnav", host="127.0.0.1", port=0, tls_cert=cert, tls_key=key
+        )
+
+        def refused(origin: str) -> None:
+            if on_refused is not None:  # repr: the header's text reaches no terminal raw
+                on_refused(
+                    f"live view refused a WebSocket handshake from origin {origin[:200]!r} "
+                    "(--live-origin ORIGIN serves a web origin)"
+                )
+
         try:
-            self.server = self._fox.start_server(name="ringnav", host=host, port=port)
-        except Exception as exc:  # one line, not the SDK's traceback
+            self.gate = OriginGate(
+                rule,
+                host=host,
+                port=port,
+                backend_port=int(self.server.port),
+                backend_cert=cert,
+                on_refused=refused,
+            )
+        except OSError as exc:  # one line, not a traceback
+            self.server.stop()
             raise ConfigError(
-                "--live", f"cannot serve Foxglove on {host}:{port}: {str(exc).splitlines()[0]}"
+                "--live", f"cannot serve Foxglove on {host}:{port}: {exc.strerror or exc}"
             ) from None
         self._channels: dict[str, Any] = {}
         self._lock = threading.Lock()
 
     @property
     def port(self) -> int:
-        """The port the server listens on (the one chosen by the system for port 0)."""
+        """The port served (the one chosen by the system for port 0)."""
+        return self.gate.port
+
+    @property
+    def backend_port(self) -> int:
+        """The Foxglove server's own loopback port (TLS; only the gate trusts its certificate)."""
         return int(self.server.port)
 
     def _channel(self, topic: str, msgtype: str) -> Any:
@@ -58,5 +109,6 @@ class LiveView:
         self._channel(topic, msgtype).log(payload, log_time=time.time_ns())
 
     def close(self) -> None:
-        """Stop the server."""
+        """Stop the gate and the server."""
+        self.gate.close()
         self.server.stop()
