@@ -90,21 +90,22 @@ def _formats(text: str) -> tuple[str, ...]:
 
 def _run_fleet(args: argparse.Namespace, sc: Any) -> int:
     """``ringnav run`` of a ``scenario.kind = 'fleet'`` scenario (docs/FLEET.md)."""
-    from ringnav.fleet_run import (
-        check_fleet_budget,
-        run_fleet,
-        write_fleet_outputs,
-        write_fleet_run_bag,
-    )
-    from ringnav.io.outdir import check_out_dir
-    from ringnav.progress import progress_bar
+    from ringnav.fleet_run import check_fleet_budget
+    from ringnav.io.outdir import checked_out
 
     bag_options = _bag_options(args)  # checks the extra and the flags before simulating
     if args.formats != ("csv",):
         raise ConfigError("--format", "fleet runs write CSV only (fleet.csv, robot_<i>.csv)")
     check_fleet_budget(sc)
     out = Path(args.out)
-    check_out_dir(out)
+    with checked_out(out):  # locked from before the fleet runs until its GIF is written
+        return _run_fleet_locked(args, sc, out, bag_options)
+
+
+def _run_fleet_locked(args: argparse.Namespace, sc: Any, out: Path, bag_options: Any) -> int:
+    from ringnav.fleet_run import run_fleet, write_fleet_outputs, write_fleet_run_bag
+    from ringnav.progress import progress_bar
+
     t0 = time.perf_counter()
     with progress_bar(sc.name, unit="samples", enabled=not args.quiet) as progress:
         result = run_fleet(sc, progress=progress)

@@ -20,7 +20,7 @@ import numpy as np
 from ringnav.fleet import FLEET_SIGNALS, simulate_fleet
 from ringnav.fleet.metrics import fleet_metrics as compute_fleet_metrics
 from ringnav.fleet.metrics import fleet_series
-from ringnav.io.outdir import RUN_FILES, locked, staged
+from ringnav.io.outdir import RUN_FILES, locked, staged, write_text_atomic
 from ringnav.io.timeseries import write_table
 from ringnav.jsonio import dumps
 from ringnav.limits import RunEstimate, check_run
@@ -36,10 +36,9 @@ if TYPE_CHECKING:  # pragma: no cover
     from ringnav.io.bag import BagSummary
     from ringnav.io.options import BagOptions
 
-#: The files a fleet run owns in its folder (a rerun removes the stale ones).
-FLEET_FILES: tuple[str, ...] = (
-    *RUN_FILES, "fleet.csv", "fleet.units.json", "robot_*.csv", "robot_*.units.json",
-)  # fmt: skip
+#: The files a fleet run owns in its folder (a rerun removes the stale ones): a single
+#: run's and a fleet run's alike, so neither kind leaves files beside the other's.
+FLEET_FILES: tuple[str, ...] = RUN_FILES
 
 #: The fleet replica's metrics beyond the fleet's: contact onsets between the bodies of
 #: two robots (MuJoCo contacts, every pair), and the seconds with at least one.
@@ -115,7 +114,9 @@ def write_fleet_outputs(result: FleetResult, out: Path, *, figures: bool = True)
     :func:`ringnav.io.timeseries.write_table`), as ``timeseries.csv`` has.
 
     Locked and staged as :func:`ringnav.runner.write_outputs`: a rerun replaces
-    every file of the earlier run, an error leaves the folder as it was.
+    every file of the earlier run (a single run's too), an error leaves the folder as
+    it was, and an :class:`OSError` (a full disk, an I/O fault) names the file it hit.
+    ``ringnav run`` holds the folder's lock from before the fleet runs.
     """
     traj = result.trajectory
     with locked(out), staged(out, FLEET_FILES) as stage:
@@ -129,9 +130,9 @@ def write_fleet_outputs(result: FleetResult, out: Path, *, figures: bool = True)
             written += write_table(cols, stage / f"robot_{i}.csv")
         record = provenance(result.scenario.values)
         metrics = {**result.metrics, "provenance": record}
-        (stage / "metrics.json").write_text(dumps(metrics), "utf-8")
-        (stage / "scenario.json").write_text(
-            dumps({**result.scenario.values, "provenance": record}), "utf-8"
+        write_text_atomic(stage / "metrics.json", dumps(metrics))
+        write_text_atomic(
+            stage / "scenario.json", dumps({**result.scenario.values, "provenance": record})
         )
         written += [stage / "metrics.json", stage / "scenario.json"]
         if figures:

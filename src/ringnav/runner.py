@@ -8,7 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from ringnav.errors import ConfigError
-from ringnav.io.outdir import locked, staged
+from ringnav.io.outdir import locked, staged, write_text_atomic
 from ringnav.io.timeseries import (
     FORMATS,
     UNITS_SIDECAR,
@@ -135,7 +135,9 @@ def write_outputs(
     The folder is locked while written (a second writer is refused), every file
     is written into a staging folder first and renamed into place, and the files
     an earlier run left there (:data:`ringnav.io.outdir.RUN_FILES`) are removed,
-    so the folder never mixes two runs. An error or Ctrl-C leaves it unchanged.
+    so the folder never mixes two runs (nor a run and a fleet run's ``fleet.csv`` and
+    ``robot_<i>.csv``). An error or Ctrl-C leaves it unchanged; an :class:`OSError` (a
+    full disk, an I/O fault) names the file it hit (``out/timeseries.csv``).
     """
     unknown = [f for f in formats if f not in FORMATS]
     if unknown or not formats:
@@ -149,9 +151,9 @@ def write_outputs(
             else:
                 write_timeseries(result.trajectory, path)
         write_units(stage / UNITS_SIDECAR, timeseries_columns(result.trajectory))
-        (stage / "metrics.json").write_text(dumps(metrics_document(result, record)), "utf-8")
-        (stage / "scenario.json").write_text(
-            dumps({**result.scenario.values, "provenance": record}), "utf-8"
+        write_text_atomic(stage / "metrics.json", dumps(metrics_document(result, record)))
+        write_text_atomic(
+            stage / "scenario.json", dumps({**result.scenario.values, "provenance": record})
         )
         written += [stage / UNITS_SIDECAR, stage / "metrics.json", stage / "scenario.json"]
         if result.trajectory.events:

@@ -54,7 +54,7 @@ from ringnav.errors import ConfigError, require_extra
 from ringnav.estimation.covariance import OdometryNoise, pose_covariance, twist_covariance
 from ringnav.io.kinematics import body_twist, period_mean, specific_force
 from ringnav.io.options import BagOptions
-from ringnav.io.outdir import naming
+from ringnav.io.outdir import LOCK_NAME, locked, naming
 from ringnav.jsonio import dumps
 from ringnav.provenance import provenance
 from ringnav.references.base import FloatArray
@@ -140,19 +140,21 @@ def _staged_bag(path: Path) -> Iterator[Path]:
 
     The bag is written under a hidden folder beside ``path`` (same file system)
     and renamed into place only when complete, so an error or Ctrl-C leaves any
-    earlier bag untouched and no half-written one.
+    earlier bag untouched and no half-written one. A second writer of the same bag
+    is refused while this one writes (the lock file ``.NAME.ringnav.lock`` beside
+    it, :func:`ringnav.io.outdir.locked`); an :class:`OSError` names ``path``.
     """
-    check_bag_path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    stage = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent))
-    try:
-        with naming(path):
-            yield stage / path.name
-        if path.exists():
-            shutil.rmtree(path)
-        os.replace(stage / path.name, path)
-    finally:
-        shutil.rmtree(stage, ignore_errors=True)
+    with locked(path.parent, "--bag", name=f".{path.name}{LOCK_NAME}"):
+        check_bag_path(path)
+        stage = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent))
+        try:
+            with naming(path, stage / path.name):
+                yield stage / path.name
+                if path.exists():
+                    shutil.rmtree(path)
+                os.replace(stage / path.name, path)
+        finally:
+            shutil.rmtree(stage, ignore_errors=True)
 
 
 def single_run(signals: Mapping[str, Any]) -> dict[str, FloatArray]:

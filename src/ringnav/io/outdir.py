@@ -35,8 +35,8 @@ logger = logging.getLogger(__name__)
 
 #: The lock file of an output folder.
 LOCK_NAME = ".ringnav.lock"
-#: The files a run owns in its folder (glob patterns): removed before a rerun's land.
-RUN_FILES: tuple[str, ...] = (
+#: The files a single run writes in its folder (glob patterns).
+SINGLE_RUN_FILES: tuple[str, ...] = (
     "timeseries.csv",
     "timeseries.parquet",
     "timeseries.units.json",
@@ -47,6 +47,13 @@ RUN_FILES: tuple[str, ...] = (
     "*.png",
     "animation*.gif",
 )
+#: The files a fleet run writes beyond those (``robot_<i>``: one per robot).
+FLEET_RUN_FILES: tuple[str, ...] = (
+    "fleet.csv", "fleet.units.json", "robot_[0-9]*.csv", "robot_[0-9]*.units.json",
+)  # fmt: skip
+#: The files a run owns in its folder, of either kind: removed before a rerun's land, so
+#: a single run into a fleet run's folder (or the reverse) leaves no file of the other.
+RUN_FILES: tuple[str, ...] = (*SINGLE_RUN_FILES, *FLEET_RUN_FILES)
 _STAGING = ".ringnav-staging-"
 
 _held: dict[str, int] = {}
@@ -97,11 +104,12 @@ def _probe(folder: Path, target: Path, field: str) -> None:
 
 
 @contextmanager
-def locked(folder: Path, field: str = "--out") -> Iterator[None]:
+def locked(folder: Path, field: str = "--out", *, name: str = LOCK_NAME) -> Iterator[None]:
     """Hold an exclusive lock on ``folder`` (created if missing) for the block.
 
     A folder created here that holds nothing but the lock file at the end (the
-    block failed before writing) is removed again.
+    block failed before writing) is removed again. ``name`` is the lock file in
+    ``folder``: another name locks one target in it (a bag beside others).
 
     Raises
     ------
@@ -111,7 +119,7 @@ def locked(folder: Path, field: str = "--out") -> Iterator[None]:
     folder = Path(folder)
     created = not folder.exists()
     folder.mkdir(parents=True, exist_ok=True)
-    key = str(folder.resolve())
+    key = str(folder.resolve() / name)
     if key in _held:
         _held[key] += 1
         try:
@@ -124,7 +132,7 @@ def locked(folder: Path, field: str = "--out") -> Iterator[None]:
     except ImportError:  # pragma: no cover - not POSIX: no lock
         yield
         return
-    with open(folder / LOCK_NAME, "a", encoding="utf-8") as fh:
+    with open(folder / name, "a", encoding="utf-8") as fh:
         try:
             fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
@@ -147,9 +155,9 @@ def locked(folder: Path, field: str = "--out") -> Iterator[None]:
             yield
         finally:
             del _held[key]
-            if created and [p.name for p in folder.iterdir()] == [LOCK_NAME]:
+            if created and [p.name for p in folder.iterdir()] == [name]:
                 # nothing was written: leave no empty folder behind
-                (folder / LOCK_NAME).unlink()
+                (folder / name).unlink()
                 folder.rmdir()
             fcntl.flock(fh.fileno(), fcntl.LOCK_UN)
 
@@ -187,33 +195,53 @@ def staged(folder: Path, owned: Iterable[str] = RUN_FILES) -> Iterator[Path]:
     stage = Path(tempfile.mkdtemp(prefix=_STAGING, dir=folder))
     logger.debug("staging outputs in %s", stage)
     try:
-        with naming(folder):
+        with naming(folder, stage):
             yield stage
-        fresh = sorted(stage.iterdir())
-        names = {p.name for p in fresh}
-        for old in owned_files(folder, owned):
-            if old.name not in names:  # stale: this run does not write it
-                old.unlink()
-        for new in fresh:
-            os.replace(new, folder / new.name)
+            fresh = sorted(stage.iterdir())
+            names = {p.name for p in fresh}
+            for old in owned_files(folder, owned):
+                if old.name not in names:  # stale: this run does not write it
+                    old.unlink()
+            for new in fresh:
+                os.replace(new, folder / new.name)
         logger.info("published %d files from %s into %s", len(fresh), stage.name, folder)
     finally:
         shutil.rmtree(stage, ignore_errors=True)
 
 
 @contextmanager
-def naming(path: Path) -> Iterator[None]:
-    """Give an :class:`OSError` raised in the block without a file name the name ``path``.
+def naming(path: Path, stand_in: Path | None = None) -> Iterator[None]:
+    """Give an :class:`OSError` raised in the block the name ``path`` if it names no file.
 
     A write through an open file (``np.savetxt``, a Parquet writer) reports a
-    full disk without saying which file; the one-line CLI error should.
+    full disk (``ENOSPC``) or an I/O fault (``EIO``) without saying which file;
+    the one-line CLI error should. An error that names ``stand_in`` (the
+    temporary name or staging folder of ``path``) or a file under it is renamed
+    to ``path`` (and the same file under it): the temporary names are gone when
+    the error is shown.
     """
     try:
         yield
     except OSError as exc:
-        if exc.filename is not None or exc.errno is None:
+        if exc.errno is None:
             raise
-        raise OSError(exc.errno, exc.strerror or str(exc), str(path)) from exc
+        name = _public_name(exc.filename, Path(path), stand_in)
+        if name is None:
+            raise
+        raise OSError(exc.errno, exc.strerror or str(exc), name) from exc
+
+
+def _public_name(filename: object, path: Path, stand_in: Path | None) -> str | None:
+    """What :func:`naming` calls the file ``filename`` (None: keep its own name)."""
+    if filename is None:
+        return str(path)
+    if stand_in is None or not isinstance(filename, str | os.PathLike):
+        return None
+    try:
+        rest = Path(os.path.abspath(os.fsdecode(filename))).relative_to(os.path.abspath(stand_in))
+    except ValueError:
+        return None
+    return str(path / rest) if rest.parts else str(path)
 
 
 def temp_name(path: Path) -> Path:
@@ -230,9 +258,9 @@ def atomic_path(path: Path) -> Iterator[Path]:
     path = Path(path)
     tmp = temp_name(path)
     try:
-        with naming(path):
+        with naming(path, tmp):
             yield tmp
-        os.replace(tmp, path)
+            os.replace(tmp, path)
     finally:
         tmp.unlink(missing_ok=True)
 

@@ -13,6 +13,7 @@ from pathlib import Path
 from typing import Any
 
 from ringnav.errors import require_extra
+from ringnav.io.outdir import naming
 from ringnav.jsonio import dumps, loads
 from ringnav.units import unit_of
 
@@ -54,7 +55,9 @@ def write_parquet(
 ) -> None:
     """Write ``columns`` to the Parquet file ``path`` (units and provenance in the schema)."""
     pq = require_extra("pyarrow.parquet", "sweep", field="--format", feature="Parquet output")
-    pq.write_table(arrow_table(columns, record), path)
+    table = arrow_table(columns, record)
+    with naming(path):  # pyarrow's full-disk error names no file
+        pq.write_table(table, path)
 
 
 def field_units(schema: Any) -> dict[str, str | None]:

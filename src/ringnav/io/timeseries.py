@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 
 from ringnav.errors import ConfigError
+from ringnav.io.outdir import naming
 from ringnav.jsonio import dumps
 from ringnav.references.base import FloatArray
 from ringnav.sim.trajectory import SIGNALS, Trajectory
@@ -55,10 +56,12 @@ def write_csv(columns: Mapping[str, Any], path: Path) -> None:
     """Equal-length float columns as a CSV with a header row (%.17g, read back exactly).
 
     Every column must have a unit (:func:`~ringnav.units.units_of`) before anything is written.
+    An :class:`OSError` (a full disk, an I/O fault) names ``path``.
     """
     units_of(columns)
     data = np.column_stack([np.asarray(v, dtype=np.float64) for v in columns.values()])
-    np.savetxt(path, data, delimiter=",", header=",".join(columns), comments="", fmt="%.17g")
+    with naming(path):
+        np.savetxt(path, data, delimiter=",", header=",".join(columns), comments="", fmt="%.17g")
 
 
 def units_path(path: Path) -> Path:
@@ -84,7 +87,9 @@ def write_timeseries_parquet(
 
 def write_units(path: Path, names: Iterable[str]) -> None:
     """A units sidecar: strict JSON ``{column: unit}`` in column order."""
-    Path(path).write_text(dumps(units_of(names)), "utf-8")
+    text = dumps(units_of(names))
+    with naming(path):
+        Path(path).write_text(text, "utf-8")
 
 
 def find_timeseries(run_dir: Path) -> Path:
@@ -205,4 +210,5 @@ def _first_bad_row(lines: list[str], width: int) -> str:
 def write_events(traj: Trajectory, path: Path) -> None:
     """CSV ``t,kind`` of a run's discrete events (e.g. the Filippov engine's surface events)."""
     lines = ["t,kind", *(f"{ev.t:.17g},{ev.kind}" for ev in traj.events)]
-    path.write_text("\n".join(lines) + "\n", "utf-8")
+    with naming(path):
+        path.write_text("\n".join(lines) + "\n", "utf-8")

@@ -87,7 +87,15 @@ def grid_dataset(spec: SweepSpec, table: Any, record: Mapping[str, Any] | None =
 def write_grid(
     spec: SweepSpec, parquet: Path, path: Path, record: Mapping[str, Any] | None = None
 ) -> None:
-    """Write the netCDF grid (h5netcdf engine)."""
+    """Write the netCDF grid (h5netcdf engine), its file image made in memory.
+
+    HDF5 does not survive a failed write: on a full disk h5py raises, then prints
+    a traceback for every object it frees and the interpreter crashes at exit
+    (SIGSEGV, measured with h5py 3.16 on a full tmpfs). So HDF5 writes into memory
+    only, and the image reaches the disk through a plain file write, which fails
+    as every other writer does: one :class:`OSError` naming ``path``, and no
+    temporary file left (docs/RELIABILITY.md).
+    """
     import pyarrow.parquet as pq
 
     table = pq.read_table(parquet)
@@ -95,5 +103,6 @@ def write_grid(
     for name in ("circulation", "status"):
         if name in ds:
             ds[name] = ds[name].astype(str)
+    image = ds.to_netcdf(engine="h5netcdf")  # no path: the file's bytes
     with atomic_path(path) as tmp:
-        ds.to_netcdf(tmp, engine="h5netcdf")
+        tmp.write_bytes(image)

@@ -21,6 +21,7 @@ from matplotlib.patches import Polygon
 from PIL import Image
 
 from ringnav.errors import ConfigError, prefixed, require_choice
+from ringnav.io.outdir import locked
 from ringnav.io.timeseries import find_timeseries, read_run_timeseries
 from ringnav.references.ring import Ring
 from ringnav.viz.figures import draw_ring
@@ -164,14 +165,15 @@ def gif_title(name: str, figure: object = None) -> str:
 def animate_run(
     result: RunResult, path: Path, options: AnimationOptions | None = None
 ) -> AnimationSummary:
-    """:func:`animate` for a :class:`~ringnav.runner.RunResult`."""
-    return animate(
-        result.trajectory.signals,
-        path,
-        ring=result.ring,
-        title=gif_title(result.scenario.name, result.scenario.config.scenario.figure),
-        options=options,
-    )
+    """:func:`animate` for a :class:`~ringnav.runner.RunResult`, its folder locked meanwhile."""
+    with locked(Path(path).parent):
+        return animate(
+            result.trajectory.signals,
+            path,
+            ring=result.ring,
+            title=gif_title(result.scenario.name, result.scenario.config.scenario.figure),
+            options=options,
+        )
 
 
 #: Renderers of :func:`animate_run_dir` and the GIF each writes by default.
@@ -190,10 +192,20 @@ def animate_run_dir(
 
     Writes ``run_dir/animation.gif`` (``animation-mujoco.gif`` with
     ``renderer="mujoco"``, see :mod:`ringnav.viz.mujoco_replay`) unless ``path`` is given.
+    The GIF's folder is locked from before the run is read until the GIF is written, so
+    a ``ringnav run`` into ``run_dir`` meanwhile is refused (or refuses this).
     """
     require_choice("renderer", renderer, tuple(RENDERERS))
     run_dir = Path(run_dir)
     find_timeseries(run_dir)  # a folder without a time series is refused before anything else
+    target = run_dir / RENDERERS[renderer] if path is None else Path(path)
+    with locked(target.parent, "run_dir" if path is None else "--out"):
+        return _animate_dir(run_dir, target, options, renderer)
+
+
+def _animate_dir(
+    run_dir: Path, target: Path, options: AnimationOptions | None, renderer: str
+) -> AnimationSummary:
     ring: Ring | None = None
     title = run_dir.name
     meta = run_dir / "scenario.json"
@@ -213,7 +225,6 @@ def animate_run_dir(
                     direction=values.get("reference.direction", "cw"),
                 )
         title = gif_title(str(values.get("scenario.name", title)), values.get("scenario.figure"))
-    target = run_dir / RENDERERS[renderer] if path is None else Path(path)
     draw = animate
     if renderer == "mujoco":
         from ringnav.viz.mujoco_replay import animate_mujoco as draw

@@ -9,6 +9,7 @@ import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle
 
+from ringnav.io.outdir import locked
 from ringnav.results import FleetResult
 from ringnav.viz.animate import _render
 from ringnav.viz.frames import AnimationOptions, AnimationSummary, frame_indices, save_gif
@@ -82,5 +83,6 @@ def animate_fleet(
         label.set_text(f"t = {t[k]:5.1f} s   closest pair {closest:.2f} m")
 
     images = _render(fig, ax, moving, update, frames)
-    save_gif(images, Path(path), options.fps)
+    with locked(Path(path).parent):  # atomic (a temporary name), locked against a 2nd writer
+        save_gif(images, Path(path), options.fps)
     return AnimationSummary(path=Path(path), frames=len(images), fps=options.fps, body_scale=1.0)
