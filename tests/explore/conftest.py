@@ -94,6 +94,12 @@ class Served:
         return self.proc.returncode, "".join(self.lines)
 
 
+@pytest.fixture(scope="session")
+def chromium() -> str:
+    """The Chromium executable of the browser tests (for a test that launches its own)."""
+    return chromium_path()
+
+
 @pytest.fixture(scope="module")
 def served() -> Iterator[Served]:
     chromium_path()

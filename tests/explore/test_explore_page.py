@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Iterator
 from concurrent.futures import ThreadPoolExecutor
@@ -81,3 +82,20 @@ def test_overlays_are_computed_off_the_callback_and_drawn(page: Any, monkeypatch
     assert page.colour_bar.visible
     assert page.entry_r.glyph.color_mapper is page.mappers["time_to_ring"]
     assert "entry map of 441 starts" in page.overlay_status.text
+
+
+def test_user_values_reach_the_page_as_text(page: Any) -> None:
+    """Every Div that can quote a typed value shows text, never HTML."""
+    from ringnav.errors import ConfigError
+
+    payload = "<img src=x onerror=alert(1)>"
+    page.inputs["controller.k1"].value = payload
+    assert payload in page.errors["controller.k1"].text
+    assert payload in page.status.text
+    page._overlay_error(page.generation, ConfigError("controller.k1", f"got {payload!r}"))
+    assert payload in page.overlay_status.text
+    quoting = [*page.errors.values(), page.status, page.overlay_status]
+    assert all(div.render_as_text for div in quoting)
+    # The metrics table is HTML: each value in it is escaped.
+    page._show(dataclasses.replace(page.view, metrics={**page.view.metrics, "status": payload}))
+    assert "<td style='text-align:right'>&lt;img src=x onerror=alert(1)&gt;</td>" in page.table.text

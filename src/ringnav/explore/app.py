@@ -8,6 +8,7 @@ button moves the slider, the export button saves the TOML text the server wrote.
 
 from __future__ import annotations
 
+import html
 import math
 import time
 from collections.abc import Callable
@@ -348,7 +349,8 @@ class ExplorerPage:
             groups.append(widgets)
         half = (len(groups) + 1) // 2
 
-        self.status = Div(text="", width=340, css_classes=["rn-status"])
+        # What a user typed reaches the page in these Divs: as text, never as HTML.
+        self.status = Div(text="", width=340, css_classes=["rn-status"], render_as_text=True)
         self.table = Div(text="", width=340, css_classes=["rn-metrics"])
         self.baselines = CheckboxGroup(
             labels=[f"{label}" for _, label in BASELINES], active=[], css_classes=["rn-baselines"]
@@ -365,7 +367,9 @@ class ExplorerPage:
         )
         self.entry_on.on_change("active", self._on_overlay_choice)
         self.entry_metric.on_change("value", self._on_overlay_choice)
-        self.overlay_status = Div(text="", width=340, css_classes=["rn-overlay-status"])
+        self.overlay_status = Div(
+            text="", width=340, css_classes=["rn-overlay-status"], render_as_text=True
+        )
         export = Button(
             label="⬇ export scenario TOML",
             button_type="primary",
@@ -421,6 +425,7 @@ class ExplorerPage:
             width=WIDGET_WIDTH,
             css_classes=[css_name(key) + "-error", "rn-error"],
             styles={"color": "#B00020", "font-size": "12px"},
+            render_as_text=True,  # the message quotes the value typed
         )
         self.inputs[key], self.errors[key] = widget, error
         return [widget, error]
@@ -477,8 +482,8 @@ class ExplorerPage:
             "shown": [_shown(v) for _, _, v in rows],
         }
         cells = "".join(
-            f"<tr><td style='padding:2px 12px 2px 0'>{label}</td>"
-            f"<td style='text-align:right'>{_shown(v)}</td></tr>"
+            f"<tr><td style='padding:2px 12px 2px 0'>{html.escape(label)}</td>"
+            f"<td style='text-align:right'>{html.escape(_shown(v))}</td></tr>"
             for _, label, v in rows
         )
         self.table.text = f"<table style='font-size:13px'>{cells}</table>"
@@ -551,6 +556,7 @@ class ExplorerPage:
         self.scenario = sc
         self._show(view)
         note = "" if view.status == "ok" else f": {view.message}"
+        self.status.styles = {}
         self.status.text = (
             f"run {view.status}{note}; computed in {1e3 * compute:.0f} ms "
             f"({len(view.series['t'])} samples)"
@@ -566,9 +572,8 @@ class ExplorerPage:
         for key in {exc.field, changed}:
             if key in self.errors:
                 self.errors[key].text = message
-        self.status.text = (
-            f"<span style='color:#B00020'>{message}</span> (showing the last valid run)"
-        )
+        self.status.styles = {"color": "#B00020"}
+        self.status.text = f"{message} (showing the last valid run)"
 
     # -- overlays (worker thread) ------------------------------------------------------
     def _on_overlay_choice(self, _attr: str, _old: Any, _new: Any) -> None:
