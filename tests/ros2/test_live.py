@@ -140,8 +140,8 @@ def test_a_page_of_another_origin_is_refused(view: Any) -> None:
         "https://evil.example:8765",
         "http://localhost.evil.example",
         "http://127.0.0.1.evil.example",
-        "null",  # a sandboxed frame of any page, or a file:// page
-        "file://",
+        "null",  # a sandboxed frame of any site
+        "file://evil.example",
         "ws://localhost",
     ):
         assert refused_status(view.port, origin) == 403, origin
@@ -160,6 +160,7 @@ def test_local_pages_and_programs_are_served(view: Any) -> None:
         "http://127.0.0.1",
         "https://LOCALHOST:8443",
         "http://[::1]:8080",
+        "file://",  # a page of a file here: an Electron app (Foxglove desktop) may send it
     ):
         assert server_info(view.port, origin)["op"] == "serverInfo", origin
     assert view.lines == []

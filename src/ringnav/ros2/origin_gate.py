@@ -84,9 +84,10 @@ class OriginRule:
 
     Accepted: no ``Origin`` header (a program, not a web page: browsers send one
     with every WebSocket handshake), an http or https origin on a local host
-    (:data:`LOCAL_HOSTS`, any port), and the origins in ``allowed``. Refused:
-    everything else, ``null`` (a sandboxed frame or a ``file://`` page) and a
-    request with two ``Origin`` headers included.
+    (:data:`LOCAL_HOSTS`, any port), ``file://`` (a page loaded from a file of
+    this machine, as an Electron app such as Foxglove's desktop app may be), and
+    the origins in ``allowed``. Refused: everything else, ``null`` (a sandboxed
+    frame of any site) and a request with two ``Origin`` headers included.
 
     Parameters
     ----------
@@ -102,7 +103,7 @@ class OriginRule:
 
     def allows(self, origin: str | None) -> bool:
         """Whether a handshake with this ``Origin`` header (None: none sent) is served."""
-        if origin is None:
+        if origin is None or origin.strip().lower() == "file://":
             return True
         try:
             normal = parse_origin(origin)
