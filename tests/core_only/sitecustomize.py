@@ -26,7 +26,7 @@ EXTRA_MODULES: dict[str, tuple[str, ...]] = {
     "sweep": ("numba", "dask", "distributed", "pyarrow", "pandas", "xarray", "h5netcdf", "h5py"),
     "ros": ("rosbags", "mcap", "mcap_ros2"),
     "ros2": ("zenoh", "rosbags"),
-    "live": ("foxglove", "rosbags"),
+    "live": ("foxglove", "rosbags", "cryptography"),
     "explore": ("bokeh", "numba"),
     "browser": ("playwright",),
 }
