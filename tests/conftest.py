@@ -66,6 +66,35 @@ def other_writer() -> Callable[[Path], contextlib.AbstractContextManager[None]]:
     return hold
 
 
+@pytest.fixture
+def write_limit() -> Callable[[int], contextlib.AbstractContextManager[None]]:
+    """``with write_limit(n):`` a write that grows a file past ``n`` bytes fails, as on a full disk.
+
+    ``RLIMIT_FSIZE`` of this process (``ulimit -f``) with ``SIGXFSZ`` ignored, so the write
+    fails with ``EFBIG`` in whatever code makes it (native writers included) instead of
+    killing the process. Needs no privileges; skips where there is no such limit.
+    """
+    resource = pytest.importorskip("resource")
+    import signal
+    import threading
+
+    if not hasattr(signal, "SIGXFSZ") or threading.current_thread() is not threading.main_thread():
+        pytest.skip("RLIMIT_FSIZE needs SIGXFSZ ignored, from the main thread")
+
+    @contextlib.contextmanager
+    def limit(nbytes: int) -> Iterator[None]:
+        soft, hard = resource.getrlimit(resource.RLIMIT_FSIZE)
+        handler = signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+        resource.setrlimit(resource.RLIMIT_FSIZE, (nbytes, hard))
+        try:
+            yield
+        finally:
+            resource.setrlimit(resource.RLIMIT_FSIZE, (soft, hard))
+            signal.signal(signal.SIGXFSZ, handler)
+
+    return limit
+
+
 #: Folders whose every test runs in the serial pass of ``make test``: the ROS 2 nodes run in
 #: real time over loopback ports (``ringnav ros2`` in subprocesses, Zenoh sessions in-process).
 _SERIAL_FOLDERS = ("ros2",)

@@ -58,6 +58,8 @@ _STAGING = ".ringnav-staging-"
 
 _held: dict[str, int] = {}
 _NO_LOCKS = {errno.ENOLCK, errno.EOPNOTSUPP, errno.ENOTSUP, errno.EINVAL}
+#: A full disk, a quota, a file size limit, a failing device.
+_DISK_FAULTS = {errno.ENOSPC, errno.EDQUOT, errno.EFBIG, errno.EIO}
 
 
 def _kind(path: Path) -> str:
@@ -228,7 +230,10 @@ def naming(path: Path, stand_in: Path | None = None) -> Iterator[None]:
         name = _public_name(exc.filename, Path(path), stand_in)
         if name is None:
             raise
-        raise OSError(exc.errno, exc.strerror or str(exc), name) from exc
+        # a writer's own wording of a disk fault ("Error writing bytes to file. Detail:
+        # [errno 28] ...", HDF5's paragraph) gives way to the system's one line
+        what = os.strerror(exc.errno) if exc.errno in _DISK_FAULTS else exc.strerror
+        raise OSError(exc.errno, what or str(exc), name) from exc
 
 
 def _public_name(filename: object, path: Path, stand_in: Path | None) -> str | None:
