@@ -193,8 +193,8 @@ def test_viz_takes_results_not_runners(graph: dict[str, set[str]]) -> None:
     assert not bad, "viz imports runner or studies: " + ", ".join(f"{a} -> {b}" for a, b in bad)
 
 
-#: The ROS 2 node and robot: a driver layer only the CLI loads.
-ROS2_USERS = ("ringnav.cli", "ringnav.ros2")
+#: The ROS 2 node and robot: a driver layer only the CLI loads (its options: the endpoints).
+ROS2_USERS = ("ringnav.cli", "ringnav.cli_options", "ringnav.ros2")
 
 
 def test_ros2_is_a_driver_only_the_cli_loads(graph: dict[str, set[str]]) -> None:

@@ -20,6 +20,7 @@ from pathlib import Path
 from typing import Any, TextIO
 
 from ringnav import __version__
+from ringnav import cli_options as opt
 from ringnav.cli_help import document
 from ringnav.errors import ConfigError, MissingExtraError, require_extra
 
@@ -321,7 +322,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     r.add_argument(
         "--bag-rate",
-        type=float,
+        type=opt.BAG_RATE,
         default=100.0,
         metavar="HZ",
         help="publish rate of the bag, Hz (default 100; 0 = every control sample)",
@@ -345,10 +346,14 @@ def build_parser() -> argparse.ArgumentParser:
         "run_dir", help="folder with timeseries.csv or timeseries.parquet (and scenario.json)"
     )
     an.add_argument("--out", help="GIF path (default RUN_DIR/animation.gif, -mujoco.gif)")
-    an.add_argument("--fps", type=float, default=20.0, help="frames per second (default 20)")
-    an.add_argument("--max-frames", type=int, default=200, help="frame cap (default 200)")
-    an.add_argument("--duration", type=float, help="GIF length, s (default: real time, capped)")
-    an.add_argument("--trail", type=float, help="seconds of trail drawn (default: all)")
+    an.add_argument("--fps", type=opt.FPS, default=20.0, help="frames per second (default 20)")
+    an.add_argument(
+        "--max-frames", type=opt.MAX_FRAMES, default=200, help="frame cap (default 200)"
+    )
+    an.add_argument(
+        "--duration", type=opt.GIF_DURATION, help="GIF length, s (default: real time, capped)"
+    )
+    an.add_argument("--trail", type=opt.TRAIL, help="seconds of trail drawn (default: all)")
     an.add_argument(
         "--renderer",
         choices=("matplotlib", "mujoco"),
@@ -418,10 +423,16 @@ def build_parser() -> argparse.ArgumentParser:
         "scenario", nargs="?", default="fig2", help="bundled name or .toml path (default fig2)"
     )
     ex.add_argument(
-        "--port", type=int, default=5006, help="port to listen on (default 5006; 0 = any free)"
+        "--port",
+        type=opt.EXPLORE_PORT,
+        default=5006,
+        help="port to listen on (default 5006; 0 = any free)",
     )
     ex.add_argument(
-        "--address", default="127.0.0.1", help="address to listen on (default 127.0.0.1)"
+        "--address",
+        type=opt.EXPLORE_ADDRESS,
+        default="127.0.0.1",
+        help="IPv4 address or host name to listen on (default 127.0.0.1)",
     )
     ex.add_argument("--no-browser", action="store_true", help="do not open a browser")
     ex.set_defaults(handler=cmd_explore)
@@ -498,10 +509,14 @@ def _parse(parser: argparse.ArgumentParser, argv: Sequence[str] | None) -> argpa
     """``parse_args``; what ``--help`` or ``--methods list`` printed is flushed here.
 
     So a reader that left (``ringnav study --help | head -1``) is a
-    :class:`BrokenPipeError` that :func:`main` handles, not one at exit.
+    :class:`BrokenPipeError` that :func:`main` handles, not one at exit. A value
+    that an option's check refuses (:mod:`ringnav.cli_options`) is its
+    :class:`ConfigError`.
     """
     try:
         return parser.parse_args(argv)
+    except opt.Refused as exc:  # a value an option's check refused: its one line
+        raise exc.error from None
     except SystemExit:
         sys.stdout.flush()
         raise

@@ -142,7 +142,10 @@ def test_explore_refuses_what_it_cannot_show(capsys: pytest.CaptureFixture[str])
 def test_explore_refuses_a_bad_port_before_running(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["explore", "fig2", "--port", "70000", "--no-browser"]) == 2
     err = capsys.readouterr()
-    assert err.err == "ringnav: error: --port: must be in 0..65535, got 70000\n"
+    assert err.err == (
+        "ringnav: error: --port: 70000 is out of range; must be a TCP port in [0, 65535] "
+        "(0 = any free port)\n"
+    )
     assert "running" not in err.out
 
 

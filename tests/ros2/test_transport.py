@@ -150,7 +150,7 @@ def test_cli_bad_transport_is_one_line(capsys: pytest.CaptureFixture[str]) -> No
     assert len(err) == 1
     assert err[0].startswith("ringnav: error: ros2.transport: cannot start the Zenoh transport")
     assert main(["ros2", "exp6", "--connect", "7447"]) == 2
-    assert "ros2.connect" in capsys.readouterr().err
+    assert "--connect" in capsys.readouterr().err
 
 
 def test_the_robot_says_how_to_take_a_plain_twist(pair: Any) -> None:

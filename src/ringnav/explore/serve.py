@@ -14,6 +14,7 @@ from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from typing import Any
 
+from ringnav.cli_options import EXPLORE_ADDRESS, EXPLORE_PORT
 from ringnav.errors import ConfigError, require_extra
 
 DEFAULT_PORT = 5006
@@ -28,12 +29,17 @@ def free_port(address: str = "127.0.0.1") -> int:
 
 
 def _check_port(address: str, port: int) -> None:
-    if not 0 <= port <= 65535:
-        raise ConfigError("--port", f"must be in 0..65535, got {port}")
+    """Refuse a malformed ``--address`` or ``--port``, or one that cannot be bound now."""
+    EXPLORE_ADDRESS.parse(address)
+    EXPLORE_PORT.check(port)
     with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
         s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
         try:
             s.bind((address, port))
+        except socket.gaierror as exc:  # a host name that does not resolve
+            raise ConfigError(
+                "--address", f"cannot listen on {address!r} ({exc.strerror}); choose another"
+            ) from None
         except OSError as exc:
             raise ConfigError(
                 "--port", f"cannot listen on {address}:{port} ({exc.strerror}); choose another"

@@ -13,6 +13,7 @@ import threading
 from collections.abc import Iterator
 from typing import Any
 
+from ringnav import cli_options as opt
 from ringnav.errors import ConfigError
 
 _ROS2 = "pip install 'ringnav[ros2]'"
@@ -20,10 +21,7 @@ _ROS2 = "pip install 'ringnav[ros2]'"
 
 def _domain_default() -> int:
     raw = os.environ.get("ROS_DOMAIN_ID", "0") or "0"
-    try:
-        return int(raw)
-    except ValueError:
-        raise ConfigError("ROS_DOMAIN_ID", f"must be an integer, got {raw!r}") from None
+    return int(opt.DOMAIN.parse(raw, field="ROS_DOMAIN_ID"))
 
 
 def _transport_args(p: argparse.ArgumentParser, node: str) -> None:
@@ -38,16 +36,24 @@ def _transport_args(p: argparse.ArgumentParser, node: str) -> None:
         "RMW); auto: rclpy when importable and no --connect/--listen is given, else zenoh",
     )
     g.add_argument(
-        "--domain", type=int, default=None, help="ROS domain id (default $ROS_DOMAIN_ID or 0)"
+        "--domain",
+        type=opt.DOMAIN,
+        default=None,
+        help="ROS domain id (default $ROS_DOMAIN_ID or 0)",
     )
     g.add_argument(
         "--connect",
         action="append",
+        type=opt.CONNECT,
         metavar="ENDPOINT",
         help="Zenoh endpoint to connect to (default tcp/localhost:7447, rmw_zenoh's router)",
     )
     g.add_argument(
-        "--listen", action="append", metavar="ENDPOINT", help="Zenoh endpoint to listen on"
+        "--listen",
+        action="append",
+        type=opt.LISTEN,
+        metavar="ENDPOINT",
+        help="Zenoh endpoint to listen on",
     )
     g.add_argument("--mode", choices=("peer", "client"), default="peer", help="Zenoh mode")
     g.add_argument("--node-name", default=node, help=f"ROS node name (default {node})")
@@ -58,7 +64,7 @@ def _transport_args(p: argparse.ArgumentParser, node: str) -> None:
         default="reliable",
         help="QoS reliability of the topics (default reliable)",
     )
-    g.add_argument("--depth", type=int, default=10, help="QoS keep-last depth (default 10)")
+    g.add_argument("--depth", type=opt.DEPTH, default=10, help="QoS keep-last depth (default 10)")
     p.add_argument("--odom-frame", default="odom", help="odometry frame (REP-105, default odom)")
     p.add_argument("--base-frame", default="base_link", help="robot frame (default base_link)")
     p.add_argument(
@@ -66,10 +72,12 @@ def _transport_args(p: argparse.ArgumentParser, node: str) -> None:
         action="store_true",
         help="/cmd_vel as geometry_msgs/Twist instead of TwistStamped",
     )
-    p.add_argument("--duration", type=float, help="stop after this many seconds (default: never)")
+    p.add_argument(
+        "--duration", type=opt.DURATION, help="stop after this many seconds (default: never)"
+    )
     p.add_argument(
         "--live",
-        type=int,
+        type=opt.LIVE_PORT,
         nargs="?",
         const=8765,
         metavar="PORT",
@@ -97,13 +105,13 @@ def _configure_node(p: argparse.ArgumentParser) -> None:
     p.add_argument("--diagnostics", default="/diagnostics", help="DiagnosticArray output")
     p.add_argument(
         "--path-seconds",
-        type=float,
+        type=opt.PATH_SECONDS,
         default=5.0,
         help="span of the rolling reference path, s (default 5)",
     )
     p.add_argument(
         "--odom-wait",
-        type=float,
+        type=opt.ODOM_WAIT,
         default=10.0,
         help="seconds to wait for the first odometry before giving up (default 10)",
     )
@@ -123,7 +131,7 @@ def _configure_robot(p: argparse.ArgumentParser) -> None:
     p.add_argument("--no-truth", action="store_true", help="do not publish /ground_truth/odom")
     p.add_argument(
         "--cmd-vel-timeout",
-        type=float,
+        type=opt.CMD_VEL_TIMEOUT,
         default=0.5,
         help="stop the wheels when the newest command is older, s (default 0.5)",
     )

@@ -6,6 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from ringnav import cli_options as opt
 from ringnav.errors import ConfigError
 from ringnav.io.outdir import checked_out
 
@@ -32,17 +33,22 @@ def configure_sweep(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", help="output folder (a rerun resumes it); required to run")
     p.add_argument(
         "--workers",
-        type=int,
+        type=opt.WORKERS,
         default=1,
         help="1: in-process (default); N > 1: a Dask LocalCluster of N worker processes",
     )
-    p.add_argument("--scheduler", metavar="ADDRESS", help="run on an existing Dask scheduler")
+    p.add_argument(
+        "--scheduler",
+        type=opt.SCHEDULER,
+        metavar="ADDRESS",
+        help="run on an existing Dask scheduler",
+    )
     p.add_argument(
         "--backend", default="auto", choices=("auto", "numba", "numpy"), help=BACKEND_HELP
     )
     p.add_argument(
         "--replay",
-        type=int,
+        type=opt.REPLAY,
         metavar="ROW",
         help="print the `ringnav run` command of a run and exit",
     )
@@ -114,11 +120,14 @@ def configure_study(p: argparse.ArgumentParser) -> None:
         "(default fleet-study)",
     )
     p.add_argument(
-        "--t-final", type=float, default=20.0, help="faults only: seconds per run (default 20)"
+        "--t-final",
+        type=opt.T_FINAL,
+        default=20.0,
+        help="faults only: seconds per run (default 20)",
     )
     p.add_argument(
         "--episodes",
-        type=int,
+        type=opt.EPISODES,
         default=None,
         help="fleet only: seeded episodes per fleet size (default 10000; --quick 20)",
     )
@@ -130,12 +139,15 @@ def configure_study(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument(
         "--workers",
-        type=int,
+        type=opt.WORKERS,
         default=1,
         help="fleet only: 1 in-process (default); N > 1 a Dask LocalCluster of N workers",
     )
     p.add_argument(
-        "--scheduler", metavar="ADDRESS", help="fleet only: run on an existing Dask scheduler"
+        "--scheduler",
+        type=opt.SCHEDULER,
+        metavar="ADDRESS",
+        help="fleet only: run on an existing Dask scheduler",
     )
 
 

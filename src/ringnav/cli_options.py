@@ -1,0 +1,382 @@
+"""The command-line options that take a number, an address or an endpoint: one check each.
+
+Every such option of every ``ringnav`` subcommand is parsed by a validator made
+here (:func:`number`, :func:`host`, :func:`zenoh_endpoint`,
+:func:`dask_address`) and given to argparse as its ``type=``. A value outside
+what the option drives is refused like a scenario key: one line naming the
+option, the value and the allowed range with its unit
+(``--fps: 1e+308 is out of range; must be a number of frames per second in
+[0.01, 100]``), exit 2. argparse would turn a ``ValueError`` into its own usage
+message, so the validators raise :class:`Refused`, which carries the
+:class:`~ringnav.errors.ConfigError` past argparse to :func:`ringnav.cli.main`.
+
+:func:`option_table` lists every validated option of a parser with its unit and
+range: the "Command-line options" table of docs/RELIABILITY.md.
+"""
+
+from __future__ import annotations
+
+import argparse
+import ipaddress
+import math
+import re
+from dataclasses import dataclass
+
+from ringnav.errors import ConfigError
+
+#: Longest time an option may ask to run, wait or draw, s (about 32 years): keeps
+#: ``duration / dt`` an exact integer and every timeout below threading.TIMEOUT_MAX.
+LONGEST = 1e9
+#: Longest value text repeated in a message (characters of its repr).
+_SHOWN = 48
+
+
+class Refused(Exception):
+    """A command-line value refused by its option's check; ``error`` is the one line.
+
+    Not a ``ValueError``: argparse lets it through (it would print its usage instead).
+    """
+
+    def __init__(self, error: ConfigError) -> None:
+        super().__init__(str(error))
+        self.error = error
+
+
+def _quote(text: str) -> str:
+    shown = repr(text)
+    return shown if len(shown) <= _SHOWN else f"{shown[: _SHOWN - 4]}...{shown[0]}"
+
+
+def _shown(x: float) -> str:
+    """``100``, ``0.01``, ``1e9``: a bound as the table and the messages print it."""
+    if float(x).is_integer() and abs(x) < 10**6:
+        return str(int(x))
+    return f"{x:g}".replace("e+0", "e").replace("e+", "e").replace("e-0", "e-")
+
+
+@dataclass(frozen=True, slots=True)
+class Number:
+    """A numeric option: a finite number (or integer) in ``[lo, hi]`` (``(lo, hi]``).
+
+    Attributes
+    ----------
+    option : str
+        The flag (``--fps``), or the variable (``ROS_DOMAIN_ID``), that messages name.
+    lo, hi : float
+        The range; ``hi`` is what the option drives can take (a frame delay of at
+        least 10 ms, a port, a deque that fits).
+    unit : str
+        What the number counts, plural (``frames per second``, ``seconds``).
+    integer : bool
+        Only integers (``10``, or ``1e3`` written as a float).
+    above : bool
+        ``lo`` itself is refused: the range is ``(lo, hi]``.
+    special : tuple of float
+        Values allowed outside the range (``0`` = every control sample).
+    note : str
+        What the special values or the ends mean, for the message and the table.
+    what : str
+        The noun phrase of the message instead of ``a number of {unit}``.
+    """
+
+    option: str
+    lo: float
+    hi: float
+    unit: str
+    integer: bool = False
+    above: bool = False
+    special: tuple[float, ...] = ()
+    note: str = ""
+    what: str = ""
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.lo) and math.isfinite(self.hi) and self.lo < self.hi):
+            raise ConfigError(self.option, f"needs a range lo < hi, got {self.lo}, {self.hi}")
+
+    @property
+    def interval(self) -> str:
+        """``[0.01, 100]`` or ``(0, 1e9]``."""
+        return f"{'(' if self.above else '['}{_shown(self.lo)}, {_shown(self.hi)}]"
+
+    @property
+    def range(self) -> str:
+        """The interval and the special values: ``[0.01, 100]``, ``0 or [0.001, 1e6]``."""
+        return " or ".join([*(_shown(v) for v in self.special), self.interval])
+
+    @property
+    def allowed(self) -> str:
+        """What the message says the option must be."""
+        kind = self.what or (
+            f"an integer number of {self.unit}" if self.integer else f"a number of {self.unit}"
+        )
+        specials = "".join(f"{_shown(v)} or " for v in self.special)
+        return f"{specials}{kind} in {self.interval}" + (f" ({self.note})" if self.note else "")
+
+    def parse(self, text: str, field: str | None = None) -> float | int:
+        """The value of ``text``, or :class:`ConfigError` naming ``field`` (default the option)."""
+        name = field or self.option
+        return self.check(self._read(text.strip(), name), name)
+
+    def check(self, value: float | int, field: str | None = None) -> float | int:
+        """``value`` (a number a library caller gave) if allowed, else :class:`ConfigError`."""
+        name = field or self.option
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise ConfigError(name, f"{value!r} is not a number; must be {self.allowed}")
+        if not math.isfinite(value):
+            raise ConfigError(name, f"{value!r} is not finite; must be {self.allowed}")
+        if self.integer and not isinstance(value, int):
+            raise ConfigError(name, f"{value!r} is not an integer; must be {self.allowed}")
+        if value in self.special:
+            return value
+        if not (self.lo < value if self.above else self.lo <= value) or not value <= self.hi:
+            raise ConfigError(name, f"{value!r} is out of range; must be {self.allowed}")
+        return value
+
+    def _read(self, text: str, name: str) -> float | int:
+        kind = "an integer" if self.integer else "a number"
+        if len(text) > 100:
+            raise ConfigError(name, f"{_quote(text)} is not {kind}; must be {self.allowed}")
+        try:
+            value: float | int = int(text) if self.integer else float(text)
+        except ValueError:
+            try:
+                value = float(text)
+            except ValueError:
+                raise ConfigError(
+                    name, f"{_quote(text)} is not {kind}; must be {self.allowed}"
+                ) from None
+        if not math.isfinite(value):
+            raise ConfigError(name, f"{text!r} is not finite; must be {self.allowed}")
+        if self.integer and not isinstance(value, int):
+            if not value.is_integer():
+                raise ConfigError(name, f"{_quote(text)} is not {kind}; must be {self.allowed}")
+            value = int(value)
+        return value
+
+    def __call__(self, text: str) -> float | int:
+        try:
+            return self.parse(text)
+        except ConfigError as exc:
+            raise Refused(exc) from None
+
+
+def number(
+    option: str,
+    lo: float,
+    hi: float,
+    unit: str,
+    *,
+    integer: bool = False,
+    above: bool = False,
+    special: tuple[float, ...] = (),
+    note: str = "",
+    what: str = "",
+) -> Number:
+    """The argparse ``type=`` of a numeric option (:class:`Number`)."""
+    return Number(option, lo, hi, unit, integer, above, special, note, what)
+
+
+def seconds(option: str, hi: float = LONGEST, *, note: str = "") -> Number:
+    """A time span in ``(0, hi]`` s."""
+    return number(option, 0.0, hi, "seconds", above=True, note=note)
+
+
+def port(option: str, *, note: str = "0 = any free port") -> Number:
+    """A TCP port in ``[0, 65535]``."""
+    return number(option, 0, 65535, "TCP port", integer=True, note=note, what="a TCP port")
+
+
+_LABEL = re.compile(r"^(?!-)[A-Za-z0-9-]{1,63}(?<!-)$")
+_PORT = re.compile(r"^[0-9]{1,5}$")
+
+
+def _host_problem(host: str, *, ipv6: bool) -> str | None:
+    """Why ``host`` is not an IPv4 address, a host name (or an IPv6 address), or None."""
+    if ipv6 and host.startswith("[") and host.endswith("]"):
+        try:
+            ipaddress.IPv6Address(host[1:-1])
+        except ValueError:
+            return "is not an IPv6 address"
+        return None
+    if not host:
+        return "is empty"
+    if re.fullmatch(r"[0-9.]+", host):
+        try:
+            ipaddress.IPv4Address(host)
+        except ValueError:
+            return "is not an IPv4 address"
+        return None
+    if len(host) > 253 or not all(_LABEL.match(label) for label in host.split(".")):
+        return "is not an IPv4 address or host name"
+    return None
+
+
+def _host_port(text: str, lo: int) -> str | None:
+    """Why ``text`` is not ``HOST:PORT`` (IPv6 in brackets, PORT in ``[lo, 65535]``), or None."""
+    host, sep, port_text = text.rpartition(":")
+    if not sep:
+        return "has no :PORT"
+    problem = _host_problem(host, ipv6=True)
+    if problem is not None:
+        return f"host {_quote(host)} {problem}"
+    if not _PORT.match(port_text) or not lo <= int(port_text) <= 65535:
+        return f"port {_quote(port_text)} is not in [{lo}, 65535]"
+    return None
+
+
+@dataclass(frozen=True, slots=True)
+class Address:
+    """An address option: a host to listen on, a Zenoh endpoint or a Dask scheduler."""
+
+    option: str
+    kind: str  # "host" | "zenoh" | "dask"
+    listen: bool = False
+
+    @property
+    def unit(self) -> str:
+        return {"host": "host", "zenoh": "endpoint", "dask": "address"}[self.kind]
+
+    @property
+    def allowed(self) -> str:
+        if self.kind == "host":
+            return "an IPv4 address or host name, e.g. 127.0.0.1"
+        if self.kind == "zenoh":
+            low = 0 if self.listen else 1
+            return (
+                f"a Zenoh endpoint PROTO/HOST:PORT (tcp, udp, tls, quic; port in [{low}, 65535]) "
+                "or unixsock-stream/PATH, e.g. tcp/127.0.0.1:7447"
+            )
+        return (
+            "a Dask scheduler address [tcp://]HOST:PORT (port in [1, 65535]), e.g. tcp://host:8786"
+        )
+
+    def parse(self, text: str) -> str:
+        """``text`` if it is a well-formed address, else :class:`ConfigError` naming the option."""
+        problem = self._problem(text)
+        if problem is not None:
+            raise ConfigError(self.option, f"{_quote(text)} {problem}; must be {self.allowed}")
+        return text
+
+    def _problem(self, text: str) -> str | None:
+        if not text.strip():
+            return "is empty"
+        if text != text.strip() or any(c.isspace() or not c.isprintable() for c in text):
+            return "holds white space or control characters"
+        if self.kind == "host":
+            return _host_problem(text, ipv6=False)
+        if self.kind == "dask":
+            scheme, sep, rest = text.rpartition("://")
+            if sep and scheme not in ("tcp", "tls", "ws", "wss", "ucx"):
+                return f"has the protocol {scheme!r}, not tcp, tls, ws, wss or ucx"
+            return _host_port(rest, 1)
+        return self._zenoh_problem(text)
+
+    def _zenoh_problem(self, text: str) -> str | None:
+        from ringnav.ros2.transport import _endpoints  # the protocols the transport knows
+
+        try:
+            _endpoints(self.option, (text,))
+        except ConfigError:
+            return "is not a Zenoh endpoint"
+        proto, _, rest = text.partition("/")
+        locator = re.split(r"[?#]", rest, maxsplit=1)[0]
+        if proto == "unixsock-stream":
+            return None if locator else "has no socket path"
+        return _host_port(locator, 0 if self.listen else 1)
+
+    def __call__(self, text: str) -> str:
+        try:
+            return self.parse(text)
+        except ConfigError as exc:
+            raise Refused(exc) from None
+
+
+def host(option: str) -> Address:
+    """A host to listen on: an IPv4 address or a host name (never empty)."""
+    return Address(option, "host")
+
+
+def zenoh_endpoint(option: str, *, listen: bool) -> Address:
+    """A Zenoh endpoint (``tcp/127.0.0.1:7447``); a listening one may take port 0."""
+    return Address(option, "zenoh", listen)
+
+
+def dask_address(option: str) -> Address:
+    """A Dask scheduler address (``tcp://host:8786``)."""
+    return Address(option, "dask")
+
+
+def validated(parser: argparse.ArgumentParser) -> list[tuple[str, argparse.Action]]:
+    """``(command, action)`` of every option of ``parser`` and its subcommands, in order."""
+    found: list[tuple[str, argparse.Action]] = []
+
+    def walk(p: argparse.ArgumentParser, command: str) -> None:
+        for action in p._actions:
+            if isinstance(action, argparse._SubParsersAction):
+                for name, sub in action.choices.items():
+                    walk(sub, f"{command} {name}".strip())
+            else:
+                found.append((command, action))
+
+    walk(parser, "")
+    return found
+
+
+def option_table(parser: argparse.ArgumentParser) -> str:
+    """The markdown table of every validated option: command, option, unit, allowed values."""
+    rows = ["| command | option | unit | allowed |", "|---|---|---|---|"]
+    for command, action in validated(parser):
+        check = action.type
+        if isinstance(check, Number | Address):
+            allowed = check.range if isinstance(check, Number) else check.allowed
+            if isinstance(check, Number) and check.note:
+                allowed += f"; {check.note}"
+            flag = action.option_strings[-1] if action.option_strings else action.dest
+            rows.append(f"| `ringnav {command}` | `{flag}` | {check.unit} | {allowed} |")
+    return "\n".join(rows) + "\n"
+
+
+# -- every option of ringnav's subcommands that takes a number or an address ---------------
+# Each bound is what the option drives can take; docs/RELIABILITY.md lists them
+# (`option_table`, checked by tests/test_cli_options.py).
+
+#: ``run --bag-rate``: ``round(1 / (rate * dt))`` samples per message stays an integer.
+BAG_RATE = number("--bag-rate", 0.001, 1e6, "Hz", special=(0.0,), note="0 = every control sample")
+#: ``animate --fps``: a GIF frame lasts ``round(1000 / fps)`` ms in steps of 10 ms, at most
+#: 655.35 s: above 100 fps the delay would be 0 (players then pick their own).
+FPS = number("--fps", 0.01, 100, "frames per second")
+#: ``animate --max-frames``: every frame is held as a 640 x 640 palette image (0.4 MB).
+MAX_FRAMES = number("--max-frames", 2, 2000, "frames", integer=True)
+#: ``animate --duration``: the GIF's length (its frames are still capped by --max-frames).
+GIF_DURATION = seconds("--duration", 3600)
+#: ``animate --trail``: seconds of past trajectory drawn.
+TRAIL = seconds("--trail")
+#: ``explore --port`` and ``--address``: what a TCP server binds (IPv4).
+EXPLORE_PORT = port("--port")
+EXPLORE_ADDRESS = host("--address")
+#: ``sweep --workers``, ``study --workers``: the processes of a Dask LocalCluster.
+WORKERS = number("--workers", 1, 256, "worker processes", integer=True)
+SCHEDULER = dask_address("--scheduler")
+#: ``sweep --replay``: a run index (checked against the spec's size once it is read).
+REPLAY = number("--replay", 0, 10**18, "runs", integer=True, what="a run index")
+#: ``study --t-final`` (faults): seconds per run (the run's size is then estimated).
+T_FINAL = seconds("--t-final")
+#: ``study --episodes`` (fleet): seeded episodes per fleet size (a sweep's runs).
+EPISODES = number("--episodes", 1, 10**9, "episodes", integer=True)
+#: ``ros2 --domain`` (and ``ROS_DOMAIN_ID``): the ROS 2 domain, 0-232 as in ROS.
+DOMAIN = number("--domain", 0, 232, "ROS domain id", integer=True, what="a ROS domain id")
+#: ``ros2 --depth``: the QoS keep-last depth (an RMW may preallocate it).
+DEPTH = number("--depth", 1, 10000, "messages", integer=True)
+#: ``ros2 --duration``: ``round(duration / dt)`` periods.
+DURATION = seconds("--duration")
+#: ``ros2 --live``: the Foxglove server's port.
+LIVE_PORT = port("--live")
+CONNECT = zenoh_endpoint("--connect", listen=False)
+LISTEN = zenoh_endpoint("--listen", listen=True)
+#: ``ros2 --path-seconds``: a deque of ``path_seconds / dt`` poses, all published every
+#: period as one nav_msgs/Path (60 s at 100 Hz: 6 000 poses, 0.5 MB a message).
+PATH_SECONDS = seconds("--path-seconds", 60)
+#: ``ros2 --odom-wait``: how long to wait for the first odometry.
+ODOM_WAIT = seconds("--odom-wait")
+#: ``ros2-robot --cmd-vel-timeout``: the watchdog; a longer one would drive on a stale command.
+CMD_VEL_TIMEOUT = seconds("--cmd-vel-timeout", 60)
