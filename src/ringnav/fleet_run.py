@@ -12,6 +12,7 @@ robot, the runtime's metrics.
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -20,10 +21,11 @@ import numpy as np
 from ringnav.fleet import FLEET_SIGNALS, simulate_fleet
 from ringnav.fleet.metrics import fleet_metrics as compute_fleet_metrics
 from ringnav.fleet.metrics import fleet_series
+from ringnav.fleet.model import ENTRY_LAPS, ENTRY_MAX_STEP, entry_horizon, entry_step
 from ringnav.io.outdir import RUN_FILES, locked, staged, write_text_atomic
 from ringnav.io.timeseries import write_table
 from ringnav.jsonio import dumps
-from ringnav.limits import RunEstimate, check_run
+from ringnav.limits import RunEstimate, ceil_count, check_agents, check_wait
 from ringnav.progress import Progress
 from ringnav.provenance import provenance
 from ringnav.results import FleetResult
@@ -49,25 +51,128 @@ def _replica(sc: Scenario) -> bool:
     return sc.get("plant.kind") == "mujoco"
 
 
-def check_fleet_budget(sc: Scenario) -> RunEstimate:
-    """The size estimate of a fleet run (every robot's signals), refused above the limits."""
-    n = int(sc["fleet.n"])
+#: float64 values per ordered pair of robots alive in one sample of the numpy engine
+#: (``ringnav run``, the replica's coordination): the filter's ``(N, N, 2)`` offsets and
+#: rows, its ``(N, N)`` distances, bounds and slacks, and their temporaries
+#: (:meth:`ringnav.fleet.safety.SafetyFilter.apply`); the starts' distance check.
+NUMPY_PAIR_VALUES = 12
+#: ... of the compiled kernel (sweeps, the fleet study): its ``(N, N)`` contact flags and
+#: the explicit starts' distance check (``N x N x 3`` and temporaries) when an episode is built.
+KERNEL_PAIR_VALUES = 4
+#: float64 values per unordered pair and sample of the metrics of a recorded fleet run: the
+#: pair distances (:func:`ringnav.fleet.metrics.pair_distances`) and their temporaries.
+PAIR_SERIES_VALUES = 6
+#: float64 values per robot of one episode in a sweep chunk: the kernel's inputs, outputs and
+#: scratch, and their stacked copies (:func:`ringnav.fleet.batch.simulate_episodes`).
+EPISODE_VALUES_PER_ROBOT = 96
+
+
+def filter_values(n: int) -> int:
+    """float64 values of the numpy filter's exact projection for one robot of ``n``: its
+    ``R = n + 3`` rows (n - 1 pairs, the input box), ``1 + R + R (R - 1) / 2`` candidates,
+    and their ``candidates x R`` violations twice (:func:`ringnav.fleet.safety.project_polygon`)."""
+    rows = n + 3
+    candidates = 1 + rows + rows * (rows - 1) // 2
+    return 2 * candidates * rows
+
+
+def start_reach(sc: Scenario) -> float:
+    """The farthest a robot's start can be from the ring, m (its reference starts there)."""
+    cfg, ring = sc.config.fleet, build_ring(sc)
+    if cfg.starts:
+        return max(abs(math.hypot(x - ring.cx, y - ring.cy) - ring.rho) for x, y, _ in cfg.starts)
+    if cfg.start_region == "annulus" and len(cfg.start_annulus) == 2:
+        lo, hi = cfg.start_annulus
+        return max(hi - ring.rho, ring.rho - lo)
+    if cfg.start_region == "box" and len(cfg.start_box) == 4:
+        x0, x1, y0, y1 = cfg.start_box
+        far = max(math.hypot(x - ring.cx, y - ring.cy) for x in (x0, x1) for y in (y0, y1))
+        return max(far - ring.rho, ring.rho)
+    return math.inf  # no start region: the build refuses it
+
+
+def check_admission(sc: Scenario, n: int | None = None) -> int:
+    """Refuse admission (``fleet.hold_gap``) whose arrival predictions cannot end within
+    ``RINGNAV_MAX_STEPS``; return the bound on their RK4 steps (0: no admission).
+
+    Each held robot's arrival is predicted once (:meth:`ringnav.fleet.model.Fleet.entry_lead`),
+    in :func:`~ringnav.fleet.model.entry_step` steps over
+    :func:`~ringnav.fleet.model.entry_horizon` (two laps at ``reference.mu``), from at most
+    ``min(hold_gap, start_reach)`` off the ring. A held robot then waits for its slot in the
+    run's own samples, so the wait itself ends at ``sim.t_final`` at the latest.
+    """
+    gap = float(sc["fleet.hold_gap"])
+    if gap <= 0.0:
+        return 0
+    n = int(sc["fleet.n"]) if n is None else n
+    mu, eps = float(sc["reference.mu"]), float(sc["reference.eps"])
+    rho = build_ring(sc).rho
+    offset = min(gap, start_reach(sc))
+    step = float(entry_step(mu, eps, rho, offset))
+    if step >= ENTRY_MAX_STEP:  # the horizon makes it long: a slow reference
+        field = "reference.mu"
+        what = (
+            f"= {mu!r} rad/s: admission predicts each held robot's arrival over "
+            f"{ENTRY_LAPS:g} laps ({entry_horizon(mu):.3g} s) in steps of {step:.3g} s, "
+            f"for {n} robots"
+        )
+        hint = "use a larger reference.mu or no admission (fleet.hold_gap = 0)"
+    else:
+        field = "fleet.hold_gap"
+        what = (
+            f"= {gap!r} m: admission predicts each held robot's arrival from up to "
+            f"{offset:.3g} m off the ring in steps of {step:.3g} s (the oscillator is stiff "
+            f"there) over {entry_horizon(mu):.3g} s, for {n} robots"
+        )
+        hint = "use a smaller fleet.hold_gap or starts nearer the ring"
+    steps = n * ceil_count(field, entry_horizon(mu) / step)
+    check_wait(field, steps, what, hint)
+    return steps
+
+
+def check_fleet_budget(
+    sc: Scenario,
+    *,
+    kernel: bool = False,
+    n: int | None = None,
+    t_final: float | None = None,
+    dt: float | None = None,
+    max_step: float | None = None,
+) -> RunEstimate:
+    """The size estimate of a fleet run, refused above the limits before anything is built.
+
+    Counted (:func:`ringnav.limits.check_agents`): every robot's recorded signals, one
+    random disturbance table per robot, the pair terms (``N x N`` working arrays of the
+    filter, the numpy filter's projection, the metrics' pair distances) and the work
+    ``steps x N^2``; then admission (:func:`check_admission`). ``kernel`` counts an
+    episode of the compiled kernel (sweeps, the study: nothing recorded); ``n``,
+    ``t_final``, ``dt`` and ``max_step`` replace the scenario's (a sweep's largest run).
+    """
+    n = int(sc["fleet.n"]) if n is None else n
+    t_final = sc["sim.t_final"] if t_final is None else t_final
+    dt = sc["sim.dt"] if dt is None else dt
+    hold = sc["disturbance.hold"] if sc.get("disturbance.kind") == "random" else None
+    projection = filter_values(n) if sc["fleet.safety"] and not kernel else 0
     if _replica(sc):
         from ringnav.runtime.fleet import FLEET_RUNTIME_SIGNALS
 
-        return check_run(
-            t_final=sc["sim.t_final"],
-            dt=sc["sim.dt"],
-            max_step=sc["plant.timestep"],
-            signals=n * (len(FLEET_SIGNALS) + len(FLEET_RUNTIME_SIGNALS) + 1),
-        )
-    return check_run(
-        t_final=sc["sim.t_final"],
-        dt=sc["sim.dt"],
-        max_step=sc["sim.max_step"],
-        signals=n * (len(FLEET_SIGNALS) + 1),
-        hold=sc["disturbance.hold"] if sc.get("disturbance.kind") == "random" else None,
-    )
+        est = check_agents(
+            robots=n, signals_per_robot=len(FLEET_SIGNALS) + len(FLEET_RUNTIME_SIGNALS) + 1,
+            t_final=t_final, dt=dt,
+            max_step=sc["plant.timestep"] if max_step is None else max_step,
+            pair_values=NUMPY_PAIR_VALUES, pair_series=PAIR_SERIES_VALUES,
+            working_values=projection,
+        )  # fmt: skip
+    else:
+        est = check_agents(
+            robots=n, signals_per_robot=0 if kernel else len(FLEET_SIGNALS) + 1,
+            t_final=t_final, dt=dt, max_step=sc["sim.max_step"] if max_step is None else max_step,
+            pair_values=KERNEL_PAIR_VALUES if kernel else NUMPY_PAIR_VALUES,
+            pair_series=0 if kernel else PAIR_SERIES_VALUES,
+            working_values=projection, hold=hold,
+        )  # fmt: skip
+    check_admission(sc, n)
+    return est
 
 
 def run_fleet(sc: Scenario, *, progress: Progress | None = None) -> FleetResult:

@@ -12,9 +12,14 @@ variable                    default         what it bounds
                                             random disturbance tables of a run or
                                             of a sweep chunk
 ``RINGNAV_MAX_STEPS``       ``1000000000``  RK4 steps of one run (calibration
-                                            included): the work, not the memory
+                                            included): the work, not the memory;
+                                            for N interacting robots steps x N^2
 ``RINGNAV_MAX_RUNS``        ``10000000``    runs of one sweep
 ==========================  ==============  =====================================
+
+An engine of N interacting robots (the fleet; obstacles or an RL environment next)
+calls :func:`check_agents`: its pair terms cost N^2 values of memory and N^2 work
+per step, and its waits (:func:`check_wait`) are bounded like its steps.
 
 A memory limit may carry a suffix (``512MiB``, ``8GiB``, ``1.5GB``); the others
 are plain numbers (``1e10`` is accepted). See ``docs/RELIABILITY.md``.
@@ -137,6 +142,14 @@ class RunEstimate:
     recorded : int
         Recorded samples: every ``record_every``-th control sample from the first
         (``sim.record_every``), ``(samples - 1) // record_every + 1``.
+    robots : int
+        Robots simulated together (1 but for a fleet).
+    work : int
+        ``steps x robots^2``: the pair terms of N robots cost N^2 per step (``steps``
+        for one robot).
+    pair_bytes : int
+        Memory of the pair terms, bytes: the ``(N, N, ...)`` working arrays of a step and
+        any per-pair series kept after the run (0 for one robot).
     """
 
     samples: int
@@ -146,6 +159,9 @@ class RunEstimate:
     series_bytes: int
     table_bytes: int
     recorded: int = 0
+    robots: int = 1
+    work: int = 0
+    pair_bytes: int = 0
 
 
 def estimate_run(
@@ -157,13 +173,22 @@ def estimate_run(
     calibration_time: float = 0.0,
     hold: float | None = None,
     record_every: int = 1,
+    robots: int = 1,
+    pair_values: int = 0,
+    pair_series: int = 0,
+    working_values: int = 0,
 ) -> RunEstimate:
     """Estimate a run of ``t_final`` s sampled every ``dt`` s (``signals`` recorded series).
 
-    ``hold`` is the random disturbance's step, s (None: no random table). The
-    counts are Python ints, so no estimate overflows; a duration, period or step
-    that is not a positive finite number is refused here (the estimate runs
-    before the engines check their settings).
+    ``hold`` is the random disturbance's step, s (None: no random table; else one
+    table per robot). The counts are Python ints, so no estimate overflows; a
+    duration, period or step that is not a positive finite number is refused here
+    (the estimate runs before the engines check their settings).
+
+    ``robots`` robots simulated together hold ``pair_values`` float64 values per
+    ordered pair in a step's working arrays (``N x N x pair_values``) plus
+    ``working_values`` others, and keep ``pair_series`` values per unordered pair
+    and recorded sample after the run (e.g. the pair distances of the metrics).
     """
     for name, value in (("sim.t_final", t_final), ("sim.dt", dt), ("sim.max_step", max_step)):
         require_positive(name, value)
@@ -176,14 +201,20 @@ def estimate_run(
     samples = periods + 1
     recorded = periods // max(1, record_every) + 1
     table = 0 if hold is None else (ceil_count("disturbance.hold", t_final / hold) + 1) * 2
+    steps = (periods + calibration) * substeps
+    pairs = robots * (robots - 1) // 2
+    pair_values_total = robots * robots * pair_values + working_values
     return RunEstimate(
         samples=samples,
         substeps=substeps,
         calibration=calibration,
-        steps=(periods + calibration) * substeps,
+        steps=steps,
         series_bytes=recorded * signals * VALUE_BYTES,
-        table_bytes=table * VALUE_BYTES,
+        table_bytes=robots * table * VALUE_BYTES,
         recorded=recorded,
+        robots=robots,
+        work=steps * robots * robots,
+        pair_bytes=(pair_values_total + pairs * recorded * pair_series) * VALUE_BYTES,
     )
 
 
@@ -196,8 +227,18 @@ def check_run(
     calibration_time: float = 0.0,
     hold: float | None = None,
     record_every: int = 1,
+    robots: int = 1,
+    pair_values: int = 0,
+    pair_series: int = 0,
+    working_values: int = 0,
+    robots_field: str = "fleet.n",
 ) -> RunEstimate:
-    """:func:`estimate_run`, refused above ``RINGNAV_MAX_MEMORY`` or ``RINGNAV_MAX_STEPS``."""
+    """:func:`estimate_run`, refused above ``RINGNAV_MAX_MEMORY`` or ``RINGNAV_MAX_STEPS``.
+
+    With ``robots > 1`` the pair terms' memory and the work ``steps x robots^2`` are
+    refused too, naming ``robots_field`` (or ``sim.t_final`` when the kept pair series
+    are most of it). Engines of N robots call :func:`check_agents`.
+    """
     est = estimate_run(
         t_final=t_final,
         dt=dt,
@@ -206,6 +247,10 @@ def check_run(
         calibration_time=calibration_time,
         hold=hold,
         record_every=record_every,
+        robots=robots,
+        pair_values=pair_values,
+        pair_series=pair_series,
+        working_values=working_values,
     )
     every = f" every {record_every}th" if record_every > 1 else ""
     refuse_above(
@@ -217,7 +262,10 @@ def check_run(
         "shorten sim.t_final, lengthen sim.dt or raise sim.record_every",
     )
     if hold is not None:
-        check_table("disturbance.hold", est.table_bytes, f"{hold!r} s over {t_final!r} s")
+        each = f" for each of {robots} robots" if robots > 1 else ""
+        check_table("disturbance.hold", est.table_bytes, f"{hold!r} s over {t_final!r} s{each}")
+    if robots > 1:
+        _check_pairs(est, robots_field, pair_series=pair_series)
     periods = est.samples - 1
     if est.calibration > periods:
         field, hint = "estimator.calibration_time", "shorten estimator.calibration_time"
@@ -234,7 +282,87 @@ def check_run(
         + (f", estimator.calibration_time = {calibration_time!r})" if calibration_time else ")"),
         hint,
     )
+    if robots > 1:
+        refuse_above(
+            robots_field,
+            est.work,
+            STEPS,
+            f"= {robots} robots: {_human_count(est.steps)} RK4 steps x {robots}^2 robot pairs "
+            f"= {_human_count(est.work)} pair-steps of work",
+            f"use fewer robots or shorten sim.t_final (the limit counts each step "
+            f"{robots}^2 times for the pair terms)",
+        )
     return est
+
+
+def _check_pairs(est: RunEstimate, field: str, *, pair_series: int) -> None:
+    """Refuse pair terms (``(N, N, ...)`` arrays, kept pair series) above ``RINGNAV_MAX_MEMORY``."""
+    n = est.robots
+    kept = n * (n - 1) // 2 * est.recorded * pair_series * VALUE_BYTES
+    if kept * 2 > est.pair_bytes:  # the kept series are most of it: the run's length
+        field, hint = "sim.t_final", "shorten sim.t_final or use fewer robots"
+    else:
+        hint = "use fewer robots"
+    refuse_above(
+        field,
+        est.pair_bytes,
+        MEMORY,
+        f"= {n} robots: their pair terms ({n} x {n} working arrays"
+        + (f", {_human_count(n * (n - 1) // 2)} pair series of "
+           f"{_human_count(est.recorded)} samples" if pair_series else "")
+        + f") need {human_bytes(est.pair_bytes)}",
+        hint,
+    )  # fmt: skip
+
+
+def check_agents(
+    *,
+    robots: int,
+    signals_per_robot: int,
+    t_final: float,
+    dt: float,
+    max_step: float,
+    pair_values: int,
+    pair_series: int = 0,
+    working_values: int = 0,
+    hold: float | None = None,
+    record_every: int = 1,
+    field: str = "fleet.n",
+) -> RunEstimate:
+    """The size check of an engine of ``robots`` interacting robots, before it allocates.
+
+    The hook for every multi-robot engine (the fleet's numpy engine and compiled
+    kernel, the fleet replica; the obstacle and RL-environment engines next): the
+    recorded series (``robots x signals_per_robot``), one random table per robot, the
+    pair terms' memory (``robots^2 x pair_values`` values of working arrays,
+    ``working_values`` others, ``pair_series`` kept values per pair and recorded
+    sample) and the work ``steps x robots^2``, each refused in one line naming the
+    key (``field`` for the robot count) and the environment variable.
+    """
+    return check_run(
+        t_final=t_final,
+        dt=dt,
+        max_step=max_step,
+        signals=robots * signals_per_robot,
+        hold=hold,
+        record_every=record_every,
+        robots=robots,
+        pair_values=pair_values,
+        pair_series=pair_series,
+        working_values=working_values,
+        robots_field=field,
+    )
+
+
+def check_wait(field: str, steps: int, what: str, hint: str) -> None:
+    """Refuse a wait or an inner loop of a run (e.g. the fleet's arrival prediction at
+    admission) of more than ``RINGNAV_MAX_STEPS`` steps: ``what`` says how it is counted."""
+    refuse_above(field, steps, STEPS, f"{what} = {_human_count(steps)} RK4 steps", hint)
+
+
+def check_memory(field: str, nbytes: int, what: str, hint: str) -> None:
+    """Refuse ``nbytes`` of arrays (e.g. a sweep chunk's inputs) above ``RINGNAV_MAX_MEMORY``."""
+    refuse_above(field, nbytes, MEMORY, f"{what} need {human_bytes(nbytes)}", hint)
 
 
 def check_table(

@@ -209,9 +209,11 @@ def _governed_field(x, y, p):
 def entry_lead(x, y, p):
     """Predicted ``dpsi - mu T`` of a reference released at ``(x, y)``, rad
     (:meth:`ringnav.fleet.model.Fleet.entry_lead` of one reference: run alone, governed,
-    by RK4 until it is within ``join_band rho`` of the ring, at most two laps)."""
+    by RK4 until it is within ``join_band rho`` of the ring, at most two laps; its step is
+    that of its own distance from the ring, :func:`ringnav.fleet.model.entry_step`)."""
     mu, rho, cx, cy, sgn = p[MU], p[RHO], p[CX], p[CY], p[SGN]
-    gap = p[HOLD_GAP]
+    # ringnav.fleet.model.entry_step at the reference's own offset (<= hold_gap).
+    gap = min(p[HOLD_GAP], abs(hypot(x - cx, y - cy) - rho))
     band = p[JBAND] * rho
     stiff = p[EPS] * (2.0 * rho * gap + gap * gap) + mu
     h = min(0.05, 0.5 / stiff)

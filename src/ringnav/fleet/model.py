@@ -43,6 +43,27 @@ Spacing = Literal["splay", "gaps"]
 APPROACH, HOLD, ADMITTED = 0, 1, 2
 
 
+#: The arrival prediction's largest RK4 step, s, and its laps (:meth:`Fleet.entry_lead`).
+ENTRY_MAX_STEP, ENTRY_LAPS = 0.05, 2.0
+
+
+def entry_step(mu: float, eps: float, rho: float, offset: Any) -> Any:
+    """The arrival prediction's RK4 step, s, for a reference ``offset`` m off the ring.
+
+    Half the inverse of the oscillator's stiffness there, ``eps ((rho + d)^2 - rho^2) + mu``
+    (1/s), at most :data:`ENTRY_MAX_STEP`: well inside RK4's stability limit. The reference
+    approaches the ring, so the step stays stable along its path. The compiled kernel
+    (:func:`ringnav.fleet.kernel.entry_lead`) writes the same formula on floats.
+    """
+    stiff = eps * (2.0 * rho * offset + offset * offset) + mu
+    return np.minimum(ENTRY_MAX_STEP, 0.5 / stiff)
+
+
+def entry_horizon(mu: float) -> float:
+    """The arrival prediction's horizon, s: :data:`ENTRY_LAPS` laps at the phase rate ``mu``."""
+    return ENTRY_LAPS * TWO_PI / mu
+
+
 @dataclass(frozen=True, kw_only=True)
 class Fleet:
     """What a fleet run simulates (the starts are given to :func:`~ringnav.fleet.simulate_fleet`).
@@ -251,19 +272,21 @@ class Fleet:
         Each is run alone, governed (``lambda = time_scale(0)``), until it is within
         ``join_band rho`` of the ring: ``T`` seconds and ``dpsi`` of ring phase later.
         Its slot moves ``mu T`` meanwhile (the heard fleet's mean rate), so a reference
-        released with phase error ``e`` arrives with ``e + dpsi - mu T``. RK4 with a step
-        well inside the oscillator's stability limit there; at most two laps.
+        released with phase error ``e`` arrives with ``e + dpsi - mu T``. RK4 with each
+        reference's own step (:func:`entry_step` at its distance from the ring, at most
+        ``hold_gap``), at most two laps (:func:`entry_horizon`).
         """
         r, mu, eps = self.ring, self.oscillator.mu, self.oscillator.eps
         z = np.asarray(s, dtype=np.float64).copy()
-        stiff = eps * (2.0 * r.rho * self.hold_gap + self.hold_gap**2) + mu
-        h = min(0.05, 0.5 / stiff)
-        horizon = 2.0 * TWO_PI / mu
+        h = entry_step(mu, eps, r.rho, np.minimum(self.ring_offset(z), self.hold_gap))
+        h_col: Any = h[:, None]
+        horizon = entry_horizon(mu)
         psi0 = np.asarray(ring_phase(r, z[:, 0], z[:, 1]))
         psi = psi0.copy()
         t_arrive = np.full(z.shape[0], horizon)
         done = self.on_ring(z)
         t_arrive[done] = 0.0
+        t = np.zeros(z.shape[0])
 
         def rhs(_t: float, w: FloatArray) -> FloatArray:
             x, y = w[:, 0] - r.cx, w[:, 1] - r.cy
@@ -272,14 +295,17 @@ class Fleet:
             lam = time_scale(0.0, mu, 0.0, np.hypot(fx, fy), omega, self.v_max, self.omega_max)
             return np.asarray(lam[:, None] * np.stack((fx, fy), axis=-1))
 
-        t = 0.0
-        while not np.all(done) and t < horizon:
-            z = np.where(done[:, None], z, rk4_step(rhs, t, z, h))
-            t += h
-            psi = nearest_turn(np.asarray(ring_phase(r, z[:, 0], z[:, 1])), psi)
-            arrived = ~done & self.on_ring(z)
-            t_arrive[arrived] = t
+        active = ~done & (t < horizon)
+        while np.any(active):
+            z = np.where(active[:, None], rk4_step(rhs, 0.0, z, h_col), z)
+            t = np.where(active, t + h, t)
+            psi = np.where(
+                active, nearest_turn(np.asarray(ring_phase(r, z[:, 0], z[:, 1])), psi), psi
+            )
+            arrived = active & self.on_ring(z)
+            t_arrive[arrived] = t[arrived]
             done = done | arrived
+            active = ~done & (t < horizon)
         return np.asarray(psi - psi0 - mu * t_arrive)
 
     def admit(

@@ -258,6 +258,11 @@ class DisturbanceSection:
 # --- simulation and maneuvers --------------------------------------------------------------
 
 
+#: The largest ``sim.record_every``: far beyond any run's samples, small enough for the
+#: kernels' 64-bit integers.
+MAX_RECORD_EVERY = 2**31 - 1
+
+
 @dataclass(frozen=True, slots=True, kw_only=True)
 class SimSection:
     """``[sim]``: duration, control period and engine (checked by ``SimConfig``)."""
@@ -282,6 +287,14 @@ class SimSection:
     atol: float = setting(
         "number", 1e-12, "filippov: absolute tolerance of the adaptive solver (> 0)"
     )
+
+    def __post_init__(self) -> None:
+        every = self.record_every
+        if not 1 <= every <= MAX_RECORD_EVERY:  # the kernels take it as a 64-bit integer
+            raise ConfigError(
+                "record_every", f"must be an integer in [1, {MAX_RECORD_EVERY}] (1 records "
+                f"every control sample), got {every!r}",
+            )  # fmt: skip
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

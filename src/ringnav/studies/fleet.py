@@ -28,6 +28,7 @@ import numpy as np
 from ringnav.errors import ConfigError
 from ringnav.fleet.batch import Backend
 from ringnav.io.outdir import write_text_atomic
+from ringnav.limits import ceil_count
 from ringnav.progress import Progress
 from ringnav.scenarios.loader import load_scenario
 from ringnav.studies.tables import write_csv
@@ -64,7 +65,7 @@ SUMMARY_COLUMNS: tuple[str, ...] = (
 
 def horizon(mu: float) -> float:
     """Seconds per episode: ``LAPS`` laps at the phase rate ``mu`` plus 1 s, rounded up."""
-    return float(math.ceil(LAPS * 2.0 * math.pi / mu + 1.0))
+    return float(ceil_count("reference.mu", LAPS * 2.0 * math.pi / mu + 1.0))
 
 
 def study_spec(
@@ -75,11 +76,18 @@ def study_spec(
         raise ConfigError("--episodes", f"must be >= 1, got {episodes}")
     if not sizes or any(n < 1 for n in sizes):
         raise ConfigError("--n", f"must be fleet sizes >= 1, got {list(sizes)}")
+    twice = sorted({int(n) for n in sizes if list(sizes).count(n) > 1})
+    if twice:  # a size listed twice would run and count its episodes twice
+        raise ConfigError(
+            "--n", f"lists fleet size {', '.join(map(str, twice))} more than once "
+            f"({','.join(map(str, sizes))}); give each size once",
+        )  # fmt: skip
     sc = load_scenario(base)
     if sc.get("scenario.kind") != "fleet":
         raise ConfigError("--base", f"{base!r} is not a fleet scenario (scenario.kind = 'fleet')")
-    t_final = horizon(float(sc.get("reference.mu")))
-    return SweepSpec(
+    mu = float(sc.get("reference.mu"))
+    t_final = horizon(mu)
+    spec = SweepSpec(
         base=base,
         overrides=(f"sim.t_final={t_final!r}",),
         seed=SEED,
@@ -87,6 +95,16 @@ def study_spec(
         grid=(GridAxis(name="fleet.n", values=tuple(int(n) for n in sizes)),),
         n_random=episodes,
     )
+    try:  # the episodes' size, before anything runs: their length is the reference's
+        spec.check(spec.scenario())
+    except ConfigError as exc:
+        if exc.field != "sim.t_final":
+            raise
+        raise ConfigError(
+            "reference.mu", f"= {mu!r} rad/s makes each episode {LAPS} laps + 1 s = "
+            f"{t_final:.3g} s long (sim.t_final): {exc.detail}",
+        ) from None  # fmt: skip
+    return spec
 
 
 def summarize(table: Any, sizes: Sequence[int], episodes: int, mu: float) -> dict[str, Any]:

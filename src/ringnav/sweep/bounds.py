@@ -6,7 +6,16 @@ import math
 from collections.abc import Mapping
 from typing import Any
 
-from ringnav.limits import VALUE_BYTES, ceil_count, check_run, check_runs, check_table
+from ringnav.limits import (
+    VALUE_BYTES,
+    ceil_count,
+    check_memory,
+    check_run,
+    check_runs,
+    check_table,
+    human_bytes,
+)
+from ringnav.scenarios.build import build_ring
 from ringnav.scenarios.loader import Scenario
 
 
@@ -52,8 +61,7 @@ def check_sweep_budget(
     """
 
     def worst(key: str, pick: Any) -> Any:
-        values = [v for v in (columns.get(key) or ()) if isinstance(v, int | float)]
-        return pick([base[key], *values]) if key in columns else base[key]
+        return _worst(base, columns, {}, key, pick)
 
     # Swept sim keys: the longest run at the shortest period and step bounds the work.
     t_final = worst("sim.t_final", max)
@@ -76,4 +84,64 @@ def check_sweep_budget(
         members * rows * 2 * VALUE_BYTES,
         f"{hold!r} s over {t_final!r} s for the {members} runs of a chunk",
         "use a longer disturbance.hold or a smaller sweep.chunk_size",
+    )
+
+
+def _worst(
+    base: Scenario,
+    columns: Mapping[str, tuple[Any, ...] | None],
+    drawn: Mapping[str, tuple[str, tuple[Any, ...]]],
+    key: str,
+    pick: Any,
+) -> Any:
+    """The value of ``key`` that makes a run largest (``pick``: max or min) over the base's,
+    the grid's or a choice's values and, for a drawn key, the end of its range."""
+    if key not in columns:
+        return base[key]
+    values = [v for v in (columns.get(key) or ()) if isinstance(v, int | float)]
+    if columns.get(key) is None and key in drawn:
+        dist, args = drawn[key]
+        if dist in ("uniform", "loguniform"):
+            values = [args[1] if pick is max else args[0]]
+        elif dist == "normal":  # six standard deviations out
+            values = [args[0] + 6.0 * args[1] if pick is max else args[0] - 6.0 * args[1]]
+    return pick([base[key], *values])
+
+
+def check_fleet_sweep_budget(
+    base: Scenario,
+    columns: Mapping[str, tuple[Any, ...] | None],
+    drawn: Mapping[str, tuple[str, tuple[Any, ...]]],
+    members: int,
+) -> None:
+    """Refuse a fleet sweep (each run one episode of the compiled kernel) that is too large.
+
+    Its largest episode (the largest ``fleet.n``, the longest ``sim.t_final`` at the
+    shortest ``sim.dt`` and ``sim.max_step``) is counted as a fleet run is
+    (:func:`ringnav.fleet_run.check_fleet_budget`: the work ``steps x N^2``, the pair terms,
+    one random table per robot, admission), and a chunk's ``members`` episodes (their
+    inputs, outputs and random tables) against ``RINGNAV_MAX_MEMORY``; the run count is
+    checked with the spec.
+    """
+    from ringnav.fleet_run import EPISODE_VALUES_PER_ROBOT, check_fleet_budget
+
+    n = max(1, math.ceil(_worst(base, columns, drawn, "fleet.n", max)))
+    # A larger fleet than fits the ring is refused per run before it is built (invalid).
+    cfg = base.config.fleet
+    n = min(n, max(1, int(2.0 * math.pi * build_ring(base).rho // cfg.safe_distance)))
+    est = check_fleet_budget(
+        base,
+        kernel=True,
+        n=n,
+        t_final=_worst(base, columns, drawn, "sim.t_final", max),
+        dt=_worst(base, columns, drawn, "sim.dt", min),
+        max_step=_worst(base, columns, drawn, "sim.max_step", min),
+    )
+    episode = n * EPISODE_VALUES_PER_ROBOT * VALUE_BYTES + est.table_bytes
+    check_memory(
+        "sweep.chunk_size",
+        members * episode + est.pair_bytes,
+        f"the {members} episodes of a chunk ({n} robots, {human_bytes(episode)} each: the "
+        "kernel's inputs, outputs and random tables)",
+        "use a smaller sweep.chunk_size or fewer robots",
     )

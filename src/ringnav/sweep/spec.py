@@ -50,7 +50,7 @@ from ringnav.limits import check_runs
 from ringnav.scenarios.engines import FLEET, RELEVANCE, check_batch, check_engine
 from ringnav.scenarios.loader import Scenario, load_scenario
 from ringnav.scenarios.schema import key_for
-from ringnav.sweep.bounds import check_run_count, check_sweep_budget
+from ringnav.sweep.bounds import check_fleet_sweep_budget, check_run_count, check_sweep_budget
 from ringnav.sweep.fingerprint import fingerprint
 
 #: The simulation keys a sweep may vary: runs are grouped by their values, one
@@ -229,17 +229,19 @@ class SweepSpec:
 
         Also refused: a run of more RK4 steps than ``RINGNAV_MAX_STEPS``, and a
         chunk whose random disturbance tables exceed ``RINGNAV_MAX_MEMORY``
-        (:mod:`ringnav.limits`).
+        (:mod:`ringnav.limits`); for fleets, the largest episode and a chunk's episodes
+        (:func:`ringnav.sweep.bounds.check_fleet_sweep_budget`).
         """
         columns = self.values()
+        drawn = {r.name: (r.dist, r.args) for r in self.random}
+        members = min(self.chunk_size, self.size)
         if is_fleet(base):
             check_fleet_sweep(base, columns)
+            check_fleet_sweep_budget(base, columns, drawn, members)
             return
         if self.seeds_matter(base):
             columns.setdefault("disturbance.seed", None)
         check_batch(base, columns)
-        drawn = {r.name: (r.dist, r.args) for r in self.random}
-        members = min(self.chunk_size, self.size)
         check_sweep_budget(base, columns, drawn, members, random=self.seeds_matter(base))
 
     def fingerprint(self, base: Scenario | None = None) -> str:
@@ -278,7 +280,7 @@ class SweepSpec:
         if self.grid:
             coords = np.unravel_index(idx // self.n_random, self.shape)
             for axis, c in zip(self.grid, coords, strict=True):
-                cols[axis.name] = np.asarray(axis.values, dtype=object)[c]
+                cols[axis.name] = _objects(axis.values)[c]
         seeds = np.array([self.run_seed(int(i)) for i in idx], dtype=np.int64)
         if self.random:
             draws: list[list[Any]] = [[] for _ in self.random]
@@ -289,7 +291,7 @@ class SweepSpec:
                 for j, r in enumerate(self.random):
                     draws[j].append(r.draw(rng))
             for r, vals in zip(self.random, draws, strict=True):
-                cols[r.name] = np.asarray(vals, dtype=object)
+                cols[r.name] = _objects(vals)
         for target, source in self.links.items():
             cols[target] = cols[source]
         return {k: _tidy(k, v) for k, v in cols.items()}, seeds
@@ -310,6 +312,15 @@ def check_fleet_sweep(base: Scenario, columns: Mapping[str, Any]) -> None:
                 key, f"cannot vary in a sweep of fleets; a fleet sweep varies "
                 f"{', '.join((*FLEET_KEYS, *SIM_KEYS))}",
             )  # fmt: skip
+
+
+def _objects(values: Sequence[Any]) -> NDArray[Any]:
+    """The values as a 1-D object array, one element each (``np.asarray`` would make
+    schedules of one length a 3-D array of numbers)."""
+    out = np.empty(len(values), dtype=object)
+    for i, v in enumerate(values):
+        out[i] = v
+    return out
 
 
 def _tidy(name: str, col: NDArray[Any]) -> NDArray[Any]:
