@@ -77,6 +77,8 @@ class Number:
         What the special values or the ends mean, for the message and the table.
     what : str
         The noun phrase of the message instead of ``a number of {unit}``.
+    why : str
+        What sets the bounds, for the table of docs/RELIABILITY.md.
     """
 
     option: str
@@ -88,6 +90,7 @@ class Number:
     special: tuple[float, ...] = ()
     note: str = ""
     what: str = ""
+    why: str = ""
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.lo) and math.isfinite(self.hi) and self.lo < self.hi):
@@ -171,19 +174,27 @@ def number(
     special: tuple[float, ...] = (),
     note: str = "",
     what: str = "",
+    why: str = "",
 ) -> Number:
     """The argparse ``type=`` of a numeric option (:class:`Number`)."""
-    return Number(option, lo, hi, unit, integer, above, special, note, what)
+    return Number(option, lo, hi, unit, integer, above, special, note, what, why)
 
 
-def seconds(option: str, hi: float = LONGEST, *, note: str = "") -> Number:
+#: Why a time span is bounded by :data:`LONGEST` when what it drives sets no lower bound.
+_LONGEST_WHY = "any finite time; 1e9 s keeps time / dt an exact count, waits below the OS limit"
+
+
+def seconds(option: str, hi: float = LONGEST, *, why: str = _LONGEST_WHY) -> Number:
     """A time span in ``(0, hi]`` s."""
-    return number(option, 0.0, hi, "seconds", above=True, note=note)
+    return number(option, 0.0, hi, "seconds", above=True, why=why)
 
 
-def port(option: str, *, note: str = "0 = any free port") -> Number:
-    """A TCP port in ``[0, 65535]``."""
-    return number(option, 0, 65535, "TCP port", integer=True, note=note, what="a TCP port")
+def port(option: str, *, why: str = "") -> Number:
+    """A TCP port in ``[0, 65535]`` (0: the system picks a free one)."""
+    return number(
+        option, 0, 65535, "TCP port", integer=True, note="0 = any free port", what="a TCP port",
+        why=why,
+    )  # fmt: skip
 
 
 _LABEL = re.compile(r"^(?!-)[A-Za-z0-9-]{1,63}(?<!-)$")
@@ -231,6 +242,7 @@ class Address:
     option: str
     kind: str  # "host" | "zenoh" | "dask"
     listen: bool = False
+    why: str = ""
 
     @property
     def unit(self) -> str:
@@ -249,6 +261,18 @@ class Address:
         return (
             "a Dask scheduler address [tcp://]HOST:PORT (port in [1, 65535]), e.g. tcp://host:8786"
         )
+
+    @property
+    def range(self) -> str:
+        """The allowed values, short, for the table."""
+        if self.kind == "host":
+            return "IPv4 address or host name"
+        if self.kind == "zenoh":
+            low = 0 if self.listen else 1
+            return (
+                f"PROTO/HOST:PORT (tcp, udp, tls, quic), port [{low}, 65535]; unixsock-stream/PATH"
+            )
+        return "[PROTO://]HOST:PORT (tcp, tls, ws, wss, ucx), port [1, 65535]"
 
     def parse(self, text: str) -> str:
         """``text`` if it is a well-formed address, else :class:`ConfigError` naming the option."""
@@ -291,19 +315,19 @@ class Address:
             raise Refused(exc) from None
 
 
-def host(option: str) -> Address:
+def host(option: str, *, why: str = "") -> Address:
     """A host to listen on: an IPv4 address or a host name (never empty)."""
-    return Address(option, "host")
+    return Address(option, "host", why=why)
 
 
-def zenoh_endpoint(option: str, *, listen: bool) -> Address:
+def zenoh_endpoint(option: str, *, listen: bool, why: str = "") -> Address:
     """A Zenoh endpoint (``tcp/127.0.0.1:7447``); a listening one may take port 0."""
-    return Address(option, "zenoh", listen)
+    return Address(option, "zenoh", listen, why)
 
 
-def dask_address(option: str) -> Address:
+def dask_address(option: str, *, why: str = "") -> Address:
     """A Dask scheduler address (``tcp://host:8786``)."""
-    return Address(option, "dask")
+    return Address(option, "dask", why=why)
 
 
 def validated(parser: argparse.ArgumentParser) -> list[tuple[str, argparse.Action]]:
@@ -323,60 +347,84 @@ def validated(parser: argparse.ArgumentParser) -> list[tuple[str, argparse.Actio
 
 
 def option_table(parser: argparse.ArgumentParser) -> str:
-    """The markdown table of every validated option: command, option, unit, allowed values."""
-    rows = ["| command | option | unit | allowed |", "|---|---|---|---|"]
+    """The markdown table of every checked option: option, commands, unit, range, bound.
+
+    An option that several commands share with the same check is one row.
+    """
+    commands: dict[tuple[str, int], list[str]] = {}
+    checks: dict[tuple[str, int], Number | Address] = {}
     for command, action in validated(parser):
         check = action.type
         if isinstance(check, Number | Address):
-            allowed = check.range if isinstance(check, Number) else check.allowed
-            if isinstance(check, Number) and check.note:
-                allowed += f"; {check.note}"
-            flag = action.option_strings[-1] if action.option_strings else action.dest
-            rows.append(f"| `ringnav {command}` | `{flag}` | {check.unit} | {allowed} |")
-    return "\n".join(rows) + "\n"
+            key = (action.option_strings[-1], id(check))
+            commands.setdefault(key, []).append(f"`{command}`")
+            checks[key] = check
+    lines = ["| option | commands | unit | range | bounded by |", "|---|---|---|---|---|"]
+    for key, names in commands.items():
+        check = checks[key]
+        shown = check.range
+        if isinstance(check, Number) and check.note:
+            shown += f"; {check.note}"
+        lines.append(f"| `{key[0]}` | {', '.join(names)} | {check.unit} | {shown} | {check.why} |")
+    return "\n".join(lines) + "\n"
 
 
 # -- every option of ringnav's subcommands that takes a number or an address ---------------
 # Each bound is what the option drives can take; docs/RELIABILITY.md lists them
 # (`option_table`, checked by tests/test_cli_options.py).
 
-#: ``run --bag-rate``: ``round(1 / (rate * dt))`` samples per message stays an integer.
-BAG_RATE = number("--bag-rate", 0.001, 1e6, "Hz", special=(0.0,), note="0 = every control sample")
-#: ``animate --fps``: a GIF frame lasts ``round(1000 / fps)`` ms in steps of 10 ms, at most
-#: 655.35 s: above 100 fps the delay would be 0 (players then pick their own).
-FPS = number("--fps", 0.01, 100, "frames per second")
-#: ``animate --max-frames``: every frame is held as a 640 x 640 palette image (0.4 MB).
-MAX_FRAMES = number("--max-frames", 2, 2000, "frames", integer=True)
-#: ``animate --duration``: the GIF's length (its frames are still capped by --max-frames).
-GIF_DURATION = seconds("--duration", 3600)
-#: ``animate --trail``: seconds of past trajectory drawn.
+BAG_RATE = number(
+    "--bag-rate", 0.001, 1e6, "Hz", special=(0.0,), note="0 = every control sample",
+    why="every round(1 / (rate dt))-th sample is published: a count that must fit",
+)  # fmt: skip
+FPS = number(
+    "--fps", 0.01, 100, "frames per second",
+    why="a GIF frame lasts round(1000 / fps) ms in 10 ms steps (0 above 100 fps), at most 655 s",
+)  # fmt: skip
+MAX_FRAMES = number(
+    "--max-frames", 2, 2000, "frames", integer=True,
+    why="every frame is held as a 640 x 640 palette image, 0.4 MB",
+)  # fmt: skip
+GIF_DURATION = seconds(
+    "--duration", 3600, why="the GIF's length; its frames are still capped by --max-frames"
+)
 TRAIL = seconds("--trail")
-#: ``explore --port`` and ``--address``: what a TCP server binds (IPv4).
-EXPLORE_PORT = port("--port")
-EXPLORE_ADDRESS = host("--address")
-#: ``sweep --workers``, ``study --workers``: the processes of a Dask LocalCluster.
-WORKERS = number("--workers", 1, 256, "worker processes", integer=True)
-SCHEDULER = dask_address("--scheduler")
-#: ``sweep --replay``: a run index (checked against the spec's size once it is read).
-REPLAY = number("--replay", 0, 10**18, "runs", integer=True, what="a run index")
-#: ``study --t-final`` (faults): seconds per run (the run's size is then estimated).
-T_FINAL = seconds("--t-final")
-#: ``study --episodes`` (fleet): seeded episodes per fleet size (a sweep's runs).
-EPISODES = number("--episodes", 1, 10**9, "episodes", integer=True)
-#: ``ros2 --domain`` (and ``ROS_DOMAIN_ID``): the ROS 2 domain, 0-232 as in ROS.
-DOMAIN = number("--domain", 0, 232, "ROS domain id", integer=True, what="a ROS domain id")
-#: ``ros2 --depth``: the QoS keep-last depth (an RMW may preallocate it).
-DEPTH = number("--depth", 1, 10000, "messages", integer=True)
-#: ``ros2 --duration``: ``round(duration / dt)`` periods.
+EXPLORE_PORT = port("--port", why="the TCP port the page's server binds")
+EXPLORE_ADDRESS = host(
+    "--address", why="the server binds an IPv4 socket there ('' would be every interface)"
+)
+WORKERS = number(
+    "--workers", 1, 256, "worker processes", integer=True,
+    why="each is a process of a Dask LocalCluster on this machine",
+)  # fmt: skip
+SCHEDULER = dask_address("--scheduler", why="what Dask's Client connects to")
+REPLAY = number(
+    "--replay", 0, 10**18, "runs", integer=True, what="a run index",
+    why="then checked against the spec's run count",
+)  # fmt: skip
+T_FINAL = seconds("--t-final", why="seconds per fault run; then its size is estimated (limits)")
+EPISODES = number(
+    "--episodes", 1, 10**9, "episodes", integer=True,
+    why="seeded episodes per fleet size; then the sweep's runs are counted (RINGNAV_MAX_RUNS)",
+)  # fmt: skip
+DOMAIN = number(
+    "--domain", 0, 232, "ROS domain id", integer=True, what="a ROS domain id",
+    why="ROS 2's domain ids (ROS_DOMAIN_ID is checked the same way)",
+)  # fmt: skip
+DEPTH = number(
+    "--depth", 1, 10000, "messages", integer=True,
+    why="the QoS keep-last depth, which an RMW may preallocate",
+)  # fmt: skip
 DURATION = seconds("--duration")
-#: ``ros2 --live``: the Foxglove server's port.
-LIVE_PORT = port("--live")
-CONNECT = zenoh_endpoint("--connect", listen=False)
-LISTEN = zenoh_endpoint("--listen", listen=True)
-#: ``ros2 --path-seconds``: a deque of ``path_seconds / dt`` poses, all published every
-#: period as one nav_msgs/Path (60 s at 100 Hz: 6 000 poses, 0.5 MB a message).
-PATH_SECONDS = seconds("--path-seconds", 60)
-#: ``ros2 --odom-wait``: how long to wait for the first odometry.
+LIVE_PORT = port("--live", why="the Foxglove server's TCP port")
+CONNECT = zenoh_endpoint("--connect", listen=False, why="a Zenoh locator to reach")
+LISTEN = zenoh_endpoint("--listen", listen=True, why="a Zenoh locator to bind (port 0: any)")
+PATH_SECONDS = seconds(
+    "--path-seconds", 60,
+    why="a nav_msgs/Path of path_seconds / dt poses is published every period "
+    "(60 s at 100 Hz: 6000 poses, 0.5 MB a message)",
+)  # fmt: skip
 ODOM_WAIT = seconds("--odom-wait")
-#: ``ros2-robot --cmd-vel-timeout``: the watchdog; a longer one would drive on a stale command.
-CMD_VEL_TIMEOUT = seconds("--cmd-vel-timeout", 60)
+CMD_VEL_TIMEOUT = seconds(
+    "--cmd-vel-timeout", 60, why="the wheel watchdog: a longer one drives on a stale command"
+)
