@@ -92,7 +92,11 @@ def test_node_outputs(seen: dict[str, list[tuple[float, Any]]]) -> None:
     assert paths[-1].poses[-1].pose == seen["/reference/pose"][-1][1].pose
     assert all(m.header.frame_id == "base_link" for _, m in seen["/tracking_error"])
     names = {s.name: s for _, m in seen["/diagnostics"] for s in m.status}
-    assert set(names) == {"ringnav: watchdog", "ringnav: limits"}
+    assert set(names) == {"ringnav: inputs", "ringnav: watchdog", "ringnav: limits"}
+    # the robot's own odometry and IMU pass every wire check
+    assert all(
+        s.level == 0 for _, m in seen["/diagnostics"] for s in m.status if "inputs" in s.name
+    )
     keys = {kv.key for kv in names["ringnav: watchdog"].values}
     assert {"odometry_age_s", "cmd_vel_timeout_s", "odometry_received"} <= keys
     # exp6 starts 16 cm off its ring: the law asks more than 1 m/s, the limits cut it

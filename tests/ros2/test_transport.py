@@ -180,16 +180,17 @@ def test_a_republished_old_odometry_is_not_fresh() -> None:
     from ringnav.ros2.node import _Latest
 
     msgs = Messages(BagOptions())
-    latest = _Latest()
+    latest = _Latest(0.5)
     latest.odom(msgs.odometry(5_000_000_000, "base_link", 1.0, 2.0, 0.0, 0.0, 0.0, 0.0), 10.0)
     latest.odom(msgs.odometry(5_000_000_000, "base_link", 1.0, 2.0, 0.0, 0.0, 0.0, 0.0), 11.0)
-    pose, fresh, count = latest.get()
-    assert (pose, fresh, count) == ((1.0, 2.0, 0.0), 10.0, 2)  # same stamp: not fresh
-    latest.odom(msgs.odometry(6_000_000_000, "base_link", 1.5, 2.0, 0.0, 0.0, 0.0, 0.0), 12.0)
-    assert latest.get() == ((1.5, 2.0, 0.0), 12.0, 3)
-    # a restarted robot whose clock starts over is fresh again
-    latest.odom(msgs.odometry(5, "base_link", 0.0, 0.0, 0.0, 0.0, 0.0, 0.0), 13.0)
-    assert latest.get()[1] == 13.0
+    pose, age, count = latest.get(11.0)
+    assert (pose, age, count) == ((1.0, 2.0, 0.0), 1.0, 2)  # same stamp: 1 s old
+    latest.odom(msgs.odometry(7_000_000_000, "base_link", 1.5, 2.0, 0.0, 0.0, 0.0, 0.0), 12.0)
+    assert latest.get(12.0) == ((1.5, 2.0, 0.0), 0.0, 3)
+    # a message that fails its checks is dropped and counted, never the pose
+    latest.odom(msgs.odometry(8_000_000_000, "map", 0.0, 0.0, 0.0, 0.0, 0.0, 0.0), 13.0)
+    assert latest.get(13.0) == ((1.5, 2.0, 0.0), 1.0, 3)
+    assert latest.counts.values() == {"dropped /odom frame": "1"}
 
 
 def test_missing_extra_names_it(

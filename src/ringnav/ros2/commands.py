@@ -255,9 +255,12 @@ def cmd_ros2(args: argparse.Namespace) -> int:
         odom_wait=args.odom_wait,
         duration=args.duration,
     )
-    session = _session(args, lambda line: print(f"ringnav ros2: {line}", file=sys.stderr))
+    def problem(line: str) -> None:  # a wrong or bad input: said even with --quiet
+        print(f"ringnav ros2: {line}", file=sys.stderr, flush=True)
+
+    session = _session(args, problem)
     with session, _live(args, session, say):
-        node = ControllerNode(sc, session, opts)
+        node = ControllerNode(sc, session, opts, report=problem)
         kind = "Twist" if args.twist else "TwistStamped"
         say(
             f"node {session.identity.node} on domain {session.config.domain}: waiting for "
@@ -300,9 +303,12 @@ def cmd_ros2_robot(args: argparse.Namespace) -> int:
         duration=args.duration,
         qos=_qos(args),
     )
-    session = _session(args, lambda line: print(f"ringnav ros2-robot: {line}", file=sys.stderr))
+    def problem(line: str) -> None:  # a wrong or bad input: said even with --quiet
+        print(f"ringnav ros2-robot: {line}", file=sys.stderr, flush=True)
+
+    session = _session(args, problem)
     with session, _live(args, session, say):
-        server = RobotServer(sc, session, opts)
+        server = RobotServer(sc, session, opts, report=problem)
         say(
             f"robot {session.identity.node} ({sc.config.plant.kind}) on domain "
             f"{session.config.domain}: {args.odom}, {args.imu}, /joint_states, /tf; "

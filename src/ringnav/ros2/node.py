@@ -30,14 +30,22 @@ from __future__ import annotations
 import contextlib
 import math
 import threading
-import time
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
 from ringnav.errors import ConfigError, require_positive
+from ringnav.ros2.clock import SYSTEM_CLOCK, Clock
 from ringnav.ros2.contract import DEFAULT_QOS, Qos, check_topic
+from ringnav.ros2.inputs import (
+    Freshness,
+    InputCounts,
+    check_imu,
+    check_odometry,
+    odometry_pose,
+    stamp_ns,
+)
 from ringnav.ros2.transport import Session
 from ringnav.runtime.loop import ControlCore, Step
 from ringnav.scenarios.build import build_controller, build_reference, reference_start
@@ -103,45 +111,55 @@ class NodeSummary:
     skipped: int = 0
 
 
-def yaw_of(q: Any) -> float:
-    """Yaw of a quaternion message (any tilt is ignored)."""
-    return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
-
-
 class _Latest:
-    """The newest odometry pose and when it was fresh, shared with the transport's threads.
+    """The newest valid odometry and its freshness, shared with the transport's threads.
 
-    Freshness is the receive time of the last message whose ``header.stamp``
-    moved on: a driver that republishes an old estimate (its encoders silent)
-    does not keep the watchdog quiet. A zero stamp (unset) counts as new, and so
-    does one more than 1 s behind the last (a restarted robot, a reset sim clock).
+    Every message is checked first (:func:`~ringnav.ros2.inputs.check_odometry`):
+    a bad one is dropped and counted, and never becomes the pose. Freshness is
+    :class:`~ringnav.ros2.inputs.Freshness`: the receive time and the stamp
+    together, so that no sequence of old stamps keeps the watchdog quiet.
     """
 
-    def __init__(self) -> None:
+    def __init__(
+        self,
+        timeout: float,
+        *,
+        odom_frame: str = "odom",
+        base_frame: str = "base_link",
+        odom_topic: str = "/odom",
+        imu_topic: str = "/imu",
+        counts: InputCounts | None = None,
+    ) -> None:
         self.lock = threading.Lock()
-        self.pose: tuple[float, float, float] | None = None
-        self.t_recv = -math.inf
-        self.stamp = -1
+        self.fresh = Freshness(timeout)
+        self.frames = (odom_frame, base_frame)
+        self.topics = (odom_topic, imu_topic)
+        self.counts = counts if counts is not None else InputCounts()
         self.count = 0
         self.imu_count = 0
 
     def odom(self, msg: Any, t_recv: float) -> None:
-        p = msg.pose.pose
-        pose = (float(p.position.x), float(p.position.y), yaw_of(p.orientation))
-        stamp = int(msg.header.stamp.sec) * 1_000_000_000 + int(msg.header.stamp.nanosec)
+        why = check_odometry(msg, *self.frames)
+        if why is not None:
+            self.counts.drop(self.topics[0], "nav_msgs/msg/Odometry", why)
+            return
+        pose = odometry_pose(msg)
         with self.lock:
-            self.pose = pose
-            if stamp > self.stamp or stamp == 0 or stamp < self.stamp - 1_000_000_000:
-                self.t_recv, self.stamp = t_recv, stamp
+            self.fresh.offer(stamp_ns(msg.header), t_recv, pose)
             self.count += 1
 
     def imu(self, msg: Any, t_recv: float) -> None:
+        why = check_imu(msg)
+        if why is not None:
+            self.counts.drop(self.topics[1], "sensor_msgs/msg/Imu", why)
+            return
         with self.lock:
             self.imu_count += 1
 
-    def get(self) -> tuple[tuple[float, float, float] | None, float, int]:
+    def get(self, now: float) -> tuple[tuple[float, float, float] | None, float, int]:
+        """The newest valid pose, its age at ``now`` (s) and the valid messages so far."""
         with self.lock:
-            return self.pose, self.t_recv, self.count
+            return self.fresh.pose, self.fresh.age(now), self.count
 
     def imu_received(self) -> int:
         with self.lock:
@@ -151,11 +169,19 @@ class _Latest:
 class ControllerNode:
     """The live node: its publishers and subscriptions on a ROS 2 session (Zenoh or rclpy)."""
 
-    def __init__(self, sc: Scenario, session: Session, options: NodeOptions) -> None:
+    def __init__(
+        self,
+        sc: Scenario,
+        session: Session,
+        options: NodeOptions,
+        *,
+        clock: Clock = SYSTEM_CLOCK,
+        report: Callable[[str], None] | None = None,
+    ) -> None:
         from ringnav.io.messages import Messages
         from ringnav.io.options import BagOptions
 
-        self.sc, self.session, self.opts = sc, session, options
+        self.sc, self.session, self.opts, self.clock = sc, session, options, clock
         self.config = build_runtime_config(sc)
         self.msgs = Messages(
             BagOptions(odom_frame=options.odom_frame, base_frame=options.base_frame),
@@ -178,7 +204,15 @@ class ControllerNode:
         self.diag_pub = session.publisher(
             options.diagnostics_topic, "diagnostic_msgs/msg/DiagnosticArray", q
         )
-        self.latest = _Latest()
+        self.inputs = InputCounts(report or (lambda line: None))
+        self.latest = _Latest(
+            self.config.cmd_vel_timeout,
+            odom_frame=options.odom_frame,
+            base_frame=options.base_frame,
+            odom_topic=options.odom_topic,
+            imu_topic=options.imu_topic or "/imu",
+            counts=self.inputs,
+        )
         session.subscribe(
             options.odom_topic, "nav_msgs/msg/Odometry", self.latest.odom, options.odom_qos
         )
@@ -190,6 +224,8 @@ class ControllerNode:
 
     # -- messages ---------------------------------------------------------------------------
     def send(self, stamp: int, v: float, omega: float) -> None:
+        if not (math.isfinite(v) and math.isfinite(omega)):  # never on the wire (ControlCore
+            v = omega = 0.0  # keeps its commands finite; this is the last line of defence)
         m = self.msgs
         if self.opts.cmd_vel_stamped:
             msg = m.T["geometry_msgs/msg/TwistStamped"](
@@ -240,12 +276,13 @@ class ControllerNode:
         """Publish zero commands until the first odometry (None if stopped before);
         raise after ``odom_wait`` s."""
         dt = self.config.dt
-        deadline = time.monotonic() + self.opts.odom_wait
+        clock = self.clock
+        deadline = clock.monotonic() + self.opts.odom_wait
         while not stop.is_set():
-            pose, _, _ = self.latest.get()
+            pose, _, _ = self.latest.get(clock.monotonic())
             if pose is not None:
                 return pose
-            if time.monotonic() > deadline:
+            if clock.monotonic() > deadline:
                 raise ConfigError(
                     "ros2.odom",
                     f"no nav_msgs/msg/Odometry on {self.opts.odom_topic} within "
@@ -253,7 +290,7 @@ class ControllerNode:
                     "`ros2 topic list` on the robot's side should show it)",
                 )
             self.send(stamp_of(), 0.0, 0.0)
-            time.sleep(dt)
+            clock.sleep(dt)
         return None
 
     def run(
@@ -263,11 +300,12 @@ class ControllerNode:
         stop = stop or threading.Event()
         say = log or (lambda line: None)
         summary = NodeSummary()
-        wall0 = time.time_ns()
-        mono0 = time.monotonic()
+        clock = self.clock
+        wall0 = clock.time_ns()
+        mono0 = clock.monotonic()
 
         def stamp_of(mono: float | None = None) -> int:
-            return wall0 + round(((time.monotonic() if mono is None else mono) - mono0) * 1e9)
+            return wall0 + round(((clock.monotonic() if mono is None else mono) - mono0) * 1e9)
 
         try:
             pose0 = self.wait_for_odometry(stop, stamp_of)
@@ -301,25 +339,27 @@ class ControllerNode:
             hard_stop=True,
         )
         n_max = None if self.opts.duration is None else round(self.opts.duration / dt)
-        start = time.monotonic()
+        clock = self.clock
+        start = clock.monotonic()
         limited_prev = False
+        dropped_prev = 0
         next_diag = 0.0
         k = 0
         while not stop.is_set() and (n_max is None or k <= n_max):
-            delay = start + k * dt - time.monotonic()
+            delay = start + k * dt - clock.monotonic()
             if delay > 0:
-                time.sleep(delay)
-            now = time.monotonic()
+                clock.sleep(delay)
+            now = clock.monotonic()
             # More than a period late (a stall of this machine): skip the periods that
             # passed, the reference moving on through them, instead of a burst of commands.
             while start + (k + 1) * dt <= now and (n_max is None or k < n_max):
                 core.advance(k * dt)
                 k += 1
                 summary.skipped += 1
-            pose, t_recv, count = self.latest.get()
+            pose, age, count = self.latest.get(now)
             assert pose is not None
             t = k * dt
-            step = core.command(t, pose, now - t_recv)
+            step = core.command(t, pose, age)
             stamp = stamp_of(now)
             if step is None:
                 self.send(stamp, 0.0, 0.0)
@@ -333,11 +373,11 @@ class ControllerNode:
             for ev in events:
                 summary.events.append((ev.t, ev.kind))
                 say(f"t={ev.t:.2f} s: {ev.kind.replace('_', ' ')}")
-            limited = step.limited
-            if events or limited != limited_prev or t >= next_diag:
-                self.diagnostics(stamp, self._statuses(step, now - t_recv, count))
+            limited, dropped = step.limited, self.inputs.total()
+            if events or limited != limited_prev or dropped != dropped_prev or t >= next_diag:
+                self.diagnostics(stamp, self._statuses(step, age, count))
                 next_diag = t + 1.0
-            limited_prev = limited
+            limited_prev, dropped_prev = limited, dropped
             summary.odometry = count
             summary.periods = k + 1
             core.advance(t)
@@ -358,7 +398,14 @@ class ControllerNode:
         }
         if self.opts.imu_topic is not None:
             watch["imu_received"] = str(self.latest.imu_received())
+        dropped = self.inputs.values()
+        inputs = (
+            (WARN, f"{self.inputs.total()} input message(s) dropped")
+            if dropped
+            else (OK, "all inputs valid")
+        )
         return [
+            (inputs[0], "ringnav: inputs", inputs[1], dropped),
             (
                 watchdog[0],
                 "ringnav: watchdog",

@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import math
 import threading
-import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
@@ -34,9 +33,11 @@ from ringnav.errors import ConfigError, require_positive
 from ringnav.estimation.covariance import PoseCovariance, twist_covariance
 from ringnav.estimation.odometry import OdometryParams, apply_batch, init_estimate
 from ringnav.io.kinematics import STANDARD_GRAVITY
+from ringnav.ros2.clock import SYSTEM_CLOCK, Clock
 from ringnav.ros2.contract import DEFAULT_QOS, SENSOR_QOS, Qos, check_topic
+from ringnav.ros2.inputs import InputCounts, check_command
 from ringnav.ros2.transport import Ros2Session, Session
-from ringnav.runtime.limits import wheel_speeds
+from ringnav.runtime.limits import DiffDriveLimits, wheel_speeds
 from ringnav.runtime.loop import calibrate_gyro
 from ringnav.scenarios.build_robot import (
     build_odometry_noise,
@@ -86,18 +87,46 @@ class RobotOptions:
 
 
 class _Command:
-    """The newest ``/cmd_vel`` and its receive time, shared with Zenoh's threads."""
+    """The newest ``/cmd_vel`` and its receive time, shared with the transport's threads.
 
-    def __init__(self) -> None:
+    A command is checked first (:func:`~ringnav.ros2.inputs.check_command`): a bad
+    one (non-finite, or in another frame) is dropped and counted, and **stops the
+    wheels** (the held command becomes zero, as if it had timed out): the robot
+    never drives on it and never dies of it. A valid one is clamped to the
+    scenario's ``linear.x`` / ``angular.z`` velocity limits, as
+    diff_drive_controller does.
+    """
+
+    def __init__(
+        self,
+        limits: DiffDriveLimits,
+        *,
+        topic: str = "/cmd_vel",
+        msgtype: str = "geometry_msgs/msg/TwistStamped",
+        base_frame: str = "base_link",
+        counts: InputCounts | None = None,
+    ) -> None:
         self.lock = threading.Lock()
+        self.limits, self.topic, self.base_frame = limits, topic, base_frame
+        self.msgtype = msgtype
+        self.counts = counts if counts is not None else InputCounts()
         self.v = self.omega = 0.0
         self.t_recv = -math.inf
         self.count = 0
 
     def update(self, msg: Any, t_recv: float) -> None:
+        why = check_command(msg, self.base_frame)
+        if why is not None:
+            self.counts.drop(self.topic, self.msgtype, why)
+            with self.lock:
+                self.v = self.omega = 0.0
+            return
         twist = getattr(msg, "twist", msg)  # TwistStamped or Twist
+        lx, az = self.limits.linear_x.max_velocity, self.limits.angular_z.max_velocity
+        v = min(max(float(twist.linear.x), -lx), lx)
+        omega = min(max(float(twist.angular.z), -az), az)
         with self.lock:
-            self.v, self.omega = float(twist.linear.x), float(twist.angular.z)
+            self.v, self.omega = v, omega
             self.t_recv = t_recv
             self.count += 1
 
@@ -109,7 +138,15 @@ class _Command:
 class RobotServer:
     """The simulated robot of a scenario behind ROS 2 topics (a Zenoh or an rclpy session)."""
 
-    def __init__(self, sc: Scenario, session: Session, options: RobotOptions) -> None:
+    def __init__(
+        self,
+        sc: Scenario,
+        session: Session,
+        options: RobotOptions,
+        *,
+        clock: Clock = SYSTEM_CLOCK,
+        report: Callable[[str], None] | None = None,
+    ) -> None:
         from ringnav.io.messages import Messages
         from ringnav.io.options import BagOptions
 
@@ -118,7 +155,7 @@ class RobotServer:
                 "plant.kind",
                 "ros2-robot serves a robot replica: set plant.kind=kinematic or mujoco",
             )
-        self.sc, self.session, self.opts = sc, session, options
+        self.sc, self.session, self.opts, self.clock = sc, session, options, clock
         self.robot = build_robot(sc)
         self.encoders, _, _ = build_sensors(sc)
         self.config = build_runtime_config(sc)
@@ -137,11 +174,18 @@ class RobotServer:
             if options.truth
             else None
         )
-        self.command = _Command()
         cmd_type = (
             "geometry_msgs/msg/TwistStamped"
             if options.cmd_vel_stamped
             else "geometry_msgs/msg/Twist"
+        )
+        self.inputs = InputCounts(report or (lambda line: None))
+        self.command = _Command(
+            self.config.limits,
+            topic=options.cmd_vel_topic,
+            msgtype=cmd_type,
+            base_frame=options.base_frame,
+            counts=self.inputs,
         )
         other = "TwistStamped" if not options.cmd_vel_stamped else "Twist"
         flag = "without --twist" if not options.cmd_vel_stamped else "with --twist"
@@ -175,7 +219,8 @@ class RobotServer:
         twist_cov = twist_covariance(self.noise, period)
         rad = self.encoders.radians_per_count
         gyro_var = self.noise.gyro_sigma**2
-        wall0, mono0 = time.time_ns(), time.monotonic()
+        clock = self.clock
+        wall0, mono0 = clock.time_ns(), clock.monotonic()
 
         def stamp(t: float) -> int:
             return wall0 + round((t - t0) * 1e9)
@@ -185,12 +230,12 @@ class RobotServer:
         k = 0
         n_max = None if self.opts.duration is None else round(self.opts.duration / period)
         while not stop.is_set() and (n_max is None or k <= n_max):
-            delay = mono0 + k * period - time.monotonic()
+            delay = mono0 + k * period - clock.monotonic()
             if delay > 0:
-                time.sleep(delay)
+                clock.sleep(delay)
             t = t0 + k * period
             v, omega, t_recv = self.command.get()
-            if time.monotonic() - t_recv > self.opts.cmd_vel_timeout:
+            if clock.monotonic() - t_recv > self.opts.cmd_vel_timeout:
                 v = omega = 0.0
             robot.send(*wheel_speeds(v, omega, robot.geometry))
             robot.wait_until(t)

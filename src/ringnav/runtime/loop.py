@@ -57,6 +57,10 @@ from ringnav.sim.trajectory import SIGNALS, STATUS_DIVERGED, STATUS_OK, Event, T
 
 LOG = logging.getLogger("ringnav.runtime")
 
+#: A law's command at or beyond this magnitude (m/s, rad/s) is treated as non-finite,
+#: the bound of the engines' accuracy contract (docs/RELIABILITY.md).
+COMMAND_BOUND = 1e6
+
 #: Signals a runtime run records beyond :data:`~ringnav.sim.trajectory.SIGNALS`.
 RUNTIME_SIGNALS: tuple[str, ...] = (
     "x_hat",
@@ -199,6 +203,7 @@ class ControlCore:
         self.theta_r_prev: float | None = None
         self.stale_since: float | None = None
         self.events: list[Event] = []
+        self.law_failed = False
 
     def command(self, t: float, pose: tuple[float, float, float], age: float) -> Step | None:
         """The limited ``(v, omega)`` at run time ``t`` for a pose ``age`` s old;
@@ -237,6 +242,18 @@ class ControlCore:
                 self.cstate = controller.init(())
             u, self.cstate = controller.step(q_hat, e_hat, sig, config.dt, self.cstate)
             target = (float(u[0]), float(u[1]))
+            if not all(math.isfinite(c) and abs(c) < COMMAND_BOUND for c in target):
+                # A law that returns NaN or a runaway command (a non-finite pose from a
+                # caller, gains beyond the accuracy contract) commands zero instead: the
+                # limiter's previous command, and so every later one, stays finite.
+                if not self.law_failed:
+                    self.law_failed = True
+                    self.events.append(Event(t=t, kind="law_nonfinite"))
+                    LOG.warning("t=%.3f s: the law returned %r: commanding zero", t, target)
+                target = (0.0, 0.0)
+                self.cstate = controller.init(())
+            else:
+                self.law_failed = False
         if self.hard_stop and self.stale_since is not None:
             v, w = 0.0, 0.0
         else:
