@@ -71,7 +71,13 @@ def horizon(mu: float) -> float:
 def study_spec(
     *, episodes: int = EPISODES, sizes: Sequence[int] = SIZES, base: str = BASE
 ) -> SweepSpec:
-    """The study's sweep: ``fleet.n`` over ``sizes``, ``episodes`` seeded episodes each."""
+    """The study's sweep: ``fleet.n`` over ``sizes``, ``episodes`` seeded episodes each.
+
+    Refused before anything runs (:mod:`ringnav.limits`): a size listed twice (its
+    episodes would be run and counted twice), more runs than ``RINGNAV_MAX_RUNS``
+    (``--episodes``), and an episode too large (:meth:`SweepSpec.check`; a slow
+    ``reference.mu`` makes its 3 laps long).
+    """
     if episodes < 1:
         raise ConfigError("--episodes", f"must be >= 1, got {episodes}")
     if not sizes or any(n < 1 for n in sizes):
@@ -87,15 +93,20 @@ def study_spec(
         raise ConfigError("--base", f"{base!r} is not a fleet scenario (scenario.kind = 'fleet')")
     mu = float(sc.get("reference.mu"))
     t_final = horizon(mu)
-    spec = SweepSpec(
-        base=base,
-        overrides=(f"sim.t_final={t_final!r}",),
-        seed=SEED,
-        chunk_size=min(CHUNK, episodes),
-        grid=(GridAxis(name="fleet.n", values=tuple(int(n) for n in sizes)),),
-        n_random=episodes,
-    )
-    try:  # the episodes' size, before anything runs: their length is the reference's
+    try:  # every episode counted: sizes x episodes runs
+        spec = SweepSpec(
+            base=base,
+            overrides=(f"sim.t_final={t_final!r}",),
+            seed=SEED,
+            chunk_size=min(CHUNK, episodes),
+            grid=(GridAxis(name="fleet.n", values=tuple(int(n) for n in sizes)),),
+            n_random=episodes,
+        )
+    except ConfigError as exc:
+        if exc.field not in ("grid", "random.n"):
+            raise
+        raise ConfigError("--episodes", f"x {len(sizes)} sizes: {exc.detail}") from None
+    try:  # the largest episode, before anything runs: its length is the reference's
         spec.check(spec.scenario())
     except ConfigError as exc:
         if exc.field != "sim.t_final":
@@ -175,15 +186,15 @@ def run_study(
     The sweep's folder is ``out/sweep`` (``results.parquet``, its chunks);
     ``fleet_study.csv`` and ``fleet_study.md`` are the summary.
     """
-    import pyarrow.parquet as pq
-
     from ringnav.sweep.execute import run_sweep
 
-    spec = study_spec(episodes=episodes, sizes=sizes, base=base)
+    spec = study_spec(episodes=episodes, sizes=sizes, base=base)  # refused with or without pyarrow
     path = run_sweep(
         spec, out / "sweep", workers=workers, scheduler=scheduler, backend=backend,
         progress=progress, log=log,
     )  # fmt: skip
+    import pyarrow.parquet as pq  # the sweep extra, which run_sweep required
+
     table = pq.read_table(path, columns=["fleet.n", "status", "error", "collisions",
                                          "time_to_spacing", "min_distance"])  # fmt: skip
     mu = float(spec.scenario().get("reference.mu"))
