@@ -19,6 +19,7 @@ Both run the unchanged loops on :class:`fake_wire.FakeWire` (simulated time).
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -43,6 +44,7 @@ CFG = build_runtime_config(SC)
 M = Messages(BagOptions())
 LIN, ANG = CFG.limits.linear_x, CFG.limits.angular_z
 
+POSE0 = (0.6, 0.0, math.pi / 2)
 BAD_ODOM = ("nan_x", "inf_y", "nan_quat", "zero_quat", "long_quat", "bad_cov", "frame", "stamp0")
 KINDS = ("good", "good", "good", "late", *BAD_ODOM, "replay", "alternate", "future", "silence")
 
@@ -95,7 +97,7 @@ def _schedule(
 ) -> tuple[list[Sent], float]:
     """Queue the stream's messages; the valid ones, with their data's time, and the end."""
     t = 0.01
-    start = (0.6, 0.0, math.pi / 2)
+    start = POSE0
     wire.deliver(t, "/odom", _odometry(wire, "good", t, start))  # on time: the latency floor
     valid = [Sent(t, t)]
     newest = (t, start)
@@ -121,7 +123,7 @@ def _schedule(
 
 
 @settings(
-    max_examples=30,
+    max_examples=60,
     deadline=None,
     suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
 )
@@ -172,7 +174,7 @@ commands = st.lists(
 )
 
 
-@settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(stream=commands)
 def test_the_robot_never_dies_and_stops_on_a_bad_command(
     stream: list[tuple[float, float, float, str, bool]],
@@ -213,3 +215,73 @@ def test_the_robot_never_dies_and_stops_on_a_bad_command(
     odom = wire.sent["/odom"]
     assert odom
     assert all(math.isfinite(m.pose.pose.position.x) for _, m in odom)
+
+
+# -- the examples of the issue, one by one ----------------------------------------------------
+def _odometry_stream(wire: Any, t1: float, corrupt: Any = None, stamp_of: Any = None) -> None:
+    """Odometry at 50 Hz on a circle near the ring from 0.01 s to ``t1``."""
+    for k in range(round((t1 - 0.01) * 50)):
+        t = 0.01 + k / 50
+        pose = (0.6 * math.cos(t), 0.6 * math.sin(t), t + math.pi / 2)
+        msg = _odometry(wire, "good", t if stamp_of is None else stamp_of(t), pose)
+        if corrupt is not None:
+            corrupt(t, msg)
+        wire.deliver(t, "/odom", msg)
+
+
+def _run_node(wire: Any, duration: float) -> list[tuple[float, float, float]]:
+    ControllerNode(SC, wire, NodeOptions(duration=duration), clock=wire).run()
+    return [(t, m.twist.linear.x, m.twist.angular.z) for t, m in wire.sent["/cmd_vel"]]
+
+
+@pytest.mark.parametrize("field", ["position", "quaternion"])
+def test_nan_odometry_for_0_3_s_never_reaches_cmd_vel(field: str) -> None:
+    """``pose.position.x = NaN`` (or a NaN quaternion) for 0.3 s published 15-16 NaN
+    commands, and the next finite one skipped the acceleration limit (0.69 rad/s in one
+    period, 0.16 allowed)."""
+    wire = fake_wire.FakeWire()
+
+    def corrupt(t: float, msg: Any) -> None:
+        if 2.0 <= t < 2.3:
+            if field == "position":
+                msg.pose.pose.position.x = math.nan
+            else:
+                msg.pose.pose.orientation.w = math.nan
+
+    _odometry_stream(wire, 4.0, corrupt)
+    cmds = _run_node(wire, 4.0)
+    assert all(math.isfinite(v) and math.isfinite(w) for _, v, w in cmds)
+    # every step within the limit, but for the exact zero of the final stop
+    steps = [abs(b[2] - a[2]) for a, b in itertools.pairwise(cmds) if b[1:] != (0.0, 0.0)]
+    assert max(steps) <= ANG.max_acceleration * CFG.dt + 1e-9  # 0.16 rad/s at 50 Hz
+    assert max(abs(w) for _, _, w in cmds) > 0.5  # it drove throughout
+
+
+def test_alternating_old_stamps_stop_the_robot_within_the_timeout() -> None:
+    """A driver republishing two old estimates, stamps A, A - 1.5 s, A, ..., kept the
+    node commanding motion for seconds on odometry up to 3.5 s old."""
+    wire = fake_wire.FakeWire()
+    _odometry_stream(wire, 1.0)
+    a = 0.99
+    for k in range(200):  # 4 s of the two old estimates, alternating at 50 Hz
+        t = 1.0 + k / 50
+        wire.deliver(t, "/odom", _odometry(wire, "good", a - (1.5 if k % 2 else 0.0), POSE0))
+    cmds = _run_node(wire, 5.0)
+    moving = [t for t, v, w in cmds if (v, w) != (0.0, 0.0)]
+    assert moving
+    assert max(moving) <= a + CFG.cmd_vel_timeout + CFG.dt
+
+
+def test_one_nan_command_does_not_kill_the_robot() -> None:
+    """``ringnav ros2-robot`` given one NaN TwistStamped exited with ``ValueError: cannot
+    convert float NaN to integer``."""
+    wire = fake_wire.FakeWire()
+    lines: list[str] = []
+    server = RobotServer(SC, wire, RobotOptions(duration=2.0), clock=wire, report=lines.append)
+    for k in range(100):
+        v = math.nan if k == 40 else 0.3
+        wire.deliver(0.02 * k, "/cmd_vel", M.command(wire.time_ns(), v, 0.5))
+    assert server.run() > 150
+    assert len(lines) == 1
+    assert "non-finite" in lines[0]
+    assert server.inputs.total() == 1
