@@ -19,6 +19,7 @@ from ringnav.batch import (
     pack_scenarios,
     simulate_batch,
 )
+from ringnav.batch import layout as L
 from ringnav.errors import ConfigError
 from ringnav.runner import RunResult, run
 from ringnav.scenarios import load_scenario
@@ -286,3 +287,30 @@ def test_compiled_equals_numpy(
     np.testing.assert_allclose(a.metrics, b.metrics, rtol=0, atol=1e-12)
     np.testing.assert_allclose(a.final, b.final, rtol=0, atol=1e-12)
     assert list(a.status) == list(b.status)
+
+
+@pytest.mark.parametrize("code", [2, 7])
+def test_a_kind_with_a_code_no_kernel_implements_is_refused_when_packed(
+    monkeypatch: pytest.MonkeyPatch, code: int
+) -> None:
+    """A registered kind whose ``batch_code`` no kernel branch implements once ran as the
+    VdP reference with status ``ok`` (peak |v| 4.503 where its single run gave 4.613)."""
+    from ringnav.references.registry import REFERENCE_KINDS, ReferenceKind
+
+    vdp = REFERENCE_KINDS["vdp"]
+    kind = ReferenceKind(build=vdp.build, start=vdp.start, batch_code=code)
+    monkeypatch.setitem(REFERENCE_KINDS, "mykind", kind)
+    sc = load_scenario("fig2", ["sim.t_final=1", "reference.kind=mykind"])
+    with pytest.raises(
+        ConfigError,
+        match=rf"'mykind' is registered with batch_code {code}, which no batch kernel",
+    ):
+        pack_scenarios([sc])
+    # the kernels themselves refuse a hand-made row with such a code
+    inputs = pack_scenarios([load_scenario("fig2", ["sim.t_final=1"])])
+    inputs.params[0, L.REF_KIND] = 7
+    for backend in ("numpy", "python"):
+        with pytest.raises(
+            ConfigError, match=r"batch code\(s\) \[7\] are implemented by no kernel"
+        ):
+            simulate_batch(inputs, backend=backend)  # type: ignore[arg-type]

@@ -107,6 +107,14 @@ def simulate_batch(
         backend,
     )
     cfg = inputs.config
+    kinds = inputs.params[inputs.valid, L.REF_KIND]
+    unknown = sorted({int(k) for k in kinds} - set(L.KERNEL_CODES))
+    if unknown:  # the packer refuses these; a hand-made BatchInputs must not reach a kernel
+        raise ConfigError(
+            "reference.kind",
+            f"batch code(s) {unknown} are implemented by no kernel branch "
+            f"(codes {sorted(L.KERNEL_CODES)})",
+        )
     if backend == "numpy":
         from ringnav.batch.kernel_numpy import run_numpy
 

@@ -54,6 +54,13 @@ REF_GOVERNED = 2
 #: The VdP reference with lane changes (``maneuver.lanes``): its own code, so that the
 #: kernels evaluate the lane schedule only for these members.
 REF_LANES = 3
+#: The reference codes a registered kind may carry: those a kernel branch implements
+#: (``REF_GOVERNED`` and ``REF_LANES`` are set by the packer from the VdP kind's keys).
+#: A kind registered with another ``batch_code`` is refused when the batch is packed:
+#: no kernel runs it as something else.
+KERNEL_REF_CODES = frozenset({REF_VDP, REF_CIRCLE})
+#: Every code in the ``REF_KIND`` column that a kernel branch implements.
+KERNEL_CODES = frozenset({REF_VDP, REF_CIRCLE, REF_GOVERNED, REF_LANES})
 
 
 DIST_NONE, DIST_SINUSOID, DIST_RANDOM = 0, 1, 2

@@ -66,7 +66,16 @@ def _code(name: str, value: Any) -> int:
             f"{value!r} is not simulated by the batch engine (it runs {known}); "
             "run such scenarios with `ringnav run`",
         )
-    return int(codes[value])
+    code = int(codes[value])
+    if name == "reference.kind" and code not in L.KERNEL_REF_CODES:
+        implemented = ", ".join(f"{c} ({k})" for k, c in L.REF_CODES.items())
+        raise ConfigError(
+            name,
+            f"{value!r} is registered with batch_code {code}, which no batch kernel "
+            f"takes from a registered kind (they take {implemented}); add its branch to "
+            "the kernels, or register it with batch_code=None and run it with `ringnav run`",
+        )
+    return code
 
 
 @dataclass(frozen=True, kw_only=True)
