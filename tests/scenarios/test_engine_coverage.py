@@ -428,6 +428,23 @@ def test_an_override_may_make_the_files_values_moot() -> None:
         check_engine(load_scenario("fig2", ["sensors.seed=3"]))
 
 
+def test_disturbance_kind_none_makes_the_files_amplitudes_moot() -> None:
+    # fig3's sinusoid on the kinematic replica, which models no injected disturbance:
+    # once disturbance.kind=none is asked for, its amplitudes need not be blanked one by one
+    sc = load_scenario("fig3", ["plant.kind=kinematic", "disturbance.kind=none"])
+    check_engine(sc)
+    with pytest.raises(ConfigError, match=r"disturbance\.kind: = 'sinusoid'"):
+        check_engine(load_scenario("fig3", ["plant.kind=kinematic"]))
+    # an amplitude given on the command line beside kind=none still matters
+    with pytest.raises(ConfigError, match=r"disturbance\.d1_amplitude"):
+        check_engine(
+            load_scenario(
+                "fig3",
+                ["plant.kind=kinematic", "disturbance.kind=none", "disturbance.d1_amplitude=1"],
+            )
+        )
+
+
 def test_every_engine_but_the_fleet_refuses_fleet_keys_in_one_line() -> None:
     for name, sets in (("fig2", ["fleet.n=5"]), ("fig2", ["fleet.coupling=all"])):
         with pytest.raises(ConfigError, match=r"fleets run with scenario.kind = 'fleet'") as info:

@@ -397,10 +397,22 @@ MOOT_BY: dict[str, frozenset[str]] = {
 }
 
 
+#: Overrides to a value that leaves keys without effect: ``--set disturbance.kind=none``
+#: makes the file's amplitudes, frequencies and hold moot, so that
+#: ``ringnav run fig3 --set plant.kind=kinematic --set disturbance.kind=none`` runs.
+MOOT_WHEN: dict[tuple[str, Any], frozenset[str]] = {
+    ("disturbance.kind", "none"): _keys("disturbance.*") - {"disturbance.kind"},
+}
+
+
 def _moot(sc: Scenario, key: str) -> bool:
-    """True when an override of an engine selector makes the file's ``key`` moot."""
-    return key not in sc.overridden and any(
-        sel in sc.overridden and key in keys for sel, keys in MOOT_BY.items()
+    """True when an override of an engine selector, or an override to a value that
+    leaves ``key`` without effect, makes the file's ``key`` moot."""
+    if key in sc.overridden:
+        return False
+    return any(sel in sc.overridden and key in keys for sel, keys in MOOT_BY.items()) or any(
+        sel in sc.overridden and sc.get(sel) == value and key in keys
+        for (sel, value), keys in MOOT_WHEN.items()
     )
 
 
