@@ -25,7 +25,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-from hypothesis import HealthCheck, event, given, settings
+from hypothesis import HealthCheck, event, example, given, settings
 from hypothesis import strategies as st
 
 from ringnav import cli_options as opt
@@ -150,6 +150,7 @@ def bounded(monkeypatch: pytest.MonkeyPatch) -> None:
     name=st.sampled_from(["fig2", "fig3", "fig4", "lane-change", "exit", "exp6", "fig1"]),
     sets=assignments,
 )
+@example(name="fig2", sets=[("reference.kind", "[]")])  # was a TypeError traceback
 def test_run_exits_0_with_outputs_or_2_with_one_line(
     name: str,
     sets: list[tuple[str, str]],

@@ -187,7 +187,8 @@ class KindNames(Sequence[str]):
         return iter(tuple(self._kinds))
 
     def __contains__(self, name: object) -> bool:
-        return name in self._kinds
+        # a TOML list or table is not a kind (and is not hashable): False, not a TypeError
+        return isinstance(name, str) and name in self._kinds
 
     def __repr__(self) -> str:
         return repr(tuple(self._kinds))
