@@ -80,7 +80,7 @@ def test_every_method_reaches_the_ring_from_2_rho() -> None:
 
 
 def test_benchmark_writes_tables_and_plots(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    import ringnav.viz.benchmark as viz
+    import ringnav.benchmark.figures as viz
 
     figures: list[Figure] = []
     save = viz.save_figure

@@ -45,7 +45,7 @@ def benchmark(
     }
     write_text_atomic(out / "setup.json", dumps(meta, default=str))
     if figures:
-        from ringnav.viz.benchmark import save_overlays
+        from ringnav.benchmark.figures import save_overlays
 
         save_overlays(result, out / "plots")
     return result
