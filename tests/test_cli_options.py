@@ -159,7 +159,7 @@ def test_the_command_refuses_before_doing_anything(
 
 
 def test_ros_domain_id_is_checked_like_domain(monkeypatch: pytest.MonkeyPatch) -> None:
-    from ringnav.ros2.commands import _domain_default
+    from ringnav.commands.ros2 import _domain_default
 
     monkeypatch.setenv("ROS_DOMAIN_ID", "7")
     assert _domain_default() == 7

@@ -441,7 +441,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     add_sweep_commands(sub)
 
-    from ringnav.ros2.commands import add_commands as add_ros2_commands
+    from ringnav.commands.ros2 import add_commands as add_ros2_commands
 
     add_ros2_commands(sub)
 

@@ -18,7 +18,7 @@ import pytest
 
 from ringnav.cli import build_parser
 from ringnav.errors import ConfigError
-from ringnav.ros2.commands import _transport
+from ringnav.commands.ros2 import _transport
 from ringnav.ros2.node import ControllerNode, NodeOptions
 from ringnav.ros2.robot import RobotOptions, RobotServer
 from ringnav.scenarios.loader import load_scenario
