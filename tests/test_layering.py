@@ -193,8 +193,9 @@ def test_viz_takes_results_not_runners(graph: dict[str, set[str]]) -> None:
     assert not bad, "viz imports runner or studies: " + ", ".join(f"{a} -> {b}" for a, b in bad)
 
 
-#: The ROS 2 node and robot: a driver layer only the CLI loads (its options: the endpoints).
-ROS2_USERS = ("ringnav.cli", "ringnav.cli_options", "ringnav.ros2")
+#: The ROS 2 node and robot: a driver layer only the CLI loads (its options: the endpoints;
+#: its subcommands: ``ringnav.commands.ros2``).
+ROS2_USERS = ("ringnav.cli", "ringnav.cli_options", "ringnav.commands.ros2", "ringnav.ros2")
 
 
 def test_ros2_is_a_driver_only_the_cli_loads(graph: dict[str, set[str]]) -> None:
@@ -240,3 +241,203 @@ def test_checks_can_fail() -> None:
     assert imports_of(tree, "ringnav.sim.loop", False, ["ringnav.viz", "ringnav.viz.figures"]) == {
         "ringnav.viz.figures"
     }
+
+
+# --- Packages and layers -------------------------------------------------------------
+#
+# The module graph above can be acyclic while two packages import each other
+# through different modules (``sim.sampled -> batch.single`` and
+# ``batch.closed_loop -> sim.rk4``); importing either package then loads the
+# other's face. Here each top-level package (or loose root module) of ringnav is
+# one node, and each node sits in one layer of docs/ARCHITECTURE.md.
+
+#: The layers, bottom up. A package imports only from its own layer or a lower one.
+LAYERS: dict[str, tuple[str, ...]] = {
+    "foundations": (
+        "errors",
+        "limits",
+        "progress",
+        "units",
+        "jsonio",
+        "provenance",
+        "angles",
+        "faults",
+        "tables",
+        "elementary",
+        "fastmath",
+    ),
+    "models": ("references", "sensors", "plants", "controllers"),
+    "engines": ("sim", "metrics", "metrics_stream", "estimation", "batch", "fleet", "runtime"),
+    "configuration": ("scenarios",),
+    "results and figures": ("results", "io", "viz"),
+    "drivers": (
+        "runner",
+        "fleet_run",
+        "fleet_entry",
+        "studies",
+        "sweep",
+        "benchmark",
+        "errata",
+        "section6",
+        "reproduce",
+        "explore",
+        "ros2",
+        "commands",
+        "cli_options",
+        "cli_help",
+        "cli",
+        "__main__",
+    ),
+}
+
+#: Package loops that remain (each a set of packages that import each other).
+#: This list only shrinks: the test fails when a loop is added and when one is
+#: fixed, so that the fix removes it here. The goal is an empty list.
+KNOWN_PACKAGE_LOOPS: frozenset[frozenset[str]] = frozenset(
+    {
+        # sim.sampled -> batch.single (a single run takes the kernel) while the
+        # kernels use sim.rk4, sim.loop and sim.trajectory; batch.pack reads
+        # scenarios, which build the fleet and the runtime, which use the kernels.
+        frozenset(
+            {
+                "batch",
+                "estimation",
+                "fleet",
+                "metrics",
+                "metrics_stream",
+                "runtime",
+                "scenarios",
+                "sim",
+            }
+        ),
+        # sweep.commands (ringnav sweep/study) runs studies.fleet, which runs sweeps.
+        frozenset({"studies", "sweep"}),
+    }
+)
+#: Imports from a lower layer to a higher one that remain (same rule as above).
+KNOWN_UPWARD_IMPORTS: frozenset[tuple[str, str]] = frozenset(
+    {
+        ("batch", "scenarios"),  # batch.pack packs a Scenario
+    }
+)
+
+
+def package_of(module: str) -> str:
+    """The top-level package (or root module) of ``module``, without ``ringnav.``."""
+    parts = module.split(".")
+    return parts[1] if len(parts) > 1 else parts[0]
+
+
+def package_graph(graph: Mapping[str, set[str]]) -> dict[str, set[str]]:
+    """Collapse the module graph onto top-level packages (self-edges dropped)."""
+    packages: dict[str, set[str]] = {}
+    for src, targets in graph.items():
+        if src == PACKAGE:
+            continue
+        deps = packages.setdefault(package_of(src), set())
+        deps.update(package_of(t) for t in targets if t != PACKAGE)
+    for name, deps in packages.items():
+        deps.discard(name)
+    return packages
+
+
+def strong_components(graph: Mapping[str, set[str]]) -> set[frozenset[str]]:
+    """The loops of ``graph``: its strongly connected components of two or more nodes."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    found: set[frozenset[str]] = set()
+
+    def visit(node: str) -> None:
+        index[node] = low[node] = len(index)
+        stack.append(node)
+        for nxt in sorted(graph.get(node, ())):
+            if nxt not in index:
+                visit(nxt)
+                low[node] = min(low[node], low[nxt])
+            elif nxt in stack:
+                low[node] = min(low[node], index[nxt])
+        if low[node] == index[node]:
+            component = set()
+            while True:
+                top = stack.pop()
+                component.add(top)
+                if top == node:
+                    break
+            if len(component) > 1:
+                found.add(frozenset(component))
+
+    for node in sorted(graph):
+        if node not in index:
+            visit(node)
+    return found
+
+
+def layer_of(package: str) -> int:
+    """Position of ``package``'s layer in :data:`LAYERS` (0 is the bottom)."""
+    for i, members in enumerate(LAYERS.values()):
+        if package in members:
+            return i
+    raise KeyError(package)
+
+
+def upward_imports(packages: Mapping[str, set[str]]) -> set[tuple[str, str]]:
+    """Edges from a package to one of a higher layer."""
+    return {(a, b) for a, deps in packages.items() for b in deps if layer_of(b) > layer_of(a)}
+
+
+def _loops_text(loops: Iterable[frozenset[str]], packages: Mapping[str, set[str]]) -> str:
+    return "; ".join(
+        " <-> ".join(sorted(loop))
+        + " ("
+        + ", ".join(f"{a} -> {b}" for a in sorted(loop) for b in sorted(packages[a] & loop))
+        + ")"
+        for loop in sorted(loops, key=sorted)
+    )
+
+
+@pytest.fixture(scope="module")
+def packages(graph: dict[str, set[str]]) -> dict[str, set[str]]:
+    return package_graph(graph)
+
+
+def test_every_package_has_a_layer(packages: dict[str, set[str]]) -> None:
+    placed = [p for members in LAYERS.values() for p in members]
+    assert len(placed) == len(set(placed)), "a package is in two layers"
+    assert set(packages) - set(placed) == set(), "place these packages in LAYERS"
+    assert set(placed) - set(packages) == set(), "LAYERS names packages that do not exist"
+
+
+def test_no_new_package_loops(packages: dict[str, set[str]]) -> None:
+    loops = strong_components(packages)
+    new = loops - KNOWN_PACKAGE_LOOPS
+    assert not new, "package loop: " + _loops_text(new, packages)
+    gone = KNOWN_PACKAGE_LOOPS - loops
+    assert not gone, "fixed, remove from KNOWN_PACKAGE_LOOPS: " + str(sorted(map(sorted, gone)))
+
+
+def test_packages_import_their_layer_or_below(packages: dict[str, set[str]]) -> None:
+    up = upward_imports(packages)
+    assert up - KNOWN_UPWARD_IMPORTS == set(), "imports a higher layer: " + ", ".join(
+        f"{a} -> {b}" for a, b in sorted(up - KNOWN_UPWARD_IMPORTS)
+    )
+    gone = KNOWN_UPWARD_IMPORTS - up
+    assert not gone, "fixed, remove from KNOWN_UPWARD_IMPORTS: " + str(sorted(gone))
+
+
+def test_package_checks_can_fail() -> None:
+    # Two packages that import each other through different modules: no module
+    # cycle, one package loop.
+    graph = {
+        "ringnav.sim.sampled": {"ringnav.batch.single"},
+        "ringnav.batch.single": {"ringnav.sim.loop"},
+        "ringnav.sim.loop": set(),
+        "ringnav.errors": set(),
+        "ringnav.references.vdp": {"ringnav.errors", "ringnav.scenarios.schema"},
+        "ringnav.scenarios.schema": set(),
+    }
+    assert find_cycle(graph) is None
+    packages = package_graph(graph)
+    assert packages["sim"] == {"batch"}
+    assert strong_components(packages) == {frozenset({"sim", "batch"})}
+    assert upward_imports(packages) == {("references", "scenarios")}
