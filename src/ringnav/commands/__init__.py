@@ -1,1 +1,1 @@
-"""The command line's subcommands that live outside ``ringnav.cli``: parsing, then one library call."""
+"""Subcommands of the command line outside ``ringnav.cli``: parsing, then one library call."""
