@@ -132,7 +132,7 @@ def test_a_number_is_in_range_or_refused_in_one_line(text: str) -> None:
         (
             ["sweep", "--example", "starts", "--out", "o", "--scheduler", "tcp://"],
             "--scheduler: 'tcp://' has no :PORT; must be a Dask scheduler address "
-            "[tcp://]HOST:PORT (port in [1, 65535]), e.g. tcp://host:8786",
+            "[PROTO://]HOST:PORT (tcp, tls, ws, wss, ucx; port in [1, 65535]), e.g. tcp://host:8786",
         ),
         (
             ["ros2", "exp6", "--listen", "tcp/127.0.0.1:99999"],

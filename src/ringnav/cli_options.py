@@ -25,7 +25,7 @@ from dataclasses import dataclass
 from ringnav.errors import ConfigError
 
 #: Longest time an option may ask to run, wait or draw, s (about 32 years): keeps
-#: ``duration / dt`` an exact integer and every timeout below threading.TIMEOUT_MAX.
+#: ``round(duration / dt)`` a finite count and every wait below threading.TIMEOUT_MAX.
 LONGEST = 1e9
 #: Longest value text repeated in a message (characters of its repr).
 _SHOWN = 48
@@ -54,7 +54,7 @@ def _shown(x: float) -> str:
     return f"{x:g}".replace("e+0", "e").replace("e+", "e").replace("e-0", "e-")
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(frozen=True, slots=True, kw_only=True)
 class Number:
     """A numeric option: a finite number (or integer) in ``[lo, hi]`` (``(lo, hi]``).
 
@@ -177,11 +177,14 @@ def number(
     why: str = "",
 ) -> Number:
     """The argparse ``type=`` of a numeric option (:class:`Number`)."""
-    return Number(option, lo, hi, unit, integer, above, special, note, what, why)
+    return Number(
+        option=option, lo=lo, hi=hi, unit=unit, integer=integer, above=above, special=special,
+        note=note, what=what, why=why,
+    )  # fmt: skip
 
 
 #: Why a time span is bounded by :data:`LONGEST` when what it drives sets no lower bound.
-_LONGEST_WHY = "any finite time; 1e9 s keeps time / dt an exact count, waits below the OS limit"
+_LONGEST_WHY = "any finite time; 1e9 s keeps round(time / dt) finite and waits below the OS limit"
 
 
 def seconds(option: str, hi: float = LONGEST, *, why: str = _LONGEST_WHY) -> Number:
@@ -199,6 +202,8 @@ def port(option: str, *, why: str = "") -> Number:
 
 _LABEL = re.compile(r"^(?!-)[A-Za-z0-9-]{1,63}(?<!-)$")
 _PORT = re.compile(r"^[0-9]{1,5}$")
+#: The protocols of a Dask scheduler address that a Client on this machine can reach.
+_DASK = ("tcp", "tls", "ws", "wss", "ucx")
 
 
 def _host_problem(host: str, *, ipv6: bool) -> str | None:
@@ -235,7 +240,7 @@ def _host_port(text: str, lo: int) -> str | None:
     return None
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(frozen=True, slots=True, kw_only=True)
 class Address:
     """An address option: a host to listen on, a Zenoh endpoint or a Dask scheduler."""
 
@@ -259,7 +264,8 @@ class Address:
                 "or unixsock-stream/PATH, e.g. tcp/127.0.0.1:7447"
             )
         return (
-            "a Dask scheduler address [tcp://]HOST:PORT (port in [1, 65535]), e.g. tcp://host:8786"
+            f"a Dask scheduler address [PROTO://]HOST:PORT ({', '.join(_DASK)}; port in "
+            "[1, 65535]), e.g. tcp://host:8786"
         )
 
     @property
@@ -272,7 +278,7 @@ class Address:
             return (
                 f"PROTO/HOST:PORT (tcp, udp, tls, quic), port [{low}, 65535]; unixsock-stream/PATH"
             )
-        return "[PROTO://]HOST:PORT (tcp, tls, ws, wss, ucx), port [1, 65535]"
+        return f"[PROTO://]HOST:PORT ({', '.join(_DASK)}), port [1, 65535]"
 
     def parse(self, text: str) -> str:
         """``text`` if it is a well-formed address, else :class:`ConfigError` naming the option."""
@@ -290,8 +296,8 @@ class Address:
             return _host_problem(text, ipv6=False)
         if self.kind == "dask":
             scheme, sep, rest = text.rpartition("://")
-            if sep and scheme not in ("tcp", "tls", "ws", "wss", "ucx"):
-                return f"has the protocol {scheme!r}, not tcp, tls, ws, wss or ucx"
+            if sep and scheme not in _DASK:
+                return f"has the protocol {scheme!r}"
             return _host_port(rest, 1)
         return self._zenoh_problem(text)
 
@@ -317,17 +323,17 @@ class Address:
 
 def host(option: str, *, why: str = "") -> Address:
     """A host to listen on: an IPv4 address or a host name (never empty)."""
-    return Address(option, "host", why=why)
+    return Address(option=option, kind="host", why=why)
 
 
 def zenoh_endpoint(option: str, *, listen: bool, why: str = "") -> Address:
     """A Zenoh endpoint (``tcp/127.0.0.1:7447``); a listening one may take port 0."""
-    return Address(option, "zenoh", listen, why)
+    return Address(option=option, kind="zenoh", listen=listen, why=why)
 
 
 def dask_address(option: str, *, why: str = "") -> Address:
     """A Dask scheduler address (``tcp://host:8786``)."""
-    return Address(option, "dask", why=why)
+    return Address(option=option, kind="dask", why=why)
 
 
 def validated(parser: argparse.ArgumentParser) -> list[tuple[str, argparse.Action]]:
