@@ -18,7 +18,9 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ringnav.errors import require_choice
 from ringnav.fleet import FLEET_SIGNALS, simulate_fleet
+from ringnav.fleet.batch import simulate_fleet_compiled
 from ringnav.fleet.metrics import fleet_metrics as compute_fleet_metrics
 from ringnav.fleet.metrics import fleet_series
 from ringnav.fleet.model import ENTRY_LAPS, ENTRY_MAX_STEP, entry_horizon, entry_step
@@ -175,17 +177,33 @@ def check_fleet_budget(
     return est
 
 
-def run_fleet(sc: Scenario, *, progress: Progress | None = None) -> FleetResult:
-    """Simulate a ``scenario.kind = 'fleet'`` scenario; refused before running if unfit."""
+#: How :func:`run_fleet` simulates: ``auto`` the compiled fleet kernel when numba is installed
+#: and it models the fleet, else the numpy loop; ``numpy`` always the numpy loop.
+FLEET_ENGINES: tuple[str, ...] = ("auto", "numpy")
+
+
+def run_fleet(
+    sc: Scenario, *, progress: Progress | None = None, engine: str = "auto"
+) -> FleetResult:
+    """Simulate a ``scenario.kind = 'fleet'`` scenario; refused before running if unfit.
+
+    ``engine`` (:data:`FLEET_ENGINES`): ``auto`` runs the compiled fleet kernel
+    (:func:`ringnav.fleet.batch.simulate_fleet_compiled`, the same signals) whenever
+    numba is installed and the kernel models the fleet, as single runs take the batch
+    kernel; the metrics are computed from the record either way."""
+    require_choice("engine", engine, FLEET_ENGINES)
     if _replica(sc):
         return _run_replica(sc, progress)
     check_engine(sc, FLEET)
     check_fleet_budget(sc)
     setup = build_fleet(sc)
     config = build_sim(sc)
-    traj = simulate_fleet(
-        setup.fleet, setup.q0, setup.s0, config, params=dict(sc.values), progress=progress
-    )
+    args = (setup.fleet, setup.q0, setup.s0, config)
+    traj = None
+    if engine == "auto":
+        traj = simulate_fleet_compiled(*args, params=dict(sc.values), progress=progress)
+    if traj is None:
+        traj = simulate_fleet(*args, params=dict(sc.values), progress=progress)
     ring = build_ring(sc)
     metrics = compute_fleet_metrics(traj, ring=ring, mu=setup.fleet.oscillator.mu)
     return FleetResult(sc, traj, metrics, ring)

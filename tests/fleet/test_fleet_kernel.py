@@ -198,3 +198,36 @@ def test_projection_is_the_numpy_filters() -> None:
         np.testing.assert_allclose((zx, zy), z, rtol=1e-9, atol=1e-9)
         seen["feasible" if feasible else "infeasible"] += 1
     assert min(seen.values()) > 100  # both outcomes are exercised
+
+
+def test_ringnav_run_takes_the_kernel(monkeypatch: pytest.MonkeyPatch) -> None:
+    """``ringnav run`` of a fleet runs on the compiled kernel when numba is installed, with
+    every signal of the numpy loop and the metrics computed from them as from its."""
+    pytest.importorskip("numba")
+    import ringnav.fleet_run as fleet_run
+
+    sc = load_scenario("fleet-merge", ["sim.t_final=2", MERGE_STARTS])
+    slow = fleet_run.run_fleet(sc, engine="numpy")
+
+    def never(*args: object, **kwargs: object) -> None:
+        raise AssertionError("ran the numpy loop")
+
+    monkeypatch.setattr(fleet_run, "simulate_fleet", never)
+    fast = fleet_run.run_fleet(sc)
+    a, b = fast.trajectory, slow.trajectory
+    assert list(a.signals) == list(b.signals)
+    np.testing.assert_array_equal(a.t, b.t)
+    np.testing.assert_array_equal(a.order, b.order)
+    for name in b.signals:
+        tol = TOLERANCE.get(name, 1e-6)
+        np.testing.assert_allclose(a.signals[name], b.signals[name], rtol=0, atol=tol, err_msg=name)
+    assert a.status == b.status
+    robots_a, robots_b = fast.metrics.pop("robots"), slow.metrics.pop("robots")
+    assert fast.metrics.keys() == slow.metrics.keys()
+    assert fast.metrics["status"] == slow.metrics["status"] == "ok"
+    for key, want in slow.metrics.items():
+        if key != "status":
+            assert fast.metrics[key] == pytest.approx(want, rel=1e-7, abs=1e-7, nan_ok=True), key
+    assert len(robots_a) == len(robots_b)
+    with pytest.raises(ConfigError, match="engine"):
+        fleet_run.run_fleet(sc, engine="kernel")

@@ -14,20 +14,24 @@ of the law that differ from those of the filter.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any, Literal
 
 import numpy as np
 
 from ringnav.batch.layout import DIST_NONE, DIST_RANDOM, DIST_SINUSOID
+from ringnav.batch.single import has_numba
 from ringnav.controllers.law import SIGN_CODES, SlidingModeController
 from ringnav.errors import ConfigError, require_extra
 from ringnav.fleet import kernel as K
 from ringnav.fleet.model import Fleet
+from ringnav.fleet.simulate import FLEET_SIGNALS, FleetTrajectory
 from ringnav.plants.disturbances import PiecewiseConstantRandom, Sinusoidal
+from ringnav.progress import Progress
 from ringnav.references.base import FloatArray
 from ringnav.sim.loop import SimConfig
+from ringnav.sim.trajectory import STATUS_OK
 
 Backend = Literal["auto", "numba", "numpy"]
 
@@ -147,6 +151,55 @@ def pack_episode(fleet: Fleet, q0: FloatArray, s0: FloatArray) -> Episode:
     )  # fmt: skip
 
 
+def simulate_fleet_compiled(
+    fleet: Fleet,
+    q0: FloatArray,
+    s0: FloatArray,
+    config: SimConfig,
+    *,
+    params: Mapping[str, Any] | None = None,
+    progress: Progress | None = None,
+) -> FleetTrajectory | None:
+    """:func:`ringnav.fleet.simulate_fleet` on the compiled kernel, or None when it cannot run it.
+
+    The compiled path of ``ringnav run`` for fleets (as :func:`ringnav.batch.single.simulate_single`
+    is for single runs): None without numba, for another ``sim.method`` or ``sim.record_every``,
+    and for what :func:`pack_episode` refuses (the numpy loop runs those). The record has every
+    signal of :data:`~ringnav.fleet.FLEET_SIGNALS`; ``V`` is the law's own Lyapunov function of
+    the recorded errors, so the metrics are computed from it as from the numpy loop's.
+    """
+    if not has_numba() or config.method != "sampled" or config.record_every != 1:
+        return None
+    try:
+        episode = pack_episode(fleet, q0, s0)
+    except ConfigError:
+        return None
+    rec, _, status = record_episode(episode, config, backend="numba")
+    n = config.n_steps
+    signals = {
+        name: np.ascontiguousarray(rec[:, :, j].T) for j, name in enumerate(K.RECORD_SIGNALS)
+    }
+    e = np.stack([signals[name] for name in ("e1", "e2", "e3")], axis=-1)
+    signals["V"] = np.asarray(fleet.controller.lyapunov(e))
+    message = "completed"
+    if status != STATUS_OK:
+        last = int(np.sum(np.isfinite(signals["heard"][0]))) - 1  # the diverged sample
+        message = (
+            f"diverged at t = {last * config.dt:g} s (non-finite state or beyond "
+            f"{config.divergence_radius:g} m)"
+        )
+    if progress is not None:
+        progress(n, n)
+    safety = fleet.safety
+    return FleetTrajectory(
+        t=np.asarray(np.arange(n + 1) * config.dt, dtype=np.float64),
+        signals={name: signals[name] for name in FLEET_SIGNALS},
+        order=episode.order, target_gaps=episode.target, radius=fleet.radius,
+        safe_distance=None if safety is None else safety.safe_distance, status=status,
+        message=message, params=dict(params or {}),
+    )  # fmt: skip
+
+
 def _timing(config: SimConfig) -> tuple[int, float, int, float]:
     if config.method != "sampled":
         raise ConfigError("sim.method", "the fleet is a sampled-data loop; set it to 'sampled'")
@@ -258,4 +311,5 @@ __all__ = [
     "record_episode",
     "resolve_backend",
     "simulate_episodes",
+    "simulate_fleet_compiled",
 ]

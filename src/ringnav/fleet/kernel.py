@@ -41,6 +41,7 @@ from ringnav.elementary import atan2, hypot, isfinite, sincos, wrap
 from ringnav.fleet.metrics import STREAMED_FLEET_METRICS
 from ringnav.fleet.phase import polar_phase, time_scale
 from ringnav.fleet.safety import FEASIBLE_TOL
+from ringnav.fleet.simulate import FLEET_SIGNALS
 from ringnav.metrics import RING_TOLERANCE
 from ringnav.plants.unicycle import unicycle_field
 from ringnav.references.vdp import vdp_field, vdp_signals, vdp_turn_rate
@@ -83,11 +84,15 @@ DA1, DA2, DW1, DW2, DP1, DP2 = range(6)
 KERNEL_METRICS: tuple[str, ...] = STREAMED_FLEET_METRICS
 N_METRICS = len(KERNEL_METRICS)
 
-#: The signals of a record (agreement tests), per sample and robot.
-RECORD_SIGNALS: tuple[str, ...] = (
-    "x", "y", "theta", "x_r", "y_r", "v_r", "v", "omega", "lambda", "v_nom", "filtered", "heard",
-)  # fmt: skip
+#: The signals of a record (``ringnav run``, the agreement tests), per sample and robot: those
+#: of the numpy fleet loop (:data:`ringnav.fleet.FLEET_SIGNALS`, headings unwrapped) but
+#: ``V``, which the caller computes from the errors with the law's own Lyapunov function.
+RECORD_SIGNALS: tuple[str, ...] = tuple(name for name in FLEET_SIGNALS if name != "V")
 N_RECORD = len(RECORD_SIGNALS)
+(
+    R_X, R_Y, R_THETA, R_XR, R_YR, R_THETAR, R_VR, R_WR, R_E1, R_E2, R_E3, R_V, R_W, R_D1, R_D2,
+    R_LAMBDA, R_VNOM, R_WNOM, R_FILTERED, R_INFEASIBLE, R_HEARD,
+) = range(N_RECORD)  # fmt: skip
 
 STATUS_OK_CODE, STATUS_DIVERGED_CODE = 0, 1
 
@@ -676,6 +681,12 @@ def run_episode(
             vr[r] = lam[r] * vr0
             wr[r] = lam[r] * wr0
             e1, e2, e3 = tracking_errors(x[r], y[r], th[r], xr, yr, thr)
+            if recording:
+                rec[k, r, R_XR], rec[k, r, R_YR] = xr, yr
+                # the record's headings are continuous, as the numpy loop's
+                thr_c = thr if k == 0 else turn_nearest(thr, rec[k - 1, r, R_THETAR])
+                rec[k, r, R_THETAR] = thr_c
+                rec[k, r, R_E1], rec[k, r, R_E2], rec[k, r, R_E3] = e1, e2, e3
             vv, ww = sliding_mode_inputs(e1, e2, e3, vr[r], wr[r], k1, k2, k3, ks, mode, phi, dt)
             if limited:
                 vv, ww = limit_inputs(vv, ww, vlim, wlim, 0.0, 1.0, 1.0)
@@ -739,18 +750,26 @@ def run_episode(
             prev_vr[r] = vr[r]
         if recording:
             for r in range(nr):
-                rec[k, r, 0] = x[r]
-                rec[k, r, 1] = y[r]
-                rec[k, r, 2] = th[r]
-                rec[k, r, 3] = sa[r]
-                rec[k, r, 4] = sb[r]
-                rec[k, r, 5] = vr[r]
-                rec[k, r, 6] = v[r]
-                rec[k, r, 7] = om[r]
-                rec[k, r, 8] = lam[r]
-                rec[k, r, 9] = vn[r]
-                rec[k, r, 10] = 1.0 if changed[r] else 0.0
-                rec[k, r, 11] = heard[r]
+                rec[k, r, R_X] = x[r]
+                rec[k, r, R_Y] = y[r]
+                rec[k, r, R_THETA] = (
+                    th[r] if k == 0 else turn_nearest(th[r], rec[k - 1, r, R_THETA])
+                )
+                rec[k, r, R_VR] = vr[r]
+                rec[k, r, R_WR] = wr[r]
+                rec[k, r, R_V] = v[r]
+                rec[k, r, R_W] = om[r]
+                dd1, dd2 = disturbance(t, dkind, dpar[r, DA1], dpar[r, DA2], dpar[r, DW1],
+                                       dpar[r, DW2], dpar[r, DP1], dpar[r, DP2], hold, table,
+                                       tstart[r], tlen[r])  # fmt: skip
+                rec[k, r, R_D1] = dd1
+                rec[k, r, R_D2] = dd2
+                rec[k, r, R_LAMBDA] = lam[r]
+                rec[k, r, R_VNOM] = vn[r]
+                rec[k, r, R_WNOM] = wn[r]
+                rec[k, r, R_FILTERED] = 1.0 if changed[r] else 0.0
+                rec[k, r, R_INFEASIBLE] = 1.0 if infeasible[r] else 0.0
+                rec[k, r, R_HEARD] = heard[r]
         ok = True
         for r in range(nr):
             fin = isfinite(x[r]) and isfinite(y[r]) and isfinite(th[r])
