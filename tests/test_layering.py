@@ -267,7 +267,7 @@ LAYERS: dict[str, tuple[str, ...]] = {
         "fastmath",
     ),
     "models": ("references", "sensors", "plants", "controllers"),
-    "engines": ("sim", "metrics", "metrics_stream", "estimation", "batch", "fleet", "runtime"),
+    "engines": ("sim", "metrics", "estimation", "batch", "fleet", "runtime"),
     "configuration": ("scenarios",),
     "results and figures": ("results", "io", "viz"),
     "drivers": (
@@ -304,7 +304,6 @@ KNOWN_PACKAGE_LOOPS: frozenset[frozenset[str]] = frozenset(
                 "estimation",
                 "fleet",
                 "metrics",
-                "metrics_stream",
                 "runtime",
                 "scenarios",
                 "sim",

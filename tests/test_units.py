@@ -13,7 +13,7 @@ from ringnav.fleet.batch import EPISODE_METRICS
 from ringnav.fleet.metrics import FLEET_SERIES
 from ringnav.fleet_run import REPLICA_METRIC_KEYS
 from ringnav.metrics import METRIC_KEYS, REFERENCE_METRIC_KEYS, compute_metrics
-from ringnav.metrics_stream import STREAMED_METRICS
+from ringnav.metrics.stream import STREAMED_METRICS
 from ringnav.references.ring import Ring
 from ringnav.runner import run
 from ringnav.runtime.fleet import FLEET_RUNTIME_SIGNALS

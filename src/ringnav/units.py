@@ -140,7 +140,7 @@ _METRICS = {
     "median_time_to_spacing": "s",
     "min_min_distance": "m",
     "diverged": "1",
-    # ringnav.metrics_stream.STREAMED_METRICS beyond METRIC_KEYS (batch, sweeps)
+    # ringnav.metrics.stream.STREAMED_METRICS beyond METRIC_KEYS (batch, sweeps)
     "diverged_at": "s",
     "ultimate_abs_e1": "m",
     "ultimate_abs_sin_e3": "1",

@@ -8,7 +8,7 @@ numba) turns it into SIMD instructions: the members of a block fill the vector
 lanes and hide each other's latencies, where a lone member's time loop is one
 long dependency chain. Each step calls the same model formulas as
 :func:`ringnav.batch.scalar.run_member` (:mod:`ringnav.batch.closed_loop`,
-:mod:`ringnav.metrics_stream`), so results agree with it and with the numpy
+:mod:`ringnav.metrics.stream`), so results agree with it and with the numpy
 kernel to rounding. Plain Python; :mod:`ringnav.batch.kernel_numba` compiles
 it with the scalar elementary functions inlined (``hypot`` is
 ``sqrt(x*x + y*y)`` here, which vectorizes).
@@ -25,7 +25,7 @@ from ringnav.batch.closed_loop import NO_EXIT, control, healthy, rk4_disturbance
 from ringnav.controllers.law import SIGN_EXPLICIT, SIGN_IMPLICIT
 from ringnav.elementary import atan2, sin, wrap
 from ringnav.metrics import RING_TOLERANCE, TRANSIENT_WINDOW
-from ringnav.metrics_stream import (
+from ringnav.metrics.stream import (
     NAN,
     finish_metrics,
     neumaier,

@@ -11,7 +11,7 @@ from ringnav.controllers.law import SIGN_CODES as SIGN_CODES
 from ringnav.controllers.law import SIGN_EXPLICIT as SIGN_EXPLICIT
 from ringnav.controllers.law import SIGN_IMPLICIT as SIGN_IMPLICIT
 from ringnav.controllers.law import SIGN_SATURATION as SIGN_SATURATION
-from ringnav.metrics_stream import STREAMED_METRICS
+from ringnav.metrics.stream import STREAMED_METRICS
 from ringnav.references.registry import BATCH_CIRCLE, BATCH_VDP
 
 #: The implicit law with the drift observer (``OBS`` > 0): a code of the kernels only,

@@ -6,7 +6,7 @@ operations, in their order, of the single-run engine :func:`ringnav.sim.simulate
 hold, RK4 steps of the unicycle (1)-(3) with the reference between samples),
 each one a call of the model formulas (:mod:`ringnav.batch.closed_loop`); the
 metrics of :func:`ringnav.metrics.compute_metrics` are accumulated sample by
-sample (:mod:`ringnav.metrics_stream`) instead of storing the time series.
+sample (:mod:`ringnav.metrics.stream`) instead of storing the time series.
 
 It is plain Python. :mod:`ringnav.batch.kernel_numba` compiles a copy in which
 the elementary functions are the scalar ones (:func:`ringnav.elementary.rebind`);
@@ -77,7 +77,7 @@ from ringnav.fastmath import fast_atan2 as fast_atan2
 from ringnav.fastmath import fast_sincos as fast_sincos
 from ringnav.fastmath import fast_wrap as fast_wrap
 from ringnav.metrics import RING_TOLERANCE, TRANSIENT_WINDOW
-from ringnav.metrics_stream import finish_metrics, neumaier, peaks, ring_error, unwrap_correction
+from ringnav.metrics.stream import finish_metrics, neumaier, peaks, ring_error, unwrap_correction
 
 PI = math.pi
 TWO_PI = 2.0 * math.pi
