@@ -9,7 +9,7 @@ from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from ringnav.errata import errata_checks
+from ringnav.reports.errata import errata_checks
 from ringnav.errors import MissingExtraError
 from ringnav.io.outdir import atomic_path, write_text_atomic
 from ringnav.jsonio import dumps
@@ -126,7 +126,7 @@ def reproduce(
             out / "comparison.png",
             title="Figs. 2 and 4: VdP reference against the circle baselines (simulation)",
         )
-    from ringnav.section6 import save_fig8
+    from ringnav.reports.section6 import save_fig8
 
     save_fig8(results, out)
     report = render_report(results, scan, overrides, skipped=skipped)
@@ -200,7 +200,7 @@ def render_report(
         paper = sc.paper
         keys = list(res.metrics) if meta.kind == "portrait" else list(REPORT_METRICS)
         if sc.config.plant.kind != "ideal":
-            from ringnav.section6 import RUNTIME_REPORT_METRICS
+            from ringnav.reports.section6 import RUNTIME_REPORT_METRICS
 
             keys += [k for k in RUNTIME_REPORT_METRICS if k not in keys]
         keys += [k for k in paper if k not in keys]
@@ -214,7 +214,7 @@ def render_report(
         lines.append("")
     if scan is not None:
         lines += _scan_section(scan)
-    from ringnav.section6 import item8_section
+    from ringnav.reports.section6 import item8_section
 
     lines += item8_section(results)
     ref_sc = results.get("fig2") or results.get("fig1")

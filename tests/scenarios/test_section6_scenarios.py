@@ -80,7 +80,7 @@ def test_csv_of_an_ideal_run_has_only_the_signals(tmp_path: Path) -> None:
 
 
 def test_fig8_comparison_and_item8_table(tmp_path: Path) -> None:
-    from ringnav.section6 import item8_section, save_fig8
+    from ringnav.reports.section6 import item8_section, save_fig8
 
     results = {n: run(load_scenario(n, ["sim.t_final=5"])) for n in SECTION6}
     paths = save_fig8(results, tmp_path)
