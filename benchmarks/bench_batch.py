@@ -31,7 +31,7 @@ from machine import cpu_model
 from ringnav.batch import pack, simulate_batch
 from ringnav.batch.layout import N_FINAL, N_METRICS
 from ringnav.batch.scalar import run_members_python
-from ringnav.runner import run
+from ringnav.drivers.runner import run
 from ringnav.scenarios import build_controller, build_loop, build_reference, load_scenario
 from ringnav.sim import ClosedLoop, SimConfig, simulate
 
@@ -315,7 +315,7 @@ def main() -> None:
         bench_single("compiled", ns, ts),
     )
     add(
-        "single-run command path (ringnav.runner.run, with metrics)",
+        "single-run command path (ringnav.drivers.runner.run, with metrics)",
         f"{ns} runs x {ts:g} s",
         bench_single_run(ns, ts),
     )

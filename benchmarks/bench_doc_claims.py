@@ -5,7 +5,7 @@ Run from the repository root (under a minute)::
     .venv/bin/python benchmarks/bench_doc_claims.py --out benchmarks/RESULTS-doc-claims.md
 
 Each run is the ``ringnav run`` command printed beside its numbers (run through
-:func:`ringnav.runner.run`, which is what the command calls):
+:func:`ringnav.drivers.runner.run`, which is what the command calls):
 
 1. docs/SLIDING-MODE.md, section 3: the steady ``|e1|`` of fig3 with the implicit
    sign against ``h max|d1| = 0.25 h``, over two windows, for ``h`` from 0.5 to 20 ms.
@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ringnav.runner import run
+from ringnav.drivers.runner import run
 from ringnav.scenarios.loader import load_scenario
 from ringnav.sim import Trajectory
 

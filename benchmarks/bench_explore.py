@@ -5,7 +5,7 @@ Two measurements, side by side in one run:
 1. **Compute**: what the server does on every change of the page, for a 20 s
    Fig. 2 run at 1 kHz (20 001 samples) from random starts: the controls
    validated into a scenario (``Explorer.scenario``, the CLI's loader and
-   checks) and run (``run_view``, i.e. ``ringnav.runner.run`` on the compiled
+   checks) and run (``run_view``, i.e. ``ringnav.drivers.runner.run`` on the compiled
    single-run kernel). Target: at most 50 ms.
 2. **Input to redraw**: ``ringnav explore fig2`` served locally and driven in
    headless Chromium by Playwright: from the browser's ``pointerup`` of a drag
@@ -202,7 +202,7 @@ def main() -> None:
         "",
         "Written by `benchmarks/bench_explore.py`; all rows measured side by side in one run.",
         "Compute: `Explorer.scenario()` (the CLI's loader and checks) and `run_view()`",
-        "(`ringnav.runner.run` on the compiled single-run kernel) of a 20 s Fig. 2 run at",
+        "(`ringnav.drivers.runner.run` on the compiled single-run kernel) of a 20 s Fig. 2 run at",
         "dt = 1 ms (20 001 samples), from random starts. Server callback: the page's whole",
         "Python callback for a drag (compute, then the path samples, the time plots'",
         "envelopes, the metrics table and the export TOML). Browser: `ringnav explore fig2` in",

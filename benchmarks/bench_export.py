@@ -16,8 +16,8 @@ from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
 from machine import cpu_model
+from ringnav.drivers.runner import RunResult, run
 from ringnav.io.bag import BagOptions, write_run_bag
-from ringnav.runner import RunResult, run
 from ringnav.scenarios.loader import load_scenario
 from ringnav.viz.animate import AnimationOptions, animate_run
 

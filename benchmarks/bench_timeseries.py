@@ -20,6 +20,7 @@ import numpy as np
 import pyarrow
 
 from machine import cpu_model
+from ringnav.drivers.runner import run
 from ringnav.io.timeseries import (
     read_timeseries,
     read_timeseries_parquet,
@@ -27,7 +28,6 @@ from ringnav.io.timeseries import (
     write_timeseries_parquet,
 )
 from ringnav.provenance import provenance
-from ringnav.runner import run
 from ringnav.scenarios.loader import load_scenario
 
 

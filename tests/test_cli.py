@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from ringnav.cli import main
-from ringnav.runner import read_timeseries, run
+from ringnav.drivers.runner import read_timeseries, run
 from ringnav.scenarios import load_scenario
 from ringnav.sim import SIGNALS
 

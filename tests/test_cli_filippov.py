@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from ringnav.cli import main
-from ringnav.runner import read_timeseries
+from ringnav.drivers.runner import read_timeseries
 
 
 def test_run_filippov_writes_events(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

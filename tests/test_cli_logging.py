@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 from ringnav.cli import main
-from ringnav.runner import run
+from ringnav.drivers.runner import run
 from ringnav.scenarios import load_scenario
 from ringnav.scenarios.build import build_loop, build_sim
 from ringnav.sim import simulate
@@ -37,7 +37,8 @@ def test_v_logs_which_engine_ran(
     argv = ["-v", "run", *RUN] if where == "before" else ["run", "-v", *RUN]
     lines = _ringnav([*argv, "--out", str(tmp_path)], capsys).splitlines()
     assert (
-        "ringnav: INFO ringnav.runner: fig2: the sampled engine, 0.5 s at sim.dt = 0.001" in lines
+        "ringnav: INFO ringnav.drivers.runner: fig2: the sampled engine, "
+        "0.5 s at sim.dt = 0.001" in lines
     )
     assert "ringnav: INFO ringnav.sim.sampled: engine: the single-run kernel (500 samples)" in lines
     assert any(ln.startswith("ringnav: INFO ringnav.io.outdir: published 4 files") for ln in lines)

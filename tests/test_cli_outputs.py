@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-import ringnav.runner
+import ringnav.drivers.runner
 from ringnav.cli import main
 from ringnav.io.outdir import LOCK_NAME
 
@@ -42,7 +42,7 @@ def _never(*a: object, **k: object) -> None:
 
 
 COMMANDS = {
-    "run": (["run", "fig2", *SHORT], "ringnav.runner.run"),
+    "run": (["run", "fig2", *SHORT], "ringnav.drivers.runner.run"),
     "reproduce": (["reproduce", *SHORT], "ringnav.reproduce.reproduce"),
     "benchmark": (["benchmark"], "ringnav.benchmark.benchmark"),
     "study": (["study", "gains", "--quick"], "ringnav.studies.gains.run_study"),
@@ -82,7 +82,7 @@ def test_bad_bag_target_is_refused_before_simulating(
     tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
 ) -> None:
     pytest.importorskip("rosbags")
-    monkeypatch.setattr(ringnav.runner, "simulate", _never)
+    monkeypatch.setattr(ringnav.drivers.runner, "simulate", _never)
     f = tmp_path / "a-file"
     f.write_text("x")
     for bag in (f, f / "bag", Path("/dev/null")):
@@ -131,14 +131,14 @@ def test_fault_while_writing_leaves_the_old_outputs_and_no_debris(
     out = tmp_path / "run"
     assert main(["run", "fig2", *SHORT, "--out", str(out), "--no-figures", "--quiet"]) == 0
     before = {p.name: p.read_bytes() for p in out.iterdir()}
-    real = ringnav.runner.write_timeseries
+    real = ringnav.drivers.runner.write_timeseries
 
     def failing(traj: object, path: Path) -> None:
         real(traj, path)  # type: ignore[arg-type]
         path.write_text("half a file")
         raise fault
 
-    monkeypatch.setattr(ringnav.runner, "write_timeseries", failing)
+    monkeypatch.setattr(ringnav.drivers.runner, "write_timeseries", failing)
     argv = ["run", "fig2", "--set", "sim.t_final=0.3", "--out", str(out), "--quiet"]
     assert main(argv) == code
     line = _one_line(capsys)
@@ -154,7 +154,7 @@ def test_a_second_writer_into_a_run_folder_is_refused_before_simulating(
     other_writer: Callable[[Path], AbstractContextManager[None]],
 ) -> None:
     out = tmp_path / "run"
-    monkeypatch.setattr(ringnav.runner, "simulate", _never)
+    monkeypatch.setattr(ringnav.drivers.runner, "simulate", _never)
     with other_writer(out):
         assert main(["run", "fig2", *SHORT, "--out", str(out), "--quiet"]) == 2
         line = _one_line(capsys)

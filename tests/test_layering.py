@@ -32,7 +32,7 @@ MODEL_PACKAGES = (
 ABOVE_MODELS = (
     "scenarios",
     "viz",
-    "runner",
+    "drivers",
     "cli",
     "studies",
     "sweep",
@@ -42,7 +42,7 @@ ABOVE_MODELS = (
     "fleet_run",
 )
 #: What viz must never import: it takes a Trajectory or typed results.
-ABOVE_VIZ = ("runner", "studies", "fleet_run")
+ABOVE_VIZ = ("drivers", "studies", "fleet_run")
 #: The explorer page (a driver like the CLI): only the CLI imports it.
 EXPLORE = "explore"
 #: Not models, but at their level: they never import the layers above the models either.
@@ -229,14 +229,16 @@ def test_checks_can_fail() -> None:
         "ringnav.b": {"ringnav.c"},
         "ringnav.c": {"ringnav.a"},
         "ringnav.references.vdp": {"ringnav.viz.figures"},
-        "ringnav.viz.figures": {"ringnav.runner"},
-        "ringnav.runner": set(),
+        "ringnav.viz.figures": {"ringnav.drivers.runner"},
+        "ringnav.drivers.runner": set(),
     }
     assert find_cycle(bad) == ["ringnav.a", "ringnav.b", "ringnav.c", "ringnav.a"]
     assert forbidden_edges(bad, MODEL_PACKAGES, ABOVE_MODELS) == [
         ("ringnav.references.vdp", "ringnav.viz.figures")
     ]
-    assert forbidden_edges(bad, ("viz",), ABOVE_VIZ) == [("ringnav.viz.figures", "ringnav.runner")]
+    assert forbidden_edges(bad, ("viz",), ABOVE_VIZ) == [
+        ("ringnav.viz.figures", "ringnav.drivers.runner")
+    ]
     tree = ast.parse("def f():\n    from ringnav.viz import figures\n")
     assert imports_of(tree, "ringnav.sim.loop", False, ["ringnav.viz", "ringnav.viz.figures"]) == {
         "ringnav.viz.figures"
@@ -271,7 +273,7 @@ LAYERS: dict[str, tuple[str, ...]] = {
     "configuration": ("scenarios",),
     "results and figures": ("results", "io", "viz"),
     "drivers": (
-        "runner",
+        "drivers",
         "fleet_run",
         "fleet_entry",
         "studies",

@@ -17,9 +17,9 @@ from typing import Any
 
 import pytest
 
+from ringnav.drivers.runner import run
 from ringnav.metrics import jsonable
 from ringnav.reproduce import paper_scenarios
-from ringnav.runner import run
 from ringnav.scenarios.loader import load_scenario
 
 STORED: dict[str, dict[str, Any]] = json.loads(

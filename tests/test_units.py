@@ -7,6 +7,7 @@ import re
 import numpy as np
 import pytest
 
+from ringnav.drivers.runner import run
 from ringnav.estimation.metrics import RUNTIME_METRIC_KEYS
 from ringnav.fleet import FLEET_SIGNALS
 from ringnav.fleet.batch import EPISODE_METRICS
@@ -15,7 +16,6 @@ from ringnav.fleet_run import REPLICA_METRIC_KEYS
 from ringnav.metrics import METRIC_KEYS, REFERENCE_METRIC_KEYS, compute_metrics
 from ringnav.metrics.stream import STREAMED_METRICS
 from ringnav.references.ring import Ring
-from ringnav.runner import run
 from ringnav.runtime.fleet import FLEET_RUNTIME_SIGNALS
 from ringnav.runtime.loop import RUNTIME_SIGNALS
 from ringnav.scenarios.loader import load_scenario

@@ -1,7 +1,7 @@
 """The ``ringnav`` command line: a thin layer over the library.
 
-Every command is one library call: ``run`` is :func:`ringnav.runner.run` plus
-:func:`ringnav.runner.write_outputs`, ``reproduce`` is
+Every command is one library call: ``run`` is :func:`ringnav.drivers.runner.run` plus
+:func:`ringnav.drivers.runner.write_outputs`, ``reproduce`` is
 :func:`ringnav.reproduce.reproduce`. Bad input exits with status 2 and one line
 naming the field and what is allowed; a feature whose optional extra is not
 installed exits with status 3 and one line naming the extra to install.
@@ -36,8 +36,8 @@ EXTRA_COMMANDS: dict[str, tuple[str, Command]] = {}
 
 def cmd_run(args: argparse.Namespace) -> int:
     """``ringnav run``."""
+    from ringnav.drivers.runner import check_budget
     from ringnav.io.outdir import check_out_dir, locked
-    from ringnav.runner import check_budget
     from ringnav.scenarios.loader import load_scenario
 
     sc = load_scenario(args.scenario, args.set or [])
@@ -53,9 +53,9 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 
 def _run_locked(args: argparse.Namespace, sc: Any, out: Path, bag_options: Any) -> int:
+    from ringnav.drivers.runner import run, write_outputs
     from ringnav.metrics import jsonable
     from ringnav.progress import progress_bar
-    from ringnav.runner import run, write_outputs
 
     t0 = time.perf_counter()
     with progress_bar(sc.name, unit="samples", enabled=not args.quiet) as progress:

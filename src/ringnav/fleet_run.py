@@ -236,7 +236,7 @@ def write_fleet_outputs(result: FleetResult, out: Path, *, figures: bool = True)
     Each CSV has its units sidecar beside it (``fleet.units.json``, ``robot_<i>.units.json``,
     :func:`ringnav.io.timeseries.write_table`), as ``timeseries.csv`` has.
 
-    Locked and staged as :func:`ringnav.runner.write_outputs`: a rerun replaces
+    Locked and staged as :func:`ringnav.drivers.runner.write_outputs`: a rerun replaces
     every file of the earlier run (a single run's too), an error leaves the folder as
     it was, and an :class:`OSError` (a full disk, an I/O fault) names the file it hit.
     ``ringnav run`` holds the folder's lock from before the fleet runs.

@@ -9,13 +9,13 @@ from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from ringnav.reports.errata import errata_checks
+from ringnav.drivers.runner import RunResult, check_budget, run, write_outputs
 from ringnav.errors import MissingExtraError
 from ringnav.io.outdir import atomic_path, write_text_atomic
 from ringnav.jsonio import dumps
 from ringnav.provenance import markdown, provenance_of_many
 from ringnav.references.vdp import VanDerPol
-from ringnav.runner import RunResult, check_budget, run, write_outputs
+from ringnav.reports.errata import errata_checks
 from ringnav.scenarios.build import build_reference
 from ringnav.scenarios.config import VdpReference
 from ringnav.scenarios.engines import check_engine

@@ -1,6 +1,6 @@
 """Typed results of runs and studies: what ``runner`` and ``studies`` return and ``viz`` draws.
 
-These records sit below both their producers (:mod:`ringnav.runner`,
+These records sit below both their producers (:mod:`ringnav.drivers.runner`,
 :mod:`ringnav.studies`) and their consumers (:mod:`ringnav.viz`, :mod:`ringnav.io`),
 so that plotting a result never imports the code that computed it.
 """

@@ -10,8 +10,8 @@ from typing import Any
 import pytest
 
 from ringnav.cli import main
+from ringnav.drivers.runner import run
 from ringnav.explore.probe import POINT_JS
-from ringnav.runner import run
 from ringnav.scenarios.loader import load_scenario
 
 pytestmark = pytest.mark.browser

@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from ringnav.angles import wrap
+from ringnav.drivers.runner import RunResult, run
 from ringnav.errors import ConfigError, MissingExtraError
 from ringnav.io.bag import (
     BagOptions,
@@ -21,7 +22,6 @@ from ringnav.io.bag import (
 )
 from ringnav.io.options import DEFAULT_START_NS
 from ringnav.references.ring import Ring
-from ringnav.runner import RunResult, run
 from ringnav.scenarios.loader import load_scenario
 
 pytest.importorskip("rosbags")

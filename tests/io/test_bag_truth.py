@@ -10,10 +10,10 @@ from typing import Any
 import numpy as np
 import pytest
 
+from ringnav.drivers.runner import RunResult, run
 from ringnav.estimation.covariance import twist_covariance
 from ringnav.io.bag import write_run_bag
 from ringnav.io.options import BagOptions
-from ringnav.runner import RunResult, run
 from ringnav.scenarios.build_robot import build_odometry_noise
 from ringnav.scenarios.loader import load_scenario
 

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from ringnav.cli import main
+from ringnav.drivers.runner import run
 from ringnav.errors import ConfigError
 from ringnav.io.timeseries import (
     find_timeseries,
@@ -18,7 +19,6 @@ from ringnav.io.timeseries import (
     read_timeseries_parquet,
 )
 from ringnav.jsonio import loads
-from ringnav.runner import run
 from ringnav.scenarios.loader import load_scenario
 from ringnav.units import unit_of
 

@@ -23,10 +23,10 @@ import numpy as np
 import pytest
 
 from ringnav.cli import main
+from ringnav.drivers.runner import run, write_outputs
 from ringnav.fleet_run import run_fleet, write_fleet_outputs, write_fleet_run_bag
 from ringnav.io.outdir import LOCK_NAME, describe_os_error
 from ringnav.results import FleetResult, RunResult
-from ringnav.runner import run, write_outputs
 from ringnav.scenarios.loader import load_scenario
 from ringnav.viz.frames import AnimationOptions
 
@@ -237,16 +237,16 @@ def test_cli_full_disk_in_a_run_is_one_line_and_exit_2(
     monkeypatch: pytest.MonkeyPatch,
     write_limit: Limit,
 ) -> None:
-    import ringnav.runner
+    import ringnav.drivers.runner
 
     out = tmp_path / "run"
-    real = ringnav.runner.write_outputs
+    real = ringnav.drivers.runner.write_outputs
 
     def limited(*args: Any, **kwargs: Any) -> Any:
         with write_limit(8 << 10):  # only the writing: the run itself may fill caches
             return real(*args, **kwargs)
 
-    monkeypatch.setattr(ringnav.runner, "write_outputs", limited)
+    monkeypatch.setattr(ringnav.drivers.runner, "write_outputs", limited)
     argv = ["run", "fig2", "--set", "sim.t_final=0.2", "--out", str(out), "--no-figures"]
     assert main([*argv, "--quiet"]) == 2
     assert _one_line(capsys) == f"ringnav: error: {out}/timeseries.csv: File too large"

@@ -3,11 +3,11 @@
 import numpy as np
 import pytest
 
+from ringnav.drivers.runner import run
 from ringnav.errors import ConfigError
 from ringnav.references import Ring, VanDerPol
 from ringnav.references.exit import MODE, RingExit
 from ringnav.references.lanes import LaneChangingVanDerPol
-from ringnav.runner import run
 from ringnav.scenarios import load_scenario
 from ringnav.sim import SimConfig, simulate_reference
 

@@ -8,9 +8,9 @@ import math
 import numpy as np
 import pytest
 
+from ringnav.drivers.runner import run
 from ringnav.errors import ConfigError
 from ringnav.plants.robot import DriveGeometry, EncoderSample, ImuSample, Robot, SensorBatch
-from ringnav.runner import run
 from ringnav.runtime.loop import RuntimeConfig, run_runtime
 from ringnav.scenarios.build import build_controller, build_reference, reference_start
 from ringnav.scenarios.loader import load_scenario

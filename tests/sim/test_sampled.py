@@ -2,9 +2,9 @@ import numpy as np
 import pytest
 
 from ringnav.controllers import lyapunov_rate
+from ringnav.drivers.runner import run
 from ringnav.metrics import compute_metrics
 from ringnav.references.ring import Ring
-from ringnav.runner import run
 from ringnav.scenarios import build_loop, load_scenario
 from ringnav.sim import SimConfig, simulate
 

@@ -42,7 +42,7 @@ def test_fault_windows_and_dead_zone() -> None:
 
 
 def test_slip_needs_physics() -> None:
-    from ringnav.runner import run
+    from ringnav.drivers.runner import run
 
     sc = load_scenario("exp6", ["plant.kind='kinematic'", "faults.slip_friction=0.5"])
     with pytest.raises(ConfigError, match=r"faults\.slip_friction"):

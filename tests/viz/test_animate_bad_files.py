@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 from ringnav.cli import main
-from ringnav.runner import read_timeseries, run, write_outputs
+from ringnav.drivers.runner import read_timeseries, run, write_outputs
 from ringnav.scenarios.loader import load_scenario
 
 

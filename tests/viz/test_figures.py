@@ -15,10 +15,10 @@ import pytest
 from matplotlib.collections import PolyCollection
 from matplotlib.figure import Figure
 
+from ringnav.drivers.runner import RunResult, run
 from ringnav.io.outdir import save_figure
 from ringnav.references.ring import Ring
 from ringnav.results import PhaseScan
-from ringnav.runner import RunResult, run
 from ringnav.scenarios.loader import load_scenario
 from ringnav.viz import batch_figures, compare, estimation, figures
 from ringnav.viz.figures import figure_title, panel_figure, panels_of, run_figure

@@ -12,9 +12,9 @@ import pytest
 from PIL import Image
 
 from ringnav.cli import main
+from ringnav.drivers.runner import RunResult, run, write_outputs
 from ringnav.errors import MissingExtraError
 from ringnav.references.ring import Ring
-from ringnav.runner import RunResult, run, write_outputs
 from ringnav.scenarios.loader import load_scenario
 from ringnav.viz.animate import AnimationOptions, AnimationSummary, animate_run_dir
 from ringnav.viz.mujoco_replay import RendererUnavailable, animate_mujoco

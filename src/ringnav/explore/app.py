@@ -1,6 +1,6 @@
 """The explorer page: a Bokeh document whose Python callbacks run the library.
 
-Every number drawn comes from :mod:`ringnav.explore.model` (``ringnav.runner.run``,
+Every number drawn comes from :mod:`ringnav.explore.model` (``ringnav.drivers.runner.run``,
 the benchmark's methods, the batch engine). The only JavaScript is the page's
 own mechanics: the time cursor indexes the series the server sent, the play
 button moves the slider, the export button saves the TOML text the server wrote.

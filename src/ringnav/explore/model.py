@@ -3,7 +3,7 @@
 An :class:`Explorer` holds the scenario the page was opened with and the text of
 every control. :meth:`Explorer.scenario` turns the texts into a scenario the way
 ``ringnav run SCENARIO --set KEY=VALUE`` does (same parser, same loader, same
-one-line errors); :func:`run_view` runs it with :func:`ringnav.runner.run`, the
+one-line errors); :func:`run_view` runs it with :func:`ringnav.drivers.runner.run`, the
 call behind ``ringnav run``, and returns the series the page draws.
 :func:`baseline_runs` and :func:`entry_layer` compute the overlays: the
 benchmark's baselines from the same start, and an entry map on the batch engine.
@@ -21,9 +21,9 @@ import numpy as np
 from ringnav.batch import pack, simulate_batch
 from ringnav.benchmark.methods import BenchmarkSetup, method_named
 from ringnav.controllers.sliding_mode import SlidingModeGains
+from ringnav.drivers.runner import check_budget, run
 from ringnav.errors import ConfigError, prefixed
 from ringnav.results import RunResult
-from ringnav.runner import check_budget, run
 from ringnav.scenarios.build import build_loop, build_ring, final_ring
 from ringnav.scenarios.engines import check_engine
 from ringnav.scenarios.export import scenario_toml
@@ -177,7 +177,7 @@ class RunView:
 
 
 def run_view(sc: Scenario) -> RunView:
-    """Run ``sc`` with :func:`ringnav.runner.run` (as ``ringnav run``) for the page."""
+    """Run ``sc`` with :func:`ringnav.drivers.runner.run` (as ``ringnav run``) for the page."""
     result: RunResult = run(sc)
     traj = result.trajectory
     series = {name: np.asarray(traj.signals[name], dtype=float) for name in SERIES}

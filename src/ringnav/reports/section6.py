@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING
 from ringnav.tables import cell
 
 if TYPE_CHECKING:  # pragma: no cover
-    from ringnav.runner import RunResult
+    from ringnav.drivers.runner import RunResult
 
 #: (VdP scenario, circle scenario, file, caption) of each Fig. 8 comparison.
 PAIRS = (

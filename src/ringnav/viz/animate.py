@@ -165,7 +165,7 @@ def gif_title(name: str, figure: object = None) -> str:
 def animate_run(
     result: RunResult, path: Path, options: AnimationOptions | None = None
 ) -> AnimationSummary:
-    """:func:`animate` for a :class:`~ringnav.runner.RunResult`, its folder locked meanwhile."""
+    """:func:`animate` for a run's :class:`RunResult`, its folder locked meanwhile."""
     with locked(Path(path).parent):
         return animate(
             result.trajectory.signals,
