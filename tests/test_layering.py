@@ -271,7 +271,7 @@ LAYERS: dict[str, tuple[str, ...]] = {
     "models": ("references", "sensors", "plants", "controllers"),
     "engines": ("sim", "metrics", "estimation", "batch", "fleet", "runtime"),
     "configuration": ("scenarios",),
-    "results and figures": ("results", "io", "viz"),
+    "results and figures": ("io", "viz"),
     "drivers": (
         "drivers",
         "fleet_run",

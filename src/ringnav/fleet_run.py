@@ -25,12 +25,12 @@ from ringnav.fleet.metrics import fleet_metrics as compute_fleet_metrics
 from ringnav.fleet.metrics import fleet_series
 from ringnav.fleet.model import ENTRY_LAPS, ENTRY_MAX_STEP, entry_horizon, entry_step
 from ringnav.io.outdir import RUN_FILES, locked, staged, write_text_atomic
+from ringnav.io.results import FleetResult
 from ringnav.io.timeseries import write_table
 from ringnav.jsonio import dumps
 from ringnav.limits import RunEstimate, ceil_count, check_agents, check_wait
 from ringnav.progress import Progress
 from ringnav.provenance import provenance
-from ringnav.results import FleetResult
 from ringnav.scenarios.build import build_ring, build_sim
 from ringnav.scenarios.build_fleet import build_fleet
 from ringnav.scenarios.engines import FLEET, FLEET_REPLICA, check_engine

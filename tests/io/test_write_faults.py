@@ -26,7 +26,7 @@ from ringnav.cli import main
 from ringnav.drivers.runner import run, write_outputs
 from ringnav.fleet_run import run_fleet, write_fleet_outputs, write_fleet_run_bag
 from ringnav.io.outdir import LOCK_NAME, describe_os_error
-from ringnav.results import FleetResult, RunResult
+from ringnav.io.results import FleetResult, RunResult
 from ringnav.scenarios.loader import load_scenario
 from ringnav.viz.frames import AnimationOptions
 

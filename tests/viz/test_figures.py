@@ -17,8 +17,8 @@ from matplotlib.figure import Figure
 
 from ringnav.drivers.runner import RunResult, run
 from ringnav.io.outdir import save_figure
+from ringnav.io.results import PhaseScan
 from ringnav.references.ring import Ring
-from ringnav.results import PhaseScan
 from ringnav.scenarios.loader import load_scenario
 from ringnav.viz import batch_figures, compare, estimation, figures
 from ringnav.viz.figures import figure_title, panel_figure, panels_of, run_figure

@@ -9,6 +9,7 @@ from typing import Any
 
 from ringnav.errors import ConfigError
 from ringnav.io.outdir import locked, staged, write_text_atomic
+from ringnav.io.results import RunResult
 from ringnav.io.timeseries import (
     FORMATS,
     UNITS_SIDECAR,
@@ -24,7 +25,6 @@ from ringnav.limits import RunEstimate, check_run
 from ringnav.metrics import compute_metrics, reference_metrics
 from ringnav.progress import Progress
 from ringnav.provenance import provenance
-from ringnav.results import RunResult
 from ringnav.runtime.loop import RUNTIME_SIGNALS
 from ringnav.scenarios.build import (
     build_loop,

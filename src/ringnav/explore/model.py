@@ -23,7 +23,7 @@ from ringnav.benchmark.methods import BenchmarkSetup, method_named
 from ringnav.controllers.sliding_mode import SlidingModeGains
 from ringnav.drivers.runner import check_budget, run
 from ringnav.errors import ConfigError, prefixed
-from ringnav.results import RunResult
+from ringnav.io.results import RunResult
 from ringnav.scenarios.build import build_loop, build_ring, final_ring
 from ringnav.scenarios.engines import check_engine
 from ringnav.scenarios.export import scenario_toml

@@ -62,7 +62,7 @@ from ringnav.references.ring import Ring
 
 if TYPE_CHECKING:  # pragma: no cover
     from ringnav.io.messages import Messages
-    from ringnav.results import RunResult
+    from ringnav.io.results import RunResult
 
 #: rosbag2 metadata version written (9: the newest the ``rosbags`` writer knows).
 BAG_VERSION: Final = 9
@@ -242,7 +242,7 @@ def derived_signals(
 
 
 def write_run_bag(result: RunResult, path: Path, options: BagOptions | None = None) -> BagSummary:
-    """:func:`write_bag` for a :class:`~ringnav.results.RunResult` (its ring and scenario).
+    """:func:`write_bag` for a :class:`~ringnav.io.results.RunResult` (its ring and scenario).
 
     A robot-replica run (``plant.kind`` kinematic or mujoco) gives ``/odom`` the
     covariance of its estimator's noise model (:mod:`ringnav.estimation.covariance`).

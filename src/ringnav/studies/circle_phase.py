@@ -10,8 +10,8 @@ from __future__ import annotations
 import numpy as np
 
 from ringnav.errors import prefixed
+from ringnav.io.results import PhaseScan
 from ringnav.references.base import FloatArray
-from ringnav.results import PhaseScan
 from ringnav.scenarios.build import build_loop, build_ring
 from ringnav.scenarios.loader import Scenario
 from ringnav.sim.loop import ClosedLoop, SimConfig

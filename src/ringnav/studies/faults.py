@@ -21,8 +21,8 @@ import numpy as np
 
 from ringnav.drivers.runner import run
 from ringnav.io.outdir import atomic_path, write_text_atomic
+from ringnav.io.results import FaultCase, FaultRow, RunResult
 from ringnav.metrics import radius_error
-from ringnav.results import FaultCase, FaultRow, RunResult
 from ringnav.scenarios.loader import Scenario
 
 HOLD_TOLERANCE = 0.05

@@ -39,7 +39,7 @@ from ringnav.viz.frames import (
 )
 
 if TYPE_CHECKING:  # pragma: no cover
-    from ringnav.results import RunResult
+    from ringnav.io.results import RunResult
 
 
 def animate(

@@ -14,7 +14,7 @@ from ringnav.viz.figures import draw_ring, plot_input
 from ringnav.viz.layout import settle_legends
 
 if TYPE_CHECKING:  # pragma: no cover
-    from ringnav.results import PhaseScan, RunResult
+    from ringnav.io.results import PhaseScan, RunResult
 
 
 def save_comparison(

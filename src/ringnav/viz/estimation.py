@@ -13,7 +13,7 @@ from ringnav.viz.figures import draw_ring
 from ringnav.viz.layout import BACKGROUND, settle_legends
 
 if TYPE_CHECKING:  # pragma: no cover
-    from ringnav.results import RunResult
+    from ringnav.io.results import RunResult
 
 
 def save_estimation_figure(result: RunResult, path: Path) -> Path:

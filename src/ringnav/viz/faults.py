@@ -13,7 +13,7 @@ from ringnav.io.outdir import save_figure
 from ringnav.viz.layout import BACKGROUND, settle_legends
 
 if TYPE_CHECKING:  # pragma: no cover
-    from ringnav.results import FaultRow
+    from ringnav.io.results import FaultRow
 
 
 def save_fault_figure(rows: Sequence[FaultRow], path: Path, *, hold_tolerance: float) -> Path:

@@ -1,4 +1,4 @@
-"""Figures in the paper's layout, from a :class:`~ringnav.results.RunResult`.
+"""Figures in the paper's layout, from a :class:`~ringnav.io.results.RunResult`.
 
 The panels are those of the paper's Figs. 2-4: (a) the plane, (b) the tracking
 errors, (c) the inputs, (d) the headings, (e) the turn rates, plus (f) the
@@ -26,7 +26,7 @@ from ringnav.viz.layout import BACKGROUND, settle_legends
 from ringnav.viz.signals import chatters, envelope, moving_band
 
 if TYPE_CHECKING:  # pragma: no cover
-    from ringnav.results import RunResult
+    from ringnav.io.results import RunResult
     from ringnav.sim.trajectory import Trajectory
 
 #: Draws one panel into ``spec`` of a figure and returns its axes.

@@ -10,7 +10,7 @@ from matplotlib.patches import Circle
 
 from ringnav.fleet.metrics import SPACING_TOLERANCE_DEG, fleet_series
 from ringnav.io.outdir import save_figure
-from ringnav.results import FleetResult
+from ringnav.io.results import FleetResult
 
 
 def fleet_figure(result: FleetResult) -> Figure:

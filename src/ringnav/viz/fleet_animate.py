@@ -10,7 +10,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Circle
 
 from ringnav.io.outdir import locked
-from ringnav.results import FleetResult
+from ringnav.io.results import FleetResult
 from ringnav.viz.animate import _render
 from ringnav.viz.frames import AnimationOptions, AnimationSummary, frame_indices, save_gif
 
