@@ -24,7 +24,7 @@ from ringnav.sim.reference_only import REFERENCE_SIGNALS
 from ringnav.sim.trajectory import SIGNALS, Trajectory
 from ringnav.studies.fleet import SUMMARY_COLUMNS
 from ringnav.sweep.spec import SWEEPABLE
-from ringnav.units import TEXT, UNITS, unit_of, units_of
+from ringnav.units import TEXT, UNITS, unit_column, unit_of, units_of
 
 #: Every name a writer puts in a file: time-series and event columns, metrics of every
 #: engine, the other columns of a sweep table, and the keys a sweep may vary.
@@ -45,6 +45,8 @@ DECLARED = {
 }
 #: What a text-valued name holds; everything else is a number.
 TEXT_VALUED = {"kind", "circulation", "status", "error", "scenario", "method"}
+#: ... and the text columns of the study and benchmark tables.
+TEXT_VALUED |= {"heading", "gain", "fault", "severity_unit", "direction"}
 
 
 @pytest.mark.parametrize("group", sorted(DECLARED))
@@ -73,8 +75,24 @@ def test_units_are_udunits_strings() -> None:
     pattern = re.compile(rf"^(1|{product})(/({product}|\({product}\)))?$")
     assert pattern.match("1/(m^2 s)")
     assert not pattern.match("m/s/s")
-    bad = {n: u for n, u in UNITS.items() if u != TEXT and not pattern.match(u)}
+    bad = {
+        n: u
+        for n, u in UNITS.items()
+        if u != TEXT and unit_column(u) is None and not pattern.match(u)
+    }
     assert not bad
+
+
+def test_a_mixed_unit_column_names_a_text_unit_column() -> None:
+    mixed = {n: unit_column(u) for n, u in UNITS.items() if unit_column(u) is not None}
+    assert mixed == {"severity": "severity_unit"}
+    assert all(UNITS[column] == TEXT for column in mixed.values())
+    assert units_of(["severity", "severity_unit"]) == {
+        "severity": "{severity_unit}",
+        "severity_unit": TEXT,
+    }
+    with pytest.raises(KeyError, match="'severity' takes its unit from column 'severity_unit'"):
+        units_of(["severity"])
 
 
 @pytest.mark.parametrize("name", [k for k in SWEEPABLE if key_for(k).kind != "choice"])

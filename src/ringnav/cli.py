@@ -198,12 +198,16 @@ def cmd_animate(args: argparse.Namespace) -> int:
 def cmd_reproduce(args: argparse.Namespace) -> int:
     """``ringnav reproduce``."""
     from ringnav.io.outdir import checked_out
+    from ringnav.progress import echo, progress_bar
     from ringnav.reproduce import reproduce
 
     t0 = time.perf_counter()
-    log = (lambda s: None) if args.quiet else print
-    with checked_out(args.out):
-        results = reproduce(Path(args.out), overrides=args.set or [], log=log)
+    log = (lambda s: None) if args.quiet else echo
+    with (
+        checked_out(args.out),
+        progress_bar("reproduce", unit="scenarios", enabled=not args.quiet) as progress,
+    ):
+        results = reproduce(Path(args.out), overrides=args.set or [], log=log, progress=progress)
     if not args.quiet:
         print(f"reproduced {len(results)} scenarios in {time.perf_counter() - t0:.1f} s")
     return 0 if all(r.trajectory.ok for r in results.values()) else 1
@@ -239,6 +243,7 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
             figures=not args.no_figures,
             log=log,
             progress=progress,
+            scenario=sc.values,
         )
     log(f"benchmark done in {time.perf_counter() - t0:.1f} s; wrote {args.out}/summary.md")
     return 0

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import csv
 import re
 import time
 from collections.abc import Callable, Mapping, Sequence
@@ -13,6 +12,7 @@ from ringnav.drivers.runner import RunResult, check_budget, run, write_outputs
 from ringnav.errors import MissingExtraError
 from ringnav.io.outdir import atomic_path, write_text_atomic
 from ringnav.jsonio import dumps
+from ringnav.progress import Progress
 from ringnav.provenance import markdown, provenance_of_many
 from ringnav.references.vdp import VanDerPol
 from ringnav.reports.errata import errata_checks
@@ -21,6 +21,7 @@ from ringnav.scenarios.config import VdpReference
 from ringnav.scenarios.engines import check_engine
 from ringnav.scenarios.loader import Scenario, bundled_names, load_scenario
 from ringnav.studies.circle_phase import PhaseScan, scan_circle_phase
+from ringnav.studies.tables import write_csv
 from ringnav.tables import cell
 from ringnav.units import units_of
 
@@ -82,7 +83,7 @@ def skipped_lines(skipped: Sequence[Skipped]) -> list[str]:
 
 
 def reproduce(
-    out: Path, *, overrides: Sequence[str] = (), log: Log = print
+    out: Path, *, overrides: Sequence[str] = (), log: Log = print, progress: Progress | None = None
 ) -> dict[str, RunResult]:
     """Run the paper scenarios into ``out/<name>/`` and write ``out/report.md``.
 
@@ -90,7 +91,8 @@ def reproduce(
     quick smoke run: ``sim.t_final=2``); the report then says so. A scenario
     whose engine needs an optional extra that is not installed (the Section 6
     MuJoCo replica without ``ringnav[physics]``) is skipped, and both the log
-    and the report say which and how to install it.
+    and the report say which and how to install it. ``progress(done, total)``
+    counts the scenarios run (:mod:`ringnav.progress`).
     """
     scenarios = {name: load_scenario(name, overrides) for name in paper_scenarios()}
     for sc in scenarios.values():  # refuse an oversized run before the first one starts
@@ -101,6 +103,8 @@ def reproduce(
     names = [n for n in scenarios if n not in {s.name for s in skipped}]
     out.mkdir(parents=True, exist_ok=True)
     results: dict[str, RunResult] = {}
+    if progress is not None:
+        progress(0, len(names))
     for i, name in enumerate(names, 1):
         t0 = time.perf_counter()
         sc = scenarios[name]
@@ -109,6 +113,8 @@ def reproduce(
         results[name] = result
         took = time.perf_counter() - t0
         log(f"[{i}/{len(names)}] {name}: {result.trajectory.status} in {took:.1f} s")
+        if progress is not None:
+            progress(i, len(names))
 
     scan = None
     if "fig4" in results:
@@ -143,14 +149,14 @@ def reproduce(
 
 def _write_scan(scan: PhaseScan, out: Path) -> None:
     out.mkdir(parents=True, exist_ok=True)
-    with atomic_path(out / "phase_scan.csv") as tmp, tmp.open("w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(["phase", "direction", "peak_abs_v", "peak_abs_omega"])
-        for d in ("cw", "ccw"):
-            for p, v, om in zip(
-                scan.phase, scan.peak_abs_v[d], scan.peak_abs_omega[d], strict=True
-            ):
-                w.writerow([f"{p:.17g}", d, f"{v:.17g}", f"{om:.17g}"])
+    directions = ("cw", "ccw")
+    table = {
+        "phase": [float(p) for _ in directions for p in scan.phase],
+        "direction": [d for d in directions for _ in scan.phase],
+        "peak_abs_v": [float(v) for d in directions for v in scan.peak_abs_v[d]],
+        "peak_abs_omega": [float(w) for d in directions for w in scan.peak_abs_omega[d]],
+    }
+    write_csv(out / "phase_scan.csv", table)  # and phase_scan.units.json
     from ringnav.viz.compare import save_phase_scan
 
     with atomic_path(out / "phase_scan.png") as tmp:

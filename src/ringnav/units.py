@@ -7,6 +7,8 @@
   columns of :data:`ringnav.sim.SIGNALS` and of the robot runtime's
   :data:`ringnav.runtime.RUNTIME_SIGNALS`) and of ``events.csv``;
 * every metric (``metrics.json``, the batch engine's and the sweeps' tables);
+* the columns of the study tables (``ringnav study``) and of the benchmark's
+  ``runs.csv`` and ``summary.csv``;
 * the other columns of a sweep's table (``run``, ``seed``, ``error``) and
   every scenario key a sweep may vary (``robot.x0``, ``controller.ks``, ...),
   in the unit of its entry in ``ringnav scenarios --keys``.
@@ -18,6 +20,10 @@ category, not a quantity (netCDF variables of text get no ``units`` attribute).
 The writers look their columns up with :func:`units_of`, which refuses a name
 that is not in the table: a new column or metric needs its unit here first
 (``tests/test_units.py`` also checks every declared name).
+
+A column whose unit differs from row to row is split, or has a unit column:
+its entry names that column in braces (``"severity": "{severity_unit}"``; see
+:func:`unit_column`).
 """
 
 from __future__ import annotations
@@ -177,6 +183,62 @@ _FLEET_BASELINES = {
     "method": TEXT,
 }
 
+_STUDIES = {
+    # The columns of the study tables (`ringnav study`, ringnav.studies) beyond the
+    # metrics and scenario keys above, and of `ringnav reproduce`'s phase_scan.csv.
+    "heading": TEXT,  # entry-map: the start heading; benchmark: toward, along or away
+    "gain": TEXT,  # gains: the gain scaled on this row
+    "factor": "1",  # gains: its factor
+    "bound_e1": "m",  # disturbance-bound: the bounds implied by the residual set (34)
+    "bound_sin_e3": "1",
+    "fault": TEXT,  # faults: the fault of the row
+    "severity": "{severity_unit}",  # its size, in the unit that column severity_unit gives
+    "severity_unit": TEXT,  # the unit of severity on this row (a UDUNITS string)
+    "holds_ring": "1",  # 1 when the robot holds the ring over the last 5 s, else 0
+    "hold_error": "m",
+    "first_stop": "s",
+    "stopped_within": "s",
+    "phase": "rad",  # phase_scan.csv: the circle's start phase
+    "direction": TEXT,  # and its direction
+}
+
+_BENCHMARK = {
+    # `ringnav benchmark`: runs.csv (one row per method and start: the start of
+    # ringnav.benchmark.starts, ringnav.benchmark.metrics.RUN_METRICS) and summary.csv
+    # (ringnav.benchmark.report.SUMMARY: a median or max keeps its metric's unit).
+    "start": "1",
+    "polar_deg": "degree",
+    "distance": "1",  # from the ring centre, in multiples of rho; "all" in summary.csv
+    "x0": "m",
+    "y0": "m",
+    "theta0": "rad",
+    "success": "1",  # runs.csv: 1 on the ring at the end, else 0; summary.csv: the rate
+    "peak_dist_after_reach": "m",
+    "effort_v2": "m^2/s",  # integral of v^2 dt
+    "effort_omega2": "rad^2/s",
+    "tv_v": "m/s",  # total variation of v
+    "tv_omega": "rad/s",
+    "saturated_s": "s",
+    "residual_last_quarter": "m",
+    "runs": "1",
+    "time_to_ring_median": "s",
+    "time_to_ring_max": "s",
+    "peak_dist_after_reach_median": "m",
+    "peak_dist_after_reach_max": "m",
+    "residual_median": "m",
+    "residual_max": "m",
+    "peak_abs_v_max": "m/s",
+    "peak_abs_omega_median": "rad/s",
+    "peak_abs_omega_max": "rad/s",
+    "effort_v2_median": "m^2/s",
+    "effort_omega2_median": "rad^2/s",
+    "tv_v_median": "m/s",
+    "tv_omega_median": "rad/s",
+    "saturated_s_median": "s",
+    "saturated_s_max": "s",
+    "wrong_direction": "1",
+}
+
 _PARAMETERS = {
     # Every scenario key a sweep may vary (ringnav.sweep.spec.SWEEPABLE), in the
     # unit that `ringnav scenarios --keys` states for it.
@@ -236,8 +298,27 @@ def _merge(*parts: Mapping[str, str]) -> Mapping[str, str]:
 
 #: The unit of every column and metric (read-only).
 UNITS: Final[Mapping[str, str]] = _merge(
-    _SIGNALS, _METRICS, _FLEET_REPLICA, _TABLES, _FLEET_BASELINES, _PARAMETERS
+    _SIGNALS,
+    _METRICS,
+    _FLEET_REPLICA,
+    _TABLES,
+    _FLEET_BASELINES,
+    _STUDIES,
+    _BENCHMARK,
+    _PARAMETERS,
 )
+
+
+def unit_column(unit: str) -> str | None:
+    """The column that gives each row's unit, for a mixed-unit column's entry; else None.
+
+    A column whose rows hold values of different units (``severity`` of
+    ``faults.csv``: a fraction on one row, seconds on the next) has the entry
+    ``"{severity_unit}"``: the unit of each row is in the text column ``severity_unit``.
+    """
+    if unit.startswith("{") and unit.endswith("}"):
+        return unit[1:-1]
+    return None
 
 
 def unit_of(name: str) -> str:
@@ -249,5 +330,13 @@ def unit_of(name: str) -> str:
 
 
 def units_of(names: Iterable[str]) -> dict[str, str]:
-    """``{name: unit}`` for ``names``, in their order (every name must be in :data:`UNITS`)."""
-    return {name: unit_of(name) for name in names}
+    """``{name: unit}`` for ``names``, in their order (every name must be in :data:`UNITS`).
+
+    A mixed-unit column needs its unit column among ``names`` (:func:`unit_column`).
+    """
+    units = {name: unit_of(name) for name in names}
+    for name, unit in units.items():
+        column = unit_column(unit)
+        if column is not None and column not in units:
+            raise KeyError(f"{name!r} takes its unit from column {column!r}: write both")
+    return units

@@ -28,8 +28,11 @@ from ringnav.cli import main
 from ringnav.controllers.base import InputLimits
 from ringnav.errors import ConfigError
 from ringnav.plants.disturbances import PiecewiseConstantRandom
+from ringnav.provenance import scenario_hash
 from ringnav.references.ring import Ring
+from ringnav.scenarios.loader import parse_assignment
 from ringnav.sim.trajectory import SIGNALS, Trajectory
+from ringnav.units import UNITS
 from ringnav.viz.layout import unreadable
 
 
@@ -105,6 +108,12 @@ def test_benchmark_writes_tables_and_plots(tmp_path: Path, monkeypatch: pytest.M
     with (tmp_path / "summary.csv").open() as fh:
         summary = list(csv.DictReader(fh))
     assert [r["distance"] for r in summary] == ["all", "all", "1.2", "1.2", "4", "4"]
+    assert {r["success"] for r in runs} <= {"0", "1"}
+    for name, rows in (("runs", runs), ("summary", summary)):  # a unit for every column
+        units = json.loads((tmp_path / f"{name}.units.json").read_text())
+        assert list(units) == list(rows[0])
+        assert units == {column: UNITS[column] for column in rows[0]}
+    assert (units["time_to_ring_median"], units["effort_omega2_median"]) == ("s", "rad^2/s")
     md = (tmp_path / "summary.md").read_text()
     assert "| gvf |" in md
     assert "## Starts at 4 rho" in md
@@ -249,6 +258,12 @@ def test_cli_set_changes_the_benchmark_or_refuses_the_key(
     a = json.loads((tmp_path / "a" / "setup.json").read_text())
     b = json.loads((tmp_path / "b" / "setup.json").read_text())
     assert (a["setup"]["ring"]["rho"], b["setup"]["ring"]["rho"]) == (2.0, 2.5)
+    # the provenance names the benchmark scenario the command built, --set included
+    sets = dict(parse_assignment(t) for t in ("sim.t_final=2", "sim.dt=0.01"))
+    sc = benchmark_scenario("kinematic", "none").with_overrides(sets)
+    assert a["provenance"]["scenario_sha256"] == scenario_hash(sc.values)
+    assert b["provenance"]["scenario_sha256"] != a["provenance"]["scenario_sha256"]
+    assert (tmp_path / "a" / "runs.units.json").is_file()
     assert b["config"]["t_final"] == 2.0
     assert (tmp_path / "a" / "summary.csv").read_text() != (
         tmp_path / "b" / "summary.csv"

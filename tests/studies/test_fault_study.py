@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import csv
+import json
 import math
 import sys
 from pathlib import Path
@@ -79,7 +81,22 @@ def test_study_reports_hold_and_watchdog(tmp_path: Path, monkeypatch: pytest.Mon
     assert 0.0 < dark.stopped_within < 1.0
     assert dark.watchdog_time == pytest.approx(1.5, abs=0.05)
     paths = study.write_fault_study(rows, tmp_path)
-    assert {p.name for p in paths} == {"faults.csv", "faults.md", "faults.png", "watchdog.png"}
+    assert {p.name for p in paths} == {
+        "faults.csv", "faults.units.json", "faults.md", "study.json", "faults.png", "watchdog.png",
+    }  # fmt: skip
+    with (tmp_path / "faults.csv").open(encoding="utf-8") as fh:
+        written = list(csv.DictReader(fh))
+    units = json.loads((tmp_path / "faults.units.json").read_text("utf-8"))
+    assert list(units) == list(written[0])  # every column, in order
+    assert units["severity"] == "{severity_unit}"  # a mixed-unit column names its unit column
+    assert [(r["fault"], r["severity"], r["severity_unit"]) for r in written] == [
+        ("none", "0.0", "1"),
+        ("blackout", "2.0", "s"),
+    ]
+    assert [r["holds_ring"] for r in written] == ["1", str(int(dark.holds_ring))]
+    record = json.loads((tmp_path / "study.json").read_text("utf-8"))
+    assert record["study"] == "faults"
+    assert set(record["provenance"]["scenario_sha256"]) == {"none", "blackout 2"}
     table = (tmp_path / "faults.md").read_text()
     assert "| blackout | 2 s |" in table
     assert len(figures) == 2

@@ -3,13 +3,16 @@
 from __future__ import annotations
 
 import csv
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
 
 from ringnav.cli import main
 from ringnav.fleet.baselines import BASELINE_METRIC_KEYS, METHODS
+from ringnav.progress import INTERVAL
 from ringnav.studies import fleet_baselines
 from ringnav.studies.fleet_baselines import EPISODE_KEYS, Episode, episodes
 from ringnav.units import unit_of
@@ -32,10 +35,14 @@ def test_every_column_has_a_unit() -> None:
 
 
 def test_the_study_command_writes_both_tables(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+    tmp_path: Path,
+    monkeypatch: pytest.MonkeyPatch,
+    capsys: pytest.CaptureFixture[str],
+    tables_described: Callable[..., Any],
 ) -> None:
     tiny = [Episode("fleet-splay", 2, 0, True, ("fleet.n=2", "sim.t_final=1"))]
     monkeypatch.setattr(fleet_baselines, "episodes", lambda quick=False: tiny)
+    monkeypatch.setenv(INTERVAL, "0")  # a progress line at every step
     out = tmp_path / "fb"
     assert main(["study", "fleet-baselines", "--out", str(out), "--quick"]) == 0
     with (out / "baselines.csv").open(encoding="utf-8") as fh:
@@ -45,7 +52,13 @@ def test_the_study_command_writes_both_tables(
     md = (out / "baselines.md").read_text("utf-8")
     assert "`ringnav study fleet-baselines --quick --out OUT`" in md
     assert md.count("| fleet-splay | on |") == len(METHODS)
-    assert "wrote 2 files" in capsys.readouterr().out
+    captured = capsys.readouterr()
+    assert "wrote 4 files" in captured.out  # baselines.csv, its units, baselines.md, study.json
+    n = len(METHODS)
+    lines = [ln.split(" runs")[0] for ln in captured.err.splitlines() if ln.startswith("fleet-")]
+    assert lines == [f"fleet-baselines:   0% 0/{n}", f"fleet-baselines: 100% {n}/{n}"]
+    record = tables_described(out, "fleet-baselines", ["baselines.csv"])
+    assert list(record["provenance"]["scenario_sha256"]) == ["fleet-splay fleet.n=2 sim.t_final=1"]
 
 
 def test_merge_slowdowns_say_whom_each_method_slows() -> None:

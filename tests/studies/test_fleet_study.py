@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import csv
 import math
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -27,7 +29,9 @@ from ringnav.sweep.chunks import run_chunk  # noqa: E402
 from ringnav.sweep.spec import parse_spec, replay_command  # noqa: E402
 
 
-def test_study_writes_its_table_and_refuses_a_fleet_that_does_not_fit(tmp_path: Path) -> None:
+def test_study_writes_its_table_and_refuses_a_fleet_that_does_not_fit(
+    tmp_path: Path, tables_described: Callable[..., Any]
+) -> None:
     out = tmp_path / "fleet"
     code = main(["study", "fleet", "--out", str(out), "--episodes", "3", "--n", "2,30", "--quiet"])
     assert code == 0
@@ -44,6 +48,9 @@ def test_study_writes_its_table_and_refuses_a_fleet_that_does_not_fit(tmp_path: 
     assert "does not fit: fleet.n: 30 robots 0.5 m apart" in md
     assert "at most 25 fit" in md
     assert (out / "sweep" / "results.parquet").is_file()
+    record = tables_described(out, "fleet", ["fleet_study.csv"])
+    assert record["options"] == {"episodes": 3, "sizes": [2, 30], "seed": 2026}
+    assert list(record["provenance"]["scenario_sha256"]) == [BASE]
     # A rerun resumes: every chunk verified, the same table.
     before = (out / "fleet_study.csv").read_text("utf-8")
     assert (

@@ -1,4 +1,9 @@
-"""Tables of the entry benchmark: per-run CSV, per-method summary CSV and markdown."""
+"""Tables of the entry benchmark: per-run CSV, per-method summary CSV and markdown.
+
+Each CSV has a units sidecar beside it (``runs.units.json``, ``summary.units.json``:
+``{column: unit}`` from :mod:`ringnav.units`, as ``ringnav run`` writes
+``timeseries.units.json``).
+"""
 
 from __future__ import annotations
 
@@ -13,7 +18,9 @@ import numpy as np
 from ringnav.benchmark.metrics import RUN_METRICS
 from ringnav.benchmark.run import BenchmarkResult
 from ringnav.io.outdir import atomic_path, write_text_atomic
+from ringnav.io.timeseries import units_path, write_units
 from ringnav.tables import cell
+from ringnav.units import units_of
 
 #: Summary columns: (column name, metric, statistic, runs used).
 SUMMARY: tuple[tuple[str, str, str, str], ...] = (
@@ -94,18 +101,28 @@ def summarize(result: BenchmarkResult, distance: float | None = None) -> list[di
     return table
 
 
-def write_csv(path: Path, rows: Sequence[dict[str, Any]]) -> None:
-    """A CSV with the keys of the first row as header."""
+def write_csv(path: Path, rows: Sequence[dict[str, Any]]) -> list[Path]:
+    """A CSV with the keys of the first row as header, and its units sidecar; both paths.
+
+    Every column must have a unit (:func:`~ringnav.units.units_of`) before anything
+    is written.
+    """
+    names = list(rows[0])
+    units_of(names)
     with atomic_path(path) as tmp, tmp.open("w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        w = csv.DictWriter(fh, fieldnames=names)
         w.writeheader()
         for row in rows:
             w.writerow({k: _csv(v) for k, v in row.items()})
+    write_units(units_path(path), names)
+    return [Path(path), units_path(path)]
 
 
 def _csv(v: Any) -> Any:
-    # Six significant digits; NaN as an empty cell (read back as missing).
-    if isinstance(v, float | np.floating) and not isinstance(v, bool):
+    # Six significant digits; NaN as an empty cell (read back as missing); True as 1.
+    if isinstance(v, bool | np.bool_):
+        return int(v)
+    if isinstance(v, float | np.floating):
         return f"{float(v):.6g}" if math.isfinite(float(v)) else ""
     return v
 
@@ -152,13 +169,13 @@ DISTANCE_COLUMNS = (
 
 
 def write_tables(result: BenchmarkResult, out: Path) -> list[Path]:
-    """Write ``runs.csv``, ``summary.csv`` and ``summary.md`` into ``out``."""
+    """Write ``runs.csv``, ``summary.csv`` (each with its units) and ``summary.md`` into ``out``."""
     out.mkdir(parents=True, exist_ok=True)
-    write_csv(out / "runs.csv", run_rows(result))
+    written = write_csv(out / "runs.csv", run_rows(result))
     distances = result.starts.distances
     summary = summarize(result)
     per_distance = [row for d in distances for row in summarize(result, d)]
-    write_csv(out / "summary.csv", summary + per_distance)
+    written += write_csv(out / "summary.csv", summary + per_distance)
     cfg, s, lim = result.config, result.setup, result.setup.limits
     lines = [
         "# Entry benchmark",
@@ -194,4 +211,4 @@ def write_tables(result: BenchmarkResult, out: Path) -> list[Path]:
     for name, res in result.results.items():
         lines.append(f"- `{name}`: {res.method.label} (simulated in {res.seconds:.1f} s)")
     write_text_atomic(out / "summary.md", "\n".join(lines) + "\n")
-    return [out / "runs.csv", out / "summary.csv", out / "summary.md"]
+    return [*written, out / "summary.md"]

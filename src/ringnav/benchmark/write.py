@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import asdict
 from pathlib import Path
+from typing import Any
 
 from ringnav.benchmark.methods import METHODS, BenchmarkSetup, Method, replica_setup
 from ringnav.benchmark.report import write_tables
@@ -26,9 +27,14 @@ def benchmark(
     figures: bool = True,
     log: Log | None = None,
     progress: Progress | None = None,
+    scenario: Mapping[str, Any] | None = None,
 ) -> BenchmarkResult:
-    """Run the benchmark and write ``runs.csv``, ``summary.csv``, ``summary.md``,
-    ``setup.json`` and ``plots/start*.png`` into ``out``."""
+    """Run the benchmark and write ``runs.csv``, ``summary.csv`` (each with its units
+    sidecar), ``summary.md``, ``setup.json`` and ``plots/start*.png`` into ``out``.
+
+    ``setup.json`` holds the provenance record; with ``scenario`` (the flat values
+    of the benchmark scenario the setup was built from) its hash too.
+    """
     config = config or BenchmarkConfig()
     setup = setup or (replica_setup() if config.plant == "mujoco" else BenchmarkSetup())
     starts = starts or StartSet(ring=setup.ring)
@@ -41,7 +47,7 @@ def benchmark(
         "starts": asdict(starts),
         "config": asdict(config),
         "methods": {m.name: m.label for m in methods},
-        "provenance": provenance(),
+        "provenance": provenance(scenario),
     }
     write_text_atomic(out / "setup.json", dumps(meta, default=str))
     if figures:

@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from ringnav.errors import ConfigError
-from ringnav.io.outdir import naming
+from ringnav.io.outdir import naming, write_text_atomic
 from ringnav.jsonio import dumps
 from ringnav.references.base import FloatArray
 from ringnav.sim.trajectory import SIGNALS, Trajectory
@@ -86,10 +86,12 @@ def write_timeseries_parquet(
 
 
 def write_units(path: Path, names: Iterable[str]) -> None:
-    """A units sidecar: strict JSON ``{column: unit}`` in column order."""
-    text = dumps(units_of(names))
-    with naming(path):
-        Path(path).write_text(text, "utf-8")
+    """A units sidecar: strict JSON ``{column: unit}`` in column order.
+
+    Written through a temporary name and a rename (a study's table sits in no
+    staging folder), so an interrupt or a full disk leaves no half-written sidecar.
+    """
+    write_text_atomic(Path(path), dumps(units_of(names)))
 
 
 def find_timeseries(run_dir: Path) -> Path:

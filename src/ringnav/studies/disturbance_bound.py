@@ -19,6 +19,9 @@ that floor, above the continuous-time bound.
 
 For ``ks <= D`` the sliding term no longer dominates and the argument of the
 paper (Theorem 2) no longer applies; the figure shows what happens there.
+
+The tables give D as the two amplitudes it sets, ``disturbance.d1_amplitude``
+(m/s) and ``disturbance.d2_amplitude`` (rad/s): equal numbers in two units.
 """
 
 from __future__ import annotations
@@ -29,10 +32,11 @@ from typing import Any
 
 import numpy as np
 
-from ringnav.batch import pack, simulate_batch
 from ringnav.batch.engine import Backend
+from ringnav.progress import Progress
 from ringnav.scenarios.loader import load_scenario
-from ringnav.studies.tables import write_csv
+from ringnav.studies.batches import simulate_in_chunks
+from ringnav.studies.tables import write_csv, write_record
 
 
 def implied_bounds(
@@ -53,8 +57,12 @@ def disturbance_bound(
     seeds: int = 8,
     t_final: float = 40.0,
     backend: Backend = "auto",
+    progress: Progress | None = None,
 ) -> dict[str, Any]:
-    """Run the sweep; return D, measured and implied bounds."""
+    """Run the sweep; return D, measured and implied bounds, and the scenario.
+
+    ``progress(done, total)`` counts the runs done.
+    """
     sc = load_scenario(base, [f"sim.t_final={t_final}"])
     law = sc.config.controller
     k1, k2, k3, ks = law.k1, law.k2, law.k3, law.ks
@@ -73,7 +81,7 @@ def disturbance_bound(
         "disturbance.hold": np.full(dd.size, 0.5),
         "disturbance.seed": seed_col,
     }
-    res = simulate_batch(pack(sc, cols), backend=backend)
+    res = simulate_in_chunks(sc, cols, backend=backend, progress=progress)
     e1, s3 = implied_bounds(D, k1, k2, k3, ks)
     measured: dict[str, dict[str, np.ndarray]] = {}
     failed: dict[str, np.ndarray] = {}
@@ -96,31 +104,55 @@ def disturbance_bound(
         "failed": failed,
         "table": {
             "disturbance.kind": np.array(kinds),
-            "D": dd,
+            "disturbance.d1_amplitude": dd,  # D, m/s
+            "disturbance.d2_amplitude": dd,  # D, rad/s
             "disturbance.seed": seed_col.astype(int),
             **res.table(),
         },
         "t_final": t_final,
         "dt": sc.config.sim.dt,
+        "base": base,
+        "scenario": sc,
+        "backend": res.backend,
     }
 
 
 def run_study(
-    out: Path, *, quick: bool = False, backend: Backend = "auto", log: Callable[[str], None] = print
+    out: Path,
+    *,
+    quick: bool = False,
+    backend: Backend = "auto",
+    log: Callable[[str], None] = print,
+    progress: Progress | None = None,
 ) -> list[Path]:
-    """``ringnav study disturbance-bound``: data (CSV) and figure (PNG) into ``out``."""
+    """``ringnav study disturbance-bound``: data (CSV, units), figure (PNG), ``study.json``."""
     from ringnav.viz.batch_figures import disturbance_bound_figure
 
     out.mkdir(parents=True, exist_ok=True)
     n_d, seeds, t_final = (7, 2, 10.0) if quick else (31, 8, 40.0)
     log(f"disturbance-bound: {n_d} bounds x (1 sinusoid + {seeds} random), t_final = {t_final} s")
-    data = disturbance_bound(n_d=n_d, seeds=seeds, t_final=t_final, backend=backend)
-    bounds = {"D": data["D"], "bound_e1": data["bound_e1"], "bound_sin_e3": data["bound_sin_e3"]}
+    data = disturbance_bound(
+        n_d=n_d, seeds=seeds, t_final=t_final, backend=backend, progress=progress
+    )
+    bounds = {
+        "disturbance.d1_amplitude": data["D"],
+        "disturbance.d2_amplitude": data["D"],
+        "bound_e1": data["bound_e1"],
+        "bound_sin_e3": data["bound_sin_e3"],
+    }
     written = [
-        write_csv(out / "disturbance_bound.csv", data["table"]),
-        write_csv(out / "disturbance_bound_implied.csv", bounds),
-        disturbance_bound_figure(data, out),
+        *write_csv(out / "disturbance_bound.csv", data["table"]),
+        *write_csv(out / "disturbance_bound_implied.csv", bounds),
     ]
+    options = {"quick": quick, "n_d": n_d, "seeds": seeds, "t_final": t_final}
+    options["backend"] = data["backend"]
+    written.append(
+        write_record(
+            out, "disturbance-bound", scenarios={data["base"]: data["scenario"].values},
+            tables=written[::2], options=options,
+        )
+    )  # fmt: skip
+    written.append(disturbance_bound_figure(data, out))
     ok = data["D"] < data["ks"]
     for kind in ("sinusoid", "random"):
         m = data["measured"][kind]["ultimate_abs_e1"]

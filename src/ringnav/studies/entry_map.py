@@ -22,11 +22,12 @@ from typing import Any
 
 import numpy as np
 
-from ringnav.batch import pack, simulate_batch
 from ringnav.batch.engine import Backend
+from ringnav.progress import Progress
 from ringnav.scenarios.build import build_ring
 from ringnav.scenarios.loader import load_scenario
-from ringnav.studies.tables import write_csv
+from ringnav.studies.batches import simulate_in_chunks
+from ringnav.studies.tables import write_csv, write_record
 
 HEADINGS = ("toward-centre", "along-ring")
 REFERENCES = ("vdp", "circle")
@@ -39,11 +40,13 @@ def entry_map(
     n: int = 41,
     t_final: float = 20.0,
     backend: Backend = "auto",
+    progress: Progress | None = None,
 ) -> dict[str, Any]:
     """Run the map; return the grid, and ``metrics[ref][heading][name]`` arrays ``(n, n)``.
 
     Also ``status[ref][heading]`` (strings) and ``fails[ref][heading]`` (bool; masked
-    starts are False there and True in ``masked``).
+    starts are False there and True in ``masked``), and the ``scenario`` run from.
+    ``progress(done, total)`` counts the runs done.
     """
     sc = load_scenario(base, [f"sim.t_final={t_final}"])
     ring = build_ring(sc)
@@ -70,7 +73,7 @@ def entry_map(
     columns = {k: np.concatenate(v) for k, v in cols.items()}
     at_centre = np.hypot(x0 - cx, y0 - cy) <= 1e-9 * rho
     # The circle has no equilibrium at the centre, but a fair comparison masks it too.
-    result = simulate_batch(pack(sc, columns), backend=backend)
+    result = simulate_in_chunks(sc, columns, backend=backend, progress=progress)
     size = x0.size
     metrics: dict[str, dict[str, dict[str, np.ndarray]]] = {r: {} for r in REFERENCES}
     status: dict[str, dict[str, np.ndarray]] = {r: {} for r in REFERENCES}
@@ -99,19 +102,25 @@ def entry_map(
         "result": result,
         "labels": labels,
         "base": base,
+        "scenario": sc,
     }
 
 
 def run_study(
-    out: Path, *, quick: bool = False, backend: Backend = "auto", log: Callable[[str], None] = print
+    out: Path,
+    *,
+    quick: bool = False,
+    backend: Backend = "auto",
+    log: Callable[[str], None] = print,
+    progress: Progress | None = None,
 ) -> list[Path]:
-    """``ringnav study entry-map``: data (CSV) and heatmaps (PNG) into ``out``."""
+    """``ringnav study entry-map``: data (CSV, units), heatmaps (PNG), ``study.json``."""
     from ringnav.viz.batch_figures import entry_map_figures
 
     out.mkdir(parents=True, exist_ok=True)
     n, t_final = (11, 8.0) if quick else (41, 20.0)
     log(f"entry-map: {n}x{n} starts x 2 headings x 2 references, t_final = {t_final} s")
-    data = entry_map(n=n, t_final=t_final, backend=backend)
+    data = entry_map(n=n, t_final=t_final, backend=backend, progress=progress)
     res = data["result"]
     table = {
         "reference.kind": data["columns"]["reference.kind"].astype(str),
@@ -121,7 +130,12 @@ def run_study(
         "robot.theta0": data["columns"]["robot.theta0"],
         **res.table(),
     }
-    written = [write_csv(out / "entry_map.csv", table)]
+    written = write_csv(out / "entry_map.csv", table)
+    options = {"quick": quick, "n": n, "t_final": t_final, "backend": data["result"].backend}
+    scenarios = {data["base"]: data["scenario"].values}
+    written.append(
+        write_record(out, "entry-map", scenarios=scenarios, tables=written[:1], options=options)
+    )
     written += entry_map_figures(data, out)
     for ref in REFERENCES:
         for h in HEADINGS:

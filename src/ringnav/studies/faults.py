@@ -8,27 +8,49 @@ watchdog stopped the robot when the estimate went stale.
 
 "Holds the ring" means the true distance from the ring stays within
 ``HOLD_TOLERANCE * rho`` over the last ``HOLD_WINDOW`` seconds.
+
+``faults.csv`` gives each fault's ``severity`` in its own unit, named on the same
+row by ``severity_unit`` (a UDUNITS string: ``1`` for a fraction or a friction
+factor); its units sidecar says so (``"severity": "{severity_unit}"``).
 """
 
 from __future__ import annotations
 
-import csv
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from ringnav.drivers.runner import run
-from ringnav.io.outdir import atomic_path, write_text_atomic
+from ringnav.io.outdir import write_text_atomic
 from ringnav.io.results import FaultCase, FaultRow, RunResult
 from ringnav.metrics import radius_error
+from ringnav.progress import Progress
 from ringnav.scenarios.loader import Scenario
+from ringnav.studies.tables import write_csv, write_record
 
 HOLD_TOLERANCE = 0.05
 HOLD_WINDOW = 5.0
 #: Faults happen at this time (s) when they are windows.
 FAULT_TIME = 6.0
+#: The UDUNITS string of a case's unit where its label is a word (a ratio).
+_UDUNITS = {"": "1", "fraction": "1", "friction factor": "1"}
+#: The columns of ``faults.csv``.
+COLUMNS: tuple[str, ...] = (
+    "fault",
+    "severity",
+    "severity_unit",
+    "holds_ring",
+    "hold_error",
+    "time_to_ring",
+    "est_pos_error_max",
+    "watchdog_stops",
+    "watchdog_time",
+    "first_stop",
+    "stopped_within",
+)
 
 
 def default_cases() -> list[FaultCase]:
@@ -108,10 +130,16 @@ def run_fault_study(
     cases: Sequence[FaultCase] | None = None,
     t_final: float = 20.0,
     log: Callable[[str], None] = print,
+    progress: Progress | None = None,
 ) -> list[FaultRow]:
-    """Run ``base`` under every case (shortened to ``t_final`` s)."""
+    """Run ``base`` under every case (shortened to ``t_final`` s).
+
+    ``progress(done, total)`` counts the runs done.
+    """
     rows = []
     cases = default_cases() if cases is None else list(cases)
+    if progress is not None:
+        progress(0, len(cases))
     for i, case in enumerate(cases, 1):
         sc = base.with_overrides({"sim.t_final": t_final, **case.overrides})
         row = evaluate(case, run(sc))
@@ -120,45 +148,47 @@ def run_fault_study(
             f"[{i}/{len(cases)}] {case.fault} {case.severity:g}: hold error "
             f"{100 * row.hold_error:.2f} cm, watchdog stops {row.watchdog_stops}"
         )
+        if progress is not None:
+            progress(i, len(cases))
     return rows
 
 
-def write_fault_study(rows: Sequence[FaultRow], out: Path) -> list[Path]:
-    """``faults.csv``, ``faults.md``, ``faults.png`` and ``watchdog.png`` in ``out``."""
+def fault_table(rows: Sequence[FaultRow]) -> dict[str, list[Any]]:
+    """The columns of ``faults.csv`` (:data:`COLUMNS`), one row per case."""
+    table: dict[str, list[Any]] = {
+        "fault": [r.case.fault for r in rows],
+        "severity": [float(r.case.severity) for r in rows],
+        "severity_unit": [_UDUNITS.get(r.case.unit, r.case.unit) for r in rows],
+        "holds_ring": [int(r.holds_ring) for r in rows],
+    }
+    for name in COLUMNS[4:]:
+        table[name] = [getattr(r, name) for r in rows]
+    return table
+
+
+def write_fault_study(
+    rows: Sequence[FaultRow], out: Path, *, options: Mapping[str, Any] | None = None
+) -> list[Path]:
+    """``faults.csv`` and its units, ``faults.md``, ``study.json``, ``faults.png`` and
+    ``watchdog.png`` in ``out``; ``options`` (the command's) go into ``study.json``."""
     out.mkdir(parents=True, exist_ok=True)
-    fields = (
-        "fault",
-        "severity",
-        "unit",
-        "holds_ring",
-        "hold_error",
-        "time_to_ring",
-        "est_pos_error_max",
-        "watchdog_stops",
-        "watchdog_time",
-        "first_stop",
-        "stopped_within",
-    )
-    with atomic_path(out / "faults.csv") as tmp, tmp.open("w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(fields)
-        for r in rows:
-            w.writerow(
-                [r.case.fault, f"{r.case.severity:.17g}", r.case.unit, r.holds_ring]
-                + [
-                    f"{getattr(r, k):.17g}" if isinstance(getattr(r, k), float) else getattr(r, k)
-                    for k in fields[4:]
-                ]
-            )
+    tables = write_csv(out / "faults.csv", fault_table(rows))
     write_text_atomic(out / "faults.md", render_fault_table(rows))
+    scenarios = {_label(r.case): r.result.scenario.values for r in rows}
+    shown = {"base": rows[0].result.scenario.name, **(options or {})}
+    record = write_record(out, "faults", scenarios=scenarios, tables=tables[:1], options=shown)
     from ringnav.viz.faults import save_fault_figure, save_watchdog_figure
 
     fig = save_fault_figure(rows, out / "faults.png", hold_tolerance=HOLD_TOLERANCE)
-    paths = [out / "faults.csv", out / "faults.md", fig]
+    paths = [*tables, out / "faults.md", record, fig]
     blackout = [r for r in rows if r.watchdog_stops > 0]
     if blackout:
         paths.append(save_watchdog_figure(blackout[-1], out / "watchdog.png"))
     return paths
+
+
+def _label(case: FaultCase) -> str:
+    return "none" if case.fault == "none" else f"{case.fault} {case.severity:g}"
 
 
 def _f(v: float, scale: float = 1.0, digits: int = 3) -> str:

@@ -31,7 +31,7 @@ from ringnav.io.outdir import write_text_atomic
 from ringnav.limits import ceil_count
 from ringnav.progress import Progress
 from ringnav.scenarios.loader import load_scenario
-from ringnav.studies.tables import write_csv
+from ringnav.studies.tables import write_csv, write_record
 from ringnav.sweep.spec import GridAxis, SweepSpec
 
 #: The study's base scenario: ``fleet-splay`` (rho = 2 m, starts 0.6-6 m from the centre,
@@ -184,7 +184,8 @@ def run_study(
     """Run (or resume) the study into ``out``; return the files written.
 
     The sweep's folder is ``out/sweep`` (``results.parquet``, its chunks);
-    ``fleet_study.csv`` and ``fleet_study.md`` are the summary.
+    ``fleet_study.csv`` (with its units sidecar) and ``fleet_study.md`` are the
+    summary, ``study.json`` the provenance.
     """
     from ringnav.sweep.execute import run_sweep
 
@@ -206,10 +207,14 @@ def run_study(
         hit = np.flatnonzero((n_col == n) & (errors != ""))
         if hit.size:
             reasons[int(n)] = str(errors[hit[0]])
-    csv_path = write_csv(out / "fleet_study.csv", summary)
+    tables = write_csv(out / "fleet_study.csv", summary)
+    options = {"episodes": episodes, "sizes": [int(n) for n in sizes], "seed": SEED}
+    record = write_record(
+        out, "fleet", scenarios={base: spec.scenario().values}, tables=tables[:1], options=options
+    )
     md_path = out / "fleet_study.md"
     write_text_atomic(md_path, markdown(summary, reasons, LAPS * 2.0 * math.pi / mu))
-    return [path, csv_path, md_path]
+    return [path, *tables, record, md_path]
 
 
 __all__ = ["BASE", "SUMMARY_COLUMNS", "run_study", "study_spec", "summarize"]

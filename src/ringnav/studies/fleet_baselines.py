@@ -10,8 +10,9 @@ loop, and is measured by the same :func:`~ringnav.fleet.baselines.baseline_metri
 * both bundled scenarios as bundled once more with the filter off, so that the
   collisions column shows what each law does on its own.
 
-Writes ``baselines.csv`` (one row per run) and ``baselines.md`` (the summary table
-of docs/FLEET.md: per scenario, filter setting and method, over the episodes).
+Writes ``baselines.csv`` (one row per run) with its units sidecar,
+``baselines.md`` (the summary table of docs/FLEET.md: per scenario, filter
+setting and method, over the episodes) and ``study.json`` (the provenance).
 """
 
 from __future__ import annotations
@@ -32,10 +33,11 @@ from ringnav.fleet.baselines import (
     run_method,
 )
 from ringnav.io.outdir import write_text_atomic
+from ringnav.progress import Progress
 from ringnav.scenarios.build import build_ring, build_sim
 from ringnav.scenarios.build_fleet import build_fleet
 from ringnav.scenarios.loader import load_scenario
-from ringnav.studies.tables import write_csv
+from ringnav.studies.tables import write_csv, write_record
 
 #: Fleet sizes of the ``fleet-splay`` episodes.
 SPLAY_NS: tuple[int, ...] = (3, 5, 8)
@@ -191,21 +193,40 @@ def markdown_table(summary: Sequence[dict[str, Any]]) -> str:
 
 
 def run_study(
-    out: Path, *, quick: bool = False, backend: str = "auto", log: Callable[[str], None] = print
+    out: Path,
+    *,
+    quick: bool = False,
+    backend: str = "auto",
+    log: Callable[[str], None] = print,
+    progress: Progress | None = None,
 ) -> list[Path]:
-    """Run every episode and method; write ``baselines.csv`` and ``baselines.md`` into ``out``.
+    """Run every episode and method; write ``baselines.csv`` (and its units),
+    ``baselines.md`` and ``study.json`` into ``out``.
 
     ``backend`` is accepted for ``ringnav study`` and unused: fleets run in the fleet loop.
+    ``progress(done, total)`` counts the runs done (each episode runs every method).
     """
     del backend
     out.mkdir(parents=True, exist_ok=True)
     rows: list[dict[str, Any]] = []
     eps = episodes(quick=quick)
+    total = len(eps) * len(METHODS)
+    if progress is not None:
+        progress(0, total)
     for i, ep in enumerate(eps):
         log(f"[{i + 1}/{len(eps)}] {ep.scenario} {' '.join(ep.sets)}")
         rows += run_episode(ep)
+        if progress is not None:
+            progress((i + 1) * len(METHODS), total)
     names = (*EPISODE_KEYS, *BASELINE_METRIC_KEYS)
-    csv_path = write_csv(out / "baselines.csv", {k: [r[k] for r in rows] for k in names})
+    tables = write_csv(out / "baselines.csv", {k: [r[k] for r in rows] for k in names})
+    scenarios = {
+        " ".join((ep.scenario, *ep.sets)): load_scenario(ep.scenario, ep.sets).values for ep in eps
+    }
+    options = {"quick": quick, "methods": list(METHODS)}
+    record = write_record(
+        out, "fleet-baselines", scenarios=scenarios, tables=tables[:1], options=options
+    )
     command = "ringnav study fleet-baselines" + (" --quick" if quick else "")
     md = (
         f"Produced by `{command} --out OUT`: per scenario, filter and method, over "
@@ -213,7 +234,7 @@ def run_study(
     )
     md_path = out / "baselines.md"
     write_text_atomic(md_path, md)
-    return [csv_path, md_path]
+    return [*tables, md_path, record]
 
 
 __all__ = [

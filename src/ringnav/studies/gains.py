@@ -13,10 +13,11 @@ from typing import Any
 
 import numpy as np
 
-from ringnav.batch import pack, simulate_batch
 from ringnav.batch.engine import Backend
+from ringnav.progress import Progress
 from ringnav.scenarios.loader import load_scenario
-from ringnav.studies.tables import write_csv
+from ringnav.studies.batches import simulate_in_chunks
+from ringnav.studies.tables import write_csv, write_record
 
 GAINS = ("k1", "k2", "k3", "ks")
 METRIC_NAMES = (
@@ -30,9 +31,17 @@ METRIC_NAMES = (
 
 
 def gain_sensitivity(
-    *, base: str = "fig3", n: int = 17, t_final: float = 20.0, backend: Backend = "auto"
+    *,
+    base: str = "fig3",
+    n: int = 17,
+    t_final: float = 20.0,
+    backend: Backend = "auto",
+    progress: Progress | None = None,
 ) -> dict[str, Any]:
-    """Run the scan; return ``metrics[gain][name]`` arrays over ``factor``."""
+    """Run the scan; return ``metrics[gain][name]`` arrays over ``factor``, and the scenario.
+
+    ``progress(done, total)`` counts the runs done.
+    """
     sc = load_scenario(base, [f"sim.t_final={t_final}"])
     factor = np.geomspace(0.25, 4.0, n)
     paper = {g: getattr(sc.config.controller, g) for g in GAINS}
@@ -41,7 +50,7 @@ def gain_sensitivity(
         for h in GAINS:
             cols[f"controller.{h}"].append(paper[h] * factor if h == g else np.full(n, paper[h]))
     columns = {k: np.concatenate(v) for k, v in cols.items()}
-    res = simulate_batch(pack(sc, columns), backend=backend)
+    res = simulate_in_chunks(sc, columns, backend=backend, progress=progress)
     metrics = {
         g: {name: res.column(name)[i * n : (i + 1) * n] for name in METRIC_NAMES}
         for i, g in enumerate(GAINS)
@@ -59,17 +68,30 @@ def gain_sensitivity(
         "metric_names": METRIC_NAMES,
         "table": table,
         "base": base,
+        "scenario": sc,
+        "backend": res.backend,
     }
 
 
 def run_study(
-    out: Path, *, quick: bool = False, backend: Backend = "auto", log: Callable[[str], None] = print
+    out: Path,
+    *,
+    quick: bool = False,
+    backend: Backend = "auto",
+    log: Callable[[str], None] = print,
+    progress: Progress | None = None,
 ) -> list[Path]:
-    """``ringnav study gains``: data (CSV) and figure (PNG) into ``out``."""
+    """``ringnav study gains``: data (CSV, units), figure (PNG) and ``study.json``."""
     from ringnav.viz.batch_figures import gains_figure
 
     out.mkdir(parents=True, exist_ok=True)
     n, t_final = (5, 6.0) if quick else (17, 20.0)
     log(f"gains: 4 gains x {n} factors in [1/4, 4], t_final = {t_final} s")
-    data = gain_sensitivity(n=n, t_final=t_final, backend=backend)
-    return [write_csv(out / "gains.csv", data["table"]), gains_figure(data, out)]
+    data = gain_sensitivity(n=n, t_final=t_final, backend=backend, progress=progress)
+    written = write_csv(out / "gains.csv", data["table"])
+    options = {"quick": quick, "n": n, "t_final": t_final, "backend": data["backend"]}
+    scenarios = {data["base"]: data["scenario"].values}
+    written.append(
+        write_record(out, "gains", scenarios=scenarios, tables=written[:1], options=options)
+    )
+    return [*written, gains_figure(data, out)]

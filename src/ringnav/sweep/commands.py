@@ -153,18 +153,20 @@ def configure_study(p: argparse.ArgumentParser) -> None:
 
 def cmd_faults(args: argparse.Namespace) -> int:
     """``ringnav study faults``: the robot replica under each fault at three severities."""
+    from ringnav.progress import echo, progress_bar
     from ringnav.scenarios.loader import load_scenario
     from ringnav.studies.faults import run_fault_study, write_fault_study
 
     base = load_scenario(args.base or "exp6")
     if base["plant.kind"] == "ideal":
         raise ConfigError("--base", f"{args.base!r} has plant.kind = 'ideal'; faults need a robot")
-    log = (lambda s: None) if args.quiet else print
+    log = (lambda s: None) if args.quiet else echo
     # --quick: a smoke version with 8 s runs (faults start at t = 6 s)
     t_final = min(args.t_final, 8.0) if args.quick else args.t_final
-    with checked_out(args.out):
-        rows = run_fault_study(base, t_final=t_final, log=log)
-        paths = write_fault_study(rows, Path(args.out))
+    options = {"base": args.base or "exp6", "t_final": t_final, "quick": args.quick}
+    with checked_out(args.out), progress_bar("faults", unit="runs", enabled=not args.quiet) as bar:
+        rows = run_fault_study(base, t_final=t_final, log=log, progress=bar)
+        paths = write_fault_study(rows, Path(args.out), options=options)
     log(f"wrote {', '.join(str(p) for p in paths)}")
     return 0
 
@@ -212,10 +214,14 @@ def cmd_study(args: argparse.Namespace) -> int:
         return cmd_faults(args)
     if args.name == "fleet":
         return cmd_fleet(args)
+    from ringnav.progress import echo, progress_bar
+
     module = importlib.import_module(f"ringnav.studies.{args.name.replace('-', '_')}")
-    log = (lambda s: None) if args.quiet else print
-    with checked_out(args.out):
-        written = module.run_study(Path(args.out), quick=args.quick, backend=args.backend, log=log)
+    log = (lambda s: None) if args.quiet else echo
+    with checked_out(args.out), progress_bar(args.name, unit="runs", enabled=not args.quiet) as bar:
+        written = module.run_study(
+            Path(args.out), quick=args.quick, backend=args.backend, log=log, progress=bar
+        )
     if not args.quiet:
         print(f"wrote {len(written)} files into {args.out}/")
     return 0
