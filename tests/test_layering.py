@@ -256,6 +256,7 @@ def test_checks_can_fail() -> None:
 #: The layers, bottom up. A package imports only from its own layer or a lower one.
 LAYERS: dict[str, tuple[str, ...]] = {
     "foundations": (
+        "core",
         "errors",
         "limits",
         "progress",
@@ -264,7 +265,6 @@ LAYERS: dict[str, tuple[str, ...]] = {
         "provenance",
         "angles",
         "faults",
-        "tables",
         "elementary",
         "fastmath",
     ),

@@ -8,6 +8,7 @@ from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+from ringnav.core.tables import cell
 from ringnav.drivers.runner import RunResult, check_budget, run, write_outputs
 from ringnav.errors import MissingExtraError
 from ringnav.io.outdir import atomic_path, write_text_atomic
@@ -22,7 +23,6 @@ from ringnav.scenarios.engines import check_engine
 from ringnav.scenarios.loader import Scenario, bundled_names, load_scenario
 from ringnav.studies.circle_phase import PhaseScan, scan_circle_phase
 from ringnav.studies.tables import write_csv
-from ringnav.tables import cell
 from ringnav.units import units_of
 
 Log = Callable[[str], None]

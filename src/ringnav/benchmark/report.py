@@ -17,9 +17,9 @@ import numpy as np
 
 from ringnav.benchmark.metrics import RUN_METRICS
 from ringnav.benchmark.run import BenchmarkResult
+from ringnav.core.tables import cell
 from ringnav.io.outdir import atomic_path, write_text_atomic
 from ringnav.io.timeseries import units_path, write_units
-from ringnav.tables import cell
 from ringnav.units import units_of
 
 #: Summary columns: (column name, metric, statistic, runs used).

@@ -12,7 +12,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from ringnav.tables import cell
+from ringnav.core.tables import cell
 
 if TYPE_CHECKING:  # pragma: no cover
     from ringnav.drivers.runner import RunResult

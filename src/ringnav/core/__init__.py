@@ -1,0 +1,1 @@
+"""Foundations every layer uses: angles, size limits, JSON, table cells, elementary functions."""
