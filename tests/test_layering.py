@@ -264,7 +264,6 @@ LAYERS: dict[str, tuple[str, ...]] = {
         "jsonio",
         "provenance",
         "angles",
-        "faults",
         "elementary",
         "fastmath",
     ),

@@ -152,7 +152,7 @@ def test_base_resolves_relative_to_the_file_that_names_it(
 
 
 def test_faults_section_is_the_faults_record() -> None:
-    from ringnav.faults import Faults
+    from ringnav.core.faults import Faults
 
     assert tuple(SCHEMA["faults"]) == tuple(f.name for f in dataclasses.fields(Faults))
     faults = load_scenario("exp6", ["faults.latency=0.02"]).config.faults

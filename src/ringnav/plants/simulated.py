@@ -4,7 +4,7 @@
 interface the runtime drives. It steps the plant in ticks of the fastest
 sensor's period; at each sensor instant it samples the true state through the
 encoder and IMU models (:mod:`ringnav.sensors`), applies the
-:class:`~ringnav.faults.Faults` (dropouts, latency, bias drift, blackout) and
+:class:`~ringnav.core.faults.Faults` (dropouts, latency, bias drift, blackout) and
 queues the samples for delivery. Actuator faults (dead zone, stalled wheel) and
 floor faults (slip) act on the setpoints and on the plant.
 """
@@ -17,8 +17,8 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
+from ringnav.core.faults import Faults, dead_zone
 from ringnav.errors import ConfigError
-from ringnav.faults import Faults, dead_zone
 from ringnav.plants.physical import Plant, Truth
 from ringnav.plants.robot import DriveGeometry, EncoderSample, ImuSample, SensorBatch
 from ringnav.sensors.encoders import EncoderParams, encoder_counts

@@ -12,9 +12,9 @@ from typing import Any
 
 import numpy as np
 
+from ringnav.core.faults import Faults
 from ringnav.errors import ConfigError, prefixed, renamed
 from ringnav.estimation.covariance import OdometryNoise, odometry_noise
-from ringnav.faults import Faults
 from ringnav.plants.diffdrive import DiffDriveParams
 from ringnav.plants.physical import KinematicPlant, Plant
 from ringnav.plants.robot import DriveGeometry

@@ -1,7 +1,7 @@
 """How the replica copes with the faults a real robot has (``ringnav study faults``).
 
 Runs a robot-replica scenario (``exp6`` by default) once without faults and
-then under each fault of :class:`~ringnav.faults.Faults` at a few severities,
+then under each fault of :class:`~ringnav.core.faults.Faults` at a few severities,
 and reports whether and how well the robot still reaches and holds the ring,
 how far the estimator drifts from ground truth, and whether the runtime's
 watchdog stopped the robot when the estimate went stale.
