@@ -2,7 +2,7 @@ import numpy as np
 from hypothesis import given
 from hypothesis import strategies as st
 
-from ringnav.angles import nearest_turn, wrap
+from ringnav.core.angles import nearest_turn, wrap
 
 angles = st.floats(min_value=-1e6, max_value=1e6, allow_nan=False)
 

@@ -263,7 +263,6 @@ LAYERS: dict[str, tuple[str, ...]] = {
         "units",
         "jsonio",
         "provenance",
-        "angles",
         "elementary",
         "fastmath",
     ),

@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 
 from ringnav import fastmath
-from ringnav.angles import wrap
+from ringnav.core.angles import wrap
 
 __all__ = [
     "SCALAR",

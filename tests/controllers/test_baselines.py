@@ -7,11 +7,11 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from ringnav.angles import wrap
 from ringnav.controllers.base import InputLimits
 from ringnav.controllers.gvf import GuidingVectorFieldController
 from ringnav.controllers.kanayama import KanayamaController
 from ringnav.controllers.pure_pursuit import PurePursuitController
+from ringnav.core.angles import wrap
 from ringnav.errors import ConfigError
 from ringnav.references.base import ReferenceSignals
 from ringnav.references.circle import Circle

@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ringnav.angles import wrap
+from ringnav.core.angles import wrap
 from ringnav.fleet.coordinate import coordinate
 from ringnav.fleet.simulate import simulate_fleet
 from ringnav.plants.unicycle import THETA, unicycle_rhs

@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from ringnav.angles import wrap
+from ringnav.core.angles import wrap
 from ringnav.drivers.runner import RunResult, run
 from ringnav.errors import ConfigError, MissingExtraError
 from ringnav.io.bag import (

@@ -17,8 +17,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ringnav.angles import wrap
 from ringnav.batch import layout as L
+from ringnav.core.angles import wrap
 from ringnav.errors import ConfigError, prefixed
 from ringnav.plants.disturbances import PiecewiseConstantRandom
 from ringnav.references.base import FloatArray

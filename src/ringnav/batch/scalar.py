@@ -281,7 +281,7 @@ RECORD += ("e1", "e2", "e3", "v", "omega", "d1", "d2")
 
 def continued(w, previous):  # type: ignore[no-untyped-def]
     """``w + 2 pi k`` with the integer ``k`` that lands nearest ``previous``
-    (:func:`ringnav.angles.nearest_turn` for one float)."""
+    (:func:`ringnav.core.angles.nearest_turn` for one float)."""
     return w + TWO_PI * float(round((previous - w) / TWO_PI))
 
 

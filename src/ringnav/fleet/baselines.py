@@ -41,8 +41,8 @@ from typing import Any, Literal
 
 import numpy as np
 
-from ringnav.angles import wrap
 from ringnav.controllers.gvf import GuidingVectorFieldController
+from ringnav.core.angles import wrap
 from ringnav.errors import require_choice, require_positive
 from ringnav.fleet.metrics import (
     SPACING_TOLERANCE_DEG,

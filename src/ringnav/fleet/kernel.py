@@ -106,7 +106,7 @@ def round_half_even(x):
 
 
 def turn_nearest(w, p):
-    """``w + 2 pi k`` nearest ``p`` (:func:`ringnav.angles.nearest_turn` of floats)."""
+    """``w + 2 pi k`` nearest ``p`` (:func:`ringnav.core.angles.nearest_turn` of floats)."""
     return w + TWO_PI * round_half_even((p - w) / TWO_PI)
 
 

@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from ringnav.angles import wrap
+from ringnav.core.angles import wrap
 from ringnav.fleet.phase import ring_phase
 from ringnav.fleet.simulate import FleetTrajectory
 from ringnav.metrics import RING_TOLERANCE, compute_metrics

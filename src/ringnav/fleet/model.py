@@ -16,8 +16,8 @@ from typing import Any, Literal
 
 import numpy as np
 
-from ringnav.angles import TWO_PI, nearest_turn, wrap
 from ringnav.controllers.base import Controller, limit_inputs
+from ringnav.core.angles import TWO_PI, nearest_turn, wrap
 from ringnav.errors import ConfigError, require_choice, require_nonnegative, require_positive
 from ringnav.fleet.phase import (
     COUPLINGS,

@@ -17,8 +17,8 @@ from typing import Any
 
 import numpy as np
 
-from ringnav.angles import nearest_turn, wrap
 from ringnav.controllers.errors import E1, E2, E3
+from ringnav.core.angles import nearest_turn, wrap
 from ringnav.errors import ConfigError
 from ringnav.fleet.coordinate import coordinate
 from ringnav.fleet.model import Fleet

@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from ringnav.angles import wrap
+from ringnav.core.angles import wrap
 from ringnav.elementary import clip, sign, sincos
 from ringnav.errors import require_finite, require_nonnegative, require_positive
 from ringnav.references.base import FloatArray, ReferenceSignals

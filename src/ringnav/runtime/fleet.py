@@ -39,8 +39,8 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from ringnav.angles import nearest_turn, wrap
 from ringnav.controllers.errors import E1, E2, E3, body_frame_errors
+from ringnav.core.angles import nearest_turn, wrap
 from ringnav.estimation.odometry import OdometryParams, apply_batch, init_estimate
 from ringnav.fleet.coordinate import coordinate
 from ringnav.fleet.model import Fleet

@@ -41,9 +41,9 @@ from typing import Any
 
 import numpy as np
 
-from ringnav.angles import nearest_turn, wrap
 from ringnav.controllers.base import Controller
 from ringnav.controllers.errors import body_frame_errors
+from ringnav.core.angles import nearest_turn, wrap
 from ringnav.errors import ConfigError, require_positive
 from ringnav.estimation.odometry import OdometryParams, apply_batch, init_estimate
 from ringnav.plants.physical import Truth

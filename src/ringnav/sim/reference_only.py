@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from ringnav.angles import nearest_turn
+from ringnav.core.angles import nearest_turn
 from ringnav.references.base import FloatArray, Reference
 from ringnav.sim.loop import SimConfig
 from ringnav.sim.rk4 import rk4_step

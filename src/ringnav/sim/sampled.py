@@ -21,8 +21,8 @@ from typing import Any
 
 import numpy as np
 
-from ringnav.angles import nearest_turn, wrap
 from ringnav.controllers.errors import E1, E2, E3, body_frame_errors
+from ringnav.core.angles import nearest_turn, wrap
 from ringnav.errors import ConfigError
 from ringnav.fastmath import ARGUMENT_BOUND
 from ringnav.plants.unicycle import THETA, X, Y, unicycle_rhs
