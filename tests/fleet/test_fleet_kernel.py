@@ -3,15 +3,16 @@
 Seeded episodes of the bundled fleets, with the safety filter acting, robots
 joining (their weights ramping in), robots held off the ring for admission and
 released into their slots (``fleet.hold_gap``), all-to-all coupling and both
-disturbance kinds: every recorded signal and every streamed metric agree to tight
-tolerances; the flags of the filter and the join weights are equal. What the
-kernel does not model is refused with one line naming the field.
+disturbance kinds: every recorded signal and every streamed metric agree to
+1e-12; the flags of the filter and the join weights are equal. What the kernel
+does not model is refused with one line naming the field.
 
 The filter's projection can be ill-conditioned (two nearly parallel barrier
-lines: a vertex divides by a small determinant), so rounding differences of
-1e-16 (numpy's matrix products against the kernel's sums) grow where robots
-crowd; the cases are chosen so that they stay below the tolerance, and the
-all-to-all case runs without the filter.
+lines: a vertex divides by a small determinant), so an ulp of difference grows
+where robots crowd. Both engines run one filter (:func:`ringnav.fleet.safety.filter_inputs`)
+and the kernel is bound to the numpy loop's elementary functions
+(:data:`ringnav.fleet.kernel_numba._FLEET_ENV`), so what is left is the order of a
+few sums (1e-13 at most).
 """
 
 from __future__ import annotations
@@ -39,9 +40,9 @@ from ringnav.scenarios.loader import load_scenario
 from ringnav.sim.loop import SimConfig
 
 BACKEND = resolve_backend("auto")  # the compiled kernel when numba is installed
-#: Largest difference allowed per signal (default 1e-6: positions m, heading rad, v_r, lambda).
-#: The inputs are the law's gains times the errors (k3 = 4), through the implicit sign.
-TOLERANCE = {"v": 1e-5, "omega": 1e-5, "v_nom": 1e-5, "filtered": 0.0, "heard": 0.0}
+#: Largest difference allowed per signal (the filter's flags and the join weights: none).
+ATOL = 1e-12
+TOLERANCE = {"filtered": 0.0, "infeasible": 0.0, "heard": 0.0}
 
 MERGE_STARTS = (
     "fleet.starts=[[2.0, 0.0, -1.5708], [0.0, 2.0, 0.0], [-2.0, 0.0, 1.5708], "
@@ -110,7 +111,7 @@ def test_signals_agree(agreement: tuple[str, Any, Any, Any, Any, str]) -> None:
         # the numpy record unwraps the heading, the kernel's is wrapped
         diff = np.angle(np.exp(1j * (ours - ref))) if sig == "theta" else ours - ref
         err = float(np.nanmax(np.abs(diff)))
-        assert err <= TOLERANCE.get(sig, 1e-6), f"{name}: {sig} differs by {err:.3g}"
+        assert err <= TOLERANCE.get(sig, ATOL), f"{name}: {sig} differs by {err:.3g}"
     # What each case is there for actually happens.
     if name == "splay-filter":
         assert np.max(traj.signals["filtered"]) == 1.0  # the filter acts
@@ -134,7 +135,7 @@ def test_metrics_agree(agreement: tuple[str, Any, Any, Any, Any, str]) -> None:
         if math.isnan(b):
             assert math.isnan(a), f"{name}: {key} = {a}, numpy NaN"
         else:
-            assert a == pytest.approx(b, rel=1e-7, abs=1e-7), f"{name}: {key}"
+            assert a == pytest.approx(b, rel=ATOL, abs=ATOL), f"{name}: {key}"
 
 
 def test_batch_of_episodes_is_each_episode() -> None:
@@ -174,8 +175,7 @@ def test_projection_is_the_numpy_filters() -> None:
     """The kernel's projection (its candidates, the bound that rules vertices out, the
     least-violation scan) chooses what :func:`ringnav.fleet.safety.project_polygon`
     chooses, on seeded polygons with nearly parallel lines, far bounds and empty ones."""
-    from ringnav.fleet.kernel import N_FILTER_ROWS, project_rows
-    from ringnav.fleet.safety import project_polygon
+    from ringnav.fleet.safety import N_FILTER_ROWS, project_polygon, project_rows
 
     rng = np.random.default_rng(7)
     box_a = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])
@@ -206,7 +206,7 @@ def test_ringnav_run_takes_the_kernel(monkeypatch: pytest.MonkeyPatch) -> None:
     pytest.importorskip("numba")
     import ringnav.fleet_run as fleet_run
 
-    sc = load_scenario("fleet-merge", ["sim.t_final=2", MERGE_STARTS])
+    sc = load_scenario("fleet-merge", ["sim.t_final=6"])
     slow = fleet_run.run_fleet(sc, engine="numpy")
 
     def never(*args: object, **kwargs: object) -> None:
@@ -219,7 +219,7 @@ def test_ringnav_run_takes_the_kernel(monkeypatch: pytest.MonkeyPatch) -> None:
     np.testing.assert_array_equal(a.t, b.t)
     np.testing.assert_array_equal(a.order, b.order)
     for name in b.signals:
-        tol = TOLERANCE.get(name, 1e-6)
+        tol = TOLERANCE.get(name, ATOL)
         np.testing.assert_allclose(a.signals[name], b.signals[name], rtol=0, atol=tol, err_msg=name)
     assert a.status == b.status
     robots_a, robots_b = fast.metrics.pop("robots"), slow.metrics.pop("robots")
@@ -227,7 +227,7 @@ def test_ringnav_run_takes_the_kernel(monkeypatch: pytest.MonkeyPatch) -> None:
     assert fast.metrics["status"] == slow.metrics["status"] == "ok"
     for key, want in slow.metrics.items():
         if key != "status":
-            assert fast.metrics[key] == pytest.approx(want, rel=1e-7, abs=1e-7, nan_ok=True), key
+            assert fast.metrics[key] == pytest.approx(want, rel=ATOL, abs=ATOL, nan_ok=True), key
     assert len(robots_a) == len(robots_b)
     with pytest.raises(ConfigError, match="engine"):
         fleet_run.run_fleet(sc, engine="kernel")

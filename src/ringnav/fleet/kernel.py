@@ -8,13 +8,12 @@ off the ring, ``fleet.hold_gap``), the references' signals re-timed by
 ``lambda_i`` (:func:`ringnav.fleet.phase.time_scale`), the errors (22), the law
 (26)-(27), the input limits, the CBF filter, then RK4 steps of the N unicycles
 and the N coupled oscillators with the inputs held. The model formulas are the
-single robot's (:mod:`ringnav.batch.closed_loop`'s and the model modules'
-scalar functions); what is the fleet's own is written here once, on floats:
-the consensus of the slots (:func:`consensus_slots`, the scalar form of
-:func:`ringnav.fleet.phase.consensus`), a join weight and the exact 2-D
-projection of the filter (:func:`project_rows`, the scalar form of
-:func:`ringnav.fleet.safety.project_polygon`). The numpy loop stays the
-reference; ``tests/fleet/test_fleet_kernel.py`` checks the kernel against it.
+single robot's (:mod:`ringnav.batch.closed_loop`'s and the model modules' scalar
+functions) and the fleet's: the CBF filter is :func:`ringnav.fleet.safety.filter_inputs`,
+the one the numpy loop runs. What is still written here on floats, next to its numpy
+form: the consensus of the slots (:func:`consensus_slots`, the scalar form of
+:func:`ringnav.fleet.phase.consensus`), a join weight and admission. The numpy loop
+stays the reference; ``tests/fleet/test_fleet_kernel.py`` checks the kernel against it.
 
 The fleet metrics of :func:`ringnav.fleet.metrics.fleet_metrics` are streamed
 sample by sample (:data:`KERNEL_METRICS`); no time series is stored unless a
@@ -24,7 +23,7 @@ filter's rows are built: no input in the box can bring such a pair's barrier
 condition into play (the numpy filter drops the same rows).
 
 Plain Python on numpy arrays; :mod:`ringnav.fleet.kernel_numba` compiles it with
-the scalar elementary functions (:func:`ringnav.elementary.rebind`).
+the numpy loop's own elementary functions (:func:`ringnav.elementary.rebind`).
 """
 
 from __future__ import annotations
@@ -40,7 +39,7 @@ from ringnav.controllers.law import sliding_mode_inputs
 from ringnav.elementary import atan2, hypot, isfinite, sincos, wrap
 from ringnav.fleet.metrics import STREAMED_FLEET_METRICS
 from ringnav.fleet.phase import polar_phase, time_scale
-from ringnav.fleet.safety import FEASIBLE_TOL
+from ringnav.fleet.safety import N_FILTER_ROWS, filter_inputs
 from ringnav.fleet.simulate import FLEET_SIGNALS
 from ringnav.metrics import RING_TOLERANCE
 from ringnav.plants.unicycle import unicycle_field
@@ -67,15 +66,9 @@ APPROACH, HELD, ADMITTED = 0, 1, 2
 # helpers as few arrays as possible: each costs two atomic reference counts a call.
 THETA, W, U = 0, 1, 2
 AHEAD, BEHIND, SLOTS = 0, 1, 2
-# Rows of the filter's scratch: per robot ``fs`` (projection point, sin and cos of the
-# heading) and per constraint ``fr`` (the row ``a``, its bound ``b``, 1.0 for the box's,
-# the distance of ``z_nom`` from its line and ``|b| / |a|``).
-PX, PY, SIN, COS = 0, 1, 2, 3
 # Rows of the per-robot scratch ``rs``: the reference's ring phase, speed (19) and turn
 # rate (21) at the sample (the first RK4 stage's too), and the robot's ring phase.
 REF_PHASE, REF_SPEED, REF_TURN, ROBOT_PHASE = 0, 1, 2, 3
-A_V, A_W, B, HARD, LINE, SCALE = 0, 1, 2, 3, 4, 5
-N_FILTER_ROWS = 6
 
 # Columns of an episode's robot disturbance parameters (amplitude, frequency, phase).
 DA1, DA2, DW1, DW2, DP1, DP2 = range(6)
@@ -245,221 +238,6 @@ def entry_lead(x, y, p):
     return psi - psi0 - mu * t_arrive
 
 
-def project_rows(z0x, z0y, fr, m):
-    """``argmin |z - z0|^2`` subject to ``a_r . z <= b_r``, ``r < m``, exactly; and whether
-    feasible (:func:`ringnav.fleet.safety.project_polygon`: the same candidates, in its
-    order, the same choice). Row ``r`` is ``fr[A_V, r] v + fr[A_W, r] l omega <=
-    fr[B, r]``, ``fr[HARD, r] = 1`` for a row of the input box. A zero row (two robots at
-    one point) is ignored.
-
-    The candidates are ``z0``, then the projections onto each line, then the vertices of
-    pairs of lines in ``triu`` order. A first pass tests a candidate's feasibility only
-    when it is nearer than the best feasible one so far (the choice is the same, the cost
-    far lower); only when no candidate is feasible does a second pass take the one
-    keeping the hard rows with the least largest violation of the others, flagged
-    infeasible. (The candidates are generated in the loop, not by a function handed the
-    rows: each array handed to an inlined function costs two atomic reference counts.)"""
-    if m == 0:
-        return z0x, z0y, True
-    best = INF
-    bx = z0x
-    by = z0y
-    soft_best = INF
-    sx = z0x
-    sy = z0y
-    n_cand = 1 + m + m * (m - 1) // 2
-    # A vertex lies on both its lines, so it is no nearer z0 than either: a bound that
-    # rules a vertex out of the first pass without computing it (see the pair branch).
-    z_abs = abs(z0x) + abs(z0y)
-    for r in range(m):
-        norm = math.sqrt(fr[A_V, r] * fr[A_V, r] + fr[A_W, r] * fr[A_W, r])
-        fr[LINE, r] = abs(fr[A_V, r] * z0x + fr[A_W, r] * z0y - fr[B, r]) / norm
-        fr[SCALE, r] = abs(fr[B, r]) / norm
-    for scan in range(2):
-        if scan == 1 and best < INF:
-            break
-        i = 0
-        j = 0
-        for c in range(n_cand):
-            exists = True
-            zx = z0x
-            zy = z0y
-            if c == 0:
-                pass
-            elif c <= m:
-                r = c - 1
-                nr = fr[A_V, r] * fr[A_V, r] + fr[A_W, r] * fr[A_W, r]
-                if nr == 0.0:
-                    exists = False
-                else:
-                    f = (fr[A_V, r] * z0x + fr[A_W, r] * z0y - fr[B, r]) / nr
-                    zx = z0x - f * fr[A_V, r]
-                    zy = z0y - f * fr[A_W, r]
-            else:
-                if c == m + 1:
-                    i = 0
-                    j = 1
-                else:
-                    j += 1
-                    if j == m:
-                        i += 1
-                        j = i + 1
-                ni = fr[A_V, i] * fr[A_V, i] + fr[A_W, i] * fr[A_W, i]
-                nj = fr[A_V, j] * fr[A_V, j] + fr[A_W, j] * fr[A_W, j]
-                det = fr[A_V, i] * fr[A_W, j] - fr[A_W, i] * fr[A_V, j]
-                if scan == 0 and best < INF and det * det >= 1e-6 * (ni * nj):
-                    # Lines at least 1e-3 rad from parallel: the computed vertex is within
-                    # about 1e-9 (|b_i| / |a_i| + |b_j| / |a_j|) of the true one, and the
-                    # distances to the lines within rounding; with a slack of 1e-8 the
-                    # vertex is provably not nearer than the best so far.
-                    slack = 1e-8 * (z_abs + fr[SCALE, i] + fr[SCALE, j])
-                    lb = max(fr[LINE, i], fr[LINE, j]) - slack
-                    if lb > 0.0 and lb * lb * (1.0 - 1e-12) >= best:
-                        continue
-                if not abs(det) > 1e-12 * math.sqrt(ni * nj):
-                    exists = False
-                else:
-                    zx = (fr[B, i] * fr[A_W, j] - fr[B, j] * fr[A_W, i]) / det
-                    zy = (fr[A_V, i] * fr[B, j] - fr[A_V, j] * fr[B, i]) / det
-            if not exists:
-                continue
-            if scan == 0:
-                d = (zx - z0x) * (zx - z0x) + (zy - z0y) * (zy - z0y)
-                if not d < best:
-                    continue
-                feasible = True
-                for r in range(m):
-                    viol = zx * fr[A_V, r] + zy * fr[A_W, r] - fr[B, r]
-                    if viol - FEASIBLE_TOL * (1.0 + abs(fr[B, r])) > 0.0:
-                        feasible = False
-                        break
-                if feasible:
-                    best = d
-                    bx = zx
-                    by = zy
-            else:
-                hard_ok = True
-                worst = -INF
-                for r in range(m):
-                    viol = zx * fr[A_V, r] + zy * fr[A_W, r] - fr[B, r]
-                    viol = viol - FEASIBLE_TOL * (1.0 + abs(fr[B, r]))
-                    if fr[HARD, r] > 0.5:
-                        if viol > 0.0:
-                            hard_ok = False
-                            break
-                    else:
-                        worst = max(worst, viol)
-                if hard_ok and worst < soft_best:
-                    soft_best = worst
-                    sx = zx
-                    sy = zy
-    if best < INF:
-        return bx, by, True
-    return sx, sy, False
-
-
-def filter_inputs(x, y, th, vn, wn, p, nr, v, om, changed, infeasible, fs, fr):
-    """The CBF filter (:meth:`ringnav.fleet.safety.SafetyFilter.apply`): ``v``, ``om`` and
-    the flags of every robot from the nominal ``vn``, ``wn``; ``fs`` ``(4, N)`` (projection
-    points, sin and cos of the headings) and ``fr`` ``(6, N + 4)`` (the rows of
-    :func:`project_rows`) are scratch.
-
-    A robot whose nominal input keeps every barrier condition and the box keeps it, as
-    the numpy filter decides; a pair is ruled out of that test without its row when
-    ``|z_nom|`` (with a relative slack of 1e-9, far above the rounding of the row's
-    dot product) is below a lower bound of its ``b``. Only the robots the filter changes
-    build their rows."""
-    look, rate, dsafe = p[LOOK], p[RATE], p[SAFE_D]
-    vlim, wlim = p[VLIM], p[WLIM]
-    zw = look * wlim
-    zmax = hypot(vlim, zw) if (vlim > 0.0 and wlim > 0.0) else INF
-    # Pairs farther apart than this cannot constrain an input in the box (numpy: "needed").
-    reach = dsafe + 2.0 * zmax * (1.0 + 1e-9) / rate + 1e-12
-    reach2 = reach * reach
-    for i in range(nr):
-        s, c = sincos(th[i])
-        fs[PX, i] = x[i] + look * c
-        fs[PY, i] = y[i] + look * s
-        fs[SIN, i] = s
-        fs[COS, i] = c
-    for i in range(nr):
-        z0x = vn[i]
-        z0y = look * wn[i]
-        in_box = True
-        if vlim > 0.0:
-            in_box = in_box and z0x <= vlim and -z0x <= vlim
-        if wlim > 0.0:
-            in_box = in_box and z0y <= zw and -z0y <= zw
-        s, c = fs[SIN, i], fs[COS, i]
-        ok = in_box
-        # |a . z0| <= |z0| (1 + 1e-12) for a row a of unit norm (to rounding); b grows with
-        # the distance, whose hypot is at least sqrt(dx^2 + dy^2) (1 - 1e-12).
-        z_hi = math.sqrt(z0x * z0x + z0y * z0y) * (1.0 + 1e-9) + 1e-300
-        if ok:
-            for j in range(nr):
-                if j == i:
-                    continue
-                dx = fs[PX, i] - fs[PX, j]
-                dy = fs[PY, i] - fs[PY, j]
-                dd2 = dx * dx + dy * dy
-                if dd2 > reach2:
-                    continue
-                if z_hi < 0.5 * rate * (math.sqrt(dd2) * (1.0 - 1e-12) - dsafe):
-                    continue
-                dist = hypot(dx, dy)
-                a_v = -(dx * c + dy * s) / dist
-                a_w = -(-dx * s + dy * c) / dist
-                bb = 0.5 * rate * (dist - dsafe)
-                if a_v * z0x + a_w * z0y - bb > 0.0:
-                    ok = False
-                    break
-        infeasible[i] = False
-        if ok:
-            v[i] = vn[i]
-            om[i] = wn[i]
-            changed[i] = False
-            continue
-        changed[i] = True
-        m = 0
-        for j in range(nr):
-            if j == i:
-                continue
-            dx = fs[PX, i] - fs[PX, j]
-            dy = fs[PY, i] - fs[PY, j]
-            if dx * dx + dy * dy > reach2:
-                continue
-            dist = hypot(dx, dy)
-            a_v = -(dx * c + dy * s) / dist
-            a_w = -(-dx * s + dy * c) / dist
-            bb = 0.5 * rate * (dist - dsafe)
-            # |a| is 1 to within 1e-13: a row far from the edge of "needed" is decided
-            # without its hypot.
-            if zmax < INF and a_v == a_v and a_w == a_w and bb <= zmax * (1.0 - 1e-9):
-                needed = True
-            elif zmax < INF and a_v == a_v and a_w == a_w and bb > zmax * (1.0 + 1e-9):
-                needed = False
-            else:
-                needed = hypot(a_v, a_w) * zmax > bb
-            if needed:
-                fr[A_V, m] = a_v
-                fr[A_W, m] = a_w
-                fr[B, m] = bb
-                fr[HARD, m] = 0.0
-                m += 1
-        if vlim > 0.0:
-            fr[A_V, m], fr[A_W, m], fr[B, m], fr[HARD, m] = 1.0, 0.0, vlim, 1.0
-            fr[A_V, m + 1], fr[A_W, m + 1], fr[B, m + 1], fr[HARD, m + 1] = -1.0, 0.0, vlim, 1.0
-            m += 2
-        if wlim > 0.0:
-            fr[A_V, m], fr[A_W, m], fr[B, m], fr[HARD, m] = 0.0, 1.0, zw, 1.0
-            fr[A_V, m + 1], fr[A_W, m + 1], fr[B, m + 1], fr[HARD, m + 1] = 0.0, -1.0, zw, 1.0
-            m += 2
-        zx, zy, feasible = project_rows(z0x, z0y, fr, m)
-        v[i] = zx
-        om[i] = zy / look
-        infeasible[i] = not feasible
-
-
 def admit(sa, sb, psi, delta, order, heard, stage, lead, p, nr):
     """The next admission ``stage``, ``lead`` (robot order; :meth:`ringnav.fleet.model.Fleet.admit`)
     from the slot phases ``psi`` and the weights ``heard``; whether anyone is still not
@@ -549,6 +327,7 @@ def run_episode(
     vlim, wlim = p[VLIM], p[WLIM]
     limited = vlim > 0.0 or wlim > 0.0
     safe = p[SAFE] > 0.5
+    look, rate, dsafe = p[LOOK], p[RATE], p[SAFE_D]
     all_to_all, gain = p[ALL] > 0.5, p[GAIN]
     cmax, vmax, wmax = p[CMAX], p[VMAX], p[WMAX]
     dkind, hold = p[DKIND], p[HOLD]
@@ -693,7 +472,8 @@ def run_episode(
             vn[r] = vv
             wn[r] = ww
         if safe:
-            filter_inputs(x, y, th, vn, wn, p, nr, v, om, changed, infeasible, fs, fr)
+            filter_inputs(x, y, th, vn, wn, look, rate, dsafe, vlim, wlim, v, om, changed,
+                          infeasible, fs, fr)  # fmt: skip
         else:
             for r in range(nr):
                 v[r] = vn[r]

@@ -9,6 +9,7 @@ robots inside it. The binding is the batch member kernel's
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import Any
 
@@ -21,10 +22,37 @@ from ringnav.fleet import kernel
 _SOURCES: set[str] = set()
 
 
+def _libm_sincos(x):  # type: ignore[no-untyped-def]
+    """``(sin x, cos x)`` of the C library, as :func:`numpy.sin` and :func:`numpy.cos`."""
+    return math.sin(x), math.cos(x)
+
+
+def _numpy_wrap(a):  # type: ignore[no-untyped-def]
+    """:func:`ringnav.core.angles.wrap` of a float, ``pi - mod(pi - a, 2 pi)``: Python's float ``%``
+    is numpy's ``mod`` (``fmod``, then the divisor's sign), in numba as in the interpreter."""
+    return math.pi - (math.pi - a) % TWO_PI
+
+
+TWO_PI = 2.0 * math.pi
+
+#: The fleet kernel's binding: the member kernel's, with the numpy fleet loop's own
+#: elementary functions (the C library's sin, cos, atan2 and hypot, numpy's ``mod`` in
+#: ``wrap``). The CBF filter's projection can be ill-conditioned (two nearly parallel
+#: barrier lines), so that an ulp of difference in a sine grows to 1e-6 m within seconds
+#: where robots crowd; with these the kernel computes the numpy loop's numbers.
+_FLEET_ENV = {
+    **batch_numba._MEMBER_ENV,
+    elementary.sin: math.sin,
+    elementary.cos: math.cos,
+    elementary.sincos: batch_numba._inline(_libm_sincos),
+    elementary.atan2: math.atan2,
+    elementary.hypot: math.hypot,
+    elementary.wrap: batch_numba._inline(_numpy_wrap),
+}
+
+
 def _compile(fn: Any, **names: Any) -> Any:
-    return elementary.rebind(
-        fn, batch_numba._MEMBER_ENV, jit=batch_numba._inline, names=names, files=_SOURCES
-    )
+    return elementary.rebind(fn, _FLEET_ENV, jit=batch_numba._inline, names=names, files=_SOURCES)
 
 
 _JIT = batch_numba._JIT

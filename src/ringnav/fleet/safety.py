@@ -24,10 +24,13 @@ input is returned unchanged, as the same array values: the law is the paper's.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
+from ringnav.elementary import hypot, sincos
 from ringnav.errors import ConfigError, require_nonnegative, require_positive
 from ringnav.references.base import FloatArray
 
@@ -75,15 +78,12 @@ class SafetyFilter:
         p = self.points(q)
         diff = p[:, None, :] - p[None, :, :]
         n = q.shape[0]
-        dist = np.hypot(diff[..., 0], diff[..., 1])
-        dist[np.arange(n), np.arange(n)] = 1.0  # the void diagonal
-        c, s = np.cos(q[:, 2]), np.sin(q[:, 2])
-        # -(p_i - p_j)/|p_i - p_j| . R(theta_i) z: the row in z = (v, l omega) coordinates.
-        a_v = -(diff[..., 0] * c[:, None] + diff[..., 1] * s[:, None]) / dist
-        a_w = -(-diff[..., 0] * s[:, None] + diff[..., 1] * c[:, None]) / dist
+        diff[np.arange(n), np.arange(n)] = 1.0  # the void diagonal
+        s, c = sincos(q[:, 2])
+        a_v, a_w, b = barrier_row(
+            diff[..., 0], diff[..., 1], s[:, None], c[:, None], self.rate, self.safe_distance
+        )
         a = np.stack((a_v, a_w), axis=-1)
-        b = 0.5 * self.rate * (dist - self.safe_distance)
-        n = q.shape[0]
         a[np.arange(n), np.arange(n)] = 0.0
         b[np.arange(n), np.arange(n)] = np.inf
         return a, b
@@ -106,40 +106,30 @@ class SafetyFilter:
         A robot whose nominal input keeps every barrier condition and the box gets
         it unchanged. Otherwise the exact projection; if the half-planes and the box
         have no common point (the limits cannot keep the condition), the input in the
-        box that violates the barrier conditions least, flagged infeasible.
+        box that violates the barrier conditions least, flagged infeasible. This is
+        :func:`filter_inputs`, the compiled fleet kernel's filter, run as it is.
         """
         n = q.shape[0]
-        l = self.lookahead
-        z_nom = np.stack((u_nom[:, 0], l * u_nom[:, 1]), axis=-1)
-        a, b = self.constraints(q)
-        box_a, box_b = self.box()
-        slack = np.einsum("ijk,ik->ij", a, z_nom) - b
-        in_box = np.all(z_nom @ box_a.T <= box_b, axis=-1) if box_b.size else np.ones(n, bool)
-        ok = np.all(slack <= 0.0, axis=-1) & in_box
-        u = u_nom.copy()
-        changed = ~ok
-        infeasible = np.zeros(n, dtype=bool)
-        zmax = float(np.hypot(box_b[0], box_b[2])) if box_b.size == 4 else np.inf
-        for i in np.flatnonzero(~ok):
-            keep = np.arange(n) != i
-            rows, rhs = a[i, keep], b[i, keep]
-            # A half-plane that every input in the box satisfies adds nothing.
-            needed = np.hypot(rows[:, 0], rows[:, 1]) * zmax > rhs
-            z, feasible = project_polygon(
-                z_nom[i],
-                np.concatenate((rows[needed], box_a)),
-                np.concatenate((rhs[needed], box_b)),
-                hard=np.concatenate((np.zeros(int(needed.sum()), bool), np.ones(len(box_b), bool))),
-            )
-            u[i, 0], u[i, 1] = z[0], z[1] / l
-            infeasible[i] = not feasible
-        return u, changed, infeasible
+        x, y, th = (np.ascontiguousarray(q[:, k], dtype=np.float64) for k in range(3))
+        vn = np.ascontiguousarray(u_nom[:, 0], dtype=np.float64)
+        wn = np.ascontiguousarray(u_nom[:, 1], dtype=np.float64)
+        v, om = np.empty(n), np.empty(n)
+        changed, infeasible = np.zeros(n, dtype=bool), np.zeros(n, dtype=bool)
+        fs, fr = np.empty((4, n)), np.zeros((N_FILTER_ROWS, n + 4))
+        filter_inputs(
+            x, y, th, vn, wn, self.lookahead, self.rate, self.safe_distance, self.v_limit,
+            self.omega_limit, v, om, changed, infeasible, fs, fr,
+        )  # fmt: skip
+        return np.stack((v, om), axis=-1), changed, infeasible
 
 
 def project_polygon(
     z0: FloatArray, a: FloatArray, b: FloatArray, hard: np.ndarray | None = None
 ) -> tuple[FloatArray, bool]:
     """``argmin |z - z0|^2`` subject to ``a z <= b`` in the plane, exactly; and whether feasible.
+
+    The brute-force form of :func:`project_rows` (every candidate at once), kept as the
+    tests' independent check of it; the filter itself runs :func:`project_rows`.
 
     The minimizer is ``z0``, the projection of ``z0`` onto one constraint line, or
     the intersection of two lines; every candidate is tested and the nearest
@@ -171,3 +161,239 @@ def project_polygon(
         return z[int(np.argmin(d))], True
     soft = np.where(np.all(viol[:, hard] <= 0.0, axis=-1), np.max(viol[:, ~hard], axis=-1), np.inf)
     return z[int(np.argmin(soft))], False
+
+
+# The filter's one source: plain functions on floats and arrays of floats, called as they
+# are by the numpy fleet loop (:meth:`SafetyFilter.apply`) and compiled into the fleet
+# kernel (:mod:`ringnav.fleet.kernel_numba`, with the scalar elementary functions).
+
+INF = math.inf
+# Rows of the filter's scratch: per robot ``fs`` (projection point, sin and cos of the
+# heading) and per constraint ``fr`` (the row ``a``, its bound ``b``, 1.0 for the box's,
+# the distance of ``z_nom`` from its line and ``|b| / |a|``).
+PX, PY, SIN, COS = 0, 1, 2, 3
+A_V, A_W, B, HARD, LINE, SCALE = 0, 1, 2, 3, 4, 5
+N_FILTER_ROWS = 6
+
+
+def barrier_row(dx: Any, dy: Any, s: Any, c: Any, rate: Any, dsafe: Any) -> tuple[Any, Any, Any]:
+    """``(a_v, a_w, b)``: robot ``i``'s half of the barrier condition of the pair ``i, j``,
+    ``a_v v + a_w l omega <= b``, with ``(dx, dy) = p_i - p_j`` its projection points'
+    offset and ``(s, c)`` the sine and cosine of its heading (floats or arrays):
+    ``a = -n_ij . R(theta_i)``, ``b = (gamma / 2) (|p_i - p_j| - D)``."""
+    dist = hypot(dx, dy)
+    a_v = -(dx * c + dy * s) / dist
+    a_w = -(-dx * s + dy * c) / dist
+    return a_v, a_w, 0.5 * rate * (dist - dsafe)
+
+
+def project_rows(z0x: Any, z0y: Any, fr: Any, m: int) -> tuple[Any, Any, bool]:
+    """``argmin |z - z0|^2`` subject to ``a_r . z <= b_r``, ``r < m``, exactly; and whether
+    feasible (:func:`project_polygon`, the tests' brute-force check: the same candidates, in
+    its order, the same choice). Row ``r`` is ``fr[A_V, r] v + fr[A_W, r] l omega <=
+    fr[B, r]``, ``fr[HARD, r] = 1`` for a row of the input box. A zero row (two robots at
+    one point) is ignored.
+
+    The candidates are ``z0``, then the projections onto each line, then the vertices of
+    pairs of lines in ``triu`` order. A first pass tests a candidate's feasibility only
+    when it is nearer than the best feasible one so far (the choice is the same, the cost
+    far lower); only when no candidate is feasible does a second pass take the one
+    keeping the hard rows with the least largest violation of the others, flagged
+    infeasible. (The candidates are generated in the loop, not by a function handed the
+    rows: each array handed to an inlined function costs two atomic reference counts.)"""
+    if m == 0:
+        return z0x, z0y, True
+    best = INF
+    bx = z0x
+    by = z0y
+    soft_best = INF
+    sx = z0x
+    sy = z0y
+    n_cand = 1 + m + m * (m - 1) // 2
+    # A vertex lies on both its lines, so it is no nearer z0 than either: a bound that
+    # rules a vertex out of the first pass without computing it (see the pair branch).
+    z_abs = abs(z0x) + abs(z0y)
+    for r in range(m):
+        norm = math.sqrt(fr[A_V, r] * fr[A_V, r] + fr[A_W, r] * fr[A_W, r])
+        fr[LINE, r] = abs(fr[A_V, r] * z0x + fr[A_W, r] * z0y - fr[B, r]) / norm
+        fr[SCALE, r] = abs(fr[B, r]) / norm
+    for scan in range(2):
+        if scan == 1 and best < INF:
+            break
+        i = 0
+        j = 0
+        for c in range(n_cand):
+            exists = True
+            zx = z0x
+            zy = z0y
+            if c == 0:
+                pass
+            elif c <= m:
+                r = c - 1
+                nr = fr[A_V, r] * fr[A_V, r] + fr[A_W, r] * fr[A_W, r]
+                if nr == 0.0:
+                    exists = False
+                else:
+                    f = (fr[A_V, r] * z0x + fr[A_W, r] * z0y - fr[B, r]) / nr
+                    zx = z0x - f * fr[A_V, r]
+                    zy = z0y - f * fr[A_W, r]
+            else:
+                if c == m + 1:
+                    i = 0
+                    j = 1
+                else:
+                    j += 1
+                    if j == m:
+                        i += 1
+                        j = i + 1
+                ni = fr[A_V, i] * fr[A_V, i] + fr[A_W, i] * fr[A_W, i]
+                nj = fr[A_V, j] * fr[A_V, j] + fr[A_W, j] * fr[A_W, j]
+                det = fr[A_V, i] * fr[A_W, j] - fr[A_W, i] * fr[A_V, j]
+                if scan == 0 and best < INF and det * det >= 1e-6 * (ni * nj):
+                    # Lines at least 1e-3 rad from parallel: the computed vertex is within
+                    # about 1e-9 (|b_i| / |a_i| + |b_j| / |a_j|) of the true one, and the
+                    # distances to the lines within rounding; with a slack of 1e-8 the
+                    # vertex is provably not nearer than the best so far.
+                    slack = 1e-8 * (z_abs + fr[SCALE, i] + fr[SCALE, j])
+                    lb = max(fr[LINE, i], fr[LINE, j]) - slack
+                    if lb > 0.0 and lb * lb * (1.0 - 1e-12) >= best:
+                        continue
+                if not abs(det) > 1e-12 * math.sqrt(ni * nj):
+                    exists = False
+                else:
+                    zx = (fr[B, i] * fr[A_W, j] - fr[B, j] * fr[A_W, i]) / det
+                    zy = (fr[A_V, i] * fr[B, j] - fr[A_V, j] * fr[B, i]) / det
+            if not exists:
+                continue
+            if scan == 0:
+                d = (zx - z0x) * (zx - z0x) + (zy - z0y) * (zy - z0y)
+                if not d < best:
+                    continue
+                feasible = True
+                for r in range(m):
+                    viol = zx * fr[A_V, r] + zy * fr[A_W, r] - fr[B, r]
+                    if viol - FEASIBLE_TOL * (1.0 + abs(fr[B, r])) > 0.0:
+                        feasible = False
+                        break
+                if feasible:
+                    best = d
+                    bx = zx
+                    by = zy
+            else:
+                hard_ok = True
+                worst = -INF
+                for r in range(m):
+                    viol = zx * fr[A_V, r] + zy * fr[A_W, r] - fr[B, r]
+                    viol = viol - FEASIBLE_TOL * (1.0 + abs(fr[B, r]))
+                    if fr[HARD, r] > 0.5:
+                        if viol > 0.0:
+                            hard_ok = False
+                            break
+                    else:
+                        worst = max(worst, viol)
+                if hard_ok and worst < soft_best:
+                    soft_best = worst
+                    sx = zx
+                    sy = zy
+    if best < INF:
+        return bx, by, True
+    return sx, sy, False
+
+
+def filter_inputs(
+    x: Any, y: Any, th: Any, vn: Any, wn: Any, look: Any, rate: Any, dsafe: Any, vlim: Any,
+    wlim: Any, v: Any, om: Any, changed: Any, infeasible: Any, fs: Any, fr: Any,
+) -> None:  # fmt: skip
+    """The CBF filter of robots at ``(x, y, th)`` (arrays ``(N,)``): ``v``, ``om`` and the flags
+    ``changed``, ``infeasible`` of every robot from the nominal ``vn``, ``wn``; ``look`` is
+    ``l``, ``rate`` ``gamma``, ``dsafe`` ``D`` and ``vlim``, ``wlim`` the input box (0: none).
+    ``fs`` ``(4, N)`` (projection points, sin and cos of the headings) and ``fr``
+    ``(N_FILTER_ROWS, N + 4)`` (the rows of :func:`project_rows`) are scratch.
+
+    A robot whose nominal input keeps every barrier condition and the box keeps it, as
+    the numpy filter decides; a pair is ruled out of that test without its row when
+    ``|z_nom|`` (with a relative slack of 1e-9, far above the rounding of the row's
+    dot product) is below a lower bound of its ``b``. Only the robots the filter changes
+    build their rows."""
+    nr = x.shape[0]
+    zw = look * wlim
+    zmax = hypot(vlim, zw) if (vlim > 0.0 and wlim > 0.0) else INF
+    # Pairs farther apart than this cannot constrain an input in the box (numpy: "needed").
+    reach = dsafe + 2.0 * zmax * (1.0 + 1e-9) / rate + 1e-12
+    reach2 = reach * reach
+    for i in range(nr):
+        s, c = sincos(th[i])
+        fs[PX, i] = x[i] + look * c
+        fs[PY, i] = y[i] + look * s
+        fs[SIN, i] = s
+        fs[COS, i] = c
+    for i in range(nr):
+        z0x = vn[i]
+        z0y = look * wn[i]
+        in_box = True
+        if vlim > 0.0:
+            in_box = in_box and z0x <= vlim and -z0x <= vlim
+        if wlim > 0.0:
+            in_box = in_box and z0y <= zw and -z0y <= zw
+        s, c = fs[SIN, i], fs[COS, i]
+        ok = in_box
+        # |a . z0| <= |z0| (1 + 1e-12) for a row a of unit norm (to rounding); b grows with
+        # the distance, whose hypot is at least sqrt(dx^2 + dy^2) (1 - 1e-12).
+        z_hi = math.sqrt(z0x * z0x + z0y * z0y) * (1.0 + 1e-9) + 1e-300
+        if ok:
+            for j in range(nr):
+                if j == i:
+                    continue
+                dx = fs[PX, i] - fs[PX, j]
+                dy = fs[PY, i] - fs[PY, j]
+                dd2 = dx * dx + dy * dy
+                if dd2 > reach2:
+                    continue
+                if z_hi < 0.5 * rate * (math.sqrt(dd2) * (1.0 - 1e-12) - dsafe):
+                    continue
+                a_v, a_w, bb = barrier_row(dx, dy, s, c, rate, dsafe)
+                if a_v * z0x + a_w * z0y - bb > 0.0:
+                    ok = False
+                    break
+        infeasible[i] = False
+        if ok:
+            v[i] = vn[i]
+            om[i] = wn[i]
+            changed[i] = False
+            continue
+        changed[i] = True
+        m = 0
+        for j in range(nr):
+            if j == i:
+                continue
+            dx = fs[PX, i] - fs[PX, j]
+            dy = fs[PY, i] - fs[PY, j]
+            if dx * dx + dy * dy > reach2:
+                continue
+            a_v, a_w, bb = barrier_row(dx, dy, s, c, rate, dsafe)
+            # |a| is 1 to within 1e-13: a row far from the edge of "needed" is decided
+            # without its hypot.
+            if zmax < INF and a_v == a_v and a_w == a_w and bb <= zmax * (1.0 - 1e-9):
+                needed = True
+            elif zmax < INF and a_v == a_v and a_w == a_w and bb > zmax * (1.0 + 1e-9):
+                needed = False
+            else:
+                needed = hypot(a_v, a_w) * zmax > bb
+            if needed:
+                fr[A_V, m] = a_v
+                fr[A_W, m] = a_w
+                fr[B, m] = bb
+                fr[HARD, m] = 0.0
+                m += 1
+        if vlim > 0.0:
+            fr[A_V, m], fr[A_W, m], fr[B, m], fr[HARD, m] = 1.0, 0.0, vlim, 1.0
+            fr[A_V, m + 1], fr[A_W, m + 1], fr[B, m + 1], fr[HARD, m + 1] = -1.0, 0.0, vlim, 1.0
+            m += 2
+        if wlim > 0.0:
+            fr[A_V, m], fr[A_W, m], fr[B, m], fr[HARD, m] = 0.0, 1.0, zw, 1.0
+            fr[A_V, m + 1], fr[A_W, m + 1], fr[B, m + 1], fr[HARD, m + 1] = 0.0, -1.0, zw, 1.0
+            m += 2
+        zx, zy, feasible = project_rows(z0x, z0y, fr, m)
+        v[i] = zx
+        om[i] = zy / look
+        infeasible[i] = not feasible
