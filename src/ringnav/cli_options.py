@@ -431,6 +431,11 @@ PATH_SECONDS = seconds(
     "(60 s at 100 Hz: 6000 poses, 0.5 MB a message)",
 )  # fmt: skip
 ODOM_WAIT = seconds("--odom-wait")
+MAX_CLOCK_DRIFT = number(
+    "--max-clock-drift", 0.0, 0.5, "s/s",
+    why="how fast the odometry's stamps may fall behind this machine's clock before the "
+    "watchdog counts them stale; a larger one lets old data age that much faster unnoticed",
+)  # fmt: skip
 CMD_VEL_TIMEOUT = seconds(
     "--cmd-vel-timeout", 60, why="the wheel watchdog: a longer one drives on a stale command"
 )

@@ -84,11 +84,46 @@ def test_imu_and_commands() -> None:
     imu.angular_velocity.z = math.nan
     assert kind(check_imu(imu)) == "non-finite"
     cmd = M.T["geometry_msgs/msg/TwistStamped"](header=M.header(5 * S, ""), twist=M.twist(1, 2))
-    assert check_command(cmd, "base_link") is None
+    frames = ("", "base_link")
+    assert check_command(cmd, frames) is None
     cmd.header.frame_id = "map"
-    assert kind(check_command(cmd, "base_link")) == "frame"
+    assert kind(check_command(cmd, frames)) == "frame"
+    cmd.header.frame_id = "teleop_twist_joy"  # what teleop_twist_joy stamps
+    assert check_command(cmd, (*frames, "teleop_twist_joy")) is None  # --cmd-vel-frame
     twist = M.twist(math.nan, 0.0)
-    assert kind(check_command(twist, "base_link")) == "non-finite"
+    assert kind(check_command(twist, frames)) == "non-finite"
+
+
+def test_covariances_real_drivers_publish() -> None:
+    """Found by review: an entry near the largest double made the eigenvalue solver raise
+    (the callback, and with it the transport's thread, died); a float32-rounded
+    rank-deficient covariance was dropped as not PSD."""
+    huge = np.zeros(36)
+    huge[1] = huge[6] = 8.988e307  # symmetric, entries past half of DBL_MAX
+    huge[0] = huge[7] = 1.7976931348623157e308
+    assert kind(check_odometry(odom(pose__covariance=huge), "odom", "base_link")) in (
+        None,
+        "covariance",
+    )
+    unknown = np.diag([1e-3, 1e-3, 1.7976931348623157e308, 1e308, 1e308, 1e-2]).ravel()
+    assert check_odometry(odom(pose__covariance=unknown), "odom", "base_link") is None
+    rng = np.random.default_rng(0)
+    for _ in range(200):  # rank 2, computed in float32
+        a = rng.normal(size=(6, 2)).astype(np.float32)
+        c = (a @ a.T).astype(np.float32).astype(np.float64)
+        assert check_odometry(odom(pose__covariance=c.ravel()), "odom", "base_link") is None
+
+
+def test_frames_with_a_leading_slash_and_malformed_messages() -> None:
+    from ringnav.ros2.inputs import guarded
+
+    assert check_odometry(odom(header__frame_id="/odom"), "odom", "base_link") is None
+    assert kind(check_odometry(odom(child_frame_id=""), "odom", "base_link")) == "frame"
+    assert kind(check_odometry(odom(header__stamp__sec=-5), "odom", "base_link")) == "stamp"
+    broken = odom()
+    del broken.pose.pose.position.x  # no such field: a message of another shape
+    why = guarded(lambda: check_odometry(broken, "odom", "base_link"))
+    assert kind(why) == "malformed"
 
 
 def test_counts_report_each_kind_once() -> None:
@@ -175,6 +210,36 @@ def test_one_far_future_stamp_does_not_wedge_the_watchdog() -> None:
     assert f.pose == POSE  # it does not act
     stream(f, 1.0, 2.0, 50, lambda t: round(t * S))
     assert f.age(2.0) < 0.03
+
+
+def test_two_early_stamps_do_not_make_every_later_message_look_old() -> None:
+    """Found by review: two stamps 0.4 s ahead each lowered the floor, so that on-time
+    data looked 0.8 s old for about 600 s."""
+    f = Freshness(TIMEOUT)
+    stream(f, 0.0, 1.0, 50, lambda t: round(t * S))
+    for k in range(2):
+        t = 1.0 + k / 50
+        f.offer(round((t + 0.4) * S), t, POSE)
+    stream(f, 1.04, 2.0, 50, lambda t: round(t * S))
+    assert f.age(2.0) < 0.03
+
+
+def test_a_silence_does_not_excuse_late_data() -> None:
+    """Found by review: after a silence of S, data up to timeout + 5e-4 S old counted as
+    fresh (the floor loosened through the silence)."""
+    f = Freshness(TIMEOUT)
+    stream(f, 0.0, 2.0, 50, lambda t: round(t * S))
+    stream(f, 302.0, 303.0, 50, lambda t: round((t - 0.6) * S))  # 0.6 s late after 300 s
+    assert f.age(303.0) > TIMEOUT
+
+
+def test_a_fast_forward_replay_of_an_old_bag_is_no_new_epoch() -> None:
+    """Found by review: a bag recorded an hour earlier, played at 10x, was taken as a
+    restarted clock (its floor kept falling, so it looked paced)."""
+    f = Freshness(TIMEOUT)
+    stream(f, 0.0, 3.0, 50, lambda t: round((t + 5000.0) * S))
+    stream(f, 4.0, 8.0, 50, lambda t: round((5000.0 - 3600.0 + 10.0 * (t - 4.0)) * S))
+    assert f.age(8.0) > 4.9
 
 
 @pytest.mark.parametrize(("ppm", "fresh"), [(-400, True), (400, True), (-2000, False)])

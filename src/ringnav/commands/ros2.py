@@ -115,6 +115,15 @@ def _configure_node(p: argparse.ArgumentParser) -> None:
         default=10.0,
         help="seconds to wait for the first odometry before giving up (default 10)",
     )
+    p.add_argument(
+        "--max-clock-drift",
+        type=opt.MAX_CLOCK_DRIFT,
+        default=5e-4,
+        metavar="RATE",
+        help="how fast the odometry's stamps may fall behind this machine's clock, s/s "
+        "(default 5e-4, NTP's tolerance; 0.2 for a simulator at real-time factor 0.8); "
+        "docs/ROS2.md, Freshness",
+    )
     p.set_defaults(handler=cmd_ros2)
 
 
@@ -134,6 +143,13 @@ def _configure_robot(p: argparse.ArgumentParser) -> None:
         type=opt.CMD_VEL_TIMEOUT,
         default=0.5,
         help="stop the wheels when the newest command is older, s (default 0.5)",
+    )
+    p.add_argument(
+        "--cmd-vel-frame",
+        action="append",
+        metavar="FRAME",
+        help="also accept TwistStamped commands in this frame (repeatable; the base frame "
+        "and an empty frame always are; teleop_twist_joy stamps 'teleop_twist_joy')",
     )
     p.set_defaults(handler=cmd_ros2_robot)
 
@@ -254,7 +270,9 @@ def cmd_ros2(args: argparse.Namespace) -> int:
         odom_qos=qos,
         odom_wait=args.odom_wait,
         duration=args.duration,
+        max_clock_drift=args.max_clock_drift,
     )
+
     def problem(line: str) -> None:  # a wrong or bad input: said even with --quiet
         print(f"ringnav ros2: {line}", file=sys.stderr, flush=True)
 
@@ -302,7 +320,9 @@ def cmd_ros2_robot(args: argparse.Namespace) -> int:
         cmd_vel_timeout=args.cmd_vel_timeout,
         duration=args.duration,
         qos=_qos(args),
+        cmd_vel_frames=tuple(args.cmd_vel_frame or ()),
     )
+
     def problem(line: str) -> None:  # a wrong or bad input: said even with --quiet
         print(f"ringnav ros2-robot: {line}", file=sys.stderr, flush=True)
 

@@ -38,7 +38,8 @@ from __future__ import annotations
 
 import math
 import threading
-from collections.abc import Callable, Iterable
+from collections import deque
+from collections.abc import Callable, Collection, Iterable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -46,13 +47,15 @@ import numpy as np
 
 #: Largest squared-norm error ``| |q|^2 - 1 |`` of an orientation accepted as a unit quaternion.
 QUATERNION_TOLERANCE = 1e-3
-#: Relative tolerance of the symmetry and positive semi-definiteness of a covariance.
-COVARIANCE_TOLERANCE = 1e-9
+#: Tolerance of the symmetry and positive semi-definiteness of a covariance, relative to
+#: its largest entry: a covariance computed in float32 (eps 1.2e-7, times the size 6)
+#: passes, a negative variance does not.
+COVARIANCE_TOLERANCE = 1e-6
 #: Any used number at or beyond this magnitude counts as non-finite (m, rad, m/s, rad/s):
 #: the same bound the engines' accuracy contract puts on states and inputs.
 MAGNITUDE_BOUND = 1e6
 #: Kinds of dropped messages, in the order the diagnostics list them.
-KINDS = ("non-finite", "quaternion", "covariance", "frame", "stamp")
+KINDS = ("non-finite", "quaternion", "covariance", "frame", "stamp", "malformed")
 
 
 def _finite(values: Iterable[float]) -> bool:
@@ -65,14 +68,22 @@ def _unit(q: Any) -> bool:
 
 
 def _psd(values: Any, n: int) -> bool:
+    """Symmetric positive semi-definite to :data:`COVARIANCE_TOLERANCE` of the largest
+    entry. The matrix is scaled by that entry first, so no value (up to the largest
+    double) overflows on the way."""
     c = np.asarray(values, dtype=np.float64)
     if c.size != n * n or not np.all(np.isfinite(c)):
         return False
-    c = c.reshape(n, n)
-    scale = max(1.0, float(np.max(np.abs(c))))
-    if np.max(np.abs(c - c.T)) > COVARIANCE_TOLERANCE * scale:
+    scale = float(np.max(np.abs(c)))
+    if scale == 0.0:
+        return True
+    c = c.reshape(n, n) / scale
+    if np.max(np.abs(c - c.T)) > COVARIANCE_TOLERANCE:
         return False
-    return bool(np.min(np.linalg.eigvalsh(0.5 * (c + c.T))) >= -COVARIANCE_TOLERANCE * scale)
+    try:
+        return bool(np.min(np.linalg.eigvalsh(0.5 * (c + c.T))) >= -COVARIANCE_TOLERANCE)
+    except np.linalg.LinAlgError:
+        return False
 
 
 def stamp_ns(header: Any) -> int:
@@ -84,8 +95,11 @@ def _stamp_problem(header: Any) -> str | None:
     ns = int(header.stamp.nanosec)
     if not 0 <= ns < 1_000_000_000:
         return f"header.stamp.nanosec = {ns} is outside [0, 1e9)"
-    if stamp_ns(header) == 0:
+    ns_total = stamp_ns(header)
+    if ns_total == 0:
         return "header.stamp is zero (unset), which says nothing about the data's age"
+    if ns_total < 0:
+        return f"header.stamp.sec = {int(header.stamp.sec)} is negative"
     return None
 
 
@@ -104,7 +118,11 @@ class Rejected:
 
 def check_odometry(msg: Any, odom_frame: str, base_frame: str) -> Rejected | None:
     """None when a ``nav_msgs/Odometry`` may act, else why not."""
-    if msg.header.frame_id != odom_frame or msg.child_frame_id != base_frame:
+    # a leading "/" (ROS 1's global frame names) names the same frame
+    if (msg.header.frame_id.removeprefix("/"), msg.child_frame_id.removeprefix("/")) != (
+        odom_frame,
+        base_frame,
+    ):
         return Rejected(
             "frame",
             f"frames {msg.header.frame_id!r} -> {msg.child_frame_id!r}, "
@@ -178,14 +196,18 @@ def check_imu(msg: Any) -> Rejected | None:
     return None
 
 
-def check_command(msg: Any, base_frame: str) -> Rejected | None:
+def check_command(msg: Any, frames: Collection[str]) -> Rejected | None:
     """None when a ``geometry_msgs/Twist`` or ``TwistStamped`` may drive the wheels.
-    A stamped command's frame must be ``base_frame`` or empty (most teleop tools
-    leave it empty); every component must be finite, also those the unicycle
-    ignores (a NaN anywhere is a broken sender)."""
+    A stamped command's frame must be one of ``frames`` (the base frame, empty, and
+    those ``ros2-robot --cmd-vel-frame`` adds: teleop_twist_joy stamps its own);
+    every component must be finite, also those the unicycle ignores (a NaN
+    anywhere is a broken sender)."""
     header = getattr(msg, "header", None)
-    if header is not None and header.frame_id not in ("", base_frame):
-        return Rejected("frame", f"frame {header.frame_id!r}, expected {base_frame!r} or ''")
+    if header is not None and header.frame_id.removeprefix("/") not in frames:
+        allowed = ", ".join(repr(f) for f in sorted(frames))
+        return Rejected(
+            "frame", f"frame {header.frame_id!r}, expected one of {allowed} (--cmd-vel-frame)"
+        )
     twist = getattr(msg, "twist", msg)
     lin, ang = twist.linear, twist.angular
     values = (lin.x, lin.y, lin.z, ang.x, ang.y, ang.z)
@@ -194,6 +216,15 @@ def check_command(msg: Any, base_frame: str) -> Rejected | None:
             "non-finite", f"linear.x = {float(lin.x)!r}, angular.z = {float(ang.z)!r} (or another)"
         )
     return None
+
+
+def guarded(check: Callable[[], Rejected | None]) -> Rejected | None:
+    """``check()``, with any exception it raises (a message of an odd shape) a
+    ``malformed`` rejection: an input callback must never raise into the transport."""
+    try:
+        return check()
+    except Exception as exc:  # whatever a message does, it is dropped
+        return Rejected("malformed", f"{type(exc).__name__}: {exc}")
 
 
 @dataclass
@@ -228,8 +259,18 @@ class InputCounts:
 
 #: Messages a sender's new clock epoch must show, rising and paced, before it counts.
 EPOCH_MESSAGES = 10
-#: How fast the sender's clock may fall behind ours, s/s (NTP's frequency tolerance, 500 ppm).
+#: How fast the sender's clock may fall behind ours by default, s/s (NTP's frequency
+#: tolerance, 500 ppm); ``ringnav ros2 --max-clock-drift`` sets it.
 MAX_CLOCK_DRIFT = 5e-4
+#: Consecutive messages that must arrive faster than the lag floor before it drops:
+#: one or two early stamps (a glitch) do not make every later message look old.
+FLOOR_CONFIRM = 3
+#: The floor loosens by the drift rate at most by this fraction of the timeout between
+#: two messages: a silence does not let old data count as fresh.
+SILENCE_DRIFT = 0.1
+#: A new epoch's lags must stay within this fraction of the timeout of its first lag:
+#: a bag played back faster or slower than real time is no live clock.
+EPOCH_JITTER = 0.2
 
 
 @dataclass
@@ -239,17 +280,22 @@ class _Stream:
     first: int  # the epoch's first stamp, ns
     stamp: int  # newest stamp, ns
     t_recv: float  # receive time of that message, s (our monotonic clock)
-    floor: float  # min over messages of (t_recv - stamp), loosened by MAX_CLOCK_DRIFT
+    floor: float  # the lag floor, s: see Freshness
     t_floor: float  # when the floor was last updated
     t_first: float  # receive time of the epoch's first message
+    first_lag: float  # the first message's t_recv - stamp, s
+    drift: float  # MAX_CLOCK_DRIFT of the Freshness, s/s
+    loosen: float  # the largest loosening between two messages, s
+    recent: deque[float] = field(default_factory=lambda: deque(maxlen=FLOOR_CONFIRM))
     n: int = 1  # messages taken
 
     @classmethod
-    def start(cls, stamp: int, t_recv: float) -> _Stream:
-        return cls(stamp, stamp, t_recv, t_recv - stamp * 1e-9, t_recv, t_recv)
+    def start(cls, stamp: int, t_recv: float, drift: float, loosen: float) -> _Stream:
+        lag = t_recv - stamp * 1e-9
+        return cls(stamp, stamp, t_recv, lag, t_recv, t_recv, lag, drift, loosen, deque([lag]))
 
     def floor_at(self, t: float) -> float:
-        return self.floor + MAX_CLOCK_DRIFT * (t - self.t_floor)
+        return self.floor + min(self.drift * (t - self.t_floor), self.loosen)
 
     def lead(self, stamp: int, t_recv: float) -> float:
         """How far a stamp runs ahead of this epoch's clock, s (> 0: ahead)."""
@@ -257,13 +303,15 @@ class _Stream:
 
     def age(self, now: float) -> float:
         """The newest data's age: the larger of the time since it arrived and its stamp's
-        age measured against the fastest delivery seen (the lag floor)."""
+        age measured against the lag floor."""
         by_stamp = now - self.stamp * 1e-9 - self.floor_at(now)
         return max(now - self.t_recv, by_stamp)
 
     def take(self, stamp: int, t_recv: float) -> None:
         lag = t_recv - stamp * 1e-9
-        self.floor, self.t_floor = min(self.floor_at(t_recv), lag), t_recv
+        self.recent.append(lag)
+        confirmed = max(self.recent) if len(self.recent) == FLOOR_CONFIRM else math.inf
+        self.floor, self.t_floor = min(self.floor_at(t_recv), confirmed), t_recv
         self.stamp, self.t_recv = stamp, t_recv
         self.n += 1
 
@@ -277,21 +325,25 @@ class Freshness:
        driver that republishes an old estimate, or alternates between old ones,
        adds nothing. Its pose is the newest pose.
     2. The newest message's age at time ``now`` (our clock) is the larger of
-       ``now - t_recv`` and ``now - stamp - floor``, where ``floor`` is the
+       ``now - t_recv`` and ``now - stamp - floor``. The ``floor`` is the
        smallest ``t_recv - stamp`` seen (the sender's clock offset plus the
-       fastest delivery), loosened by :data:`MAX_CLOCK_DRIFT` per second so that a
-       sender's slow clock does not stop the robot hours later. A message that
-       arrives late (a backlog after a stall) is as old as its stamp says, even
-       though it just arrived. No clock synchronisation is assumed: only
-       differences of ``t_recv - stamp`` are used.
+       fastest delivery) that :data:`FLOOR_CONFIRM` consecutive messages
+       confirm, loosened by ``max_drift`` per second while messages flow (at most
+       :data:`SILENCE_DRIFT` x ``timeout`` between two messages), so that a
+       sender's slow clock does not stop the robot hours later and a silence
+       does not excuse old data. A message that arrives late (a backlog after a
+       stall) is as old as its stamp says, even though it just arrived. No clock
+       synchronisation is assumed: only differences of ``t_recv - stamp`` are used.
     3. A sender's clock that jumps starts a new epoch: stamps from before the
        epoch's first stamp (a restarted simulation, a clock reset), or running
        ahead of the epoch's clock by more than ``timeout`` (a clock stepped
        forward). Such messages do not act at once: they become the newest data
-       only when :data:`EPOCH_MESSAGES` of them have risen strictly, paced as in
-       2, over at least ``timeout`` of receive time, and the old epoch is stale.
-       A stamp inside the epoch's range that is not its newest is a replay and
-       never starts an epoch, so no sequence of old stamps counts as fresh.
+       only when :data:`EPOCH_MESSAGES` of them have risen strictly, with lags
+       within :data:`EPOCH_JITTER` x ``timeout`` of the first one's (paced like a
+       live clock), over at least ``timeout`` of receive time, and the old epoch
+       is stale. A stamp inside the epoch's range that is not its newest is a
+       replay and never starts an epoch, so no sequence of old stamps counts as
+       fresh.
 
     The watchdog stops the robot while the age exceeds ``timeout`` (the
     scenario's ``runtime.cmd_vel_timeout``). What the rule cannot tell, without
@@ -301,18 +353,23 @@ class Freshness:
     before the epoch began (a bag played back on the robot's topic).
     """
 
-    def __init__(self, timeout: float) -> None:
+    def __init__(self, timeout: float, max_drift: float = MAX_CLOCK_DRIFT) -> None:
         self.timeout = timeout
+        self.drift, self.loosen = max_drift, SILENCE_DRIFT * timeout
+        self.jitter = EPOCH_JITTER * timeout
         self.current: _Stream | None = None
         self.candidate: _Stream | None = None
         self.pose: tuple[float, float, float] | None = None
         self._candidate_pose: tuple[float, float, float] | None = None
 
+    def _start(self, stamp: int, t_recv: float) -> _Stream:
+        return _Stream.start(stamp, t_recv, self.drift, self.loosen)
+
     def offer(self, stamp: int, t_recv: float, pose: tuple[float, float, float]) -> bool:
         """Take a valid message received at ``t_recv``; True if it became the newest."""
         cur = self.current
         if cur is None:
-            self.current = _Stream.start(stamp, t_recv)
+            self.current = self._start(stamp, t_recv)
             self.pose = pose
             return True
         if stamp > cur.stamp and cur.lead(stamp, t_recv) <= self.timeout:
@@ -324,14 +381,12 @@ class Freshness:
             self.candidate = None
             return False
         cand = self.candidate
-        if cand is None or stamp <= cand.stamp or cand.lead(stamp, t_recv) > self.timeout:
-            self.candidate, self._candidate_pose = _Stream.start(stamp, t_recv), pose
+        lag = t_recv - stamp * 1e-9
+        if cand is None or stamp <= cand.stamp or abs(lag - cand.first_lag) > self.jitter:
+            self.candidate, self._candidate_pose = self._start(stamp, t_recv), pose
             return False
         cand.take(stamp, t_recv)
         self._candidate_pose = pose
-        if cand.age(t_recv) > self.timeout:  # not paced like a live clock: start again
-            self.candidate = _Stream.start(stamp, t_recv)
-            return False
         if (
             cand.n >= EPOCH_MESSAGES
             and t_recv - cand.t_first >= self.timeout

@@ -39,10 +39,12 @@ from ringnav.errors import ConfigError, require_positive
 from ringnav.ros2.clock import SYSTEM_CLOCK, Clock
 from ringnav.ros2.contract import DEFAULT_QOS, Qos, check_topic
 from ringnav.ros2.inputs import (
+    MAX_CLOCK_DRIFT,
     Freshness,
     InputCounts,
     check_imu,
     check_odometry,
+    guarded,
     odometry_pose,
     stamp_ns,
 )
@@ -75,6 +77,7 @@ class NodeOptions:
     path_seconds: float = 5.0
     odom_wait: float = 10.0
     duration: float | None = None
+    max_clock_drift: float = MAX_CLOCK_DRIFT
 
     def __post_init__(self) -> None:
         for name in (
@@ -94,6 +97,12 @@ class NodeOptions:
                 raise ConfigError(name, f"must be a frame id like odom (no /), got {value!r}")
         require_positive("path_seconds", self.path_seconds)
         require_positive("odom_wait", self.odom_wait)
+        if not 0.0 <= self.max_clock_drift <= 0.5:
+            raise ConfigError(
+                "max_clock_drift",
+                f"must be a rate in [0, 0.5] s/s (how fast the odometry's clock may fall "
+                f"behind this machine's), got {self.max_clock_drift!r}",
+            )
         if self.duration is not None:
             require_positive("duration", self.duration)
 
@@ -124,6 +133,7 @@ class _Latest:
         self,
         timeout: float,
         *,
+        max_drift: float = MAX_CLOCK_DRIFT,
         odom_frame: str = "odom",
         base_frame: str = "base_link",
         odom_topic: str = "/odom",
@@ -131,7 +141,7 @@ class _Latest:
         counts: InputCounts | None = None,
     ) -> None:
         self.lock = threading.Lock()
-        self.fresh = Freshness(timeout)
+        self.fresh = Freshness(timeout, max_drift)
         self.frames = (odom_frame, base_frame)
         self.topics = (odom_topic, imu_topic)
         self.counts = counts if counts is not None else InputCounts()
@@ -139,7 +149,7 @@ class _Latest:
         self.imu_count = 0
 
     def odom(self, msg: Any, t_recv: float) -> None:
-        why = check_odometry(msg, *self.frames)
+        why = guarded(lambda: check_odometry(msg, *self.frames))
         if why is not None:
             self.counts.drop(self.topics[0], "nav_msgs/msg/Odometry", why)
             return
@@ -149,7 +159,7 @@ class _Latest:
             self.count += 1
 
     def imu(self, msg: Any, t_recv: float) -> None:
-        why = check_imu(msg)
+        why = guarded(lambda: check_imu(msg))
         if why is not None:
             self.counts.drop(self.topics[1], "sensor_msgs/msg/Imu", why)
             return
@@ -207,6 +217,7 @@ class ControllerNode:
         self.inputs = InputCounts(report or (lambda line: None))
         self.latest = _Latest(
             self.config.cmd_vel_timeout,
+            max_drift=options.max_clock_drift,
             odom_frame=options.odom_frame,
             base_frame=options.base_frame,
             odom_topic=options.odom_topic,

@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import math
 import threading
-from collections.abc import Callable
+from collections.abc import Callable, Collection
 from dataclasses import dataclass
 from typing import Any
 
@@ -35,7 +35,7 @@ from ringnav.estimation.odometry import OdometryParams, apply_batch, init_estima
 from ringnav.io.kinematics import STANDARD_GRAVITY
 from ringnav.ros2.clock import SYSTEM_CLOCK, Clock
 from ringnav.ros2.contract import DEFAULT_QOS, SENSOR_QOS, Qos, check_topic
-from ringnav.ros2.inputs import InputCounts, check_command
+from ringnav.ros2.inputs import InputCounts, check_command, guarded
 from ringnav.ros2.transport import Ros2Session, Session
 from ringnav.runtime.limits import DiffDriveLimits, wheel_speeds
 from ringnav.runtime.loop import calibrate_gyro
@@ -66,6 +66,7 @@ class RobotOptions:
     imu_qos: Qos = SENSOR_QOS
     cmd_vel_timeout: float = 0.5
     duration: float | None = None
+    cmd_vel_frames: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         for name in (
@@ -77,8 +78,9 @@ class RobotOptions:
             "truth_topic",
         ):
             check_topic(name, getattr(self, name))
-        for name in ("odom_frame", "base_frame"):
-            value = getattr(self, name)
+        frames = [("odom_frame", self.odom_frame), ("base_frame", self.base_frame)]
+        frames += [("cmd_vel_frames", f) for f in self.cmd_vel_frames]
+        for name, value in frames:
             if not isinstance(value, str) or not value or "/" in value:
                 raise ConfigError(name, f"must be a frame id like odom (no /), got {value!r}")
         require_positive("cmd_vel_timeout", self.cmd_vel_timeout)
@@ -103,11 +105,11 @@ class _Command:
         *,
         topic: str = "/cmd_vel",
         msgtype: str = "geometry_msgs/msg/TwistStamped",
-        base_frame: str = "base_link",
+        frames: Collection[str] = ("", "base_link"),
         counts: InputCounts | None = None,
     ) -> None:
         self.lock = threading.Lock()
-        self.limits, self.topic, self.base_frame = limits, topic, base_frame
+        self.limits, self.topic, self.frames = limits, topic, frozenset(frames)
         self.msgtype = msgtype
         self.counts = counts if counts is not None else InputCounts()
         self.v = self.omega = 0.0
@@ -115,7 +117,7 @@ class _Command:
         self.count = 0
 
     def update(self, msg: Any, t_recv: float) -> None:
-        why = check_command(msg, self.base_frame)
+        why = guarded(lambda: check_command(msg, self.frames))
         if why is not None:
             self.counts.drop(self.topic, self.msgtype, why)
             with self.lock:
@@ -184,7 +186,7 @@ class RobotServer:
             self.config.limits,
             topic=options.cmd_vel_topic,
             msgtype=cmd_type,
-            base_frame=options.base_frame,
+            frames=("", options.base_frame, *options.cmd_vel_frames),
             counts=self.inputs,
         )
         other = "TwistStamped" if not options.cmd_vel_stamped else "Twist"
