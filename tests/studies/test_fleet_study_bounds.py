@@ -64,4 +64,7 @@ def test_each_episode_counts_its_robots_squared(
     monkeypatch.setenv("RINGNAV_MAX_STEPS", "1e6")
     study_spec(episodes=3, sizes=(2, 5))  # 3900 steps x 25
     line = _refused(capsys, tmp_path, "--n", "2,20", "--episodes", "3")
-    assert line.startswith("ringnav: error: fleet.n: = 20 robots: 3900 RK4 steps x 20^2")
+    assert line.startswith(
+        "ringnav: error: --n: 2,20: its largest fleet that fits the ring, fleet.n 20 robots: "
+        "3900 RK4 steps x 20^2"
+    )

@@ -109,6 +109,11 @@ def study_spec(
     try:  # the largest episode, before anything runs: its length is the reference's
         spec.check(spec.scenario())
     except ConfigError as exc:
+        if exc.field == "fleet.n":  # the largest size of --n that fits the ring
+            raise ConfigError(
+                "--n", f"{','.join(map(str, sizes))}: its largest fleet that fits the ring, "
+                f"{exc.field} {exc.detail.removeprefix('= ')}",
+            ) from None  # fmt: skip
         if exc.field != "sim.t_final":
             raise
         raise ConfigError(
