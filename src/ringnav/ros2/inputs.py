@@ -173,18 +173,14 @@ def check_imu(msg: Any) -> Rejected | None:
     problem = _stamp_problem(msg.header)
     if problem is not None:
         return Rejected("stamp", problem)
-    w = msg.angular_velocity
-    if float(msg.angular_velocity_covariance[0]) != -1.0:
-        if not _finite((w.x, w.y, w.z)):
-            return Rejected("non-finite", f"angular_velocity = ({w.x!r}, {w.y!r}, {w.z!r})")
-        if not _psd(msg.angular_velocity_covariance, 3):
-            return Rejected("covariance", "angular_velocity_covariance is not PSD")
-    a = msg.linear_acceleration
-    if float(msg.linear_acceleration_covariance[0]) != -1.0:
-        if not _finite((a.x, a.y, a.z)):
-            return Rejected("non-finite", f"linear_acceleration = ({a.x!r}, {a.y!r}, {a.z!r})")
-        if not _psd(msg.linear_acceleration_covariance, 3):
-            return Rejected("covariance", "linear_acceleration_covariance is not PSD")
+    for name in ("angular_velocity", "linear_acceleration"):
+        v, cov = getattr(msg, name), getattr(msg, f"{name}_covariance")
+        if float(cov[0]) == -1.0:  # absent
+            continue
+        if not _finite((v.x, v.y, v.z)):
+            return Rejected("non-finite", f"{name} = ({v.x!r}, {v.y!r}, {v.z!r})")
+        if not _psd(cov, 3):
+            return Rejected("covariance", f"{name}_covariance is not PSD")
     if float(msg.orientation_covariance[0]) != -1.0:
         q = msg.orientation
         if not _finite((q.x, q.y, q.z, q.w)):
