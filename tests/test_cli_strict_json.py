@@ -16,7 +16,7 @@ from typing import Any
 import pytest
 
 from ringnav.cli import main
-from ringnav.jsonio import loads
+from ringnav.core.jsonio import loads
 from ringnav.provenance import provenance, scenario_hash
 from ringnav.scenarios.loader import load_scenario
 from ringnav.units import unit_of

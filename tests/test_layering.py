@@ -261,7 +261,6 @@ LAYERS: dict[str, tuple[str, ...]] = {
         "limits",
         "progress",
         "units",
-        "jsonio",
         "provenance",
         "elementary",
         "fastmath",

@@ -16,7 +16,7 @@ import pytest
 import ringnav
 from ringnav import provenance as prov
 from ringnav.cli import main
-from ringnav.jsonio import canonical, dumps, loads, strict
+from ringnav.core.jsonio import canonical, dumps, loads, strict
 from ringnav.scenarios.loader import load_scenario
 
 

@@ -18,6 +18,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ringnav.core.jsonio import dumps
 from ringnav.errors import require_choice
 from ringnav.fleet import FLEET_SIGNALS, simulate_fleet
 from ringnav.fleet.batch import simulate_fleet_compiled
@@ -27,7 +28,6 @@ from ringnav.fleet.model import ENTRY_LAPS, ENTRY_MAX_STEP, entry_horizon, entry
 from ringnav.io.outdir import RUN_FILES, locked, staged, write_text_atomic
 from ringnav.io.results import FleetResult
 from ringnav.io.timeseries import write_table
-from ringnav.jsonio import dumps
 from ringnav.limits import RunEstimate, ceil_count, check_agents, check_wait
 from ringnav.progress import Progress
 from ringnav.provenance import provenance

@@ -16,12 +16,12 @@ error.
 The scenario hash is the SHA-256 (hex) of the canonical JSON of the resolved
 scenario: its flat values (``section.key -> value``, every key, defaults and
 descriptive keys included; exactly what ``scenario.json`` holds besides its
-``provenance``), encoded by :func:`ringnav.jsonio.canonical` (sorted keys, no
+``provenance``), encoded by :func:`ringnav.core.jsonio.canonical` (sorted keys, no
 spaces, ASCII, non-finite numbers as ``null``). Two runs with the same hash ran
 the same scenario; it can be recomputed from a ``scenario.json``::
 
     import hashlib, json
-    from ringnav.jsonio import canonical
+    from ringnav.core.jsonio import canonical
     values = json.load(open("scenario.json")); values.pop("provenance")
     hashlib.sha256(canonical(values).encode()).hexdigest()
 
@@ -45,7 +45,7 @@ from typing import Any
 import numpy as np
 
 from ringnav import __version__
-from ringnav.jsonio import canonical
+from ringnav.core.jsonio import canonical
 
 #: Seconds allowed for ``git describe`` before it counts as unavailable.
 GIT_TIMEOUT = 5.0

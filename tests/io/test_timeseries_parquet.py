@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from ringnav.cli import main
+from ringnav.core.jsonio import loads
 from ringnav.drivers.runner import run
 from ringnav.errors import ConfigError
 from ringnav.io.timeseries import (
@@ -18,7 +19,6 @@ from ringnav.io.timeseries import (
     read_timeseries,
     read_timeseries_parquet,
 )
-from ringnav.jsonio import loads
 from ringnav.scenarios.loader import load_scenario
 from ringnav.units import unit_of
 

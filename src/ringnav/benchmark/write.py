@@ -11,8 +11,8 @@ from ringnav.benchmark.methods import METHODS, BenchmarkSetup, Method, replica_s
 from ringnav.benchmark.report import write_tables
 from ringnav.benchmark.run import BenchmarkConfig, BenchmarkResult, Log, run_benchmark
 from ringnav.benchmark.starts import StartSet
+from ringnav.core.jsonio import dumps
 from ringnav.io.outdir import write_text_atomic
-from ringnav.jsonio import dumps
 from ringnav.progress import Progress
 from ringnav.provenance import provenance
 

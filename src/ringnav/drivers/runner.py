@@ -7,6 +7,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from ringnav.core.jsonio import dumps
 from ringnav.errors import ConfigError
 from ringnav.io.outdir import locked, staged, write_text_atomic
 from ringnav.io.results import RunResult
@@ -20,7 +21,6 @@ from ringnav.io.timeseries import (
     write_timeseries_parquet,
     write_units,
 )
-from ringnav.jsonio import dumps
 from ringnav.limits import RunEstimate, check_run
 from ringnav.metrics import compute_metrics, reference_metrics
 from ringnav.progress import Progress

@@ -50,12 +50,12 @@ from typing import TYPE_CHECKING, Any, Final
 
 import numpy as np
 
+from ringnav.core.jsonio import dumps
 from ringnav.errors import ConfigError, require_extra
 from ringnav.estimation.covariance import OdometryNoise, pose_covariance, twist_covariance
 from ringnav.io.kinematics import body_twist, period_mean, specific_force
 from ringnav.io.options import BagOptions
 from ringnav.io.outdir import LOCK_NAME, locked, naming
-from ringnav.jsonio import dumps
 from ringnav.provenance import provenance
 from ringnav.references.base import FloatArray
 from ringnav.references.ring import Ring

@@ -12,9 +12,9 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
+from ringnav.core.jsonio import dumps, loads
 from ringnav.errors import require_extra
 from ringnav.io.outdir import naming
-from ringnav.jsonio import dumps, loads
 from ringnav.units import unit_of
 
 #: Field metadata key of a column's unit.

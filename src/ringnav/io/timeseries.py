@@ -15,9 +15,9 @@ from typing import Any
 
 import numpy as np
 
+from ringnav.core.jsonio import dumps
 from ringnav.errors import ConfigError
 from ringnav.io.outdir import naming, write_text_atomic
-from ringnav.jsonio import dumps
 from ringnav.references.base import FloatArray
 from ringnav.sim.trajectory import SIGNALS, Trajectory
 from ringnav.units import units_of

@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from ringnav.jsonio import strict
+from ringnav.core.jsonio import strict
 from ringnav.references.base import FloatArray
 from ringnav.references.ring import Ring
 from ringnav.sim.trajectory import Trajectory
@@ -139,7 +139,7 @@ def _metrics(traj: Trajectory, ring: Ring) -> dict[str, Any]:
 
 
 def jsonable(metrics: dict[str, Any]) -> dict[str, Any]:
-    """Replace non-finite floats by None so the JSON is standard (:func:`ringnav.jsonio.strict`)."""
+    """Replace non-finite floats by None for standard JSON (:func:`~ringnav.core.jsonio.strict`)."""
     out: dict[str, Any] = strict(metrics)
     return out
 

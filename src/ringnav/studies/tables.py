@@ -18,9 +18,9 @@ from typing import Any
 
 import numpy as np
 
+from ringnav.core.jsonio import dumps
 from ringnav.io.outdir import atomic_path, write_text_atomic
 from ringnav.io.timeseries import units_path, write_units
-from ringnav.jsonio import dumps
 from ringnav.provenance import provenance_of_many
 from ringnav.units import units_of
 
