@@ -47,7 +47,7 @@ def test_v_logs_which_engine_ran(
 
 def test_vv_adds_the_details(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     err = _ringnav(["-vv", "run", *RUN, "--out", str(tmp_path)], capsys)
-    assert "ringnav: DEBUG ringnav.limits: sim.t_final: 0.5 s at sim.dt = 0.001 records" in err
+    assert "ringnav: DEBUG ringnav.core.limits: sim.t_final: 0.5 s at sim.dt = 0.001 records" in err
     assert "ringnav: DEBUG ringnav.io.outdir: staging outputs in" in err
 
 

@@ -5,7 +5,7 @@ metrics, a time series with one row per sample), exits 1 with the same outputs
 when the run diverged (``status = "diverged"``), or exits 2 with one line naming
 what is wrong (3, with the extra to install, where ``exp6`` finds no MuJoCo).
 Never a traceback, never a hang: the work is bounded by the estimate of
-``ringnav.limits`` (the tests lower ``RINGNAV_MAX_STEPS`` and ``RINGNAV_MAX_RUNS``).
+``ringnav.core.limits`` (the tests lower ``RINGNAV_MAX_STEPS`` and ``RINGNAV_MAX_RUNS``).
 
 Covered: ``ringnav run`` of the single-robot and the fleet scenarios with random
 ``--set`` values (``[fleet]`` keys, ``sim.record_every``), ``ringnav sweep`` with

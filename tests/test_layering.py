@@ -258,7 +258,6 @@ LAYERS: dict[str, tuple[str, ...]] = {
     "foundations": (
         "core",
         "errors",
-        "limits",
         "progress",
         "units",
         "provenance",

@@ -8,8 +8,8 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from ringnav import limits
 from ringnav.cli import main
+from ringnav.core import limits
 from ringnav.errors import ConfigError
 from ringnav.plants.disturbances import PiecewiseConstantRandom
 from ringnav.sim.loop import SimConfig

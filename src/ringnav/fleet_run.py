@@ -19,6 +19,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ringnav.core.jsonio import dumps
+from ringnav.core.limits import RunEstimate, ceil_count, check_agents, check_wait
 from ringnav.errors import require_choice
 from ringnav.fleet import FLEET_SIGNALS, simulate_fleet
 from ringnav.fleet.batch import simulate_fleet_compiled
@@ -28,7 +29,6 @@ from ringnav.fleet.model import ENTRY_LAPS, ENTRY_MAX_STEP, entry_horizon, entry
 from ringnav.io.outdir import RUN_FILES, locked, staged, write_text_atomic
 from ringnav.io.results import FleetResult
 from ringnav.io.timeseries import write_table
-from ringnav.limits import RunEstimate, ceil_count, check_agents, check_wait
 from ringnav.progress import Progress
 from ringnav.provenance import provenance
 from ringnav.scenarios.build import build_ring, build_sim
@@ -143,7 +143,7 @@ def check_fleet_budget(
 ) -> RunEstimate:
     """The size estimate of a fleet run, refused above the limits before anything is built.
 
-    Counted (:func:`ringnav.limits.check_agents`): every robot's recorded signals, one
+    Counted (:func:`ringnav.core.limits.check_agents`): every robot's recorded signals, one
     random disturbance table per robot, the pair terms (``N x N`` working arrays of the
     filter, the numpy filter's projection, the metrics' pair distances) and the work
     ``steps x N^2``; then admission (:func:`check_admission`). ``kernel`` counts an

@@ -8,6 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from ringnav.core.jsonio import dumps
+from ringnav.core.limits import RunEstimate, check_run
 from ringnav.errors import ConfigError
 from ringnav.io.outdir import locked, staged, write_text_atomic
 from ringnav.io.results import RunResult
@@ -21,7 +22,6 @@ from ringnav.io.timeseries import (
     write_timeseries_parquet,
     write_units,
 )
-from ringnav.limits import RunEstimate, check_run
 from ringnav.metrics import compute_metrics, reference_metrics
 from ringnav.progress import Progress
 from ringnav.provenance import provenance
@@ -102,7 +102,7 @@ def check_budget(scenario: Scenario) -> RunEstimate:
     """Estimate the run's samples, memory and RK4 steps; refuse it above the limits.
 
     Nothing is allocated: the estimate uses the scenario's numbers only
-    (:mod:`ringnav.limits`, ``RINGNAV_MAX_MEMORY`` and ``RINGNAV_MAX_STEPS``).
+    (:mod:`ringnav.core.limits`, ``RINGNAV_MAX_MEMORY`` and ``RINGNAV_MAX_STEPS``).
     """
     robot = scenario.get("plant.kind", "ideal") != "ideal"
     signals = len(SIGNALS) + (len(RUNTIME_SIGNALS) if robot else 0)

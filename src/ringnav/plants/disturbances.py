@@ -14,9 +14,9 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from ringnav.core.limits import VALUE_BYTES, ceil_count, check_table
 from ringnav.elementary import clip, floor, sin
 from ringnav.errors import ConfigError, require_finite, require_nonnegative, require_positive
-from ringnav.limits import VALUE_BYTES, ceil_count, check_table
 from ringnav.references.base import FloatArray
 
 

@@ -25,10 +25,10 @@ from typing import Any
 
 import numpy as np
 
+from ringnav.core.limits import ceil_count
 from ringnav.errors import ConfigError
 from ringnav.fleet.batch import Backend
 from ringnav.io.outdir import write_text_atomic
-from ringnav.limits import ceil_count
 from ringnav.progress import Progress
 from ringnav.scenarios.loader import load_scenario
 from ringnav.studies.tables import write_csv, write_record
@@ -73,7 +73,7 @@ def study_spec(
 ) -> SweepSpec:
     """The study's sweep: ``fleet.n`` over ``sizes``, ``episodes`` seeded episodes each.
 
-    Refused before anything runs (:mod:`ringnav.limits`): a size listed twice (its
+    Refused before anything runs (:mod:`ringnav.core.limits`): a size listed twice (its
     episodes would be run and counted twice), more runs than ``RINGNAV_MAX_RUNS``
     (``--episodes``), and an episode too large (:meth:`SweepSpec.check`; a slow
     ``reference.mu`` makes its 3 laps long).

@@ -1,4 +1,4 @@
-"""How big a sweep is, counted before anything is built (:mod:`ringnav.limits`)."""
+"""How big a sweep is, counted before anything is built (:mod:`ringnav.core.limits`)."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import math
 from collections.abc import Mapping
 from typing import Any
 
-from ringnav.limits import (
+from ringnav.core.limits import (
     VALUE_BYTES,
     ceil_count,
     check_memory,

@@ -45,8 +45,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ringnav.batch.pack import MEMBER_KEYS
+from ringnav.core.limits import check_runs
 from ringnav.errors import ConfigError
-from ringnav.limits import check_runs
 from ringnav.scenarios.engines import FLEET, RELEVANCE, check_batch, check_engine
 from ringnav.scenarios.loader import Scenario, load_scenario
 from ringnav.scenarios.schema import key_for
@@ -229,7 +229,7 @@ class SweepSpec:
 
         Also refused: a run of more RK4 steps than ``RINGNAV_MAX_STEPS``, and a
         chunk whose random disturbance tables exceed ``RINGNAV_MAX_MEMORY``
-        (:mod:`ringnav.limits`); for fleets, the largest episode and a chunk's episodes
+        (:mod:`ringnav.core.limits`); for fleets, the largest episode and a chunk's episodes
         (:func:`ringnav.sweep.bounds.check_fleet_sweep_budget`).
         """
         columns = self.values()
