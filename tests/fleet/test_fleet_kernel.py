@@ -32,7 +32,7 @@ from ringnav.fleet.batch import (
     resolve_backend,
     simulate_episodes,
 )
-from ringnav.fleet.kernel import HOLD_GAP, RECORD_SIGNALS
+from ringnav.fleet.kernel import RECORD_SIGNALS
 from ringnav.fleet.metrics import fleet_metrics
 from ringnav.scenarios.build import build_sim
 from ringnav.scenarios.build_fleet import build_fleet
@@ -168,7 +168,7 @@ def test_refuses_what_it_does_not_model() -> None:
         record_episode(pack_episode(setup.fleet, setup.q0, setup.s0), build_sim(sc))
     # Admission (fleet.hold_gap) is modelled: the "admission" case checks it agrees.
     held = build_fleet(load_scenario("fleet-50", ["fleet.n=4"]))  # hold_gap = 1 m
-    assert pack_episode(held.fleet, held.q0, held.s0).params[HOLD_GAP] == 1.0
+    assert pack_episode(held.fleet, held.q0, held.s0).params.hold_gap == 1.0
 
 
 def test_projection_is_the_numpy_filters() -> None:

@@ -15,7 +15,7 @@ of the law that differ from those of the filter.
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from typing import Any, Literal
 
 import numpy as np
@@ -43,7 +43,7 @@ EPISODE_METRICS: tuple[str, ...] = K.KERNEL_METRICS
 class Episode:
     """The kernel's inputs for one episode (see :func:`ringnav.fleet.kernel.run_episode`)."""
 
-    params: FloatArray
+    params: np.record
     q0: FloatArray
     s0: FloatArray
     order: np.ndarray
@@ -123,25 +123,20 @@ def pack_episode(fleet: Fleet, q0: FloatArray, s0: FloatArray) -> Episode:
         )  # fmt: skip
     osc, ring = fleet.oscillator, fleet.ring
     dkind, hold, dpar, table, (tstart, tlen) = _disturbance_rows(fleet, n)
-    p = np.zeros(K.N_PARAMS)
-    p[K.MU], p[K.EPS], p[K.RHO] = osc.mu, osc.eps, ring.rho
-    p[K.CX], p[K.CY], p[K.SGN] = ring.cx, ring.cy, ring.sign
-    p[K.VMAX], p[K.WMAX] = fleet.v_max, fleet.omega_max
     g = ctrl.gains
-    p[K.K1], p[K.K2], p[K.K3], p[K.KS] = g.k1, g.k2, g.k3, g.ks
-    p[K.MODE], p[K.PHI] = SIGN_CODES[ctrl.sign], ctrl.phi or 0.0
-    p[K.ALL] = 1.0 if fleet.coupling == "all" else 0.0
-    p[K.GAIN], p[K.CMAX] = fleet.gain, fleet.max_scale
-    p[K.JBAND], p[K.JPHASE], p[K.JTIME] = fleet.join_band, fleet.join_phase, fleet.join_time
-    p[K.RADIUS] = fleet.radius
-    if safety is not None:
-        p[K.SAFE], p[K.SAFE_D] = 1.0, safety.safe_distance
-        p[K.LOOK], p[K.RATE] = safety.lookahead, safety.rate
-    else:
-        p[K.LOOK], p[K.RATE] = 1.0, 1.0  # unused
-    p[K.VLIM], p[K.WLIM] = fleet.v_limit, fleet.omega_limit
-    p[K.DKIND], p[K.HOLD] = dkind, hold
-    p[K.HOLD_GAP] = fleet.hold_gap
+    # Every field of the record named as a field of the Fleet takes its value.
+    shared = {f.name for f in fields(K.EpisodeParams)} & {f.name for f in fields(Fleet)}
+    params = K.EpisodeParams(
+        **{name: float(getattr(fleet, name)) for name in shared},
+        mu=osc.mu, eps=osc.eps, rho=ring.rho, cx=ring.cx, cy=ring.cy, sign=ring.sign,
+        k1=g.k1, k2=g.k2, k3=g.k3, ks=g.ks, sign_mode=SIGN_CODES[ctrl.sign], phi=ctrl.phi or 0.0,
+        all_to_all=1.0 if fleet.coupling == "all" else 0.0,
+        filter_on=0.0 if safety is None else 1.0,
+        safe_distance=0.0 if safety is None else safety.safe_distance,
+        lookahead=1.0 if safety is None else safety.lookahead,  # 1.0: unused
+        rate=1.0 if safety is None else safety.rate, dist_kind=dkind, hold=hold,
+    )  # fmt: skip
+    p = K.param_record(params)
     order, psi0, delta = fleet.slots(s0)
     return Episode(
         params=p, q0=q0, s0=s0, order=np.asarray(order, dtype=np.int64),
@@ -267,7 +262,7 @@ def _stack(group: Sequence[Episode]) -> tuple[Any, ...]:
         tstart.append(e.tstart + offset)
         offset += e.table.shape[0]
     return (
-        np.stack([e.params for e in group]),
+        np.array([e.params for e in group], dtype=K.PARAMS_DTYPE).view(np.recarray),
         np.stack([e.q0 for e in group]),
         np.stack([e.s0 for e in group]),
         np.stack([e.order for e in group]),

@@ -29,6 +29,7 @@ the numpy loop's own elementary functions (:func:`ringnav.elementary.rebind`).
 from __future__ import annotations
 
 import math
+from dataclasses import astuple, dataclass, fields
 
 import numpy as np
 
@@ -51,12 +52,61 @@ NAN = math.nan
 INF = math.inf
 DEG = 180.0 / math.pi
 
-# Columns of an episode's parameter row.
-(
-    MU, EPS, RHO, CX, CY, SGN, VMAX, WMAX, K1, K2, K3, KS, MODE, PHI, ALL, GAIN, CMAX,
-    JBAND, JPHASE, JTIME, RADIUS, SAFE, SAFE_D, LOOK, RATE, VLIM, WLIM, DKIND, HOLD,
-    HOLD_GAP, N_PARAMS,
-) = range(31)  # fmt: skip
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class EpisodeParams:
+    """The numbers of one episode that are not per robot: the kernel's parameter record.
+
+    Its fields are the layout: :data:`PARAMS_DTYPE` is made from them, and the kernel
+    reads each by its name (``p.mu``). Fields named as a field of
+    :class:`~ringnav.fleet.model.Fleet` take that field's value
+    (:func:`ringnav.fleet.batch.pack_episode`); the others are the oscillator's (``mu``,
+    ``eps``), the ring's (``rho``, ``cx``, ``cy``, ``sign``), the law's (gains, the code of
+    its sign mode, ``phi``), the filter's (``filter_on`` 1.0 when on, ``safe_distance``,
+    ``lookahead``, ``rate``), ``all_to_all`` (1.0: the coupling ``all``) and the
+    disturbance's (``dist_kind`` a code of :mod:`ringnav.batch.layout`, ``hold``).
+    """
+
+    mu: float
+    eps: float
+    rho: float
+    cx: float
+    cy: float
+    sign: float
+    v_max: float
+    omega_max: float
+    k1: float
+    k2: float
+    k3: float
+    ks: float
+    sign_mode: float
+    phi: float
+    all_to_all: float
+    gain: float
+    max_scale: float
+    join_band: float
+    join_phase: float
+    join_time: float
+    radius: float
+    filter_on: float
+    safe_distance: float
+    lookahead: float
+    rate: float
+    v_limit: float
+    omega_limit: float
+    dist_kind: float
+    hold: float
+    hold_gap: float
+
+
+#: The parameter record's layout, one float64 a field of :class:`EpisodeParams`.
+PARAMS_DTYPE = np.dtype([(f.name, np.float64) for f in fields(EpisodeParams)])
+
+
+def param_record(params: EpisodeParams) -> np.record:
+    """``params`` as one record of :data:`PARAMS_DTYPE` (its fields read as attributes)."""
+    return np.rec.array([astuple(params)], dtype=PARAMS_DTYPE)[0]
+
 
 #: Admission stages (:data:`ringnav.fleet.model.APPROACH`, ``HOLD``, ``ADMITTED``).
 APPROACH, HELD, ADMITTED = 0, 1, 2
@@ -195,12 +245,12 @@ def consensus_slots(cs, ci, n, all_to_all, gain):
 def _governed_field(x, y, p):
     """``lambda f`` of a reference run alone, governed (``lambda = time_scale(0)``), at
     ``(x, y)`` (the field of :meth:`ringnav.fleet.model.Fleet.entry_lead`)."""
-    mu, eps, rho, sgn = p[MU], p[EPS], p[RHO], p[SGN]
-    rx = x - p[CX]
-    ry = y - p[CY]
+    mu, eps, rho, sgn = p.mu, p.eps, p.rho, p.sign
+    rx = x - p.cx
+    ry = y - p.cy
     fx, fy = vdp_field(rx, ry, mu, eps, rho, sgn)
     omega = vdp_turn_rate(rx, ry, mu, eps, rho, sgn)
-    lam = time_scale(0.0, mu, 0.0, hypot(fx, fy), omega, p[VMAX], p[WMAX])
+    lam = time_scale(0.0, mu, 0.0, hypot(fx, fy), omega, p.v_max, p.omega_max)
     return lam * fx, lam * fy
 
 
@@ -209,11 +259,11 @@ def entry_lead(x, y, p):
     (:meth:`ringnav.fleet.model.Fleet.entry_lead` of one reference: run alone, governed,
     by RK4 until it is within ``join_band rho`` of the ring, at most two laps; its step is
     that of its own distance from the ring, :func:`ringnav.fleet.model.entry_step`)."""
-    mu, rho, cx, cy, sgn = p[MU], p[RHO], p[CX], p[CY], p[SGN]
+    mu, rho, cx, cy, sgn = p.mu, p.rho, p.cx, p.cy, p.sign
     # ringnav.fleet.model.entry_step at the reference's own offset (<= hold_gap).
-    gap = min(p[HOLD_GAP], abs(hypot(x - cx, y - cy) - rho))
-    band = p[JBAND] * rho
-    stiff = p[EPS] * (2.0 * rho * gap + gap * gap) + mu
+    gap = min(p.hold_gap, abs(hypot(x - cx, y - cy) - rho))
+    band = p.join_band * rho
+    stiff = p.eps * (2.0 * rho * gap + gap * gap) + mu
     h = min(0.05, 0.5 / stiff)
     horizon = 2.0 * TWO_PI / mu
     psi0 = polar_phase(x, y, cx, cy, sgn)
@@ -248,10 +298,10 @@ def admit(sa, sb, psi, delta, order, heard, stage, lead, p, nr):
     arrival error ``wrap(e + lead)`` is in ``[-join_phase, 0]``, ``e`` its slot's phase
     error against the circular mean of the heard robots' shifted phases; while nobody is
     heard, one robot at a time is released."""
-    cx, cy, rho = p[CX], p[CY], p[RHO]
+    cx, cy, rho = p.cx, p.cy, p.rho
     waiting = False
     for r in range(nr):
-        if stage[r] == APPROACH and abs(hypot(sa[r] - cx, sb[r] - cy) - rho) <= p[HOLD_GAP]:
+        if stage[r] == APPROACH and abs(hypot(sa[r] - cx, sb[r] - cy) - rho) <= p.hold_gap:
             stage[r] = HELD
             lead[r] = entry_lead(sa[r], sb[r], p)
         if stage[r] == HELD:
@@ -273,7 +323,7 @@ def admit(sa, sb, psi, delta, order, heard, stage, lead, p, nr):
                 r = order[kk]
                 if stage[r] == HELD:
                     arrival = wrap(wrap(psi[kk] + delta[kk] - anchor) + lead[r])
-                    if arrival <= 0.0 and arrival >= -p[JPHASE]:
+                    if arrival <= 0.0 and arrival >= -p.join_phase:
                         stage[r] = ADMITTED
         else:
             silent = False  # an admitted robot not heard yet: the one released before
@@ -321,18 +371,18 @@ def run_episode(
     ``tstart``, ``tlen`` ``(N,)`` the robots' disturbances (``table``: random ones).
     """
     nr = q0.shape[0]
-    cx, cy, sgn = p[CX], p[CY], p[SGN]
-    mu, eps, rho = p[MU], p[EPS], p[RHO]
-    k1, k2, k3, ks, mode, phi = p[K1], p[K2], p[K3], p[KS], p[MODE], p[PHI]
-    vlim, wlim = p[VLIM], p[WLIM]
+    cx, cy, sgn = p.cx, p.cy, p.sign
+    mu, eps, rho = p.mu, p.eps, p.rho
+    k1, k2, k3, ks, mode, phi = p.k1, p.k2, p.k3, p.ks, p.sign_mode, p.phi
+    vlim, wlim = p.v_limit, p.omega_limit
     limited = vlim > 0.0 or wlim > 0.0
-    safe = p[SAFE] > 0.5
-    look, rate, dsafe = p[LOOK], p[RATE], p[SAFE_D]
-    all_to_all, gain = p[ALL] > 0.5, p[GAIN]
-    cmax, vmax, wmax = p[CMAX], p[VMAX], p[WMAX]
-    dkind, hold = p[DKIND], p[HOLD]
-    band = p[JBAND] * rho
-    jtime = p[JTIME]
+    safe = p.filter_on > 0.5
+    look, rate, dsafe = p.lookahead, p.rate, p.safe_distance
+    all_to_all, gain = p.all_to_all > 0.5, p.gain
+    cmax, vmax, wmax = p.max_scale, p.v_max, p.omega_max
+    dkind, hold = p.dist_kind, p.hold
+    band = p.join_band * rho
+    jtime = p.join_time
     h = dt / sub
     recording = rec.shape[0] > 0
     x = q0[:, 0].copy()
@@ -369,7 +419,7 @@ def run_episode(
     prev_vr = np.zeros(nr)
     prev_circ = np.zeros(nr, dtype=np.bool_)
     tol_ring = RING_TOLERANCE * rho
-    gap = p[HOLD_GAP]
+    gap = p.hold_gap
     admitting = False
     for r in range(nr):
         off = abs(hypot(sa[r] - cx, sb[r] - cy) - rho)
@@ -384,7 +434,7 @@ def run_episode(
     final_ref = NAN
     min_dist = INF
     min_d2 = INF
-    contact2 = (2.0 * p[RADIUS]) * (2.0 * p[RADIUS])
+    contact2 = (2.0 * p.radius) * (2.0 * p.radius)
     n_coll = 0
     n_filtered = 0
     n_infeasible = 0
@@ -433,7 +483,7 @@ def run_episode(
             on = abs(hypot(sa[r] - cx, sb[r] - cy) - rho) <= band
             near = True
             if any_heard:
-                near = abs(wrap(psi[kk] + delta[kk] - ref_theta)) <= p[JPHASE]
+                near = abs(wrap(psi[kk] + delta[kk] - ref_theta)) <= p.join_phase
             if on and near:
                 joined[r] = t
                 joins = True
