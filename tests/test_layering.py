@@ -262,7 +262,6 @@ LAYERS: dict[str, tuple[str, ...]] = {
         "units",
         "provenance",
         "elementary",
-        "fastmath",
     ),
     "models": ("references", "sensors", "plants", "controllers"),
     "engines": ("sim", "metrics", "estimation", "batch", "fleet", "runtime"),

@@ -9,7 +9,7 @@ numpy batch kernel call the formulas as they are.
 
 The scalar kernels call copies made by :func:`rebind`, in which these names
 are bound to their scalar counterparts of :data:`SCALAR` (the 1-ulp sin, cos and
-atan2 of :mod:`ringnav.fastmath`, ``min``/``max`` for clip, a conditional
+atan2 of :mod:`ringnav.core.fastmath`, ``min``/``max`` for clip, a conditional
 expression for select) and which numba compiles (``inline="always"``) into
 the member and block kernels. The formula itself is never restated.
 """
@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from ringnav import fastmath
+from ringnav.core import fastmath
 from ringnav.core.angles import wrap
 
 __all__ = [

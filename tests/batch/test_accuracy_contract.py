@@ -1,7 +1,7 @@
 """One accuracy contract for every backend (docs/BATCH.md, Limits).
 
-The compiled kernels' sin/cos (:mod:`ringnav.fastmath`) is accurate only below
-:data:`~ringnav.fastmath.ARGUMENT_BOUND`; every engine marks a run diverged once
+The compiled kernels' sin/cos (:mod:`ringnav.core.fastmath`) is accurate only below
+:data:`~ringnav.core.fastmath.ARGUMENT_BOUND`; every engine marks a run diverged once
 its speed or the heading's reach over a control period, ``|theta| + dt |omega|``,
 leaves that range, so that all backends agree on each member's status, at any gain.
 """
@@ -17,7 +17,7 @@ from hypothesis import strategies as st
 
 from ringnav.batch import STATUS_DIVERGED, STATUS_OK, has_numba, pack_scenarios, simulate_batch
 from ringnav.batch.closed_loop import healthy
-from ringnav.fastmath import ARGUMENT_BOUND, fast_sincos
+from ringnav.core.fastmath import ARGUMENT_BOUND, fast_sincos
 from ringnav.scenarios.build import build_loop, build_sim
 from ringnav.scenarios.loader import load_scenario
 from ringnav.sim.sampled import simulate

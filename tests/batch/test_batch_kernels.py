@@ -14,7 +14,7 @@ from ringnav.batch import layout as L
 from ringnav.batch.block import LANES, block_plan
 from ringnav.batch.scalar import fast_atan2, fast_sincos, fast_wrap
 from ringnav.core.angles import wrap
-from ringnav.fastmath import lanes_atan2
+from ringnav.core.fastmath import lanes_atan2
 from ringnav.scenarios import load_scenario
 
 finite = st.floats(-1e3, 1e3, allow_nan=False, allow_infinity=False)

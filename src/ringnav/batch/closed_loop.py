@@ -21,8 +21,8 @@ from ringnav.batch.layout import DIST_RANDOM, DIST_SINUSOID, SIGN_OBSERVER
 from ringnav.controllers.errors import tracking_errors
 from ringnav.controllers.law import sliding_mode_inputs
 from ringnav.controllers.observer import observer_inputs
+from ringnav.core.fastmath import ARGUMENT_BOUND
 from ringnav.elementary import atan2, hypot, isfinite, wrap
-from ringnav.fastmath import ARGUMENT_BOUND
 from ringnav.plants.disturbances import hold_index, sinusoid
 from ringnav.plants.unicycle import unicycle_field
 from ringnav.references.circle import circle_rate, circle_signals
@@ -180,7 +180,7 @@ def healthy(x: F, y: F, th: F, v: F, om: F, xr: F, yr: F, radius: F, dt: F) -> A
     """Every value finite, robot and reference inside ``radius`` of the origin, and
     ``|v|`` and the heading's reach over the coming period, ``|theta| + dt |omega|``
     (the arguments of sin/cos in its RK4 stages), below
-    :data:`~ringnav.fastmath.ARGUMENT_BOUND`: the accuracy contract of every backend."""
+    :data:`~ringnav.core.fastmath.ARGUMENT_BOUND`: the accuracy contract of every backend."""
     ok = isfinite(x) & isfinite(y) & isfinite(th) & isfinite(v) & isfinite(om)
     ok = ok & isfinite(xr) & isfinite(yr) & (abs(v) < ARGUMENT_BOUND)
     ok = ok & (abs(th) + dt * abs(om) < ARGUMENT_BOUND)

@@ -15,9 +15,10 @@ from typing import Any
 
 import numba
 
-from ringnav import elementary, fastmath
+from ringnav import elementary
 from ringnav.batch import block, scalar
 from ringnav.controllers import law
+from ringnav.core import fastmath
 from ringnav.elementary import SCALAR
 from ringnav.references import registry
 

@@ -72,10 +72,10 @@ from ringnav.batch.layout import (
     WMAX,
 )  # fmt: skip
 from ringnav.controllers.base import limit_inputs
+from ringnav.core.fastmath import fast_atan2 as fast_atan2
+from ringnav.core.fastmath import fast_sincos as fast_sincos
+from ringnav.core.fastmath import fast_wrap as fast_wrap
 from ringnav.elementary import SCALAR, atan2, rebind, sin
-from ringnav.fastmath import fast_atan2 as fast_atan2
-from ringnav.fastmath import fast_sincos as fast_sincos
-from ringnav.fastmath import fast_wrap as fast_wrap
 from ringnav.metrics import RING_TOLERANCE, TRANSIENT_WINDOW
 from ringnav.metrics.stream import finish_metrics, neumaier, peaks, ring_error, unwrap_correction
 

@@ -23,8 +23,8 @@ import numpy as np
 
 from ringnav.controllers.errors import E1, E2, E3, body_frame_errors
 from ringnav.core.angles import nearest_turn, wrap
+from ringnav.core.fastmath import ARGUMENT_BOUND
 from ringnav.errors import ConfigError
-from ringnav.fastmath import ARGUMENT_BOUND
 from ringnav.plants.unicycle import THETA, X, Y, unicycle_rhs
 from ringnav.progress import Progress
 from ringnav.references.base import FloatArray
@@ -198,7 +198,7 @@ def _healthy(
     q: FloatArray, x_r: FloatArray, y_r: FloatArray, u: FloatArray, radius: float, dt: float
 ) -> np.ndarray:
     """As :func:`ringnav.batch.closed_loop.healthy`: finite, inside ``radius``, and
-    ``|v|`` and ``|theta| + dt |omega|`` below :data:`~ringnav.fastmath.ARGUMENT_BOUND`
+    ``|v|`` and ``|theta| + dt |omega|`` below :data:`~ringnav.core.fastmath.ARGUMENT_BOUND`
     (the contract every backend shares; numpy's own sin/cos would be valid beyond it)."""
     finite = np.all(np.isfinite(q), axis=-1) & np.all(np.isfinite(u), axis=-1)
     finite &= np.isfinite(x_r) & np.isfinite(y_r)
