@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 
 from ringnav.controllers.errors import tracking_errors
 from ringnav.controllers.law import SIGN_CODES, sliding_mode_inputs
-from ringnav.elementary import SCALAR, rebind, sin
+from ringnav.core.elementary import SCALAR, rebind, sin
 from ringnav.references.circle import circle_signals
 from ringnav.references.vdp import vdp_signals
 

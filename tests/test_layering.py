@@ -261,7 +261,6 @@ LAYERS: dict[str, tuple[str, ...]] = {
         "progress",
         "units",
         "provenance",
-        "elementary",
     ),
     "models": ("references", "sensors", "plants", "controllers"),
     "engines": ("sim", "metrics", "estimation", "batch", "fleet", "runtime"),

@@ -23,7 +23,7 @@ import numpy as np
 from ringnav.batch import layout as L
 from ringnav.batch.closed_loop import NO_EXIT, control, healthy, rk4_disturbances, rk4_substep
 from ringnav.controllers.law import SIGN_EXPLICIT, SIGN_IMPLICIT
-from ringnav.elementary import atan2, sin, wrap
+from ringnav.core.elementary import atan2, sin, wrap
 from ringnav.metrics import RING_TOLERANCE, TRANSIENT_WINDOW
 from ringnav.metrics.stream import (
     NAN,

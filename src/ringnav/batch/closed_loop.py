@@ -21,8 +21,8 @@ from ringnav.batch.layout import DIST_RANDOM, DIST_SINUSOID, SIGN_OBSERVER
 from ringnav.controllers.errors import tracking_errors
 from ringnav.controllers.law import sliding_mode_inputs
 from ringnav.controllers.observer import observer_inputs
+from ringnav.core.elementary import atan2, hypot, isfinite, wrap
 from ringnav.core.fastmath import ARGUMENT_BOUND
-from ringnav.elementary import atan2, hypot, isfinite, wrap
 from ringnav.plants.disturbances import hold_index, sinusoid
 from ringnav.plants.unicycle import unicycle_field
 from ringnav.references.circle import circle_rate, circle_signals

@@ -15,11 +15,10 @@ from typing import Any
 
 import numba
 
-from ringnav import elementary
 from ringnav.batch import block, scalar
 from ringnav.controllers import law
-from ringnav.core import fastmath
-from ringnav.elementary import SCALAR
+from ringnav.core import elementary, fastmath
+from ringnav.core.elementary import SCALAR
 from ringnav.references import registry
 
 _MAX_THREADS: int = int(getattr(numba.config, "NUMBA_NUM_THREADS"))  # noqa: B009
@@ -32,7 +31,7 @@ def _inline(fn: Any) -> Any:
 
 
 def _scalar_env() -> dict[Any, Any]:
-    """:data:`ringnav.elementary.SCALAR`, each Python function compiled for inlining."""
+    """:data:`ringnav.core.elementary.SCALAR`, each Python function compiled for inlining."""
     env: dict[Any, Any] = {}
     for default, scalar_fn in SCALAR.items():
         if isinstance(scalar_fn, types.FunctionType):

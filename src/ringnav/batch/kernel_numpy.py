@@ -21,7 +21,7 @@ from ringnav.controllers.base import limit_inputs
 from ringnav.controllers.errors import tracking_errors
 from ringnav.controllers.law import sliding_mode_inputs
 from ringnav.controllers.observer import observer_inputs
-from ringnav.elementary import atan2, hypot, sin, wrap
+from ringnav.core.elementary import atan2, hypot, sin, wrap
 from ringnav.metrics import RING_TOLERANCE, TRANSIENT_WINDOW
 from ringnav.metrics.stream import finish_metrics, neumaier, peaks, ring_error, unwrap_correction
 from ringnav.plants.disturbances import hold_index, sinusoid

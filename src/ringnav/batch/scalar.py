@@ -9,7 +9,7 @@ metrics of :func:`ringnav.metrics.compute_metrics` are accumulated sample by
 sample (:mod:`ringnav.metrics.stream`) instead of storing the time series.
 
 It is plain Python. :mod:`ringnav.batch.kernel_numba` compiles a copy in which
-the elementary functions are the scalar ones (:func:`ringnav.elementary.rebind`);
+the elementary functions are the scalar ones (:func:`ringnav.core.elementary.rebind`);
 :func:`run_members_python` runs the same copy through the interpreter (the
 "plain Python loop" of the benchmark).
 """
@@ -72,10 +72,10 @@ from ringnav.batch.layout import (
     WMAX,
 )  # fmt: skip
 from ringnav.controllers.base import limit_inputs
+from ringnav.core.elementary import SCALAR, atan2, rebind, sin
 from ringnav.core.fastmath import fast_atan2 as fast_atan2
 from ringnav.core.fastmath import fast_sincos as fast_sincos
 from ringnav.core.fastmath import fast_wrap as fast_wrap
-from ringnav.elementary import SCALAR, atan2, rebind, sin
 from ringnav.metrics import RING_TOLERANCE, TRANSIENT_WINDOW
 from ringnav.metrics.stream import finish_metrics, neumaier, peaks, ring_error, unwrap_correction
 

@@ -6,7 +6,7 @@ from typing import Any
 
 import numpy as np
 
-from ringnav.elementary import sincos, wrap
+from ringnav.core.elementary import sincos, wrap
 from ringnav.plants.unicycle import THETA, X, Y
 from ringnav.references.base import FloatArray
 

@@ -38,7 +38,7 @@ from ringnav.controllers.sliding_mode import (
     turn_rate_law,
     v_input,
 )
-from ringnav.elementary import clip, select, sign
+from ringnav.core.elementary import clip, select, sign
 from ringnav.errors import ConfigError, require_choice, require_positive
 from ringnav.references.base import FloatArray, ReferenceSignals
 

@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 
 from ringnav.controllers.errors import E1, E2, E3
-from ringnav.elementary import cos, sin
+from ringnav.core.elementary import cos, sin
 from ringnav.errors import require_positive
 from ringnav.references.base import FloatArray
 

@@ -5,7 +5,7 @@ atan2 is Cephes' rational approximation; wrap avoids ``fmod``. They are plain
 Python on floats, with no library call and no data-dependent branch that LLVM
 cannot turn into a select, so that a loop over them vectorizes once numba
 compiles them (about three times faster than the C library's when compiled).
-:mod:`ringnav.elementary` binds them into the model formulas of the compiled
+:mod:`ringnav.core.elementary` binds them into the model formulas of the compiled
 kernels; checked against ``math`` in ``tests/batch/test_batch_kernels.py``.
 """
 

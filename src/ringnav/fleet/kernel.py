@@ -23,7 +23,7 @@ filter's rows are built: no input in the box can bring such a pair's barrier
 condition into play (the numpy filter drops the same rows).
 
 Plain Python on numpy arrays; :mod:`ringnav.fleet.kernel_numba` compiles it with
-the numpy loop's own elementary functions (:func:`ringnav.elementary.rebind`).
+the numpy loop's own elementary functions (:func:`ringnav.core.elementary.rebind`).
 """
 
 from __future__ import annotations
@@ -37,7 +37,7 @@ from ringnav.batch.closed_loop import disturbance
 from ringnav.controllers.base import limit_inputs
 from ringnav.controllers.errors import tracking_errors
 from ringnav.controllers.law import sliding_mode_inputs
-from ringnav.elementary import atan2, hypot, isfinite, sincos, wrap
+from ringnav.core.elementary import atan2, hypot, isfinite, sincos, wrap
 from ringnav.fleet.metrics import STREAMED_FLEET_METRICS
 from ringnav.fleet.phase import polar_phase, time_scale
 from ringnav.fleet.safety import N_FILTER_ROWS, filter_inputs

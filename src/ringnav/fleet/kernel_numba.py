@@ -15,8 +15,8 @@ from typing import Any
 
 import numba
 
-from ringnav import elementary
 from ringnav.batch import kernel_numba as batch_numba
+from ringnav.core import elementary
 from ringnav.fleet import kernel
 
 _SOURCES: set[str] = set()

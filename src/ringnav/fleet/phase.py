@@ -31,7 +31,7 @@ from typing import Any, Literal
 import numpy as np
 
 from ringnav.core.angles import TWO_PI
-from ringnav.elementary import atan2, clip
+from ringnav.core.elementary import atan2, clip
 from ringnav.references.base import FloatArray
 from ringnav.references.governor import governor_scale
 from ringnav.references.ring import Ring

@@ -30,7 +30,7 @@ from typing import Any
 
 import numpy as np
 
-from ringnav.elementary import hypot, sincos
+from ringnav.core.elementary import hypot, sincos
 from ringnav.errors import ConfigError, require_nonnegative, require_positive
 from ringnav.references.base import FloatArray
 

@@ -3,8 +3,8 @@
 :func:`ringnav.metrics.compute_metrics` reads a stored time series; the batch
 kernels store none and accumulate the same metrics as the run advances. Each
 step of that accumulation is one pure function below: plain arithmetic plus
-:mod:`ringnav.elementary`, so the numpy kernel calls them on arrays (one value
-per member) and the compiled kernels on floats (:func:`ringnav.elementary.rebind`).
+:mod:`ringnav.core.elementary`, so the numpy kernel calls them on arrays (one value
+per member) and the compiled kernels on floats (:func:`ringnav.core.elementary.rebind`).
 A kernel only decides *when* to call them (which samples, which members are
 still alive).
 """
@@ -14,7 +14,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from ringnav.elementary import floor, hypot, maximum, select
+from ringnav.core.elementary import floor, hypot, maximum, select
 from ringnav.metrics import METRIC_KEYS, TRANSIENT_WINDOW
 
 #: What :func:`finish_metrics` returns, in order: the metrics of ``metrics.json``

@@ -6,7 +6,7 @@ from typing import Any
 
 import numpy as np
 
-from ringnav.elementary import sincos
+from ringnav.core.elementary import sincos
 from ringnav.references.base import FloatArray
 
 X, Y, THETA = 0, 1, 2

@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 
 from ringnav.core.angles import wrap
-from ringnav.elementary import clip, sign, sincos
+from ringnav.core.elementary import clip, sign, sincos
 from ringnav.errors import require_finite, require_nonnegative, require_positive
 from ringnav.references.base import FloatArray, ReferenceSignals
 from ringnav.references.lanes import LaneChangingVanDerPol

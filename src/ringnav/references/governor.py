@@ -39,7 +39,7 @@ from typing import Any
 
 import numpy as np
 
-from ringnav.elementary import maximum, minimum, select
+from ringnav.core.elementary import maximum, minimum, select
 from ringnav.errors import require_positive
 from ringnav.references.base import FloatArray, ReferenceSignals
 from ringnav.references.ring import Ring
