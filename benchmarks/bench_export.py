@@ -35,7 +35,7 @@ def _version(name: str) -> str:
 
 def mujoco_row(result: RunResult, tmp: Path, repeat: int) -> tuple[str, int, float, int]:
     """The MuJoCo replay GIF's row, or a row saying why it could not be made."""
-    from ringnav.errors import MissingExtraError
+    from ringnav.core.errors import MissingExtraError
     from ringnav.viz.mujoco_replay import RendererUnavailable, animate_mujoco
 
     best = float("inf")

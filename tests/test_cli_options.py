@@ -27,7 +27,7 @@ from ringnav.cli_options import (
     option_table,
     validated,
 )
-from ringnav.errors import ConfigError
+from ringnav.core.errors import ConfigError
 
 DOC = Path(__file__).resolve().parents[1] / "docs" / "RELIABILITY.md"
 #: Options that name a number, a port or an address by their metavar or their name.

@@ -47,7 +47,7 @@ def test_a_second_fleet_run_into_a_folder_being_written_is_refused_before_comput
 def test_a_bag_being_written_is_refused_to_a_second_writer(tmp_path: Path) -> None:
     pytest.importorskip("rosbags")
     fcntl = pytest.importorskip("fcntl")
-    from ringnav.errors import ConfigError
+    from ringnav.core.errors import ConfigError
     from ringnav.io.bag import write_bag
 
     bag = tmp_path / "bags" / "run1"

@@ -30,7 +30,7 @@ from hypothesis import strategies as st
 
 from ringnav import cli_options as opt
 from ringnav.cli import main
-from ringnav.errors import ConfigError
+from ringnav.core.errors import ConfigError
 from ringnav.scenarios.schema import SCHEMA
 
 KEYS = sorted(f"{s}.{k}" for s, keys in SCHEMA.items() for k in keys if s != "paper")

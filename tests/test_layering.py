@@ -165,7 +165,7 @@ def graph() -> dict[str, set[str]]:
 def test_graph_sees_the_package(graph: dict[str, set[str]]) -> None:
     # A sanity check on the parser: known edges are there.
     assert "ringnav.references.vdp" in graph
-    assert "ringnav.errors" in graph["ringnav.references.vdp"]
+    assert "ringnav.core.errors" in graph["ringnav.references.vdp"]
     assert len(graph) > 50
 
 
@@ -207,7 +207,7 @@ def test_ros2_is_a_driver_only_the_cli_loads(graph: dict[str, set[str]]) -> None
     )
     assert not users, "imports ringnav.ros2 (only the CLI may): " + ", ".join(users)
     # the wire contract is plain data: it loads without any optional extra or model
-    assert graph["ringnav.ros2.contract"] <= {"ringnav.errors"}
+    assert graph["ringnav.ros2.contract"] <= {"ringnav.core.errors"}
 
 
 def test_only_the_cli_imports_the_explorer(graph: dict[str, set[str]]) -> None:
@@ -257,7 +257,6 @@ def test_checks_can_fail() -> None:
 LAYERS: dict[str, tuple[str, ...]] = {
     "foundations": (
         "core",
-        "errors",
         "progress",
         "units",
         "provenance",
@@ -426,8 +425,8 @@ def test_package_checks_can_fail() -> None:
         "ringnav.sim.sampled": {"ringnav.batch.single"},
         "ringnav.batch.single": {"ringnav.sim.loop"},
         "ringnav.sim.loop": set(),
-        "ringnav.errors": set(),
-        "ringnav.references.vdp": {"ringnav.errors", "ringnav.scenarios.schema"},
+        "ringnav.core.errors": set(),
+        "ringnav.references.vdp": {"ringnav.core.errors", "ringnav.scenarios.schema"},
         "ringnav.scenarios.schema": set(),
     }
     assert find_cycle(graph) is None

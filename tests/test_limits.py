@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 
 from ringnav.cli import main
 from ringnav.core import limits
-from ringnav.errors import ConfigError
+from ringnav.core.errors import ConfigError
 from ringnav.plants.disturbances import PiecewiseConstantRandom
 from ringnav.sim.loop import SimConfig
 

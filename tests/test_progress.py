@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from ringnav.errors import ConfigError
+from ringnav.core.errors import ConfigError
 from ringnav.progress import INTERVAL, progress_bar
 
 SWEEP = """

@@ -16,7 +16,7 @@ The package follows the structure of the paper it implements:
 
 import logging
 
-from ringnav.errors import ConfigError
+from ringnav.core.errors import ConfigError
 
 # The library logs (``logging.getLogger(__name__)``) but never configures logging:
 # without a handler of the application's, nothing is printed (``ringnav -v`` adds one).

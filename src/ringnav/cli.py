@@ -22,7 +22,7 @@ from typing import Any, TextIO
 from ringnav import __version__
 from ringnav import cli_options as opt
 from ringnav.cli_help import document
-from ringnav.errors import ConfigError, MissingExtraError, require_extra
+from ringnav.core.errors import ConfigError, MissingExtraError, require_extra
 
 EXIT_USAGE = 2
 #: A requested feature needs an optional extra that is not installed (docs/RELIABILITY.md).

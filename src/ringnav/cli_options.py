@@ -8,7 +8,7 @@ option, the value and the allowed range with its unit
 (``--fps: 1e+308 is out of range; must be a number of frames per second in
 [0.01, 100]``), exit 2. argparse would turn a ``ValueError`` into its own usage
 message, so the validators raise :class:`Refused`, which carries the
-:class:`~ringnav.errors.ConfigError` past argparse to :func:`ringnav.cli.main`.
+:class:`~ringnav.core.errors.ConfigError` past argparse to :func:`ringnav.cli.main`.
 
 :func:`option_table` lists every validated option of a parser with its unit and
 range: the "Command-line options" table of docs/RELIABILITY.md.
@@ -22,7 +22,7 @@ import math
 import re
 from dataclasses import dataclass
 
-from ringnav.errors import ConfigError
+from ringnav.core.errors import ConfigError
 
 #: Longest time an option may ask to run, wait or draw, s (about 32 years): keeps
 #: ``round(duration / dt)`` a finite count and every wait below threading.TIMEOUT_MAX.

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ringnav.errors import ConfigError
+from ringnav.core.errors import ConfigError
 from ringnav.fleet_run import run_fleet
 from ringnav.references.base import FloatArray
 from ringnav.scenarios.loader import Scenario, load_scenario

@@ -18,9 +18,9 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ringnav.core.errors import require_choice
 from ringnav.core.jsonio import dumps
 from ringnav.core.limits import RunEstimate, ceil_count, check_agents, check_wait
-from ringnav.errors import require_choice
 from ringnav.fleet import FLEET_SIGNALS, simulate_fleet
 from ringnav.fleet.batch import simulate_fleet_compiled
 from ringnav.fleet.metrics import fleet_metrics as compute_fleet_metrics

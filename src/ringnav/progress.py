@@ -26,7 +26,7 @@ from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from typing import Any, TextIO
 
-from ringnav.errors import ConfigError
+from ringnav.core.errors import ConfigError
 
 #: ``progress(done, total)``: ``done`` of ``total`` units finished.
 Progress = Callable[[int, int], None]

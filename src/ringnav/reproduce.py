@@ -8,10 +8,10 @@ from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+from ringnav.core.errors import MissingExtraError
 from ringnav.core.jsonio import dumps
 from ringnav.core.tables import cell
 from ringnav.drivers.runner import RunResult, check_budget, run, write_outputs
-from ringnav.errors import MissingExtraError
 from ringnav.io.outdir import atomic_path, write_text_atomic
 from ringnav.progress import Progress
 from ringnav.provenance import markdown, provenance_of_many

@@ -20,8 +20,8 @@ from ringnav.batch import (
     simulate_batch,
 )
 from ringnav.batch import layout as L
+from ringnav.core.errors import ConfigError
 from ringnav.drivers.runner import RunResult, run
-from ringnav.errors import ConfigError
 from ringnav.scenarios import load_scenario
 
 BACKENDS = [

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from ringnav.batch.single import simulate_single
+from ringnav.core.errors import ConfigError
 from ringnav.drivers.runner import check_budget, run, write_outputs
-from ringnav.errors import ConfigError
 from ringnav.metrics import METRIC_KEYS, compute_metrics
 from ringnav.scenarios.build import build_loop, build_sim
 from ringnav.scenarios.engines import check_engine

@@ -16,7 +16,7 @@ import pytest
 
 from ringnav.batch.single import simulate_single
 from ringnav.controllers.base import InputLimits
-from ringnav.errors import ConfigError
+from ringnav.core.errors import ConfigError
 from ringnav.scenarios.build import build_loop, build_sim
 from ringnav.scenarios.loader import load_scenario
 from ringnav.sim.sampled import simulate

@@ -26,7 +26,7 @@ from ringnav.benchmark.metrics import run_metrics, saturated
 from ringnav.benchmark.scenario import benchmark_inputs, benchmark_scenario
 from ringnav.cli import main
 from ringnav.controllers.base import InputLimits
-from ringnav.errors import ConfigError
+from ringnav.core.errors import ConfigError
 from ringnav.plants.disturbances import PiecewiseConstantRandom
 from ringnav.provenance import scenario_hash
 from ringnav.references.ring import Ring

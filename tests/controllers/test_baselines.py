@@ -12,7 +12,7 @@ from ringnav.controllers.gvf import GuidingVectorFieldController
 from ringnav.controllers.kanayama import KanayamaController
 from ringnav.controllers.pure_pursuit import PurePursuitController
 from ringnav.core.angles import wrap
-from ringnav.errors import ConfigError
+from ringnav.core.errors import ConfigError
 from ringnav.references.base import ReferenceSignals
 from ringnav.references.circle import Circle
 from ringnav.references.governor import GovernedVanDerPol

@@ -11,7 +11,7 @@ import pytest
 from ringnav.controllers.law import SlidingModeController
 from ringnav.controllers.observer import ImplicitWithObserver
 from ringnav.controllers.sliding_mode import SlidingModeGains
-from ringnav.errors import ConfigError
+from ringnav.core.errors import ConfigError
 from ringnav.references.base import ReferenceSignals
 from ringnav.scenarios.build import build_loop, build_sim
 from ringnav.scenarios.loader import load_scenario

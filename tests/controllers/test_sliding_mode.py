@@ -12,7 +12,7 @@ from ringnav.controllers import (
     lyapunov_rate,
     residual_set_excess,
 )
-from ringnav.errors import ConfigError
+from ringnav.core.errors import ConfigError
 from ringnav.references import ReferenceSignals
 
 GAINS = SlidingModeGains(k1=0.8, k2=2.0, k3=12.5, ks=2.5)

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from ringnav.batch import pack
-from ringnav.errors import ConfigError
+from ringnav.core.errors import ConfigError
 from ringnav.references import Circle, Ring
 from ringnav.references.registry import REFERENCE_KINDS, reference_kind
 from ringnav.scenarios import load_scenario

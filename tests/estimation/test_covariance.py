@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from ringnav.errors import ConfigError
+from ringnav.core.errors import ConfigError
 from ringnav.estimation.covariance import (
     OdometryNoise,
     odometry_noise,

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from ringnav.cli import main
-from ringnav.errors import ConfigError
+from ringnav.core.errors import ConfigError
 from ringnav.explore.model import (
     CONTROL_KEYS,
     Explorer,

@@ -86,7 +86,7 @@ def test_overlays_are_computed_off_the_callback_and_drawn(page: Any, monkeypatch
 
 def test_user_values_reach_the_page_as_text(page: Any) -> None:
     """Every Div that can quote a typed value shows text, never HTML."""
-    from ringnav.errors import ConfigError
+    from ringnav.core.errors import ConfigError
 
     payload = "<img src=x onerror=alert(1)>"
     page.inputs["controller.k1"].value = payload

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from ringnav.cli import main
-from ringnav.errors import ConfigError
+from ringnav.core.errors import ConfigError
 from ringnav.io.bag import topic_name, write_fleet_bag
 from ringnav.io.options import DEFAULT_START_NS
 

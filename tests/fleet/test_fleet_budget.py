@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from ringnav.cli import main
+from ringnav.core.errors import ConfigError
 from ringnav.core.limits import check_agents, check_run
-from ringnav.errors import ConfigError
 from ringnav.fleet.model import ENTRY_MAX_STEP, entry_step
 from ringnav.fleet_run import check_fleet_budget, run_fleet
 from ringnav.scenarios.build_fleet import build_fleet

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from ringnav.errors import ConfigError
+from ringnav.core.errors import ConfigError
 from ringnav.fleet_entry import ENTRY_RADIUS, entry_check, entry_starts, merge_bound
 from ringnav.scenarios.loader import load_scenario
 

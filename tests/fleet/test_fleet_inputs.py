@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from ringnav.cli import main
-from ringnav.errors import ConfigError
+from ringnav.core.errors import ConfigError
 from ringnav.fleet_run import run_fleet
 from ringnav.scenarios.loader import load_scenario
 

@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from ringnav.errors import ConfigError
+from ringnav.core.errors import ConfigError
 from ringnav.fleet import simulate_fleet
 from ringnav.fleet.batch import (
     EPISODE_METRICS,

@@ -13,7 +13,7 @@ import xml.etree.ElementTree as ET
 import numpy as np
 import pytest
 
-from ringnav.errors import ConfigError
+from ringnav.core.errors import ConfigError
 from ringnav.fleet.metrics import fleet_series
 from ringnav.fleet_run import run_fleet
 from ringnav.plants.diffdrive import DiffDriveParams, mjcf

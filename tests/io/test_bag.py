@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 from ringnav.core.angles import wrap
+from ringnav.core.errors import ConfigError, MissingExtraError
 from ringnav.drivers.runner import RunResult, run
-from ringnav.errors import ConfigError, MissingExtraError
 from ringnav.io.bag import (
     BagOptions,
     publish_stride,

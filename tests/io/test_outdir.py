@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from ringnav.errors import ConfigError
+from ringnav.core.errors import ConfigError
 from ringnav.io.outdir import (
     LOCK_NAME,
     atomic_path,

@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 from ringnav.cli import main
+from ringnav.core.errors import ConfigError
 from ringnav.core.jsonio import loads
 from ringnav.drivers.runner import run
-from ringnav.errors import ConfigError
 from ringnav.io.timeseries import (
     find_timeseries,
     parse_formats,

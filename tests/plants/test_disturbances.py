@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from ringnav.errors import ConfigError
+from ringnav.core.errors import ConfigError
 from ringnav.plants import (
     FunctionDisturbance,
     NoDisturbance,

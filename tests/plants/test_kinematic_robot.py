@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
+from ringnav.core.errors import ConfigError
 from ringnav.core.faults import Faults
-from ringnav.errors import ConfigError
 from ringnav.plants.diffdrive import DiffDriveParams
 from ringnav.plants.physical import KinematicPlant
 from ringnav.plants.robot import Robot

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from ringnav.errors import ConfigError
+from ringnav.core.errors import ConfigError
 from ringnav.plants.diffdrive import DiffDriveParams, mjcf
 from ringnav.plants.robot import DriveGeometry
 

@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from ringnav.errors import ConfigError
+from ringnav.core.errors import ConfigError
 from ringnav.references import Circle, Ring
 from ringnav.scenarios import load_scenario
 from ringnav.scenarios.build import build_reference

@@ -11,7 +11,7 @@ from scipy.integrate import solve_ivp
 from ringnav.controllers.base import InputLimits
 from ringnav.controllers.law import SlidingModeController
 from ringnav.controllers.sliding_mode import SlidingModeGains
-from ringnav.errors import ConfigError
+from ringnav.core.errors import ConfigError
 from ringnav.references.governor import GovernedVanDerPol
 from ringnav.references.ring import Ring
 from ringnav.references.vdp import VanDerPol

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
+from ringnav.core.errors import ConfigError
 from ringnav.drivers.runner import run
-from ringnav.errors import ConfigError
 from ringnav.references import Ring, VanDerPol
 from ringnav.references.exit import MODE, RingExit
 from ringnav.references.lanes import LaneChangingVanDerPol

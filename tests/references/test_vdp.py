@@ -4,7 +4,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
-from ringnav.errors import ConfigError
+from ringnav.core.errors import ConfigError
 from ringnav.references import Ring, VanDerPol
 
 

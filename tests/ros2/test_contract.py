@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from ringnav.errors import ConfigError
+from ringnav.core.errors import ConfigError
 from ringnav.ros2.contract import (
     SENSOR_QOS,
     TYPE_HASHES,

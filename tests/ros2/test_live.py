@@ -11,7 +11,7 @@ from typing import Any
 import pytest
 from zenoh_loopback import endpoint, free_port
 
-from ringnav.errors import ConfigError
+from ringnav.core.errors import ConfigError
 from ringnav.ros2.transport import Ros2Session, TransportConfig
 
 pytest.importorskip("foxglove")

@@ -17,8 +17,8 @@ from typing import Any
 import pytest
 
 from ringnav.cli import build_parser
-from ringnav.errors import ConfigError
 from ringnav.commands.ros2 import _transport
+from ringnav.core.errors import ConfigError
 from ringnav.ros2.node import ControllerNode, NodeOptions
 from ringnav.ros2.robot import RobotOptions, RobotServer
 from ringnav.scenarios.loader import load_scenario

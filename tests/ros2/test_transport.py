@@ -11,7 +11,7 @@ import pytest
 from zenoh_loopback import endpoint, free_port, wait_for
 
 from ringnav.cli import main
-from ringnav.errors import ConfigError
+from ringnav.core.errors import ConfigError
 from ringnav.ros2.contract import TYPE_HASHES, parse_attachment
 from ringnav.ros2.node import ControllerNode, NodeOptions
 from ringnav.ros2.transport import Ros2Session, TransportConfig

@@ -8,7 +8,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from ringnav.errors import ConfigError
+from ringnav.core.errors import ConfigError
 from ringnav.plants.robot import DriveGeometry
 from ringnav.runtime.limits import AxisLimits, DiffDriveLimits, body_velocity, wheel_speeds
 

@@ -8,8 +8,8 @@ import math
 import numpy as np
 import pytest
 
+from ringnav.core.errors import ConfigError
 from ringnav.drivers.runner import run
-from ringnav.errors import ConfigError
 from ringnav.plants.robot import DriveGeometry, EncoderSample, ImuSample, Robot, SensorBatch
 from ringnav.runtime.loop import RuntimeConfig, run_runtime
 from ringnav.scenarios.build import build_controller, build_reference, reference_start

@@ -16,8 +16,8 @@ from ringnav.controllers.base import InputLimits
 from ringnav.controllers.gvf import GuidingVectorFieldController
 from ringnav.controllers.law import SlidingModeController
 from ringnav.controllers.sliding_mode import SlidingModeGains
+from ringnav.core.errors import ConfigError, prefixed, renamed
 from ringnav.core.faults import Faults
-from ringnav.errors import ConfigError, prefixed, renamed
 from ringnav.plants.diffdrive import DiffDriveParams
 from ringnav.plants.disturbances import PiecewiseConstantRandom
 from ringnav.plants.robot import DriveGeometry

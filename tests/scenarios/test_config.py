@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 from ringnav.cli import main
-from ringnav.errors import ConfigError
+from ringnav.core.errors import ConfigError
 from ringnav.scenarios import build_loop, load_scenario
 from ringnav.scenarios.config import (
     SECTIONS,

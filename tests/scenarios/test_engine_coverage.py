@@ -26,8 +26,8 @@ import pytest
 from ringnav.batch import pack_scenarios, simulate_batch
 from ringnav.benchmark import METHODS, StartSet, method_named, run_benchmark
 from ringnav.benchmark.scenario import benchmark_inputs, benchmark_scenario
+from ringnav.core.errors import ConfigError
 from ringnav.drivers.runner import run
-from ringnav.errors import ConfigError
 from ringnav.fleet_run import run_fleet
 from ringnav.scenarios.engines import DESCRIPTIVE, check_engine, coverage_table, engine_for
 from ringnav.scenarios.loader import Scenario, load_scenario

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from ringnav.errors import ConfigError
+from ringnav.core.errors import ConfigError
 from ringnav.references.governor import GovernedVanDerPol
 from ringnav.references.vdp import VanDerPol
 from ringnav.scenarios.build import build_loop, build_reference

@@ -3,7 +3,7 @@ from pathlib import Path
 
 import pytest
 
-from ringnav.errors import ConfigError
+from ringnav.core.errors import ConfigError
 from ringnav.scenarios import build_loop, build_sim, bundled_names, load_scenario, parse_assignment
 from ringnav.scenarios.schema import to_number
 

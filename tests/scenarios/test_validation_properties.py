@@ -7,8 +7,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from ringnav.core.errors import ConfigError
 from ringnav.drivers.runner import run
-from ringnav.errors import ConfigError
 from ringnav.scenarios import build_loop, build_sim, load_scenario
 
 POSITIVE_KEYS = [

@@ -9,7 +9,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from ringnav.errors import ConfigError
+from ringnav.core.errors import ConfigError
 from ringnav.sensors.encoders import EncoderParams, encoder_counts
 from ringnav.sensors.imu import DEG, GyroParams, NoiseStream, quantize
 

@@ -7,7 +7,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from ringnav.errors import ConfigError
+from ringnav.core.errors import ConfigError
 from ringnav.scenarios.build import build_loop, build_sim
 from ringnav.scenarios.loader import load_scenario
 from ringnav.sim.filippov import EVENT_KINDS, simulate_filippov, sliding_intervals

@@ -8,7 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from ringnav.controllers.errors import E1, E2
-from ringnav.errors import ConfigError
+from ringnav.core.errors import ConfigError
 from ringnav.scenarios.build import build_loop
 from ringnav.scenarios.loader import load_scenario
 from ringnav.sim.filippov import continuous_rhs

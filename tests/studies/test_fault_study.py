@@ -15,8 +15,8 @@ from hypothesis import strategies as st
 from matplotlib.figure import Figure
 
 from ringnav.cli import main
+from ringnav.core.errors import ConfigError
 from ringnav.core.faults import Faults, dead_zone
-from ringnav.errors import ConfigError
 from ringnav.scenarios.loader import load_scenario
 from ringnav.studies import faults as study
 from ringnav.viz.layout import unreadable

@@ -15,7 +15,7 @@ pa = pytest.importorskip("pyarrow")
 pytest.importorskip("numba")
 
 from ringnav.cli import main  # noqa: E402
-from ringnav.errors import ConfigError  # noqa: E402
+from ringnav.core.errors import ConfigError  # noqa: E402
 from ringnav.scenarios.loader import load_scenario  # noqa: E402
 from ringnav.studies.fleet import (  # noqa: E402
     BASE,

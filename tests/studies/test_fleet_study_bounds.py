@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 from ringnav.cli import main
-from ringnav.errors import ConfigError
+from ringnav.core.errors import ConfigError
 from ringnav.studies.fleet import study_spec
 
 

@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 from ringnav.cli import main
-from ringnav.errors import ConfigError
+from ringnav.core.errors import ConfigError
 from ringnav.sweep.chunks import run_chunk
 from ringnav.sweep.spec import load_spec, parse_spec, schedule_literal
 

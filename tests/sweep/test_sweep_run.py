@@ -13,7 +13,7 @@ pytest.importorskip("pyarrow")
 import pyarrow.parquet as pq
 
 from ringnav.cli import main
-from ringnav.errors import ConfigError
+from ringnav.core.errors import ConfigError
 from ringnav.sweep import execute
 from ringnav.sweep.execute import chunk_path, run_sweep
 from ringnav.sweep.spec import load_spec

@@ -11,7 +11,7 @@ import pytest
 from specs import SPEC
 
 from ringnav.cli import main
-from ringnav.errors import ConfigError
+from ringnav.core.errors import ConfigError
 from ringnav.sweep.fingerprint import base_files as fingerprint_files
 from ringnav.sweep.spec import example_names, example_text, load_example, load_spec, parse_spec
 

@@ -14,7 +14,7 @@ import pyarrow.parquet as pq
 from specs import BASE  # and the `sweep` fixture of tests/sweep/conftest.py
 
 from ringnav.cli import main
-from ringnav.errors import ConfigError
+from ringnav.core.errors import ConfigError
 from ringnav.sweep import execute, gather
 from ringnav.sweep.chunks import checksum_path, chunk_path, verify_chunk
 from ringnav.sweep.execute import run_sweep

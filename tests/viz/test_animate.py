@@ -12,8 +12,8 @@ from hypothesis import strategies as st
 from matplotlib.figure import Figure
 from PIL import Image
 
+from ringnav.core.errors import ConfigError
 from ringnav.drivers.runner import RunResult, run, write_outputs
-from ringnav.errors import ConfigError
 from ringnav.scenarios.loader import load_scenario
 from ringnav.viz.animate import (
     AnimationOptions,

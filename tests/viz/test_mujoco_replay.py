@@ -12,8 +12,8 @@ import pytest
 from PIL import Image
 
 from ringnav.cli import main
+from ringnav.core.errors import MissingExtraError
 from ringnav.drivers.runner import RunResult, run, write_outputs
-from ringnav.errors import MissingExtraError
 from ringnav.references.ring import Ring
 from ringnav.scenarios.loader import load_scenario
 from ringnav.viz.animate import AnimationOptions, AnimationSummary, animate_run_dir

@@ -12,7 +12,7 @@ from numpy.typing import NDArray
 
 from ringnav.batch import layout as L
 from ringnav.batch.pack import BatchInputs
-from ringnav.errors import ConfigError, require_extra
+from ringnav.core.errors import ConfigError, require_extra
 from ringnav.references.base import FloatArray
 
 logger = logging.getLogger(__name__)

@@ -3,7 +3,7 @@
 A batch is a base :class:`~ringnav.scenarios.Scenario` plus columns: for each
 varied ``section.key`` an array with one value per member. Every member is
 checked as the single-run builders check it; a member that would raise
-:class:`~ringnav.errors.ConfigError` there (a VdP reference started at the ring
+:class:`~ringnav.core.errors.ConfigError` there (a VdP reference started at the ring
 centre, a non-positive gain, ...) is marked invalid with that message instead
 of stopping the batch.
 """
@@ -19,7 +19,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ringnav.batch import layout as L
 from ringnav.core.angles import wrap
-from ringnav.errors import ConfigError, prefixed
+from ringnav.core.errors import ConfigError, prefixed
 from ringnav.plants.disturbances import PiecewiseConstantRandom
 from ringnav.references.base import FloatArray
 from ringnav.references.exit import RingExit

@@ -20,7 +20,7 @@ from ringnav.controllers.law import SignMode, SlidingModeController
 from ringnav.controllers.observer import ImplicitWithObserver
 from ringnav.controllers.pure_pursuit import PurePursuitController
 from ringnav.controllers.sliding_mode import SlidingModeGains
-from ringnav.errors import ConfigError, require_positive
+from ringnav.core.errors import ConfigError, require_positive
 from ringnav.references.base import Direction, FloatArray, Reference
 from ringnav.references.circle import Circle
 from ringnav.references.governor import GovernedVanDerPol

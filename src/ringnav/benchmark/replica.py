@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ringnav.errors import ConfigError
+from ringnav.core.errors import ConfigError
 from ringnav.progress import Progress
 from ringnav.runtime.limits import AxisLimits, DiffDriveLimits
 from ringnav.runtime.loop import RuntimeConfig, run_runtime

@@ -12,7 +12,7 @@ import numpy as np
 from ringnav.benchmark.methods import METHODS, BenchmarkSetup, Method
 from ringnav.benchmark.metrics import run_metrics
 from ringnav.benchmark.starts import StartSet
-from ringnav.errors import ConfigError, require_choice, require_positive
+from ringnav.core.errors import ConfigError, require_choice, require_positive
 from ringnav.plants.disturbances import Disturbance, NoDisturbance, Sinusoidal
 from ringnav.progress import Progress
 from ringnav.references.base import FloatArray
@@ -125,7 +125,7 @@ def simulate_plant(
     if plant == "kinematic":
         return simulate(loop, config)
     from ringnav.benchmark.replica import simulate_on_replica
-    from ringnav.errors import require_extra
+    from ringnav.core.errors import require_extra
 
     require_extra("mujoco", "physics", field="--plant")
 

@@ -36,7 +36,7 @@ from ringnav.benchmark.methods import BenchmarkSetup, replica_setup
 from ringnav.benchmark.run import DISTURBANCES, BenchmarkConfig, DisturbanceName, Plant
 from ringnav.controllers.kanayama import KanayamaController
 from ringnav.controllers.sliding_mode import SlidingModeGains
-from ringnav.errors import ConfigError, prefixed
+from ringnav.core.errors import ConfigError, prefixed
 from ringnav.plants.disturbances import Disturbance, NoDisturbance
 from ringnav.scenarios.build import build_disturbance, build_ring
 from ringnav.scenarios.config import parse_values
@@ -101,8 +101,8 @@ def benchmark_engine(sc: Scenario) -> Engine:
 def benchmark_inputs(sc: Scenario) -> tuple[BenchmarkSetup, BenchmarkConfig]:
     """The set-up and run settings of ``sc``; refuses a key the benchmark does not model.
 
-    Raises :class:`~ringnav.errors.ConfigError` naming the key, the engine and
-    what to do instead (and :class:`~ringnav.errors.MissingExtraError` for the
+    Raises :class:`~ringnav.core.errors.ConfigError` naming the key, the engine and
+    what to do instead (and :class:`~ringnav.core.errors.MissingExtraError` for the
     replica without ``ringnav[physics]``).
     """
     engine = check_engine(sc, benchmark_engine(sc))

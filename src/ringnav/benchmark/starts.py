@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ringnav.core.angles import wrap
-from ringnav.errors import ConfigError
+from ringnav.core.errors import ConfigError
 from ringnav.references.base import FloatArray
 from ringnav.references.ring import Ring, require_ring
 

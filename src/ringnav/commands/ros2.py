@@ -14,7 +14,7 @@ from collections.abc import Iterator
 from typing import Any
 
 from ringnav import cli_options as opt
-from ringnav.errors import ConfigError
+from ringnav.core.errors import ConfigError
 
 _ROS2 = "pip install 'ringnav[ros2]'"
 

@@ -8,7 +8,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from ringnav.core.elementary import clip, maximum, minimum, select
-from ringnav.errors import require_positive
+from ringnav.core.errors import require_positive
 from ringnav.references.base import FloatArray, ReferenceSignals
 
 

@@ -41,7 +41,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ringnav.controllers.base import Memoryless
-from ringnav.errors import require_positive
+from ringnav.core.errors import require_positive
 from ringnav.plants.unicycle import THETA, X, Y
 from ringnav.references.base import FloatArray, ReferenceSignals
 from ringnav.references.ring import Ring, require_ring

@@ -39,7 +39,7 @@ from ringnav.controllers.sliding_mode import (
     v_input,
 )
 from ringnav.core.elementary import clip, select, sign
-from ringnav.errors import ConfigError, require_choice, require_positive
+from ringnav.core.errors import ConfigError, require_choice, require_positive
 from ringnav.references.base import FloatArray, ReferenceSignals
 
 SignMode = Literal["explicit", "implicit", "saturation"]

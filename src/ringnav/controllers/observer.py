@@ -35,7 +35,7 @@ from ringnav.controllers.errors import E1, E2, E3
 from ringnav.controllers.law import implicit_projection
 from ringnav.controllers.sliding_mode import SlidingModeGains, lyapunov, omega_input, v_input
 from ringnav.core.elementary import select
-from ringnav.errors import ConfigError, require_positive
+from ringnav.core.errors import ConfigError, require_positive
 from ringnav.references.base import FloatArray, ReferenceSignals
 
 

@@ -9,7 +9,7 @@ import numpy as np
 
 from ringnav.controllers.errors import E1, E2, E3
 from ringnav.core.elementary import cos, sin
-from ringnav.errors import require_positive
+from ringnav.core.errors import require_positive
 from ringnav.references.base import FloatArray
 
 

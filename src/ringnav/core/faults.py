@@ -11,7 +11,7 @@ import math
 from dataclasses import dataclass
 from typing import Literal
 
-from ringnav.errors import ConfigError, require_choice, require_nonnegative, require_positive
+from ringnav.core.errors import ConfigError, require_choice, require_nonnegative, require_positive
 
 Wheel = Literal["none", "left", "right"]
 WHEELS: tuple[Wheel, ...] = ("none", "left", "right")

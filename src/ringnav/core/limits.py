@@ -32,7 +32,7 @@ import math
 import os
 from dataclasses import dataclass
 
-from ringnav.errors import ConfigError, require_nonnegative, require_positive
+from ringnav.core.errors import ConfigError, require_nonnegative, require_positive
 
 logger = logging.getLogger(__name__)
 

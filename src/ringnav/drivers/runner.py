@@ -7,9 +7,9 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from ringnav.core.errors import ConfigError
 from ringnav.core.jsonio import dumps
 from ringnav.core.limits import RunEstimate, check_run
-from ringnav.errors import ConfigError
 from ringnav.io.outdir import locked, staged, write_text_atomic
 from ringnav.io.results import RunResult
 from ringnav.io.timeseries import (
@@ -58,7 +58,7 @@ __all__ = [
 def run(scenario: Scenario, *, progress: Progress | None = None) -> RunResult:
     """Simulate a scenario (closed loop, or the oscillator alone for ``portrait``).
 
-    Raises :class:`~ringnav.errors.ConfigError` before running when the scenario
+    Raises :class:`~ringnav.core.errors.ConfigError` before running when the scenario
     sets a key its engine does not model (:mod:`ringnav.scenarios.engines`), or
     when the run would exceed a size limit (:func:`check_budget`).
     """

@@ -40,7 +40,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ringnav.errors import require_nonnegative, require_positive
+from ringnav.core.errors import require_nonnegative, require_positive
 from ringnav.plants.robot import DriveGeometry
 from ringnav.references.base import FloatArray
 from ringnav.sensors.encoders import EncoderParams

@@ -39,7 +39,7 @@ from bokeh.models import (
 )
 from bokeh.plotting import figure
 
-from ringnav.errors import ConfigError
+from ringnav.core.errors import ConfigError
 from ringnav.explore.model import (
     BASELINES,
     CONTROLS,

@@ -21,8 +21,8 @@ import numpy as np
 from ringnav.batch import pack, simulate_batch
 from ringnav.benchmark.methods import BenchmarkSetup, method_named
 from ringnav.controllers.sliding_mode import SlidingModeGains
+from ringnav.core.errors import ConfigError, prefixed
 from ringnav.drivers.runner import check_budget, run
-from ringnav.errors import ConfigError, prefixed
 from ringnav.io.results import RunResult
 from ringnav.scenarios.build import build_loop, build_ring, final_ring
 from ringnav.scenarios.engines import check_engine

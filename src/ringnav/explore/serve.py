@@ -15,7 +15,7 @@ from concurrent.futures import ThreadPoolExecutor
 from typing import Any
 
 from ringnav.cli_options import EXPLORE_ADDRESS, EXPLORE_PORT
-from ringnav.errors import ConfigError, require_extra
+from ringnav.core.errors import ConfigError, require_extra
 
 DEFAULT_PORT = 5006
 _EXTRA = "explore"

@@ -43,7 +43,7 @@ import numpy as np
 
 from ringnav.controllers.gvf import GuidingVectorFieldController
 from ringnav.core.angles import wrap
-from ringnav.errors import require_choice, require_positive
+from ringnav.core.errors import require_choice, require_positive
 from ringnav.fleet.metrics import (
     SPACING_TOLERANCE_DEG,
     collisions,

@@ -23,7 +23,7 @@ import numpy as np
 from ringnav.batch.layout import DIST_NONE, DIST_RANDOM, DIST_SINUSOID
 from ringnav.batch.single import has_numba
 from ringnav.controllers.law import SIGN_CODES, SlidingModeController
-from ringnav.errors import ConfigError, require_extra
+from ringnav.core.errors import ConfigError, require_extra
 from ringnav.fleet import kernel as K
 from ringnav.fleet.model import Fleet
 from ringnav.fleet.simulate import FLEET_SIGNALS, FleetTrajectory

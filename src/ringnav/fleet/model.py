@@ -18,7 +18,7 @@ import numpy as np
 
 from ringnav.controllers.base import Controller, limit_inputs
 from ringnav.core.angles import TWO_PI, nearest_turn, wrap
-from ringnav.errors import ConfigError, require_choice, require_nonnegative, require_positive
+from ringnav.core.errors import ConfigError, require_choice, require_nonnegative, require_positive
 from ringnav.fleet.phase import (
     COUPLINGS,
     Coupling,

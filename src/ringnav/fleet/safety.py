@@ -31,7 +31,7 @@ from typing import Any
 import numpy as np
 
 from ringnav.core.elementary import hypot, sincos
-from ringnav.errors import ConfigError, require_nonnegative, require_positive
+from ringnav.core.errors import ConfigError, require_nonnegative, require_positive
 from ringnav.references.base import FloatArray
 
 #: Relative slack of the feasibility test of a candidate point.

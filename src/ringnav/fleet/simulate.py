@@ -19,7 +19,7 @@ import numpy as np
 
 from ringnav.controllers.errors import E1, E2, E3
 from ringnav.core.angles import nearest_turn, wrap
-from ringnav.errors import ConfigError
+from ringnav.core.errors import ConfigError
 from ringnav.fleet.coordinate import coordinate
 from ringnav.fleet.model import Fleet
 from ringnav.plants.unicycle import THETA, X, Y, unicycle_rhs

@@ -50,8 +50,8 @@ from typing import TYPE_CHECKING, Any, Final
 
 import numpy as np
 
+from ringnav.core.errors import ConfigError, require_extra
 from ringnav.core.jsonio import dumps
-from ringnav.errors import ConfigError, require_extra
 from ringnav.estimation.covariance import OdometryNoise, pose_covariance, twist_covariance
 from ringnav.io.kinematics import body_twist, period_mean, specific_force
 from ringnav.io.options import BagOptions

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from ringnav.errors import ConfigError, require_positive
+from ringnav.core.errors import ConfigError, require_positive
 
 #: Bag time of run time 0, ns since the Unix epoch (1.7e9 s: 2023-11-14T22:13:20Z).
 DEFAULT_START_NS = 1_700_000_000 * 10**9

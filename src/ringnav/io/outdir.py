@@ -29,7 +29,7 @@ from fnmatch import fnmatch
 from pathlib import Path
 from typing import Any
 
-from ringnav.errors import ConfigError
+from ringnav.core.errors import ConfigError
 
 logger = logging.getLogger(__name__)
 

@@ -12,8 +12,8 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
+from ringnav.core.errors import require_extra
 from ringnav.core.jsonio import dumps, loads
-from ringnav.errors import require_extra
 from ringnav.io.outdir import naming
 from ringnav.units import unit_of
 

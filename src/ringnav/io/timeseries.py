@@ -15,8 +15,8 @@ from typing import Any
 
 import numpy as np
 
+from ringnav.core.errors import ConfigError
 from ringnav.core.jsonio import dumps
-from ringnav.errors import ConfigError
 from ringnav.io.outdir import naming, write_text_atomic
 from ringnav.references.base import FloatArray
 from ringnav.sim.trajectory import SIGNALS, Trajectory
@@ -97,7 +97,7 @@ def write_units(path: Path, names: Iterable[str]) -> None:
 def find_timeseries(run_dir: Path) -> Path:
     """The time series of a run folder: ``timeseries.csv``, else ``timeseries.parquet``.
 
-    Raises :class:`~ringnav.errors.ConfigError` (field ``run_dir``) when it has neither.
+    Raises :class:`~ringnav.core.errors.ConfigError` (field ``run_dir``) when it has neither.
     """
     for name in FORMATS.values():
         if (Path(run_dir) / name).is_file():
@@ -119,7 +119,7 @@ def read_run_timeseries(run_dir: Path, *, require: tuple[str, ...] = ()) -> dict
 def read_timeseries_parquet(path: Path, *, require: tuple[str, ...] = ()) -> dict[str, np.ndarray]:
     """Read a ``timeseries.parquet`` back into float64 columns (bit for bit).
 
-    Raises :class:`~ringnav.errors.ConfigError`: the missing-extra line without
+    Raises :class:`~ringnav.core.errors.ConfigError`: the missing-extra line without
     pyarrow, or (field ``timeseries``) one line for a file that is not a
     readable Parquet table, lacks a column of ``require``, has a column that is
     not float64, or has no samples.
@@ -159,7 +159,7 @@ def _bad(path: Path, what: str) -> ConfigError:
 def read_timeseries(path: Path, *, require: tuple[str, ...] = ()) -> dict[str, np.ndarray]:
     """Read a ``timeseries.csv`` back into columns.
 
-    Raises :class:`~ringnav.errors.ConfigError` (field ``timeseries``, one line
+    Raises :class:`~ringnav.core.errors.ConfigError` (field ``timeseries``, one line
     naming the file and what is wrong) for a file that cannot be read, is not
     UTF-8, is empty, has a bad header, lacks a column of ``require``, has no
     samples, or a row that is truncated or not numbers.

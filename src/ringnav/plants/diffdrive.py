@@ -26,7 +26,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from ringnav.errors import ConfigError, require_nonnegative, require_positive
+from ringnav.core.errors import ConfigError, require_nonnegative, require_positive
 from ringnav.plants.robot import DriveGeometry
 
 #: Mass of the front anti-tip skid, kg.

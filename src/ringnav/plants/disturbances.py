@@ -15,8 +15,8 @@ from typing import Any, Protocol
 import numpy as np
 
 from ringnav.core.elementary import clip, floor, sin
+from ringnav.core.errors import ConfigError, require_finite, require_nonnegative, require_positive
 from ringnav.core.limits import VALUE_BYTES, ceil_count, check_table
-from ringnav.errors import ConfigError, require_finite, require_nonnegative, require_positive
 from ringnav.references.base import FloatArray
 
 

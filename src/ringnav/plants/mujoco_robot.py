@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 
 from ringnav.core.angles import TWO_PI
-from ringnav.errors import ConfigError, require_extra
+from ringnav.core.errors import ConfigError, require_extra
 from ringnav.plants.diffdrive import DiffDriveParams, mjcf
 from ringnav.plants.physical import Truth
 

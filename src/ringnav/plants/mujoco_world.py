@@ -29,7 +29,7 @@ import xml.etree.ElementTree as ET
 import numpy as np
 
 from ringnav.core.angles import TWO_PI
-from ringnav.errors import ConfigError, require_extra
+from ringnav.core.errors import ConfigError, require_extra
 from ringnav.plants.diffdrive import DiffDriveParams, mjcf
 from ringnav.plants.physical import Truth
 

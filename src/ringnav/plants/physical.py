@@ -106,7 +106,7 @@ class KinematicPlant:
     def set_friction_scale(self, scale: float) -> None:
         """Only 1 is possible: the kinematic model has no friction."""
         if scale != 1.0:
-            from ringnav.errors import ConfigError
+            from ringnav.core.errors import ConfigError
 
             raise ConfigError(
                 "scale",

@@ -13,7 +13,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Protocol, runtime_checkable
 
-from ringnav.errors import require_positive
+from ringnav.core.errors import require_positive
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

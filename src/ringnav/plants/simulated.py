@@ -17,8 +17,8 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
+from ringnav.core.errors import ConfigError
 from ringnav.core.faults import Faults, dead_zone
-from ringnav.errors import ConfigError
 from ringnav.plants.physical import Plant, Truth
 from ringnav.plants.robot import DriveGeometry, EncoderSample, ImuSample, SensorBatch
 from ringnav.sensors.encoders import EncoderParams, encoder_counts

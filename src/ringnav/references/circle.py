@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 
 from ringnav.core.elementary import sincos, wrap
-from ringnav.errors import require_finite, require_positive
+from ringnav.core.errors import require_finite, require_positive
 from ringnav.references.base import FloatArray, ReferenceSignals
 from ringnav.references.ring import Ring, require_ring
 

@@ -26,7 +26,7 @@ import numpy as np
 
 from ringnav.core.angles import wrap
 from ringnav.core.elementary import clip, sign, sincos
-from ringnav.errors import require_finite, require_nonnegative, require_positive
+from ringnav.core.errors import require_finite, require_nonnegative, require_positive
 from ringnav.references.base import FloatArray, ReferenceSignals
 from ringnav.references.lanes import LaneChangingVanDerPol
 from ringnav.references.vdp import VanDerPol

@@ -40,7 +40,7 @@ from typing import Any
 import numpy as np
 
 from ringnav.core.elementary import maximum, minimum, select
-from ringnav.errors import require_positive
+from ringnav.core.errors import require_positive
 from ringnav.references.base import FloatArray, ReferenceSignals
 from ringnav.references.ring import Ring
 from ringnav.references.vdp import VanDerPol

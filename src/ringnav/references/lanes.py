@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 
 from ringnav.core.elementary import maximum, minimum
-from ringnav.errors import ConfigError, require_finite, require_positive
+from ringnav.core.errors import ConfigError, require_finite, require_positive
 from ringnav.references.base import FloatArray, ReferenceSignals
 from ringnav.references.ring import Ring
 from ringnav.references.vdp import (

@@ -8,7 +8,7 @@ the choices of the scenario key ``reference.kind`` are :data:`REFERENCE_NAMES`
 (a live view of :data:`REFERENCE_KINDS`), and
 :func:`ringnav.scenarios.build.build_reference`,
 :func:`~ringnav.scenarios.build.reference_start` and :func:`ringnav.batch.pack`
-look kinds up here; an unknown name is a :class:`~ringnav.errors.ConfigError`
+look kinds up here; an unknown name is a :class:`~ringnav.core.errors.ConfigError`
 naming the known ones. See ``docs/EXTENDING.md`` for adding a kind.
 """
 
@@ -18,7 +18,7 @@ from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any, Protocol, overload
 
-from ringnav.errors import ConfigError, prefixed
+from ringnav.core.errors import ConfigError, prefixed
 from ringnav.references.base import FloatArray, Reference
 from ringnav.references.circle import Circle
 from ringnav.references.exit import RingExit

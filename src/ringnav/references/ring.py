@@ -6,7 +6,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ringnav.errors import ConfigError, require_choice, require_finite, require_positive
+from ringnav.core.errors import ConfigError, require_choice, require_finite, require_positive
 from ringnav.references.base import DIRECTIONS, Direction, FloatArray, direction_sign
 
 
@@ -68,7 +68,7 @@ class Ring:
 
 
 def require_ring(field: str, value: object) -> None:
-    """Raise :class:`~ringnav.errors.ConfigError` unless ``value`` is a :class:`Ring`."""
+    """Raise :class:`~ringnav.core.errors.ConfigError` unless ``value`` is a :class:`Ring`."""
     if not isinstance(value, Ring):
         raise ConfigError(
             field, f"must be a Ring(cx=..., cy=..., rho=..., direction=...), got {value!r}"

@@ -29,7 +29,7 @@ from typing import Any
 import numpy as np
 
 from ringnav.core.elementary import atan2, hypot
-from ringnav.errors import ConfigError, require_finite, require_positive
+from ringnav.core.errors import ConfigError, require_finite, require_positive
 from ringnav.references.base import FloatArray, ReferenceSignals
 from ringnav.references.ring import Ring, require_ring
 

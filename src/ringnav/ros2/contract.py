@@ -40,7 +40,7 @@ import struct
 from dataclasses import dataclass
 from typing import Final, Literal
 
-from ringnav.errors import ConfigError
+from ringnav.core.errors import ConfigError
 
 #: Admin space of rmw_zenoh's liveliness tokens.
 ADMIN_SPACE: Final = "@ros2_lv"

@@ -18,7 +18,7 @@ import time
 from collections.abc import Callable
 from typing import Any
 
-from ringnav.errors import ConfigError, require_extra
+from ringnav.core.errors import ConfigError, require_extra
 from ringnav.ros2.origin_gate import OriginGate, OriginRule, self_signed
 
 #: Foxglove's default WebSocket port.

@@ -35,7 +35,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
-from ringnav.errors import ConfigError, require_positive
+from ringnav.core.errors import ConfigError, require_positive
 from ringnav.ros2.clock import SYSTEM_CLOCK, Clock
 from ringnav.ros2.contract import DEFAULT_QOS, Qos, check_topic
 from ringnav.ros2.inputs import (

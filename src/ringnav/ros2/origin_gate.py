@@ -27,7 +27,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from urllib.parse import urlsplit
 
-from ringnav.errors import ConfigError, require_extra
+from ringnav.core.errors import ConfigError, require_extra
 
 #: Hosts of the origins accepted without ``--live-origin`` (any port, http or https).
 LOCAL_HOSTS = ("localhost", "127.0.0.1", "::1")

@@ -15,7 +15,7 @@ import time
 from dataclasses import dataclass
 from typing import Any
 
-from ringnav.errors import require_extra
+from ringnav.core.errors import require_extra
 from ringnav.ros2.contract import DEFAULT_QOS, NodeIdentity, Qos, check_topic, type_hash
 from ringnav.ros2.transport import Callback, Tap
 

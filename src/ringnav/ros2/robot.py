@@ -29,7 +29,7 @@ from collections.abc import Callable, Collection
 from dataclasses import dataclass
 from typing import Any
 
-from ringnav.errors import ConfigError, require_positive
+from ringnav.core.errors import ConfigError, require_positive
 from ringnav.estimation.covariance import PoseCovariance, twist_covariance
 from ringnav.estimation.odometry import OdometryParams, apply_batch, init_estimate
 from ringnav.io.kinematics import STANDARD_GRAVITY

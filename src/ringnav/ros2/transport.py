@@ -24,7 +24,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
-from ringnav.errors import ConfigError, require_extra
+from ringnav.core.errors import ConfigError, require_extra
 from ringnav.ros2.contract import (
     DEFAULT_QOS,
     NodeIdentity,
@@ -179,7 +179,7 @@ class Subscription:
 class Ros2Session:
     """A ROS 2 node on Zenoh: open the session, declare the node, publish, subscribe.
 
-    Raises :class:`~ringnav.errors.ConfigError` with one line when the transport
+    Raises :class:`~ringnav.core.errors.ConfigError` with one line when the transport
     cannot start (no router or peer reachable, an endpoint in use or malformed).
     """
 

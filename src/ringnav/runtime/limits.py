@@ -13,7 +13,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from ringnav.errors import require_positive
+from ringnav.core.errors import require_positive
 from ringnav.plants.robot import DriveGeometry
 
 

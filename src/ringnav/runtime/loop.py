@@ -44,7 +44,7 @@ import numpy as np
 from ringnav.controllers.base import Controller
 from ringnav.controllers.errors import body_frame_errors
 from ringnav.core.angles import nearest_turn, wrap
-from ringnav.errors import ConfigError, require_positive
+from ringnav.core.errors import ConfigError, require_positive
 from ringnav.estimation.odometry import OdometryParams, apply_batch, init_estimate
 from ringnav.plants.physical import Truth
 from ringnav.plants.robot import Robot, SensorBatch

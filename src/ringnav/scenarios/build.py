@@ -2,7 +2,7 @@
 
 The builders read the typed view ``sc.config`` (:mod:`ringnav.scenarios.config`);
 the models they build check their own ranges and name their fields bare; each
-builder adds the scenario section (:func:`~ringnav.errors.prefixed`), so a bad
+builder adds the scenario section (:func:`~ringnav.core.errors.prefixed`), so a bad
 ``[controller]`` gain reads ``controller.k1: must be > 0, got -1``.
 """
 
@@ -15,7 +15,7 @@ import numpy as np
 from ringnav.controllers.law import SlidingModeController
 from ringnav.controllers.observer import ImplicitWithObserver
 from ringnav.controllers.sliding_mode import SlidingModeGains
-from ringnav.errors import ConfigError, prefixed, renamed
+from ringnav.core.errors import ConfigError, prefixed, renamed
 from ringnav.plants.disturbances import (
     Disturbance,
     FunctionDisturbance,

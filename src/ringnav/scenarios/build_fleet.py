@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ringnav.errors import ConfigError, prefixed
+from ringnav.core.errors import ConfigError, prefixed
 from ringnav.fleet import Fleet, SafetyFilter
 from ringnav.plants.disturbances import (
     Disturbance,

@@ -1,7 +1,7 @@
 """Build the robot replica of a scenario (``plant.kind`` kinematic or mujoco) and run it.
 
 The models name their fields bare; each builder adds the scenario key
-(:func:`~ringnav.errors.prefixed`), renaming the fields whose key differs
+(:func:`~ringnav.core.errors.prefixed`), renaming the fields whose key differs
 (the encoder's ``counts_per_rev`` is ``sensors.encoder_cpr``).
 """
 
@@ -12,8 +12,8 @@ from typing import Any
 
 import numpy as np
 
+from ringnav.core.errors import ConfigError, prefixed, renamed
 from ringnav.core.faults import Faults
-from ringnav.errors import ConfigError, prefixed, renamed
 from ringnav.estimation.covariance import OdometryNoise, odometry_noise
 from ringnav.plants.diffdrive import DiffDriveParams
 from ringnav.plants.physical import KinematicPlant, Plant

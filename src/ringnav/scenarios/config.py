@@ -31,7 +31,7 @@ from collections.abc import Mapping
 from dataclasses import MISSING, dataclass, field, fields
 from typing import Any, TypeVar
 
-from ringnav.errors import ConfigError, prefixed
+from ringnav.core.errors import ConfigError, prefixed
 from ringnav.scenarios.fields import NOT_SET, section_keys, setting
 from ringnav.scenarios.fleet_section import FleetSection
 from ringnav.scenarios.keys import REQUIRED, Key
@@ -144,7 +144,7 @@ class ScenarioConfig:
 
     Built from the flat parsed values by :meth:`from_values` (the loader does it
     when a scenario is loaded). A section whose required key is not set is left
-    unset; reading it raises :class:`~ringnav.errors.ConfigError` naming that key.
+    unset; reading it raises :class:`~ringnav.core.errors.ConfigError` naming that key.
     """
 
     sections: Mapping[str, object]

@@ -35,7 +35,7 @@ from collections.abc import Callable, Collection, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
-from ringnav.errors import ConfigError, require_extra
+from ringnav.core.errors import ConfigError, require_extra
 from ringnav.scenarios.loader import Scenario
 from ringnav.scenarios.schema import REQUIRED, SCHEMA
 
@@ -105,7 +105,7 @@ class Engine:
         ``(key, module, extra)`` when the engine needs an optional dependency:
         the key that selects the engine, the module and the ringnav extra that
         installs it. :func:`check_engine` imports it through
-        :func:`~ringnav.errors.require_extra` before anything runs.
+        :func:`~ringnav.core.errors.require_extra` before anything runs.
     """
 
     name: str
@@ -455,9 +455,9 @@ def check_engine(
 ) -> Engine:
     """Refuse ``sc`` unless ``engine`` (default: :func:`engine_for`) models every key it sets.
 
-    Returns the engine. Raises :class:`~ringnav.errors.ConfigError` naming the first
+    Returns the engine. Raises :class:`~ringnav.core.errors.ConfigError` naming the first
     offending key, the engine and what to do instead, and then
-    :class:`~ringnav.errors.MissingExtraError` when the engine needs an optional
+    :class:`~ringnav.core.errors.MissingExtraError` when the engine needs an optional
     extra that is not installed (``plant.kind = 'mujoco'`` without ``ringnav[physics]``).
     """
     engine = engine or engine_for(sc)

@@ -13,7 +13,7 @@ import math
 from collections.abc import Iterable
 from typing import Any
 
-from ringnav.errors import ConfigError
+from ringnav.core.errors import ConfigError
 from ringnav.scenarios.engines import engine_for, refusal
 from ringnav.scenarios.keys import REQUIRED
 from ringnav.scenarios.loader import Scenario

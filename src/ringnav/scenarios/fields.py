@@ -13,7 +13,7 @@ from collections.abc import Sequence
 from dataclasses import field, fields
 from typing import Any
 
-from ringnav.errors import ConfigError
+from ringnav.core.errors import ConfigError
 from ringnav.scenarios.keys import REQUIRED, Key
 
 #: The message for a required key that is not set.

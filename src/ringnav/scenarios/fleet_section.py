@@ -14,7 +14,7 @@ import math
 from dataclasses import dataclass
 from typing import ClassVar, Literal
 
-from ringnav.errors import ConfigError, require_finite
+from ringnav.core.errors import ConfigError, require_finite
 from ringnav.scenarios.fields import not_negative, setting
 
 Pose = tuple[float, float, float]

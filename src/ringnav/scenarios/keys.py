@@ -15,7 +15,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from ringnav.errors import ConfigError
+from ringnav.core.errors import ConfigError
 
 #: The default of a key that has none: a scenario must give it where it is used.
 REQUIRED: Any = object()

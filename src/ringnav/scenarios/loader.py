@@ -9,7 +9,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from ringnav.errors import ConfigError
+from ringnav.core.errors import ConfigError
 from ringnav.scenarios.config import NOT_SET, ScenarioConfig, parse_values
 from ringnav.scenarios.schema import flatten, key_for
 

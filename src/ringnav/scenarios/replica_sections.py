@@ -12,7 +12,7 @@ import math
 from dataclasses import dataclass, fields
 from typing import Any, ClassVar, Literal
 
-from ringnav.errors import require_nonnegative
+from ringnav.core.errors import require_nonnegative
 from ringnav.scenarios.fields import setting
 
 

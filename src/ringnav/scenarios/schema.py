@@ -17,7 +17,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
-from ringnav.errors import ConfigError
+from ringnav.core.errors import ConfigError
 from ringnav.scenarios.config import SECTIONS, PaperSection, section_keys
 from ringnav.scenarios.keys import REQUIRED, Key, to_number, to_schedule
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any, ClassVar, Literal
 
-from ringnav.errors import ConfigError
+from ringnav.core.errors import ConfigError
 from ringnav.references.registry import REFERENCE_NAMES
 from ringnav.scenarios.fields import NOT_SET, Pair, not_negative, setting
 

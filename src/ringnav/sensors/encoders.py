@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from ringnav.errors import ConfigError, require_positive
+from ringnav.core.errors import ConfigError, require_positive
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

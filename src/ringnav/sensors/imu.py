@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ringnav.errors import require_nonnegative, require_positive
+from ringnav.core.errors import require_nonnegative, require_positive
 
 DEG = math.pi / 180.0
 G = 9.80665

@@ -8,7 +8,7 @@ from typing import Literal
 import numpy as np
 
 from ringnav.controllers.base import Controller, InputLimits
-from ringnav.errors import ConfigError, require_choice, require_finite, require_positive
+from ringnav.core.errors import ConfigError, require_choice, require_finite, require_positive
 from ringnav.plants.disturbances import Disturbance, NoDisturbance
 from ringnav.references.base import FloatArray, Reference
 

@@ -23,8 +23,8 @@ import numpy as np
 
 from ringnav.controllers.errors import E1, E2, E3, body_frame_errors
 from ringnav.core.angles import nearest_turn, wrap
+from ringnav.core.errors import ConfigError
 from ringnav.core.fastmath import ARGUMENT_BOUND
-from ringnav.errors import ConfigError
 from ringnav.plants.unicycle import THETA, X, Y, unicycle_rhs
 from ringnav.progress import Progress
 from ringnav.references.base import FloatArray

@@ -28,7 +28,7 @@ import numpy as np
 
 from ringnav.controllers.errors import E1, E2, body_frame_errors
 from ringnav.controllers.sliding_mode import SlidingModeGains, turn_rate_law
-from ringnav.errors import require_choice
+from ringnav.core.errors import require_choice
 from ringnav.plants.disturbances import Disturbance
 from ringnav.plants.unicycle import THETA
 from ringnav.references.base import FloatArray, Reference, ReferenceSignals

@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ringnav.errors import require_extra
+from ringnav.core.errors import require_extra
 from ringnav.references.base import FloatArray
 
 if TYPE_CHECKING:  # pragma: no cover

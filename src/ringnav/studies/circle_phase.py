@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ringnav.errors import prefixed
+from ringnav.core.errors import prefixed
 from ringnav.io.results import PhaseScan
 from ringnav.references.base import FloatArray
 from ringnav.scenarios.build import build_loop, build_ring

@@ -25,8 +25,8 @@ from typing import Any
 
 import numpy as np
 
+from ringnav.core.errors import ConfigError
 from ringnav.core.limits import ceil_count
-from ringnav.errors import ConfigError
 from ringnav.fleet.batch import Backend
 from ringnav.io.outdir import write_text_atomic
 from ringnav.progress import Progress

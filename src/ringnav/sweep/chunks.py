@@ -12,7 +12,7 @@ from numpy.typing import NDArray
 from ringnav.batch import pack, simulate_batch
 from ringnav.batch.engine import Backend
 from ringnav.batch.layout import METRICS
-from ringnav.errors import ConfigError, MissingExtraError
+from ringnav.core.errors import ConfigError, MissingExtraError
 from ringnav.io.outdir import atomic_path, write_text_atomic
 from ringnav.io.parquet import arrow_table
 from ringnav.scenarios.loader import Scenario

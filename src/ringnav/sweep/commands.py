@@ -7,7 +7,7 @@ import sys
 from pathlib import Path
 
 from ringnav import cli_options as opt
-from ringnav.errors import ConfigError
+from ringnav.core.errors import ConfigError
 from ringnav.io.outdir import checked_out
 
 BACKEND_HELP = "batch kernel: auto (default; numba when installed), numba or numpy"

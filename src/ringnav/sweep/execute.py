@@ -24,8 +24,8 @@ from typing import Any
 
 from ringnav import __version__
 from ringnav.batch.engine import Backend
+from ringnav.core.errors import ConfigError, require_extra
 from ringnav.core.jsonio import dumps
-from ringnav.errors import ConfigError, require_extra
 from ringnav.io.outdir import check_out_dir, locked, write_text_atomic
 from ringnav.progress import Progress
 from ringnav.provenance import provenance

@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 
 from ringnav.batch.layout import METRICS
-from ringnav.errors import require_extra
+from ringnav.core.errors import require_extra
 from ringnav.io.outdir import atomic_path
 from ringnav.io.parquet import relabel
 from ringnav.provenance import netcdf_attributes, provenance

@@ -45,8 +45,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ringnav.batch.pack import MEMBER_KEYS
+from ringnav.core.errors import ConfigError
 from ringnav.core.limits import check_runs
-from ringnav.errors import ConfigError
 from ringnav.scenarios.engines import FLEET, RELEVANCE, check_batch, check_engine
 from ringnav.scenarios.loader import Scenario, load_scenario
 from ringnav.scenarios.schema import key_for

@@ -20,7 +20,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Polygon
 from PIL import Image
 
-from ringnav.errors import ConfigError, prefixed, require_choice
+from ringnav.core.errors import ConfigError, prefixed, require_choice
 from ringnav.io.outdir import locked
 from ringnav.io.timeseries import find_timeseries, read_run_timeseries
 from ringnav.references.ring import Ring

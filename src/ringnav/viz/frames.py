@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 from PIL import Image
 
-from ringnav.errors import ConfigError, require_positive
+from ringnav.core.errors import ConfigError, require_positive
 from ringnav.io.outdir import atomic_path
 from ringnav.references.base import FloatArray
 from ringnav.references.ring import Ring

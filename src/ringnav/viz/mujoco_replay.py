@@ -3,7 +3,7 @@
 Needs the optional extra ``ringnav[physics]`` (the ``mujoco`` package) and a
 headless OpenGL context: ``MUJOCO_GL=egl`` (set here on Linux when the variable
 is unset and mujoco is not yet imported) or ``osmesa``. Without the package,
-:class:`~ringnav.errors.MissingExtraError` says so in one line; where no context
+:class:`~ringnav.core.errors.MissingExtraError` says so in one line; where no context
 can be made, :class:`RendererUnavailable` does. Nothing is written in either case.
 
 This is a *replay*: the scene is generated from the run's ring and the paper
@@ -25,7 +25,7 @@ from typing import Any
 
 import numpy as np
 
-from ringnav.errors import ConfigError, require_extra
+from ringnav.core.errors import ConfigError, require_extra
 from ringnav.references.ring import Ring
 from ringnav.viz.frames import (
     TRAIL_POINTS,
