@@ -37,9 +37,20 @@ from ringnav.batch.closed_loop import disturbance
 from ringnav.controllers.base import limit_inputs
 from ringnav.controllers.errors import tracking_errors
 from ringnav.controllers.law import sliding_mode_inputs
-from ringnav.core.elementary import atan2, hypot, isfinite, sincos, wrap
+from ringnav.core.elementary import hypot, isfinite, wrap
 from ringnav.fleet.metrics import STREAMED_FLEET_METRICS
-from ringnav.fleet.phase import polar_phase, time_scale
+from ringnav.fleet.model import ADMITTED, APPROACH, HOLD, admit
+from ringnav.fleet.phase import (
+    SLOTS,
+    THETA,
+    U,
+    W,
+    consensus_slots,
+    heard_links,
+    polar_phase,
+    time_scale,
+    turn_nearest,
+)
 from ringnav.fleet.safety import N_FILTER_ROWS, filter_inputs
 from ringnav.fleet.simulate import FLEET_SIGNALS
 from ringnav.metrics import RING_TOLERANCE
@@ -108,14 +119,6 @@ def param_record(params: EpisodeParams) -> np.record:
     return np.rec.array([astuple(params)], dtype=PARAMS_DTYPE)[0]
 
 
-#: Admission stages (:data:`ringnav.fleet.model.APPROACH`, ``HOLD``, ``ADMITTED``).
-APPROACH, HELD, ADMITTED = 0, 1, 2
-
-# Rows of the consensus scratch: float ``cs`` (shifted phases, weights, consensus) and
-# int ``ci`` (the heard links ahead and behind, the slot order). Scratch is passed to the
-# helpers as few arrays as possible: each costs two atomic reference counts a call.
-THETA, W, U = 0, 1, 2
-AHEAD, BEHIND, SLOTS = 0, 1, 2
 # Rows of the per-robot scratch ``rs``: the reference's ring phase, speed (19) and turn
 # rate (21) at the sample (the first RK4 stage's too), and the robot's ring phase.
 REF_PHASE, REF_SPEED, REF_TURN, ROBOT_PHASE = 0, 1, 2, 3
@@ -140,19 +143,6 @@ N_RECORD = len(RECORD_SIGNALS)
 STATUS_OK_CODE, STATUS_DIVERGED_CODE = 0, 1
 
 
-def round_half_even(x):
-    """``numpy.round`` of a float (ties to even)."""
-    r = math.floor(x + 0.5)
-    if r - x == 0.5 and r - 2.0 * math.floor(0.5 * r) != 0.0:
-        r -= 1.0
-    return r
-
-
-def turn_nearest(w, p):
-    """``w + 2 pi k`` nearest ``p`` (:func:`ringnav.core.angles.nearest_turn` of floats)."""
-    return w + TWO_PI * round_half_even((p - w) / TWO_PI)
-
-
 def join_weight(t, joined_at, join_time):
     """How much a robot that joined at ``joined_at`` (NaN: not yet) is heard at ``t``
     (:func:`ringnav.fleet.phase.join_weights` of one robot)."""
@@ -162,184 +152,6 @@ def join_weight(t, joined_at, join_time):
     if since != since:
         return 0.0
     return min(max(since / join_time, 0.0), 1.0)
-
-
-def heard_links(cs, ci, n):
-    """``ci[AHEAD, k]``: the nearest slot ahead of slot ``k`` (``k - 1``, ``k - 2``, ...)
-    that is heard at all (``cs[W, .] > 0``), ``ci[BEHIND, k]`` the nearest behind; -1 when
-    none.
-
-    A robot nobody hears adds exactly nothing to the neighbour walk of
-    :func:`ringnav.fleet.phase.consensus` (its term is ``rest * 0 * rel``), so the walk
-    may skip it: the sums are the same, with the robots still entering left out."""
-    for k in range(n):
-        ci[AHEAD, k] = -1
-        ci[BEHIND, k] = -1
-        for m in range(1, n):
-            j = k - m if k >= m else k - m + n  # (k - m) % n without a division
-            if cs[W, j] > 0.0:
-                ci[AHEAD, k] = j
-                break
-        for m in range(1, n):
-            j = k + m if k + m < n else k + m - n  # (k + m) % n
-            if cs[W, j] > 0.0:
-                ci[BEHIND, k] = j
-                break
-
-
-def consensus_slots(cs, ci, n, all_to_all, gain):
-    """``cs[U, order[k]] = u_k`` of every slot (:func:`ringnav.fleet.phase.consensus` with
-    the weights ``cs[W]``, slot order): ``cs[THETA]`` are the shifted phases ``theta~``,
-    rad; ``u`` rad/s; ``ci`` the links of :func:`heard_links` and the slot order."""
-    if n == 1 or gain == 0.0:
-        for k in range(n):
-            cs[U, ci[SLOTS, k]] = 0.0
-        return
-    base = cs[THETA, 0]
-    if all_to_all:
-        tot_w = 0.0
-        tot_rel = 0.0
-        for j in range(n):
-            tot_w += cs[W, j]
-            tot_rel += cs[W, j] * (cs[THETA, j] - base)
-        for k in range(n):
-            rel_k = cs[THETA, k] - base
-            w_total = tot_w - cs[W, k]
-            w_rel = tot_rel - cs[W, k] * rel_k
-            cs[U, ci[SLOTS, k]] = (gain / (n - 1)) * (w_rel - w_total * rel_k)
-        return
-    # Each side's walk, as :func:`ringnav.fleet.phase._side` walks it, over the heard
-    # robots only (the links). Written out here, not as a function called per slot: numba
-    # counts the references of every array handed to an inlined function (two atomic
-    # operations a call), which cost more than the walk itself.
-    for k in range(n):
-        rel_k = cs[THETA, k] - base
-        acc_a = 0.0
-        w_a = 0.0
-        acc_b = 0.0
-        w_b = 0.0
-        for side in range(2):
-            acc = 0.0
-            rest = 1.0
-            prev = 0
-            j = ci[side, k]
-            while j >= 0 and rest != 0.0:
-                off = k - j if side == AHEAD else j - k  # ... modulo n, without a division
-                if off < 0:
-                    off += n
-                if off <= prev:  # back at (or past) slot k: every other robot was visited
-                    break
-                acc = acc + rest * cs[W, j] * (cs[THETA, j] - base)
-                rest = rest * (1.0 - cs[W, j])
-                prev = off
-                j = ci[side, j]
-            if side == AHEAD:
-                acc_a = acc
-                w_a = 1.0 - rest
-            else:
-                acc_b = acc
-                w_b = 1.0 - rest
-        cs[U, ci[SLOTS, k]] = (gain / 2.0) * (acc_a + acc_b - (w_a + w_b) * rel_k)
-
-
-def _governed_field(x, y, p):
-    """``lambda f`` of a reference run alone, governed (``lambda = time_scale(0)``), at
-    ``(x, y)`` (the field of :meth:`ringnav.fleet.model.Fleet.entry_lead`)."""
-    mu, eps, rho, sgn = p.mu, p.eps, p.rho, p.sign
-    rx = x - p.cx
-    ry = y - p.cy
-    fx, fy = vdp_field(rx, ry, mu, eps, rho, sgn)
-    omega = vdp_turn_rate(rx, ry, mu, eps, rho, sgn)
-    lam = time_scale(0.0, mu, 0.0, hypot(fx, fy), omega, p.v_max, p.omega_max)
-    return lam * fx, lam * fy
-
-
-def entry_lead(x, y, p):
-    """Predicted ``dpsi - mu T`` of a reference released at ``(x, y)``, rad
-    (:meth:`ringnav.fleet.model.Fleet.entry_lead` of one reference: run alone, governed,
-    by RK4 until it is within ``join_band rho`` of the ring, at most two laps; its step is
-    that of its own distance from the ring, :func:`ringnav.fleet.model.entry_step`)."""
-    mu, rho, cx, cy, sgn = p.mu, p.rho, p.cx, p.cy, p.sign
-    # ringnav.fleet.model.entry_step at the reference's own offset (<= hold_gap).
-    gap = min(p.hold_gap, abs(hypot(x - cx, y - cy) - rho))
-    band = p.join_band * rho
-    stiff = p.eps * (2.0 * rho * gap + gap * gap) + mu
-    h = min(0.05, 0.5 / stiff)
-    horizon = 2.0 * TWO_PI / mu
-    psi0 = polar_phase(x, y, cx, cy, sgn)
-    psi = psi0
-    t_arrive = horizon
-    done = abs(hypot(x - cx, y - cy) - rho) <= band
-    if done:
-        t_arrive = 0.0
-    t = 0.0
-    while not done and t < horizon:
-        k1x, k1y = _governed_field(x, y, p)  # the field is autonomous: no stage times
-        k2x, k2y = _governed_field(rk4_half(x, k1x, h), rk4_half(y, k1y, h), p)
-        k3x, k3y = _governed_field(rk4_half(x, k2x, h), rk4_half(y, k2y, h), p)
-        k4x, k4y = _governed_field(rk4_full(x, k3x, h), rk4_full(y, k3y, h), p)
-        x = rk4_combine(x, k1x, k2x, k3x, k4x, h)
-        y = rk4_combine(y, k1y, k2y, k3y, k4y, h)
-        t += h
-        psi = turn_nearest(polar_phase(x, y, cx, cy, sgn), psi)
-        if abs(hypot(x - cx, y - cy) - rho) <= band:
-            t_arrive = t
-            done = True
-    return psi - psi0 - mu * t_arrive
-
-
-def admit(sa, sb, psi, delta, order, heard, stage, lead, p, nr):
-    """The next admission ``stage``, ``lead`` (robot order; :meth:`ringnav.fleet.model.Fleet.admit`)
-    from the slot phases ``psi`` and the weights ``heard``; whether anyone is still not
-    admitted.
-
-    An approaching reference within ``hold_gap`` of the ring holds there and its
-    :func:`entry_lead` is computed once. A held robot is released when its predicted
-    arrival error ``wrap(e + lead)`` is in ``[-join_phase, 0]``, ``e`` its slot's phase
-    error against the circular mean of the heard robots' shifted phases; while nobody is
-    heard, one robot at a time is released."""
-    cx, cy, rho = p.cx, p.cy, p.rho
-    waiting = False
-    for r in range(nr):
-        if stage[r] == APPROACH and abs(hypot(sa[r] - cx, sb[r] - cy) - rho) <= p.hold_gap:
-            stage[r] = HELD
-            lead[r] = entry_lead(sa[r], sb[r], p)
-        if stage[r] == HELD:
-            waiting = True
-    if waiting:
-        any_heard = False
-        sum_c = 0.0
-        sum_s = 0.0
-        for kk in range(nr):
-            w = heard[order[kk]]
-            if w > 0.0:
-                any_heard = True
-            s_k, c_k = sincos(psi[kk] + delta[kk])
-            sum_c += w * c_k
-            sum_s += w * s_k
-        if any_heard:
-            anchor = atan2(sum_s, sum_c)
-            for kk in range(nr):
-                r = order[kk]
-                if stage[r] == HELD:
-                    arrival = wrap(wrap(psi[kk] + delta[kk] - anchor) + lead[r])
-                    if arrival <= 0.0 and arrival >= -p.join_phase:
-                        stage[r] = ADMITTED
-        else:
-            silent = False  # an admitted robot not heard yet: the one released before
-            for r in range(nr):
-                if stage[r] == ADMITTED and heard[r] <= 0.0:
-                    silent = True
-            if not silent:
-                for r in range(nr):
-                    if stage[r] == HELD:
-                        stage[r] = ADMITTED
-                        break
-    pending = False
-    for r in range(nr):
-        if stage[r] != ADMITTED:
-            pending = True
-    return pending
 
 
 def run_episode(
@@ -505,7 +317,7 @@ def run_episode(
             rs[REF_SPEED, r] = vr0
             rs[REF_TURN, r] = wr0
             lam[r] = time_scale(cs[U, r], mu, cmax, vr0, wr0, vmax, wmax)
-            if stage[r] == HELD:
+            if stage[r] == HOLD:
                 lam[r] = 0.0  # waits for admission
             vr[r] = lam[r] * vr0
             wr[r] = lam[r] * wr0
@@ -674,7 +486,7 @@ def run_episode(
                         vr_st = hypot(fx, fy)
                         wr_st = vdp_turn_rate(rx, ry, mu, eps, rho, sgn)
                     lam_st = time_scale(cs[U, r], mu, cmax, vr_st, wr_st, vmax, wmax)
-                    if stage[r] == HELD:
+                    if stage[r] == HOLD:
                         lam_st = 0.0
                     ks_[st, 3, r] = lam_st * fx
                     ks_[st, 4, r] = lam_st * fy

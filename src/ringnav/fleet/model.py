@@ -12,21 +12,24 @@ the filter on the inputs.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, Literal
+from typing import Any, Literal, NamedTuple
 
 import numpy as np
 
 from ringnav.controllers.base import Controller, limit_inputs
 from ringnav.core.angles import TWO_PI, nearest_turn, wrap
+from ringnav.core.elementary import atan2, hypot, minimum, sincos
 from ringnav.core.errors import ConfigError, require_choice, require_nonnegative, require_positive
 from ringnav.fleet.phase import (
     COUPLINGS,
     Coupling,
     consensus,
     offsets,
+    polar_phase,
     ring_phase,
     slot_order,
     time_scale,
+    turn_nearest,
     unwrap_start,
 )
 from ringnav.fleet.safety import SafetyFilter
@@ -34,7 +37,7 @@ from ringnav.plants.disturbances import Disturbance
 from ringnav.references.base import FloatArray
 from ringnav.references.ring import Ring
 from ringnav.references.vdp import VanDerPol, vdp_field, vdp_signals, vdp_turn_rate
-from ringnav.sim.rk4 import rk4_step
+from ringnav.sim.rk4 import rk4_combine, rk4_full, rk4_half
 
 Spacing = Literal["splay", "gaps"]
 
@@ -52,16 +55,137 @@ def entry_step(mu: float, eps: float, rho: float, offset: Any) -> Any:
 
     Half the inverse of the oscillator's stiffness there, ``eps ((rho + d)^2 - rho^2) + mu``
     (1/s), at most :data:`ENTRY_MAX_STEP`: well inside RK4's stability limit. The reference
-    approaches the ring, so the step stays stable along its path. The compiled kernel
-    (:func:`ringnav.fleet.kernel.entry_lead`) writes the same formula on floats.
+    approaches the ring, so the step stays stable along its path (:func:`arrival_lead`).
     """
     stiff = eps * (2.0 * rho * offset + offset * offset) + mu
-    return np.minimum(ENTRY_MAX_STEP, 0.5 / stiff)
+    return minimum(ENTRY_MAX_STEP, 0.5 / stiff)
 
 
 def entry_horizon(mu: float) -> float:
     """The arrival prediction's horizon, s: :data:`ENTRY_LAPS` laps at the phase rate ``mu``."""
     return ENTRY_LAPS * TWO_PI / mu
+
+
+class AdmissionParams(NamedTuple):
+    """The numbers admission reads (:func:`admit`), by name: the numpy loop passes these
+    (:meth:`Fleet.admission_params`), the compiled kernel its parameter record, which
+    has fields of the same names (:class:`ringnav.fleet.kernel.EpisodeParams`)."""
+
+    mu: float
+    eps: float
+    rho: float
+    cx: float
+    cy: float
+    sign: float
+    v_max: float
+    omega_max: float
+    join_band: float
+    join_phase: float
+    hold_gap: float
+
+
+# Admission, written once: plain functions on floats and arrays of floats, called as they
+# are by the numpy loop (Fleet.admit, Fleet.entry_lead) and compiled into the fleet kernel.
+
+
+def governed_field(x: Any, y: Any, p: Any) -> tuple[Any, Any]:
+    """``lambda f`` of a reference run alone, governed (``lambda = time_scale(0)``), at
+    ``(x, y)`` (the field of :meth:`ringnav.fleet.model.Fleet.entry_lead`)."""
+    mu, eps, rho, sgn = p.mu, p.eps, p.rho, p.sign
+    rx = x - p.cx
+    ry = y - p.cy
+    fx, fy = vdp_field(rx, ry, mu, eps, rho, sgn)
+    omega = vdp_turn_rate(rx, ry, mu, eps, rho, sgn)
+    lam = time_scale(0.0, mu, 0.0, hypot(fx, fy), omega, p.v_max, p.omega_max)
+    return lam * fx, lam * fy
+
+
+def arrival_lead(x: Any, y: Any, p: Any) -> Any:
+    """Predicted ``dpsi - mu T`` of a reference released at ``(x, y)``, rad
+    (:meth:`ringnav.fleet.model.Fleet.entry_lead` of one reference: run alone, governed,
+    by RK4 until it is within ``join_band rho`` of the ring, at most two laps; its step is
+    that of its own distance from the ring, :func:`ringnav.fleet.model.entry_step`)."""
+    mu, rho, cx, cy, sgn = p.mu, p.rho, p.cx, p.cy, p.sign
+    h = entry_step(mu, p.eps, rho, minimum(p.hold_gap, abs(hypot(x - cx, y - cy) - rho)))
+    band = p.join_band * rho
+    horizon = entry_horizon(mu)
+    psi0 = polar_phase(x, y, cx, cy, sgn)
+    psi = psi0
+    t_arrive = horizon
+    done = abs(hypot(x - cx, y - cy) - rho) <= band
+    if done:
+        t_arrive = 0.0
+    t = 0.0
+    while not done and t < horizon:
+        k1x, k1y = governed_field(x, y, p)  # the field is autonomous: no stage times
+        k2x, k2y = governed_field(rk4_half(x, k1x, h), rk4_half(y, k1y, h), p)
+        k3x, k3y = governed_field(rk4_half(x, k2x, h), rk4_half(y, k2y, h), p)
+        k4x, k4y = governed_field(rk4_full(x, k3x, h), rk4_full(y, k3y, h), p)
+        x = rk4_combine(x, k1x, k2x, k3x, k4x, h)
+        y = rk4_combine(y, k1y, k2y, k3y, k4y, h)
+        t += h
+        psi = turn_nearest(polar_phase(x, y, cx, cy, sgn), psi)
+        if abs(hypot(x - cx, y - cy) - rho) <= band:
+            t_arrive = t
+            done = True
+    return psi - psi0 - mu * t_arrive
+
+
+def admit(
+    sa: Any, sb: Any, psi: Any, delta: Any, order: Any, heard: Any, stage: Any, lead: Any,
+    p: Any, nr: int,
+) -> bool:  # fmt: skip
+    """The next admission ``stage``, ``lead`` (robot order; :meth:`ringnav.fleet.model.Fleet.admit`)
+    from the slot phases ``psi`` and the weights ``heard``; whether anyone is still not
+    admitted.
+
+    An approaching reference within ``hold_gap`` of the ring holds there and its
+    :func:`entry_lead` is computed once. A held robot is released when its predicted
+    arrival error ``wrap(e + lead)`` is in ``[-join_phase, 0]``, ``e`` its slot's phase
+    error against the circular mean of the heard robots' shifted phases; while nobody is
+    heard, one robot at a time is released."""
+    cx, cy, rho = p.cx, p.cy, p.rho
+    waiting = False
+    for r in range(nr):
+        if stage[r] == APPROACH and abs(hypot(sa[r] - cx, sb[r] - cy) - rho) <= p.hold_gap:
+            stage[r] = HOLD
+            lead[r] = arrival_lead(sa[r], sb[r], p)
+        if stage[r] == HOLD:
+            waiting = True
+    if waiting:
+        any_heard = False
+        sum_c = 0.0
+        sum_s = 0.0
+        for kk in range(nr):
+            w = heard[order[kk]]
+            if w > 0.0:
+                any_heard = True
+            s_k, c_k = sincos(psi[kk] + delta[kk])
+            sum_c += w * c_k
+            sum_s += w * s_k
+        if any_heard:
+            anchor = atan2(sum_s, sum_c)
+            for kk in range(nr):
+                r = order[kk]
+                if stage[r] == HOLD:
+                    arrival = wrap(wrap(psi[kk] + delta[kk] - anchor) + lead[r])
+                    if arrival <= 0.0 and arrival >= -p.join_phase:
+                        stage[r] = ADMITTED
+        else:
+            silent = False  # an admitted robot not heard yet: the one released before
+            for r in range(nr):
+                if stage[r] == ADMITTED and heard[r] <= 0.0:
+                    silent = True
+            if not silent:
+                for r in range(nr):
+                    if stage[r] == HOLD:
+                        stage[r] = ADMITTED
+                        break
+    pending = False
+    for r in range(nr):
+        if stage[r] != ADMITTED:
+            pending = True
+    return pending
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -266,86 +390,38 @@ class Fleet:
             stage[~self.on_ring(s)] = APPROACH
         return stage, np.zeros(n)
 
+    def admission_params(self) -> AdmissionParams:
+        """The numbers of :func:`admit` and :func:`arrival_lead`."""
+        r, osc = self.ring, self.oscillator
+        return AdmissionParams(
+            mu=osc.mu, eps=osc.eps, rho=r.rho, cx=r.cx, cy=r.cy, sign=r.sign, v_max=self.v_max,
+            omega_max=self.omega_max, join_band=self.join_band, join_phase=self.join_phase,
+            hold_gap=self.hold_gap,
+        )  # fmt: skip
+
     def entry_lead(self, s: FloatArray) -> FloatArray:
-        """Predicted ``dpsi - mu T`` of references released at ``s`` ``(M, 2)``, rad.
-
-        Each is run alone, governed (``lambda = time_scale(0)``), until it is within
-        ``join_band rho`` of the ring: ``T`` seconds and ``dpsi`` of ring phase later.
-        Its slot moves ``mu T`` meanwhile (the heard fleet's mean rate), so a reference
-        released with phase error ``e`` arrives with ``e + dpsi - mu T``. RK4 with each
-        reference's own step (:func:`entry_step` at its distance from the ring, at most
-        ``hold_gap``), at most two laps (:func:`entry_horizon`).
-        """
-        r, mu, eps = self.ring, self.oscillator.mu, self.oscillator.eps
-        z = np.asarray(s, dtype=np.float64).copy()
-        h = entry_step(mu, eps, r.rho, np.minimum(self.ring_offset(z), self.hold_gap))
-        h_col: Any = h[:, None]
-        horizon = entry_horizon(mu)
-        psi0 = np.asarray(ring_phase(r, z[:, 0], z[:, 1]))
-        psi = psi0.copy()
-        t_arrive = np.full(z.shape[0], horizon)
-        done = self.on_ring(z)
-        t_arrive[done] = 0.0
-        t = np.zeros(z.shape[0])
-
-        def rhs(_t: float, w: FloatArray) -> FloatArray:
-            x, y = w[:, 0] - r.cx, w[:, 1] - r.cy
-            fx, fy = vdp_field(x, y, mu, eps, r.rho, r.sign)
-            omega = vdp_turn_rate(x, y, mu, eps, r.rho, r.sign)
-            lam = time_scale(0.0, mu, 0.0, np.hypot(fx, fy), omega, self.v_max, self.omega_max)
-            return np.asarray(lam[:, None] * np.stack((fx, fy), axis=-1))
-
-        active = ~done & (t < horizon)
-        while np.any(active):
-            z = np.where(active[:, None], rk4_step(rhs, 0.0, z, h_col), z)
-            t = np.where(active, t + h, t)
-            psi = np.where(
-                active, nearest_turn(np.asarray(ring_phase(r, z[:, 0], z[:, 1])), psi), psi
-            )
-            arrived = active & self.on_ring(z)
-            t_arrive[arrived] = t[arrived]
-            done = done | arrived
-            active = ~done & (t < horizon)
-        return np.asarray(psi - psi0 - mu * t_arrive)
+        """Predicted ``dpsi - mu T`` of references released at ``s`` ``(M, 2)``, rad
+        (:func:`arrival_lead` of each)."""
+        p = self.admission_params()
+        z = np.asarray(s, dtype=np.float64)
+        return np.array([arrival_lead(z[i, 0], z[i, 1], p) for i in range(z.shape[0])])
 
     def admit(
         self, s: FloatArray, order: np.ndarray, psi_slots: FloatArray, delta: FloatArray,
         heard: FloatArray, stage: np.ndarray, lead: FloatArray,
     ) -> tuple[np.ndarray, FloatArray]:  # fmt: skip
         """The next admission ``(stage, lead)`` (robot order; :data:`APPROACH`, :data:`HOLD`,
-        :data:`ADMITTED`).
-
-        An approaching reference within ``hold_gap`` of the ring holds there and its
-        :meth:`entry_lead` is computed once (it does not move while held). A held robot
-        is released when its predicted arrival error ``wrap(e + lead)`` is in
-        ``[-join_phase, 0]``, ``e`` its slot's phase error against the circular mean of
-        the heard robots' shifted phases (held, ``e`` falls at ``mu``: it is released as
-        its slot comes by). While nobody is heard, one robot at a time is released.
-        """
+        :data:`ADMITTED`): :func:`admit`, the compiled kernel's, on copies."""
         if self.hold_gap <= 0.0 or not np.any(stage != ADMITTED):
             return stage, lead
-        stage, lead = stage.copy(), lead.copy()
-        arriving = (stage == APPROACH) & (self.ring_offset(s) <= self.hold_gap)
-        if np.any(arriving):
-            stage[arriving] = HOLD
-            lead[arriving] = self.entry_lead(s[arriving])
-        waiting = stage == HOLD
-        if not np.any(waiting):
-            return stage, lead
-        w = heard[order]
-        if np.any(w > 0.0):
-            theta = psi_slots + delta
-            anchor = np.angle(np.sum(w * np.exp(1j * theta)))
-            e = np.empty_like(theta)
-            e[order] = wrap(theta - anchor)
-            arrival = wrap(e + lead)
-            release = waiting & (arrival <= 0.0) & (arrival >= -self.join_phase)
-        else:
-            release = np.zeros_like(waiting)
-            if not np.any((stage == ADMITTED) & (heard <= 0.0)):
-                release[int(np.argmax(waiting))] = True
-        stage[release] = ADMITTED
-        return stage, lead
+        new_stage = np.asarray(stage, dtype=np.int64).copy()
+        new_lead = np.asarray(lead, dtype=np.float64).copy()
+        z = np.asarray(s, dtype=np.float64)
+        admit(
+            np.ascontiguousarray(z[:, 0]), np.ascontiguousarray(z[:, 1]), psi_slots, delta,
+            order, heard, new_stage, new_lead, self.admission_params(), z.shape[0],
+        )  # fmt: skip
+        return new_stage.astype(stage.dtype), new_lead
 
     def limit(self, u: FloatArray) -> FloatArray:
         """The law's inputs ``(N, 2)`` within the robots' limits (unchanged without limits)."""

@@ -26,6 +26,7 @@ gap errors decay like ``exp(-rate t)`` with :func:`predicted_rate`.
 
 from __future__ import annotations
 
+import math
 from typing import Any, Literal
 
 import numpy as np
@@ -71,28 +72,22 @@ def offsets(target_gaps: FloatArray) -> FloatArray:
     return np.concatenate(([0.0], np.cumsum(target_gaps[1:])))
 
 
+def round_half_even(x: Any) -> Any:
+    """``numpy.round`` of a float (ties to even)."""
+    r = math.floor(x + 0.5)
+    if r - x == 0.5 and r - 2.0 * math.floor(0.5 * r) != 0.0:
+        r -= 1.0
+    return r
+
+
+def turn_nearest(w: Any, p: Any) -> Any:
+    """``w + 2 pi k`` nearest ``p`` (:func:`ringnav.core.angles.nearest_turn` of floats)."""
+    return w + TWO_PI * round_half_even((p - w) / TWO_PI)
+
+
 def gap_errors(theta_tilde: FloatArray) -> FloatArray:
     """Gap error ahead of each slot, ``theta~_{k-1} - theta~_k`` (slot 0: ``theta~_{N-1}``), rad."""
     return np.asarray(np.roll(theta_tilde, 1, axis=-1) - theta_tilde)
-
-
-def _side(rel: FloatArray, heard: FloatArray, step: int) -> tuple[FloatArray, FloatArray]:
-    """The nearest heard robot on one side of each slot (``step`` +1: behind, -1: ahead).
-
-    Returns ``(acc, weight)``: walking away from slot ``k``, each robot ``j`` adds
-    ``rest * w_j * rel_j`` to ``acc`` and leaves ``rest * (1 - w_j)`` for the next; a
-    fully heard neighbour (``w = 1``) ends the walk. ``weight = 1 - rest``.
-    """
-    n = rel.shape[-1]
-    acc = np.zeros_like(rel)
-    rest = np.ones_like(rel)
-    for m in range(1, n):
-        w = np.roll(heard, -step * m, axis=-1)
-        acc = acc + rest * w * np.roll(rel, -step * m, axis=-1)
-        rest = rest * (1.0 - w)
-        if not np.any(rest):
-            break
-    return acc, 1.0 - rest
 
 
 def consensus(
@@ -107,25 +102,18 @@ def consensus(
     behind (``d = 2``; a partly heard robot blends with the next one);
     ``all``: every other robot (``d = N - 1``). A robot alone has no neighbour:
     ``u = 0``. ``theta~`` is taken relative to slot 0, so growing phases lose no
-    precision.
+    precision. :func:`consensus_slots`, the compiled kernel's, on a copy.
     """
-    n = theta_tilde.shape[-1]
-    if n == 1 or gain == 0.0:
-        return np.zeros_like(theta_tilde)
-    rel = theta_tilde - theta_tilde[..., :1]
-    if heard is None:
-        if coupling == "neighbours":
-            lap = np.roll(rel, 1, axis=-1) + np.roll(rel, -1, axis=-1) - 2.0 * rel
-            return np.asarray((gain / 2.0) * lap)
-        total = np.sum(rel, axis=-1, keepdims=True)
-        return np.asarray((gain / (n - 1)) * (total - n * rel))
-    if coupling == "neighbours":
-        acc_a, w_a = _side(rel, heard, -1)
-        acc_b, w_b = _side(rel, heard, +1)
-        return np.asarray((gain / 2.0) * (acc_a + acc_b - (w_a + w_b) * rel))
-    w_total = np.sum(heard, axis=-1, keepdims=True) - heard
-    w_rel = np.sum(heard * rel, axis=-1, keepdims=True) - heard * rel
-    return np.asarray((gain / (n - 1)) * (w_rel - w_total * rel))
+    theta = np.asarray(theta_tilde, dtype=np.float64)
+    n = theta.shape[0]
+    cs = np.empty((3, n))
+    ci = np.empty((3, n), dtype=np.int64)
+    cs[THETA] = theta
+    cs[W] = 1.0 if heard is None else heard
+    ci[SLOTS] = np.arange(n)
+    heard_links(cs, ci, n)
+    consensus_slots(cs, ci, n, coupling == "all", gain)
+    return cs[U].copy()
 
 
 def join_weights(t: float, joined_at: FloatArray, join_time: float) -> FloatArray:
@@ -168,3 +156,96 @@ def predicted_rate(n: int, coupling: Coupling, gain: float) -> float:
         return float("inf")
     eig = np.sort(laplacian_eigenvalues(n, coupling))
     return float(gain * eig[1])
+
+
+# The consensus, written once: plain functions on arrays of floats, called as they are by
+# the numpy loop (:func:`consensus`) and compiled into the fleet kernel. Rows of the
+# scratch: float ``cs`` (shifted phases, weights, consensus) and int ``ci`` (the heard
+# links ahead and behind, the slot order). Scratch is passed as few arrays as possible:
+# in the compiled kernel each costs two atomic reference counts a call.
+THETA, W, U = 0, 1, 2
+AHEAD, BEHIND, SLOTS = 0, 1, 2
+
+
+def heard_links(cs: Any, ci: Any, n: int) -> None:
+    """``ci[AHEAD, k]``: the nearest slot ahead of slot ``k`` (``k - 1``, ``k - 2``, ...,
+    cyclically) that is heard at all (``cs[W, .] > 0``), ``ci[BEHIND, k]`` the nearest
+    behind; -1 when none (slot ``k`` itself never counts).
+
+    A robot nobody hears adds exactly nothing to the neighbour walk (its term is
+    ``rest * 0 * rel``), so the walk may skip it: the sums are the same, with the robots
+    still entering left out. Two passes a side: the last heard slot before ``k``, seeded
+    with the last heard slot of all (the walk round the end of the ring)."""
+    ahead = -1
+    behind = -1
+    for j in range(n):
+        if cs[W, j] > 0.0:
+            ahead = j  # the last heard slot: the one ahead of the first slots
+            if behind < 0:
+                behind = j  # the first heard slot: the one behind the last slots
+    for k in range(n):
+        ci[AHEAD, k] = ahead if ahead != k else -1
+        if cs[W, k] > 0.0:
+            ahead = k
+    for k in range(n - 1, -1, -1):
+        ci[BEHIND, k] = behind if behind != k else -1
+        if cs[W, k] > 0.0:
+            behind = k
+
+
+def consensus_slots(cs: Any, ci: Any, n: int, all_to_all: Any, gain: Any) -> None:
+    """``cs[U, order[k]] = u_k`` of every slot (the law of :func:`consensus` with the weights
+    ``cs[W]``, slot order): ``cs[THETA]`` are the shifted phases ``theta~``, rad; ``u``
+    rad/s; ``ci`` the links of :func:`heard_links` and the slot order ``ci[SLOTS]``.
+
+    ``neighbours``: walking away from slot ``k`` on each side over the heard robots, each
+    robot ``j`` adds ``rest * w_j * rel_j`` and leaves ``rest * (1 - w_j)`` for the next; a
+    fully heard neighbour (``w = 1``) ends the walk; ``all``: every other robot."""
+    if n == 1 or gain == 0.0:
+        for k in range(n):
+            cs[U, ci[SLOTS, k]] = 0.0
+        return
+    base = cs[THETA, 0]
+    if all_to_all:
+        tot_w = 0.0
+        tot_rel = 0.0
+        for j in range(n):
+            tot_w += cs[W, j]
+            tot_rel += cs[W, j] * (cs[THETA, j] - base)
+        for k in range(n):
+            rel_k = cs[THETA, k] - base
+            w_total = tot_w - cs[W, k]
+            w_rel = tot_rel - cs[W, k] * rel_k
+            cs[U, ci[SLOTS, k]] = (gain / (n - 1)) * (w_rel - w_total * rel_k)
+        return
+    # Each side's walk over the heard robots only (the links). Written out here, not as a
+    # function called per slot: numba counts the references of every array handed to an
+    # inlined function (two atomic operations a call), which cost more than the walk itself.
+    for k in range(n):
+        rel_k = cs[THETA, k] - base
+        acc_a = 0.0
+        w_a = 0.0
+        acc_b = 0.0
+        w_b = 0.0
+        for side in range(2):
+            acc = 0.0
+            rest = 1.0
+            prev = 0
+            j = ci[side, k]
+            while j >= 0 and rest != 0.0:
+                off = k - j if side == AHEAD else j - k  # ... modulo n, without a division
+                if off < 0:
+                    off += n
+                if off <= prev:  # back at (or past) slot k: every other robot was visited
+                    break
+                acc = acc + rest * cs[W, j] * (cs[THETA, j] - base)
+                rest = rest * (1.0 - cs[W, j])
+                prev = off
+                j = ci[side, j]
+            if side == AHEAD:
+                acc_a = acc
+                w_a = 1.0 - rest
+            else:
+                acc_b = acc
+                w_b = 1.0 - rest
+        cs[U, ci[SLOTS, k]] = (gain / 2.0) * (acc_a + acc_b - (w_a + w_b) * rel_k)
