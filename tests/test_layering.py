@@ -10,6 +10,7 @@ import the layers above them, and ``viz`` never imports ``runner`` or
 from __future__ import annotations
 
 import ast
+import re
 from collections.abc import Iterable, Mapping
 from pathlib import Path
 
@@ -434,3 +435,127 @@ def test_package_checks_can_fail() -> None:
     assert packages["sim"] == {"batch"}
     assert strong_components(packages) == {frozenset({"sim", "batch"})}
     assert upward_imports(packages) == {("references", "scenarios")}
+
+
+# --- docs/ARCHITECTURE.md: the diagram, the may-import table and the module map ------
+#
+# Generated from the graph and the module docstrings; the test fails when the doc
+# and the code disagree. ``python tests/test_layering.py`` rewrites the blocks.
+
+ARCHITECTURE = Path(__file__).resolve().parents[1] / "docs" / "ARCHITECTURE.md"
+_BLOCK = re.compile(
+    r"(<!-- begin generated: (?P<name>[\w-]+) -->\n)(?P<body>.*?)(<!-- end generated -->)", re.S
+)
+
+
+def _node(package: str) -> str:
+    return "p_" + package.strip("_")
+
+
+def layer_diagram(packages: Mapping[str, set[str]]) -> str:
+    """A mermaid chart of the layers, top down; an arrow means 'imports from'."""
+    layers = list(LAYERS.items())
+    lines = ["```mermaid", "flowchart TD"]
+    for i, (layer, members) in reversed(list(enumerate(layers))):
+        lines.append(f'  L{i}["{layer}"]')
+        lines.append(f"  subgraph G{i} [{layer}]")
+        lines.append("    direction LR")
+        lines += [f'    {_node(m)}["{m}"]' for m in members]
+        lines.append("  end")
+    uses = {(layer_of(a), layer_of(b)) for a, deps in packages.items() for b in deps}
+    lines.append("  %% an arrow: a package of the upper layer imports one of the lower")
+    for i, j in sorted(uses, reverse=True):
+        if i > j:
+            lines.append(f"  G{i} --> G{j}")
+    for a, b in sorted(upward_imports(packages)):
+        lines.append(f'  {_node(a)} -. "still upward" .-> {_node(b)}')
+    lines.append("```")
+    lines = [line for line in lines if not line.startswith("  L")]
+    return "\n".join(lines) + "\n"
+
+
+def may_import_table(packages: Mapping[str, set[str]]) -> str:
+    """What each package imports today, layer by layer (bottom up)."""
+    rows = ["| layer | package | imports |", "|---|---|---|"]
+    for layer, members in LAYERS.items():
+        for m in members:
+            deps = sorted(packages.get(m, ()), key=lambda d: (layer_of(d), d))
+            cells = [f"`{d}`" + (" (upward)" if layer_of(d) > layer_of(m) else "") for d in deps]
+            rows.append(
+                f"| {layer} | `{m}` | {', '.join(cells) or 'the standard library, numpy'} |"
+            )
+    return "\n".join(rows) + "\n"
+
+
+def _summary(path: Path) -> str:
+    doc = ast.get_docstring(ast.parse(path.read_text(encoding="utf-8"))) or ""
+    text = " ".join(doc.split("\n\n")[0].split())
+    text = re.sub(r":\w+:`~?(?:[\w.]*\.)?([^`.]+)`", r"`\1`", text)
+    return text.replace("``", "`").replace("|", "\\|")
+
+
+def module_map(root: Path = SRC, package: str = PACKAGE) -> str:
+    """One row per module of ``package``, layer by layer: its path and its docstring's summary."""
+    base = root / package
+
+    def order(path: Path) -> tuple[int, str, str]:
+        name = module_name(path, root)
+        top = -1 if name == package else layer_of(package_of(name))
+        return top, package_of(name), path.relative_to(base).as_posix()
+
+    rows = ["| module | what it owns |", "|---|---|"]
+    for path in sorted(base.rglob("*.py"), key=order):
+        rows.append(f"| `{path.relative_to(base).as_posix()}` | {_summary(path)} |")
+    return "\n".join(rows) + "\n"
+
+
+def generated_blocks(graph: Mapping[str, set[str]]) -> dict[str, str]:
+    packages = package_graph(graph)
+    return {
+        "layers": layer_diagram(packages),
+        "may-import": may_import_table(packages),
+        "modules": module_map(),
+    }
+
+
+def doc_blocks(text: str) -> dict[str, str]:
+    return {m["name"]: m["body"] for m in _BLOCK.finditer(text)}
+
+
+def rewrite_doc(text: str, blocks: Mapping[str, str]) -> str:
+    return _BLOCK.sub(lambda m: m[1] + blocks[m["name"]] + m[4], text)
+
+
+_REGENERATE = "run `python tests/test_layering.py` to regenerate docs/ARCHITECTURE.md"
+
+
+def test_architecture_doc_has_the_diagram_and_the_table(graph: dict[str, set[str]]) -> None:
+    doc = doc_blocks(ARCHITECTURE.read_text(encoding="utf-8"))
+    want = generated_blocks(graph)
+    assert set(doc) == set(want)
+    assert doc["layers"] == want["layers"], "the layer diagram is stale: " + _REGENERATE
+    assert doc["may-import"] == want["may-import"], "the may-import table is stale: " + _REGENERATE
+
+
+def test_module_map_lists_every_module(graph: dict[str, set[str]]) -> None:
+    listed = set(
+        re.findall(r"^\| `([\w/]+\.py)` \|", doc_blocks(ARCHITECTURE.read_text())["modules"], re.M)
+    )
+    modules = {p.relative_to(SRC / PACKAGE).as_posix() for p in (SRC / PACKAGE).rglob("*.py")}
+    assert modules - listed == set(), "not in the module map: " + _REGENERATE
+    assert listed - modules == set(), "the module map lists modules that are gone: " + _REGENERATE
+
+
+def test_doc_blocks_round_trip() -> None:
+    text = "a\n<!-- begin generated: x -->\nold\n<!-- end generated -->\nb\n"
+    assert doc_blocks(text) == {"x": "old\n"}
+    assert doc_blocks(rewrite_doc(text, {"x": "new\n"})) == {"x": "new\n"}
+    new = rewrite_doc(text, {"x": "new\n"})
+    assert new == "a\n<!-- begin generated: x -->\nnew\n<!-- end generated -->\nb\n"
+
+
+if __name__ == "__main__":
+    ARCHITECTURE.write_text(
+        rewrite_doc(ARCHITECTURE.read_text(encoding="utf-8"), generated_blocks(import_graph())),
+        encoding="utf-8",
+    )
