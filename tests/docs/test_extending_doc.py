@@ -3,7 +3,11 @@
 from __future__ import annotations
 
 import importlib
+import json
+import os
 import re
+import shutil
+import subprocess
 import sys
 import types
 from collections.abc import Iterator
@@ -99,3 +103,91 @@ def test_the_registry_entry_is_a_choice_of_the_scenario_key(example: dict[str, o
 def test_an_unregistered_kind_is_refused_by_the_scenario() -> None:
     with pytest.raises(ConfigError, match=r"reference\.kind: must be one of 'vdp', 'circle'"):
         load_scenario("fig2", ["reference.kind=ellipse"])
+
+
+# --- The sign-mode recipe, applied to a copy of the source ---------------------------
+
+SRC = Path(__file__).resolve().parents[2] / "src"
+_EDIT = re.compile(
+    r"In `(?P<file>[\w/.]+)`, replace:\n\n```text\n(?P<old>.*?)```"
+    r"\n\nby:\n\n```text\n(?P<new>.*?)```",
+    re.S,
+)
+
+
+def recipe(section: str) -> tuple[str, list[tuple[str, str, str]]]:
+    """The text of a section of EXTENDING.md and its edits ``(file, old, new)``."""
+    text = DOC.read_text()
+    start = text.index(section)
+    end = text.find("\n## ", start + len(section))
+    body = text[start : end if end > 0 else None]
+    return body, [(m["file"], m["old"], m["new"]) for m in _EDIT.finditer(body)]
+
+
+def apply_edits(root: Path, edits: list[tuple[str, str, str]]) -> None:
+    """Apply each edit to ``root / file``; each ``old`` must occur exactly once."""
+    for file, old, new in edits:
+        path = root / file
+        text = path.read_text()
+        assert text.count(old) == 1, (
+            f"{file}: the recipe's text to replace is not there once:\n{old}"
+        )
+        path.write_text(text.replace(old, new))
+
+
+_RUN_SIGN = """
+import json
+from ringnav.batch import pack, simulate_batch
+from ringnav.metrics import compute_metrics
+from ringnav.scenarios import load_scenario
+from ringnav.scenarios.build import build_loop, build_ring, build_sim
+from ringnav.sim import simulate
+
+KEYS = ("peak_abs_e1", "final_abs_e1", "peak_abs_omega")
+out = {}
+for sign in ("smooth", "explicit"):
+    sc = load_scenario("fig2", [f"controller.sign={sign}", "sim.t_final=3"])
+    traj = simulate(build_loop(sc), build_sim(sc), engine="numpy")
+    single = compute_metrics(traj, ring=build_ring(sc))
+    batch = simulate_batch(pack(sc), backend="numpy")
+    out[sign] = {
+        "status": traj.status,
+        "single": [single[k] for k in KEYS],
+        "batch": [float(batch.column(k)[0]) for k in KEYS],
+    }
+print(json.dumps(out))
+"""
+
+
+def test_sign_mode_recipe_runs_on_a_copy_of_the_source(tmp_path: Path) -> None:
+    body, edits = recipe("## Adding a law or a sign mode")
+    files = sorted({file for file, _, _ in edits})
+    assert files == ["controllers/law.py", "scenarios/sections.py"]
+    # the counts the recipe states are the ones of its edits
+    assert f"touches **{len(files)} files**" in body
+    assert f"in {len(edits)} places" in body
+    root = tmp_path / "src"
+    shutil.copytree(
+        SRC / "ringnav", root / "ringnav", ignore=shutil.ignore_patterns("__pycache__", "*.nb[ic]")
+    )
+    apply_edits(root / "ringnav", edits)
+    env = {**os.environ, "PYTHONPATH": str(root), "NUMBA_DISABLE_JIT": "1"}
+    done = subprocess.run(
+        [sys.executable, "-c", _RUN_SIGN], env=env, capture_output=True, text=True, timeout=300
+    )
+    assert done.returncode == 0, done.stderr
+    out = json.loads(done.stdout)
+    smooth, explicit = out["smooth"], out["explicit"]
+    assert smooth["status"] == "ok"
+    # the single run and the batch kernel run the same new mode
+    np.testing.assert_allclose(smooth["batch"], smooth["single"], rtol=1e-9, atol=1e-12)
+    # and it is a new mode: the run differs from the explicit sign's
+    assert not np.allclose(smooth["single"], explicit["single"], rtol=1e-6)
+
+
+def test_recipe_edits_fail_loudly_when_the_source_moved(tmp_path: Path) -> None:
+    (tmp_path / "a.py").write_text("x = 1\n")
+    with pytest.raises(AssertionError, match="not there once"):
+        apply_edits(tmp_path, [("a.py", "y = 2\n", "y = 3\n")])
+    apply_edits(tmp_path, [("a.py", "x = 1\n", "x = 2\n")])
+    assert (tmp_path / "a.py").read_text() == "x = 2\n"
