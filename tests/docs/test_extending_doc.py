@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import importlib
 import json
 import os
@@ -191,3 +192,31 @@ def test_recipe_edits_fail_loudly_when_the_source_moved(tmp_path: Path) -> None:
         apply_edits(tmp_path, [("a.py", "y = 2\n", "y = 3\n")])
     apply_edits(tmp_path, [("a.py", "x = 1\n", "x = 2\n")])
     assert (tmp_path / "a.py").read_text() == "x = 2\n"
+
+
+# --- Batch support for a reference kind: the list of files is the kernels' footprint --
+
+
+def test_a_batch_code_no_kernel_implements_is_refused(example: dict[str, object]) -> None:
+    entry = REFERENCE_KINDS["ellipse"]
+    REFERENCE_KINDS["ellipse"] = dataclasses.replace(entry, batch_code=7)
+    with pytest.raises(
+        ConfigError, match=r"reference\.kind: 'ellipse' is registered with batch_code 7"
+    ):
+        pack(load_scenario("fig2"), {"reference.kind": ["ellipse"]})
+
+
+def test_batch_support_lists_every_file_that_branches_on_the_kind() -> None:
+    body, _ = recipe("### Batch support for a new kind")
+    listed = set(re.findall(r"`((?:references|batch|scenarios)/[\w<>]+\.py|units\.py)`", body))
+    assert "**13 files**" in body
+    footprint = {
+        path.relative_to(SRC / "ringnav").as_posix()
+        for path in (SRC / "ringnav").rglob("*.py")
+        if re.search(r"\b(?:REF_CIRCLE|BATCH_CIRCLE)\b", path.read_text())
+    }
+    assert footprint, "the circle's batch code is gone: rewrite the recipe"
+    assert footprint - listed == set(), "branches on the kind, missing from the recipe"
+    # 12 source files and the coverage test
+    assert len(listed) == 12
+    assert "tests/scenarios/test_engine_coverage.py" in body
