@@ -26,8 +26,7 @@ from typing import Any
 import numpy as np
 
 from ringnav.controllers.errors import body_frame_errors
-from ringnav.fleet.model import HOLD, Fleet
-from ringnav.fleet.phase import join_weights
+from ringnav.fleet.model import HOLD, Fleet, join_step
 from ringnav.references.base import FloatArray, ReferenceSignals
 
 
@@ -84,12 +83,14 @@ def coordinate(
     ``order``/``delta`` the slots and offsets of :meth:`~ringnav.fleet.model.Fleet.slots`,
     ``cstate`` the law's state and ``dt`` the sample period, s.
     """
-    heard = join_weights(t, joined_at, fleet.join_time)
-    psi = fleet.rewind(fleet.phases(s, order, psi), delta, heard[order])
-    joining = np.isnan(joined_at) & fleet.may_join(s, order, psi, delta, heard)
-    if np.any(joining):
-        joined_at = np.where(joining, t, joined_at)
-        heard = join_weights(t, joined_at, fleet.join_time)
+    n = s.shape[0]
+    psi, joined_at = np.array(psi, dtype=np.float64), np.array(joined_at, dtype=np.float64)
+    heard, w, ref_phase = np.empty(n), np.empty(n), np.empty(n)
+    z = np.asarray(s, dtype=np.float64)
+    join_step(
+        t, np.ascontiguousarray(z[:, 0]), np.ascontiguousarray(z[:, 1]), order, psi, delta,
+        joined_at, heard, w, ref_phase, fleet.admission_params(), n,
+    )  # fmt: skip
     stage, lead = fleet.admit(s, order, psi, delta, heard, stage, lead)
     held = stage == HOLD
     x_r, y_r, theta_r, v_r0, omega_r0 = fleet.oscillator_signals(s)

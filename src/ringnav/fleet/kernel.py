@@ -39,7 +39,7 @@ from ringnav.controllers.errors import tracking_errors
 from ringnav.controllers.law import sliding_mode_inputs
 from ringnav.core.elementary import hypot, isfinite, wrap
 from ringnav.fleet.metrics import STREAMED_FLEET_METRICS
-from ringnav.fleet.model import ADMITTED, APPROACH, HOLD, admit
+from ringnav.fleet.model import ADMITTED, APPROACH, HOLD, admit, join_step
 from ringnav.fleet.phase import (
     SLOTS,
     THETA,
@@ -143,17 +143,6 @@ N_RECORD = len(RECORD_SIGNALS)
 STATUS_OK_CODE, STATUS_DIVERGED_CODE = 0, 1
 
 
-def join_weight(t, joined_at, join_time):
-    """How much a robot that joined at ``joined_at`` (NaN: not yet) is heard at ``t``
-    (:func:`ringnav.fleet.phase.join_weights` of one robot)."""
-    since = t - joined_at
-    if join_time <= 0.0:
-        return 1.0 if since >= 0.0 else 0.0
-    if since != since:
-        return 0.0
-    return min(max(since / join_time, 0.0), 1.0)
-
-
 def run_episode(
     p,
     q0,
@@ -194,7 +183,6 @@ def run_episode(
     cmax, vmax, wmax = p.max_scale, p.v_max, p.omega_max
     dkind, hold = p.dist_kind, p.hold
     band = p.join_band * rho
-    jtime = p.join_time
     h = dt / sub
     recording = rec.shape[0] > 0
     x = q0[:, 0].copy()
@@ -260,50 +248,8 @@ def run_episode(
     gap_err = 0.0
     for k in range(n + 1):
         t = k * dt
-        for r in range(nr):
-            heard[r] = join_weight(t, joined[r], jtime)
-        # Slot phases, continuous; a robot nobody hears yet aims at its slot modulo a turn.
-        any_heard = False
-        best = 0
-        for kk in range(nr):
-            r = order[kk]
-            rs[REF_PHASE, r] = polar_phase(sa[r], sb[r], cx, cy, sgn)
-            psi[kk] = turn_nearest(rs[REF_PHASE, r], psi[kk])
-            cs[W, kk] = heard[r]
-            if cs[W, kk] > cs[W, best]:
-                best = kk
-            if cs[W, kk] > 0.0:
-                any_heard = True
-        any_free = False
-        for kk in range(nr):
-            if cs[W, kk] <= 0.0:
-                any_free = True
-        if any_free:
-            anchor = psi[best] + delta[best] if any_heard else psi[0] + delta[0]
-            for kk in range(nr):
-                th_k = psi[kk] + delta[kk]
-                if cs[W, kk] <= 0.0:
-                    th_k = turn_nearest(th_k, anchor)
-                psi[kk] = th_k - delta[kk]
-        # Joins: on the ring and, once anyone is heard, near the slot.
-        ref_theta = psi[best] + delta[best]
-        joins = False
-        for kk in range(nr):
-            r = order[kk]
-            if joined[r] == joined[r]:
-                continue
-            on = abs(hypot(sa[r] - cx, sb[r] - cy) - rho) <= band
-            near = True
-            if any_heard:
-                near = abs(wrap(psi[kk] + delta[kk] - ref_theta)) <= p.join_phase
-            if on and near:
-                joined[r] = t
-                joins = True
-        if joins:
-            for r in range(nr):
-                heard[r] = join_weight(t, joined[r], jtime)
-            for kk in range(nr):
-                cs[W, kk] = heard[order[kk]]
+        # The slot phases and the joins (fleet.model.join_step, the numpy loop's too).
+        join_step(t, sa, sb, order, psi, delta, joined, heard, cs[W], rs[REF_PHASE], p, nr)
         # Admission (Fleet.admit): who holds off the ring, who is released into its slot.
         if admitting:
             admitting = admit(sa, sb, psi, delta, order, heard, stage, lead, p, nr)

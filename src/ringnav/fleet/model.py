@@ -24,6 +24,7 @@ from ringnav.fleet.phase import (
     COUPLINGS,
     Coupling,
     consensus,
+    join_weight,
     offsets,
     polar_phase,
     ring_phase,
@@ -67,9 +68,10 @@ def entry_horizon(mu: float) -> float:
 
 
 class AdmissionParams(NamedTuple):
-    """The numbers admission reads (:func:`admit`), by name: the numpy loop passes these
-    (:meth:`Fleet.admission_params`), the compiled kernel its parameter record, which
-    has fields of the same names (:class:`ringnav.fleet.kernel.EpisodeParams`)."""
+    """The numbers the joins and admission read (:func:`join_step`, :func:`admit`), by
+    name: the numpy loop passes these (:meth:`Fleet.admission_params`), the compiled
+    kernel its parameter record, which has fields of the same names
+    (:class:`ringnav.fleet.kernel.EpisodeParams`)."""
 
     mu: float
     eps: float
@@ -81,6 +83,7 @@ class AdmissionParams(NamedTuple):
     omega_max: float
     join_band: float
     join_phase: float
+    join_time: float
     hold_gap: float
 
 
@@ -186,6 +189,68 @@ def admit(
         if stage[r] != ADMITTED:
             pending = True
     return pending
+
+
+def join_step(
+    t: Any, sa: Any, sb: Any, order: Any, psi: Any, delta: Any, joined: Any, heard: Any,
+    w: Any, ref_phase: Any, p: Any, nr: int,
+) -> None:  # fmt: skip
+    """One sample's slot phases and joins at ``t``, in place, for oscillator states
+    ``(sa, sb)`` (robot order).
+
+    ``heard`` (robot order) and ``w`` (slot order) get the join weights; ``psi`` (slot
+    order) the continuous slot phases, each the turn of the ring phase nearest its
+    previous value, and a robot nobody hears yet put on the turn nearest its target
+    (relative to the most heard robot, or to slot 0 when none is heard: it has no lap
+    count of its own); ``ref_phase`` (robot order) the references' ring phases. A robot
+    not joined yet (``joined`` NaN) joins now when its reference is within
+    ``join_band rho`` of the ring and, once anyone is heard, within ``join_phase`` rad of
+    its slot relative to the most heard robot (the first robot on the ring joins on the
+    band alone)."""
+    cx, cy, rho, sgn = p.cx, p.cy, p.rho, p.sign
+    for r in range(nr):
+        heard[r] = join_weight(t, joined[r], p.join_time)
+    any_heard = False
+    best = 0
+    for kk in range(nr):
+        r = order[kk]
+        ref_phase[r] = polar_phase(sa[r], sb[r], cx, cy, sgn)
+        psi[kk] = turn_nearest(ref_phase[r], psi[kk])
+        w[kk] = heard[r]
+        if w[kk] > w[best]:
+            best = kk
+        if w[kk] > 0.0:
+            any_heard = True
+    any_free = False
+    for kk in range(nr):
+        if w[kk] <= 0.0:
+            any_free = True
+    if any_free:
+        anchor = psi[best] + delta[best] if any_heard else psi[0] + delta[0]
+        for kk in range(nr):
+            th_k = psi[kk] + delta[kk]
+            if w[kk] <= 0.0:
+                th_k = turn_nearest(th_k, anchor)
+            psi[kk] = th_k - delta[kk]
+    ref_theta = psi[best] + delta[best]
+    joins = False
+    band = p.join_band * rho
+    for kk in range(nr):
+        r = order[kk]
+        if joined[r] == joined[r]:
+            continue
+        on = abs(hypot(sa[r] - cx, sb[r] - cy) - rho) <= band
+        near = True
+        if any_heard:
+            near = abs(wrap(psi[kk] + delta[kk] - ref_theta)) <= p.join_phase
+        if on and near:
+            joined[r] = t
+            joins = True
+    if joins:
+        for r in range(nr):
+            heard[r] = join_weight(t, joined[r], p.join_time)
+        for kk in range(nr):
+            w[kk] = heard[order[kk]]
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -322,36 +387,6 @@ class Fleet:
         psi = ring_phase(self.ring, s[order, 0], s[order, 1])
         return nearest_turn(psi, previous)
 
-    def rewind(self, psi_slots: FloatArray, delta: FloatArray, heard: FloatArray) -> FloatArray:
-        """Slot phases with each robot nobody hears yet put on the turn nearest its target.
-
-        A robot still entering has no lap count of its own: it aims at its slot
-        modulo one turn (relative to a heard robot, or to slot 0 when none is). Once
-        heard its phase stays continuous. ``heard`` is in slot order.
-        """
-        theta = psi_slots + delta
-        free = heard <= 0.0
-        if not np.any(free):
-            return psi_slots
-        anchor = theta[int(np.argmax(heard))] if np.any(~free) else theta[0]
-        theta = np.where(free, nearest_turn(theta, anchor), theta)
-        return np.asarray(theta - delta)
-
-    def may_join(
-        self, s: FloatArray, order: np.ndarray, psi_slots: FloatArray, delta: FloatArray,
-        heard: FloatArray,
-    ) -> np.ndarray:  # fmt: skip
-        """Which robots (robot order) are on the ring and, if anyone is heard, near their slot."""
-        on = self.on_ring(s)
-        heard_slots = heard[order]
-        if not np.any(heard_slots > 0.0):
-            return on
-        theta = psi_slots + delta
-        err = np.abs(wrap(theta - theta[int(np.argmax(heard_slots))]))
-        near = np.empty_like(on)
-        near[order] = err <= self.join_phase
-        return np.asarray(on & near)
-
     def on_ring(self, s: FloatArray) -> np.ndarray:
         """Which references are within ``join_band rho`` of the ring."""
         r = self.ring
@@ -396,7 +431,7 @@ class Fleet:
         return AdmissionParams(
             mu=osc.mu, eps=osc.eps, rho=r.rho, cx=r.cx, cy=r.cy, sign=r.sign, v_max=self.v_max,
             omega_max=self.omega_max, join_band=self.join_band, join_phase=self.join_phase,
-            hold_gap=self.hold_gap,
+            join_time=self.join_time, hold_gap=self.hold_gap,
         )  # fmt: skip
 
     def entry_lead(self, s: FloatArray) -> FloatArray:

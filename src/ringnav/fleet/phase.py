@@ -116,12 +116,21 @@ def consensus(
     return cs[U].copy()
 
 
-def join_weights(t: float, joined_at: FloatArray, join_time: float) -> FloatArray:
-    """How much each robot is heard at ``t``: 0 before it joins, ramping to 1 over ``join_time``."""
+def join_weight(t: Any, joined_at: Any, join_time: Any) -> Any:
+    """How much a robot that joined at ``joined_at`` (NaN: not yet) is heard at ``t``: 0
+    before it joins, ramping to 1 over ``join_time`` (the compiled kernel's and
+    :func:`join_weights`')."""
     since = t - joined_at
     if join_time <= 0.0:
-        return np.asarray(np.where(since >= 0.0, 1.0, 0.0))
-    return np.asarray(np.nan_to_num(np.clip(since / join_time, 0.0, 1.0), nan=0.0))
+        return 1.0 if since >= 0.0 else 0.0
+    if since != since:
+        return 0.0
+    return min(max(since / join_time, 0.0), 1.0)
+
+
+def join_weights(t: float, joined_at: FloatArray, join_time: float) -> FloatArray:
+    """:func:`join_weight` of every robot."""
+    return np.array([join_weight(t, j, join_time) for j in joined_at], dtype=np.float64)
 
 
 def time_scale(
