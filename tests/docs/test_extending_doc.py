@@ -220,3 +220,32 @@ def test_batch_support_lists_every_file_that_branches_on_the_kind() -> None:
     # 12 source files and the coverage test
     assert len(listed) == 12
     assert "tests/scenarios/test_engine_coverage.py" in body
+
+
+# --- The scenario-key recipe: every place it names exists ----------------------------
+
+
+def test_key_recipe_names_real_places() -> None:
+    body, _ = recipe("## Adding a scenario key (an engine key)")
+    assert "**6 files**" in body
+    root = SRC / "ringnav"
+    files = set(re.findall(r"`((?:scenarios|plants|batch|benchmark)/\w+\.py|units\.py)`", body))
+    assert {"scenarios/sections.py", "scenarios/engines.py", "scenarios/build.py"} <= files
+    for file in sorted(files):
+        assert (root / file).is_file(), file
+    engines = importlib.import_module("ringnav.scenarios.engines")
+    for name in ("SAMPLED", "FILIPPOV", "BENCHMARK", "REFERENCE", "LAW", "RELEVANCE"):
+        assert hasattr(engines, name), name
+    # the benchmark honours the whole disturbance section, as the recipe warns
+    assert {k for k in engines.BENCHMARK.honours if k.startswith("disturbance.")} >= {
+        "disturbance.kind",
+        "disturbance.d1_amplitude",
+    }
+    assert hasattr(importlib.import_module("ringnav.plants.disturbances"), "Sinusoidal")
+    coverage = (
+        Path(__file__).resolve().parents[1] / "scenarios" / "test_engine_coverage.py"
+    ).read_text()
+    assert "\nCHANGES: " in coverage
+    assert engines.coverage_table() in (DOC.parent / "ENGINES.md").read_text()
+    build = importlib.import_module("ringnav.scenarios.build")
+    assert hasattr(build, "build_disturbance")
