@@ -172,7 +172,9 @@ def test_sign_mode_recipe_runs_on_a_copy_of_the_source(tmp_path: Path) -> None:
         SRC / "ringnav", root / "ringnav", ignore=shutil.ignore_patterns("__pycache__", "*.nb[ic]")
     )
     apply_edits(root / "ringnav", edits)
-    env = {**os.environ, "PYTHONPATH": str(root), "NUMBA_DISABLE_JIT": "1"}
+    # the copy first; the rest of the path as it is (the core-only pass hides the extras there)
+    path = os.pathsep.join(filter(None, (str(root), os.environ.get("PYTHONPATH"))))
+    env = {**os.environ, "PYTHONPATH": path, "NUMBA_DISABLE_JIT": "1"}
     done = subprocess.run(
         [sys.executable, "-c", _RUN_SIGN], env=env, capture_output=True, text=True, timeout=300
     )
