@@ -304,8 +304,6 @@ KNOWN_PACKAGE_LOOPS: frozenset[frozenset[str]] = frozenset(
                 "sim",
             }
         ),
-        # sweep.commands (ringnav sweep/study) runs studies.fleet, which runs sweeps.
-        frozenset({"studies", "sweep"}),
     }
 )
 #: Imports from a lower layer to a higher one that remain (same rule as above).

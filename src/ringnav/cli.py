@@ -442,7 +442,7 @@ def build_parser() -> argparse.ArgumentParser:
     ex.add_argument("--no-browser", action="store_true", help="do not open a browser")
     ex.set_defaults(handler=cmd_explore)
 
-    from ringnav.sweep.commands import add_commands as add_sweep_commands
+    from ringnav.commands.sweep import add_commands as add_sweep_commands
 
     add_sweep_commands(sub)
 
