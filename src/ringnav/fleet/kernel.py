@@ -29,7 +29,8 @@ the numpy loop's own elementary functions (:func:`ringnav.core.elementary.rebind
 from __future__ import annotations
 
 import math
-from dataclasses import astuple, dataclass, fields
+from dataclasses import astuple, fields, make_dataclass
+from typing import Any
 
 import numpy as np
 
@@ -39,7 +40,7 @@ from ringnav.controllers.errors import tracking_errors
 from ringnav.controllers.law import sliding_mode_inputs
 from ringnav.core.elementary import hypot, isfinite, wrap
 from ringnav.fleet.metrics import STREAMED_FLEET_METRICS
-from ringnav.fleet.model import ADMITTED, APPROACH, HOLD, admit, join_step
+from ringnav.fleet.model import ADMITTED, APPROACH, HOLD, AdmissionParams, admit, join_step
 from ringnav.fleet.phase import (
     SLOTS,
     THETA,
@@ -64,57 +65,37 @@ INF = math.inf
 DEG = 180.0 / math.pi
 
 
-@dataclass(frozen=True, slots=True, kw_only=True)
-class EpisodeParams:
-    """The numbers of one episode that are not per robot: the kernel's parameter record.
+#: The kernel's numbers beyond those of the joins and admission
+#: (:class:`~ringnav.fleet.model.AdmissionParams`): the law's gains, the code of its sign
+#: mode and ``phi``; ``all_to_all`` (1.0: the coupling ``all``), the consensus gain and
+#: ``max_scale``; the footprint ``radius``; the filter's (``filter_on`` 1.0 when on,
+#: ``safe_distance``, ``lookahead``, ``rate``); the input limits; the disturbance's
+#: (``dist_kind`` a code of :mod:`ringnav.batch.layout`, ``hold``).
+KERNEL_FIELDS: tuple[str, ...] = (
+    "k1", "k2", "k3", "ks", "sign_mode", "phi", "all_to_all", "gain", "max_scale", "radius",
+    "filter_on", "safe_distance", "lookahead", "rate", "v_limit", "omega_limit", "dist_kind",
+    "hold",
+)  # fmt: skip
 
-    Its fields are the layout: :data:`PARAMS_DTYPE` is made from them, and the kernel
-    reads each by its name (``p.mu``). Fields named as a field of
-    :class:`~ringnav.fleet.model.Fleet` take that field's value
-    (:func:`ringnav.fleet.batch.pack_episode`); the others are the oscillator's (``mu``,
-    ``eps``), the ring's (``rho``, ``cx``, ``cy``, ``sign``), the law's (gains, the code of
-    its sign mode, ``phi``), the filter's (``filter_on`` 1.0 when on, ``safe_distance``,
-    ``lookahead``, ``rate``), ``all_to_all`` (1.0: the coupling ``all``) and the
-    disturbance's (``dist_kind`` a code of :mod:`ringnav.batch.layout`, ``hold``).
-    """
-
-    mu: float
-    eps: float
-    rho: float
-    cx: float
-    cy: float
-    sign: float
-    v_max: float
-    omega_max: float
-    k1: float
-    k2: float
-    k3: float
-    ks: float
-    sign_mode: float
-    phi: float
-    all_to_all: float
-    gain: float
-    max_scale: float
-    join_band: float
-    join_phase: float
-    join_time: float
-    radius: float
-    filter_on: float
-    safe_distance: float
-    lookahead: float
-    rate: float
-    v_limit: float
-    omega_limit: float
-    dist_kind: float
-    hold: float
-    hold_gap: float
+#: The numbers of one episode that are not per robot: the kernel's parameter record. Its
+#: fields are the layout (:data:`PARAMS_DTYPE` is made from them) and the kernel reads
+#: each by its name (``p.mu``): those of :class:`~ringnav.fleet.model.AdmissionParams`
+#: (the joins and admission read them by the same names in the numpy loop), then
+#: :data:`KERNEL_FIELDS`. Fields named as a field of :class:`~ringnav.fleet.model.Fleet`
+#: take that field's value (:func:`ringnav.fleet.batch.pack_episode`).
+EpisodeParams: Any = make_dataclass(
+    "EpisodeParams",
+    [(name, float) for name in (*AdmissionParams._fields, *KERNEL_FIELDS)],
+    frozen=True, slots=True, kw_only=True,
+)  # fmt: skip
+EpisodeParams.__module__ = __name__
 
 
 #: The parameter record's layout, one float64 a field of :class:`EpisodeParams`.
 PARAMS_DTYPE = np.dtype([(f.name, np.float64) for f in fields(EpisodeParams)])
 
 
-def param_record(params: EpisodeParams) -> np.record:
+def param_record(params: Any) -> np.record:
     """``params`` as one record of :data:`PARAMS_DTYPE` (its fields read as attributes)."""
     return np.rec.array([astuple(params)], dtype=PARAMS_DTYPE)[0]
 
