@@ -1,10 +1,12 @@
 """The package imports downward only (docs/ARCHITECTURE.md).
 
 The import graph of ``src/ringnav`` is read with :mod:`ast`, counting every
-import: module level, inside functions and under ``TYPE_CHECKING``. Three
-rules are checked: no cycles among ringnav modules, the model packages never
-import the layers above them, and ``viz`` never imports ``runner`` or
-``studies``.
+import: module level, inside functions and under ``TYPE_CHECKING``. Checked:
+no cycles among ringnav modules; no loops among the top-level packages beyond
+the listed ones; every package in a layer, importing its layer or lower ones;
+the model packages never import the layers above them; ``viz`` never imports
+the drivers or ``studies``; who may import ``ros2`` and ``explore``; and the
+diagram, import table and module map of docs/ARCHITECTURE.md against the code.
 """
 
 from __future__ import annotations
