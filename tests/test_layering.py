@@ -468,7 +468,7 @@ def layer_diagram(packages: Mapping[str, set[str]]) -> str:
         if i > j:
             lines.append(f"  G{i} --> G{j}")
     for a, b in sorted(upward_imports(packages)):
-        lines.append(f'  {_node(a)} -. "still upward" .-> {_node(b)}')
+        lines.append(f"  {_node(a)} -.->|still upward| {_node(b)}")
     lines.append("```")
     lines = [line for line in lines if not line.startswith("  L")]
     return "\n".join(lines) + "\n"
