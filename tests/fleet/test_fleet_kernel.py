@@ -231,3 +231,33 @@ def test_ringnav_run_takes_the_kernel(monkeypatch: pytest.MonkeyPatch) -> None:
     assert len(robots_a) == len(robots_b)
     with pytest.raises(ConfigError, match="engine"):
         fleet_run.run_fleet(sc, engine="kernel")
+
+
+def test_the_numpy_loop_and_the_kernel_run_one_source(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The fleet's formulas are one source: the kernel compiles the very functions the
+    numpy loop calls (so a mutation of one changes both engines; docs/EXTENDING.md)."""
+    from ringnav.fleet import coordinate, kernel, model, phase, safety
+
+    assert kernel.filter_inputs is safety.filter_inputs
+    assert kernel.consensus_slots is phase.consensus_slots
+    assert kernel.heard_links is phase.heard_links
+    assert kernel.join_step is model.join_step is coordinate.join_step
+    assert kernel.admit is model.admit
+    calls: dict[str, int] = {}
+    for module, name in (
+        (safety, "filter_inputs"),
+        (phase, "consensus_slots"),
+        (model, "admit"),
+        (model, "arrival_lead"),
+    ):
+        original = getattr(module, name)
+
+        def spy(*args: Any, _name: str = name, _fn: Any = original) -> Any:
+            calls[_name] = calls.get(_name, 0) + 1
+            return _fn(*args)
+
+        monkeypatch.setattr(module, name, spy)
+    sc = load_scenario("fleet-50", ["fleet.n=6", "sim.t_final=1"])  # held robots, the filter
+    setup, cfg = build_fleet(sc), build_sim(sc)
+    simulate_fleet(setup.fleet, setup.q0, setup.s0, cfg)
+    assert set(calls) == {"filter_inputs", "consensus_slots", "admit", "arrival_lead"}
