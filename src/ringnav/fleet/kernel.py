@@ -39,7 +39,7 @@ from ringnav.controllers.base import limit_inputs
 from ringnav.controllers.errors import tracking_errors
 from ringnav.controllers.law import sliding_mode_inputs
 from ringnav.core.elementary import hypot, isfinite, wrap
-from ringnav.fleet.metrics import STREAMED_FLEET_METRICS
+from ringnav.fleet.metrics import SPACING_TOLERANCE_DEG, STREAMED_FLEET_METRICS
 from ringnav.fleet.model import ADMITTED, APPROACH, HOLD, AdmissionParams, admit, join_step
 from ringnav.fleet.phase import (
     SLOTS,
@@ -280,7 +280,7 @@ def run_episode(
                 e = abs(wrap(rs[ROBOT_PHASE, a] - rs[ROBOT_PHASE, b] - target[kk]))
                 gap_err = e if not e <= gap_err else gap_err
             gap_err = gap_err * DEG
-        if not gap_err <= 2.0:
+        if not gap_err <= SPACING_TOLERANCE_DEG:
             last_bad = k
         for i in range(nr):
             for j in range(i + 1, nr):
@@ -439,7 +439,7 @@ def run_episode(
             th[r] = wrap(th[r])
     diverged = status != STATUS_OK_CODE
     m_out[0] = NAN if diverged else final_gap
-    if diverged or gap_err != gap_err or not gap_err <= 2.0:
+    if diverged or gap_err != gap_err or not gap_err <= SPACING_TOLERANCE_DEG:
         m_out[1] = NAN
     else:
         m_out[1] = 0.0 if last_bad < 0 else (last_bad + 1) * dt
