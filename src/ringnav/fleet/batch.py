@@ -147,14 +147,9 @@ def pack_episode(fleet: Fleet, q0: FloatArray, s0: FloatArray) -> Episode:
 
 
 def simulate_fleet_compiled(
-    fleet: Fleet,
-    q0: FloatArray,
-    s0: FloatArray,
-    config: SimConfig,
-    *,
-    params: Mapping[str, Any] | None = None,
-    progress: Progress | None = None,
-) -> FleetTrajectory | None:
+    fleet: Fleet, q0: FloatArray, s0: FloatArray, config: SimConfig, *,
+    params: Mapping[str, Any] | None = None, progress: Progress | None = None,
+) -> FleetTrajectory | None:  # fmt: skip
     """:func:`ringnav.fleet.simulate_fleet` on the compiled kernel, or None when it cannot run it.
 
     The compiled path of ``ringnav run`` for fleets (as :func:`ringnav.batch.single.simulate_single`
