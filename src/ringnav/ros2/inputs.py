@@ -45,6 +45,8 @@ from typing import Any
 
 import numpy as np
 
+from ringnav.core.fastmath import ARGUMENT_BOUND
+
 #: Largest squared-norm error ``| |q|^2 - 1 |`` of an orientation accepted as a unit quaternion.
 QUATERNION_TOLERANCE = 1e-3
 #: Tolerance of the symmetry and positive semi-definiteness of a covariance, relative to
@@ -52,8 +54,11 @@ QUATERNION_TOLERANCE = 1e-3
 #: passes, a negative variance does not.
 COVARIANCE_TOLERANCE = 1e-6
 #: Any used number at or beyond this magnitude counts as non-finite (m, rad, m/s, rad/s):
-#: the same bound the engines' accuracy contract puts on states and inputs.
-MAGNITUDE_BOUND = 1e6
+#: the bound the engines' accuracy contract puts on states and inputs.
+MAGNITUDE_BOUND = ARGUMENT_BOUND
+#: ``(x, y, yaw)`` of an odometry message.
+Pose = tuple[float, float, float]
+
 #: Kinds of dropped messages, in the order the diagnostics list them.
 KINDS = ("non-finite", "quaternion", "covariance", "frame", "stamp", "malformed")
 
@@ -159,7 +164,7 @@ def check_odometry(msg: Any, odom_frame: str, base_frame: str) -> Rejected | Non
     return None
 
 
-def odometry_pose(msg: Any) -> tuple[float, float, float]:
+def odometry_pose(msg: Any) -> Pose:
     """``(x, y, yaw)`` of an odometry message that passed :func:`check_odometry`."""
     p = msg.pose.pose
     return float(p.position.x), float(p.position.y), yaw_of(p.orientation)
@@ -282,13 +287,16 @@ class _Stream:
     first_lag: float  # the first message's t_recv - stamp, s
     drift: float  # MAX_CLOCK_DRIFT of the Freshness, s/s
     loosen: float  # the largest loosening between two messages, s
+    pose: Pose  # the newest message's pose
     recent: deque[float] = field(default_factory=lambda: deque(maxlen=FLOOR_CONFIRM))
     n: int = 1  # messages taken
 
     @classmethod
-    def start(cls, stamp: int, t_recv: float, drift: float, loosen: float) -> _Stream:
+    def start(cls, stamp: int, t_recv: float, pose: Pose, drift: float, loosen: float) -> _Stream:
         lag = t_recv - stamp * 1e-9
-        return cls(stamp, stamp, t_recv, lag, t_recv, t_recv, lag, drift, loosen, deque([lag]))
+        return cls(
+            stamp, stamp, t_recv, lag, t_recv, t_recv, lag, drift, loosen, pose, deque([lag])
+        )
 
     def floor_at(self, t: float) -> float:
         return self.floor + min(self.drift * (t - self.t_floor), self.loosen)
@@ -303,8 +311,9 @@ class _Stream:
         by_stamp = now - self.stamp * 1e-9 - self.floor_at(now)
         return max(now - self.t_recv, by_stamp)
 
-    def take(self, stamp: int, t_recv: float) -> None:
+    def take(self, stamp: int, t_recv: float, pose: Pose) -> None:
         lag = t_recv - stamp * 1e-9
+        self.pose = pose
         self.recent.append(lag)
         confirmed = max(self.recent) if len(self.recent) == FLOOR_CONFIRM else math.inf
         self.floor, self.t_floor = min(self.floor_at(t_recv), confirmed), t_recv
@@ -355,22 +364,23 @@ class Freshness:
         self.jitter = EPOCH_JITTER * timeout
         self.current: _Stream | None = None
         self.candidate: _Stream | None = None
-        self.pose: tuple[float, float, float] | None = None
-        self._candidate_pose: tuple[float, float, float] | None = None
 
-    def _start(self, stamp: int, t_recv: float) -> _Stream:
-        return _Stream.start(stamp, t_recv, self.drift, self.loosen)
+    @property
+    def pose(self) -> Pose | None:
+        """The newest valid pose of the current epoch (None before the first message)."""
+        return None if self.current is None else self.current.pose
 
-    def offer(self, stamp: int, t_recv: float, pose: tuple[float, float, float]) -> bool:
+    def _start(self, stamp: int, t_recv: float, pose: Pose) -> _Stream:
+        return _Stream.start(stamp, t_recv, pose, self.drift, self.loosen)
+
+    def offer(self, stamp: int, t_recv: float, pose: Pose) -> bool:
         """Take a valid message received at ``t_recv``; True if it became the newest."""
         cur = self.current
         if cur is None:
-            self.current = self._start(stamp, t_recv)
-            self.pose = pose
+            self.current = self._start(stamp, t_recv, pose)
             return True
         if stamp > cur.stamp and cur.lead(stamp, t_recv) <= self.timeout:
-            cur.take(stamp, t_recv)
-            self.pose = pose
+            cur.take(stamp, t_recv, pose)
             self.candidate = None
             return True
         if cur.first <= stamp <= cur.stamp:  # a replay: never the start of an epoch
@@ -379,17 +389,15 @@ class Freshness:
         cand = self.candidate
         lag = t_recv - stamp * 1e-9
         if cand is None or stamp <= cand.stamp or abs(lag - cand.first_lag) > self.jitter:
-            self.candidate, self._candidate_pose = self._start(stamp, t_recv), pose
+            self.candidate = self._start(stamp, t_recv, pose)
             return False
-        cand.take(stamp, t_recv)
-        self._candidate_pose = pose
+        cand.take(stamp, t_recv, pose)
         if (
             cand.n >= EPOCH_MESSAGES
             and t_recv - cand.t_first >= self.timeout
             and cur.age(t_recv) > self.timeout
         ):
             self.current, self.candidate = cand, None
-            self.pose = self._candidate_pose
             return True
         return False
 

@@ -124,9 +124,8 @@ class _Command:
                 self.v = self.omega = 0.0
             return
         twist = getattr(msg, "twist", msg)  # TwistStamped or Twist
-        lx, az = self.limits.linear_x.max_velocity, self.limits.angular_z.max_velocity
-        v = min(max(float(twist.linear.x), -lx), lx)
-        omega = min(max(float(twist.angular.z), -az), az)
+        v = self.limits.linear_x.clamp(float(twist.linear.x))
+        omega = self.limits.angular_z.clamp(float(twist.angular.z))
         with self.lock:
             self.v, self.omega = v, omega
             self.t_recv = t_recv

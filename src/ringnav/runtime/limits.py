@@ -32,9 +32,13 @@ class AxisLimits:
             if value != math.inf:
                 require_positive(f"{self.name}.{attr}", value)
 
+    def clamp(self, target: float) -> float:
+        """``target`` clamped to ``[-max_velocity, max_velocity]``."""
+        return min(max(target, -self.max_velocity), self.max_velocity)
+
     def limit(self, target: float, previous: float, dt: float) -> float:
         """The limited command given the previous one and the period ``dt`` s."""
-        v = min(max(target, -self.max_velocity), self.max_velocity)
+        v = self.clamp(target)
         step = self.max_acceleration * dt
         return min(max(v, previous - step), previous + step)
 

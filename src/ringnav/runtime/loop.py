@@ -45,6 +45,7 @@ from ringnav.controllers.base import Controller
 from ringnav.controllers.errors import body_frame_errors
 from ringnav.core.angles import nearest_turn, wrap
 from ringnav.core.errors import ConfigError, require_positive
+from ringnav.core.fastmath import ARGUMENT_BOUND
 from ringnav.estimation.odometry import OdometryParams, apply_batch, init_estimate
 from ringnav.plants.physical import Truth
 from ringnav.plants.robot import Robot, SensorBatch
@@ -56,10 +57,6 @@ from ringnav.sim.rk4 import rk4_step
 from ringnav.sim.trajectory import SIGNALS, STATUS_DIVERGED, STATUS_OK, Event, Trajectory
 
 LOG = logging.getLogger("ringnav.runtime")
-
-#: A law's command at or beyond this magnitude (m/s, rad/s) is treated as non-finite,
-#: the bound of the engines' accuracy contract (docs/RELIABILITY.md).
-COMMAND_BOUND = 1e6
 
 #: Signals a runtime run records beyond :data:`~ringnav.sim.trajectory.SIGNALS`.
 RUNTIME_SIGNALS: tuple[str, ...] = (
@@ -242,7 +239,8 @@ class ControlCore:
                 self.cstate = controller.init(())
             u, self.cstate = controller.step(q_hat, e_hat, sig, config.dt, self.cstate)
             target = (float(u[0]), float(u[1]))
-            if not all(math.isfinite(c) and abs(c) < COMMAND_BOUND for c in target):
+            # (at or beyond the accuracy contract's bound counts as non-finite)
+            if not all(math.isfinite(c) and abs(c) < ARGUMENT_BOUND for c in target):
                 # A law that returns NaN or a runaway command (a non-finite pose from a
                 # caller, gains beyond the accuracy contract) commands zero instead: the
                 # limiter's previous command, and so every later one, stays finite.
