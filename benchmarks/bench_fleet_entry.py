@@ -4,7 +4,7 @@ Usage (from the repository root)::
 
     python benchmarks/bench_fleet_entry.py [--starts 8] [--seed 0]
 
-Runs ``ringnav.fleet_entry.entry_check``: ``fleet-merge`` (four robots circulating,
+Runs ``ringnav.drivers.fleet_entry.entry_check``: ``fleet-merge`` (four robots circulating,
 one entering) once per seeded start of the entering robot, uniform over the disc
 of radius 4 rho with a seeded heading, 90 s at dt = 20 ms. The results file lists
 every start and the totals: collisions, closest pair, and the largest deceleration,
@@ -20,7 +20,7 @@ import time
 from pathlib import Path
 
 from bench_entry import machine
-from ringnav.fleet_entry import entry_check
+from ringnav.drivers.fleet_entry import entry_check
 
 SETS = ("sim.dt=0.02", "sim.max_step=0.02", "sim.t_final=90.0")
 

@@ -66,8 +66,8 @@ def main() -> None:
     import numpy as np
 
     import ringnav
+    from ringnav.drivers.fleet_run import run_fleet
     from ringnav.fleet.metrics import fleet_series
-    from ringnav.fleet_run import run_fleet
     from ringnav.plants.diffdrive import DiffDriveParams
     from ringnav.plants.mujoco_world import MujocoWorld
     from ringnav.scenarios.loader import load_scenario

@@ -20,6 +20,7 @@ import numpy as np
 import pyarrow
 
 from machine import cpu_model
+from ringnav.core.provenance import provenance
 from ringnav.drivers.runner import run
 from ringnav.io.timeseries import (
     read_timeseries,
@@ -27,7 +28,6 @@ from ringnav.io.timeseries import (
     write_timeseries,
     write_timeseries_parquet,
 )
-from ringnav.provenance import provenance
 from ringnav.scenarios.loader import load_scenario
 
 

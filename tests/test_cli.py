@@ -35,7 +35,7 @@ METRIC_KEYS = {
 
 def _ringnav(*args: str) -> subprocess.CompletedProcess[str]:
     return subprocess.run(
-        [sys.executable, "-m", "ringnav.cli", *args], capture_output=True, text=True, check=False
+        [sys.executable, "-m", "ringnav", *args], capture_output=True, text=True, check=False
     )
 
 

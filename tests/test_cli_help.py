@@ -10,8 +10,8 @@ import pytest
 
 from ringnav.benchmark import METHODS
 from ringnav.cli import build_parser, main
-from ringnav.cli_help import COMMANDS, MAIN_EXAMPLES, example_lines
-from ringnav.commands.sweep import STUDIES
+from ringnav.cli.help import COMMANDS, MAIN_EXAMPLES, example_lines
+from ringnav.cli.sweep import STUDIES
 
 REPO = Path(__file__).resolve().parents[1]
 #: What an example's ``# needs ringnav[X]`` comment asks for.

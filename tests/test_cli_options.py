@@ -1,7 +1,7 @@
 """The checks of the command-line options that take a number, an address or an endpoint.
 
 Every such option of every subcommand is parsed by a validator of
-:mod:`ringnav.cli_options`: a value outside what the option drives is one line
+:mod:`ringnav.drivers.options`: a value outside what the option drives is one line
 naming the option, the value and the range with its unit, exit 2, before the
 command does anything (the ROS 2 commands never reach the network).
 """
@@ -18,7 +18,8 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from ringnav.cli import build_parser, main
-from ringnav.cli_options import (
+from ringnav.core.errors import ConfigError
+from ringnav.drivers.options import (
     FPS,
     MAX_FRAMES,
     Address,
@@ -27,7 +28,6 @@ from ringnav.cli_options import (
     option_table,
     validated,
 )
-from ringnav.core.errors import ConfigError
 
 DOC = Path(__file__).resolve().parents[1] / "docs" / "RELIABILITY.md"
 #: Options that name a number, a port or an address by their metavar or their name.
@@ -45,7 +45,7 @@ def test_no_option_parses_a_bare_int_or_float() -> None:
         for command, action in _checks()
         if action.type in (int, float)
     ]
-    assert not bare, f"give these a ringnav.cli_options validator: {bare}"
+    assert not bare, f"give these a ringnav.drivers.options validator: {bare}"
 
 
 def test_every_port_address_and_endpoint_is_checked() -> None:
@@ -60,7 +60,7 @@ def test_the_reliability_doc_lists_every_checked_option() -> None:
     assert table in DOC.read_text("utf-8"), (
         "regenerate the table in docs/RELIABILITY.md: "
         "python -c 'from ringnav.cli import build_parser; "
-        "from ringnav.cli_options import option_table; print(option_table(build_parser()))'"
+        "from ringnav.drivers.options import option_table; print(option_table(build_parser()))'"
     )
     for flag in ("--fps", "--path-seconds", "--address", "--connect", "--workers", "--port"):
         assert f"| `{flag}` |" in table
@@ -159,7 +159,7 @@ def test_the_command_refuses_before_doing_anything(
 
 
 def test_ros_domain_id_is_checked_like_domain(monkeypatch: pytest.MonkeyPatch) -> None:
-    from ringnav.commands.ros2 import _domain_default
+    from ringnav.cli.ros2 import _domain_default
 
     monkeypatch.setenv("ROS_DOMAIN_ID", "7")
     assert _domain_default() == 7

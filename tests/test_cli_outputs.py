@@ -43,7 +43,7 @@ def _never(*a: object, **k: object) -> None:
 
 COMMANDS = {
     "run": (["run", "fig2", *SHORT], "ringnav.drivers.runner.run"),
-    "reproduce": (["reproduce", *SHORT], "ringnav.reproduce.reproduce"),
+    "reproduce": (["reproduce", *SHORT], "ringnav.reports.reproduce.reproduce"),
     "benchmark": (["benchmark"], "ringnav.benchmark.benchmark"),
     "study": (["study", "gains", "--quick"], "ringnav.studies.gains.run_study"),
     "sweep": (["sweep", "SPEC"], "ringnav.sweep.execute._run_locked"),

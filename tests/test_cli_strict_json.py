@@ -17,9 +17,9 @@ import pytest
 
 from ringnav.cli import main
 from ringnav.core.jsonio import loads
-from ringnav.provenance import provenance, scenario_hash
+from ringnav.core.provenance import provenance, scenario_hash
+from ringnav.core.units import unit_of
 from ringnav.scenarios.loader import load_scenario
-from ringnav.units import unit_of
 
 DIVERGE = ["sim.t_final=2", "controller.k1=1e9", "sim.dt=0.1", "sim.max_step=0.1"]
 
@@ -85,7 +85,7 @@ def test_the_bag_metadata_holds_the_provenance(tmp_path: Path) -> None:
     custom = meta["rosbag2_bagfile_information"]["custom_data"]
     parsed = {k: loads(custom[k]) for k in ("ringnav.params", "ringnav.sources")}
     assert parsed["ringnav.params"]["reference.rho"] == 2.0
-    record = loads(custom["ringnav.provenance"])
+    record = loads(custom["ringnav.core.provenance"])
     run_record = strict_load(tmp_path / "run" / "scenario.json")["provenance"]
     assert record == run_record
 

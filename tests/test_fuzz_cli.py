@@ -11,7 +11,7 @@ Covered: ``ringnav run`` of the single-robot and the fleet scenarios with random
 ``--set`` values (``[fleet]`` keys, ``sim.record_every``), ``ringnav sweep`` with
 random axes (lane schedules among them), ``ringnav study fleet``, the ROS 2
 command lines (up to the network: the session is replaced by one that refuses),
-and every numeric, port and address option (``ringnav.cli_options``).
+and every numeric, port and address option (``ringnav.drivers.options``).
 """
 
 from __future__ import annotations
@@ -28,7 +28,7 @@ import pytest
 from hypothesis import HealthCheck, event, example, given, settings
 from hypothesis import strategies as st
 
-from ringnav import cli_options as opt
+import ringnav.drivers.options as opt
 from ringnav.cli import main
 from ringnav.core.errors import ConfigError
 from ringnav.scenarios.schema import SCHEMA

@@ -40,12 +40,12 @@ ABOVE_MODELS = (
     "studies",
     "sweep",
     "benchmark",
-    "reproduce",
+    "reports",
     "ros2",
-    "fleet_run",
+    "explore",
 )
 #: What viz must never import: it takes a Trajectory or typed results.
-ABOVE_VIZ = ("drivers", "studies", "fleet_run")
+ABOVE_VIZ = ("drivers", "studies")
 #: The explorer page (a driver like the CLI): only the CLI imports it.
 EXPLORE = "explore"
 #: Not models, but at their level: they never import the layers above the models either.
@@ -197,8 +197,8 @@ def test_viz_takes_results_not_runners(graph: dict[str, set[str]]) -> None:
 
 
 #: The ROS 2 node and robot: a driver layer only the CLI loads (its options: the endpoints;
-#: its subcommands: ``ringnav.commands.ros2``).
-ROS2_USERS = ("ringnav.cli", "ringnav.cli_options", "ringnav.commands.ros2", "ringnav.ros2")
+#: its subcommands: ``ringnav.cli.ros2``).
+ROS2_USERS = ("ringnav.cli", "ringnav.drivers.options", "ringnav.ros2")
 
 
 def test_ros2_is_a_driver_only_the_cli_loads(graph: dict[str, set[str]]) -> None:
@@ -217,7 +217,7 @@ def test_only_the_cli_imports_the_explorer(graph: dict[str, set[str]]) -> None:
     bad = sorted(
         (src, dst)
         for src, targets in graph.items()
-        if not _within(src, EXPLORE) and src != f"{PACKAGE}.cli"
+        if not _within(src, EXPLORE) and not _within(src, "cli")
         for dst in targets
         if _within(dst, EXPLORE)
     )
@@ -258,30 +258,19 @@ def test_checks_can_fail() -> None:
 
 #: The layers, bottom up. A package imports only from its own layer or a lower one.
 LAYERS: dict[str, tuple[str, ...]] = {
-    "foundations": (
-        "core",
-        "progress",
-        "units",
-        "provenance",
-    ),
+    "foundations": ("core",),
     "models": ("references", "sensors", "plants", "controllers"),
     "engines": ("sim", "metrics", "estimation", "batch", "fleet", "runtime"),
     "configuration": ("scenarios",),
     "results and figures": ("io", "viz"),
     "drivers": (
         "drivers",
-        "fleet_run",
-        "fleet_entry",
         "studies",
         "sweep",
         "benchmark",
         "reports",
-        "reproduce",
         "explore",
         "ros2",
-        "commands",
-        "cli_options",
-        "cli_help",
         "cli",
         "__main__",
     ),

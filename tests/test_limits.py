@@ -135,12 +135,12 @@ def test_random_table_is_bounded_in_the_library() -> None:
 def test_reproduce_refuses_an_oversized_run_before_the_first_starts(
     tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    import ringnav.reproduce
+    import ringnav.reports.reproduce
 
     def never(*a: object, **k: object) -> None:
         raise AssertionError("ran a scenario anyway")
 
-    monkeypatch.setattr(ringnav.reproduce, "run", never)
+    monkeypatch.setattr(ringnav.reports.reproduce, "run", never)
     out = tmp_path / "results"
     _refused(capsys, ["reproduce", "--set", "sim.t_final=1e5", "--out", str(out)], "sim.t_final")
     assert not out.exists()

@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 
 from ringnav.core.errors import ConfigError
-from ringnav.progress import INTERVAL, progress_bar
+from ringnav.core.progress import INTERVAL, progress_bar
 
 SWEEP = """
 [sweep]

@@ -14,8 +14,8 @@ import numpy as np
 import pytest
 
 import ringnav
-from ringnav import provenance as prov
 from ringnav.cli import main
+from ringnav.core import provenance as prov
 from ringnav.core.jsonio import canonical, dumps, loads, strict
 from ringnav.scenarios.loader import load_scenario
 

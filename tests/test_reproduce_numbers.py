@@ -19,7 +19,7 @@ import pytest
 
 from ringnav.drivers.runner import run
 from ringnav.metrics import jsonable
-from ringnav.reproduce import paper_scenarios
+from ringnav.reports.reproduce import paper_scenarios
 from ringnav.scenarios.loader import load_scenario
 
 STORED: dict[str, dict[str, Any]] = json.loads(

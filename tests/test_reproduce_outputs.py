@@ -9,10 +9,10 @@ from pathlib import Path
 
 import pytest
 
-from ringnav import reproduce as reproduce_module
 from ringnav.cli import main
-from ringnav.progress import INTERVAL
-from ringnav.units import UNITS
+from ringnav.core.progress import INTERVAL
+from ringnav.core.units import UNITS
+from ringnav.reports import reproduce as reproduce_module
 
 SHORT = ["--set", "sim.t_final=0.5"]
 

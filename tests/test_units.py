@@ -1,4 +1,4 @@
-"""Every column and metric ringnav writes has a unit in the one table, ringnav.units."""
+"""Every column and metric ringnav writes has a unit in the one table, ringnav.core.units."""
 
 from __future__ import annotations
 
@@ -7,12 +7,13 @@ import re
 import numpy as np
 import pytest
 
+from ringnav.core.units import TEXT, UNITS, unit_column, unit_of, units_of
+from ringnav.drivers.fleet_run import REPLICA_METRIC_KEYS
 from ringnav.drivers.runner import run
 from ringnav.estimation.metrics import RUNTIME_METRIC_KEYS
 from ringnav.fleet import FLEET_SIGNALS
 from ringnav.fleet.batch import EPISODE_METRICS
 from ringnav.fleet.metrics import FLEET_SERIES
-from ringnav.fleet_run import REPLICA_METRIC_KEYS
 from ringnav.metrics import METRIC_KEYS, REFERENCE_METRIC_KEYS, compute_metrics
 from ringnav.metrics.stream import STREAMED_METRICS
 from ringnav.references.ring import Ring
@@ -24,7 +25,6 @@ from ringnav.sim.reference_only import REFERENCE_SIGNALS
 from ringnav.sim.trajectory import SIGNALS, Trajectory
 from ringnav.studies.fleet import SUMMARY_COLUMNS
 from ringnav.sweep.spec import SWEEPABLE
-from ringnav.units import TEXT, UNITS, unit_column, unit_of, units_of
 
 #: Every name a writer puts in a file: time-series and event columns, metrics of every
 #: engine, the other columns of a sweep table, and the keys a sweep may vary.
@@ -52,11 +52,13 @@ TEXT_VALUED |= {"heading", "gain", "fault", "severity_unit", "direction"}
 @pytest.mark.parametrize("group", sorted(DECLARED))
 def test_every_declared_column_and_metric_has_a_unit(group: str) -> None:
     missing = [name for name in DECLARED[group] if name not in UNITS]
-    assert not missing, f"{group}: no unit in ringnav.units for {missing}"
+    assert not missing, f"{group}: no unit in ringnav.core.units for {missing}"
 
 
 def test_a_name_without_a_unit_is_refused_with_the_table_named() -> None:
-    with pytest.raises(KeyError, match=r"'speed_of_light' has no unit: add it to ringnav.units"):
+    with pytest.raises(
+        KeyError, match=r"'speed_of_light' has no unit: add it to ringnav.core.units"
+    ):
         unit_of("speed_of_light")
     assert units_of(["t", "v"]) == {"t": "s", "v": "m/s"}
 

@@ -27,12 +27,12 @@ from ringnav.benchmark.scenario import benchmark_inputs, benchmark_scenario
 from ringnav.cli import main
 from ringnav.controllers.base import InputLimits
 from ringnav.core.errors import ConfigError
+from ringnav.core.provenance import scenario_hash
+from ringnav.core.units import UNITS
 from ringnav.plants.disturbances import PiecewiseConstantRandom
-from ringnav.provenance import scenario_hash
 from ringnav.references.ring import Ring
 from ringnav.scenarios.loader import parse_assignment
 from ringnav.sim.trajectory import SIGNALS, Trajectory
-from ringnav.units import UNITS
 from ringnav.viz.layout import unreadable
 
 

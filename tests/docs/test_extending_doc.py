@@ -210,7 +210,7 @@ def test_a_batch_code_no_kernel_implements_is_refused(example: dict[str, object]
 
 def test_batch_support_lists_every_file_that_branches_on_the_kind() -> None:
     body, _ = recipe("### Batch support for a new kind")
-    listed = set(re.findall(r"`((?:references|batch|scenarios)/[\w<>]+\.py|units\.py)`", body))
+    listed = set(re.findall(r"`((?:references|batch|scenarios|core)/[\w<>]+\.py)`", body))
     assert "**13 files**" in body
     footprint = {
         path.relative_to(SRC / "ringnav").as_posix()
@@ -231,7 +231,7 @@ def test_key_recipe_names_real_places() -> None:
     body, _ = recipe("## Adding a scenario key (an engine key)")
     assert "**6 files**" in body
     root = SRC / "ringnav"
-    files = set(re.findall(r"`((?:scenarios|plants|batch|benchmark)/\w+\.py|units\.py)`", body))
+    files = set(re.findall(r"`((?:scenarios|plants|batch|benchmark|core)/\w+\.py)`", body))
     assert {"scenarios/sections.py", "scenarios/engines.py", "scenarios/build.py"} <= files
     for file in sorted(files):
         assert (root / file).is_file(), file

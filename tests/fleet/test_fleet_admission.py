@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from ringnav.drivers.fleet_run import run_fleet
 from ringnav.fleet import Fleet
 from ringnav.fleet.model import ADMITTED, APPROACH, HOLD
-from ringnav.fleet_run import run_fleet
 from ringnav.scenarios.build_fleet import build_fleet
 from ringnav.scenarios.loader import load_scenario
 

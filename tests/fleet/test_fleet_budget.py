@@ -12,8 +12,8 @@ import pytest
 from ringnav.cli import main
 from ringnav.core.errors import ConfigError
 from ringnav.core.limits import check_agents, check_run
+from ringnav.drivers.fleet_run import check_fleet_budget, run_fleet
 from ringnav.fleet.model import ENTRY_MAX_STEP, entry_step
-from ringnav.fleet_run import check_fleet_budget, run_fleet
 from ringnav.scenarios.build_fleet import build_fleet
 from ringnav.scenarios.loader import load_scenario
 

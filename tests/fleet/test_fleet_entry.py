@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from ringnav.core.errors import ConfigError
-from ringnav.fleet_entry import ENTRY_RADIUS, entry_check, entry_starts, merge_bound
+from ringnav.drivers.fleet_entry import ENTRY_RADIUS, entry_check, entry_starts, merge_bound
 from ringnav.scenarios.loader import load_scenario
 
 RING = np.array([[2.0, 0.0], [0.0, 2.0], [-2.0, 0.0], [0.0, -2.0]])

@@ -6,7 +6,7 @@ import pytest
 
 from ringnav.cli import main
 from ringnav.core.errors import ConfigError
-from ringnav.fleet_run import run_fleet
+from ringnav.drivers.fleet_run import run_fleet
 from ringnav.scenarios.loader import load_scenario
 
 SHORT = ["sim.t_final=0.1"]

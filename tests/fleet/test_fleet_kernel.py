@@ -204,7 +204,7 @@ def test_ringnav_run_takes_the_kernel(monkeypatch: pytest.MonkeyPatch) -> None:
     """``ringnav run`` of a fleet runs on the compiled kernel when numba is installed, with
     every signal of the numpy loop and the metrics computed from them as from its."""
     pytest.importorskip("numba")
-    import ringnav.fleet_run as fleet_run
+    import ringnav.drivers.fleet_run as fleet_run
 
     sc = load_scenario("fleet-merge", ["sim.t_final=6"])
     slow = fleet_run.run_fleet(sc, engine="numpy")

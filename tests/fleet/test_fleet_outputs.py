@@ -9,7 +9,7 @@ import numpy as np
 from PIL import Image
 
 from ringnav.cli import main
-from ringnav.fleet_run import run_fleet
+from ringnav.drivers.fleet_run import run_fleet
 from ringnav.scenarios.loader import load_scenario
 
 

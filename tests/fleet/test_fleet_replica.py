@@ -14,8 +14,8 @@ import numpy as np
 import pytest
 
 from ringnav.core.errors import ConfigError
+from ringnav.drivers.fleet_run import run_fleet
 from ringnav.fleet.metrics import fleet_series
-from ringnav.fleet_run import run_fleet
 from ringnav.plants.diffdrive import DiffDriveParams, mjcf
 from ringnav.scenarios.engines import FLEET_REPLICA, engine_for
 from ringnav.scenarios.loader import load_scenario

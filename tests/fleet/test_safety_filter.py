@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from scipy.optimize import minimize
 
+from ringnav.drivers.fleet_run import run_fleet
 from ringnav.fleet import SafetyFilter, project_polygon
-from ringnav.fleet_run import run_fleet
 from ringnav.scenarios.loader import load_scenario
 
 

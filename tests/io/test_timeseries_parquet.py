@@ -11,6 +11,7 @@ import pytest
 from ringnav.cli import main
 from ringnav.core.errors import ConfigError
 from ringnav.core.jsonio import loads
+from ringnav.core.units import unit_of
 from ringnav.drivers.runner import run
 from ringnav.io.timeseries import (
     find_timeseries,
@@ -20,7 +21,6 @@ from ringnav.io.timeseries import (
     read_timeseries_parquet,
 )
 from ringnav.scenarios.loader import load_scenario
-from ringnav.units import unit_of
 
 SETS = ["--set", "sim.t_final=1", "--set", "controller.ks=3"]
 

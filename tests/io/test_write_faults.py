@@ -23,8 +23,8 @@ import numpy as np
 import pytest
 
 from ringnav.cli import main
+from ringnav.drivers.fleet_run import run_fleet, write_fleet_outputs, write_fleet_run_bag
 from ringnav.drivers.runner import run, write_outputs
-from ringnav.fleet_run import run_fleet, write_fleet_outputs, write_fleet_run_bag
 from ringnav.io.outdir import LOCK_NAME, describe_os_error
 from ringnav.io.results import FleetResult, RunResult
 from ringnav.scenarios.loader import load_scenario

@@ -17,7 +17,7 @@ from typing import Any
 import pytest
 
 from ringnav.cli import build_parser
-from ringnav.commands.ros2 import _transport
+from ringnav.cli.ros2 import _transport
 from ringnav.core.errors import ConfigError
 from ringnav.ros2.node import ControllerNode, NodeOptions
 from ringnav.ros2.robot import RobotOptions, RobotServer

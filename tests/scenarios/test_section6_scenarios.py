@@ -12,7 +12,7 @@ import pytest
 from ringnav.cli import main
 from ringnav.drivers.runner import read_timeseries, run, write_outputs
 from ringnav.metrics import radius_error
-from ringnav.reproduce import paper_scenarios
+from ringnav.reports.reproduce import paper_scenarios
 from ringnav.scenarios.loader import load_scenario
 from ringnav.scenarios.schema import PAPER_KEYS
 from ringnav.sim.trajectory import SIGNALS

@@ -10,14 +10,14 @@ from pathlib import Path
 
 import pytest
 
-from ringnav.units import UNITS
+from ringnav.core.units import UNITS
 
 TableCheck = Callable[[Path, str, Sequence[str]], dict[str, object]]
 
 
 def check_tables(out: Path, study: str, tables: Sequence[str]) -> dict[str, object]:
     """Assert each CSV of ``tables`` has ``<stem>.units.json`` naming every column's unit,
-    in order, as :data:`ringnav.units.UNITS` gives it, and that ``out/study.json`` names the
+    in order, as :data:`ringnav.core.units.UNITS` gives it, and that ``out/study.json`` names the
     study and the tables and holds the provenance record; return that record."""
     for name in tables:
         with (out / name).open(encoding="utf-8") as fh:

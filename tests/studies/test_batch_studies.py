@@ -13,9 +13,9 @@ import pytest
 
 from ringnav.batch import pack, simulate_batch
 from ringnav.cli import main
+from ringnav.core.progress import INTERVAL
+from ringnav.core.provenance import scenario_hash
 from ringnav.io.timeseries import units_path
-from ringnav.progress import INTERVAL
-from ringnav.provenance import scenario_hash
 from ringnav.scenarios.loader import load_scenario
 from ringnav.studies.batches import simulate_in_chunks
 from ringnav.studies.disturbance_bound import implied_bounds

@@ -11,11 +11,11 @@ import numpy as np
 import pytest
 
 from ringnav.cli import main
+from ringnav.core.progress import INTERVAL
+from ringnav.core.units import unit_of
 from ringnav.fleet.baselines import BASELINE_METRIC_KEYS, METHODS
-from ringnav.progress import INTERVAL
 from ringnav.studies import fleet_baselines
 from ringnav.studies.fleet_baselines import EPISODE_KEYS, Episode, episodes
-from ringnav.units import unit_of
 
 
 def test_the_episodes_are_the_bundled_starts_with_the_filter_the_same_for_all() -> None:

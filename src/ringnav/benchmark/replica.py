@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 
 from ringnav.core.errors import ConfigError
-from ringnav.progress import Progress
+from ringnav.core.progress import Progress
 from ringnav.runtime.limits import AxisLimits, DiffDriveLimits
 from ringnav.runtime.loop import RuntimeConfig, run_runtime
 from ringnav.scenarios.build_robot import build_robot, build_sensors

@@ -1,7 +1,7 @@
 """Tables of the entry benchmark: per-run CSV, per-method summary CSV and markdown.
 
 Each CSV has a units sidecar beside it (``runs.units.json``, ``summary.units.json``:
-``{column: unit}`` from :mod:`ringnav.units`, as ``ringnav run`` writes
+``{column: unit}`` from :mod:`ringnav.core.units`, as ``ringnav run`` writes
 ``timeseries.units.json``).
 """
 
@@ -18,9 +18,9 @@ import numpy as np
 from ringnav.benchmark.metrics import RUN_METRICS
 from ringnav.benchmark.run import BenchmarkResult
 from ringnav.core.tables import cell
+from ringnav.core.units import units_of
 from ringnav.io.outdir import atomic_path, write_text_atomic
 from ringnav.io.timeseries import units_path, write_units
-from ringnav.units import units_of
 
 #: Summary columns: (column name, metric, statistic, runs used).
 SUMMARY: tuple[tuple[str, str, str, str], ...] = (
@@ -104,7 +104,7 @@ def summarize(result: BenchmarkResult, distance: float | None = None) -> list[di
 def write_csv(path: Path, rows: Sequence[dict[str, Any]]) -> list[Path]:
     """A CSV with the keys of the first row as header, and its units sidecar; both paths.
 
-    Every column must have a unit (:func:`~ringnav.units.units_of`) before anything
+    Every column must have a unit (:func:`~ringnav.core.units.units_of`) before anything
     is written.
     """
     names = list(rows[0])

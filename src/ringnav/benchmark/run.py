@@ -13,8 +13,8 @@ from ringnav.benchmark.methods import METHODS, BenchmarkSetup, Method
 from ringnav.benchmark.metrics import run_metrics
 from ringnav.benchmark.starts import StartSet
 from ringnav.core.errors import ConfigError, require_choice, require_positive
+from ringnav.core.progress import Progress
 from ringnav.plants.disturbances import Disturbance, NoDisturbance, Sinusoidal
-from ringnav.progress import Progress
 from ringnav.references.base import FloatArray
 from ringnav.sim.loop import ClosedLoop, SimConfig
 from ringnav.sim.sampled import simulate

@@ -12,9 +12,9 @@ from ringnav.benchmark.report import write_tables
 from ringnav.benchmark.run import BenchmarkConfig, BenchmarkResult, Log, run_benchmark
 from ringnav.benchmark.starts import StartSet
 from ringnav.core.jsonio import dumps
+from ringnav.core.progress import Progress
+from ringnav.core.provenance import provenance
 from ringnav.io.outdir import write_text_atomic
-from ringnav.progress import Progress
-from ringnav.provenance import provenance
 
 
 def benchmark(

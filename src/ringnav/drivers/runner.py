@@ -10,6 +10,9 @@ from typing import Any
 from ringnav.core.errors import ConfigError
 from ringnav.core.jsonio import dumps
 from ringnav.core.limits import RunEstimate, check_run
+from ringnav.core.progress import Progress
+from ringnav.core.provenance import provenance
+from ringnav.core.units import units_of
 from ringnav.io.outdir import locked, staged, write_text_atomic
 from ringnav.io.results import RunResult
 from ringnav.io.timeseries import (
@@ -23,8 +26,6 @@ from ringnav.io.timeseries import (
     write_units,
 )
 from ringnav.metrics import compute_metrics, reference_metrics
-from ringnav.progress import Progress
-from ringnav.provenance import provenance
 from ringnav.runtime.loop import RUNTIME_SIGNALS
 from ringnav.scenarios.build import (
     build_loop,
@@ -38,7 +39,6 @@ from ringnav.scenarios.loader import Scenario
 from ringnav.sim.reference_only import simulate_reference
 from ringnav.sim.sampled import simulate
 from ringnav.sim.trajectory import SIGNALS
-from ringnav.units import units_of
 
 logger = logging.getLogger(__name__)
 
@@ -129,7 +129,7 @@ def write_outputs(
     with events (``sim.method = "filippov"``) also gets ``events.csv`` and
     ``events.units.json``. ``metrics.json`` holds the metrics, their ``units``
     and the ``provenance`` record; ``scenario.json`` every resolved key and the
-    ``provenance`` (:mod:`ringnav.provenance`). Every JSON file is strict
+    ``provenance`` (:mod:`ringnav.core.provenance`). Every JSON file is strict
     (``null`` for a metric a run has none of, never ``NaN``).
 
     The folder is locked while written (a second writer is refused), every file

@@ -14,8 +14,8 @@ from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from typing import Any
 
-from ringnav.cli_options import EXPLORE_ADDRESS, EXPLORE_PORT
 from ringnav.core.errors import ConfigError, require_extra
+from ringnav.drivers.options import EXPLORE_ADDRESS, EXPLORE_PORT
 
 DEFAULT_PORT = 5006
 _EXTRA = "explore"

@@ -24,11 +24,11 @@ from ringnav.batch.layout import DIST_NONE, DIST_RANDOM, DIST_SINUSOID
 from ringnav.batch.single import has_numba
 from ringnav.controllers.law import SIGN_CODES, SlidingModeController
 from ringnav.core.errors import ConfigError, require_extra
+from ringnav.core.progress import Progress
 from ringnav.fleet import kernel as K
 from ringnav.fleet.model import Fleet
 from ringnav.fleet.simulate import FLEET_SIGNALS, FleetTrajectory
 from ringnav.plants.disturbances import PiecewiseConstantRandom, Sinusoidal
-from ringnav.progress import Progress
 from ringnav.references.base import FloatArray
 from ringnav.sim.loop import SimConfig
 from ringnav.sim.trajectory import STATUS_OK

@@ -144,7 +144,8 @@ def fleet_metrics(traj: FleetTrajectory, *, ring: Ring, mu: float) -> dict[str, 
     return out
 
 
-#: The columns of ``fleet.csv`` (:func:`fleet_series`), each with its unit in :mod:`ringnav.units`.
+#: The columns of ``fleet.csv`` (:func:`fleet_series`), each with its unit in
+#: :mod:`ringnav.core.units`.
 FLEET_SERIES: tuple[str, ...] = (
     "t", "max_gap_error_deg", "max_ref_gap_error_deg", "min_distance", "filtered_robots",
 )  # fmt: skip

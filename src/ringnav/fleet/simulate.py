@@ -20,10 +20,10 @@ import numpy as np
 from ringnav.controllers.errors import E1, E2, E3
 from ringnav.core.angles import nearest_turn, wrap
 from ringnav.core.errors import ConfigError
+from ringnav.core.progress import Progress
 from ringnav.fleet.coordinate import coordinate
 from ringnav.fleet.model import Fleet
 from ringnav.plants.unicycle import THETA, X, Y, unicycle_rhs
-from ringnav.progress import Progress
 from ringnav.references.base import FloatArray
 from ringnav.sim.loop import SimConfig
 from ringnav.sim.rk4 import rk4_step

@@ -52,11 +52,11 @@ import numpy as np
 
 from ringnav.core.errors import ConfigError, require_extra
 from ringnav.core.jsonio import dumps
+from ringnav.core.provenance import provenance
 from ringnav.estimation.covariance import OdometryNoise, pose_covariance, twist_covariance
 from ringnav.io.kinematics import body_twist, period_mean, specific_force
 from ringnav.io.options import BagOptions
 from ringnav.io.outdir import LOCK_NAME, locked, naming
-from ringnav.provenance import provenance
 from ringnav.references.base import FloatArray
 from ringnav.references.ring import Ring
 
@@ -284,8 +284,8 @@ def write_bag(
         The ring published on ``/ring`` (its poses follow ``ring.direction``).
     params : mapping, optional
         The scenario, stored as JSON in the bag's metadata ``custom_data``
-        (``ringnav.params``), with the provenance record (``ringnav.provenance``:
-        versions and, with ``params``, the scenario hash; :mod:`ringnav.provenance`).
+        (``ringnav.params``), with the provenance record (``ringnav.core.provenance``:
+        versions and, with ``params``, the scenario hash; :mod:`ringnav.core.provenance`).
     options : BagOptions, optional
     noise : OdometryNoise, optional
         The estimator's noise figures: ``/odom`` (when it is the estimate) then
@@ -409,7 +409,7 @@ def _write(
         if params:
             writer.set_custom_data("ringnav.params", dumps(dict(params), indent=None, default=str))
         record = provenance(params) if params else provenance()
-        writer.set_custom_data("ringnav.provenance", dumps(record, indent=None))
+        writer.set_custom_data("ringnav.core.provenance", dumps(record, indent=None))
         conns: dict[str, Any] = {}
         own: list[dict[str, Any]] = []  # each stream's topics, by their un-namespaced names
         for i, (ns, msgs, cols) in enumerate(streams):

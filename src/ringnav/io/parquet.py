@@ -1,8 +1,8 @@
 """Parquet tables with their units and provenance in the schema (pyarrow, the ``sweep`` extra).
 
-Every field carries its unit (:mod:`ringnav.units`) in the field metadata key
-``units``; the schema carries the provenance record (:mod:`ringnav.provenance`)
-as strict JSON in the metadata key ``ringnav.provenance``. Floats are stored as
+Every field carries its unit (:mod:`ringnav.core.units`) in the field metadata key
+``units``; the schema carries the provenance record (:mod:`ringnav.core.provenance`)
+as strict JSON in the metadata key ``ringnav.core.provenance``. Floats are stored as
 IEEE doubles, so a column reads back bit for bit (NaN included).
 """
 
@@ -14,13 +14,13 @@ from typing import Any
 
 from ringnav.core.errors import require_extra
 from ringnav.core.jsonio import dumps, loads
+from ringnav.core.units import unit_of
 from ringnav.io.outdir import naming
-from ringnav.units import unit_of
 
 #: Field metadata key of a column's unit.
 UNITS_KEY = b"units"
 #: Schema metadata key of the provenance record (strict JSON).
-PROVENANCE_KEY = b"ringnav.provenance"
+PROVENANCE_KEY = b"ringnav.core.provenance"
 
 
 def pyarrow(field: str = "--format", feature: str = "Parquet output") -> Any:

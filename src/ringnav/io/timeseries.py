@@ -3,7 +3,7 @@
 ``timeseries.csv`` (the default) or ``timeseries.parquet`` (``--format parquet``,
 needs the ``sweep`` extra) hold one row per sample; both read back bit for bit.
 ``timeseries.units.json`` (and ``events.units.json`` beside ``events.csv``)
-give the unit of every column (:mod:`ringnav.units`); the Parquet file carries
+give the unit of every column (:mod:`ringnav.core.units`); the Parquet file carries
 them in its schema too, with the provenance record.
 """
 
@@ -17,10 +17,10 @@ import numpy as np
 
 from ringnav.core.errors import ConfigError
 from ringnav.core.jsonio import dumps
+from ringnav.core.units import units_of
 from ringnav.io.outdir import naming, write_text_atomic
 from ringnav.references.base import FloatArray
 from ringnav.sim.trajectory import SIGNALS, Trajectory
-from ringnav.units import units_of
 
 #: The formats of a run's time series (``ringnav run --format``) and their file names.
 FORMATS: dict[str, str] = {"csv": "timeseries.csv", "parquet": "timeseries.parquet"}
@@ -55,7 +55,7 @@ def write_timeseries(traj: Trajectory, path: Path) -> None:
 def write_csv(columns: Mapping[str, Any], path: Path) -> None:
     """Equal-length float columns as a CSV with a header row (%.17g, read back exactly).
 
-    Every column must have a unit (:func:`~ringnav.units.units_of`) before anything is written.
+    Every column must have a unit (:func:`~ringnav.core.units.units_of`) before anything is written.
     An :class:`OSError` (a full disk, an I/O fault) names ``path``.
     """
     units_of(columns)

@@ -1,6 +1,6 @@
 """Section 6 of the paper in ``ringnav reproduce``: the Fig. 8 comparison and NOTES item 8.
 
-Called by :func:`ringnav.reproduce.reproduce` once the bundled scenarios have
+Called by :func:`ringnav.reports.reproduce.reproduce` once the bundled scenarios have
 run; it writes the Fig. 8 style comparison of the VdP (``exp6``) and circle
 (``exp7``) replicas and returns the report section that settles NOTES item 8
 (printed ``mu = 1`` against ``mu = 0.45`` matching the reported speeds).

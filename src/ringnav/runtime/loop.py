@@ -46,10 +46,10 @@ from ringnav.controllers.errors import body_frame_errors
 from ringnav.core.angles import nearest_turn, wrap
 from ringnav.core.errors import ConfigError, require_positive
 from ringnav.core.fastmath import ARGUMENT_BOUND
+from ringnav.core.progress import Progress
 from ringnav.estimation.odometry import OdometryParams, apply_batch, init_estimate
 from ringnav.plants.physical import Truth
 from ringnav.plants.robot import Robot, SensorBatch
-from ringnav.progress import Progress
 from ringnav.references.base import FloatArray, Reference, ReferenceSignals
 from ringnav.runtime.limits import DiffDriveLimits, wheel_speeds
 from ringnav.sensors.encoders import EncoderParams

@@ -16,8 +16,8 @@ from typing import Any
 
 import numpy as np
 
+from ringnav.core.progress import Progress
 from ringnav.plants.simulated import SimulatedRobot
-from ringnav.progress import Progress
 from ringnav.runtime.fleet import FleetReplicaRun, run_fleet_runtime
 from ringnav.scenarios.build_fleet import build_fleet
 from ringnav.scenarios.build_robot import (

@@ -14,12 +14,12 @@ import numpy as np
 
 from ringnav.core.errors import ConfigError, prefixed, renamed
 from ringnav.core.faults import Faults
+from ringnav.core.progress import Progress
 from ringnav.estimation.covariance import OdometryNoise, odometry_noise
 from ringnav.plants.diffdrive import DiffDriveParams
 from ringnav.plants.physical import KinematicPlant, Plant
 from ringnav.plants.robot import DriveGeometry
 from ringnav.plants.simulated import SimulatedRobot
-from ringnav.progress import Progress
 from ringnav.runtime.limits import AxisLimits, DiffDriveLimits
 from ringnav.runtime.loop import RuntimeConfig, run_runtime
 from ringnav.scenarios.build import build_controller, build_reference, reference_start

@@ -45,8 +45,8 @@ from ringnav.controllers.errors import E1, E3, body_frame_errors
 from ringnav.controllers.law import SlidingModeController
 from ringnav.controllers.sliding_mode import speed_law, turn_rate_law
 from ringnav.core.errors import ConfigError
+from ringnav.core.progress import Progress
 from ringnav.plants.unicycle import THETA, X, Y, unicycle_rhs
-from ringnav.progress import Progress
 from ringnav.references.base import FloatArray, ReferenceSignals
 from ringnav.references.exit import RingExit
 from ringnav.sim.loop import ClosedLoop, SimConfig

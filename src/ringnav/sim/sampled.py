@@ -25,8 +25,8 @@ from ringnav.controllers.errors import E1, E2, E3, body_frame_errors
 from ringnav.core.angles import nearest_turn, wrap
 from ringnav.core.errors import ConfigError
 from ringnav.core.fastmath import ARGUMENT_BOUND
+from ringnav.core.progress import Progress
 from ringnav.plants.unicycle import THETA, X, Y, unicycle_rhs
-from ringnav.progress import Progress
 from ringnav.references.base import FloatArray
 from ringnav.sim.loop import ClosedLoop, SimConfig
 from ringnav.sim.rk4 import rk4_step

@@ -4,7 +4,7 @@ The members of a batch are independent (each is its own closed loop), so the
 batch of ``pack(sc, columns)`` run in chunks of rows gives the same metrics,
 final states and status as one call (``tests/studies/test_study_outputs.py``);
 ``progress(done, total)`` counts the members done, as ``ringnav sweep`` counts
-its chunks (:mod:`ringnav.progress`).
+its chunks (:mod:`ringnav.core.progress`).
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ import numpy as np
 
 from ringnav.batch import pack, simulate_batch
 from ringnav.batch.engine import Backend, BatchResult
-from ringnav.progress import Progress
+from ringnav.core.progress import Progress
 from ringnav.scenarios.loader import Scenario
 
 #: The batch is split into at most this many chunks (one progress step each).

@@ -33,7 +33,7 @@ from typing import Any
 import numpy as np
 
 from ringnav.batch.engine import Backend
-from ringnav.progress import Progress
+from ringnav.core.progress import Progress
 from ringnav.scenarios.loader import load_scenario
 from ringnav.studies.batches import simulate_in_chunks
 from ringnav.studies.tables import write_csv, write_record

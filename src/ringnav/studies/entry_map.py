@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 
 from ringnav.batch.engine import Backend
-from ringnav.progress import Progress
+from ringnav.core.progress import Progress
 from ringnav.scenarios.build import build_ring
 from ringnav.scenarios.loader import load_scenario
 from ringnav.studies.batches import simulate_in_chunks

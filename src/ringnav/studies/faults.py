@@ -23,11 +23,11 @@ from typing import Any
 
 import numpy as np
 
+from ringnav.core.progress import Progress
 from ringnav.drivers.runner import run
 from ringnav.io.outdir import write_text_atomic
 from ringnav.io.results import FaultCase, FaultRow, RunResult
 from ringnav.metrics import radius_error
-from ringnav.progress import Progress
 from ringnav.scenarios.loader import Scenario
 from ringnav.studies.tables import write_csv, write_record
 

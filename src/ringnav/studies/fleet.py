@@ -27,9 +27,9 @@ import numpy as np
 
 from ringnav.core.errors import ConfigError
 from ringnav.core.limits import ceil_count
+from ringnav.core.progress import Progress
 from ringnav.fleet.batch import Backend
 from ringnav.io.outdir import write_text_atomic
-from ringnav.progress import Progress
 from ringnav.scenarios.loader import load_scenario
 from ringnav.studies.tables import write_csv, write_record
 from ringnav.sweep.spec import GridAxis, SweepSpec

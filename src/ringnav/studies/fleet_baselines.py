@@ -25,6 +25,7 @@ from typing import Any
 
 import numpy as np
 
+from ringnav.core.progress import Progress
 from ringnav.fleet.baselines import (
     BASELINE_METRIC_KEYS,
     METHODS,
@@ -33,7 +34,6 @@ from ringnav.fleet.baselines import (
     run_method,
 )
 from ringnav.io.outdir import write_text_atomic
-from ringnav.progress import Progress
 from ringnav.scenarios.build import build_ring, build_sim
 from ringnav.scenarios.build_fleet import build_fleet
 from ringnav.scenarios.loader import load_scenario

@@ -2,9 +2,9 @@
 
 Each table is a CSV with exact floats and a units sidecar beside it
 (``entry_map.csv`` -> ``entry_map.units.json``, ``{column: unit}`` from
-:mod:`ringnav.units`, as ``ringnav run`` writes ``timeseries.units.json``);
+:mod:`ringnav.core.units`, as ``ringnav run`` writes ``timeseries.units.json``);
 ``study.json`` in the study's folder names the study, its options and tables,
-and holds the provenance record (:mod:`ringnav.provenance`) with the hash of
+and holds the provenance record (:mod:`ringnav.core.provenance`) with the hash of
 each scenario the study ran from.
 """
 
@@ -19,10 +19,10 @@ from typing import Any
 import numpy as np
 
 from ringnav.core.jsonio import dumps
+from ringnav.core.provenance import provenance_of_many
+from ringnav.core.units import units_of
 from ringnav.io.outdir import atomic_path, write_text_atomic
 from ringnav.io.timeseries import units_path, write_units
-from ringnav.provenance import provenance_of_many
-from ringnav.units import units_of
 
 #: The record of a study's folder: the study, its options, its tables and the provenance.
 RECORD = "study.json"
@@ -32,7 +32,7 @@ def write_csv(path: Path, columns: Mapping[str, Any]) -> list[Path]:
     """Columns of equal length to ``path`` and their units sidecar; returns both paths.
 
     Floats as ``repr`` (round-trip), NaN as an empty cell, booleans as 1 and 0.
-    Every column must have a unit (:func:`~ringnav.units.units_of`) before anything
+    Every column must have a unit (:func:`~ringnav.core.units.units_of`) before anything
     is written.
     """
     names = list(columns)

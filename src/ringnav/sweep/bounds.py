@@ -118,12 +118,12 @@ def check_fleet_sweep_budget(
 
     Its largest episode (the largest ``fleet.n``, the longest ``sim.t_final`` at the
     shortest ``sim.dt`` and ``sim.max_step``) is counted as a fleet run is
-    (:func:`ringnav.fleet_run.check_fleet_budget`: the work ``steps x N^2``, the pair terms,
+    (:func:`ringnav.drivers.fleet_run.check_fleet_budget`: the work ``steps x N^2``, the pair terms,
     one random table per robot, admission), and a chunk's ``members`` episodes (their
     inputs, outputs and random tables) against ``RINGNAV_MAX_MEMORY``; the run count is
     checked with the spec.
     """
-    from ringnav.fleet_run import EPISODE_VALUES_PER_ROBOT, check_fleet_budget
+    from ringnav.drivers.fleet_run import EPISODE_VALUES_PER_ROBOT, check_fleet_budget
 
     n = max(1, math.ceil(_worst(base, columns, drawn, "fleet.n", max)))
     # A larger fleet than fits the ring is refused per run before it is built (invalid).

@@ -26,9 +26,9 @@ from ringnav import __version__
 from ringnav.batch.engine import Backend
 from ringnav.core.errors import ConfigError, require_extra
 from ringnav.core.jsonio import dumps
+from ringnav.core.progress import Progress
+from ringnav.core.provenance import provenance
 from ringnav.io.outdir import check_out_dir, locked, write_text_atomic
-from ringnav.progress import Progress
-from ringnav.provenance import provenance
 from ringnav.scenarios.loader import Scenario
 from ringnav.sweep.chunks import chunk_path, run_chunk, verify_chunk, write_chunk
 from ringnav.sweep.gather import gather
@@ -116,7 +116,7 @@ def run_sweep(
         An existing client (overrides ``workers`` and ``scheduler``).
     progress : callable, optional
         ``progress(done, total)`` in chunks, called once at the start (with the
-        chunks a rerun skips) and after each chunk; see :mod:`ringnav.progress`.
+        chunks a rerun skips) and after each chunk; see :mod:`ringnav.core.progress`.
     """
     if workers < 1:
         raise ConfigError("--workers", f"must be >= 1, got {workers}")

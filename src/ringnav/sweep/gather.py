@@ -10,19 +10,19 @@ import numpy as np
 
 from ringnav.batch.layout import METRICS
 from ringnav.core.errors import require_extra
+from ringnav.core.provenance import netcdf_attributes, provenance
+from ringnav.core.units import TEXT, unit_of
 from ringnav.io.outdir import atomic_path
 from ringnav.io.parquet import relabel
-from ringnav.provenance import netcdf_attributes, provenance
 from ringnav.sweep.chunks import chunk_path
 from ringnav.sweep.spec import SweepSpec, table_column
-from ringnav.units import TEXT, unit_of
 
 
 def gather(spec: SweepSpec, out: Path, record: Mapping[str, Any] | None = None) -> Path:
     """Write ``results.parquet`` from the chunks in order (streamed); return its path.
 
     Every column carries its unit and the schema the provenance ``record``
-    (default: :func:`ringnav.provenance.provenance` of the spec's base
+    (default: :func:`ringnav.core.provenance.provenance` of the spec's base
     scenario), as :mod:`ringnav.io.parquet` writes them.
 
     The table is written under a temporary name and renamed into place; on any

@@ -153,7 +153,7 @@ _METRICS = {
 }
 
 _FLEET_REPLICA = {
-    # The fleet replica (ringnav.fleet_run.REPLICA_METRIC_KEYS, ringnav.runtime.fleet):
+    # The fleet replica (ringnav.drivers.fleet_run.REPLICA_METRIC_KEYS, ringnav.runtime.fleet):
     # MuJoCo contacts between the bodies of two robots.
     "body_contacts": "1",  # contact onsets, every pair
     "body_contact_time": "s",  # seconds with at least one robot-robot contact
@@ -326,7 +326,9 @@ def unit_of(name: str) -> str:
     try:
         return UNITS[name]
     except KeyError:
-        raise KeyError(f"{name!r} has no unit: add it to ringnav.units before writing it") from None
+        raise KeyError(
+            f"{name!r} has no unit: add it to ringnav.core.units before writing it"
+        ) from None
 
 
 def units_of(names: Iterable[str]) -> dict[str, str]:

@@ -27,9 +27,9 @@ the same scenario; it can be recomputed from a ``scenario.json``::
 
 Writers: ``scenario.json``, ``metrics.json`` and ``summary.json`` carry the
 record under the key ``provenance``; ``report.md`` has a provenance section;
-Parquet files carry it as JSON in the schema metadata key ``ringnav.provenance``;
+Parquet files carry it as JSON in the schema metadata key ``ringnav.core.provenance``;
 netCDF files as global attributes (:func:`netcdf_attributes`); ROS 2 bags in the
-metadata's ``custom_data`` key ``ringnav.provenance``; a sweep's ``spec.json``.
+metadata's ``custom_data`` key ``ringnav.core.provenance``; a sweep's ``spec.json``.
 """
 
 from __future__ import annotations

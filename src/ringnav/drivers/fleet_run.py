@@ -21,6 +21,8 @@ import numpy as np
 from ringnav.core.errors import require_choice
 from ringnav.core.jsonio import dumps
 from ringnav.core.limits import RunEstimate, ceil_count, check_agents, check_wait
+from ringnav.core.progress import Progress
+from ringnav.core.provenance import provenance
 from ringnav.fleet import FLEET_SIGNALS, simulate_fleet
 from ringnav.fleet.batch import simulate_fleet_compiled
 from ringnav.fleet.metrics import fleet_metrics as compute_fleet_metrics
@@ -29,8 +31,6 @@ from ringnav.fleet.model import ENTRY_LAPS, ENTRY_MAX_STEP, entry_horizon, entry
 from ringnav.io.outdir import RUN_FILES, locked, staged, write_text_atomic
 from ringnav.io.results import FleetResult
 from ringnav.io.timeseries import write_table
-from ringnav.progress import Progress
-from ringnav.provenance import provenance
 from ringnav.scenarios.build import build_ring, build_sim
 from ringnav.scenarios.build_fleet import build_fleet
 from ringnav.scenarios.engines import FLEET, FLEET_REPLICA, check_engine

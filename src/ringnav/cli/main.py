@@ -2,7 +2,7 @@
 
 Every command is one library call: ``run`` is :func:`ringnav.drivers.runner.run` plus
 :func:`ringnav.drivers.runner.write_outputs`, ``reproduce`` is
-:func:`ringnav.reproduce.reproduce`. Bad input exits with status 2 and one line
+:func:`ringnav.reports.reproduce.reproduce`. Bad input exits with status 2 and one line
 naming the field and what is allowed; a feature whose optional extra is not
 installed exits with status 3 and one line naming the extra to install.
 """
@@ -19,9 +19,9 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any, TextIO
 
+import ringnav.drivers.options as opt
 from ringnav import __version__
-from ringnav import cli_options as opt
-from ringnav.cli_help import document
+from ringnav.cli.help import document
 from ringnav.core.errors import ConfigError, MissingExtraError, require_extra
 
 EXIT_USAGE = 2
@@ -53,9 +53,9 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 
 def _run_locked(args: argparse.Namespace, sc: Any, out: Path, bag_options: Any) -> int:
+    from ringnav.core.progress import progress_bar
     from ringnav.drivers.runner import run, write_outputs
     from ringnav.metrics import jsonable
-    from ringnav.progress import progress_bar
 
     t0 = time.perf_counter()
     with progress_bar(sc.name, unit="samples", enabled=not args.quiet) as progress:
@@ -91,7 +91,7 @@ def _formats(text: str) -> tuple[str, ...]:
 
 def _run_fleet(args: argparse.Namespace, sc: Any) -> int:
     """``ringnav run`` of a ``scenario.kind = 'fleet'`` scenario (docs/FLEET.md)."""
-    from ringnav.fleet_run import check_fleet_budget
+    from ringnav.drivers.fleet_run import check_fleet_budget
     from ringnav.io.outdir import checked_out
 
     bag_options = _bag_options(args)  # checks the extra and the flags before simulating
@@ -104,8 +104,8 @@ def _run_fleet(args: argparse.Namespace, sc: Any) -> int:
 
 
 def _run_fleet_locked(args: argparse.Namespace, sc: Any, out: Path, bag_options: Any) -> int:
-    from ringnav.fleet_run import run_fleet, write_fleet_outputs, write_fleet_run_bag
-    from ringnav.progress import progress_bar
+    from ringnav.core.progress import progress_bar
+    from ringnav.drivers.fleet_run import run_fleet, write_fleet_outputs, write_fleet_run_bag
 
     t0 = time.perf_counter()
     with progress_bar(sc.name, unit="samples", enabled=not args.quiet) as progress:
@@ -197,9 +197,9 @@ def cmd_animate(args: argparse.Namespace) -> int:
 
 def cmd_reproduce(args: argparse.Namespace) -> int:
     """``ringnav reproduce``."""
+    from ringnav.core.progress import echo, progress_bar
     from ringnav.io.outdir import checked_out
-    from ringnav.progress import echo, progress_bar
-    from ringnav.reproduce import reproduce
+    from ringnav.reports.reproduce import reproduce
 
     t0 = time.perf_counter()
     log = (lambda s: None) if args.quiet else echo
@@ -217,8 +217,8 @@ def cmd_benchmark(args: argparse.Namespace) -> int:
     """``ringnav benchmark``: :func:`ringnav.benchmark.benchmark`."""
     from ringnav.benchmark import METHODS, benchmark, method_named
     from ringnav.benchmark.scenario import benchmark_inputs, benchmark_scenario
+    from ringnav.core.progress import echo, progress_bar
     from ringnav.io.outdir import checked_out
-    from ringnav.progress import echo, progress_bar
     from ringnav.scenarios.loader import parse_assignment
 
     methods = (
@@ -442,11 +442,11 @@ def build_parser() -> argparse.ArgumentParser:
     ex.add_argument("--no-browser", action="store_true", help="do not open a browser")
     ex.set_defaults(handler=cmd_explore)
 
-    from ringnav.commands.sweep import add_commands as add_sweep_commands
+    from ringnav.cli.sweep import add_commands as add_sweep_commands
 
     add_sweep_commands(sub)
 
-    from ringnav.commands.ros2 import add_commands as add_ros2_commands
+    from ringnav.cli.ros2 import add_commands as add_ros2_commands
 
     add_ros2_commands(sub)
 
@@ -474,7 +474,7 @@ def _add_verbose(parser: argparse.ArgumentParser, default: Any) -> None:
 @contextmanager
 def _logging(verbosity: int) -> Iterator[None]:
     """Send the ``ringnav`` loggers to stderr for ``-v`` (INFO) or ``-vv`` (DEBUG)."""
-    from ringnav.progress import log_handler
+    from ringnav.core.progress import log_handler
 
     handler = log_handler(verbosity)
     if handler is None:
@@ -515,7 +515,7 @@ def _parse(parser: argparse.ArgumentParser, argv: Sequence[str] | None) -> argpa
 
     So a reader that left (``ringnav study --help | head -1``) is a
     :class:`BrokenPipeError` that :func:`main` handles, not one at exit. A value
-    that an option's check refuses (:mod:`ringnav.cli_options`) is its
+    that an option's check refuses (:mod:`ringnav.drivers.options`) is its
     :class:`ConfigError`.
     """
     try:
@@ -552,7 +552,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except OSError as exc:
         return _os_error(exc)
     except KeyboardInterrupt:
-        # a progress bar was closed on its way out (ringnav.progress): the line is free
+        # a progress bar was closed on its way out (ringnav.core.progress): the line is free
         print("ringnav: interrupted", file=sys.stderr)
         return 130
     return code

@@ -2,7 +2,7 @@
 
 :func:`document` gives every subparser its text from :data:`COMMANDS` after
 the parser is built, so a subcommand's options stay where they are defined
-(:mod:`ringnav.cli`, :mod:`ringnav.commands.sweep`). Every example line is run
+(:mod:`ringnav.cli`, :mod:`ringnav.cli.sweep`). Every example line is run
 or parsed by ``tests/test_cli_help.py``: keep them commands that work from a
 checkout of the repository.
 """
@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import argparse
 
-from ringnav.commands.sweep import STUDIES
+from ringnav.cli.sweep import STUDIES
 
 #: The formatter of every help page: descriptions and examples are printed as written.
 Formatter = argparse.RawDescriptionHelpFormatter

@@ -6,7 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from ringnav import cli_options as opt
+import ringnav.drivers.options as opt
 from ringnav.core.errors import ConfigError
 from ringnav.io.outdir import checked_out
 
@@ -57,7 +57,7 @@ def configure_sweep(p: argparse.ArgumentParser) -> None:
 
 def cmd_sweep(args: argparse.Namespace) -> int:
     """``ringnav sweep``."""
-    from ringnav.progress import progress_bar
+    from ringnav.core.progress import progress_bar
     from ringnav.sweep.execute import run_sweep
     from ringnav.sweep.spec import example_listing, load_example, load_spec, replay_command
 
@@ -153,7 +153,7 @@ def configure_study(p: argparse.ArgumentParser) -> None:
 
 def cmd_faults(args: argparse.Namespace) -> int:
     """``ringnav study faults``: the robot replica under each fault at three severities."""
-    from ringnav.progress import echo, progress_bar
+    from ringnav.core.progress import echo, progress_bar
     from ringnav.scenarios.loader import load_scenario
     from ringnav.studies.faults import run_fault_study, write_fault_study
 
@@ -187,7 +187,7 @@ def _sizes(text: str | None) -> tuple[int, ...]:
 
 def cmd_fleet(args: argparse.Namespace) -> int:
     """``ringnav study fleet``: seeded episodes of the compiled fleet kernel per fleet size."""
-    from ringnav.progress import progress_bar
+    from ringnav.core.progress import progress_bar
     from ringnav.studies.fleet import BASE as FLEET_BASE
     from ringnav.studies.fleet import EPISODES, run_study
 
@@ -214,7 +214,7 @@ def cmd_study(args: argparse.Namespace) -> int:
         return cmd_faults(args)
     if args.name == "fleet":
         return cmd_fleet(args)
-    from ringnav.progress import echo, progress_bar
+    from ringnav.core.progress import echo, progress_bar
 
     module = importlib.import_module(f"ringnav.studies.{args.name.replace('-', '_')}")
     log = (lambda s: None) if args.quiet else echo

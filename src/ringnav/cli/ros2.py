@@ -13,7 +13,7 @@ import threading
 from collections.abc import Iterator
 from typing import Any
 
-from ringnav import cli_options as opt
+import ringnav.drivers.options as opt
 from ringnav.core.errors import ConfigError
 
 _ROS2 = "pip install 'ringnav[ros2]'"

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ringnav.core.errors import ConfigError
-from ringnav.fleet_run import run_fleet
+from ringnav.drivers.fleet_run import run_fleet
 from ringnav.references.base import FloatArray
 from ringnav.scenarios.loader import Scenario, load_scenario
 

@@ -10,11 +10,12 @@ from pathlib import Path
 
 from ringnav.core.errors import MissingExtraError
 from ringnav.core.jsonio import dumps
+from ringnav.core.progress import Progress
+from ringnav.core.provenance import markdown, provenance_of_many
 from ringnav.core.tables import cell
+from ringnav.core.units import units_of
 from ringnav.drivers.runner import RunResult, check_budget, run, write_outputs
 from ringnav.io.outdir import atomic_path, write_text_atomic
-from ringnav.progress import Progress
-from ringnav.provenance import markdown, provenance_of_many
 from ringnav.references.vdp import VanDerPol
 from ringnav.reports.errata import errata_checks
 from ringnav.scenarios.build import build_reference
@@ -23,7 +24,6 @@ from ringnav.scenarios.engines import check_engine
 from ringnav.scenarios.loader import Scenario, bundled_names, load_scenario
 from ringnav.studies.circle_phase import PhaseScan, scan_circle_phase
 from ringnav.studies.tables import write_csv
-from ringnav.units import units_of
 
 Log = Callable[[str], None]
 
@@ -92,7 +92,7 @@ def reproduce(
     whose engine needs an optional extra that is not installed (the Section 6
     MuJoCo replica without ``ringnav[physics]``) is skipped, and both the log
     and the report say which and how to install it. ``progress(done, total)``
-    counts the scenarios run (:mod:`ringnav.progress`).
+    counts the scenarios run (:mod:`ringnav.core.progress`).
     """
     scenarios = {name: load_scenario(name, overrides) for name in paper_scenarios()}
     for sc in scenarios.values():  # refuse an oversized run before the first one starts
