@@ -1,5 +1,6 @@
 """The reproduction's numbers do not move: every paper scenario's metrics.json against a
-stored copy (tests/data/reproduce-metrics.json, written by `ringnav reproduce`), to 1e-12
+stored copy (tests/data/reproduce-metrics.json, written by `ringnav reproduce`; the other
+single-robot bundled scenarios in tests/data/bundled-metrics.json), to 1e-12
 (relative, or absolute for the errors that end near zero: a final |e2| of 4e-9 m moves by
 1e-16 m when an engine's elementary functions differ by an ulp).
 
@@ -20,16 +21,24 @@ import pytest
 from ringnav.drivers.runner import run
 from ringnav.metrics import jsonable
 from ringnav.reports.reproduce import paper_scenarios
-from ringnav.scenarios.loader import load_scenario
+from ringnav.scenarios.loader import bundled_names, load_scenario
 
-STORED: dict[str, dict[str, Any]] = json.loads(
-    (Path(__file__).parent / "data" / "reproduce-metrics.json").read_text("utf-8")
-)
+DATA = Path(__file__).parent / "data"
+PAPER: dict[str, dict[str, Any]] = json.loads((DATA / "reproduce-metrics.json").read_text("utf-8"))
+#: The bundled single-robot scenarios that are no figure of the paper (the fleets have
+#: their own copy: tests/fleet/test_fleet_numbers.py).
+OTHERS: dict[str, dict[str, Any]] = json.loads((DATA / "bundled-metrics.json").read_text("utf-8"))
+STORED = {**PAPER, **OTHERS}
 RTOL = ATOL = 1e-12
 
 
 def test_the_stored_copy_covers_every_paper_scenario() -> None:
-    assert sorted(STORED) == sorted(paper_scenarios())
+    assert sorted(PAPER) == sorted(paper_scenarios())
+
+
+def test_the_stored_copies_cover_every_single_robot_scenario() -> None:
+    single = [n for n in bundled_names() if load_scenario(n).config.scenario.kind != "fleet"]
+    assert sorted(STORED) == sorted(single)
 
 
 @pytest.mark.slow
