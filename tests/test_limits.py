@@ -144,3 +144,12 @@ def test_reproduce_refuses_an_oversized_run_before_the_first_starts(
     out = tmp_path / "results"
     _refused(capsys, ["reproduce", "--set", "sim.t_final=1e5", "--out", str(out)], "sim.t_final")
     assert not out.exists()
+
+
+def test_pair_terms_refuse_no_robots_naming_their_key() -> None:
+    with pytest.raises(ConfigError, match=r"^fleet\.n: must be >= 1 robot, got 0"):
+        limits.PairTerms(robots=0)
+    pairs = limits.PairTerms(robots=3, pair_values=2, pair_series=1, field="obstacles.n")
+    est = limits.estimate_run(t_final=1.0, dt=0.5, max_step=0.5, signals=0, pairs=pairs)
+    assert est.pair_bytes == (3 * 3 * 2 + 3 * est.recorded) * 8
+    assert est.work == 9 * est.steps

@@ -164,6 +164,43 @@ class RunEstimate:
     pair_bytes: int = 0
 
 
+@dataclass(frozen=True, slots=True, kw_only=True)
+class PairTerms:
+    """The robots simulated together in one run and the memory of their pair terms.
+
+    Attributes
+    ----------
+    robots : int
+        Robots simulated together (>= 1).
+    pair_values : int
+        float64 values per ordered pair in a step's working arrays (``N x N x pair_values``).
+    pair_series : int
+        Values kept per unordered pair and recorded sample after the run (e.g. the
+        pair distances of the metrics).
+    working_values : int
+        Other float64 values of a step's working arrays.
+    field : str
+        The key that sets ``robots``, named when the pair terms are refused.
+    """
+
+    robots: int = 1
+    pair_values: int = 0
+    pair_series: int = 0
+    working_values: int = 0
+    field: str = "fleet.n"
+
+    def __post_init__(self) -> None:
+        if self.robots < 1:
+            raise ConfigError(self.field, f"must be >= 1 robot, got {self.robots!r}")
+        counts = (self.pair_values, self.pair_series, self.working_values)
+        if min(counts) < 0:  # the engines' own constants, not a user's key
+            raise ValueError(f"pair value counts must be >= 0, got {counts!r}")
+
+
+#: One robot: no pair terms.
+ONE_ROBOT = PairTerms()
+
+
 def estimate_run(
     *,
     t_final: float,
@@ -173,10 +210,7 @@ def estimate_run(
     calibration_time: float = 0.0,
     hold: float | None = None,
     record_every: int = 1,
-    robots: int = 1,
-    pair_values: int = 0,
-    pair_series: int = 0,
-    working_values: int = 0,
+    pairs: PairTerms = ONE_ROBOT,
 ) -> RunEstimate:
     """Estimate a run of ``t_final`` s sampled every ``dt`` s (``signals`` recorded series).
 
@@ -185,10 +219,8 @@ def estimate_run(
     duration, period or step that is not a positive finite number is refused here
     (the estimate runs before the engines check their settings).
 
-    ``robots`` robots simulated together hold ``pair_values`` float64 values per
-    ordered pair in a step's working arrays (``N x N x pair_values``) plus
-    ``working_values`` others, and keep ``pair_series`` values per unordered pair
-    and recorded sample after the run (e.g. the pair distances of the metrics).
+    ``pairs`` says how many robots are simulated together and what their pair
+    terms hold (:class:`PairTerms`).
     """
     for name, value in (("sim.t_final", t_final), ("sim.dt", dt), ("sim.max_step", max_step)):
         require_positive(name, value)
@@ -202,8 +234,9 @@ def estimate_run(
     recorded = periods // max(1, record_every) + 1
     table = 0 if hold is None else (ceil_count("disturbance.hold", t_final / hold) + 1) * 2
     steps = (periods + calibration) * substeps
-    pairs = robots * (robots - 1) // 2
-    pair_values_total = robots * robots * pair_values + working_values
+    robots = pairs.robots
+    kept = robots * (robots - 1) // 2 * recorded * pairs.pair_series
+    working = robots * robots * pairs.pair_values + pairs.working_values
     return RunEstimate(
         samples=samples,
         substeps=substeps,
@@ -214,7 +247,7 @@ def estimate_run(
         recorded=recorded,
         robots=robots,
         work=steps * robots * robots,
-        pair_bytes=(pair_values_total + pairs * recorded * pair_series) * VALUE_BYTES,
+        pair_bytes=(working + kept) * VALUE_BYTES,
     )
 
 
@@ -227,17 +260,13 @@ def check_run(
     calibration_time: float = 0.0,
     hold: float | None = None,
     record_every: int = 1,
-    robots: int = 1,
-    pair_values: int = 0,
-    pair_series: int = 0,
-    working_values: int = 0,
-    robots_field: str = "fleet.n",
+    pairs: PairTerms = ONE_ROBOT,
 ) -> RunEstimate:
     """:func:`estimate_run`, refused above ``RINGNAV_MAX_MEMORY`` or ``RINGNAV_MAX_STEPS``.
 
-    With ``robots > 1`` the pair terms' memory and the work ``steps x robots^2`` are
-    refused too, naming ``robots_field`` (or ``sim.t_final`` when the kept pair series
-    are most of it). Engines of N robots call :func:`check_agents`.
+    With more than one robot the pair terms' memory and the work ``steps x robots^2``
+    are refused too, naming ``pairs.field`` (or ``sim.t_final`` when the kept pair
+    series are most of it). Engines of N robots call :func:`check_agents`.
     """
     est = estimate_run(
         t_final=t_final,
@@ -247,11 +276,9 @@ def check_run(
         calibration_time=calibration_time,
         hold=hold,
         record_every=record_every,
-        robots=robots,
-        pair_values=pair_values,
-        pair_series=pair_series,
-        working_values=working_values,
+        pairs=pairs,
     )
+    robots = pairs.robots
     every = f" every {record_every}th" if record_every > 1 else ""
     refuse_above(
         "sim.t_final",
@@ -265,7 +292,7 @@ def check_run(
         each = f" for each of {robots} robots" if robots > 1 else ""
         check_table("disturbance.hold", est.table_bytes, f"{hold!r} s over {t_final!r} s{each}")
     if robots > 1:
-        _check_pairs(est, robots_field, pair_series=pair_series)
+        _check_pairs(est, pairs.field, pair_series=pairs.pair_series)
     periods = est.samples - 1
     if est.calibration > periods:
         field, hint = "estimator.calibration_time", "shorten estimator.calibration_time"
@@ -284,7 +311,7 @@ def check_run(
     )
     if robots > 1:
         refuse_above(
-            robots_field,
+            pairs.field,
             est.work,
             STEPS,
             f"= {robots} robots: {_human_count(est.steps)} RK4 steps x {robots}^2 robot pairs "
@@ -326,8 +353,6 @@ def check_agents(
     pair_series: int = 0,
     working_values: int = 0,
     hold: float | None = None,
-    record_every: int = 1,
-    field: str = "fleet.n",
 ) -> RunEstimate:
     """The size check of an engine of ``robots`` interacting robots, before it allocates.
 
@@ -337,7 +362,8 @@ def check_agents(
     pair terms' memory (``robots^2 x pair_values`` values of working arrays,
     ``working_values`` others, ``pair_series`` kept values per pair and recorded
     sample) and the work ``steps x robots^2``, each refused in one line naming the
-    key (``field`` for the robot count) and the environment variable.
+    key (``fleet.n`` for the robot count) and the environment variable. Every sample
+    is recorded.
     """
     return check_run(
         t_final=t_final,
@@ -345,12 +371,12 @@ def check_agents(
         max_step=max_step,
         signals=robots * signals_per_robot,
         hold=hold,
-        record_every=record_every,
-        robots=robots,
-        pair_values=pair_values,
-        pair_series=pair_series,
-        working_values=working_values,
-        robots_field=field,
+        pairs=PairTerms(
+            robots=robots,
+            pair_values=pair_values,
+            pair_series=pair_series,
+            working_values=working_values,
+        ),
     )
 
 
