@@ -309,15 +309,44 @@ def build_parser() -> argparse.ArgumentParser:
     _add_verbose(p, default=0)
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
+    _add_run(sub)
+    _add_animate(sub)
+    _add_reproduce(sub)
+    _add_benchmark(sub)
+    _add_scenarios(sub)
+    _add_explore(sub)
+    from ringnav.cli.sweep import add_commands as add_sweep_commands
+
+    add_sweep_commands(sub)
+
+    from ringnav.cli.ros2 import add_commands as add_ros2_commands
+
+    add_ros2_commands(sub)
+
+    for name, (help_text, (configure, handler)) in EXTRA_COMMANDS.items():
+        sp = sub.add_parser(name, help=help_text)
+        configure(sp)
+        sp.set_defaults(handler=handler)
+    for command in sub.choices.values():  # `ringnav run -v ...` as well as `ringnav -v run ...`
+        _add_verbose(command, default=argparse.SUPPRESS)
+    document(p, sub)
+    return p
+
+
+def add_set_option(p: argparse.ArgumentParser, help: str) -> None:
+    """The repeatable ``--set KEY=VALUE`` of a subcommand, described by ``help``."""
+    p.add_argument("--set", action="append", metavar="KEY=VALUE", help=help)
+
+
+def _add_run(sub: Any) -> None:
+    """Add ``ringnav run`` to the subcommands ``sub``."""
     r = sub.add_parser("run", help="simulate one scenario and write its outputs")
     r.add_argument(
         "scenario", help="bundled scenario name (see `ringnav scenarios`) or a .toml path"
     )
-    r.add_argument(
-        "--set",
-        action="append",
-        metavar="KEY=VALUE",
-        help="override a scenario key, e.g. --set controller.ks=3 (repeatable)",
+    add_set_option(
+        r,
+        "override a scenario key, e.g. --set controller.ks=3 (repeatable)",
     )
     r.add_argument("--out", required=True, help="output folder")
     r.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
@@ -346,6 +375,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     r.set_defaults(handler=cmd_run)
 
+
+def _add_animate(sub: Any) -> None:
+    """Add ``ringnav animate`` to the subcommands ``sub``."""
     an = sub.add_parser("animate", help="write a GIF of a run folder written by `ringnav run`")
     an.add_argument(
         "run_dir", help="folder with timeseries.csv or timeseries.parquet (and scenario.json)"
@@ -368,19 +400,23 @@ def build_parser() -> argparse.ArgumentParser:
     an.add_argument("--quiet", action="store_true", help="print nothing on success")
     an.set_defaults(handler=cmd_animate)
 
+
+def _add_reproduce(sub: Any) -> None:
+    """Add ``ringnav reproduce`` to the subcommands ``sub``."""
     rp = sub.add_parser(
         "reproduce", help="reproduce the paper's figures into a folder with a report"
     )
     rp.add_argument("--out", required=True, help="output folder")
-    rp.add_argument(
-        "--set",
-        action="append",
-        metavar="KEY=VALUE",
-        help="override a key in every scenario, e.g. --set sim.t_final=2 for a smoke run",
+    add_set_option(
+        rp,
+        "override a key in every scenario, e.g. --set sim.t_final=2 for a smoke run",
     )
     rp.add_argument("--quiet", action="store_true", help="print nothing on success")
     rp.set_defaults(handler=cmd_reproduce)
 
+
+def _add_benchmark(sub: Any) -> None:
+    """Add ``ringnav benchmark`` to the subcommands ``sub``."""
     b = sub.add_parser("benchmark", help="compare ring-entry methods under the same robot limits")
     b.add_argument("--out", required=True, help="output folder")
     b.add_argument(
@@ -401,17 +437,18 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="NAME[,NAME...]|list",
         help="comma-separated subset of the methods (default: all); `list` prints them",
     )
-    b.add_argument(
-        "--set",
-        action="append",
-        metavar="KEY=VALUE",
-        help="change the set-up through a scenario key, e.g. --set controller.observer_gain=1 "
+    add_set_option(
+        b,
+        "change the set-up through a scenario key, e.g. --set controller.observer_gain=1 "
         "(repeatable; `ringnav scenarios --engines` shows the keys the benchmark models)",
     )
     b.add_argument("--no-figures", action="store_true", help="skip the PNG plots")
     b.add_argument("--quiet", action="store_true", help="print nothing on success")
     b.set_defaults(handler=cmd_benchmark)
 
+
+def _add_scenarios(sub: Any) -> None:
+    """Add ``ringnav scenarios`` to the subcommands ``sub``."""
     s = sub.add_parser("scenarios", help="list the bundled scenarios")
     s.add_argument("--keys", action="store_true", help="list every scenario key instead")
     s.add_argument(
@@ -421,6 +458,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     s.set_defaults(handler=cmd_scenarios)
 
+
+def _add_explore(sub: Any) -> None:
+    """Add ``ringnav explore`` to the subcommands ``sub``."""
     ex = sub.add_parser(
         "explore", help="serve an interactive page: drag the start, change values, see the run"
     )
@@ -441,23 +481,6 @@ def build_parser() -> argparse.ArgumentParser:
     )
     ex.add_argument("--no-browser", action="store_true", help="do not open a browser")
     ex.set_defaults(handler=cmd_explore)
-
-    from ringnav.cli.sweep import add_commands as add_sweep_commands
-
-    add_sweep_commands(sub)
-
-    from ringnav.cli.ros2 import add_commands as add_ros2_commands
-
-    add_ros2_commands(sub)
-
-    for name, (help_text, (configure, handler)) in EXTRA_COMMANDS.items():
-        sp = sub.add_parser(name, help=help_text)
-        configure(sp)
-        sp.set_defaults(handler=handler)
-    for command in sub.choices.values():  # `ringnav run -v ...` as well as `ringnav -v run ...`
-        _add_verbose(command, default=argparse.SUPPRESS)
-    document(p, sub)
-    return p
 
 
 def _add_verbose(parser: argparse.ArgumentParser, default: Any) -> None:

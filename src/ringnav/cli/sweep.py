@@ -31,18 +31,7 @@ def configure_sweep(p: argparse.ArgumentParser) -> None:
     p.add_argument("--example", metavar="NAME", help="run a shipped example spec instead")
     p.add_argument("--examples", action="store_true", help="list the example specs and exit")
     p.add_argument("--out", help="output folder (a rerun resumes it); required to run")
-    p.add_argument(
-        "--workers",
-        type=opt.WORKERS,
-        default=1,
-        help="1: in-process (default); N > 1: a Dask LocalCluster of N worker processes",
-    )
-    p.add_argument(
-        "--scheduler",
-        type=opt.SCHEDULER,
-        metavar="ADDRESS",
-        help="run on an existing Dask scheduler",
-    )
+    _add_dask_options(p, "")
     p.add_argument(
         "--backend", default="auto", choices=("auto", "numba", "numpy"), help=BACKEND_HELP
     )
@@ -137,17 +126,22 @@ def configure_study(p: argparse.ArgumentParser) -> None:
         metavar="N,N,...",
         help="fleet only: the fleet sizes (default 2,5,10,20,50)",
     )
+    _add_dask_options(p, "fleet only: ")
+
+
+def _add_dask_options(p: argparse.ArgumentParser, scope: str) -> None:
+    """``--workers`` and ``--scheduler``; ``scope`` starts their help (``"fleet only: "``)."""
     p.add_argument(
         "--workers",
         type=opt.WORKERS,
         default=1,
-        help="fleet only: 1 in-process (default); N > 1 a Dask LocalCluster of N workers",
+        help=f"{scope}1: in-process (default); N > 1: a Dask LocalCluster of N worker processes",
     )
     p.add_argument(
         "--scheduler",
         type=opt.SCHEDULER,
         metavar="ADDRESS",
-        help="fleet only: run on an existing Dask scheduler",
+        help=f"{scope}run on an existing Dask scheduler",
     )
 
 

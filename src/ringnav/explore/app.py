@@ -168,6 +168,21 @@ class ExplorerPage:
 
     # -- layout ------------------------------------------------------------------------
     def _build(self) -> None:
+        self._sources()
+        plane = self._plane()
+        err, inputs, lyap = self._time_plots()
+        play = self._timeline()
+        centre = column(
+            row(plane, self._side()),
+            row(self.slider, play),
+            row(err, inputs, lyap),
+        )
+        self.doc.title = f"ringnav explore: {self.explorer.base.name}"
+        self.doc.add_root(row(self._controls(), centre, name="root"))
+        self.doc.add_root(self.metrics)  # the exact values, for tools reading the page
+
+    def _sources(self) -> None:
+        """The page's data: the run's series, the drag handles, metrics and overlays."""
         self.traj = ColumnDataSource(path_samples(self.view.series), name="trajectory")
         self.series = ColumnDataSource(time_samples(self.view.series), name="series")
         self.ring_src = ColumnDataSource({"x": [], "y": []})
@@ -184,7 +199,10 @@ class ExplorerPage:
             name: ColumnDataSource({"x": [], "y": []}, name=f"baseline:{name}")
             for name, _ in BASELINES
         }
+        self.tcursor = ColumnDataSource({"t": [0.0]})
 
+    def _plane(self) -> Any:
+        """The plane figure: ring, reference, robot, baselines, entry map and drag handles."""
         plane = figure(
             name="plane",
             title="Robot path in the plane: drag the yellow dot to move the start, "
@@ -229,44 +247,20 @@ class ExplorerPage:
             for (name, _), colour in zip(BASELINES, BASELINE_COLOURS, strict=True)
         ]
         plane.line("x", "y", source=self.arrow, color="black", line_width=2.5)
-        start_r = plane.scatter(
-            "x",
-            "y",
-            source=self.start,
-            marker="circle",
-            size=16,
-            fill_color="#F0E442",
-            line_color="black",
+        # (source, x, y, marker, size, fill, line); a triangle points along "angle"
+        markers = (
+            (self.start, "x", "y", "circle", 16, "#F0E442", "black"),
+            (self.handle, "x", "y", "triangle", 16, "#F0E442", "black"),
+            (self.cursor, "x", "y", "triangle", 14, "#0072B2", "white"),
+            (self.cursor, "x_r", "y_r", "circle", 9, "#888888", "white"),
         )
-        handle_r = plane.scatter(
-            "x",
-            "y",
-            source=self.handle,
-            marker="triangle",
-            size=16,
-            angle="angle",
-            fill_color="#F0E442",
-            line_color="black",
-        )
-        cursor_r = plane.scatter(
-            "x",
-            "y",
-            source=self.cursor,
-            marker="triangle",
-            size=14,
-            angle="angle",
-            fill_color="#0072B2",
-            line_color="white",
-        )
-        cursor_ref_r = plane.scatter(
-            "x_r",
-            "y_r",
-            source=self.cursor,
-            marker="circle",
-            size=9,
-            fill_color="#888888",
-            line_color="white",
-        )
+        start_r, handle_r, cursor_r, cursor_ref_r = (
+            plane.scatter(
+                x, y, source=src, marker=marker, size=size, fill_color=fill, line_color=line,
+                **({"angle": "angle"} if marker == "triangle" else {}),
+            )
+            for src, x, y, marker, size, fill, line in markers
+        )  # fmt: skip
         tool = PointDrawTool(renderers=[start_r, handle_r], add=False, drag=True)
         plane.add_tools(tool)
         plane.toolbar.active_drag = tool
@@ -287,8 +281,10 @@ class ExplorerPage:
         plane.add_layout(legend, "below")
         self.start.on_change("data", self._on_drag)
         self.handle.on_change("data", self._on_drag)
+        return plane
 
-        self.tcursor = ColumnDataSource({"t": [0.0]})
+    def _time_plots(self) -> tuple[Any, Any, Any]:
+        """The tracking errors, the inputs and the Lyapunov function against time."""
         err = self._time_plot("Tracking errors", "e1, e2 [m]", None)
         for name, colour in zip(("e1", "e2"), ("#0072B2", "#D55E00"), strict=True):
             err.line(f"t_{name}", name, source=self.series, color=colour, legend_label=name)
@@ -311,7 +307,10 @@ class ExplorerPage:
             p.legend.click_policy = "hide"
             p.legend.orientation = "horizontal"
             p.add_layout(p.legend[0], "above")  # above the plot: it hides no data
+        return err, inputs, lyap
 
+    def _timeline(self) -> Any:
+        """The time slider (``self.slider``) that moves the cursors; returns the play button."""
         t_end = float(self.view.series["t"][-1])
         self.slider = Slider(
             start=0.0,
@@ -337,7 +336,10 @@ class ExplorerPage:
         self.traj.js_on_change("data", CustomJS(code=_DRAWN_JS))
         play = Button(label="▶ play", width=100, css_classes=["rn-play"])
         play.js_on_click(CustomJS(args={"slider": self.slider, "button": play}, code=_PLAY_JS))
+        return play
 
+    def _controls(self) -> Any:
+        """The scenario keys' widgets in their groups, in two columns."""
         self.inputs: dict[str, TextInput | Select] = {}
         self.errors: dict[str, Div] = {}
         labels = dict(CONTROLS)
@@ -348,7 +350,21 @@ class ExplorerPage:
                 widgets += self._control(key, labels[key])
             groups.append(widgets)
         half = (len(groups) + 1) // 2
+        note = Div(
+            text="Values are read as <code>ringnav run --set KEY=VALUE</code> reads them "
+            "(<code>pi/4</code> works); press Enter to apply.",
+            width=2 * WIDGET_WIDTH + 20,
+        )
+        return column(
+            note,
+            row(
+                column(*[w for g in groups[:half] for w in g]),
+                column(*[w for g in groups[half:] for w in g]),
+            ),
+        )
 
+    def _side(self) -> Any:
+        """The metrics table, the run's status, the overlays' choices and the export button."""
         # What a user typed reaches the page in these Divs: as text, never as HTML.
         self.status = Div(text="", width=340, css_classes=["rn-status"], render_as_text=True)
         self.table = Div(text="", width=340, css_classes=["rn-metrics"])
@@ -377,7 +393,7 @@ class ExplorerPage:
             css_classes=["rn-export"],
         )
         export.js_on_click(CustomJS(args={"exported": self.exported}, code=_EXPORT_JS))
-        side = column(
+        return column(
             Div(text="<b>Metrics</b> (from <code>ringnav run</code>'s library call)"),
             self.table,
             self.status,
@@ -388,26 +404,6 @@ class ExplorerPage:
             self.overlay_status,
             export,
         )
-        note = Div(
-            text="Values are read as <code>ringnav run --set KEY=VALUE</code> reads them "
-            "(<code>pi/4</code> works); press Enter to apply.",
-            width=2 * WIDGET_WIDTH + 20,
-        )
-        controls = column(
-            note,
-            row(
-                column(*[w for g in groups[:half] for w in g]),
-                column(*[w for g in groups[half:] for w in g]),
-            ),
-        )
-        centre = column(
-            row(plane, side),
-            row(self.slider, play),
-            row(err, inputs, lyap),
-        )
-        self.doc.title = f"ringnav explore: {self.explorer.base.name}"
-        self.doc.add_root(row(controls, centre, name="root"))
-        self.doc.add_root(self.metrics)  # the exact values, for tools reading the page
 
     def _control(self, key: str, label: str) -> list[Any]:
         """The widget of scenario key ``key`` and the line under it for its error."""
