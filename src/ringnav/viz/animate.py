@@ -31,10 +31,13 @@ from ringnav.viz.frames import (
     AnimationSummary,
     body_outline,
     body_scale,
+    float_signals,
     frame_indices,
     placed,
     save_gif,
     to_palette,
+    trail_samples,
+    trail_window,
     view_limits,
 )
 
@@ -57,24 +60,41 @@ def animate(
     ``x_hat, y_hat`` (grey, dotted), and the time.
     """
     opts = options or AnimationOptions()
-    sig = {k: np.asarray(v, dtype=np.float64) for k, v in signals.items()}
+    sig = float_signals(signals)
     if "t" not in sig:
         raise ConfigError("animation", "the run has no time signal 't'")
     t = sig["t"]
     frames = frame_indices(t, opts)
-    fine = np.unique(np.rint(np.linspace(0, t.size - 1, min(t.size, TRAIL_POINTS))).astype(int))
-    lo_x, hi_x, lo_y, hi_y = view_limits(sig, ring)
-    span = hi_x - lo_x
-    scale = body_scale(span, opts)
+    fine = trail_samples(t, TRAIL_POINTS)
+    limits = view_limits(sig, ring)
+    scale = body_scale(limits[1] - limits[0], opts)
     outline = body_outline(opts.body_length * scale, opts.body_width * scale)
-    has_robot = all(n in sig for n in ("x", "y", "theta"))
-    has_ref = all(n in sig for n in ("x_r", "y_r"))
-    has_est = all(n in sig for n in ("x_hat", "y_hat"))
-
     fig = Figure(figsize=(opts.size, opts.size), dpi=opts.dpi, layout="constrained")
+    ax = _axes(fig, limits, title, ring)
+    moving = _artists(ax, sig, outline, scale)
+    handles, labels = ax.get_legend_handles_labels()
+    # below the axes: inside, the legend would cover part of the ring or a trail
+    fig.legend(handles, labels, loc="outside lower center", ncols=min(4, len(labels)), fontsize=10)
+    for artist in moving.values():
+        artist.set_animated(True)
+
+    def update(k: int) -> None:
+        _draw(moving, sig, outline, k, trail_window(t, fine, k, opts.trail))
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    images = _render(fig, ax, list(moving.values()), update, frames)
+    save_gif(images, path, opts.fps)
+    return AnimationSummary(path=path, frames=len(images), fps=opts.fps, body_scale=scale)
+
+
+def _axes(
+    fig: Figure, limits: tuple[float, float, float, float], title: str, ring: Ring | None
+) -> Axes:
+    """The square axes of ``limits`` ``(x0, x1, y0, y1)`` with the ring drawn (dashed)."""
     ax = fig.subplots()
-    ax.set_xlim(lo_x, hi_x)
-    ax.set_ylim(lo_y, hi_y)
+    ax.set_xlim(limits[0], limits[1])
+    ax.set_ylim(limits[2], limits[3])
     ax.set_aspect("equal")
     ax.grid(True, alpha=0.3)
     ax.tick_params(labelsize=10)
@@ -84,13 +104,22 @@ def animate(
         ax.set_title(title, fontsize=12)
     if ring is not None:
         draw_ring(ax, ring, lw=1.0)
+    return ax
+
+
+def _artists(
+    ax: Axes, sig: Mapping[str, np.ndarray], outline: np.ndarray, scale: float
+) -> dict[str, Any]:
+    """The artists that change per frame, for the signals the run has: the reference's
+    trail and point, the estimate's trail, the robot's trail and body, and the clock."""
     moving: dict[str, Any] = {}
+    has_ref = all(n in sig for n in ("x_r", "y_r"))
     if has_ref:
         style = {"color": "tab:red", "lw": 2.2, "alpha": 0.45}
         (moving["ref"],) = ax.plot([], [], label="reference", **style)  # type: ignore[arg-type]
-    if has_est:
+    if all(n in sig for n in ("x_hat", "y_hat")):
         (moving["est"],) = ax.plot([], [], color="0.5", lw=1.0, ls=":", label="estimate")
-    if has_robot:
+    if all(n in sig for n in ("x", "y", "theta")):
         (moving["robot"],) = ax.plot([], [], color="k", lw=1.0)
         label = "robot" if scale == 1.0 else f"robot (drawn x{scale:.1f})"
         moving["body"] = Polygon(outline, closed=True, fc="tab:orange", ec="k", lw=0.8, label=label)
@@ -98,34 +127,23 @@ def animate(
     if has_ref:  # drawn over the body: the point the robot chases
         (moving["ref_dot"],) = ax.plot([], [], "o", color="tab:red", ms=4)
     moving["clock"] = ax.text(0.03, 0.96, "", transform=ax.transAxes, va="top", fontsize=11)
-    handles, labels = ax.get_legend_handles_labels()
-    # below the axes: inside, the legend would cover part of the ring or a trail
-    fig.legend(handles, labels, loc="outside lower center", ncols=min(4, len(labels)), fontsize=10)
-    for artist in moving.values():
-        artist.set_animated(True)
+    return moving
 
-    def past(k: int) -> np.ndarray:
-        start = -np.inf if opts.trail is None else t[k] - opts.trail
-        chosen = fine[(fine <= k) & (t[fine] >= start)]
-        return np.append(chosen, k)
 
-    def update(k: int) -> None:
-        p = past(k)
-        if has_ref:
-            moving["ref"].set_data(sig["x_r"][p], sig["y_r"][p])
-            moving["ref_dot"].set_data([sig["x_r"][k]], [sig["y_r"][k]])
-        if has_est:
-            moving["est"].set_data(sig["x_hat"][p], sig["y_hat"][p])
-        if has_robot:
-            moving["robot"].set_data(sig["x"][p], sig["y"][p])
-            moving["body"].set_xy(placed(outline, sig["x"][k], sig["y"][k], sig["theta"][k]))
-        moving["clock"].set_text(f"t = {t[k]:5.2f} s")
-
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    images = _render(fig, ax, list(moving.values()), update, frames)
-    save_gif(images, path, opts.fps)
-    return AnimationSummary(path=path, frames=len(images), fps=opts.fps, body_scale=scale)
+def _draw(
+    moving: dict[str, Any], sig: Mapping[str, np.ndarray], outline: np.ndarray, k: int,
+    past: np.ndarray,
+) -> None:  # fmt: skip
+    """Move the artists of :func:`_artists` to sample ``k``, trails through ``past``."""
+    if "ref" in moving:
+        moving["ref"].set_data(sig["x_r"][past], sig["y_r"][past])
+        moving["ref_dot"].set_data([sig["x_r"][k]], [sig["y_r"][k]])
+    if "est" in moving:
+        moving["est"].set_data(sig["x_hat"][past], sig["y_hat"][past])
+    if "robot" in moving:
+        moving["robot"].set_data(sig["x"][past], sig["y"][past])
+        moving["body"].set_xy(placed(outline, sig["x"][k], sig["y"][k], sig["theta"][k]))
+    moving["clock"].set_text(f"t = {sig['t'][k]:5.2f} s")
 
 
 def _render(

@@ -99,6 +99,23 @@ def frame_indices(t: FloatArray, options: AnimationOptions) -> np.ndarray:
     return np.unique(np.rint(np.linspace(0, t.size - 1, n)).astype(int))
 
 
+def float_signals(signals: Mapping[str, object]) -> dict[str, FloatArray]:
+    """The run's signals as float64 arrays (``Trajectory.signals`` or a CSV's columns)."""
+    return {k: np.asarray(v, dtype=np.float64) for k, v in signals.items()}
+
+
+def trail_samples(t: FloatArray, points: int) -> np.ndarray:
+    """At most ``points`` sample indices evenly spread over the run: the trails' points."""
+    return np.unique(np.rint(np.linspace(0, t.size - 1, min(t.size, points))).astype(int))
+
+
+def trail_window(t: FloatArray, fine: np.ndarray, k: int, trail: float | None) -> np.ndarray:
+    """The trail drawn at sample ``k``: the ``fine`` samples up to ``k`` and no more than
+    ``trail`` s before it (``None``: the whole past), then ``k`` itself."""
+    start = -np.inf if trail is None else t[k] - trail
+    return np.append(fine[(fine <= k) & (t[fine] >= start)], k)
+
+
 def body_outline(length: float, width: float) -> FloatArray:
     """Body-frame corners (x forward) of a chassis with a pointed nose, shape (5, 2)."""
     hl, hw = 0.5 * length, 0.5 * width

@@ -32,9 +32,12 @@ from ringnav.viz.frames import (
     AnimationOptions,
     AnimationSummary,
     body_scale,
+    float_signals,
     frame_indices,
     save_gif,
     to_palette,
+    trail_samples,
+    trail_window,
     view_limits,
 )
 
@@ -158,13 +161,12 @@ def animate_mujoco(
     from PIL import Image, ImageDraw, ImageFont
 
     opts = options or AnimationOptions()
-    sig = {k: np.asarray(v, dtype=np.float64) for k, v in signals.items()}
+    sig = float_signals(signals)
     if not all(n in sig for n in ("t", "x", "y", "theta")):
         raise ConfigError("animation", "MuJoCo's replay needs the robot's t, x, y, theta")
     t = sig["t"]
     frames = frame_indices(t, opts)
-    fine = np.unique(np.rint(np.linspace(0, t.size - 1, min(t.size, TRAIL_POINTS // 10))))
-    fine = fine.astype(int)
+    fine = trail_samples(t, TRAIL_POINTS // 10)
     limits = view_limits(sig, ring)
     scale = body_scale(limits[1] - limits[0], opts)
     mujoco = _mujoco()
@@ -172,46 +174,21 @@ def animate_mujoco(
     data = mujoco.MjData(model)
     px = round(opts.size * opts.dpi)
     font = ImageFont.load_default(size=max(11, px // 36))  # 18 px text on the 640 px GIF
-    try:
-        renderer = mujoco.Renderer(model, px, px)
-    except Exception as exc:  # no GL context: mujoco raises several kinds
-        detail = " ".join(str(exc).split())
-        raise RendererUnavailable(
-            "renderer",
-            f"MuJoCo's renderer found no headless OpenGL context (MUJOCO_GL="
-            f"{os.environ.get('MUJOCO_GL', '')}; try egl or osmesa): {detail}",
-        ) from None
+    renderer = _renderer(mujoco, model, px)
     camera = top_camera(mujoco, limits)
-    robot_rgba = np.array([0.0, 0.0, 0.0, 1.0], dtype=np.float32)
-    ref_rgba = np.array([0.84, 0.15, 0.16, 0.6], dtype=np.float32)
-    ring_rgba = np.array([0.12, 0.47, 0.71, 1.0], dtype=np.float32)
     ring_xy = None
     if ring is not None:
         a = np.linspace(0.0, 2.0 * np.pi, RING_SEGMENTS + 1)
         ring_xy = np.column_stack((ring.cx + ring.rho * np.cos(a), ring.cy + ring.rho * np.sin(a)))
-    has_ref = all(n in sig for n in ("x_r", "y_r", "theta_r"))
     images = []
     try:
         for k in frames.tolist():
-            th = sig["theta"][k]
-            data.mocap_pos[0] = (sig["x"][k], sig["y"][k], 0.0)
-            data.mocap_quat[0] = (math.cos(th / 2), 0.0, 0.0, math.sin(th / 2))
-            if has_ref:
-                data.mocap_pos[1] = (sig["x_r"][k], sig["y_r"][k], 0.0)
-            else:
-                data.mocap_pos[1] = (0.0, 0.0, -10.0)  # below the floor: hidden
+            _place_bodies(data, sig, k)
             mujoco.mj_kinematics(model, data)
             renderer.update_scene(data, camera=camera)
             if ring_xy is not None:
-                _add_trail(mujoco, renderer.scene, ring_xy, ring_rgba, 0.001)
-            past = np.append(fine[fine <= k], k)
-            if opts.trail is not None:
-                past = past[t[past] >= t[k] - opts.trail]
-            if has_ref:
-                xy_r = np.column_stack((sig["x_r"][past], sig["y_r"][past]))
-                _add_trail(mujoco, renderer.scene, xy_r, ref_rgba, 0.002)
-            xy = np.column_stack((sig["x"][past], sig["y"][past]))
-            _add_trail(mujoco, renderer.scene, xy, robot_rgba, 0.003)
+                _add_trail(mujoco, renderer.scene, ring_xy, _RING_RGBA, 0.001)
+            _add_trails(mujoco, renderer.scene, sig, trail_window(t, fine, k, opts.trail))
             image = Image.fromarray(renderer.render())
             draw = ImageDraw.Draw(image)
             draw.text((8, 6), f"{title}  t = {t[k]:5.2f} s".strip(), fill=(0, 0, 0), font=font)
@@ -222,3 +199,44 @@ def animate_mujoco(
     path.parent.mkdir(parents=True, exist_ok=True)
     save_gif(images, path, opts.fps)
     return AnimationSummary(path=path, frames=len(images), fps=opts.fps, body_scale=float(scale))
+
+
+_ROBOT_RGBA = np.array([0.0, 0.0, 0.0, 1.0], dtype=np.float32)
+_REF_RGBA = np.array([0.84, 0.15, 0.16, 0.6], dtype=np.float32)
+_RING_RGBA = np.array([0.12, 0.47, 0.71, 1.0], dtype=np.float32)
+
+
+def _renderer(mujoco: Any, model: Any, px: int) -> Any:
+    """MuJoCo's offscreen renderer of ``px`` x ``px`` pixels, or :class:`RendererUnavailable`."""
+    try:
+        return mujoco.Renderer(model, px, px)
+    except Exception as exc:  # no GL context: mujoco raises several kinds
+        detail = " ".join(str(exc).split())
+        raise RendererUnavailable(
+            "renderer",
+            f"MuJoCo's renderer found no headless OpenGL context (MUJOCO_GL="
+            f"{os.environ.get('MUJOCO_GL', '')}; try egl or osmesa): {detail}",
+        ) from None
+
+
+def _has_reference(sig: Mapping[str, np.ndarray]) -> bool:
+    return all(n in sig for n in ("x_r", "y_r", "theta_r"))
+
+
+def _place_bodies(data: Any, sig: Mapping[str, np.ndarray], k: int) -> None:
+    """The mocap robot at the pose of sample ``k``, the reference at its point (or hidden)."""
+    th = sig["theta"][k]
+    data.mocap_pos[0] = (sig["x"][k], sig["y"][k], 0.0)
+    data.mocap_quat[0] = (math.cos(th / 2), 0.0, 0.0, math.sin(th / 2))
+    if _has_reference(sig):
+        data.mocap_pos[1] = (sig["x_r"][k], sig["y_r"][k], 0.0)
+    else:
+        data.mocap_pos[1] = (0.0, 0.0, -10.0)  # below the floor: hidden
+
+
+def _add_trails(mujoco: Any, scene: Any, sig: Mapping[str, np.ndarray], past: np.ndarray) -> None:
+    """The reference's trail (when recorded) and the robot's through the samples ``past``."""
+    if _has_reference(sig):
+        xy_r = np.column_stack((sig["x_r"][past], sig["y_r"][past]))
+        _add_trail(mujoco, scene, xy_r, _REF_RGBA, 0.002)
+    _add_trail(mujoco, scene, np.column_stack((sig["x"][past], sig["y"][past])), _ROBOT_RGBA, 0.003)
