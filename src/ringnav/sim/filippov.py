@@ -146,13 +146,7 @@ def simulate_filippov(
         Signals on ``k * dt``; ``events`` holds every crossing, entry into and
         exit from sliding, in time order.
     """
-    ctrl = _law(loop)
-    if loop.q0.ndim != 1:
-        raise ConfigError("sim.method", "'filippov' runs one initial state at a time (no batch)")
-    if loop.limits is not None:
-        raise ConfigError("sim.method", "'filippov' does not model input limits; use 'sampled'")
-    if config.rtol is None or config.atol is None:
-        raise ConfigError("sim.rtol", "must be set (> 0) when sim.method = 'filippov'")
+    ctrl = _checked_law(loop, config)
     surface = SlidingSurface(
         reference=loop.reference, gains=ctrl.gains, disturbance=loop.disturbance
     )
@@ -192,23 +186,9 @@ def simulate_filippov(
             status = STATUS_DIVERGED
             message = f"stopped after {max_events} surface events at t = {t:g} s"
             break
-        if mode == "sliding":
-            z_ev = surface.lift(t, y_end)
-            e, sig = surface.errors(t, z_ev)
-            a, _ = surface.drift(t, e, sig)
-            mode = "above" if float(a) > 0 else "below"
-            events.append(Event(t=t, kind="leave_sliding"))
-            y = z_ev
-        else:
-            new = _classify(surface, t, y_end)
-            if new == "sliding":
-                events.append(Event(t=t, kind="enter_sliding"))
-                y = surface.chart(t, y_end)
-            else:
-                if new != mode:  # a grazing touch (new == mode) is not an event
-                    events.append(Event(t=t, kind="cross"))
-                y = y_end
-            mode = new
+        mode, y, event = _switch(surface, mode, t, y_end)
+        if event is not None:
+            events.append(event)
     if progress is not None:
         progress(config.n_steps, config.n_steps)
     signals = _sample(loop, ctrl, surface, segments, config)
@@ -219,6 +199,35 @@ def simulate_filippov(
         params=dict(params or {}),
         events=tuple(events),
     )
+
+
+def _checked_law(loop: ClosedLoop, config: SimConfig) -> SlidingModeController:
+    """The loop's sliding-mode law, refused where the Filippov solution is not modelled."""
+    ctrl = _law(loop)
+    if loop.q0.ndim != 1:
+        raise ConfigError("sim.method", "'filippov' runs one initial state at a time (no batch)")
+    if loop.limits is not None:
+        raise ConfigError("sim.method", "'filippov' does not model input limits; use 'sampled'")
+    if config.rtol is None or config.atol is None:
+        raise ConfigError("sim.rtol", "must be set (> 0) when sim.method = 'filippov'")
+    return ctrl
+
+
+def _switch(
+    surface: SlidingSurface, mode: Mode, t: float, y_end: FloatArray
+) -> tuple[Mode, FloatArray, Event | None]:
+    """The mode after a surface event at ``t``, the state to go on from (chart
+    coordinates when sliding) and the event recorded (None for a grazing touch)."""
+    if mode == "sliding":
+        z_ev = surface.lift(t, y_end)
+        e, sig = surface.errors(t, z_ev)
+        a, _ = surface.drift(t, e, sig)
+        return ("above" if float(a) > 0 else "below"), z_ev, Event(t=t, kind="leave_sliding")
+    new = _classify(surface, t, y_end)
+    if new == "sliding":
+        return new, surface.chart(t, y_end), Event(t=t, kind="enter_sliding")
+    # a grazing touch (new == mode) is not an event
+    return new, y_end, (Event(t=t, kind="cross") if new != mode else None)
 
 
 def sliding_intervals(traj: Trajectory) -> list[tuple[float, float]]:
