@@ -35,7 +35,7 @@ from __future__ import annotations
 
 import logging
 import math
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -47,9 +47,14 @@ from ringnav.core.angles import nearest_turn, wrap
 from ringnav.core.errors import ConfigError, require_positive
 from ringnav.core.fastmath import ARGUMENT_BOUND
 from ringnav.core.progress import Progress
-from ringnav.estimation.odometry import OdometryParams, apply_batch, init_estimate
+from ringnav.estimation.odometry import (
+    OdometryEstimate,
+    OdometryParams,
+    apply_batch,
+    init_estimate,
+)
 from ringnav.plants.physical import Truth
-from ringnav.plants.robot import Robot, SensorBatch
+from ringnav.plants.robot import ImuSample, Robot, SensorBatch
 from ringnav.references.base import FloatArray, Reference, ReferenceSignals
 from ringnav.runtime.limits import DiffDriveLimits, wheel_speeds
 from ringnav.sensors.encoders import EncoderParams
@@ -301,6 +306,80 @@ def gyro_bias(batch: SensorBatch, duration: float) -> float:
     return float(np.mean([s.gyro_z for s in batch.imu]))
 
 
+def _calibrate(
+    robot: Robot, encoders: EncoderParams, config: RuntimeConfig
+) -> tuple[SensorBatch, OdometryParams]:
+    """Calibrate the gyro at rest: the batch read meanwhile and the estimator's parameters."""
+    bias, cal = calibrate_gyro(robot, config.calibration_time)
+    if not cal.encoders:
+        LOG.warning("no encoder sample before the run; counts assumed to start at 0")
+    est_p = OdometryParams(
+        geometry=robot.geometry,
+        encoders=encoders,
+        gyro_bias=bias,
+        max_gyro_gap=config.max_gyro_gap,
+    )
+    return cal, est_p
+
+
+def _mean_gyro(imu: Sequence[ImuSample]) -> float:
+    """The mean gyro reading of ``imu``, rad/s (NaN when it is empty)."""
+    return math.fsum(m.gyro_z for m in imu) / len(imu) if imu else math.nan
+
+
+def _record_step(
+    rec: dict[str, FloatArray],
+    k: int,
+    step: Step,
+    est: OdometryEstimate,
+    wheels: tuple[float, float],
+    rad: float,
+) -> None:
+    """Record sample ``k`` of the loop's side: reference, command, estimate, wheel
+    commands and positions (``rad`` radians per encoder count), age and watchdog."""
+    sig = step.reference
+    rec["x_r"][k], rec["y_r"][k] = float(sig.x_r), float(sig.y_r)
+    rec["theta_r"][k], rec["v_r"][k], rec["omega_r"][k] = step.theta_r, sig.v_r, sig.omega_r
+    rec["v"][k], rec["omega"][k] = step.v, step.omega
+    rec["x_hat"][k], rec["y_hat"][k], rec["theta_hat"][k] = est.x, est.y, est.theta
+    rec["e1_hat"][k], rec["e2_hat"][k], rec["e3_hat"][k] = step.errors
+    rec["wheel_cmd_left"][k], rec["wheel_cmd_right"][k] = wheels
+    rec["estimate_age"][k] = step.age
+    rec["watchdog"][k] = 1.0 if step.stale else 0.0
+    rec["wheel_pos_left"][k], rec["wheel_pos_right"][k] = (
+        est.counts_left * rad,
+        est.counts_right * rad,
+    )
+
+
+def _record_truth(
+    rec: dict[str, FloatArray],
+    k: int,
+    tr: Truth,
+    at: tuple[Step, OdometryEstimate, tuple[float, float]],
+    controller: Controller,
+) -> None:
+    """Record sample ``k`` of the ground truth ``tr`` against the step's reference, the
+    estimate and the command held over the previous period (``at``)."""
+    step, est, prev_u = at
+    sig = step.reference
+    q = np.array([tr.x, tr.y, tr.theta])
+    e = body_frame_errors(q, sig.x_r, sig.y_r, sig.theta_r)
+    rec["x"][k], rec["y"][k], rec["theta"][k] = tr.x, tr.y, tr.theta
+    rec["e1"][k], rec["e2"][k], rec["e3"][k] = e
+    rec["V"][k] = float(controller.lyapunov(e))
+    rec["v_true"][k], rec["omega_true"][k] = tr.v, tr.omega
+    # What the unicycle (1)-(3) would call a matched disturbance: the true
+    # velocity minus the command held over the previous period.
+    rec["d1"][k], rec["d2"][k] = tr.v - prev_u[0], tr.omega - prev_u[1]
+    rec["wheel_speed_left"][k], rec["wheel_speed_right"][k] = (
+        tr.wheel_speed_left,
+        tr.wheel_speed_right,
+    )
+    rec["est_pos_error"][k] = math.hypot(est.x - tr.x, est.y - tr.y)
+    rec["est_theta_error"][k] = float(wrap(est.theta - tr.theta))
+
+
 def run_runtime(
     robot: Robot,
     reference: Reference,
@@ -333,20 +412,11 @@ def run_runtime(
     Trajectory
         One sample per control period; see the module docstring for the signals.
     """
-    bias, cal = calibrate_gyro(robot, config.calibration_time)
-    if cal.encoders:
-        c0 = (cal.encoders[-1].left, cal.encoders[-1].right)
-    else:
-        c0 = (0, 0)
-        LOG.warning("no encoder sample before the run; counts assumed to start at 0")
-    est_p = OdometryParams(
-        geometry=robot.geometry,
-        encoders=encoders,
-        gyro_bias=bias,
-        max_gyro_gap=config.max_gyro_gap,
-    )
+    cal, est_p = _calibrate(robot, encoders, config)
     t0 = robot.now()
+    c0 = (cal.encoders[-1].left, cal.encoders[-1].right) if cal.encoders else (0, 0)
     est = init_estimate(*pose0, t0, *c0)
+    rad = encoders.radians_per_count
     truth_of: Callable[[], Truth] | None = getattr(robot, "truth", None)
 
     n, dt = config.n_steps, config.dt
@@ -368,45 +438,15 @@ def run_runtime(
             status = STATUS_DIVERGED
             message = f"reference state non-finite or beyond 1e6 m at t = {t:g} s"
             break
-        sig, v, w = step.reference, step.v, step.omega
-        wl, wr = wheel_speeds(v, w, robot.geometry)
+        wl, wr = wheel_speeds(step.v, step.omega, robot.geometry)
         robot.send(wl, wr)
-
-        rec["x_r"][k], rec["y_r"][k] = float(sig.x_r), float(sig.y_r)
-        rec["theta_r"][k], rec["v_r"][k], rec["omega_r"][k] = step.theta_r, sig.v_r, sig.omega_r
-        rec["v"][k], rec["omega"][k] = v, w
-        rec["x_hat"][k], rec["y_hat"][k], rec["theta_hat"][k] = est.x, est.y, est.theta
-        rec["e1_hat"][k], rec["e2_hat"][k], rec["e3_hat"][k] = step.errors
-        rec["wheel_cmd_left"][k], rec["wheel_cmd_right"][k] = wl, wr
-        rec["estimate_age"][k] = step.age
-        rec["watchdog"][k] = 1.0 if step.stale else 0.0
+        _record_step(rec, k, step, est, (wl, wr), rad)
         # the sensor as it reads, bias and noise included (at t = 0 the calibration
         # has read everything so far: its last sample)
-        raw = batch.imu or (cal.imu[-1:] if k == 0 else ())
-        if raw:
-            rec["gyro_z"][k] = math.fsum(m.gyro_z for m in raw) / len(raw)
-        rad = encoders.radians_per_count
-        rec["wheel_pos_left"][k], rec["wheel_pos_right"][k] = (
-            est.counts_left * rad,
-            est.counts_right * rad,
-        )
+        rec["gyro_z"][k] = _mean_gyro(batch.imu or (cal.imu[-1:] if k == 0 else ()))
         if truth_of is not None:
             tr = truth_of()
-            q = np.array([tr.x, tr.y, tr.theta])
-            e = body_frame_errors(q, sig.x_r, sig.y_r, sig.theta_r)
-            rec["x"][k], rec["y"][k], rec["theta"][k] = tr.x, tr.y, tr.theta
-            rec["e1"][k], rec["e2"][k], rec["e3"][k] = e
-            rec["V"][k] = float(controller.lyapunov(e))
-            rec["v_true"][k], rec["omega_true"][k] = tr.v, tr.omega
-            # What the unicycle (1)-(3) would call a matched disturbance: the true
-            # velocity minus the command held over the previous period.
-            rec["d1"][k], rec["d2"][k] = tr.v - prev_u[0], tr.omega - prev_u[1]
-            rec["wheel_speed_left"][k], rec["wheel_speed_right"][k] = (
-                tr.wheel_speed_left,
-                tr.wheel_speed_right,
-            )
-            rec["est_pos_error"][k] = math.hypot(est.x - tr.x, est.y - tr.y)
-            rec["est_theta_error"][k] = float(wrap(est.theta - tr.theta))
+            _record_truth(rec, k, tr, (step, est, prev_u), controller)
             if not (math.isfinite(tr.x) and math.isfinite(tr.y) and math.hypot(tr.x, tr.y) < 1e6):
                 status, message = STATUS_DIVERGED, f"robot state non-finite at t = {t:g} s"
                 break
@@ -419,12 +459,10 @@ def run_runtime(
         progress(n, n)
     if truth_of is None:
         # No ground truth (hardware): the estimate is the best record of the pose.
-        for a, b in (("x", "x_hat"), ("y", "y_hat"), ("theta", "theta_hat")):
-            rec[a] = rec[b].copy()
-        for a in ("e1", "e2", "e3"):
+        for a in ("x", "y", "theta", "e1", "e2", "e3"):
             rec[a] = rec[f"{a}_hat"].copy()
     meta = dict(params or {})
-    meta["runtime.gyro_bias_estimate"] = bias
+    meta["runtime.gyro_bias_estimate"] = est_p.gyro_bias
     return Trajectory(
         signals=rec, status=status, message=message, params=meta, events=tuple(core.events)
     )
