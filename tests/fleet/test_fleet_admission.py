@@ -3,10 +3,13 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
 
 from ringnav.drivers.fleet_run import run_fleet
 from ringnav.fleet import Fleet
-from ringnav.fleet.model import ADMITTED, APPROACH, HOLD
+from ringnav.fleet.model import ADMITTED, APPROACH, HOLD, arrival_lead, entry_step, governed_field
+from ringnav.fleet.phase import polar_phase
 from ringnav.scenarios.build_fleet import build_fleet
 from ringnav.scenarios.loader import load_scenario
 
@@ -73,3 +76,63 @@ def test_a_scattered_fleet_of_20_enters_through_admission_without_collision() ->
     wait = np.sum(lam == 0.0, axis=1) * sc["sim.dt"]
     assert wait.max() <= 1.25 * 2.0 * np.pi / sc["reference.mu"]
     assert np.all(res.trajectory.signals["heard"][:, -1] == 1.0)
+
+
+def test_a_held_robot_is_released_only_inside_its_arrival_window() -> None:
+    """The release window's edges: a held robot is released exactly where its predicted
+    arrival error ``wrap(e + lead)`` (``e`` its slot's phase error against the one heard
+    robot, computed here from the phases) lies in ``[-join_phase, 0]``, and over a full turn
+    of the heard robot the window is ``join_phase`` wide (to two steps of the sweep)."""
+    fleet = _fleet(0.6)
+    s = np.array([[2.0, 0.0], [6.0, 0.0], [0.0, 2.5]])
+    stage, lead = fleet.admission_start(s)
+    order, psi, delta = fleet.slots(s)
+    heard = np.array([1.0, 0.0, 0.0])
+    _, lead = fleet.admit(s, order, psi, delta, heard, stage, lead)
+    assert lead[2] != 0.0
+    k0, k2 = (int(np.flatnonzero(order == r)[0]) for r in (0, 2))
+    angles = np.linspace(0.0, 2.0 * np.pi, 2881)[:-1]
+    step = angles[1] - angles[0]
+    arrivals, released = [], []
+    for a in angles:
+        s2 = s.copy()
+        s2[0] = 2.0 * np.cos(a), 2.0 * np.sin(a)
+        phases = fleet.phases(s2, order, psi)
+        st, _ = fleet.admit(s2, order, phases, delta, heard,
+                            np.array([ADMITTED, APPROACH, HOLD]), lead)  # fmt: skip
+        e = (phases[k2] + delta[k2]) - (phases[k0] + delta[k0])
+        arrivals.append(np.angle(np.exp(1j * (e + lead[2]))))
+        released.append(st[2] == ADMITTED)
+    arrival, out = np.array(arrivals), np.array(released)
+    assert out.any()
+    assert np.all(arrival[out] <= 1e-12)
+    assert np.all(arrival[out] >= -fleet.join_phase - 1e-12)
+    assert abs(out.sum() * step - fleet.join_phase) <= 2.0 * step
+
+
+@pytest.mark.parametrize("name", ["fleet-50", "fleet-splay"])
+@pytest.mark.parametrize("angle", [0.3, 2.0, 4.0])
+def test_the_predicted_arrival_lead_is_the_reference_run_alone(name: str, angle: float) -> None:
+    """``arrival_lead`` against an independent integration (scipy, tolerance 1e-12) of the
+    governed reference released ``hold_gap`` = 1 m outside the ring: its phase advance less
+    ``mu T`` at the first step of the prediction (``entry_step``) within the join band."""
+    p = build_fleet(load_scenario(name, ["fleet.hold_gap=1.0"])).fleet.admission_params()
+    x0, y0 = p.cx + (p.rho + 1.0) * np.cos(angle), p.cy + (p.rho + 1.0) * np.sin(angle)
+    h = float(entry_step(p.mu, p.eps, p.rho, min(p.hold_gap, 1.0)))
+
+    def rhs(_t: float, z: np.ndarray) -> list[float]:
+        return list(governed_field(z[0], z[1], p))
+
+    def band(_t: float, z: np.ndarray) -> float:
+        return abs(np.hypot(z[0] - p.cx, z[1] - p.cy) - p.rho) - p.join_band * p.rho
+
+    band.terminal = True  # type: ignore[attr-defined]
+    hit = solve_ivp(rhs, (0.0, 200.0), [x0, y0], events=band, rtol=1e-12, atol=1e-13)
+    t_arrive = np.ceil(hit.t_events[0][0] / h) * h  # the prediction's step that is in
+    run = solve_ivp(rhs, (0.0, t_arrive), [x0, y0], rtol=1e-12, atol=1e-13, dense_output=True)
+    z = run.sol(np.linspace(0.0, t_arrive, 20001))
+    psi = np.unwrap(polar_phase(z[0], z[1], p.cx, p.cy, p.sign))
+    want = psi[-1] - psi[0] - p.mu * t_arrive
+    # scipy's error and the governor's kinks: below 1e-4 rad; 1 % of mu T is 1e-3 rad or more
+    assert arrival_lead(x0, y0, p) == pytest.approx(want, abs=3e-4)
+    assert 0.01 * p.mu * t_arrive > 1e-3

@@ -71,3 +71,19 @@ def test_bundled_fleets_load_and_build(name: str) -> None:
 
     setup = build_fleet(load_scenario(name))
     assert setup.q0.shape[0] == load_scenario(name)["fleet.n"]
+
+
+def test_head_on_each_robot_closes_at_half_the_barrier_rate() -> None:
+    """The barrier's rate, analytically: two robots head-on on the x axis, both asking to
+    close faster than allowed, each gets ``v = (gamma / 2) h`` exactly, ``h = d - D`` the
+    projection points' margin, so that ``dh/dt = -gamma h`` (the condition with equality)."""
+    rate, dsafe, ahead = 3.0, 0.5, 0.05
+    guard = SafetyFilter(safe_distance=dsafe, lookahead=ahead, rate=rate)
+    for gap in (0.7, 1.0, 2.5):
+        q = np.array([[0.0, 0.0, 0.0], [gap, 0.0, np.pi]])
+        u, changed, infeasible = guard.apply(q, np.array([[5.0, 0.0], [5.0, 0.0]]))
+        h = (gap - 2.0 * ahead) - dsafe
+        assert changed.all()
+        assert not infeasible.any()
+        np.testing.assert_allclose(u[:, 0], 0.5 * rate * h, rtol=1e-12)
+        np.testing.assert_allclose(u[:, 1], 0.0, atol=1e-12)
