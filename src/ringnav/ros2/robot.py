@@ -31,14 +31,15 @@ from typing import Any
 
 from ringnav.core.errors import ConfigError, require_positive
 from ringnav.estimation.covariance import PoseCovariance, twist_covariance
-from ringnav.estimation.odometry import OdometryParams, apply_batch, init_estimate
+from ringnav.estimation.odometry import OdometryEstimate, apply_batch, init_estimate
 from ringnav.io.kinematics import STANDARD_GRAVITY
+from ringnav.plants.robot import ImuSample
 from ringnav.ros2.clock import SYSTEM_CLOCK, Clock
 from ringnav.ros2.contract import DEFAULT_QOS, SENSOR_QOS, Qos, check_topic
 from ringnav.ros2.inputs import InputCounts, check_command, guarded
 from ringnav.ros2.transport import Ros2Session, Session
 from ringnav.runtime.limits import DiffDriveLimits, wheel_speeds
-from ringnav.runtime.loop import calibrate_gyro
+from ringnav.runtime.loop import calibrated_odometry
 from ringnav.scenarios.build_robot import (
     build_odometry_noise,
     build_robot,
@@ -202,24 +203,17 @@ class RobotServer:
         """Serve until ``duration`` or ``stop``; returns the number of odometry messages."""
         stop = stop or threading.Event()
         say = log or (lambda line: None)
-        robot, cfg, m = self.robot, self.config, self.msgs
-        bias, cal = calibrate_gyro(robot, cfg.calibration_time)
-        say(f"gyro calibrated at rest: bias {bias:.5f} rad/s")
-        c0 = (cal.encoders[-1].left, cal.encoders[-1].right) if cal.encoders else (0, 0)
-        est_p = OdometryParams(
-            geometry=robot.geometry,
-            encoders=self.encoders,
-            gyro_bias=bias,
-            max_gyro_gap=cfg.max_gyro_gap,
+        robot, cfg = self.robot, self.config
+        cal, est_p = calibrated_odometry(
+            robot, self.encoders, cfg.calibration_time, cfg.max_gyro_gap
         )
-        pose0 = self.sc.config.robot.pose
+        say(f"gyro calibrated at rest: bias {est_p.gyro_bias:.5f} rad/s")
+        c0 = (cal.encoders[-1].left, cal.encoders[-1].right) if cal.encoders else (0, 0)
         t0 = robot.now()
-        est = init_estimate(*pose0, t0, *c0)
+        est = init_estimate(*self.sc.config.robot.pose, t0, *c0)
         cov = PoseCovariance(self.noise)
         period = 1.0 / self.encoders.rate
         twist_cov = twist_covariance(self.noise, period)
-        rad = self.encoders.radians_per_count
-        gyro_var = self.noise.gyro_sigma**2
         clock = self.clock
         wall0, mono0 = clock.time_ns(), clock.monotonic()
 
@@ -227,14 +221,13 @@ class RobotServer:
             return wall0 + round((t - t0) * 1e9)
 
         prev_counts = c0
-        sent = 0
-        k = 0
+        sent = 0  # one odometry message per period: also the period's index
         n_max = None if self.opts.duration is None else round(self.opts.duration / period)
-        while not stop.is_set() and (n_max is None or k <= n_max):
-            delay = mono0 + k * period - clock.monotonic()
+        while not stop.is_set() and (n_max is None or sent <= n_max):
+            delay = mono0 + sent * period - clock.monotonic()
             if delay > 0:
                 clock.sleep(delay)
-            t = t0 + k * period
+            t = t0 + sent * period
             v, omega, t_recv = self.command.get()
             if clock.monotonic() - t_recv > self.opts.cmd_vel_timeout:
                 v = omega = 0.0
@@ -245,48 +238,59 @@ class RobotServer:
             est = apply_batch(est, batch, est_p)
             cov.step(period, before, (est.x, est.y, est.theta))
             for s in batch.imu:
-                a_z = STANDARD_GRAVITY if math.isfinite(s.accel_x) else math.nan
-                self.imu_pub.publish(
-                    m.imu(stamp(s.t), s.gyro_z, s.accel_x, s.accel_y, a_z, gyro_variance=gyro_var)
-                )
-            ds = math.cos(0.5 * (before[2] + est.theta)) * (est.x - before[0]) + math.sin(
-                0.5 * (before[2] + est.theta)
-            ) * (est.y - before[1])
-            wz = (est.theta - before[2]) / period
-            st = stamp(est.t_pose)
-            odom = m.odometry(
-                st,
-                self.opts.base_frame,
-                est.x,
-                est.y,
-                est.theta,
-                ds / period,
-                0.0,
-                wz,
-                covariance=(cov.ros, twist_cov),
-            )
-            self.odom_pub.publish(odom)
-            self.tf_pub.publish(m.transform(st, est.x, est.y, est.theta))
-            counts = (est.counts_left, est.counts_right)
-            self.js_pub.publish(
-                m.joint_state(
-                    st,
-                    (counts[0] * rad, counts[1] * rad),
-                    (
-                        (counts[0] - prev_counts[0]) * rad / period,
-                        (counts[1] - prev_counts[1]) * rad / period,
-                    ),
-                )
-            )
-            prev_counts = counts
+                self._publish_imu(stamp(s.t), s)
+            self._publish_odometry(stamp(est.t_pose), est, before, (cov.ros, twist_cov), period)
+            self._publish_joints(stamp(est.t_pose), est, prev_counts, period)
+            prev_counts = (est.counts_left, est.counts_right)
             if self.truth_pub is not None:
                 tr = robot.truth()
                 self.truth_pub.publish(
-                    m.odometry(
+                    self.msgs.odometry(
                         stamp(t), self.opts.base_frame, tr.x, tr.y, tr.theta, tr.v, 0.0, tr.omega
                     )
                 )
             sent += 1
-            k += 1
         robot.send(0.0, 0.0)
         return sent
+
+    def _publish_imu(self, stamp: int, s: ImuSample) -> None:
+        """One gyro and accelerometer sample (gravity on z when the accelerometer reads)."""
+        a_z = STANDARD_GRAVITY if math.isfinite(s.accel_x) else math.nan
+        gyro_var = self.noise.gyro_sigma**2
+        self.imu_pub.publish(
+            self.msgs.imu(stamp, s.gyro_z, s.accel_x, s.accel_y, a_z, gyro_variance=gyro_var)
+        )
+
+    def _publish_odometry(
+        self,
+        stamp: int,
+        est: OdometryEstimate,
+        before: tuple[float, float, float],
+        covariance: tuple[Any, Any],
+        period: float,
+    ) -> None:
+        """The odometry (twist from the pose's change over ``period``; ``covariance`` of
+        the pose and the twist) and its transform."""
+        heading = 0.5 * (before[2] + est.theta)
+        ds = math.cos(heading) * (est.x - before[0]) + math.sin(heading) * (est.y - before[1])
+        wz = (est.theta - before[2]) / period
+        odom = self.msgs.odometry(
+            stamp, self.opts.base_frame, est.x, est.y, est.theta, ds / period, 0.0, wz,
+            covariance=covariance,
+        )  # fmt: skip
+        self.odom_pub.publish(odom)
+        self.tf_pub.publish(self.msgs.transform(stamp, est.x, est.y, est.theta))
+
+    def _publish_joints(
+        self, stamp: int, est: OdometryEstimate, prev_counts: tuple[int, int], period: float
+    ) -> None:
+        """The wheels' positions and their speeds over the last ``period``."""
+        rad = self.encoders.radians_per_count
+        counts = (est.counts_left, est.counts_right)
+        speeds = (
+            (counts[0] - prev_counts[0]) * rad / period,
+            (counts[1] - prev_counts[1]) * rad / period,
+        )
+        self.js_pub.publish(
+            self.msgs.joint_state(stamp, (counts[0] * rad, counts[1] * rad), speeds)
+        )

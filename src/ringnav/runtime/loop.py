@@ -306,18 +306,19 @@ def gyro_bias(batch: SensorBatch, duration: float) -> float:
     return float(np.mean([s.gyro_z for s in batch.imu]))
 
 
-def _calibrate(
-    robot: Robot, encoders: EncoderParams, config: RuntimeConfig
+def calibrated_odometry(
+    robot: Robot, encoders: EncoderParams, calibration_time: float, max_gyro_gap: float
 ) -> tuple[SensorBatch, OdometryParams]:
-    """Calibrate the gyro at rest: the batch read meanwhile and the estimator's parameters."""
-    bias, cal = calibrate_gyro(robot, config.calibration_time)
+    """Calibrate the gyro at rest for ``calibration_time`` s: the batch read meanwhile
+    (its last encoder counts start the estimate) and the estimator's parameters."""
+    bias, cal = calibrate_gyro(robot, calibration_time)
     if not cal.encoders:
         LOG.warning("no encoder sample before the run; counts assumed to start at 0")
     est_p = OdometryParams(
         geometry=robot.geometry,
         encoders=encoders,
         gyro_bias=bias,
-        max_gyro_gap=config.max_gyro_gap,
+        max_gyro_gap=max_gyro_gap,
     )
     return cal, est_p
 
@@ -412,7 +413,7 @@ def run_runtime(
     Trajectory
         One sample per control period; see the module docstring for the signals.
     """
-    cal, est_p = _calibrate(robot, encoders, config)
+    cal, est_p = calibrated_odometry(robot, encoders, config.calibration_time, config.max_gyro_gap)
     t0 = robot.now()
     c0 = (cal.encoders[-1].left, cal.encoders[-1].right) if cal.encoders else (0, 0)
     est = init_estimate(*pose0, t0, *c0)
