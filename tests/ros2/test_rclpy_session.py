@@ -26,6 +26,65 @@ from ringnav.scenarios.loader import load_scenario
 pytest.importorskip("rosbags")
 
 
+class _Policy(enum.Enum):
+    KEEP_LAST = 1
+    RELIABLE = 2
+    BEST_EFFORT = 3
+    VOLATILE = 4
+    TRANSIENT_LOCAL = 5
+
+
+class _QoSProfile:
+    def __init__(self, **kw: Any) -> None:
+        self.kw = kw
+
+
+class _Executor:
+    def __init__(self, context: Any) -> None:
+        self.done = threading.Event()
+
+    def add_node(self, node: Any) -> None:
+        pass
+
+    def spin(self) -> None:
+        self.done.wait()
+
+    def shutdown(self) -> None:
+        self.done.set()
+
+
+class _Pub:
+    def __init__(self, bus: FakeRclpy, topic: str) -> None:
+        self.bus, self.topic = bus, topic
+
+    def publish(self, data: Any) -> None:
+        assert isinstance(data, bytes)  # serialized CDR, published raw
+        for cb in list(self.bus.subs[self.topic]):
+            cb(data)
+
+
+class _Node:
+    def __init__(self, bus: FakeRclpy, name: str) -> None:
+        self.bus, self.name = bus, name
+
+    def create_publisher(self, cls: Any, topic: str, qos: Any) -> _Pub:
+        self.bus.types[topic].add(cls.msgtype)
+        self.bus.profiles[f"{self.name} pub {topic}"] = qos.kw
+        return _Pub(self.bus, topic)
+
+    def create_subscription(
+        self, cls: Any, topic: str, cb: Any, qos: Any, raw: bool = False
+    ) -> object:
+        assert raw
+        self.bus.types[topic].add(cls.msgtype)
+        self.bus.profiles[f"{self.name} sub {topic}"] = qos.kw
+        self.bus.subs[topic].append(cb)
+        return object()
+
+    def destroy_node(self) -> None:
+        pass
+
+
 class FakeRclpy:
     """rclpy, rclpy.executors, rclpy.qos and rosidl_runtime_py.utilities, in memory."""
 
@@ -36,89 +95,33 @@ class FakeRclpy:
         self.domains: list[int] = []
         self.nodes: list[str] = []
         self.shut = 0
-        bus = self
-
-        class Policy(enum.Enum):
-            KEEP_LAST = 1
-            RELIABLE = 2
-            BEST_EFFORT = 3
-            VOLATILE = 4
-            TRANSIENT_LOCAL = 5
-
-        class QoSProfile:
-            def __init__(self, **kw: Any) -> None:
-                self.kw = kw
-
-        class Pub:
-            def __init__(self, topic: str) -> None:
-                self.topic = topic
-
-            def publish(self, data: Any) -> None:
-                assert isinstance(data, bytes)  # serialized CDR, published raw
-                for cb in list(bus.subs[self.topic]):
-                    cb(data)
-
-        class Node:
-            def __init__(self, name: str) -> None:
-                self.name = name
-
-            def create_publisher(self, cls: Any, topic: str, qos: Any) -> Pub:
-                bus.types[topic].add(cls.msgtype)
-                bus.profiles[f"{self.name} pub {topic}"] = qos.kw
-                return Pub(topic)
-
-            def create_subscription(
-                self, cls: Any, topic: str, cb: Any, qos: Any, raw: bool = False
-            ) -> object:
-                assert raw
-                bus.types[topic].add(cls.msgtype)
-                bus.profiles[f"{self.name} sub {topic}"] = qos.kw
-                bus.subs[topic].append(cb)
-                return object()
-
-            def destroy_node(self) -> None:
-                pass
-
-        class Executor:
-            def __init__(self, context: Any) -> None:
-                self.done = threading.Event()
-
-            def add_node(self, node: Any) -> None:
-                pass
-
-            def spin(self) -> None:
-                self.done.wait()
-
-            def shutdown(self) -> None:
-                self.done.set()
-
-        def init(context: Any, domain_id: int) -> None:
-            bus.domains.append(domain_id)
-
-        def create_node(name: str, namespace: str, context: Any) -> Node:
-            bus.nodes.append(f"{namespace.rstrip('/')}/{name}")
-            return Node(name)
-
-        def shutdown(context: Any) -> None:
-            bus.shut += 1
-
-        def get_message(msgtype: str) -> Any:
-            return types.SimpleNamespace(msgtype=msgtype)
-
         self.modules = {
             "rclpy": types.SimpleNamespace(
-                Context=object, init=init, create_node=create_node, shutdown=shutdown
+                Context=object, init=self._init, create_node=self._create_node,
+                shutdown=self._shutdown,
             ),
-            "rclpy.executors": types.SimpleNamespace(SingleThreadedExecutor=Executor),
+            "rclpy.executors": types.SimpleNamespace(SingleThreadedExecutor=_Executor),
             "rclpy.qos": types.SimpleNamespace(
-                QoSProfile=QoSProfile,
-                HistoryPolicy=Policy,
-                ReliabilityPolicy=Policy,
-                DurabilityPolicy=Policy,
+                QoSProfile=_QoSProfile,
+                HistoryPolicy=_Policy,
+                ReliabilityPolicy=_Policy,
+                DurabilityPolicy=_Policy,
             ),
             "rosidl_runtime_py": types.SimpleNamespace(),
-            "rosidl_runtime_py.utilities": types.SimpleNamespace(get_message=get_message),
-        }
+            "rosidl_runtime_py.utilities": types.SimpleNamespace(
+                get_message=lambda msgtype: types.SimpleNamespace(msgtype=msgtype)
+            ),
+        }  # fmt: skip
+
+    def _init(self, context: Any, domain_id: int) -> None:
+        self.domains.append(domain_id)
+
+    def _create_node(self, name: str, namespace: str, context: Any) -> _Node:
+        self.nodes.append(f"{namespace.rstrip('/')}/{name}")
+        return _Node(self, name)
+
+    def _shutdown(self, context: Any) -> None:
+        self.shut += 1
 
 
 @pytest.fixture

@@ -410,20 +410,8 @@ def _write(
             writer.set_custom_data("ringnav.params", dumps(dict(params), indent=None, default=str))
         record = provenance(params) if params else provenance()
         writer.set_custom_data("ringnav.core.provenance", dumps(record, indent=None))
-        conns: dict[str, Any] = {}
-        own: list[dict[str, Any]] = []  # each stream's topics, by their un-namespaced names
-        for i, (ns, msgs, cols) in enumerate(streams):
-            mine: dict[str, Any] = {}
-            for topic, msgtype, latched in msgs.topics(cols, ring is not None and i == 0):
-                name = topic_name(ns, topic)
-                if name not in conns:
-                    qos = [msgs.latched_qos()] if latched else []
-                    conns[name] = writer.add_connection(
-                        name, msgtype, typestore=msgs.store, offered_qos_profiles=qos
-                    )
-                    counts[name] = 0
-                mine[topic] = conns[name]
-            own.append(mine)
+        conns, own = _connections(writer, streams, ring is not None)
+        counts.update(dict.fromkeys(conns, 0))
 
         def emit(topic: str, stamp: int, message: object) -> None:
             writer.write(conns[topic], stamp, streams[0][1].serialize(message))
@@ -436,6 +424,27 @@ def _write(
                 for topic, message in _sample_messages(msgs, cols, k, stamp, mine):
                     emit(topic_name(ns, topic), stamp, message)
     return counts
+
+
+def _connections(
+    writer: Any, streams: list[Stream], ring: bool
+) -> tuple[dict[str, Any], list[dict[str, Any]]]:
+    """One connection per topic of the bag (the first stream also carries ``/ring`` when
+    ``ring``), and each stream's connections by their un-namespaced topic names."""
+    conns: dict[str, Any] = {}
+    own: list[dict[str, Any]] = []
+    for i, (ns, msgs, cols) in enumerate(streams):
+        mine: dict[str, Any] = {}
+        for topic, msgtype, latched in msgs.topics(cols, ring and i == 0):
+            name = topic_name(ns, topic)
+            if name not in conns:
+                qos = [msgs.latched_qos()] if latched else []
+                conns[name] = writer.add_connection(
+                    name, msgtype, typestore=msgs.store, offered_qos_profiles=qos
+                )
+            mine[topic] = conns[name]
+        own.append(mine)
+    return conns, own
 
 
 def _sample_messages(

@@ -75,26 +75,34 @@ def fleet_mjcf(params: DiffDriveParams, n: int) -> str:
     floor.set("conaffinity", str(GROUND))
     for i in range(n):
         pre = robot_prefix(i)
-        b = copy.deepcopy(body)
-        for el in b.iter():
-            if "name" in el.attrib:
-                el.set("name", pre + el.get("name", ""))
-            if el.tag == "geom":
-                if el.get("contype") == "0":  # the chassis: robots only
-                    el.set("contype", str(BODIES))
-                    el.set("conaffinity", str(BODIES))
-                else:
-                    el.set("contype", str(GROUND | BODIES))
-                    el.set("conaffinity", str(GROUND | BODIES))
-        worldbody.append(b)
+        worldbody.append(_robot_body(body, pre))
         for src, dst in ((actuators, wact), (sensors, wsens)):
             for el in src:
-                e = copy.deepcopy(el)
-                for attr in ("name", "joint", "site"):
-                    if attr in e.attrib:
-                        e.set(attr, pre + e.get(attr, ""))
-                dst.append(e)
+                dst.append(_prefixed(el, pre, ("name", "joint", "site")))
     return ET.tostring(world, encoding="unicode")
+
+
+def _prefixed(el: ET.Element, pre: str, attrs: tuple[str, ...]) -> ET.Element:
+    """A copy of ``el`` whose attributes ``attrs`` (those it has) start with ``pre``."""
+    e = copy.deepcopy(el)
+    for attr in attrs:
+        if attr in e.attrib:
+            e.set(attr, pre + e.get(attr, ""))
+    return e
+
+
+def _robot_body(body: ET.Element, pre: str) -> ET.Element:
+    """A copy of the robot's body, every name prefixed ``pre``: the chassis collides with
+    the other robots only, the other geoms with the ground and the robots."""
+    b = copy.deepcopy(body)
+    for el in b.iter():
+        if "name" in el.attrib:
+            el.set("name", pre + el.get("name", ""))
+        if el.tag == "geom":
+            bits = BODIES if el.get("contype") == "0" else GROUND | BODIES  # "0": the chassis
+            el.set("contype", str(bits))
+            el.set("conaffinity", str(bits))
+    return b
 
 
 class MujocoWorld:

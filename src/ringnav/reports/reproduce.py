@@ -196,28 +196,7 @@ def render_report(
             "",
         ]
     for name, res in results.items():
-        sc = res.scenario
-        meta = sc.config.scenario
-        lines += [f"## {meta.figure or name} -- `{name}`", ""]
-        if meta.description:
-            lines += [meta.description, ""]
-        sets = "".join(f" --set {o}" for o in overrides)
-        lines += [f"Command: `ringnav run {name}{sets} --out DIR`", ""]
-        paper = sc.paper
-        keys = list(res.metrics) if meta.kind == "portrait" else list(REPORT_METRICS)
-        if sc.config.plant.kind != "ideal":
-            from ringnav.reports.section6 import RUNTIME_REPORT_METRICS
-
-            keys += [k for k in RUNTIME_REPORT_METRICS if k not in keys]
-        keys += [k for k in paper if k not in keys]
-        lines += ["| metric | paper | ours |", "|---|---|---|"]
-        for k in keys:
-            if k == "status":
-                continue
-            lines.append(f"| {k} | {cell(paper.get(k))} | {cell(res.metrics.get(k))} |")
-        if meta.paper_source:
-            lines += ["", f"Paper source: {meta.paper_source}."]
-        lines.append("")
+        lines += _scenario_section(name, res, overrides)
     if scan is not None:
         lines += _scan_section(scan)
     from ringnav.reports.section6 import item8_section
@@ -230,6 +209,34 @@ def render_report(
             lines += _errata_section(ref, ref_sc)
     lines += markdown(provenance_of_many({n: r.scenario.values for n, r in results.items()}))
     return "\n".join(lines) + "\n"
+
+
+def _scenario_section(name: str, res: RunResult, overrides: Sequence[str]) -> list[str]:
+    """A scenario's section: its command and the paper's numbers beside this run's."""
+    sc = res.scenario
+    meta = sc.config.scenario
+    lines = [f"## {meta.figure or name} -- `{name}`", ""]
+    if meta.description:
+        lines += [meta.description, ""]
+    sets = "".join(f" --set {o}" for o in overrides)
+    lines += [f"Command: `ringnav run {name}{sets} --out DIR`", ""]
+    paper = sc.paper
+    keys = list(res.metrics) if meta.kind == "portrait" else list(REPORT_METRICS)
+    if sc.config.plant.kind != "ideal":
+        from ringnav.reports.section6 import RUNTIME_REPORT_METRICS
+
+        keys += [k for k in RUNTIME_REPORT_METRICS if k not in keys]
+    keys += [k for k in paper if k not in keys]
+    lines += ["| metric | paper | ours |", "|---|---|---|"]
+    lines += [
+        f"| {k} | {cell(paper.get(k))} | {cell(res.metrics.get(k))} |"
+        for k in keys
+        if k != "status"
+    ]
+    if meta.paper_source:
+        lines += ["", f"Paper source: {meta.paper_source}."]
+    lines.append("")
+    return lines
 
 
 def _scan_section(scan: PhaseScan) -> list[str]:
