@@ -28,12 +28,14 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from machine import cpu_model
-from ringnav.batch import pack, simulate_batch
+from ringnav.batch import simulate_batch
 from ringnav.batch.layout import N_FINAL, N_METRICS
 from ringnav.batch.scalar import run_members_python
+from ringnav.dispatch import simulate
 from ringnav.drivers.runner import run
 from ringnav.scenarios import build_controller, build_loop, build_reference, load_scenario
-from ringnav.sim import ClosedLoop, SimConfig, simulate
+from ringnav.scenarios.pack import pack
+from ringnav.sim import ClosedLoop, SimConfig
 
 HERE = Path(__file__).resolve().parent
 

@@ -36,10 +36,10 @@ import scipy
 from scipy.integrate import solve_ivp
 
 from machine import cpu_model
+from ringnav.dispatch import simulate
 from ringnav.scenarios.build import build_loop, build_sim
 from ringnav.scenarios.loader import load_scenario
 from ringnav.sim.filippov import continuous_rhs, simulate_filippov
-from ringnav.sim.sampled import simulate
 from ringnav.sim.trajectory import Trajectory
 
 HERE = Path(__file__).resolve().parent

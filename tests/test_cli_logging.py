@@ -8,10 +8,10 @@ from pathlib import Path
 import pytest
 
 from ringnav.cli import main
+from ringnav.dispatch import simulate
 from ringnav.drivers.runner import run
 from ringnav.scenarios import load_scenario
 from ringnav.scenarios.build import build_loop, build_sim
-from ringnav.sim import simulate
 
 RUN = ["fig2", "--set", "sim.t_final=0.5", "--no-figures"]
 QUIET = [*RUN, "--quiet"]
@@ -40,7 +40,10 @@ def test_v_logs_which_engine_ran(
         "ringnav: INFO ringnav.drivers.runner: fig2: the sampled engine, "
         "0.5 s at sim.dt = 0.001" in lines
     )
-    assert "ringnav: INFO ringnav.sim.sampled: engine: the single-run kernel (500 samples)" in lines
+    assert (
+        "ringnav: INFO ringnav.dispatch.single: engine: the single-run kernel (500 samples)"
+        in lines
+    )
     assert any(ln.startswith("ringnav: INFO ringnav.io.outdir: published 4 files") for ln in lines)
     assert not any(" DEBUG " in ln for ln in lines)
 
@@ -70,8 +73,8 @@ def test_the_library_logs_but_prints_nothing(
         simulate(build_loop(sc), build_sim(sc), engine="numpy")
     assert capsys.readouterr() == ("", "")
     messages = [(r.name, r.getMessage()) for r in caplog.records]
-    assert ("ringnav.sim.sampled", "engine: the single-run kernel (200 samples)") in messages
-    assert ("ringnav.sim.sampled", "engine: numpy (200 samples; engine='numpy')") in messages
+    assert ("ringnav.dispatch.single", "engine: the single-run kernel (200 samples)") in messages
+    assert ("ringnav.dispatch.single", "engine: numpy (200 samples; engine='numpy')") in messages
 
 
 @pytest.mark.parametrize("verbose", ["-v", "-vv"])

@@ -33,6 +33,7 @@ MODEL_PACKAGES = (
 )
 #: What the model packages must never import.
 ABOVE_MODELS = (
+    "dispatch",
     "scenarios",
     "viz",
     "drivers",
@@ -261,7 +262,7 @@ LAYERS: dict[str, tuple[str, ...]] = {
     "foundations": ("core",),
     "models": ("references", "sensors", "plants", "controllers"),
     "engines": ("sim", "metrics", "estimation", "batch", "fleet", "runtime"),
-    "configuration": ("scenarios",),
+    "configuration": ("dispatch", "scenarios"),
     "results and figures": ("io", "viz"),
     "drivers": (
         "drivers",
@@ -276,33 +277,12 @@ LAYERS: dict[str, tuple[str, ...]] = {
     ),
 }
 
-#: Package loops that remain (each a set of packages that import each other).
-#: This list only shrinks: the test fails when a loop is added and when one is
-#: fixed, so that the fix removes it here. The goal is an empty list.
-KNOWN_PACKAGE_LOOPS: frozenset[frozenset[str]] = frozenset(
-    {
-        # sim.sampled -> batch.single (a single run takes the kernel) while the
-        # kernels use sim.rk4, sim.loop and sim.trajectory; batch.pack reads
-        # scenarios, which build the fleet and the runtime, which use the kernels.
-        frozenset(
-            {
-                "batch",
-                "estimation",
-                "fleet",
-                "metrics",
-                "runtime",
-                "scenarios",
-                "sim",
-            }
-        ),
-    }
-)
+#: Package loops that remain (each a set of packages that import each other):
+#: none. A loop added fails the test; listing one here is the only way to let it
+#: stand, and a listed loop that is fixed fails the test until it is removed.
+KNOWN_PACKAGE_LOOPS: frozenset[frozenset[str]] = frozenset()
 #: Imports from a lower layer to a higher one that remain (same rule as above).
-KNOWN_UPWARD_IMPORTS: frozenset[tuple[str, str]] = frozenset(
-    {
-        ("batch", "scenarios"),  # batch.pack packs a Scenario
-    }
-)
+KNOWN_UPWARD_IMPORTS: frozenset[tuple[str, str]] = frozenset()
 
 
 def package_of(module: str) -> str:

@@ -15,12 +15,13 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from ringnav.batch import STATUS_DIVERGED, STATUS_OK, has_numba, pack_scenarios, simulate_batch
+from ringnav.batch import STATUS_DIVERGED, STATUS_OK, has_numba, simulate_batch
 from ringnav.batch.closed_loop import healthy
 from ringnav.core.fastmath import ARGUMENT_BOUND, fast_sincos
+from ringnav.dispatch import simulate
 from ringnav.scenarios.build import build_loop, build_sim
 from ringnav.scenarios.loader import load_scenario
-from ringnav.sim.sampled import simulate
+from ringnav.scenarios.pack import pack_scenarios
 
 BACKENDS = ["numpy", "python", *(["numba"] if has_numba() else [])]
 #: Gains that keep the sampled loop stable (gain x period < 1), or so large

@@ -15,14 +15,13 @@ from ringnav.batch import (
     STATUS_INVALID,
     STATUS_OK,
     has_numba,
-    pack,
-    pack_scenarios,
     simulate_batch,
 )
 from ringnav.batch import layout as L
 from ringnav.core.errors import ConfigError
 from ringnav.drivers.runner import RunResult, run
 from ringnav.scenarios import load_scenario
+from ringnav.scenarios.pack import pack, pack_scenarios
 
 BACKENDS = [
     "numpy",

@@ -9,13 +9,14 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from ringnav.batch import has_numba, pack
+from ringnav.batch import has_numba
 from ringnav.batch import layout as L
 from ringnav.batch.block import LANES, block_plan
 from ringnav.batch.scalar import fast_atan2, fast_sincos, fast_wrap
 from ringnav.core.angles import wrap
 from ringnav.core.fastmath import lanes_atan2
 from ringnav.scenarios import load_scenario
+from ringnav.scenarios.pack import pack
 
 finite = st.floats(-1e3, 1e3, allow_nan=False, allow_infinity=False)
 

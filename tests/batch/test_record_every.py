@@ -10,12 +10,12 @@ import pytest
 
 from ringnav.batch.single import simulate_single
 from ringnav.core.errors import ConfigError
+from ringnav.dispatch import simulate
 from ringnav.drivers.runner import check_budget, run, write_outputs
 from ringnav.metrics import METRIC_KEYS, compute_metrics
 from ringnav.scenarios.build import build_loop, build_sim
 from ringnav.scenarios.engines import check_engine
 from ringnav.scenarios.loader import load_scenario
-from ringnav.sim.sampled import simulate
 
 
 def _close(a: object, b: object) -> bool:

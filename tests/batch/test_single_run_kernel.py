@@ -17,9 +17,9 @@ import pytest
 from ringnav.batch.single import simulate_single
 from ringnav.controllers.base import InputLimits
 from ringnav.core.errors import ConfigError
+from ringnav.dispatch import simulate
 from ringnav.scenarios.build import build_loop, build_sim
 from ringnav.scenarios.loader import load_scenario
-from ringnav.sim.sampled import simulate
 from ringnav.sim.trajectory import SIGNALS
 
 CASES = [

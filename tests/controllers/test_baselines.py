@@ -13,12 +13,13 @@ from ringnav.controllers.kanayama import KanayamaController
 from ringnav.controllers.pure_pursuit import PurePursuitController
 from ringnav.core.angles import wrap
 from ringnav.core.errors import ConfigError
+from ringnav.dispatch import simulate
 from ringnav.references.base import ReferenceSignals
 from ringnav.references.circle import Circle
 from ringnav.references.governor import GovernedVanDerPol
 from ringnav.references.ring import Ring
 from ringnav.references.vdp import VanDerPol
-from ringnav.sim import ClosedLoop, SimConfig, simulate
+from ringnav.sim import ClosedLoop, SimConfig
 
 RHO = 2.0
 RING = Ring(rho=RHO)

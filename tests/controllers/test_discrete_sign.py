@@ -12,10 +12,10 @@ from hypothesis import strategies as st
 from ringnav.controllers.errors import E1, E2, E3
 from ringnav.controllers.law import SlidingModeController
 from ringnav.controllers.sliding_mode import SlidingModeGains
+from ringnav.dispatch import simulate
 from ringnav.references.base import ReferenceSignals
 from ringnav.scenarios.build import build_loop, build_sim
 from ringnav.scenarios.loader import load_scenario
-from ringnav.sim.sampled import simulate
 from ringnav.sim.trajectory import Trajectory
 
 pos = st.floats(1e-2, 20.0)

@@ -12,11 +12,11 @@ from ringnav.controllers.law import SlidingModeController
 from ringnav.controllers.observer import ImplicitWithObserver
 from ringnav.controllers.sliding_mode import SlidingModeGains
 from ringnav.core.errors import ConfigError
+from ringnav.dispatch import simulate
 from ringnav.references.base import ReferenceSignals
 from ringnav.scenarios.build import build_loop, build_sim
 from ringnav.scenarios.loader import load_scenario
 from ringnav.sim.filippov import simulate_filippov
-from ringnav.sim.sampled import simulate
 from ringnav.sim.trajectory import Trajectory
 
 GAINS = SlidingModeGains(k1=0.8, k2=2.0, k3=12.5, ks=2.5)

@@ -17,12 +17,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ringnav.batch import pack
 from ringnav.core.errors import ConfigError
 from ringnav.references import Circle, Ring
 from ringnav.references.registry import REFERENCE_KINDS, reference_kind
 from ringnav.scenarios import load_scenario
 from ringnav.scenarios.build import build_loop, build_reference
+from ringnav.scenarios.pack import pack
 from ringnav.scenarios.schema import key_for
 
 DOC = Path(__file__).resolve().parents[2] / "docs" / "EXTENDING.md"
@@ -81,7 +81,7 @@ def test_unknown_kind_is_a_config_error() -> None:
 
 
 def test_batch_refuses_a_kind_without_kernel(example: dict[str, object]) -> None:
-    pack_module = importlib.import_module("ringnav.batch.pack")
+    pack_module = importlib.import_module("ringnav.scenarios.pack")
     with pytest.raises(ConfigError, match="not simulated by the batch engine"):
         pack_module._code("reference.kind", "ellipse")
     with pytest.raises(ConfigError, match=r"reference\.kind"):
@@ -125,6 +125,11 @@ def recipe(section: str) -> tuple[str, list[tuple[str, str, str]]]:
     return body, [(m["file"], m["old"], m["new"]) for m in _EDIT.finditer(body)]
 
 
+def count(n: int, noun: str) -> str:
+    """``1 file``, ``3 files``: how a recipe states a count."""
+    return f"{n} {noun}" if n == 1 else f"{n} {noun}s"
+
+
 def apply_edits(root: Path, edits: list[tuple[str, str, str]]) -> None:
     """Apply each edit to ``root / file``; each ``old`` must occur exactly once."""
     for file, old, new in edits:
@@ -138,11 +143,12 @@ def apply_edits(root: Path, edits: list[tuple[str, str, str]]) -> None:
 
 _RUN_SIGN = """
 import json
-from ringnav.batch import pack, simulate_batch
+from ringnav.batch import simulate_batch
+from ringnav.scenarios.pack import pack
 from ringnav.metrics import compute_metrics
 from ringnav.scenarios import load_scenario
 from ringnav.scenarios.build import build_loop, build_ring, build_sim
-from ringnav.sim import simulate
+from ringnav.dispatch import simulate
 
 KEYS = ("peak_abs_e1", "final_abs_e1", "peak_abs_omega")
 out = {}
@@ -163,9 +169,9 @@ print(json.dumps(out))
 def test_sign_mode_recipe_runs_on_a_copy_of_the_source(tmp_path: Path) -> None:
     body, edits = recipe("## Adding a law or a sign mode")
     files = sorted({file for file, _, _ in edits})
-    assert files == ["controllers/law.py", "scenarios/sections.py"]
+    assert files == ["controllers/law.py"]
     # the counts the recipe states are the ones of its edits
-    assert f"touches **{len(files)} files**" in body
+    assert f"touches **{count(len(files), 'file')}**" in body
     assert f"in {len(edits)} places" in body
     root = tmp_path / "src"
     shutil.copytree(

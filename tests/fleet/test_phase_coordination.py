@@ -14,6 +14,7 @@ import pytest
 
 from ringnav.controllers.law import SlidingModeController
 from ringnav.controllers.sliding_mode import SlidingModeGains
+from ringnav.dispatch import simulate
 from ringnav.fleet import Fleet, SafetyFilter, simulate_fleet
 from ringnav.fleet.metrics import fleet_metrics, gap_errors
 from ringnav.fleet.phase import consensus, predicted_rate
@@ -22,7 +23,6 @@ from ringnav.references.governor import GovernedVanDerPol
 from ringnav.references.ring import Ring
 from ringnav.references.vdp import VanDerPol
 from ringnav.sim.loop import ClosedLoop, SimConfig
-from ringnav.sim.sampled import simulate
 
 RING = Ring(cx=0.0, cy=0.0, rho=2.0, direction="cw")
 OSC = VanDerPol(mu=0.5, eps=0.8, ring=RING)

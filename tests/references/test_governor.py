@@ -12,10 +12,11 @@ from ringnav.controllers.base import InputLimits
 from ringnav.controllers.law import SlidingModeController
 from ringnav.controllers.sliding_mode import SlidingModeGains
 from ringnav.core.errors import ConfigError
+from ringnav.dispatch import simulate
 from ringnav.references.governor import GovernedVanDerPol
 from ringnav.references.ring import Ring
 from ringnav.references.vdp import VanDerPol
-from ringnav.sim import ClosedLoop, SimConfig, simulate, simulate_reference
+from ringnav.sim import ClosedLoop, SimConfig, simulate_reference
 
 VDP = VanDerPol(mu=1.0, eps=0.8, ring=Ring(rho=2.0))
 GOV = GovernedVanDerPol(oscillator=VDP, v_max=2.4, omega_max=3.0)

@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from ringnav.batch import pack_scenarios, simulate_batch
+from ringnav.batch import simulate_batch
 from ringnav.benchmark import METHODS, StartSet, method_named, run_benchmark
 from ringnav.benchmark.scenario import benchmark_inputs, benchmark_scenario
 from ringnav.core.errors import ConfigError
@@ -31,6 +31,7 @@ from ringnav.drivers.fleet_run import run_fleet
 from ringnav.drivers.runner import run
 from ringnav.scenarios.engines import DESCRIPTIVE, check_engine, coverage_table, engine_for
 from ringnav.scenarios.loader import Scenario, load_scenario
+from ringnav.scenarios.pack import pack_scenarios
 from ringnav.scenarios.schema import SCHEMA
 
 

@@ -8,11 +8,11 @@ import numpy as np
 import pytest
 
 from ringnav.core.errors import ConfigError
+from ringnav.dispatch import simulate
 from ringnav.scenarios.build import build_loop, build_sim
 from ringnav.scenarios.loader import load_scenario
 from ringnav.sim.filippov import EVENT_KINDS, simulate_filippov, sliding_intervals
 from ringnav.sim.loop import SimConfig
-from ringnav.sim.sampled import simulate
 from ringnav.sim.trajectory import Trajectory
 
 #: fig3 with ks below max |d1|: the solution leaves and re-enters the surface.

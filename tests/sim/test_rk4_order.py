@@ -14,10 +14,12 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from ringnav.batch import pack, simulate_batch
+from ringnav.batch import simulate_batch
+from ringnav.dispatch import simulate
 from ringnav.references import Circle, Ring, VanDerPol
 from ringnav.scenarios import build_loop, load_scenario
-from ringnav.sim import SimConfig, simulate
+from ringnav.scenarios.pack import pack
+from ringnav.sim import SimConfig
 from ringnav.sim.rk4 import rk4_step
 
 STEPS = (1, 2, 4, 8)

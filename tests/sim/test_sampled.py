@@ -2,11 +2,12 @@ import numpy as np
 import pytest
 
 from ringnav.controllers import lyapunov_rate
+from ringnav.dispatch import simulate
 from ringnav.drivers.runner import run
 from ringnav.metrics import compute_metrics
 from ringnav.references.ring import Ring
 from ringnav.scenarios import build_loop, load_scenario
-from ringnav.sim import SimConfig, simulate
+from ringnav.sim import SimConfig
 
 
 @pytest.fixture(scope="module")

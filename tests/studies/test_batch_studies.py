@@ -11,12 +11,13 @@ from typing import Any
 import numpy as np
 import pytest
 
-from ringnav.batch import pack, simulate_batch
+from ringnav.batch import simulate_batch
 from ringnav.cli import main
 from ringnav.core.progress import INTERVAL
 from ringnav.core.provenance import scenario_hash
 from ringnav.io.timeseries import units_path
 from ringnav.scenarios.loader import load_scenario
+from ringnav.scenarios.pack import pack
 from ringnav.studies.batches import simulate_in_chunks
 from ringnav.studies.disturbance_bound import implied_bounds
 from ringnav.studies.entry_map import entry_map

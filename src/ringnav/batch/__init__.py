@@ -1,7 +1,8 @@
 """Batch simulation: many closed-loop runs at once, each with its own parameters.
 
-``pack(base_scenario, {"robot.x0": xs, ...})`` builds the batch,
-``simulate_batch(inputs)`` runs it (compiled with numba when ``ringnav[fast]``
+``ringnav.scenarios.pack.pack(base_scenario, {"robot.x0": xs, ...})`` builds the
+batch (:class:`BatchInputs`; the packing reads scenarios, so it sits above this
+engine), ``simulate_batch(inputs)`` runs it (compiled with numba when ``ringnav[fast]``
 is installed, vectorized numpy otherwise) and returns per-member metrics (the
 keys of ``metrics.json``), final states and status, streamed without storing
 time series.
@@ -17,11 +18,10 @@ from ringnav.batch.engine import (
     simulate_batch,
 )
 from ringnav.batch.layout import METRICS
-from ringnav.batch.pack import MEMBER_KEYS, BatchInputs, pack, pack_scenarios
+from ringnav.batch.pack import BatchInputs
 
 __all__ = [
     "BACKENDS",
-    "MEMBER_KEYS",
     "METRICS",
     "STATUS_DIVERGED",
     "STATUS_INVALID",
@@ -29,7 +29,5 @@ __all__ = [
     "BatchInputs",
     "BatchResult",
     "has_numba",
-    "pack",
-    "pack_scenarios",
     "simulate_batch",
 ]

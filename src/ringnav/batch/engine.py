@@ -107,14 +107,19 @@ def simulate_batch(
         backend,
     )
     cfg = inputs.config
-    kinds = inputs.params[inputs.valid, L.REF_KIND]
-    unknown = sorted({int(k) for k in kinds} - set(L.KERNEL_CODES))
-    if unknown:  # the packer refuses these; a hand-made BatchInputs must not reach a kernel
-        raise ConfigError(
-            "reference.kind",
-            f"batch code(s) {unknown} are implemented by no kernel branch "
-            f"(codes {sorted(L.KERNEL_CODES)})",
-        )
+    # The packer refuses these; a hand-made BatchInputs must not reach a kernel,
+    # which would run an unimplemented code as another branch.
+    for key, col, implemented in (
+        ("reference.kind", L.REF_KIND, L.KERNEL_CODES),
+        ("controller.sign", L.SIGN_MODE, L.KERNEL_SIGN_MODES),
+    ):
+        unknown = sorted({int(k) for k in inputs.params[inputs.valid, col]} - set(implemented))
+        if unknown:
+            raise ConfigError(
+                key,
+                f"batch code(s) {unknown} are implemented by no kernel branch "
+                f"(codes {sorted(implemented)})",
+            )
     if backend == "numpy":
         from ringnav.batch.kernel_numpy import run_numpy
 

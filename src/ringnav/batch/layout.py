@@ -7,6 +7,7 @@ a named index below. Choices are stored as small integer codes.
 
 from __future__ import annotations
 
+from ringnav.controllers.law import SIGN_BRANCHES
 from ringnav.controllers.law import SIGN_CODES as SIGN_CODES
 from ringnav.controllers.law import SIGN_EXPLICIT as SIGN_EXPLICIT
 from ringnav.controllers.law import SIGN_IMPLICIT as SIGN_IMPLICIT
@@ -17,6 +18,12 @@ from ringnav.references.registry import BATCH_CIRCLE, BATCH_VDP
 #: The implicit law with the drift observer (``OBS`` > 0): a code of the kernels only,
 #: so that members with an observer share blocks and carry its state.
 SIGN_OBSERVER = 3
+#: The sign codes a registered mode may carry: those the law's kernel branch
+#: implements (``controllers.law.SIGN_BRANCHES``). A mode registered in
+#: ``SIGN_CODES`` with another code is refused when the batch is packed.
+KERNEL_SIGN_CODES = SIGN_BRANCHES
+#: Every code in the ``SIGN_MODE`` column that a kernel branch implements.
+KERNEL_SIGN_MODES = SIGN_BRANCHES | {SIGN_OBSERVER}
 
 # Reference generator.
 REF_KIND, MU, EPS, RHO, CX, CY, DSIGN = 0, 1, 2, 3, 4, 5, 6

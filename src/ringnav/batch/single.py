@@ -83,6 +83,8 @@ def packed(loop: ClosedLoop) -> tuple[FloatArray, FloatArray] | None:
     p[L.K1], p[L.K2], p[L.K3], p[L.KS] = g.k1, g.k2, g.k3, g.ks
     if isinstance(ctrl, ImplicitWithObserver):
         p[L.SIGN_MODE], p[L.OBS] = L.SIGN_OBSERVER, ctrl.observer_gain
+    elif SIGN_CODES.get(ctrl.sign) not in L.KERNEL_SIGN_CODES:
+        return None  # a registered mode without a kernel branch: the numpy engine's
     else:
         p[L.SIGN_MODE] = SIGN_CODES[ctrl.sign]
         p[L.PHI] = ctrl.phi if ctrl.phi is not None else 0.0

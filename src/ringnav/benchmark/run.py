@@ -14,10 +14,10 @@ from ringnav.benchmark.metrics import run_metrics
 from ringnav.benchmark.starts import StartSet
 from ringnav.core.errors import ConfigError, require_choice, require_positive
 from ringnav.core.progress import Progress
+from ringnav.dispatch import simulate
 from ringnav.plants.disturbances import Disturbance, NoDisturbance, Sinusoidal
 from ringnav.references.base import FloatArray
 from ringnav.sim.loop import ClosedLoop, SimConfig
-from ringnav.sim.sampled import simulate
 from ringnav.sim.trajectory import Trajectory
 
 Plant = Literal["kinematic", "mujoco"]

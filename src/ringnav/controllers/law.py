@@ -24,7 +24,7 @@ value for it at each sample; three choices are offered:
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Literal
+from typing import Any, Literal, get_args
 
 import numpy as np
 
@@ -43,7 +43,8 @@ from ringnav.core.errors import ConfigError, require_choice, require_positive
 from ringnav.references.base import FloatArray, ReferenceSignals
 
 SignMode = Literal["explicit", "implicit", "saturation"]
-SIGN_MODES: tuple[SignMode, ...] = ("explicit", "implicit", "saturation")
+#: The sign modes, from :data:`SignMode` (the choices of ``controller.sign``).
+SIGN_MODES: tuple[SignMode, ...] = get_args(SignMode)
 #: Integer codes of the sign modes, for code that selects the mode by number (the kernels).
 SIGN_EXPLICIT, SIGN_IMPLICIT, SIGN_SATURATION = 0, 1, 2
 SIGN_CODES: dict[str, int] = {
@@ -51,6 +52,11 @@ SIGN_CODES: dict[str, int] = {
     "implicit": SIGN_IMPLICIT,
     "saturation": SIGN_SATURATION,
 }
+#: The codes :func:`sliding_mode_inputs` has a branch for (its ``select`` chain).
+#: A registered code without a branch would fall through to ``explicit``; the
+#: batch packer, the batch engine and the single-run kernel refuse it instead.
+#: Add the branch, then its code here.
+SIGN_BRANCHES: frozenset[int] = frozenset({SIGN_EXPLICIT, SIGN_IMPLICIT, SIGN_SATURATION})
 
 
 def sign_explicit(e1: Any) -> Any:
@@ -137,8 +143,12 @@ class SlidingModeController(Memoryless):
         if self.sign == "saturation":
             assert self.phi is not None
             return np.asarray(sign_saturation(e1, self.phi)), e1
-        s, e1_used = sign_implicit(e1, e[..., E2], omega, self.gains.k1, self.gains.ks, h)
-        return np.asarray(s), np.asarray(e1_used)
+        if self.sign == "implicit":
+            s, e1_used = sign_implicit(e1, e[..., E2], omega, self.gains.k1, self.gains.ks, h)
+            return np.asarray(s), np.asarray(e1_used)
+        raise ConfigError(
+            "sign", f"{self.sign!r} is a registered sign mode with no branch in sign_value"
+        )
 
     def __call__(self, q: FloatArray, e: FloatArray, ref: ReferenceSignals, h: float) -> FloatArray:
         """Inputs ``(..., 2)`` = (v, omega) for errors ``e`` at a sample of period ``h``."""

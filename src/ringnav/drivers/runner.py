@@ -13,6 +13,7 @@ from ringnav.core.limits import RunEstimate, check_run
 from ringnav.core.progress import Progress
 from ringnav.core.provenance import provenance
 from ringnav.core.units import units_of
+from ringnav.dispatch import simulate
 from ringnav.io.outdir import locked, staged, write_text_atomic
 from ringnav.io.results import RunResult
 from ringnav.io.timeseries import (
@@ -37,7 +38,6 @@ from ringnav.scenarios.build import (
 from ringnav.scenarios.engines import check_engine
 from ringnav.scenarios.loader import Scenario
 from ringnav.sim.reference_only import simulate_reference
-from ringnav.sim.sampled import simulate
 from ringnav.sim.trajectory import SIGNALS
 
 logger = logging.getLogger(__name__)

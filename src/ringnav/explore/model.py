@@ -18,19 +18,20 @@ from typing import Any
 
 import numpy as np
 
-from ringnav.batch import pack, simulate_batch
+from ringnav.batch import simulate_batch
 from ringnav.benchmark.methods import BenchmarkSetup, method_named
 from ringnav.controllers.sliding_mode import SlidingModeGains
 from ringnav.core.errors import ConfigError, prefixed
+from ringnav.dispatch import simulate
 from ringnav.drivers.runner import check_budget, run
 from ringnav.io.results import RunResult
 from ringnav.scenarios.build import build_loop, build_ring, final_ring
 from ringnav.scenarios.engines import check_engine
 from ringnav.scenarios.export import scenario_toml
 from ringnav.scenarios.loader import Scenario, load_scenario, parse_assignment
+from ringnav.scenarios.pack import pack
 from ringnav.scenarios.schema import key_for
 from ringnav.sim.loop import SimConfig
-from ringnav.sim.sampled import simulate
 
 #: The page's controls: (scenario key, label with its unit), in the order shown.
 CONTROLS: tuple[tuple[str, str], ...] = (

@@ -7,7 +7,7 @@ simulate it and refuses it with a clear error). This is the one list of kinds:
 the choices of the scenario key ``reference.kind`` are :data:`REFERENCE_NAMES`
 (a live view of :data:`REFERENCE_KINDS`), and
 :func:`ringnav.scenarios.build.build_reference`,
-:func:`~ringnav.scenarios.build.reference_start` and :func:`ringnav.batch.pack`
+:func:`~ringnav.scenarios.build.reference_start` and :func:`ringnav.scenarios.pack.pack`
 look kinds up here; an unknown name is a :class:`~ringnav.core.errors.ConfigError`
 naming the known ones. See ``docs/EXTENDING.md`` for adding a kind.
 """

@@ -12,12 +12,16 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import ClassVar, Literal
+from typing import ClassVar, Literal, get_args
 
 from ringnav.core.errors import ConfigError, require_finite
+from ringnav.fleet.model import Spacing
+from ringnav.fleet.phase import COUPLINGS, Coupling
 from ringnav.scenarios.fields import not_negative, setting
 
 Pose = tuple[float, float, float]
+#: Where seeded random starts are drawn (``fleet.start_annulus``, ``fleet.start_box``).
+StartRegion = Literal["annulus", "box"]
 
 #: Tolerance on ``sum(fleet.gaps) == 2 pi``, rad.
 GAP_SUM_TOLERANCE = 1e-6
@@ -36,8 +40,8 @@ class FleetSection:
     starts: tuple[Pose, ...] = setting(
         "poses", (), "explicit starts [[x, y, theta], ...], m, m, rad (empty: seeded random)"
     )
-    start_region: Literal["annulus", "box"] = setting(
-        "choice", "annulus", "seeded random starts: in an annulus or a box", ("annulus", "box")
+    start_region: StartRegion = setting(
+        "choice", "annulus", "seeded random starts: in an annulus or a box", get_args(StartRegion)
     )
     start_annulus: tuple[float, ...] = setting(
         "numbers", (), "random starts: [r_min, r_max] about the ring centre, m"
@@ -46,17 +50,14 @@ class FleetSection:
         "numbers", (), "random starts: [x_min, x_max, y_min, y_max], m"
     )
     start_seed: int = setting("int", 0, "seed of the random starts (>= 0)")
-    spacing: Literal["splay", "gaps"] = setting(
-        "choice", "splay", "target: evenly spaced, or the explicit fleet.gaps", ("splay", "gaps")
+    spacing: Spacing = setting(
+        "choice", "splay", "target: evenly spaced, or the explicit fleet.gaps", get_args(Spacing)
     )
     gaps: tuple[float, ...] = setting(
         "numbers", (), "spacing = 'gaps': robot i+1 follows robot i by gaps[i], rad (sum 2 pi)"
     )
-    coupling: Literal["neighbours", "all"] = setting(
-        "choice",
-        "neighbours",
-        "who each robot hears: ring neighbours or all",
-        ("neighbours", "all"),
+    coupling: Coupling = setting(
+        "choice", "neighbours", "who each robot hears: ring neighbours or all", COUPLINGS
     )
     gain: float = setting("number", 0.5, "phase-consensus gain K, 1/s (>= 0; 0: no spacing)")
     max_scale: float = setting(

@@ -10,10 +10,16 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, fields
-from typing import Any, ClassVar, Literal
+from typing import Any, ClassVar, Literal, get_args
 
 from ringnav.core.errors import require_nonnegative
+from ringnav.core.faults import WHEELS, Wheel
 from ringnav.scenarios.fields import setting
+
+#: The plants a scenario runs on: the ideal unicycle, or the robot replica on the
+#: kinematic or the MuJoCo plant (each an engine of ``scenarios.engines``).
+PlantKind = Literal["ideal", "kinematic", "mujoco"]
+PLANT_KINDS: tuple[PlantKind, ...] = get_args(PlantKind)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -26,12 +32,12 @@ class PlantSection:
 
     SECTION: ClassVar[str] = "plant"
 
-    kind: Literal["ideal", "kinematic", "mujoco"] = setting(
+    kind: PlantKind = setting(
         "choice",
         "ideal",
         "ideal: exact state feedback on (1)-(3); kinematic: unicycle through wheels, "
         "sensors and estimator; mujoco: physics replica (extra ringnav[physics])",
-        ("ideal", "kinematic", "mujoco"),
+        PLANT_KINDS,
     )
     timestep: float = setting("number", 1e-3, "physics step, s (1e-4 .. 5e-3)")
     wheel_separation: float = setting("number", 0.20, "wheelbase (track width), m (> 0)")
@@ -109,9 +115,7 @@ class FaultsSection:
     slip_friction: float = setting("number", 1.0, "friction factor in the slip window (> 0)")
     slip_start: float = setting("number", 0.0, "slip window start, s")
     slip_duration: float = setting("number", 0.0, "slip window length, s (0: none)")
-    stall_wheel: Literal["none", "left", "right"] = setting(
-        "choice", "none", "wheel held at zero", ("none", "left", "right")
-    )
+    stall_wheel: Wheel = setting("choice", "none", "wheel held at zero", WHEELS)
     stall_start: float = setting("number", 0.0, "stall window start, s")
     stall_duration: float = setting("number", 0.0, "stall window length, s (0: none)")
     blackout_start: float = setting("number", 0.0, "all-sensor blackout start, s")

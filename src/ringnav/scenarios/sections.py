@@ -9,11 +9,26 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, ClassVar, Literal
+from typing import Any, ClassVar, Literal, get_args
 
+from ringnav.controllers.law import SIGN_MODES, SignMode
 from ringnav.core.errors import ConfigError
+from ringnav.references.base import DIRECTIONS, Direction
 from ringnav.references.registry import REFERENCE_NAMES
 from ringnav.scenarios.fields import NOT_SET, Pair, not_negative, setting
+from ringnav.sim.loop import METHODS, Method
+
+# Every choice list is the model's own (a registry, or the ``Literal`` of the
+# model's field): the reference kinds, sign modes, directions and methods come
+# from their models; the kinds that only a scenario chooses (what the run is,
+# the disturbance) are the ``Literal`` types below, one list each.
+
+#: What a run is: the engines' first selector (``scenarios.engines``).
+ScenarioKind = Literal["closed-loop", "portrait", "fleet"]
+SCENARIO_KINDS: tuple[ScenarioKind, ...] = get_args(ScenarioKind)
+#: The disturbance kinds: none, or one of the typed views of :meth:`DisturbanceSection.select`.
+DisturbanceKind = Literal["none", "sinusoid", "random", "function"]
+DISTURBANCE_KINDS: tuple[DisturbanceKind, ...] = get_args(DisturbanceKind)
 
 # --- descriptive sections ------------------------------------------------------------------
 
@@ -26,11 +41,11 @@ class ScenarioSection:
 
     name: str = setting("str", "", "short name")
     description: str = setting("str", "", "one line shown by `ringnav scenarios`")
-    kind: Literal["closed-loop", "portrait", "fleet"] = setting(
+    kind: ScenarioKind = setting(
         "choice",
         "closed-loop",
         "closed-loop run, the oscillator alone, or several robots ([fleet])",
-        ("closed-loop", "portrait", "fleet"),
+        SCENARIO_KINDS,
     )
     figure: str = setting("str", "", "the paper figure this reproduces, e.g. 'Fig. 2'")
     paper_source: str = setting("str", "", "where the [paper] numbers are stated")
@@ -101,9 +116,7 @@ class ReferenceSection:
     mu: float = setting("number", doc="angular rate on the cycle, rad/s (> 0); the circle's rate")
     eps: float = setting("number", 0.8, "VdP radial attraction, 1/(m^2 s) (> 0)")
     rho: float = setting("number", doc="ring radius, m (> 0)")
-    direction: Literal["cw", "ccw"] = setting(
-        "choice", "cw", "direction of circulation", ("cw", "ccw")
-    )
+    direction: Direction = setting("choice", "cw", "direction of circulation", DIRECTIONS)
     x0: float | None = setting("number", doc="VdP reference start x, m", unset=True)
     y0: float | None = setting("number", doc="VdP reference start y, m", unset=True)
     cx: float = setting("number", 0.0, "ring centre x, m")
@@ -180,9 +193,7 @@ class ControllerSection:
     k2: float = setting("number", doc="lateral gain, rad/m^2 (> 0)")
     k3: float = setting("number", doc="heading gain, rad/s (> 0)")
     ks: float = setting("number", doc="switching gain, m/s (> 0)")
-    sign: Literal["explicit", "implicit", "saturation"] = setting(
-        "choice", "explicit", "discrete sign(e1)", ("explicit", "implicit", "saturation")
-    )
+    sign: SignMode = setting("choice", "explicit", "discrete sign(e1)", SIGN_MODES)
     phi: float = setting("number", 0.01, "boundary-layer width for sign = 'saturation', m (> 0)")
     observer_gain: float = setting(
         "number", 0.0, "implicit sign: drift observer gain in (0, 2), 1 dead-beat; 0 off"
@@ -224,9 +235,7 @@ class DisturbanceSection:
 
     SECTION: ClassVar[str] = "disturbance"
 
-    kind: Literal["none", "sinusoid", "random", "function"] = setting(
-        "choice", "none", "matched disturbance", ("none", "sinusoid", "random", "function")
-    )
+    kind: DisturbanceKind = setting("choice", "none", "matched disturbance", DISTURBANCE_KINDS)
     d1_amplitude: float = setting("number", 0.0, "d1 amplitude (sinusoid) or bound (random), m/s")
     d1_frequency: float = setting("number", 0.0, "d1 angular frequency, rad/s")
     d1_phase: float = setting("number", 0.0, "d1 phase, rad")
@@ -275,11 +284,8 @@ class SimSection:
     record_every: int = setting(
         "int", 1, "record every N-th control sample (>= 1); metrics still use every sample"
     )
-    method: Literal["sampled", "filippov"] = setting(
-        "choice",
-        "sampled",
-        "simulation engine: sampled-data, or event-driven Filippov",
-        ("sampled", "filippov"),
+    method: Method = setting(
+        "choice", "sampled", "simulation engine: sampled-data, or event-driven Filippov", METHODS
     )
     rtol: float = setting(
         "number", 1e-9, "filippov: relative tolerance of the adaptive solver (> 0)"

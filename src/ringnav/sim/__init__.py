@@ -2,7 +2,7 @@
 
 from ringnav.sim.loop import METHODS, ClosedLoop, SimConfig
 from ringnav.sim.reference_only import REFERENCE_SIGNALS, simulate_reference
-from ringnav.sim.sampled import simulate
+from ringnav.sim.sampled import simulate_numpy
 from ringnav.sim.trajectory import SIGNALS, STATUS_DIVERGED, STATUS_OK, Event, Trajectory
 
 __all__ = [
@@ -15,6 +15,6 @@ __all__ = [
     "Event",
     "SimConfig",
     "Trajectory",
-    "simulate",
+    "simulate_numpy",
     "simulate_reference",
 ]

@@ -73,7 +73,7 @@ class SimConfig:
         Largest Runge-Kutta step between samples, s (> 0); each period is split
         into ``ceil(dt / max_step)`` equal RK4 steps. Default 1 ms.
     method : {"sampled", "filippov"}
-        Simulation engine: the sampled-data loop of :func:`ringnav.sim.simulate`,
+        Simulation engine: the sampled-data loop of :func:`ringnav.dispatch.simulate`,
         or the event-driven continuous-time Filippov solution of
         :func:`ringnav.sim.filippov.simulate_filippov` (outputs still every ``dt``).
     rtol, atol : float or None

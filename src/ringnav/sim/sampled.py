@@ -15,7 +15,6 @@ sample index, never a running sum.
 
 from __future__ import annotations
 
-import logging
 from collections.abc import Mapping
 from typing import Any
 
@@ -32,78 +31,44 @@ from ringnav.sim.loop import ClosedLoop, SimConfig
 from ringnav.sim.rk4 import rk4_step
 from ringnav.sim.trajectory import SIGNALS, STATUS_DIVERGED, STATUS_OK, Trajectory
 
-logger = logging.getLogger(__name__)
 
-#: Engines :func:`simulate` may use for a loop.
-ENGINES = ("auto", "kernel", "numpy")
-
-
-def simulate(
+def simulate_numpy(
     loop: ClosedLoop,
     config: SimConfig,
     *,
     params: Mapping[str, Any] | None = None,
     progress: Progress | None = None,
-    engine: str = "auto",
 ) -> Trajectory:
-    """Run the sampled-data closed loop.
+    """Run the sampled-data closed loop on the numpy engine.
 
     ``loop.q0`` and ``loop.s0`` may carry leading batch axes; every member is
     simulated with the same reference, controller and disturbance (the batch
-    engine of :mod:`ringnav.batch` varies those too).
+    engine of :mod:`ringnav.batch` varies those too). Which engine runs a loop
+    (this one or the single-run kernel) is chosen by
+    :func:`ringnav.dispatch.simulate`, above both.
 
     Parameters
     ----------
     loop : ClosedLoop
         What to simulate.
     config : SimConfig
-        Duration, control period and integrator step.
+        Duration, control period and integrator step; ``config.record_every``
+        must be 1 (only the kernel decimates).
     params : mapping, optional
         Flattened scenario stored in the result for replay.
     progress : callable, optional
         Called as ``progress(done, total)`` about a hundred times along the run.
 
-    engine : {"auto", "kernel", "numpy"}
-        ``auto`` (default): the batch kernel for one run
-        (:func:`ringnav.batch.single.simulate_single`, compiled with the ``fast``
-        extra) when it models the loop, else the numpy engine below; ``kernel``
-        refuses what the kernel does not model; ``numpy``: always the numpy engine.
-        Only the kernel decimates (``config.record_every`` > 1); the numpy engine
-        refuses it.
-
     Returns
     -------
     Trajectory
     """
-    if engine not in ENGINES:
-        raise ConfigError(
-            "engine", f"must be one of {', '.join(map(repr, ENGINES))}, got {engine!r}"
-        )
-    if engine != "numpy":
-        from ringnav.batch.single import simulate_single
-
-        fast = simulate_single(loop, config, params=params)
-        if fast is not None:
-            logger.info("engine: the single-run kernel (%d samples)", config.n_steps)
-            if progress is not None:
-                progress(config.n_steps, config.n_steps)
-            return fast
-        if engine == "kernel":
-            raise ConfigError(
-                "engine", "the kernel does not model this loop; use engine='numpy' or 'auto'"
-            )
     if config.record_every != 1:
         raise ConfigError(
             "sim.record_every",
-            f"{config.record_every} needs the single-run kernel, which does not model this "
-            "loop (another reference, law or disturbance, more than four lane changes, a batch "
-            "of starts) or was not chosen (engine='numpy'); the numpy engine records every sample",
+            f"{config.record_every}: the numpy engine records every sample; only the "
+            "single-run kernel decimates",
         )
-    logger.info(
-        "engine: numpy (%d samples; %s)",
-        config.n_steps,
-        "engine='numpy'" if engine == "numpy" else "the single-run kernel does not model this loop",
-    )
     with np.errstate(all="ignore"):  # a diverging run overflows before _healthy stops it
         return _numpy_engine(loop, config, params, progress)
 
@@ -114,7 +79,7 @@ def _numpy_engine(
     params: Mapping[str, Any] | None,
     progress: Progress | None,
 ) -> Trajectory:
-    """The numpy engine of :func:`simulate`: any loop, batch axes included."""
+    """The numpy engine of :func:`simulate_numpy`: any loop, batch axes included."""
     ref, ctrl, dist = loop.reference, loop.controller, loop.disturbance
     # The law's state (None for a memoryless law) travels from sample to sample.
     cstate = ctrl.init(loop.q0.shape[:-1])

@@ -15,10 +15,11 @@ from typing import Any
 
 import numpy as np
 
-from ringnav.batch import pack, simulate_batch
+from ringnav.batch import simulate_batch
 from ringnav.batch.engine import Backend, BatchResult
 from ringnav.core.progress import Progress
 from ringnav.scenarios.loader import Scenario
+from ringnav.scenarios.pack import pack
 
 #: The batch is split into at most this many chunks (one progress step each).
 CHUNKS = 20

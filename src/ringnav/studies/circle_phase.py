@@ -10,12 +10,12 @@ from __future__ import annotations
 import numpy as np
 
 from ringnav.core.errors import prefixed
+from ringnav.dispatch import simulate
 from ringnav.io.results import PhaseScan
 from ringnav.references.base import FloatArray
 from ringnav.scenarios.build import build_loop, build_ring
 from ringnav.scenarios.loader import Scenario
 from ringnav.sim.loop import ClosedLoop, SimConfig
-from ringnav.sim.sampled import simulate
 
 
 def scan_circle_phase(

@@ -9,13 +9,14 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ringnav.batch import pack, simulate_batch
+from ringnav.batch import simulate_batch
 from ringnav.batch.engine import Backend
 from ringnav.batch.layout import METRICS
 from ringnav.core.errors import ConfigError, MissingExtraError
 from ringnav.io.outdir import atomic_path, write_text_atomic
 from ringnav.io.parquet import arrow_table
 from ringnav.scenarios.loader import Scenario
+from ringnav.scenarios.pack import pack
 from ringnav.sweep.spec import SIM_KEYS, SweepSpec, is_fleet, table_column
 
 

@@ -44,11 +44,11 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ringnav.batch.pack import MEMBER_KEYS
 from ringnav.core.errors import ConfigError
 from ringnav.core.limits import check_runs
 from ringnav.scenarios.engines import FLEET, RELEVANCE, check_batch, check_engine
 from ringnav.scenarios.loader import Scenario, load_scenario
+from ringnav.scenarios.pack import MEMBER_KEYS
 from ringnav.scenarios.schema import key_for
 from ringnav.sweep.bounds import check_fleet_sweep_budget, check_run_count, check_sweep_budget
 from ringnav.sweep.fingerprint import fingerprint
