@@ -202,7 +202,6 @@ ONE_ROBOT = PairTerms()
 
 
 def estimate_run(
-    *,
     t_final: float,
     dt: float,
     max_step: float,
@@ -268,16 +267,7 @@ def check_run(
     are refused too, naming ``pairs.field`` (or ``sim.t_final`` when the kept pair
     series are most of it). Engines of N robots call :func:`check_agents`.
     """
-    est = estimate_run(
-        t_final=t_final,
-        dt=dt,
-        max_step=max_step,
-        signals=signals,
-        calibration_time=calibration_time,
-        hold=hold,
-        record_every=record_every,
-        pairs=pairs,
-    )
+    est = estimate_run(t_final, dt, max_step, signals, calibration_time, hold, record_every, pairs)
     robots = pairs.robots
     every = f" every {record_every}th" if record_every > 1 else ""
     refuse_above(
