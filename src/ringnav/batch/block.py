@@ -16,22 +16,31 @@ it with the scalar elementary functions inlined (``hypot`` is
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from ringnav.batch import layout as L
-from ringnav.batch.closed_loop import NO_EXIT, control, healthy, rk4_disturbances, rk4_substep
+from ringnav.batch.closed_loop import (
+    NO_EXIT,
+    NO_LANES,
+    Disturbance,
+    Law,
+    Reference,
+    Table,
+    control,
+    healthy,
+    rk4_disturbances,
+    rk4_substep,
+)
 from ringnav.controllers.law import SIGN_EXPLICIT, SIGN_IMPLICIT
-from ringnav.core.elementary import atan2, sin, wrap
-from ringnav.metrics import RING_TOLERANCE, TRANSIENT_WINDOW
+from ringnav.core.elementary import wrap
+from ringnav.metrics import RING_TOLERANCE
 from ringnav.metrics.stream import (
-    NAN,
+    MetricsRing,
+    MetricsState,
     finish_metrics,
-    neumaier,
-    peaks,
-    ring_error,
-    unwrap_correction,
+    metrics_clock,
+    metrics_init,
+    metrics_update,
 )
 
 #: Members per block: two AVX-512 registers of 8 doubles (four AVX2 ones) per row. Each
@@ -40,56 +49,76 @@ from ringnav.metrics.stream import (
 #: (latency-bound) and 32 (more spills) (benchmarks/RESULTS-batch.md).
 LANES = 16
 
-# Rows of the work array. Parameters first, then state, then metrics.
+# Rows of the work array. Parameters first, then state, then from ``MET`` on the
+# fields of the streamed metrics' state (:class:`ringnav.metrics.stream.MetricsState`).
 (
     MU, EPS, RHO, CX, CY, SGN, K1, K2, K3, KS, PHI, A1, A2, W1, W2, P1, P2, HOLD, TS, TL, TOL,
-    X, Y, TH, SA, SB, V, OM, XR, YR, ALIVE,
+    X, Y, TH, SA, SB, V, OM, ALIVE,
     D1A, D2A, D1B, D2B, D1C, D2C,
-    PK_V, PK_W, PK_E1, PK_E2, PK_E3, PK_POS, ULT_E1, ULT_S3,
-    IAE_POS, C_POS, IAE_E3, C_E3, AE1, AE2, AE3, AS3, RERR,
-    LAST_OUT, ANG_FIRST, ANG_PREV, CORR, DIED,
-    FE1, FE2, FE3, FRERR,
-    ROWS,
-) = range(64)  # fmt: skip
+    MET,
+) = range(36)  # fmt: skip
+ROWS = MET + len(MetricsState._fields)
 
 
-def sample_lanes(Z, vdp, mode, dt):  # type: ignore[no-untyped-def]
-    """One control sample of every lane: reference, errors (22) and law (26)-(27) into
-    the rows ``V``, ``OM``, ``XR``, ``YR`` and the absolute errors of the metrics."""
+def lane_metrics(Z, i):  # type: ignore[no-untyped-def]
+    """The metrics state of lane ``i`` (rows ``MET`` on)."""
+    return MetricsState(
+        Z[MET, i], Z[MET + 1, i], Z[MET + 2, i], Z[MET + 3, i], Z[MET + 4, i], Z[MET + 5, i],
+        Z[MET + 6, i], Z[MET + 7, i], Z[MET + 8, i], Z[MET + 9, i], Z[MET + 10, i],
+        Z[MET + 11, i], Z[MET + 12, i], Z[MET + 13, i], Z[MET + 14, i], Z[MET + 15, i],
+        Z[MET + 16, i], Z[MET + 17, i], Z[MET + 18, i], Z[MET + 19, i], Z[MET + 20, i],
+    )  # fmt: skip
+
+
+def store_metrics(Z, i, s):  # type: ignore[no-untyped-def]
+    """Write the metrics state ``s`` of lane ``i`` into rows ``MET`` on."""
+    Z[MET, i], Z[MET + 1, i], Z[MET + 2, i], Z[MET + 3, i] = s[0], s[1], s[2], s[3]
+    Z[MET + 4, i], Z[MET + 5, i], Z[MET + 6, i], Z[MET + 7, i] = s[4], s[5], s[6], s[7]
+    Z[MET + 8, i], Z[MET + 9, i], Z[MET + 10, i], Z[MET + 11, i] = s[8], s[9], s[10], s[11]
+    Z[MET + 12, i], Z[MET + 13, i], Z[MET + 14, i] = s[12], s[13], s[14]
+    Z[MET + 15, i], Z[MET + 16, i], Z[MET + 17, i] = s[15], s[16], s[17]
+    Z[MET + 18, i], Z[MET + 19, i], Z[MET + 20, i] = s[18], s[19], s[20]
+
+
+def lane_reference(Z, i, vdp):  # type: ignore[no-untyped-def]
+    """The reference of lane ``i`` (neither governed nor changing lanes)."""
+    return Reference(
+        vdp, False, False, Z[CX, i], Z[CY, i], Z[MU, i], Z[EPS, i], Z[RHO, i], Z[SGN, i], 0.0,
+        0.0, NO_LANES,
+    )  # fmt: skip
+
+
+def sample_lanes(Z, vdp, mode, k, clock, radius):  # type: ignore[no-untyped-def]
+    """Control sample ``k`` of every lane: reference, errors (22) and law (26)-(27) into
+    the rows ``V`` and ``OM``, the health check into ``ALIVE`` and the streamed metrics
+    (:func:`ringnav.metrics.stream.metrics_update`) into rows ``MET`` on."""
+    dt = clock.dt
     for i in range(LANES):
         # Governed, lane-changing or observed members run on the member kernel:
         # constant False lets the compiler drop those branches here.
+        x = Z[X, i]
+        y = Z[Y, i]
+        th = Z[TH, i]
+        law = Law(Z[K1, i], Z[K2, i], Z[K3, i], Z[KS, i], mode, Z[PHI, i], False, 0.0)
         xr, yr, _, _, _, e1, e2, e3, v, om, _, _ = control(
-            vdp, False, False, Z[X, i], Z[Y, i], Z[TH, i], Z[SA, i], Z[SB, i], Z[CX, i],
-            Z[CY, i], Z[MU, i], Z[EPS, i], Z[RHO, i], 0.0, Z[SGN, i], 0.0, 0.0, Z[K1, i],
-            Z[K2, i], Z[K3, i], Z[KS, i], mode, Z[PHI, i], dt, False, 0.0, 0.0, 0.0, NO_EXIT,
+            lane_reference(Z, i, vdp), law, (x, y, th), Z[SA, i], Z[SB, i], (Z[RHO, i], 0.0),
+            dt, (0.0, 0.0), NO_EXIT,
         )  # fmt: skip
         Z[V, i] = v
         Z[OM, i] = om
-        Z[XR, i] = xr
-        Z[YR, i] = yr
-        Z[AE1, i] = abs(e1)
-        Z[AE2, i] = abs(e2)
-        Z[AE3, i] = abs(e3)
-        Z[AS3, i] = abs(sin(e3))
+        ok = healthy(x, y, th, v, om, xr, yr, radius, dt)
+        was = Z[ALIVE, i] > 0.5
+        ring = MetricsRing(Z[CX, i], Z[CY, i], Z[RHO, i], Z[TOL, i])
+        state = metrics_update(
+            lane_metrics(Z, i), was, ok, k, (x, y, v, om, e1, e2, e3), ring, clock
+        )
+        store_metrics(Z, i, state)
+        Z[ALIVE, i] = 1.0 if was & ok else 0.0
 
 
-def run_block(P, Q0, S0, table, idx, nb, tstart, tlen, n, dt, sub, radius, M, F):  # type: ignore[no-untyped-def]
-    """Simulate members ``idx[:nb]`` (``idx`` has ``LANES`` entries; extra lanes repeat one).
-
-    All members of a block share ``REF_KIND`` (VdP or circle), ``SIGN_MODE`` and
-    ``DIST_KIND``; none is governed, changes lanes, exits, is observed or has input limits
-    (:func:`on_members`).
-    """
-    Z = np.empty((ROWS, LANES))
-    first = idx[0]
-    vdp = P[first, L.REF_KIND] != L.REF_CIRCLE
-    mode = P[first, L.SIGN_MODE]
-    dkind = P[first, L.DIST_KIND]
-    h = dt / sub
-    n_samples = n + 1
-    tail = n_samples - max(2, n_samples // 10)
-    half = n // 2
+def load_block(Z, P, Q0, S0, idx, tabs):  # type: ignore[no-untyped-def]
+    """The parameters and start states of members ``idx`` into the lanes of ``Z``, and
+    the metrics' start state."""
     for i in range(LANES):
         m = idx[i]
         for r, c in (
@@ -98,155 +127,103 @@ def run_block(P, Q0, S0, table, idx, nb, tstart, tlen, n, dt, sub, radius, M, F)
             (A2, L.A2), (W1, L.W1), (W2, L.W2), (P1, L.P1), (P2, L.P2), (HOLD, L.HOLD),
         ):  # fmt: skip
             Z[r, i] = P[m, c]
-        Z[TS, i] = tstart[m]
-        Z[TL, i] = tlen[m]
+        Z[TS, i] = tabs[1][m]
+        Z[TL, i] = tabs[2][m]
         Z[X, i] = Q0[m, 0]
         Z[Y, i] = Q0[m, 1]
         Z[TH, i] = Q0[m, 2]
         Z[SA, i] = S0[m, 0]
         Z[SB, i] = S0[m, 1]
+    start = metrics_init(0.0)
     for i in range(LANES):
         Z[TOL, i] = RING_TOLERANCE * Z[RHO, i]
         Z[ALIVE, i] = 1.0
-        for r in (PK_V, PK_W, PK_E1, PK_E2, PK_E3, PK_POS, ULT_E1, ULT_S3):
-            Z[r, i] = -math.inf
-        for r in (IAE_POS, C_POS, IAE_E3, C_E3, ANG_FIRST, ANG_PREV, CORR):
-            Z[r, i] = 0.0
-        Z[LAST_OUT, i] = -1.0
-        for r in (DIED, FE1, FE2, FE3, FRERR):
-            Z[r, i] = NAN
+        store_metrics(Z, i, start)
         for r in (D1A, D2A, D1B, D2B, D1C, D2C):
             Z[r, i] = 0.0
 
-    for k in range(n + 1):
-        t = k * dt
-        # The sample, with the block's reference kind and sign mode as constants where
-        # they are the common ones: the compiler then drops the other reference and
-        # the other sign modes (each evaluated and selected in a generic copy).
-        if vdp and mode == SIGN_EXPLICIT:
-            sample_lanes(Z, True, SIGN_EXPLICIT, dt)
-        elif vdp and mode == SIGN_IMPLICIT:
-            sample_lanes(Z, True, SIGN_IMPLICIT, dt)
-        elif vdp:
-            sample_lanes(Z, True, mode, dt)
-        else:
-            sample_lanes(Z, False, mode, dt)
-        for i in range(LANES):
-            x = Z[X, i]
-            y = Z[Y, i]
-            ok = healthy(x, y, Z[TH, i], Z[V, i], Z[OM, i], Z[XR, i], Z[YR, i], radius, dt)
-            was = Z[ALIVE, i] > 0.5
-            dies = was & (not ok)
-            al = was & ok
-            Z[DIED, i] = t if dies else Z[DIED, i]
-            Z[LAST_OUT, i] = n if dies else Z[LAST_OUT, i]
-            Z[ALIVE, i] = 1.0 if al else 0.0
-            pv, pw, p1, p2, p3, pp = peaks(
-                Z[PK_V, i], Z[PK_W, i], Z[PK_E1, i], Z[PK_E2, i], Z[PK_E3, i], Z[PK_POS, i],
-                Z[V, i], Z[OM, i], Z[AE1, i], Z[AE2, i], Z[AE3, i],
-            )  # fmt: skip
-            Z[PK_V, i] = pv if al else Z[PK_V, i]
-            Z[PK_W, i] = pw if al else Z[PK_W, i]
-            Z[PK_E1, i] = p1 if al else Z[PK_E1, i]
-            Z[PK_E2, i] = p2 if al else Z[PK_E2, i]
-            Z[PK_E3, i] = p3 if al else Z[PK_E3, i]
-            Z[PK_POS, i] = pp if al else Z[PK_POS, i]
-            rerr = ring_error(x, y, Z[CX, i], Z[CY, i], Z[RHO, i])
-            Z[RERR, i] = rerr
-            outside = al & (not (rerr < Z[TOL, i]))
-            Z[LAST_OUT, i] = k if outside else Z[LAST_OUT, i]
-        if k >= half:
-            for i in range(LANES):
-                al = Z[ALIVE, i] > 0.5
-                Z[ULT_E1, i] = max(Z[ULT_E1, i], Z[AE1, i]) if al else Z[ULT_E1, i]
-                Z[ULT_S3, i] = max(Z[ULT_S3, i], Z[AS3, i]) if al else Z[ULT_S3, i]
-        if k == n:
-            for i in range(LANES):
-                al = Z[ALIVE, i] > 0.5
-                Z[FE1, i] = Z[AE1, i] if al else NAN
-                Z[FE2, i] = Z[AE2, i] if al else NAN
-                Z[FE3, i] = Z[AE3, i] if al else NAN
-                Z[FRERR, i] = Z[RERR, i] if al else NAN
-        if t < TRANSIENT_WINDOW:
-            for i in range(LANES):
-                al = Z[ALIVE, i] > 0.5
-                tot, comp = neumaier(Z[IAE_POS, i], Z[C_POS, i], Z[AE1, i] + Z[AE2, i])
-                Z[IAE_POS, i] = tot if al else Z[IAE_POS, i]
-                Z[C_POS, i] = comp if al else Z[C_POS, i]
-                tot, comp = neumaier(Z[IAE_E3, i], Z[C_E3, i], Z[AE3, i])
-                Z[IAE_E3, i] = tot if al else Z[IAE_E3, i]
-                Z[C_E3, i] = comp if al else Z[C_E3, i]
-        if k >= tail:
-            first_tail = k == tail
-            for i in range(LANES):
-                al = Z[ALIVE, i] > 0.5
-                ang = atan2(Z[Y, i] - Z[CY, i], Z[X, i] - Z[CX, i])
-                corr = unwrap_correction(ang, Z[ANG_PREV, i], Z[CORR, i])
-                Z[ANG_FIRST, i] = ang if al & first_tail else Z[ANG_FIRST, i]
-                Z[CORR, i] = corr if al & (not first_tail) else Z[CORR, i]
-                Z[ANG_PREV, i] = ang if al else Z[ANG_PREV, i]
-        alive = 0
-        for i in range(LANES):
-            alive += Z[ALIVE, i] > 0.5
-        if alive == 0 or k == n:
-            break
-        for j in range(sub):
-            tau = t + j * h
-            # Disturbance at the three distinct stage times (stages 2 and 3 share one);
-            # a block without one keeps the zeros its rows start with.
-            if dkind != L.DIST_NONE:
-                for i in range(LANES):
-                    d1a, d2a, d1b, d2b, d1c, d2c = rk4_disturbances(
-                        tau, h, dkind, Z[A1, i], Z[A2, i], Z[W1, i], Z[W2, i], Z[P1, i], Z[P2, i],
-                        Z[HOLD, i], table, Z[TS, i], Z[TL, i],
-                    )  # fmt: skip
-                    Z[D1A, i] = d1a
-                    Z[D2A, i] = d2a
-                    Z[D1B, i] = d1b
-                    Z[D2B, i] = d2b
-                    Z[D1C, i] = d1c
-                    Z[D2C, i] = d2c
-            # The four RK4 stages of robot and reference, lane by lane, in registers.
-            for i in range(LANES):
-                x = Z[X, i]
-                y = Z[Y, i]
-                th = Z[TH, i]
-                sa = Z[SA, i]
-                sb = Z[SB, i]
-                nx, ny, nt, na, nb_ = rk4_substep(
-                    x, y, th, sa, sb, Z[V, i], Z[OM, i], Z[D1A, i], Z[D2A, i], Z[D1B, i],
-                    Z[D2B, i], Z[D1C, i], Z[D2C, i], h, vdp, False, Z[CX, i], Z[CY, i],
-                    Z[MU, i], Z[EPS, i], Z[RHO, i], Z[RHO, i], Z[RHO, i], Z[SGN, i], 0.0, 0.0,
-                )  # fmt: skip
-                al = Z[ALIVE, i] > 0.5
-                Z[X, i] = nx if al else x
-                Z[Y, i] = ny if al else y
-                Z[TH, i] = nt if al else th
-                Z[SA, i] = na if al else sa
-                Z[SB, i] = nb_ if al else sb
-        # wrap is evaluated for every lane and then selected: a call under the condition
-        # would be a branch per lane, which keeps the loop from vectorizing.
-        for i in range(LANES):
-            w = wrap(Z[TH, i])
-            Z[TH, i] = w if Z[ALIVE, i] > 0.5 else Z[TH, i]
-        if not vdp:
-            for i in range(LANES):
-                w = wrap(Z[SA, i])
-                Z[SA, i] = w if Z[ALIVE, i] > 0.5 else Z[SA, i]
 
+def sample_block(Z, vdp, mode, k, clock, radius):  # type: ignore[no-untyped-def]
+    """Sample ``k`` of every lane (:func:`sample_lanes`), with the block's reference kind
+    and sign mode as constants where they are the common ones: the compiler then drops
+    the other reference and the other sign modes (each evaluated and selected in a
+    generic copy)."""
+    if vdp and mode == SIGN_EXPLICIT:
+        sample_lanes(Z, True, SIGN_EXPLICIT, k, clock, radius)
+    elif vdp and mode == SIGN_IMPLICIT:
+        sample_lanes(Z, True, SIGN_IMPLICIT, k, clock, radius)
+    elif vdp:
+        sample_lanes(Z, True, mode, k, clock, radius)
+    else:
+        sample_lanes(Z, False, mode, k, clock, radius)
+
+
+def disturb_lanes(Z, dkind, tau, h, table):  # type: ignore[no-untyped-def]
+    """The disturbance of every lane at the three distinct stage times of the RK4 step
+    from ``tau`` (stages 2 and 3 share one) into rows ``D1A`` to ``D2C``."""
+    for i in range(LANES):
+        dist = Disturbance(
+            dkind, Z[A1, i], Z[A2, i], Z[W1, i], Z[W2, i], Z[P1, i], Z[P2, i], Z[HOLD, i]
+        )
+        d1a, d2a, d1b, d2b, d1c, d2c = rk4_disturbances(
+            tau, h, dist, Table(table, Z[TS, i], Z[TL, i])
+        )
+        Z[D1A, i] = d1a
+        Z[D2A, i] = d2a
+        Z[D1B, i] = d1b
+        Z[D2B, i] = d2b
+        Z[D1C, i] = d1c
+        Z[D2C, i] = d2c
+
+
+def rk4_lanes(Z, vdp, h):  # type: ignore[no-untyped-def]
+    """The four RK4 stages of robot and reference, lane by lane, in registers; stopped
+    lanes keep their state."""
+    for i in range(LANES):
+        x = Z[X, i]
+        y = Z[Y, i]
+        th = Z[TH, i]
+        sa = Z[SA, i]
+        sb = Z[SB, i]
+        rho = Z[RHO, i]
+        d = (Z[D1A, i], Z[D2A, i], Z[D1B, i], Z[D2B, i], Z[D1C, i], Z[D2C, i])
+        nx, ny, nt, na, nb_ = rk4_substep(
+            (x, y, th, sa, sb), (Z[V, i], Z[OM, i]), d, h, lane_reference(Z, i, vdp),
+            (rho, rho, rho),
+        )  # fmt: skip
+        al = Z[ALIVE, i] > 0.5
+        Z[X, i] = nx if al else x
+        Z[Y, i] = ny if al else y
+        Z[TH, i] = nt if al else th
+        Z[SA, i] = na if al else sa
+        Z[SB, i] = nb_ if al else sb
+
+
+def period_block(Z, vdp, dkind, t, run, table):  # type: ignore[no-untyped-def]
+    """The control period from ``t`` of every lane: ``sub`` RK4 steps with ``(v, omega)``
+    held, then the heading (and a circle's phase) wrapped."""
+    h = run.dt / run.sub
+    for j in range(run.sub):
+        # A block without a disturbance keeps the zeros its rows start with.
+        if dkind != L.DIST_NONE:
+            disturb_lanes(Z, dkind, t + j * h, h, table)
+        rk4_lanes(Z, vdp, h)
+    # wrap is evaluated for every lane and then selected: a call under the condition
+    # would be a branch per lane, which keeps the loop from vectorizing.
+    for i in range(LANES):
+        w = wrap(Z[TH, i])
+        Z[TH, i] = w if Z[ALIVE, i] > 0.5 else Z[TH, i]
+    if not vdp:
+        for i in range(LANES):
+            w = wrap(Z[SA, i])
+            Z[SA, i] = w if Z[ALIVE, i] > 0.5 else Z[SA, i]
+
+
+def write_block(Z, idx, nb, vdp, clock, M, F):  # type: ignore[no-untyped-def]
+    """The metrics rows and final states of the block's ``nb`` members."""
     for i in range(nb):
         m = idx[i]
-        row = finish_metrics(
-            (Z[PK_V, i], Z[PK_W, i], Z[PK_E1, i], Z[PK_E2, i], Z[PK_E3, i], Z[PK_POS, i]),
-            (Z[ULT_E1, i], Z[ULT_S3, i]),
-            (Z[IAE_POS, i], Z[C_POS, i], Z[IAE_E3, i], Z[C_E3, i]),
-            (Z[FE1, i], Z[FE2, i], Z[FE3, i], Z[FRERR, i]),
-            int(Z[LAST_OUT, i]),
-            (Z[ANG_PREV, i] + Z[CORR, i]) - Z[ANG_FIRST, i],
-            Z[DIED, i],
-            n,
-            dt,
-        )
+        row = finish_metrics(lane_metrics(Z, i), clock)
         for c in range(L.N_METRICS):
             M[m, c] = row[c]
         F[m, 0] = Z[X, i]
@@ -254,6 +231,32 @@ def run_block(P, Q0, S0, table, idx, nb, tstart, tlen, n, dt, sub, radius, M, F)
         F[m, 2] = Z[TH, i]
         F[m, 3] = Z[SA, i]
         F[m, 4] = Z[SB, i] if vdp else 0.0
+
+
+def run_block(P, Q0, S0, tabs, idx, nb, run, M, F):  # type: ignore[no-untyped-def]
+    """Simulate members ``idx[:nb]`` (``idx`` has ``LANES`` entries; extra lanes repeat one).
+
+    All members of a block share ``REF_KIND`` (VdP or circle), ``SIGN_MODE`` and
+    ``DIST_KIND``; none is governed, changes lanes, exits, is observed or has input limits
+    (:func:`on_members`). ``tabs = (table, tstart, tlen)`` and ``run`` as for
+    :func:`ringnav.batch.scalar.run_members`.
+    """
+    Z = np.empty((ROWS, LANES))
+    first = idx[0]
+    vdp = P[first, L.REF_KIND] != L.REF_CIRCLE
+    mode = P[first, L.SIGN_MODE]
+    dkind = P[first, L.DIST_KIND]
+    clock = metrics_clock(run.n, run.dt)
+    load_block(Z, P, Q0, S0, idx, tabs)
+    for k in range(run.n + 1):
+        sample_block(Z, vdp, mode, k, clock, run.radius)
+        alive = 0
+        for i in range(LANES):
+            alive += Z[ALIVE, i] > 0.5
+        if alive == 0 or k == run.n:
+            break
+        period_block(Z, vdp, dkind, k * run.dt, run, tabs[0])
+    write_block(Z, idx, nb, vdp, clock, M, F)
 
 
 def on_members(P, valid):  # type: ignore[no-untyped-def]
@@ -294,20 +297,20 @@ def block_plan(P, valid):  # type: ignore[no-untyped-def]
     return np.stack(blocks), np.asarray(counts, dtype=np.int64)
 
 
-def run_blocks(P, Q0, S0, table, tstart, tlen, blocks, counts, n, dt, sub, radius, M, F):  # type: ignore[no-untyped-def]
+def run_blocks(P, Q0, S0, tabs, blocks, counts, run, M, F):  # type: ignore[no-untyped-def]
     """Every block; ``prange`` is bound to ``numba.prange`` when compiled."""
     for b in prange(blocks.shape[0]):
-        block(P, Q0, S0, table, blocks[b], counts[b], tstart, tlen, n, dt, sub, radius, M, F)
+        block(P, Q0, S0, tabs, blocks[b], counts[b], run, M, F)
 
 
-def run_blocks_serial(P, Q0, S0, table, tstart, tlen, blocks, counts, n, dt, sub, radius, M, F):  # type: ignore[no-untyped-def]
+def run_blocks_serial(P, Q0, S0, tabs, blocks, counts, run, M, F):  # type: ignore[no-untyped-def]
     """Every block on the calling thread.
 
     A separate function from :func:`run_blocks` because numba's disk cache keys
     entries by function and signature, not by the ``parallel`` flag.
     """
     for b in range(blocks.shape[0]):
-        block(P, Q0, S0, table, blocks[b], counts[b], tstart, tlen, n, dt, sub, radius, M, F)
+        block(P, Q0, S0, tabs, blocks[b], counts[b], run, M, F)
 
 
 prange = range

@@ -9,13 +9,17 @@ arrays. Nothing here restates a formula: the reference is
 :func:`~ringnav.controllers.errors.tracking_errors` (22), the law
 :func:`~ringnav.controllers.law.sliding_mode_inputs` (26)-(27), the plant
 :func:`~ringnav.plants.unicycle.unicycle_field` (1)-(3) and the step the RK4
-tableau of :mod:`ringnav.sim.rk4`. ``vdp`` selects the reference kind (the
-circle's state is its phase ``sa``; ``mu`` is its rate).
+tableau of :mod:`ringnav.sim.rk4`.
+
+Their parameters travel in the named tuples below (:class:`Reference`,
+:class:`Law`, :class:`Disturbance`, :class:`Table`), which numba passes and
+inlines as it does floats; :class:`Reference`'s ``vdp`` selects the reference
+kind (the circle's state is its phase ``sa``; ``mu`` is its rate).
 """
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, NamedTuple
 
 from ringnav.batch.layout import DIST_RANDOM, DIST_SINUSOID, SIGN_OBSERVER
 from ringnav.controllers.errors import tracking_errors
@@ -33,6 +37,62 @@ from ringnav.references.vdp import vdp_field, vdp_signals, vdp_turn_rate
 from ringnav.sim.rk4 import rk4_combine, rk4_full, rk4_half, rk4_stage_times
 
 F = Any
+
+
+class Reference(NamedTuple):
+    """A member's reference: which one (``vdp`` false: the circle; ``gov``: the VdP
+    reference re-timed by the speed governor, bounds ``vmax``, ``wmax``; ``lane``: the
+    VdP reference changing lanes on the schedule ``lanes``) and its parameters."""
+
+    vdp: Any
+    gov: Any
+    lane: Any
+    cx: F
+    cy: F
+    mu: F
+    eps: F
+    rho: F
+    sgn: F
+    vmax: F
+    wmax: F
+    #: ``(duration, starts, radii)`` of :func:`lane_state`.
+    lanes: tuple[F, Any, Any]
+
+
+class Law(NamedTuple):
+    """The law (26)-(27): gains, sign ``mode`` and boundary layer ``phi``; the drift
+    observer's ``gain`` when ``observed`` and ``mode`` is ``SIGN_OBSERVER``."""
+
+    k1: F
+    k2: F
+    k3: F
+    ks: F
+    mode: F
+    phi: F
+    observed: Any
+    gain: F
+
+
+class Disturbance(NamedTuple):
+    """The member's disturbance: ``kind`` (a ``DIST_*`` code), the sinusoids'
+    amplitudes, frequencies and phases, the random table's ``hold`` time."""
+
+    kind: F
+    a1: F
+    a2: F
+    w1: F
+    w2: F
+    p1: F
+    p2: F
+    hold: F
+
+
+class Table(NamedTuple):
+    """All members' random-disturbance tables ``(M, 2)`` and this member's rows."""
+
+    table: Any
+    start: F
+    length: F
 
 
 def lane_state(lane: bool, t: F, rho: F, lanes: tuple[F, Any, Any]) -> tuple[F, F]:
@@ -55,65 +115,58 @@ def lane_stage_radii(lane: bool, tau: F, h: F, rho: F, lanes: tuple[F, Any, Any]
     return rho, rho, rho
 
 
-def reference_signals(
-    vdp: bool, gov: bool, lane: bool, sa: F, sb: F, cx: F, cy: F, mu: F, eps: F, rho: F,
-    rate: F, sgn: F, vmax: F, wmax: F,
-) -> tuple[F, F, F, F, F]:  # fmt: skip
-    """``(x_r, y_r, theta_r, v_r, omega_r)`` of the member's reference (``gov``: the VdP
-    reference re-timed by the speed governor, bounds ``vmax``, ``wmax``; ``lane``: the
-    VdP reference changing lanes, radius ``rho`` moving at ``rate``)."""
-    if not vdp:
-        return circle_signals(sa, cx, cy, rho, mu, sgn)
-    if lane:
-        return lane_signals(sa, sb, cx, cy, mu, eps, rho, rate, sgn)
-    xr, yr, thr, vr, wr = vdp_signals(sa, sb, cx, cy, mu, eps, rho, sgn)
-    if gov:
-        lam = governor_scale(vr, wr, vmax, wmax)
+def reference_signals(ref: Reference, sa: F, sb: F, rho: F, rate: F) -> tuple[F, F, F, F, F]:
+    """``(x_r, y_r, theta_r, v_r, omega_r)`` of the member's reference at the state
+    ``(sa, sb)``, with the radius ``rho`` moving at ``rate`` (:func:`lane_state`)."""
+    if not ref.vdp:
+        return circle_signals(sa, ref.cx, ref.cy, rho, ref.mu, ref.sgn)
+    if ref.lane:
+        return lane_signals(sa, sb, ref.cx, ref.cy, ref.mu, ref.eps, rho, rate, ref.sgn)
+    xr, yr, thr, vr, wr = vdp_signals(sa, sb, ref.cx, ref.cy, ref.mu, ref.eps, rho, ref.sgn)
+    if ref.gov:
+        lam = governor_scale(vr, wr, ref.vmax, ref.wmax)
         return xr, yr, thr, lam * vr, lam * wr
     return xr, yr, thr, vr, wr
 
 
-def reference_rate(
-    vdp: bool, gov: bool, sa: F, sb: F, cx: F, cy: F, mu: F, eps: F, rho: F, sgn: F,
-    vmax: F, wmax: F,
-) -> tuple[F, F]:  # fmt: skip
-    """Time derivative of the reference state ``(sa, sb)``: the VdP flow (re-timed when
-    governed) or the circle's phase rate."""
-    if not vdp:
-        return circle_rate(mu, sgn), 0.0
-    rx = sa - cx
-    ry = sb - cy
+def reference_rate(ref: Reference, sa: F, sb: F, rho: F) -> tuple[F, F]:
+    """Time derivative of the reference state ``(sa, sb)`` at radius ``rho``: the VdP
+    flow (re-timed when governed) or the circle's phase rate."""
+    if not ref.vdp:
+        return circle_rate(ref.mu, ref.sgn), 0.0
+    mu, eps, sgn = ref.mu, ref.eps, ref.sgn
+    rx = sa - ref.cx
+    ry = sb - ref.cy
     ka, kb = vdp_field(rx, ry, mu, eps, rho, sgn)
-    if gov:
-        wr = vdp_turn_rate(rx, ry, mu, eps, rho, sgn) if wmax > 0.0 else 1.0
-        lam = governor_scale(hypot(ka, kb), wr, vmax, wmax)
+    if ref.gov:
+        wr = vdp_turn_rate(rx, ry, mu, eps, rho, sgn) if ref.wmax > 0.0 else 1.0
+        lam = governor_scale(hypot(ka, kb), wr, ref.vmax, ref.wmax)
         return lam * ka, lam * kb
     return ka, kb
 
 
 def control(
-    vdp: bool, gov: bool, lane: bool, x: F, y: F, th: F, sa: F, sb: F, cx: F, cy: F, mu: F,
-    eps: F, rho: F, rate: F, sgn: F, vmax: F, wmax: F, k1: F, k2: F, k3: F, ks: F, mode: F,
-    phi: F, dt: F, observed: bool, gain: F, drift: F, pred: F, exiting: tuple[Any, ...],
+    ref: Reference, law: Law, pose: tuple[F, F, F], sa: F, sb: F, radius: tuple[F, F], dt: F,
+    memory: tuple[F, F], exiting: tuple[Any, ...],
 ) -> tuple[F, F, F, F, F, F, F, F, F, F, F, F]:  # fmt: skip
-    """One control sample: ``(x_r, y_r, theta_r, v_r, omega_r, e1, e2, e3, v, omega,
-    drift, pred)``; the last two are the drift observer's state (``mode`` =
-    ``SIGN_OBSERVER``, gain ``gain``), passed through unchanged by the other laws.
+    """One control sample of the robot at ``pose = (x, y, theta)``: ``(x_r, y_r, theta_r,
+    v_r, omega_r, e1, e2, e3, v, omega, drift, pred)``; the last two are the drift
+    observer's state ``memory = (drift, pred)``, passed through unchanged by the other laws.
 
-    ``rho`` and ``rate`` are the radius and its rate at this sample (:func:`lane_state`).
+    ``radius = (rho, rate)`` is the radius and its rate at this sample (:func:`lane_state`).
     ``exiting`` is :func:`exit_reference`: whether the reference has left the ring,
-    and its exit path. ``gov``, ``lane``, ``observed`` and ``exiting[0]`` are constants
-    where a kernel never meets the speed governor, lane changes, the observer or the
-    ring exit (the SIMD block kernel), so that the compiler drops their branches; the
-    member kernels pass the member's values.
+    and its exit path. ``ref.gov``, ``ref.lane``, ``law.observed`` and ``exiting[0]`` are
+    constants where a kernel never meets the speed governor, lane changes, the observer
+    or the ring exit (the SIMD block kernel), so that the compiler drops their branches;
+    the member kernels pass the member's values.
     """
-    xr, yr, thr, vr, wr = reference_signals(
-        vdp, gov, lane, sa, sb, cx, cy, mu, eps, rho, rate, sgn, vmax, wmax
-    )
+    xr, yr, thr, vr, wr = reference_signals(ref, sa, sb, radius[0], radius[1])
     if exiting[0]:
         _, eth, arc, vex, k0, ramp = exiting
         xr, yr, thr, vr, wr = exit_signals(sa, sb, eth, arc, vex, k0, ramp)
-    e1, e2, e3 = tracking_errors(x, y, th, xr, yr, thr)
+    e1, e2, e3 = tracking_errors(pose[0], pose[1], pose[2], xr, yr, thr)
+    k1, k2, k3, ks, mode, phi, observed, gain = law
+    drift, pred = memory
     if observed and mode == SIGN_OBSERVER:
         v, om, drift, pred = observer_inputs(
             e1, e2, e3, vr, wr, k1, k2, k3, ks, gain, dt, drift, pred
@@ -125,6 +178,8 @@ def control(
 
 #: ``exiting`` of :func:`control` for a kernel without the ring exit.
 NO_EXIT = (False, 0.0, 0.0, 0.0, 0.0, 1.0)
+#: ``Reference.lanes`` of a reference that does not change lanes.
+NO_LANES = (1.0, (0.0, 0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 0.0))
 
 
 def exit_start(xp: tuple[Any, F, F, F], sa: F, sb: F, cx: F, cy: F) -> tuple[F, ...]:
@@ -157,21 +212,21 @@ def exit_substep(x: F, y: F, th: F, arc: F, v: F, k0: F, ramp: F, h: F) -> tuple
 
 
 def exit_switch(
-    sa: F, sb: F, lane: bool, ref: tuple[F, F, F, F, F, F, F, F, Any],
-    xp: tuple[Any, F, F, F], ex: tuple[F, ...],
-) -> tuple[F, ...]:  # fmt: skip
+    sa: F, sb: F, ref: Reference, xp: tuple[Any, F, F, F], ex: tuple[F, ...]
+) -> tuple[F, ...]:
     """The exit state after a control period (``RingExit.normalize``): the switch to the
     exit path when the reference crossed the exit's polar angle after the earliest exit
     time, with the heading, speed and curvature it had on the ring; heading wrapped."""
-    cx, cy, mu, eps, rho, sgn, _, _, lanes = ref
     _, angle, after, _ = xp
     mode, eth, arc, vex, k0, clock, phi_prev = ex
-    phi = atan2(sb - cy, sa - cx)
+    phi = atan2(sb - ref.cy, sa - ref.cx)
     if mode < 0.5 and clock >= after and exit_crossed(phi_prev, phi, angle):
-        rho_c, rate_c = lane_state(lane, clock, rho, lanes)
-        _, _, thr, vr, wr = reference_signals(
-            True, False, lane, sa, sb, cx, cy, mu, eps, rho_c, rate_c, sgn, 0.0, 0.0
-        )
+        radius = lane_state(ref.lane, clock, ref.rho, ref.lanes)
+        ring = Reference(
+            True, False, ref.lane, ref.cx, ref.cy, ref.mu, ref.eps, ref.rho, ref.sgn, 0.0, 0.0,
+            ref.lanes,
+        )  # fmt: skip
+        _, _, thr, vr, wr = reference_signals(ring, sa, sb, radius[0], radius[1])
         eth, vex, k0, mode = thr, vr, wr / vr, 1.0
     return mode, wrap(eth), arc, vex, k0, clock, phi
 
@@ -187,70 +242,67 @@ def healthy(x: F, y: F, th: F, v: F, om: F, xr: F, yr: F, radius: F, dt: F) -> A
     return ok & (hypot(x, y) < radius) & (hypot(xr, yr) < radius)
 
 
-def disturbance(
-    ts: F, dkind: F, a1: F, a2: F, w1: F, w2: F, p1: F, p2: F, hold: F, table: Any,
-    tstart: F, tlen: F,
-) -> tuple[F, F]:  # fmt: skip
+def disturbance_at(ts: F, dist: Disturbance, tab: Table) -> tuple[F, F]:
     """``(d1, d2)`` at time ``ts`` of the member's disturbance (none, sinusoid or table)."""
-    if dkind == DIST_SINUSOID:
-        return sinusoid(a1, w1, p1, ts), sinusoid(a2, w2, p2, ts)
-    if dkind == DIST_RANDOM:
-        row = int(hold_index(ts, hold, tlen - 1) + tstart)
-        return table[row, 0], table[row, 1]
+    if dist.kind == DIST_SINUSOID:
+        return sinusoid(dist.a1, dist.w1, dist.p1, ts), sinusoid(dist.a2, dist.w2, dist.p2, ts)
+    if dist.kind == DIST_RANDOM:
+        row = int(hold_index(ts, dist.hold, tab.length - 1) + tab.start)
+        return tab.table[row, 0], tab.table[row, 1]
     return 0.0, 0.0
 
 
-def rk4_disturbances(
-    tau: F, h: F, dkind: F, a1: F, a2: F, w1: F, w2: F, p1: F, p2: F, hold: F, table: Any,
+def disturbance(  # noqa: PLR0913, RUF100 (the fleet kernel calls it flat)
+    ts: F, dkind: F, a1: F, a2: F, w1: F, w2: F, p1: F, p2: F, hold: F, table: Any,
     tstart: F, tlen: F,
-) -> tuple[F, F, F, F, F, F]:  # fmt: skip
+) -> tuple[F, F]:  # fmt: skip
+    """:func:`disturbance_at` with the parameters one by one."""
+    return disturbance_at(
+        ts, Disturbance(dkind, a1, a2, w1, w2, p1, p2, hold), Table(table, tstart, tlen)
+    )
+
+
+def rk4_disturbances(tau: F, h: F, dist: Disturbance, tab: Table) -> tuple[F, F, F, F, F, F]:
     """The disturbance at the three distinct stage times of an RK4 step from ``tau``.
 
     ``(d1, d2)`` at the start, the midpoint (stages 2 and 3) and the end.
     """
     t_mid, t_end = rk4_stage_times(tau, h)
-    d1a, d2a = disturbance(tau, dkind, a1, a2, w1, w2, p1, p2, hold, table, tstart, tlen)
-    d1b, d2b = disturbance(t_mid, dkind, a1, a2, w1, w2, p1, p2, hold, table, tstart, tlen)
-    d1c, d2c = disturbance(t_end, dkind, a1, a2, w1, w2, p1, p2, hold, table, tstart, tlen)
+    d1a, d2a = disturbance_at(tau, dist, tab)
+    d1b, d2b = disturbance_at(t_mid, dist, tab)
+    d1c, d2c = disturbance_at(t_end, dist, tab)
     return d1a, d2a, d1b, d2b, d1c, d2c
 
 
 def stage(
-    th: F, sa: F, sb: F, v: F, om: F, d1: F, d2: F, vdp: bool, gov: bool, cx: F, cy: F, mu: F,
-    eps: F, rho: F, sgn: F, vmax: F, wmax: F,
-) -> tuple[F, F, F, F, F]:  # fmt: skip
-    """Derivatives of ``(x, y, theta, sa, sb)``: unicycle (1)-(3) and the reference flow."""
-    kx, ky, kt = unicycle_field(th, v, om, d1, d2)
-    ka, kb = reference_rate(vdp, gov, sa, sb, cx, cy, mu, eps, rho, sgn, vmax, wmax)
+    th: F, sa: F, sb: F, u: tuple[F, F], d1: F, d2: F, ref: Reference, rho: F
+) -> tuple[F, F, F, F, F]:
+    """Derivatives of ``(x, y, theta, sa, sb)`` with ``u = (v, omega)`` held: unicycle
+    (1)-(3) and the reference flow at radius ``rho``."""
+    kx, ky, kt = unicycle_field(th, u[0], u[1], d1, d2)
+    ka, kb = reference_rate(ref, sa, sb, rho)
     return kx, ky, kt, ka, kb
 
 
 def rk4_substep(
-    x: F, y: F, th: F, sa: F, sb: F, v: F, om: F, d1a: F, d2a: F, d1b: F, d2b: F, d1c: F,
-    d2c: F, h: F, vdp: bool, gov: bool, cx: F, cy: F, mu: F, eps: F, rho_a: F, rho_b: F,
-    rho_c: F, sgn: F, vmax: F, wmax: F,
+    z: tuple[F, F, F, F, F], u: tuple[F, F], d: tuple[F, F, F, F, F, F], h: F, ref: Reference,
+    radii: tuple[F, F, F],
 ) -> tuple[F, F, F, F, F]:  # fmt: skip
-    """One RK4 step of robot and reference with ``(v, omega)`` held.
+    """One RK4 step of robot and reference ``z = (x, y, theta, sa, sb)`` with
+    ``u = (v, omega)`` held.
 
-    ``(d1a, d2a)``, ``(d1b, d2b)``, ``(d1c, d2c)``: the disturbance at the
-    step's start, midpoint (stages 2 and 3) and end; ``rho_a``, ``rho_b``,
-    ``rho_c`` the ring radius at those times (the same value without lane changes).
+    ``d = (d1a, d2a, d1b, d2b, d1c, d2c)``: the disturbance at the step's start,
+    midpoint (stages 2 and 3) and end (:func:`rk4_disturbances`); ``radii`` the
+    ring radius at those times (the same value without lane changes).
     """
-    k1x, k1y, k1t, k1a, k1b = stage(
-        th, sa, sb, v, om, d1a, d2a, vdp, gov, cx, cy, mu, eps, rho_a, sgn, vmax, wmax
-    )
+    x, y, th, sa, sb = z
+    k1x, k1y, k1t, k1a, k1b = stage(th, sa, sb, u, d[0], d[1], ref, radii[0])
     zt, za, zb = rk4_half(th, k1t, h), rk4_half(sa, k1a, h), rk4_half(sb, k1b, h)
-    k2x, k2y, k2t, k2a, k2b = stage(
-        zt, za, zb, v, om, d1b, d2b, vdp, gov, cx, cy, mu, eps, rho_b, sgn, vmax, wmax
-    )
+    k2x, k2y, k2t, k2a, k2b = stage(zt, za, zb, u, d[2], d[3], ref, radii[1])
     zt, za, zb = rk4_half(th, k2t, h), rk4_half(sa, k2a, h), rk4_half(sb, k2b, h)
-    k3x, k3y, k3t, k3a, k3b = stage(
-        zt, za, zb, v, om, d1b, d2b, vdp, gov, cx, cy, mu, eps, rho_b, sgn, vmax, wmax
-    )
+    k3x, k3y, k3t, k3a, k3b = stage(zt, za, zb, u, d[2], d[3], ref, radii[1])
     zt, za, zb = rk4_full(th, k3t, h), rk4_full(sa, k3a, h), rk4_full(sb, k3b, h)
-    k4x, k4y, k4t, k4a, k4b = stage(
-        zt, za, zb, v, om, d1c, d2c, vdp, gov, cx, cy, mu, eps, rho_c, sgn, vmax, wmax
-    )
+    k4x, k4y, k4t, k4a, k4b = stage(zt, za, zb, u, d[4], d[5], ref, radii[2])
     return (
         rk4_combine(x, k1x, k2x, k3x, k4x, h),
         rk4_combine(y, k1y, k2y, k3y, k4y, h),
@@ -261,34 +313,27 @@ def rk4_substep(
 
 
 def advance(
-    x: F, y: F, th: F, sa: F, sb: F, v: F, om: F, t: F, h: F, sub: int, vdp: bool, gov: bool,
-    lane: bool, ref: tuple[F, F, F, F, F, F, F, F, Any], dkind: F, a1: F, a2: F, w1: F,
-    w2: F, p1: F, p2: F, hold: F, table: Any, tstart: F, tlen: F, xp: tuple[Any, F, F, F],
-    ex: tuple[F, ...],
+    z: tuple[F, F, F, F, F], u: tuple[F, F], t: F, h: F, sub: int, ref: Reference,
+    forcing: tuple[Disturbance, Table], xp: tuple[Any, F, F, F], ex: tuple[F, ...],
 ) -> tuple[F, F, F, F, F, tuple[F, ...]]:  # fmt: skip
-    """One control period from ``t``: ``sub`` RK4 steps with ``(v, omega)`` held
-    (zero-order hold), then the heading (and a circle's phase) wrapped.
+    """One control period from ``t``: ``sub`` RK4 steps of ``h`` of robot and reference
+    ``z = (x, y, theta, sa, sb)`` with ``u = (v, omega)`` held (zero-order hold), then
+    the heading (and a circle's phase) wrapped.
 
-    ``ref`` is ``(cx, cy, mu, eps, rho, sgn, vmax, wmax, lanes)`` with ``lanes`` the
-    schedule of :func:`lane_state` (numba inlines calls of at most 30 arguments).
-    ``xp = (on, angle, after, ramp)`` and ``ex`` are the ring exit's parameters and
-    state (:func:`exit_start`); the exit state comes back with the robot's and the
-    reference's, after :func:`exit_switch`.
+    ``forcing`` is the member's disturbance and its table. ``xp = (on, angle, after,
+    ramp)`` and ``ex`` are the ring exit's parameters and state (:func:`exit_start`);
+    the exit state comes back with the robot's and the reference's, after
+    :func:`exit_switch`.
     """
-    cx, cy, mu, eps, rho, sgn, vmax, wmax, lanes = ref
+    x, y, th, sa, sb = z
     on = xp[0]
     exiting, eth, arc, vex, k0, ramp = exit_reference(xp, ex)
     clock = ex[5]
     for j in range(sub):
         tau = t + j * h
-        d1a, d2a, d1b, d2b, d1c, d2c = rk4_disturbances(
-            tau, h, dkind, a1, a2, w1, w2, p1, p2, hold, table, tstart, tlen
-        )
-        rho_a, rho_b, rho_c = lane_stage_radii(lane, tau, h, rho, lanes)
-        x, y, th, ra, rb = rk4_substep(
-            x, y, th, sa, sb, v, om, d1a, d2a, d1b, d2b, d1c, d2c, h, vdp, gov, cx, cy, mu, eps,
-            rho_a, rho_b, rho_c, sgn, vmax, wmax,
-        )  # fmt: skip
+        d = rk4_disturbances(tau, h, forcing[0], forcing[1])
+        radii = lane_stage_radii(ref.lane, tau, h, ref.rho, ref.lanes)
+        x, y, th, ra, rb = rk4_substep((x, y, th, sa, sb), u, d, h, ref, radii)
         if exiting:
             sa, sb, eth, arc = exit_substep(sa, sb, eth, arc, vex, k0, ramp, h)
         else:
@@ -296,8 +341,8 @@ def advance(
         if on:
             clock = rk4_combine(clock, 1.0, 1.0, 1.0, 1.0, h)
     th = wrap(th)
-    if not vdp:
+    if not ref.vdp:
         sa = wrap(sa)
     if on:
-        ex = exit_switch(sa, sb, lane, ref, xp, (ex[0], eth, arc, vex, k0, clock, ex[6]))
+        ex = exit_switch(sa, sb, ref, xp, (ex[0], eth, arc, vex, k0, clock, ex[6]))
     return x, y, th, sa, sb, ex

@@ -118,7 +118,9 @@ _guard_kernel_cache(_SOURCES)
 
 
 def run_compiled(*args: Any, threads: int | None = None, kernel: str = "block") -> None:
-    """Run the kernel with the arguments of :func:`ringnav.batch.scalar.run_members`.
+    """Run the kernel on ``(P, Q0, S0, table, tstart, tlen, valid, n, dt, sub, radius, M,
+    F)`` (packed by :func:`ringnav.batch.scalar.kernel_args` into the arguments of
+    :func:`ringnav.batch.scalar.run_members`).
 
     ``kernel="block"`` (default) runs members of the same kinds in SIMD blocks
     (:mod:`ringnav.batch.block`), and governed, lane-changing or observed members on the member
@@ -129,17 +131,16 @@ def run_compiled(*args: Any, threads: int | None = None, kernel: str = "block") 
     """
     if threads is not None and threads != 1:
         set_threads(threads)
+    P, Q0, S0, tabs, valid, run, M, F = scalar.kernel_args(args)
+    members = _members_serial if threads == 1 else _members
     if kernel == "member":
-        (_members_serial if threads == 1 else _members)(*args)
+        members(P, Q0, S0, tabs, valid, run, M, F)
         return
-    P, Q0, S0, table, tstart, tlen, valid, n, dt, sub, radius, M, F = args
     special = block.on_members(P, valid)
     if special.any():
-        members = (P, Q0, S0, table, tstart, tlen, special, n, dt, sub, radius, M, F)
-        (_members_serial if threads == 1 else _members)(*members)
+        members(P, Q0, S0, tabs, special, run, M, F)
     blocks, counts = block.block_plan(P, valid & ~special)
-    run = _blocks_serial if threads == 1 else _blocks
-    run(P, Q0, S0, table, tstart, tlen, blocks, counts, n, dt, sub, radius, M, F)
+    (_blocks_serial if threads == 1 else _blocks)(P, Q0, S0, tabs, blocks, counts, run, M, F)
 
 
 def set_threads(n: int | None) -> int:

@@ -20,7 +20,9 @@ from typing import Any
 import numpy as np
 
 from ringnav.batch import layout as L
-from ringnav.batch.scalar import RECORD, interpreted_record, run_members_python
+from ringnav.batch.closed_loop import Table
+from ringnav.batch.scalar import RECORD, interpreted_record
+from ringnav.batch.stepper import Run
 from ringnav.controllers.law import SIGN_CODES, SlidingModeController
 from ringnav.controllers.observer import ImplicitWithObserver
 from ringnav.controllers.sliding_mode import lyapunov_value
@@ -145,8 +147,9 @@ def simulate_single(
     s0[: min(2, start.shape[-1])] = start[:2]  # a ring exit: its position (x, y)
     every = config.record_every
     rec = np.full((n // every + 1, len(RECORD)), np.nan)
-    radius = config.divergence_radius
-    args = (p, loop.q0, s0, table, 0, table.shape[0], n, dt, sub, radius, every, rec)
+    M = np.full((1, L.N_METRICS), np.nan)
+    run = Run(int(n), float(dt), int(sub), float(config.divergence_radius))
+    args = (p, loop.q0, s0, Table(table, 0, table.shape[0]), run, every, rec, M[0])
     if compiled is None:
         compiled = has_numba()
     logger.debug("single-run kernel: %s", "compiled (numba)" if compiled else "interpreted")
@@ -157,7 +160,7 @@ def simulate_single(
     else:
         with np.errstate(all="ignore"):
             died_at = float(interpreted_record(*args))
-    metrics = None if every == 1 else _streamed_metrics(p, loop.q0, s0, table, config, compiled)
+    metrics = None if every == 1 else _streamed_metrics(M)
     signals = {name: rec[:, j] for j, name in enumerate(RECORD)}
     signals["t"] = (np.arange(rec.shape[0]) * every) * dt
     signals["V"] = np.asarray(lyapunov_value(signals["e1"], signals["e2"], signals["e3"], p[L.K2]))
@@ -184,28 +187,14 @@ def simulate_single(
     )
 
 
-def _streamed_metrics(
-    p: FloatArray, q0: FloatArray, s0: FloatArray, table: FloatArray, config: SimConfig,
-    compiled: bool,
-) -> dict[str, Any]:  # fmt: skip
-    """The metrics of the run, streamed over every control sample by the member kernel
-    (the same loop as :func:`~ringnav.batch.scalar.run_record`, and the same numbers as
-    :func:`ringnav.metrics.compute_metrics` of the full series, to 1e-12)."""
+def _streamed_metrics(M: FloatArray) -> dict[str, Any]:
+    """The metrics of the run, streamed over every control sample by the single-run
+    kernel (:func:`~ringnav.batch.scalar.run_record`, the steps of the member kernel:
+    the same numbers as :func:`ringnav.metrics.compute_metrics` of the full series,
+    to 1e-12), from its row ``M`` ``(1, N_METRICS)``."""
     from ringnav.batch.engine import BatchResult
 
-    M = np.full((1, L.N_METRICS), np.nan)
     F = np.zeros((1, L.N_FINAL))
-    args = (
-        p[None], q0[None], s0[None], table, np.zeros(1, np.int64),
-        np.full(1, table.shape[0], np.int64), np.ones(1, bool), config.n_steps, config.dt,
-        config.substeps, config.divergence_radius, M, F,
-    )  # fmt: skip
-    if compiled:
-        from ringnav.batch import kernel_numba
-
-        kernel_numba.run_compiled(*args, threads=1, kernel="member")
-    else:
-        run_members_python(*args)
     died = np.isnan(M[:, L.M_DIVERGED_AT])
     status = np.where(died, STATUS_OK, STATUS_DIVERGED)
     result = BatchResult(metrics=M, final=F, status=status, errors=("",), backend="single")

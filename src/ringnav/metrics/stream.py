@@ -5,17 +5,24 @@ kernels store none and accumulate the same metrics as the run advances. Each
 step of that accumulation is one pure function below: plain arithmetic plus
 :mod:`ringnav.core.elementary`, so the numpy kernel calls them on arrays (one value
 per member) and the compiled kernels on floats (:func:`ringnav.core.elementary.rebind`).
-A kernel only decides *when* to call them (which samples, which members are
-still alive).
+
+The state of the accumulation is explicit, as a solver's state is:
+:func:`metrics_init` makes a :class:`MetricsState`, :func:`metrics_update` takes
+one and the sample's values and returns the next, :func:`finish_metrics` turns
+the last into the row of :data:`STREAMED_METRICS`. The state is a named tuple of
+floats (numba keeps it in registers); its fields are floats for one run, or
+arrays with one value per member for the numpy kernel, and the update masks
+itself with ``alive``, so a kernel's only choice is which samples to feed it.
+This API is stable: the fleet kernel may adopt it as it is.
 """
 
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import Any, NamedTuple
 
-from ringnav.core.elementary import floor, hypot, maximum, select
-from ringnav.metrics import METRIC_KEYS, TRANSIENT_WINDOW
+from ringnav.core.elementary import atan2, floor, hypot, maximum, select, sin
+from ringnav.metrics import METRIC_KEYS, RING_TOLERANCE, TRANSIENT_WINDOW
 
 #: What :func:`finish_metrics` returns, in order: the metrics of ``metrics.json``
 #: (``circulation`` coded +1 ccw, -1 cw, 0 none), ``diverged_at`` (the sample time
@@ -40,17 +47,17 @@ def ring_error(x: Any, y: Any, cx: Any, cy: Any, rho: Any) -> Any:
 
 
 def peaks(
-    pk_v: Any, pk_w: Any, pk_e1: Any, pk_e2: Any, pk_e3: Any, pk_pos: Any,
-    v: Any, omega: Any, ae1: Any, ae2: Any, ae3: Any,
-) -> tuple[Any, Any, Any, Any, Any, Any]:  # fmt: skip
-    """The running peaks of |v|, |omega|, |e1|, |e2|, |e3| and |e1| + |e2| after one sample."""
+    pk: tuple[Any, Any, Any, Any, Any, Any], v: Any, omega: Any, ae1: Any, ae2: Any, ae3: Any
+) -> tuple[Any, Any, Any, Any, Any, Any]:
+    """The running peaks ``pk`` of |v|, |omega|, |e1|, |e2|, |e3| and |e1| + |e2| after
+    one sample."""
     return (
-        maximum(pk_v, abs(v)),
-        maximum(pk_w, abs(omega)),
-        maximum(pk_e1, ae1),
-        maximum(pk_e2, ae2),
-        maximum(pk_e3, ae3),
-        maximum(pk_pos, ae1 + ae2),
+        maximum(pk[0], abs(v)),
+        maximum(pk[1], abs(omega)),
+        maximum(pk[2], ae1),
+        maximum(pk[3], ae2),
+        maximum(pk[4], ae3),
+        maximum(pk[5], ae1 + ae2),
     )
 
 
@@ -72,46 +79,176 @@ def unwrap_correction(angle: Any, previous: Any, corr: Any) -> Any:
     return select(abs(dd) >= PI, corr + (ddmod - dd), corr)
 
 
-def finish_metrics(
-    pk: tuple[Any, Any, Any, Any, Any, Any],
-    ultimate: tuple[Any, Any],
-    iae: tuple[Any, Any, Any, Any],
-    final: tuple[Any, Any, Any, Any],
-    last_out: Any,
-    swept: Any,
-    died: Any,
-    n: Any,
-    dt: Any,
-) -> tuple[Any, ...]:
-    """The metrics of a run, in the order of :data:`STREAMED_METRICS`.
+class MetricsState(NamedTuple):
+    """What the streamed metrics carry from one sample to the next.
 
-    ``pk``: the six peaks of :func:`peaks` (``-inf``: no sample). ``ultimate``:
-    the peaks of |e1| and |sin e3| over the second half. ``iae``: totals and
-    compensations of the two integrals over the transient window. ``final``:
-    |e1|, |e2|, |e3| and the radius error at the last sample. ``last_out``: the
-    last sample off the ring (-1: none; ``n``: the run was stopped). ``swept``:
-    the polar angle swept over the last tenth. ``died``: the time the run was
-    stopped (NaN: it completed). ``n`` periods of ``dt`` s.
+    Every field is a float (one run) or an array of floats (one per member).
+    ``-inf`` marks a peak with no sample yet, NaN a value not yet known.
     """
+
+    #: Running peaks of |v|, |omega|, |e1|, |e2|, |e3| and |e1| + |e2| (:func:`peaks`).
+    pk_v: Any
+    pk_w: Any
+    pk_e1: Any
+    pk_e2: Any
+    pk_e3: Any
+    pk_pos: Any
+    #: Peaks of |e1| and |sin e3| over the samples ``k >= n // 2`` (the ultimate bounds).
+    ult_e1: Any
+    ult_s3: Any
+    #: Neumaier totals and compensations of sum |e1| + |e2| and sum |e3| over the
+    #: transient window (:func:`neumaier`).
+    iae_pos: Any
+    c_pos: Any
+    iae_e3: Any
+    c_e3: Any
+    #: The last sample off the ring (-1: none yet; ``n``: the run was stopped).
+    last_out: Any
+    #: The polar angle at the first sample of the last tenth, the previous one and the
+    #: running correction of ``numpy.unwrap`` (:func:`unwrap_correction`), rad.
+    ang_first: Any
+    ang_prev: Any
+    corr: Any
+    #: The time the run was stopped, s (NaN: it was not).
+    died: Any
+    #: |e1|, |e2|, |e3| and the ring error at the last sample (NaN until then).
+    fe1: Any
+    fe2: Any
+    fe3: Any
+    frerr: Any
+
+
+class MetricsClock(NamedTuple):
+    """Where a run of ``n`` periods of ``dt`` s switches the metrics on and off:
+    ``half = n // 2`` (ultimate bounds from there) and ``tail`` (the first sample of
+    the last tenth, swept angle from there); :func:`metrics_clock` makes it."""
+
+    n: Any
+    dt: Any
+    half: Any
+    tail: Any
+
+
+class MetricsRing(NamedTuple):
+    """The ring the metrics measure against: centre ``(cx, cy)`` and radius ``rho``, m,
+    with the tolerance ``tol = RING_TOLERANCE rho`` (:func:`metrics_ring`)."""
+
+    cx: Any
+    cy: Any
+    rho: Any
+    tol: Any
+
+
+def metrics_clock(n: Any, dt: Any) -> MetricsClock:
+    """The :class:`MetricsClock` of ``n`` periods of ``dt`` s (``n + 1`` samples)."""
+    n_samples = n + 1
+    return MetricsClock(n, dt, n // 2, n_samples - max(2, n_samples // 10))
+
+
+def metrics_ring(cx: Any, cy: Any, rho: Any) -> MetricsRing:
+    """The :class:`MetricsRing` of centre ``(cx, cy)`` and radius ``rho``."""
+    return MetricsRing(cx, cy, rho, RING_TOLERANCE * rho)
+
+
+def metrics_init(zero: Any) -> MetricsState:
+    """The state before the first sample; ``zero`` is ``0.0`` for one run or
+    ``numpy.zeros(N)`` for ``N`` members (it gives every field its shape)."""
+    neg = zero - math.inf
+    nan = zero + NAN
+    return MetricsState(
+        neg, neg, neg, neg, neg, neg, neg, neg, zero, zero, zero, zero, zero - 1.0, zero,
+        zero, zero, nan, nan, nan, nan, nan,
+    )  # fmt: skip
+
+
+def metrics_update(
+    s: MetricsState,
+    alive: Any,
+    ok: Any,
+    k: int,
+    sample: tuple[Any, Any, Any, Any, Any, Any, Any],
+    ring: MetricsRing,
+    clock: MetricsClock,
+) -> MetricsState:
+    """The state after sample ``k`` (at ``t = k dt``) of a run ``alive`` until then.
+
+    ``sample`` is ``(x, y, v, omega, e1, e2, e3)`` at that sample; ``ok`` says whether
+    it is healthy (:func:`ringnav.batch.closed_loop.healthy`). A run that is not
+    healthy here is stopped: ``died`` becomes ``t`` and ``last_out`` ``n``; a run
+    stopped before is left as it is. ``k`` is the same for every member (a Python
+    or numba int), so the windows (``k >= half``, ``t < TRANSIENT_WINDOW``,
+    ``k >= tail``, ``k == n``) are plain branches in every kernel.
+    """
+    x, y, v, om, e1, e2, e3 = sample
+    t = k * clock.dt
+    live = alive & ok
+    ae1, ae2, ae3 = abs(e1), abs(e2), abs(e3)
+    pk = peaks((s.pk_v, s.pk_w, s.pk_e1, s.pk_e2, s.pk_e3, s.pk_pos), v, om, ae1, ae2, ae3)
+    pk_v = select(live, pk[0], s.pk_v)
+    pk_w = select(live, pk[1], s.pk_w)
+    pk_e1 = select(live, pk[2], s.pk_e1)
+    pk_e2 = select(live, pk[3], s.pk_e2)
+    pk_e3 = select(live, pk[4], s.pk_e3)
+    pk_pos = select(live, pk[5], s.pk_pos)
+    ult_e1, ult_s3 = s.ult_e1, s.ult_s3
+    if k >= clock.half:
+        ult_e1 = select(live, maximum(ult_e1, ae1), ult_e1)
+        ult_s3 = select(live, maximum(ult_s3, abs(sin(e3))), ult_s3)
+    iae_pos, c_pos, iae_e3, c_e3 = s.iae_pos, s.c_pos, s.iae_e3, s.c_e3
+    if t < TRANSIENT_WINDOW:
+        tot, comp = neumaier(iae_pos, c_pos, ae1 + ae2)
+        iae_pos, c_pos = select(live, tot, iae_pos), select(live, comp, c_pos)
+        tot, comp = neumaier(iae_e3, c_e3, ae3)
+        iae_e3, c_e3 = select(live, tot, iae_e3), select(live, comp, c_e3)
+    rerr = ring_error(x, y, ring.cx, ring.cy, ring.rho)
+    outside = select(rerr < ring.tol, s.last_out, k)
+    last_out = select(alive, select(ok, outside, clock.n), s.last_out)
+    ang_first, ang_prev, corr = s.ang_first, s.ang_prev, s.corr
+    if k >= clock.tail:
+        ang = atan2(y - ring.cy, x - ring.cx)
+        if k == clock.tail:
+            ang_first = select(live, ang, ang_first)
+        else:
+            corr = select(live, unwrap_correction(ang, ang_prev, corr), corr)
+        ang_prev = select(live, ang, ang_prev)
+    fe1, fe2, fe3, frerr = s.fe1, s.fe2, s.fe3, s.frerr
+    if k == clock.n:
+        fe1, fe2, fe3 = select(live, ae1, NAN), select(live, ae2, NAN), select(live, ae3, NAN)
+        frerr = select(live, rerr, NAN)
+    return MetricsState(
+        pk_v, pk_w, pk_e1, pk_e2, pk_e3, pk_pos, ult_e1, ult_s3, iae_pos, c_pos, iae_e3, c_e3,
+        last_out, ang_first, ang_prev, corr, select(alive, select(ok, s.died, t), s.died),
+        fe1, fe2, fe3, frerr,
+    )  # fmt: skip
+
+
+def finish_metrics(s: MetricsState, clock: MetricsClock) -> tuple[Any, ...]:
+    """The metrics of a run from its last :class:`MetricsState`, in the order of
+    :data:`STREAMED_METRICS` (peaks with no sample, integrals of a run stopped inside
+    the transient window and bounds of a stopped run are NaN)."""
+    n, dt = clock.n, clock.dt
+    died = s.died
     completed = died != died  # NaN
     early = died < TRANSIENT_WINDOW
+    swept = (s.ang_prev + s.corr) - s.ang_first
     moved = (abs(swept) < math.inf) & (swept != 0.0)
+    last_out = s.last_out
     return (
-        select(pk[0] > NEG_INF, pk[0], NAN),
-        select(pk[1] > NEG_INF, pk[1], NAN),
-        select(pk[2] > NEG_INF, pk[2], NAN),
-        select(pk[3] > NEG_INF, pk[3], NAN),
-        select(pk[4] > NEG_INF, pk[4], NAN),
-        select(pk[5] > NEG_INF, pk[5], NAN),
-        select(early, NAN, (iae[0] + iae[1]) * dt),
-        select(early, NAN, (iae[2] + iae[3]) * dt),
-        final[0],
-        final[1],
-        final[2],
-        final[3],
+        select(s.pk_v > NEG_INF, s.pk_v, NAN),
+        select(s.pk_w > NEG_INF, s.pk_w, NAN),
+        select(s.pk_e1 > NEG_INF, s.pk_e1, NAN),
+        select(s.pk_e2 > NEG_INF, s.pk_e2, NAN),
+        select(s.pk_e3 > NEG_INF, s.pk_e3, NAN),
+        select(s.pk_pos > NEG_INF, s.pk_pos, NAN),
+        select(early, NAN, (s.iae_pos + s.c_pos) * dt),
+        select(early, NAN, (s.iae_e3 + s.c_e3) * dt),
+        s.fe1,
+        s.fe2,
+        s.fe3,
+        s.frerr,
         select(last_out < 0, 0.0, select(last_out + 1 <= n, (last_out + 1) * dt, NAN)),
         select(completed & moved, select(swept > 0.0, 1.0, -1.0), 0.0),
         died,
-        select(completed & (ultimate[0] > NEG_INF), ultimate[0], NAN),
-        select(completed & (ultimate[1] > NEG_INF), ultimate[1], NAN),
+        select(completed & (s.ult_e1 > NEG_INF), s.ult_e1, NAN),
+        select(completed & (s.ult_s3 > NEG_INF), s.ult_s3, NAN),
     )
