@@ -52,11 +52,15 @@ def vdp_turn_rate(x: Any, y: Any, mu: Any, eps: Any, rho: Any, s: Any) -> Any:
 
     Its denominator equals ``v_r**2`` and vanishes only at the centre.
     """
-    r2 = x * x + y * y
+    y2 = y * y
+    r2 = x * x + y2
     delta = r2 - rho * rho
-    # Products, not powers, of the parameters: a float's ** raises on overflow.
-    num = mu * (2.0 * (eps * eps) * delta * y**4 - s * mu * eps * x * y * delta - (mu * mu) * r2)
-    den = (mu * mu) * r2 + 2.0 * s * mu * eps * x * y * delta + (eps * eps) * delta**2 * y**2
+    # Products, not powers: a float's ** raises on overflow, and numpy's y**4 calls pow
+    # where a compiled kernel multiplies, so the two would round differently.
+    num = mu * (
+        2.0 * (eps * eps) * delta * (y2 * y2) - s * mu * eps * x * y * delta - (mu * mu) * r2
+    )
+    den = (mu * mu) * r2 + 2.0 * s * mu * eps * x * y * delta + (eps * eps) * (delta * delta) * y2
     return s * num / den
 
 
