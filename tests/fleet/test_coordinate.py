@@ -14,7 +14,8 @@ import numpy as np
 import pytest
 
 from ringnav.core.angles import wrap
-from ringnav.fleet.coordinate import coordinate
+from ringnav.fleet.coordinate import Joins, coordinate
+from ringnav.fleet.model import Slots
 from ringnav.fleet.simulate import simulate_fleet
 from ringnav.plants.unicycle import THETA, unicycle_rhs
 from ringnav.references.base import FloatArray
@@ -42,16 +43,14 @@ def test_a_loop_on_coordinate_is_the_fleet_engine(name: str, sets: list[str]) ->
     q, s = setup.q0.copy(), setup.s0.copy()
     order, psi, delta = fleet.slots(s)
     joined_at = np.where(fleet.on_ring(s), -np.inf, np.nan)
-    stage, lead = fleet.admission_start(s)
+    joins, slots = Joins(psi, joined_at, *fleet.admission_start(s)), Slots(order, delta)
     cstate = fleet.controller.init((n_rob,))
     filtered = held = 0
     with np.errstate(all="ignore"):
         for k in range(config.n_steps):
-            c = coordinate(
-                fleet, k * dt, q, s, psi=psi, joined_at=joined_at, stage=stage, lead=lead,
-                order=order, delta=delta, cstate=cstate, dt=dt,
-            )  # fmt: skip
-            psi, joined_at, cstate, stage, lead = c.psi, c.joined_at, c.cstate, c.stage, c.lead
+            c = coordinate(fleet, k * dt, q, s, joins=joins, slots=slots, cstate=cstate, dt=dt)
+            joins, cstate = c.joins, c.cstate
+            psi = joins.psi
             for name_, value in (("v", c.u[:, 0]), ("lambda", c.lam), ("heard", c.heard)):
                 np.testing.assert_array_equal(traj.signals[name_][:, k], value, err_msg=name_)
             np.testing.assert_array_equal(traj.signals["x"][:, k], q[:, 0])

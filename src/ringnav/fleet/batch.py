@@ -60,6 +60,13 @@ class Episode:
         """N."""
         return int(self.q0.shape[0])
 
+    def arrays(self) -> K.EpisodeArrays:
+        """The kernel's arrays of this episode."""
+        return K.EpisodeArrays(
+            self.q0, self.s0, self.order, self.psi0, self.delta, self.target, self.dpar,
+            self.table, self.tstart, self.tlen,
+        )  # fmt: skip
+
 
 def _disturbance_rows(fleet: Fleet, n: int) -> tuple[float, float, FloatArray, FloatArray, Any]:
     """``(kind, hold, dpar, table, (tstart, tlen))`` of the robots' disturbances."""
@@ -190,10 +197,10 @@ def simulate_fleet_compiled(
     )  # fmt: skip
 
 
-def _timing(config: SimConfig) -> tuple[int, float, int, float]:
+def _timing(config: SimConfig) -> K.Timing:
     if config.method != "sampled":
         raise ConfigError("sim.method", "the fleet is a sampled-data loop; set it to 'sampled'")
-    return config.n_steps, config.dt, config.substeps, config.divergence_radius
+    return K.Timing(config.n_steps, config.dt, config.substeps, config.divergence_radius)
 
 
 def resolve_backend(backend: Backend) -> str:
@@ -223,7 +230,7 @@ def simulate_episodes(
     Episodes of the same N run in one call of the kernel (in parallel when
     compiled; ``threads=1`` stays on the calling thread, as in a Dask worker).
     """
-    n, dt, sub, radius = _timing(config)
+    timing = _timing(config)
     kind = resolve_backend(backend)
     metrics = np.full((len(episodes), K.N_METRICS), np.nan)
     status = np.zeros(len(episodes), dtype=np.int64)
@@ -231,33 +238,34 @@ def simulate_episodes(
     for size in np.unique(sizes):
         idx = np.flatnonzero(sizes == size)
         group = [episodes[int(i)] for i in idx]
-        args = _stack(group)
+        params, arrays = _stack(group)
         m = np.full((idx.size, K.N_METRICS), np.nan)
         f = np.zeros((idx.size, int(size), 5))
         st = np.zeros(idx.size, dtype=np.int64)
         if kind == "numba":
             from ringnav.fleet.kernel_numba import run_compiled
 
-            run_compiled(*args, n, dt, sub, radius, m, f, st, threads=threads)
+            run_compiled(params, arrays, timing, m, f, st, threads=threads)
         else:
             interpreted: Any = K.run_episodes
             with np.errstate(all="ignore"):
-                interpreted(*args, n, dt, sub, radius, m, f, st)
+                interpreted(params, arrays, timing, m, f, st)
         metrics[idx], status[idx] = m, st
     names = ["ok" if s == K.STATUS_OK_CODE else "diverged" for s in status]
     return metrics, names
 
 
-def _stack(group: Sequence[Episode]) -> tuple[Any, ...]:
-    """The stacked arrays of episodes of one N, with their random tables concatenated."""
+def _stack(group: Sequence[Episode]) -> tuple[np.recarray, K.EpisodeArrays]:
+    """The parameter records and the stacked arrays of episodes of one N, with their random
+    tables concatenated."""
     tables, tstart = [], []
     offset = 0
     for e in group:
         tables.append(e.table)
         tstart.append(e.tstart + offset)
         offset += e.table.shape[0]
-    return (
-        np.array([e.params for e in group], dtype=K.PARAMS_DTYPE).view(np.recarray),
+    params = np.array([e.params for e in group], dtype=K.PARAMS_DTYPE).view(np.recarray)
+    return params, K.EpisodeArrays(
         np.stack([e.q0 for e in group]),
         np.stack([e.s0 for e in group]),
         np.stack([e.order for e in group]),
@@ -276,14 +284,12 @@ def record_episode(
 ) -> tuple[FloatArray, FloatArray, str]:
     """One episode's :data:`~ringnav.fleet.kernel.RECORD_SIGNALS` ``(n + 1, N, N_RECORD)``
     (samples after a divergence are NaN), its metrics and its status (the agreement tests')."""
-    n, dt, sub, radius = _timing(config)
+    timing = _timing(config)
     nr = episode.n_robots
-    rec = np.full((n + 1, nr, K.N_RECORD), np.nan)
+    rec = np.full((timing.n + 1, nr, K.N_RECORD), np.nan)
     m = np.full(K.N_METRICS, np.nan)
     f = np.zeros((nr, 5))
-    e = episode
-    args = (e.params, e.q0, e.s0, e.order, e.psi0, e.delta, e.target, e.dpar, e.table,
-            e.tstart, e.tlen, n, dt, sub, radius, m, f, rec)  # fmt: skip
+    args = (episode.params, episode.arrays(), timing, m, f, rec)
     if resolve_backend(backend) == "numba":
         from ringnav.fleet.kernel_numba import record
 

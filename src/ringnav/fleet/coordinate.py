@@ -21,12 +21,12 @@ the oscillator states ``s`` at ``t`` it
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
 from ringnav.controllers.errors import body_frame_errors
-from ringnav.fleet.model import HOLD, Fleet, join_step
+from ringnav.fleet.model import HOLD, Fleet, Slots, join_step
 from ringnav.references.base import FloatArray, ReferenceSignals
 
 
@@ -59,6 +59,22 @@ class Coordinated:
     infeasible: np.ndarray
     cstate: Any
 
+    @property
+    def joins(self) -> Joins:
+        """The join and admission state for the next sample."""
+        return Joins(psi=self.psi, joined_at=self.joined_at, stage=self.stage, lead=self.lead)
+
+
+class Joins(NamedTuple):
+    """The join and admission state a fleet loop carries from sample to sample: the slot
+    phases ``psi`` (slot order), the join times ``joined_at`` (NaN: not yet), the admission
+    ``stage`` and ``lead`` (:meth:`~ringnav.fleet.model.Fleet.admission_start` at the start)."""
+
+    psi: FloatArray
+    joined_at: FloatArray
+    stage: np.ndarray
+    lead: FloatArray
+
 
 def coordinate(
     fleet: Fleet,
@@ -66,30 +82,28 @@ def coordinate(
     q: FloatArray,
     s: FloatArray,
     *,
-    psi: FloatArray,
-    joined_at: FloatArray,
-    stage: np.ndarray,
-    lead: FloatArray,
-    order: np.ndarray,
-    delta: FloatArray,
+    joins: Joins,
+    slots: Slots,
     cstate: Any,
     dt: float,
 ) -> Coordinated:
     """The fleet's decision at ``t`` for poses ``q`` ``(N, 3)``, oscillator states ``s`` ``(N, 2)``.
 
-    ``psi`` are the previous slot phases, ``joined_at`` the join times so far,
-    ``stage``/``lead`` the admission state so far (start:
-    :meth:`~ringnav.fleet.model.Fleet.admission_start`),
-    ``order``/``delta`` the slots and offsets of :meth:`~ringnav.fleet.model.Fleet.slots`,
-    ``cstate`` the law's state and ``dt`` the sample period, s.
+    ``joins`` is the join and admission state so far (:class:`Joins`; the previous
+    sample's :attr:`Coordinated.joins`), ``slots`` the slots and offsets of
+    :meth:`~ringnav.fleet.model.Fleet.slots`, ``cstate`` the law's state and ``dt`` the
+    sample period, s.
     """
     n = s.shape[0]
-    psi, joined_at = np.array(psi, dtype=np.float64), np.array(joined_at, dtype=np.float64)
+    order, delta = slots.order, slots.delta
+    stage, lead = joins.stage, joins.lead
+    psi = np.array(joins.psi, dtype=np.float64)
+    joined_at = np.array(joins.joined_at, dtype=np.float64)
     heard, w, ref_phase = np.empty(n), np.empty(n), np.empty(n)
     z = np.asarray(s, dtype=np.float64)
     join_step(
-        t, np.ascontiguousarray(z[:, 0]), np.ascontiguousarray(z[:, 1]), order, psi, delta,
-        joined_at, heard, w, ref_phase, fleet.admission_params(), n,
+        t, np.ascontiguousarray(z[:, 0]), np.ascontiguousarray(z[:, 1]), slots,
+        psi, joined_at, heard, w, ref_phase, fleet.admission_params(),
     )  # fmt: skip
     stage, lead = fleet.admit(s, order, psi, delta, heard, stage, lead)
     held = stage == HOLD

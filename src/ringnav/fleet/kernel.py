@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import astuple, fields, make_dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -101,8 +101,8 @@ def param_record(params: Any) -> np.record:
 
 
 # Rows of the per-robot scratch ``rs``: the reference's ring phase, speed (19) and turn
-# rate (21) at the sample (the first RK4 stage's too), and the robot's ring phase.
-REF_PHASE, REF_SPEED, REF_TURN, ROBOT_PHASE = 0, 1, 2, 3
+# rate (21) at the sample (the first RK4 stage's too).
+REF_PHASE, REF_SPEED, REF_TURN = 0, 1, 2
 
 # Columns of an episode's robot disturbance parameters (amplitude, frequency, phase).
 DA1, DA2, DW1, DW2, DP1, DP2 = range(6)
@@ -124,385 +124,460 @@ N_RECORD = len(RECORD_SIGNALS)
 STATUS_OK_CODE, STATUS_DIVERGED_CODE = 0, 1
 
 
-def run_episode(
-    p,
-    q0,
-    s0,
-    order,
-    psi0,
-    delta,
-    target,
-    dpar,
-    table,
-    tstart,
-    tlen,
-    n,
-    dt,
-    sub,
-    radius,
-    m_out,
-    f_out,
-    rec,
-):
-    """Simulate one episode; write its metrics row ``m_out`` (:data:`KERNEL_METRICS`) and
-    final states ``f_out`` ``(N, 5)``; return its status code. ``rec`` ``(n + 1, N,
-    N_RECORD)`` receives :data:`RECORD_SIGNALS` when it has rows (else nothing).
+class EpisodeArrays(NamedTuple):
+    """One episode's arrays (robot order), or those of a batch of episodes stacked on a
+    leading axis (:func:`run_episodes`; ``table`` is then every episode's, concatenated,
+    and ``tstart`` offset into it): the start poses ``q0`` ``(N, 3)`` and oscillator states
+    ``s0`` ``(N, 2)``; the slots ``order``, ``psi0``, ``delta`` of
+    :meth:`ringnav.fleet.model.Fleet.slots` and the target gaps ``target``; the robots'
+    disturbances ``dpar`` ``(N, 6)`` (columns ``DA1`` ...), ``table`` (random ones) and
+    ``tstart``, ``tlen`` ``(N,)`` (each robot's rows of ``table``)."""
 
-    ``order``, ``psi0``, ``delta`` and ``target`` are the slots of
-    :meth:`ringnav.fleet.model.Fleet.slots` and the target gaps; ``dpar`` ``(N, 6)`` and
-    ``tstart``, ``tlen`` ``(N,)`` the robots' disturbances (``table``: random ones).
-    """
-    nr = q0.shape[0]
-    cx, cy, sgn = p.cx, p.cy, p.sign
-    mu, eps, rho = p.mu, p.eps, p.rho
-    k1, k2, k3, ks, mode, phi = p.k1, p.k2, p.k3, p.ks, p.sign_mode, p.phi
-    vlim, wlim = p.v_limit, p.omega_limit
-    limited = vlim > 0.0 or wlim > 0.0
-    safe = p.filter_on > 0.5
-    look, rate, dsafe = p.lookahead, p.rate, p.safe_distance
-    all_to_all, gain = p.all_to_all > 0.5, p.gain
-    cmax, vmax, wmax = p.max_scale, p.v_max, p.omega_max
-    dkind, hold = p.dist_kind, p.hold
-    band = p.join_band * rho
-    h = dt / sub
-    recording = rec.shape[0] > 0
-    x = q0[:, 0].copy()
-    y = q0[:, 1].copy()
-    th = q0[:, 2].copy()
-    sa = s0[:, 0].copy()
-    sb = s0[:, 1].copy()
-    psi = psi0.copy()
-    joined = np.empty(nr)
-    heard = np.empty(nr)
-    cs = np.empty((3, nr))
-    ci = np.empty((3, nr), dtype=np.int64)
-    for kk in range(nr):
-        ci[SLOTS, kk] = order[kk]
-    lam = np.empty(nr)
-    vr = np.empty(nr)
-    wr = np.empty(nr)
-    v = np.empty(nr)
-    om = np.empty(nr)
-    vn = np.empty(nr)
-    wn = np.empty(nr)
-    d1 = np.zeros((3, nr))
-    d2 = np.zeros((3, nr))
-    changed = np.zeros(nr, dtype=np.bool_)
-    infeasible = np.zeros(nr, dtype=np.bool_)
-    fs = np.empty((4, nr))
-    rs = np.empty((4, nr))
-    stage = np.full(nr, ADMITTED, dtype=np.int64)
-    lead = np.zeros(nr)
-    fr = np.zeros((N_FILTER_ROWS, nr + 4))
-    zs = np.empty((5, nr))
-    ks_ = np.empty((4, 5, nr))
-    inside = np.zeros((nr, nr), dtype=np.bool_)
-    prev_vr = np.zeros(nr)
-    prev_circ = np.zeros(nr, dtype=np.bool_)
-    tol_ring = RING_TOLERANCE * rho
-    gap = p.hold_gap
+    q0: Any
+    s0: Any
+    order: Any
+    psi0: Any
+    delta: Any
+    target: Any
+    dpar: Any
+    table: Any
+    tstart: Any
+    tlen: Any
+
+
+class Timing(NamedTuple):
+    """The time grid of an episode: ``n`` samples after the first, ``dt`` s apart, with
+    ``sub`` RK4 steps each; ``radius``, m: a robot farther from the origin has diverged."""
+
+    n: int
+    dt: float
+    sub: int
+    radius: float
+
+
+# Rows of the state ``z``: each robot's pose and its oscillator's state.
+Z_X, Z_Y, Z_TH, Z_SA, Z_SB = range(5)
+# Rows of the per-robot sample signals ``u``: the time scaling, the re-timed reference's
+# speed and turn rate, the previous sample's reference speed. The inputs are ``un`` (the
+# law's, limited) and ``uf`` (filtered), rows ``V_IN, W_IN``; the filter's flags rows
+# ``CHANGED, INFEASIBLE``.
+U_LAM, U_VR, U_WR, U_PREV_VR = range(4)
+V_IN, W_IN = 0, 1
+CHANGED, INFEASIBLE = 0, 1
+# Entries of the streamed metrics' state ``ms`` (see :func:`stream_sample`).
+(
+    M_LAST_BAD, M_GAP, M_FINAL_GAP, M_FINAL_REF, M_MIN_D2, M_MIN_DIST, M_COLL, M_FILTERED,
+    M_INFEASIBLE, M_SAMPLES, M_LAM_MIN, M_LAM_MAX, M_SLOW, M_DECEL, M_CUT,
+) = range(15)  # fmt: skip
+
+
+class Work(NamedTuple):
+    """An episode's state and scratch, made by :func:`start_episode`: the state ``z``
+    ``(5, N)`` (rows ``Z_X`` ...), the sample signals ``u`` ``(4, N)`` (rows ``U_LAM`` ...),
+    the law's and the filtered inputs ``un``, ``uf`` ``(2, N)``, the filter's ``flags``
+    ``(2, N)`` and scratch ``fs``, ``fr``; the slot phases ``psi``, the join times
+    ``joined`` and weights ``heard``, the consensus' ``cs``, ``ci``
+    (:func:`ringnav.fleet.phase.heard_links`), the reference scratch ``rs`` (rows
+    ``REF_PHASE`` ...); admission's ``stage`` and ``lead``; the RK4 stages ``zs``, ``ks``
+    and disturbances ``d1``, ``d2``; the metrics' contact flags ``inside``, circulating
+    flags ``circ`` and state ``ms`` (entries ``M_LAST_BAD`` ...)."""
+
+    z: Any
+    u: Any
+    un: Any
+    uf: Any
+    flags: Any
+    fs: Any
+    fr: Any
+    psi: Any
+    joined: Any
+    heard: Any
+    cs: Any
+    ci: Any
+    rs: Any
+    stage: Any
+    lead: Any
+    zs: Any
+    ks: Any
+    d1: Any
+    d2: Any
+    inside: Any
+    circ: Any
+    ms: Any
+
+
+def start_episode(p, ep):
+    """The :class:`Work` of an episode at its start, and whether admission runs (a reference
+    starts off the ring and ``hold_gap > 0``: :meth:`ringnav.fleet.model.Fleet.admission_start`)."""
+    nr = ep.q0.shape[0]
+    w = Work(
+        z=np.empty((5, nr)), u=np.zeros((4, nr)), un=np.empty((2, nr)), uf=np.empty((2, nr)),
+        flags=np.zeros((2, nr), dtype=np.bool_), fs=np.empty((4, nr)),
+        fr=np.zeros((N_FILTER_ROWS, nr + 4)), psi=ep.psi0.copy(), joined=np.empty(nr),
+        heard=np.empty(nr), cs=np.empty((3, nr)), ci=np.empty((3, nr), dtype=np.int64),
+        rs=np.empty((3, nr)), stage=np.full(nr, ADMITTED, dtype=np.int64), lead=np.zeros(nr),
+        zs=np.empty((5, nr)), ks=np.empty((4, 5, nr)), d1=np.zeros((3, nr)),
+        d2=np.zeros((3, nr)), inside=np.zeros((nr, nr), dtype=np.bool_),
+        circ=np.zeros(nr, dtype=np.bool_), ms=np.zeros(15),
+    )  # fmt: skip
+    band = p.join_band * p.rho
     admitting = False
     for r in range(nr):
-        off = abs(hypot(sa[r] - cx, sb[r] - cy) - rho)
-        joined[r] = -INF if off <= band else NAN
+        w.z[Z_X, r], w.z[Z_Y, r], w.z[Z_TH, r] = ep.q0[r, 0], ep.q0[r, 1], ep.q0[r, 2]
+        w.z[Z_SA, r], w.z[Z_SB, r] = ep.s0[r, 0], ep.s0[r, 1]
+        w.ci[SLOTS, r] = ep.order[r]
+        off = abs(hypot(ep.s0[r, 0] - p.cx, ep.s0[r, 1] - p.cy) - p.rho)
+        w.joined[r] = -INF if off <= band else NAN
         # Admission (Fleet.admission_start): a reference off the ring approaches.
-        if gap > 0.0 and not off <= band:
-            stage[r] = APPROACH
+        if p.hold_gap > 0.0 and not off <= band:
+            w.stage[r] = APPROACH
             admitting = True
-    # Streamed metrics.
-    last_bad = -1
-    final_gap = NAN
-    final_ref = NAN
-    min_dist = INF
-    min_d2 = INF
-    contact2 = (2.0 * p.radius) * (2.0 * p.radius)
-    n_coll = 0
-    n_filtered = 0
-    n_infeasible = 0
-    n_robot_samples = 0
-    lam_min = INF
-    lam_max = -INF
-    pk_slow = -INF
-    pk_decel = -INF
-    pk_cut = -INF
-    status = STATUS_OK_CODE
-    gap_err = 0.0
-    for k in range(n + 1):
-        t = k * dt
-        # The slot phases and the joins (fleet.model.join_step, the numpy loop's too).
-        join_step(t, sa, sb, order, psi, delta, joined, heard, cs[W], rs[REF_PHASE], p, nr)
-        # Admission (Fleet.admit): who holds off the ring, who is released into its slot.
-        if admitting:
-            admitting = admit(sa, sb, psi, delta, order, heard, stage, lead, p, nr)
-        # References re-timed by the consensus, the law, the limits, the filter.
+    ms = w.ms
+    ms[M_LAST_BAD] = -1.0
+    ms[M_FINAL_GAP] = ms[M_FINAL_REF] = NAN
+    ms[M_MIN_D2] = ms[M_MIN_DIST] = ms[M_LAM_MIN] = INF
+    ms[M_LAM_MAX] = ms[M_SLOW] = ms[M_DECEL] = ms[M_CUT] = -INF
+    return w, admitting
+
+
+def sample_inputs(p, ep, k, dt, w, rec):
+    """The references re-timed by the consensus (:func:`ringnav.fleet.phase.time_scale`;
+    ``lambda = 0`` for a held one), the errors (22), the law (26)-(27) and the input limits
+    at sample ``k``: ``w.u``'s rows ``U_LAM`` to ``U_WR`` and ``w.un``, and into ``rec``
+    the reference and the errors when recording."""
+    nr = ep.q0.shape[0]
+    z, u, cs, rs = w.z, w.u, w.cs, w.rs
+    cx, cy, mu, eps, rho, sgn = p.cx, p.cy, p.mu, p.eps, p.rho, p.sign
+    vlim, wlim = p.v_limit, p.omega_limit
+    limited = vlim > 0.0 or wlim > 0.0
+    for kk in range(nr):
+        cs[THETA, kk] = w.psi[kk] + ep.delta[kk]
+    heard_links(cs, w.ci, nr)
+    consensus_slots(cs, w.ci, nr, p.all_to_all > 0.5, p.gain)
+    for r in range(nr):
+        xr, yr, thr, vr0, wr0 = vdp_signals(z[Z_SA, r], z[Z_SB, r], cx, cy, mu, eps, rho, sgn)
+        rs[REF_SPEED, r] = vr0
+        rs[REF_TURN, r] = wr0
+        lam = time_scale(cs[U, r], mu, p.max_scale, vr0, wr0, p.v_max, p.omega_max)
+        if w.stage[r] == HOLD:
+            lam = 0.0  # waits for admission
+        u[U_LAM, r] = lam
+        u[U_VR, r] = lam * vr0
+        u[U_WR, r] = lam * wr0
+        e1, e2, e3 = tracking_errors(z[Z_X, r], z[Z_Y, r], z[Z_TH, r], xr, yr, thr)
+        if rec.shape[0] > 0:
+            rec[k, r, R_XR], rec[k, r, R_YR] = xr, yr
+            # the record's headings are continuous, as the numpy loop's
+            thr_c = thr if k == 0 else turn_nearest(thr, rec[k - 1, r, R_THETAR])
+            rec[k, r, R_THETAR] = thr_c
+            rec[k, r, R_E1], rec[k, r, R_E2], rec[k, r, R_E3] = e1, e2, e3
+        vv, ww = sliding_mode_inputs(e1, e2, e3, u[U_VR, r], u[U_WR, r], p.k1, p.k2, p.k3,
+                                     p.ks, p.sign_mode, p.phi, dt)  # fmt: skip
+        if limited:
+            vv, ww = limit_inputs(vv, ww, vlim, wlim, 0.0, 1.0, 1.0)
+        w.un[V_IN, r] = vv
+        w.un[W_IN, r] = ww
+
+
+def safe_inputs(p, w):
+    """The CBF filter (:func:`ringnav.fleet.safety.filter_inputs`, the poses the first rows
+    of ``w.z``, its numbers read from ``p`` by name) of the law's inputs: ``w.uf`` and the
+    flags ``w.flags``."""
+    if p.filter_on > 0.5:
+        filter_inputs(w.z, w.un, p, w.uf, w.flags, w.fs, w.fr)
+    else:
+        for r in range(w.z.shape[1]):
+            w.uf[V_IN, r] = w.un[V_IN, r]
+            w.uf[W_IN, r] = w.un[W_IN, r]
+            w.flags[CHANGED, r] = False
+            w.flags[INFEASIBLE, r] = False
+
+
+def ring_gap_error(p, a_, b_, order, target):
+    """The largest ``|wrap(psi_a - psi_b - target)|`` over neighbouring slots of the points
+    ``(a_, b_)`` (robot order), rad; 0 for one robot (the gap error of ``fleet_metrics``)."""
+    nr = a_.shape[0]
+    worst = 0.0
+    if nr > 1:
         for kk in range(nr):
-            cs[THETA, kk] = psi[kk] + delta[kk]
-        heard_links(cs, ci, nr)
-        consensus_slots(cs, ci, nr, all_to_all, gain)
-        for r in range(nr):
-            xr, yr, thr, vr0, wr0 = vdp_signals(sa[r], sb[r], cx, cy, mu, eps, rho, sgn)
-            rs[REF_SPEED, r] = vr0
-            rs[REF_TURN, r] = wr0
-            lam[r] = time_scale(cs[U, r], mu, cmax, vr0, wr0, vmax, wmax)
-            if stage[r] == HOLD:
-                lam[r] = 0.0  # waits for admission
-            vr[r] = lam[r] * vr0
-            wr[r] = lam[r] * wr0
-            e1, e2, e3 = tracking_errors(x[r], y[r], th[r], xr, yr, thr)
-            if recording:
-                rec[k, r, R_XR], rec[k, r, R_YR] = xr, yr
-                # the record's headings are continuous, as the numpy loop's
-                thr_c = thr if k == 0 else turn_nearest(thr, rec[k - 1, r, R_THETAR])
-                rec[k, r, R_THETAR] = thr_c
-                rec[k, r, R_E1], rec[k, r, R_E2], rec[k, r, R_E3] = e1, e2, e3
-            vv, ww = sliding_mode_inputs(e1, e2, e3, vr[r], wr[r], k1, k2, k3, ks, mode, phi, dt)
-            if limited:
-                vv, ww = limit_inputs(vv, ww, vlim, wlim, 0.0, 1.0, 1.0)
-            vn[r] = vv
-            wn[r] = ww
-        if safe:
-            filter_inputs(x, y, th, vn, wn, look, rate, dsafe, vlim, wlim, v, om, changed,
-                          infeasible, fs, fr)  # fmt: skip
+            a = order[kk - 1] if kk > 0 else order[nr - 1]
+            b = order[kk]
+            pa = polar_phase(a_[a], b_[a], p.cx, p.cy, p.sign)
+            pb = polar_phase(a_[b], b_[b], p.cx, p.cy, p.sign)
+            e = abs(wrap(pa - pb - target[kk]))
+            worst = e if not e <= worst else worst
+    return worst
+
+
+def stream_pairs(p, k, w):
+    """The closest pair and the collision onsets of sample ``k``, into ``w.ms``."""
+    z, ms, inside = w.z, w.ms, w.inside
+    contact2 = (2.0 * p.radius) * (2.0 * p.radius)
+    nr = z.shape[1]
+    for i in range(nr):
+        for j in range(i + 1, nr):
+            dx = z[Z_X, i] - z[Z_X, j]
+            dy = z[Z_Y, i] - z[Z_Y, j]
+            dd2 = dx * dx + dy * dy
+            if not dd2 >= ms[M_MIN_D2]:  # the square root only for a new closest pair
+                ms[M_MIN_D2] = dd2
+                ms[M_MIN_DIST] = hypot(dx, dy)
+            now = dd2 < contact2
+            if now and (k == 0 or not inside[i, j]):
+                ms[M_COLL] += 1.0
+            inside[i, j] = now
+
+
+def stream_robots(p, k, dt, w):
+    """Sample ``k``'s filter counts, time scalings and the circulating robots' slow-down,
+    deceleration and filter cut, into ``w.ms``."""
+    z, u, ms = w.z, w.u, w.ms
+    cx, cy, rho, mu = p.cx, p.cy, p.rho, p.mu
+    tol_ring = RING_TOLERANCE * rho
+    for r in range(z.shape[1]):
+        ms[M_SAMPLES] += 1.0
+        ms[M_FILTERED] += 1.0 if w.flags[CHANGED, r] else 0.0
+        ms[M_INFEASIBLE] += 1.0 if w.flags[INFEASIBLE, r] else 0.0
+        if isfinite(u[U_LAM, r]):
+            ms[M_LAM_MIN] = min(ms[M_LAM_MIN], u[U_LAM, r])
+            ms[M_LAM_MAX] = max(ms[M_LAM_MAX], u[U_LAM, r])
+        on = abs(hypot(z[Z_X, r] - cx, z[Z_Y, r] - cy) - rho) <= tol_ring
+        on_r = abs(hypot(z[Z_SA, r] - cx, z[Z_SB, r] - cy) - rho) <= tol_ring
+        circ = on and on_r and w.heard[r] >= 1.0
+        if circ:
+            slow = mu * rho - u[U_VR, r]
+            cut = w.un[V_IN, r] - w.uf[V_IN, r]
+            if isfinite(slow):
+                ms[M_SLOW] = max(ms[M_SLOW], slow)
+            if isfinite(cut):
+                ms[M_CUT] = max(ms[M_CUT], cut)
+            if k > 0 and w.circ[r]:
+                decel = -(u[U_VR, r] - u[U_PREV_VR, r]) / (k * dt - (k - 1) * dt)
+                if isfinite(decel):
+                    ms[M_DECEL] = max(ms[M_DECEL], decel)
+        w.circ[r] = circ
+        u[U_PREV_VR, r] = u[U_VR, r]
+
+
+def stream_sample(p, ep, k, dt, w):
+    """The streamed fleet metrics (:data:`KERNEL_METRICS`, as
+    :func:`ringnav.fleet.metrics.fleet_metrics` computes them from a record) of sample ``k``."""
+    z, ms = w.z, w.ms
+    gap_err = ring_gap_error(p, z[Z_X], z[Z_Y], ep.order, ep.target) * DEG
+    ms[M_GAP] = gap_err
+    if not gap_err <= SPACING_TOLERANCE_DEG:
+        ms[M_LAST_BAD] = k
+    stream_pairs(p, k, w)
+    stream_robots(p, k, dt, w)
+
+
+def record_sample(p, ep, k, t, w, rec):
+    """Sample ``k``'s robot signals into ``rec`` (:data:`RECORD_SIGNALS`; the reference and
+    errors are written by :func:`sample_inputs`)."""
+    z, u = w.z, w.u
+    for r in range(z.shape[1]):
+        rec[k, r, R_X] = z[Z_X, r]
+        rec[k, r, R_Y] = z[Z_Y, r]
+        rec[k, r, R_THETA] = (
+            z[Z_TH, r] if k == 0 else turn_nearest(z[Z_TH, r], rec[k - 1, r, R_THETA])
+        )
+        rec[k, r, R_VR] = u[U_VR, r]
+        rec[k, r, R_WR] = u[U_WR, r]
+        rec[k, r, R_V] = w.uf[V_IN, r]
+        rec[k, r, R_W] = w.uf[W_IN, r]
+        dd1, dd2 = robot_disturbance(p, ep, r, t)
+        rec[k, r, R_D1] = dd1
+        rec[k, r, R_D2] = dd2
+        rec[k, r, R_LAMBDA] = u[U_LAM, r]
+        rec[k, r, R_VNOM] = w.un[V_IN, r]
+        rec[k, r, R_WNOM] = w.un[W_IN, r]
+        rec[k, r, R_FILTERED] = 1.0 if w.flags[CHANGED, r] else 0.0
+        rec[k, r, R_INFEASIBLE] = 1.0 if w.flags[INFEASIBLE, r] else 0.0
+        rec[k, r, R_HEARD] = w.heard[r]
+
+
+def robot_disturbance(p, ep, r, t):
+    """Robot ``r``'s matched disturbance ``(d1, d2)`` at ``t``
+    (:func:`ringnav.batch.closed_loop.disturbance` of its row of ``ep.dpar``)."""
+    dp = ep.dpar
+    return disturbance(t, p.dist_kind, dp[r, DA1], dp[r, DA2], dp[r, DW1], dp[r, DW2],
+                       dp[r, DP1], dp[r, DP2], p.hold, ep.table, ep.tstart[r],
+                       ep.tlen[r])  # fmt: skip
+
+
+def alive(w, radius):
+    """Every robot's state and inputs finite and within ``radius`` of the origin."""
+    z, uf = w.z, w.uf
+    ok = True
+    for r in range(z.shape[1]):
+        fin = isfinite(z[Z_X, r]) and isfinite(z[Z_Y, r]) and isfinite(z[Z_TH, r])
+        fin = fin and isfinite(z[Z_SA, r]) and isfinite(z[Z_SB, r])
+        fin = fin and isfinite(uf[V_IN, r]) and isfinite(uf[W_IN, r])
+        ok = ok and fin and hypot(z[Z_X, r], z[Z_Y, r]) < radius
+    return ok
+
+
+def stage_rates(p, ep, st, at_sample, w):
+    """The derivatives of RK4 stage ``st`` at the states ``w.zs`` into ``w.ks[st]``: the
+    unicycles (1)-(3) with the inputs held and ``ds_i/dt = lambda_i f(s_i)``
+    (:meth:`ringnav.fleet.model.Fleet.reference_rhs`). ``at_sample``: the first stage of a
+    sample, whose phases, speeds (19) and turn rates (21) are the sample's (the consensus is
+    evaluated again, as the numpy engine does: a robot nobody hears has its phase rewound)."""
+    zs, ks, uf, cs, rs = w.zs, w.ks, w.uf, w.cs, w.rs
+    cx, cy, mu, eps, rho, sgn = p.cx, p.cy, p.mu, p.eps, p.rho, p.sign
+    nr = zs.shape[1]
+    di = 0 if st == 0 else (1 if st < 3 else 2)
+    for r in range(nr):
+        kx, ky, kt = unicycle_field(zs[Z_TH, r], uf[V_IN, r], uf[W_IN, r], w.d1[di, r],
+                                    w.d2[di, r])  # fmt: skip
+        ks[st, Z_X, r] = kx
+        ks[st, Z_Y, r] = ky
+        ks[st, Z_TH, r] = kt
+    for kk in range(nr):
+        r = ep.order[kk]
+        ph = rs[REF_PHASE, r] if at_sample else polar_phase(zs[Z_SA, r], zs[Z_SB, r], cx, cy, sgn)
+        cs[THETA, kk] = turn_nearest(ph, w.psi[kk]) + ep.delta[kk]
+    consensus_slots(cs, w.ci, nr, p.all_to_all > 0.5, p.gain)
+    for r in range(nr):
+        rx = zs[Z_SA, r] - cx
+        ry = zs[Z_SB, r] - cy
+        fx, fy = vdp_field(rx, ry, mu, eps, rho, sgn)
+        if at_sample:
+            vr_st = rs[REF_SPEED, r]
+            wr_st = rs[REF_TURN, r]
         else:
-            for r in range(nr):
-                v[r] = vn[r]
-                om[r] = wn[r]
-                changed[r] = False
-                infeasible[r] = False
-        # Metrics of this sample.
-        gap_err = 0.0
-        if nr > 1:
-            for r in range(nr):
-                rs[ROBOT_PHASE, r] = polar_phase(x[r], y[r], cx, cy, sgn)
-            for kk in range(nr):
-                a = order[kk - 1] if kk > 0 else order[nr - 1]
-                b = order[kk]
-                e = abs(wrap(rs[ROBOT_PHASE, a] - rs[ROBOT_PHASE, b] - target[kk]))
-                gap_err = e if not e <= gap_err else gap_err
-            gap_err = gap_err * DEG
-        if not gap_err <= SPACING_TOLERANCE_DEG:
-            last_bad = k
-        for i in range(nr):
-            for j in range(i + 1, nr):
-                dx = x[i] - x[j]
-                dy = y[i] - y[j]
-                dd2 = dx * dx + dy * dy
-                if not dd2 >= min_d2:  # the square root only for a new closest pair
-                    min_d2 = dd2
-                    min_dist = hypot(dx, dy)
-                now = dd2 < contact2
-                if now and (k == 0 or not inside[i, j]):
-                    n_coll += 1
-                inside[i, j] = now
-        for r in range(nr):
-            n_robot_samples += 1
-            n_filtered += 1 if changed[r] else 0
-            n_infeasible += 1 if infeasible[r] else 0
-            if isfinite(lam[r]):
-                lam_min = min(lam_min, lam[r])
-                lam_max = max(lam_max, lam[r])
-            on = abs(hypot(x[r] - cx, y[r] - cy) - rho) <= tol_ring
-            on_r = abs(hypot(sa[r] - cx, sb[r] - cy) - rho) <= tol_ring
-            circ = on and on_r and heard[r] >= 1.0
-            if circ:
-                slow = mu * rho - vr[r]
-                cut = vn[r] - v[r]
-                if isfinite(slow):
-                    pk_slow = max(pk_slow, slow)
-                if isfinite(cut):
-                    pk_cut = max(pk_cut, cut)
-                if k > 0 and prev_circ[r]:
-                    decel = -(vr[r] - prev_vr[r]) / (k * dt - (k - 1) * dt)
-                    if isfinite(decel):
-                        pk_decel = max(pk_decel, decel)
-            prev_circ[r] = circ
-            prev_vr[r] = vr[r]
-        if recording:
-            for r in range(nr):
-                rec[k, r, R_X] = x[r]
-                rec[k, r, R_Y] = y[r]
-                rec[k, r, R_THETA] = (
-                    th[r] if k == 0 else turn_nearest(th[r], rec[k - 1, r, R_THETA])
-                )
-                rec[k, r, R_VR] = vr[r]
-                rec[k, r, R_WR] = wr[r]
-                rec[k, r, R_V] = v[r]
-                rec[k, r, R_W] = om[r]
-                dd1, dd2 = disturbance(t, dkind, dpar[r, DA1], dpar[r, DA2], dpar[r, DW1],
-                                       dpar[r, DW2], dpar[r, DP1], dpar[r, DP2], hold, table,
-                                       tstart[r], tlen[r])  # fmt: skip
-                rec[k, r, R_D1] = dd1
-                rec[k, r, R_D2] = dd2
-                rec[k, r, R_LAMBDA] = lam[r]
-                rec[k, r, R_VNOM] = vn[r]
-                rec[k, r, R_WNOM] = wn[r]
-                rec[k, r, R_FILTERED] = 1.0 if changed[r] else 0.0
-                rec[k, r, R_INFEASIBLE] = 1.0 if infeasible[r] else 0.0
-                rec[k, r, R_HEARD] = heard[r]
-        ok = True
-        for r in range(nr):
-            fin = isfinite(x[r]) and isfinite(y[r]) and isfinite(th[r])
-            fin = fin and isfinite(sa[r]) and isfinite(sb[r]) and isfinite(v[r]) and isfinite(om[r])
-            ok = ok and fin and hypot(x[r], y[r]) < radius
-        if not ok:
-            status = STATUS_DIVERGED_CODE
-            break
-        if k == n:
-            final_gap = gap_err
-            if nr > 1:
-                worst = 0.0
-                for kk in range(nr):
-                    a = order[kk - 1] if kk > 0 else order[nr - 1]
-                    b = order[kk]
-                    pa = polar_phase(sa[a], sb[a], cx, cy, sgn)
-                    pb = polar_phase(sa[b], sb[b], cx, cy, sgn)
-                    e = abs(wrap(pa - pb - target[kk]))
-                    worst = e if not e <= worst else worst
-                final_ref = worst * DEG
+            vr_st = hypot(fx, fy)
+            wr_st = vdp_turn_rate(rx, ry, mu, eps, rho, sgn)
+        lam_st = time_scale(cs[U, r], mu, p.max_scale, vr_st, wr_st, p.v_max, p.omega_max)
+        if w.stage[r] == HOLD:
+            lam_st = 0.0
+        ks[st, Z_SA, r] = lam_st * fx
+        ks[st, Z_SB, r] = lam_st * fy
+
+
+def stage_states(z, zs, ks, st, h):
+    """The states ``zs`` of the RK4 stage after ``st`` (< 3) from ``z`` and ``ks[st]``."""
+    for c in range(5):
+        for r in range(z.shape[1]):
+            if st < 2:
+                zs[c, r] = rk4_half(z[c, r], ks[st, c, r], h)
             else:
-                final_ref = 0.0
-            break
-        # RK4 steps of the robots and the coupled references, inputs held.
-        for jsub in range(sub):
-            tau = t + jsub * h
-            t_mid, t_end = rk4_stage_times(tau, h)
-            if dkind != 0.0:
-                for r in range(nr):
-                    a1, a2, w1, w2 = dpar[r, DA1], dpar[r, DA2], dpar[r, DW1], dpar[r, DW2]
-                    f1, f2 = dpar[r, DP1], dpar[r, DP2]
-                    d1[0, r], d2[0, r] = disturbance(tau, dkind, a1, a2, w1, w2, f1, f2, hold,
-                                                     table, tstart[r], tlen[r])  # fmt: skip
-                    d1[1, r], d2[1, r] = disturbance(t_mid, dkind, a1, a2, w1, w2, f1, f2, hold,
-                                                     table, tstart[r], tlen[r])  # fmt: skip
-                    d1[2, r], d2[2, r] = disturbance(t_end, dkind, a1, a2, w1, w2, f1, f2, hold,
-                                                     table, tstart[r], tlen[r])  # fmt: skip
-            for r in range(nr):
-                zs[0, r] = x[r]
-                zs[1, r] = y[r]
-                zs[2, r] = th[r]
-                zs[3, r] = sa[r]
-                zs[4, r] = sb[r]
-            for st in range(4):
-                di = 0 if st == 0 else (1 if st < 3 else 2)
-                for r in range(nr):
-                    kx, ky, kt = unicycle_field(zs[2, r], v[r], om[r], d1[di, r], d2[di, r])
-                    ks_[st, 0, r] = kx
-                    ks_[st, 1, r] = ky
-                    ks_[st, 2, r] = kt
-                # ds_i/dt = lambda_i f(s_i) (Fleet.reference_rhs), in place. The first stage
-                # is at the sample's states: their phases, speeds (19) and turn rates (21)
-                # are the sample's, the same numbers (the consensus is evaluated again, as
-                # the numpy engine does: a robot nobody hears has its phase rewound).
-                at_sample = jsub == 0 and st == 0
-                for kk in range(nr):
-                    r = order[kk]
-                    if at_sample:
-                        ph = rs[REF_PHASE, r]
-                    else:
-                        ph = polar_phase(zs[3, r], zs[4, r], cx, cy, sgn)
-                    cs[THETA, kk] = turn_nearest(ph, psi[kk]) + delta[kk]
-                consensus_slots(cs, ci, nr, all_to_all, gain)
-                for r in range(nr):
-                    rx = zs[3, r] - cx
-                    ry = zs[4, r] - cy
-                    fx, fy = vdp_field(rx, ry, mu, eps, rho, sgn)
-                    if at_sample:
-                        vr_st = rs[REF_SPEED, r]
-                        wr_st = rs[REF_TURN, r]
-                    else:
-                        vr_st = hypot(fx, fy)
-                        wr_st = vdp_turn_rate(rx, ry, mu, eps, rho, sgn)
-                    lam_st = time_scale(cs[U, r], mu, cmax, vr_st, wr_st, vmax, wmax)
-                    if stage[r] == HOLD:
-                        lam_st = 0.0
-                    ks_[st, 3, r] = lam_st * fx
-                    ks_[st, 4, r] = lam_st * fy
-                if st < 3:
-                    for c in range(5):
-                        for r in range(nr):
-                            z0 = x[r] if c == 0 else (y[r] if c == 1 else (
-                                th[r] if c == 2 else (sa[r] if c == 3 else sb[r])))  # fmt: skip
-                            if st < 2:
-                                zs[c, r] = rk4_half(z0, ks_[st, c, r], h)
-                            else:
-                                zs[c, r] = rk4_full(z0, ks_[st, c, r], h)
-            for r in range(nr):
-                x[r] = rk4_combine(x[r], ks_[0, 0, r], ks_[1, 0, r], ks_[2, 0, r], ks_[3, 0, r], h)
-                y[r] = rk4_combine(y[r], ks_[0, 1, r], ks_[1, 1, r], ks_[2, 1, r], ks_[3, 1, r], h)
-                th[r] = rk4_combine(th[r], ks_[0, 2, r], ks_[1, 2, r], ks_[2, 2, r],
-                                    ks_[3, 2, r], h)  # fmt: skip
-                sa[r] = rk4_combine(sa[r], ks_[0, 3, r], ks_[1, 3, r], ks_[2, 3, r],
-                                    ks_[3, 3, r], h)  # fmt: skip
-                sb[r] = rk4_combine(sb[r], ks_[0, 4, r], ks_[1, 4, r], ks_[2, 4, r],
-                                    ks_[3, 4, r], h)  # fmt: skip
+                zs[c, r] = rk4_full(z[c, r], ks[st, c, r], h)
+
+
+def rk4_step(p, ep, tau, h, first, w):
+    """One RK4 step of ``h`` s from ``tau`` of the robots and the coupled references, the
+    inputs held (``first``: the step that starts at the sample)."""
+    z, zs, ks = w.z, w.zs, w.ks
+    nr = z.shape[1]
+    if p.dist_kind != 0.0:
+        t_mid, t_end = rk4_stage_times(tau, h)
         for r in range(nr):
-            th[r] = wrap(th[r])
-    diverged = status != STATUS_OK_CODE
-    m_out[0] = NAN if diverged else final_gap
+            w.d1[0, r], w.d2[0, r] = robot_disturbance(p, ep, r, tau)
+            w.d1[1, r], w.d2[1, r] = robot_disturbance(p, ep, r, t_mid)
+            w.d1[2, r], w.d2[2, r] = robot_disturbance(p, ep, r, t_end)
+    for c in range(5):
+        for r in range(nr):
+            zs[c, r] = z[c, r]
+    for st in range(4):
+        stage_rates(p, ep, st, first and st == 0, w)
+        if st < 3:
+            stage_states(z, zs, ks, st, h)
+    for c in range(5):
+        for r in range(nr):
+            z[c, r] = rk4_combine(z[c, r], ks[0, c, r], ks[1, c, r], ks[2, c, r], ks[3, c, r], h)
+
+
+def finish_metrics(ms, diverged, single, dt, m_out):
+    """The metrics row ``m_out`` (:data:`KERNEL_METRICS`) from the streamed state ``ms``."""
+    gap_err = ms[M_GAP]
+    m_out[0] = NAN if diverged else ms[M_FINAL_GAP]
     if diverged or gap_err != gap_err or not gap_err <= SPACING_TOLERANCE_DEG:
         m_out[1] = NAN
     else:
-        m_out[1] = 0.0 if last_bad < 0 else (last_bad + 1) * dt
-    m_out[2] = NAN if diverged else final_ref
-    m_out[3] = NAN if diverged else (min_dist if nr > 1 else INF)
-    m_out[4] = n_coll
-    m_out[5] = n_filtered / n_robot_samples
-    m_out[6] = n_infeasible
-    m_out[7] = lam_min if lam_min < INF else NAN
-    m_out[8] = lam_max if lam_max > -INF else NAN
-    m_out[9] = pk_slow if pk_slow > -INF else 0.0
-    m_out[10] = pk_decel if pk_decel > -INF else 0.0
-    m_out[11] = pk_cut if pk_cut > -INF else 0.0
-    for r in range(nr):
-        f_out[r, 0] = x[r]
-        f_out[r, 1] = y[r]
-        f_out[r, 2] = th[r]
-        f_out[r, 3] = sa[r]
-        f_out[r, 4] = sb[r]
+        m_out[1] = 0.0 if ms[M_LAST_BAD] < 0.0 else (ms[M_LAST_BAD] + 1.0) * dt
+    m_out[2] = NAN if diverged else ms[M_FINAL_REF]
+    m_out[3] = NAN if diverged else (INF if single else ms[M_MIN_DIST])
+    m_out[4] = ms[M_COLL]
+    m_out[5] = ms[M_FILTERED] / ms[M_SAMPLES]
+    m_out[6] = ms[M_INFEASIBLE]
+    m_out[7] = ms[M_LAM_MIN] if ms[M_LAM_MIN] < INF else NAN
+    m_out[8] = ms[M_LAM_MAX] if ms[M_LAM_MAX] > -INF else NAN
+    m_out[9] = ms[M_SLOW] if ms[M_SLOW] > -INF else 0.0
+    m_out[10] = ms[M_DECEL] if ms[M_DECEL] > -INF else 0.0
+    m_out[11] = ms[M_CUT] if ms[M_CUT] > -INF else 0.0
+
+
+def run_episode(p, ep, timing, m_out, f_out, rec):
+    """Simulate one episode (:class:`EpisodeArrays` ``ep``, parameter record ``p``, the
+    :class:`Timing`); write its metrics row ``m_out`` (:data:`KERNEL_METRICS`) and final
+    states ``f_out`` ``(N, 5)``; return its status code. ``rec`` ``(n + 1, N, N_RECORD)``
+    receives :data:`RECORD_SIGNALS` when it has rows (else nothing).
+
+    Each sample: the slot phases and joins (:func:`ringnav.fleet.model.join_step`; ``ep``
+    has the fields of :class:`ringnav.fleet.model.Slots`),
+    admission (:func:`ringnav.fleet.model.admit`), the inputs (:func:`sample_inputs`,
+    :func:`safe_inputs`), the metrics (:func:`stream_sample`), then ``sub`` RK4 steps
+    (:func:`rk4_step`) with the inputs held.
+    """
+    n, dt, sub = timing.n, timing.dt, timing.sub
+    nr = ep.q0.shape[0]
+    h = dt / sub
+    w, admitting = start_episode(p, ep)
+    z = w.z
+    status = STATUS_OK_CODE
+    for k in range(n + 1):
+        t = k * dt
+        join_step(t, z[Z_SA], z[Z_SB], ep, w.psi, w.joined, w.heard, w.cs[W], w.rs[REF_PHASE], p)
+        # Admission (Fleet.admit): who holds off the ring, who is released into its slot.
+        if admitting:
+            admitting = admit(z[Z_SA], z[Z_SB], w.psi, ep.delta, ep.order, w.heard, w.stage,
+                              w.lead, p, nr)  # fmt: skip
+        sample_inputs(p, ep, k, dt, w, rec)
+        safe_inputs(p, w)
+        stream_sample(p, ep, k, dt, w)
+        if rec.shape[0] > 0:
+            record_sample(p, ep, k, t, w, rec)
+        if not alive(w, timing.radius):
+            status = STATUS_DIVERGED_CODE
+            break
+        if k == n:
+            w.ms[M_FINAL_GAP] = w.ms[M_GAP]
+            w.ms[M_FINAL_REF] = ring_gap_error(p, z[Z_SA], z[Z_SB], ep.order, ep.target) * DEG
+            break
+        for jsub in range(sub):
+            rk4_step(p, ep, t + jsub * h, h, jsub == 0, w)
+        for r in range(nr):
+            z[Z_TH, r] = wrap(z[Z_TH, r])
+    finish_metrics(w.ms, status != STATUS_OK_CODE, nr == 1, dt, m_out)
+    for c in range(5):
+        for r in range(nr):
+            f_out[r, c] = z[c, r]
     return status
 
 
-def run_episodes(
-    P,
-    Q0,
-    S0,
-    ORDER,
-    PSI0,
-    DELTA,
-    TARGET,
-    DPAR,
-    table,
-    TSTART,
-    TLEN,
-    n,
-    dt,
-    sub,
-    radius,
-    M,
-    F,
-    STATUS,
-):
-    """Every episode (``prange`` is ``numba.prange`` when compiled); no record."""
+def run_episodes(P, EP, timing, M, F, STATUS):
+    """Every episode of the stacked :class:`EpisodeArrays` ``EP`` (``prange`` is
+    ``numba.prange`` when compiled); no record."""
     none = np.zeros((0, 0, N_RECORD))
     for e in prange(P.shape[0]):
-        STATUS[e] = episode(
-            P[e], Q0[e], S0[e], ORDER[e], PSI0[e], DELTA[e], TARGET[e], DPAR[e], table,
-            TSTART[e], TLEN[e], n, dt, sub, radius, M[e], F[e], none,
+        ep = EpisodeArrays(
+            EP.q0[e], EP.s0[e], EP.order[e], EP.psi0[e], EP.delta[e], EP.target[e],
+            EP.dpar[e], EP.table, EP.tstart[e], EP.tlen[e],
         )  # fmt: skip
+        STATUS[e] = episode(P[e], ep, timing, M[e], F[e], none)
 
 
-def run_episodes_serial(
-    P, Q0, S0, ORDER, PSI0, DELTA, TARGET, DPAR, table, TSTART, TLEN, n, dt, sub, radius, M, F,
-    STATUS,
-):  # fmt: skip
+def run_episodes_serial(P, EP, timing, M, F, STATUS):
     """Every episode in turn on the calling thread (its own function, so that numba's
     cache never hands the parallel kernel to a caller that asked for one thread)."""
     none = np.zeros((0, 0, N_RECORD))
     for e in range(P.shape[0]):
-        STATUS[e] = episode(
-            P[e], Q0[e], S0[e], ORDER[e], PSI0[e], DELTA[e], TARGET[e], DPAR[e], table,
-            TSTART[e], TLEN[e], n, dt, sub, radius, M[e], F[e], none,
+        ep = EpisodeArrays(
+            EP.q0[e], EP.s0[e], EP.order[e], EP.psi0[e], EP.delta[e], EP.target[e],
+            EP.dpar[e], EP.table, EP.tstart[e], EP.tlen[e],
         )  # fmt: skip
+        STATUS[e] = episode(P[e], ep, timing, M[e], F[e], none)
 
 
 prange = range

@@ -134,6 +134,58 @@ def arrival_lead(x: Any, y: Any, p: Any) -> Any:
     return psi - psi0 - mu * t_arrive
 
 
+def hold_arrivals(sa: Any, sb: Any, stage: Any, lead: Any, p: Any, nr: int) -> bool:
+    """An approaching reference within ``hold_gap`` of the ring holds there, and its
+    :func:`arrival_lead` is computed once; whether anyone holds."""
+    waiting = False
+    for r in range(nr):
+        if stage[r] == APPROACH and abs(hypot(sa[r] - p.cx, sb[r] - p.cy) - p.rho) <= p.hold_gap:
+            stage[r] = HOLD
+            lead[r] = arrival_lead(sa[r], sb[r], p)
+        if stage[r] == HOLD:
+            waiting = True
+    return waiting
+
+
+def release_into_slots(psi: Any, delta: Any, order: Any, heard: Any, stage: Any, lead: Any,
+                       p: Any, nr: int) -> None:  # fmt: skip
+    """Release each held robot whose predicted arrival error ``wrap(e + lead)`` is in
+    ``[-join_phase, 0]``, ``e`` its slot's phase error against the circular mean of the
+    heard robots' shifted phases; while nobody is heard, one robot at a time."""
+    any_heard = False
+    sum_c = 0.0
+    sum_s = 0.0
+    for kk in range(nr):
+        w = heard[order[kk]]
+        if w > 0.0:
+            any_heard = True
+        s_k, c_k = sincos(psi[kk] + delta[kk])
+        sum_c += w * c_k
+        sum_s += w * s_k
+    if not any_heard:
+        release_one(heard, stage, nr)
+        return
+    anchor = atan2(sum_s, sum_c)
+    for kk in range(nr):
+        r = order[kk]
+        if stage[r] == HOLD:
+            arrival = wrap(wrap(psi[kk] + delta[kk] - anchor) + lead[r])
+            if arrival <= 0.0 and arrival >= -p.join_phase:
+                stage[r] = ADMITTED
+
+
+def release_one(heard: Any, stage: Any, nr: int) -> None:
+    """While nobody is heard: release the first held robot, unless the one released before
+    is not heard yet."""
+    for r in range(nr):
+        if stage[r] == ADMITTED and heard[r] <= 0.0:
+            return
+    for r in range(nr):
+        if stage[r] == HOLD:
+            stage[r] = ADMITTED
+            return
+
+
 def admit(
     sa: Any, sb: Any, psi: Any, delta: Any, order: Any, heard: Any, stage: Any, lead: Any,
     p: Any, nr: int,
@@ -143,47 +195,12 @@ def admit(
     admitted.
 
     An approaching reference within ``hold_gap`` of the ring holds there and its
-    :func:`entry_lead` is computed once. A held robot is released when its predicted
-    arrival error ``wrap(e + lead)`` is in ``[-join_phase, 0]``, ``e`` its slot's phase
-    error against the circular mean of the heard robots' shifted phases; while nobody is
-    heard, one robot at a time is released."""
-    cx, cy, rho = p.cx, p.cy, p.rho
-    waiting = False
-    for r in range(nr):
-        if stage[r] == APPROACH and abs(hypot(sa[r] - cx, sb[r] - cy) - rho) <= p.hold_gap:
-            stage[r] = HOLD
-            lead[r] = arrival_lead(sa[r], sb[r], p)
-        if stage[r] == HOLD:
-            waiting = True
-    if waiting:
-        any_heard = False
-        sum_c = 0.0
-        sum_s = 0.0
-        for kk in range(nr):
-            w = heard[order[kk]]
-            if w > 0.0:
-                any_heard = True
-            s_k, c_k = sincos(psi[kk] + delta[kk])
-            sum_c += w * c_k
-            sum_s += w * s_k
-        if any_heard:
-            anchor = atan2(sum_s, sum_c)
-            for kk in range(nr):
-                r = order[kk]
-                if stage[r] == HOLD:
-                    arrival = wrap(wrap(psi[kk] + delta[kk] - anchor) + lead[r])
-                    if arrival <= 0.0 and arrival >= -p.join_phase:
-                        stage[r] = ADMITTED
-        else:
-            silent = False  # an admitted robot not heard yet: the one released before
-            for r in range(nr):
-                if stage[r] == ADMITTED and heard[r] <= 0.0:
-                    silent = True
-            if not silent:
-                for r in range(nr):
-                    if stage[r] == HOLD:
-                        stage[r] = ADMITTED
-                        break
+    :func:`entry_lead` is computed once (:func:`hold_arrivals`). A held robot is released
+    when its predicted arrival error ``wrap(e + lead)`` is in ``[-join_phase, 0]``, ``e``
+    its slot's phase error against the circular mean of the heard robots' shifted phases;
+    while nobody is heard, one robot at a time is released (:func:`release_into_slots`)."""
+    if hold_arrivals(sa, sb, stage, lead, p, nr):
+        release_into_slots(psi, delta, order, heard, stage, lead, p, nr)
     pending = False
     for r in range(nr):
         if stage[r] != ADMITTED:
@@ -191,30 +208,27 @@ def admit(
     return pending
 
 
-def join_step(
-    t: Any, sa: Any, sb: Any, order: Any, psi: Any, delta: Any, joined: Any, heard: Any,
-    w: Any, ref_phase: Any, p: Any, nr: int,
-) -> None:  # fmt: skip
-    """One sample's slot phases and joins at ``t``, in place, for oscillator states
-    ``(sa, sb)`` (robot order).
+class Slots(NamedTuple):
+    """The slots of a fleet (:meth:`Fleet.slots`): ``order[k]`` the robot in slot ``k``,
+    ``delta`` each slot's phase offset, rad (the fleet kernel passes its episode's arrays,
+    which have fields of the same names)."""
 
-    ``heard`` (robot order) and ``w`` (slot order) get the join weights; ``psi`` (slot
-    order) the continuous slot phases, each the turn of the ring phase nearest its
-    previous value, and a robot nobody hears yet put on the turn nearest its target
-    (relative to the most heard robot, or to slot 0 when none is heard: it has no lap
-    count of its own); ``ref_phase`` (robot order) the references' ring phases. A robot
-    not joined yet (``joined`` NaN) joins now when its reference is within
-    ``join_band rho`` of the ring and, once anyone is heard, within ``join_phase`` rad of
-    its slot relative to the most heard robot (the first robot on the ring joins on the
-    band alone)."""
-    cx, cy, rho, sgn = p.cx, p.cy, p.rho, p.sign
-    for r in range(nr):
-        heard[r] = join_weight(t, joined[r], p.join_time)
+    order: Any
+    delta: Any
+
+
+def slot_phases(sa: Any, sb: Any, slots: Any, psi: Any, heard: Any, w: Any, ref_phase: Any,
+                p: Any) -> tuple[int, bool]:  # fmt: skip
+    """The references' ring phases ``ref_phase`` (robot order), the weights ``w`` (slot
+    order) and the continuous slot phases ``psi`` (see :func:`join_step`); the most heard
+    slot (0 when nobody is heard) and whether anyone is heard."""
+    order, delta = slots.order, slots.delta
+    nr = order.shape[0]
     any_heard = False
     best = 0
     for kk in range(nr):
         r = order[kk]
-        ref_phase[r] = polar_phase(sa[r], sb[r], cx, cy, sgn)
+        ref_phase[r] = polar_phase(sa[r], sb[r], p.cx, p.cy, p.sign)
         psi[kk] = turn_nearest(ref_phase[r], psi[kk])
         w[kk] = heard[r]
         if w[kk] > w[best]:
@@ -232,6 +246,31 @@ def join_step(
             if w[kk] <= 0.0:
                 th_k = turn_nearest(th_k, anchor)
             psi[kk] = th_k - delta[kk]
+    return best, any_heard
+
+
+def join_step(
+    t: Any, sa: Any, sb: Any, slots: Any, psi: Any, joined: Any, heard: Any, w: Any,
+    ref_phase: Any, p: Any,
+) -> None:  # fmt: skip
+    """One sample's slot phases and joins at ``t``, in place, for oscillator states
+    ``(sa, sb)`` (robot order) and the :class:`Slots` ``slots``.
+
+    ``heard`` (robot order) and ``w`` (slot order) get the join weights; ``psi`` (slot
+    order) the continuous slot phases, each the turn of the ring phase nearest its
+    previous value, and a robot nobody hears yet put on the turn nearest its target
+    (relative to the most heard robot, or to slot 0 when none is heard: it has no lap
+    count of its own); ``ref_phase`` (robot order) the references' ring phases. A robot
+    not joined yet (``joined`` NaN) joins now when its reference is within
+    ``join_band rho`` of the ring and, once anyone is heard, within ``join_phase`` rad of
+    its slot relative to the most heard robot (the first robot on the ring joins on the
+    band alone)."""
+    order, delta = slots.order, slots.delta
+    nr = order.shape[0]
+    cx, cy, rho = p.cx, p.cy, p.rho
+    for r in range(nr):
+        heard[r] = join_weight(t, joined[r], p.join_time)
+    best, any_heard = slot_phases(sa, sb, slots, psi, heard, w, ref_phase, p)
     ref_theta = psi[best] + delta[best]
     joins = False
     band = p.join_band * rho

@@ -110,17 +110,12 @@ class SafetyFilter:
         :func:`filter_inputs`, the compiled fleet kernel's filter, run as it is.
         """
         n = q.shape[0]
-        x, y, th = (np.ascontiguousarray(q[:, k], dtype=np.float64) for k in range(3))
-        vn = np.ascontiguousarray(u_nom[:, 0], dtype=np.float64)
-        wn = np.ascontiguousarray(u_nom[:, 1], dtype=np.float64)
-        v, om = np.empty(n), np.empty(n)
-        changed, infeasible = np.zeros(n, dtype=bool), np.zeros(n, dtype=bool)
+        pose = np.ascontiguousarray(q[:, :3].T, dtype=np.float64)
+        nominal = np.ascontiguousarray(u_nom.T, dtype=np.float64)
+        out, flags = np.empty((2, n)), np.zeros((2, n), dtype=bool)
         fs, fr = np.empty((4, n)), np.zeros((N_FILTER_ROWS, n + 4))
-        filter_inputs(
-            x, y, th, vn, wn, self.lookahead, self.rate, self.safe_distance, self.v_limit,
-            self.omega_limit, v, om, changed, infeasible, fs, fr,
-        )  # fmt: skip
-        return np.stack((v, om), axis=-1), changed, infeasible
+        filter_inputs(pose, nominal, self, out, flags, fs, fr)
+        return np.ascontiguousarray(out.T), flags[0], flags[1]
 
 
 def project_polygon(
@@ -300,100 +295,125 @@ def project_rows(z0x: Any, z0y: Any, fr: Any, m: int) -> tuple[Any, Any, bool]:
     return sx, sy, False
 
 
-def filter_inputs(
-    x: Any, y: Any, th: Any, vn: Any, wn: Any, look: Any, rate: Any, dsafe: Any, vlim: Any,
-    wlim: Any, v: Any, om: Any, changed: Any, infeasible: Any, fs: Any, fr: Any,
-) -> None:  # fmt: skip
-    """The CBF filter of robots at ``(x, y, th)`` (arrays ``(N,)``): ``v``, ``om`` and the flags
-    ``changed``, ``infeasible`` of every robot from the nominal ``vn``, ``wn``; ``look`` is
-    ``l``, ``rate`` ``gamma``, ``dsafe`` ``D`` and ``vlim``, ``wlim`` the input box (0: none).
-    ``fs`` ``(4, N)`` (projection points, sin and cos of the headings) and ``fr``
-    ``(N_FILTER_ROWS, N + 4)`` (the rows of :func:`project_rows`) are scratch.
+def projection_points(pose: Any, look: Any, fs: Any) -> None:
+    """The projection points and the headings' sine and cosine of the poses ``pose``
+    (rows ``x, y, theta``) into ``fs`` (rows ``PX, PY, SIN, COS``)."""
+    for i in range(fs.shape[1]):
+        s, c = sincos(pose[2, i])
+        fs[PX, i] = pose[0, i] + look * c
+        fs[PY, i] = pose[1, i] + look * s
+        fs[SIN, i] = s
+        fs[COS, i] = c
 
-    A robot whose nominal input keeps every barrier condition and the box keeps it, as
-    the numpy filter decides; a pair is ruled out of that test without its row when
-    ``|z_nom|`` (with a relative slack of 1e-9, far above the rounding of the row's
-    dot product) is below a lower bound of its ``b``. Only the robots the filter changes
-    build their rows."""
-    nr = x.shape[0]
+
+def keeps_barriers(i: int, z0x: Any, z0y: Any, f: Any, fs: Any, reach2: Any) -> bool:
+    """Whether robot ``i``'s input ``z = (z0x, z0y)`` keeps every barrier condition, as the
+    numpy filter decides; a pair is ruled out of the test without its row when ``|z|``
+    (with a relative slack of 1e-9, far above the rounding of the row's dot product) is
+    below a lower bound of its ``b``, or when it is farther than ``sqrt(reach2)``."""
+    rate, dsafe = f.rate, f.safe_distance
+    s, c = fs[SIN, i], fs[COS, i]
+    # |a . z0| <= |z0| (1 + 1e-12) for a row a of unit norm (to rounding); b grows with
+    # the distance, whose hypot is at least sqrt(dx^2 + dy^2) (1 - 1e-12).
+    z_hi = math.sqrt(z0x * z0x + z0y * z0y) * (1.0 + 1e-9) + 1e-300
+    for j in range(fs.shape[1]):
+        if j == i:
+            continue
+        dx = fs[PX, i] - fs[PX, j]
+        dy = fs[PY, i] - fs[PY, j]
+        dd2 = dx * dx + dy * dy
+        if dd2 > reach2:
+            continue
+        if z_hi < 0.5 * rate * (math.sqrt(dd2) * (1.0 - 1e-12) - dsafe):
+            continue
+        a_v, a_w, bb = barrier_row(dx, dy, s, c, rate, dsafe)
+        if a_v * z0x + a_w * z0y - bb > 0.0:
+            return False
+    return True
+
+
+def barrier_rows(i: int, f: Any, fs: Any, fr: Any, reach2: Any, zmax: Any) -> int:
+    """Robot ``i``'s rows of :func:`project_rows` into ``fr``: the barrier rows of the pairs
+    an input in the box (``|z| <= zmax``) can bring into play, then the input box; their
+    number."""
+    rate, dsafe = f.rate, f.safe_distance
+    s, c = fs[SIN, i], fs[COS, i]
+    m = 0
+    for j in range(fs.shape[1]):
+        if j == i:
+            continue
+        dx = fs[PX, i] - fs[PX, j]
+        dy = fs[PY, i] - fs[PY, j]
+        if dx * dx + dy * dy > reach2:
+            continue
+        a_v, a_w, bb = barrier_row(dx, dy, s, c, rate, dsafe)
+        # |a| is 1 to within 1e-13: a row far from the edge of "needed" is decided
+        # without its hypot.
+        if zmax < INF and a_v == a_v and a_w == a_w and bb <= zmax * (1.0 - 1e-9):
+            needed = True
+        elif zmax < INF and a_v == a_v and a_w == a_w and bb > zmax * (1.0 + 1e-9):
+            needed = False
+        else:
+            needed = hypot(a_v, a_w) * zmax > bb
+        if needed:
+            fr[A_V, m] = a_v
+            fr[A_W, m] = a_w
+            fr[B, m] = bb
+            fr[HARD, m] = 0.0
+            m += 1
+    return box_rows(f, fr, m)
+
+
+def box_rows(f: Any, fr: Any, m: int) -> int:
+    """The input box's rows into ``fr`` from row ``m`` on; the number of rows then."""
+    vlim, zw = f.v_limit, f.lookahead * f.omega_limit
+    if vlim > 0.0:
+        fr[A_V, m], fr[A_W, m], fr[B, m], fr[HARD, m] = 1.0, 0.0, vlim, 1.0
+        fr[A_V, m + 1], fr[A_W, m + 1], fr[B, m + 1], fr[HARD, m + 1] = -1.0, 0.0, vlim, 1.0
+        m += 2
+    if f.omega_limit > 0.0:
+        fr[A_V, m], fr[A_W, m], fr[B, m], fr[HARD, m] = 0.0, 1.0, zw, 1.0
+        fr[A_V, m + 1], fr[A_W, m + 1], fr[B, m + 1], fr[HARD, m + 1] = 0.0, -1.0, zw, 1.0
+        m += 2
+    return m
+
+
+def filter_inputs(pose: Any, nominal: Any, f: Any, out: Any, flags: Any, fs: Any, fr: Any) -> None:
+    """The CBF filter of robots at ``pose`` (rows ``x, y, theta`` of ``(>= 3, N)``; more rows
+    are not read): the inputs ``out`` ``(2, N)`` (rows ``v, omega``) and the flags ``flags``
+    ``(2, N)`` (rows ``changed``, ``infeasible``) of every robot from the nominal inputs
+    ``nominal`` ``(2, N)``. ``f`` has the filter's numbers by name, as :class:`SafetyFilter`
+    (``lookahead`` ``l``, ``rate`` ``gamma``, ``safe_distance`` ``D``, ``v_limit``,
+    ``omega_limit``: the input box, 0 for none); the fleet kernel passes its parameter
+    record. ``fs`` ``(4, N)`` (:func:`projection_points`) and ``fr`` ``(N_FILTER_ROWS, N + 4)``
+    (the rows of :func:`project_rows`) are scratch.
+
+    A robot whose nominal input keeps every barrier condition and the box keeps it
+    (:func:`keeps_barriers`). Only the robots the filter changes build their rows
+    (:func:`barrier_rows`)."""
+    look, vlim, wlim = f.lookahead, f.v_limit, f.omega_limit
     zw = look * wlim
     zmax = hypot(vlim, zw) if (vlim > 0.0 and wlim > 0.0) else INF
     # Pairs farther apart than this cannot constrain an input in the box (numpy: "needed").
-    reach = dsafe + 2.0 * zmax * (1.0 + 1e-9) / rate + 1e-12
+    reach = f.safe_distance + 2.0 * zmax * (1.0 + 1e-9) / f.rate + 1e-12
     reach2 = reach * reach
-    for i in range(nr):
-        s, c = sincos(th[i])
-        fs[PX, i] = x[i] + look * c
-        fs[PY, i] = y[i] + look * s
-        fs[SIN, i] = s
-        fs[COS, i] = c
-    for i in range(nr):
-        z0x = vn[i]
-        z0y = look * wn[i]
+    projection_points(pose, look, fs)
+    for i in range(fs.shape[1]):
+        z0x = nominal[0, i]
+        z0y = look * nominal[1, i]
         in_box = True
         if vlim > 0.0:
             in_box = in_box and z0x <= vlim and -z0x <= vlim
         if wlim > 0.0:
             in_box = in_box and z0y <= zw and -z0y <= zw
-        s, c = fs[SIN, i], fs[COS, i]
-        ok = in_box
-        # |a . z0| <= |z0| (1 + 1e-12) for a row a of unit norm (to rounding); b grows with
-        # the distance, whose hypot is at least sqrt(dx^2 + dy^2) (1 - 1e-12).
-        z_hi = math.sqrt(z0x * z0x + z0y * z0y) * (1.0 + 1e-9) + 1e-300
-        if ok:
-            for j in range(nr):
-                if j == i:
-                    continue
-                dx = fs[PX, i] - fs[PX, j]
-                dy = fs[PY, i] - fs[PY, j]
-                dd2 = dx * dx + dy * dy
-                if dd2 > reach2:
-                    continue
-                if z_hi < 0.5 * rate * (math.sqrt(dd2) * (1.0 - 1e-12) - dsafe):
-                    continue
-                a_v, a_w, bb = barrier_row(dx, dy, s, c, rate, dsafe)
-                if a_v * z0x + a_w * z0y - bb > 0.0:
-                    ok = False
-                    break
-        infeasible[i] = False
-        if ok:
-            v[i] = vn[i]
-            om[i] = wn[i]
-            changed[i] = False
+        flags[1, i] = False
+        if in_box and keeps_barriers(i, z0x, z0y, f, fs, reach2):
+            out[0, i] = nominal[0, i]
+            out[1, i] = nominal[1, i]
+            flags[0, i] = False
             continue
-        changed[i] = True
-        m = 0
-        for j in range(nr):
-            if j == i:
-                continue
-            dx = fs[PX, i] - fs[PX, j]
-            dy = fs[PY, i] - fs[PY, j]
-            if dx * dx + dy * dy > reach2:
-                continue
-            a_v, a_w, bb = barrier_row(dx, dy, s, c, rate, dsafe)
-            # |a| is 1 to within 1e-13: a row far from the edge of "needed" is decided
-            # without its hypot.
-            if zmax < INF and a_v == a_v and a_w == a_w and bb <= zmax * (1.0 - 1e-9):
-                needed = True
-            elif zmax < INF and a_v == a_v and a_w == a_w and bb > zmax * (1.0 + 1e-9):
-                needed = False
-            else:
-                needed = hypot(a_v, a_w) * zmax > bb
-            if needed:
-                fr[A_V, m] = a_v
-                fr[A_W, m] = a_w
-                fr[B, m] = bb
-                fr[HARD, m] = 0.0
-                m += 1
-        if vlim > 0.0:
-            fr[A_V, m], fr[A_W, m], fr[B, m], fr[HARD, m] = 1.0, 0.0, vlim, 1.0
-            fr[A_V, m + 1], fr[A_W, m + 1], fr[B, m + 1], fr[HARD, m + 1] = -1.0, 0.0, vlim, 1.0
-            m += 2
-        if wlim > 0.0:
-            fr[A_V, m], fr[A_W, m], fr[B, m], fr[HARD, m] = 0.0, 1.0, zw, 1.0
-            fr[A_V, m + 1], fr[A_W, m + 1], fr[B, m + 1], fr[HARD, m + 1] = 0.0, -1.0, zw, 1.0
-            m += 2
-        zx, zy, feasible = project_rows(z0x, z0y, fr, m)
-        v[i] = zx
-        om[i] = zy / look
-        infeasible[i] = not feasible
+        flags[0, i] = True
+        zx, zy, feasible = project_rows(z0x, z0y, fr, barrier_rows(i, f, fs, fr, reach2, zmax))
+        out[0, i] = zx
+        out[1, i] = zy / look
+        flags[1, i] = not feasible

@@ -21,8 +21,8 @@ from ringnav.controllers.errors import E1, E2, E3
 from ringnav.core.angles import nearest_turn, wrap
 from ringnav.core.errors import ConfigError
 from ringnav.core.progress import Progress
-from ringnav.fleet.coordinate import coordinate
-from ringnav.fleet.model import Fleet
+from ringnav.fleet.coordinate import Joins, coordinate
+from ringnav.fleet.model import Fleet, Slots
 from ringnav.plants.unicycle import THETA, X, Y, unicycle_rhs
 from ringnav.references.base import FloatArray
 from ringnav.sim.loop import SimConfig
@@ -139,14 +139,13 @@ def _run(
     # A reference that starts on the ring is heard from the start; the others join later.
     joined_at = np.where(fleet.on_ring(s), -np.inf, np.nan)
     stage, lead = fleet.admission_start(s)
+    joins, slots = Joins(psi, joined_at, stage, lead), Slots(order, delta)
 
     for k in range(n + 1):
         t = k * dt
-        c = coordinate(
-            fleet, t, q, s, psi=psi, joined_at=joined_at, stage=stage, lead=lead, order=order,
-            delta=delta, cstate=cstate, dt=dt,
-        )  # fmt: skip
-        psi, joined_at, stage, lead, cstate = c.psi, c.joined_at, c.stage, c.lead, c.cstate
+        c = coordinate(fleet, t, q, s, joins=joins, slots=slots, cstate=cstate, dt=dt)
+        joins, cstate = c.joins, c.cstate
+        psi = joins.psi
         sig, e, lam, u_nom, u, heard, held = c.sig, c.e, c.lam, c.u_nom, c.u, c.heard, c.held
         changed, infeasible = c.changed, c.infeasible
         d = fleet.disturbance(t, n_rob)

@@ -42,8 +42,8 @@ import numpy as np
 from ringnav.controllers.errors import E1, E2, E3, body_frame_errors
 from ringnav.core.angles import nearest_turn, wrap
 from ringnav.estimation.odometry import OdometryParams, apply_batch, init_estimate
-from ringnav.fleet.coordinate import coordinate
-from ringnav.fleet.model import Fleet
+from ringnav.fleet.coordinate import Coordinated, Joins, coordinate
+from ringnav.fleet.model import Fleet, Slots
 from ringnav.fleet.simulate import FLEET_SIGNALS, FleetTrajectory
 from ringnav.plants.simulated import SimulatedRobot, step_together
 from ringnav.references.base import FloatArray
@@ -118,6 +118,155 @@ def _reset_robot(state: Any, fresh: Any, i: int) -> Any:
     return fresh
 
 
+def _calibrate(
+    world: World,
+    robots: Sequence[SimulatedRobot],
+    q0: FloatArray,
+    encoders: EncoderParams,
+    config: RuntimeConfig,
+) -> tuple[list[Any], tuple[float, ...], float, list[OdometryParams], list[Any]]:
+    """Every robot at rest for ``config.calibration_time``: the calibration batches, the
+    gyro biases, the time after it, each robot's odometry parameters and first estimate
+    (at its known start pose ``q0[i]``)."""
+    for r in robots:
+        r.send(0.0, 0.0)
+    step_together(robots, robots[0].now() + config.calibration_time, world.step)
+    cal = [r.read() for r in robots]
+    biases = tuple(gyro_bias(b, config.calibration_time) for b in cal)
+    t0 = robots[0].now()
+    est_p, est = [], []
+    for i, b in enumerate(cal):
+        c0 = (b.encoders[-1].left, b.encoders[-1].right) if b.encoders else (0, 0)
+        est_p.append(OdometryParams(
+            geometry=robots[0].geometry, encoders=encoders, gyro_bias=biases[i],
+            max_gyro_gap=config.max_gyro_gap,
+        ))  # fmt: skip
+        x, y, theta = (float(v) for v in q0[i])
+        est.append(init_estimate(x, y, theta, t0, int(c0[0]), int(c0[1])))
+    world.take_touched()
+    return cal, biases, t0, est_p, est
+
+
+def _commands(
+    u_filtered: FloatArray,
+    age: FloatArray,
+    t: float,
+    prev_u: FloatArray,
+    config: RuntimeConfig,
+    stale_since: list[float | None],
+    events: list[list[Event]],
+    cstate: Any,
+    ctrl: Any,
+) -> tuple[FloatArray, np.ndarray, Any]:
+    """Each robot's command through its watchdog and limiter: zero while its estimate is
+    older than ``cmd_vel_timeout`` (``stale_since``, ``events``: its stop and resume, in
+    place), else the filtered input (the law's state of a robot that resumes is reset);
+    the commands, who is held by its watchdog, and the law's state."""
+    n_rob = u_filtered.shape[0]
+    u = np.empty((n_rob, 2))
+    held = np.zeros(n_rob, dtype=bool)
+    for i in range(n_rob):
+        if age[i] > config.cmd_vel_timeout:
+            target = (0.0, 0.0)
+            if stale_since[i] is None:
+                stale_since[i] = t
+                events[i].append(Event(t=t, kind="watchdog_stop"))
+                LOG.warning(
+                    "robot %d, t=%.3f s: estimate is %.3f s old (> cmd_vel_timeout %.3g s): "
+                    "commanding zero", i, t, age[i], config.cmd_vel_timeout,
+                )  # fmt: skip
+        else:
+            if stale_since[i] is not None:
+                events[i].append(Event(t=t, kind="watchdog_resume"))
+                LOG.warning("robot %d, t=%.3f s: fresh estimate again; control resumes", i, t)
+                stale_since[i] = None
+                cstate = _reset_robot(cstate, ctrl.init((n_rob,)), i)
+            target = (float(u_filtered[i, 0]), float(u_filtered[i, 1]))
+        held[i] = stale_since[i] is not None
+        u[i] = config.limits.limit(target[0], target[1], (prev_u[i, 0], prev_u[i, 1]), config.dt)
+    return u, held, cstate
+
+
+def _replica_run(
+    traj: FleetTrajectory,
+    world: World,
+    robot: SimulatedRobot,
+    events: list[list[Event]],
+    biases: tuple[float, ...],
+) -> FleetReplicaRun:
+    """The run's record with the world's contacts (their seconds from ``robot``'s plant step)."""
+    return FleetReplicaRun(
+        trajectory=traj,
+        events=tuple(tuple(ev) for ev in events),
+        gyro_bias=biases,
+        contacts=int(getattr(world, "contacts", 0)),
+        contact_time=float(getattr(world, "contact_steps", 0)) * robot.plant.params.timestep,
+        params=dict(traj.params),
+    )
+
+
+def _sense(
+    world: World,
+    robots: Sequence[SimulatedRobot],
+    until: float,
+    est: list[Any],
+    est_p: list[OdometryParams],
+) -> tuple[Any, list[Any], list[Any], FloatArray, FloatArray]:
+    """Step the world to ``until`` and read every robot: the bodies touched since the last
+    sample, the sensor batches, the updated estimates, their poses ``(N, 3)`` and ages, s."""
+    step_together(robots, until, world.step)
+    touched = world.take_touched()
+    batches = [r.read() for r in robots]
+    est = [apply_batch(e, b, p) for e, b, p in zip(est, batches, est_p, strict=True)]
+    now = robots[0].now()
+    q_hat = np.array([(e.x, e.y, e.theta) for e in est])
+    age = np.array([now - e.t_pose for e in est])
+    return touched, batches, est, q_hat, age
+
+
+def _drive(robots: Sequence[SimulatedRobot], u: FloatArray) -> tuple[list[Any], FloatArray]:
+    """Each robot's true state, then its command ``u[i]`` as wheel speeds (sent)."""
+    truth = [r.truth() for r in robots]
+    wheels = np.array([wheel_speeds(float(v), float(w), robots[0].geometry) for v, w in u])
+    for r, (wl, wr) in zip(robots, wheels, strict=True):
+        r.send(float(wl), float(wr))
+    return truth, wheels
+
+
+def _mean_gyro(batches: Sequence[Any], cal: Sequence[Any], first: bool) -> FloatArray:
+    """Each robot's mean gyro rate of the sample's batch (the first sample: the last of the
+    calibration's), rad/s; NaN without one."""
+    return np.array([
+        math.fsum(m.gyro_z for m in raw) / len(raw) if raw else math.nan
+        for raw in (b.imu or (cb.imu[-1:] if first else ()) for b, cb in
+                    zip(batches, cal, strict=True))
+    ])  # fmt: skip
+
+
+def _advance_references(
+    fleet: Fleet,
+    s: FloatArray,
+    t: float,
+    h: float,
+    sub: int,
+    slots: Slots,
+    c: Coordinated,
+    go: FloatArray,
+) -> FloatArray:
+    """The oscillator states ``s`` after ``sub`` RK4 steps of ``h`` s from ``t`` with the
+    sample's decision ``c`` held; ``go`` (N, 1) is 0 for a reference held by its robot's
+    watchdog. A runaway reference is stopped at the next sample."""
+
+    def rhs(tau: float, z: FloatArray) -> FloatArray:
+        dz = fleet.reference_rhs(z, slots.order, slots.delta, c.psi, c.heard, c.held)
+        return np.asarray(go * dz)
+
+    with np.errstate(all="ignore"):
+        for j in range(sub):
+            s = rk4_step(rhs, t + j * h, s, h)
+    return s
+
+
 def run_fleet_runtime(
     world: World,
     robots: Sequence[SimulatedRobot],
@@ -138,23 +287,7 @@ def run_fleet_runtime(
     q0 = np.asarray(q0, dtype=np.float64)
     s = np.asarray(s0, dtype=np.float64).copy()
     n_rob = len(robots)
-    geometry = robots[0].geometry
-    for r in robots:
-        r.send(0.0, 0.0)
-    step_together(robots, robots[0].now() + config.calibration_time, world.step)
-    cal = [r.read() for r in robots]
-    biases = tuple(gyro_bias(b, config.calibration_time) for b in cal)
-    t0 = robots[0].now()
-    est_p, est = [], []
-    for i, b in enumerate(cal):
-        c0 = (b.encoders[-1].left, b.encoders[-1].right) if b.encoders else (0, 0)
-        est_p.append(OdometryParams(
-            geometry=geometry, encoders=encoders, gyro_bias=biases[i],
-            max_gyro_gap=config.max_gyro_gap,
-        ))  # fmt: skip
-        x, y, theta = (float(v) for v in q0[i])
-        est.append(init_estimate(x, y, theta, t0, int(c0[0]), int(c0[1])))
-    world.take_touched()
+    cal, biases, t0, est_p, est = _calibrate(world, robots, q0, encoders, config)
 
     ctrl = fleet.controller
     n, dt = config.n_steps, config.dt
@@ -164,7 +297,7 @@ def run_fleet_runtime(
     out = {name: np.full((n_rob, n + 1), np.nan) for name in names}
     order, psi, delta = fleet.slots(s)
     joined_at = np.where(fleet.on_ring(s), -np.inf, np.nan)
-    stage, lead = fleet.admission_start(s)
+    joins, slots = Joins(psi, joined_at, *fleet.admission_start(s)), Slots(order, delta)
     cstate = ctrl.init((n_rob,))
     prev_u = np.zeros((n_rob, 2))
     stale_since: list[float | None] = [None] * n_rob
@@ -176,61 +309,26 @@ def run_fleet_runtime(
 
     for k in range(n + 1):
         t = k * dt
-        step_together(robots, t0 + t, world.step)
-        touched = world.take_touched()
-        batches = [r.read() for r in robots]
-        est = [apply_batch(e, b, p) for e, b, p in zip(est, batches, est_p, strict=True)]
-        now = robots[0].now()
-        q_hat = np.array([(e.x, e.y, e.theta) for e in est])
-        age = np.array([now - e.t_pose for e in est])
+        touched, batches, est, q_hat, age = _sense(world, robots, t0 + t, est, est_p)
         with np.errstate(all="ignore"):  # a runaway reference is caught below
-            c = coordinate(
-                fleet, t, q_hat, s, psi=psi, joined_at=joined_at, stage=stage, lead=lead,
-                order=order, delta=delta, cstate=cstate, dt=dt,
-            )  # fmt: skip
-        psi, joined_at, cstate, sig = c.psi, c.joined_at, c.cstate, c.sig
-        stage, lead = c.stage, c.lead
+            c = coordinate(fleet, t, q_hat, s, joins=joins, slots=slots, cstate=cstate, dt=dt)
+        joins, cstate, sig = c.joins, c.cstate, c.sig
         if not (np.all(np.isfinite(s)) and np.all(np.hypot(sig.x_r, sig.y_r) < 1e6)):
-            status = STATUS_DIVERGED
-            message = f"reference state non-finite or beyond 1e6 m at t = {t:g} s"
+            status, message = (
+                STATUS_DIVERGED,
+                (f"reference state non-finite or beyond 1e6 m at t = {t:g} s"),
+            )
             break
-        theta_r = sig.theta_r if theta_r_prev is None else nearest_turn(sig.theta_r, theta_r_prev)
-        theta_r_prev = theta_r
-        u = np.empty((n_rob, 2))
-        held = np.zeros(n_rob, dtype=bool)
-        for i in range(n_rob):
-            if age[i] > config.cmd_vel_timeout:
-                target = (0.0, 0.0)
-                if stale_since[i] is None:
-                    stale_since[i] = t
-                    events[i].append(Event(t=t, kind="watchdog_stop"))
-                    LOG.warning(
-                        "robot %d, t=%.3f s: estimate is %.3f s old (> cmd_vel_timeout %.3g s): "
-                        "commanding zero", i, t, age[i], config.cmd_vel_timeout,
-                    )  # fmt: skip
-            else:
-                if stale_since[i] is not None:
-                    events[i].append(Event(t=t, kind="watchdog_resume"))
-                    LOG.warning("robot %d, t=%.3f s: fresh estimate again; control resumes", i, t)
-                    stale_since[i] = None
-                    cstate = _reset_robot(cstate, ctrl.init((n_rob,)), i)
-                target = (float(c.u[i, 0]), float(c.u[i, 1]))
-            held[i] = stale_since[i] is not None
-            u[i] = config.limits.limit(target[0], target[1], (prev_u[i, 0], prev_u[i, 1]), dt)
+        theta_r_prev = theta_r = (
+            sig.theta_r if theta_r_prev is None else nearest_turn(sig.theta_r, theta_r_prev)
+        )
+        u, held, cstate = _commands(c.u, age, t, prev_u, config, stale_since, events, cstate, ctrl)
         cut = np.where(held[:, None], 0.0, c.u_nom - c.u)  # what the filter took off
-        truth = [r.truth() for r in robots]
-        wheels = np.array([wheel_speeds(float(v), float(w), geometry) for v, w in u])
-        for r, (wl, wr) in zip(robots, wheels, strict=True):
-            r.send(float(wl), float(wr))
+        truth, wheels = _drive(robots, u)
         q = np.array([(tr.x, tr.y, tr.theta) for tr in truth])
         e = body_frame_errors(q, sig.x_r, sig.y_r, sig.theta_r)
         v_true = np.array([tr.v for tr in truth])
         omega_true = np.array([tr.omega for tr in truth])
-        gyro = np.array([
-            math.fsum(m.gyro_z for m in raw) / len(raw) if raw else math.nan
-            for raw in (b.imu or (cb.imu[-1:] if k == 0 else ()) for b, cb in
-                        zip(batches, cal, strict=True))
-        ])  # fmt: skip
         row = {
             "x": q[:, 0], "y": q[:, 1], "theta": q[:, 2], "x_r": sig.x_r, "y_r": sig.y_r,
             "theta_r": theta_r, "v_r": sig.v_r, "omega_r": sig.omega_r, "e1": e[:, E1],
@@ -247,7 +345,7 @@ def run_fleet_runtime(
             "wheel_speed_left": [tr.wheel_speed_left for tr in truth],
             "wheel_speed_right": [tr.wheel_speed_right for tr in truth],
             "v_true": v_true, "omega_true": omega_true, "estimate_age": age,
-            "watchdog": held, "gyro_z": gyro,
+            "watchdog": held, "gyro_z": _mean_gyro(batches, cal, k == 0),
             "wheel_pos_left": [ex.counts_left * rad for ex in est],
             "wheel_pos_right": [ex.counts_right * rad for ex in est],
             "robots_touched": np.sum(touched, axis=1),
@@ -261,19 +359,11 @@ def run_fleet_runtime(
         if k == n:
             break
         go = np.where(held & config.hold_reference, 0.0, 1.0)[:, None]
-
-        def rhs(tau: float, z: FloatArray, psi: FloatArray = psi, heard: FloatArray = c.heard,
-                waiting: np.ndarray = c.held, go: FloatArray = go) -> FloatArray:  # fmt: skip
-            return np.asarray(go * fleet.reference_rhs(z, order, delta, psi, heard, waiting))
-
-        with np.errstate(all="ignore"):  # a runaway reference is stopped at the next sample
-            for j in range(sub):
-                s = rk4_step(rhs, t + j * h_ref, s, h_ref)
+        s = _advance_references(fleet, s, t, h_ref, sub, slots, c, go)
         if progress is not None and k % report_every == 0:
             progress(k, n)
     if progress is not None:
         progress(n, n)
-    h = robots[0].plant.params.timestep
     traj = FleetTrajectory(
         t=np.asarray(np.arange(n + 1) * dt, dtype=np.float64),
         signals=out,
@@ -285,11 +375,4 @@ def run_fleet_runtime(
         message=message,
         params=dict(params or {}),
     )
-    return FleetReplicaRun(
-        trajectory=traj,
-        events=tuple(tuple(ev) for ev in events),
-        gyro_bias=biases,
-        contacts=int(getattr(world, "contacts", 0)),
-        contact_time=float(getattr(world, "contact_steps", 0)) * h,
-        params=dict(params or {}),
-    )
+    return _replica_run(traj, world, robots[0], events, biases)
