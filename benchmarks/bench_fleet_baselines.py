@@ -25,6 +25,7 @@ from pathlib import Path
 
 from machine import cpu_model
 from ringnav.studies.fleet_baselines import merge_slowdowns, run_study
+from ringnav.studies.tables import StudyRun
 
 
 def machine() -> list[str]:
@@ -58,7 +59,7 @@ def main() -> int:
                 )
     if not args.reuse:
         t0 = time.perf_counter()
-        run_study(out, log=lambda s: print(s, file=sys.stderr))
+        run_study(StudyRun(out=out, log=lambda s: print(s, file=sys.stderr)))
         wall = f"{time.perf_counter() - t0:.0f} s"
     table = (out / "baselines.md").read_text("utf-8")
     per_robot = [

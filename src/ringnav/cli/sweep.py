@@ -209,13 +209,15 @@ def cmd_study(args: argparse.Namespace) -> int:
     if args.name == "fleet":
         return cmd_fleet(args)
     from ringnav.core.progress import echo, progress_bar
+    from ringnav.studies.tables import StudyRun
 
     module = importlib.import_module(f"ringnav.studies.{args.name.replace('-', '_')}")
     log = (lambda s: None) if args.quiet else echo
     with checked_out(args.out), progress_bar(args.name, unit="runs", enabled=not args.quiet) as bar:
-        written = module.run_study(
-            Path(args.out), quick=args.quick, backend=args.backend, log=log, progress=bar
+        run = StudyRun(
+            out=Path(args.out), quick=args.quick, backend=args.backend, log=log, progress=bar
         )
+        written = module.run_study(run)
     if not args.quiet:
         print(f"wrote {len(written)} files into {args.out}/")
     return 0

@@ -26,7 +26,6 @@ The tables give D as the two amplitudes it sets, ``disturbance.d1_amplitude``
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -36,7 +35,7 @@ from ringnav.batch.engine import Backend
 from ringnav.core.progress import Progress
 from ringnav.scenarios.loader import load_scenario
 from ringnav.studies.batches import simulate_in_chunks
-from ringnav.studies.tables import write_csv, write_record
+from ringnav.studies.tables import StudyRun, write_study
 
 
 def implied_bounds(
@@ -117,22 +116,15 @@ def disturbance_bound(
     }
 
 
-def run_study(
-    out: Path,
-    *,
-    quick: bool = False,
-    backend: Backend = "auto",
-    log: Callable[[str], None] = print,
-    progress: Progress | None = None,
-) -> list[Path]:
+def run_study(run: StudyRun) -> list[Path]:
     """``ringnav study disturbance-bound``: data (CSV, units), figure (PNG), ``study.json``."""
     from ringnav.viz.batch_figures import disturbance_bound_figure
 
-    out.mkdir(parents=True, exist_ok=True)
-    n_d, seeds, t_final = (7, 2, 10.0) if quick else (31, 8, 40.0)
+    n_d, seeds, t_final = (7, 2, 10.0) if run.quick else (31, 8, 40.0)
+    log = run.log
     log(f"disturbance-bound: {n_d} bounds x (1 sinusoid + {seeds} random), t_final = {t_final} s")
     data = disturbance_bound(
-        n_d=n_d, seeds=seeds, t_final=t_final, backend=backend, progress=progress
+        n_d=n_d, seeds=seeds, t_final=t_final, backend=run.backend, progress=run.progress
     )
     bounds = {
         "disturbance.d1_amplitude": data["D"],
@@ -140,19 +132,14 @@ def run_study(
         "bound_e1": data["bound_e1"],
         "bound_sin_e3": data["bound_sin_e3"],
     }
-    written = [
-        *write_csv(out / "disturbance_bound.csv", data["table"]),
-        *write_csv(out / "disturbance_bound_implied.csv", bounds),
-    ]
-    options = {"quick": quick, "n_d": n_d, "seeds": seeds, "t_final": t_final}
+    options = {"quick": run.quick, "n_d": n_d, "seeds": seeds, "t_final": t_final}
     options["backend"] = data["backend"]
-    written.append(
-        write_record(
-            out, "disturbance-bound", scenarios={data["base"]: data["scenario"].values},
-            tables=written[::2], options=options,
-        )
+    written = write_study(
+        run.out, "disturbance-bound",
+        {"disturbance_bound.csv": data["table"], "disturbance_bound_implied.csv": bounds},
+        scenarios={data["base"]: data["scenario"].values}, options=options,
     )  # fmt: skip
-    written.append(disturbance_bound_figure(data, out))
+    written.append(disturbance_bound_figure(data, run.out))
     ok = data["D"] < data["ks"]
     for kind in ("sinusoid", "random"):
         m = data["measured"][kind]["ultimate_abs_e1"]

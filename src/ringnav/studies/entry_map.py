@@ -16,7 +16,6 @@ of rho for good by the end) or the run diverges.
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -27,7 +26,7 @@ from ringnav.core.progress import Progress
 from ringnav.scenarios.build import build_ring
 from ringnav.scenarios.loader import load_scenario
 from ringnav.studies.batches import simulate_in_chunks
-from ringnav.studies.tables import write_csv, write_record
+from ringnav.studies.tables import StudyRun, write_study
 
 HEADINGS = ("toward-centre", "along-ring")
 REFERENCES = ("vdp", "circle")
@@ -106,21 +105,13 @@ def entry_map(
     }
 
 
-def run_study(
-    out: Path,
-    *,
-    quick: bool = False,
-    backend: Backend = "auto",
-    log: Callable[[str], None] = print,
-    progress: Progress | None = None,
-) -> list[Path]:
+def run_study(run: StudyRun) -> list[Path]:
     """``ringnav study entry-map``: data (CSV, units), heatmaps (PNG), ``study.json``."""
     from ringnav.viz.batch_figures import entry_map_figures
 
-    out.mkdir(parents=True, exist_ok=True)
-    n, t_final = (11, 8.0) if quick else (41, 20.0)
-    log(f"entry-map: {n}x{n} starts x 2 headings x 2 references, t_final = {t_final} s")
-    data = entry_map(n=n, t_final=t_final, backend=backend, progress=progress)
+    n, t_final = (11, 8.0) if run.quick else (41, 20.0)
+    run.log(f"entry-map: {n}x{n} starts x 2 headings x 2 references, t_final = {t_final} s")
+    data = entry_map(n=n, t_final=t_final, backend=run.backend, progress=run.progress)
     res = data["result"]
     table = {
         "reference.kind": data["columns"]["reference.kind"].astype(str),
@@ -130,15 +121,15 @@ def run_study(
         "robot.theta0": data["columns"]["robot.theta0"],
         **res.table(),
     }
-    written = write_csv(out / "entry_map.csv", table)
-    options = {"quick": quick, "n": n, "t_final": t_final, "backend": data["result"].backend}
-    scenarios = {data["base"]: data["scenario"].values}
-    written.append(
-        write_record(out, "entry-map", scenarios=scenarios, tables=written[:1], options=options)
-    )
-    written += entry_map_figures(data, out)
+    written = write_study(
+        run.out, "entry-map", {"entry_map.csv": table},
+        scenarios={data["base"]: data["scenario"].values},
+        options={"quick": run.quick, "n": n, "t_final": t_final, "backend": res.backend},
+    )  # fmt: skip
+    written += entry_map_figures(data, run.out)
     for ref in REFERENCES:
         for h in HEADINGS:
             nf = int(np.sum(data["fails"][ref][h]))
-            log(f"  {ref:6s} {h:13s}: {nf} of {n * n - int(np.sum(data['masked']))} starts fail")
+            starts = n * n - int(np.sum(data["masked"]))
+            run.log(f"  {ref:6s} {h:13s}: {nf} of {starts} starts fail")
     return written

@@ -18,14 +18,13 @@ setting and method, over the episodes) and ``study.json`` (the provenance).
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from ringnav.core.progress import Progress
 from ringnav.fleet.baselines import (
     BASELINE_METRIC_KEYS,
     METHODS,
@@ -37,7 +36,7 @@ from ringnav.io.outdir import write_text_atomic
 from ringnav.scenarios.build import build_ring, build_sim
 from ringnav.scenarios.build_fleet import build_fleet
 from ringnav.scenarios.loader import load_scenario
-from ringnav.studies.tables import write_csv, write_record
+from ringnav.studies.tables import StudyRun, write_study
 
 #: Fleet sizes of the ``fleet-splay`` episodes.
 SPLAY_NS: tuple[int, ...] = (3, 5, 8)
@@ -192,22 +191,14 @@ def markdown_table(summary: Sequence[dict[str, Any]]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def run_study(
-    out: Path,
-    *,
-    quick: bool = False,
-    backend: str = "auto",
-    log: Callable[[str], None] = print,
-    progress: Progress | None = None,
-) -> list[Path]:
+def run_study(run: StudyRun) -> list[Path]:
     """Run every episode and method; write ``baselines.csv`` (and its units),
-    ``baselines.md`` and ``study.json`` into ``out``.
+    ``study.json`` and ``baselines.md`` into ``run.out``.
 
-    ``backend`` is accepted for ``ringnav study`` and unused: fleets run in the fleet loop.
-    ``progress(done, total)`` counts the runs done (each episode runs every method).
+    ``run.backend`` is unused: fleets run in the fleet loop. ``run.progress(done, total)``
+    counts the runs done (each episode runs every method).
     """
-    del backend
-    out.mkdir(parents=True, exist_ok=True)
+    out, quick, log, progress = run.out, run.quick, run.log, run.progress
     rows: list[dict[str, Any]] = []
     eps = episodes(quick=quick)
     total = len(eps) * len(METHODS)
@@ -219,14 +210,13 @@ def run_study(
         if progress is not None:
             progress((i + 1) * len(METHODS), total)
     names = (*EPISODE_KEYS, *BASELINE_METRIC_KEYS)
-    tables = write_csv(out / "baselines.csv", {k: [r[k] for r in rows] for k in names})
     scenarios = {
         " ".join((ep.scenario, *ep.sets)): load_scenario(ep.scenario, ep.sets).values for ep in eps
     }
-    options = {"quick": quick, "methods": list(METHODS)}
-    record = write_record(
-        out, "fleet-baselines", scenarios=scenarios, tables=tables[:1], options=options
-    )
+    written = write_study(
+        out, "fleet-baselines", {"baselines.csv": {k: [r[k] for r in rows] for k in names}},
+        scenarios=scenarios, options={"quick": quick, "methods": list(METHODS)},
+    )  # fmt: skip
     command = "ringnav study fleet-baselines" + (" --quick" if quick else "")
     md = (
         f"Produced by `{command} --out OUT`: per scenario, filter and method, over "
@@ -234,7 +224,7 @@ def run_study(
     )
     md_path = out / "baselines.md"
     write_text_atomic(md_path, md)
-    return [*tables, md_path, record]
+    return [*written, md_path]
 
 
 __all__ = [

@@ -7,7 +7,6 @@ disturbance) over 20 s. One run per (gain, factor).
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -17,7 +16,7 @@ from ringnav.batch.engine import Backend
 from ringnav.core.progress import Progress
 from ringnav.scenarios.loader import load_scenario
 from ringnav.studies.batches import simulate_in_chunks
-from ringnav.studies.tables import write_csv, write_record
+from ringnav.studies.tables import StudyRun, write_study
 
 GAINS = ("k1", "k2", "k3", "ks")
 METRIC_NAMES = (
@@ -73,25 +72,16 @@ def gain_sensitivity(
     }
 
 
-def run_study(
-    out: Path,
-    *,
-    quick: bool = False,
-    backend: Backend = "auto",
-    log: Callable[[str], None] = print,
-    progress: Progress | None = None,
-) -> list[Path]:
+def run_study(run: StudyRun) -> list[Path]:
     """``ringnav study gains``: data (CSV, units), figure (PNG) and ``study.json``."""
     from ringnav.viz.batch_figures import gains_figure
 
-    out.mkdir(parents=True, exist_ok=True)
-    n, t_final = (5, 6.0) if quick else (17, 20.0)
-    log(f"gains: 4 gains x {n} factors in [1/4, 4], t_final = {t_final} s")
-    data = gain_sensitivity(n=n, t_final=t_final, backend=backend, progress=progress)
-    written = write_csv(out / "gains.csv", data["table"])
-    options = {"quick": quick, "n": n, "t_final": t_final, "backend": data["backend"]}
-    scenarios = {data["base"]: data["scenario"].values}
-    written.append(
-        write_record(out, "gains", scenarios=scenarios, tables=written[:1], options=options)
-    )
-    return [*written, gains_figure(data, out)]
+    n, t_final = (5, 6.0) if run.quick else (17, 20.0)
+    run.log(f"gains: 4 gains x {n} factors in [1/4, 4], t_final = {t_final} s")
+    data = gain_sensitivity(n=n, t_final=t_final, backend=run.backend, progress=run.progress)
+    written = write_study(
+        run.out, "gains", {"gains.csv": data["table"]},
+        scenarios={data["base"]: data["scenario"].values},
+        options={"quick": run.quick, "n": n, "t_final": t_final, "backend": data["backend"]},
+    )  # fmt: skip
+    return [*written, gains_figure(data, run.out)]

@@ -12,9 +12,10 @@ from __future__ import annotations
 
 import csv
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -24,8 +25,53 @@ from ringnav.core.units import units_of
 from ringnav.io.outdir import atomic_path, write_text_atomic
 from ringnav.io.timeseries import units_path, write_units
 
+if TYPE_CHECKING:  # pragma: no cover
+    from ringnav.batch.engine import Backend
+    from ringnav.core.progress import Progress
+
 #: The record of a study's folder: the study, its options, its tables and the provenance.
 RECORD = "study.json"
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class StudyRun:
+    """How ``ringnav study NAME`` runs one of the studies that take no options of their own.
+
+    Attributes
+    ----------
+    out : Path
+        The study's folder (created when its tables are written).
+    quick : bool
+        A coarse, short version (a smoke test).
+    backend : str
+        The batch engine's backend (:data:`ringnav.batch.engine.Backend`).
+    log : callable
+        Where the study's lines of progress and findings go.
+    progress : callable, optional
+        ``progress(done, total)`` in runs.
+    """
+
+    out: Path
+    quick: bool = False
+    backend: Backend = "auto"
+    log: Callable[[str], None] = print
+    progress: Progress | None = None
+
+
+def write_study(
+    out: Path,
+    study: str,
+    tables: Mapping[str, Mapping[str, Any]],
+    *,
+    scenarios: Mapping[str, Mapping[str, Any]],
+    options: Mapping[str, Any],
+) -> list[Path]:
+    """Write each of ``tables`` (file name -> columns, :func:`write_csv`) into ``out``, then
+    its :func:`write_record`; returns every table, its units sidecar and the record."""
+    Path(out).mkdir(parents=True, exist_ok=True)
+    written = [p for name, columns in tables.items() for p in write_csv(out / name, columns)]
+    record = write_record(out, study, scenarios=scenarios, tables=written[::2], options=options)
+    return [*written, record]
 
 
 def write_csv(path: Path, columns: Mapping[str, Any]) -> list[Path]:
