@@ -10,7 +10,7 @@ from matplotlib.figure import Figure
 
 from ringnav.io.outdir import save_figure
 from ringnav.viz.figures import draw_ring
-from ringnav.viz.layout import BACKGROUND, settle_legends
+from ringnav.viz.layout import settle_legends, shade_stops
 
 if TYPE_CHECKING:  # pragma: no cover
     from ringnav.io.results import RunResult
@@ -44,17 +44,7 @@ def save_estimation_figure(result: RunResult, path: Path) -> Path:
     stopped = np.asarray(sig["watchdog"]) > 0.5
     if np.any(stopped):
         for ax in axes[1:]:
-            ax.fill_between(
-                t,
-                0,
-                1,
-                where=stopped,
-                transform=ax.get_xaxis_transform(),
-                color="0.8",
-                alpha=0.6,
-                label="watchdog stop",
-                gid=BACKGROUND,
-            )
+            shade_stops(ax, t, stopped)
     for ax in axes:
         ax.grid(True, alpha=0.3)
         if ax.get_legend_handles_labels()[0]:

@@ -10,7 +10,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from ringnav.io.outdir import save_figure
-from ringnav.viz.layout import BACKGROUND, settle_legends
+from ringnav.viz.layout import settle_legends, shade_stops
 
 if TYPE_CHECKING:  # pragma: no cover
     from ringnav.io.results import FaultRow
@@ -69,17 +69,7 @@ def save_watchdog_figure(row: FaultRow, path: Path) -> Path:
     axes[1].axhline(timeout, color="tab:red", ls="--", label=f"cmd_vel_timeout = {timeout:g} s")
     stopped = np.asarray(sig["watchdog"]) > 0.5
     for ax in axes:
-        ax.fill_between(
-            tr.t,
-            0,
-            1,
-            where=stopped,
-            transform=ax.get_xaxis_transform(),
-            color="0.8",
-            alpha=0.6,
-            label="watchdog stop",
-            gid=BACKGROUND,
-        )
+        shade_stops(ax, tr.t, stopped)
         ax.set_xlabel("t [s]")
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=8)

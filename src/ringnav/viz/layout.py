@@ -42,6 +42,15 @@ CORNERS: tuple[Any, ...] = (
 )
 
 
+def shade_stops(ax: Axes, t: np.ndarray, stopped: np.ndarray) -> None:
+    """Shade the samples where ``stopped`` (the watchdog stopped the robot) in grey, as
+    background (:data:`BACKGROUND`: a legend may cover it)."""
+    ax.fill_between(
+        t, 0, 1, where=stopped, transform=ax.get_xaxis_transform(), color="0.8", alpha=0.6,
+        label="watchdog stop", gid=BACKGROUND,
+    )  # fmt: skip
+
+
 def _segments_hit(xy: np.ndarray, box: Bbox) -> bool:
     """Whether the polyline ``xy`` (display coordinates, (n, 2)) enters ``box``."""
     xy = xy[np.all(np.isfinite(xy), axis=1)]
@@ -191,15 +200,21 @@ def settle_legends(fig: Figure, rounds: int = 3) -> None:
         renderer = drawn(fig)
         moved = False
         for ax in fig.axes:
-            leg = ax.get_legend()
-            if leg is None or not _inside(leg, ax) or _place(leg, ax, renderer):
-                continue
-            leg.set_loc("upper left")
-            leg.set_bbox_to_anchor((1.02, 1.0), transform=ax.transAxes)
-            moved = True
+            moved = _move_outside(ax, renderer) is not None or moved
         if not moved:
             break
     fig.set_layout_engine("none")
+
+
+def _move_outside(ax: Axes, renderer: RendererAgg) -> Legend | None:
+    """Move the axes' legend outside, to its right, when it covers data inside and no
+    free place is found (:func:`_place`); returns the legend moved, else None."""
+    leg = ax.get_legend()
+    if leg is None or not _inside(leg, ax) or _place(leg, ax, renderer):
+        return None
+    leg.set_loc("upper left")
+    leg.set_bbox_to_anchor((1.02, 1.0), transform=ax.transAxes)
+    return leg
 
 
 def _settle_fixed(fig: Figure) -> None:
@@ -209,12 +224,9 @@ def _settle_fixed(fig: Figure) -> None:
         ax.apply_aspect()
     need = 0.0
     for ax in fig.axes:
-        leg = ax.get_legend()
-        if leg is None or not _inside(leg, ax) or _place(leg, ax, renderer):
-            continue
-        leg.set_loc("upper left")
-        leg.set_bbox_to_anchor((1.02, 1.0), transform=ax.transAxes)
-        need = max(need, leg.get_window_extent(renderer).width + 0.03 * fig.bbox.width)
+        leg = _move_outside(ax, renderer)
+        if leg is not None:
+            need = max(need, leg.get_window_extent(renderer).width + 0.03 * fig.bbox.width)
     if need:
         fig.subplots_adjust(right=fig.subplotpars.right - need / fig.bbox.width)
 
