@@ -14,8 +14,7 @@ import numpy as np
 import pytest
 
 from ringnav.core.angles import wrap
-from ringnav.fleet.coordinate import Joins, coordinate
-from ringnav.fleet.model import Slots
+from ringnav.fleet.coordinate import coordinate, start_joins
 from ringnav.fleet.simulate import simulate_fleet
 from ringnav.plants.unicycle import THETA, unicycle_rhs
 from ringnav.references.base import FloatArray
@@ -42,8 +41,7 @@ def test_a_loop_on_coordinate_is_the_fleet_engine(name: str, sets: list[str]) ->
     h = dt / config.substeps
     q, s = setup.q0.copy(), setup.s0.copy()
     order, psi, delta = fleet.slots(s)
-    joined_at = np.where(fleet.on_ring(s), -np.inf, np.nan)
-    joins, slots = Joins(psi, joined_at, *fleet.admission_start(s)), Slots(order, delta)
+    _, joins, slots = start_joins(fleet, s)
     cstate = fleet.controller.init((n_rob,))
     filtered = held = 0
     with np.errstate(all="ignore"):

@@ -76,6 +76,15 @@ class Joins(NamedTuple):
     lead: FloatArray
 
 
+def start_joins(fleet: Fleet, s: FloatArray) -> tuple[FloatArray, Joins, Slots]:
+    """The phases of the references at ``s`` ``(N, 2)`` (slot order), their join and
+    admission state at the start (a reference on the ring is heard from the start, the
+    others join later) and the slots (:meth:`~ringnav.fleet.model.Fleet.slots`)."""
+    order, psi, delta = fleet.slots(s)
+    joined_at = np.where(fleet.on_ring(s), -np.inf, np.nan)
+    return psi, Joins(psi, joined_at, *fleet.admission_start(s)), Slots(order, delta)
+
+
 def coordinate(
     fleet: Fleet,
     t: float,

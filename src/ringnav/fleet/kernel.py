@@ -556,16 +556,20 @@ def run_episode(p, ep, timing, m_out, f_out, rec):
     return status
 
 
+def episode_arrays(EP, e):
+    """Episode ``e``'s :class:`EpisodeArrays` of the stacked ones ``EP``."""
+    return EpisodeArrays(
+        EP.q0[e], EP.s0[e], EP.order[e], EP.psi0[e], EP.delta[e], EP.target[e], EP.dpar[e],
+        EP.table, EP.tstart[e], EP.tlen[e],
+    )  # fmt: skip
+
+
 def run_episodes(P, EP, timing, M, F, STATUS):
     """Every episode of the stacked :class:`EpisodeArrays` ``EP`` (``prange`` is
     ``numba.prange`` when compiled); no record."""
     none = np.zeros((0, 0, N_RECORD))
     for e in prange(P.shape[0]):
-        ep = EpisodeArrays(
-            EP.q0[e], EP.s0[e], EP.order[e], EP.psi0[e], EP.delta[e], EP.target[e],
-            EP.dpar[e], EP.table, EP.tstart[e], EP.tlen[e],
-        )  # fmt: skip
-        STATUS[e] = episode(P[e], ep, timing, M[e], F[e], none)
+        STATUS[e] = episode(P[e], episode_arrays(EP, e), timing, M[e], F[e], none)
 
 
 def run_episodes_serial(P, EP, timing, M, F, STATUS):
@@ -573,11 +577,7 @@ def run_episodes_serial(P, EP, timing, M, F, STATUS):
     cache never hands the parallel kernel to a caller that asked for one thread)."""
     none = np.zeros((0, 0, N_RECORD))
     for e in range(P.shape[0]):
-        ep = EpisodeArrays(
-            EP.q0[e], EP.s0[e], EP.order[e], EP.psi0[e], EP.delta[e], EP.target[e],
-            EP.dpar[e], EP.table, EP.tstart[e], EP.tlen[e],
-        )  # fmt: skip
-        STATUS[e] = episode(P[e], ep, timing, M[e], F[e], none)
+        STATUS[e] = episode(P[e], episode_arrays(EP, e), timing, M[e], F[e], none)
 
 
 prange = range

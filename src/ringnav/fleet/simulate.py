@@ -21,8 +21,8 @@ from ringnav.controllers.errors import E1, E2, E3
 from ringnav.core.angles import nearest_turn, wrap
 from ringnav.core.errors import ConfigError
 from ringnav.core.progress import Progress
-from ringnav.fleet.coordinate import Joins, coordinate
-from ringnav.fleet.model import Fleet, Slots
+from ringnav.fleet.coordinate import coordinate, start_joins
+from ringnav.fleet.model import Fleet
 from ringnav.plants.unicycle import THETA, X, Y, unicycle_rhs
 from ringnav.references.base import FloatArray
 from ringnav.sim.loop import SimConfig
@@ -124,22 +124,18 @@ def _run(
     params: dict[str, Any],
     progress: Progress | None,
 ) -> FleetTrajectory:
-    ctrl, safety = fleet.controller, fleet.safety
+    ctrl = fleet.controller
     n_rob = q0.shape[0]
     n, dt = config.n_steps, config.dt
     h = dt / config.substeps
     cstate = ctrl.init((n_rob,))
     q, s = q0.copy(), s0.copy()
-    order, psi, delta = fleet.slots(s0)
+    psi, joins, slots = start_joins(fleet, s0)
     out = {name: np.full((n_rob, n + 1), np.nan) for name in FLEET_SIGNALS}
     theta_prev = q[:, THETA].copy()
     theta_r_prev: FloatArray | None = None
     report_every = max(1, n // 100)
     status, message = STATUS_OK, "completed"
-    # A reference that starts on the ring is heard from the start; the others join later.
-    joined_at = np.where(fleet.on_ring(s), -np.inf, np.nan)
-    stage, lead = fleet.admission_start(s)
-    joins, slots = Joins(psi, joined_at, stage, lead), Slots(order, delta)
 
     for k in range(n + 1):
         t = k * dt
@@ -179,7 +175,7 @@ def _run(
             return np.concatenate(
                 (
                     unicycle_rhs(z[:, :3], u, fleet.disturbance(tau, n_rob)),
-                    fleet.reference_rhs(z[:, 3:], order, delta, psi, heard, held),
+                    fleet.reference_rhs(z[:, 3:], slots.order, slots.delta, psi, heard, held),
                 ),
                 axis=-1,
             )
@@ -194,16 +190,31 @@ def _run(
             progress(k, n)
     if progress is not None:
         progress(n, n)
+    return fleet_record(fleet, out, dt, slots.order, status, message, params)
+
+
+def fleet_record(
+    fleet: Fleet,
+    signals: Mapping[str, FloatArray],
+    dt: float,
+    order: np.ndarray,
+    status: str,
+    message: str,
+    params: Mapping[str, Any],
+) -> FleetTrajectory:
+    """The :class:`FleetTrajectory` of ``fleet`` from its recorded ``signals`` (every sample,
+    ``dt`` s apart) and slots ``order`` (the numpy loop's and the replica runtime's)."""
+    n_samples = next(iter(signals.values())).shape[1]
     return FleetTrajectory(
-        t=np.asarray(np.arange(n + 1) * dt, dtype=np.float64),
-        signals=out,
+        t=np.asarray(np.arange(n_samples) * dt, dtype=np.float64),
+        signals=signals,
         order=order,
-        target_gaps=fleet.target_gaps(n_rob),
+        target_gaps=fleet.target_gaps(order.shape[0]),
         radius=fleet.radius,
-        safe_distance=None if safety is None else safety.safe_distance,
+        safe_distance=None if fleet.safety is None else fleet.safety.safe_distance,
         status=status,
         message=message,
-        params=params,
+        params=dict(params),
     )
 
 

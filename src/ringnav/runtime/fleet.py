@@ -42,9 +42,9 @@ import numpy as np
 from ringnav.controllers.errors import E1, E2, E3, body_frame_errors
 from ringnav.core.angles import nearest_turn, wrap
 from ringnav.estimation.odometry import OdometryParams, apply_batch, init_estimate
-from ringnav.fleet.coordinate import Coordinated, Joins, coordinate
+from ringnav.fleet.coordinate import Coordinated, coordinate, start_joins
 from ringnav.fleet.model import Fleet, Slots
-from ringnav.fleet.simulate import FLEET_SIGNALS, FleetTrajectory
+from ringnav.fleet.simulate import FLEET_SIGNALS, FleetTrajectory, fleet_record
 from ringnav.plants.simulated import SimulatedRobot, step_together
 from ringnav.references.base import FloatArray
 from ringnav.runtime.limits import wheel_speeds
@@ -295,9 +295,7 @@ def run_fleet_runtime(
     h_ref = dt / sub
     names = (*FLEET_SIGNALS, *FLEET_RUNTIME_SIGNALS)
     out = {name: np.full((n_rob, n + 1), np.nan) for name in names}
-    order, psi, delta = fleet.slots(s)
-    joined_at = np.where(fleet.on_ring(s), -np.inf, np.nan)
-    joins, slots = Joins(psi, joined_at, *fleet.admission_start(s)), Slots(order, delta)
+    _, joins, slots = start_joins(fleet, s)
     cstate = ctrl.init((n_rob,))
     prev_u = np.zeros((n_rob, 2))
     stale_since: list[float | None] = [None] * n_rob
@@ -305,7 +303,6 @@ def run_fleet_runtime(
     theta_r_prev: FloatArray | None = None
     status, message = STATUS_OK, "completed"
     report_every = max(1, n // 100)
-    rad = encoders.radians_per_count
 
     for k in range(n + 1):
         t = k * dt
@@ -346,8 +343,8 @@ def run_fleet_runtime(
             "wheel_speed_right": [tr.wheel_speed_right for tr in truth],
             "v_true": v_true, "omega_true": omega_true, "estimate_age": age,
             "watchdog": held, "gyro_z": _mean_gyro(batches, cal, k == 0),
-            "wheel_pos_left": [ex.counts_left * rad for ex in est],
-            "wheel_pos_right": [ex.counts_right * rad for ex in est],
+            "wheel_pos_left": [ex.counts_left * encoders.radians_per_count for ex in est],
+            "wheel_pos_right": [ex.counts_right * encoders.radians_per_count for ex in est],
             "robots_touched": np.sum(touched, axis=1),
         }  # fmt: skip
         for name, value in row.items():
@@ -364,15 +361,5 @@ def run_fleet_runtime(
             progress(k, n)
     if progress is not None:
         progress(n, n)
-    traj = FleetTrajectory(
-        t=np.asarray(np.arange(n + 1) * dt, dtype=np.float64),
-        signals=out,
-        order=order,
-        target_gaps=fleet.target_gaps(n_rob),
-        radius=fleet.radius,
-        safe_distance=None if fleet.safety is None else fleet.safety.safe_distance,
-        status=status,
-        message=message,
-        params=dict(params or {}),
-    )
+    traj = fleet_record(fleet, out, dt, slots.order, status, message, params or {})
     return _replica_run(traj, world, robots[0], events, biases)
