@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Literal, Protocol
+from typing import Any, Literal, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
@@ -39,6 +39,19 @@ class ReferenceSignals:
     theta_r: FloatArray
     v_r: FloatArray
     omega_r: FloatArray
+
+    @classmethod
+    def of(cls, outputs: tuple[Any, Any, Any, Any, Any]) -> ReferenceSignals:
+        """The signals of a model function's ``(x_r, y_r, theta_r, v_r, omega_r)``
+        (floats or arrays), as arrays; positions as float64."""
+        x_r, y_r, theta_r, v_r, omega_r = outputs
+        return cls(
+            x_r=np.asarray(x_r, dtype=np.float64),
+            y_r=np.asarray(y_r, dtype=np.float64),
+            theta_r=np.asarray(theta_r),
+            v_r=np.asarray(v_r),
+            omega_r=np.asarray(omega_r),
+        )
 
 
 class Reference(Protocol):

@@ -172,17 +172,12 @@ class LaneChangingVanDerPol:
         """Heading, speed and turn rate with the lane-change term (:func:`lane_signals`)."""
         b = self.base
         rho, rate = self.radius(t)
-        xr, yr, theta_r, v_r, omega_r = lane_signals(
-            state[..., X_R], state[..., Y_R], b.ring.cx, b.ring.cy, b.mu, b.eps, rho, rate,
-            b.ring.sign,
+        return ReferenceSignals.of(
+            lane_signals(
+                state[..., X_R], state[..., Y_R], b.ring.cx, b.ring.cy, b.mu, b.eps, rho, rate,
+                b.ring.sign,
+            )
         )  # fmt: skip
-        return ReferenceSignals(
-            x_r=np.asarray(xr, dtype=np.float64),
-            y_r=np.asarray(yr, dtype=np.float64),
-            theta_r=np.asarray(theta_r),
-            v_r=np.asarray(v_r),
-            omega_r=np.asarray(omega_r),
-        )
 
     def normalize(self, state: FloatArray) -> FloatArray:
         """Identity."""
