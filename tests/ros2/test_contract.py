@@ -168,3 +168,16 @@ def test_cdr_round_trip_across_distributions() -> None:
     )
     back = kilted.deserialize_cdr(bytes(jazzy.serialize(twist)), "geometry_msgs/msg/TwistStamped")
     assert (back.twist.linear.x, back.twist.angular.z) == (0.25, -1.5)
+
+
+@pytest.mark.parametrize("bad", ["", "odom/child", 3])
+def test_frame_ids_are_names_without_a_slash(bad: object) -> None:
+    from ringnav.ros2.contract import check_frame
+    from ringnav.ros2.node import NodeOptions
+    from ringnav.ros2.robot import RobotOptions
+
+    assert check_frame("odom_frame", "odom") == "odom"
+    with pytest.raises(ConfigError, match=r"^base_frame: must be a frame id like odom"):
+        NodeOptions(base_frame=bad)  # type: ignore[arg-type]
+    with pytest.raises(ConfigError, match=r"^cmd_vel_frames: must be a frame id like odom"):
+        RobotOptions(cmd_vel_frames=("base_link", bad))  # type: ignore[arg-type]

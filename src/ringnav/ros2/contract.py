@@ -103,6 +103,13 @@ def check_topic(field: str, name: str) -> str:
     return name if name.startswith("/") else "/" + name
 
 
+def check_frame(field: str, value: object) -> str:
+    """A frame id like ``odom`` or ``base_link`` (REP-105): a non-empty name without ``/``."""
+    if not isinstance(value, str) or not value or "/" in value:
+        raise ConfigError(field, f"must be a frame id like odom (no /), got {value!r}")
+    return value
+
+
 def dds_type_name(msgtype: str) -> str:
     """``geometry_msgs/msg/Twist`` -> ``geometry_msgs::msg::dds_::Twist_`` (the key's type)."""
     m = _TYPE.match(msgtype)

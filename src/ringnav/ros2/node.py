@@ -37,7 +37,7 @@ from typing import Any
 
 from ringnav.core.errors import ConfigError, require_positive
 from ringnav.ros2.clock import SYSTEM_CLOCK, Clock
-from ringnav.ros2.contract import DEFAULT_QOS, Qos, check_topic
+from ringnav.ros2.contract import DEFAULT_QOS, Qos, check_frame, check_topic
 from ringnav.ros2.inputs import (
     MAX_CLOCK_DRIFT,
     Freshness,
@@ -91,10 +91,8 @@ class NodeOptions:
             check_topic(name, getattr(self, name))
         if self.imu_topic is not None:
             check_topic("imu_topic", self.imu_topic)
-        for name in ("odom_frame", "base_frame"):
-            value = getattr(self, name)
-            if not isinstance(value, str) or not value or "/" in value:
-                raise ConfigError(name, f"must be a frame id like odom (no /), got {value!r}")
+        check_frame("odom_frame", self.odom_frame)
+        check_frame("base_frame", self.base_frame)
         require_positive("path_seconds", self.path_seconds)
         require_positive("odom_wait", self.odom_wait)
         if not 0.0 <= self.max_clock_drift <= 0.5:

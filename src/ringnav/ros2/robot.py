@@ -35,7 +35,7 @@ from ringnav.estimation.odometry import OdometryEstimate, apply_batch, init_esti
 from ringnav.io.kinematics import STANDARD_GRAVITY
 from ringnav.plants.robot import ImuSample
 from ringnav.ros2.clock import SYSTEM_CLOCK, Clock
-from ringnav.ros2.contract import DEFAULT_QOS, SENSOR_QOS, Qos, check_topic
+from ringnav.ros2.contract import DEFAULT_QOS, SENSOR_QOS, Qos, check_frame, check_topic
 from ringnav.ros2.inputs import InputCounts, check_command, guarded
 from ringnav.ros2.transport import Ros2Session, Session
 from ringnav.runtime.limits import DiffDriveLimits, wheel_speeds
@@ -79,11 +79,10 @@ class RobotOptions:
             "truth_topic",
         ):
             check_topic(name, getattr(self, name))
-        frames = [("odom_frame", self.odom_frame), ("base_frame", self.base_frame)]
-        frames += [("cmd_vel_frames", f) for f in self.cmd_vel_frames]
-        for name, value in frames:
-            if not isinstance(value, str) or not value or "/" in value:
-                raise ConfigError(name, f"must be a frame id like odom (no /), got {value!r}")
+        check_frame("odom_frame", self.odom_frame)
+        check_frame("base_frame", self.base_frame)
+        for frame in self.cmd_vel_frames:
+            check_frame("cmd_vel_frames", frame)
         require_positive("cmd_vel_timeout", self.cmd_vel_timeout)
         if self.duration is not None:
             require_positive("duration", self.duration)
