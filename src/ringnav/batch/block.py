@@ -53,10 +53,10 @@ LANES = 16
 # fields of the streamed metrics' state (:class:`ringnav.metrics.stream.MetricsState`).
 (
     MU, EPS, RHO, CX, CY, SGN, K1, K2, K3, KS, PHI, A1, A2, W1, W2, P1, P2, HOLD, TS, TL, TOL,
-    X, Y, TH, SA, SB, V, OM, ALIVE,
+    X, Y, TH, SA, SB, V, OM, XR, YR, E1, E2, E3, ALIVE,
     D1A, D2A, D1B, D2B, D1C, D2C,
     MET,
-) = range(36)  # fmt: skip
+) = range(41)  # fmt: skip
 ROWS = MET + len(MetricsState._fields)
 
 
@@ -88,31 +88,39 @@ def lane_reference(Z, i, vdp):  # type: ignore[no-untyped-def]
     )  # fmt: skip
 
 
-def sample_lanes(Z, vdp, mode, k, clock, radius):  # type: ignore[no-untyped-def]
-    """Control sample ``k`` of every lane: reference, errors (22) and law (26)-(27) into
-    the rows ``V`` and ``OM``, the health check into ``ALIVE`` and the streamed metrics
-    (:func:`ringnav.metrics.stream.metrics_update`) into rows ``MET`` on."""
-    dt = clock.dt
+def sample_lanes(Z, vdp, mode, dt):  # type: ignore[no-untyped-def]
+    """One control sample of every lane: reference, errors (22) and law (26)-(27) into
+    the rows ``V``, ``OM``, ``XR``, ``YR`` and ``E1`` to ``E3``."""
     for i in range(LANES):
         # Governed, lane-changing or observed members run on the member kernel:
         # constant False lets the compiler drop those branches here.
-        x = Z[X, i]
-        y = Z[Y, i]
-        th = Z[TH, i]
         law = Law(Z[K1, i], Z[K2, i], Z[K3, i], Z[KS, i], mode, Z[PHI, i], False, 0.0)
         xr, yr, _, _, _, e1, e2, e3, v, om, _, _ = control(
-            lane_reference(Z, i, vdp), law, (x, y, th), Z[SA, i], Z[SB, i], (Z[RHO, i], 0.0),
-            dt, (0.0, 0.0), NO_EXIT,
+            lane_reference(Z, i, vdp), law, (Z[X, i], Z[Y, i], Z[TH, i]), Z[SA, i], Z[SB, i],
+            (Z[RHO, i], 0.0), dt, (0.0, 0.0), NO_EXIT,
         )  # fmt: skip
         Z[V, i] = v
         Z[OM, i] = om
-        ok = healthy(x, y, th, v, om, xr, yr, radius, dt)
+        Z[XR, i] = xr
+        Z[YR, i] = yr
+        Z[E1, i] = e1
+        Z[E2, i] = e2
+        Z[E3, i] = e3
+
+
+def metrics_lanes(Z, k, clock, radius):  # type: ignore[no-untyped-def]
+    """The health check of sample ``k`` into ``ALIVE`` and the streamed metrics
+    (:func:`ringnav.metrics.stream.metrics_update`) into rows ``MET`` on, every lane."""
+    for i in range(LANES):
+        x = Z[X, i]
+        y = Z[Y, i]
+        v = Z[V, i]
+        om = Z[OM, i]
+        ok = healthy(x, y, Z[TH, i], v, om, Z[XR, i], Z[YR, i], radius, clock.dt)
         was = Z[ALIVE, i] > 0.5
         ring = MetricsRing(Z[CX, i], Z[CY, i], Z[RHO, i], Z[TOL, i])
-        state = metrics_update(
-            lane_metrics(Z, i), was, ok, k, (x, y, v, om, e1, e2, e3), ring, clock
-        )
-        store_metrics(Z, i, state)
+        obs = (x, y, v, om, Z[E1, i], Z[E2, i], Z[E3, i])
+        store_metrics(Z, i, metrics_update(lane_metrics(Z, i), was, ok, k, obs, ring, clock))
         Z[ALIVE, i] = 1.0 if was & ok else 0.0
 
 
@@ -144,18 +152,19 @@ def load_block(Z, P, Q0, S0, idx, tabs):  # type: ignore[no-untyped-def]
 
 
 def sample_block(Z, vdp, mode, k, clock, radius):  # type: ignore[no-untyped-def]
-    """Sample ``k`` of every lane (:func:`sample_lanes`), with the block's reference kind
-    and sign mode as constants where they are the common ones: the compiler then drops
-    the other reference and the other sign modes (each evaluated and selected in a
-    generic copy)."""
+    """Sample ``k`` of every lane (:func:`sample_lanes`, :func:`metrics_lanes`), with the
+    block's reference kind and sign mode as constants where they are the common ones:
+    the compiler then drops the other reference and the other sign modes (each
+    evaluated and selected in a generic copy)."""
     if vdp and mode == SIGN_EXPLICIT:
-        sample_lanes(Z, True, SIGN_EXPLICIT, k, clock, radius)
+        sample_lanes(Z, True, SIGN_EXPLICIT, clock.dt)
     elif vdp and mode == SIGN_IMPLICIT:
-        sample_lanes(Z, True, SIGN_IMPLICIT, k, clock, radius)
+        sample_lanes(Z, True, SIGN_IMPLICIT, clock.dt)
     elif vdp:
-        sample_lanes(Z, True, mode, k, clock, radius)
+        sample_lanes(Z, True, mode, clock.dt)
     else:
-        sample_lanes(Z, False, mode, k, clock, radius)
+        sample_lanes(Z, False, mode, clock.dt)
+    metrics_lanes(Z, k, clock, radius)
 
 
 def disturb_lanes(Z, dkind, tau, h, table):  # type: ignore[no-untyped-def]
