@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-import ringnav.drivers.fleet_run
+import ringnav.fleet
 from ringnav.cli import main
 from ringnav.io.outdir import LOCK_NAME
 
@@ -33,7 +33,7 @@ def test_a_second_fleet_run_into_a_folder_being_written_is_refused_before_comput
     other_writer: Writer,
 ) -> None:
     out = tmp_path / "fleet"
-    monkeypatch.setattr(ringnav.drivers.fleet_run, "simulate_fleet", _never)
+    monkeypatch.setattr(ringnav.fleet, "simulate_fleet", _never)
     with other_writer(out):
         assert main([*FLEET, "--out", str(out)]) == 2
     err = capsys.readouterr().err

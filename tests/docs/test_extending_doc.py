@@ -218,6 +218,8 @@ def test_batch_support_lists_every_file_that_branches_on_the_kind() -> None:
     body, _ = recipe("### Batch support for a new kind")
     listed = set(re.findall(r"`((?:references|batch|scenarios|core)/[\w<>]+\.py)`", body))
     assert "**13 files**" in body
+    steps = re.findall(r"\b(\d+)\. `", body)  # "5. `batch/scalar.py` and 6. `batch/block.py`"
+    assert steps == [str(i) for i in range(1, 14)]  # one file per step
     footprint = {
         path.relative_to(SRC / "ringnav").as_posix()
         for path in (SRC / "ringnav").rglob("*.py")
@@ -233,9 +235,18 @@ def test_batch_support_lists_every_file_that_branches_on_the_kind() -> None:
 # --- The scenario-key recipe: every place it names exists ----------------------------
 
 
+def numbered(body: str) -> list[str]:
+    """The items of the first numbered list of ``body`` (``1. ...``, ``2. ...``)."""
+    return re.findall(r"^(\d+)\. ", body, flags=re.M)
+
+
 def test_key_recipe_names_real_places() -> None:
     body, _ = recipe("## Adding a scenario key (an engine key)")
-    assert "**6 files**" in body
+    # the count it states is the number of its steps, one file each
+    steps = numbered(body)
+    assert steps == [str(i) for i in range(1, len(steps) + 1)]
+    assert f"**{count(len(steps), 'file')}**" in body
+    assert len(steps) == 6
     root = SRC / "ringnav"
     files = set(re.findall(r"`((?:scenarios|plants|batch|benchmark|core)/\w+\.py)`", body))
     assert {"scenarios/sections.py", "scenarios/engines.py", "scenarios/build.py"} <= files

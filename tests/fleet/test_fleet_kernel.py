@@ -205,6 +205,7 @@ def test_ringnav_run_takes_the_kernel(monkeypatch: pytest.MonkeyPatch) -> None:
     every signal of the numpy loop and the metrics computed from them as from its."""
     pytest.importorskip("numba")
     import ringnav.drivers.fleet_run as fleet_run
+    import ringnav.fleet
 
     sc = load_scenario("fleet-merge", ["sim.t_final=6"])
     slow = fleet_run.run_fleet(sc, engine="numpy")
@@ -212,7 +213,7 @@ def test_ringnav_run_takes_the_kernel(monkeypatch: pytest.MonkeyPatch) -> None:
     def never(*args: object, **kwargs: object) -> None:
         raise AssertionError("ran the numpy loop")
 
-    monkeypatch.setattr(fleet_run, "simulate_fleet", never)
+    monkeypatch.setattr(ringnav.fleet, "simulate_fleet", never)  # what the fleet engine runs
     fast = fleet_run.run_fleet(sc)
     a, b = fast.trajectory, slow.trajectory
     assert list(a.signals) == list(b.signals)

@@ -52,12 +52,14 @@ def merge_bound(sc: Scenario) -> float:
     ``2 K c mu rho`` while every neighbour is on the cycle, plus the join term
     ``(K / d) join_phase rho / join_time`` (``d = 2`` ring neighbours, ``N - 1`` all).
     """
-    k, c = float(sc["fleet.gain"]), float(sc["fleet.max_scale"])
-    mu, rho = float(sc["reference.mu"]), float(sc["reference.rho"])
-    n = int(sc["fleet.n"])
-    d = 2 if sc["fleet.coupling"] == "neighbours" else max(1, n - 1)
-    join_time = float(sc["fleet.join_time"])
-    join = (k / d) * float(sc["fleet.join_phase"]) * rho / join_time if join_time > 0 else math.inf
+    k, c = float(sc.config.fleet.gain), float(sc.config.fleet.max_scale)
+    mu, rho = float(sc.config.reference.mu), float(sc.config.reference.rho)
+    n = int(sc.config.fleet.n)
+    d = 2 if sc.config.fleet.coupling == "neighbours" else max(1, n - 1)
+    join_time = float(sc.config.fleet.join_time)
+    join = (
+        (k / d) * float(sc.config.fleet.join_phase) * rho / join_time if join_time > 0 else math.inf
+    )
     return 2.0 * k * c * mu * rho + join
 
 

@@ -23,16 +23,13 @@ from ringnav.core.jsonio import dumps
 from ringnav.core.limits import RunEstimate, ceil_count, check_agents, check_wait
 from ringnav.core.progress import Progress
 from ringnav.core.provenance import provenance
-from ringnav.fleet import FLEET_SIGNALS, simulate_fleet
-from ringnav.fleet.batch import simulate_fleet_compiled
-from ringnav.fleet.metrics import fleet_metrics as compute_fleet_metrics
+from ringnav.fleet import FLEET_SIGNALS, FleetTrajectory
 from ringnav.fleet.metrics import fleet_series
 from ringnav.fleet.model import ENTRY_LAPS, ENTRY_MAX_STEP, entry_horizon, entry_step
 from ringnav.io.outdir import RUN_FILES, locked, staged, write_text_atomic
 from ringnav.io.results import FleetResult
 from ringnav.io.timeseries import write_table
-from ringnav.scenarios.build import build_ring, build_sim
-from ringnav.scenarios.build_fleet import build_fleet
+from ringnav.scenarios.build import build_ring
 from ringnav.scenarios.engines import FLEET, FLEET_REPLICA, check_engine
 from ringnav.scenarios.loader import Scenario
 
@@ -50,7 +47,7 @@ REPLICA_METRIC_KEYS: tuple[str, ...] = ("body_contacts", "body_contact_time")
 
 
 def _replica(sc: Scenario) -> bool:
-    return sc.get("plant.kind") == "mujoco"
+    return sc.config.plant.kind == "mujoco"
 
 
 #: float64 values per ordered pair of robots alive in one sample of the numpy engine
@@ -103,11 +100,11 @@ def check_admission(sc: Scenario, n: int | None = None) -> int:
     ``min(hold_gap, start_reach)`` off the ring. A held robot then waits for its slot in the
     run's own samples, so the wait itself ends at ``sim.t_final`` at the latest.
     """
-    gap = float(sc["fleet.hold_gap"])
+    gap = float(sc.config.fleet.hold_gap)
     if gap <= 0.0:
         return 0
-    n = int(sc["fleet.n"]) if n is None else n
-    mu, eps = float(sc["reference.mu"]), float(sc["reference.eps"])
+    n = int(sc.config.fleet.n) if n is None else n
+    mu, eps = float(sc.config.reference.mu), float(sc.config.reference.eps)
     rho = build_ring(sc).rho
     offset = min(gap, start_reach(sc))
     step = float(entry_step(mu, eps, rho, offset))
@@ -150,25 +147,26 @@ def check_fleet_budget(
     episode of the compiled kernel (sweeps, the study: nothing recorded); ``n``,
     ``t_final``, ``dt`` and ``max_step`` replace the scenario's (a sweep's largest run).
     """
-    n = int(sc["fleet.n"]) if n is None else n
-    t_final = sc["sim.t_final"] if t_final is None else t_final
-    dt = sc["sim.dt"] if dt is None else dt
-    hold = sc["disturbance.hold"] if sc.get("disturbance.kind") == "random" else None
-    projection = filter_values(n) if sc["fleet.safety"] and not kernel else 0
+    n = int(sc.config.fleet.n) if n is None else n
+    t_final = sc.config.sim.t_final if t_final is None else t_final
+    dt = sc.config.sim.dt if dt is None else dt
+    hold = sc.config.disturbance.hold if sc.config.disturbance.kind == "random" else None
+    projection = filter_values(n) if sc.config.fleet.safety and not kernel else 0
     if _replica(sc):
         from ringnav.runtime.fleet import FLEET_RUNTIME_SIGNALS
 
         est = check_agents(
             robots=n, signals_per_robot=len(FLEET_SIGNALS) + len(FLEET_RUNTIME_SIGNALS) + 1,
             t_final=t_final, dt=dt,
-            max_step=sc["plant.timestep"] if max_step is None else max_step,
+            max_step=sc.config.plant.timestep if max_step is None else max_step,
             pair_values=NUMPY_PAIR_VALUES, pair_series=PAIR_SERIES_VALUES,
             working_values=projection,
         )  # fmt: skip
     else:
         est = check_agents(
             robots=n, signals_per_robot=0 if kernel else len(FLEET_SIGNALS) + 1,
-            t_final=t_final, dt=dt, max_step=sc["sim.max_step"] if max_step is None else max_step,
+            t_final=t_final, dt=dt,
+            max_step=sc.config.sim.max_step if max_step is None else max_step,
             pair_values=KERNEL_PAIR_VALUES if kernel else NUMPY_PAIR_VALUES,
             pair_series=0 if kernel else PAIR_SERIES_VALUES,
             working_values=projection, hold=hold,
@@ -192,42 +190,12 @@ def run_fleet(
     numba is installed and the kernel models the fleet, as single runs take the batch
     kernel; the metrics are computed from the record either way."""
     require_choice("engine", engine, FLEET_ENGINES)
-    if _replica(sc):
-        return _run_replica(sc, progress)
-    check_engine(sc, FLEET)
+    entry = check_engine(sc, FLEET_REPLICA if _replica(sc) else FLEET)
     check_fleet_budget(sc)
-    setup = build_fleet(sc)
-    config = build_sim(sc)
-    args = (setup.fleet, setup.q0, setup.s0, config)
-    traj = None
-    if engine == "auto":
-        traj = simulate_fleet_compiled(*args, params=dict(sc.values), progress=progress)
-    if traj is None:
-        traj = simulate_fleet(*args, params=dict(sc.values), progress=progress)
-    ring = build_ring(sc)
-    metrics = compute_fleet_metrics(traj, ring=ring, mu=setup.fleet.oscillator.mu)
-    return FleetResult(sc, traj, metrics, ring)
-
-
-def _run_replica(sc: Scenario, progress: Progress | None) -> FleetResult:
-    from ringnav.estimation.metrics import runtime_metrics
-    from ringnav.metrics import compute_metrics
-    from ringnav.scenarios.build_fleet_replica import run_fleet_replica
-
-    check_engine(sc, FLEET_REPLICA)
-    check_fleet_budget(sc)
-    run = run_fleet_replica(sc, params=dict(sc.values), progress=progress)
-    ring = build_ring(sc)
-    traj = run.trajectory
-    metrics = compute_fleet_metrics(traj, ring=ring, mu=sc.config.reference.mu)
-    robots = metrics.pop("robots")
-    metrics["body_contacts"] = run.contacts
-    metrics["body_contact_time"] = run.contact_time
-    metrics["robots"] = [
-        compute_metrics(run.robot(i), ring=ring) | runtime_metrics(run.robot(i))
-        for i in range(len(robots))
-    ]
-    return FleetResult(sc, traj, metrics, ring)
+    assert entry.run is not None
+    outcome = entry.run(sc, progress=progress, kernel=engine == "auto")  # the engine table's
+    assert isinstance(outcome.trajectory, FleetTrajectory)
+    return FleetResult(sc, outcome.trajectory, outcome.metrics, build_ring(sc))
 
 
 def write_fleet_outputs(result: FleetResult, out: Path, *, figures: bool = True) -> list[Path]:

@@ -13,7 +13,6 @@ from ringnav.core.limits import RunEstimate, check_run
 from ringnav.core.progress import Progress
 from ringnav.core.provenance import provenance
 from ringnav.core.units import units_of
-from ringnav.dispatch import simulate
 from ringnav.io.outdir import locked, staged, write_text_atomic
 from ringnav.io.results import RunResult
 from ringnav.io.timeseries import (
@@ -26,19 +25,11 @@ from ringnav.io.timeseries import (
     write_timeseries_parquet,
     write_units,
 )
-from ringnav.metrics import compute_metrics, reference_metrics
 from ringnav.runtime.loop import RUNTIME_SIGNALS
-from ringnav.scenarios.build import (
-    build_loop,
-    build_reference,
-    build_sim,
-    final_ring,
-    reference_start,
-)
+from ringnav.scenarios.build import final_ring
 from ringnav.scenarios.engines import check_engine
 from ringnav.scenarios.loader import Scenario
-from ringnav.sim.reference_only import simulate_reference
-from ringnav.sim.trajectory import SIGNALS
+from ringnav.sim.trajectory import SIGNALS, Trajectory
 
 logger = logging.getLogger(__name__)
 
@@ -58,6 +49,9 @@ __all__ = [
 def run(scenario: Scenario, *, progress: Progress | None = None) -> RunResult:
     """Simulate a scenario (closed loop, or the oscillator alone for ``portrait``).
 
+    The engine's entry in :mod:`ringnav.scenarios.engines` runs it (its ``run``);
+    a fleet has its own driver (:func:`ringnav.drivers.fleet_run.run_fleet`).
+
     Raises :class:`~ringnav.core.errors.ConfigError` before running when the scenario
     sets a key its engine does not model (:mod:`ringnav.scenarios.engines`), or
     when the run would exceed a size limit (:func:`check_budget`).
@@ -68,34 +62,18 @@ def run(scenario: Scenario, *, progress: Progress | None = None) -> RunResult:
         "%s: the %s engine, %g s at sim.dt = %g",
         scenario.name,
         engine.name,
-        scenario["sim.t_final"],
-        scenario["sim.dt"],
+        scenario.config.sim.t_final,
+        scenario.config.sim.dt,
     )
-    ring = final_ring(scenario)
-    params = dict(scenario.values)
-    config = build_sim(scenario)
-    if scenario.config.scenario.kind == "portrait":
-        ref = build_reference(scenario)
-        s0 = reference_start(scenario, ref, (0.0, 0.0))
-        traj = simulate_reference(ref, s0, config, params=params)
-        return RunResult(scenario, traj, reference_metrics(traj, ring=ring))
-    if scenario.config.plant.kind != "ideal":
-        from ringnav.estimation.metrics import runtime_metrics
-        from ringnav.scenarios.build_robot import run_robot
-
-        traj = run_robot(scenario, params=params, progress=progress)
-        metrics = compute_metrics(traj, ring=ring) | runtime_metrics(traj)
-        return RunResult(scenario, traj, metrics)
-    loop = build_loop(scenario)
-    if config.method == "filippov":
-        from ringnav.sim.filippov import simulate_filippov
-
-        traj = simulate_filippov(loop, config, params=params, progress=progress)
-    else:
-        traj = simulate(loop, config, params=params, progress=progress)
-    if traj.metrics is not None:  # streamed over every sample: the series is decimated
-        return RunResult(scenario, traj, dict(traj.metrics))
-    return RunResult(scenario, traj, compute_metrics(traj, ring=ring))
+    if engine.run is None or scenario.config.scenario.kind == "fleet":
+        raise ConfigError(
+            "scenario.kind",
+            f"the {engine.name} engine has its own driver (a fleet: "
+            "ringnav.drivers.fleet_run.run_fleet)",
+        )
+    outcome = engine.run(scenario, progress=progress)  # the engine table's run
+    assert isinstance(outcome.trajectory, Trajectory)
+    return RunResult(scenario, outcome.trajectory, outcome.metrics)
 
 
 def check_budget(scenario: Scenario) -> RunEstimate:
@@ -104,17 +82,18 @@ def check_budget(scenario: Scenario) -> RunEstimate:
     Nothing is allocated: the estimate uses the scenario's numbers only
     (:mod:`ringnav.core.limits`, ``RINGNAV_MAX_MEMORY`` and ``RINGNAV_MAX_STEPS``).
     """
-    robot = scenario.get("plant.kind", "ideal") != "ideal"
+    cfg = scenario.config
+    robot = cfg.plant.kind != "ideal"
     signals = len(SIGNALS) + (len(RUNTIME_SIGNALS) if robot else 0)
-    random = scenario.get("disturbance.kind") == "random"
+    random = cfg.disturbance.kind == "random"
     return check_run(
-        t_final=scenario["sim.t_final"],
-        dt=scenario["sim.dt"],
-        max_step=scenario["sim.max_step"],
+        t_final=cfg.sim.t_final,
+        dt=cfg.sim.dt,
+        max_step=cfg.sim.max_step,
         signals=signals,
-        calibration_time=scenario.get("estimator.calibration_time", 0.0) if robot else 0.0,
-        hold=scenario["disturbance.hold"] if random else None,
-        record_every=scenario.get("sim.record_every", 1),
+        calibration_time=cfg.estimator.calibration_time if robot else 0.0,
+        hold=cfg.disturbance.hold if random else None,
+        record_every=cfg.sim.record_every,
     )
 
 

@@ -26,6 +26,7 @@ from ringnav.dispatch import simulate
 from ringnav.drivers.runner import check_budget, run
 from ringnav.io.results import RunResult
 from ringnav.scenarios.build import build_loop, build_ring, final_ring
+from ringnav.scenarios.config import VdpReference
 from ringnav.scenarios.engines import check_engine
 from ringnav.scenarios.export import scenario_toml
 from ringnav.scenarios.loader import Scenario, load_scenario, parse_assignment
@@ -100,7 +101,7 @@ class Explorer:
     def open(cls, name_or_path: str) -> Explorer:
         """Load the scenario (bundled name or TOML path); refuse one the page cannot run."""
         sc = load_scenario(name_or_path)
-        if sc.config.scenario.kind != "closed-loop" or sc.get("plant.kind", "ideal") != "ideal":
+        if sc.config.scenario.kind != "closed-loop" or sc.config.plant.kind != "ideal":
             raise ConfigError(
                 "scenario",
                 f"{name_or_path!r} is not a closed-loop run on the ideal plant; the explorer "
@@ -142,13 +143,11 @@ class Explorer:
         texts = dict(self.texts)
         texts.update({"robot.x0": repr(x), "robot.y0": repr(y), "robot.theta0": repr(theta)})
         new = replace(self, texts=texts)
-        if self.base.config.reference.kind == "vdp":
-            dx = x - float(self.base.values["robot.x0"])
-            dy = y - float(self.base.values["robot.y0"])
-            return new.with_reference_start(
-                float(self.base.values["reference.x0"]) + dx,
-                float(self.base.values["reference.y0"]) + dy,
-            )
+        cfg = self.base.config
+        vdp = cfg.reference.select()
+        if isinstance(vdp, VdpReference):
+            dx, dy = x - cfg.robot.x0, y - cfg.robot.y0
+            return new.with_reference_start(vdp.x0 + dx, vdp.y0 + dy)
         return new
 
     def with_reference_start(self, x: float, y: float) -> Explorer:
@@ -240,8 +239,8 @@ def baseline_setup(sc: Scenario) -> BenchmarkSetup:
         smc = SlidingModeGains(k1=cfg.k1, k2=cfg.k2, k3=cfg.k3, ks=cfg.ks)
     return BenchmarkSetup(
         ring=build_ring(sc),
-        mu=float(sc["reference.mu"]),
-        eps=float(sc["reference.eps"]),
+        mu=float(sc.config.reference.mu),
+        eps=float(sc.config.reference.eps),
         smc=smc,
         smc_sign=cfg.sign,
         smc_phi=cfg.phi if cfg.sign == "saturation" else None,
@@ -256,8 +255,8 @@ def baseline_runs(sc: Scenario, names: tuple[str, ...]) -> dict[str, dict[str, n
     path followers, which only the numpy engine models, at :data:`PATH_FOLLOWER_DT`.
     """
     setup = baseline_setup(sc)
-    q0 = np.array([[sc["robot.x0"], sc["robot.y0"], sc["robot.theta0"]]], dtype=float)
-    t_final, dt = float(sc["sim.t_final"]), float(sc["sim.dt"])
+    q0 = np.array([[sc.config.robot.x0, sc.config.robot.y0, sc.config.robot.theta0]], dtype=float)
+    t_final, dt = float(sc.config.sim.t_final), float(sc.config.sim.dt)
     out = {}
     for name in names:
         loop = method_named(name).build(setup, q0)
@@ -296,15 +295,16 @@ def entry_layer(sc: Scenario, metric: str, n: int = 21) -> EntryLayer:
     axis = np.linspace(-3.0 * ring.rho, 3.0 * ring.rho, n)
     gx, gy = np.meshgrid(ring.cx + axis, ring.cy + axis)
     x0, y0 = gx.ravel(), gy.ravel()
-    heading = float(sc["robot.theta0"])
+    heading = float(sc.config.robot.theta0)
     cols: dict[str, np.ndarray] = {
         "robot.x0": x0,
         "robot.y0": y0,
         "robot.theta0": np.full(x0.size, heading),
     }
-    if sc.config.reference.kind == "vdp":
-        cols["reference.x0"] = x0 + (float(sc["reference.x0"]) - float(sc["robot.x0"]))
-        cols["reference.y0"] = y0 + (float(sc["reference.y0"]) - float(sc["robot.y0"]))
+    vdp = sc.config.reference.select()
+    if isinstance(vdp, VdpReference):
+        cols["reference.x0"] = x0 + (vdp.x0 - sc.config.robot.x0)
+        cols["reference.y0"] = y0 + (vdp.y0 - sc.config.robot.y0)
     result = simulate_batch(pack(sc, cols))
     values = np.where(result.status == "ok", result.column(metric), np.nan)
     at_centre = np.hypot(x0 - ring.cx, y0 - ring.cy) <= 1e-9 * ring.rho

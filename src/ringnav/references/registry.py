@@ -19,7 +19,7 @@ from dataclasses import dataclass
 from typing import Any, Protocol, overload
 
 from ringnav.core.errors import ConfigError, prefixed
-from ringnav.references.base import FloatArray, Reference
+from ringnav.references.base import Direction, FloatArray, Reference
 from ringnav.references.circle import Circle
 from ringnav.references.exit import RingExit
 from ringnav.references.governor import GovernedVanDerPol
@@ -31,10 +31,56 @@ from ringnav.references.vdp import VanDerPol
 BATCH_VDP, BATCH_CIRCLE = 0, 1
 
 
-class Values(Protocol):
-    """Scenario values by ``section.key`` (a :class:`~ringnav.scenarios.Scenario` or a dict)."""
+class ReferenceValues(Protocol):
+    """The ``[reference]`` values a kind reads (``ScenarioConfig.reference``)."""
 
-    def __getitem__(self, key: str, /) -> Any: ...
+    @property
+    def mu(self) -> float: ...
+    @property
+    def eps(self) -> float: ...
+    @property
+    def rho(self) -> float: ...
+    @property
+    def cx(self) -> float: ...
+    @property
+    def cy(self) -> float: ...
+    @property
+    def direction(self) -> Direction: ...
+    @property
+    def x0(self) -> float | None: ...
+    @property
+    def y0(self) -> float | None: ...
+    @property
+    def phase(self) -> float | str: ...
+    @property
+    def v_max(self) -> float: ...
+    @property
+    def omega_max(self) -> float: ...
+
+
+class ManeuverValues(Protocol):
+    """The ``[maneuver]`` values a kind reads (``ScenarioConfig.maneuver``)."""
+
+    @property
+    def lanes(self) -> tuple[tuple[float, float], ...]: ...
+    @property
+    def lane_change_time(self) -> float: ...
+    @property
+    def exit_angle(self) -> float | None: ...
+    @property
+    def exit_after(self) -> float: ...
+    @property
+    def exit_ramp(self) -> float: ...
+
+
+class Values(Protocol):
+    """The typed scenario a kind is built from (a :class:`~ringnav.scenarios.ScenarioConfig`):
+    its sections by name, each field by its name (``values.reference.rho``)."""
+
+    @property
+    def reference(self) -> ReferenceValues: ...
+    @property
+    def maneuver(self) -> ManeuverValues: ...
 
 
 #: ``start(values, reference, (x, y) of the robot) -> the reference's start state``.
@@ -48,8 +94,8 @@ class ReferenceKind:
     Parameters
     ----------
     build : callable
-        ``build(values) -> Reference``; ``values[key]`` is the scenario value of
-        ``reference.<key>`` (and any other ``section.key``).
+        ``build(values) -> Reference``; ``values`` is the typed scenario
+        (``scenario.config``): ``values.reference.rho`` is ``reference.rho``.
     start : callable
         ``start(values, reference, robot_xy) -> state``: the start state of the
         reference ``build`` returned, for a robot starting at ``robot_xy``.
@@ -69,38 +115,28 @@ EXIT_KEYS = {"angle": "exit_angle", "after": "exit_after", "ramp": "exit_ramp"}
 CIRCLE_KEYS = {"rate": "mu"}
 
 
-def _get(values: Values, key: str, default: Any) -> Any:
-    try:
-        return values[key]
-    except KeyError:  # a plain dict without the key
-        return default
-
-
 def _ring(values: Values) -> dict[str, Any]:
     with prefixed("reference"):
         ring = Ring(
-            rho=values["reference.rho"],
-            cx=values["reference.cx"],
-            cy=values["reference.cy"],
-            direction=values["reference.direction"],
+            rho=values.reference.rho,
+            cx=values.reference.cx,
+            cy=values.reference.cy,
+            direction=values.reference.direction,
         )
     return {"ring": ring}
 
 
 def _maneuvers(values: Values) -> tuple[Any, Any]:
-    """``(lanes, exit_angle)`` of ``[maneuver]`` (none when the values have no such keys)."""
-    return _get(values, "maneuver.lanes", ()), _get(values, "maneuver.exit_angle", None)
+    """``(lanes, exit_angle)`` of ``[maneuver]``."""
+    return values.maneuver.lanes, values.maneuver.exit_angle
 
 
 def _vdp(values: Values) -> Reference:
     """The VdP reference, governed, or changing lanes and/or exiting (``[maneuver]``)."""
     ring = _ring(values)
     with prefixed("reference"):
-        vdp = VanDerPol(mu=values["reference.mu"], eps=values["reference.eps"], **ring)
-    v_max, omega_max = (
-        _get(values, "reference.v_max", 0.0),
-        _get(values, "reference.omega_max", 0.0),
-    )
+        vdp = VanDerPol(mu=values.reference.mu, eps=values.reference.eps, **ring)
+    v_max, omega_max = values.reference.v_max, values.reference.omega_max
     lanes, exit_angle = _maneuvers(values)
     if v_max or omega_max:
         if lanes or exit_angle is not None:
@@ -115,7 +151,7 @@ def _vdp(values: Values) -> Reference:
     if lanes:
         with prefixed("maneuver", LANE_KEYS):
             circulate = LaneChangingVanDerPol.from_radii(
-                base=vdp, schedule=lanes, duration=values["maneuver.lane_change_time"]
+                base=vdp, schedule=lanes, duration=values.maneuver.lane_change_time
             )
     if exit_angle is None:
         return circulate
@@ -123,14 +159,16 @@ def _vdp(values: Values) -> Reference:
         return RingExit(
             ring=circulate,
             angle=exit_angle,
-            after=values["maneuver.exit_after"],
-            ramp=values["maneuver.exit_ramp"],
+            after=values.maneuver.exit_after,
+            ramp=values.maneuver.exit_ramp,
         )
 
 
 def _vdp_start(values: Values, ref: Any, robot_xy: tuple[float, float]) -> FloatArray:
     """The VdP state at ``(reference.x0, reference.y0)``, inside a maneuver's state."""
-    x0, y0 = values["reference.x0"], values["reference.y0"]
+    x0, y0 = values.reference.x0, values.reference.y0
+    if x0 is None or y0 is None:
+        raise ConfigError("reference.x0", "is required but not set (the VdP reference's start)")
     with prefixed("reference"):
         if isinstance(ref, RingExit):
             ring = ref.ring.base if isinstance(ref.ring, LaneChangingVanDerPol) else ref.ring
@@ -148,12 +186,12 @@ def _circle(values: Values) -> Reference:
         )
     ring = _ring(values)
     with prefixed("reference", CIRCLE_KEYS):
-        return Circle(rate=values["reference.mu"], **ring)
+        return Circle(rate=values.reference.mu, **ring)
 
 
 def _circle_start(values: Values, ref: Any, robot_xy: tuple[float, float]) -> FloatArray:
     """The circle's phase: ``reference.phase``, or the robot's polar angle (``nearest``)."""
-    phase = values["reference.phase"]
+    phase = values.reference.phase
     if phase == "nearest":
         phase = ref.nearest_phase(*robot_xy)
     with prefixed("reference"):

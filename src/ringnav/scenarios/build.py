@@ -60,13 +60,13 @@ def build_reference(sc: Scenario) -> Reference:
     of ``[reference]`` (a VdP start, no governor on a circle)."""
     build_ring(sc)
     sc.config.reference.select()
-    return reference_kind(sc.config.reference.kind).build(sc)
+    return reference_kind(sc.config.reference.kind).build(sc.config)
 
 
 def reference_start(sc: Scenario, ref: Reference, robot_xy: tuple[float, float]) -> FloatArray:
     """Initial reference state (the registry entry's ``start``): VdP from (x0, y0);
     circle from its phase or the nearest point."""
-    return reference_kind(sc.config.reference.kind).start(sc, ref, robot_xy)
+    return reference_kind(sc.config.reference.kind).start(sc.config, ref, robot_xy)
 
 
 def build_disturbance(sc: Scenario) -> Disturbance:

@@ -37,6 +37,15 @@ from typing import Any
 
 from ringnav.core.errors import ConfigError, require_extra
 from ringnav.scenarios.loader import Scenario
+from ringnav.scenarios.runs import (
+    Runner,
+    run_filippov,
+    run_fleet,
+    run_fleet_replica,
+    run_portrait,
+    run_replica,
+    run_sampled,
+)
 from ringnav.scenarios.schema import REQUIRED, SCHEMA
 
 logger = logging.getLogger(__name__)
@@ -106,6 +115,12 @@ class Engine:
         the key that selects the engine, the module and the ringnav extra that
         installs it. :func:`check_engine` imports it through
         :func:`~ringnav.core.errors.require_extra` before anything runs.
+    run : callable, optional
+        How the engine runs one checked scenario (:mod:`ringnav.scenarios.runs`):
+        ``run(scenario, progress=..., kernel=...) -> Outcome``, the trajectory and
+        its metrics. ``ringnav run``, the explorer and the fleet driver call it;
+        None for the engines with their own driver (the batch engine runs packed
+        batches, :func:`ringnav.batch.simulate_batch`; the benchmark its methods).
     """
 
     name: str
@@ -113,6 +128,7 @@ class Engine:
     values: Mapping[str, tuple[Any, ...]] = field(default_factory=dict)
     instead: str = ""
     extra: tuple[str, str, str] | None = None
+    run: Runner | None = None
 
     def models(self, key: str) -> bool:
         """True when the engine reads and models ``key``."""
@@ -124,6 +140,7 @@ _RUN = "run it with `ringnav run` (one run at a time)"
 
 SAMPLED = Engine(
     name="sampled",
+    run=run_sampled,
     honours=REFERENCE
     | GOVERNOR
     | _keys("robot.*", "controller.*", "disturbance.*", "maneuver.*")
@@ -135,6 +152,7 @@ SAMPLED = Engine(
 )
 FILIPPOV = Engine(
     name="filippov",
+    run=run_filippov,
     honours=REFERENCE
     | GOVERNOR
     | LAW
@@ -155,6 +173,7 @@ _REPLICA_COMMON = (
 )
 KINEMATIC = Engine(
     name="runtime (plant.kind = 'kinematic')",
+    run=run_replica,
     honours=_REPLICA_COMMON | (ROBOT_REPLICA - MUJOCO_ONLY),
     values={
         "scenario.kind": ("closed-loop",),
@@ -168,6 +187,7 @@ KINEMATIC = Engine(
 )
 MUJOCO = Engine(
     name="runtime (plant.kind = 'mujoco')",
+    run=run_replica,
     honours=_REPLICA_COMMON | ROBOT_REPLICA,
     values={**KINEMATIC.values, "plant.kind": ("mujoco",)},
     instead="the replica is disturbed by its physics and [faults], not by [disturbance], "
@@ -176,6 +196,7 @@ MUJOCO = Engine(
 )
 PORTRAIT = Engine(
     name="portrait",
+    run=run_portrait,
     honours=REFERENCE | GOVERNOR | _keys("maneuver.*", "sim.t_final", "sim.dt", "sim.max_step"),
     values={"scenario.kind": ("portrait",)},
     instead="scenario.kind = 'portrait' integrates the oscillator alone; "
@@ -199,6 +220,7 @@ BATCH = Engine(
 #: Several robots on one ring (``scenario.kind = 'fleet'``, docs/FLEET.md).
 FLEET = Engine(
     name="fleet",
+    run=run_fleet,
     honours=(REFERENCE - _keys("reference.x0", "reference.y0", "reference.phase"))
     | GOVERNOR
     | _keys("controller.*", "disturbance.*", "fleet.*")
@@ -217,6 +239,7 @@ FLEET = Engine(
 #: N robot replicas in one MuJoCo world (``scenario.kind = 'fleet'``, ``plant.kind = 'mujoco'``).
 FLEET_REPLICA = Engine(
     name="fleet replica (plant.kind = 'mujoco')",
+    run=run_fleet_replica,
     honours=(REFERENCE - _keys("reference.x0", "reference.y0", "reference.phase"))
     | GOVERNOR
     | _keys("controller.*", "disturbance.kind")
