@@ -100,10 +100,6 @@ def param_record(params: Any) -> np.record:
     return np.rec.array([astuple(params)], dtype=PARAMS_DTYPE)[0]
 
 
-# Rows of the per-robot scratch ``rs``: the reference's ring phase, speed (19) and turn
-# rate (21) at the sample (the first RK4 stage's too).
-REF_PHASE, REF_SPEED, REF_TURN = 0, 1, 2
-
 # Columns of an episode's robot disturbance parameters (amplitude, frequency, phase).
 DA1, DA2, DW1, DW2, DP1, DP2 = range(6)
 
@@ -158,13 +154,21 @@ class Timing(NamedTuple):
 # Rows of the state ``z``: each robot's pose and its oscillator's state.
 Z_X, Z_Y, Z_TH, Z_SA, Z_SB = range(5)
 # Rows of the per-robot sample signals ``u``: the time scaling, the re-timed reference's
-# speed and turn rate, the previous sample's reference speed. The inputs are ``un`` (the
-# law's, limited) and ``uf`` (filtered), rows ``V_IN, W_IN``; the filter's flags rows
-# ``CHANGED, INFEASIBLE``.
-U_LAM, U_VR, U_WR, U_PREV_VR = range(4)
+# speed and turn rate, the previous sample's reference speed, the join weight, the join
+# time (NaN: not yet) and the admission lead. The inputs are ``un`` (the law's, limited)
+# and ``uf`` (filtered), rows ``V_IN, W_IN``; the filter's flags and who circulates are
+# the rows ``CHANGED, INFEASIBLE, CIRC`` of ``flags``.
+U_LAM, U_VR, U_WR, U_PREV_VR, U_HEARD, U_JOINED, U_LEAD = range(7)
 V_IN, W_IN = 0, 1
-CHANGED, INFEASIBLE = 0, 1
-# Entries of the streamed metrics' state ``ms`` (see :func:`stream_sample`).
+CHANGED, INFEASIBLE, CIRC = 0, 1, 2
+# Rows of the coupling ``cs`` beyond the consensus' (THETA, W, U of
+# :mod:`ringnav.fleet.phase`): the references' ring phase, speed (19) and turn rate (21)
+# at the sample (the first RK4 stage's too), the continuous slot phases and the slots'
+# offsets (slot order), the robots' ring phases (robot order; the metrics'). ``ci`` has
+# the consensus' rows (AHEAD, BEHIND, SLOTS) and the admission stage (robot order).
+REF_PHASE, REF_SPEED, REF_TURN, PSI, DELTA, ROBOT_PHASE = 3, 4, 5, 6, 7, 8
+STAGE = 3
+# Entries of the streamed metrics' state ``ms`` (see :func:`stream_gaps` ...).
 (
     M_LAST_BAD, M_GAP, M_FINAL_GAP, M_FINAL_REF, M_MIN_D2, M_MIN_DIST, M_COLL, M_FILTERED,
     M_INFEASIBLE, M_SAMPLES, M_LAM_MIN, M_LAM_MAX, M_SLOW, M_DECEL, M_CUT,
@@ -173,14 +177,14 @@ CHANGED, INFEASIBLE = 0, 1
 
 class Work(NamedTuple):
     """An episode's state and scratch, made by :func:`start_episode`: the state ``z``
-    ``(5, N)`` (rows ``Z_X`` ...), the sample signals ``u`` ``(4, N)`` (rows ``U_LAM`` ...),
-    the law's and the filtered inputs ``un``, ``uf`` ``(2, N)``, the filter's ``flags``
-    ``(2, N)`` and scratch ``fs``, ``fr``; the slot phases ``psi``, the join times
-    ``joined`` and weights ``heard``, the consensus' ``cs``, ``ci``
-    (:func:`ringnav.fleet.phase.heard_links`), the reference scratch ``rs`` (rows
-    ``REF_PHASE`` ...); admission's ``stage`` and ``lead``; the RK4 stages ``zs``, ``ks``
-    and disturbances ``d1``, ``d2``; the metrics' contact flags ``inside``, circulating
-    flags ``circ`` and state ``ms`` (entries ``M_LAST_BAD`` ...)."""
+    ``(5, N)`` (rows ``Z_X`` ...), the sample signals ``u`` ``(7, N)`` (rows ``U_LAM`` ...),
+    the law's and the filtered inputs ``un``, ``uf`` ``(2, N)``, the ``flags`` ``(3, N)``
+    and the filter's scratch ``fs``, ``fr``; the coupling ``cs`` ``(9, N)`` and ``ci``
+    ``(4, N)`` (rows ``REF_PHASE`` ..., ``STAGE``); the RK4 stages ``zs``, ``ks`` and the
+    disturbances ``dd`` ``(2, 3, N)``; the metrics' contact flags ``inside`` and state
+    ``ms`` (entries ``M_LAST_BAD`` ...). The kernel's steps take the arrays they use, not
+    this record: numba counts a reference of every array handed to an inlined function
+    (two atomic operations a call), so each step is handed only its own."""
 
     z: Any
     u: Any
@@ -189,20 +193,12 @@ class Work(NamedTuple):
     flags: Any
     fs: Any
     fr: Any
-    psi: Any
-    joined: Any
-    heard: Any
     cs: Any
     ci: Any
-    rs: Any
-    stage: Any
-    lead: Any
     zs: Any
     ks: Any
-    d1: Any
-    d2: Any
+    dd: Any
     inside: Any
-    circ: Any
     ms: Any
 
 
@@ -211,14 +207,11 @@ def start_episode(p, ep):
     starts off the ring and ``hold_gap > 0``: :meth:`ringnav.fleet.model.Fleet.admission_start`)."""
     nr = ep.q0.shape[0]
     w = Work(
-        z=np.empty((5, nr)), u=np.zeros((4, nr)), un=np.empty((2, nr)), uf=np.empty((2, nr)),
-        flags=np.zeros((2, nr), dtype=np.bool_), fs=np.empty((4, nr)),
-        fr=np.zeros((N_FILTER_ROWS, nr + 4)), psi=ep.psi0.copy(), joined=np.empty(nr),
-        heard=np.empty(nr), cs=np.empty((3, nr)), ci=np.empty((3, nr), dtype=np.int64),
-        rs=np.empty((3, nr)), stage=np.full(nr, ADMITTED, dtype=np.int64), lead=np.zeros(nr),
-        zs=np.empty((5, nr)), ks=np.empty((4, 5, nr)), d1=np.zeros((3, nr)),
-        d2=np.zeros((3, nr)), inside=np.zeros((nr, nr), dtype=np.bool_),
-        circ=np.zeros(nr, dtype=np.bool_), ms=np.zeros(15),
+        z=np.empty((5, nr)), u=np.zeros((7, nr)), un=np.empty((2, nr)), uf=np.empty((2, nr)),
+        flags=np.zeros((3, nr), dtype=np.bool_), fs=np.empty((4, nr)),
+        fr=np.zeros((N_FILTER_ROWS, nr + 4)), cs=np.empty((9, nr)),
+        ci=np.empty((4, nr), dtype=np.int64), zs=np.empty((5, nr)), ks=np.empty((4, 5, nr)),
+        dd=np.zeros((2, 3, nr)), inside=np.zeros((nr, nr), dtype=np.bool_), ms=np.zeros(15),
     )  # fmt: skip
     band = p.join_band * p.rho
     admitting = False
@@ -226,11 +219,14 @@ def start_episode(p, ep):
         w.z[Z_X, r], w.z[Z_Y, r], w.z[Z_TH, r] = ep.q0[r, 0], ep.q0[r, 1], ep.q0[r, 2]
         w.z[Z_SA, r], w.z[Z_SB, r] = ep.s0[r, 0], ep.s0[r, 1]
         w.ci[SLOTS, r] = ep.order[r]
+        w.cs[PSI, r] = ep.psi0[r]
+        w.cs[DELTA, r] = ep.delta[r]
+        w.ci[STAGE, r] = ADMITTED
         off = abs(hypot(ep.s0[r, 0] - p.cx, ep.s0[r, 1] - p.cy) - p.rho)
-        w.joined[r] = -INF if off <= band else NAN
+        w.u[U_JOINED, r] = -INF if off <= band else NAN
         # Admission (Fleet.admission_start): a reference off the ring approaches.
         if p.hold_gap > 0.0 and not off <= band:
-            w.stage[r] = APPROACH
+            w.ci[STAGE, r] = APPROACH
             admitting = True
     ms = w.ms
     ms[M_LAST_BAD] = -1.0
@@ -240,26 +236,25 @@ def start_episode(p, ep):
     return w, admitting
 
 
-def sample_inputs(p, ep, k, dt, w, rec):
+def sample_inputs(p, k, dt, z, u, un, cs, ci, rec):
     """The references re-timed by the consensus (:func:`ringnav.fleet.phase.time_scale`;
     ``lambda = 0`` for a held one), the errors (22), the law (26)-(27) and the input limits
-    at sample ``k``: ``w.u``'s rows ``U_LAM`` to ``U_WR`` and ``w.un``, and into ``rec``
-    the reference and the errors when recording."""
-    nr = ep.q0.shape[0]
-    z, u, cs, rs = w.z, w.u, w.cs, w.rs
+    at sample ``k``: ``u``'s rows ``U_LAM`` to ``U_WR`` and ``un``, and into ``rec`` the
+    reference and the errors when recording."""
+    nr = z.shape[1]
     cx, cy, mu, eps, rho, sgn = p.cx, p.cy, p.mu, p.eps, p.rho, p.sign
     vlim, wlim = p.v_limit, p.omega_limit
     limited = vlim > 0.0 or wlim > 0.0
     for kk in range(nr):
-        cs[THETA, kk] = w.psi[kk] + ep.delta[kk]
-    heard_links(cs, w.ci, nr)
-    consensus_slots(cs, w.ci, nr, p.all_to_all > 0.5, p.gain)
+        cs[THETA, kk] = cs[PSI, kk] + cs[DELTA, kk]
+    heard_links(cs, ci, nr)
+    consensus_slots(cs, ci, nr, p.all_to_all > 0.5, p.gain)
     for r in range(nr):
         xr, yr, thr, vr0, wr0 = vdp_signals(z[Z_SA, r], z[Z_SB, r], cx, cy, mu, eps, rho, sgn)
-        rs[REF_SPEED, r] = vr0
-        rs[REF_TURN, r] = wr0
+        cs[REF_SPEED, r] = vr0
+        cs[REF_TURN, r] = wr0
         lam = time_scale(cs[U, r], mu, p.max_scale, vr0, wr0, p.v_max, p.omega_max)
-        if w.stage[r] == HOLD:
+        if ci[STAGE, r] == HOLD:
             lam = 0.0  # waits for admission
         u[U_LAM, r] = lam
         u[U_VR, r] = lam * vr0
@@ -275,43 +270,56 @@ def sample_inputs(p, ep, k, dt, w, rec):
                                      p.ks, p.sign_mode, p.phi, dt)  # fmt: skip
         if limited:
             vv, ww = limit_inputs(vv, ww, vlim, wlim, 0.0, 1.0, 1.0)
-        w.un[V_IN, r] = vv
-        w.un[W_IN, r] = ww
+        un[V_IN, r] = vv
+        un[W_IN, r] = ww
 
 
-def safe_inputs(p, w):
+def safe_inputs(p, z, un, uf, flags, fs, fr):
     """The CBF filter (:func:`ringnav.fleet.safety.filter_inputs`, the poses the first rows
-    of ``w.z``, its numbers read from ``p`` by name) of the law's inputs: ``w.uf`` and the
-    flags ``w.flags``."""
+    of ``z``, its numbers read from ``p`` by name) of the law's inputs ``un``: ``uf`` and
+    the ``flags``."""
     if p.filter_on > 0.5:
-        filter_inputs(w.z, w.un, p, w.uf, w.flags, w.fs, w.fr)
+        filter_inputs(z, un, p, uf, flags, fs, fr)
     else:
-        for r in range(w.z.shape[1]):
-            w.uf[V_IN, r] = w.un[V_IN, r]
-            w.uf[W_IN, r] = w.un[W_IN, r]
-            w.flags[CHANGED, r] = False
-            w.flags[INFEASIBLE, r] = False
+        for r in range(z.shape[1]):
+            uf[V_IN, r] = un[V_IN, r]
+            uf[W_IN, r] = un[W_IN, r]
+            flags[CHANGED, r] = False
+            flags[INFEASIBLE, r] = False
 
 
-def ring_gap_error(p, a_, b_, order, target):
-    """The largest ``|wrap(psi_a - psi_b - target)|`` over neighbouring slots of the points
-    ``(a_, b_)`` (robot order), rad; 0 for one robot (the gap error of ``fleet_metrics``)."""
-    nr = a_.shape[0]
+def ring_phases(p, a_, b_, out):
+    """The ring phases of the points ``(a_, b_)`` (robot order) into ``out``, rad."""
+    for r in range(a_.shape[0]):
+        out[r] = polar_phase(a_[r], b_[r], p.cx, p.cy, p.sign)
+
+
+def largest_gap_error(phase, order, target):
+    """The largest ``|wrap(psi_a - psi_b - target)|`` over neighbouring slots of the ring
+    phases ``phase`` (robot order), rad; 0 for one robot (the gap error of ``fleet_metrics``)."""
+    nr = phase.shape[0]
     worst = 0.0
     if nr > 1:
         for kk in range(nr):
             a = order[kk - 1] if kk > 0 else order[nr - 1]
             b = order[kk]
-            pa = polar_phase(a_[a], b_[a], p.cx, p.cy, p.sign)
-            pb = polar_phase(a_[b], b_[b], p.cx, p.cy, p.sign)
-            e = abs(wrap(pa - pb - target[kk]))
+            e = abs(wrap(phase[a] - phase[b] - target[kk]))
             worst = e if not e <= worst else worst
     return worst
 
 
-def stream_pairs(p, k, w):
-    """The closest pair and the collision onsets of sample ``k``, into ``w.ms``."""
-    z, ms, inside = w.z, w.ms, w.inside
+def stream_gaps(p, k, z, order, target, cs, ms):
+    """The robots' largest gap error of sample ``k``, deg, and the last sample outside the
+    spacing tolerance, into ``ms`` (their ring phases into ``cs[ROBOT_PHASE]``)."""
+    ring_phases(p, z[Z_X], z[Z_Y], cs[ROBOT_PHASE])
+    gap_err = largest_gap_error(cs[ROBOT_PHASE], order, target) * DEG
+    ms[M_GAP] = gap_err
+    if not gap_err <= SPACING_TOLERANCE_DEG:
+        ms[M_LAST_BAD] = k
+
+
+def stream_pairs(p, k, z, inside, ms):
+    """The closest pair and the collision onsets of sample ``k``, into ``ms``."""
     contact2 = (2.0 * p.radius) * (2.0 * p.radius)
     nr = z.shape[1]
     for i in range(nr):
@@ -328,47 +336,34 @@ def stream_pairs(p, k, w):
             inside[i, j] = now
 
 
-def stream_robots(p, k, dt, w):
+def stream_robots(p, k, dt, z, u, un, uf, flags, ms):
     """Sample ``k``'s filter counts, time scalings and the circulating robots' slow-down,
-    deceleration and filter cut, into ``w.ms``."""
-    z, u, ms = w.z, w.u, w.ms
+    deceleration and filter cut, into ``ms``."""
     cx, cy, rho, mu = p.cx, p.cy, p.rho, p.mu
     tol_ring = RING_TOLERANCE * rho
     for r in range(z.shape[1]):
         ms[M_SAMPLES] += 1.0
-        ms[M_FILTERED] += 1.0 if w.flags[CHANGED, r] else 0.0
-        ms[M_INFEASIBLE] += 1.0 if w.flags[INFEASIBLE, r] else 0.0
+        ms[M_FILTERED] += 1.0 if flags[CHANGED, r] else 0.0
+        ms[M_INFEASIBLE] += 1.0 if flags[INFEASIBLE, r] else 0.0
         if isfinite(u[U_LAM, r]):
             ms[M_LAM_MIN] = min(ms[M_LAM_MIN], u[U_LAM, r])
             ms[M_LAM_MAX] = max(ms[M_LAM_MAX], u[U_LAM, r])
         on = abs(hypot(z[Z_X, r] - cx, z[Z_Y, r] - cy) - rho) <= tol_ring
         on_r = abs(hypot(z[Z_SA, r] - cx, z[Z_SB, r] - cy) - rho) <= tol_ring
-        circ = on and on_r and w.heard[r] >= 1.0
+        circ = on and on_r and u[U_HEARD, r] >= 1.0
         if circ:
             slow = mu * rho - u[U_VR, r]
-            cut = w.un[V_IN, r] - w.uf[V_IN, r]
+            cut = un[V_IN, r] - uf[V_IN, r]
             if isfinite(slow):
                 ms[M_SLOW] = max(ms[M_SLOW], slow)
             if isfinite(cut):
                 ms[M_CUT] = max(ms[M_CUT], cut)
-            if k > 0 and w.circ[r]:
+            if k > 0 and flags[CIRC, r]:
                 decel = -(u[U_VR, r] - u[U_PREV_VR, r]) / (k * dt - (k - 1) * dt)
                 if isfinite(decel):
                     ms[M_DECEL] = max(ms[M_DECEL], decel)
-        w.circ[r] = circ
+        flags[CIRC, r] = circ
         u[U_PREV_VR, r] = u[U_VR, r]
-
-
-def stream_sample(p, ep, k, dt, w):
-    """The streamed fleet metrics (:data:`KERNEL_METRICS`, as
-    :func:`ringnav.fleet.metrics.fleet_metrics` computes them from a record) of sample ``k``."""
-    z, ms = w.z, w.ms
-    gap_err = ring_gap_error(p, z[Z_X], z[Z_Y], ep.order, ep.target) * DEG
-    ms[M_GAP] = gap_err
-    if not gap_err <= SPACING_TOLERANCE_DEG:
-        ms[M_LAST_BAD] = k
-    stream_pairs(p, k, w)
-    stream_robots(p, k, dt, w)
 
 
 def record_sample(p, ep, k, t, w, rec):
@@ -393,7 +388,7 @@ def record_sample(p, ep, k, t, w, rec):
         rec[k, r, R_WNOM] = w.un[W_IN, r]
         rec[k, r, R_FILTERED] = 1.0 if w.flags[CHANGED, r] else 0.0
         rec[k, r, R_INFEASIBLE] = 1.0 if w.flags[INFEASIBLE, r] else 0.0
-        rec[k, r, R_HEARD] = w.heard[r]
+        rec[k, r, R_HEARD] = u[U_HEARD, r]
 
 
 def robot_disturbance(p, ep, r, t):
@@ -405,9 +400,18 @@ def robot_disturbance(p, ep, r, t):
                        ep.tlen[r])  # fmt: skip
 
 
-def alive(w, radius):
+def stage_disturbances(p, ep, tau, h, dd):
+    """Each robot's disturbance at the RK4 stage times of a step of ``h`` s from ``tau``,
+    into ``dd`` ``(2, 3, N)``."""
+    t_mid, t_end = rk4_stage_times(tau, h)
+    for r in range(dd.shape[2]):
+        dd[0, 0, r], dd[1, 0, r] = robot_disturbance(p, ep, r, tau)
+        dd[0, 1, r], dd[1, 1, r] = robot_disturbance(p, ep, r, t_mid)
+        dd[0, 2, r], dd[1, 2, r] = robot_disturbance(p, ep, r, t_end)
+
+
+def alive(z, uf, radius):
     """Every robot's state and inputs finite and within ``radius`` of the origin."""
-    z, uf = w.z, w.uf
     ok = True
     for r in range(z.shape[1]):
         fin = isfinite(z[Z_X, r]) and isfinite(z[Z_Y, r]) and isfinite(z[Z_TH, r])
@@ -417,39 +421,38 @@ def alive(w, radius):
     return ok
 
 
-def stage_rates(p, ep, st, at_sample, w):
-    """The derivatives of RK4 stage ``st`` at the states ``w.zs`` into ``w.ks[st]``: the
-    unicycles (1)-(3) with the inputs held and ``ds_i/dt = lambda_i f(s_i)``
+def stage_rates(p, st, at_sample, zs, ks, uf, dd, cs, ci):
+    """The derivatives of RK4 stage ``st`` at the states ``zs`` into ``ks[st]``: the
+    unicycles (1)-(3) with the inputs ``uf`` held and ``ds_i/dt = lambda_i f(s_i)``
     (:meth:`ringnav.fleet.model.Fleet.reference_rhs`). ``at_sample``: the first stage of a
     sample, whose phases, speeds (19) and turn rates (21) are the sample's (the consensus is
     evaluated again, as the numpy engine does: a robot nobody hears has its phase rewound)."""
-    zs, ks, uf, cs, rs = w.zs, w.ks, w.uf, w.cs, w.rs
     cx, cy, mu, eps, rho, sgn = p.cx, p.cy, p.mu, p.eps, p.rho, p.sign
     nr = zs.shape[1]
     di = 0 if st == 0 else (1 if st < 3 else 2)
     for r in range(nr):
-        kx, ky, kt = unicycle_field(zs[Z_TH, r], uf[V_IN, r], uf[W_IN, r], w.d1[di, r],
-                                    w.d2[di, r])  # fmt: skip
+        kx, ky, kt = unicycle_field(zs[Z_TH, r], uf[V_IN, r], uf[W_IN, r], dd[0, di, r],
+                                    dd[1, di, r])  # fmt: skip
         ks[st, Z_X, r] = kx
         ks[st, Z_Y, r] = ky
         ks[st, Z_TH, r] = kt
     for kk in range(nr):
-        r = ep.order[kk]
-        ph = rs[REF_PHASE, r] if at_sample else polar_phase(zs[Z_SA, r], zs[Z_SB, r], cx, cy, sgn)
-        cs[THETA, kk] = turn_nearest(ph, w.psi[kk]) + ep.delta[kk]
-    consensus_slots(cs, w.ci, nr, p.all_to_all > 0.5, p.gain)
+        r = ci[SLOTS, kk]
+        ph = cs[REF_PHASE, r] if at_sample else polar_phase(zs[Z_SA, r], zs[Z_SB, r], cx, cy, sgn)
+        cs[THETA, kk] = turn_nearest(ph, cs[PSI, kk]) + cs[DELTA, kk]
+    consensus_slots(cs, ci, nr, p.all_to_all > 0.5, p.gain)
     for r in range(nr):
         rx = zs[Z_SA, r] - cx
         ry = zs[Z_SB, r] - cy
         fx, fy = vdp_field(rx, ry, mu, eps, rho, sgn)
         if at_sample:
-            vr_st = rs[REF_SPEED, r]
-            wr_st = rs[REF_TURN, r]
+            vr_st = cs[REF_SPEED, r]
+            wr_st = cs[REF_TURN, r]
         else:
             vr_st = hypot(fx, fy)
             wr_st = vdp_turn_rate(rx, ry, mu, eps, rho, sgn)
         lam_st = time_scale(cs[U, r], mu, p.max_scale, vr_st, wr_st, p.v_max, p.omega_max)
-        if w.stage[r] == HOLD:
+        if ci[STAGE, r] == HOLD:
             lam_st = 0.0
         ks[st, Z_SA, r] = lam_st * fx
         ks[st, Z_SB, r] = lam_st * fy
@@ -465,27 +468,27 @@ def stage_states(z, zs, ks, st, h):
                 zs[c, r] = rk4_full(z[c, r], ks[st, c, r], h)
 
 
-def rk4_step(p, ep, tau, h, first, w):
-    """One RK4 step of ``h`` s from ``tau`` of the robots and the coupled references, the
-    inputs held (``first``: the step that starts at the sample)."""
-    z, zs, ks = w.z, w.zs, w.ks
+def rk4_step(p, h, first, z, zs, ks, uf, dd, cs, ci):
+    """One RK4 step of ``h`` s of the robots and the coupled references, the inputs held
+    (``first``: the step that starts at the sample; the disturbances ``dd`` at its stage
+    times, :func:`stage_disturbances`)."""
     nr = z.shape[1]
-    if p.dist_kind != 0.0:
-        t_mid, t_end = rk4_stage_times(tau, h)
-        for r in range(nr):
-            w.d1[0, r], w.d2[0, r] = robot_disturbance(p, ep, r, tau)
-            w.d1[1, r], w.d2[1, r] = robot_disturbance(p, ep, r, t_mid)
-            w.d1[2, r], w.d2[2, r] = robot_disturbance(p, ep, r, t_end)
     for c in range(5):
         for r in range(nr):
             zs[c, r] = z[c, r]
     for st in range(4):
-        stage_rates(p, ep, st, first and st == 0, w)
+        stage_rates(p, st, first and st == 0, zs, ks, uf, dd, cs, ci)
         if st < 3:
             stage_states(z, zs, ks, st, h)
     for c in range(5):
         for r in range(nr):
             z[c, r] = rk4_combine(z[c, r], ks[0, c, r], ks[1, c, r], ks[2, c, r], ks[3, c, r], h)
+
+
+def wrap_headings(z):
+    """The robots' headings wrapped to ``(-pi, pi]`` after a sample's RK4 steps."""
+    for r in range(z.shape[1]):
+        z[Z_TH, r] = wrap(z[Z_TH, r])
 
 
 def finish_metrics(ms, diverged, single, dt, m_out):
@@ -515,41 +518,46 @@ def run_episode(p, ep, timing, m_out, f_out, rec):
     receives :data:`RECORD_SIGNALS` when it has rows (else nothing).
 
     Each sample: the slot phases and joins (:func:`ringnav.fleet.model.join_step`; ``ep``
-    has the fields of :class:`ringnav.fleet.model.Slots`),
-    admission (:func:`ringnav.fleet.model.admit`), the inputs (:func:`sample_inputs`,
-    :func:`safe_inputs`), the metrics (:func:`stream_sample`), then ``sub`` RK4 steps
-    (:func:`rk4_step`) with the inputs held.
+    has the fields of :class:`ringnav.fleet.model.Slots`), admission
+    (:func:`ringnav.fleet.model.admit`), the inputs (:func:`sample_inputs`,
+    :func:`safe_inputs`), the metrics (:func:`stream_gaps`, :func:`stream_pairs`,
+    :func:`stream_robots`), then ``sub`` RK4 steps (:func:`rk4_step`) with the inputs held.
     """
     n, dt, sub = timing.n, timing.dt, timing.sub
     nr = ep.q0.shape[0]
     h = dt / sub
     w, admitting = start_episode(p, ep)
-    z = w.z
+    z, u, un, uf, flags, fs, fr, cs, ci, zs, ks, dd, inside, ms = w
     status = STATUS_OK_CODE
     for k in range(n + 1):
         t = k * dt
-        join_step(t, z[Z_SA], z[Z_SB], ep, w.psi, w.joined, w.heard, w.cs[W], w.rs[REF_PHASE], p)
+        join_step(t, z[Z_SA], z[Z_SB], ep, cs[PSI], u[U_JOINED], u[U_HEARD], cs[W],
+                  cs[REF_PHASE], p)  # fmt: skip
         # Admission (Fleet.admit): who holds off the ring, who is released into its slot.
         if admitting:
-            admitting = admit(z[Z_SA], z[Z_SB], w.psi, ep.delta, ep.order, w.heard, w.stage,
-                              w.lead, p, nr)  # fmt: skip
-        sample_inputs(p, ep, k, dt, w, rec)
-        safe_inputs(p, w)
-        stream_sample(p, ep, k, dt, w)
+            admitting = admit(z[Z_SA], z[Z_SB], cs[PSI], ep.delta, ep.order, u[U_HEARD],
+                              ci[STAGE], u[U_LEAD], p, nr)  # fmt: skip
+        sample_inputs(p, k, dt, z, u, un, cs, ci, rec)
+        safe_inputs(p, z, un, uf, flags, fs, fr)
+        stream_gaps(p, k, z, ep.order, ep.target, cs, ms)
+        stream_pairs(p, k, z, inside, ms)
+        stream_robots(p, k, dt, z, u, un, uf, flags, ms)
         if rec.shape[0] > 0:
             record_sample(p, ep, k, t, w, rec)
-        if not alive(w, timing.radius):
+        if not alive(z, uf, timing.radius):
             status = STATUS_DIVERGED_CODE
             break
         if k == n:
-            w.ms[M_FINAL_GAP] = w.ms[M_GAP]
-            w.ms[M_FINAL_REF] = ring_gap_error(p, z[Z_SA], z[Z_SB], ep.order, ep.target) * DEG
+            ms[M_FINAL_GAP] = ms[M_GAP]
+            ring_phases(p, z[Z_SA], z[Z_SB], cs[ROBOT_PHASE])
+            ms[M_FINAL_REF] = largest_gap_error(cs[ROBOT_PHASE], ep.order, ep.target) * DEG
             break
         for jsub in range(sub):
-            rk4_step(p, ep, t + jsub * h, h, jsub == 0, w)
-        for r in range(nr):
-            z[Z_TH, r] = wrap(z[Z_TH, r])
-    finish_metrics(w.ms, status != STATUS_OK_CODE, nr == 1, dt, m_out)
+            if p.dist_kind != 0.0:
+                stage_disturbances(p, ep, t + jsub * h, h, dd)
+            rk4_step(p, h, jsub == 0, z, zs, ks, uf, dd, cs, ci)
+        wrap_headings(z)
+    finish_metrics(ms, status != STATUS_OK_CODE, nr == 1, dt, m_out)
     for c in range(5):
         for r in range(nr):
             f_out[r, c] = z[c, r]
