@@ -321,19 +321,22 @@ def strong_components(graph: Mapping[str, set[str]]) -> set[frozenset[str]]:
             elif nxt in stack:
                 low[node] = min(low[node], index[nxt])
         if low[node] == index[node]:
-            component = set()
-            while True:
-                top = stack.pop()
-                component.add(top)
-                if top == node:
-                    break
+            component = _pop_down_to(stack, node)
             if len(component) > 1:
-                found.add(frozenset(component))
+                found.add(component)
 
     for node in sorted(graph):
         if node not in index:
             visit(node)
     return found
+
+
+def _pop_down_to(stack: list[str], node: str) -> frozenset[str]:
+    """Pop ``stack`` down to ``node``, included: the strongly connected component it roots."""
+    cut = len(stack) - 1 - stack[::-1].index(node)
+    component = frozenset(stack[cut:])
+    del stack[cut:]
+    return component
 
 
 def layer_of(package: str) -> int:

@@ -158,6 +158,11 @@ class SweepSpec:
         if not names and self.n_random == 1:
             raise ConfigError("grid", "the spec varies nothing; add a [grid] or [random] table")
         check_runs("grid" if self.size > self.n_random else "random.n", self.size)
+        self._check_fields(names)
+
+    def _check_fields(self, names: list[str]) -> None:
+        """Each varied or linked key is sweepable, a random one shared by a batch is drawn
+        by ``choice``, and each link's source is varied and its target not."""
         for name in [*names, *self.links]:
             key_for(name)
             if name not in SWEEPABLE:
