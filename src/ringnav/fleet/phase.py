@@ -202,6 +202,23 @@ def heard_links(cs: Any, ci: Any, n: int) -> None:
             behind = k
 
 
+def consensus_all(cs: Any, ci: Any, n: int, gain: Any) -> None:
+    """:func:`consensus_slots` with the coupling ``all`` (``n > 1``): every robot hears
+    every other with its weight, ``u_k = K / (n - 1) sum_j w_j (theta~_j - theta~_k)``
+    (the sums taken once, relative to slot 0's phase)."""
+    base = cs[THETA, 0]
+    tot_w = 0.0
+    tot_rel = 0.0
+    for j in range(n):
+        tot_w += cs[W, j]
+        tot_rel += cs[W, j] * (cs[THETA, j] - base)
+    for k in range(n):
+        rel_k = cs[THETA, k] - base
+        w_total = tot_w - cs[W, k]
+        w_rel = tot_rel - cs[W, k] * rel_k
+        cs[U, ci[SLOTS, k]] = (gain / (n - 1)) * (w_rel - w_total * rel_k)
+
+
 def consensus_slots(cs: Any, ci: Any, n: int, all_to_all: Any, gain: Any) -> None:
     """``cs[U, order[k]] = u_k`` of every slot (the law of :func:`consensus` with the weights
     ``cs[W]``, slot order): ``cs[THETA]`` are the shifted phases ``theta~``, rad; ``u``
@@ -214,19 +231,10 @@ def consensus_slots(cs: Any, ci: Any, n: int, all_to_all: Any, gain: Any) -> Non
         for k in range(n):
             cs[U, ci[SLOTS, k]] = 0.0
         return
-    base = cs[THETA, 0]
     if all_to_all:
-        tot_w = 0.0
-        tot_rel = 0.0
-        for j in range(n):
-            tot_w += cs[W, j]
-            tot_rel += cs[W, j] * (cs[THETA, j] - base)
-        for k in range(n):
-            rel_k = cs[THETA, k] - base
-            w_total = tot_w - cs[W, k]
-            w_rel = tot_rel - cs[W, k] * rel_k
-            cs[U, ci[SLOTS, k]] = (gain / (n - 1)) * (w_rel - w_total * rel_k)
+        consensus_all(cs, ci, n, gain)
         return
+    base = cs[THETA, 0]
     # Each side's walk over the heard robots only (the links). Written out here, not as a
     # function called per slot: numba counts the references of every array handed to an
     # inlined function (two atomic operations a call), which cost more than the walk itself.
