@@ -16,7 +16,7 @@ view of the scenario.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -283,73 +283,105 @@ def _pack_exit(c: Mapping[str, NDArray[Any]], params: FloatArray) -> None:
     params[on, L.EXIT_RAMP] = c["maneuver.exit_ramp"][on]
 
 
+def _note(errors: list[str], where: NDArray[np.bool_], message: Callable[[int], str]) -> None:
+    """Give each member in ``where`` the error ``message(i)``, unless it has one already."""
+    for i in np.flatnonzero(where):
+        errors[i] = errors[i] or message(int(i))
+
+
+def _fixed(message: str) -> Callable[[int], str]:
+    """The same message for every member."""
+    return lambda i: message
+
+
+def _out_of_range(name: str, rule: str, v: NDArray[Any]) -> Callable[[int], str]:
+    """``name: must be > 0, got -1.0`` for member ``i``."""
+    return lambda i: f"{name}: must be {rule}, got {v[i]!r}"
+
+
 def _validate(c: Mapping[str, NDArray[Any]], n: int) -> list[str]:
+    """Each member's first refusal (``""`` for none), in the order the builders check."""
     errors = [""] * n
     vdp = c["reference.kind"] == "vdp"
-    sat = c["controller.sign"] == "saturation"
-    kind = c["disturbance.kind"]
-    checks: list[tuple[str, NDArray[np.bool_], str]] = [
-        ("reference.rho", np.ones(n, bool), "> 0"),
-        ("reference.mu", np.ones(n, bool), "> 0"),
-        ("reference.eps", vdp, "> 0"),
-        ("controller.k1", np.ones(n, bool), "> 0"),
-        ("controller.k2", np.ones(n, bool), "> 0"),
-        ("controller.k3", np.ones(n, bool), "> 0"),
-        ("controller.ks", np.ones(n, bool), "> 0"),
-        ("controller.phi", sat, "> 0"),
-        ("disturbance.hold", kind == "random", "> 0"),
-        ("reference.v_max", np.ones(n, bool), ">= 0"),
-        ("reference.omega_max", np.ones(n, bool), ">= 0"),
-        ("controller.observer_gain", np.ones(n, bool), ">= 0"),
-    ]
-    for ch in ("d1", "d2"):
-        active = kind != "none"
-        checks.append((f"disturbance.{ch}_amplitude", active, ">= 0"))
-        checks.append((f"disturbance.{ch}_frequency", kind == "sinusoid", ">= 0"))
-    for name, where, rule in checks:
-        v = c[name]
-        with np.errstate(invalid="ignore"):
-            ok = (v > 0) if rule == "> 0" else (v >= 0)
-        for i in np.flatnonzero(where & ~ok):
-            errors[i] = errors[i] or f"{name}: must be {rule}, got {v[i]!r}"
+    _range_errors(c, n, errors)
     for name in ("reference.x0", "reference.y0"):
-        missing = vdp & np.isnan(c[name])
-        for i in np.flatnonzero(missing):
-            errors[i] = errors[i] or f"{name}: is required but not set"
+        _note(errors, vdp & np.isnan(c[name]), _fixed(f"{name}: is required but not set"))
     with np.errstate(invalid="ignore"):
         at_centre = (
             np.hypot(c["reference.x0"] - c["reference.cx"], c["reference.y0"] - c["reference.cy"])
             <= 1e-9 * c["reference.rho"]
         )
-    for i in np.flatnonzero(vdp & at_centre):
-        errors[i] = errors[i] or (
+    _note(
+        errors,
+        vdp & at_centre,
+        lambda i: (
             "reference.x0: the reference starts at the ring centre, the oscillator's "
             "unstable equilibrium, and would never move"
-        )
-    gain = c["controller.observer_gain"]
-    for i in np.flatnonzero((gain > 0) & (c["controller.sign"] != "implicit")):
-        errors[i] = errors[i] or (
-            "controller.observer_gain: the drift observer needs controller.sign = 'implicit' "
-            f"(got {c['controller.sign'][i]!r}); set it to 0 to turn it off"
-        )
-    for i in np.flatnonzero(~(gain < 2.0)):
-        errors[i] = errors[i] or (
+        ),
+    )
+    gain, sign = c["controller.observer_gain"], c["controller.sign"]
+    _note(
+        errors,
+        (gain > 0) & (sign != "implicit"),
+        lambda i: (
+            "controller.observer_gain: the drift observer needs controller.sign = "
+            f"'implicit' (got {sign[i]!r}); set it to 0 to turn it off"
+        ),
+    )
+    _note(
+        errors,
+        ~(gain < 2.0),
+        lambda i: (
             f"controller.observer_gain: must be in (0, 2) for a stable observer, got {gain[i]!r}"
-        )
+        ),
+    )
     bounded = (c["reference.v_max"] > 0) | (c["reference.omega_max"] > 0)
-    for i in np.flatnonzero(~vdp & bounded):
-        errors[i] = errors[i] or (
-            "reference.v_max: the speed governor applies to kind = 'vdp' only; set it to 0"
-        )
-    for m, lanes in enumerate(c["maneuver.lanes"].tolist()):
-        if lanes:
-            errors[m] = errors[m] or _lane_error(c, m, lanes)
-    for i in np.flatnonzero(np.isfinite(c["maneuver.exit_angle"])):
-        errors[i] = errors[i] or _exit_error(c, int(i))
+    _note(
+        errors,
+        ~vdp & bounded,
+        lambda i: "reference.v_max: the speed governor applies to kind = 'vdp' only; set it to 0",
+    )
+    lanes = c["maneuver.lanes"].tolist()
+    changes = np.array([bool(x) for x in lanes], dtype=bool)
+    _note(errors, changes, lambda i: _lane_error(c, i, lanes[i]))
+    _note(errors, np.isfinite(c["maneuver.exit_angle"]), lambda i: _exit_error(c, i))
     seeds = c["disturbance.seed"]
-    for i in np.flatnonzero((kind == "random") & ~((seeds >= 0) & (seeds == np.floor(seeds)))):
-        errors[i] = errors[i] or f"disturbance.seed: must be an integer >= 0, got {seeds[i]!r}"
+    whole = (seeds >= 0) & (seeds == np.floor(seeds))
+    _note(
+        errors,
+        (c["disturbance.kind"] == "random") & ~whole,
+        lambda i: f"disturbance.seed: must be an integer >= 0, got {seeds[i]!r}",
+    )
     return errors
+
+
+def _range_errors(c: Mapping[str, NDArray[Any]], n: int, errors: list[str]) -> None:
+    """The ranges the models check (``> 0``, ``>= 0``), where they apply."""
+    everywhere = np.ones(n, bool)
+    vdp = c["reference.kind"] == "vdp"
+    kind = c["disturbance.kind"]
+    checks: list[tuple[str, NDArray[np.bool_], str]] = [
+        ("reference.rho", everywhere, "> 0"),
+        ("reference.mu", everywhere, "> 0"),
+        ("reference.eps", vdp, "> 0"),
+        ("controller.k1", everywhere, "> 0"),
+        ("controller.k2", everywhere, "> 0"),
+        ("controller.k3", everywhere, "> 0"),
+        ("controller.ks", everywhere, "> 0"),
+        ("controller.phi", c["controller.sign"] == "saturation", "> 0"),
+        ("disturbance.hold", kind == "random", "> 0"),
+        ("reference.v_max", everywhere, ">= 0"),
+        ("reference.omega_max", everywhere, ">= 0"),
+        ("controller.observer_gain", everywhere, ">= 0"),
+    ]
+    for ch in ("d1", "d2"):
+        checks.append((f"disturbance.{ch}_amplitude", kind != "none", ">= 0"))
+        checks.append((f"disturbance.{ch}_frequency", kind == "sinusoid", ">= 0"))
+    for name, where, rule in checks:
+        v = c[name]
+        with np.errstate(invalid="ignore"):
+            ok = (v > 0) if rule == "> 0" else (v >= 0)
+        _note(errors, where & ~ok, _out_of_range(name, rule, v))
 
 
 def _lane_error(c: Mapping[str, NDArray[Any]], i: int, lanes: Any) -> str:
