@@ -32,15 +32,20 @@ from ringnav.batch.closed_loop import (
     rk4_substep,
 )
 from ringnav.controllers.law import SIGN_EXPLICIT, SIGN_IMPLICIT
-from ringnav.core.elementary import wrap
-from ringnav.metrics import RING_TOLERANCE
+from ringnav.core.elementary import atan2, sin, wrap
+from ringnav.metrics import RING_TOLERANCE, TRANSIENT_WINDOW
 from ringnav.metrics.stream import (
     MetricsRing,
     MetricsState,
     finish_metrics,
     metrics_clock,
+    metrics_every,
+    metrics_half,
     metrics_init,
-    metrics_update,
+    metrics_last,
+    metrics_tail,
+    metrics_transient,
+    ring_error,
 )
 
 #: Members per block: two AVX-512 registers of 8 doubles (four AVX2 ones) per row. Each
@@ -53,10 +58,10 @@ LANES = 16
 # fields of the streamed metrics' state (:class:`ringnav.metrics.stream.MetricsState`).
 (
     MU, EPS, RHO, CX, CY, SGN, K1, K2, K3, KS, PHI, A1, A2, W1, W2, P1, P2, HOLD, TS, TL, TOL,
-    X, Y, TH, SA, SB, V, OM, XR, YR, E1, E2, E3, ALIVE,
+    X, Y, TH, SA, SB, V, OM, XR, YR, E1, E2, E3, AS3, ALIVE,
     D1A, D2A, D1B, D2B, D1C, D2C,
     MET,
-) = range(41)  # fmt: skip
+) = range(42)  # fmt: skip
 ROWS = MET + len(MetricsState._fields)
 
 
@@ -106,11 +111,13 @@ def sample_lanes(Z, vdp, mode, dt):  # type: ignore[no-untyped-def]
         Z[E1, i] = e1
         Z[E2, i] = e2
         Z[E3, i] = e3
+        Z[AS3, i] = abs(sin(e3))  # with the law's sin(e3): one argument reduction
 
 
 def metrics_lanes(Z, k, clock, radius):  # type: ignore[no-untyped-def]
-    """The health check of sample ``k`` into ``ALIVE`` and the streamed metrics
-    (:func:`ringnav.metrics.stream.metrics_update`) into rows ``MET`` on, every lane."""
+    """The health check of sample ``k`` into ``ALIVE`` and the streamed metrics into rows
+    ``MET`` on, every lane: the parts of :func:`ringnav.metrics.stream.metrics_update`,
+    each window's in its own loop so that no loop over the lanes branches."""
     for i in range(LANES):
         x = Z[X, i]
         y = Z[Y, i]
@@ -118,10 +125,37 @@ def metrics_lanes(Z, k, clock, radius):  # type: ignore[no-untyped-def]
         om = Z[OM, i]
         ok = healthy(x, y, Z[TH, i], v, om, Z[XR, i], Z[YR, i], radius, clock.dt)
         was = Z[ALIVE, i] > 0.5
-        ring = MetricsRing(Z[CX, i], Z[CY, i], Z[RHO, i], Z[TOL, i])
         obs = (x, y, v, om, Z[E1, i], Z[E2, i], Z[E3, i])
-        store_metrics(Z, i, metrics_update(lane_metrics(Z, i), was, ok, k, obs, ring, clock))
+        store_metrics(
+            Z, i, metrics_every(lane_metrics(Z, i), was, ok, k, obs, lane_ring(Z, i), clock)
+        )
         Z[ALIVE, i] = 1.0 if was & ok else 0.0
+    if k >= clock.half:
+        for i in range(LANES):
+            live = Z[ALIVE, i] > 0.5
+            store_metrics(Z, i, metrics_half(lane_metrics(Z, i), live, abs(Z[E1, i]), Z[AS3, i]))
+    if k * clock.dt < TRANSIENT_WINDOW:
+        for i in range(LANES):
+            live = Z[ALIVE, i] > 0.5
+            ae = (abs(Z[E1, i]), abs(Z[E2, i]), abs(Z[E3, i]))
+            store_metrics(Z, i, metrics_transient(lane_metrics(Z, i), live, ae[0], ae[1], ae[2]))
+    if k >= clock.tail:
+        first = k == clock.tail
+        for i in range(LANES):
+            live = Z[ALIVE, i] > 0.5
+            ang = atan2(Z[Y, i] - Z[CY, i], Z[X, i] - Z[CX, i])
+            store_metrics(Z, i, metrics_tail(lane_metrics(Z, i), live, ang, first))
+    if k == clock.n:
+        for i in range(LANES):
+            live = Z[ALIVE, i] > 0.5
+            rerr = ring_error(Z[X, i], Z[Y, i], Z[CX, i], Z[CY, i], Z[RHO, i])
+            final = (abs(Z[E1, i]), abs(Z[E2, i]), abs(Z[E3, i]), rerr)
+            store_metrics(Z, i, metrics_last(lane_metrics(Z, i), live, final))
+
+
+def lane_ring(Z, i):  # type: ignore[no-untyped-def]
+    """The ring the metrics of lane ``i`` measure against."""
+    return MetricsRing(Z[CX, i], Z[CY, i], Z[RHO, i], Z[TOL, i])
 
 
 def load_block(Z, P, Q0, S0, idx, tabs):  # type: ignore[no-untyped-def]

@@ -177,48 +177,102 @@ def metrics_update(
     healthy here is stopped: ``died`` becomes ``t`` and ``last_out`` ``n``; a run
     stopped before is left as it is. ``k`` is the same for every member (a Python
     or numba int), so the windows (``k >= half``, ``t < TRANSIENT_WINDOW``,
-    ``k >= tail``, ``k == n``) are plain branches in every kernel.
+    ``k >= tail``, ``k == n``) are plain branches in every kernel. It is
+    :func:`metrics_every` and, in their windows, :func:`metrics_half`,
+    :func:`metrics_transient`, :func:`metrics_tail` and :func:`metrics_last`; a
+    kernel that must keep branches out of an inner loop (the SIMD block kernel)
+    calls those parts itself, each in its window.
     """
-    x, y, v, om, e1, e2, e3 = sample
-    t = k * clock.dt
+    x, y, _, _, e1, e2, e3 = sample
     live = alive & ok
     ae1, ae2, ae3 = abs(e1), abs(e2), abs(e3)
-    pk = peaks((s.pk_v, s.pk_w, s.pk_e1, s.pk_e2, s.pk_e3, s.pk_pos), v, om, ae1, ae2, ae3)
-    pk_v = select(live, pk[0], s.pk_v)
-    pk_w = select(live, pk[1], s.pk_w)
-    pk_e1 = select(live, pk[2], s.pk_e1)
-    pk_e2 = select(live, pk[3], s.pk_e2)
-    pk_e3 = select(live, pk[4], s.pk_e3)
-    pk_pos = select(live, pk[5], s.pk_pos)
-    ult_e1, ult_s3 = s.ult_e1, s.ult_s3
+    s = metrics_every(s, alive, ok, k, sample, ring, clock)
     if k >= clock.half:
-        ult_e1 = select(live, maximum(ult_e1, ae1), ult_e1)
-        ult_s3 = select(live, maximum(ult_s3, abs(sin(e3))), ult_s3)
-    iae_pos, c_pos, iae_e3, c_e3 = s.iae_pos, s.c_pos, s.iae_e3, s.c_e3
-    if t < TRANSIENT_WINDOW:
-        tot, comp = neumaier(iae_pos, c_pos, ae1 + ae2)
-        iae_pos, c_pos = select(live, tot, iae_pos), select(live, comp, c_pos)
-        tot, comp = neumaier(iae_e3, c_e3, ae3)
-        iae_e3, c_e3 = select(live, tot, iae_e3), select(live, comp, c_e3)
+        s = metrics_half(s, live, ae1, abs(sin(e3)))
+    if k * clock.dt < TRANSIENT_WINDOW:
+        s = metrics_transient(s, live, ae1, ae2, ae3)
+    if k >= clock.tail:
+        s = metrics_tail(s, live, atan2(y - ring.cy, x - ring.cx), k == clock.tail)
+    if k == clock.n:
+        rerr = ring_error(x, y, ring.cx, ring.cy, ring.rho)
+        s = metrics_last(s, live, (ae1, ae2, ae3, rerr))
+    return s
+
+
+def metrics_every(
+    s: MetricsState,
+    alive: Any,
+    ok: Any,
+    k: int,
+    sample: tuple[Any, Any, Any, Any, Any, Any, Any],
+    ring: MetricsRing,
+    clock: MetricsClock,
+) -> MetricsState:
+    """The part of :func:`metrics_update` of every sample: the stop, the peaks and the
+    last sample off the ring."""
+    x, y, v, om, e1, e2, e3 = sample
+    live = alive & ok
+    pk = peaks(
+        (s.pk_v, s.pk_w, s.pk_e1, s.pk_e2, s.pk_e3, s.pk_pos), v, om, abs(e1), abs(e2), abs(e3)
+    )
     rerr = ring_error(x, y, ring.cx, ring.cy, ring.rho)
     outside = select(rerr < ring.tol, s.last_out, k)
-    last_out = select(alive, select(ok, outside, clock.n), s.last_out)
-    ang_first, ang_prev, corr = s.ang_first, s.ang_prev, s.corr
-    if k >= clock.tail:
-        ang = atan2(y - ring.cy, x - ring.cx)
-        if k == clock.tail:
-            ang_first = select(live, ang, ang_first)
-        else:
-            corr = select(live, unwrap_correction(ang, ang_prev, corr), corr)
-        ang_prev = select(live, ang, ang_prev)
-    fe1, fe2, fe3, frerr = s.fe1, s.fe2, s.fe3, s.frerr
-    if k == clock.n:
-        fe1, fe2, fe3 = select(live, ae1, NAN), select(live, ae2, NAN), select(live, ae3, NAN)
-        frerr = select(live, rerr, NAN)
     return MetricsState(
-        pk_v, pk_w, pk_e1, pk_e2, pk_e3, pk_pos, ult_e1, ult_s3, iae_pos, c_pos, iae_e3, c_e3,
-        last_out, ang_first, ang_prev, corr, select(alive, select(ok, s.died, t), s.died),
-        fe1, fe2, fe3, frerr,
+        select(live, pk[0], s.pk_v), select(live, pk[1], s.pk_w), select(live, pk[2], s.pk_e1),
+        select(live, pk[3], s.pk_e2), select(live, pk[4], s.pk_e3),
+        select(live, pk[5], s.pk_pos), s.ult_e1, s.ult_s3, s.iae_pos, s.c_pos, s.iae_e3,
+        s.c_e3, select(alive, select(ok, outside, clock.n), s.last_out), s.ang_first,
+        s.ang_prev, s.corr, select(alive, select(ok, s.died, k * clock.dt), s.died), s.fe1,
+        s.fe2, s.fe3, s.frerr,
+    )  # fmt: skip
+
+
+def metrics_half(s: MetricsState, live: Any, ae1: Any, as3: Any) -> MetricsState:
+    """The ultimate bounds after a sample ``k >= n // 2`` with |e1| = ``ae1`` and
+    |sin e3| = ``as3``."""
+    return MetricsState(
+        s.pk_v, s.pk_w, s.pk_e1, s.pk_e2, s.pk_e3, s.pk_pos,
+        select(live, maximum(s.ult_e1, ae1), s.ult_e1),
+        select(live, maximum(s.ult_s3, as3), s.ult_s3), s.iae_pos, s.c_pos, s.iae_e3, s.c_e3,
+        s.last_out, s.ang_first, s.ang_prev, s.corr, s.died, s.fe1, s.fe2, s.fe3, s.frerr,
+    )  # fmt: skip
+
+
+def metrics_transient(s: MetricsState, live: Any, ae1: Any, ae2: Any, ae3: Any) -> MetricsState:
+    """The two integrals after a sample inside the transient window."""
+    tot, comp = neumaier(s.iae_pos, s.c_pos, ae1 + ae2)
+    tot3, comp3 = neumaier(s.iae_e3, s.c_e3, ae3)
+    return MetricsState(
+        s.pk_v, s.pk_w, s.pk_e1, s.pk_e2, s.pk_e3, s.pk_pos, s.ult_e1, s.ult_s3,
+        select(live, tot, s.iae_pos), select(live, comp, s.c_pos),
+        select(live, tot3, s.iae_e3), select(live, comp3, s.c_e3), s.last_out, s.ang_first,
+        s.ang_prev, s.corr, s.died, s.fe1, s.fe2, s.fe3, s.frerr,
+    )  # fmt: skip
+
+
+def metrics_tail(s: MetricsState, live: Any, ang: Any, first: bool) -> MetricsState:
+    """The swept angle after a sample of the last tenth at polar angle ``ang``
+    (``first``: its first sample)."""
+    ang_first, corr = s.ang_first, s.corr
+    if first:
+        ang_first = select(live, ang, ang_first)
+    else:
+        corr = select(live, unwrap_correction(ang, s.ang_prev, corr), corr)
+    return MetricsState(
+        s.pk_v, s.pk_w, s.pk_e1, s.pk_e2, s.pk_e3, s.pk_pos, s.ult_e1, s.ult_s3, s.iae_pos,
+        s.c_pos, s.iae_e3, s.c_e3, s.last_out, ang_first, select(live, ang, s.ang_prev), corr,
+        s.died, s.fe1, s.fe2, s.fe3, s.frerr,
+    )  # fmt: skip
+
+
+def metrics_last(s: MetricsState, live: Any, final: tuple[Any, Any, Any, Any]) -> MetricsState:
+    """The final errors after the last sample: ``final`` is |e1|, |e2|, |e3| and the
+    ring error there (NaN for a run stopped before)."""
+    return MetricsState(
+        s.pk_v, s.pk_w, s.pk_e1, s.pk_e2, s.pk_e3, s.pk_pos, s.ult_e1, s.ult_s3, s.iae_pos,
+        s.c_pos, s.iae_e3, s.c_e3, s.last_out, s.ang_first, s.ang_prev, s.corr, s.died,
+        select(live, final[0], NAN), select(live, final[1], NAN), select(live, final[2], NAN),
+        select(live, final[3], NAN),
     )  # fmt: skip
 
 
