@@ -1,4 +1,4 @@
-"""One chunk of a sweep: pack its rows, run the batch engine, return a table."""
+"""One chunk of a sweep: run its rows on the base's batch engine, return a table."""
 
 from __future__ import annotations
 
@@ -7,17 +7,13 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
-from ringnav.batch import simulate_batch
 from ringnav.batch.engine import Backend
-from ringnav.batch.layout import METRICS
-from ringnav.core.errors import ConfigError, MissingExtraError
 from ringnav.io.outdir import atomic_path, write_text_atomic
 from ringnav.io.parquet import arrow_table
+from ringnav.scenarios.engines import batch_engine_for, batch_runner
 from ringnav.scenarios.loader import Scenario
-from ringnav.scenarios.pack import pack
-from ringnav.sweep.spec import SIM_KEYS, SweepSpec, is_fleet, table_column
+from ringnav.sweep.spec import SweepSpec, table_column
 
 
 def chunk_path(out: Path, c: int) -> Path:
@@ -101,112 +97,21 @@ def run_chunk(
     """Simulate chunk ``c`` and return its columns.
 
     The columns are ``run``, every varied field, ``seed``, every metric,
-    ``status`` and ``error``.
+    ``status`` and ``error``. The base's entry in the engine table runs them
+    (:func:`ringnav.scenarios.engines.batch_engine_for`, its ``run_batch``).
 
     A pure function of ``(spec, c)``: any worker gives the same numbers. ``base``
     is ``spec.scenario()`` resolved by the caller (so workers need no files).
     """
     start, stop = chunk_bounds(spec, c)
     cols, seeds = spec.rows(start, stop)
-    member = {k: v for k, v in cols.items() if k not in SIM_KEYS}
     base = base if base is not None else spec.scenario()
+    run = batch_runner(batch_engine_for(base))
+    member = dict(cols)
     if "disturbance.seed" not in member and spec.seeds_matter(base):
         member["disturbance.seed"] = seeds
     out: dict[str, Any] = {"run": np.arange(start, stop, dtype=np.int64)}
     out.update({k: table_column(k, v) for k, v in cols.items()})
     out["seed"] = seeds
-    if is_fleet(base):
-        out.update(_simulate_fleets(base, cols, seeds, backend, threads))
-        return out
-    out.update(_simulate_groups(base, cols, member, stop - start, backend, threads))
+    out.update(run(base, member, seeds, backend=backend, threads=threads))
     return out
-
-
-def _simulate_fleets(
-    base: Scenario,
-    cols: dict[str, Any],
-    seeds: NDArray[np.int64],
-    backend: Backend,
-    threads: int | None,
-) -> dict[str, Any]:
-    """The fleet metric, status and error columns: each run one episode of the compiled
-    fleet kernel (its seed is ``fleet.start_seed`` unless that is varied); a run whose
-    scenario is refused (a fleet that does not fit the ring) is ``invalid`` with the reason.
-    One kernel call per combination of the swept ``sim.*`` values."""
-    from ringnav.fleet.batch import EPISODE_METRICS, pack_episode, simulate_episodes
-    from ringnav.scenarios.build import build_sim
-    from ringnav.scenarios.build_fleet import build_fleet
-
-    n = seeds.shape[0]
-    table: dict[str, Any] = {name: np.full(n, np.nan) for name in EPISODE_METRICS}
-    status = np.full(n, "invalid", dtype=object)
-    error = np.full(n, "", dtype=object)
-    groups: dict[tuple[Any, ...], list[tuple[int, Any]]] = {}
-    configs: dict[tuple[Any, ...], Any] = {}
-    for i in range(n):
-        sets = {k: np.asarray(v)[i].item() for k, v in cols.items()}
-        sets["fleet.n"] = int(sets.get("fleet.n", base.get("fleet.n")))
-        sets["fleet.start_seed"] = int(sets.get("fleet.start_seed", seeds[i]))
-        if base.get("disturbance.kind") == "random":
-            sets.setdefault("disturbance.seed", int(seeds[i]))
-        try:
-            sc = base.with_overrides(sets)
-            setup = build_fleet(sc)
-            episode = pack_episode(setup.fleet, setup.q0, setup.s0)
-            key = tuple(sc.get(k) for k in SIM_KEYS)
-            configs.setdefault(key, build_sim(sc))
-        except MissingExtraError:
-            raise
-        except ConfigError as exc:
-            error[i] = str(exc)
-            continue
-        groups.setdefault(key, []).append((i, episode))
-    for key, rows in groups.items():
-        idx = np.array([i for i, _ in rows])
-        m, st = simulate_episodes(
-            [e for _, e in rows], configs[key], threads=threads,
-            backend="numpy" if backend == "python" else backend,  # the interpreted source
-        )  # fmt: skip
-        for j, name in enumerate(EPISODE_METRICS):
-            table[name][idx] = m[:, j]
-        status[idx] = st
-    return {**table, "status": status.astype(str), "error": error.astype(str)}
-
-
-def _simulate_groups(
-    base: Scenario,
-    cols: dict[str, Any],
-    member: dict[str, Any],
-    n: int,
-    backend: Backend,
-    threads: int | None,
-) -> dict[str, Any]:
-    """The metric, status and error columns of ``n`` runs: one batch per combination of the
-    swept ``sim.*`` values (a combination the engine refuses marks its runs invalid)."""
-    swept = [k for k in SIM_KEYS if k in cols]
-    if not swept:
-        result = simulate_batch(pack(base, member, n), backend=backend, threads=threads)
-        return {**result.table(), "error": np.asarray(result.errors, dtype=str)}
-    combos = list(zip(*(np.asarray(cols[k]).tolist() for k in swept), strict=True))
-    parts: list[tuple[NDArray[np.intp], dict[str, Any]]] = []
-    for combo in dict.fromkeys(combos):
-        idx = np.flatnonzero([c == combo for c in combos])
-        rows = {k: np.asarray(v)[idx] for k, v in member.items()}
-        try:
-            group = base.with_overrides(dict(zip(swept, combo, strict=True)))
-            result = simulate_batch(pack(group, rows, idx.size), backend=backend, threads=threads)
-        except MissingExtraError:
-            raise  # the environment, not this combination: no row is "invalid" for it
-        except ConfigError as exc:  # e.g. a sim.dt that does not divide sim.t_final
-            parts.append((idx, {"status": "invalid", "error": str(exc)}))
-            continue
-        parts.append((idx, {**result.table(), "error": np.asarray(result.errors, dtype=str)}))
-    names = [*(m for m in METRICS if m != "circulation"), "circulation", "status", "error"]
-    table: dict[str, Any] = {}
-    for name in names:
-        text = name in ("status", "error", "circulation")
-        col = np.full(n, "" if text else np.nan, dtype=object if text else np.float64)
-        for idx, part in parts:
-            col[idx] = part.get(name, "none" if name == "circulation" else np.nan)
-        table[name] = col.astype(str) if text else col
-    return table

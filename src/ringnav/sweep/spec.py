@@ -49,13 +49,11 @@ from ringnav.core.limits import check_runs
 from ringnav.scenarios.engines import FLEET, RELEVANCE, check_batch, check_engine
 from ringnav.scenarios.loader import Scenario, load_scenario
 from ringnav.scenarios.pack import MEMBER_KEYS
+from ringnav.scenarios.runs import SIM_KEYS
 from ringnav.scenarios.schema import key_for
 from ringnav.sweep.bounds import check_fleet_sweep_budget, check_run_count, check_sweep_budget
 from ringnav.sweep.fingerprint import fingerprint
 
-#: The simulation keys a sweep may vary: runs are grouped by their values, one
-#: batch per group (the kernels share ``sim.*`` within a batch).
-SIM_KEYS: tuple[str, ...] = ("sim.t_final", "sim.dt", "sim.max_step")
 #: The keys a sweep of a fleet (``scenario.kind = 'fleet'``) may vary besides ``sim.*``:
 #: each run is one episode of the compiled fleet kernel (:mod:`ringnav.fleet.batch`). Unless
 #: ``fleet.start_seed`` is varied, each run's seed is its start seed.
