@@ -1,0 +1,94 @@
+"""A sweep's chunks run on the base's entry in the engine table (its ``run_batch``)."""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any
+
+import numpy as np
+import pytest
+
+from ringnav.batch import simulate_batch
+from ringnav.core.errors import ConfigError
+from ringnav.scenarios.engines import (
+    BATCH,
+    ENGINES,
+    FLEET,
+    SAMPLED,
+    batch_engine_for,
+    batch_runner,
+)
+from ringnav.scenarios.loader import load_scenario
+from ringnav.scenarios.pack import pack
+from ringnav.sweep import chunks
+from ringnav.sweep.chunks import run_chunk
+from ringnav.sweep.spec import GridAxis, SweepSpec
+
+
+def test_batch_engines_carry_run_batch_and_the_others_refuse() -> None:
+    assert batch_engine_for(load_scenario("fig2")) is BATCH
+    assert batch_engine_for(load_scenario("fleet-splay")) is FLEET
+    with_batch = {e.name for e in ENGINES if e.run_batch is not None}
+    assert with_batch == {BATCH.name, FLEET.name}
+    for engine in ENGINES:
+        if engine.run_batch is None:
+            with pytest.raises(ConfigError) as info:
+                batch_runner(engine)
+            assert info.value.field == "scenario.kind"
+            assert engine.name in str(info.value)
+            assert "\n" not in str(info.value)
+        else:
+            assert batch_runner(engine) is engine.run_batch
+
+
+def _spec() -> SweepSpec:
+    return SweepSpec(
+        base="fig3",
+        overrides=("sim.t_final=0.5", "disturbance.kind=random"),
+        chunk_size=4,
+        grid=(
+            GridAxis(name="robot.x0", values=(-1.0, 1.0)),
+            GridAxis(name="sim.dt", values=(0.01, 0.02)),
+        ),
+    )
+
+
+def test_run_chunk_calls_the_table_entry(monkeypatch: pytest.MonkeyPatch) -> None:
+    spec = _spec()
+    calls: list[dict[str, Any]] = []
+
+    def fake(sc: Any, columns: Any, seeds: Any, **kwargs: Any) -> dict[str, Any]:
+        calls.append({"columns": dict(columns), "seeds": seeds, **kwargs})
+        return {"marker": np.arange(len(seeds), dtype=float)}
+
+    table_entry = dataclasses.replace(BATCH, run_batch=fake)
+    monkeypatch.setattr(chunks, "batch_engine_for", lambda sc: table_entry)
+    out = run_chunk(spec, 0, backend="numpy", threads=1)
+    assert len(calls) == 1
+    call = calls[0]
+    # the sim.* column is passed through (the entry groups by it) and so is the seed
+    # column of the random disturbance
+    assert set(call["columns"]) == {"robot.x0", "sim.dt", "disturbance.seed"}
+    np.testing.assert_array_equal(call["columns"]["disturbance.seed"], out["seed"])
+    assert call["backend"] == "numpy"
+    assert call["threads"] == 1
+    np.testing.assert_array_equal(out["marker"], np.arange(4, dtype=float))
+
+
+def test_run_chunk_refuses_an_engine_without_run_batch(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(chunks, "batch_engine_for", lambda sc: SAMPLED)
+    with pytest.raises(ConfigError, match="the sampled engine runs one scenario at a time"):
+        run_chunk(_spec(), 0, backend="numpy")
+
+
+def test_the_batch_entry_gives_the_packed_batch_numbers() -> None:
+    spec = _spec()
+    out = run_chunk(spec, 0, backend="numpy")
+    cols, seeds = spec.rows(0, 4)
+    for dt in (0.01, 0.02):
+        idx = np.flatnonzero(cols["sim.dt"] == dt)
+        rows = {"robot.x0": cols["robot.x0"][idx], "disturbance.seed": seeds[idx]}
+        group = spec.scenario().with_overrides({"sim.dt": dt})
+        whole = simulate_batch(pack(group, rows), backend="numpy").table()
+        assert list(out["status"][idx]) == list(whole["status"]) == ["ok", "ok"]
+        np.testing.assert_array_equal(out["peak_abs_v"][idx], whole["peak_abs_v"])
