@@ -1,8 +1,7 @@
-"""A sweep's chunks run on the base's entry in the engine table (its ``run_batch``)."""
+"""A sweep's chunks run on the base's entry in the engine table (its batch run)."""
 
 from __future__ import annotations
 
-import dataclasses
 from typing import Any
 
 import numpy as np
@@ -10,14 +9,8 @@ import pytest
 
 from ringnav.batch import simulate_batch
 from ringnav.core.errors import ConfigError
-from ringnav.scenarios.engines import (
-    BATCH,
-    ENGINES,
-    FLEET,
-    SAMPLED,
-    batch_engine_for,
-    batch_runner,
-)
+from ringnav.scenarios.batch_runs import BATCH_RUNS, batch_runner, run_batch, run_fleet_batch
+from ringnav.scenarios.engines import BATCH, ENGINES, FLEET, SAMPLED, batch_engine_for
 from ringnav.scenarios.loader import load_scenario
 from ringnav.scenarios.pack import pack
 from ringnav.sweep import chunks
@@ -25,20 +18,19 @@ from ringnav.sweep.chunks import run_chunk
 from ringnav.sweep.spec import GridAxis, SweepSpec
 
 
-def test_batch_engines_carry_run_batch_and_the_others_refuse() -> None:
+def test_batch_engines_have_a_batch_run_and_the_others_refuse() -> None:
     assert batch_engine_for(load_scenario("fig2")) is BATCH
     assert batch_engine_for(load_scenario("fleet-splay")) is FLEET
-    with_batch = {e.name for e in ENGINES if e.run_batch is not None}
-    assert with_batch == {BATCH.name, FLEET.name}
+    assert set(BATCH_RUNS) <= {e.name for e in ENGINES}  # keyed by entries of the table
+    assert batch_runner(BATCH) is run_batch
+    assert batch_runner(FLEET) is run_fleet_batch
     for engine in ENGINES:
-        if engine.run_batch is None:
+        if engine.name not in (BATCH.name, FLEET.name):
             with pytest.raises(ConfigError) as info:
                 batch_runner(engine)
             assert info.value.field == "scenario.kind"
             assert engine.name in str(info.value)
             assert "\n" not in str(info.value)
-        else:
-            assert batch_runner(engine) is engine.run_batch
 
 
 def _spec() -> SweepSpec:
@@ -61,9 +53,15 @@ def test_run_chunk_calls_the_table_entry(monkeypatch: pytest.MonkeyPatch) -> Non
         calls.append({"columns": dict(columns), "seeds": seeds, **kwargs})
         return {"marker": np.arange(len(seeds), dtype=float)}
 
-    table_entry = dataclasses.replace(BATCH, run_batch=fake)
-    monkeypatch.setattr(chunks, "batch_engine_for", lambda sc: table_entry)
+    looked_up: list[Any] = []
+
+    def lookup(engine: Any) -> Any:
+        looked_up.append(engine)
+        return fake
+
+    monkeypatch.setattr(chunks, "batch_runner", lookup)
     out = run_chunk(spec, 0, backend="numpy", threads=1)
+    assert looked_up == [BATCH]
     assert len(calls) == 1
     call = calls[0]
     # the sim.* column is passed through (the entry groups by it) and so is the seed

@@ -38,12 +38,9 @@ from typing import Any
 from ringnav.core.errors import ConfigError, require_extra
 from ringnav.scenarios.loader import Scenario
 from ringnav.scenarios.runs import (
-    BatchRunner,
     Runner,
-    run_batch,
     run_filippov,
     run_fleet,
-    run_fleet_batch,
     run_fleet_replica,
     run_portrait,
     run_replica,
@@ -123,12 +120,8 @@ class Engine:
         ``run(scenario, progress=..., kernel=...) -> Outcome``, the trajectory and
         its metrics. ``ringnav run``, the explorer and the fleet driver call it;
         None for the engines with their own driver (the batch engine runs packed
-        batches, its ``run_batch``; the benchmark its methods).
-    run_batch : callable, optional
-        How the engine runs many members of one scenario with per-member values
-        (:class:`~ringnav.scenarios.runs.BatchRunner`): ``ringnav sweep``'s chunks
-        call it through :func:`batch_runner`. None for an engine that runs one
-        scenario at a time.
+        batches, :func:`ringnav.scenarios.batch_runs.batch_runner`; the benchmark
+        its methods).
     """
 
     name: str
@@ -137,7 +130,6 @@ class Engine:
     instead: str = ""
     extra: tuple[str, str, str] | None = None
     run: Runner | None = None
-    run_batch: BatchRunner | None = None
 
     def models(self, key: str) -> bool:
         """True when the engine reads and models ``key``."""
@@ -214,7 +206,6 @@ PORTRAIT = Engine(
 #: The batch engine (``ringnav sweep``, the studies), every backend.
 BATCH = Engine(
     name="batch",
-    run_batch=run_batch,
     honours=REFERENCE
     | GOVERNOR
     | _keys("robot.*", "controller.*", "disturbance.*", "maneuver.*")
@@ -231,7 +222,6 @@ BATCH = Engine(
 FLEET = Engine(
     name="fleet",
     run=run_fleet,
-    run_batch=run_fleet_batch,
     honours=(REFERENCE - _keys("reference.x0", "reference.y0", "reference.phase"))
     | GOVERNOR
     | _keys("controller.*", "disturbance.*", "fleet.*")
@@ -337,18 +327,9 @@ def engine_for(sc: Scenario) -> Engine:
 
 
 def batch_engine_for(sc: Scenario) -> Engine:
-    """The engine that runs a batch of members of ``sc`` (``ringnav sweep``, the studies)."""
+    """The engine that runs a batch of members of ``sc`` (``ringnav sweep``, the studies);
+    its batch run is :func:`ringnav.scenarios.batch_runs.batch_runner`."""
     return FLEET if sc.get("scenario.kind") == "fleet" else BATCH
-
-
-def batch_runner(engine: Engine) -> BatchRunner:
-    """``engine.run_batch``, or a :class:`~ringnav.core.errors.ConfigError` naming the engine
-    when it runs one scenario at a time (raised before anything runs)."""
-    if engine.run_batch is None:
-        raise ConfigError(
-            "scenario.kind", f"the {engine.name} engine runs one scenario at a time, not a batch"
-        )
-    return engine.run_batch
 
 
 @dataclass(frozen=True, slots=True)

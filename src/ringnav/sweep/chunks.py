@@ -11,7 +11,8 @@ import numpy as np
 from ringnav.batch.engine import Backend
 from ringnav.io.outdir import atomic_path, write_text_atomic
 from ringnav.io.parquet import arrow_table
-from ringnav.scenarios.engines import batch_engine_for, batch_runner
+from ringnav.scenarios.batch_runs import batch_runner
+from ringnav.scenarios.engines import batch_engine_for
 from ringnav.scenarios.loader import Scenario
 from ringnav.sweep.spec import SweepSpec, table_column
 
@@ -98,7 +99,7 @@ def run_chunk(
 
     The columns are ``run``, every varied field, ``seed``, every metric,
     ``status`` and ``error``. The base's entry in the engine table runs them
-    (:func:`ringnav.scenarios.engines.batch_engine_for`, its ``run_batch``).
+    (:func:`ringnav.scenarios.engines.batch_engine_for`, its batch run).
 
     A pure function of ``(spec, c)``: any worker gives the same numbers. ``base``
     is ``spec.scenario()`` resolved by the caller (so workers need no files).

@@ -46,10 +46,10 @@ from numpy.typing import NDArray
 
 from ringnav.core.errors import ConfigError
 from ringnav.core.limits import check_runs
+from ringnav.scenarios.batch_runs import SIM_KEYS
 from ringnav.scenarios.engines import FLEET, RELEVANCE, check_batch, check_engine
 from ringnav.scenarios.loader import Scenario, load_scenario
 from ringnav.scenarios.pack import MEMBER_KEYS
-from ringnav.scenarios.runs import SIM_KEYS
 from ringnav.scenarios.schema import key_for
 from ringnav.sweep.bounds import check_fleet_sweep_budget, check_run_count, check_sweep_budget
 from ringnav.sweep.fingerprint import fingerprint
