@@ -3,7 +3,8 @@
 The kernels select a reference kind and a sign mode by an integer code. A kind or
 a mode registered with a code that has no branch there would fall through to
 another one (the VdP reference, the explicit sign) and report status ``ok``. The
-packer, the batch engine and the single-run kernel refuse it instead.
+packer, the batch engine, the single-run kernel and the fleet kernel's packer refuse it
+instead.
 """
 
 from __future__ import annotations
@@ -19,10 +20,12 @@ from ringnav.batch.single import packed, simulate_single
 from ringnav.controllers import law
 from ringnav.core.errors import ConfigError
 from ringnav.dispatch import simulate
+from ringnav.fleet.batch import pack_episode
 from ringnav.references import registry
 from ringnav.scenarios import load_scenario
 from ringnav.scenarios import pack as pack_module
 from ringnav.scenarios.build import build_loop, build_sim
+from ringnav.scenarios.build_fleet import build_fleet
 from ringnav.scenarios.pack import pack
 
 SMOOTH = 4  # a free code: not 3, the kernels' implicit law with the drift observer
@@ -95,3 +98,14 @@ def test_pack_refuses_a_reference_kind_without_a_kernel_branch(
     ):
         pack_module._code("reference.kind", "spiral")
     np.testing.assert_equal(pack_module._code("reference.kind", "circle"), L.REF_CIRCLE)
+
+
+def test_the_fleet_kernel_refuses_an_unbranched_sign_mode(unbranched_sign: str) -> None:
+    # The fleet's packer took the code as it was: the kernel ran 'smooth' as 'explicit'.
+    setup = build_fleet(load_scenario("fleet-splay", ["sim.t_final=0.05"]))
+    code = law.SIGN_CODES[setup.fleet.controller.sign]
+    assert pack_episode(setup.fleet, setup.q0, setup.s0).params.sign_mode == code
+    ctrl = dataclasses.replace(setup.fleet.controller, sign=unbranched_sign)
+    smooth = dataclasses.replace(setup.fleet, controller=ctrl)
+    with pytest.raises(ConfigError, match=r"controller\.sign: 'smooth' is registered with sign "):
+        pack_episode(smooth, setup.q0, setup.s0)

@@ -59,6 +59,21 @@ SIGN_CODES: dict[str, int] = {
 SIGN_BRANCHES: frozenset[int] = frozenset({SIGN_EXPLICIT, SIGN_IMPLICIT, SIGN_SATURATION})
 
 
+def kernel_sign_code(mode: str) -> int:
+    """The code of sign mode ``mode`` for a compiled kernel, refused (``controller.sign``)
+    when :func:`sliding_mode_inputs` has no branch for it (it would run as ``explicit``)."""
+    code = SIGN_CODES[mode]
+    if code not in SIGN_BRANCHES:
+        implemented = ", ".join(f"{c} ({k})" for k, c in SIGN_CODES.items() if c in SIGN_BRANCHES)
+        raise ConfigError(
+            "controller.sign",
+            f"{mode!r} is registered with sign code {code}, which the law's kernel branch "
+            f"(controllers.law.sliding_mode_inputs) does not implement (it takes {implemented}); "
+            "add its branch and its code to controllers.law.SIGN_BRANCHES",
+        )
+    return code
+
+
 def sign_explicit(e1: Any) -> Any:
     """``sign(e1)`` at the sample (floats or arrays)."""
     return sign(e1)

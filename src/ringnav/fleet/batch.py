@@ -22,7 +22,7 @@ import numpy as np
 
 from ringnav.batch.layout import DIST_NONE, DIST_RANDOM, DIST_SINUSOID
 from ringnav.batch.single import has_numba
-from ringnav.controllers.law import SIGN_CODES, SlidingModeController
+from ringnav.controllers.law import SlidingModeController, kernel_sign_code
 from ringnav.core.errors import ConfigError, require_extra
 from ringnav.core.progress import Progress
 from ringnav.fleet import kernel as K
@@ -136,7 +136,8 @@ def pack_episode(fleet: Fleet, q0: FloatArray, s0: FloatArray) -> Episode:
     params = K.EpisodeParams(
         **{name: float(getattr(fleet, name)) for name in shared},
         mu=osc.mu, eps=osc.eps, rho=ring.rho, cx=ring.cx, cy=ring.cy, sign=ring.sign,
-        k1=g.k1, k2=g.k2, k3=g.k3, ks=g.ks, sign_mode=SIGN_CODES[ctrl.sign], phi=ctrl.phi or 0.0,
+        k1=g.k1, k2=g.k2, k3=g.k3, ks=g.ks, phi=ctrl.phi or 0.0,
+        sign_mode=kernel_sign_code(ctrl.sign),  # refused when no kernel branch has it
         all_to_all=1.0 if fleet.coupling == "all" else 0.0,
         filter_on=0.0 if safety is None else 1.0,
         safe_distance=0.0 if safety is None else safety.safe_distance,

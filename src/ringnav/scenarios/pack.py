@@ -24,6 +24,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ringnav.batch import layout as L
 from ringnav.batch.pack import BatchInputs
+from ringnav.controllers.law import kernel_sign_code
 from ringnav.core.angles import wrap
 from ringnav.core.errors import ConfigError, prefixed
 from ringnav.plants.disturbances import PiecewiseConstantRandom
@@ -81,16 +82,8 @@ def _code(name: str, value: Any) -> int:
             f"takes from a registered kind (they take {implemented}); add its branch to "
             "the kernels, or register it with batch_code=None and run it with `ringnav run`",
         )
-    if name == "controller.sign" and code not in L.KERNEL_SIGN_CODES:
-        implemented = ", ".join(
-            f"{c} ({k})" for k, c in L.SIGN_CODES.items() if c in L.KERNEL_SIGN_CODES
-        )
-        raise ConfigError(
-            name,
-            f"{value!r} is registered with sign code {code}, which the law's kernel branch "
-            f"(controllers.law.sliding_mode_inputs) does not implement (it takes {implemented}); "
-            "add its branch and its code to controllers.law.SIGN_BRANCHES",
-        )
+    if name == "controller.sign":
+        kernel_sign_code(value)  # refused when no kernel branch implements it
     return code
 
 
