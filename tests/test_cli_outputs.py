@@ -9,6 +9,7 @@ from pathlib import Path
 
 import pytest
 
+import ringnav.dispatch
 import ringnav.drivers.runner
 from ringnav.cli import main
 from ringnav.io.outdir import LOCK_NAME
@@ -82,7 +83,7 @@ def test_bad_bag_target_is_refused_before_simulating(
     tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
 ) -> None:
     pytest.importorskip("rosbags")
-    monkeypatch.setattr(ringnav.drivers.runner, "simulate", _never)
+    monkeypatch.setattr(ringnav.dispatch, "simulate", _never)
     f = tmp_path / "a-file"
     f.write_text("x")
     for bag in (f, f / "bag", Path("/dev/null")):
@@ -154,7 +155,7 @@ def test_a_second_writer_into_a_run_folder_is_refused_before_simulating(
     other_writer: Callable[[Path], AbstractContextManager[None]],
 ) -> None:
     out = tmp_path / "run"
-    monkeypatch.setattr(ringnav.drivers.runner, "simulate", _never)
+    monkeypatch.setattr(ringnav.dispatch, "simulate", _never)
     with other_writer(out):
         assert main(["run", "fig2", *SHORT, "--out", str(out), "--quiet"]) == 2
         line = _one_line(capsys)

@@ -40,12 +40,12 @@ def test_oversized_run_is_one_line_before_simulating(
     field: str,
     limit: str,
 ) -> None:
-    import ringnav.drivers.runner
+    import ringnav.dispatch
 
     def never(*a: object, **k: object) -> None:
         raise AssertionError("simulated anyway")
 
-    monkeypatch.setattr(ringnav.drivers.runner, "simulate", never)
+    monkeypatch.setattr(ringnav.dispatch, "simulate", never)
     out = tmp_path / "out"
     argv = ["run", "fig2", "--out", str(out), "--quiet"]
     for s in sets:
