@@ -1,7 +1,7 @@
 """One batch member, scalar code: the source of the compiled member kernel.
 
 :func:`run_member` simulates one member with its whole time loop: the
-operations, in their order, of the single-run engine :func:`ringnav.sim.simulate`
+operations, in their order, of the single-run engine :func:`ringnav.dispatch.simulate`
 (reference, errors (22), the law (26)-(27) with the sampled sign, a zero-order
 hold, RK4 steps of the unicycle (1)-(3) with the reference between samples).
 Each sample and the period after it is one :func:`ringnav.batch.stepper.step`
@@ -82,7 +82,7 @@ def run_record(p, q0, s0, tab, run, every, rec, m_out):  # type: ignore[no-untyp
     ``m_out`` the streamed metrics of every sample (those of :func:`run_member`).
 
     The steps of :func:`run_member`, with the headings made continuous as
-    :func:`ringnav.sim.simulate` records them. Returns the time of divergence (NaN
+    :func:`ringnav.dispatch.simulate` records them. Returns the time of divergence (NaN
     when the run completed); the rows from that sample on stay NaN.
     """
     mb = prepare(p, tab, run)

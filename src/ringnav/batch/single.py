@@ -1,7 +1,7 @@
-"""One run on the compiled path: the closed loop of :func:`ringnav.sim.simulate` as one
+"""One run on the compiled path: the closed loop of :func:`ringnav.dispatch.simulate` as one
 member of the batch kernel, with its time series recorded.
 
-:func:`ringnav.sim.simulate` calls :func:`simulate_single` first; it returns ``None``
+:func:`ringnav.dispatch.simulate` calls :func:`simulate_single` first; it returns ``None``
 for anything the kernel does not model (another reference, law or disturbance, more
 than ``MAX_LANES`` lane changes, a batch of starts, a ring exit started off the
 ring), and the numpy engine runs it instead. With the ``fast`` extra the kernel is
