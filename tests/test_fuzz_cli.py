@@ -151,6 +151,7 @@ def bounded(monkeypatch: pytest.MonkeyPatch) -> None:
     sets=assignments,
 )
 @example(name="fig2", sets=[("reference.kind", "[]")])  # was a TypeError traceback
+@example(name="exp6", sets=[("reference.eps", "1e308")])  # was an overflow warning in the law
 def test_run_exits_0_with_outputs_or_2_with_one_line(
     name: str,
     sets: list[tuple[str, str]],

@@ -242,7 +242,8 @@ class ControlCore:
                 self.stale_since = None
                 # The law's memory (e.g. a drift estimate) predates the stop: start afresh.
                 self.cstate = controller.init(())
-            u, self.cstate = controller.step(q_hat, e_hat, sig, config.dt, self.cstate)
+            with np.errstate(all="ignore"):  # a runaway law output is checked just below
+                u, self.cstate = controller.step(q_hat, e_hat, sig, config.dt, self.cstate)
             target = (float(u[0]), float(u[1]))
             # (at or beyond the accuracy contract's bound counts as non-finite)
             if not all(math.isfinite(c) and abs(c) < ARGUMENT_BOUND for c in target):
