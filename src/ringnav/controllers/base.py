@@ -8,7 +8,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from ringnav.core.elementary import clip, maximum, minimum, select
-from ringnav.core.errors import require_positive
+from ringnav.core.errors import require_fields
 from ringnav.references.base import FloatArray, ReferenceSignals
 
 
@@ -106,12 +106,11 @@ class InputLimits:
     wheel_radius: float = 0.066
 
     def __post_init__(self) -> None:
-        require_positive("max_v", self.max_v)
-        require_positive("max_omega", self.max_omega)
-        if self.max_wheel_speed is not None:
-            require_positive("max_wheel_speed", self.max_wheel_speed)
-        require_positive("wheel_separation", self.wheel_separation)
-        require_positive("wheel_radius", self.wheel_radius)
+        require_fields(
+            self,
+            positive=("max_v", "max_omega", "max_wheel_speed", "wheel_separation", "wheel_radius"),
+            optional=("max_wheel_speed",),
+        )
 
     def apply(self, u: FloatArray) -> FloatArray:
         """The limited inputs ``(..., 2)`` (:func:`limit_inputs`)."""

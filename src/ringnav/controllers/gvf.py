@@ -41,7 +41,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ringnav.controllers.base import Memoryless
-from ringnav.core.errors import require_positive
+from ringnav.core.errors import require_fields
 from ringnav.plants.unicycle import THETA, X, Y
 from ringnav.references.base import FloatArray, ReferenceSignals
 from ringnav.references.ring import Ring, require_ring
@@ -74,9 +74,7 @@ class GuidingVectorFieldController(Memoryless):
 
     def __post_init__(self) -> None:
         require_ring("ring", self.ring)
-        require_positive("speed", self.speed)
-        require_positive("k_e", self.k_e)
-        require_positive("k_n", self.k_n)
+        require_fields(self, positive=("speed", "k_e", "k_n"))
 
     def field(self, p: FloatArray) -> FloatArray:
         """The guiding field ``chi`` at positions ``p`` (..., 2)."""

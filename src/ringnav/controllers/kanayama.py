@@ -20,7 +20,7 @@ import numpy as np
 
 from ringnav.controllers.base import Memoryless
 from ringnav.controllers.errors import E1, E2, E3
-from ringnav.core.errors import require_positive
+from ringnav.core.errors import require_fields
 from ringnav.references.base import FloatArray, ReferenceSignals
 
 
@@ -43,9 +43,7 @@ class KanayamaController(Memoryless):
     ktheta: float
 
     def __post_init__(self) -> None:
-        require_positive("kx", self.kx)
-        require_positive("ky", self.ky)
-        require_positive("ktheta", self.ktheta)
+        require_fields(self, positive=("kx", "ky", "ktheta"))
 
     def __call__(self, q: FloatArray, e: FloatArray, ref: ReferenceSignals, h: float) -> FloatArray:
         """Inputs ``(..., 2)`` = (v, omega)."""

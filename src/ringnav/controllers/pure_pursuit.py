@@ -36,7 +36,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ringnav.controllers.base import Memoryless
-from ringnav.core.errors import ConfigError, require_positive
+from ringnav.core.errors import ConfigError, require_fields
 from ringnav.plants.unicycle import THETA, X, Y
 from ringnav.references.base import FloatArray, ReferenceSignals
 from ringnav.references.ring import Ring, require_ring
@@ -68,14 +68,11 @@ class PurePursuitController(Memoryless):
 
     def __post_init__(self) -> None:
         require_ring("ring", self.ring)
-        require_positive("speed", self.speed)
-        require_positive("lookahead", self.lookahead)
-        require_positive("rotate_min_angle", self.rotate_min_angle)
+        require_fields(self, positive=("speed", "lookahead", "rotate_min_angle", "rotate_speed"))
         if self.rotate_min_angle > np.pi:
             raise ConfigError(
                 "rotate_min_angle", f"must be in (0, pi], got {self.rotate_min_angle}"
             )
-        require_positive("rotate_speed", self.rotate_speed)
 
     def carrot(self, p: FloatArray) -> FloatArray:
         """The lookahead point (..., 2) for robot positions ``p`` (..., 2)."""

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import importlib
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from contextlib import contextmanager
@@ -108,6 +109,39 @@ def require_finite(field: str, value: float) -> None:
         raise ConfigError(field, f"must be a number, got {value!r}")
     if value != value or value in (float("inf"), float("-inf")):
         raise ConfigError(field, f"must be finite, got {value!r}")
+
+
+def require_fields(
+    obj: object,
+    *,
+    positive: Sequence[str] = (),
+    nonnegative: Sequence[str] = (),
+    finite: Sequence[str] = (),
+    optional: Sequence[str] = (),
+) -> None:
+    """Check the named fields of the dataclass ``obj``, in the order they are declared.
+
+    Each name in ``positive`` gets :func:`require_positive`, in ``nonnegative``
+    :func:`require_nonnegative`, in ``finite`` :func:`require_finite`; a field
+    named in ``optional`` may also be ``None`` (then it is not checked). The
+    first field that fails raises its :class:`ConfigError`. A name that is not
+    a field of ``obj`` is a programming error (:class:`TypeError`).
+    """
+    rules: dict[str, Callable[[str, float], None]] = {}
+    for names, check in (
+        (finite, require_finite),
+        (nonnegative, require_nonnegative),
+        (positive, require_positive),
+    ):
+        rules.update(dict.fromkeys(names, check))
+    declared = [f.name for f in dataclasses.fields(obj)]  # type: ignore[arg-type]
+    unknown = sorted((set(rules) | set(optional)) - set(declared))
+    if unknown:
+        raise TypeError(f"{type(obj).__name__} has no fields {unknown}")
+    for name in declared:
+        value = getattr(obj, name)
+        if name in rules and not (value is None and name in optional):
+            rules[name](name, value)
 
 
 def require_choice(field: str, value: object, choices: tuple[str, ...]) -> None:

@@ -40,7 +40,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ringnav.core.errors import require_nonnegative, require_positive
+from ringnav.core.errors import require_fields, require_positive
 from ringnav.plants.robot import DriveGeometry
 from ringnav.references.base import FloatArray
 from ringnav.sensors.encoders import EncoderParams
@@ -69,10 +69,9 @@ class OdometryNoise:
     bias_sigma: float
 
     def __post_init__(self) -> None:
-        require_positive("arc_per_count", self.arc_per_count)
-        require_nonnegative("gyro_sigma", self.gyro_sigma)
-        require_positive("gyro_rate", self.gyro_rate)
-        require_nonnegative("bias_sigma", self.bias_sigma)
+        require_fields(
+            self, positive=("arc_per_count", "gyro_rate"), nonnegative=("gyro_sigma", "bias_sigma")
+        )
 
     @property
     def ds_variance(self) -> float:

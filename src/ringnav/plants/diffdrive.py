@@ -26,7 +26,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from ringnav.core.errors import ConfigError, require_nonnegative, require_positive
+from ringnav.core.errors import ConfigError, require_fields, require_positive
 from ringnav.plants.robot import DriveGeometry
 
 #: Mass of the front anti-tip skid, kg.
@@ -80,20 +80,14 @@ class DiffDriveParams:
     def __post_init__(self) -> None:
         for i, name in enumerate(("length", "width", "height")):
             require_positive(f"chassis_{name}", self.chassis_size[i])
-        for name in (
-            "chassis_mass",
-            "wheel_mass",
-            "caster_mass",
-            "wheel_width",
-            "caster_radius",
-            "max_wheel_speed",
-            "max_wheel_torque",
-            "servo_gain",
-            "friction",
-        ):
-            require_positive(name, getattr(self, name))
-        require_nonnegative("wheel_damping", self.wheel_damping)
-        require_positive("timestep", self.timestep)
+        require_fields(
+            self,
+            positive=(
+                *("chassis_mass", "wheel_mass", "caster_mass", "wheel_width", "caster_radius"),
+                *("max_wheel_speed", "max_wheel_torque", "servo_gain", "friction", "timestep"),
+            ),
+            nonnegative=("wheel_damping",),
+        )
         if not 1e-4 <= self.timestep <= 5e-3:
             raise ConfigError("timestep", f"must be in [0.0001, 0.005] s, got {self.timestep!r}")
         if self.caster_radius >= self.geometry.wheel_radius:

@@ -44,7 +44,7 @@ import numpy as np
 from ringnav.controllers.base import Controller
 from ringnav.controllers.errors import body_frame_errors
 from ringnav.core.angles import nearest_turn, wrap
-from ringnav.core.errors import ConfigError, require_positive
+from ringnav.core.errors import ConfigError, require_fields
 from ringnav.core.fastmath import ARGUMENT_BOUND
 from ringnav.core.progress import Progress
 from ringnav.estimation.odometry import (
@@ -124,11 +124,10 @@ class RuntimeConfig:
     max_gyro_gap: float = 0.05
 
     def __post_init__(self) -> None:
-        require_positive("t_final", self.t_final)
-        require_positive("dt", self.dt)
-        require_positive("cmd_vel_timeout", self.cmd_vel_timeout)
-        require_positive("reference_step", self.reference_step)
-        require_positive("max_gyro_gap", self.max_gyro_gap)
+        require_fields(
+            self,
+            positive=("t_final", "dt", "cmd_vel_timeout", "reference_step", "max_gyro_gap"),
+        )
         if not self.calibration_time >= 0:
             raise ConfigError("calibration_time", f"must be >= 0, got {self.calibration_time!r}")
         n = self.t_final / self.dt

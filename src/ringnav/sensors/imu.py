@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ringnav.core.errors import require_nonnegative, require_positive
+from ringnav.core.errors import require_fields
 
 DEG = math.pi / 180.0
 G = 9.80665
@@ -50,11 +50,11 @@ class GyroParams:
     resolution: float = DEG / 131.0
 
     def __post_init__(self) -> None:
-        require_positive("rate", self.rate)
-        require_nonnegative("noise_density", self.noise_density)
-        require_nonnegative("bias_sigma", self.bias_sigma)
-        require_positive("full_scale", self.full_scale)
-        require_nonnegative("resolution", self.resolution)
+        require_fields(
+            self,
+            positive=("rate", "full_scale"),
+            nonnegative=("noise_density", "bias_sigma", "resolution"),
+        )
 
     @property
     def sigma(self) -> float:
@@ -85,9 +85,7 @@ class AccelParams:
     resolution: float = G / 16384.0
 
     def __post_init__(self) -> None:
-        require_nonnegative("noise_density", self.noise_density)
-        require_positive("full_scale", self.full_scale)
-        require_nonnegative("resolution", self.resolution)
+        require_fields(self, positive=("full_scale",), nonnegative=("noise_density", "resolution"))
 
     def sigma(self, rate: float) -> float:
         """Per-sample white-noise standard deviation at ``rate`` Hz, m/s^2."""

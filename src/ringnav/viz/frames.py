@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 from PIL import Image
 
-from ringnav.core.errors import ConfigError, require_positive
+from ringnav.core.errors import ConfigError, require_fields
 from ringnav.io.outdir import atomic_path
 from ringnav.references.base import FloatArray
 from ringnav.references.ring import Ring
@@ -59,17 +59,15 @@ class AnimationOptions:
     dpi: int = 100
 
     def __post_init__(self) -> None:
-        require_positive("fps", self.fps)
+        require_fields(
+            self,
+            positive=("fps", "duration", "trail", "body_length", "body_width", "size"),
+            optional=("duration", "trail"),
+        )
         if isinstance(self.max_frames, bool) or not isinstance(self.max_frames, int):
             raise ConfigError("max_frames", f"must be an integer >= 2, got {self.max_frames!r}")
         if self.max_frames < 2:
             raise ConfigError("max_frames", f"must be >= 2, got {self.max_frames}")
-        if self.duration is not None:
-            require_positive("duration", self.duration)
-        if self.trail is not None:
-            require_positive("trail", self.trail)
-        for name in ("body_length", "body_width", "size"):
-            require_positive(name, getattr(self, name))
         if not 0 <= self.min_body_fraction < 0.5:
             raise ConfigError(
                 "min_body_fraction", f"must be in [0, 0.5), got {self.min_body_fraction!r}"
