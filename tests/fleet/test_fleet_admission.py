@@ -116,7 +116,7 @@ def test_the_predicted_arrival_lead_is_the_reference_run_alone(name: str, angle:
     """``arrival_lead`` against an independent integration (scipy, tolerance 1e-12) of the
     governed reference released ``hold_gap`` = 1 m outside the ring: its phase advance less
     ``mu T`` at the first step of the prediction (``entry_step``) within the join band."""
-    p = build_fleet(load_scenario(name, ["fleet.hold_gap=1.0"])).fleet.admission_params()
+    p = build_fleet(load_scenario(name, ["fleet.hold_gap=1.0"])).fleet.fleet_params()
     x0, y0 = p.cx + (p.rho + 1.0) * np.cos(angle), p.cy + (p.rho + 1.0) * np.sin(angle)
     h = float(entry_step(p.mu, p.eps, p.rho, min(p.hold_gap, 1.0)))
 

@@ -15,7 +15,7 @@ of the law that differ from those of the filter.
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from typing import Any, Literal
 
 import numpy as np
@@ -104,6 +104,11 @@ def _disturbance_rows(fleet: Fleet, n: int) -> tuple[float, float, FloatArray, F
     )
 
 
+#: The filter's numbers in the record of a fleet without one (unused; its ``lookahead`` and
+#: ``rate`` 1.0).
+_NO_FILTER = {"safe_distance": 0.0, "lookahead": 1.0, "rate": 1.0}
+
+
 def pack_episode(fleet: Fleet, q0: FloatArray, s0: FloatArray) -> Episode:
     """The kernel's numbers for ``fleet`` started from poses ``q0`` and oscillator states ``s0``."""
     q0 = np.ascontiguousarray(q0, dtype=np.float64)
@@ -128,21 +133,19 @@ def pack_episode(fleet: Fleet, q0: FloatArray, s0: FloatArray) -> Episode:
             "fleet.v_limit", "the compiled fleet kernel needs the filter's input box to be the "
             "law's input limits (fleet.v_limit, fleet.omega_limit)",
         )  # fmt: skip
-    osc, ring = fleet.oscillator, fleet.ring
     dkind, hold, dpar, table, (tstart, tlen) = _disturbance_rows(fleet, n)
-    g = ctrl.gains
-    # Every field of the record named as a field of the Fleet takes its value.
-    shared = {f.name for f in fields(K.EpisodeParams)} & {f.name for f in fields(Fleet)}
+    # Every field of the record is a field of the model's: the model functions' numbers
+    # (FleetParams), the law's gains, the fleet's and the filter's fields (by name), and
+    # the codes of the choices.
     params = K.EpisodeParams(
-        **{name: float(getattr(fleet, name)) for name in shared},
-        mu=osc.mu, eps=osc.eps, rho=ring.rho, cx=ring.cx, cy=ring.cy, sign=ring.sign,
-        k1=g.k1, k2=g.k2, k3=g.k3, ks=g.ks, phi=ctrl.phi or 0.0,
+        **fleet.fleet_params()._asdict(),
+        **{name: float(getattr(ctrl.gains, name)) for name in K.GAIN_FIELDS},
+        **{name: float(getattr(fleet, name)) for name in K.FLEET_FIELDS},
+        **{name: float(getattr(safety, name)) if safety is not None else _NO_FILTER[name]
+           for name in K.FILTER_FIELDS},
+        phi=ctrl.phi or 0.0,
         sign_mode=kernel_sign_code(ctrl.sign),  # refused when no kernel branch has it
-        all_to_all=1.0 if fleet.coupling == "all" else 0.0,
-        filter_on=0.0 if safety is None else 1.0,
-        safe_distance=0.0 if safety is None else safety.safe_distance,
-        lookahead=1.0 if safety is None else safety.lookahead,  # 1.0: unused
-        rate=1.0 if safety is None else safety.rate, dist_kind=dkind, hold=hold,
+        filter_on=0.0 if safety is None else 1.0, dist_kind=dkind, hold=hold,
     )  # fmt: skip
     p = K.param_record(params)
     order, psi0, delta = fleet.slots(s0)

@@ -26,7 +26,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from ringnav.controllers.errors import body_frame_errors
-from ringnav.fleet.model import HOLD, Fleet, Slots, join_step
+from ringnav.fleet.model import HOLD, Fleet, Slots, join_step, retimed_signals
 from ringnav.references.base import FloatArray, ReferenceSignals
 
 
@@ -81,8 +81,7 @@ def start_joins(fleet: Fleet, s: FloatArray) -> tuple[FloatArray, Joins, Slots]:
     admission state at the start (a reference on the ring is heard from the start, the
     others join later) and the slots (:meth:`~ringnav.fleet.model.Fleet.slots`)."""
     order, psi, delta = fleet.slots(s)
-    joined_at = np.where(fleet.on_ring(s), -np.inf, np.nan)
-    return psi, Joins(psi, joined_at, *fleet.admission_start(s)), Slots(order, delta)
+    return psi, Joins(psi, fleet.joined_start(s), *fleet.admission_start(s)), Slots(order, delta)
 
 
 def coordinate(
@@ -112,15 +111,17 @@ def coordinate(
     z = np.asarray(s, dtype=np.float64)
     join_step(
         t, np.ascontiguousarray(z[:, 0]), np.ascontiguousarray(z[:, 1]), slots,
-        psi, joined_at, heard, w, ref_phase, fleet.admission_params(),
+        psi, joined_at, heard, w, ref_phase, fleet.fleet_params(),
     )  # fmt: skip
     stage, lead = fleet.admit(s, order, psi, delta, heard, stage, lead)
     held = stage == HOLD
-    x_r, y_r, theta_r, v_r0, omega_r0 = fleet.oscillator_signals(s)
-    lam = fleet.scales(s, psi, order, delta, v_r0, omega_r0, heard, held)
+    u_c = fleet.consensus_inputs(psi, order, delta, heard)
+    x_r, y_r, theta_r, v_r, omega_r, lam = retimed_signals(
+        s[:, 0], s[:, 1], u_c, held, fleet.fleet_params()
+    )
     sig = ReferenceSignals(
         x_r=np.asarray(x_r), y_r=np.asarray(y_r), theta_r=np.asarray(theta_r),
-        v_r=np.asarray(lam * v_r0), omega_r=np.asarray(lam * omega_r0),
+        v_r=np.asarray(v_r), omega_r=np.asarray(omega_r),
     )  # fmt: skip
     e = body_frame_errors(q, sig.x_r, sig.y_r, sig.theta_r)
     u_law, cstate = fleet.controller.step(q, e, sig, dt, cstate)

@@ -38,9 +38,30 @@ from ringnav.batch.closed_loop import disturbance
 from ringnav.controllers.base import limit_inputs
 from ringnav.controllers.errors import tracking_errors
 from ringnav.controllers.law import sliding_mode_inputs
+from ringnav.controllers.sliding_mode import SlidingModeGains
 from ringnav.core.elementary import hypot, isfinite, wrap
-from ringnav.fleet.metrics import SPACING_TOLERANCE_DEG, STREAMED_FLEET_METRICS
-from ringnav.fleet.model import ADMITTED, APPROACH, HOLD, AdmissionParams, admit, join_step
+from ringnav.fleet.metrics import (
+    SPACING_TOLERANCE_DEG,
+    STREAMED_FLEET_METRICS,
+    circulates,
+    deceleration,
+    gap_error,
+    in_contact,
+    slowdown,
+    speed_cut,
+)
+from ringnav.fleet.model import (
+    ADMITTED,
+    HOLD,
+    Fleet,
+    FleetParams,
+    admit,
+    healthy,
+    join_step,
+    reference_rate,
+    retimed_signals,
+    start_joins_stage,
+)
 from ringnav.fleet.phase import (
     SLOTS,
     THETA,
@@ -49,14 +70,11 @@ from ringnav.fleet.phase import (
     consensus_slots,
     heard_links,
     polar_phase,
-    time_scale,
     turn_nearest,
 )
-from ringnav.fleet.safety import N_FILTER_ROWS, filter_inputs
+from ringnav.fleet.safety import N_FILTER_ROWS, SafetyFilter, filter_inputs
 from ringnav.fleet.simulate import FLEET_SIGNALS
-from ringnav.metrics import RING_TOLERANCE
 from ringnav.plants.unicycle import unicycle_field
-from ringnav.references.vdp import vdp_field, vdp_signals, vdp_turn_rate
 from ringnav.sim.rk4 import rk4_combine, rk4_full, rk4_half, rk4_stage_times
 
 TWO_PI = 2.0 * math.pi
@@ -65,27 +83,36 @@ INF = math.inf
 DEG = 180.0 / math.pi
 
 
-#: The kernel's numbers beyond those of the joins and admission
-#: (:class:`~ringnav.fleet.model.AdmissionParams`): the law's gains, the code of its sign
-#: mode and ``phi``; ``all_to_all`` (1.0: the coupling ``all``), the consensus gain and
-#: ``max_scale``; the footprint ``radius``; the filter's (``filter_on`` 1.0 when on,
-#: ``safe_distance``, ``lookahead``, ``rate``); the input limits; the disturbance's
-#: (``dist_kind`` a code of :mod:`ringnav.batch.layout`, ``hold``).
-KERNEL_FIELDS: tuple[str, ...] = (
-    "k1", "k2", "k3", "ks", "sign_mode", "phi", "all_to_all", "gain", "max_scale", "radius",
-    "filter_on", "safe_distance", "lookahead", "rate", "v_limit", "omega_limit", "dist_kind",
-    "hold",
-)  # fmt: skip
+#: The law's gains, read by name: the fields of
+#: :class:`~ringnav.controllers.sliding_mode.SlidingModeGains`.
+GAIN_FIELDS: tuple[str, ...] = tuple(f.name for f in fields(SlidingModeGains))
+#: The fleet's numbers beyond :class:`~ringnav.fleet.model.FleetParams`: the float fields of
+#: :class:`~ringnav.fleet.model.Fleet` it does not have (the footprint ``radius``, the input
+#: limits), each taking the fleet's value (:func:`ringnav.fleet.batch.pack_episode`).
+FLEET_FIELDS: tuple[str, ...] = tuple(
+    f.name for f in fields(Fleet) if f.type == "float" and f.name not in FleetParams._fields
+)
+#: The CBF filter's: the fields of :class:`~ringnav.fleet.safety.SafetyFilter` that are not
+#: the fleet's (its input box is the fleet's input limits).
+FILTER_FIELDS: tuple[str, ...] = tuple(
+    f.name for f in fields(SafetyFilter) if f.name not in {g.name for g in fields(Fleet)}
+)
+#: Codes of the choices and their numbers: the law's sign mode and ``phi``, ``filter_on``
+#: (1.0 when on), the disturbance's (``dist_kind`` a code of :mod:`ringnav.batch.layout`,
+#: ``hold``).
+CODE_FIELDS: tuple[str, ...] = ("sign_mode", "phi", "filter_on", "dist_kind", "hold")
+#: The kernel's numbers beyond those of the model functions
+#: (:class:`~ringnav.fleet.model.FleetParams`).
+KERNEL_FIELDS: tuple[str, ...] = (*GAIN_FIELDS, *FLEET_FIELDS, *FILTER_FIELDS, *CODE_FIELDS)
 
 #: The numbers of one episode that are not per robot: the kernel's parameter record. Its
 #: fields are the layout (:data:`PARAMS_DTYPE` is made from them) and the kernel reads
-#: each by its name (``p.mu``): those of :class:`~ringnav.fleet.model.AdmissionParams`
-#: (the joins and admission read them by the same names in the numpy loop), then
-#: :data:`KERNEL_FIELDS`. Fields named as a field of :class:`~ringnav.fleet.model.Fleet`
-#: take that field's value (:func:`ringnav.fleet.batch.pack_episode`).
+#: each by its name (``p.mu``): those of :class:`~ringnav.fleet.model.FleetParams`
+#: (the model functions read them by the same names in the numpy loop), then
+#: :data:`KERNEL_FIELDS`, each made from a field of the model's dataclasses.
 EpisodeParams: Any = make_dataclass(
     "EpisodeParams",
-    [(name, float) for name in (*AdmissionParams._fields, *KERNEL_FIELDS)],
+    [(name, float) for name in (*FleetParams._fields, *KERNEL_FIELDS)],
     frozen=True, slots=True, kw_only=True,
 )  # fmt: skip
 EpisodeParams.__module__ = __name__
@@ -162,11 +189,11 @@ U_LAM, U_VR, U_WR, U_PREV_VR, U_HEARD, U_JOINED, U_LEAD = range(7)
 V_IN, W_IN = 0, 1
 CHANGED, INFEASIBLE, CIRC = 0, 1, 2
 # Rows of the coupling ``cs`` beyond the consensus' (THETA, W, U of
-# :mod:`ringnav.fleet.phase`): the references' ring phase, speed (19) and turn rate (21)
-# at the sample (the first RK4 stage's too), the continuous slot phases and the slots'
-# offsets (slot order), the robots' ring phases (robot order; the metrics'). ``ci`` has
-# the consensus' rows (AHEAD, BEHIND, SLOTS) and the admission stage (robot order).
-REF_PHASE, REF_SPEED, REF_TURN, PSI, DELTA, ROBOT_PHASE = 3, 4, 5, 6, 7, 8
+# :mod:`ringnav.fleet.phase`): the references' ring phase at the sample (the first RK4
+# stage's too), the continuous slot phases and the slots' offsets (slot order), the robots'
+# ring phases (robot order; the metrics'). ``ci`` has the consensus' rows (AHEAD, BEHIND,
+# SLOTS) and the admission stage (robot order).
+REF_PHASE, PSI, DELTA, ROBOT_PHASE = 3, 4, 5, 6
 STAGE = 3
 # Entries of the streamed metrics' state ``ms`` (see :func:`stream_gaps` ...).
 (
@@ -209,11 +236,10 @@ def start_episode(p, ep):
     w = Work(
         z=np.empty((5, nr)), u=np.zeros((7, nr)), un=np.empty((2, nr)), uf=np.empty((2, nr)),
         flags=np.zeros((3, nr), dtype=np.bool_), fs=np.empty((4, nr)),
-        fr=np.zeros((N_FILTER_ROWS, nr + 4)), cs=np.empty((9, nr)),
+        fr=np.zeros((N_FILTER_ROWS, nr + 4)), cs=np.empty((7, nr)),
         ci=np.empty((4, nr), dtype=np.int64), zs=np.empty((5, nr)), ks=np.empty((4, 5, nr)),
         dd=np.zeros((2, 3, nr)), inside=np.zeros((nr, nr), dtype=np.bool_), ms=np.zeros(15),
     )  # fmt: skip
-    band = p.join_band * p.rho
     admitting = False
     for r in range(nr):
         w.z[Z_X, r], w.z[Z_Y, r], w.z[Z_TH, r] = ep.q0[r, 0], ep.q0[r, 1], ep.q0[r, 2]
@@ -221,13 +247,11 @@ def start_episode(p, ep):
         w.ci[SLOTS, r] = ep.order[r]
         w.cs[PSI, r] = ep.psi0[r]
         w.cs[DELTA, r] = ep.delta[r]
-        w.ci[STAGE, r] = ADMITTED
-        off = abs(hypot(ep.s0[r, 0] - p.cx, ep.s0[r, 1] - p.cy) - p.rho)
-        w.u[U_JOINED, r] = -INF if off <= band else NAN
-        # Admission (Fleet.admission_start): a reference off the ring approaches.
-        if p.hold_gap > 0.0 and not off <= band:
-            w.ci[STAGE, r] = APPROACH
-            admitting = True
+        # Joined and admitted from the start, or not (Fleet.joined_start, .admission_start).
+        joined_at, stage = start_joins_stage(ep.s0[r, 0], ep.s0[r, 1], p)
+        w.u[U_JOINED, r] = joined_at
+        w.ci[STAGE, r] = stage
+        admitting = admitting or stage != ADMITTED
     ms = w.ms
     ms[M_LAST_BAD] = -1.0
     ms[M_FINAL_GAP] = ms[M_FINAL_REF] = NAN
@@ -242,7 +266,6 @@ def sample_inputs(p, k, dt, z, u, un, cs, ci, rec):
     at sample ``k``: ``u``'s rows ``U_LAM`` to ``U_WR`` and ``un``, and into ``rec`` the
     reference and the errors when recording."""
     nr = z.shape[1]
-    cx, cy, mu, eps, rho, sgn = p.cx, p.cy, p.mu, p.eps, p.rho, p.sign
     vlim, wlim = p.v_limit, p.omega_limit
     limited = vlim > 0.0 or wlim > 0.0
     for kk in range(nr):
@@ -250,15 +273,11 @@ def sample_inputs(p, k, dt, z, u, un, cs, ci, rec):
     heard_links(cs, ci, nr)
     consensus_slots(cs, ci, nr, p.all_to_all > 0.5, p.gain)
     for r in range(nr):
-        xr, yr, thr, vr0, wr0 = vdp_signals(z[Z_SA, r], z[Z_SB, r], cx, cy, mu, eps, rho, sgn)
-        cs[REF_SPEED, r] = vr0
-        cs[REF_TURN, r] = wr0
-        lam = time_scale(cs[U, r], mu, p.max_scale, vr0, wr0, p.v_max, p.omega_max)
-        if ci[STAGE, r] == HOLD:
-            lam = 0.0  # waits for admission
+        xr, yr, thr, vr, wr, lam = retimed_signals(z[Z_SA, r], z[Z_SB, r], cs[U, r],
+                                                   ci[STAGE, r] == HOLD, p)  # fmt: skip
         u[U_LAM, r] = lam
-        u[U_VR, r] = lam * vr0
-        u[U_WR, r] = lam * wr0
+        u[U_VR, r] = vr
+        u[U_WR, r] = wr
         e1, e2, e3 = tracking_errors(z[Z_X, r], z[Z_Y, r], z[Z_TH, r], xr, yr, thr)
         if rec.shape[0] > 0:
             rec[k, r, R_XR], rec[k, r, R_YR] = xr, yr
@@ -303,7 +322,7 @@ def largest_gap_error(phase, order, target):
         for kk in range(nr):
             a = order[kk - 1] if kk > 0 else order[nr - 1]
             b = order[kk]
-            e = abs(wrap(phase[a] - phase[b] - target[kk]))
+            e = abs(gap_error(phase[a], phase[b], target[kk]))
             worst = e if not e <= worst else worst
     return worst
 
@@ -320,7 +339,6 @@ def stream_gaps(p, k, z, order, target, cs, ms):
 
 def stream_pairs(p, k, z, inside, ms):
     """The closest pair and the collision onsets of sample ``k``, into ``ms``."""
-    contact2 = (2.0 * p.radius) * (2.0 * p.radius)
     nr = z.shape[1]
     for i in range(nr):
         for j in range(i + 1, nr):
@@ -330,7 +348,7 @@ def stream_pairs(p, k, z, inside, ms):
             if not dd2 >= ms[M_MIN_D2]:  # the square root only for a new closest pair
                 ms[M_MIN_D2] = dd2
                 ms[M_MIN_DIST] = hypot(dx, dy)
-            now = dd2 < contact2
+            now = in_contact(dx, dy, p.radius)
             if now and (k == 0 or not inside[i, j]):
                 ms[M_COLL] += 1.0
             inside[i, j] = now
@@ -339,8 +357,6 @@ def stream_pairs(p, k, z, inside, ms):
 def stream_robots(p, k, dt, z, u, un, uf, flags, ms):
     """Sample ``k``'s filter counts, time scalings and the circulating robots' slow-down,
     deceleration and filter cut, into ``ms``."""
-    cx, cy, rho, mu = p.cx, p.cy, p.rho, p.mu
-    tol_ring = RING_TOLERANCE * rho
     for r in range(z.shape[1]):
         ms[M_SAMPLES] += 1.0
         ms[M_FILTERED] += 1.0 if flags[CHANGED, r] else 0.0
@@ -348,18 +364,16 @@ def stream_robots(p, k, dt, z, u, un, uf, flags, ms):
         if isfinite(u[U_LAM, r]):
             ms[M_LAM_MIN] = min(ms[M_LAM_MIN], u[U_LAM, r])
             ms[M_LAM_MAX] = max(ms[M_LAM_MAX], u[U_LAM, r])
-        on = abs(hypot(z[Z_X, r] - cx, z[Z_Y, r] - cy) - rho) <= tol_ring
-        on_r = abs(hypot(z[Z_SA, r] - cx, z[Z_SB, r] - cy) - rho) <= tol_ring
-        circ = on and on_r and u[U_HEARD, r] >= 1.0
+        circ = circulates(z[Z_X, r], z[Z_Y, r], z[Z_SA, r], z[Z_SB, r], u[U_HEARD, r], p)
         if circ:
-            slow = mu * rho - u[U_VR, r]
-            cut = un[V_IN, r] - uf[V_IN, r]
+            slow = slowdown(u[U_VR, r], p.mu, p.rho)
+            cut = speed_cut(un[V_IN, r], uf[V_IN, r])
             if isfinite(slow):
                 ms[M_SLOW] = max(ms[M_SLOW], slow)
             if isfinite(cut):
                 ms[M_CUT] = max(ms[M_CUT], cut)
             if k > 0 and flags[CIRC, r]:
-                decel = -(u[U_VR, r] - u[U_PREV_VR, r]) / (k * dt - (k - 1) * dt)
+                decel = deceleration(u[U_VR, r], u[U_PREV_VR, r], k * dt, (k - 1) * dt)
                 if isfinite(decel):
                     ms[M_DECEL] = max(ms[M_DECEL], decel)
         flags[CIRC, r] = circ
@@ -414,20 +428,19 @@ def alive(z, uf, radius):
     """Every robot's state and inputs finite and within ``radius`` of the origin."""
     ok = True
     for r in range(z.shape[1]):
-        fin = isfinite(z[Z_X, r]) and isfinite(z[Z_Y, r]) and isfinite(z[Z_TH, r])
-        fin = fin and isfinite(z[Z_SA, r]) and isfinite(z[Z_SB, r])
-        fin = fin and isfinite(uf[V_IN, r]) and isfinite(uf[W_IN, r])
-        ok = ok and fin and hypot(z[Z_X, r], z[Z_Y, r]) < radius
+        q = (z[Z_X, r], z[Z_Y, r], z[Z_TH, r])
+        ok = ok and healthy(q, (z[Z_SA, r], z[Z_SB, r]), (uf[V_IN, r], uf[W_IN, r]), radius)
     return ok
 
 
 def stage_rates(p, st, at_sample, zs, ks, uf, dd, cs, ci):
     """The derivatives of RK4 stage ``st`` at the states ``zs`` into ``ks[st]``: the
     unicycles (1)-(3) with the inputs ``uf`` held and ``ds_i/dt = lambda_i f(s_i)``
-    (:meth:`ringnav.fleet.model.Fleet.reference_rhs`). ``at_sample``: the first stage of a
-    sample, whose phases, speeds (19) and turn rates (21) are the sample's (the consensus is
-    evaluated again, as the numpy engine does: a robot nobody hears has its phase rewound)."""
-    cx, cy, mu, eps, rho, sgn = p.cx, p.cy, p.mu, p.eps, p.rho, p.sign
+    (:func:`ringnav.fleet.model.reference_rate`, the numpy loop's
+    :meth:`~ringnav.fleet.model.Fleet.reference_rhs`). ``at_sample``: the first stage of a
+    sample, whose phases are the sample's (the consensus is evaluated again, as the numpy
+    engine does: a robot nobody hears has its phase rewound)."""
+    cx, cy, sgn = p.cx, p.cy, p.sign
     nr = zs.shape[1]
     di = 0 if st == 0 else (1 if st < 3 else 2)
     for r in range(nr):
@@ -442,20 +455,9 @@ def stage_rates(p, st, at_sample, zs, ks, uf, dd, cs, ci):
         cs[THETA, kk] = turn_nearest(ph, cs[PSI, kk]) + cs[DELTA, kk]
     consensus_slots(cs, ci, nr, p.all_to_all > 0.5, p.gain)
     for r in range(nr):
-        rx = zs[Z_SA, r] - cx
-        ry = zs[Z_SB, r] - cy
-        fx, fy = vdp_field(rx, ry, mu, eps, rho, sgn)
-        if at_sample:
-            vr_st = cs[REF_SPEED, r]
-            wr_st = cs[REF_TURN, r]
-        else:
-            vr_st = hypot(fx, fy)
-            wr_st = vdp_turn_rate(rx, ry, mu, eps, rho, sgn)
-        lam_st = time_scale(cs[U, r], mu, p.max_scale, vr_st, wr_st, p.v_max, p.omega_max)
-        if ci[STAGE, r] == HOLD:
-            lam_st = 0.0
-        ks[st, Z_SA, r] = lam_st * fx
-        ks[st, Z_SB, r] = lam_st * fy
+        ka, kb = reference_rate(zs[Z_SA, r], zs[Z_SB, r], cs[U, r], ci[STAGE, r] == HOLD, p)
+        ks[st, Z_SA, r] = ka
+        ks[st, Z_SB, r] = kb
 
 
 def stage_states(z, zs, ks, st, h):

@@ -12,10 +12,12 @@ from typing import Any
 
 import numpy as np
 
-from ringnav.core.angles import wrap
+from ringnav.core.elementary import wrap
+from ringnav.fleet.model import ring_offset
 from ringnav.fleet.phase import ring_phase
 from ringnav.fleet.simulate import FleetTrajectory
 from ringnav.metrics import RING_TOLERANCE, compute_metrics
+from ringnav.metrics import peak_event as _peak  # max of finite values, 0 if none
 from ringnav.references.base import FloatArray
 from ringnav.references.ring import Ring
 
@@ -43,12 +45,51 @@ STREAMED_FLEET_METRICS: tuple[str, ...] = (
 FLEET_METRIC_KEYS: tuple[str, ...] = ("n_robots", *STREAMED_FLEET_METRICS, "status")
 
 
+# The formulas of the metrics, written once: plain arithmetic on floats and arrays, called
+# on a run's arrays here (:func:`fleet_metrics`) and on each sample's floats by the compiled
+# fleet kernel, which streams the metrics (:mod:`ringnav.fleet.kernel`, ``stream_*``).
+
+
+def gap_error(ahead: Any, behind: Any, target: Any) -> Any:
+    """The gap error ``wrap(psi_ahead - psi_behind - target)`` of a slot whose ring phase is
+    ``behind`` and the slot ahead's ``ahead``, against its target gap, rad."""
+    return wrap(ahead - behind - target)
+
+
+def in_contact(dx: Any, dy: Any, radius: Any) -> Any:
+    """Whether two footprints of ``radius`` m whose centres are ``(dx, dy)`` apart overlap."""
+    return dx * dx + dy * dy < (2.0 * radius) * (2.0 * radius)
+
+
+def circulates(x: Any, y: Any, x_r: Any, y_r: Any, heard: Any, ring: Any) -> Any:
+    """Whether a robot circulates: fully heard by the others (so not still timing its own
+    entry) with the robot at ``(x, y)`` and its reference at ``(x_r, y_r)`` within
+    :data:`~ringnav.metrics.RING_TOLERANCE` rho of the ring."""
+    tol = RING_TOLERANCE * ring.rho
+    on = ring_offset(x, y, ring) <= tol
+    return on & (ring_offset(x_r, y_r, ring) <= tol) & (heard >= 1.0)
+
+
+def slowdown(v_r: Any, mu: Any, rho: Any) -> Any:
+    """The slow-down ``mu rho - v_r`` of a reference, m/s (the law bounds it by ``c mu rho``)."""
+    return mu * rho - v_r
+
+
+def speed_cut(v_nom: Any, v: Any) -> Any:
+    """The speed ``v_nom - v`` the filter took off the law's input, m/s."""
+    return v_nom - v
+
+
+def deceleration(v_r: Any, v_prev: Any, t: Any, t_prev: Any) -> Any:
+    """``-dv_r/dt`` between two samples, m/s^2."""
+    return -(v_r - v_prev) / (t - t_prev)
+
+
 def gap_errors(traj: FleetTrajectory, ring: Ring, *, reference: bool = False) -> FloatArray:
     """Gap error ahead of each slot over time, ``(N, n_samples)``, rad in (-pi, pi]."""
     x, y = ("x_r", "y_r") if reference else ("x", "y")
     psi = np.asarray(ring_phase(ring, traj.signals[x], traj.signals[y]))[traj.order]
-    gaps = np.roll(psi, 1, axis=0) - psi
-    return wrap(gaps - traj.target_gaps[:, None])
+    return np.asarray(gap_error(np.roll(psi, 1, axis=0), psi, traj.target_gaps[:, None]))
 
 
 def pair_distances(traj: FleetTrajectory) -> FloatArray:
@@ -75,7 +116,9 @@ def settling_time(t: FloatArray, err: FloatArray, tol: float) -> float:
 
 def collisions(traj: FleetTrajectory) -> int:
     """Contacts: the times a pair's centre distance drops below ``2 radius`` (onsets)."""
-    inside = pair_distances(traj) < 2.0 * traj.radius
+    i, j = np.triu_indices(traj.n_robots, 1)
+    x, y = traj.signals["x"], traj.signals["y"]
+    inside = np.asarray(in_contact(x[i] - x[j], y[i] - y[j], traj.radius))
     if inside.size == 0:
         return 0
     onsets = inside[:, 1:] & ~inside[:, :-1]
@@ -86,15 +129,7 @@ def circulating(traj: FleetTrajectory, ring: Ring) -> np.ndarray:
     """Where a robot circulates, ``(N, n_samples)``: fully heard by the others (so not still
     timing its own entry) with the robot and its reference within 1 % of rho of the ring."""
     sig = traj.signals
-    on = np.abs(np.hypot(sig["x"] - ring.cx, sig["y"] - ring.cy) - ring.rho)
-    on_r = np.abs(np.hypot(sig["x_r"] - ring.cx, sig["y_r"] - ring.cy) - ring.rho)
-    tol = RING_TOLERANCE * ring.rho
-    return np.asarray((on <= tol) & (on_r <= tol) & (sig["heard"] >= 1.0))
-
-
-def _peak(a: FloatArray) -> float:
-    a = a[np.isfinite(a)]
-    return float(np.max(a)) if a.size else 0.0
+    return np.asarray(circulates(sig["x"], sig["y"], sig["x_r"], sig["y_r"], sig["heard"], ring))
 
 
 def fleet_metrics(traj: FleetTrajectory, *, ring: Ring, mu: float) -> dict[str, Any]:
@@ -118,11 +153,11 @@ def fleet_metrics(traj: FleetTrajectory, *, ring: Ring, mu: float) -> dict[str, 
     v_r = sig["v_r"]
     decel = np.full(v_r.shape, np.nan)
     if t.size > 1:
-        decel[:, 1:] = -np.diff(v_r, axis=1) / np.diff(t)
+        decel[:, 1:] = deceleration(v_r[:, 1:], v_r[:, :-1], t[1:], t[:-1])
     both = circ.copy()
     both[:, 1:] &= circ[:, :-1]
-    slow = np.where(circ, mu * ring.rho - v_r, np.nan)
-    cut = np.where(circ, sig["v_nom"] - sig["v"], np.nan)
+    slow = np.where(circ, slowdown(v_r, mu, ring.rho), np.nan)
+    cut = np.where(circ, speed_cut(sig["v_nom"], sig["v"]), np.nan)
     lam = sig["lambda"][np.isfinite(sig["lambda"])]
     out: dict[str, Any] = {
         "n_robots": n,

@@ -11,6 +11,7 @@ the filter on the inputs.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Any, Literal, NamedTuple
 
@@ -18,7 +19,7 @@ import numpy as np
 
 from ringnav.controllers.base import Controller, limit_inputs
 from ringnav.core.angles import TWO_PI, nearest_turn, wrap
-from ringnav.core.elementary import atan2, hypot, minimum, sincos
+from ringnav.core.elementary import atan2, hypot, isfinite, minimum, select, sincos
 from ringnav.core.errors import ConfigError, require_choice, require_nonnegative, require_positive
 from ringnav.fleet.phase import (
     COUPLINGS,
@@ -67,11 +68,13 @@ def entry_horizon(mu: float) -> float:
     return ENTRY_LAPS * TWO_PI / mu
 
 
-class AdmissionParams(NamedTuple):
-    """The numbers the joins and admission read (:func:`join_step`, :func:`admit`), by
-    name: the numpy loop passes these (:meth:`Fleet.admission_params`), the compiled
-    kernel its parameter record, which has fields of the same names
-    (:class:`ringnav.fleet.kernel.EpisodeParams`)."""
+class FleetParams(NamedTuple):
+    """The fleet's numbers that the model functions of this module read by name (the joins,
+    admission, the coupled references): the numpy loop passes these
+    (:meth:`Fleet.fleet_params`), the compiled kernel its parameter record, which has fields
+    of the same names (:class:`ringnav.fleet.kernel.EpisodeParams` is made from these fields
+    and those of the law, the filter and the disturbance). ``all_to_all`` is 1.0 for the
+    coupling ``all``, else 0.0."""
 
     mu: float
     eps: float
@@ -81,10 +84,72 @@ class AdmissionParams(NamedTuple):
     sign: float
     v_max: float
     omega_max: float
+    gain: float
+    max_scale: float
+    all_to_all: float
     join_band: float
     join_phase: float
     join_time: float
     hold_gap: float
+
+
+# The coupled references and the start, written once: plain arithmetic on floats and arrays
+# of floats, called as they are by the numpy loop (on arrays, robot order) and compiled into
+# the fleet kernel (on floats, robot by robot).
+
+
+def ring_offset(x: Any, y: Any, p: Any) -> Any:
+    """``| |(x, y) - centre| - rho |``: the distance from the ring, m."""
+    return abs(hypot(x - p.cx, y - p.cy) - p.rho)
+
+
+def on_ring(x: Any, y: Any, p: Any) -> Any:
+    """Whether a reference at ``(x, y)`` is within ``join_band rho`` of the ring."""
+    return ring_offset(x, y, p) <= p.join_band * p.rho
+
+
+def start_joins_stage(x: Any, y: Any, p: Any) -> tuple[Any, Any]:
+    """``(joined_at, stage)`` of references that start at ``(x, y)``: one on the ring is
+    heard from the start (``joined_at = -inf``; the others NaN: not yet) and admitted; with
+    admission (``hold_gap > 0``) one off it approaches (:data:`APPROACH`)."""
+    on = on_ring(x, y, p)
+    stage = select(on, ADMITTED, select(p.hold_gap > 0.0, APPROACH, ADMITTED))
+    return select(on, -math.inf, math.nan), stage
+
+
+def scale(u: Any, held: Any, v_r: Any, omega_r: Any, p: Any) -> Any:
+    """``lambda`` of references with consensus input ``u`` and oscillator speed (19) ``v_r``,
+    turn rate (21) ``omega_r`` (:func:`~ringnav.fleet.phase.time_scale`); 0 for a ``held``
+    one (it waits for admission)."""
+    lam = time_scale(u, p.mu, p.max_scale, v_r, omega_r, p.v_max, p.omega_max)
+    return select(held, 0.0, lam)
+
+
+def reference_rate(x: Any, y: Any, u: Any, held: Any, p: Any) -> tuple[Any, Any]:
+    """``ds/dt = lambda f(s)`` of references at ``(x, y)`` with consensus input ``u``: the
+    coupled, re-timed oscillator (14)-(15) (the governor's ``v_r`` is ``|f|``, as
+    :meth:`ringnav.references.governor.GovernedVanDerPol.rhs` computes it)."""
+    rx = x - p.cx
+    ry = y - p.cy
+    fx, fy = vdp_field(rx, ry, p.mu, p.eps, p.rho, p.sign)
+    lam = scale(u, held, hypot(fx, fy), vdp_turn_rate(rx, ry, p.mu, p.eps, p.rho, p.sign), p)
+    return lam * fx, lam * fy
+
+
+def retimed_signals(x: Any, y: Any, u: Any, held: Any, p: Any) -> tuple[Any, ...]:
+    """``(x_r, y_r, theta_r, v_r, omega_r, lambda)``: the signals (16), (19), (21) of
+    references at ``(x, y)`` re-timed by their ``lambda`` (:func:`scale`)."""
+    x_r, y_r, theta_r, v_r0, omega_r0 = vdp_signals(x, y, p.cx, p.cy, p.mu, p.eps, p.rho, p.sign)
+    lam = scale(u, held, v_r0, omega_r0, p)
+    return x_r, y_r, theta_r, lam * v_r0, lam * omega_r0, lam
+
+
+def healthy(q: Any, s: Any, u: Any, radius: Any) -> Any:
+    """Whether a robot's pose ``q = (x, y, theta)``, its reference's state ``s = (a, b)`` and
+    inputs ``u = (v, omega)`` (tuples of floats or of arrays) are finite and it is within
+    ``radius`` m of the origin (else the run has diverged)."""
+    fin = isfinite(q[0]) & isfinite(q[1]) & isfinite(q[2]) & isfinite(s[0]) & isfinite(s[1])
+    return fin & isfinite(u[0]) & isfinite(u[1]) & (hypot(q[0], q[1]) < radius)
 
 
 # Admission, written once: plain functions on floats and arrays of floats, called as they
@@ -109,13 +174,13 @@ def arrival_lead(x: Any, y: Any, p: Any) -> Any:
     by RK4 until it is within ``join_band rho`` of the ring, at most two laps; its step is
     that of its own distance from the ring, :func:`ringnav.fleet.model.entry_step`)."""
     mu, rho, cx, cy, sgn = p.mu, p.rho, p.cx, p.cy, p.sign
-    h = entry_step(mu, p.eps, rho, minimum(p.hold_gap, abs(hypot(x - cx, y - cy) - rho)))
+    h = entry_step(mu, p.eps, rho, minimum(p.hold_gap, ring_offset(x, y, p)))
     band = p.join_band * rho
     horizon = entry_horizon(mu)
     psi0 = polar_phase(x, y, cx, cy, sgn)
     psi = psi0
     t_arrive = horizon
-    done = abs(hypot(x - cx, y - cy) - rho) <= band
+    done = ring_offset(x, y, p) <= band
     if done:
         t_arrive = 0.0
     t = 0.0
@@ -128,7 +193,7 @@ def arrival_lead(x: Any, y: Any, p: Any) -> Any:
         y = rk4_combine(y, k1y, k2y, k3y, k4y, h)
         t += h
         psi = turn_nearest(polar_phase(x, y, cx, cy, sgn), psi)
-        if abs(hypot(x - cx, y - cy) - rho) <= band:
+        if ring_offset(x, y, p) <= band:
             t_arrive = t
             done = True
     return psi - psi0 - mu * t_arrive
@@ -139,7 +204,7 @@ def hold_arrivals(sa: Any, sb: Any, stage: Any, lead: Any, p: Any, nr: int) -> b
     :func:`arrival_lead` is computed once; whether anyone holds."""
     waiting = False
     for r in range(nr):
-        if stage[r] == APPROACH and abs(hypot(sa[r] - p.cx, sb[r] - p.cy) - p.rho) <= p.hold_gap:
+        if stage[r] == APPROACH and ring_offset(sa[r], sb[r], p) <= p.hold_gap:
             stage[r] = HOLD
             lead[r] = arrival_lead(sa[r], sb[r], p)
         if stage[r] == HOLD:
@@ -267,18 +332,16 @@ def join_step(
     band alone)."""
     order, delta = slots.order, slots.delta
     nr = order.shape[0]
-    cx, cy, rho = p.cx, p.cy, p.rho
     for r in range(nr):
         heard[r] = join_weight(t, joined[r], p.join_time)
     best, any_heard = slot_phases(sa, sb, slots, psi, heard, w, ref_phase, p)
     ref_theta = psi[best] + delta[best]
     joins = False
-    band = p.join_band * rho
     for kk in range(nr):
         r = order[kk]
         if joined[r] == joined[r]:
             continue
-        on = abs(hypot(sa[r] - cx, sb[r] - cy) - rho) <= band
+        on = on_ring(sa[r], sb[r], p)
         near = True
         if any_heard:
             near = abs(wrap(psi[kk] + delta[kk] - ref_theta)) <= p.join_phase
@@ -403,23 +466,29 @@ class Fleet:
         return vdp_signals(s[:, 0], s[:, 1], r.cx, r.cy, self.oscillator.mu,
                            self.oscillator.eps, r.rho, r.sign)  # fmt: skip
 
+    def consensus_inputs(
+        self, psi_slots: FloatArray, order: np.ndarray, delta: FloatArray,
+        heard: FloatArray | None = None,
+    ) -> FloatArray:  # fmt: skip
+        """The consensus input ``u_i`` of every robot (robot order) for the continuous slot
+        phases ``psi_slots``; ``heard`` is each robot's weight (robot order; default: all heard)."""
+        w = None if heard is None else heard[order]
+        u_slots = consensus(psi_slots + delta, self.coupling, self.gain, w)
+        u = np.empty_like(u_slots)
+        u[order] = u_slots
+        return u
+
     def scales(
         self, s: FloatArray, psi_slots: FloatArray, order: np.ndarray, delta: FloatArray,
         v_r: Any, omega_r: Any, heard: FloatArray | None = None,
         held: np.ndarray | None = None,
     ) -> FloatArray:  # fmt: skip
-        """``lambda_i`` of every robot (robot order) at the oscillator states ``s``.
-
-        ``heard`` is each robot's weight (robot order; default: all heard); a ``held``
-        robot's reference waits for admission (``lambda = 0``)."""
-        w = None if heard is None else heard[order]
-        u_slots = consensus(psi_slots + delta, self.coupling, self.gain, w)
-        u = np.empty_like(u_slots)
-        u[order] = u_slots
-        lam = time_scale(
-            u, self.oscillator.mu, self.max_scale, v_r, omega_r, self.v_max, self.omega_max
-        )
-        return np.asarray(lam if held is None else np.where(held, 0.0, lam))
+        """``lambda_i`` of every robot (robot order) at the oscillator states ``s``
+        (:func:`scale`). ``heard`` is each robot's weight (robot order; default: all heard);
+        a ``held`` robot's reference waits for admission (``lambda = 0``)."""
+        u = self.consensus_inputs(psi_slots, order, delta, heard)
+        held_ = np.zeros(u.shape, dtype=bool) if held is None else held
+        return np.asarray(scale(u, held_, v_r, omega_r, self.fleet_params()))
 
     def phases(self, s: FloatArray, order: np.ndarray, previous: FloatArray) -> FloatArray:
         """Continuous slot phases at ``s``, each the turn of ``psi`` nearest ``previous``."""
@@ -427,56 +496,52 @@ class Fleet:
         return nearest_turn(psi, previous)
 
     def on_ring(self, s: FloatArray) -> np.ndarray:
-        """Which references are within ``join_band rho`` of the ring."""
-        r = self.ring
-        err = np.abs(np.hypot(s[:, 0] - r.cx, s[:, 1] - r.cy) - r.rho)
-        return np.asarray(err <= self.join_band * r.rho)
+        """Which references are within ``join_band rho`` of the ring (:func:`on_ring`)."""
+        return np.asarray(on_ring(s[:, 0], s[:, 1], self.fleet_params()))
 
     def reference_rhs(
         self, s: FloatArray, order: np.ndarray, delta: FloatArray, psi_prev: FloatArray,
         heard: FloatArray | None = None, held: np.ndarray | None = None,
     ) -> FloatArray:  # fmt: skip
-        """``ds_i/dt = lambda_i f(s_i)``: the coupled, re-timed oscillators (robot order)."""
-        r, mu, eps = self.ring, self.oscillator.mu, self.oscillator.eps
-        x, y = s[:, 0] - r.cx, s[:, 1] - r.cy
-        fx, fy = vdp_field(x, y, mu, eps, r.rho, r.sign)
-        # The governor's v_r is |f|, as GovernedVanDerPol.rhs computes it.
-        v_r = np.hypot(fx, fy)
-        omega_r = vdp_turn_rate(x, y, mu, eps, r.rho, r.sign)
-        psi = self.phases(s, order, psi_prev)
-        lam = self.scales(s, psi, order, delta, v_r, omega_r, heard, held)
-        f = np.stack((fx, fy), axis=-1)
-        return np.asarray(lam[:, None] * f)
+        """``ds_i/dt = lambda_i f(s_i)``: the coupled, re-timed oscillators (robot order;
+        :func:`reference_rate` of each robot's consensus input)."""
+        u = self.consensus_inputs(self.phases(s, order, psi_prev), order, delta, heard)
+        held_ = np.zeros(u.shape, dtype=bool) if held is None else held
+        ka, kb = reference_rate(s[:, 0], s[:, 1], u, held_, self.fleet_params())
+        return np.stack((ka, kb), axis=-1)
 
     def ring_offset(self, s: FloatArray) -> FloatArray:
         """``| |s_i - centre| - rho |``: each reference's distance from the ring, m."""
-        r = self.ring
-        return np.asarray(np.abs(np.hypot(s[:, 0] - r.cx, s[:, 1] - r.cy) - r.rho))
+        return np.asarray(ring_offset(s[:, 0], s[:, 1], self.fleet_params()))
 
     def admission_start(self, s: FloatArray) -> tuple[np.ndarray, FloatArray]:
-        """``(stage, lead)`` at the start: with admission (``hold_gap > 0``) every robot
-        whose reference is not on the ring (:meth:`on_ring`) is ``APPROACH`` (it holds at
-        once if it starts within ``hold_gap``, :meth:`admit`), the others ``ADMITTED``;
-        ``lead`` is 0 until a robot holds."""
-        n = s.shape[0]
-        stage = np.full(n, ADMITTED, dtype=np.int8)
-        if self.hold_gap > 0.0:
-            stage[~self.on_ring(s)] = APPROACH
-        return stage, np.zeros(n)
+        """``(stage, lead)`` at the start (:func:`start_joins_stage`): with admission
+        (``hold_gap > 0``) every robot whose reference is not on the ring is ``APPROACH``
+        (it holds at once if it starts within ``hold_gap``, :meth:`admit`), the others
+        ``ADMITTED``; ``lead`` is 0 until a robot holds."""
+        _, stage = start_joins_stage(s[:, 0], s[:, 1], self.fleet_params())
+        return np.asarray(stage, dtype=np.int8), np.zeros(s.shape[0])
 
-    def admission_params(self) -> AdmissionParams:
-        """The numbers of :func:`admit` and :func:`arrival_lead`."""
+    def joined_start(self, s: FloatArray) -> FloatArray:
+        """When each reference at ``s`` counts as joined at the start: ``-inf`` on the ring,
+        NaN (not yet) off it (:func:`start_joins_stage`)."""
+        joined_at, _ = start_joins_stage(s[:, 0], s[:, 1], self.fleet_params())
+        return np.asarray(joined_at, dtype=np.float64)
+
+    def fleet_params(self) -> FleetParams:
+        """The numbers of the model functions (:class:`FleetParams`)."""
         r, osc = self.ring, self.oscillator
-        return AdmissionParams(
+        return FleetParams(
             mu=osc.mu, eps=osc.eps, rho=r.rho, cx=r.cx, cy=r.cy, sign=r.sign, v_max=self.v_max,
-            omega_max=self.omega_max, join_band=self.join_band, join_phase=self.join_phase,
-            join_time=self.join_time, hold_gap=self.hold_gap,
+            omega_max=self.omega_max, gain=self.gain, max_scale=self.max_scale,
+            all_to_all=1.0 if self.coupling == "all" else 0.0, join_band=self.join_band,
+            join_phase=self.join_phase, join_time=self.join_time, hold_gap=self.hold_gap,
         )  # fmt: skip
 
     def entry_lead(self, s: FloatArray) -> FloatArray:
         """Predicted ``dpsi - mu T`` of references released at ``s`` ``(M, 2)``, rad
         (:func:`arrival_lead` of each)."""
-        p = self.admission_params()
+        p = self.fleet_params()
         z = np.asarray(s, dtype=np.float64)
         return np.array([arrival_lead(z[i, 0], z[i, 1], p) for i in range(z.shape[0])])
 
@@ -493,7 +558,7 @@ class Fleet:
         z = np.asarray(s, dtype=np.float64)
         admit(
             np.ascontiguousarray(z[:, 0]), np.ascontiguousarray(z[:, 1]), psi_slots, delta,
-            order, heard, new_stage, new_lead, self.admission_params(), z.shape[0],
+            order, heard, new_stage, new_lead, self.fleet_params(), z.shape[0],
         )  # fmt: skip
         return new_stage.astype(stage.dtype), new_lead
 

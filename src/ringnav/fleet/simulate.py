@@ -22,7 +22,7 @@ from ringnav.core.angles import nearest_turn, wrap
 from ringnav.core.errors import ConfigError
 from ringnav.core.progress import Progress
 from ringnav.fleet.coordinate import coordinate, start_joins
-from ringnav.fleet.model import Fleet
+from ringnav.fleet.model import Fleet, healthy
 from ringnav.plants.unicycle import THETA, X, Y, unicycle_rhs
 from ringnav.references.base import FloatArray
 from ringnav.sim.loop import SimConfig
@@ -219,5 +219,4 @@ def fleet_record(
 
 
 def _healthy(q: FloatArray, s: FloatArray, u: FloatArray, radius: float) -> bool:
-    finite = bool(np.all(np.isfinite(q)) and np.all(np.isfinite(s)) and np.all(np.isfinite(u)))
-    return finite and bool(np.all(np.hypot(q[:, X], q[:, Y]) < radius))
+    return bool(np.all(healthy(q.T, s.T, u.T, radius)))
