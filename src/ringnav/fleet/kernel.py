@@ -44,6 +44,7 @@ from ringnav.fleet.metrics import (
     SPACING_TOLERANCE_DEG,
     STREAMED_FLEET_METRICS,
     circulates,
+    contact_bound,
     deceleration,
     gap_error,
     in_contact,
@@ -340,15 +341,15 @@ def stream_gaps(p, k, z, order, target, cs, ms):
 def stream_pairs(p, k, z, inside, ms):
     """The closest pair and the collision onsets of sample ``k``, into ``ms``."""
     nr = z.shape[1]
+    bound = contact_bound(p.radius)
     for i in range(nr):
         for j in range(i + 1, nr):
             dx = z[Z_X, i] - z[Z_X, j]
             dy = z[Z_Y, i] - z[Z_Y, j]
-            dd2 = dx * dx + dy * dy
+            dd2, now = in_contact(dx, dy, bound)
             if not dd2 >= ms[M_MIN_D2]:  # the square root only for a new closest pair
                 ms[M_MIN_D2] = dd2
                 ms[M_MIN_DIST] = hypot(dx, dy)
-            now = in_contact(dx, dy, p.radius)
             if now and (k == 0 or not inside[i, j]):
                 ms[M_COLL] += 1.0
             inside[i, j] = now

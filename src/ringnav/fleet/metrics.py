@@ -56,9 +56,16 @@ def gap_error(ahead: Any, behind: Any, target: Any) -> Any:
     return wrap(ahead - behind - target)
 
 
-def in_contact(dx: Any, dy: Any, radius: Any) -> Any:
-    """Whether two footprints of ``radius`` m whose centres are ``(dx, dy)`` apart overlap."""
-    return dx * dx + dy * dy < (2.0 * radius) * (2.0 * radius)
+def contact_bound(radius: Any) -> Any:
+    """The squared centre distance below which two footprints of ``radius`` m overlap, m^2."""
+    return (2.0 * radius) * (2.0 * radius)
+
+
+def in_contact(dx: Any, dy: Any, bound: Any) -> tuple[Any, Any]:
+    """``(d2, contact)``: the squared centre distance of two robots whose centres are
+    ``(dx, dy)`` apart, and whether their footprints overlap (``bound``: :func:`contact_bound`)."""
+    d2 = dx * dx + dy * dy
+    return d2, d2 < bound
 
 
 def circulates(x: Any, y: Any, x_r: Any, y_r: Any, heard: Any, ring: Any) -> Any:
@@ -118,7 +125,8 @@ def collisions(traj: FleetTrajectory) -> int:
     """Contacts: the times a pair's centre distance drops below ``2 radius`` (onsets)."""
     i, j = np.triu_indices(traj.n_robots, 1)
     x, y = traj.signals["x"], traj.signals["y"]
-    inside = np.asarray(in_contact(x[i] - x[j], y[i] - y[j], traj.radius))
+    _, contact = in_contact(x[i] - x[j], y[i] - y[j], contact_bound(traj.radius))
+    inside = np.asarray(contact)
     if inside.size == 0:
         return 0
     onsets = inside[:, 1:] & ~inside[:, :-1]
