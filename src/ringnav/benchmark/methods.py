@@ -26,6 +26,7 @@ from ringnav.references.circle import Circle
 from ringnav.references.governor import GovernedVanDerPol
 from ringnav.references.ring import Ring, require_ring
 from ringnav.references.vdp import VanDerPol
+from ringnav.scenarios.fields import values_of
 from ringnav.sim.loop import ClosedLoop
 
 
@@ -205,13 +206,8 @@ def _gvf(s: BenchmarkSetup) -> Controller:
 
 
 def _pp(s: BenchmarkSetup) -> Controller:
-    return PurePursuitController(
-        ring=s.ring,
-        speed=s.path_speed,
-        lookahead=s.pp_lookahead,
-        rotate_min_angle=s.pp_rotate_min_angle,
-        rotate_speed=s.pp_rotate_speed,
-    )
+    gains = values_of(s, ("lookahead", "rotate_min_angle", "rotate_speed"), prefix="pp_")
+    return PurePursuitController(ring=s.ring, speed=s.path_speed, **gains)
 
 
 def _smc(s: BenchmarkSetup) -> Controller:

@@ -27,6 +27,7 @@ from ringnav.references.base import FloatArray, Reference
 from ringnav.references.registry import reference_kind
 from ringnav.references.ring import Ring
 from ringnav.scenarios.config import RandomDisturbance, SinusoidDisturbance
+from ringnav.scenarios.fields import checking, values_of
 from ringnav.scenarios.loader import Scenario
 from ringnav.sim.loop import ClosedLoop, SimConfig
 
@@ -42,8 +43,7 @@ LOOP_KEYS = {
 
 def build_ring(sc: Scenario) -> Ring:
     """The ring of ``[reference]`` (the first lane when there are lane changes)."""
-    cfg = sc.config.reference
-    with prefixed("reference"):
+    with checking(sc.config.reference) as cfg:
         return Ring(cx=cfg.cx, cy=cfg.cy, rho=cfg.rho, direction=cfg.direction)
 
 
@@ -102,8 +102,7 @@ def _import(spec: str) -> object:
 
 def build_controller(sc: Scenario) -> SlidingModeController | ImplicitWithObserver:
     """The law (26)-(27) of ``[controller]`` (implicit with a drift observer if asked)."""
-    cfg = sc.config.controller
-    with prefixed("controller"):
+    with checking(sc.config.controller) as cfg:
         gains = SlidingModeGains(k1=cfg.k1, k2=cfg.k2, k3=cfg.k3, ks=cfg.ks)
         if cfg.observer_gain != 0.0:
             if cfg.sign != "implicit":
@@ -119,17 +118,9 @@ def build_controller(sc: Scenario) -> SlidingModeController | ImplicitWithObserv
 
 def build_sim(sc: Scenario) -> SimConfig:
     """The simulation settings of ``[sim]``."""
-    cfg = sc.config.sim
-    with prefixed("sim"):
-        return SimConfig(
-            t_final=cfg.t_final,
-            dt=cfg.dt,
-            max_step=cfg.max_step,
-            record_every=cfg.record_every,
-            method=cfg.method,
-            rtol=cfg.rtol,
-            atol=cfg.atol,
-        )
+    with checking(sc.config.sim) as cfg:
+        names = ("t_final", "dt", "max_step", "record_every", "method", "rtol", "atol")
+        return SimConfig(**values_of(cfg, names))
 
 
 def build_loop(sc: Scenario) -> ClosedLoop:

@@ -25,11 +25,17 @@ from ringnav.references.ring import Ring
 from ringnav.references.vdp import VanDerPol
 from ringnav.scenarios.build import build_controller, build_ring
 from ringnav.scenarios.config import RandomDisturbance, SinusoidDisturbance
+from ringnav.scenarios.fields import values_of
 from ringnav.scenarios.fleet_section import FleetSection
 from ringnav.scenarios.loader import Scenario
 
 #: Random starts are drawn until they keep the safe distance; give up after this many draws.
 MAX_DRAWS = 10_000
+#: The fields of :class:`~ringnav.fleet.Fleet` that ``[fleet]`` sets, by the same name.
+FLEET_FIELDS = (
+    *("coupling", "gain", "max_scale", "radius", "v_limit", "omega_limit"),
+    *("join_band", "join_phase", "join_time", "hold_gap"),
+)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -170,19 +176,10 @@ def _fleet(sc: Scenario, cfg: FleetSection, vdp: VanDerPol) -> Fleet:
         controller=build_controller(sc),
         v_max=kind.v_max,
         omega_max=kind.omega_max,
-        coupling=cfg.coupling,
-        gain=cfg.gain,
-        max_scale=cfg.max_scale,
         gaps=cfg.gaps if cfg.spacing == "gaps" else None,
         safety=safety,
-        radius=cfg.radius,
         disturbances=_disturbances(sc, cfg),
-        v_limit=cfg.v_limit,
-        omega_limit=cfg.omega_limit,
-        join_band=cfg.join_band,
-        join_phase=cfg.join_phase,
-        join_time=cfg.join_time,
-        hold_gap=cfg.hold_gap,
+        **values_of(cfg, FLEET_FIELDS),
     )
 
 

@@ -24,6 +24,7 @@ from ringnav.runtime.limits import AxisLimits, DiffDriveLimits
 from ringnav.runtime.loop import RuntimeConfig, run_runtime
 from ringnav.scenarios.build import build_controller, build_reference, reference_start
 from ringnav.scenarios.config import EstimatorSection, RuntimeSection, SimSection
+from ringnav.scenarios.fields import checking, values_of
 from ringnav.scenarios.loader import Scenario
 from ringnav.sensors.encoders import EncoderParams
 from ringnav.sensors.imu import AccelParams, GyroParams
@@ -43,6 +44,11 @@ ACCEL_KEYS = {
     "full_scale": "accel_full_scale",
     "resolution": "accel_resolution",
 }
+#: The fields of :class:`DiffDriveParams` that ``[plant]`` sets, by the same name.
+PLANT_FIELDS = (
+    *("chassis_mass", "wheel_mass", "max_wheel_speed", "max_wheel_torque"),
+    *("servo_gain", "friction", "timestep"),
+)
 #: Scenario keys of :class:`RuntimeConfig`'s fields that are not in ``[runtime]``.
 RUNTIME_KEYS = {
     "t_final": "sim.t_final",
@@ -54,19 +60,12 @@ RUNTIME_KEYS = {
 
 def build_params(sc: Scenario) -> DiffDriveParams:
     """The physical parameters of ``[plant]``."""
-    cfg = sc.config.plant
-    with prefixed("plant"):
+    with checking(sc.config.plant) as cfg:
         return DiffDriveParams(
             geometry=DriveGeometry(
                 wheel_separation=cfg.wheel_separation, wheel_radius=cfg.wheel_radius
             ),
-            chassis_mass=cfg.chassis_mass,
-            wheel_mass=cfg.wheel_mass,
-            max_wheel_speed=cfg.max_wheel_speed,
-            max_wheel_torque=cfg.max_wheel_torque,
-            servo_gain=cfg.servo_gain,
-            friction=cfg.friction,
-            timestep=cfg.timestep,
+            **values_of(cfg, PLANT_FIELDS),
         )
 
 
@@ -87,11 +86,7 @@ def build_sensors(sc: Scenario) -> tuple[EncoderParams, GyroParams, AccelParams]
     with prefixed("sensors", ENCODER_KEYS):
         encoders = EncoderParams(counts_per_rev=cfg.encoder_cpr, rate=cfg.encoder_rate)
     with prefixed("sensors", GYRO_KEYS):
-        gyro = GyroParams(
-            rate=cfg.gyro_rate,
-            noise_density=cfg.gyro_noise_density,
-            bias_sigma=cfg.gyro_bias_sigma,
-        )
+        gyro = GyroParams(**values_of(cfg, ("rate", "noise_density", "bias_sigma"), prefix="gyro_"))
     with prefixed("sensors", ACCEL_KEYS):
         accel = AccelParams(enabled=cfg.accel)
     return encoders, gyro, accel
@@ -107,8 +102,8 @@ def build_odometry_noise(sc: Scenario) -> OdometryNoise:
 
 def build_faults(sc: Scenario) -> Faults:
     """The faults of ``[faults]``."""
-    with prefixed("faults"):
-        return Faults(**sc.config.faults.as_kwargs())
+    with checking(sc.config.faults) as cfg:
+        return Faults(**cfg.as_kwargs())
 
 
 def build_runtime_config(sc: Scenario) -> RuntimeConfig:
@@ -134,11 +129,8 @@ def _runtime_config(run: RuntimeSection, est: EstimatorSection, sim: SimSection)
                 name="runtime.angular_z",
             ),
         ),
-        cmd_vel_timeout=run.cmd_vel_timeout,
-        calibration_time=est.calibration_time,
-        reference_step=run.reference_step,
-        hold_reference=run.hold_reference,
-        max_gyro_gap=est.max_gyro_gap,
+        **values_of(run, ("cmd_vel_timeout", "reference_step", "hold_reference")),
+        **values_of(est, ("calibration_time", "max_gyro_gap")),
     )
 
 

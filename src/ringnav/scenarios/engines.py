@@ -137,6 +137,23 @@ class Engine:
 
 
 _SELECT = {"scenario.kind": ("closed-loop",), "plant.kind": ("ideal",)}
+_ANY_DISTURBANCE = ("none", "sinusoid", "random")
+
+
+def _sampled(
+    scenario: str, plant: str, disturbance: tuple[str, ...], reference: tuple[str, ...] = ()
+) -> dict[str, tuple[str, ...]]:
+    """The ``values`` of a sampled-data engine of ``scenario.kind`` on ``plant.kind``."""
+    values: dict[str, tuple[str, ...]] = {
+        "scenario.kind": (scenario,),
+        "plant.kind": (plant,),
+        "sim.method": ("sampled",),
+    }
+    if reference:
+        values["reference.kind"] = reference
+    return {**values, "disturbance.kind": disturbance}
+
+
 _RUN = "run it with `ringnav run` (one run at a time)"
 
 SAMPLED = Engine(
@@ -176,12 +193,7 @@ KINEMATIC = Engine(
     name="runtime (plant.kind = 'kinematic')",
     run=run_replica,
     honours=_REPLICA_COMMON | (ROBOT_REPLICA - MUJOCO_ONLY),
-    values={
-        "scenario.kind": ("closed-loop",),
-        "plant.kind": ("kinematic",),
-        "sim.method": ("sampled",),
-        "disturbance.kind": ("none",),
-    },
+    values=_sampled("closed-loop", "kinematic", ("none",)),
     instead="the kinematic replica has ideal wheels without mass, friction or slip, no "
     "injected disturbance (use [faults]) and integrates the reference with "
     "runtime.reference_step; set plant.kind = 'mujoco' for the physics, or remove it",
@@ -210,11 +222,7 @@ BATCH = Engine(
     | GOVERNOR
     | _keys("robot.*", "controller.*", "disturbance.*", "maneuver.*")
     | _keys("sim.t_final", "sim.dt", "sim.max_step", "sim.method", "plant.kind"),
-    values={
-        **_SELECT,
-        "sim.method": ("sampled",),
-        "disturbance.kind": ("none", "sinusoid", "random"),
-    },
+    values=_sampled("closed-loop", "ideal", _ANY_DISTURBANCE),
     instead=_RUN,
 )
 
@@ -226,13 +234,7 @@ FLEET = Engine(
     | GOVERNOR
     | _keys("controller.*", "disturbance.*", "fleet.*")
     | _keys("sim.t_final", "sim.dt", "sim.max_step", "sim.method", "plant.kind"),
-    values={
-        "scenario.kind": ("fleet",),
-        "plant.kind": ("ideal",),
-        "sim.method": ("sampled",),
-        "reference.kind": ("vdp",),
-        "disturbance.kind": ("none", "sinusoid", "random"),
-    },
+    values=_sampled("fleet", "ideal", _ANY_DISTURBANCE, ("vdp",)),
     instead="the fleet engine starts each robot and its reference at fleet.starts (or the "
     "seeded random starts) on the ideal plant, sampled-data (plant.kind = 'mujoco' runs the "
     "fleet replica); remove it",
@@ -247,13 +249,7 @@ FLEET_REPLICA = Engine(
     | (_keys("fleet.*") - _keys("fleet.seeds", "fleet.disturbance_scale"))
     | (ROBOT_REPLICA - _keys("plant.kind"))
     | _keys("sim.t_final", "sim.dt", "sim.method", "plant.kind"),
-    values={
-        "scenario.kind": ("fleet",),
-        "plant.kind": ("mujoco",),
-        "sim.method": ("sampled",),
-        "reference.kind": ("vdp",),
-        "disturbance.kind": ("none",),
-    },
+    values=_sampled("fleet", "mujoco", ("none",), ("vdp",)),
     instead="the fleet replica starts each robot at fleet.starts (or the seeded random "
     "starts), is disturbed by its physics and [faults], not by [disturbance] (nor "
     "fleet.seeds, fleet.disturbance_scale), steps its physics at plant.timestep and "
@@ -282,12 +278,7 @@ BENCHMARK = Engine(
 BENCHMARK_MUJOCO = Engine(
     name="benchmark (plant.kind = 'mujoco')",
     honours=_BENCHMARK_COMMON | _keys("disturbance.kind"),
-    values={
-        "scenario.kind": ("closed-loop",),
-        "plant.kind": ("mujoco",),
-        "sim.method": ("sampled",),
-        "disturbance.kind": ("none",),
-    },
+    values=MUJOCO.values,
     instead="the benchmark runs the bundled Section 6 replica, disturbed by its physics only, "
     "each method on its own reference from its own start set; "
     "run a scenario with `ringnav run` for that",

@@ -9,11 +9,12 @@ into ``section.field``.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Iterator, Mapping, Sequence
+from contextlib import contextmanager
 from dataclasses import field, fields
-from typing import Any
+from typing import Any, ClassVar, Protocol, TypeVar
 
-from ringnav.core.errors import ConfigError
+from ringnav.core.errors import ConfigError, prefixed
 from ringnav.scenarios.keys import REQUIRED, Key
 
 #: The message for a required key that is not set.
@@ -62,6 +63,36 @@ def setting(
 def section_keys(cls: type) -> dict[str, Key]:
     """The scenario keys of a section dataclass, in field order."""
     return {f.name: f.metadata["key"] for f in fields(cls)}
+
+
+class _Section(Protocol):
+    SECTION: ClassVar[str]
+
+
+SectionT = TypeVar("SectionT", bound=_Section)
+
+
+@contextmanager
+def checking(section: SectionT, rename: Mapping[str, str] | None = None) -> Iterator[SectionT]:
+    """Build a model from ``section``: ``with checking(sc.config.sim) as cfg: SimConfig(...)``.
+
+    A :class:`ConfigError` the model raises for a bare field is re-raised as the
+    section's key (:func:`~ringnav.core.errors.prefixed` with the section's
+    ``SECTION`` and ``rename``).
+    """
+    with prefixed(section.SECTION, rename):
+        yield section
+
+
+def values_of(source: object, names: Sequence[str], *, prefix: str = "") -> dict[str, Any]:
+    """The keyword arguments that copy the attributes ``names`` of ``source`` to a model.
+
+    ``{name: source.<prefix><name>}``, in the order of ``names``: a model built
+    from the fields of a section, ``SimConfig(**values_of(cfg, ("dt", "rtol")))``.
+    A ``prefix`` is where the source's names carry one that the model's do not
+    (``values_of(cfg, ("rate",), prefix="gyro_")`` gives ``{"rate": cfg.gyro_rate}``).
+    """
+    return {name: getattr(source, f"{prefix}{name}") for name in names}
 
 
 def not_negative(name: str, value: float, why: str = "") -> None:

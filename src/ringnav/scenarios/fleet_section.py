@@ -25,6 +25,11 @@ StartRegion = Literal["annulus", "box"]
 
 #: Tolerance on ``sum(fleet.gaps) == 2 pi``, rad.
 GAP_SUM_TOLERANCE = 1e-6
+#: What the random starts of each region need, for the message that asks for it.
+_REGION_NEEDS = {
+    "start_annulus": "an annulus need [r_min, r_max], m, e.g. [1.0, 6.0]",
+    "start_box": "a box need [x_min, x_max, y_min, y_max], m",
+}
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -167,19 +172,13 @@ class FleetSection:
 
     def random_region(self) -> tuple[str, tuple[float, ...]]:
         """``(field, bounds)`` of the seeded random starts; refused when not given."""
-        if self.start_region == "annulus":
-            if not self.start_annulus:
-                raise ConfigError(
-                    "fleet.start_annulus", "random starts in an annulus need [r_min, r_max], m, "
-                    "e.g. [1.0, 6.0] (or give fleet.starts)",
-                )  # fmt: skip
-            return "fleet.start_annulus", self.start_annulus
-        if not self.start_box:
+        name = "start_annulus" if self.start_region == "annulus" else "start_box"
+        bounds: tuple[float, ...] = getattr(self, name)
+        if not bounds:
             raise ConfigError(
-                "fleet.start_box", "random starts in a box need [x_min, x_max, y_min, y_max], m "
-                "(or give fleet.starts)",
-            )  # fmt: skip
-        return "fleet.start_box", self.start_box
+                f"fleet.{name}", f"random starts in {_REGION_NEEDS[name]} (or give fleet.starts)"
+            )
+        return f"fleet.{name}", bounds
 
     @property
     def safe_distance(self) -> float:

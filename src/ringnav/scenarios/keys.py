@@ -69,14 +69,7 @@ class Key:
 
 def to_schedule(field: str, value: Any) -> tuple[tuple[float, float], ...]:
     """A list of ``[time, value]`` pairs, e.g. ``[[10, 2.5], [30, 2.0]]``."""
-    if not isinstance(value, list | tuple):
-        raise ConfigError(field, f"must be a list of [time, value] pairs, got {value!r}")
-    pairs = []
-    for item in value:
-        if not isinstance(item, list | tuple) or len(item) != 2:
-            raise ConfigError(field, f"must be a list of [time, value] pairs, got {value!r}")
-        pairs.append((to_number(field, item[0]), to_number(field, item[1])))
-    return tuple(pairs)
+    return tuple((t, v) for t, v in _rows(field, value, 2, "[time, value] pairs", show="list"))
 
 
 def to_numbers(field: str, value: Any) -> tuple[float, ...]:
@@ -97,15 +90,26 @@ def to_ints(field: str, value: Any) -> tuple[int, ...]:
 
 def to_poses(field: str, value: Any) -> tuple[tuple[float, float, float], ...]:
     """A list of ``[x, y, theta]`` poses, e.g. ``[[3, 0, "pi/2"], [-3, 0, 0]]``."""
+    return tuple((x, y, th) for x, y, th in _rows(field, value, 3, "[x, y, theta] poses"))
+
+
+def _rows(
+    field: str, value: Any, size: int, what: str, *, show: str = "item"
+) -> list[tuple[float, ...]]:
+    """The rows of a list of ``size``-number lists (``what`` names them in the message).
+
+    A row of another length is refused naming that row (``show="item"``) or the
+    whole list (``show="list"``).
+    """
     if not isinstance(value, list | tuple):
-        raise ConfigError(field, f"must be a list of [x, y, theta] poses, got {value!r}")
-    poses = []
+        raise ConfigError(field, f"must be a list of {what}, got {value!r}")
+    rows = []
     for item in value:
-        if not isinstance(item, list | tuple) or len(item) != 3:
-            raise ConfigError(field, f"must be a list of [x, y, theta] poses, got {item!r}")
-        x, y, theta = (to_number(field, v) for v in item)
-        poses.append((x, y, theta))
-    return tuple(poses)
+        if not isinstance(item, list | tuple) or len(item) != size:
+            shown = item if show == "item" else value
+            raise ConfigError(field, f"must be a list of {what}, got {shown!r}")
+        rows.append(tuple(to_number(field, v) for v in item))
+    return rows
 
 
 #: The list kinds of a key and their parsers.

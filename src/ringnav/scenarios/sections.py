@@ -15,7 +15,7 @@ from ringnav.controllers.law import SIGN_MODES, SignMode
 from ringnav.core.errors import ConfigError
 from ringnav.references.base import DIRECTIONS, Direction
 from ringnav.references.registry import REFERENCE_NAMES
-from ringnav.scenarios.fields import NOT_SET, Pair, not_negative, setting
+from ringnav.scenarios.fields import NOT_SET, Pair, not_negative, setting, values_of
 from ringnav.sim.loop import METHODS, Method
 
 # Every choice list is the model's own (a registry, or the ``Literal`` of the
@@ -153,14 +153,7 @@ class ReferenceSection:
             raise ConfigError("reference.x0", NOT_SET)
         if self.y0 is None:
             raise ConfigError("reference.y0", NOT_SET)
-        return VdpReference(
-            mu=self.mu,
-            eps=self.eps,
-            x0=self.x0,
-            y0=self.y0,
-            v_max=self.v_max,
-            omega_max=self.omega_max,
-        )
+        return VdpReference(**values_of(self, ("mu", "eps", "x0", "y0", "v_max", "omega_max")))
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
