@@ -21,8 +21,8 @@ from ringnav.controllers.errors import E1, E2, E3
 from ringnav.core.angles import nearest_turn, wrap
 from ringnav.core.errors import ConfigError
 from ringnav.core.progress import Progress
-from ringnav.fleet.coordinate import coordinate, start_joins
-from ringnav.fleet.model import Fleet, healthy
+from ringnav.fleet.coordinate import Coordinated, Joins, coordinate, start_joins
+from ringnav.fleet.model import Fleet, Slots, healthy
 from ringnav.plants.unicycle import THETA, X, Y, unicycle_rhs
 from ringnav.references.base import FloatArray
 from ringnav.sim.loop import SimConfig
@@ -116,6 +116,68 @@ def simulate_fleet(
         return _run(fleet, q0, s0, config, dict(params or {}), progress)
 
 
+@dataclass(frozen=True, slots=True)
+class FleetState:
+    """The numpy fleet loop's state at sample ``k`` (``t = k dt``): the robots' poses ``q``
+    ``(N, 3)`` (headings wrapped), the oscillator states ``s`` ``(N, 2)``, the join and
+    admission state ``joins`` and the law's state ``cstate`` (see :func:`fleet_init`)."""
+
+    k: int
+    q: FloatArray
+    s: FloatArray
+    joins: Joins
+    cstate: Any
+
+
+def fleet_init(fleet: Fleet, q0: FloatArray, s0: FloatArray) -> tuple[FleetState, Slots]:
+    """The state at sample 0 of the fleet started from poses ``q0`` and oscillator states
+    ``s0``, and its slots (fixed for the run).
+
+    With :func:`fleet_decide` and :func:`fleet_advance` this is the loop of
+    :func:`simulate_fleet` one sample at a time, for a driver that steps the fleet itself
+    (an environment may replace the decision's inputs ``u`` before it advances)."""
+    _, joins, slots = start_joins(fleet, s0)
+    cstate = fleet.controller.init((q0.shape[0],))
+    return FleetState(k=0, q=q0.copy(), s=s0.copy(), joins=joins, cstate=cstate), slots
+
+
+def fleet_decide(fleet: Fleet, state: FleetState, slots: Slots, dt: float) -> Coordinated:
+    """The fleet's decision at the sample of ``state``
+    (:func:`~ringnav.fleet.coordinate.coordinate`: joins, admission, the re-timed
+    references, the law, the limits and the filter)."""
+    return coordinate(
+        fleet, state.k * dt, state.q, state.s, joins=state.joins, slots=slots,
+        cstate=state.cstate, dt=dt,
+    )  # fmt: skip
+
+
+def fleet_advance(
+    fleet: Fleet, state: FleetState, slots: Slots, c: Coordinated, config: SimConfig
+) -> FleetState:
+    """The state at the next sample: the decision ``c``'s inputs ``c.u`` held over the
+    period, ``config.substeps`` RK4 steps of the N unicycles (1)-(3) and the N coupled
+    oscillators together (:meth:`~ringnav.fleet.model.Fleet.reference_rhs`)."""
+    n_rob = state.q.shape[0]
+    t, h = state.k * config.dt, config.dt / config.substeps
+    u, psi, heard, held = c.u, c.joins.psi, c.heard, c.held
+
+    def rhs(tau: float, z: FloatArray) -> FloatArray:
+        return np.concatenate(
+            (
+                unicycle_rhs(z[:, :3], u, fleet.disturbance(tau, n_rob)),
+                fleet.reference_rhs(z[:, 3:], slots.order, slots.delta, psi, heard, held),
+            ),
+            axis=-1,
+        )
+
+    z = np.concatenate((state.q, state.s), axis=-1)
+    for j in range(config.substeps):
+        z = rk4_step(rhs, t + j * h, z, h)
+    q = z[:, :3].copy()
+    q[:, THETA] = wrap(q[:, THETA])
+    return FleetState(k=state.k + 1, q=q, s=z[:, 3:], joins=c.joins, cstate=c.cstate)
+
+
 def _run(
     fleet: Fleet,
     q0: FloatArray,
@@ -127,23 +189,18 @@ def _run(
     ctrl = fleet.controller
     n_rob = q0.shape[0]
     n, dt = config.n_steps, config.dt
-    h = dt / config.substeps
-    cstate = ctrl.init((n_rob,))
-    q, s = q0.copy(), s0.copy()
-    psi, joins, slots = start_joins(fleet, s0)
+    state, slots = fleet_init(fleet, q0, s0)
     out = {name: np.full((n_rob, n + 1), np.nan) for name in FLEET_SIGNALS}
-    theta_prev = q[:, THETA].copy()
+    theta_prev = state.q[:, THETA].copy()
     theta_r_prev: FloatArray | None = None
     report_every = max(1, n // 100)
     status, message = STATUS_OK, "completed"
 
     for k in range(n + 1):
         t = k * dt
-        c = coordinate(fleet, t, q, s, joins=joins, slots=slots, cstate=cstate, dt=dt)
-        joins, cstate = c.joins, c.cstate
-        psi = joins.psi
-        sig, e, lam, u_nom, u, heard, held = c.sig, c.e, c.lam, c.u_nom, c.u, c.heard, c.held
-        changed, infeasible = c.changed, c.infeasible
+        q = state.q
+        c = fleet_decide(fleet, state, slots, dt)
+        sig, e, u = c.sig, c.e, c.u
         d = fleet.disturbance(t, n_rob)
         theta_c = nearest_turn(q[:, THETA], theta_prev)
         theta_r_c = sig.theta_r if theta_r_prev is None else nearest_turn(sig.theta_r, theta_r_prev)
@@ -152,13 +209,13 @@ def _run(
             "x": q[:, X], "y": q[:, Y], "theta": theta_c, "x_r": sig.x_r, "y_r": sig.y_r,
             "theta_r": theta_r_c, "v_r": sig.v_r, "omega_r": sig.omega_r, "e1": e[:, E1],
             "e2": e[:, E2], "e3": e[:, E3], "v": u[:, 0], "omega": u[:, 1], "d1": d[:, 0],
-            "d2": d[:, 1], "V": ctrl.lyapunov(e), "lambda": lam, "v_nom": u_nom[:, 0],
-            "omega_nom": u_nom[:, 1], "filtered": changed, "infeasible": infeasible,
-            "heard": heard,
+            "d2": d[:, 1], "V": ctrl.lyapunov(e), "lambda": c.lam, "v_nom": c.u_nom[:, 0],
+            "omega_nom": c.u_nom[:, 1], "filtered": c.changed, "infeasible": c.infeasible,
+            "heard": c.heard,
         }  # fmt: skip
         for name, value in row.items():
             out[name][:, k] = value
-        if not _healthy(q, s, u, config.divergence_radius):
+        if not _healthy(q, state.s, u, config.divergence_radius):
             status = STATUS_DIVERGED
             message = (
                 f"diverged at t = {t:g} s (non-finite state or beyond "
@@ -167,25 +224,7 @@ def _run(
             break
         if k == n:
             break
-
-        def rhs(
-            tau: float, z: FloatArray, u: FloatArray = u, psi: FloatArray = psi,
-            heard: FloatArray = heard, held: np.ndarray = held,
-        ) -> FloatArray:  # fmt: skip
-            return np.concatenate(
-                (
-                    unicycle_rhs(z[:, :3], u, fleet.disturbance(tau, n_rob)),
-                    fleet.reference_rhs(z[:, 3:], slots.order, slots.delta, psi, heard, held),
-                ),
-                axis=-1,
-            )
-
-        z = np.concatenate((q, s), axis=-1)
-        for j in range(config.substeps):
-            z = rk4_step(rhs, t + j * h, z, h)
-        q = z[:, :3].copy()
-        q[:, THETA] = wrap(q[:, THETA])
-        s = z[:, 3:]
+        state = fleet_advance(fleet, state, slots, c, config)
         if progress is not None and k % report_every == 0:
             progress(k, n)
     if progress is not None:
