@@ -17,11 +17,18 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from ringnav.batch import layout as L
+from ringnav.batch import simulate_batch
+from ringnav.batch.closed_loop import kind_env, kind_phase, kind_rate, kind_signals
+from ringnav.core.elementary import SCALAR
 from ringnav.core.errors import ConfigError
+from ringnav.dispatch import simulate
+from ringnav.metrics import compute_metrics
 from ringnav.references import Circle, Ring
-from ringnav.references.registry import REFERENCE_KINDS, reference_kind
+from ringnav.references.circle import circle_signals
+from ringnav.references.registry import REFERENCE_KINDS, reference_kind, register_reference
 from ringnav.scenarios import load_scenario
-from ringnav.scenarios.build import build_loop, build_reference
+from ringnav.scenarios.build import build_loop, build_reference, build_ring, build_sim
 from ringnav.scenarios.pack import pack
 from ringnav.scenarios.schema import key_for
 
@@ -82,6 +89,9 @@ def test_unknown_kind_is_a_config_error() -> None:
 
 def test_batch_refuses_a_kind_without_kernel(example: dict[str, object]) -> None:
     pack_module = importlib.import_module("ringnav.scenarios.pack")
+    # the ellipse without batch support: no batch code, no kernel form
+    entry = REFERENCE_KINDS["ellipse"]
+    REFERENCE_KINDS["ellipse"] = dataclasses.replace(entry, batch_code=None, kernel=None)
     with pytest.raises(ConfigError, match="not simulated by the batch engine"):
         pack_module._code("reference.kind", "ellipse")
     with pytest.raises(ConfigError, match=r"reference\.kind"):
@@ -207,29 +217,113 @@ def test_recipe_edits_fail_loudly_when_the_source_moved(tmp_path: Path) -> None:
 
 def test_a_batch_code_no_kernel_implements_is_refused(example: dict[str, object]) -> None:
     entry = REFERENCE_KINDS["ellipse"]
-    REFERENCE_KINDS["ellipse"] = dataclasses.replace(entry, batch_code=7)
+    REFERENCE_KINDS["ellipse"] = dataclasses.replace(entry, batch_code=7, kernel=None)
     with pytest.raises(
         ConfigError, match=r"reference\.kind: 'ellipse' is registered with batch_code 7"
     ):
         pack(load_scenario("fig2"), {"reference.kind": ["ellipse"]})
+    # nor does the engine run a hand-made batch with that code
+    inputs = pack(load_scenario("fig2"))
+    inputs.params[:, L.REF_KIND] = 7
+    with pytest.raises(ConfigError, match=r"reference\.kind: batch code\(s\) \[7\]"):
+        simulate_batch(inputs, backend="numpy")
 
 
-def test_batch_support_lists_every_file_that_branches_on_the_kind() -> None:
+def test_batch_support_is_the_two_files_of_the_recipe() -> None:
     body, _ = recipe("### Batch support for a new kind")
-    listed = set(re.findall(r"`((?:references|batch|scenarios|core)/[\w<>]+\.py)`", body))
-    assert "**13 files**" in body
-    steps = re.findall(r"\b(\d+)\. `", body)  # "5. `batch/scalar.py` and 6. `batch/block.py`"
-    assert steps == [str(i) for i in range(1, 14)]  # one file per step
+    steps = re.findall(r"^(\d+)\. `([\w<>/]+\.py)`", body, flags=re.M)
+    files = [file for _, file in steps]
+    assert [n for n, _ in steps] == ["1", "2"]  # one file per step
+    assert files == ["references/<kind>.py", "references/registry.py"]
+    assert f"is **{count(len(files), 'file')}**" in body
+    # The kind's code is named nowhere else than the registry, the layout, the block
+    # kernel (which runs the circle in SIMD and leaves other kinds to the member kernel)
+    # and the compiled single run (built-in classes only): a kernel that branched on a
+    # built-in kind would need a branch for the new one.
     footprint = {
         path.relative_to(SRC / "ringnav").as_posix()
         for path in (SRC / "ringnav").rglob("*.py")
         if re.search(r"\b(?:REF_CIRCLE|BATCH_CIRCLE)\b", path.read_text())
     }
-    assert footprint, "the circle's batch code is gone: rewrite the recipe"
-    assert footprint - listed == set(), "branches on the kind, missing from the recipe"
-    # 12 source files and the coverage test
-    assert len(listed) == 12
-    assert "tests/scenarios/test_engine_coverage.py" in body
+    assert footprint == {
+        "references/registry.py",
+        "batch/layout.py",
+        "batch/block.py",
+        "batch/single.py",
+    }
+
+
+_RUN = ["sim.t_final=3", "controller.sign=implicit", "robot.x0=2.2", "robot.y0=0.1"]
+
+
+def test_the_new_kind_runs_on_the_batch_engine(example: dict[str, object]) -> None:
+    """The recipe's kind with batch support: single run and batch engine agree to 1e-12."""
+    for direction in ("cw", "ccw"):
+        sc = load_scenario(
+            "fig2", ["reference.kind=ellipse", f"reference.direction={direction}", *_RUN]
+        )
+        traj = simulate(build_loop(sc), build_sim(sc), engine="numpy")
+        assert traj.status == "ok"
+        single = compute_metrics(traj, ring=build_ring(sc))
+        inputs = pack(sc)
+        assert inputs.params[0, L.REF_KIND] == 4
+        for backend in ("numpy", "python"):
+            batch = simulate_batch(inputs, backend=backend)  # type: ignore[arg-type]
+            assert batch.status.tolist() == ["ok"]
+            row = batch.member_metrics(0)
+            keys = [k for k in L.METRICS if k in single and k != "circulation"]
+            assert len(keys) >= 12
+            for key in keys:
+                np.testing.assert_allclose(row[key], single[key], rtol=1e-12, atol=1e-12)
+            assert row["circulation"] == single["circulation"] == direction
+            # the phase state, wrapped, as the single run's last sample
+            np.testing.assert_allclose(batch.final[0, :2], [traj.x[-1], traj.y[-1]], atol=1e-12)
+    # and it is not the circle
+    circle = pack(load_scenario("fig2", ["reference.kind=circle", *_RUN]))
+    assert not np.allclose(
+        simulate_batch(circle, backend="numpy").metrics, batch.metrics, rtol=1e-6
+    )
+
+
+def test_the_kernels_dispatch_has_no_default_branch() -> None:
+    """The generated chain runs a registered code's formulas and gives NaN for any other."""
+    env = kind_env(SCALAR)
+    signals, rate, phase = env[kind_signals], env[kind_rate], env[kind_phase]
+    args = (0.3, 0.0, 0.5, -0.2, 2.0, 1.0, (1.5, 0.0, 0.0, 0.0))
+    got = signals(float(L.REF_CIRCLE), *args)
+    np.testing.assert_array_equal(got, circle_signals(0.3, 0.5, -0.2, 2.0, 1.5, 1.0))
+    assert rate(float(L.REF_CIRCLE), *args) == (-1.5, 0.0)
+    assert phase(float(L.REF_CIRCLE)) is True
+    for code in (float(L.REF_VDP), 5.0, 99.0):  # VdP's branches are the kernels' own
+        assert np.isnan(signals(code, *args)).all()
+        assert np.isnan(rate(code, *args)).all()
+        assert phase(code) is False
+
+
+def test_a_taken_batch_code_is_refused(example: dict[str, object]) -> None:
+    entry = REFERENCE_KINDS["ellipse"]
+    for code, holder in ((1, "circle"), (2, "vdp (governed)")):
+        with pytest.raises(
+            ConfigError, match=rf"batch_code {code} is taken by {re.escape(repr(holder))}"
+        ):
+            register_reference("ellipse2", dataclasses.replace(entry, batch_code=code))
+    assert "ellipse2" not in REFERENCE_KINDS
+
+
+def test_the_compiled_kernel_refuses_a_kind_registered_after_it() -> None:
+    pytest.importorskip("numba")
+    # imported with the registry as it is (the kernel cache's stamp is unchanged); no compile
+    kernel_numba = importlib.import_module("ringnav.batch.kernel_numba")
+    circle = REFERENCE_KINDS["circle"]
+    register_reference("late", dataclasses.replace(circle, batch_code=9))
+    try:
+        inputs = pack(load_scenario("fig2", ["reference.kind=late", "sim.t_final=0.1"]))
+        assert inputs.valid.all()
+        with pytest.raises(ConfigError, match=r"batch code\(s\) \[9\] were registered after"):
+            simulate_batch(inputs, backend="numba", threads=1)
+        assert 9 not in kernel_numba.COMPILED_REF_CODES
+    finally:
+        REFERENCE_KINDS.pop("late")
 
 
 # --- The scenario-key recipe: every place it names exists ----------------------------

@@ -90,14 +90,19 @@ def test_pack_refuses_a_reference_kind_without_a_kernel_branch(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
     circle = registry.reference_kind("circle")
-    monkeypatch.setitem(
-        registry.REFERENCE_KINDS, "spiral", dataclasses.replace(circle, batch_code=7)
-    )
+    # a batch code without the kernel formulas (KernelKind) that implement it
+    spiral = dataclasses.replace(circle, batch_code=7, kernel=None)
+    monkeypatch.setitem(registry.REFERENCE_KINDS, "spiral", spiral)
     with pytest.raises(
         ConfigError, match=r"reference\.kind: 'spiral' is registered with batch_code 7"
     ):
         pack_module._code("reference.kind", "spiral")
     np.testing.assert_equal(pack_module._code("reference.kind", "circle"), L.REF_CIRCLE)
+    # with its formulas the code is a kernel branch (the dispatch is the registry's)
+    monkeypatch.setitem(
+        registry.REFERENCE_KINDS, "spiral", dataclasses.replace(spiral, kernel=circle.kernel)
+    )
+    np.testing.assert_equal(pack_module._code("reference.kind", "spiral"), 7)
 
 
 def test_the_fleet_kernel_refuses_an_unbranched_sign_mode(unbranched_sign: str) -> None:

@@ -28,6 +28,8 @@ from ringnav.batch.closed_loop import (
     Table,
     control,
     healthy,
+    kind_args,
+    kind_phase,
     rk4_disturbances,
     rk4_substep,
 )
@@ -59,9 +61,9 @@ LANES = 16
 (
     MU, EPS, RHO, CX, CY, SGN, K1, K2, K3, KS, PHI, A1, A2, W1, W2, P1, P2, HOLD, TS, TL, TOL,
     X, Y, TH, SA, SB, V, OM, XR, YR, E1, E2, E3, AS3, ALIVE,
-    D1A, D2A, D1B, D2B, D1C, D2C,
+    D1A, D2A, D1B, D2B, D1C, D2C, KA0, KA1, KA2, KA3,
     MET,
-) = range(42)  # fmt: skip
+) = range(46)  # fmt: skip
 ROWS = MET + len(MetricsState._fields)
 
 
@@ -86,10 +88,12 @@ def store_metrics(Z, i, s):  # type: ignore[no-untyped-def]
 
 
 def lane_reference(Z, i, vdp):  # type: ignore[no-untyped-def]
-    """The reference of lane ``i`` (neither governed nor changing lanes)."""
+    """The reference of lane ``i``: the VdP reference (neither governed nor changing
+    lanes) or the circle (its registered formulas, their values in rows ``KA0`` on)."""
     return Reference(
-        vdp, False, False, Z[CX, i], Z[CY, i], Z[MU, i], Z[EPS, i], Z[RHO, i], Z[SGN, i], 0.0,
-        0.0, NO_LANES,
+        vdp, False, False, L.REF_CIRCLE, False if vdp else kind_phase(L.REF_CIRCLE), Z[CX, i],
+        Z[CY, i], Z[MU, i], Z[EPS, i], Z[RHO, i], Z[SGN, i], 0.0, 0.0, NO_LANES,
+        (Z[KA0, i], Z[KA1, i], Z[KA2, i], Z[KA3, i]),
     )  # fmt: skip
 
 
@@ -176,6 +180,7 @@ def load_block(Z, P, Q0, S0, idx, tabs):  # type: ignore[no-untyped-def]
         Z[TH, i] = Q0[m, 2]
         Z[SA, i] = S0[m, 0]
         Z[SB, i] = S0[m, 1]
+        Z[KA0, i], Z[KA1, i], Z[KA2, i], Z[KA3, i] = kind_args(P[m, L.REF_KIND], P[m])
     start = metrics_init(0.0)
     for i in range(LANES):
         Z[TOL, i] = RING_TOLERANCE * Z[RHO, i]
@@ -244,7 +249,7 @@ def rk4_lanes(Z, vdp, h):  # type: ignore[no-untyped-def]
 
 def period_block(Z, vdp, dkind, t, run, table):  # type: ignore[no-untyped-def]
     """The control period from ``t`` of every lane: ``sub`` RK4 steps with ``(v, omega)``
-    held, then the heading (and a circle's phase) wrapped."""
+    held, then the heading (and the circle's phase) wrapped."""
     h = run.dt / run.sub
     for j in range(run.sub):
         # A block without a disturbance keeps the zeros its rows start with.
@@ -256,7 +261,7 @@ def period_block(Z, vdp, dkind, t, run, table):  # type: ignore[no-untyped-def]
     for i in range(LANES):
         w = wrap(Z[TH, i])
         Z[TH, i] = w if Z[ALIVE, i] > 0.5 else Z[TH, i]
-    if not vdp:
+    if not vdp and kind_phase(L.REF_CIRCLE):
         for i in range(LANES):
             w = wrap(Z[SA, i])
             Z[SA, i] = w if Z[ALIVE, i] > 0.5 else Z[SA, i]
@@ -279,14 +284,14 @@ def write_block(Z, idx, nb, vdp, clock, M, F):  # type: ignore[no-untyped-def]
 def run_block(P, Q0, S0, tabs, idx, nb, run, M, F):  # type: ignore[no-untyped-def]
     """Simulate members ``idx[:nb]`` (``idx`` has ``LANES`` entries; extra lanes repeat one).
 
-    All members of a block share ``REF_KIND`` (VdP or circle), ``SIGN_MODE`` and
+    All members of a block share ``REF_KIND`` (plain VdP or circle), ``SIGN_MODE`` and
     ``DIST_KIND``; none is governed, changes lanes, exits, is observed or has input limits
     (:func:`on_members`). ``tabs = (table, tstart, tlen)`` and ``run`` as for
     :func:`ringnav.batch.scalar.run_members`.
     """
     Z = np.empty((ROWS, LANES))
     first = idx[0]
-    vdp = P[first, L.REF_KIND] != L.REF_CIRCLE
+    vdp = P[first, L.REF_KIND] == L.REF_VDP
     mode = P[first, L.SIGN_MODE]
     dkind = P[first, L.DIST_KIND]
     clock = metrics_clock(run.n, run.dt)
@@ -303,11 +308,12 @@ def run_block(P, Q0, S0, tabs, idx, nb, run, M, F):  # type: ignore[no-untyped-d
 
 
 def on_members(P, valid):  # type: ignore[no-untyped-def]
-    """Valid members the block kernel leaves to the member kernel: the governed VdP
-    reference, the lane changes, the ring exit, the observed implicit law and input
-    limits (their branches would keep the block loop from vectorizing)."""
+    """Valid members the block kernel leaves to the member kernel: every reference but
+    the plain VdP one and the circle (the governor, the lane changes, registered kinds),
+    the ring exit, the observed implicit law and input limits (their branches would keep
+    the block loop from vectorizing)."""
     kind = P[:, L.REF_KIND]
-    special = (kind == L.REF_GOVERNED) | (kind == L.REF_LANES)
+    special = ~np.isin(kind, (L.REF_VDP, L.REF_CIRCLE))
     special = special | (P[:, L.SIGN_MODE] == L.SIGN_OBSERVER)
     lim = (P[:, L.LIM_V] > 0) | (P[:, L.LIM_W] > 0) | (P[:, L.LIM_WHEEL] > 0)
     special = special | lim | (P[:, L.EXIT_ON] > 0.5)

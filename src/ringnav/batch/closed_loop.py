@@ -13,26 +13,39 @@ tableau of :mod:`ringnav.sim.rk4`.
 
 Their parameters travel in the named tuples below (:class:`Reference`,
 :class:`Law`, :class:`Disturbance`, :class:`Table`), which numba passes and
-inlines as it does floats; :class:`Reference`'s ``vdp`` selects the reference
-kind (the circle's state is its phase ``sa``; ``mu`` is its rate).
+inlines as it does floats. :class:`Reference`'s ``vdp`` selects the VdP
+reference's branches (governor, lane changes, exit); every other kind is its
+``code``, dispatched to its registered formulas (``registry.KernelKind``) by
+:func:`kind_signals`, :func:`kind_rate` and :func:`kind_phase`. Compiled, those are
+chains ``if code == k: return f_k(...)`` generated from the registry
+(:func:`kind_env`): no branch runs one kind as another, and a code without formulas
+(refused when the batch is packed, and by the engine) gives NaN, which stops the
+member at its first sample.
 """
 
 from __future__ import annotations
 
+import math
+from collections.abc import Callable, Mapping
 from typing import Any, NamedTuple
 
-from ringnav.batch.layout import DIST_RANDOM, DIST_SINUSOID, SIGN_OBSERVER
+from ringnav.batch.layout import (
+    DIST_RANDOM,
+    DIST_SINUSOID,
+    SIGN_OBSERVER,
+    kind_columns,
+)
 from ringnav.controllers.errors import tracking_errors
 from ringnav.controllers.law import sliding_mode_inputs
 from ringnav.controllers.observer import observer_inputs
-from ringnav.core.elementary import atan2, hypot, isfinite, wrap
+from ringnav.core.elementary import SCALAR, atan2, hypot, isfinite, rebind, sincos, wrap
 from ringnav.core.fastmath import ARGUMENT_BOUND
 from ringnav.plants.disturbances import hold_index, sinusoid
 from ringnav.plants.unicycle import unicycle_field
-from ringnav.references.circle import circle_rate, circle_signals
 from ringnav.references.exit import exit_crossed, exit_field, exit_signals
 from ringnav.references.governor import governor_scale
 from ringnav.references.lanes import lane_radius, lane_signals
+from ringnav.references.registry import MAX_KERNEL_FIELDS, kernel_kinds
 from ringnav.references.vdp import vdp_field, vdp_signals, vdp_turn_rate
 from ringnav.sim.rk4 import rk4_combine, rk4_full, rk4_half, rk4_stage_times
 
@@ -40,13 +53,16 @@ F = Any
 
 
 class Reference(NamedTuple):
-    """A member's reference: which one (``vdp`` false: the circle; ``gov``: the VdP
-    reference re-timed by the speed governor, bounds ``vmax``, ``wmax``; ``lane``: the
-    VdP reference changing lanes on the schedule ``lanes``) and its parameters."""
+    """A member's reference: which one (``vdp``: the VdP reference, ``gov``: re-timed by
+    the speed governor, bounds ``vmax``, ``wmax``; ``lane``: changing lanes on the
+    schedule ``lanes``; else the registered kind ``code``, whose state is a phase when
+    ``phase``, with its formulas' values ``args``) and its parameters."""
 
     vdp: Any
     gov: Any
     lane: Any
+    code: F
+    phase: Any
     cx: F
     cy: F
     mu: F
@@ -57,6 +73,115 @@ class Reference(NamedTuple):
     wmax: F
     #: ``(duration, starts, radii)`` of :func:`lane_state`.
     lanes: tuple[F, Any, Any]
+    #: ``a`` of the kind's formulas (``registry.KernelKind``).
+    args: tuple[F, F, F, F]
+
+
+#: What a code without formulas gives: NaN signals and rates (unreachable: the packer
+#: and the engine refuse such codes).
+NAN = math.nan
+MISS_SIGNALS = (NAN, NAN, NAN, NAN, NAN)
+MISS_RATE = (NAN, NAN)
+#: ``args`` of a kind without fields (:data:`~ringnav.references.registry.MAX_KERNEL_FIELDS`).
+NO_ARGS = (0.0, 0.0, 0.0, 0.0)
+
+
+_SCALAR_COPIES: dict[Any, Any] = {}
+#: The default ``sincos`` and SCALAR's, and ``rebind`` itself, in tuples: no binding
+#: rebinds them (a rebound copy of :func:`bound` sees them as they are).
+_SINCOS = (sincos, SCALAR[sincos])
+_REBIND = (rebind,)
+
+
+def bound(fn: Callable[..., Any], seen: Any) -> Callable[..., Any]:
+    """``fn`` with the elementary functions of the copy that calls it: ``seen`` is that
+    copy's ``sincos`` (:func:`~ringnav.core.elementary.rebind` replaced it), the default
+    one or :data:`~ringnav.core.elementary.SCALAR`'s. So a kind's formulas, looked up in
+    the registry as the interpreter runs, round as the code around them does."""
+    if seen is _SINCOS[0]:
+        return fn
+    if seen is not _SINCOS[1]:
+        raise TypeError("the registered kinds' formulas take the default or the SCALAR binding")
+    if fn not in _SCALAR_COPIES:
+        _SCALAR_COPIES[fn] = _REBIND[0](fn, SCALAR)
+    return _SCALAR_COPIES[fn]  # type: ignore[no-any-return]
+
+
+def kind_signals(code: F, sa: F, sb: F, cx: F, cy: F, rho: F, sgn: F, a: Any) -> tuple[F, ...]:
+    """``(x_r, y_r, theta_r, v_r, omega_r)`` of the registered kind ``code``."""
+    kind = kernel_kinds().get(code)
+    if kind is None:
+        return MISS_SIGNALS
+    return bound(kind.signals, sincos)(sa, sb, cx, cy, rho, sgn, a)  # type: ignore[no-any-return]
+
+
+def kind_rate(code: F, sa: F, sb: F, cx: F, cy: F, rho: F, sgn: F, a: Any) -> tuple[F, F]:
+    """``(d sa / dt, d sb / dt)`` of the registered kind ``code``."""
+    kind = kernel_kinds().get(code)
+    if kind is None:
+        return MISS_RATE
+    return bound(kind.rate, sincos)(sa, sb, cx, cy, rho, sgn, a)  # type: ignore[no-any-return]
+
+
+def kind_phase(code: F) -> Any:
+    """Whether the state of the registered kind ``code`` is a phase (False for others)."""
+    kind = kernel_kinds().get(code)
+    return False if kind is None else kind.phase
+
+
+def kind_args(code: F, p: Any) -> tuple[F, F, F, F]:
+    """``a`` of the formulas of the registered kind ``code`` from the packed row ``p``."""
+    kind = kernel_kinds().get(code)
+    if kind is None:
+        return NO_ARGS
+    cols = kind_columns(kind)
+    a0, a1, a2, a3 = (p[cols[j]] if j < len(cols) else 0.0 for j in range(MAX_KERNEL_FIELDS))
+    return a0, a1, a2, a3
+
+
+_CALL = "(sa, sb, cx, cy, rho, sgn, a)"
+
+
+def kind_env(env: Mapping[Any, Any], jit: Callable[[Any], Any] | None = None) -> dict[Any, Any]:
+    """:func:`kind_signals`, :func:`kind_rate`, :func:`kind_phase` and :func:`kind_args`
+    as chains generated from the registry's kinds as they are now, each formula
+    rebound to ``env`` (:func:`~ringnav.core.elementary.rebind`) and passed through
+    ``jit``: the entries to add to ``env`` for a kernel that runs those kinds."""
+    kinds = kernel_kinds()
+    codes = sorted(kinds)
+    glob: dict[str, Any] = {"MISS_SIGNALS": MISS_SIGNALS, "MISS_RATE": MISS_RATE}
+    glob["NO_ARGS"] = NO_ARGS
+    for i, c in enumerate(codes):
+        for name in ("signals", "rate"):
+            fn = rebind(getattr(kinds[c], name), env, jit=jit)
+            glob[f"{name}_{i}"] = fn if jit is None else jit(fn)
+    src = {
+        "kind_signals": (
+            "code, sa, sb, cx, cy, rho, sgn, a",
+            "signals_{i}" + _CALL,
+            "MISS_SIGNALS",
+        ),
+        "kind_rate": ("code, sa, sb, cx, cy, rho, sgn, a", "rate_{i}" + _CALL, "MISS_RATE"),
+        "kind_phase": ("code", "{phase}", "False"),
+        "kind_args": ("code, p", "{args}", "NO_ARGS"),
+    }
+    out: dict[Any, Any] = {}
+    for name, (params, branch, miss) in src.items():
+        lines = [f"def {name}({params}):"]
+        for i, c in enumerate(codes):
+            cols = kind_columns(kinds[c])
+            args = ", ".join(
+                f"p[{cols[j]}]" if j < len(cols) else "0.0" for j in range(MAX_KERNEL_FIELDS)
+            )
+            body = branch.format(i=i, phase=kinds[c].phase, args=f"({args})")
+            lines.append(f"    if code == {c}:\n        return {body}")
+        lines.append(f"    return {miss}")
+        namespace: dict[str, Any] = {}
+        exec(compile("\n".join(lines), __file__, "exec"), glob, namespace)
+        fn = namespace[name]
+        fn.__module__ = __name__
+        out[globals()[name]] = fn if jit is None else jit(fn)
+    return out
 
 
 class Law(NamedTuple):
@@ -119,7 +244,7 @@ def reference_signals(ref: Reference, sa: F, sb: F, rho: F, rate: F) -> tuple[F,
     """``(x_r, y_r, theta_r, v_r, omega_r)`` of the member's reference at the state
     ``(sa, sb)``, with the radius ``rho`` moving at ``rate`` (:func:`lane_state`)."""
     if not ref.vdp:
-        return circle_signals(sa, ref.cx, ref.cy, rho, ref.mu, ref.sgn)
+        return kind_signals(ref.code, sa, sb, ref.cx, ref.cy, rho, ref.sgn, ref.args)
     if ref.lane:
         return lane_signals(sa, sb, ref.cx, ref.cy, ref.mu, ref.eps, rho, rate, ref.sgn)
     xr, yr, thr, vr, wr = vdp_signals(sa, sb, ref.cx, ref.cy, ref.mu, ref.eps, rho, ref.sgn)
@@ -131,9 +256,9 @@ def reference_signals(ref: Reference, sa: F, sb: F, rho: F, rate: F) -> tuple[F,
 
 def reference_rate(ref: Reference, sa: F, sb: F, rho: F) -> tuple[F, F]:
     """Time derivative of the reference state ``(sa, sb)`` at radius ``rho``: the VdP
-    flow (re-timed when governed) or the circle's phase rate."""
+    flow (re-timed when governed) or the registered kind's rate."""
     if not ref.vdp:
-        return circle_rate(ref.mu, ref.sgn), 0.0
+        return kind_rate(ref.code, sa, sb, ref.cx, ref.cy, rho, ref.sgn, ref.args)
     mu, eps, sgn = ref.mu, ref.eps, ref.sgn
     rx = sa - ref.cx
     ry = sb - ref.cy
@@ -223,8 +348,8 @@ def exit_switch(
     if mode < 0.5 and clock >= after and exit_crossed(phi_prev, phi, angle):
         radius = lane_state(ref.lane, clock, ref.rho, ref.lanes)
         ring = Reference(
-            True, False, ref.lane, ref.cx, ref.cy, ref.mu, ref.eps, ref.rho, ref.sgn, 0.0, 0.0,
-            ref.lanes,
+            True, False, ref.lane, ref.code, False, ref.cx, ref.cy, ref.mu, ref.eps, ref.rho,
+            ref.sgn, 0.0, 0.0, ref.lanes, ref.args,
         )  # fmt: skip
         _, _, thr, vr, wr = reference_signals(ring, sa, sb, radius[0], radius[1])
         eth, vex, k0, mode = thr, vr, wr / vr, 1.0
@@ -318,7 +443,7 @@ def advance(
 ) -> tuple[F, F, F, F, F, tuple[F, ...]]:  # fmt: skip
     """One control period from ``t``: ``sub`` RK4 steps of ``h`` of robot and reference
     ``z = (x, y, theta, sa, sb)`` with ``u = (v, omega)`` held (zero-order hold), then
-    the heading (and a circle's phase) wrapped.
+    the heading (and a phase, ``ref.phase``) wrapped.
 
     ``forcing`` is the member's disturbance and its table. ``xp = (on, angle, after,
     ramp)`` and ``ex`` are the ring exit's parameters and state (:func:`exit_start`);
@@ -341,7 +466,7 @@ def advance(
         if on:
             clock = rk4_combine(clock, 1.0, 1.0, 1.0, 1.0, h)
     th = wrap(th)
-    if not ref.vdp:
+    if ref.phase:
         sa = wrap(sa)
     if on:
         ex = exit_switch(sa, sb, ref, xp, (ex[0], eth, arc, vex, k0, clock, ex[6]))

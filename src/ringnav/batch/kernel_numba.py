@@ -15,10 +15,12 @@ from typing import Any
 
 import numba
 
-from ringnav.batch import block, scalar
+from ringnav.batch import block, closed_loop, scalar
+from ringnav.batch import layout as L
 from ringnav.controllers import law
 from ringnav.core import elementary, fastmath
 from ringnav.core.elementary import SCALAR
+from ringnav.core.errors import ConfigError
 from ringnav.references import registry
 
 _MAX_THREADS: int = int(getattr(numba.config, "NUMBA_NUM_THREADS"))  # noqa: B009
@@ -41,18 +43,40 @@ def _scalar_env() -> dict[Any, Any]:
     return env
 
 
-#: The member kernel's binding: the scalar functions of ``SCALAR``.
-_MEMBER_ENV = _scalar_env()
-#: The block kernel's: the same, with the comparisons, square roots and atan2 (one
-#: division for its three branches) that vectorize best; each equal to the member's.
-_BLOCK_ENV = {
-    **_MEMBER_ENV,
-    elementary.hypot: _inline(fastmath.sqrt_hypot),
-    elementary.isfinite: _inline(fastmath.finite),
-    elementary.atan2: _inline(elementary.rebind(fastmath.lanes_atan2, {}, jit=_inline)),
-}
 #: Every source file the compiled kernels inline (filled while they are built).
 _SOURCES: set[str] = set()
+
+
+def _with_kinds(env: dict[Any, Any]) -> dict[Any, Any]:
+    """``env`` with the registered kinds' dispatch (:func:`.closed_loop.kind_env`): the
+    chains ``if code == k: return f_k(...)`` of the kinds registered now, compiled."""
+    jit = _inline
+    kinds = closed_loop.kind_env(env, jit=lambda fn: jit(_track(fn)))
+    return {**env, **kinds}
+
+
+def _track(fn: Any) -> Any:
+    """``fn``, its source file noted in :data:`_SOURCES` (the cache's stamp)."""
+    _SOURCES.add(fn.__code__.co_filename)
+    return fn
+
+
+#: The member kernel's binding: the scalar functions of ``SCALAR``.
+_SCALAR_ENV = _scalar_env()
+_MEMBER_ENV = _with_kinds(_SCALAR_ENV)
+#: The block kernel's: the same, with the comparisons, square roots and atan2 (one
+#: division for its three branches) that vectorize best; each equal to the member's.
+_BLOCK_ENV = _with_kinds(
+    {
+        **_SCALAR_ENV,
+        elementary.hypot: _inline(fastmath.sqrt_hypot),
+        elementary.isfinite: _inline(fastmath.finite),
+        elementary.atan2: _inline(elementary.rebind(fastmath.lanes_atan2, {}, jit=_inline)),
+    }
+)
+#: The reference codes compiled in: the VdP reference's and the kinds registered when
+#: this module was imported (a kind registered later is refused by :func:`run_compiled`).
+COMPILED_REF_CODES = frozenset(L.KERNEL_CODES)
 
 
 def _compile(fn: Any, env: dict[Any, Any], **names: Any) -> Any:
@@ -132,6 +156,14 @@ def run_compiled(*args: Any, threads: int | None = None, kernel: str = "block") 
     if threads is not None and threads != 1:
         set_threads(threads)
     P, Q0, S0, tabs, valid, run, M, F = scalar.kernel_args(args)
+    late = sorted({int(c) for c in P[valid, L.REF_KIND]} - COMPILED_REF_CODES)
+    if late:
+        raise ConfigError(
+            "reference.kind",
+            f"batch code(s) {late} were registered after the compiled kernel was built "
+            f"(it runs {sorted(COMPILED_REF_CODES)}); register the kind before "
+            "ringnav.batch.kernel_numba is imported, or use backend='numpy'",
+        )
     members = _members_serial if threads == 1 else _members
     if kernel == "member":
         members(P, Q0, S0, tabs, valid, run, M, F)

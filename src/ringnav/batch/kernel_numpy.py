@@ -4,8 +4,9 @@ It calls the same model formulas as :func:`ringnav.batch.scalar.run_member`
 (references, errors (22), law (26)-(27), unicycle (1)-(3), the RK4 tableau,
 the streamed metrics), on arrays with one value per member, so both kernels
 (and the single-run engine) agree to rounding. Members of different kinds
-(VdP or circle, sign mode, disturbance) are evaluated side by side and selected
-with ``numpy.where``.
+(the VdP reference or a registered kind's formulas, sign mode, disturbance) are
+evaluated side by side and selected with ``numpy.where``; a member of a code
+without formulas (refused before it gets here) would get NaN.
 """
 
 from __future__ import annotations
@@ -33,10 +34,10 @@ from ringnav.metrics.stream import (
 from ringnav.plants.disturbances import hold_index, sinusoid
 from ringnav.plants.unicycle import unicycle_field
 from ringnav.references.base import FloatArray
-from ringnav.references.circle import circle_rate, circle_signals
 from ringnav.references.exit import exit_crossed, exit_field, exit_signals
 from ringnav.references.governor import governor_scale
 from ringnav.references.lanes import lane_radius, lane_turn_rate
+from ringnav.references.registry import KernelKind, kernel_kinds
 from ringnav.references.vdp import vdp_field, vdp_signals, vdp_turn_rate
 from ringnav.sim.rk4 import rk4_combine, rk4_full, rk4_half, rk4_stage_times
 
@@ -66,6 +67,9 @@ class _Members:
 
     n: int
     vdp: Any
+    #: ``(where, formulas, a)`` of each registered kind in the batch.
+    kinds: tuple[tuple[Any, KernelKind, tuple[Any, ...]], ...]
+    phase: Any
     gov: Any
     any_gov: bool
     vmax: Any
@@ -114,9 +118,15 @@ def _members(inputs: BatchInputs) -> _Members:
     dkind = P[:, L.DIST_KIND]
     is_rand = dkind == L.DIST_RANDOM
     ex_on = P[:, L.EXIT_ON] > 0.5
+    code = P[:, L.REF_KIND]
+    kinds = tuple(
+        (code == c, k, L.kind_args_of(k, P)) for c, k in kernel_kinds().items() if np.any(code == c)
+    )
     return _Members(
         n=P.shape[0],
-        vdp=P[:, L.REF_KIND] != L.REF_CIRCLE,
+        vdp=np.isin(code, tuple(L.VDP_CODES)),
+        kinds=kinds,
+        phase=L.phase_members(code),
         gov=gov,
         any_gov=bool(np.any(gov)),
         vmax=P[:, L.VMAX],
@@ -178,12 +188,13 @@ def _radius_at(b: _Members, ts: Any) -> tuple[FloatArray, FloatArray]:
 def _ring_signals(b: _Members, ts: Any, za: FloatArray, zb: FloatArray) -> tuple[FloatArray, ...]:
     """``(x_r, y_r, theta_r, v_r, omega_r)`` of the ring references at time ``ts``."""
     rho_t, rate = _radius_at(b, ts)
-    ref = zip(
-        vdp_signals(za, zb, b.cx, b.cy, b.mu, b.eps, rho_t, b.sgn),
-        circle_signals(za, b.cx, b.cy, b.rho, b.mu, b.sgn),
-        strict=True,
-    )
-    xr, yr, thr, vr, wr = (np.where(b.vdp, a, c) for a, c in ref)
+    vdp = vdp_signals(za, zb, b.cx, b.cy, b.mu, b.eps, rho_t, b.sgn)
+    xr, yr, thr, vr, wr = (np.where(b.vdp, a, np.nan) for a in vdp)
+    for where, kind, args in b.kinds:
+        own = kind.signals(za, zb, b.cx, b.cy, b.rho, b.sgn, args)
+        xr, yr, thr, vr, wr = (
+            np.where(where, a, c) for a, c in zip(own, (xr, yr, thr, vr, wr), strict=True)
+        )
     if b.any_lane:
         wl = lane_turn_rate(za - b.cx, zb - b.cy, b.mu, b.eps, rho_t, rate, b.sgn)
         wr = np.where(b.lane, wl, wr)
@@ -218,7 +229,10 @@ def _stage(
         wr = np.where(b.wmax > 0.0, vdp_turn_rate(za - cx, zb - cy, mu, eps, b.rho, sgn), 1.0)
         lam = np.where(b.gov, governor_scale(hypot(ka, kb), wr, b.vmax, b.wmax), 1.0)
         ka, kb = np.where(b.gov, lam * ka, ka), np.where(b.gov, lam * kb, kb)
-    ka, kb = np.where(b.vdp, ka, circle_rate(mu, sgn)), np.where(b.vdp, kb, 0.0)
+    ka, kb = np.where(b.vdp, ka, np.nan), np.where(b.vdp, kb, np.nan)
+    for where, kind, args in b.kinds:
+        ra, rb = kind.rate(za, zb, cx, cy, b.rho, sgn, args)
+        ka, kb = np.where(where, ra, ka), np.where(where, rb, kb)
     if not b.any_exit:
         return kx, ky, kt, ka, kb, 0.0, 0.0
     fx, fy, fth, farc = exit_field(ze, zarc, ex.v, ex.k0, b.ramp)
@@ -281,7 +295,7 @@ def _period(
             e_clock = rk4_combine(e_clock, 1.0, 1.0, 1.0, 1.0, h)
     x, y, th, sa, sb, e_th, e_arc = z
     th = np.where(alive, wrap(th), th)
-    sa = np.where(alive & ~b.vdp, wrap(sa), sa)
+    sa = np.where(alive & b.phase, wrap(sa), sa)
     ex = ex._replace(th=e_th, arc=e_arc, clock=e_clock)
     if b.any_exit:
         ex = _exit_switch(b, ex, sa, sb, alive)
@@ -334,7 +348,7 @@ def _run(inputs: BatchInputs, radius: float) -> tuple[FloatArray, FloatArray]:
     row = finish_metrics(state, clock)
     M = np.stack(np.broadcast_arrays(*row), axis=-1).astype(np.float64)
     x, y, th, sa, sb = z[:5]
-    F = np.stack((x, y, th, sa, np.where(b.vdp, sb, 0.0)), axis=-1)
+    F = np.stack((x, y, th, sa, np.where(b.phase, 0.0, sb)), axis=-1)
     invalid = ~inputs.valid
     M[invalid] = np.nan
     F[invalid] = 0.0

@@ -7,13 +7,28 @@ a named index below. Choices are stored as small integer codes.
 
 from __future__ import annotations
 
+from collections.abc import Iterator, Mapping, Set
+from typing import Any
+
+import numpy as np
+
 from ringnav.controllers.law import SIGN_BRANCHES
 from ringnav.controllers.law import SIGN_CODES as SIGN_CODES
 from ringnav.controllers.law import SIGN_EXPLICIT as SIGN_EXPLICIT
 from ringnav.controllers.law import SIGN_IMPLICIT as SIGN_IMPLICIT
 from ringnav.controllers.law import SIGN_SATURATION as SIGN_SATURATION
 from ringnav.metrics.stream import STREAMED_METRICS
-from ringnav.references.registry import BATCH_CIRCLE, BATCH_VDP
+from ringnav.references.registry import (
+    BATCH_CIRCLE,
+    BATCH_GOVERNED,
+    BATCH_LANES,
+    BATCH_VDP,
+    KERNEL_FIELDS,
+    MAX_KERNEL_FIELDS,
+    KernelKind,
+    batch_codes,
+    kernel_kinds,
+)
 
 #: The implicit law with the drift observer (``OBS`` > 0): a code of the kernels only,
 #: so that members with an observer share blocks and carry its state.
@@ -52,22 +67,90 @@ EXIT_ON = LIM_V + 5
 EXIT_ANGLE, EXIT_AFTER, EXIT_RAMP = EXIT_ON + 1, EXIT_ON + 2, EXIT_ON + 3
 N_PARAMS = EXIT_ON + 4
 
-#: Reference kinds the kernels simulate (codes from :mod:`ringnav.references.registry`).
+#: The built-in codes (:mod:`ringnav.references.registry`): the VdP reference and the
+#: circle. The circle's formulas are its registry entry's (``KernelKind``), as those of
+#: every kind registered with batch support; the VdP reference's are the kernels' own.
 REF_VDP, REF_CIRCLE = BATCH_VDP, BATCH_CIRCLE
-REF_CODES = {"vdp": REF_VDP, "circle": REF_CIRCLE}
 #: The VdP reference with the speed governor on (``VMAX`` or ``WMAX`` > 0): its own
 #: code, so that the kernels group governed members and test it once per block.
-REF_GOVERNED = 2
+REF_GOVERNED = BATCH_GOVERNED
 #: The VdP reference with lane changes (``maneuver.lanes``): its own code, so that the
 #: kernels evaluate the lane schedule only for these members.
-REF_LANES = 3
-#: The reference codes a registered kind may carry: those a kernel branch implements
-#: (``REF_GOVERNED`` and ``REF_LANES`` are set by the packer from the VdP kind's keys).
+REF_LANES = BATCH_LANES
+#: The codes of the VdP reference's branches (the packer sets the last two from its keys).
+VDP_CODES = frozenset({REF_VDP, REF_GOVERNED, REF_LANES})
+#: The column of each ``[reference]`` number a kind's kernel formulas may read
+#: (``KernelKind.fields``): the values ``a`` they are called with.
+FIELD_COLUMNS: dict[str, int] = {"mu": MU, "eps": EPS}
+assert set(FIELD_COLUMNS) == set(KERNEL_FIELDS)
+
+
+def kind_columns(kind: KernelKind) -> tuple[int, ...]:
+    """The columns of ``kind``'s fields, in order (``a`` of its formulas, before the zeros)."""
+    return tuple(FIELD_COLUMNS[f] for f in kind.fields)
+
+
+def kind_args_of(kind: KernelKind, p: Any) -> tuple[Any, ...]:
+    """``a`` of ``kind``'s formulas for the packed rows ``p`` (one row, or ``(N, N_PARAMS)``)."""
+    cols = kind_columns(kind)
+    zero = 0.0 * p[..., REF_KIND]
+    return tuple(p[..., cols[i]] if i < len(cols) else zero for i in range(MAX_KERNEL_FIELDS))
+
+
+class _KernelCodes(Set[int]):
+    """The reference codes a kernel branch implements, read live from the registry: the
+    VdP reference's and every registered kind's with formulas (``KernelKind``). A kind
+    registered later is in; one with a ``batch_code`` and no formulas is not."""
+
+    def __init__(self, variants: frozenset[int]) -> None:
+        self._variants = variants
+
+    def _codes(self) -> frozenset[int]:
+        return self._variants | {REF_VDP} | set(kernel_kinds())
+
+    def __contains__(self, code: object) -> bool:
+        return code in self._codes()
+
+    def __iter__(self) -> Iterator[int]:
+        return iter(sorted(self._codes()))
+
+    def __len__(self) -> int:
+        return len(self._codes())
+
+    def __repr__(self) -> str:
+        return f"KernelCodes({sorted(self._codes())})"
+
+
+class _KindCodes(Mapping[str, int]):
+    """``{name: code}`` of the registered kinds a kernel branch implements, read live."""
+
+    def _codes(self) -> dict[str, int]:
+        return {k: c for k, c in batch_codes().items() if c in KERNEL_REF_CODES}
+
+    def __getitem__(self, name: str) -> int:
+        return self._codes()[name]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._codes())
+
+    def __len__(self) -> int:
+        return len(self._codes())
+
+
+#: The reference codes a registered kind may carry: those a kernel branch implements.
 #: A kind registered with another ``batch_code`` is refused when the batch is packed:
 #: no kernel runs it as something else.
-KERNEL_REF_CODES = frozenset({REF_VDP, REF_CIRCLE})
+KERNEL_REF_CODES: Set[int] = _KernelCodes(frozenset())
 #: Every code in the ``REF_KIND`` column that a kernel branch implements.
-KERNEL_CODES = frozenset({REF_VDP, REF_CIRCLE, REF_GOVERNED, REF_LANES})
+KERNEL_CODES: Set[int] = _KernelCodes(frozenset({REF_GOVERNED, REF_LANES}))
+#: ``{name: code}`` of the kinds the kernels simulate.
+REF_CODES: Mapping[str, int] = _KindCodes()
+
+
+def phase_members(kinds: Any) -> Any:
+    """Where the ``REF_KIND`` codes ``kinds`` are of a kind whose state is a phase."""
+    phase = [c for c, k in kernel_kinds().items() if k.phase]
+    return np.isin(kinds, phase)
 
 
 DIST_NONE, DIST_SINUSOID, DIST_RANDOM = 0, 1, 2

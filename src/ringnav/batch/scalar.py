@@ -21,7 +21,7 @@ import math
 
 import numpy as np
 
-from ringnav.batch.closed_loop import Table, disturbance_at
+from ringnav.batch.closed_loop import Table, disturbance_at, kind_env
 from ringnav.batch.layout import N_METRICS
 from ringnav.batch.stepper import NO_ACTION, Run, final_pose, finish, init, prepare, step
 from ringnav.core.elementary import SCALAR, rebind
@@ -159,16 +159,22 @@ def kernel_args(args):  # type: ignore[no-untyped-def]
     return P, Q0, S0, (table, tstart, tlen), valid, run, M, F
 
 
-#: :func:`run_member` with the scalar elementary functions, for the interpreter.
-interpreted_member = rebind(run_member, SCALAR)
-#: :func:`run_record` likewise: the single run without numba.
-interpreted_record = rebind(run_record, SCALAR)
+def interpreted(fn):  # type: ignore[no-untyped-def]
+    """``fn`` with the scalar elementary functions and the registered kinds' formulas
+    (:func:`ringnav.batch.closed_loop.kind_env`), for the interpreter."""
+    return rebind(fn, {**SCALAR, **kind_env(SCALAR)})
+
+
+#: :func:`run_record` for the interpreter: the single run without numba (the kinds it
+#: takes are built in, :mod:`ringnav.batch.single`).
+interpreted_record = interpreted(run_record)
 
 
 def run_members_python(*args):  # type: ignore[no-untyped-def]
     """Every valid member through the interpreter (the benchmark's plain Python loop);
     the flat arguments of :func:`ringnav.batch.kernel_numba.run_compiled`."""
     P, Q0, S0, (table, tstart, tlen), valid, run, M, F = kernel_args(args)
+    interpreted_member = interpreted(run_member)  # the kinds registered now
     with np.errstate(all="ignore"):  # numpy floats: inf and NaN as in the compiled kernel
         for i in range(P.shape[0]):
             if valid[i]:

@@ -53,6 +53,8 @@ from ringnav.batch.closed_loop import (
     exit_reference,
     exit_start,
     healthy,
+    kind_args,
+    kind_phase,
     lane_state,
 )
 from ringnav.batch.layout import (
@@ -85,10 +87,10 @@ from ringnav.batch.layout import (
     P1,
     P2,
     PHI,
-    REF_CIRCLE,
     REF_GOVERNED,
     REF_KIND,
     REF_LANES,
+    REF_VDP,
     RHO,
     SIGN_MODE,
     VMAX,
@@ -192,13 +194,16 @@ class Sample(NamedTuple):
 
 
 def reference_of(p: Any) -> Reference:
-    """The :class:`~ringnav.batch.closed_loop.Reference` of a packed row."""
+    """The :class:`~ringnav.batch.closed_loop.Reference` of a packed row: the VdP
+    reference's codes, or a registered kind's (its formulas' values from its fields)."""
     kind = p[REF_KIND]
+    gov, lane = kind == REF_GOVERNED, kind == REF_LANES
     starts = (p[LANE_T], p[LANE_T + 1], p[LANE_T + 2], p[LANE_T + 3])
     radii = (p[LANE_R], p[LANE_R + 1], p[LANE_R + 2], p[LANE_R + 3])
     return Reference(
-        kind != REF_CIRCLE, kind == REF_GOVERNED, kind == REF_LANES, p[CX], p[CY], p[MU],
+        (kind == REF_VDP) | gov | lane, gov, lane, kind, kind_phase(kind), p[CX], p[CY], p[MU],
         p[EPS], p[RHO], p[DSIGN], p[VMAX], p[WMAX], (p[LANE_DUR], starts, radii),
+        kind_args(kind, p),
     )  # fmt: skip
 
 
@@ -219,7 +224,7 @@ def prepare(p: Any, tab: Table, run: Run) -> Member:
 
 def init(mb: Member, q0: Any, s0: Any) -> State:
     """The state at ``t = 0``: pose ``q0 = (x, y, theta)``, reference state ``s0``
-    (the circle uses ``s0[0]``, its phase)."""
+    (a phase uses ``s0[0]``)."""
     ex = exit_start(mb.exit, s0[0], s0[1], mb.ref.cx, mb.ref.cy)
     return State(q0[0], q0[1], q0[2], s0[0], s0[1], 0.0, NAN, ex, True, metrics_init(0.0))
 
@@ -275,5 +280,5 @@ def finish(mb: Member, st: State) -> tuple[F, ...]:
 
 
 def final_pose(mb: Member, st: State) -> tuple[F, F, F, F, F]:
-    """``(x, y, theta, sa, sb)`` of ``st`` (``sb`` 0 for the circle, which has none)."""
-    return st.x, st.y, st.th, st.sa, st.sb if mb.ref.vdp else 0.0
+    """``(x, y, theta, sa, sb)`` of ``st`` (``sb`` 0 for a phase, which has none)."""
+    return st.x, st.y, st.th, st.sa, 0.0 if mb.ref.phase else st.sb

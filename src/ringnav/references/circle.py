@@ -34,6 +34,21 @@ def circle_signals(
     return cx + rho * cs, cy + rho * sn, wrap(phi + c * np.pi / 2.0), rho * rate, c * rate
 
 
+def circle_kernel_signals(
+    sa: Any, sb: Any, cx: Any, cy: Any, rho: Any, s: Any, a: Any
+) -> tuple[Any, Any, Any, Any, Any]:
+    """:func:`circle_signals` in the batch kernels' form (``registry.KernelKind``): the
+    phase ``sa``, the rate ``a[0]`` (``reference.mu``)."""
+    return circle_signals(sa, cx, cy, rho, a[0], s)
+
+
+def circle_kernel_rate(
+    sa: Any, sb: Any, cx: Any, cy: Any, rho: Any, s: Any, a: Any
+) -> tuple[Any, Any]:
+    """:func:`circle_rate` in the batch kernels' form: the phase's rate, and 0."""
+    return circle_rate(a[0], s), 0.0
+
+
 @dataclass(frozen=True, slots=True, kw_only=True)
 class Circle:
     """A point moving on a circle at constant angular rate.

@@ -14,13 +14,13 @@ naming the known ones. See ``docs/EXTENDING.md`` for adding a kind.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any, Protocol, overload
 
 from ringnav.core.errors import ConfigError, prefixed
 from ringnav.references.base import Direction, FloatArray, Reference
-from ringnav.references.circle import Circle
+from ringnav.references.circle import Circle, circle_kernel_rate, circle_kernel_signals
 from ringnav.references.exit import RingExit
 from ringnav.references.governor import GovernedVanDerPol
 from ringnav.references.lanes import LaneChangingVanDerPol
@@ -29,6 +29,14 @@ from ringnav.references.vdp import VanDerPol
 
 #: Codes of the kinds the batch kernels simulate (``batch.layout.REF_KIND``).
 BATCH_VDP, BATCH_CIRCLE = 0, 1
+#: The codes the batch packer gives the VdP reference with the speed governor and with
+#: lane changes (``batch.layout.REF_GOVERNED``, ``REF_LANES``): no kind may take them.
+BATCH_GOVERNED, BATCH_LANES = 2, 3
+#: The ``[reference]`` numbers a kind's kernel formulas may read (:class:`KernelKind`'s
+#: ``fields``); each has a column in the batch layout (``batch.layout.FIELD_COLUMNS``).
+KERNEL_FIELDS: tuple[str, ...] = ("mu", "eps")
+#: Most fields a kind's kernel formulas read.
+MAX_KERNEL_FIELDS = 4
 
 
 class ReferenceValues(Protocol):
@@ -88,6 +96,50 @@ Start = Callable[[Values, Any, tuple[float, float]], FloatArray]
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
+class KernelKind:
+    """How the batch kernels simulate a kind: its formulas on the kernels' state.
+
+    The kernels carry a reference state of two numbers ``(sa, sb)`` and call, with
+    plain floats (or arrays, in the numpy kernel)::
+
+        signals(sa, sb, cx, cy, rho, s, a) -> (x_r, y_r, theta_r, v_r, omega_r)
+        rate(sa, sb, cx, cy, rho, s, a) -> (d sa / dt, d sb / dt)
+
+    ``(cx, cy, rho)`` is the ring, ``s`` +1 (cw) or -1 (ccw) and ``a`` a tuple of
+    :data:`MAX_KERNEL_FIELDS` floats: the values of ``fields`` (names of the
+    ``[reference]`` section from :data:`KERNEL_FIELDS`), in order, then zeros. Plain
+    arithmetic through :mod:`ringnav.core.elementary`, as the model formulas are: numba
+    compiles them into the kernels and the interpreter runs them as they are.
+
+    Parameters
+    ----------
+    signals, rate : callable
+        The reference's outputs and the time derivative of its state.
+    fields : tuple of str
+        The ``[reference]`` values the formulas read, in the order of ``a``.
+    phase : bool
+        True when the state is a phase ``sa`` (``sb`` unused): the kernels wrap it
+        to (-pi, pi] after each control period and start it as the circle's
+        (``reference.phase``, or the robot's polar angle); False for a position
+        ``(sa, sb)`` started at ``(reference.x0, reference.y0)``.
+    """
+
+    signals: Callable[..., tuple[Any, Any, Any, Any, Any]]
+    rate: Callable[..., tuple[Any, Any]]
+    fields: tuple[str, ...] = ()
+    phase: bool = True
+
+    def __post_init__(self) -> None:
+        unknown = [f for f in self.fields if f not in KERNEL_FIELDS]
+        if unknown or len(self.fields) > MAX_KERNEL_FIELDS:
+            raise ConfigError(
+                "reference.kind",
+                f"kernel fields {self.fields!r}: at most {MAX_KERNEL_FIELDS} of "
+                f"{KERNEL_FIELDS!r} (the [reference] numbers with a batch column)",
+            )
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
 class ReferenceKind:
     """How to build one kind of reference.
 
@@ -101,11 +153,16 @@ class ReferenceKind:
         reference ``build`` returned, for a robot starting at ``robot_xy``.
     batch_code : int or None
         The kind's code in the batch kernels, or None if they do not simulate it.
+    kernel : KernelKind or None
+        The formulas the batch kernels run for ``batch_code``. The VdP reference's
+        are the kernels' own (with its governor, lane changes and exit); a kind with
+        a ``batch_code`` and no ``kernel`` is refused when a batch is packed.
     """
 
     build: Callable[[Values], Reference]
     start: Start
     batch_code: int | None = None
+    kernel: KernelKind | None = None
 
 
 #: The ``[maneuver]`` keys of the lane-change model's fields and of the ring exit's.
@@ -200,7 +257,12 @@ def _circle_start(values: Values, ref: Any, robot_xy: tuple[float, float]) -> Fl
 
 REFERENCE_KINDS: dict[str, ReferenceKind] = {
     "vdp": ReferenceKind(build=_vdp, start=_vdp_start, batch_code=BATCH_VDP),
-    "circle": ReferenceKind(build=_circle, start=_circle_start, batch_code=BATCH_CIRCLE),
+    "circle": ReferenceKind(
+        build=_circle,
+        start=_circle_start,
+        batch_code=BATCH_CIRCLE,
+        kernel=KernelKind(signals=circle_kernel_signals, rate=circle_kernel_rate, fields=("mu",)),
+    ),
 }
 
 
@@ -237,7 +299,20 @@ REFERENCE_NAMES = KindNames(REFERENCE_KINDS)
 
 
 def register_reference(name: str, kind: ReferenceKind) -> None:
-    """Add (or replace) the reference kind ``name``: also a choice of ``reference.kind``."""
+    """Add (or replace) the reference kind ``name``: also a choice of ``reference.kind``.
+
+    A ``batch_code`` another kind holds, or one of the VdP reference's variants
+    (:data:`BATCH_GOVERNED`, :data:`BATCH_LANES`), is a :class:`ConfigError`.
+    """
+    code = kind.batch_code
+    if code is not None:
+        taken = {e.batch_code: k for k, e in REFERENCE_KINDS.items() if k != name}
+        taken |= {BATCH_GOVERNED: "vdp (governed)", BATCH_LANES: "vdp (lane changes)"}
+        if code in taken:
+            raise ConfigError(
+                "reference.kind",
+                f"{name!r}: batch_code {code} is taken by {taken[code]!r}; pick another",
+            )
     REFERENCE_KINDS[name] = kind
 
 
@@ -252,6 +327,16 @@ def reference_kind(name: str) -> ReferenceKind:
         ) from None
 
 
-def batch_codes() -> dict[str, int]:
+def batch_codes() -> Mapping[str, int]:
     """``{name: code}`` of the kinds the batch kernels simulate."""
     return {k: e.batch_code for k, e in REFERENCE_KINDS.items() if e.batch_code is not None}
+
+
+def kernel_kinds() -> dict[int, KernelKind]:
+    """``{code: formulas}`` of the kinds whose kernel formulas are registered (all but
+    the VdP reference, whose branches are the kernels' own)."""
+    return {
+        e.batch_code: e.kernel
+        for e in REFERENCE_KINDS.values()
+        if e.batch_code is not None and e.kernel is not None
+    }

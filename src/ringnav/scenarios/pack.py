@@ -425,7 +425,7 @@ def _reference_start(
 ) -> FloatArray:
     n = q0.shape[0]
     s0 = np.zeros((n, 2))
-    vdp = params[:, L.REF_KIND] != L.REF_CIRCLE
+    vdp = ~L.phase_members(params[:, L.REF_KIND])  # a phase starts as the circle's
     s0[vdp, 0] = c["reference.x0"][vdp]
     s0[vdp, 1] = c["reference.y0"][vdp]
     for i in np.flatnonzero(~vdp):
