@@ -45,9 +45,9 @@ MUTATIONS: dict[str, tuple[Callable[..., Any], str, str, str]] = {
         "crowded",
     ),
     "re-timed reference speed x 1.001": (
-        model.retimed_signals,
-        "lam * v_r0, lam * omega_r0, lam",
-        "1.001 * lam * v_r0, lam * omega_r0, lam",
+        model.retime,
+        "return lam * v_r, lam * omega_r",
+        "return 1.001 * lam * v_r, lam * omega_r",
         "crowded",
     ),
     "gap error x 1.01 (a metric)": (
@@ -150,6 +150,7 @@ def test_the_kernel_calls_the_model_functions() -> None:
 
     shared = (
         (model, ("reference_rate", "retimed_signals", "healthy", "start_joins_stage", "admit")),
+        (model, ("join_step",)),
         (metrics, ("gap_error", "in_contact", "contact_bound", "circulates", "slowdown")),
         (metrics, ("speed_cut", "deceleration")),
         (phase, ("consensus_slots", "heard_links", "polar_phase", "turn_nearest")),
@@ -158,5 +159,5 @@ def test_the_kernel_calls_the_model_functions() -> None:
     for module, names in shared:
         for name in names:
             assert getattr(kernel, name) is getattr(module, name), name
-    assert coordinate.retimed_signals is model.retimed_signals
+    assert coordinate.retime is model.retime  # the kernel's through retimed_signals
     assert simulate.healthy is model.healthy

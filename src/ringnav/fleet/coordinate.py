@@ -26,7 +26,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from ringnav.controllers.errors import body_frame_errors
-from ringnav.fleet.model import HOLD, Fleet, Slots, join_step, retimed_signals
+from ringnav.fleet.model import HOLD, Fleet, Slots, join_step, retime
 from ringnav.references.base import FloatArray, ReferenceSignals
 
 
@@ -115,10 +115,10 @@ def coordinate(
     )  # fmt: skip
     stage, lead = fleet.admit(s, order, psi, delta, heard, stage, lead)
     held = stage == HOLD
-    u_c = fleet.consensus_inputs(psi, order, delta, heard)
-    x_r, y_r, theta_r, v_r, omega_r, lam = retimed_signals(
-        s[:, 0], s[:, 1], u_c, held, fleet.fleet_params()
-    )
+    # The Fleet's methods (a baseline fleet has its own references), and the kernel's retime.
+    x_r, y_r, theta_r, v_r0, omega_r0 = fleet.oscillator_signals(s)
+    lam = fleet.scales(s, psi, order, delta, v_r0, omega_r0, heard, held)
+    v_r, omega_r = retime(lam, v_r0, omega_r0)
     sig = ReferenceSignals(
         x_r=np.asarray(x_r), y_r=np.asarray(y_r), theta_r=np.asarray(theta_r),
         v_r=np.asarray(v_r), omega_r=np.asarray(omega_r),

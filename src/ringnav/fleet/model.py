@@ -136,12 +136,21 @@ def reference_rate(x: Any, y: Any, u: Any, held: Any, p: Any) -> tuple[Any, Any]
     return lam * fx, lam * fy
 
 
+def retime(lam: Any, v_r: Any, omega_r: Any) -> tuple[Any, Any]:
+    """The speed (19) and turn rate (21) of a reference re-timed by ``lambda``."""
+    return lam * v_r, lam * omega_r
+
+
 def retimed_signals(x: Any, y: Any, u: Any, held: Any, p: Any) -> tuple[Any, ...]:
     """``(x_r, y_r, theta_r, v_r, omega_r, lambda)``: the signals (16), (19), (21) of
-    references at ``(x, y)`` re-timed by their ``lambda`` (:func:`scale`)."""
+    references at ``(x, y)`` re-timed by their ``lambda`` (:func:`scale`, :func:`retime`;
+    the numpy loop's :func:`~ringnav.fleet.coordinate.coordinate` composes the same from
+    :meth:`Fleet.oscillator_signals` and :meth:`Fleet.scales`, which a baseline fleet
+    replaces)."""
     x_r, y_r, theta_r, v_r0, omega_r0 = vdp_signals(x, y, p.cx, p.cy, p.mu, p.eps, p.rho, p.sign)
     lam = scale(u, held, v_r0, omega_r0, p)
-    return x_r, y_r, theta_r, lam * v_r0, lam * omega_r0, lam
+    v_r, omega_r = retime(lam, v_r0, omega_r0)
+    return x_r, y_r, theta_r, v_r, omega_r, lam
 
 
 def healthy(q: Any, s: Any, u: Any, radius: Any) -> Any:
