@@ -60,21 +60,11 @@ def animate(
     ``x_hat, y_hat`` (grey, dotted), and the time.
     """
     opts = options or AnimationOptions()
-    sig = float_signals(signals)
-    if "t" not in sig:
-        raise ConfigError("animation", "the run has no time signal 't'")
+    sig, fig, ax, moving, outline = _scene(signals, ring, title, opts)
+    scale = body_scale(_span(sig, ring), opts)
     t = sig["t"]
     frames = frame_indices(t, opts)
     fine = trail_samples(t, TRAIL_POINTS)
-    limits = view_limits(sig, ring)
-    scale = body_scale(limits[1] - limits[0], opts)
-    outline = body_outline(opts.body_length * scale, opts.body_width * scale)
-    fig = Figure(figsize=(opts.size, opts.size), dpi=opts.dpi, layout="constrained")
-    ax = _axes(fig, limits, title, ring)
-    moving = _artists(ax, sig, outline, scale)
-    handles, labels = ax.get_legend_handles_labels()
-    # below the axes: inside, the legend would cover part of the ring or a trail
-    fig.legend(handles, labels, loc="outside lower center", ncols=min(4, len(labels)), fontsize=10)
     for artist in moving.values():
         artist.set_animated(True)
 
@@ -86,6 +76,53 @@ def animate(
     images = _render(fig, ax, list(moving.values()), update, frames)
     save_gif(images, path, opts.fps)
     return AnimationSummary(path=path, frames=len(images), fps=opts.fps, body_scale=scale)
+
+
+def render_frame(
+    signals: Mapping[str, Any],
+    *,
+    ring: Ring | None = None,
+    title: str = "",
+    options: AnimationOptions | None = None,
+) -> np.ndarray:
+    """The GIF's drawing of the last sample of ``signals`` as an RGB array (H, W, 3),
+    uint8: what an environment's ``render()`` returns (``render_mode="rgb_array"``)."""
+    opts = options or AnimationOptions()
+    sig, fig, _, moving, outline = _scene(signals, ring, title, opts)
+    t = sig["t"]
+    k = t.shape[0] - 1
+    _draw(moving, sig, outline, k, trail_window(t, trail_samples(t, TRAIL_POINTS), k, opts.trail))
+    canvas = fig.canvas
+    if not isinstance(canvas, FigureCanvasAgg):
+        canvas = FigureCanvasAgg(fig)
+    canvas.draw()
+    return np.array(canvas.buffer_rgba())[..., :3]
+
+
+def _scene(
+    signals: Mapping[str, Any], ring: Ring | None, title: str, opts: AnimationOptions
+) -> tuple[dict[str, np.ndarray], Figure, Axes, dict[str, Any], np.ndarray]:
+    """The figure of a run: its float signals, the figure, its axes (the ring, the
+    legend), the artists that move and the robot's outline at its drawn scale."""
+    sig = float_signals(signals)
+    if "t" not in sig:
+        raise ConfigError("animation", "the run has no time signal 't'")
+    limits = view_limits(sig, ring)
+    scale = body_scale(_span(sig, ring), opts)
+    outline = body_outline(opts.body_length * scale, opts.body_width * scale)
+    fig = Figure(figsize=(opts.size, opts.size), dpi=opts.dpi, layout="constrained")
+    ax = _axes(fig, limits, title, ring)
+    moving = _artists(ax, sig, outline, scale)
+    handles, labels = ax.get_legend_handles_labels()
+    # below the axes: inside, the legend would cover part of the ring or a trail
+    fig.legend(handles, labels, loc="outside lower center", ncols=min(4, len(labels)), fontsize=10)
+    return sig, fig, ax, moving, outline
+
+
+def _span(sig: Mapping[str, np.ndarray], ring: Ring | None) -> float:
+    """Width of the view of :func:`_scene`, m."""
+    limits = view_limits(sig, ring)
+    return limits[1] - limits[0]
 
 
 def _axes(
