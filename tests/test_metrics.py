@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from ringnav.metrics import circulation, compute_metrics, time_to_ring
+from ringnav.metrics import circulation, compute_metrics, peak, peak_abs, peak_event, time_to_ring
 from ringnav.references.ring import Ring
 from ringnav.sim import SIGNALS, Trajectory
 
@@ -34,3 +34,18 @@ def test_metrics_on_a_synthetic_spiral(sign: float, name: str) -> None:
     assert m["iae_pos_5s"] == pytest.approx(1 - np.exp(-5), abs=0.01)
     assert m["final_radius_error"] == pytest.approx(np.exp(-10))
     assert m["peak_abs_v"] == 2.0
+
+
+def test_the_three_peaks_differ_only_where_their_meanings_do() -> None:
+    """One function per meaning of "peak", shared by the single-run, estimation and
+    fleet metrics: NaN-skipping max, peak magnitude, and an event's peak (0 if none)."""
+    a = np.array([np.nan, -3.0, 2.0, np.nan])
+    assert (peak(a), peak_abs(a), peak_event(a)) == (2.0, 3.0, 2.0)
+    nan = np.full(3, np.nan)
+    assert np.isnan(peak(nan))
+    assert np.isnan(peak_abs(nan))
+    assert peak_event(nan) == 0.0
+    assert np.isnan(peak_abs(np.array([])))
+    assert peak_event(np.array([])) == 0.0
+    inf = np.array([np.inf, 1.0])  # a diverged sample: the run's peak, not an event's
+    assert (peak(inf), peak_abs(-inf), peak_event(inf)) == (np.inf, np.inf, 1.0)

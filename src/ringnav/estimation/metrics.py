@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from ringnav.metrics import TRANSIENT_WINDOW
+from ringnav.metrics import TRANSIENT_WINDOW, peak_abs
 from ringnav.sim.trajectory import Trajectory
 
 #: The keys of :func:`runtime_metrics`, in order.
@@ -30,10 +30,6 @@ RUNTIME_METRIC_KEYS: tuple[str, ...] = (
 )
 
 
-def _peak(x: np.ndarray) -> float:
-    return float(np.nanmax(np.abs(x))) if x.size and np.any(np.isfinite(x)) else math.nan
-
-
 def runtime_metrics(traj: Trajectory) -> dict[str, Any]:
     """Extra keys for ``metrics.json`` of a runtime run.
 
@@ -53,16 +49,16 @@ def runtime_metrics(traj: Trajectory) -> dict[str, Any]:
     et = np.asarray(sig["est_theta_error"])
     stops = sum(1 for e in traj.events if e.kind == "watchdog_stop")
     out = {
-        "peak_pos_error_5s": _peak(pos[first]),
-        "peak_abs_e3_5s": _peak(np.asarray(sig["e3"])[first]),
-        "peak_abs_e1_hat": _peak(np.asarray(sig["e1_hat"])),
-        "peak_abs_e2_hat": _peak(np.asarray(sig["e2_hat"])),
-        "peak_abs_e3_hat": _peak(np.asarray(sig["e3_hat"])),
-        "peak_pos_error_5s_hat": _peak(pos_hat[first]),
-        "est_pos_error_max": _peak(ep),
+        "peak_pos_error_5s": peak_abs(pos[first]),
+        "peak_abs_e3_5s": peak_abs(np.asarray(sig["e3"])[first]),
+        "peak_abs_e1_hat": peak_abs(np.asarray(sig["e1_hat"])),
+        "peak_abs_e2_hat": peak_abs(np.asarray(sig["e2_hat"])),
+        "peak_abs_e3_hat": peak_abs(np.asarray(sig["e3_hat"])),
+        "peak_pos_error_5s_hat": peak_abs(pos_hat[first]),
+        "est_pos_error_max": peak_abs(ep),
         "est_pos_error_rms": float(np.sqrt(np.nanmean(ep**2))) if ep.size else math.nan,
         "est_pos_error_final": float(ep[-1]),
-        "est_theta_error_max": _peak(et),
+        "est_theta_error_max": peak_abs(et),
         "est_theta_error_final": float(et[-1]),
         "watchdog_stops": stops,
         "watchdog_time": float(np.nansum(sig["watchdog"]) * traj.dt),

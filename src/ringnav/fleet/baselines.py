@@ -56,6 +56,7 @@ from ringnav.fleet.phase import offsets, predicted_rate, ring_phase, slot_order
 from ringnav.fleet.safety import SafetyFilter
 from ringnav.fleet.simulate import FleetTrajectory, simulate_fleet
 from ringnav.metrics import RING_TOLERANCE
+from ringnav.metrics import peak_event as _peak  # max of finite values, 0 if none
 from ringnav.plants.unicycle import THETA, X, Y
 from ringnav.references.base import FloatArray, ReferenceSignals
 from ringnav.references.circle import circle_signals
@@ -533,11 +534,6 @@ def baseline_metrics(traj: FleetTrajectory, *, ring: Ring, mu: float) -> dict[st
         "filter_activity": float(np.nanmean(sig["filtered"])),
         "status": traj.status,
     }
-
-
-def _peak(a: FloatArray) -> float:
-    a = a[np.isfinite(a)]
-    return float(np.max(a)) if a.size else 0.0
 
 
 __all__ = [

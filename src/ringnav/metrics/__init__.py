@@ -84,9 +84,24 @@ def swept_direction(x: FloatArray, y: FloatArray, ring: Ring) -> str:
     return "ccw" if swept > 0 else "cw"
 
 
-def _peak(a: FloatArray) -> float:
-    # NaN, without numpy's warning, for a run that diverged at its first sample.
+def peak(a: FloatArray) -> float:
+    """The largest value of ``a``, NaNs skipped; NaN (without numpy's warning) when every
+    value is NaN, as for a run that diverged at its first sample."""
     return float(np.nanmax(a)) if np.any(~np.isnan(a)) else math.nan
+
+
+def peak_abs(a: FloatArray) -> float:
+    """The largest ``|a|``, NaNs skipped; NaN when ``a`` is empty or has no finite value
+    (an estimate that was never formed)."""
+    a = np.asarray(a)
+    return float(np.nanmax(np.abs(a))) if a.size and np.any(np.isfinite(a)) else math.nan
+
+
+def peak_event(a: FloatArray) -> float:
+    """The largest finite value of ``a``; 0.0 when there is none (the event, a slowdown
+    or a cut, never happened: NaN marks the samples where it cannot)."""
+    a = a[np.isfinite(a)]
+    return float(np.max(a)) if a.size else 0.0
 
 
 def _integral(t: FloatArray, f: FloatArray, t_end: float) -> float:
@@ -118,12 +133,12 @@ def _metrics(traj: Trajectory, ring: Ring) -> dict[str, Any]:
     pos = e1 + e2
     rerr = radius_error(traj, ring)
     out: dict[str, Any] = {
-        "peak_abs_v": _peak(np.abs(traj.v)),
-        "peak_abs_omega": _peak(np.abs(traj.omega)),
-        "peak_abs_e1": _peak(e1),
-        "peak_abs_e2": _peak(e2),
-        "peak_abs_e3": _peak(e3),
-        "peak_pos_error": _peak(pos),
+        "peak_abs_v": peak(np.abs(traj.v)),
+        "peak_abs_omega": peak(np.abs(traj.omega)),
+        "peak_abs_e1": peak(e1),
+        "peak_abs_e2": peak(e2),
+        "peak_abs_e3": peak(e3),
+        "peak_pos_error": peak(pos),
         "iae_pos_5s": _integral(t, pos, TRANSIENT_WINDOW),
         "iae_e3_5s": _integral(t, e3, TRANSIENT_WINDOW),
         "final_abs_e1": float(e1[-1]),
