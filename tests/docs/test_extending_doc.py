@@ -19,7 +19,15 @@ import pytest
 
 from ringnav.batch import layout as L
 from ringnav.batch import simulate_batch
-from ringnav.batch.closed_loop import kind_env, kind_phase, kind_rate, kind_signals
+from ringnav.batch.closed_loop import (
+    Disturbance,
+    Table,
+    disturbance_at,
+    kind_env,
+    kind_phase,
+    kind_rate,
+    kind_signals,
+)
 from ringnav.core.elementary import SCALAR
 from ringnav.core.errors import ConfigError
 from ringnav.dispatch import simulate
@@ -298,6 +306,14 @@ def test_the_kernels_dispatch_has_no_default_branch() -> None:
         assert np.isnan(signals(code, *args)).all()
         assert np.isnan(rate(code, *args)).all()
         assert phase(code) is False
+    # nor is an unknown disturbance code 'none'
+    tab = Table(np.zeros((1, 2)), 0, 1)
+    assert disturbance_at(0.5, Disturbance(float(L.DIST_NONE), *[0.1] * 7), tab) == (0.0, 0.0)
+    assert np.isnan(disturbance_at(0.5, Disturbance(7.0, *[0.1] * 7), tab)).all()
+    inputs = pack(load_scenario("fig2", ["sim.t_final=0.1"]))
+    inputs.params[:, L.DIST_KIND] = 7
+    with pytest.raises(ConfigError, match=r"disturbance\.kind: batch code\(s\) \[7\]"):
+        simulate_batch(inputs, backend="numpy")
 
 
 def test_a_taken_batch_code_is_refused(example: dict[str, object]) -> None:

@@ -30,6 +30,7 @@ from collections.abc import Callable, Mapping
 from typing import Any, NamedTuple
 
 from ringnav.batch.layout import (
+    DIST_NONE,
     DIST_RANDOM,
     DIST_SINUSOID,
     SIGN_OBSERVER,
@@ -368,13 +369,16 @@ def healthy(x: F, y: F, th: F, v: F, om: F, xr: F, yr: F, radius: F, dt: F) -> A
 
 
 def disturbance_at(ts: F, dist: Disturbance, tab: Table) -> tuple[F, F]:
-    """``(d1, d2)`` at time ``ts`` of the member's disturbance (none, sinusoid or table)."""
+    """``(d1, d2)`` at time ``ts`` of the member's disturbance (none, sinusoid or table);
+    NaN for a code without a branch (refused when the batch is packed, and by the engine)."""
     if dist.kind == DIST_SINUSOID:
         return sinusoid(dist.a1, dist.w1, dist.p1, ts), sinusoid(dist.a2, dist.w2, dist.p2, ts)
     if dist.kind == DIST_RANDOM:
         row = int(hold_index(ts, dist.hold, tab.length - 1) + tab.start)
         return tab.table[row, 0], tab.table[row, 1]
-    return 0.0, 0.0
+    if dist.kind == DIST_NONE:
+        return 0.0, 0.0
+    return NAN, NAN
 
 
 def disturbance(  # noqa: PLR0913, RUF100 (the fleet kernel calls it flat)

@@ -112,6 +112,7 @@ def simulate_batch(
     for key, col, implemented in (
         ("reference.kind", L.REF_KIND, L.KERNEL_CODES),
         ("controller.sign", L.SIGN_MODE, L.KERNEL_SIGN_MODES),
+        ("disturbance.kind", L.DIST_KIND, set(L.DIST_CODES.values())),
     ):
         unknown = sorted({int(k) for k in inputs.params[inputs.valid, col]} - set(implemented))
         if unknown:

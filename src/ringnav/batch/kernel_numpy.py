@@ -95,6 +95,7 @@ class _Members:
     dist: tuple[Any, Any, Any, Any, Any, Any]
     is_sin: Any
     is_rand: Any
+    is_none: Any
     hold: Any
     table: tuple[Any, Any, Any]
     ring: Any
@@ -152,6 +153,7 @@ def _members(inputs: BatchInputs) -> _Members:
         dist=(P[:, L.A1], P[:, L.A2], P[:, L.W1], P[:, L.W2], P[:, L.P1], P[:, L.P2]),
         is_sin=dkind == L.DIST_SINUSOID,
         is_rand=is_rand,
+        is_none=dkind == L.DIST_NONE,
         hold=np.where(is_rand, P[:, L.HOLD], 1.0),
         table=(inputs.table, inputs.table_start, inputs.table_len - 1),
         ring=np.where(lane, radii[-1], rho),  # the metrics' ring: the last lane
@@ -209,8 +211,9 @@ def _disturbance(b: _Members, ts: float) -> tuple[FloatArray, FloatArray]:
     a1, a2, w1, w2, p1, p2 = b.dist
     table, tstart, tlast = b.table
     idx = hold_index(ts, b.hold, tlast).astype(np.int64) + tstart
-    d1 = np.where(b.is_sin, sinusoid(a1, w1, p1, ts), np.where(b.is_rand, table[idx, 0], 0.0))
-    d2 = np.where(b.is_sin, sinusoid(a2, w2, p2, ts), np.where(b.is_rand, table[idx, 1], 0.0))
+    none = np.where(b.is_none, 0.0, np.nan)  # NaN: a code without a branch (refused before)
+    d1 = np.where(b.is_sin, sinusoid(a1, w1, p1, ts), np.where(b.is_rand, table[idx, 0], none))
+    d2 = np.where(b.is_sin, sinusoid(a2, w2, p2, ts), np.where(b.is_rand, table[idx, 1], none))
     return d1, d2
 
 
