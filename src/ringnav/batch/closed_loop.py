@@ -105,7 +105,7 @@ def bound(fn: Callable[..., Any], seen: Any) -> Callable[..., Any]:
         raise TypeError("the registered kinds' formulas take the default or the SCALAR binding")
     if fn not in _SCALAR_COPIES:
         _SCALAR_COPIES[fn] = _REBIND[0](fn, SCALAR)
-    return _SCALAR_COPIES[fn]  # type: ignore[no-any-return]
+    return _SCALAR_COPIES[fn]
 
 
 def kind_signals(code: F, sa: F, sb: F, cx: F, cy: F, rho: F, sgn: F, a: Any) -> tuple[F, ...]:
@@ -113,7 +113,7 @@ def kind_signals(code: F, sa: F, sb: F, cx: F, cy: F, rho: F, sgn: F, a: Any) ->
     kind = kernel_kinds().get(code)
     if kind is None:
         return MISS_SIGNALS
-    return bound(kind.signals, sincos)(sa, sb, cx, cy, rho, sgn, a)  # type: ignore[no-any-return]
+    return bound(kind.signals, sincos)(sa, sb, cx, cy, rho, sgn, a)
 
 
 def kind_rate(code: F, sa: F, sb: F, cx: F, cy: F, rho: F, sgn: F, a: Any) -> tuple[F, F]:
@@ -121,7 +121,7 @@ def kind_rate(code: F, sa: F, sb: F, cx: F, cy: F, rho: F, sgn: F, a: Any) -> tu
     kind = kernel_kinds().get(code)
     if kind is None:
         return MISS_RATE
-    return bound(kind.rate, sincos)(sa, sb, cx, cy, rho, sgn, a)  # type: ignore[no-any-return]
+    return bound(kind.rate, sincos)(sa, sb, cx, cy, rho, sgn, a)
 
 
 def kind_phase(code: F) -> Any:
