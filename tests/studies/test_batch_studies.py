@@ -16,9 +16,11 @@ from ringnav.cli import main
 from ringnav.core.progress import INTERVAL
 from ringnav.core.provenance import scenario_hash
 from ringnav.io.timeseries import units_path
+from ringnav.scenarios.batch_runs import BatchRun, simulate_packed
+from ringnav.scenarios.engines import BATCH
 from ringnav.scenarios.loader import load_scenario
 from ringnav.scenarios.pack import pack
-from ringnav.studies.batches import simulate_in_chunks
+from ringnav.studies import batches
 from ringnav.studies.disturbance_bound import implied_bounds
 from ringnav.studies.entry_map import entry_map
 
@@ -115,8 +117,8 @@ def test_a_batch_in_chunks_is_the_batch_in_one_call() -> None:
         "robot.x0": np.linspace(-2.0, 2.0, n),
     }
     seen: list[tuple[int, int]] = []
-    chunked = simulate_in_chunks(
-        sc, cols, backend="numpy", chunks=3, progress=lambda d, t: seen.append((d, t))
+    chunked = simulate_packed(
+        sc, cols, n, backend="numpy", chunks=3, progress=lambda d, t: seen.append((d, t))
     )
     whole = simulate_batch(pack(sc, cols), backend="numpy")
     assert seen == [(0, 7), (3, 7), (6, 7), (7, 7)]
@@ -124,6 +126,28 @@ def test_a_batch_in_chunks_is_the_batch_in_one_call() -> None:
     np.testing.assert_array_equal(chunked.final, whole.final)
     assert list(chunked.status) == list(whole.status)
     assert chunked.errors == whole.errors
+
+
+def test_a_study_runs_its_batch_on_the_engine_table(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The studies' batches go through the base's entry (its batch run), which returns
+    the packed batch's numbers, final states and the kernel that ran."""
+    sc = load_scenario("fig3", ["sim.t_final=0.5"])
+    cols = {"robot.x0": np.linspace(-1.0, 1.0, 3), "disturbance.kind": ["none"] * 3}
+    looked_up: list[Any] = []
+    original = batches.batch_runner
+    monkeypatch.setattr(batches, "batch_runner", lambda e: looked_up.append(e) or original(e))
+    seen: list[tuple[int, int]] = []
+    res = batches.run_members(sc, cols, backend="numpy", progress=lambda d, t: seen.append((d, t)))
+    whole = simulate_batch(pack(sc, cols), backend="numpy")
+    assert looked_up == [BATCH]
+    assert isinstance(res, BatchRun)
+    assert res.backend == whole.backend == "numpy"
+    assert seen[0] == (0, 3)
+    assert seen[-1] == (3, 3)
+    np.testing.assert_array_equal(res.final, whole.final)
+    np.testing.assert_array_equal(res.column("peak_abs_v"), whole.column("peak_abs_v"))
+    assert list(res.status) == list(whole.status)
+    assert set(res.columns) == set(whole.table())  # a study's table: no error column
 
 
 def test_entry_map_masks_the_centre_and_matches_heading_geometry() -> None:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -9,11 +10,18 @@ import pytest
 
 from ringnav.batch import simulate_batch
 from ringnav.core.errors import ConfigError
-from ringnav.scenarios.batch_runs import BATCH_RUNS, batch_runner, run_batch, run_fleet_batch
+from ringnav.scenarios.batch_runs import (
+    BATCH_RUNS,
+    BatchRun,
+    batch_runner,
+    run_batch,
+    run_fleet_batch,
+)
 from ringnav.scenarios.engines import BATCH, ENGINES, FLEET, SAMPLED, batch_engine_for
 from ringnav.scenarios.loader import load_scenario
 from ringnav.scenarios.pack import pack
 from ringnav.sweep import chunks
+from ringnav.sweep import spec as spec_module
 from ringnav.sweep.chunks import run_chunk
 from ringnav.sweep.spec import GridAxis, SweepSpec
 
@@ -49,9 +57,10 @@ def test_run_chunk_calls_the_table_entry(monkeypatch: pytest.MonkeyPatch) -> Non
     spec = _spec()
     calls: list[dict[str, Any]] = []
 
-    def fake(sc: Any, columns: Any, seeds: Any, **kwargs: Any) -> dict[str, Any]:
+    def fake(sc: Any, columns: Any, seeds: Any, **kwargs: Any) -> BatchRun:
         calls.append({"columns": dict(columns), "seeds": seeds, **kwargs})
-        return {"marker": np.arange(len(seeds), dtype=float)}
+        marker = np.arange(len(seeds), dtype=float)
+        return BatchRun(columns={"marker": marker}, error=np.full(len(seeds), ""), backend="x")
 
     looked_up: list[Any] = []
 
@@ -90,3 +99,30 @@ def test_the_batch_entry_gives_the_packed_batch_numbers() -> None:
         whole = simulate_batch(pack(group, rows), backend="numpy").table()
         assert list(out["status"][idx]) == list(whole["status"]) == ["ok", "ok"]
         np.testing.assert_array_equal(out["peak_abs_v"][idx], whole["peak_abs_v"])
+
+
+@pytest.mark.parametrize(("base", "engine"), [("fig3", BATCH), ("fleet-splay", FLEET)])
+def test_a_spec_is_checked_by_its_bases_entry(
+    monkeypatch: pytest.MonkeyPatch, base: str, engine: Any
+) -> None:
+    """SweepSpec.check has no branch of its own on the scenario kind: the base's entry
+    in the engine table checks the batch, and its size check is the engine's."""
+    checked: list[tuple[str, set[str]]] = []
+    entry = BATCH_RUNS[engine.name]
+    fake = replace(entry, check=lambda sc, columns: checked.append((sc.name, set(columns))))
+    monkeypatch.setitem(BATCH_RUNS, engine.name, fake)
+    sized: list[int] = []
+    monkeypatch.setitem(spec_module.SWEEP_BUDGETS, engine.name, lambda *a: sized.append(a[3]))
+    spec = SweepSpec(base=base, grid=(GridAxis(name="sim.dt", values=(0.01, 0.02)),))
+    spec.check(spec.scenario())
+    assert checked == [(base, {"sim.dt"})]
+    assert sized == [2]
+
+
+def test_the_fleet_entry_refuses_a_key_a_fleet_cannot_vary() -> None:
+    spec = SweepSpec(base="fleet-splay", grid=(GridAxis(name="robot.x0", values=(0.0, 1.0)),))
+    with pytest.raises(ConfigError, match="cannot vary in a sweep of fleets") as info:
+        spec.check(spec.scenario())
+    assert info.value.field == "robot.x0"
+    assert BATCH_RUNS[FLEET.name].seed_key == "fleet.start_seed"
+    assert BATCH_RUNS[BATCH.name].seed_key is None  # a random disturbance's seed is a column

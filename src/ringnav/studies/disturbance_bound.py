@@ -34,7 +34,7 @@ import numpy as np
 from ringnav.batch.engine import Backend
 from ringnav.core.progress import Progress
 from ringnav.scenarios.loader import load_scenario
-from ringnav.studies.batches import simulate_in_chunks
+from ringnav.studies.batches import run_members
 from ringnav.studies.tables import StudyRun, write_study
 
 
@@ -80,7 +80,7 @@ def disturbance_bound(
         "disturbance.hold": np.full(dd.size, 0.5),
         "disturbance.seed": seed_col,
     }
-    res = simulate_in_chunks(sc, cols, backend=backend, progress=progress)
+    res = run_members(sc, cols, backend=backend, progress=progress)
     e1, s3 = implied_bounds(D, k1, k2, k3, ks)
     measured: dict[str, dict[str, np.ndarray]] = {}
     failed: dict[str, np.ndarray] = {}
@@ -106,7 +106,7 @@ def disturbance_bound(
             "disturbance.d1_amplitude": dd,  # D, m/s
             "disturbance.d2_amplitude": dd,  # D, rad/s
             "disturbance.seed": seed_col.astype(int),
-            **res.table(),
+            **res.columns,
         },
         "t_final": t_final,
         "dt": sc.config.sim.dt,

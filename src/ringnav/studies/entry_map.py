@@ -25,7 +25,7 @@ from ringnav.batch.engine import Backend
 from ringnav.core.progress import Progress
 from ringnav.scenarios.build import build_ring
 from ringnav.scenarios.loader import load_scenario
-from ringnav.studies.batches import simulate_in_chunks
+from ringnav.studies.batches import run_members
 from ringnav.studies.tables import StudyRun, write_study
 
 HEADINGS = ("toward-centre", "along-ring")
@@ -72,7 +72,7 @@ def entry_map(
     columns = {k: np.concatenate(v) for k, v in cols.items()}
     at_centre = np.hypot(x0 - cx, y0 - cy) <= 1e-9 * rho
     # The circle has no equilibrium at the centre, but a fair comparison masks it too.
-    result = simulate_in_chunks(sc, columns, backend=backend, progress=progress)
+    result = run_members(sc, columns, backend=backend, progress=progress)
     size = x0.size
     metrics: dict[str, dict[str, dict[str, np.ndarray]]] = {r: {} for r in REFERENCES}
     status: dict[str, dict[str, np.ndarray]] = {r: {} for r in REFERENCES}
@@ -119,7 +119,7 @@ def run_study(run: StudyRun) -> list[Path]:
         "robot.x0": data["columns"]["robot.x0"],
         "robot.y0": data["columns"]["robot.y0"],
         "robot.theta0": data["columns"]["robot.theta0"],
-        **res.table(),
+        **res.columns,
     }
     written = write_study(
         run.out, "entry-map", {"entry_map.csv": table},

@@ -15,7 +15,7 @@ import numpy as np
 from ringnav.batch.engine import Backend
 from ringnav.core.progress import Progress
 from ringnav.scenarios.loader import load_scenario
-from ringnav.studies.batches import simulate_in_chunks
+from ringnav.studies.batches import run_members
 from ringnav.studies.tables import StudyRun, write_study
 
 GAINS = ("k1", "k2", "k3", "ks")
@@ -49,7 +49,7 @@ def gain_sensitivity(
         for h in GAINS:
             cols[f"controller.{h}"].append(paper[h] * factor if h == g else np.full(n, paper[h]))
     columns = {k: np.concatenate(v) for k, v in cols.items()}
-    res = simulate_in_chunks(sc, columns, backend=backend, progress=progress)
+    res = run_members(sc, columns, backend=backend, progress=progress)
     metrics = {
         g: {name: res.column(name)[i * n : (i + 1) * n] for name in METRIC_NAMES}
         for i, g in enumerate(GAINS)
@@ -58,7 +58,7 @@ def gain_sensitivity(
         "gain": np.repeat(GAINS, n),
         "factor": np.tile(factor, len(GAINS)),
         **columns,
-        **res.table(),
+        **res.columns,
     }
     return {
         "factor": factor,

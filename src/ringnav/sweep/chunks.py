@@ -114,5 +114,5 @@ def run_chunk(
     out: dict[str, Any] = {"run": np.arange(start, stop, dtype=np.int64)}
     out.update({k: table_column(k, v) for k, v in cols.items()})
     out["seed"] = seeds
-    out.update(run(base, member, seeds, backend=backend, threads=threads))
+    out.update(run(base, member, seeds, backend=backend, threads=threads).table())
     return out

@@ -46,18 +46,14 @@ from numpy.typing import NDArray
 
 from ringnav.core.errors import ConfigError
 from ringnav.core.limits import check_runs
-from ringnav.scenarios.batch_runs import SIM_KEYS
-from ringnav.scenarios.engines import FLEET, RELEVANCE, check_batch, check_engine
+from ringnav.scenarios.batch_runs import FLEET_KEYS, SIM_KEYS, batch_entry, draws_random
+from ringnav.scenarios.engines import BATCH, FLEET, RELEVANCE, batch_engine_for
 from ringnav.scenarios.loader import Scenario, load_scenario
 from ringnav.scenarios.pack import MEMBER_KEYS
 from ringnav.scenarios.schema import key_for
 from ringnav.sweep.bounds import check_fleet_sweep_budget, check_run_count, check_sweep_budget
 from ringnav.sweep.fingerprint import fingerprint
 
-#: The keys a sweep of a fleet (``scenario.kind = 'fleet'``) may vary besides ``sim.*``:
-#: each run is one episode of the compiled fleet kernel (:mod:`ringnav.fleet.batch`). Unless
-#: ``fleet.start_seed`` is varied, each run's seed is its start seed.
-FLEET_KEYS: tuple[str, ...] = ("fleet.n", "fleet.start_seed")
 #: Every key a sweep may vary. A lane schedule (``maneuver.lanes``) is varied as a whole
 #: (``{values = [[[12, 2.6]], [[12, 2.6], [28, 2.0]]]}`` or ``dist = 'choice'``); its
 #: column in the results holds each schedule as it is written after ``--set``.
@@ -224,28 +220,26 @@ class SweepSpec:
 
     def seeds_matter(self, base: Scenario) -> bool:
         """True when some run draws a random disturbance (its ``disturbance.seed`` is used)."""
-        kinds = self.values().get("disturbance.kind", (base.get("disturbance.kind"),))
-        return kinds is None or "random" in kinds
+        return draws_random(base, self.values())
 
     def check(self, base: Scenario) -> None:
-        """Refuse, before anything runs, a sweep the batch engine cannot run as asked.
+        """Refuse, before anything runs, a sweep the base's engine cannot run as asked.
 
-        Also refused: a run of more RK4 steps than ``RINGNAV_MAX_STEPS``, and a
-        chunk whose random disturbance tables exceed ``RINGNAV_MAX_MEMORY``
-        (:mod:`ringnav.core.limits`); for fleets, the largest episode and a chunk's episodes
-        (:func:`ringnav.sweep.bounds.check_fleet_sweep_budget`).
+        The base's entry in the engine table checks the batch
+        (:func:`ringnav.scenarios.batch_runs.batch_entry`: the batch engine's
+        :func:`~ringnav.scenarios.batch_runs.check_members`, the fleet's
+        :func:`~ringnav.scenarios.batch_runs.check_fleet_members`). Also refused (the
+        engine's :data:`SWEEP_BUDGETS`): a run of more RK4 steps than
+        ``RINGNAV_MAX_STEPS``, and a chunk whose random disturbance tables exceed
+        ``RINGNAV_MAX_MEMORY`` (:mod:`ringnav.core.limits`); for fleets, the largest
+        episode and a chunk's episodes (:func:`ringnav.sweep.bounds.check_fleet_sweep_budget`).
         """
         columns = self.values()
         drawn = {r.name: (r.dist, r.args) for r in self.random}
         members = min(self.chunk_size, self.size)
-        if is_fleet(base):
-            check_fleet_sweep(base, columns)
-            check_fleet_sweep_budget(base, columns, drawn, members)
-            return
-        if self.seeds_matter(base):
-            columns.setdefault("disturbance.seed", None)
-        check_batch(base, columns)
-        check_sweep_budget(base, columns, drawn, members, random=self.seeds_matter(base))
+        engine = batch_engine_for(base)
+        batch_entry(engine).check(base, columns)
+        SWEEP_BUDGETS[engine.name](base, columns, drawn, members)
 
     def fingerprint(self, base: Scenario | None = None) -> str:
         """A hash of everything that determines the results.
@@ -300,21 +294,17 @@ class SweepSpec:
         return {k: _tidy(k, v) for k, v in cols.items()}, seeds
 
 
-def is_fleet(base: Scenario) -> bool:
-    """True when the sweep's runs are fleet episodes (``scenario.kind = 'fleet'``)."""
-    return bool(base.get("scenario.kind") == "fleet")
+def _batch_budget(
+    base: Scenario,
+    columns: Mapping[str, tuple[Any, ...] | None],
+    drawn: Mapping[str, tuple[str, tuple[Any, ...]]],
+    members: int,
+) -> None:
+    check_sweep_budget(base, columns, drawn, members, random=draws_random(base, columns))
 
 
-def check_fleet_sweep(base: Scenario, columns: Mapping[str, Any]) -> None:
-    """Refuse a fleet sweep that varies a key other than :data:`FLEET_KEYS` and ``sim.*``,
-    or whose base the fleet engine refuses."""
-    check_engine(base, FLEET, varied=columns)
-    for key in columns:
-        if key not in (*FLEET_KEYS, *SIM_KEYS):
-            raise ConfigError(
-                key, f"cannot vary in a sweep of fleets; a fleet sweep varies "
-                f"{', '.join((*FLEET_KEYS, *SIM_KEYS))}",
-            )  # fmt: skip
+#: Each batch engine's size check of a sweep, keyed by its entry in the engine table.
+SWEEP_BUDGETS = {BATCH.name: _batch_budget, FLEET.name: check_fleet_sweep_budget}
 
 
 def _objects(values: Sequence[Any]) -> NDArray[Any]:
@@ -501,8 +491,9 @@ def replay_command(spec: SweepSpec, row: Mapping[str, Any], seed: int, out: str 
     ]
     if "disturbance.seed" not in spec.varied and value("disturbance.kind") == "random":
         sets.append(f"disturbance.seed={seed}")
-    if is_fleet(base) and "fleet.start_seed" not in spec.varied:
-        sets.append(f"fleet.start_seed={seed}")  # a fleet run's seed is its start seed
+    seed_key = batch_entry(batch_engine_for(base)).seed_key  # a fleet's: its start seed
+    if seed_key is not None and seed_key not in spec.varied:
+        sets.append(f"{seed_key}={seed}")
     parts += [f"--set {shlex.quote(s)}" for s in sets]  # a lane schedule has spaces
     parts += ["--out", shlex.quote(out)]
     return " ".join(parts)
