@@ -83,3 +83,15 @@ def test_the_registries_agree_with_their_choices() -> None:
     }
     assert set(SCENARIO_KINDS) <= taken["scenario.kind"] | {"closed-loop"}
     assert set(PLANT_KINDS) <= taken["plant.kind"]
+
+
+def test_the_batch_disturbance_kinds_are_the_models_compiled_ones() -> None:
+    """The batch and fleet engines take every disturbance kind of the model but the
+    user function, and the kernels have a code for each (``batch.layout.DIST_CODES``)."""
+    from ringnav.batch.layout import DIST_CODES
+
+    compiled = tuple(k for k in DISTURBANCE_KINDS if k != "function")
+    assert engines.BATCH.values["disturbance.kind"] == compiled
+    assert engines.FLEET.values["disturbance.kind"] == compiled
+    assert tuple(DIST_CODES) == compiled
+    assert len(set(DIST_CODES.values())) == len(DIST_CODES)

@@ -47,6 +47,7 @@ from ringnav.scenarios.runs import (
     run_sampled,
 )
 from ringnav.scenarios.schema import REQUIRED, SCHEMA
+from ringnav.scenarios.sections import DISTURBANCE_KINDS
 
 logger = logging.getLogger(__name__)
 
@@ -137,7 +138,9 @@ class Engine:
 
 
 _SELECT = {"scenario.kind": ("closed-loop",), "plant.kind": ("ideal",)}
-_ANY_DISTURBANCE = ("none", "sinusoid", "random")
+#: The disturbance kinds the sampled-data batch and fleet engines simulate: every kind of
+#: the model but a user function (Python, not compiled into the kernels).
+_ANY_DISTURBANCE = tuple(k for k in DISTURBANCE_KINDS if k != "function")
 
 
 def _sampled(
