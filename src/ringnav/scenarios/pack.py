@@ -127,6 +127,77 @@ def _column(base: Scenario, columns: Mapping[str, Any], name: str, n: int) -> ND
     return np.array(parsed, dtype=np.float64)
 
 
+#: Choice keys and the parameter column of their kernel code.
+_CODE_COLUMNS: tuple[tuple[str, int], ...] = (
+    ("reference.kind", L.REF_KIND),
+    ("controller.sign", L.SIGN_MODE),
+    ("disturbance.kind", L.DIST_KIND),
+    ("reference.direction", L.DSIGN),
+)
+#: Number keys and their parameter column.
+_NUMBER_COLUMNS: tuple[tuple[str, int], ...] = (
+    ("reference.mu", L.MU),
+    ("reference.eps", L.EPS),
+    ("reference.rho", L.RHO),
+    ("reference.cx", L.CX),
+    ("reference.cy", L.CY),
+    ("controller.k1", L.K1),
+    ("controller.k2", L.K2),
+    ("controller.k3", L.K3),
+    ("controller.ks", L.KS),
+    ("controller.phi", L.PHI),
+    ("disturbance.d1_amplitude", L.A1),
+    ("disturbance.d2_amplitude", L.A2),
+    ("disturbance.d1_frequency", L.W1),
+    ("disturbance.d2_frequency", L.W2),
+    ("disturbance.d1_phase", L.P1),
+    ("disturbance.d2_phase", L.P2),
+    ("disturbance.hold", L.HOLD),
+    ("reference.v_max", L.VMAX),
+    ("reference.omega_max", L.WMAX),
+    ("controller.observer_gain", L.OBS),
+)
+
+
+def _checked_columns(base: Scenario, columns: Mapping[str, ArrayLike] | None) -> dict[str, Any]:
+    """The columns, refused unless each is a key the batch engine varies per member."""
+    cols = dict(columns or {})
+    for name in cols:
+        key_for(name)
+    # Whether the values matter for some member is checked once for a whole sweep
+    # (SweepSpec.check), not chunk by chunk.
+    choices = {
+        k: set(np.asarray(v).tolist()) if k in BATCH.values else None for k, v in cols.items()
+    }
+    check_batch(base, choices, relevance=False)
+    for name in cols:
+        if name not in MEMBER_KEYS:
+            raise ConfigError(
+                name, f"cannot vary per member; the batch may vary {', '.join(MEMBER_KEYS)}"
+            )
+    return cols
+
+
+def _params(c: Mapping[str, Any], n: int) -> FloatArray:
+    """The kernels' parameter rows ``(n, N_PARAMS)`` of the member columns ``c``."""
+    params = np.zeros((n, L.N_PARAMS))
+    for name, col in _CODE_COLUMNS:
+        params[:, col] = [_code(name, v) for v in c[name].tolist()]
+    for name, col in _NUMBER_COLUMNS:
+        params[:, col] = c[name]
+    # The implicit law with a drift observer runs as its own kernel law.
+    observed = (params[:, L.SIGN_MODE] == L.SIGN_IMPLICIT) & (c["controller.observer_gain"] > 0)
+    params[observed, L.SIGN_MODE] = L.SIGN_OBSERVER
+    # A VdP reference with a bound set runs governed (its own kernel code).
+    governed = (params[:, L.REF_KIND] == L.REF_VDP) & (
+        (c["reference.v_max"] > 0) | (c["reference.omega_max"] > 0)
+    )
+    params[governed, L.REF_KIND] = L.REF_GOVERNED
+    _pack_lanes(c, params)
+    _pack_exit(c, params)
+    return params
+
+
 def pack(
     base: Scenario, columns: Mapping[str, ArrayLike] | None = None, n: int | None = None
 ) -> BatchInputs:
@@ -147,69 +218,15 @@ def pack(
         For a key that cannot vary per member, a user-function disturbance (the
         batch engine evaluates only the built-in kinds), or a malformed column.
     """
-    cols = dict(columns or {})
-    for name in cols:
-        key_for(name)
-    # Whether the values matter for some member is checked once for a whole sweep
-    # (SweepSpec.check), not chunk by chunk.
-    choices = {
-        k: set(np.asarray(v).tolist()) if k in BATCH.values else None for k, v in cols.items()
-    }
-    check_batch(base, choices, relevance=False)
-    for name in cols:
-        if name not in MEMBER_KEYS:
-            raise ConfigError(
-                name, f"cannot vary per member; the batch may vary {', '.join(MEMBER_KEYS)}"
-            )
+    cols = _checked_columns(base, columns)
     if n is None:
-        n = len(next(iter(cols.values()))) if cols else 1  # type: ignore[arg-type]
+        n = len(next(iter(cols.values()))) if cols else 1
     c = {name: _column(base, cols, name, n) for name in MEMBER_KEYS}
+    sim = base.config.sim
     with prefixed("sim"):
-        config = SimConfig(
-            t_final=base["sim.t_final"], dt=base["sim.dt"], max_step=base["sim.max_step"]
-        )
+        config = SimConfig(t_final=sim.t_final, dt=sim.dt, max_step=sim.max_step)
     errors = _validate(c, n)
-    params = np.zeros((n, L.N_PARAMS))
-    for name, col in (
-        ("reference.kind", L.REF_KIND),
-        ("controller.sign", L.SIGN_MODE),
-        ("disturbance.kind", L.DIST_KIND),
-        ("reference.direction", L.DSIGN),
-    ):
-        params[:, col] = [_code(name, v) for v in c[name].tolist()]
-    for name, col in (
-        ("reference.mu", L.MU),
-        ("reference.eps", L.EPS),
-        ("reference.rho", L.RHO),
-        ("reference.cx", L.CX),
-        ("reference.cy", L.CY),
-        ("controller.k1", L.K1),
-        ("controller.k2", L.K2),
-        ("controller.k3", L.K3),
-        ("controller.ks", L.KS),
-        ("controller.phi", L.PHI),
-        ("disturbance.d1_amplitude", L.A1),
-        ("disturbance.d2_amplitude", L.A2),
-        ("disturbance.d1_frequency", L.W1),
-        ("disturbance.d2_frequency", L.W2),
-        ("disturbance.d1_phase", L.P1),
-        ("disturbance.d2_phase", L.P2),
-        ("disturbance.hold", L.HOLD),
-        ("reference.v_max", L.VMAX),
-        ("reference.omega_max", L.WMAX),
-        ("controller.observer_gain", L.OBS),
-    ):
-        params[:, col] = c[name]
-    # The implicit law with a drift observer runs as its own kernel law.
-    observed = (params[:, L.SIGN_MODE] == L.SIGN_IMPLICIT) & (c["controller.observer_gain"] > 0)
-    params[observed, L.SIGN_MODE] = L.SIGN_OBSERVER
-    # A VdP reference with a bound set runs governed (its own kernel code).
-    governed = (params[:, L.REF_KIND] == L.REF_VDP) & (
-        (c["reference.v_max"] > 0) | (c["reference.omega_max"] > 0)
-    )
-    params[governed, L.REF_KIND] = L.REF_GOVERNED
-    _pack_lanes(c, params)
-    _pack_exit(c, params)
+    params = _params(c, n)
     q0 = np.stack((c["robot.x0"], c["robot.y0"], c["robot.theta0"]), axis=-1)
     s0 = _reference_start(c, params, q0)
     table, start, length = _tables(c, params, config.t_final, errors)
