@@ -18,6 +18,42 @@ from ringnav.core.errors import ConfigError
 
 _ROS2 = "pip install 'ringnav[ros2]'"
 
+#: The topics of each end, as ``--NAME`` options: ``name: (default, help)``. An
+#: option sets the ``NAME_topic`` field of the end's options (``truth_topic`` its own).
+_NODE_TOPICS: dict[str, tuple[str | None, str]] = {
+    "odom": ("/odom", "nav_msgs/Odometry input (default /odom)"),
+    "imu": (None, "optional sensor_msgs/Imu input, counted in the diagnostics"),
+    "cmd_vel": ("/cmd_vel", "command output (default /cmd_vel)"),
+    "reference_pose": ("/reference/pose", "PoseStamped output"),
+    "reference_path": ("/reference/path", "rolling Path output"),
+    "tracking_error": ("/tracking_error", "Vector3Stamped output"),
+    "diagnostics": ("/diagnostics", "DiagnosticArray output"),
+}
+_ROBOT_TOPICS: dict[str, tuple[str | None, str]] = {
+    "cmd_vel": ("/cmd_vel", "command input (default /cmd_vel)"),
+    "odom": ("/odom", "odometry output (default /odom)"),
+    "imu": ("/imu", "gyro output (default /imu)"),
+    "joint_states": ("/joint_states", "wheel joints output"),
+    "tf": ("/tf", "odom -> base_link transform output (default /tf)"),
+    "truth_topic": ("/ground_truth/odom", "ground truth output of the simulation"),
+}
+
+
+#: The options both ends take as they are (``_transport_args``).
+_END_OPTIONS = ("odom_frame", "base_frame", "duration")
+
+
+def _topic_args(p: argparse.ArgumentParser, topics: dict[str, tuple[str | None, str]]) -> None:
+    for name, (default, text) in topics.items():
+        p.add_argument(f"--{name.replace('_', '-')}", default=default, help=text)
+
+
+def _topic_values(args: argparse.Namespace, topics: dict[str, Any]) -> dict[str, Any]:
+    """The ``*_topic`` fields the options of ``topics`` set."""
+    return {
+        name if name.endswith("_topic") else f"{name}_topic": getattr(args, name) for name in topics
+    }
+
 
 def _domain_default() -> int:
     raw = os.environ.get("ROS_DOMAIN_ID", "0") or "0"
@@ -35,26 +71,15 @@ def _transport_args(p: argparse.ArgumentParser, node: str) -> None:
         help="zenoh (pip-installed, rmw_zenoh's wire format) or rclpy (a ROS 2 install's "
         "RMW); auto: rclpy when importable and no --connect/--listen is given, else zenoh",
     )
-    g.add_argument(
-        "--domain",
-        type=opt.DOMAIN,
-        default=None,
-        help="ROS domain id (default $ROS_DOMAIN_ID or 0)",
-    )
-    g.add_argument(
-        "--connect",
+    opt.add(g, opt.DOMAIN, "ROS domain id (default $ROS_DOMAIN_ID or 0)")
+    opt.add(
+        g,
+        opt.CONNECT,
+        "Zenoh endpoint to connect to (default tcp/localhost:7447, rmw_zenoh's router)",
         action="append",
-        type=opt.CONNECT,
         metavar="ENDPOINT",
-        help="Zenoh endpoint to connect to (default tcp/localhost:7447, rmw_zenoh's router)",
     )
-    g.add_argument(
-        "--listen",
-        action="append",
-        type=opt.LISTEN,
-        metavar="ENDPOINT",
-        help="Zenoh endpoint to listen on",
-    )
+    opt.add(g, opt.LISTEN, "Zenoh endpoint to listen on", action="append", metavar="ENDPOINT")
     g.add_argument("--mode", choices=("peer", "client"), default="peer", help="Zenoh mode")
     g.add_argument("--node-name", default=node, help=f"ROS node name (default {node})")
     g.add_argument("--namespace", default="/", help="ROS namespace of the node (default /)")
@@ -64,7 +89,7 @@ def _transport_args(p: argparse.ArgumentParser, node: str) -> None:
         default="reliable",
         help="QoS reliability of the topics (default reliable)",
     )
-    g.add_argument("--depth", type=opt.DEPTH, default=10, help="QoS keep-last depth (default 10)")
+    opt.add(g, opt.DEPTH, "QoS keep-last depth (default 10)", default=10)
     p.add_argument("--odom-frame", default="odom", help="odometry frame (REP-105, default odom)")
     p.add_argument("--base-frame", default="base_link", help="robot frame (default base_link)")
     p.add_argument(
@@ -72,17 +97,17 @@ def _transport_args(p: argparse.ArgumentParser, node: str) -> None:
         action="store_true",
         help="/cmd_vel as geometry_msgs/Twist instead of TwistStamped",
     )
-    p.add_argument(
-        "--duration", type=opt.DURATION, help="stop after this many seconds (default: never)"
-    )
-    p.add_argument(
-        "--live",
-        type=opt.LIVE_PORT,
+    opt.add(p, opt.DURATION, "stop after this many seconds (default: never)")
+    opt.add(
+        p,
+        opt.LIVE_PORT,
+        (
+            "also serve every message to Foxglove on ws://127.0.0.1:PORT (default 8765; "
+            "needs pip install 'ringnav[live]')"
+        ),
         nargs="?",
         const=8765,
         metavar="PORT",
-        help="also serve every message to Foxglove on ws://127.0.0.1:PORT (default 8765; "
-        "needs pip install 'ringnav[live]')",
     )
     p.add_argument(
         "--live-origin",
@@ -96,53 +121,37 @@ def _transport_args(p: argparse.ArgumentParser, node: str) -> None:
 
 def _configure_node(p: argparse.ArgumentParser) -> None:
     _transport_args(p, "ringnav_controller")
-    p.add_argument("--odom", default="/odom", help="nav_msgs/Odometry input (default /odom)")
-    p.add_argument("--imu", help="optional sensor_msgs/Imu input, counted in the diagnostics")
-    p.add_argument("--cmd-vel", default="/cmd_vel", help="command output (default /cmd_vel)")
-    p.add_argument("--reference-pose", default="/reference/pose", help="PoseStamped output")
-    p.add_argument("--reference-path", default="/reference/path", help="rolling Path output")
-    p.add_argument("--tracking-error", default="/tracking_error", help="Vector3Stamped output")
-    p.add_argument("--diagnostics", default="/diagnostics", help="DiagnosticArray output")
-    p.add_argument(
-        "--path-seconds",
-        type=opt.PATH_SECONDS,
-        default=5.0,
-        help="span of the rolling reference path, s (default 5)",
-    )
-    p.add_argument(
-        "--odom-wait",
-        type=opt.ODOM_WAIT,
+    _topic_args(p, _NODE_TOPICS)
+    opt.add(p, opt.PATH_SECONDS, "span of the rolling reference path, s (default 5)", default=5.0)
+    opt.add(
+        p,
+        opt.ODOM_WAIT,
+        "seconds to wait for the first odometry before giving up (default 10)",
         default=10.0,
-        help="seconds to wait for the first odometry before giving up (default 10)",
     )
-    p.add_argument(
-        "--max-clock-drift",
-        type=opt.MAX_CLOCK_DRIFT,
+    opt.add(
+        p,
+        opt.MAX_CLOCK_DRIFT,
+        (
+            "how fast the odometry's stamps may fall behind this machine's clock, s/s "
+            "(default 5e-4, NTP's tolerance; 0.2 for a simulator at real-time factor 0.8); "
+            "docs/ROS2.md, Freshness"
+        ),
         default=5e-4,
         metavar="RATE",
-        help="how fast the odometry's stamps may fall behind this machine's clock, s/s "
-        "(default 5e-4, NTP's tolerance; 0.2 for a simulator at real-time factor 0.8); "
-        "docs/ROS2.md, Freshness",
     )
     p.set_defaults(handler=cmd_ros2)
 
 
 def _configure_robot(p: argparse.ArgumentParser) -> None:
     _transport_args(p, "ringnav_robot")
-    p.add_argument("--cmd-vel", default="/cmd_vel", help="command input (default /cmd_vel)")
-    p.add_argument("--odom", default="/odom", help="odometry output (default /odom)")
-    p.add_argument("--imu", default="/imu", help="gyro output (default /imu)")
-    p.add_argument("--joint-states", default="/joint_states", help="wheel joints output")
-    p.add_argument("--tf", default="/tf", help="odom -> base_link transform output (default /tf)")
-    p.add_argument(
-        "--truth-topic", default="/ground_truth/odom", help="ground truth output of the simulation"
-    )
+    _topic_args(p, _ROBOT_TOPICS)
     p.add_argument("--no-truth", action="store_true", help="do not publish /ground_truth/odom")
-    p.add_argument(
-        "--cmd-vel-timeout",
-        type=opt.CMD_VEL_TIMEOUT,
+    opt.add(
+        p,
+        opt.CMD_VEL_TIMEOUT,
+        "stop the wheels when the newest command is older, s (default 0.5)",
         default=0.5,
-        help="stop the wheels when the newest command is older, s (default 0.5)",
     )
     p.add_argument(
         "--cmd-vel-frame",
@@ -246,6 +255,7 @@ def cmd_ros2(args: argparse.Namespace) -> int:
     """``ringnav ros2``: the live controller node."""
     from ringnav.ros2.node import ControllerNode, NodeOptions
     from ringnav.scenarios.engines import check_engine
+    from ringnav.scenarios.fields import values_of
     from ringnav.scenarios.loader import load_scenario
 
     # the node says what the watchdog does in its own lines (and on /diagnostics)
@@ -255,22 +265,11 @@ def cmd_ros2(args: argparse.Namespace) -> int:
     say = _printer(args.quiet, "ros2")
     qos = _qos(args)
     opts = NodeOptions(
-        odom_topic=args.odom,
-        imu_topic=args.imu,
-        cmd_vel_topic=args.cmd_vel,
+        **_topic_values(args, _NODE_TOPICS),
+        **values_of(args, ("path_seconds", "odom_wait", "max_clock_drift", *_END_OPTIONS)),
         cmd_vel_stamped=not args.twist,
-        reference_pose_topic=args.reference_pose,
-        reference_path_topic=args.reference_path,
-        tracking_error_topic=args.tracking_error,
-        diagnostics_topic=args.diagnostics,
-        path_seconds=args.path_seconds,
-        odom_frame=args.odom_frame,
-        base_frame=args.base_frame,
         qos=qos,
         odom_qos=qos,
-        odom_wait=args.odom_wait,
-        duration=args.duration,
-        max_clock_drift=args.max_clock_drift,
     )
 
     def problem(line: str) -> None:  # a wrong or bad input: said even with --quiet
@@ -297,6 +296,7 @@ def cmd_ros2_robot(args: argparse.Namespace) -> int:
     """``ringnav ros2-robot``: the simulated robot over ROS 2."""
     from ringnav.ros2.robot import RobotOptions, RobotServer
     from ringnav.scenarios.engines import check_engine
+    from ringnav.scenarios.fields import values_of
     from ringnav.scenarios.loader import load_scenario
 
     sc = load_scenario(args.scenario, args.set or [])
@@ -307,18 +307,10 @@ def cmd_ros2_robot(args: argparse.Namespace) -> int:
     check_engine(sc)
     say = _printer(args.quiet, "ros2-robot")
     opts = RobotOptions(
-        cmd_vel_topic=args.cmd_vel,
+        **_topic_values(args, _ROBOT_TOPICS),
+        **values_of(args, ("cmd_vel_timeout", *_END_OPTIONS)),
         cmd_vel_stamped=not args.twist,
-        odom_topic=args.odom,
-        imu_topic=args.imu,
-        joint_states_topic=args.joint_states,
-        tf_topic=args.tf,
-        truth_topic=args.truth_topic,
         truth=not args.no_truth,
-        odom_frame=args.odom_frame,
-        base_frame=args.base_frame,
-        cmd_vel_timeout=args.cmd_vel_timeout,
-        duration=args.duration,
         qos=_qos(args),
         cmd_vel_frames=tuple(args.cmd_vel_frame or ()),
     )

@@ -35,12 +35,7 @@ def configure_sweep(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--backend", default="auto", choices=("auto", "numba", "numpy"), help=BACKEND_HELP
     )
-    p.add_argument(
-        "--replay",
-        type=opt.REPLAY,
-        metavar="ROW",
-        help="print the `ringnav run` command of a run and exit",
-    )
+    opt.add(p, opt.REPLAY, "print the `ringnav run` command of a run and exit", metavar="ROW")
     p.add_argument("--quiet", action="store_true", help="no progress bar or summary")
 
 
@@ -108,17 +103,11 @@ def configure_study(p: argparse.ArgumentParser) -> None:
         help="faults: robot-replica scenario (default exp6); fleet: fleet scenario "
         "(default fleet-study)",
     )
-    p.add_argument(
-        "--t-final",
-        type=opt.T_FINAL,
-        default=20.0,
-        help="faults only: seconds per run (default 20)",
-    )
-    p.add_argument(
-        "--episodes",
-        type=opt.EPISODES,
-        default=None,
-        help="fleet only: seeded episodes per fleet size (default 10000; --quick 20)",
+    opt.add(p, opt.T_FINAL, "faults only: seconds per run (default 20)", default=20.0)
+    opt.add(
+        p,
+        opt.EPISODES,
+        "fleet only: seeded episodes per fleet size (default 10000; --quick 20)",
     )
     p.add_argument(
         "--n",
@@ -131,18 +120,13 @@ def configure_study(p: argparse.ArgumentParser) -> None:
 
 def _add_dask_options(p: argparse.ArgumentParser, scope: str) -> None:
     """``--workers`` and ``--scheduler``; ``scope`` starts their help (``"fleet only: "``)."""
-    p.add_argument(
-        "--workers",
-        type=opt.WORKERS,
+    opt.add(
+        p,
+        opt.WORKERS,
+        f"{scope}1: in-process (default); N > 1: a Dask LocalCluster of N worker processes",
         default=1,
-        help=f"{scope}1: in-process (default); N > 1: a Dask LocalCluster of N worker processes",
     )
-    p.add_argument(
-        "--scheduler",
-        type=opt.SCHEDULER,
-        metavar="ADDRESS",
-        help=f"{scope}run on an existing Dask scheduler",
-    )
+    opt.add(p, opt.SCHEDULER, f"{scope}run on an existing Dask scheduler", metavar="ADDRESS")
 
 
 def cmd_faults(args: argparse.Namespace) -> int:

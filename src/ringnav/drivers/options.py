@@ -21,6 +21,7 @@ import ipaddress
 import math
 import re
 from dataclasses import dataclass
+from typing import Any
 
 from ringnav.core.errors import ConfigError
 
@@ -255,30 +256,30 @@ class Address:
 
     @property
     def allowed(self) -> str:
-        if self.kind == "host":
-            return "an IPv4 address or host name, e.g. 127.0.0.1"
-        if self.kind == "zenoh":
-            low = 0 if self.listen else 1
-            return (
-                f"a Zenoh endpoint PROTO/HOST:PORT (tcp, udp, tls, quic; port in [{low}, 65535]) "
-                "or unixsock-stream/PATH, e.g. tcp/127.0.0.1:7447"
-            )
-        return (
-            f"a Dask scheduler address [PROTO://]HOST:PORT ({', '.join(_DASK)}; port in "
-            "[1, 65535]), e.g. tcp://host:8786"
-        )
+        """The allowed values, for the message."""
+        return self._allowed()[0]
 
     @property
     def range(self) -> str:
         """The allowed values, short, for the table."""
+        return self._allowed()[1]
+
+    def _allowed(self) -> tuple[str, str]:
         if self.kind == "host":
-            return "IPv4 address or host name"
+            return "an IPv4 address or host name, e.g. 127.0.0.1", "IPv4 address or host name"
         if self.kind == "zenoh":
             low = 0 if self.listen else 1
             return (
-                f"PROTO/HOST:PORT (tcp, udp, tls, quic), port [{low}, 65535]; unixsock-stream/PATH"
+                f"a Zenoh endpoint PROTO/HOST:PORT (tcp, udp, tls, quic; port in [{low}, 65535]) "
+                "or unixsock-stream/PATH, e.g. tcp/127.0.0.1:7447",
+                f"PROTO/HOST:PORT (tcp, udp, tls, quic), port [{low}, 65535]; unixsock-stream/PATH",
             )
-        return f"[PROTO://]HOST:PORT ({', '.join(_DASK)}), port [1, 65535]"
+        dask = ", ".join(_DASK)
+        return (
+            f"a Dask scheduler address [PROTO://]HOST:PORT ({dask}; port in [1, 65535]), "
+            "e.g. tcp://host:8786",
+            f"[PROTO://]HOST:PORT ({dask}), port [1, 65535]",
+        )
 
     def parse(self, text: str) -> str:
         """``text`` if it is a well-formed address, else :class:`ConfigError` naming the option."""
@@ -334,6 +335,14 @@ def zenoh_endpoint(option: str, *, listen: bool, why: str = "") -> Address:
 def dask_address(option: str, *, why: str = "") -> Address:
     """A Dask scheduler address (``tcp://host:8786``)."""
     return Address(option=option, kind="dask", why=why)
+
+
+def add(
+    parser: argparse._ActionsContainer, check: Number | Address, text: str, **kwargs: Any
+) -> argparse.Action:
+    """Add the option that ``check`` parses to ``parser`` (or a group): its flag is
+    ``check.option`` and its ``type=`` is ``check``; ``text`` is its help."""
+    return parser.add_argument(check.option, type=check, help=text, **kwargs)
 
 
 def validated(parser: argparse.ArgumentParser) -> list[tuple[str, argparse.Action]]:

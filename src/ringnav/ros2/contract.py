@@ -37,7 +37,7 @@ from __future__ import annotations
 import hashlib
 import re
 import struct
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from typing import Final, Literal
 
 from ringnav.core.errors import ConfigError
@@ -175,6 +175,18 @@ class Qos:
 SENSOR_QOS: Final = Qos(reliability="best_effort", depth=5)
 #: Commands and everything else: reliable, depth 10 (rclcpp's default).
 DEFAULT_QOS: Final = Qos()
+
+
+def check_names(options: object) -> None:
+    """Check every ``*_topic`` field of the dataclass ``options`` with :func:`check_topic`
+    (one that is ``None`` is off) and every ``*_frame`` field with :func:`check_frame`,
+    in the order they are declared."""
+    for f in fields(options):  # type: ignore[arg-type]
+        value = getattr(options, f.name)
+        if f.name.endswith("_topic") and value is not None:
+            check_topic(f.name, value)
+        elif f.name.endswith("_frame"):
+            check_frame(f.name, value)
 
 
 def mangle(name: str) -> str:

@@ -35,9 +35,9 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
-from ringnav.core.errors import ConfigError, require_positive
-from ringnav.ros2.clock import SYSTEM_CLOCK, Clock
-from ringnav.ros2.contract import DEFAULT_QOS, Qos, check_frame, check_topic
+from ringnav.core.errors import ConfigError, require_fields
+from ringnav.ros2.contract import DEFAULT_QOS, Qos
+from ringnav.ros2.end import EndOptions, RosEnd
 from ringnav.ros2.inputs import (
     MAX_CLOCK_DRIFT,
     Freshness,
@@ -48,61 +48,36 @@ from ringnav.ros2.inputs import (
     odometry_pose,
     stamp_ns,
 )
-from ringnav.ros2.transport import Session
 from ringnav.runtime.loop import ControlCore, Step
 from ringnav.scenarios.build import build_controller, build_reference, reference_start
-from ringnav.scenarios.build_robot import build_runtime_config
-from ringnav.scenarios.loader import Scenario
 
 #: Diagnostic levels of diagnostic_msgs/DiagnosticStatus.
 OK, WARN, ERROR = 0, 1, 2
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
-class NodeOptions:
+class NodeOptions(EndOptions):
     """Topics, frames, QoS and timing of the node; ROS-like defaults (REP-105 frames)."""
 
-    odom_topic: str = "/odom"
     imu_topic: str | None = None
-    cmd_vel_topic: str = "/cmd_vel"
-    cmd_vel_stamped: bool = True
     reference_pose_topic: str = "/reference/pose"
     reference_path_topic: str = "/reference/path"
     tracking_error_topic: str = "/tracking_error"
     diagnostics_topic: str = "/diagnostics"
-    odom_frame: str = "odom"
-    base_frame: str = "base_link"
-    qos: Qos = DEFAULT_QOS
     odom_qos: Qos = DEFAULT_QOS
     path_seconds: float = 5.0
     odom_wait: float = 10.0
-    duration: float | None = None
     max_clock_drift: float = MAX_CLOCK_DRIFT
 
     def __post_init__(self) -> None:
-        for name in (
-            "odom_topic",
-            "cmd_vel_topic",
-            "reference_pose_topic",
-            "reference_path_topic",
-            "tracking_error_topic",
-            "diagnostics_topic",
-        ):
-            check_topic(name, getattr(self, name))
-        if self.imu_topic is not None:
-            check_topic("imu_topic", self.imu_topic)
-        check_frame("odom_frame", self.odom_frame)
-        check_frame("base_frame", self.base_frame)
-        require_positive("path_seconds", self.path_seconds)
-        require_positive("odom_wait", self.odom_wait)
+        EndOptions.__post_init__(self)
+        require_fields(self, positive=("path_seconds", "odom_wait"))
         if not 0.0 <= self.max_clock_drift <= 0.5:
             raise ConfigError(
                 "max_clock_drift",
                 f"must be a rate in [0, 0.5] s/s (how fast the odometry's clock may fall "
                 f"behind this machine's), got {self.max_clock_drift!r}",
             )
-        if self.duration is not None:
-            require_positive("duration", self.duration)
 
 
 @dataclass
@@ -174,34 +149,13 @@ class _Latest:
             return self.imu_count
 
 
-class ControllerNode:
+class ControllerNode(RosEnd[NodeOptions]):
     """The live node: its publishers and subscriptions on a ROS 2 session (Zenoh or rclpy)."""
 
-    def __init__(
-        self,
-        sc: Scenario,
-        session: Session,
-        options: NodeOptions,
-        *,
-        clock: Clock = SYSTEM_CLOCK,
-        report: Callable[[str], None] | None = None,
-    ) -> None:
-        from ringnav.io.messages import Messages
-        from ringnav.io.options import BagOptions
-
-        self.sc, self.session, self.opts, self.clock = sc, session, options, clock
-        self.config = build_runtime_config(sc)
-        self.msgs = Messages(
-            BagOptions(odom_frame=options.odom_frame, base_frame=options.base_frame),
-            session.store_id,
-        )
-        cmd_type = (
-            "geometry_msgs/msg/TwistStamped"
-            if options.cmd_vel_stamped
-            else "geometry_msgs/msg/Twist"
-        )
+    def _open(self, options: NodeOptions) -> None:
+        session = self.session
         q = options.qos
-        self.cmd = session.publisher(options.cmd_vel_topic, cmd_type, q)
+        self.cmd = session.publisher(options.cmd_vel_topic, options.cmd_vel_type, q)
         self.pose_pub = session.publisher(
             options.reference_pose_topic, "geometry_msgs/msg/PoseStamped", q
         )
@@ -212,7 +166,6 @@ class ControllerNode:
         self.diag_pub = session.publisher(
             options.diagnostics_topic, "diagnostic_msgs/msg/DiagnosticArray", q
         )
-        self.inputs = InputCounts(report or (lambda line: None))
         self.latest = _Latest(
             self.config.cmd_vel_timeout,
             max_drift=options.max_clock_drift,

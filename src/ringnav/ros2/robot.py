@@ -29,63 +29,43 @@ from collections.abc import Callable, Collection
 from dataclasses import dataclass
 from typing import Any
 
-from ringnav.core.errors import ConfigError, require_positive
+from ringnav.core.errors import ConfigError, require_fields
 from ringnav.estimation.covariance import PoseCovariance, twist_covariance
 from ringnav.estimation.odometry import OdometryEstimate, apply_batch, init_estimate
 from ringnav.io.kinematics import STANDARD_GRAVITY
 from ringnav.plants.robot import ImuSample
-from ringnav.ros2.clock import SYSTEM_CLOCK, Clock
-from ringnav.ros2.contract import DEFAULT_QOS, SENSOR_QOS, Qos, check_frame, check_topic
+from ringnav.ros2.contract import SENSOR_QOS, Qos, check_frame
+from ringnav.ros2.end import EndOptions, RosEnd
 from ringnav.ros2.inputs import InputCounts, check_command, guarded
-from ringnav.ros2.transport import Ros2Session, Session
+from ringnav.ros2.transport import Ros2Session
 from ringnav.runtime.limits import DiffDriveLimits, wheel_speeds
 from ringnav.runtime.loop import calibrated_odometry
 from ringnav.scenarios.build_robot import (
     build_odometry_noise,
     build_robot,
-    build_runtime_config,
     build_sensors,
 )
 from ringnav.scenarios.loader import Scenario
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
-class RobotOptions:
+class RobotOptions(EndOptions):
     """Topics, frames and QoS of the simulated robot (ROS-like defaults)."""
 
-    cmd_vel_topic: str = "/cmd_vel"
-    cmd_vel_stamped: bool = True
-    odom_topic: str = "/odom"
     imu_topic: str = "/imu"
     joint_states_topic: str = "/joint_states"
     tf_topic: str = "/tf"
     truth_topic: str = "/ground_truth/odom"
     truth: bool = True
-    odom_frame: str = "odom"
-    base_frame: str = "base_link"
-    qos: Qos = DEFAULT_QOS
     imu_qos: Qos = SENSOR_QOS
     cmd_vel_timeout: float = 0.5
-    duration: float | None = None
     cmd_vel_frames: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
-        for name in (
-            "cmd_vel_topic",
-            "odom_topic",
-            "imu_topic",
-            "joint_states_topic",
-            "tf_topic",
-            "truth_topic",
-        ):
-            check_topic(name, getattr(self, name))
-        check_frame("odom_frame", self.odom_frame)
-        check_frame("base_frame", self.base_frame)
+        EndOptions.__post_init__(self)
         for frame in self.cmd_vel_frames:
             check_frame("cmd_vel_frames", frame)
-        require_positive("cmd_vel_timeout", self.cmd_vel_timeout)
-        if self.duration is not None:
-            require_positive("duration", self.duration)
+        require_fields(self, positive=("cmd_vel_timeout",))
 
 
 class _Command:
@@ -136,35 +116,21 @@ class _Command:
             return self.v, self.omega, self.t_recv
 
 
-class RobotServer:
+class RobotServer(RosEnd[RobotOptions]):
     """The simulated robot of a scenario behind ROS 2 topics (a Zenoh or an rclpy session)."""
 
-    def __init__(
-        self,
-        sc: Scenario,
-        session: Session,
-        options: RobotOptions,
-        *,
-        clock: Clock = SYSTEM_CLOCK,
-        report: Callable[[str], None] | None = None,
-    ) -> None:
-        from ringnav.io.messages import Messages
-        from ringnav.io.options import BagOptions
-
+    def _check(self, sc: Scenario) -> None:
         if sc.config.plant.kind == "ideal":
             raise ConfigError(
                 "plant.kind",
                 "ros2-robot serves a robot replica: set plant.kind=kinematic or mujoco",
             )
-        self.sc, self.session, self.opts, self.clock = sc, session, options, clock
+
+    def _open(self, options: RobotOptions) -> None:
+        sc, session = self.sc, self.session
         self.robot = build_robot(sc)
         self.encoders, _, _ = build_sensors(sc)
-        self.config = build_runtime_config(sc)
         self.noise = build_odometry_noise(sc)
-        self.msgs = Messages(
-            BagOptions(odom_frame=options.odom_frame, base_frame=options.base_frame),
-            session.store_id,
-        )
         q = options.qos
         self.odom_pub = session.publisher(options.odom_topic, "nav_msgs/msg/Odometry", q)
         self.tf_pub = session.publisher(options.tf_topic, "tf2_msgs/msg/TFMessage", q)
@@ -175,12 +141,7 @@ class RobotServer:
             if options.truth
             else None
         )
-        cmd_type = (
-            "geometry_msgs/msg/TwistStamped"
-            if options.cmd_vel_stamped
-            else "geometry_msgs/msg/Twist"
-        )
-        self.inputs = InputCounts(report or (lambda line: None))
+        cmd_type = options.cmd_vel_type
         self.command = _Command(
             self.config.limits,
             topic=options.cmd_vel_topic,
