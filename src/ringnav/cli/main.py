@@ -354,12 +354,12 @@ def _add_run(sub: Any) -> None:
     r.add_argument(
         "--bag", metavar="DIR", help=f"also write a ROS 2 bag (MCAP) into DIR (needs {_ROS})"
     )
-    r.add_argument(
-        "--bag-rate",
-        type=opt.BAG_RATE,
+    opt.add(
+        r,
+        opt.BAG_RATE,
+        "publish rate of the bag, Hz (default 100; 0 = every control sample)",
         default=100.0,
         metavar="HZ",
-        help="publish rate of the bag, Hz (default 100; 0 = every control sample)",
     )
     r.add_argument(
         "--bag-twist-stamped",
@@ -383,14 +383,10 @@ def _add_animate(sub: Any) -> None:
         "run_dir", help="folder with timeseries.csv or timeseries.parquet (and scenario.json)"
     )
     an.add_argument("--out", help="GIF path (default RUN_DIR/animation.gif, -mujoco.gif)")
-    an.add_argument("--fps", type=opt.FPS, default=20.0, help="frames per second (default 20)")
-    an.add_argument(
-        "--max-frames", type=opt.MAX_FRAMES, default=200, help="frame cap (default 200)"
-    )
-    an.add_argument(
-        "--duration", type=opt.GIF_DURATION, help="GIF length, s (default: real time, capped)"
-    )
-    an.add_argument("--trail", type=opt.TRAIL, help="seconds of trail drawn (default: all)")
+    opt.add(an, opt.FPS, "frames per second (default 20)", default=20.0)
+    opt.add(an, opt.MAX_FRAMES, "frame cap (default 200)", default=200)
+    opt.add(an, opt.GIF_DURATION, "GIF length, s (default: real time, capped)")
+    opt.add(an, opt.TRAIL, "seconds of trail drawn (default: all)")
     an.add_argument(
         "--renderer",
         choices=("matplotlib", "mujoco"),
@@ -467,17 +463,12 @@ def _add_explore(sub: Any) -> None:
     ex.add_argument(
         "scenario", nargs="?", default="fig2", help="bundled name or .toml path (default fig2)"
     )
-    ex.add_argument(
-        "--port",
-        type=opt.EXPLORE_PORT,
-        default=5006,
-        help="port to listen on (default 5006; 0 = any free)",
-    )
-    ex.add_argument(
-        "--address",
-        type=opt.EXPLORE_ADDRESS,
+    opt.add(ex, opt.EXPLORE_PORT, "port to listen on (default 5006; 0 = any free)", default=5006)
+    opt.add(
+        ex,
+        opt.EXPLORE_ADDRESS,
+        "IPv4 address or host name to listen on (default 127.0.0.1)",
         default="127.0.0.1",
-        help="IPv4 address or host name to listen on (default 127.0.0.1)",
     )
     ex.add_argument("--no-browser", action="store_true", help="do not open a browser")
     ex.set_defaults(handler=cmd_explore)
