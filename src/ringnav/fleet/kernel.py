@@ -9,17 +9,24 @@ off the ring, ``fleet.hold_gap``), the references' signals re-timed by
 (26)-(27), the input limits, the CBF filter, then RK4 steps of the N unicycles
 and the N coupled oscillators with the inputs held. The model formulas are the
 single robot's (:mod:`ringnav.batch.closed_loop`'s and the model modules' scalar
-functions) and the fleet's: the CBF filter is :func:`ringnav.fleet.safety.filter_inputs`,
-the one the numpy loop runs. What is still written here on floats, next to its numpy
-form: the consensus of the slots (:func:`consensus_slots`, the scalar form of
-:func:`ringnav.fleet.phase.consensus`), a join weight and admission. The numpy loop
-stays the reference; ``tests/fleet/test_fleet_kernel.py`` checks the kernel against it.
+functions) and the fleet's, each the one function the numpy loop calls: the CBF filter
+(:func:`ringnav.fleet.safety.filter_inputs`), the consensus
+(:func:`ringnav.fleet.phase.consensus_slots`), the joins and admission
+(:func:`ringnav.fleet.model.join_step`, :func:`~ringnav.fleet.model.admit`), the re-timed
+references and the coupled reference rate (:func:`~ringnav.fleet.model.retimed_signals`,
+:func:`~ringnav.fleet.model.reference_rate`), the start
+(:func:`~ringnav.fleet.model.start_joins_stage`) and the health check
+(:func:`~ringnav.fleet.model.healthy`). What this module adds is the time loop, its state
+and scratch (:class:`Work`) and the order of the steps. The numpy loop stays the
+reference; ``tests/fleet/test_fleet_kernel.py`` checks the kernel against it and
+``tests/fleet/test_fleet_one_source.py`` that a mutation of each model function moves both.
 
 The fleet metrics of :func:`ringnav.fleet.metrics.fleet_metrics` are streamed
-sample by sample (:data:`KERNEL_METRICS`); no time series is stored unless a
-record array is given (the agreement test's). Pairs of robots whose projection
-points are farther apart than ``D + 2 |z|max / gamma`` are culled before the
-filter's rows are built: no input in the box can bring such a pair's barrier
+sample by sample (:data:`KERNEL_METRICS`) with the metrics' own formulas
+(:func:`ringnav.fleet.metrics.gap_error`, ``in_contact``, ``circulates``, ...); no time
+series is stored unless a record array is given (the agreement test's). Pairs of robots
+whose projection points are farther apart than ``D + 2 |z|max / gamma`` are culled before
+the filter's rows are built: no input in the box can bring such a pair's barrier
 condition into play (the numpy filter drops the same rows).
 
 Plain Python on numpy arrays; :mod:`ringnav.fleet.kernel_numba` compiles it with
