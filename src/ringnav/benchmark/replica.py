@@ -68,8 +68,8 @@ def simulate_on_replica(
                 name="runtime.angular_z",
             ),
         ),
-        calibration_time=base["estimator.calibration_time"],
-        reference_step=min(base["runtime.reference_step"], config.dt),
+        calibration_time=base.config.estimator.calibration_time,
+        reference_step=min(base.config.runtime.reference_step, config.dt),
     )
     q0 = np.atleast_2d(loop.q0)
     s0 = np.atleast_2d(loop.s0)

@@ -90,16 +90,16 @@ def entry_check(
 ) -> tuple[float, list[EntryCase]]:  # fmt: skip
     """``(bound, cases)``: the merge scenario once per seeded start of its last robot."""
     base = load_scenario(scenario, list(sets))
-    circ = np.asarray(base["fleet.starts"], dtype=np.float64)[:-1]
+    fleet, ref = base.config.fleet, base.config.reference
+    circ = np.asarray(fleet.starts, dtype=np.float64)[:-1]
     if circ.size == 0:
         raise ConfigError("fleet.starts", "the entry check needs explicit starts (>= 2 robots)")
-    clearance = 2.0 * (float(base["fleet.radius"]) + float(base["fleet.margin"]))
-    ring = (float(base["reference.cx"]), float(base["reference.cy"]))
+    clearance = 2.0 * (fleet.radius + fleet.margin)
     starts = entry_starts(
-        n_starts, seed, rho=float(base["reference.rho"]), centre=ring,
+        n_starts, seed, rho=ref.rho, centre=(ref.cx, ref.cy),
         keep_clear=circ[:, :2], clearance=clearance,
     )  # fmt: skip
-    mu_rho = float(base["reference.mu"]) * float(base["reference.rho"])
+    mu_rho = ref.mu * ref.rho
     cases = []
     for start in starts:
         all_starts = [list(map(float, p)) for p in circ] + [list(map(float, start))]

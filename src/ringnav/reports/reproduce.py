@@ -120,7 +120,7 @@ def reproduce(
     if "fig4" in results:
         t0 = time.perf_counter()
         fig4 = load_scenario("fig4", overrides)
-        scan = scan_circle_phase(fig4, t_final=min(10.0, fig4["sim.t_final"]))
+        scan = scan_circle_phase(fig4, t_final=min(10.0, fig4.config.sim.t_final))
         _write_scan(scan, out / "fig4-scan")
         log(f"[scan] fig4 circle phase scan in {time.perf_counter() - t0:.1f} s")
     if {"fig2", "fig4", "fig4-fair"} <= results.keys():

@@ -89,9 +89,9 @@ def study_spec(
             f"({','.join(map(str, sizes))}); give each size once",
         )  # fmt: skip
     sc = load_scenario(base)
-    if sc.get("scenario.kind") != "fleet":
+    if sc.config.scenario.kind != "fleet":
         raise ConfigError("--base", f"{base!r} is not a fleet scenario (scenario.kind = 'fleet')")
-    mu = float(sc.get("reference.mu"))
+    mu = sc.config.reference.mu
     t_final = horizon(mu)
     try:  # every episode counted: sizes x episodes runs
         spec = SweepSpec(
@@ -203,7 +203,7 @@ def run_study(
 
     table = pq.read_table(path, columns=["fleet.n", "status", "error", "collisions",
                                          "time_to_spacing", "min_distance"])  # fmt: skip
-    mu = float(spec.scenario().get("reference.mu"))
+    mu = spec.scenario().config.reference.mu
     summary = summarize(table, sizes, episodes, mu)
     reasons: dict[int, str] = {}
     n_col = table.column("fleet.n").to_numpy()
