@@ -10,6 +10,7 @@ import numpy as np
 from ringnav.core.elementary import clip, maximum, minimum, select
 from ringnav.core.errors import require_fields
 from ringnav.references.base import FloatArray, ReferenceSignals
+from ringnav.references.ring import Ring, require_ring
 
 
 class Controller(Protocol):
@@ -61,6 +62,31 @@ class Memoryless:
         """The law's inputs; the state stays ``None``."""
         del state
         return self(q, e, ref, h), None
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class PathFollower(Memoryless):
+    """Base of a memoryless law that follows the ring as a path at a forward ``speed``,
+    whatever the reference's timing (the baselines GVF and pure pursuit).
+
+    Parameters
+    ----------
+    ring : Ring
+        The path: centre, radius ``rho`` and direction of circulation.
+    speed : float
+        Forward speed, m/s (> 0).
+    """
+
+    ring: Ring
+    speed: float
+
+    def __post_init__(self) -> None:
+        require_ring("ring", self.ring)
+        require_fields(self, positive=("speed",))
+
+    def lyapunov(self, e: FloatArray) -> FloatArray:
+        """Not applicable (a path follower is analysed on the path, not on (22)): NaN."""
+        return np.full(e.shape[:-1], np.nan)
 
 
 def limit_inputs(

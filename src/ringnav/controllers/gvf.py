@@ -40,11 +40,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ringnav.controllers.base import Memoryless
+from ringnav.controllers.base import PathFollower
 from ringnav.core.errors import require_fields
 from ringnav.plants.unicycle import THETA, X, Y
 from ringnav.references.base import FloatArray, ReferenceSignals
-from ringnav.references.ring import Ring, require_ring
 
 
 def _cross(ax: FloatArray, ay: FloatArray, bx: FloatArray, by: FloatArray) -> FloatArray:
@@ -52,29 +51,26 @@ def _cross(ax: FloatArray, ay: FloatArray, bx: FloatArray, by: FloatArray) -> Fl
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
-class GuidingVectorFieldController(Memoryless):
+class GuidingVectorFieldController(PathFollower):
     """GVF path following of the circle (Kapitanyuk et al. 2018).
+
+    ``ring`` and the constant forward speed ``s`` (``speed``, m/s) are those of
+    :class:`~ringnav.controllers.base.PathFollower`.
 
     Parameters
     ----------
-    ring : Ring
-        The path: centre, radius ``rho`` and direction of circulation.
-    speed : float
-        Constant forward speed ``s``, m/s (> 0).
     k_e : float
         Field gain on the level-set error, 1/m (> 0).
     k_n : float
         Heading gain, rad/s (> 0).
     """
 
-    ring: Ring
-    speed: float
     k_e: float
     k_n: float
 
     def __post_init__(self) -> None:
-        require_ring("ring", self.ring)
-        require_fields(self, positive=("speed", "k_e", "k_n"))
+        PathFollower.__post_init__(self)
+        require_fields(self, positive=("k_e", "k_n"))
 
     def field(self, p: FloatArray) -> FloatArray:
         """The guiding field ``chi`` at positions ``p`` (..., 2)."""
@@ -106,7 +102,3 @@ class GuidingVectorFieldController(Memoryless):
         heading = _cross(mx, my, chi_x / norm, chi_y / norm)
         omega = omega_d + self.k_n * heading
         return np.stack((np.full_like(omega, self.speed), omega), axis=-1)
-
-    def lyapunov(self, e: FloatArray) -> FloatArray:
-        """Not applicable (the law is analysed on the path, not on (22)): NaN."""
-        return np.full(e.shape[:-1], np.nan)

@@ -35,23 +35,20 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ringnav.controllers.base import Memoryless
+from ringnav.controllers.base import PathFollower
 from ringnav.core.errors import ConfigError, require_fields
 from ringnav.plants.unicycle import THETA, X, Y
 from ringnav.references.base import FloatArray, ReferenceSignals
-from ringnav.references.ring import Ring, require_ring
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
-class PurePursuitController(Memoryless):
+class PurePursuitController(PathFollower):
     """Pure pursuit of the ring with a fixed lookahead distance.
+
+    ``ring`` and ``speed`` (m/s) are those of :class:`~ringnav.controllers.base.PathFollower`.
 
     Parameters
     ----------
-    ring : Ring
-        The path: centre, radius ``rho`` and direction of circulation.
-    speed : float
-        Forward speed, m/s (> 0).
     lookahead : float
         Lookahead distance ``L``, m (> 0).
     rotate_min_angle : float
@@ -60,15 +57,13 @@ class PurePursuitController(Memoryless):
         Turn rate when rotating in place, rad/s (> 0).
     """
 
-    ring: Ring
-    speed: float
     lookahead: float
     rotate_min_angle: float
     rotate_speed: float
 
     def __post_init__(self) -> None:
-        require_ring("ring", self.ring)
-        require_fields(self, positive=("speed", "lookahead", "rotate_min_angle", "rotate_speed"))
+        PathFollower.__post_init__(self)
+        require_fields(self, positive=("lookahead", "rotate_min_angle", "rotate_speed"))
         if self.rotate_min_angle > np.pi:
             raise ConfigError(
                 "rotate_min_angle", f"must be in (0, pi], got {self.rotate_min_angle}"
@@ -102,7 +97,3 @@ class PurePursuitController(Memoryless):
         v = np.where(rotate, 0.0, self.speed)
         w = np.where(rotate, np.sign(bearing) * self.rotate_speed, self.speed * kappa)
         return np.stack((v, w), axis=-1)
-
-    def lyapunov(self, e: FloatArray) -> FloatArray:
-        """Not applicable: NaN."""
-        return np.full(e.shape[:-1], np.nan)

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from typing import Any
 
 from ringnav.core.limits import (
@@ -17,6 +17,11 @@ from ringnav.core.limits import (
 )
 from ringnav.scenarios.build import build_ring
 from ringnav.scenarios.loader import Scenario
+
+#: Each varied key's values (``None``: drawn).
+Columns = Mapping[str, tuple[Any, ...] | None]
+#: Each drawn key's ``(dist, args)``.
+Drawn = Mapping[str, tuple[str, tuple[Any, ...]]]
 
 
 def check_run_count(grid: Mapping[str, Any], n_random: Any) -> None:
@@ -47,8 +52,8 @@ def _count(v: Any) -> bool:
 
 def check_sweep_budget(
     base: Scenario,
-    columns: Mapping[str, tuple[Any, ...] | None],
-    drawn: Mapping[str, tuple[str, tuple[Any, ...]]],
+    columns: Columns,
+    drawn: Drawn,
     members: int,
     *,
     random: bool,
@@ -60,9 +65,7 @@ def check_sweep_budget(
     in a chunk and ``random`` says whether some run draws a random disturbance.
     """
 
-    def worst(key: str, pick: Any) -> Any:
-        return _worst(base, columns, {}, key, pick)
-
+    worst = _worst(base, columns, {})
     # Swept sim keys: the longest run at the shortest period and step bounds the work.
     t_final = worst("sim.t_final", max)
     check_run(
@@ -87,31 +90,30 @@ def check_sweep_budget(
     )
 
 
-def _worst(
-    base: Scenario,
-    columns: Mapping[str, tuple[Any, ...] | None],
-    drawn: Mapping[str, tuple[str, tuple[Any, ...]]],
-    key: str,
-    pick: Any,
-) -> Any:
-    """The value of ``key`` that makes a run largest (``pick``: max or min) over the base's,
-    the grid's or a choice's values and, for a drawn key, the end of its range."""
-    if key not in columns:
-        return base[key]
-    values = [v for v in (columns.get(key) or ()) if isinstance(v, int | float)]
-    if columns.get(key) is None and key in drawn:
-        dist, args = drawn[key]
-        if dist in ("uniform", "loguniform"):
-            values = [args[1] if pick is max else args[0]]
-        elif dist == "normal":  # six standard deviations out
-            values = [args[0] + 6.0 * args[1] if pick is max else args[0] - 6.0 * args[1]]
-    return pick([base[key], *values])
+def _worst(base: Scenario, columns: Columns, drawn: Drawn) -> Callable[[str, Any], Any]:
+    """``worst(key, pick)``: the value of ``key`` that makes a run of the sweep largest
+    (``pick``: max or min) over the base's, the grid's or a choice's values and, for a
+    drawn key, the end of its range."""
+
+    def worst(key: str, pick: Any) -> Any:
+        if key not in columns:
+            return base[key]
+        values = [v for v in (columns.get(key) or ()) if isinstance(v, int | float)]
+        if columns.get(key) is None and key in drawn:
+            dist, args = drawn[key]
+            if dist in ("uniform", "loguniform"):
+                values = [args[1] if pick is max else args[0]]
+            elif dist == "normal":  # six standard deviations out
+                values = [args[0] + 6.0 * args[1] if pick is max else args[0] - 6.0 * args[1]]
+        return pick([base[key], *values])
+
+    return worst
 
 
 def check_fleet_sweep_budget(
     base: Scenario,
-    columns: Mapping[str, tuple[Any, ...] | None],
-    drawn: Mapping[str, tuple[str, tuple[Any, ...]]],
+    columns: Columns,
+    drawn: Drawn,
     members: int,
 ) -> None:
     """Refuse a fleet sweep (each run one episode of the compiled kernel) that is too large.
@@ -125,7 +127,8 @@ def check_fleet_sweep_budget(
     """
     from ringnav.drivers.fleet_run import EPISODE_VALUES_PER_ROBOT, check_fleet_budget
 
-    n = max(1, math.ceil(_worst(base, columns, drawn, "fleet.n", max)))
+    worst = _worst(base, columns, drawn)
+    n = max(1, math.ceil(worst("fleet.n", max)))
     # A larger fleet than fits the ring is refused per run before it is built (invalid).
     cfg = base.config.fleet
     n = min(n, max(1, int(2.0 * math.pi * build_ring(base).rho // cfg.safe_distance)))
@@ -133,9 +136,9 @@ def check_fleet_sweep_budget(
         base,
         kernel=True,
         n=n,
-        t_final=_worst(base, columns, drawn, "sim.t_final", max),
-        dt=_worst(base, columns, drawn, "sim.dt", min),
-        max_step=_worst(base, columns, drawn, "sim.max_step", min),
+        t_final=worst("sim.t_final", max),
+        dt=worst("sim.dt", min),
+        max_step=worst("sim.max_step", min),
     )
     episode = n * EPISODE_VALUES_PER_ROBOT * VALUE_BYTES + est.table_bytes
     check_memory(
