@@ -39,7 +39,7 @@ CASES = {
 #: name: (the function, the expression, its mutant, the case).
 MUTATIONS: dict[str, tuple[Callable[..., Any], str, str, str]] = {
     "reference rhs x 1.001": (
-        model.reference_rate,
+        model.scaled_field,
         "return lam * fx, lam * fy",
         "return 1.001 * lam * fx, 1.001 * lam * fy",
         "crowded",
@@ -149,8 +149,8 @@ def test_the_kernel_calls_the_model_functions() -> None:
     from ringnav.fleet import coordinate, kernel, simulate
 
     shared = (
-        (model, ("reference_rate", "retimed_signals", "healthy", "start_joins_stage", "admit")),
-        (model, ("join_step",)),
+        (model, ("reference_rate", "scaled_field", "oscillator_field", "scale", "retime")),
+        (model, ("healthy", "start_joins_stage", "admit", "join_step")),
         (metrics, ("gap_error", "in_contact", "contact_bound", "circulates", "slowdown")),
         (metrics, ("speed_cut", "deceleration")),
         (phase, ("consensus_slots", "heard_links", "polar_phase", "turn_nearest")),
@@ -159,5 +159,5 @@ def test_the_kernel_calls_the_model_functions() -> None:
     for module, names in shared:
         for name in names:
             assert getattr(kernel, name) is getattr(module, name), name
-    assert coordinate.retime is model.retime  # the kernel's through retimed_signals
+    assert coordinate.retime is model.retime
     assert simulate.healthy is model.healthy

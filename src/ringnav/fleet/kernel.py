@@ -13,8 +13,8 @@ functions) and the fleet's, each the one function the numpy loop calls: the CBF 
 (:func:`ringnav.fleet.safety.filter_inputs`), the consensus
 (:func:`ringnav.fleet.phase.consensus_slots`), the joins and admission
 (:func:`ringnav.fleet.model.join_step`, :func:`~ringnav.fleet.model.admit`), the re-timed
-references and the coupled reference rate (:func:`~ringnav.fleet.model.retimed_signals`,
-:func:`~ringnav.fleet.model.reference_rate`), the start
+references and the coupled reference rate (:func:`~ringnav.fleet.model.scale`,
+:func:`~ringnav.fleet.model.retime`, :func:`~ringnav.fleet.model.reference_rate`), the start
 (:func:`~ringnav.fleet.model.start_joins_stage`) and the health check
 (:func:`~ringnav.fleet.model.healthy`). What this module adds is the time loop, its state
 and scratch (:class:`Work`) and the order of the steps. The numpy loop stays the
@@ -66,8 +66,11 @@ from ringnav.fleet.model import (
     admit,
     healthy,
     join_step,
+    oscillator_field,
     reference_rate,
-    retimed_signals,
+    retime,
+    scale,
+    scaled_field,
     start_joins_stage,
 )
 from ringnav.fleet.phase import (
@@ -83,6 +86,7 @@ from ringnav.fleet.phase import (
 from ringnav.fleet.safety import N_FILTER_ROWS, SafetyFilter, filter_inputs
 from ringnav.fleet.simulate import FLEET_SIGNALS
 from ringnav.plants.unicycle import unicycle_field
+from ringnav.references.vdp import vdp_signals
 from ringnav.sim.rk4 import rk4_combine, rk4_full, rk4_half, rk4_stage_times
 
 TWO_PI = 2.0 * math.pi
@@ -197,11 +201,11 @@ U_LAM, U_VR, U_WR, U_PREV_VR, U_HEARD, U_JOINED, U_LEAD = range(7)
 V_IN, W_IN = 0, 1
 CHANGED, INFEASIBLE, CIRC = 0, 1, 2
 # Rows of the coupling ``cs`` beyond the consensus' (THETA, W, U of
-# :mod:`ringnav.fleet.phase`): the references' ring phase at the sample (the first RK4
-# stage's too), the continuous slot phases and the slots' offsets (slot order), the robots'
-# ring phases (robot order; the metrics'). ``ci`` has the consensus' rows (AHEAD, BEHIND,
-# SLOTS) and the admission stage (robot order).
-REF_PHASE, PSI, DELTA, ROBOT_PHASE = 3, 4, 5, 6
+# :mod:`ringnav.fleet.phase`): the references' ring phase, speed (19) and turn rate (21)
+# at the sample (the first RK4 stage's too), the continuous slot phases and the slots'
+# offsets (slot order), the robots' ring phases (robot order; the metrics'). ``ci`` has
+# the consensus' rows (AHEAD, BEHIND, SLOTS) and the admission stage (robot order).
+REF_PHASE, REF_SPEED, REF_TURN, PSI, DELTA, ROBOT_PHASE = 3, 4, 5, 6, 7, 8
 STAGE = 3
 # Entries of the streamed metrics' state ``ms`` (see :func:`stream_gaps` ...).
 (
@@ -244,7 +248,7 @@ def start_episode(p, ep):
     w = Work(
         z=np.empty((5, nr)), u=np.zeros((7, nr)), un=np.empty((2, nr)), uf=np.empty((2, nr)),
         flags=np.zeros((3, nr), dtype=np.bool_), fs=np.empty((4, nr)),
-        fr=np.zeros((N_FILTER_ROWS, nr + 4)), cs=np.empty((7, nr)),
+        fr=np.zeros((N_FILTER_ROWS, nr + 4)), cs=np.empty((9, nr)),
         ci=np.empty((4, nr), dtype=np.int64), zs=np.empty((5, nr)), ks=np.empty((4, 5, nr)),
         dd=np.zeros((2, 3, nr)), inside=np.zeros((nr, nr), dtype=np.bool_), ms=np.zeros(15),
     )  # fmt: skip
@@ -281,8 +285,12 @@ def sample_inputs(p, k, dt, z, u, un, cs, ci, rec):
     heard_links(cs, ci, nr)
     consensus_slots(cs, ci, nr, p.all_to_all > 0.5, p.gain)
     for r in range(nr):
-        xr, yr, thr, vr, wr, lam = retimed_signals(z[Z_SA, r], z[Z_SB, r], cs[U, r],
-                                                   ci[STAGE, r] == HOLD, p)  # fmt: skip
+        xr, yr, thr, vr0, wr0 = vdp_signals(z[Z_SA, r], z[Z_SB, r], p.cx, p.cy, p.mu, p.eps,
+                                            p.rho, p.sign)  # fmt: skip
+        cs[REF_SPEED, r] = vr0
+        cs[REF_TURN, r] = wr0
+        lam = scale(cs[U, r], ci[STAGE, r] == HOLD, vr0, wr0, p)  # 0: waits for admission
+        vr, wr = retime(lam, vr0, wr0)
         u[U_LAM, r] = lam
         u[U_VR, r] = vr
         u[U_WR, r] = wr
@@ -446,8 +454,8 @@ def stage_rates(p, st, at_sample, zs, ks, uf, dd, cs, ci):
     unicycles (1)-(3) with the inputs ``uf`` held and ``ds_i/dt = lambda_i f(s_i)``
     (:func:`ringnav.fleet.model.reference_rate`, the numpy loop's
     :meth:`~ringnav.fleet.model.Fleet.reference_rhs`). ``at_sample``: the first stage of a
-    sample, whose phases are the sample's (the consensus is evaluated again, as the numpy
-    engine does: a robot nobody hears has its phase rewound)."""
+    sample, whose phases, speeds (19) and turn rates (21) are the sample's (the consensus is
+    evaluated again, as the numpy engine does: a robot nobody hears has its phase rewound)."""
     cx, cy, sgn = p.cx, p.cy, p.sign
     nr = zs.shape[1]
     di = 0 if st == 0 else (1 if st < 3 else 2)
@@ -463,7 +471,12 @@ def stage_rates(p, st, at_sample, zs, ks, uf, dd, cs, ci):
         cs[THETA, kk] = turn_nearest(ph, cs[PSI, kk]) + cs[DELTA, kk]
     consensus_slots(cs, ci, nr, p.all_to_all > 0.5, p.gain)
     for r in range(nr):
-        ka, kb = reference_rate(zs[Z_SA, r], zs[Z_SB, r], cs[U, r], ci[STAGE, r] == HOLD, p)
+        held = ci[STAGE, r] == HOLD
+        if at_sample:  # the sample's speed and turn rate: the same numbers, computed once
+            fx, fy = oscillator_field(zs[Z_SA, r], zs[Z_SB, r], p)
+            ka, kb = scaled_field(fx, fy, cs[U, r], held, cs[REF_SPEED, r], cs[REF_TURN, r], p)
+        else:
+            ka, kb = reference_rate(zs[Z_SA, r], zs[Z_SB, r], cs[U, r], held, p)
         ks[st, Z_SA, r] = ka
         ks[st, Z_SB, r] = kb
 

@@ -125,32 +125,31 @@ def scale(u: Any, held: Any, v_r: Any, omega_r: Any, p: Any) -> Any:
     return select(held, 0.0, lam)
 
 
+def oscillator_field(x: Any, y: Any, p: Any) -> tuple[Any, Any]:
+    """The field ``f(s)`` (14)-(15) of the un-scaled oscillator at ``(x, y)``."""
+    return vdp_field(x - p.cx, y - p.cy, p.mu, p.eps, p.rho, p.sign)
+
+
+def scaled_field(fx: Any, fy: Any, u: Any, held: Any, v_r: Any, omega_r: Any, p: Any) -> Any:
+    """``ds/dt = lambda f(s)`` of a reference whose field is ``(fx, fy)``, speed (19)
+    ``v_r = |f|`` and turn rate (21) ``omega_r``, with consensus input ``u``."""
+    lam = scale(u, held, v_r, omega_r, p)
+    return lam * fx, lam * fy
+
+
 def reference_rate(x: Any, y: Any, u: Any, held: Any, p: Any) -> tuple[Any, Any]:
     """``ds/dt = lambda f(s)`` of references at ``(x, y)`` with consensus input ``u``: the
     coupled, re-timed oscillator (14)-(15) (the governor's ``v_r`` is ``|f|``, as
     :meth:`ringnav.references.governor.GovernedVanDerPol.rhs` computes it)."""
-    rx = x - p.cx
-    ry = y - p.cy
-    fx, fy = vdp_field(rx, ry, p.mu, p.eps, p.rho, p.sign)
-    lam = scale(u, held, hypot(fx, fy), vdp_turn_rate(rx, ry, p.mu, p.eps, p.rho, p.sign), p)
-    return lam * fx, lam * fy
+    fx, fy = oscillator_field(x, y, p)
+    omega_r = vdp_turn_rate(x - p.cx, y - p.cy, p.mu, p.eps, p.rho, p.sign)
+    return scaled_field(fx, fy, u, held, hypot(fx, fy), omega_r, p)
 
 
 def retime(lam: Any, v_r: Any, omega_r: Any) -> tuple[Any, Any]:
-    """The speed (19) and turn rate (21) of a reference re-timed by ``lambda``."""
+    """The speed (19) and turn rate (21) of a reference re-timed by ``lambda`` (at a sample:
+    :func:`~ringnav.fleet.coordinate.coordinate` and the kernel's ``sample_inputs``)."""
     return lam * v_r, lam * omega_r
-
-
-def retimed_signals(x: Any, y: Any, u: Any, held: Any, p: Any) -> tuple[Any, ...]:
-    """``(x_r, y_r, theta_r, v_r, omega_r, lambda)``: the signals (16), (19), (21) of
-    references at ``(x, y)`` re-timed by their ``lambda`` (:func:`scale`, :func:`retime`;
-    the numpy loop's :func:`~ringnav.fleet.coordinate.coordinate` composes the same from
-    :meth:`Fleet.oscillator_signals` and :meth:`Fleet.scales`, which a baseline fleet
-    replaces)."""
-    x_r, y_r, theta_r, v_r0, omega_r0 = vdp_signals(x, y, p.cx, p.cy, p.mu, p.eps, p.rho, p.sign)
-    lam = scale(u, held, v_r0, omega_r0, p)
-    v_r, omega_r = retime(lam, v_r0, omega_r0)
-    return x_r, y_r, theta_r, v_r, omega_r, lam
 
 
 def healthy(q: Any, s: Any, u: Any, radius: Any) -> Any:
