@@ -1,7 +1,8 @@
 """The ``ringnav`` command line: a thin layer over the library.
 
-Every command is one library call: ``run`` is :func:`ringnav.drivers.runner.run` plus
-:func:`ringnav.drivers.runner.write_outputs`, ``reproduce`` is
+Every command is one library call: ``run`` is the run and the writer of the scenario's
+engine's driver (:func:`ringnav.drivers.table.driver_for`: :func:`ringnav.drivers.runner.run`
+and ``write_outputs`` for one robot, their fleet counterparts for a fleet), ``reproduce`` is
 :func:`ringnav.reports.reproduce.reproduce`. Bad input exits with status 2 and one line
 naming the field and what is allowed; a feature whose optional extra is not
 installed exits with status 3 and one line naming the extra to install.
@@ -35,45 +36,35 @@ EXTRA_COMMANDS: dict[str, tuple[str, Command]] = {}
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    """``ringnav run``."""
-    from ringnav.drivers.runner import check_budget
-    from ringnav.io.outdir import check_out_dir, locked
+    """``ringnav run``: the scenario's engine (the engine table) and that engine's driver
+    (:func:`ringnav.drivers.table.driver_for`: one robot or a fleet)."""
+    from ringnav.drivers.table import driver_for
+    from ringnav.io.outdir import checked_out
+    from ringnav.scenarios.engines import engine_for
     from ringnav.scenarios.loader import load_scenario
 
     sc = load_scenario(args.scenario, args.set or [])
     args.formats = _formats(args.format)  # checks the extra before simulating
-    if sc.config.scenario.kind == "fleet":
-        return _run_fleet(args, sc)
+    driver = driver_for(engine_for(sc))
     bag_options = _bag_options(args)  # checks the extra and the flags before simulating
-    check_budget(sc)
-    out = Path(args.out)
-    check_out_dir(out)
-    with locked(out):
-        return _run_locked(args, sc, out, bag_options)
+    driver.check_formats(args.formats)
+    driver.check_budget(sc)
+    with checked_out(args.out):  # locked from before the run until its GIF is written
+        return _run_locked(args, sc, Path(args.out), bag_options, driver)
 
 
-def _run_locked(args: argparse.Namespace, sc: Any, out: Path, bag_options: Any) -> int:
+def _run_locked(args: argparse.Namespace, sc: Any, out: Path, bag_options: Any, driver: Any) -> int:
     from ringnav.core.progress import progress_bar
-    from ringnav.drivers.runner import run, write_outputs
-    from ringnav.metrics import jsonable
 
     t0 = time.perf_counter()
     with progress_bar(sc.name, unit="samples", enabled=not args.quiet) as progress:
-        result = run(sc, progress=progress)
-    write_outputs(result, out, figures=not args.no_figures, formats=args.formats)
+        result = driver.run(sc, progress=progress)
+    driver.write_outputs(result, out, figures=not args.no_figures, formats=args.formats)
     if not args.quiet:
-        m = jsonable(result.metrics)
-        keys = (
-            "peak_abs_v",
-            "peak_abs_omega",
-            "peak_pos_error",
-            "time_to_ring",
-            "final_radius_error",
-        )
-        shown = ", ".join(f"{k}={m[k]:.4g}" for k in keys if isinstance(m.get(k), float))
-        print(f"{sc.name}: {result.trajectory.status} in {time.perf_counter() - t0:.1f} s; {shown}")
+        status, shown = driver.status_line(result)
+        print(f"{sc.name}: {status} in {time.perf_counter() - t0:.1f} s; {shown}")
         print(f"wrote {out}/")
-    for line in _export(args, result, out, bag_options):
+    for line in _export(args, result, out, bag_options, driver):
         if not args.quiet:
             print(line)
     return 0 if result.trajectory.ok else 1
@@ -87,60 +78,6 @@ def _formats(text: str) -> tuple[str, ...]:
     if "parquet" in formats:
         require_extra("pyarrow", "sweep", field="--format", feature="writing timeseries.parquet")
     return formats
-
-
-def _run_fleet(args: argparse.Namespace, sc: Any) -> int:
-    """``ringnav run`` of a ``scenario.kind = 'fleet'`` scenario (docs/FLEET.md)."""
-    from ringnav.drivers.fleet_run import check_fleet_budget
-    from ringnav.io.outdir import checked_out
-
-    bag_options = _bag_options(args)  # checks the extra and the flags before simulating
-    if args.formats != ("csv",):
-        raise ConfigError("--format", "fleet runs write CSV only (fleet.csv, robot_<i>.csv)")
-    check_fleet_budget(sc)
-    out = Path(args.out)
-    with checked_out(out):  # locked from before the fleet runs until its GIF is written
-        return _run_fleet_locked(args, sc, out, bag_options)
-
-
-def _run_fleet_locked(args: argparse.Namespace, sc: Any, out: Path, bag_options: Any) -> int:
-    from ringnav.core.progress import progress_bar
-    from ringnav.drivers.fleet_run import run_fleet, write_fleet_outputs, write_fleet_run_bag
-
-    t0 = time.perf_counter()
-    with progress_bar(sc.name, unit="samples", enabled=not args.quiet) as progress:
-        result = run_fleet(sc, progress=progress)
-    write_fleet_outputs(result, out, figures=not args.no_figures)
-    if not args.quiet:
-        m = result.metrics
-        shown = ", ".join(
-            f"{k}={m[k]:.4g}"
-            for k in (
-                "time_to_spacing",
-                "final_max_gap_error_deg",
-                "min_distance",
-                "collisions",
-                "filter_activity",
-            )
-        )
-        print(f"{sc.name}: {m['status']} in {time.perf_counter() - t0:.1f} s; {shown}")
-        print(f"wrote {out}/")
-    if bag_options is not None:
-        t0 = time.perf_counter()
-        bag = write_fleet_run_bag(result, Path(args.bag), bag_options)
-        if not args.quiet:
-            print(
-                f"wrote bag {bag.path}/ ({bag.messages} messages, {bag.rate:g} Hz, "
-                f"{time.perf_counter() - t0:.1f} s)"
-            )
-    if args.animate:
-        from ringnav.viz.fleet_animate import animate_fleet
-
-        t0 = time.perf_counter()
-        gif = animate_fleet(result, out / "animation.gif")  # written atomically
-        if not args.quiet:
-            print(f"wrote {gif.path} ({gif.frames} frames, {time.perf_counter() - t0:.1f} s)")
-    return 0 if result.trajectory.ok else 1
 
 
 def _bag_options(args: argparse.Namespace) -> Any:
@@ -160,23 +97,21 @@ def _bag_options(args: argparse.Namespace) -> Any:
     )
 
 
-def _export(args: argparse.Namespace, result: Any, out: Path, bag_options: Any) -> list[str]:
+def _export(
+    args: argparse.Namespace, result: Any, out: Path, bag_options: Any, driver: Any
+) -> list[str]:
     """Write the ``--bag`` and ``--animate`` outputs of ``ringnav run``; one line each."""
     lines = []
     if bag_options is not None:
-        from ringnav.io.bag import write_run_bag
-
         t0 = time.perf_counter()
-        bag = write_run_bag(result, Path(args.bag), bag_options)
+        bag = driver.write_bag(result, Path(args.bag), bag_options)
         lines.append(
             f"wrote bag {bag.path}/ ({bag.messages} messages, {bag.rate:g} Hz, "
             f"{time.perf_counter() - t0:.1f} s)"
         )
     if args.animate:
-        from ringnav.viz.animate import animate_run
-
         t0 = time.perf_counter()
-        gif = animate_run(result, out / "animation.gif")  # written atomically
+        gif = driver.animate(result, out / "animation.gif")  # written atomically
         lines.append(f"wrote {gif.path} ({gif.frames} frames, {time.perf_counter() - t0:.1f} s)")
     return lines
 
