@@ -14,17 +14,14 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
-import numpy as np
-
 from ringnav.core.progress import Progress
-from ringnav.plants.simulated import SimulatedRobot
 from ringnav.runtime.fleet import FleetReplicaRun, run_fleet_runtime
 from ringnav.scenarios.build_fleet import build_fleet
 from ringnav.scenarios.build_robot import (
-    build_faults,
     build_params,
     build_runtime_config,
     build_sensors,
+    simulated_robot,
 )
 from ringnav.scenarios.loader import Scenario
 
@@ -40,23 +37,11 @@ def run_fleet_replica(
 
     setup = build_fleet(sc)
     config = build_runtime_config(sc)
-    enc, gyro, accel = build_sensors(sc)
-    faults = build_faults(sc)
+    enc, _, _ = build_sensors(sc)
     world = MujocoWorld(build_params(sc), setup.q0.shape[0])
     world.place(setup.q0)
     seed = sc.config.sensors.seed
-    robots = [
-        SimulatedRobot(
-            world.plant(i),
-            encoders=enc,
-            gyro=gyro,
-            accel=accel,
-            faults=faults,
-            rng=np.random.default_rng(seed + i),
-            fault_time_origin=sc.config.estimator.calibration_time,
-        )
-        for i in range(world.n)
-    ]
+    robots = [simulated_robot(sc, world.plant(i), seed + i) for i in range(world.n)]
     return run_fleet_runtime(
         world, robots, setup.fleet, setup.q0, setup.s0, enc, config, params=params,
         progress=progress,

@@ -148,17 +148,22 @@ def build_robot(sc: Scenario) -> SimulatedRobot:
         )
     plant = build_plant(sc)
     plant.reset(*cfg.robot.pose)
+    return simulated_robot(sc, plant, cfg.sensors.seed)
+
+
+def simulated_robot(sc: Scenario, plant: Plant, seed: int) -> SimulatedRobot:
+    """``plant`` with the sensors and faults of ``sc``: its sensor noise seeded by ``seed``,
+    its faults timed from the end of the calibration (``estimator.calibration_time``)."""
     enc, gyro, accel = build_sensors(sc)
-    faults = build_faults(sc)
     with prefixed("sensors", {"timestep": "plant.timestep"}):
         return SimulatedRobot(
             plant,
             encoders=enc,
             gyro=gyro,
             accel=accel,
-            faults=faults,
-            rng=np.random.default_rng(cfg.sensors.seed),
-            fault_time_origin=cfg.estimator.calibration_time,
+            faults=build_faults(sc),
+            rng=np.random.default_rng(seed),
+            fault_time_origin=sc.config.estimator.calibration_time,
         )
 
 
