@@ -1,11 +1,12 @@
 """How an engine runs many members of one scenario: the batch runs of the engine table.
 
-A sweep's chunk (and so the fleet study, which is a sweep) looks up its base's
-engine with :func:`~ringnav.scenarios.engines.batch_engine_for` and runs it
-through :func:`batch_runner`: the batch engine packs one batch per combination
-of the varied ``sim.*`` values, the fleet runs one fleet-kernel episode per
-member. An engine without a batch run (one scenario at a time) is refused
-naming it, before anything runs.
+A sweep's chunk (and so the fleet study, which is a sweep) and the closed-loop
+batch studies (:mod:`ringnav.studies.batches`) look up their base's engine with
+:func:`~ringnav.scenarios.engines.batch_engine_for` and run it through
+:func:`batch_runner`: the batch engine packs one batch per combination of the
+varied ``sim.*`` values, the fleet runs one fleet-kernel episode per member; both
+return a :class:`BatchRun`. An engine without a batch run (one scenario at a time)
+is refused naming it, before anything runs.
 
 The batch runs are keyed by the engine's entry here, not stored on it as its
 ``run`` is: the packer (:mod:`ringnav.scenarios.pack`) checks a batch against
