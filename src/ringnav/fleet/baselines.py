@@ -41,9 +41,10 @@ from typing import Any, Literal
 
 import numpy as np
 
+from ringnav.controllers.base import PathFollower
 from ringnav.controllers.gvf import GuidingVectorFieldController
 from ringnav.core.angles import wrap
-from ringnav.core.errors import require_choice, require_positive
+from ringnav.core.errors import require_choice, require_fields
 from ringnav.fleet.metrics import (
     SPACING_TOLERANCE_DEG,
     collisions,
@@ -120,9 +121,7 @@ class BaselineGains:
     dcf_graph: DcfGraph = "chain"
 
     def __post_init__(self) -> None:
-        require_positive("gvf_k_e", self.gvf_k_e)
-        require_positive("gvf_k_n", self.gvf_k_n)
-        require_positive("paley_kappa", self.paley_kappa)
+        require_fields(self, positive=("gvf_k_e", "gvf_k_n", "paley_kappa"))
         require_choice("dcf_graph", self.dcf_graph, DCF_GRAPHS)
 
 
@@ -207,7 +206,7 @@ def laplacian(n: int, edges: list[tuple[int, int]]) -> FloatArray:
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
-class DcfController:
+class DcfController(PathFollower):
     """de Marina's distributed circular formation on the ring, for the whole fleet at once.
 
     Robot ``i`` (slot ``k``) follows the guiding field of the circle of radius
@@ -240,8 +239,6 @@ class DcfController:
         The guiding field's gains, 1/m and rad/s.
     """
 
-    ring: Ring
-    speed: float
     k: float
     u_min: float
     u_max: float
@@ -265,10 +262,6 @@ class DcfController:
         u[self.order] = np.clip(self.k * e, self.u_min, self.u_max)
         return u
 
-    def init(self, batch_shape: tuple[int, ...]) -> None:
-        """No state."""
-        del batch_shape
-
     def step(
         self, q: FloatArray, e: FloatArray, ref: ReferenceSignals, h: float, state: None
     ) -> tuple[FloatArray, None]:
@@ -283,13 +276,9 @@ class DcfController:
             out[i] = gvf(q[i], e[i], ref, h)
         return out, None
 
-    def lyapunov(self, e: FloatArray) -> FloatArray:
-        """None of (22): NaN."""
-        return np.full(e.shape[:-1], np.nan)
-
 
 @dataclass(frozen=True, slots=True, kw_only=True)
-class PaleyController:
+class PaleyController(PathFollower):
     """Sepulchre-Paley-Leonard circular formation at constant speed, about the ring centre.
 
     ``omega_k = omega_0 (1 + kappa <r_k - c, e^{i theta_k}>) + clip(p_k, -b, b)`` with
@@ -320,17 +309,11 @@ class PaleyController:
         Per robot, the heading offset of its target pattern, rad (None: splay).
     """
 
-    ring: Ring
-    speed: float
     omega0: float
     kappa: float
     k_phase: float
     bound: float
     shift: FloatArray | None = None
-
-    def init(self, batch_shape: tuple[int, ...]) -> None:
-        """No state."""
-        del batch_shape
 
     def phase_term(self, theta: FloatArray) -> FloatArray:
         """``clip(p_k, -b, b)``, rad/s, of the headings ``theta`` ``(N,)``."""
@@ -354,10 +337,6 @@ class PaleyController:
         radial = (q[:, X] - self.ring.cx) * np.cos(th) + (q[:, Y] - self.ring.cy) * np.sin(th)
         omega = self.omega0 * (1.0 + self.kappa * radial) + self.phase_term(th)
         return np.stack((np.full_like(omega, self.speed), omega), axis=-1), None
-
-    def lyapunov(self, e: FloatArray) -> FloatArray:
-        """None of (22): NaN."""
-        return np.full(e.shape[:-1], np.nan)
 
 
 def coupling_degree(fleet: Fleet, n: int) -> int:
