@@ -271,6 +271,7 @@ LAYERS: dict[str, tuple[str, ...]] = {
         "benchmark",
         "reports",
         "explore",
+        "envs",
         "ros2",
         "cli",
         "__main__",

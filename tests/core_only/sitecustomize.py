@@ -2,7 +2,7 @@
 
 Put this folder first on ``PYTHONPATH`` and name the extras to hide in
 ``RINGNAV_HIDE_EXTRAS`` (comma-separated: ``physics``, ``fast``, ``sweep``,
-``ros``, ``ros2``, ``live``, ``explore``, ``browser``, or ``all``). Python
+``ros``, ``ros2``, ``live``, ``explore``, ``browser``, ``envs``, or ``all``). Python
 imports this file at start-up (it is a ``sitecustomize``), before any test,
 plugin or ringnav module, and sets each hidden top-level module to ``None`` in
 :data:`sys.modules`: ``import mujoco`` then raises :class:`ImportError` and
@@ -29,6 +29,7 @@ EXTRA_MODULES: dict[str, tuple[str, ...]] = {
     "live": ("foxglove", "rosbags", "cryptography"),
     "explore": ("bokeh", "numba"),
     "browser": ("playwright",),
+    "envs": ("gymnasium", "numba"),
 }
 
 
