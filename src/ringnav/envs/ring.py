@@ -118,8 +118,11 @@ class Episodes:
         run = Run(int(sim.n_steps), float(sim.dt), int(sim.substeps), float(sim.divergence_radius))
         self.batch = K.Batch(inputs.params, inputs.table, inputs.table_start, inputs.table_len, run)
         row = inputs.params[0]
-        self.centre = (float(row[L.CX]), float(row[L.CY]))
-        self.rho = float(row[L.LANE_R + 3] if row[L.REF_KIND] == L.REF_LANES else row[L.RHO])
+        ring = _prepare(row, Table(inputs.table, 0, 1), run).ring  # the metrics' ring
+        self.centre = (float(ring.cx), float(ring.cy))
+        self.rho = float(ring.rho)
+        #: Which rows' references start as a phase on the ring (the circle's), not at a point.
+        self.phased = L.phase_members(inputs.params[:, L.REF_KIND])
         self.kind = ACT_RESIDUAL if config.action == "residual" else ACT_OVERRIDE
         self.scale = _scale(config, row)
         self.buffers = K.Buffers(
@@ -152,7 +155,7 @@ class Episodes:
         self.q0[i] = (x, y, math.pi * (2.0 * u[2] - 1.0))
         if row[L.EXIT_ON] > 0.5:
             return  # a ring exit starts its reference on the ring, as the scenario says
-        self.s0[i] = (phi, 0.0) if row[L.REF_KIND] == L.REF_CIRCLE else (x, y)
+        self.s0[i] = (phi, 0.0) if self.phased[i] else (x, y)
 
     def reset(self, idx: NDArray[np.int64]) -> None:
         """Start the episodes of rows ``idx`` from their drawn starts."""
