@@ -156,3 +156,50 @@ def test_vector_env_refuses_a_bad_num_envs_and_wrong_seed_count() -> None:
     vec = RingEntryVectorEnv(num_envs=2, **SHORT)
     with pytest.raises(ConfigError, match="seed"):
         vec.reset(seed=[1, 2, 3])
+
+
+@pytest.mark.parametrize("scenario", ["fig4", "lane-change", "fig3"])
+def test_other_reference_kinds_and_disturbances_step_and_start_on_their_reference(
+    scenario: str,
+) -> None:
+    env = RingEntryEnv(scenario=scenario, **SHORT)
+    check_env(env, skip_render_check=True)
+    obs, _ = env.reset(seed=4)
+    x, y, _ = env._ep.pose(0)
+    xr, yr = env._ep.reference(0)
+    if scenario == "fig4":  # the circle starts at the robot's nearest phase, on the ring
+        cx, cy = env._ep.centre
+        assert np.hypot(xr - cx, yr - cy) == pytest.approx(env._ep.rho)
+        assert np.arctan2(yr - cy, xr - cx) == pytest.approx(np.arctan2(y - cy, x - cx))
+    else:  # the Van der Pol reference starts where the robot is
+        assert (xr, yr) == (x, y)
+    for _ in range(10):
+        obs, r, term, _, _ = env.step(np.zeros(2))
+        assert np.isfinite(obs).all()
+        assert np.isfinite(r)
+        assert not term
+
+
+def test_reset_says_whether_the_laws_bound_survives_the_residual() -> None:
+    _, info = RingEntryEnv(**SHORT).reset(seed=0)  # fig2: ks 2.5, no disturbance
+    assert info["guarantee_D"] == pytest.approx(2.0)  # the omega residual, 2 rad/s
+    assert info["guarantee_holds"] is True
+    _, info = RingEntryEnv(residual=(0.5, 3.0), **SHORT).reset(seed=0)
+    assert info["guarantee_holds"] is False
+    _, info = RingEntryEnv(action="full", input_limits=(1, 1), **SHORT).reset(seed=0)
+    assert info["guarantee_holds"] is False
+
+
+def test_a_non_finite_or_misshapen_action_is_refused_naming_it() -> None:
+    env = RingEntryEnv(**SHORT)
+    env.reset(seed=0)
+    with pytest.raises(ConfigError, match=r"^action: must be finite"):
+        env.step(np.array([np.nan, 0.0]))
+    with pytest.raises(ConfigError, match=r"^action: must be 1 pair"):
+        env.step(np.zeros(3))
+    vec = RingEntryVectorEnv(num_envs=3, **SHORT)
+    vec.reset(seed=0)
+    acts = np.zeros((3, 2))
+    acts[2, 1] = np.inf
+    with pytest.raises(ConfigError, match=r"^action\[2\]: must be finite"):
+        vec.step(acts)

@@ -137,6 +137,18 @@ class Episodes:
         self.s0 = inputs.s0.copy()
         self._reset, self._step = _steps(compiled)
 
+    def guarantee(self) -> dict[str, Any]:
+        """What of the law's guarantee survives the residual (docs/LEARNING.md): the
+        residual enters (1)-(3) as a matched disturbance, so (33)-(34) hold with
+        ``D = max(A1 + dv, A2 + domega)`` while ``ks > D`` and the input limits do not act."""
+        row = self.inputs.params[0]
+        quiet = row[L.DIST_KIND] == L.DIST_NONE
+        a1, a2 = (0.0, 0.0) if quiet else (abs(float(row[L.A1])), abs(float(row[L.A2])))
+        if self.config.action == "full":
+            return {"ks": float(row[L.KS]), "D": math.inf, "holds": False}
+        bound = max(a1 + self.scale[0], a2 + self.scale[1])
+        return {"ks": float(row[L.KS]), "D": bound, "holds": bool(row[L.KS] > bound)}
+
     @property
     def n(self) -> int:
         """Number of environments."""
@@ -216,6 +228,22 @@ _prepare = rebind(prepare, SCALAR)
 _sample = rebind(sample, SCALAR)
 
 
+def _actions(actions: Any, n: int) -> NDArray[np.float64]:
+    """``actions`` as ``(n, 2)`` floats clipped to [-1, 1]; a ConfigError naming the first
+    bad one if they are not ``n`` pairs of finite numbers."""
+    try:
+        a = np.asarray(actions, dtype=np.float64).reshape(n, 2)
+    except (TypeError, ValueError):
+        shape = np.shape(actions)
+        raise ConfigError("action", f"must be {n} pair(s) of numbers, got shape {shape}") from None
+    bad = np.flatnonzero(~np.isfinite(a).all(axis=1))
+    if bad.size:
+        i = int(bad[0])
+        where = "action" if n == 1 else f"action[{i}]"
+        raise ConfigError(where, f"must be finite, got {a[i].tolist()!r}")
+    return np.clip(a, -1.0, 1.0)
+
+
 def _observation_space(n: int | None = None) -> spaces.Box:
     shape = (K.N_OBS,) if n is None else (n, K.N_OBS)
     return spaces.Box(-K.OBS_BOUND, K.OBS_BOUND, shape=shape, dtype=np.float32)
@@ -248,6 +276,7 @@ class RingEntryEnv(gym.Env):  # type: ignore[name-defined]
         self._all = np.zeros(1, dtype=np.int64)
         self._on = np.ones(1, dtype=np.bool_)
         self._trail: list[tuple[float, ...]] = []
+        self._guarantee = {f"guarantee_{k}": v for k, v in self._ep.guarantee().items()}
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
@@ -256,10 +285,10 @@ class RingEntryEnv(gym.Env):  # type: ignore[name-defined]
         self._ep.draw_start(0, self.np_random)
         self._ep.reset(self._all)
         self._trail = [self._frame()]
-        return self._ep.buffers.O[0].astype(np.float32), {"t": 0.0}
+        return self._ep.buffers.O[0].astype(np.float32), {"t": 0.0, **self._guarantee}
 
     def step(self, action: Any) -> tuple[NDArray[np.float32], float, bool, bool, dict[str, Any]]:
-        a = np.clip(np.asarray(action, dtype=np.float64).reshape(1, 2), -1.0, 1.0)
+        a = _actions(action, 1)
         self._ep.step(a, self._on)
         b = self._ep.buffers
         if self.render_mode is not None:
@@ -331,7 +360,7 @@ class RingEntryVectorEnv(VectorEnv):
         return self._ep.buffers.O.astype(np.float32), {}
 
     def step(self, actions: Any) -> tuple[Any, ...]:
-        a = np.clip(np.asarray(actions, dtype=np.float64).reshape(self.num_envs, 2), -1.0, 1.0)
+        a = _actions(actions, self.num_envs)
         again = np.flatnonzero(self._done)
         for i in again.tolist():
             self._ep.draw_start(i, self._rngs[i])
