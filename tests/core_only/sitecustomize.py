@@ -29,7 +29,7 @@ EXTRA_MODULES: dict[str, tuple[str, ...]] = {
     "live": ("foxglove", "rosbags", "cryptography"),
     "explore": ("bokeh", "numba"),
     "browser": ("playwright",),
-    "envs": ("gymnasium", "numba"),
+    "envs": ("gymnasium", "numba", "pettingzoo"),
 }
 
 

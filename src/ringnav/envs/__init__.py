@@ -21,4 +21,13 @@ if ENV_ID not in gym.registry:
         vector_entry_point="ringnav.envs.ring:RingEntryVectorEnv",
     )
 
-__all__ = ["ENV_ID", "EnvConfig", "RingEntryEnv", "RingEntryVectorEnv"]
+__all__ = ["ENV_ID", "EnvConfig", "RingEntryEnv", "RingEntryVectorEnv", "RingFleetParallelEnv"]
+
+
+def __getattr__(name: str) -> object:
+    """The PettingZoo fleet env, imported on first use (gymnasium alone needs no pettingzoo)."""
+    if name == "RingFleetParallelEnv":
+        from ringnav.envs.fleet import RingFleetParallelEnv
+
+        return RingFleetParallelEnv
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

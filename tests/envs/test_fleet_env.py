@@ -1,0 +1,155 @@
+"""The PettingZoo fleet environment: conformance, seeding, and the fleet's own step.
+
+Conformance is PettingZoo's ``parallel_api_test`` and ``parallel_seed_test``; with a
+zero action the environment follows :func:`ringnav.fleet.simulate_fleet` from the same
+start bit for bit (it drives the fleet's one step, the filter included), and a residual
+passes through the filter before it is applied.
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+
+pytest.importorskip("gymnasium")
+pytest.importorskip("pettingzoo")
+
+with warnings.catch_warnings():  # pettingzoo.test imports a classic env by its old API
+    warnings.simplefilter("ignore", DeprecationWarning)
+    from pettingzoo.test import parallel_api_test, parallel_seed_test
+
+from ringnav.core.errors import ConfigError
+from ringnav.envs import RingFleetParallelEnv
+from ringnav.envs.fleet import NEIGHBOUR, OBSERVATION
+from ringnav.fleet import simulate_fleet
+from ringnav.scenarios.build import build_sim
+from ringnav.scenarios.build_fleet import build_fleet
+from ringnav.scenarios.loader import load_scenario
+
+#: Short episodes (fleet-merge: 0.01 s samples): an episode ends within a test's budget.
+SHORT = {"overrides": {"sim.t_final": 0.3}}
+#: A random start region, for the seeded starts.
+SPLAY = {"scenario": "fleet-splay", "start": "random", "overrides": {"sim.t_final": 0.2}}
+
+
+def _rollout(env: RingFleetParallelEnv, seed: int, actions: np.ndarray) -> list[tuple]:  # type: ignore[type-arg]
+    obs, _ = env.reset(seed=seed)
+    rows: list[tuple] = [(np.stack(list(obs.values())),)]  # type: ignore[type-arg]
+    for a in actions:
+        if not env.agents:
+            break
+        obs, rew, term, trunc, _ = env.step({ag: a[i] for i, ag in enumerate(env.agents)})
+        rows.append((np.stack(list(obs.values())), tuple(rew.values()), tuple(term.values()),
+                     tuple(trunc.values())))  # fmt: skip
+    return rows
+
+
+def test_parallel_api_test_passes() -> None:
+    parallel_api_test(RingFleetParallelEnv(**SHORT), num_cycles=40)
+
+
+def test_parallel_seed_test_passes() -> None:
+    parallel_seed_test(lambda: RingFleetParallelEnv(**SPLAY), num_cycles=30)
+
+
+def test_spaces_are_the_same_objects_on_every_call() -> None:
+    env = RingFleetParallelEnv(**SHORT, neighbours=3)
+    for ag in env.possible_agents:
+        assert env.observation_space(ag) is env.observation_space(ag)
+        assert env.action_space(ag) is env.action_space(ag)
+    assert env.observation_space("robot_0").shape == (len(OBSERVATION) + 3 * len(NEIGHBOUR),)
+
+
+def test_the_same_seed_gives_the_same_trajectory() -> None:
+    actions = np.random.default_rng(5).uniform(-1, 1, (30, 5, 2))
+    a, b = RingFleetParallelEnv(**SPLAY), RingFleetParallelEnv(**SPLAY)
+    ra, rb = _rollout(a, 7, actions), _rollout(b, 7, actions)
+    assert len(ra) == len(rb) > 1
+    for x, y in zip(ra, rb, strict=True):
+        assert np.array_equal(x[0], y[0])
+        assert x[1:] == y[1:]
+    rc = _rollout(RingFleetParallelEnv(**SPLAY), 8, actions)
+    assert not np.array_equal(rc[0][0], ra[0][0])  # another seed, other starts
+
+
+def test_a_zero_residual_reproduces_simulate_fleet_bit_for_bit() -> None:
+    sc = load_scenario("fleet-merge").with_overrides({"sim.t_final": 0.5})
+    setup = build_fleet(sc)
+    traj = simulate_fleet(setup.fleet, setup.q0, setup.s0, build_sim(sc))
+    env = RingFleetParallelEnv(overrides={"sim.t_final": 0.5})
+    env.reset(seed=0)
+    sig, k = traj.signals, 0
+    while True:
+        q = env.state_now.q
+        assert np.array_equal(q[:, 0], sig["x"][:, k])
+        assert np.array_equal(q[:, 1], sig["y"][:, k])
+        assert np.array_equal(env._c.e[:, 0], sig["e1"][:, k])
+        if not env.agents:
+            break
+        env.step({ag: np.zeros(2) for ag in env.agents})
+        assert np.array_equal(env.applied[:, 0], sig["v"][:, k])
+        assert np.array_equal(env.applied[:, 1], sig["omega"][:, k])
+        k += 1
+    assert k == traj.t.shape[0] - 1 == 50
+    assert setup.fleet.safety is not None  # the filter was on throughout
+
+
+def _head_on(safety: bool) -> tuple[float, bool]:
+    """Two robots on the ring 0.8 m apart, facing each other, both pushed ahead as hard
+    as the residual allows: the smallest projection-point distance, and if filtered."""
+    starts = [[2.0, 0.4, "-pi/2"], [2.0, -0.4, "pi/2"]]
+    env = RingFleetParallelEnv(
+        residual=(1.5, 2.0), collision_ends=False,
+        overrides={"fleet.n": 2, "fleet.starts": starts, "fleet.gaps": ["pi", "pi"],
+                   "fleet.safety": safety, "sim.t_final": 1.0},
+    )  # fmt: skip
+    env.reset(seed=0)
+    points = build_fleet(load_scenario("fleet-merge")).fleet.safety.points  # type: ignore[union-attr]
+    nearest, filtered = np.inf, False
+    while env.agents:
+        _, _, _, _, infos = env.step({ag: np.array([1.0, 0.0]) for ag in env.agents})
+        filtered |= any(i["filtered"] for i in infos.values())
+        p = points(env.state_now.q)
+        nearest = min(nearest, float(np.hypot(*(p[0] - p[1]))))
+    return nearest, filtered
+
+
+def test_the_filter_stays_on_under_the_residual() -> None:
+    d = build_fleet(load_scenario("fleet-merge")).fleet.safety.safe_distance  # type: ignore[union-attr]
+    nearest, filtered = _head_on(True)
+    assert filtered
+    assert nearest >= d
+    unfiltered, was = _head_on(False)
+    assert not was
+    assert unfiltered < d  # the same actions without the filter break the distance
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "field"),
+    [
+        ({"neighbours": -1}, "neighbours"),
+        ({"residual": (0.0, 1.0)}, "residual"),
+        ({"action": "torque"}, "action"),
+        ({"start": "random"}, "start"),  # fleet-merge sets explicit starts
+        ({"scenario": "fig2"}, "scenario.kind"),
+        ({"overrides": {"fleet.n": 0}}, "fleet.n"),
+    ],
+)
+def test_bad_settings_are_refused_naming_the_field(kwargs: dict, field: str) -> None:  # type: ignore[type-arg]
+    with pytest.raises(ConfigError) as exc:
+        RingFleetParallelEnv(**kwargs)
+    assert str(exc.value).startswith(f"{field}:")
+
+
+def test_a_bad_action_or_seed_is_refused_naming_it() -> None:
+    env = RingFleetParallelEnv(**SHORT)
+    with pytest.raises(ConfigError, match=r"^seed:"):
+        env.reset(seed=-1)
+    env.reset(seed=0)
+    acts = {ag: np.zeros(2) for ag in env.agents}
+    with pytest.raises(ConfigError, match=r"^actions\.robot_2:"):
+        env.step({**acts, "robot_2": np.array([np.nan, 0.0])})
+    with pytest.raises(ConfigError, match=r"^actions\.robot_0:"):
+        env.step({**acts, "robot_0": np.zeros(3)})
