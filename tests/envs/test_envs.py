@@ -203,3 +203,11 @@ def test_a_non_finite_or_misshapen_action_is_refused_naming_it() -> None:
     acts[2, 1] = np.inf
     with pytest.raises(ConfigError, match=r"^action\[2\]: must be finite"):
         vec.step(acts)
+
+
+def test_start_scenario_starts_every_episode_as_the_scenario_does() -> None:
+    env = RingEntryEnv(start="scenario", **SHORT)  # fig2: the robot at (-3.1, 0.27, pi/4)
+    first, _ = env.reset(seed=1)
+    assert env._ep.pose(0) == pytest.approx((-3.1, 0.27, np.pi / 4))
+    again, _ = env.reset(seed=2)
+    assert np.array_equal(first, again)
