@@ -16,6 +16,7 @@ from ringnav.core.tables import cell
 from ringnav.core.units import units_of
 from ringnav.drivers.runner import RunResult, check_budget, run, write_outputs
 from ringnav.io.outdir import atomic_path, write_text_atomic
+from ringnav.metrics import METRIC_KEYS
 from ringnav.references.vdp import VanDerPol
 from ringnav.reports.errata import errata_checks
 from ringnav.scenarios.build import build_reference
@@ -27,18 +28,10 @@ from ringnav.studies.tables import write_csv
 
 Log = Callable[[str], None]
 
-#: Metrics shown for every closed-loop scenario in the report.
-REPORT_METRICS = (
-    "peak_abs_v",
-    "peak_abs_omega",
-    "peak_abs_e1",
-    "peak_abs_e2",
-    "peak_abs_e3",
-    "peak_pos_error",
-    "iae_pos_5s",
-    "final_radius_error",
-    "time_to_ring",
-    "circulation",
+#: Metrics shown for every closed-loop scenario in the report: the metrics of
+#: ``metrics.json`` but the heading's integral, the final errors and the status.
+REPORT_METRICS = tuple(
+    k for k in METRIC_KEYS if k not in {"iae_e3_5s", "status"} and not k.startswith("final_abs")
 )
 
 
