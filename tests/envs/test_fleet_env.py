@@ -8,7 +8,10 @@ passes through the filter before it is applied.
 
 from __future__ import annotations
 
+import re
+import sys
 import warnings
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -20,7 +23,7 @@ with warnings.catch_warnings():  # pettingzoo.test imports a classic env by its 
     warnings.simplefilter("ignore", DeprecationWarning)
     from pettingzoo.test import parallel_api_test, parallel_seed_test
 
-from ringnav.core.errors import ConfigError
+from ringnav.core.errors import ConfigError, MissingExtraError
 from ringnav.envs import RingFleetParallelEnv
 from ringnav.envs.fleet import NEIGHBOUR, OBSERVATION
 from ringnav.fleet import simulate_fleet
@@ -153,3 +156,35 @@ def test_a_bad_action_or_seed_is_refused_naming_it() -> None:
         env.step({**acts, "robot_2": np.array([np.nan, 0.0])})
     with pytest.raises(ConfigError, match=r"^actions\.robot_0:"):
         env.step({**acts, "robot_0": np.zeros(3)})
+
+
+def test_without_pettingzoo_the_fleet_env_names_the_extra(monkeypatch: pytest.MonkeyPatch) -> None:
+    import ringnav.envs
+
+    monkeypatch.setitem(sys.modules, "pettingzoo", None)  # as if not installed
+    monkeypatch.delitem(sys.modules, "ringnav.envs.fleet")
+    with pytest.raises(MissingExtraError, match=r"ringnav\[envs\]"):
+        _ = ringnav.envs.RingFleetParallelEnv
+    assert ringnav.envs.RingEntryEnv is not None  # the Gymnasium env needs no pettingzoo
+
+
+def observation_table() -> str:
+    """The fleet observation's table as docs/LEARNING.md shows it."""
+    rows = ["| # | name | unit | meaning |", "|---|---|---|---|"]
+    rows += [f"| {i} | `{n}` | {u} | {m} |" for i, (n, u, m) in enumerate(OBSERVATION)]
+    rows += [
+        f"| {len(OBSERVATION)} + 5 j + {i} | `{n}` | {u} | neighbour j: {m} |"
+        for i, (n, u, m) in enumerate(NEIGHBOUR)
+    ]
+    return "\n".join(rows)
+
+
+def test_the_docs_fleet_observation_table_is_the_envs() -> None:
+    text = (Path(__file__).resolve().parents[2] / "docs" / "LEARNING.md").read_text()
+    block = re.search(
+        r"<!-- fleet observation table:.*?-->\n(.*?)\n<!-- end fleet observation table -->",
+        text,
+        re.S,
+    )
+    assert block is not None, "docs/LEARNING.md lost its fleet observation table markers"
+    assert block.group(1) == observation_table()

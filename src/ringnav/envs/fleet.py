@@ -80,15 +80,16 @@ OBSERVATION: tuple[tuple[str, str, str], ...] = (
     ("omega_r", "rad/s", "the re-timed reference turn rate (lambda_i times (21))"),
     ("v_law", "m/s", "the law's speed at this sample, after the input limits"),
     ("omega_law", "rad/s", "the law's turn rate at this sample, after the input limits"),
-    ("gap_error", "rad", "the robot's ring phase gap to the slot ahead minus its target"),
+    ("gap_error", "rad", "ring-phase gap to the slot ahead minus its target (> 0: too far behind)"),
 )
-#: Each neighbour's part, in the agent's body frame (x ahead, y to the left).
+#: Each neighbour's part, in the agent's body frame (x along its heading, y to its left);
+#: velocities are those of the inputs held over the last period (zero at reset).
 NEIGHBOUR: tuple[tuple[str, str, str], ...] = (
-    ("dx", "m", "the neighbour's position relative to the robot, ahead"),
-    ("dy", "m", "... to the left"),
-    ("dvx", "m/s", "its velocity relative to the robot's over the last period, ahead"),
-    ("dvy", "m/s", "... to the left (zero at reset: nothing applied yet)"),
-    ("present", "1", "1 for a neighbour, 0 for padding"),
+    ("dx", "m", "its position relative to the robot, along the robot's heading"),
+    ("dy", "m", "its position relative to the robot, to the robot's left"),
+    ("dvx", "m/s", "its velocity relative to the robot's, along the robot's heading"),
+    ("dvy", "m/s", "its velocity relative to the robot's, to the robot's left"),
+    ("present", "1", "1 for a robot, 0 for padding (fewer than `neighbours` others)"),
 )
 ACTIONS = ("residual", "full")
 STARTS = ("scenario", "random")
@@ -265,7 +266,7 @@ class RingFleetParallelEnv(ParallelEnv):
         self._u = np.zeros_like(self.q0[:, :2])
         self._decide()
         self.agents = list(self.possible_agents)
-        obs = self._observe()
+        obs = self._observe(self._gap_errors())
         zero = np.zeros(len(self.agents), dtype=bool)
         return obs, self._infos(zero, zero, zero)
 
@@ -297,14 +298,15 @@ class RingFleetParallelEnv(ParallelEnv):
         missing = [ag for ag in self.agents if ag not in actions]
         if missing:
             raise ConfigError("actions", f"needs one action per agent; missing {missing[:3]}")
-        a = np.empty((len(self.possible_agents), 2))
-        for i, ag in enumerate(self.possible_agents):
-            x = np.asarray(actions[ag], dtype=np.float64)
-            if x.shape != (2,) or not np.all(np.isfinite(x)):
-                raise ConfigError(
-                    f"actions.{ag}", f"must be 2 finite numbers in [-1, 1], got {actions[ag]!r}"
-                )
-            a[i] = x
+        try:
+            a = np.array([actions[ag] for ag in self.possible_agents], dtype=np.float64)
+        except (TypeError, ValueError):
+            a = np.full((1, 1), np.nan)  # ragged or not numbers: found below
+        if a.shape != (len(self.possible_agents), 2) or not np.all(np.isfinite(a)):
+            ag = next(ag for ag in self.possible_agents if not _is_pair(actions[ag]))
+            raise ConfigError(
+                f"actions.{ag}", f"must be 2 finite numbers in [-1, 1], got {actions[ag]!r}"
+            )
         return np.clip(a, -1.0, 1.0)
 
     def _outcome(
@@ -321,7 +323,7 @@ class RingFleetParallelEnv(ParallelEnv):
         reward = np.where(np.isfinite(reward), reward, -w.diverged)
         over = (not bool(np.all(ok))) or (self.config.collision_ends and bool(np.any(collided)))
         truncated = (not over) and st.k >= self._sim.n_steps
-        obs = self._observe()
+        obs = self._observe(gap)
         agents = self.possible_agents
         rewards = {ag: float(reward[i]) for i, ag in enumerate(agents)}
         terms = dict.fromkeys(agents, over)
@@ -352,12 +354,12 @@ class RingFleetParallelEnv(ParallelEnv):
         out[order] = err
         return out
 
-    def _observe(self) -> dict[str, NDArray[np.float32]]:
+    def _observe(self, gap: NDArray[np.float64]) -> dict[str, NDArray[np.float32]]:
         q, c, k = self._state.q, self._c, self.config.neighbours
         n = q.shape[0]
         own = np.stack(
             (c.e[:, 0], c.e[:, 1], np.sin(c.e[:, 2]), np.cos(c.e[:, 2]), c.sig.v_r,
-             c.sig.omega_r, c.u_nom[:, 0], c.u_nom[:, 1], self._gap_errors()),
+             c.sig.omega_r, c.u_nom[:, 0], c.u_nom[:, 1], gap),
             axis=-1,
         )  # fmt: skip
         nb = np.zeros((n, k, len(NEIGHBOUR)))
@@ -388,6 +390,14 @@ class RingFleetParallelEnv(ParallelEnv):
                  "collided": bool(collided[i])}
             for i, ag in enumerate(self.possible_agents)
         }  # fmt: skip
+
+
+def _is_pair(x: Any) -> bool:
+    try:
+        v = np.asarray(x, dtype=np.float64)
+    except (TypeError, ValueError):
+        return False
+    return v.shape == (2,) and bool(np.all(np.isfinite(v)))
 
 
 def _copy(space: spaces.Box) -> spaces.Box:
