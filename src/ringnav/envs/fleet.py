@@ -52,7 +52,7 @@ from numpy.typing import NDArray
 from ringnav.core.errors import ConfigError, require_choice, require_extra
 from ringnav.drivers.fleet_run import check_fleet_budget
 from ringnav.envs.kernel import OBS_BOUND
-from ringnav.envs.ring import _pair
+from ringnav.envs.ring import ACTIONS, _pair
 from ringnav.fleet import Fleet
 from ringnav.fleet.coordinate import Coordinated
 from ringnav.fleet.metrics import gap_error
@@ -91,7 +91,6 @@ NEIGHBOUR: tuple[tuple[str, str, str], ...] = (
     ("dvy", "m/s", "its velocity relative to the robot's, to the robot's left"),
     ("present", "1", "1 for a robot, 0 for padding (fewer than `neighbours` others)"),
 )
-ACTIONS = ("residual", "full")
 STARTS = ("scenario", "random")
 
 
