@@ -88,7 +88,7 @@ def test_a_zero_residual_reproduces_simulate_fleet_bit_for_bit() -> None:
         q = env.state_now.q
         assert np.array_equal(q[:, 0], sig["x"][:, k])
         assert np.array_equal(q[:, 1], sig["y"][:, k])
-        assert np.array_equal(env._c.e[:, 0], sig["e1"][:, k])
+        assert np.array_equal(env.decision.e[:, 0], sig["e1"][:, k])
         if not env.agents:
             break
         env.step({ag: np.zeros(2) for ag in env.agents})

@@ -245,6 +245,12 @@ class RingFleetParallelEnv(ParallelEnv):
         return self._state
 
     @property
+    def decision(self) -> Coordinated:
+        """The fleet's decision at the current sample, before the actions and the filter
+        (its ``u_nom`` is the law's output the agents observe; its ``u`` is not filtered)."""
+        return self._c
+
+    @property
     def applied(self) -> NDArray[np.float64]:
         """The inputs ``(N, 2)`` applied over the last period (zeros at reset)."""
         return self._u
