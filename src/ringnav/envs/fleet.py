@@ -41,7 +41,6 @@ docs/LEARNING.md, "Fleets (PettingZoo)", has the numbers.
 from __future__ import annotations
 
 import dataclasses
-import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any, ClassVar, Literal, NamedTuple
@@ -52,7 +51,7 @@ from numpy.typing import NDArray
 from ringnav.core.errors import ConfigError, require_choice, require_extra
 from ringnav.drivers.fleet_run import check_fleet_budget
 from ringnav.envs.kernel import OBS_BOUND
-from ringnav.envs.ring import ACTIONS, _pair
+from ringnav.envs.ring import check_action_settings, check_weights
 from ringnav.fleet import Fleet
 from ringnav.fleet.coordinate import Coordinated
 from ringnav.fleet.metrics import gap_error
@@ -150,11 +149,8 @@ class FleetEnvConfig:
     weights: FleetWeights = DEFAULT_FLEET_WEIGHTS
 
     def __post_init__(self) -> None:
-        require_choice("action", self.action, ACTIONS)
+        check_action_settings(self)
         require_choice("start", self.start, STARTS)
-        _pair("residual", self.residual, lambda v: v > 0, "> 0")
-        if self.input_limits is not None:
-            _pair("input_limits", self.input_limits, lambda v: v > 0, "> 0")
         k = self.neighbours
         if isinstance(k, bool) or not isinstance(k, int) or k < 0:
             raise ConfigError("neighbours", f"must be an integer >= 0, got {k!r}")
@@ -164,9 +160,7 @@ class FleetEnvConfig:
             )
         if not isinstance(self.weights, FleetWeights):
             raise ConfigError("weights", f"must be a FleetWeights, got {self.weights!r}")
-        for name, value in self.weights._asdict().items():
-            if not (math.isfinite(value) and value >= 0):
-                raise ConfigError(f"weights.{name}", f"must be finite and >= 0, got {value!r}")
+        check_weights(self.weights)
 
 
 def _scenario(config: FleetEnvConfig) -> Scenario:

@@ -80,18 +80,29 @@ class EnvConfig:
     weights: K.Weights = DEFAULT_WEIGHTS
 
     def __post_init__(self) -> None:
-        require_choice("action", self.action, ACTIONS)
         require_choice("start", self.start, STARTS)
-        _pair("residual", self.residual, lambda v: v > 0, "> 0")
-        if self.input_limits is not None:
-            _pair("input_limits", self.input_limits, lambda v: v > 0, "> 0")
+        check_action_settings(self)
         _pair("start_radius", self.start_radius, lambda v: v >= 0, ">= 0")
         r0, r1 = self.start_radius
         if not 0 < r0 <= r1:
             raise ConfigError("start_radius", f"must be 0 < inner <= outer, got {r0!r}, {r1!r}")
-        for name, value in self.weights._asdict().items():
-            if not (math.isfinite(value) and value >= 0):
-                raise ConfigError(f"weights.{name}", f"must be finite and >= 0, got {value!r}")
+        check_weights(self.weights)
+
+
+def check_action_settings(config: Any) -> None:
+    """The checks an environment's config shares: ``action`` one of :data:`ACTIONS`, the
+    ``residual`` bound and the optional ``input_limits`` two finite numbers > 0."""
+    require_choice("action", config.action, ACTIONS)
+    _pair("residual", config.residual, lambda v: v > 0, "> 0")
+    if config.input_limits is not None:
+        _pair("input_limits", config.input_limits, lambda v: v > 0, "> 0")
+
+
+def check_weights(weights: Any) -> None:
+    """Each reward weight of the named tuple ``weights`` finite and >= 0."""
+    for name, value in weights._asdict().items():
+        if not (math.isfinite(value) and value >= 0):
+            raise ConfigError(f"weights.{name}", f"must be finite and >= 0, got {value!r}")
 
 
 def _pair(name: str, value: Any, ok: Any, rule: str) -> None:
@@ -372,4 +383,12 @@ class RingEntryVectorEnv(VectorEnv):
         return b.O.astype(np.float32), b.R.copy(), b.T.copy(), b.U.copy(), {}
 
 
-__all__ = ["DEFAULT_OVERRIDES", "EnvConfig", "Episodes", "RingEntryEnv", "RingEntryVectorEnv"]
+__all__ = [
+    "DEFAULT_OVERRIDES",
+    "EnvConfig",
+    "Episodes",
+    "RingEntryEnv",
+    "RingEntryVectorEnv",
+    "check_action_settings",
+    "check_weights",
+]
