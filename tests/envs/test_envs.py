@@ -8,6 +8,8 @@ autoresets. The interpreted steps equal the compiled ones.
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pytest
 
@@ -211,3 +213,18 @@ def test_start_scenario_starts_every_episode_as_the_scenario_does() -> None:
     assert env._ep.pose(0) == pytest.approx((-3.1, 0.27, np.pi / 4))
     again, _ = env.reset(seed=2)
     assert np.array_equal(first, again)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "field"),
+    [
+        ({"scenario": "exp6"}, "plant.kind"),  # the MuJoCo replica: not the batch engine's
+        ({"overrides": {"sim.method": "filippov"}}, "sim.method"),
+        ({"scenario": "fleet-merge"}, "scenario.kind"),  # RingFleetParallelEnv runs fleets
+    ],
+)
+def test_what_the_batch_engine_cannot_model_is_refused_before_anything_runs(
+    kwargs: dict, field: str
+) -> None:
+    with pytest.raises(ConfigError, match=rf"^{re.escape(field)}: "):
+        RingEntryEnv(**kwargs)
