@@ -6,7 +6,7 @@ VENV   ?= .venv
 BIN    := $(VENV)/bin
 OUT    ?= results
 # Extras installed for `make test`: every optional part is tested in CI.
-TEST_EXTRAS ?= dev,fast,sweep,ros,ros2,live,physics,explore,browser,envs
+TEST_EXTRAS ?= dev,fast,sweep,ros,ros2,live,physics,explore,browser,envs,learn
 # The explorer's browser tests drive this Chromium (Debian package `chromium`);
 # under `make test` they fail, not skip, when it is missing.
 CHROMIUM ?= chromium

@@ -272,6 +272,7 @@ LAYERS: dict[str, tuple[str, ...]] = {
         "reports",
         "explore",
         "envs",
+        "learn",
         "ros2",
         "cli",
         "__main__",

@@ -172,6 +172,19 @@ ringnav[ros2] (and ringnav[physics] for the MuJoCo replica).""",
   ringnav ros2-robot exp6-matched    # needs ringnav[ros2], and a router on tcp/localhost:7447
   ringnav ros2-robot exp6 --set plant.kind=kinematic --connect tcp/127.0.0.1:7450""",
     ),
+    "learn": (
+        """\
+Train a PPO residual policy on top of the paper's law (stable-baselines3 on CPU
+torch, one thread), seeded and reproducible, on the Gymnasium env
+ringnav/RingEntry-v0 of TASK. Writes into OUT: policy.npz (the policy as numpy
+arrays: ringnav.learn.Policy runs it without torch), train.csv (one row per
+rollout), eval.json and eval.png (the policy and the law alone on held-out
+seeds, and whether the law's bound (33)-(34) survives the residual).
+docs/LEARNING.md reports the shipped policy's result. Needs ringnav[learn].""",
+        """\
+  ringnav learn fig3-coarse --out out/learn --steps 400000 --seed 0    # needs ringnav[learn]
+  ringnav learn fig3-coarse --out out/learn-smoke --steps 2048 --eval-seeds 8""",
+    ),
 }
 
 

@@ -258,6 +258,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     add_ros2_commands(sub)
 
+    from ringnav.cli.learn import add_commands as add_learn_commands
+
+    add_learn_commands(sub)
+
     for name, (help_text, (configure, handler)) in EXTRA_COMMANDS.items():
         sp = sub.add_parser(name, help=help_text)
         configure(sp)

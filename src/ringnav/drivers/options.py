@@ -448,3 +448,19 @@ MAX_CLOCK_DRIFT = number(
 CMD_VEL_TIMEOUT = seconds(
     "--cmd-vel-timeout", 60, why="the wheel watchdog: a longer one drives on a stale command"
 )
+LEARN_STEPS = number(
+    "--steps", 1, 10**9, "environment steps", integer=True,
+    why="PPO's environment steps in all, rounded up to whole rollouts",
+)  # fmt: skip
+LEARN_SEED = number(
+    "--seed", 0, 10**9, "seeds", integer=True, what="a seed",
+    why="numpy's global seed takes < 2^32; environment i is reset with seed + i",
+)  # fmt: skip
+LEARN_ENVS = number(
+    "--envs", 1, 64, "environments", integer=True,
+    why="environments stepped side by side in this process, each one PPO rollout row",
+)  # fmt: skip
+EVAL_SEEDS = number(
+    "--eval-seeds", 1, 10**5, "episodes", integer=True,
+    why="held-out episodes, run side by side in one vector env",
+)  # fmt: skip
