@@ -47,7 +47,7 @@ import warnings
 from collections.abc import Callable
 from functools import partial
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import gymnasium as gym
 import numpy as np
@@ -58,7 +58,8 @@ from machine import cpu_model, pin_to_one_core
 from ringnav.batch import kernel_numba
 from ringnav.batch.layout import N_FINAL, N_METRICS
 from ringnav.core.provenance import versions
-from ringnav.envs.ring import DEFAULT_OVERRIDES, EnvConfig, Episodes
+from ringnav.envs import kernel as K
+from ringnav.envs.ring import DEFAULT_OVERRIDES, EnvConfig, Episodes, RingEntryVectorEnv
 
 HERE = Path(__file__).resolve().parent
 SIZES = (1, 64, 1024, 8192)
@@ -108,11 +109,13 @@ def vector_stepper(env: Any, rng: np.random.Generator) -> Callable[[], Any]:
 
 
 def single_stepper(env: Any, seed: int = 0) -> Callable[[], Any]:
-    """One ``env.step`` of a single env (a sampled action), with a reset when it ends."""
+    """One ``env.step`` of a single env with a fixed action drawn from its space, and a
+    reset when the episode ends."""
     env.action_space.seed(seed)
+    act = env.action_space.sample()
 
     def one() -> None:
-        _, _, term, trunc, _ = env.step(env.action_space.sample())
+        _, _, term, trunc, _ = env.step(act)
         if term or trunc:
             env.reset()
 
@@ -194,7 +197,13 @@ def bench_highway(seconds: float, repeat: int) -> tuple[str, float | None]:
 def episodes(max_step: float) -> Episodes:
     """:data:`PROFILE_N` environments of the default config at ``sim.max_step``, reset
     from seeded random starts."""
-    ep = Episodes(EnvConfig(overrides={"sim.max_step": max_step}), PROFILE_N)
+    return episodes_of(PROFILE_N, max_step)
+
+
+def episodes_of(n: int, max_step: float) -> Episodes:
+    """``n`` environments of the default config at ``sim.max_step``, reset from seeded
+    random starts."""
+    ep = Episodes(EnvConfig(overrides={"sim.max_step": max_step}), n)
     rng = np.random.default_rng(0)
     for i in range(ep.n):
         ep.draw_start(i, rng)
@@ -222,9 +231,22 @@ PROFILE_CALLS = 60
 BATCH_STEPS = 60
 
 
-def profile(repeat: int) -> list[tuple[float, int, float, float, float, float]]:
-    """``(max_step, substeps, env step, reset, member kernel, block kernel)``, us per
-    env-step (per env for the reset), at :data:`PROFILE_N` envs."""
+class Case(NamedTuple):
+    """One row of the profile, CPU us per env-step (per env for ``reset``), and the
+    robots' positions after the timed steps."""
+
+    max_step: float
+    substeps: int
+    env: float
+    reset: float
+    member: float
+    block: float
+    xy: Any
+
+
+def profile(repeat: int) -> list[Case]:
+    """The env step, one reset and the batch kernels at each of :data:`MAX_STEPS`, at
+    :data:`PROFILE_N` envs with zero actions (the law alone)."""
     out = []
     for max_step in MAX_STEPS:
         ep = episodes(max_step)
@@ -238,6 +260,7 @@ def profile(repeat: int) -> list[tuple[float, int, float, float, float, float]]:
         env_us = per_step_us(
             steps, ep.n * PROFILE_CALLS, repeat, lambda ep=ep, idx=idx: ep.reset(idx)
         )
+        xy = np.array([ep.pose(i)[:2] for i in range(ep.n)])
         reset_us = per_step_us(lambda ep=ep, idx=idx: ep.reset(idx), ep.n, repeat, lambda: None)
         i, c = ep.inputs, ep.inputs.config
         M, F = np.full((ep.n, N_METRICS), np.nan), np.zeros((ep.n, N_FINAL))
@@ -248,9 +271,53 @@ def profile(repeat: int) -> list[tuple[float, int, float, float, float, float]]:
             run = partial(kernel_numba.run_compiled, *args, threads=1, kernel=kernel)
             run()  # compile, or load the cache
             kernels.append(per_step_us(run, ep.n * BATCH_STEPS, repeat, lambda: None))
-        out.append((max_step, int(c.substeps), env_us, reset_us, kernels[0], kernels[1]))
-        print(out[-1], flush=True)
+        out.append(Case(max_step, int(c.substeps), env_us, reset_us, *kernels, xy))
+        print(out[-1][:-1], flush=True)
     return out
+
+
+def wrapper(repeat: int) -> tuple[float, float]:
+    """CPU us per env-step of :data:`PROFILE_N` envs (default config, zero actions):
+    ``RingEntryVectorEnv.step`` and the ``Episodes.step`` under it, back to back."""
+    env = RingEntryVectorEnv(num_envs=PROFILE_N)
+    ep, on = env._ep, np.ones(PROFILE_N, dtype=np.bool_)
+    acts = np.zeros((PROFILE_N, 2), dtype=np.float32)
+    env.reset(seed=0)
+    env.step(acts)
+
+    def loop(call: Callable[[], Any]) -> None:
+        for _ in range(PROFILE_CALLS):
+            call()
+
+    steps = PROFILE_N * PROFILE_CALLS
+    again = partial(env.reset, seed=0)
+    whole = per_step_us(partial(loop, partial(env.step, acts)), steps, repeat, again)
+    inner = per_step_us(partial(loop, partial(ep.step, acts.astype(np.float64), on)), steps,
+                        repeat, again)  # fmt: skip
+    return whole, inner
+
+
+def dispatch(repeat: int, calls: int = 2000) -> tuple[float, float]:
+    """CPU us of one ``Episodes.step`` of one env: through numba's dispatcher (it types
+    the arguments' named tuples on every call), and through the compiled overload's
+    entry point (no typing)."""
+    ep = episodes_of(1, DEFAULT_OVERRIDES["sim.max_step"])
+    idx = np.zeros(1, dtype=np.int64)
+    acts, on = np.zeros((1, 2)), np.ones(1, dtype=np.bool_)
+    ep.step(acts, on)
+    a = K.Actions(acts, ep.kind, ep.scale, ep.config.weights, on)
+    (sig,) = ep._step.signatures
+    entry = ep._step.overloads[sig].entry_point
+
+    def loop(call: Callable[[], Any]) -> None:
+        for _ in range(calls):
+            call()
+
+    via_dispatcher = per_step_us(partial(loop, partial(ep.step, acts, on)), calls, repeat,
+                                 partial(ep.reset, idx))  # fmt: skip
+    direct = per_step_us(partial(loop, partial(entry, ep.batch, a, ep.buffers)), calls, repeat,
+                         partial(ep.reset, idx))  # fmt: skip
+    return via_dispatcher, direct
 
 
 def first_call(cold: bool) -> tuple[float, float, float, float] | None:
@@ -310,6 +377,8 @@ def main() -> None:
     cart, cart_rate = bench_cartpole(args.seconds, args.repeat)
     hw, _ = bench_highway(args.seconds, args.repeat)
     prof = profile(args.repeat)
+    via_dispatcher, direct = dispatch(args.repeat)
+    whole, inner = wrapper(args.repeat)
     load = os.getloadavg()
     goal = 1e7
     top = rates[f"vec{PROFILE_N}"]
@@ -372,26 +441,39 @@ def main() -> None:
         "no state row, no second sample; block runs members in SIMD lanes).",
         "",
         "| sim.max_step | RK4 steps a period | env step | one reset | member kernel | "
-        "block kernel | env step - member |",
-        "|---:|---:|---:|---:|---:|---:|---:|",
+        f"block kernel | env step - member | position after {PROFILE_CALLS} steps, "
+        f"distance to sim.max_step = {MAX_STEPS[-1]:g} s: largest (median) |",
+        "|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
-    for max_step, sub, env_us, reset_us, member, blk in prof:
+    ref = prof[-1].xy  # the finest RK4 step; the same starts and steps in each case
+    for c in prof:
+        dev = np.hypot(*(c.xy - ref).T)
         lines.append(
-            f"| {max_step:g} s | {sub} | {env_us:.3f} | {reset_us:.3f} | {member:.3f} | "
-            f"{blk:.3f} | {env_us - member:.3f} |"
+            f"| {c.max_step:g} s | {c.substeps} | {c.env:.3f} | {c.reset:.3f} | {c.member:.3f} | "
+            f"{c.block:.3f} | {c.env - c.member:.3f} | "
+            f"{np.max(dev):.2g} m ({np.median(dev):.2g} m) |"
         )
-    (_, s0, e0, _, m0, b0), (_, s1, e1, _, m1, b1) = prof[0], prof[-1]
-    (default_us,) = (p[2] for p in prof if p[0] == DEFAULT_OVERRIDES["sim.max_step"])
+    lo, hi = prof[0], prof[-1]
+    ds = hi.substeps - lo.substeps
+
+    def slope(f: str) -> float:
+        return (getattr(hi, f) - getattr(lo, f)) / ds
+
     lines += [
         "",
-        f"- one RK4 step: {(e1 - e0) / (s1 - s0):.3f} us in the env step, "
-        f"{(m1 - m0) / (s1 - s0):.3f} us in the member kernel, "
-        f"{(b1 - b0) / (s1 - s0):.3f} us in the block kernel (slopes from {s0} to {s1} "
-        "steps a period)",
-        f"- the rest of an env step (at 0 RK4 steps): {e0 - (e1 - e0) / (s1 - s0) * s0:.3f} us; "
-        f"of the member kernel's: {m0 - (m1 - m0) / (s1 - s0) * s0:.3f} us",
-        f"- the wrapper (`RingEntryVectorEnv.step` over the kernel at {PROFILE_N} envs, "
-        f"default config): {1e6 / top - default_us:.3f} us",
+        f"- one RK4 step: {slope('env'):.3f} us in the env step, {slope('member'):.3f} us in "
+        f"the member kernel, {slope('block'):.3f} us in the block kernel (slopes from "
+        f"{lo.substeps} to {hi.substeps} steps a period)",
+        f"- the rest of an env step (at 0 RK4 steps): {lo.env - slope('env') * lo.substeps:.3f}"
+        f" us; of the member kernel's: {lo.member - slope('member') * lo.substeps:.3f} us; of "
+        f"the block kernel's: {lo.block - slope('block') * lo.substeps:.3f} us",
+        f"- the wrapper at {PROFILE_N} envs (default config, zero actions): "
+        f"`RingEntryVectorEnv.step` {whole:.3f} us an env-step, the `Episodes.step` under it "
+        f"{inner:.3f} us",
+        f"- one call at 1 env: `Episodes.step` through numba's dispatcher {via_dispatcher:.2f} us, "
+        f"the compiled overload's entry point {direct:.2f} us; `RingEntryVectorEnv.step` "
+        f"{1e6 / rates['vec1']:.2f} us, `gym.make`'s env (with its wrappers) "
+        f"{1e6 / rates['single']:.2f} us",
         "",
         f"Whole run: {time.perf_counter() - t_start:.0f} s.",
         "",
