@@ -189,110 +189,153 @@ def project_rows(z0x: Any, z0y: Any, fr: Any, m: int) -> tuple[Any, Any, bool]:
     fr[B, r]``, ``fr[HARD, r] = 1`` for a row of the input box. A zero row (two robots at
     one point) is ignored.
 
-    The candidates are ``z0``, then the projections onto each line, then the vertices of
-    pairs of lines in ``triu`` order. A first pass tests a candidate's feasibility only
-    when it is nearer than the best feasible one so far (the choice is the same, the cost
-    far lower); only when no candidate is feasible does a second pass take the one
-    keeping the hard rows with the least largest violation of the others, flagged
-    infeasible. (The candidates are generated in the loop, not by a function handed the
-    rows: each array handed to an inlined function costs two atomic reference counts.)"""
+    The candidates are ``z0``, then the projections onto each line (:func:`line_foot`),
+    then the vertices of pairs of lines in ``triu`` order (:func:`vertex`). A first pass
+    (:func:`nearest_feasible`) tests a candidate's feasibility only when it is nearer than
+    the best feasible one so far (the choice is the same, the cost far lower); only when no
+    candidate is feasible does a second pass (:func:`least_violating`) take the one keeping
+    the hard rows with the least largest violation of the others, flagged infeasible. (The
+    helpers take the rows ``fr`` and row indices, not a function that generates candidates:
+    they are inlined into the fleet kernel.)"""
     if m == 0:
         return z0x, z0y, True
-    best = INF
-    bx = z0x
-    by = z0y
-    soft_best = INF
-    sx = z0x
-    sy = z0y
-    n_cand = 1 + m + m * (m - 1) // 2
-    # A vertex lies on both its lines, so it is no nearer z0 than either: a bound that
-    # rules a vertex out of the first pass without computing it (see the pair branch).
-    z_abs = abs(z0x) + abs(z0y)
-    for r in range(m):
-        norm = math.sqrt(fr[A_V, r] * fr[A_V, r] + fr[A_W, r] * fr[A_W, r])
-        fr[LINE, r] = abs(fr[A_V, r] * z0x + fr[A_W, r] * z0y - fr[B, r]) / norm
-        fr[SCALE, r] = abs(fr[B, r]) / norm
-    for scan in range(2):
-        if scan == 1 and best < INF:
-            break
-        i = 0
-        j = 0
-        for c in range(n_cand):
-            exists = True
-            zx = z0x
-            zy = z0y
-            if c == 0:
-                pass
-            elif c <= m:
-                r = c - 1
-                nr = fr[A_V, r] * fr[A_V, r] + fr[A_W, r] * fr[A_W, r]
-                if nr == 0.0:
-                    exists = False
-                else:
-                    f = (fr[A_V, r] * z0x + fr[A_W, r] * z0y - fr[B, r]) / nr
-                    zx = z0x - f * fr[A_V, r]
-                    zy = z0y - f * fr[A_W, r]
-            else:
-                if c == m + 1:
-                    i = 0
-                    j = 1
-                else:
-                    j += 1
-                    if j == m:
-                        i += 1
-                        j = i + 1
-                ni = fr[A_V, i] * fr[A_V, i] + fr[A_W, i] * fr[A_W, i]
-                nj = fr[A_V, j] * fr[A_V, j] + fr[A_W, j] * fr[A_W, j]
-                det = fr[A_V, i] * fr[A_W, j] - fr[A_W, i] * fr[A_V, j]
-                if scan == 0 and best < INF and det * det >= 1e-6 * (ni * nj):
-                    # Lines at least 1e-3 rad from parallel: the computed vertex is within
-                    # about 1e-9 (|b_i| / |a_i| + |b_j| / |a_j|) of the true one, and the
-                    # distances to the lines within rounding; with a slack of 1e-8 the
-                    # vertex is provably not nearer than the best so far.
-                    slack = 1e-8 * (z_abs + fr[SCALE, i] + fr[SCALE, j])
-                    lb = max(fr[LINE, i], fr[LINE, j]) - slack
-                    if lb > 0.0 and lb * lb * (1.0 - 1e-12) >= best:
-                        continue
-                if not abs(det) > 1e-12 * math.sqrt(ni * nj):
-                    exists = False
-                else:
-                    zx = (fr[B, i] * fr[A_W, j] - fr[B, j] * fr[A_W, i]) / det
-                    zy = (fr[A_V, i] * fr[B, j] - fr[A_V, j] * fr[B, i]) / det
-            if not exists:
-                continue
-            if scan == 0:
-                d = (zx - z0x) * (zx - z0x) + (zy - z0y) * (zy - z0y)
-                if not d < best:
-                    continue
-                feasible = True
-                for r in range(m):
-                    viol = zx * fr[A_V, r] + zy * fr[A_W, r] - fr[B, r]
-                    if viol - FEASIBLE_TOL * (1.0 + abs(fr[B, r])) > 0.0:
-                        feasible = False
-                        break
-                if feasible:
-                    best = d
-                    bx = zx
-                    by = zy
-            else:
-                hard_ok = True
-                worst = -INF
-                for r in range(m):
-                    viol = zx * fr[A_V, r] + zy * fr[A_W, r] - fr[B, r]
-                    viol = viol - FEASIBLE_TOL * (1.0 + abs(fr[B, r]))
-                    if fr[HARD, r] > 0.5:
-                        if viol > 0.0:
-                            hard_ok = False
-                            break
-                    else:
-                        worst = max(worst, viol)
-                if hard_ok and worst < soft_best:
-                    soft_best = worst
-                    sx = zx
-                    sy = zy
+    line_distances(z0x, z0y, fr, m)
+    bx, by, best = nearest_feasible(z0x, z0y, fr, m)
     if best < INF:
         return bx, by, True
+    sx, sy = least_violating(z0x, z0y, fr, m)
     return sx, sy, False
+
+
+def norm2(fr: Any, r: int) -> Any:
+    """``|a_r|^2`` of row ``r`` of ``fr``."""
+    return fr[A_V, r] * fr[A_V, r] + fr[A_W, r] * fr[A_W, r]
+
+
+def dist2(zx: Any, zy: Any, z0x: Any, z0y: Any) -> Any:
+    """``|z - z0|^2``."""
+    return (zx - z0x) * (zx - z0x) + (zy - z0y) * (zy - z0y)
+
+
+def line_distances(z0x: Any, z0y: Any, fr: Any, m: int) -> None:
+    """Per row ``r < m`` of ``fr``: the distance of ``z0`` from its line into ``fr[LINE, r]``
+    and ``|b_r| / |a_r|`` into ``fr[SCALE, r]`` (what :func:`vertex_ruled_out` reads)."""
+    for r in range(m):
+        norm = math.sqrt(norm2(fr, r))
+        fr[LINE, r] = abs(fr[A_V, r] * z0x + fr[A_W, r] * z0y - fr[B, r]) / norm
+        fr[SCALE, r] = abs(fr[B, r]) / norm
+
+
+def line_foot(z0x: Any, z0y: Any, fr: Any, r: int) -> tuple[bool, Any, Any]:
+    """``(exists, x, y)``: the projection of ``z0`` onto the line of row ``r``; none for a
+    zero row."""
+    nr = norm2(fr, r)
+    if nr == 0.0:
+        return False, z0x, z0y
+    f = (fr[A_V, r] * z0x + fr[A_W, r] * z0y - fr[B, r]) / nr
+    return True, z0x - f * fr[A_V, r], z0y - f * fr[A_W, r]
+
+
+def pair_det(fr: Any, i: int, j: int) -> tuple[Any, Any, Any]:
+    """``(|a_i|^2, |a_j|^2, det [a_i; a_j])`` of rows ``i`` and ``j``."""
+    return norm2(fr, i), norm2(fr, j), fr[A_V, i] * fr[A_W, j] - fr[A_W, i] * fr[A_V, j]
+
+
+def vertex(fr: Any, i: int, j: int) -> tuple[bool, Any, Any]:
+    """``(exists, x, y)``: the intersection of the lines of rows ``i`` and ``j``; none for
+    lines within 1e-12 (relative) of parallel."""
+    ni, nj, det = pair_det(fr, i, j)
+    if not abs(det) > 1e-12 * math.sqrt(ni * nj):
+        return False, 0.0, 0.0
+    zx = (fr[B, i] * fr[A_W, j] - fr[B, j] * fr[A_W, i]) / det
+    zy = (fr[A_V, i] * fr[B, j] - fr[A_V, j] * fr[B, i]) / det
+    return True, zx, zy
+
+
+def vertex_ruled_out(fr: Any, i: int, j: int, z_abs: Any, best: Any) -> bool:
+    """Whether the vertex of rows ``i`` and ``j`` is provably no nearer ``z0`` (with
+    ``z_abs = |z0x| + |z0y|``) than ``best``, without computing it: a vertex lies on both its
+    lines, so it is no nearer ``z0`` than either (:func:`line_distances`).
+
+    For lines at least 1e-3 rad from parallel, the computed vertex is within about 1e-9
+    (|b_i| / |a_i| + |b_j| / |a_j|) of the true one, and the distances to the lines within
+    rounding; with a slack of 1e-8 the bound is safe."""
+    ni, nj, det = pair_det(fr, i, j)
+    slack = 1e-8 * (z_abs + fr[SCALE, i] + fr[SCALE, j])
+    lb = max(fr[LINE, i], fr[LINE, j]) - slack
+    return det * det >= 1e-6 * (ni * nj) and lb > 0.0 and lb * lb * (1.0 - 1e-12) >= best
+
+
+def is_feasible(zx: Any, zy: Any, fr: Any, m: int) -> bool:
+    """Whether ``z`` keeps every row ``r < m`` (with the relative slack ``FEASIBLE_TOL``)."""
+    for r in range(m):
+        viol = zx * fr[A_V, r] + zy * fr[A_W, r] - fr[B, r]
+        if viol - FEASIBLE_TOL * (1.0 + abs(fr[B, r])) > 0.0:
+            return False
+    return True
+
+
+def worst_violation(zx: Any, zy: Any, fr: Any, m: int) -> Any:
+    """The largest violation by ``z`` of the soft rows ``r < m`` (``-INF`` for none), or
+    ``INF`` when it breaks a hard row (the input box)."""
+    worst = -INF
+    for r in range(m):
+        viol = zx * fr[A_V, r] + zy * fr[A_W, r] - fr[B, r]
+        viol = viol - FEASIBLE_TOL * (1.0 + abs(fr[B, r]))
+        if fr[HARD, r] > 0.5:
+            if viol > 0.0:
+                return INF
+        else:
+            worst = max(worst, viol)
+    return worst
+
+
+def lower(score: Any, zx: Any, zy: Any, best: Any, bx: Any, by: Any) -> tuple[Any, Any, Any]:
+    """``(score, zx, zy)`` if ``score < best``, else ``(best, bx, by)``: the first of equals."""
+    if score < best:
+        return score, zx, zy
+    return best, bx, by
+
+
+def nearest_feasible(z0x: Any, z0y: Any, fr: Any, m: int) -> tuple[Any, Any, Any]:
+    """:func:`project_rows`' first pass: ``(x, y, |z - z0|^2)`` of the nearest feasible
+    candidate, the first in candidate order of equally near ones; ``(z0x, z0y, INF)`` when
+    none is feasible."""
+    if dist2(z0x, z0y, z0x, z0y) < INF and is_feasible(z0x, z0y, fr, m):
+        return z0x, z0y, 0.0  # z0 itself (if finite): no candidate is nearer
+    best, bx, by = INF, z0x, z0y
+    for r in range(m):
+        exists, zx, zy = line_foot(z0x, z0y, fr, r)
+        d = dist2(zx, zy, z0x, z0y)
+        if exists and d < best and is_feasible(zx, zy, fr, m):
+            best, bx, by = d, zx, zy
+    z_abs = abs(z0x) + abs(z0y)
+    for i in range(m):
+        for j in range(i + 1, m):
+            if best < INF and vertex_ruled_out(fr, i, j, z_abs, best):
+                continue
+            exists, zx, zy = vertex(fr, i, j)
+            d = dist2(zx, zy, z0x, z0y)
+            if exists and d < best and is_feasible(zx, zy, fr, m):
+                best, bx, by = d, zx, zy
+    return bx, by, best
+
+
+def least_violating(z0x: Any, z0y: Any, fr: Any, m: int) -> tuple[Any, Any]:
+    """:func:`project_rows`' second pass, when no candidate is feasible: the candidate that
+    keeps the hard rows with the least largest violation of the others (the first in
+    candidate order of equal ones; ``z0`` when none keeps the hard rows)."""
+    soft, sx, sy = lower(worst_violation(z0x, z0y, fr, m), z0x, z0y, INF, z0x, z0y)
+    for r in range(m):
+        exists, zx, zy = line_foot(z0x, z0y, fr, r)
+        if exists:
+            soft, sx, sy = lower(worst_violation(zx, zy, fr, m), zx, zy, soft, sx, sy)
+    for i in range(m):
+        for j in range(i + 1, m):
+            exists, zx, zy = vertex(fr, i, j)
+            if exists:
+                soft, sx, sy = lower(worst_violation(zx, zy, fr, m), zx, zy, soft, sx, sy)
+    return sx, sy
 
 
 def projection_points(pose: Any, look: Any, fs: Any) -> None:

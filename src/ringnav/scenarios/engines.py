@@ -514,39 +514,57 @@ def check_batch(
     varied over a mix of circles and VdP references it is not.
     """
     check_engine(base, BATCH, varied=columns)
+    if relevance:
+        _check_fixed_relevance(base, columns)
+    for key, col in columns.items():
+        _check_column_values(key, col)
+        if relevance:
+            _check_column_relevance(base, columns, key, col)
+
+
+def _check_fixed_relevance(base: Scenario, columns: Mapping[str, Collection[Any] | None]) -> None:
+    """Refuse a key ``base`` sets (to other than its default) that matters for no member:
+    one whose rule's key is varied over values none of which makes it matter."""
     for key in base.explicit - set(columns):
         rule = RELEVANCE.get(key)
         deps = None if rule is None else columns.get(rule.depends_on, ())
-        if rule is None or deps is None or not relevance or not _differs(key, base.get(key)):
+        if rule is None or deps is None or not _differs(key, base.get(key)):
             continue
         if deps and not any(rule.when(v) for v in deps):
             raise ConfigError(key, f"= {base.get(key)!r} {rule.why} for every member of the batch")
-    for key, col in columns.items():
-        if not BATCH.models(key):
-            raise ConfigError(
-                key, f"is not modelled by the {BATCH.name} engine and cannot vary; {_RUN}"
-            )
-        allowed = BATCH.values.get(key)
-        if allowed is not None and col is not None:
-            bad = [v for v in col if v not in allowed]
-            if bad:
-                names = ", ".join(repr(v) for v in allowed)
-                raise ConfigError(
-                    key,
-                    f"= {bad[0]!r} is not modelled by the {BATCH.name} engine "
-                    f"(it takes {names}); {_RUN}",
-                )
-        rule = RELEVANCE.get(key)
-        if not relevance or rule is None:
-            continue
-        if col is not None and not any(_differs(key, v) for v in col):
-            continue
-        deps = columns.get(rule.depends_on)
-        dep_values = deps if deps is not None else (base.get(rule.depends_on),)
-        if not any(rule.when(v) for v in dep_values):
-            raise ConfigError(
-                key, f"is varied but {rule.why}; vary {rule.depends_on} too, or drop it"
-            )
+
+
+def _check_column_values(key: str, col: Collection[Any] | None) -> None:
+    """Refuse a varied key the batch engine does not model, or a value of it it does not."""
+    if not BATCH.models(key):
+        raise ConfigError(
+            key, f"is not modelled by the {BATCH.name} engine and cannot vary; {_RUN}"
+        )
+    allowed = BATCH.values.get(key)
+    bad = [] if allowed is None or col is None else [v for v in col if v not in allowed]
+    if bad:
+        names = ", ".join(repr(v) for v in allowed or ())
+        raise ConfigError(
+            key,
+            f"= {bad[0]!r} is not modelled by the {BATCH.name} engine (it takes {names}); {_RUN}",
+        )
+
+
+def _check_column_relevance(
+    base: Scenario,
+    columns: Mapping[str, Collection[Any] | None],
+    key: str,
+    col: Collection[Any] | None,
+) -> None:
+    """Refuse a key varied (over values other than its default) that matters for no member:
+    its rule's key, varied or fixed, never takes a value that makes it matter."""
+    rule = RELEVANCE.get(key)
+    if rule is None or (col is not None and not any(_differs(key, v) for v in col)):
+        return
+    deps = columns.get(rule.depends_on)
+    dep_values = deps if deps is not None else (base.get(rule.depends_on),)
+    if not any(rule.when(v) for v in dep_values):
+        raise ConfigError(key, f"is varied but {rule.why}; vary {rule.depends_on} too, or drop it")
 
 
 #: Short column names of :data:`ENGINES` for the coverage table.

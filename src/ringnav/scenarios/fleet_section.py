@@ -98,23 +98,82 @@ class FleetSection:
     def __post_init__(self) -> None:
         if self.n < 1:
             raise ConfigError("n", f"must be >= 1 (a fleet has at least one robot), got {self.n}")
-        self._lists()
-        if self.spacing == "gaps":
-            if len(self.gaps) != self.n:
+        self._per_robot()
+        if self.starts:
+            self._no_random_starts()
+        else:
+            self._start_regions()
+        self._gaps()
+        self._ranges()
+
+    def _per_robot(self) -> None:
+        """The per-robot lists: one entry per robot (or none), seeds and scales >= 0."""
+        n = self.n
+        if self.starts and len(self.starts) != n:
+            raise ConfigError("starts", f"needs one pose per robot ({n}), got {len(self.starts)}")
+        for name in ("seeds", "disturbance_scale"):
+            values = getattr(self, name)
+            if values and len(values) != n:
+                raise ConfigError(name, f"needs one value per robot ({n}), got {len(values)}")
+        if any(s < 0 for s in self.seeds):
+            raise ConfigError("seeds", f"must be >= 0, got {list(self.seeds)}")
+        if any(a < 0 for a in self.disturbance_scale):
+            raise ConfigError("disturbance_scale", f"must be >= 0, got {self.disturbance_scale}")
+
+    def _no_random_starts(self) -> None:
+        """With explicit starts, the keys of the random starts keep their defaults."""
+        for name, default in (("start_region", "annulus"), ("start_annulus", ()),
+                              ("start_box", ()), ("start_seed", 0)):  # fmt: skip
+            if getattr(self, name) != default:
                 raise ConfigError(
-                    "gaps", f"spacing = 'gaps' needs one gap per robot ({self.n}), got "
-                    f"{len(self.gaps)}",
+                    name, f"= {getattr(self, name)!r} has no effect with explicit "
+                    "fleet.starts; remove one of them",
                 )  # fmt: skip
-            if min(self.gaps) <= 0.0:
-                raise ConfigError("gaps", f"every gap must be > 0 rad, got {list(self.gaps)}")
-            total = math.fsum(self.gaps)
-            if abs(total - 2.0 * math.pi) > GAP_SUM_TOLERANCE:
+
+    def _start_regions(self) -> None:
+        """The random starts' annulus ``[r_min, r_max]`` and box ``[x_min, x_max, y_min,
+        y_max]``, when given, are well formed."""
+        if self.start_annulus:
+            if len(self.start_annulus) != 2:
+                raise ConfigError("start_annulus", f"needs [r_min, r_max], m, got "
+                                  f"{list(self.start_annulus)}")  # fmt: skip
+            lo, hi = self.start_annulus
+            if not 0.0 < lo < hi:
+                raise ConfigError("start_annulus", f"needs 0 < r_min < r_max, got [{lo}, {hi}]")
+        if self.start_box:
+            if len(self.start_box) != 4:
+                raise ConfigError("start_box", "needs [x_min, x_max, y_min, y_max], m, got "
+                                  f"{list(self.start_box)}")  # fmt: skip
+            x0, x1, y0, y1 = self.start_box
+            if not (x0 < x1 and y0 < y1):
+                raise ConfigError("start_box", f"needs x_min < x_max and y_min < y_max, got "
+                                  f"{list(self.start_box)}")  # fmt: skip
+
+    def _gaps(self) -> None:
+        """``spacing = 'gaps'`` has one positive gap per robot, summing to a full turn; other
+        spacings have none."""
+        if self.spacing != "gaps":
+            if self.gaps:
                 raise ConfigError(
-                    "gaps", f"must sum to a full turn, 2 pi = {2.0 * math.pi:.6f} rad, got "
-                    f"{total:.6f} rad",
-                )  # fmt: skip
-        elif self.gaps:
-            raise ConfigError("gaps", "applies to spacing = 'gaps' only; remove it or set spacing")
+                    "gaps", "applies to spacing = 'gaps' only; remove it or set spacing"
+                )
+            return
+        if len(self.gaps) != self.n:
+            raise ConfigError(
+                "gaps", f"spacing = 'gaps' needs one gap per robot ({self.n}), got "
+                f"{len(self.gaps)}",
+            )  # fmt: skip
+        if min(self.gaps) <= 0.0:
+            raise ConfigError("gaps", f"every gap must be > 0 rad, got {list(self.gaps)}")
+        total = math.fsum(self.gaps)
+        if abs(total - 2.0 * math.pi) > GAP_SUM_TOLERANCE:
+            raise ConfigError(
+                "gaps", f"must sum to a full turn, 2 pi = {2.0 * math.pi:.6f} rad, got "
+                f"{total:.6f} rad",
+            )  # fmt: skip
+
+    def _ranges(self) -> None:
+        """The numbers' ranges, and the lookahead within the margin when the filter is on."""
         for name in ("gain", "margin", "v_limit", "omega_limit", "join_time", "hold_gap"):
             not_negative(name, getattr(self, name))
         for name in ("radius", "barrier_rate", "lookahead", "join_band", "join_phase"):
@@ -132,43 +191,6 @@ class FleetSection:
             )  # fmt: skip
         if self.start_seed < 0:
             raise ConfigError("start_seed", f"must be >= 0, got {self.start_seed}")
-
-    def _lists(self) -> None:
-        n = self.n
-        if self.starts and len(self.starts) != n:
-            raise ConfigError("starts", f"needs one pose per robot ({n}), got {len(self.starts)}")
-        for name in ("seeds", "disturbance_scale"):
-            values = getattr(self, name)
-            if values and len(values) != n:
-                raise ConfigError(name, f"needs one value per robot ({n}), got {len(values)}")
-        if any(s < 0 for s in self.seeds):
-            raise ConfigError("seeds", f"must be >= 0, got {list(self.seeds)}")
-        if any(a < 0 for a in self.disturbance_scale):
-            raise ConfigError("disturbance_scale", f"must be >= 0, got {self.disturbance_scale}")
-        if self.starts:
-            for name, default in (("start_region", "annulus"), ("start_annulus", ()),
-                                  ("start_box", ()), ("start_seed", 0)):  # fmt: skip
-                if getattr(self, name) != default:
-                    raise ConfigError(
-                        name, f"= {getattr(self, name)!r} has no effect with explicit "
-                        "fleet.starts; remove one of them",
-                    )  # fmt: skip
-            return
-        if self.start_annulus:
-            if len(self.start_annulus) != 2:
-                raise ConfigError("start_annulus", f"needs [r_min, r_max], m, got "
-                                  f"{list(self.start_annulus)}")  # fmt: skip
-            lo, hi = self.start_annulus
-            if not 0.0 < lo < hi:
-                raise ConfigError("start_annulus", f"needs 0 < r_min < r_max, got [{lo}, {hi}]")
-        if self.start_box:
-            if len(self.start_box) != 4:
-                raise ConfigError("start_box", "needs [x_min, x_max, y_min, y_max], m, got "
-                                  f"{list(self.start_box)}")  # fmt: skip
-            x0, x1, y0, y1 = self.start_box
-            if not (x0 < x1 and y0 < y1):
-                raise ConfigError("start_box", f"needs x_min < x_max and y_min < y_max, got "
-                                  f"{list(self.start_box)}")  # fmt: skip
 
     def random_region(self) -> tuple[str, tuple[float, ...]]:
         """``(field, bounds)`` of the seeded random starts; refused when not given."""

@@ -31,40 +31,56 @@ class Key:
     choices: Sequence[str] = ()
 
     def parse(self, field: str, value: Any) -> Any:
-        """Check and convert ``value``; raise :class:`ConfigError` naming ``field``."""
-        if self.kind == "number":
-            return to_number(field, value)
-        if self.kind == "int":
-            if isinstance(value, bool) or not isinstance(value, int):
-                raise ConfigError(field, f"must be an integer, got {value!r}")
-            return value
-        if self.kind == "bool":
-            if not isinstance(value, bool):
-                raise ConfigError(field, f"must be true or false, got {value!r}")
-            return value
+        """Check and convert ``value``; raise :class:`ConfigError` naming ``field``.
+
+        The parser is the kind's in :data:`PARSERS` (a string for any other kind)."""
         if self.kind == "choice":
-            if value not in self.choices:
-                allowed = ", ".join(repr(c) for c in self.choices)
-                raise ConfigError(field, f"must be one of {allowed}, got {value!r}")
-            return value
-        if self.kind == "phase":  # a number or "nearest"
-            if value == "nearest":
-                return value
-            try:
-                return to_number(field, value)
-            except ConfigError:
-                raise ConfigError(
-                    field, f"must be a number (rad) or 'nearest', got {value!r}"
-                ) from None
-        if self.kind == "optional":
-            return None if value in (None, "none") else to_number(field, value)
-        if self.kind == "schedule":
-            return to_schedule(field, value)
-        if self.kind in LIST_KINDS:
-            return LIST_KINDS[self.kind](field, value)
-        if not isinstance(value, str):
-            raise ConfigError(field, f"must be a string, got {value!r}")
+            return to_choice(field, value, self.choices)
+        return PARSERS.get(self.kind, to_str)(field, value)
+
+
+def to_int(field: str, value: Any) -> int:
+    """An integer (not a bool)."""
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise ConfigError(field, f"must be an integer, got {value!r}")
+    return value
+
+
+def to_bool(field: str, value: Any) -> bool:
+    """``true`` or ``false``."""
+    if not isinstance(value, bool):
+        raise ConfigError(field, f"must be true or false, got {value!r}")
+    return value
+
+
+def to_str(field: str, value: Any) -> str:
+    """A string."""
+    if not isinstance(value, str):
+        raise ConfigError(field, f"must be a string, got {value!r}")
+    return value
+
+
+def to_choice(field: str, value: Any, choices: Sequence[str]) -> str:
+    """One of ``choices``."""
+    if value not in choices:
+        allowed = ", ".join(repr(c) for c in choices)
+        raise ConfigError(field, f"must be one of {allowed}, got {value!r}")
+    return value
+
+
+def to_phase(field: str, value: Any) -> float | str:
+    """A phase: a number (rad) or ``"nearest"``."""
+    if value == "nearest":
         return value
+    try:
+        return to_number(field, value)
+    except ConfigError:
+        raise ConfigError(field, f"must be a number (rad) or 'nearest', got {value!r}") from None
+
+
+def to_optional(field: str, value: Any) -> float | None:
+    """A number, or none (``"none"``)."""
+    return None if value in (None, "none") else to_number(field, value)
 
 
 def to_schedule(field: str, value: Any) -> tuple[tuple[float, float], ...]:
@@ -173,3 +189,15 @@ def _eval(node: ast.AST) -> float:
     if isinstance(node, ast.BinOp) and type(node.op) in _BINOPS:
         return _BINOPS[type(node.op)](_eval(node.left), _eval(node.right))
     raise ValueError("unsupported expression")
+
+
+#: The parser of each kind of key but ``"choice"`` (which needs the key's choices).
+PARSERS: dict[str, Callable[[str, Any], Any]] = {
+    "number": to_number,
+    "int": to_int,
+    "bool": to_bool,
+    "phase": to_phase,
+    "optional": to_optional,
+    "schedule": to_schedule,
+    **LIST_KINDS,
+}
