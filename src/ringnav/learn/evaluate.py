@@ -41,6 +41,8 @@ class Evaluation:
         ``|distance to the centre - rho|`` at the episode's last sample, m.
     peak_abs_omega : float
         Largest ``|omega|`` commanded over all episodes (the law's plus the residual), rad/s.
+    peak_abs_omega_entered : float
+        The same over the episodes' second halves (on the ring, after the entry), rad/s.
     divergences : int
         Episodes that diverged (terminated).
     """
@@ -53,6 +55,7 @@ class Evaluation:
     ring_error_mean: float
     ring_error_std: float
     peak_abs_omega: float
+    peak_abs_omega_entered: float
     divergences: int
 
     def to_dict(self) -> dict[str, Any]:
@@ -68,10 +71,15 @@ def _steps(task: Task) -> int:
     return round(float(o["sim.t_final"]) / float(o["sim.dt"]))
 
 
+def require_int_at_least(name: str, value: Any, low: int) -> None:
+    """A ConfigError naming ``name`` unless ``value`` is an integer (not a bool) >= ``low``."""
+    if isinstance(value, bool) or not isinstance(value, int) or value < low:
+        raise ConfigError(name, f"must be an integer >= {low}, got {value!r}")
+
+
 def held_out_seeds(n: int) -> list[int]:
     """``n`` seeds that training does not use: ``HELD_OUT + i``."""
-    if isinstance(n, bool) or not isinstance(n, int) or n < 1:
-        raise ConfigError("--eval-seeds", f"must be an integer >= 1, got {n!r}")
+    require_int_at_least("--eval-seeds", n, 1)
     return [HELD_OUT + i for i in range(n)]
 
 
@@ -83,6 +91,7 @@ class Scores:
     tracking_rms: NDArray[np.float64]
     ring_error: NDArray[np.float64]
     peak_abs_omega: NDArray[np.float64]
+    peak_abs_omega_entered: NDArray[np.float64]
     diverged: NDArray[np.bool_]
 
     def summary(self) -> Evaluation:
@@ -96,6 +105,7 @@ class Scores:
             ring_error_mean=float(self.ring_error.mean()),
             ring_error_std=float(self.ring_error.std()),
             peak_abs_omega=float(self.peak_abs_omega.max()),
+            peak_abs_omega_entered=float(self.peak_abs_omega_entered.max()),
             divergences=int(self.diverged.sum()),
         )
 
@@ -126,7 +136,7 @@ def episodes(policy: PolicyFn | None, task: Task, seeds: Sequence[int]) -> Score
     vec = RingEntryVectorEnv(num_envs=n, **env_kwargs(task))
     w_scale = float(vec.config.residual[1])
     obs, _ = vec.reset(seed=seeds)
-    ret, sq, count, peak = np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n)
+    ret, sq, count, peak, late = (np.zeros(n) for _ in range(5))
     alive = np.ones(n, dtype=np.bool_)
     diverged = np.zeros(n, dtype=np.bool_)
     last = obs.astype(np.float64)
@@ -137,6 +147,8 @@ def episodes(policy: PolicyFn | None, task: Task, seeds: Sequence[int]) -> Score
         a = zero if policy is None else np.clip(np.asarray(policy(obs), dtype=np.float64), -1, 1)
         omega = np.abs(obs[:, OMEGA_LAW] + a[:, 1] * w_scale)
         peak = np.where(alive, np.maximum(peak, omega), peak)
+        if k >= half:
+            late = np.where(alive, np.maximum(late, omega), late)
         obs, r, term, trunc, _ = vec.step(a)
         healthy = alive & ~term
         ret += np.where(alive, r, 0.0)
@@ -153,6 +165,7 @@ def episodes(policy: PolicyFn | None, task: Task, seeds: Sequence[int]) -> Score
         tracking_rms=np.sqrt(sq / np.maximum(count, 1)),
         ring_error=np.abs(last[:, RING_ERROR]),
         peak_abs_omega=peak,
+        peak_abs_omega_entered=late,
         diverged=diverged,
     )
 

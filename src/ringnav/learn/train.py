@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 
 from ringnav.core.errors import ConfigError, require_extra
-from ringnav.learn.evaluate import Scores, episodes, held_out_seeds
+from ringnav.learn.evaluate import Scores, episodes, held_out_seeds, require_int_at_least
 from ringnav.learn.policy import Policy
 from ringnav.learn.tasks import Task, env_kwargs
 
@@ -64,19 +64,14 @@ class TrainConfig:
     eval_seeds: int = 256
 
     def __post_init__(self) -> None:
-        _int_at_least("--steps", self.steps, 1)
-        _int_at_least("--seed", self.seed, 0)
+        require_int_at_least("--steps", self.steps, 1)
+        require_int_at_least("--seed", self.seed, 0)
         if self.seed > 10**9:
             raise ConfigError("--seed", f"must be in 0 .. 1e9, got {self.seed}")
-        _int_at_least("--envs", self.envs, 1)
+        require_int_at_least("--envs", self.envs, 1)
         if self.envs > 64:
             raise ConfigError("--envs", f"must be in 1 .. 64, got {self.envs}")
         held_out_seeds(self.eval_seeds)
-
-
-def _int_at_least(name: str, value: Any, low: int) -> None:
-    if isinstance(value, bool) or not isinstance(value, int) or value < low:
-        raise ConfigError(name, f"must be an integer >= {low}, got {value!r}")
 
 
 Progress = Callable[[int, int], None]
