@@ -191,14 +191,16 @@ def figure(
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(1, 3, figsize=(12, 3.6), constrained_layout=True)
-    if rows:
-        t, _, r = zip(*rows, strict=True)
-        ax[0].plot(t, r)
+    done = [(t, r) for t, _, r in rows if np.isfinite(r)]
+    if done:
+        ax[0].plot(*zip(*done, strict=True))
+    else:
+        ax[0].text(0.5, 0.5, "no episode finished yet", ha="center", transform=ax[0].transAxes)
     ax[0].set(xlabel="environment steps", ylabel="mean return (last 100)", title="training")
     for i, (name, attr) in enumerate((("return", "returns"), ("tracking RMS, m", "tracking_rms"))):
         vals = [getattr(law, attr), getattr(learned, attr)]
         ax[i + 1].boxplot(vals, tick_labels=["law alone", "law + residual"])
-        ax[i + 1].set(ylabel=name, title=f"{name} on {vals[0].shape[0]} held-out seeds")
+        ax[i + 1].set(ylabel=name, title=f"{name} ({vals[0].shape[0]} held-out seeds)")
     fig.suptitle(f"ringnav learn {task.name}")
     fig.savefig(path, dpi=100)
     plt.close(fig)
