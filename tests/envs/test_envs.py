@@ -8,7 +8,9 @@ autoresets. The interpreted steps equal the compiled ones.
 
 from __future__ import annotations
 
+import dataclasses
 import re
+from typing import Any
 
 import numpy as np
 import pytest
@@ -19,7 +21,7 @@ pytest.importorskip("numba")
 from gymnasium.utils.env_checker import check_env  # noqa: E402
 
 from ringnav.core.errors import ConfigError  # noqa: E402
-from ringnav.envs import ENV_ID, RingEntryEnv, RingEntryVectorEnv  # noqa: E402
+from ringnav.envs import ENV_ID, EnvConfig, RingEntryEnv, RingEntryVectorEnv  # noqa: E402
 from ringnav.envs.kernel import N_OBS, OBSERVATION  # noqa: E402
 
 #: Short episodes: the end of an episode and the autoreset come within a test's budget.
@@ -228,3 +230,48 @@ def test_what_the_batch_engine_cannot_model_is_refused_before_anything_runs(
 ) -> None:
     with pytest.raises(ConfigError, match=rf"^{re.escape(field)}: "):
         RingEntryEnv(**kwargs)
+
+
+#: A change of each option of EnvConfig (from its default) with the action that makes
+#: it matter: every option is honoured (the rollout differs) or refused.
+OPTION_CHANGES: dict[str, tuple[Any, np.ndarray]] = {
+    "scenario": ("fig3", np.zeros(2)),
+    "overrides": ({"controller.k1": 1.6}, np.zeros(2)),
+    "action": ("full", np.full(2, 0.5)),
+    "residual": ((0.25, 1.0), np.ones(2)),
+    "input_limits": ((2.0, 3.0), np.ones(2)),  # with action = "full" (below)
+    "start": ("scenario", np.zeros(2)),
+    "start_radius": ((0.5, 1.0), np.zeros(2)),
+    "weights": (RingEntryEnv().config.weights._replace(position=2.0), np.zeros(2)),
+}
+
+
+def _options_rollout(options: dict[str, Any], action: np.ndarray) -> Any:
+    try:
+        env = RingEntryEnv(**{**SHORT, **options})
+    except ConfigError as exc:
+        return exc
+    obs, _ = env.reset(seed=3)
+    out = [obs]
+    for _ in range(10):
+        obs, r, *_ = env.step(action)
+        out += [obs, np.array([r])]
+    return np.concatenate(out)
+
+
+def test_every_env_option_has_a_change() -> None:
+    fields = {f.name for f in dataclasses.fields(EnvConfig)}
+    assert fields == set(OPTION_CHANGES), "add the option to OPTION_CHANGES"
+
+
+@pytest.mark.parametrize("option", sorted(OPTION_CHANGES))
+def test_every_env_option_is_honoured_or_refused(option: str) -> None:
+    value, action = OPTION_CHANGES[option]
+    base = {"action": "full", "input_limits": (1.0, 2.0)} if option == "input_limits" else {}
+    before = _options_rollout(base, action)
+    after = _options_rollout({**base, option: value}, action)
+    assert not isinstance(before, ConfigError), before
+    if isinstance(after, ConfigError):
+        assert str(after).startswith(f"{after.field}: ")
+        return
+    assert before.shape != after.shape or not np.array_equal(before, after), option

@@ -2,7 +2,7 @@
 
 For each engine (sampled, Filippov, batch numpy, batch numba, the kinematic and
 MuJoCo replicas, the oscillator portrait, the fleet and its MuJoCo replica, the
-entry benchmark on the unicycle and on the replica) and each key of the schema,
+entry benchmark on the unicycle and on the replica, the Gymnasium env) and each key of the schema,
 the key is changed from its value in the engine's base scenario (:data:`CHANGES`,
 with the companion keys that make it matter on both sides of the comparison). Either the
 run refuses it with a ConfigError that names the key, or the result differs.
@@ -222,6 +222,9 @@ BASES: dict[str, tuple[str, dict[str, Any], str]] = {
     # the Fig. 3 disturbance (so that every [disturbance] key can matter).
     "benchmark": ("benchmark:kinematic:fig3", {**SHORT, "sim.dt": 0.004}, "benchmark"),
     "benchmark-mujoco": ("benchmark:mujoco:none", SHORT, "benchmark"),
+    # The Gymnasium env (ringnav.envs) on the batch stepper, started as the scenario is,
+    # at the scenario's own period (the env's defaults are overridden).
+    "env": ("fig3", {**SHORT, "sim.dt": 0.001, "sim.max_step": 0.001}, "env"),
 }
 KEYS = [f"{s}.{k}" for s, keys in SCHEMA.items() if s not in DESCRIPTIVE for k in keys]
 
@@ -232,6 +235,7 @@ def _available(engine: str) -> bool:
         "mujoco": "mujoco",
         "benchmark-mujoco": "mujoco",
         "fleet-replica": "mujoco",
+        "env": "gymnasium",
     }.get(engine)
     return need is None or importlib.util.find_spec(need) is not None
 
@@ -282,8 +286,28 @@ def _outcome(engine: str, overrides: tuple[tuple[str, Any], ...]) -> dict[str, n
         return out | {f"metric:{k}": np.asarray(v, dtype=object) for k, v in scalars.items()}
     if how == "benchmark":
         return _benchmark(sc)
+    if how == "env":
+        return _env_rollout(sc)
     result = simulate_batch(pack_scenarios([sc]), backend=how)  # type: ignore[arg-type]
     return {"metrics": result.metrics, "final": result.final, "status": result.status}
+
+
+def _env_rollout(sc: Scenario) -> dict[str, np.ndarray]:
+    """The env's observations, rewards and ends over one episode of the law alone."""
+    from ringnav.envs import RingEntryEnv
+
+    overrides = {k: v for k, v in sc.values.items() if k in sc.overridden}
+    env = RingEntryEnv(scenario=sc.name, overrides=overrides, start="scenario")
+    obs, _ = env.reset(seed=0)
+    rows, rewards, ends = [obs], [], []
+    while True:
+        obs, r, term, trunc, _ = env.step(np.zeros(2))
+        rows.append(obs)
+        rewards.append(r)
+        ends.append((term, trunc))
+        if term or trunc:
+            break
+    return {"obs": np.array(rows), "reward": np.array(rewards), "ends": np.array(ends)}
 
 
 def _freeze(v: Any) -> Any:
@@ -378,8 +402,10 @@ def _deaf(engine: str, overrides: tuple[tuple[str, Any], ...]) -> Any:
     return _cached(engine, tuple((k, v) for k, v in overrides if k not in DEAF_TO))
 
 
-@pytest.mark.parametrize("engine", ["sampled", "benchmark"])
+@pytest.mark.parametrize("engine", ["sampled", "benchmark", "env"])
 def test_the_property_catches_a_silently_ignored_key(engine: str) -> None:
+    if not _available(engine):
+        pytest.skip(f"{engine} needs its optional extra")
     # The check itself can fail: an engine that declares eps and the observer but
     # drops them is caught on exactly those keys, next to a key it honours
     # (mu) and one it refuses (robot.x0 on the benchmark, cmd_vel_timeout on sampled).
