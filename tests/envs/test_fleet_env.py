@@ -8,10 +8,12 @@ passes through the filter before it is applied.
 
 from __future__ import annotations
 
+import dataclasses
 import re
 import sys
 import warnings
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -188,3 +190,60 @@ def test_the_docs_fleet_observation_table_is_the_envs() -> None:
     )
     assert block is not None, "docs/LEARNING.md lost its fleet observation table markers"
     assert block.group(1) == observation_table()
+
+
+#: Two robots head on without the filter (they collide), pushed ahead by the residual:
+#: every option of FleetEnvConfig matters in this rollout.
+HEAD_ON = {
+    "residual": (1.5, 2.0),
+    "collision_ends": False,
+    "overrides": {
+        "fleet.n": 2,
+        "fleet.starts": [[2.0, 0.4, "-pi/2"], [2.0, -0.4, "pi/2"]],
+        "fleet.gaps": ["pi", "pi"],
+        "fleet.safety": False,
+        "sim.t_final": 0.6,
+    },
+}
+#: A change of each option (from HEAD_ON or the default): honoured or refused.
+FLEET_OPTION_CHANGES: dict[str, Any] = {
+    "scenario": "fleet-splay",
+    "overrides": {**HEAD_ON["overrides"], "reference.mu": 1.5},
+    "action": "full",
+    "residual": (0.5, 1.0),
+    "input_limits": (1.0, 1.0),  # with action = "full" (below)
+    "neighbours": 1,
+    "start": "random",  # refused: the scenario sets explicit starts
+    "collision_ends": True,
+    "weights": RingFleetParallelEnv().config.weights._replace(collision=20.0),
+}
+
+
+def _fleet_options_rollout(options: dict[str, Any]) -> Any:
+    try:
+        env = RingFleetParallelEnv(**{**HEAD_ON, **options})
+    except ConfigError as exc:
+        return exc
+    obs, _ = env.reset(seed=0)
+    out = [np.concatenate(list(obs.values()))]
+    while env.agents:
+        obs, rew, *_ = env.step({ag: np.array([1.0, 0.0]) for ag in env.agents})
+        out += [np.concatenate(list(obs.values())), np.array(list(rew.values()))]
+    return np.concatenate(out)
+
+
+def test_every_fleet_env_option_has_a_change() -> None:
+    fields = {f.name for f in dataclasses.fields(RingFleetParallelEnv().config)}
+    assert fields == set(FLEET_OPTION_CHANGES), "add the option to FLEET_OPTION_CHANGES"
+
+
+@pytest.mark.parametrize("option", sorted(FLEET_OPTION_CHANGES))
+def test_every_fleet_env_option_is_honoured_or_refused(option: str) -> None:
+    base = {"action": "full", "input_limits": (2.0, 3.0)} if option == "input_limits" else {}
+    before = _fleet_options_rollout(base)
+    after = _fleet_options_rollout({**base, option: FLEET_OPTION_CHANGES[option]})
+    assert not isinstance(before, ConfigError), before
+    if isinstance(after, ConfigError):
+        assert str(after).startswith(f"{after.field}: ")
+        return
+    assert before.shape != after.shape or not np.array_equal(before, after), option
