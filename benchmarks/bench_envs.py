@@ -432,7 +432,8 @@ def main() -> None:
         "",
         f"## Where the vector env's step goes ({PROFILE_N} envs, kernel calls only)",
         "",
-        "CPU microseconds per env-step, zero actions (the law alone). *env step*: `Episodes.step` (the compiled "
+        "CPU microseconds per env-step, zero actions (the law alone). *env step*: "
+        "`Episodes.step` (the compiled "
         "`step_envs`: prepare, state row decoded, `stepper.step` (sample, metrics, the RK4 "
         "steps), reward, state row encoded, a second `sample` for the observation). *one "
         "reset*: `reset_envs` per env (prepare, init, one sample, observation, state row). "
