@@ -40,12 +40,13 @@ def test_the_starts_are_those_the_vector_env_draws_for_the_seeds() -> None:
 
 
 def test_the_benchmarks_law_without_limits_scores_as_the_envs_law_alone() -> None:
-    # smc-vdp on the batch engine is the env's law (fig3's explicit sign, the VdP
-    # reference started at the robot, the same period and substeps): the two
-    # engines must give the same scores from the same starts.
+    # smc-vdp with the explicit sign on the batch engine is the env's law (fig3's
+    # sign, the VdP reference started at the robot, the same period and substeps):
+    # the two engines must give the same scores from the same starts.
     task = _short()
     law = env_rows(task, SEEDS, None)
-    (vdp,) = baseline_rows(task, start_poses(task, SEEDS), ["smc-vdp"], limited=False)
+    q0 = start_poses(task, SEEDS)
+    (vdp,) = baseline_rows(task, q0, ["smc-vdp"], limited=False, sign="explicit")
     assert law.method == LAW
     assert vdp.method == "smc-vdp"
     for name in ("ring_rms_mean", "ring_final_mean", "peak_abs_omega_entered"):
@@ -66,6 +67,8 @@ def test_compare_rows_the_law_the_residual_and_every_baseline_in_order() -> None
     limited = {r.method: r for r in rows}
     assert limited["smc-vdp"].peak_abs_omega_entered <= 6.0 + 1e-9  # the benchmark's limit
     assert rows[0] != rows[1]  # the residual changes the run
+    # the benchmark's own sign (implicit) for its smc methods, the explicit one kept
+    assert limited["smc-vdp-gov"].ring_rms_mean != limited["smc-vdp-gov-explicit"].ring_rms_mean
     assert set(rows[0].to_dict()) >= {"ring_rms_mean", "divergences"}
 
 

@@ -14,7 +14,9 @@ The law and the residual run on the vector env (the kernel, with the scenario's
 own limits: ``fig3`` sets none); the baselines run on the batch engine
 (:func:`ringnav.dispatch.simulate`) with the same period and RK4 substeps, built
 by the benchmark's own methods with its robot limits (``limited``, the default)
-or with none.
+or with none, and its sign discretization (the implicit sign; the method
+``smc-vdp-gov-explicit`` keeps the explicit one, the env's law) unless ``sign``
+says another.
 """
 
 from __future__ import annotations
@@ -152,15 +154,16 @@ def baseline_rows(
     methods: Sequence[str] | None = None,
     *,
     limited: bool = True,
+    sign: str | None = None,
 ) -> list[RingScore]:
     """The benchmark's ``methods`` (default all) from the starts ``q0``, on ``task``'s
     scenario, disturbance, period and substeps; ``limited``: with the benchmark's robot
-    limits (else none)."""
+    limits (else none); ``sign``: the law's sign mode (default the benchmark's)."""
     from ringnav.benchmark import METHODS, method_named
     from ringnav.dispatch import simulate
     from ringnav.sim.loop import SimConfig
 
-    setup, config, sim = baseline_inputs(task)
+    setup, config, sim = baseline_inputs(task, sign)
     chosen = METHODS if methods is None else tuple(method_named(m) for m in methods)
     rows = []
     for m in chosen:
@@ -177,13 +180,13 @@ def baseline_rows(
     return rows
 
 
-def baseline_inputs(task: Task) -> tuple[Any, Any, Any]:
+def baseline_inputs(task: Task, sign: str | None = None) -> tuple[Any, Any, Any]:
     """The benchmark's set-up, run settings and ``task``'s sim section.
 
     The set-up is :func:`ringnav.benchmark.scenario.benchmark_inputs` of the task's
-    scenario at its period and length (the ring, the oscillator, the law's gains and
-    sign, the disturbance) with the benchmark's own governor (the governed methods
-    need one; ``fig3`` has none).
+    scenario at its period and length (the ring, the oscillator, the law's gains,
+    the disturbance) with the benchmark's own governor (the governed methods need
+    one; ``fig3`` has none) and sign mode (``sign``: another, e.g. the scenario's).
     """
     from ringnav.benchmark import BenchmarkSetup
     from ringnav.benchmark.scenario import benchmark_inputs
@@ -201,6 +204,7 @@ def baseline_inputs(task: Task) -> tuple[Any, Any, Any]:
             "sim.t_final": sim.t_final,
             "reference.v_max": base.governor_v_max,
             "reference.omega_max": base.governor_omega_max,
+            "controller.sign": sign or base.smc_sign,
         }
     )
     setup, bconfig = benchmark_inputs(sc)
@@ -214,6 +218,7 @@ def compare(
     methods: Sequence[str] | None = None,
     *,
     limited: bool = True,
+    sign: str | None = None,
 ) -> list[RingScore]:
     """The law alone, the law + ``policy`` (skipped when None) and the benchmark's
     ``methods`` (default all) from the held-out starts of ``seeds``, each a :class:`RingScore`.
@@ -230,6 +235,8 @@ def compare(
         Names of :data:`ringnav.benchmark.METHODS`.
     limited : bool
         Run the baselines under the benchmark's robot limits (True) or none.
+    sign : str or None
+        The baselines' sign mode of the law (``controller.sign``); None: the benchmark's.
     """
     seeds = [int(s) for s in seeds]
     if not seeds:
@@ -237,7 +244,7 @@ def compare(
     rows = [env_rows(task, seeds, None)]
     if policy is not None:
         rows.append(env_rows(task, seeds, policy))
-    return rows + baseline_rows(task, start_poses(task, seeds), methods, limited=limited)
+    return rows + baseline_rows(task, start_poses(task, seeds), methods, limited=limited, sign=sign)
 
 
 __all__ = ["LAW", "LEARNED", "RingScore", "baseline_rows", "compare", "env_rows", "start_poses"]
