@@ -25,6 +25,7 @@ member at its first sample.
 
 from __future__ import annotations
 
+import inspect
 import math
 from collections.abc import Callable, Mapping
 from typing import Any, NamedTuple
@@ -143,6 +144,26 @@ def kind_args(code: F, p: Any) -> tuple[F, F, F, F]:
 _CALL = "(sa, sb, cx, cy, rho, sgn, a)"
 
 
+def _kind_copy(
+    fn: Any, env: Mapping[Any, Any], jit: Callable[[Any], Any] | None, memo: dict[Any, Any]
+) -> Any:
+    """``fn`` rebound to ``env`` and passed through ``jit``, with the functions of its own
+    module that it calls copied the same way (``rebind`` follows ``ringnav`` functions
+    only; a kind may live in a package of its own)."""
+    if fn not in memo:
+        own = {
+            name: _kind_copy(value, env, jit, memo)
+            for name in fn.__code__.co_names
+            if inspect.isfunction(value := fn.__globals__.get(name))
+            and value.__module__ == fn.__module__
+            and not value.__module__.startswith("ringnav.")
+            and value is not fn
+        }
+        copy = rebind(fn, env, jit=jit, names=own)
+        memo[fn] = copy if jit is None else jit(copy)
+    return memo[fn]
+
+
 def kind_env(env: Mapping[Any, Any], jit: Callable[[Any], Any] | None = None) -> dict[Any, Any]:
     """:func:`kind_signals`, :func:`kind_rate`, :func:`kind_phase` and :func:`kind_args`
     as chains generated from the registry's kinds as they are now, each formula
@@ -152,10 +173,10 @@ def kind_env(env: Mapping[Any, Any], jit: Callable[[Any], Any] | None = None) ->
     codes = sorted(kinds)
     glob: dict[str, Any] = {"MISS_SIGNALS": MISS_SIGNALS, "MISS_RATE": MISS_RATE}
     glob["NO_ARGS"] = NO_ARGS
+    memo: dict[Any, Any] = {}
     for i, c in enumerate(codes):
         for name in ("signals", "rate"):
-            fn = rebind(getattr(kinds[c], name), env, jit=jit)
-            glob[f"{name}_{i}"] = fn if jit is None else jit(fn)
+            glob[f"{name}_{i}"] = _kind_copy(getattr(kinds[c], name), env, jit, memo)
     src = {
         "kind_signals": (
             "code, sa, sb, cx, cy, rho, sgn, a",
