@@ -78,3 +78,28 @@ def test_compare_refuses_no_seeds_and_an_unknown_method() -> None:
         compare(None, task, [])
     with pytest.raises(ConfigError, match=r"benchmark\.methods"):
         compare(None, task, SEEDS, ["no-such-method"])
+
+
+def test_the_command_prints_the_table_and_writes_compare_json(tmp_path, capsys) -> None:  # type: ignore[no-untyped-def]
+    import json
+
+    from ringnav.benchmark import METHODS
+    from ringnav.cli import main
+
+    out = tmp_path / "cmp"
+    assert main(["learn", "fig3-coarse", "--compare", "--eval-seeds", "2", "--out", str(out)]) == 0
+    rows = json.loads((out / "compare.json").read_text())
+    assert [r["method"] for r in rows] == [LAW, LEARNED, *(m.name for m in METHODS)]
+    assert all(r["episodes"] == 2 for r in rows)
+    printed = capsys.readouterr().out
+    assert "| law+residual |" in printed
+    assert "| pure-pursuit |" in printed
+
+
+def test_training_without_out_is_refused_in_one_line(capsys) -> None:  # type: ignore[no-untyped-def]
+    from ringnav.cli import main
+
+    assert main(["learn", "fig3-coarse"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("ringnav: error: --out: ")
+    assert len(err.strip().splitlines()) == 1

@@ -6,9 +6,13 @@ import argparse
 import json
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import ringnav.drivers.options as opt
-from ringnav.core.errors import require_extra
+from ringnav.core.errors import ConfigError, require_extra
+
+if TYPE_CHECKING:
+    from ringnav.learn.tasks import Task
 
 
 def configure_learn(p: argparse.ArgumentParser) -> None:
@@ -16,11 +20,17 @@ def configure_learn(p: argparse.ArgumentParser) -> None:
     from ringnav.learn.tasks import TASKS
 
     p.add_argument("task", help=f"the task: {', '.join(TASKS)}")
-    p.add_argument("--out", required=True, help="output folder (policy.npz, train.csv, eval.*)")
+    p.add_argument("--out", help="output folder (policy.npz, train.csv, eval.*; compare.json)")
     opt.add(p, opt.LEARN_STEPS, "environment steps in all (default 300000)", default=300_000)
     opt.add(p, opt.LEARN_SEED, "seed of the training (default 0)", default=0)
     opt.add(p, opt.LEARN_ENVS, "environments side by side (default 8)", default=8)
     opt.add(p, opt.EVAL_SEEDS, "held-out evaluation episodes (default 256)", default=256)
+    p.add_argument(
+        "--compare",
+        action="store_true",
+        help="no training: the shipped policy, the law alone and the benchmark's baselines "
+        "on --eval-seeds held-out starts (docs/LEARNING.md)",
+    )
     p.add_argument("--quiet", action="store_true", help="no progress bar or summary")
 
 
@@ -31,6 +41,10 @@ def cmd_learn(args: argparse.Namespace) -> int:
     from ringnav.learn.tasks import task_for
 
     task = task_for(args.task)
+    if args.compare:
+        return _compare(task, args)
+    if args.out is None:
+        raise ConfigError("--out", "is required to train (or give --compare)")
     require_extra("stable_baselines3", "learn", feature="ringnav learn")
     require_extra("torch", "learn", feature="ringnav learn")
     from ringnav.learn.train import TrainConfig, train
@@ -53,6 +67,28 @@ def cmd_learn(args: argparse.Namespace) -> int:
         print(f"wrote {out}/")
     if args.verbose:
         print(json.dumps(report, indent=2), file=sys.stderr)
+    return 0
+
+
+def _compare(task: Task, args: argparse.Namespace) -> int:
+    """``ringnav learn TASK --compare`` (:func:`ringnav.learn.compare.compare`)."""
+    require_extra("gymnasium", "envs", feature="ringnav learn --compare")
+    from ringnav.learn import Policy, held_out_seeds
+    from ringnav.learn.compare import compare, table
+
+    seeds = held_out_seeds(int(args.eval_seeds))
+    rows = compare(Policy.shipped(task.name), task, seeds)
+    if args.out is not None:
+        from ringnav.io.outdir import checked_out
+
+        with checked_out(args.out):
+            out = Path(args.out)
+            out.mkdir(parents=True, exist_ok=True)
+            text = json.dumps([r.to_dict() for r in rows], indent=2)
+            (out / "compare.json").write_text(text + "\n")
+    if not args.quiet:
+        print(f"{task.name}: {len(seeds)} held-out starts")
+        print(table(rows))
     return 0
 
 

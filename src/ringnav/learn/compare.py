@@ -247,4 +247,29 @@ def compare(
     return rows + baseline_rows(task, start_poses(task, seeds), methods, limited=limited, sign=sign)
 
 
-__all__ = ["LAW", "LEARNED", "RingScore", "baseline_rows", "compare", "env_rows", "start_poses"]
+def table(rows: Sequence[RingScore]) -> str:
+    """``rows`` as the Markdown table of docs/LEARNING.md ("Against the baselines")."""
+    lines = [
+        "| method | ring error RMS, second half, m | ring error at the end, m "
+        "| peak \\|omega\\|, second half, rad/s | divergences |",
+        "|---|---:|---:|---:|---:|",
+    ]
+    for r in rows:
+        lines.append(
+            f"| {r.method} | {r.ring_rms_mean:.5f} ± {r.ring_rms_std:.5f} "
+            f"| {r.ring_final_mean:.5f} ± {r.ring_final_std:.5f} "
+            f"| {r.peak_abs_omega_entered:.3f} | {r.divergences} |"
+        )
+    return "\n".join(lines)
+
+
+__all__ = [
+    "LAW",
+    "LEARNED",
+    "RingScore",
+    "baseline_rows",
+    "compare",
+    "env_rows",
+    "start_poses",
+    "table",
+]
