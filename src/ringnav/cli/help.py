@@ -180,10 +180,14 @@ ringnav/RingEntry-v0 of TASK. Writes into OUT: policy.npz (the policy as numpy
 arrays: ringnav.learn.Policy runs it without torch), train.csv (one row per
 rollout), eval.json and eval.png (the policy and the law alone on held-out
 seeds, and whether the law's bound (33)-(34) survives the residual).
-docs/LEARNING.md reports the shipped policy's result. Needs ringnav[learn].""",
+docs/LEARNING.md reports the shipped policy's result. Needs ringnav[learn].
+--compare trains nothing: it runs the shipped policy, the law alone and every
+method of ringnav benchmark from the same held-out starts and prints their ring
+errors (and writes OUT/compare.json with --out); it needs ringnav[envs] only.""",
         """\
   ringnav learn fig3-coarse --out out/learn --steps 400000 --seed 0    # needs ringnav[learn]
-  ringnav learn fig3-coarse --out out/learn-smoke --steps 2048 --eval-seeds 8""",
+  ringnav learn fig3-coarse --out out/learn-smoke --steps 2048 --eval-seeds 8
+  ringnav learn fig3-coarse --compare --eval-seeds 256""",
     ),
 }
 
