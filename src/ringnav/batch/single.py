@@ -43,15 +43,27 @@ logger = logging.getLogger(__name__)
 def packed(loop: ClosedLoop) -> tuple[FloatArray, FloatArray] | None:
     """The kernel's parameter row and disturbance table of ``loop``, or None if it has
     anything the kernel does not model."""
-    ref, ctrl, dist = loop.reference, loop.controller, loop.disturbance
-    if loop.q0.ndim != 1:
-        return None
-    if not isinstance(ctrl, SlidingModeController | ImplicitWithObserver) or type(ctrl) not in (
-        SlidingModeController,
-        ImplicitWithObserver,
-    ):
+    ctrl = loop.controller
+    if loop.q0.ndim != 1 or type(ctrl) not in (SlidingModeController, ImplicitWithObserver):
         return None
     p = np.zeros(L.N_PARAMS)
+    ref = _pack_reference(p, loop.reference)
+    if ref is None or not _pack_law(p, ctrl):
+        return None
+    if loop.limits is not None:
+        lim = loop.limits
+        p[L.LIM_V], p[L.LIM_W] = lim.max_v, lim.max_omega
+        p[L.LIM_WHEEL] = lim.max_wheel_speed or 0.0
+        p[L.LIM_HALF], p[L.LIM_RADIUS] = 0.5 * lim.wheel_separation, lim.wheel_radius
+    ring = ref.ring
+    p[L.RHO], p[L.CX], p[L.CY], p[L.DSIGN] = ring.rho, ring.cx, ring.cy, ring.sign
+    table = _pack_disturbance(p, loop.disturbance)
+    return None if table is None else (p, table)
+
+
+def _pack_reference(p: FloatArray, ref: Any) -> Any:
+    """The reference (and a ring exit around it) into ``p``; the reference whose ring
+    the row takes, or None for a kind the kernel does not model."""
     if type(ref) is RingExit:
         p[L.EXIT_ON], p[L.EXIT_ANGLE] = 1.0, ref.angle
         p[L.EXIT_AFTER], p[L.EXIT_RAMP] = ref.after, ref.ramp
@@ -61,36 +73,40 @@ def packed(loop: ClosedLoop) -> tuple[FloatArray, FloatArray] | None:
         ref = ref.oscillator
         p[L.REF_KIND] = L.REF_GOVERNED if p[L.VMAX] > 0 or p[L.WMAX] > 0 else L.REF_VDP
         p[L.MU], p[L.EPS] = ref.mu, ref.eps
-    elif (
+        return ref
+    if (
         type(ref) is LaneChangingVanDerPol
         and type(ref.base) is VanDerPol
         and len(ref.schedule) <= L.MAX_LANES
     ):
         _pack_lanes(p, ref)
-        ref = ref.base
-    elif type(ref) is VanDerPol:
+        return ref.base
+    if type(ref) is VanDerPol:
         p[L.REF_KIND], p[L.MU], p[L.EPS] = L.REF_VDP, ref.mu, ref.eps
-    elif type(ref) is Circle:
+        return ref
+    if type(ref) is Circle:
         p[L.REF_KIND], p[L.MU] = L.REF_CIRCLE, ref.rate
-    else:
-        return None
-    if loop.limits is not None:
-        lim = loop.limits
-        p[L.LIM_V], p[L.LIM_W] = lim.max_v, lim.max_omega
-        p[L.LIM_WHEEL] = lim.max_wheel_speed or 0.0
-        p[L.LIM_HALF], p[L.LIM_RADIUS] = 0.5 * lim.wheel_separation, lim.wheel_radius
-    ring = ref.ring
-    p[L.RHO], p[L.CX], p[L.CY], p[L.DSIGN] = ring.rho, ring.cx, ring.cy, ring.sign
+        return ref
+    return None
+
+
+def _pack_law(p: FloatArray, ctrl: Any) -> bool:
+    """The law's gains and sign mode into ``p``; False for a mode without a kernel branch."""
     g = ctrl.gains
     p[L.K1], p[L.K2], p[L.K3], p[L.KS] = g.k1, g.k2, g.k3, g.ks
     if isinstance(ctrl, ImplicitWithObserver):
         p[L.SIGN_MODE], p[L.OBS] = L.SIGN_OBSERVER, ctrl.observer_gain
-    elif SIGN_CODES.get(ctrl.sign) not in L.KERNEL_SIGN_CODES:
-        return None  # a registered mode without a kernel branch: the numpy engine's
-    else:
-        p[L.SIGN_MODE] = SIGN_CODES[ctrl.sign]
-        p[L.PHI] = ctrl.phi if ctrl.phi is not None else 0.0
-    table = np.zeros((1, 2))
+        return True
+    if SIGN_CODES.get(ctrl.sign) not in L.KERNEL_SIGN_CODES:
+        return False  # a registered mode without a kernel branch: the numpy engine's
+    p[L.SIGN_MODE] = SIGN_CODES[ctrl.sign]
+    p[L.PHI] = ctrl.phi if ctrl.phi is not None else 0.0
+    return True
+
+
+def _pack_disturbance(p: FloatArray, dist: Any) -> FloatArray | None:
+    """The disturbance into ``p``; its random table ((1, 2) zeros for the others), or None
+    for a kind the kernel does not model."""
     if type(dist) is Sinusoidal:
         p[L.DIST_KIND] = L.DIST_SINUSOID
         p[L.A1], p[L.A2] = dist.amplitude
@@ -98,10 +114,10 @@ def packed(loop: ClosedLoop) -> tuple[FloatArray, FloatArray] | None:
         p[L.P1], p[L.P2] = dist.phase
     elif type(dist) is PiecewiseConstantRandom:
         p[L.DIST_KIND], p[L.HOLD] = L.DIST_RANDOM, dist.hold
-        table = np.asarray(dist._table, dtype=np.float64)
+        return np.asarray(dist._table, dtype=np.float64)
     elif type(dist) is not NoDisturbance:
         return None
-    return p, table
+    return np.zeros((1, 2))
 
 
 def _pack_lanes(p: FloatArray, ref: LaneChangingVanDerPol) -> None:
