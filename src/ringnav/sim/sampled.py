@@ -88,7 +88,6 @@ def _numpy_engine(
     q = loop.q0.copy()
     s = ref.normalize(loop.s0.copy())
     batch = q.shape[:-1]
-    nq = q.shape[-1]
     out = {name: np.full((*batch, n + 1), np.nan) for name in SIGNALS}
     out["t"] = np.arange(n + 1) * dt
     theta_prev = q[..., THETA].copy()
@@ -108,22 +107,12 @@ def _numpy_engine(
         theta_c = nearest_turn(q[..., THETA], theta_prev)
         theta_r_c = sig.theta_r if theta_r_prev is None else nearest_turn(sig.theta_r, theta_r_prev)
         theta_prev, theta_r_prev = theta_c, theta_r_c
-        out["x"][..., k] = q[..., X]
-        out["y"][..., k] = q[..., Y]
-        out["theta"][..., k] = theta_c
-        out["x_r"][..., k] = sig.x_r
-        out["y_r"][..., k] = sig.y_r
-        out["theta_r"][..., k] = theta_r_c
-        out["v_r"][..., k] = sig.v_r
-        out["omega_r"][..., k] = sig.omega_r
-        out["e1"][..., k] = e[..., E1]
-        out["e2"][..., k] = e[..., E2]
-        out["e3"][..., k] = e[..., E3]
-        out["v"][..., k] = u[..., 0]
-        out["omega"][..., k] = u[..., 1]
-        out["d1"][..., k] = d[..., 0]
-        out["d2"][..., k] = d[..., 1]
-        out["V"][..., k] = ctrl.lyapunov(e)
+        _record(out, k, {
+            "x": q[..., X], "y": q[..., Y], "theta": theta_c, "x_r": sig.x_r, "y_r": sig.y_r,
+            "theta_r": theta_r_c, "v_r": sig.v_r, "omega_r": sig.omega_r, "e1": e[..., E1],
+            "e2": e[..., E2], "e3": e[..., E3], "v": u[..., 0], "omega": u[..., 1],
+            "d1": d[..., 0], "d2": d[..., 1], "V": ctrl.lyapunov(e),
+        })  # fmt: skip
 
         bad = alive & ~_healthy(q, sig.x_r, sig.y_r, u, config.divergence_radius, dt)
         if np.any(bad):
@@ -136,18 +125,7 @@ def _numpy_engine(
                 break
         if k == n:
             break
-
-        def rhs(tau: float, z: FloatArray, u: FloatArray = u) -> FloatArray:
-            return np.concatenate(
-                (unicycle_rhs(z[..., :nq], u, dist(tau)), ref.rhs(tau, z[..., nq:])), axis=-1
-            )
-
-        z = np.concatenate((q, s), axis=-1)
-        for j in range(config.substeps):
-            z = rk4_step(rhs, t + j * h, z, h)
-        q = z[..., :nq].copy()
-        q[..., THETA] = wrap(q[..., THETA])
-        s = ref.normalize(z[..., nq:])
+        q, s = _period(loop, q, s, u, t, config.substeps, h)
         if progress is not None and (k % report_every == 0):
             progress(k, n)
 
@@ -157,6 +135,33 @@ def _numpy_engine(
     status: object = str(status_arr) if status_arr.ndim == 0 else status_arr
     message = _status_message(diverged_at, config.divergence_radius)
     return Trajectory(signals=out, status=status, message=message, params=dict(params or {}))
+
+
+def _record(out: Mapping[str, FloatArray], k: int, row: Mapping[str, Any]) -> None:
+    """Sample ``k`` of each signal of ``row`` into its series in ``out``."""
+    for name, value in row.items():
+        out[name][..., k] = value
+
+
+def _period(
+    loop: ClosedLoop, q: FloatArray, s: FloatArray, u: FloatArray, t: float, substeps: int,
+    h: float,
+) -> tuple[FloatArray, FloatArray]:  # fmt: skip
+    """The control period from ``t``: ``substeps`` RK4 steps of ``h`` of the unicycle and
+    the reference with ``u`` held; the next pose (heading wrapped) and reference state."""
+    ref, dist, nq = loop.reference, loop.disturbance, q.shape[-1]
+
+    def rhs(tau: float, z: FloatArray) -> FloatArray:
+        return np.concatenate(
+            (unicycle_rhs(z[..., :nq], u, dist(tau)), ref.rhs(tau, z[..., nq:])), axis=-1
+        )
+
+    z = np.concatenate((q, s), axis=-1)
+    for j in range(substeps):
+        z = rk4_step(rhs, t + j * h, z, h)
+    q = z[..., :nq].copy()
+    q[..., THETA] = wrap(q[..., THETA])
+    return q, ref.normalize(z[..., nq:])
 
 
 def _healthy(
