@@ -30,7 +30,7 @@ EXTRA_MODULES: dict[str, tuple[str, ...]] = {
     "explore": ("bokeh", "numba"),
     "browser": ("playwright",),
     "envs": ("gymnasium", "numba", "pettingzoo"),
-    "learn": ("stable_baselines3", "torch", "gymnasium", "numba"),
+    "learn": ("gymnasium", "numba", "pettingzoo", "stable_baselines3", "torch"),
 }
 
 
