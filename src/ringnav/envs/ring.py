@@ -295,7 +295,7 @@ class RingEntryEnv(gym.Env):  # type: ignore[name-defined]
         super().reset(seed=seed)
         self._ep.draw_start(0, self.np_random)
         self._ep.reset(self._all)
-        self._trail = [self._frame()]
+        self._trail = [self._frame()] if self.render_mode is not None else []
         return self._ep.buffers.O[0].astype(np.float32), {"t": 0.0, **self._guarantee}
 
     def step(self, action: Any) -> tuple[NDArray[np.float32], float, bool, bool, dict[str, Any]]:

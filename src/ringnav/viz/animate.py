@@ -60,8 +60,7 @@ def animate(
     ``x_hat, y_hat`` (grey, dotted), and the time.
     """
     opts = options or AnimationOptions()
-    sig, fig, ax, moving, outline = _scene(signals, ring, title, opts)
-    scale = body_scale(_span(sig, ring), opts)
+    sig, fig, ax, moving, outline, scale = _scene(signals, ring, title, opts)
     t = sig["t"]
     frames = frame_indices(t, opts)
     fine = trail_samples(t, TRAIL_POINTS)
@@ -88,7 +87,7 @@ def render_frame(
     """The GIF's drawing of the last sample of ``signals`` as an RGB array (H, W, 3),
     uint8: what an environment's ``render()`` returns (``render_mode="rgb_array"``)."""
     opts = options or AnimationOptions()
-    sig, fig, _, moving, outline = _scene(signals, ring, title, opts)
+    sig, fig, _, moving, outline, _ = _scene(signals, ring, title, opts)
     t = sig["t"]
     k = t.shape[0] - 1
     _draw(moving, sig, outline, k, trail_window(t, trail_samples(t, TRAIL_POINTS), k, opts.trail))
@@ -101,14 +100,14 @@ def render_frame(
 
 def _scene(
     signals: Mapping[str, Any], ring: Ring | None, title: str, opts: AnimationOptions
-) -> tuple[dict[str, np.ndarray], Figure, Axes, dict[str, Any], np.ndarray]:
+) -> tuple[dict[str, np.ndarray], Figure, Axes, dict[str, Any], np.ndarray, float]:
     """The figure of a run: its float signals, the figure, its axes (the ring, the
-    legend), the artists that move and the robot's outline at its drawn scale."""
+    legend), the artists that move, the robot's outline and the scale it is drawn at."""
     sig = float_signals(signals)
     if "t" not in sig:
         raise ConfigError("animation", "the run has no time signal 't'")
     limits = view_limits(sig, ring)
-    scale = body_scale(_span(sig, ring), opts)
+    scale = body_scale(limits[1] - limits[0], opts)
     outline = body_outline(opts.body_length * scale, opts.body_width * scale)
     fig = Figure(figsize=(opts.size, opts.size), dpi=opts.dpi, layout="constrained")
     ax = _axes(fig, limits, title, ring)
@@ -116,13 +115,7 @@ def _scene(
     handles, labels = ax.get_legend_handles_labels()
     # below the axes: inside, the legend would cover part of the ring or a trail
     fig.legend(handles, labels, loc="outside lower center", ncols=min(4, len(labels)), fontsize=10)
-    return sig, fig, ax, moving, outline
-
-
-def _span(sig: Mapping[str, np.ndarray], ring: Ring | None) -> float:
-    """Width of the view of :func:`_scene`, m."""
-    limits = view_limits(sig, ring)
-    return limits[1] - limits[0]
+    return sig, fig, ax, moving, outline, scale
 
 
 def _axes(
